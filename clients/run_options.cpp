@@ -1,0 +1,96 @@
+#include "run_options.h"
+
+#include <fstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "agents/agent_factory.h"
+#include "environment.h"
+
+namespace tcrl::clients {
+namespace {
+
+agents::SettingValue from_json(const std::string& key, const nlohmann::json& v) {
+  if (v.is_boolean()) return v.get<bool>();
+  if (v.is_number()) return v.get<double>();
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_array()) {
+    std::vector<double> numbers;
+    for (const auto& x : v) {
+      if (!x.is_number()) break;
+      numbers.push_back(x.get<double>());
+    }
+    if (numbers.size() == v.size()) return numbers;
+  }
+  throw agents::ConfigError(key, key + " = " + v.dump() +
+                                     " has an unsupported type: expected a boolean, number, "
+                                     "string or list of numbers");
+}
+
+}  // namespace
+
+void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
+  if (with_env) {
+    app.add_option("--env", o.env, "environment")
+        ->check(CLI::IsMember(envs::environment_names()))
+        ->capture_default_str();
+  }
+  app.add_option("--algo", o.algo, "algorithm (default: tc-dqn on cartpole, tc-ddpg on pendulum)")
+      ->check(CLI::IsMember(agents::algorithm_names()));
+  app.add_option("--seed", o.seed, "seed of the agent and the environment")->capture_default_str();
+  app.add_option("--steps", o.steps, "env step budget (default: 50000 cartpole, 20000 pendulum)")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--until-solved", o.until_solved, "stop as soon as the solve rule is met");
+  app.add_flag("--json", o.json, "per-episode JSON lines and a summary line on stdout");
+  app.add_option("--eval-episodes", o.eval_episodes, "greedy episodes after training")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--set", o.set, "agent setting key=value (repeatable; see docs for keys)");
+  app.add_option("--config", o.config_file, "JSON file of agent settings ({\"lr\": 0.001, ...})")
+      ->check(CLI::ExistingFile);
+  app.add_option("--early-fall-reward", o.early_fall_reward,
+                 "cart-pole: reward the agent sees when the pole falls before 500 steps "
+                 "(the paper uses -100); reported returns stay the env's own");
+  app.add_flag("--quiet", o.quiet, "no progress line on stderr");
+}
+
+void finish_run_options(RunOptions& o) {
+  const bool discrete_env = o.env == "cartpole";
+  if (o.algo.empty()) o.algo = discrete_env ? "tc-dqn" : "tc-ddpg";
+  if (o.steps == 0) o.steps = discrete_env ? 50000 : 20000;
+  const bool discrete_algo = o.algo == "dqn" || o.algo == "tc-dqn";
+  if (discrete_env != discrete_algo) {
+    throw std::invalid_argument("--algo " + o.algo + " does not fit --env " + o.env + ": " +
+                                (discrete_env ? "cartpole needs dqn or tc-dqn"
+                                              : "pendulum needs ddpg or tc-ddpg"));
+  }
+  if (o.early_fall_reward && !discrete_env) {
+    throw std::invalid_argument("--early-fall-reward applies to cartpole only");
+  }
+}
+
+agents::Settings load_settings(const RunOptions& o) {
+  agents::Settings settings;
+  if (!o.config_file.empty()) {
+    std::ifstream in(o.config_file);
+    if (!in) throw std::runtime_error("cannot read config file " + o.config_file);
+    nlohmann::json file;
+    try {
+      file = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception& e) {
+      throw std::runtime_error("config file " + o.config_file + " is not valid JSON: " + e.what());
+    }
+    if (!file.is_object()) {
+      throw std::runtime_error("config file " + o.config_file + " must hold a JSON object");
+    }
+    for (const auto& [key, value] : file.items()) settings[key] = from_json(key, value);
+  }
+  for (const std::string& kv : o.set) {
+    auto [key, value] = agents::parse_setting(kv);
+    settings[key] = value;
+  }
+  return settings;
+}
+
+}  // namespace tcrl::clients

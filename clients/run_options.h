@@ -1,0 +1,41 @@
+// The flags every run loop shares (tcrl-train, and the env clients later), and the
+// agent settings they yield (a JSON config file, then --set key=value on top).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "agents/settings.h"
+
+namespace tcrl::clients {
+
+struct RunOptions {
+  std::string env = "cartpole";
+  std::string algo;                         // default: tc-dqn for cartpole, tc-ddpg for pendulum
+  std::uint64_t seed = 0;
+  std::int64_t steps = 0;                   // env steps; 0 = the env's default budget
+  bool until_solved = false;
+  bool json = false;
+  int eval_episodes = 10;
+  std::vector<std::string> set;             // key=value agent settings
+  std::string config_file;                  // JSON object of agent settings
+  std::optional<double> early_fall_reward;  // cart-pole: reward when the pole falls early
+  bool quiet = false;                       // no progress line
+};
+
+// Adds the shared flags; with_env adds --env (the env clients have theirs fixed).
+void add_run_flags(CLI::App& app, RunOptions& options, bool with_env);
+
+// Fills defaults that depend on the env (algo, steps) and checks combinations; throws
+// std::invalid_argument with a one-line message.
+void finish_run_options(RunOptions& options);
+
+// The agent settings: the config file's fields, then each --set on top. Throws
+// agents::ConfigError or std::runtime_error (unreadable or malformed file).
+agents::Settings load_settings(const RunOptions& options);
+
+}  // namespace tcrl::clients

@@ -1,0 +1,57 @@
+// The bundled environments behind one run-time interface, for tools and run loops
+// that pick an environment by name. No I/O.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace tcrl::envs {
+
+struct EnvSpec {
+  std::string name;          // "cartpole" or "pendulum"
+  int obs_dim = 0;
+  int n_actions = 0;         // discrete actions; 0 for a box
+  std::vector<double> low;   // box bounds; empty for discrete
+  std::vector<double> high;
+  int max_episode_steps = 0;
+  int state_dim = 0;         // length of an exact initial state for set_state()
+};
+
+struct EnvAction {
+  int discrete = -1;
+  std::vector<double> continuous;
+};
+
+struct EnvStep {
+  std::vector<double> obs;
+  double reward = 0.0;
+  bool terminated = false;
+  bool truncated = false;
+};
+
+class Environment {
+ public:
+  virtual ~Environment() = default;
+  virtual const EnvSpec& spec() const = 0;
+  // A new episode; a seed reseeds the generator, without one it continues.
+  virtual std::vector<double> reset(std::optional<std::uint64_t> seed = std::nullopt) = 0;
+  // A new episode from exactly this state (spec().state_dim values); returns the observation.
+  // Throws std::invalid_argument on a wrong size.
+  virtual std::vector<double> set_state(const std::vector<double>& state) = 0;
+  // Throws std::invalid_argument on an action of the wrong kind or size.
+  virtual EnvStep step(const EnvAction& action) = 0;
+  // The internal state after the last reset or step.
+  virtual std::vector<double> state() const = 0;
+  virtual int elapsed_steps() const = 0;
+};
+
+// The names make_environment accepts.
+const std::vector<std::string>& environment_names();
+
+// Throws std::invalid_argument for an unknown name.
+std::unique_ptr<Environment> make_environment(const std::string& name);
+
+}  // namespace tcrl::envs

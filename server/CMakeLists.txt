@@ -1,0 +1,14 @@
+# The learning core: no sockets, no msgpack.
+add_library(tcrl_nn nn/dense_layer.cpp nn/mlp.cpp nn/adam.cpp nn/loss.cpp)
+target_include_directories(tcrl_nn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tcrl_nn PUBLIC Eigen3::Eigen)
+
+add_library(tcrl_agents
+  agents/action.cpp
+  agents/settings.cpp
+  agents/config_fields.cpp
+  agents/replay_buffer.cpp
+  agents/dqn_agent.cpp
+  agents/ddpg_agent.cpp
+  agents/agent_factory.cpp)
+target_link_libraries(tcrl_agents PUBLIC tcrl_nn)

@@ -1,0 +1,79 @@
+// The interface every learning agent offers to trainers and to the server.
+// A later hybrid agent (a DQN head and a DDPG head over one state and one reward)
+// implements the same interface with an Action that carries both parts.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "agents/action.h"
+
+namespace tcrl::agents {
+
+// One environment transition as the agent stores it.
+struct Transition {
+  std::span<const float> obs;
+  const Action& action;
+  float reward;
+  std::span<const float> next_obs;
+  bool terminated;  // the episode ended inside the MDP: no bootstrap from next_obs
+  bool truncated;   // a time limit ended the episode: next_obs still bootstraps
+};
+
+// Exploration state of one actor stream (one env process): the Ornstein-Uhlenbeck
+// position for DDPG agents. Reset it at each episode start with begin_episode().
+struct ExplorationState {
+  std::vector<float> ou_noise;
+};
+
+struct AgentStats {
+  std::int64_t env_steps = 0;               // transitions observed
+  std::int64_t gradient_steps = 0;
+  std::int64_t target_updates = 0;          // target updates performed
+  std::int64_t skipped_target_updates = 0;  // target updates the TC gate refused
+  float last_td_loss = 0.0f;                // TD (critic) loss of the last gradient step
+  float last_tc_loss = 0.0f;                // TC loss of the last gradient step (0 without TC)
+  std::optional<float> epsilon;             // DQN: current exploration epsilon
+  std::optional<float> noise_scale;         // DDPG: exploration sigma in action units (dim 0)
+};
+
+class Agent {
+ public:
+  virtual ~Agent() = default;
+
+  virtual const std::string& algo() const = 0;
+  virtual int obs_dim() const = 0;
+  virtual const ActionSpace& action_space() const = 0;
+
+  // Chooses an action for one observation of obs_dim() values. With explore, the
+  // algorithm's exploration applies (epsilon, noise, random warm-up). Throws
+  // std::invalid_argument on a wrong observation size.
+  virtual Action act(std::span<const float> obs, bool explore, ExplorationState& stream) = 0;
+
+  // Resets the stream's exploration process at an episode start.
+  virtual void begin_episode(ExplorationState& stream) const = 0;
+
+  // Stores a transition and counts one env step. Throws std::invalid_argument on wrong sizes.
+  virtual void observe(const Transition& transition) = 0;
+
+  // Gradient steps owed by the update-to-data ratio given the env steps so far.
+  virtual std::int64_t gradient_steps_due() const = 0;
+
+  // One gradient step (and the target update it triggers). Throws std::logic_error
+  // when the replay buffer is empty.
+  virtual void train_step() = 0;
+
+  virtual AgentStats stats() const = 0;
+
+  // Runs every owed gradient step; returns how many ran.
+  std::int64_t train_due() {
+    std::int64_t n = 0;
+    for (std::int64_t due = gradient_steps_due(); n < due; ++n) train_step();
+    return n;
+  }
+};
+
+}  // namespace tcrl::agents

@@ -1,0 +1,33 @@
+// Builds an agent from an algorithm name, spaces, settings and a seed.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agents/agent.h"
+#include "agents/settings.h"
+
+namespace tcrl::agents {
+
+// The algorithm names tcrl accepts, as they appear on flags and on the wire.
+const std::vector<std::string>& algorithm_names();
+
+struct AgentSpec {
+  std::string algo;    // one of algorithm_names()
+  int obs_dim = 0;
+  ActionSpace action;
+  Settings settings;   // config overrides, validated against the algorithm's config
+  std::uint64_t seed = 0;
+};
+
+// Throws ConfigError naming the field (algo, obs_dim, action or a config field).
+std::unique_ptr<Agent> make_agent(const AgentSpec& spec);
+
+// The algorithm's effective config (defaults plus settings) as name=value pairs.
+// Throws ConfigError like make_agent.
+std::vector<std::pair<std::string, std::string>> describe_config(const std::string& algo,
+                                                                 const Settings& settings);
+
+}  // namespace tcrl::agents

@@ -1,0 +1,82 @@
+// One Config per algorithm, with defaults where the fields are declared.
+// Defaults follow ../shared/ALGORITHMS.md's table, tuned where bench/RESULTS.md says.
+// Every field is validated by validate() (config_fields.h) before an agent uses it.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "nn/loss.h"
+
+namespace tcrl::agents {
+
+enum class TargetUpdate {
+  hard,    // copy the online net every target_every gradient steps
+  polyak,  // target <- tau * online + (1 - tau) * target after every gradient step
+};
+
+enum class NoiseKind { gaussian, ornstein_uhlenbeck };
+
+// The temporal-consistency term shared by TC-DQN and TC-DDPG.
+struct TcSettings {
+  float weight = 1.0f;        // lambda in L = L_TD + lambda * L_TC
+  std::optional<float> eta;   // gate: a target update happens only when L_TC <= eta; none = always
+};
+
+struct DqnConfig {
+  std::vector<int> hidden = {64, 64};  // ReLU hidden layer widths
+  float lr = 1e-3f;                    // Adam learning rate
+  int batch = 64;                      // transitions per gradient step
+  float gamma = 0.99f;                 // discount
+  int replay_capacity = 50000;         // transitions kept
+  int learning_starts = 1000;          // env steps before the first gradient step
+  float updates_per_step = 1.0f;       // gradient steps per env step once learning
+  float eps_start = 1.0f;              // epsilon-greedy schedule, linear in env steps
+  float eps_end = 0.05f;
+  int eps_decay_steps = 5000;
+  nn::LossKind loss = nn::LossKind::huber;
+  float huber_delta = 1.0f;
+  TargetUpdate target_update = TargetUpdate::hard;
+  int target_every = 100;              // gradient steps between hard copies
+  float tau = 0.005f;                  // Polyak rate when target_update is polyak
+  bool double_dqn = false;             // a' chosen by the online net, valued by the target
+  float grad_clip = 10.0f;             // max global gradient L2 norm; 0 turns clipping off
+};
+
+struct TcDqnConfig : DqnConfig {
+  TcSettings tc;
+};
+
+struct DdpgConfig {
+  std::vector<int> actor_hidden = {64, 64};
+  std::vector<int> critic_hidden = {64, 64};  // the critic's input is [s, a]
+  float actor_lr = 1e-3f;
+  float critic_lr = 1e-3f;
+  int batch = 100;
+  float gamma = 0.99f;
+  int replay_capacity = 100000;
+  int learning_starts = 1000;          // uniform random actions before this many env steps
+  float updates_per_step = 1.0f;
+  NoiseKind noise = NoiseKind::gaussian;
+  float noise_sigma = 0.1f;            // exploration noise, in half-ranges of the action box
+  float ou_theta = 0.15f;              // Ornstein-Uhlenbeck mean reversion
+  float ou_dt = 0.01f;                 // Ornstein-Uhlenbeck time step
+  float tau = 0.005f;                  // Polyak rate of the actor target (and critic if polyak)
+  TargetUpdate critic_target = TargetUpdate::polyak;
+  int target_every = 200;              // gradient steps between hard critic copies
+  float target_noise = 0.0f;           // sigma of target-action noise, in half-ranges
+  float target_noise_clip = 0.5f;      // clip of target-action noise, in half-ranges
+  float grad_clip = 0.0f;              // max global gradient L2 norm; 0 turns clipping off
+};
+
+// TC-DDPG: the critic target is a gated hard copy and the target action is noisy
+// (ALGORITHMS.md, eqs. 3 and 5), so those two defaults differ from DDPG's.
+struct TcDdpgConfig : DdpgConfig {
+  TcDdpgConfig() {
+    critic_target = TargetUpdate::hard;
+    target_noise = 0.2f;
+  }
+  TcSettings tc;
+};
+
+}  // namespace tcrl::agents

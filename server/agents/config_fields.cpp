@@ -1,0 +1,333 @@
+#include "agents/config_fields.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <utility>
+
+namespace tcrl::agents {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string number_text(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+[[noreturn]] void fail(const std::string& name, const SettingValue& value, const std::string& what) {
+  throw ConfigError(name, name + " = " + to_text(value) + " " + what);
+}
+
+// A number from a typed value or from its text; rejects trailing characters.
+double to_number(const std::string& name, const SettingValue& value) {
+  if (const double* d = std::get_if<double>(&value)) return *d;
+  if (const std::string* s = std::get_if<std::string>(&value)) {
+    try {
+      std::size_t used = 0;
+      const double d = std::stod(*s, &used);
+      if (used == s->size()) return d;
+    } catch (const std::exception&) {
+    }
+  }
+  fail(name, value, "is not a number");
+}
+
+std::string range_text(double lo, double hi, bool lo_open) {
+  return std::string(lo_open ? "(" : "[") + number_text(lo) + ", " +
+         (hi == kInf ? std::string("inf)") : number_text(hi) + "]");
+}
+
+ConfigField int_field(std::string name, int& field, int lo, int hi, std::string help) {
+  const std::string range = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  return {name, help + "; " + range,
+          [name, &field, lo, hi, range](const SettingValue& v) {
+            const double d = to_number(name, v);
+            if (d != std::floor(d) || d < lo || d > hi) fail(name, v, "is out of range: expected " + range);
+            field = static_cast<int>(d);
+          },
+          [name, &field, lo, hi, range]() -> std::optional<std::string> {
+            if (field < lo || field > hi) {
+              return name + " = " + std::to_string(field) + " is out of range: expected " + range;
+            }
+            return std::nullopt;
+          },
+          [&field] { return std::to_string(field); }};
+}
+
+ConfigField float_field(std::string name, float& field, double lo, double hi, bool lo_open,
+                        std::string help) {
+  const std::string range = "a number in " + range_text(lo, hi, lo_open);
+  auto in_range = [lo, hi, lo_open](double d) {
+    return std::isfinite(d) && (lo_open ? d > lo : d >= lo) && d <= hi;
+  };
+  return {name, help + "; " + range,
+          [name, &field, in_range, range](const SettingValue& v) {
+            const double d = to_number(name, v);
+            if (!in_range(d)) fail(name, v, "is out of range: expected " + range);
+            field = static_cast<float>(d);
+          },
+          [name, &field, in_range, range]() -> std::optional<std::string> {
+            if (!in_range(field)) {
+              return name + " = " + number_text(field) + " is out of range: expected " + range;
+            }
+            return std::nullopt;
+          },
+          [&field] { return number_text(field); }};
+}
+
+ConfigField optional_float_field(std::string name, std::optional<float>& field, std::string help) {
+  const std::string range = "\"none\" or a number in [0, inf)";
+  return {name, help + "; " + range,
+          [name, &field, range](const SettingValue& v) {
+            if (const std::string* s = std::get_if<std::string>(&v); s && *s == "none") {
+              field.reset();
+              return;
+            }
+            const double d = to_number(name, v);
+            if (!std::isfinite(d) || d < 0) fail(name, v, "is out of range: expected " + range);
+            field = static_cast<float>(d);
+          },
+          [name, &field, range]() -> std::optional<std::string> {
+            if (field && (!std::isfinite(*field) || *field < 0)) {
+              return name + " = " + number_text(*field) + " is out of range: expected " + range;
+            }
+            return std::nullopt;
+          },
+          [&field] { return field ? number_text(*field) : std::string("none"); }};
+}
+
+ConfigField bool_field(std::string name, bool& field, std::string help) {
+  return {name, help + "; true or false",
+          [name, &field](const SettingValue& v) {
+            if (const bool* b = std::get_if<bool>(&v)) {
+              field = *b;
+            } else if (const std::string* s = std::get_if<std::string>(&v);
+                       s && (*s == "true" || *s == "false")) {
+              field = *s == "true";
+            } else {
+              fail(name, v, "is not a boolean: expected true or false");
+            }
+          },
+          [] { return std::optional<std::string>(); },
+          [&field] { return std::string(field ? "true" : "false"); }};
+}
+
+template <class E>
+ConfigField enum_field(std::string name, E& field, std::vector<std::pair<std::string, E>> names,
+                       std::string help) {
+  std::string choices;
+  for (const auto& [text, e] : names) choices += (choices.empty() ? "" : ", ") + text;
+  return {name, help + "; one of " + choices,
+          [name, &field, names, choices](const SettingValue& v) {
+            if (const std::string* s = std::get_if<std::string>(&v)) {
+              for (const auto& [text, e] : names) {
+                if (*s == text) {
+                  field = e;
+                  return;
+                }
+              }
+            }
+            fail(name, v, "is not one of " + choices);
+          },
+          [] { return std::optional<std::string>(); },
+          [&field, names] {
+            for (const auto& [text, e] : names) {
+              if (e == field) return text;
+            }
+            return std::string("?");
+          }};
+}
+
+constexpr int kMaxWidth = 4096;
+constexpr int kMaxLayers = 8;
+
+ConfigField widths_field(std::string name, std::vector<int>& field, std::string help) {
+  const std::string range = "1 to " + std::to_string(kMaxLayers) + " widths, each in [1, " +
+                            std::to_string(kMaxWidth) + "], as \"64,64\" or a list";
+  auto bad = [](const std::vector<int>& widths) {
+    if (widths.empty() || widths.size() > kMaxLayers) return true;
+    for (int w : widths) {
+      if (w < 1 || w > kMaxWidth) return true;
+    }
+    return false;
+  };
+  auto show = [&field] {
+    std::string text;
+    for (int w : field) text += (text.empty() ? "" : ",") + std::to_string(w);
+    return text;
+  };
+  return {name, help + "; " + range,
+          [name, &field, bad, range](const SettingValue& v) {
+            std::vector<double> numbers;
+            if (const auto* list = std::get_if<std::vector<double>>(&v)) {
+              numbers = *list;
+            } else if (const std::string* s = std::get_if<std::string>(&v)) {
+              std::stringstream in(*s);
+              for (std::string part; std::getline(in, part, ',');) {
+                numbers.push_back(to_number(name, SettingValue(part)));
+              }
+            } else if (const double* d = std::get_if<double>(&v)) {
+              numbers = {*d};
+            }
+            std::vector<int> widths;
+            for (double d : numbers) {
+              if (d != std::floor(d) || d < 1 || d > kMaxWidth) fail(name, v, "is out of range: expected " + range);
+              widths.push_back(static_cast<int>(d));
+            }
+            if (bad(widths)) fail(name, v, "is out of range: expected " + range);
+            field = widths;
+          },
+          [name, &field, bad, range, show]() -> std::optional<std::string> {
+            if (bad(field)) return name + " = " + show() + " is out of range: expected " + range;
+            return std::nullopt;
+          },
+          show};
+}
+
+const std::vector<std::pair<std::string, TargetUpdate>> kTargetUpdates = {
+    {"hard", TargetUpdate::hard}, {"polyak", TargetUpdate::polyak}};
+
+void add_tc_fields(std::vector<ConfigField>& fields, TcSettings& tc) {
+  fields.push_back(float_field("tc_weight", tc.weight, 0, 1e6, false,
+                               "lambda, the weight of the temporal-consistency loss"));
+  fields.push_back(optional_float_field(
+      "tc_eta", tc.eta, "target update gate: update only when L_TC <= tc_eta"));
+}
+
+// Pairs of fields that must agree; checked after each field's own range.
+std::optional<std::string> check_consistency(int batch, int replay_capacity) {
+  if (batch > replay_capacity) {
+    return "batch = " + std::to_string(batch) + " is larger than replay_capacity = " +
+           std::to_string(replay_capacity);
+  }
+  return std::nullopt;
+}
+
+template <class Config>
+std::optional<std::pair<std::string, std::string>> consistency_error(const Config& c) {
+  if (auto e = check_consistency(c.batch, c.replay_capacity)) return std::pair{std::string("batch"), *e};
+  if constexpr (std::is_base_of_v<DqnConfig, Config>) {
+    if (c.eps_end > c.eps_start) {
+      return std::pair{std::string("eps_end"), "eps_end = " + number_text(c.eps_end) +
+                                                   " is above eps_start = " + number_text(c.eps_start)};
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::vector<ConfigField> config_fields(DqnConfig& c) {
+  return {
+      widths_field("hidden", c.hidden, "hidden layer widths of the Q-network (ReLU)"),
+      float_field("lr", c.lr, 0, 1, true, "Adam learning rate"),
+      int_field("batch", c.batch, 1, 4096, "transitions per gradient step"),
+      float_field("gamma", c.gamma, 0, 1, false, "discount factor"),
+      int_field("replay_capacity", c.replay_capacity, 1, 10'000'000, "transitions the replay buffer keeps"),
+      int_field("learning_starts", c.learning_starts, 0, 1'000'000'000, "env steps before learning starts"),
+      float_field("updates_per_step", c.updates_per_step, 0, 64, true, "gradient steps per env step"),
+      float_field("eps_start", c.eps_start, 0, 1, false, "initial exploration epsilon"),
+      float_field("eps_end", c.eps_end, 0, 1, false, "final exploration epsilon"),
+      int_field("eps_decay_steps", c.eps_decay_steps, 0, 1'000'000'000, "env steps of linear epsilon decay"),
+      enum_field<nn::LossKind>("loss", c.loss, {{"huber", nn::LossKind::huber}, {"mse", nn::LossKind::mse}},
+                               "TD loss"),
+      float_field("huber_delta", c.huber_delta, 0, 1e6, true, "Huber loss threshold"),
+      enum_field<TargetUpdate>("target_update", c.target_update, kTargetUpdates, "target network update rule"),
+      int_field("target_every", c.target_every, 1, 1'000'000'000, "gradient steps between hard target copies"),
+      float_field("tau", c.tau, 0, 1, true, "Polyak rate of the target network"),
+      bool_field("double_dqn", c.double_dqn, "double DQN targets"),
+      float_field("grad_clip", c.grad_clip, 0, 1e6, false, "max gradient L2 norm, 0 = off"),
+  };
+}
+
+std::vector<ConfigField> config_fields(TcDqnConfig& c) {
+  auto fields = config_fields(static_cast<DqnConfig&>(c));
+  add_tc_fields(fields, c.tc);
+  return fields;
+}
+
+std::vector<ConfigField> config_fields(DdpgConfig& c) {
+  return {
+      widths_field("actor_hidden", c.actor_hidden, "hidden layer widths of the actor (ReLU)"),
+      widths_field("critic_hidden", c.critic_hidden, "hidden layer widths of the critic (ReLU)"),
+      float_field("actor_lr", c.actor_lr, 0, 1, true, "Adam learning rate of the actor"),
+      float_field("critic_lr", c.critic_lr, 0, 1, true, "Adam learning rate of the critic"),
+      int_field("batch", c.batch, 1, 4096, "transitions per gradient step"),
+      float_field("gamma", c.gamma, 0, 1, false, "discount factor"),
+      int_field("replay_capacity", c.replay_capacity, 1, 10'000'000, "transitions the replay buffer keeps"),
+      int_field("learning_starts", c.learning_starts, 0, 1'000'000'000,
+                "env steps of uniform random actions before learning starts"),
+      float_field("updates_per_step", c.updates_per_step, 0, 64, true, "gradient steps per env step"),
+      enum_field<NoiseKind>("noise", c.noise,
+                            {{"gaussian", NoiseKind::gaussian}, {"ou", NoiseKind::ornstein_uhlenbeck}},
+                            "exploration noise"),
+      float_field("noise_sigma", c.noise_sigma, 0, 1e3, false, "exploration noise scale, in half-ranges"),
+      float_field("ou_theta", c.ou_theta, 0, 1e3, false, "Ornstein-Uhlenbeck mean reversion rate"),
+      float_field("ou_dt", c.ou_dt, 0, 1e3, true, "Ornstein-Uhlenbeck time step"),
+      float_field("tau", c.tau, 0, 1, true, "Polyak rate of the target networks"),
+      enum_field<TargetUpdate>("critic_target", c.critic_target, kTargetUpdates, "critic target update rule"),
+      int_field("target_every", c.target_every, 1, 1'000'000'000, "gradient steps between hard critic copies"),
+      float_field("target_noise", c.target_noise, 0, 1e3, false, "target-action noise sigma, in half-ranges"),
+      float_field("target_noise_clip", c.target_noise_clip, 0, 1e3, false,
+                  "target-action noise clip, in half-ranges"),
+      float_field("grad_clip", c.grad_clip, 0, 1e6, false, "max gradient L2 norm, 0 = off"),
+  };
+}
+
+std::vector<ConfigField> config_fields(TcDdpgConfig& c) {
+  auto fields = config_fields(static_cast<DdpgConfig&>(c));
+  add_tc_fields(fields, c.tc);
+  return fields;
+}
+
+template <class Config>
+void validate(const Config& config) {
+  Config copy = config;
+  for (const ConfigField& field : config_fields(copy)) {
+    if (auto error = field.check()) throw ConfigError(field.name, *error);
+  }
+  if (auto error = consistency_error(config)) throw ConfigError(error->first, error->second);
+}
+
+template <class Config>
+void apply_settings(Config& config, const Settings& settings, const std::string& algo) {
+  auto fields = config_fields(config);
+  for (const auto& [name, value] : settings) {
+    bool known = false;
+    for (const ConfigField& field : fields) {
+      if (field.name == name) {
+        field.assign(value);
+        known = true;
+        break;
+      }
+    }
+    if (!known) {
+      std::string names;
+      for (const ConfigField& field : fields) names += (names.empty() ? "" : ", ") + field.name;
+      throw ConfigError(name, "unknown config field '" + name + "' for " + algo + "; known: " + names);
+    }
+  }
+  validate(config);
+}
+
+template <class Config>
+std::vector<std::pair<std::string, std::string>> describe(const Config& config) {
+  Config copy = config;
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const ConfigField& field : config_fields(copy)) out.emplace_back(field.name, field.show());
+  return out;
+}
+
+#define TCRL_INSTANTIATE(Config)                                                              \
+  template void validate<Config>(const Config&);                                              \
+  template void apply_settings<Config>(Config&, const Settings&, const std::string&);         \
+  template std::vector<std::pair<std::string, std::string>> describe<Config>(const Config&);
+TCRL_INSTANTIATE(DqnConfig)
+TCRL_INSTANTIATE(TcDqnConfig)
+TCRL_INSTANTIATE(DdpgConfig)
+TCRL_INSTANTIATE(TcDdpgConfig)
+#undef TCRL_INSTANTIATE
+
+}  // namespace tcrl::agents

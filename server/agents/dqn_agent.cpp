@@ -1,0 +1,165 @@
+#include "agents/dqn_agent.h"
+
+#include <stdexcept>
+#include <string>
+
+#include "agents/config_fields.h"
+#include "agents/update_schedule.h"
+
+namespace tcrl::agents {
+namespace {
+
+int argmax_row(const nn::ConstMatrixMap& m, Eigen::Index row) {
+  Eigen::Index best = 0;
+  m.row(row).maxCoeff(&best);
+  return static_cast<int>(best);
+}
+
+nn::MlpSpec q_network(const DqnConfig& config, int obs_dim, int n_actions) {
+  return {obs_dim, config.hidden, n_actions, nn::Activation::relu, nn::Activation::identity};
+}
+
+template <class Config>
+const Config& validated(const Config& config, int obs_dim, int n_actions) {
+  validate(config);
+  if (obs_dim <= 0) throw ConfigError("obs_dim", "obs_dim = " + std::to_string(obs_dim) + " must be >= 1");
+  if (n_actions < 2) {
+    throw ConfigError("action", "DQN needs a discrete action space with n >= 2, got n = " +
+                                    std::to_string(n_actions));
+  }
+  return config;
+}
+
+}  // namespace
+
+DqnAgent::DqnAgent(const DqnConfig& config, int obs_dim, int n_actions, std::uint64_t seed)
+    : DqnAgent(validated(config, obs_dim, n_actions), std::nullopt, obs_dim, n_actions, seed) {}
+
+DqnAgent::DqnAgent(const TcDqnConfig& config, int obs_dim, int n_actions, std::uint64_t seed)
+    : DqnAgent(validated(config, obs_dim, n_actions), config.tc, obs_dim, n_actions, seed) {}
+
+DqnAgent::DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int obs_dim,
+                   int n_actions, std::uint64_t seed)
+    : algo_(tc ? "tc-dqn" : "dqn"),
+      config_(config),
+      tc_(tc),
+      obs_dim_(obs_dim),
+      action_space_(ActionSpace::discrete(n_actions)),
+      rng_(seed),
+      online_(q_network(config, obs_dim, n_actions), 2 * config.batch, rng_),
+      target_(q_network(config, obs_dim, n_actions), config.batch, rng_),
+      adam_({config.lr}),
+      replay_(config.replay_capacity, obs_dim, true, 0),
+      d_q_(2 * config.batch, n_actions),
+      error_(config.batch),
+      loss_grad_(config.batch) {
+  target_.copy_weights_from(online_);
+}
+
+float DqnAgent::epsilon() const {
+  if (config_.eps_decay_steps == 0) return config_.eps_end;
+  const double progress =
+      std::min(1.0, static_cast<double>(stats_.env_steps) / config_.eps_decay_steps);
+  return static_cast<float>(config_.eps_start + progress * (config_.eps_end - config_.eps_start));
+}
+
+nn::Vector DqnAgent::q_values(std::span<const float> obs) {
+  if (static_cast<int>(obs.size()) != obs_dim_) {
+    throw std::invalid_argument("obs has " + std::to_string(obs.size()) + " values, expected " +
+                                std::to_string(obs_dim_));
+  }
+  return online_.forward(Eigen::Map<const nn::Matrix>(obs.data(), 1, obs_dim_)).row(0).transpose();
+}
+
+Action DqnAgent::act(std::span<const float> obs, bool explore, ExplorationState&) {
+  if (explore && std::uniform_real_distribution<float>(0.0f, 1.0f)(rng_) < epsilon()) {
+    if (static_cast<int>(obs.size()) != obs_dim_) q_values(obs);  // throws the size error
+    return {std::uniform_int_distribution<int>(0, action_space_.n - 1)(rng_), {}};
+  }
+  Eigen::Index best = 0;
+  q_values(obs).maxCoeff(&best);
+  return {static_cast<int>(best), {}};
+}
+
+void DqnAgent::observe(const Transition& t) {
+  if (t.action.discrete < 0 || t.action.discrete >= action_space_.n) {
+    throw std::invalid_argument("action " + std::to_string(t.action.discrete) +
+                                " is out of range: expected 0 to " +
+                                std::to_string(action_space_.n - 1));
+  }
+  replay_.add(t.obs, t.action.discrete, {}, t.reward, t.next_obs, t.terminated, t.truncated);
+  ++stats_.env_steps;
+}
+
+std::int64_t DqnAgent::gradient_steps_due() const {
+  return gradient_steps_owed(stats_.env_steps, config_.learning_starts, config_.batch,
+                             config_.updates_per_step, stats_.gradient_steps);
+}
+
+void DqnAgent::train_step() {
+  const int n = config_.batch;
+  replay_.sample(n, rng_, batch_);
+  // TC and double DQN both need the online Q at s': one forward over [s; s'].
+  const bool stacked = tc_.has_value() || config_.double_dqn;
+  const int rows = stacked ? 2 * n : n;
+  const nn::ConstMatrixMap q_next_target = target_.forward(batch_.next_obs());
+  const nn::ConstMatrixMap q = online_.forward(nn::top_rows(batch_.states, rows));
+
+  for (int i = 0; i < n; ++i) {
+    const int a_star = argmax_row(q_next_target, i);
+    const int a_next = config_.double_dqn ? argmax_row(q, n + i) : a_star;
+    const float y =
+        batch_.reward[i] + config_.gamma * batch_.not_terminal[i] * q_next_target(i, a_next);
+    error_[i] = q(i, batch_.discrete[i]) - y;
+  }
+  const float td_loss = nn::regression_loss(config_.loss, config_.huber_delta, error_, loss_grad_);
+
+  auto d_q = d_q_.topRows(rows);
+  d_q.setZero();
+  for (int i = 0; i < n; ++i) d_q(i, batch_.discrete[i]) = loss_grad_[i];
+
+  float tc_loss = 0.0f;
+  if (tc_) {
+    // L_TC = 1/2 mean_i (Q(s'_i, a*_i) - Q^-(s'_i, a*_i))^2, a* = argmax Q^-(s'_i, .)
+    double sum_sq = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const int a_star = argmax_row(q_next_target, i);
+      const float diff = q(n + i, a_star) - q_next_target(i, a_star);
+      sum_sq += double(diff) * diff;
+      d_q(n + i, a_star) = tc_->weight * diff / n;
+    }
+    tc_loss = static_cast<float>(0.5 * sum_sq / n);
+  }
+
+  online_.backward(nn::top_rows(d_q_, rows));
+  if (config_.grad_clip > 0.0f) online_.clip_grad_norm(config_.grad_clip);
+  adam_.step(online_);
+
+  ++stats_.gradient_steps;
+  stats_.last_td_loss = td_loss;
+  stats_.last_tc_loss = tc_loss;
+  update_target(tc_loss);
+}
+
+void DqnAgent::update_target(float tc_loss) {
+  const bool polyak = config_.target_update == TargetUpdate::polyak;
+  if (!polyak && stats_.gradient_steps % config_.target_every != 0) return;
+  if (tc_ && tc_->eta && tc_loss > *tc_->eta) {
+    ++stats_.skipped_target_updates;
+    return;
+  }
+  if (polyak) {
+    target_.polyak_from(online_, config_.tau);
+  } else {
+    target_.copy_weights_from(online_);
+  }
+  ++stats_.target_updates;
+}
+
+AgentStats DqnAgent::stats() const {
+  AgentStats s = stats_;
+  s.epsilon = epsilon();
+  return s;
+}
+
+}  // namespace tcrl::agents

@@ -1,0 +1,24 @@
+#include "nn/adam.h"
+
+#include <cmath>
+
+namespace tcrl::nn {
+
+void Adam::step(Mlp& net) {
+  ++t_;
+  const float b1 = config_.beta1;
+  const float b2 = config_.beta2;
+  const float m_correction = 1.0f / static_cast<float>(1.0 - std::pow(double(b1), double(t_)));
+  const float v_correction = 1.0f / static_cast<float>(1.0 - std::pow(double(b2), double(t_)));
+  for (Parameter* p : net.parameters()) {
+    auto g = p->grad.array();
+    auto m = p->adam_m.array();
+    auto v = p->adam_v.array();
+    m = b1 * m + (1.0f - b1) * g;
+    v = b2 * v + (1.0f - b2) * g.square();
+    p->value.array() -=
+        config_.lr * (m * m_correction) / ((v * v_correction).sqrt() + config_.eps);
+  }
+}
+
+}  // namespace tcrl::nn

@@ -1,0 +1,35 @@
+// Adam (Kingma & Ba) with bias correction. The step counter advances once per
+// optimiser step, for all parameters together; each Parameter owns its moments.
+#pragma once
+
+#include <cstdint>
+
+#include "nn/mlp.h"
+
+namespace tcrl::nn {
+
+struct AdamConfig {
+  float lr = 1e-3f;
+  float beta1 = 0.9f;
+  float beta2 = 0.999f;
+  float eps = 1e-8f;
+};
+
+class Adam {
+ public:
+  explicit Adam(AdamConfig config) : config_(config) {}
+
+  // One update of every parameter of net from its current gradients:
+  // m <- b1 m + (1-b1) g; v <- b2 v + (1-b2) g^2;
+  // p <- p - lr * (m / (1-b1^t)) / (sqrt(v / (1-b2^t)) + eps).
+  void step(Mlp& net);
+
+  std::int64_t steps() const { return t_; }
+  const AdamConfig& config() const { return config_; }
+
+ private:
+  AdamConfig config_;
+  std::int64_t t_ = 0;
+};
+
+}  // namespace tcrl::nn

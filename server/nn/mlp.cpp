@@ -1,0 +1,91 @@
+#include "nn/mlp.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace tcrl::nn {
+
+Mlp::Mlp(const MlpSpec& spec, int max_batch, Rng& rng) {
+  int n_in = spec.n_in;
+  layers_.reserve(spec.hidden.size() + 1);
+  const Init hidden_init =
+      spec.hidden_activation == Activation::relu ? Init::he_uniform : Init::glorot_uniform;
+  for (int width : spec.hidden) {
+    layers_.emplace_back(n_in, width, spec.hidden_activation, hidden_init, max_batch, rng);
+    n_in = width;
+  }
+  layers_.emplace_back(n_in, spec.n_out, spec.output_activation, Init::glorot_uniform, max_batch,
+                       rng);
+}
+
+ConstMatrixMap Mlp::forward(const ConstMatrixRef& x) {
+  layers_.front().forward(x);
+  for (std::size_t i = 1; i < layers_.size(); ++i) layers_[i].forward(layers_[i - 1].output());
+  return layers_.back().output();
+}
+
+ConstMatrixMap Mlp::backward(const ConstMatrixRef& dy, bool param_grads) {
+  layers_.back().backward(dy, param_grads);
+  for (std::size_t i = layers_.size() - 1; i-- > 0;) {
+    layers_[i].backward(layers_[i + 1].input_grad(), param_grads);
+  }
+  return layers_.front().input_grad();
+}
+
+std::vector<Parameter*> Mlp::parameters() {
+  std::vector<Parameter*> params;
+  for (auto& layer : layers_) {
+    params.push_back(&layer.weight);
+    params.push_back(&layer.bias);
+  }
+  return params;
+}
+
+std::vector<const Parameter*> Mlp::parameters() const {
+  std::vector<const Parameter*> params;
+  for (const auto& layer : layers_) {
+    params.push_back(&layer.weight);
+    params.push_back(&layer.bias);
+  }
+  return params;
+}
+
+void Mlp::check_same_shape(const Mlp& other) const {
+  bool same = layers_.size() == other.layers_.size();
+  for (std::size_t i = 0; same && i < layers_.size(); ++i) {
+    same = layers_[i].n_in() == other.layers_[i].n_in() &&
+           layers_[i].n_out() == other.layers_[i].n_out();
+  }
+  if (!same) throw std::invalid_argument("networks differ in shape");
+}
+
+void Mlp::copy_weights_from(const Mlp& other) {
+  check_same_shape(other);
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    layers_[i].weight.value = other.layers_[i].weight.value;
+    layers_[i].bias.value = other.layers_[i].bias.value;
+  }
+}
+
+void Mlp::polyak_from(const Mlp& other, float tau) {
+  check_same_shape(other);
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    auto& w = layers_[i].weight.value;
+    auto& b = layers_[i].bias.value;
+    w = tau * other.layers_[i].weight.value + (1.0f - tau) * w;
+    b = tau * other.layers_[i].bias.value + (1.0f - tau) * b;
+  }
+}
+
+float Mlp::clip_grad_norm(float max_norm) {
+  double sum_sq = 0.0;
+  for (const Parameter* p : parameters()) sum_sq += p->grad.squaredNorm();
+  const float norm = static_cast<float>(std::sqrt(sum_sq));
+  if (norm > max_norm && norm > 0.0f) {
+    const float scale = max_norm / norm;
+    for (Parameter* p : parameters()) p->grad *= scale;
+  }
+  return norm;
+}
+
+}  // namespace tcrl::nn

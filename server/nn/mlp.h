@@ -1,0 +1,55 @@
+// A multilayer perceptron: a stack of DenseLayers sized for max_batch rows.
+#pragma once
+
+#include <vector>
+
+#include "nn/dense_layer.h"
+
+namespace tcrl::nn {
+
+struct MlpSpec {
+  int n_in = 0;
+  std::vector<int> hidden;                     // widths of the hidden layers
+  int n_out = 0;
+  Activation hidden_activation = Activation::relu;
+  Activation output_activation = Activation::identity;
+};
+
+class Mlp {
+ public:
+  // Hidden layers use He uniform init (ReLU) or Glorot uniform (tanh, identity);
+  // the output layer uses Glorot uniform. Biases start at zero.
+  Mlp(const MlpSpec& spec, int max_batch, Rng& rng);
+
+  // Output for the rows of x; keeps what backward needs.
+  ConstMatrixMap forward(const ConstMatrixRef& x);
+
+  // dy is dL/doutput for the rows of the last forward; overwrites the parameter
+  // gradients when param_grads is true. Returns dL/dx.
+  ConstMatrixMap backward(const ConstMatrixRef& dy, bool param_grads = true);
+
+  // Every trainable tensor, in a fixed order (weights then bias, layer by layer).
+  std::vector<Parameter*> parameters();
+  std::vector<const Parameter*> parameters() const;
+
+  // Hard copy (target <- online) and Polyak average: this <- tau * other + (1 - tau) * this.
+  // Both throw std::invalid_argument when the shapes differ.
+  void copy_weights_from(const Mlp& other);
+  void polyak_from(const Mlp& other, float tau);
+
+  // Scales all gradients so their global L2 norm is at most max_norm; returns the norm
+  // before scaling.
+  float clip_grad_norm(float max_norm);
+
+  int n_in() const { return layers_.front().n_in(); }
+  int n_out() const { return layers_.back().n_out(); }
+  int max_batch() const { return layers_.front().max_batch(); }
+  std::vector<DenseLayer>& layers() { return layers_; }
+
+ private:
+  void check_same_shape(const Mlp& other) const;
+
+  std::vector<DenseLayer> layers_;
+};
+
+}  // namespace tcrl::nn
