@@ -8,6 +8,9 @@ add_library(tcrl_agents
   agents/settings.cpp
   agents/config_fields.cpp
   agents/replay_buffer.cpp
+  agents/action_box.cpp
+  agents/dqn_loss.cpp
+  agents/ddpg_loss.cpp
   agents/dqn_agent.cpp
   agents/ddpg_agent.cpp
   agents/agent_factory.cpp)

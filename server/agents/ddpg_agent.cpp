@@ -48,6 +48,7 @@ DdpgAgent::DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int
       obs_dim_(obs_dim),
       action_dim_(action.continuous_dim()),
       action_space_(action),
+      box_(action),
       rng_(seed),
       actor_(actor_spec(config, obs_dim, action_dim_), config.batch, rng_),
       critic_(critic_spec(config, obs_dim, action_dim_), 2 * config.batch, rng_),
@@ -56,16 +57,8 @@ DdpgAgent::DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int
       actor_adam_({config.actor_lr}),
       critic_adam_({config.critic_lr}),
       replay_(config.replay_capacity, obs_dim, false, action_dim_),
-      critic_input_(2 * config.batch, obs_dim + action_dim_),
       target_action_(config.batch, action_dim_),
-      d_critic_(2 * config.batch, 1),
-      d_actor_(config.batch, action_dim_),
-      error_(config.batch),
-      loss_grad_(config.batch) {
-  const Eigen::Map<const Eigen::RowVectorXf> low(action.low.data(), action_dim_);
-  const Eigen::Map<const Eigen::RowVectorXf> high(action.high.data(), action_dim_);
-  center_ = 0.5f * (high + low);
-  half_range_ = 0.5f * (high - low);
+      loss_(config.batch, obs_dim, action_dim_) {
   target_actor_.copy_weights_from(actor_);
   target_critic_.copy_weights_from(critic_);
 }
@@ -75,11 +68,6 @@ void DdpgAgent::check_obs(std::span<const float> obs) const {
     throw std::invalid_argument("obs has " + std::to_string(obs.size()) + " values, expected " +
                                 std::to_string(obs_dim_));
   }
-}
-
-void DdpgAgent::to_action_units(nn::MatrixRef u) const {
-  u.array().rowwise() *= half_range_.array();
-  u.rowwise() += center_;
 }
 
 void DdpgAgent::begin_episode(ExplorationState& stream) const {
@@ -98,15 +86,15 @@ Action DdpgAgent::act(std::span<const float> obs, bool explore, ExplorationState
     return action;
   }
   const nn::ConstMatrixMap u = actor_.forward(Eigen::Map<const nn::Matrix>(obs.data(), 1, obs_dim_));
-  std::normal_distribution<float> normal(0.0f, 1.0f);
   if (explore && config_.noise == NoiseKind::ornstein_uhlenbeck &&
       static_cast<int>(stream.ou_noise.size()) != action_dim_) {
     begin_episode(stream);
   }
+  std::normal_distribution<float> normal(0.0f, 1.0f);
   for (int j = 0; j < action_dim_; ++j) {
-    float a = center_[j] + half_range_[j] * u(0, j);
+    float a = box_.center[j] + box_.half_range[j] * u(0, j);
     if (explore) {
-      const float sigma = config_.noise_sigma * half_range_[j];
+      const float sigma = config_.noise_sigma * box_.half_range[j];
       if (config_.noise == NoiseKind::gaussian) {
         a += sigma * normal(rng_);
       } else {
@@ -147,85 +135,39 @@ float DdpgAgent::q_value(std::span<const float> obs, std::span<const float> acti
   return critic_.forward(input)(0, 0);
 }
 
-void DdpgAgent::train_step() {
-  replay_.sample(config_.batch, rng_, batch_);
-  const float tc_loss = train_critic();
-  train_actor();
-  ++stats_.gradient_steps;
-  update_targets(tc_loss);
-}
-
-float DdpgAgent::train_critic() {
-  const int n = config_.batch;
-  // a~' = clip(mu^-(s') + clip(N'), low, high), N' per sample (zero for plain DDPG)
+void DdpgAgent::compute_target_actions() {
   target_action_ = target_actor_.forward(batch_.next_obs());
-  to_action_units(target_action_);
+  box_.to_action_units(target_action_);
   if (config_.target_noise > 0.0f) {
     std::normal_distribution<float> normal(0.0f, 1.0f);
-    for (int i = 0; i < n; ++i) {
+    for (Eigen::Index i = 0; i < target_action_.rows(); ++i) {
       for (int j = 0; j < action_dim_; ++j) {
-        const float bound = config_.target_noise_clip * half_range_[j];
-        const float noise = config_.target_noise * half_range_[j] * normal(rng_);
+        const float bound = config_.target_noise_clip * box_.half_range[j];
+        const float noise = config_.target_noise * box_.half_range[j] * normal(rng_);
         target_action_(i, j) += std::clamp(noise, -bound, bound);
       }
     }
   }
-  for (int j = 0; j < action_dim_; ++j) {
-    target_action_.col(j) =
-        target_action_.col(j).cwiseMax(action_space_.low[j]).cwiseMin(action_space_.high[j]);
-  }
-
-  critic_input_.topRows(n).leftCols(obs_dim_) = batch_.obs();
-  critic_input_.topRows(n).rightCols(action_dim_) = batch_.continuous;
-  critic_input_.middleRows(n, n).leftCols(obs_dim_) = batch_.next_obs();
-  critic_input_.middleRows(n, n).rightCols(action_dim_) = target_action_;
-
-  const nn::ConstMatrixMap q_next_target = target_critic_.forward(
-      nn::ConstMatrixMap(critic_input_.data() + critic_input_.cols() * n, n, critic_input_.cols()));
-  const int rows = tc_ ? 2 * n : n;
-  const nn::ConstMatrixMap q = critic_.forward(nn::top_rows(critic_input_, rows));
-
-  for (int i = 0; i < n; ++i) {
-    const float y = batch_.reward[i] + config_.gamma * batch_.not_terminal[i] * q_next_target(i, 0);
-    error_[i] = q(i, 0) - y;
-  }
-  const float td_loss = nn::regression_loss(nn::LossKind::mse, 1.0f, error_, loss_grad_);
-  d_critic_.col(0).head(n) = loss_grad_;
-
-  float tc_loss = 0.0f;
-  if (tc_) {
-    // L_TC = 1/2 mean_i (Q(s'_i, a~'_i) - Q^-(s'_i, a~'_i))^2
-    double sum_sq = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const float diff = q(n + i, 0) - q_next_target(i, 0);
-      sum_sq += double(diff) * diff;
-      d_critic_(n + i, 0) = tc_->weight * diff / n;
-    }
-    tc_loss = static_cast<float>(0.5 * sum_sq / n);
-  }
-  critic_.backward(nn::top_rows(d_critic_, rows));
-  if (config_.grad_clip > 0.0f) critic_.clip_grad_norm(config_.grad_clip);
-  critic_adam_.step(critic_);
-  stats_.last_td_loss = td_loss;
-  stats_.last_tc_loss = tc_loss;
-  return tc_loss;
+  box_.clip(target_action_);
 }
 
-void DdpgAgent::train_actor() {
-  const int n = config_.batch;
-  // ascend mean_i Q(s_i, mu(s_i)): dL/dQ = -1/n, chained through the critic's input
-  nn::Matrix& policy_action = target_action_;  // reuse the n x action_dim buffer
-  policy_action = actor_.forward(batch_.obs());
-  to_action_units(policy_action);
-  critic_input_.topRows(n).rightCols(action_dim_) = policy_action;
-  critic_.forward(nn::top_rows(critic_input_, n));
-  d_critic_.topRows(n).setConstant(-1.0f / n);
-  const nn::ConstMatrixMap d_input = critic_.backward(nn::top_rows(d_critic_, n), false);
-  d_actor_ = d_input.rightCols(action_dim_);
-  d_actor_.array().rowwise() *= half_range_.array();
-  actor_.backward(d_actor_);
+void DdpgAgent::train_step() {
+  replay_.sample(config_.batch, rng_, batch_);
+  compute_target_actions();
+  const std::optional<float> tc_weight = tc_ ? std::optional<float>(tc_->weight) : std::nullopt;
+  const LossTerms terms =
+      loss_.critic(critic_, target_critic_, batch_, target_action_, config_.gamma, tc_weight);
+  if (config_.grad_clip > 0.0f) critic_.clip_grad_norm(config_.grad_clip);
+  critic_adam_.step(critic_);
+
+  loss_.actor(actor_, critic_, batch_, box_);
   if (config_.grad_clip > 0.0f) actor_.clip_grad_norm(config_.grad_clip);
   actor_adam_.step(actor_);
+
+  ++stats_.gradient_steps;
+  stats_.last_td_loss = terms.td;
+  stats_.last_tc_loss = terms.tc;
+  update_targets(terms.tc);
 }
 
 void DdpgAgent::update_targets(float tc_loss) {
@@ -246,7 +188,7 @@ void DdpgAgent::update_targets(float tc_loss) {
 
 AgentStats DdpgAgent::stats() const {
   AgentStats s = stats_;
-  s.noise_scale = config_.noise_sigma * half_range_[0];
+  s.noise_scale = config_.noise_sigma * box_.half_range[0];
   return s;
 }
 

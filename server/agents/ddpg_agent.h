@@ -1,14 +1,15 @@
-// DDPG and TC-DDPG (ALGORITHMS.md): a tanh actor scaled to the action box, a critic on
-// [s, a], Gaussian or Ornstein-Uhlenbeck exploration per actor stream, uniform random
-// warm-up. With TC, the critic loss adds the temporal-consistency term at (s', a~') in
-// the same stacked pass, target actions are noisy, and the critic target is a hard copy
-// gated by tc_eta (Polyak as an option).
+// DDPG and TC-DDPG agents (ALGORITHMS.md): a tanh actor scaled to the action box, a
+// critic on [s, a], Gaussian or Ornstein-Uhlenbeck exploration per actor stream, uniform
+// random warm-up, the losses of ddpg_loss.h, Adam, a Polyak actor target, and a Polyak or
+// hard critic target (TC-DDPG: a hard copy gated by tc_eta, refusals counted in stats).
 #pragma once
 
 #include <optional>
 
 #include "agents/agent.h"
 #include "agents/config.h"
+#include "agents/action_box.h"
+#include "agents/ddpg_loss.h"
 #include "agents/replay_buffer.h"
 #include "nn/adam.h"
 #include "nn/mlp.h"
@@ -39,10 +40,8 @@ class DdpgAgent final : public Agent {
   DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int obs_dim,
             const ActionSpace& action, std::uint64_t seed);
   void check_obs(std::span<const float> obs) const;
-  // actor output u in [-1, 1] -> action units
-  void to_action_units(nn::MatrixRef u) const;
-  float train_critic();  // returns L_TC (0 without TC)
-  void train_actor();
+  // a~' = clip(mu^-(s') + clip(N')) into target_action_, N' per sample (none for DDPG)
+  void compute_target_actions();
   void update_targets(float tc_loss);
 
   std::string algo_;
@@ -51,8 +50,7 @@ class DdpgAgent final : public Agent {
   int obs_dim_;
   int action_dim_;
   ActionSpace action_space_;
-  Eigen::RowVectorXf center_;      // (high + low) / 2
-  Eigen::RowVectorXf half_range_;  // (high - low) / 2
+  ActionBox box_;
   nn::Rng rng_;
   nn::Mlp actor_;
   nn::Mlp critic_;
@@ -60,14 +58,10 @@ class DdpgAgent final : public Agent {
   nn::Mlp target_critic_;
   nn::Adam actor_adam_;
   nn::Adam critic_adam_;
-  ReplayBatch batch_;
   ReplayBuffer replay_;
-  nn::Matrix critic_input_;   // 2n x (obs_dim + action_dim): [s, a] then [s', a~']
+  ReplayBatch batch_;
   nn::Matrix target_action_;  // n x action_dim
-  nn::Matrix d_critic_;       // 2n x 1
-  nn::Matrix d_actor_;        // n x action_dim
-  nn::Vector error_;
-  nn::Vector loss_grad_;
+  DdpgLoss loss_;
   AgentStats stats_;
 };
 

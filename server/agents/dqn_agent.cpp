@@ -9,12 +9,6 @@
 namespace tcrl::agents {
 namespace {
 
-int argmax_row(const nn::ConstMatrixMap& m, Eigen::Index row) {
-  Eigen::Index best = 0;
-  m.row(row).maxCoeff(&best);
-  return static_cast<int>(best);
-}
-
 nn::MlpSpec q_network(const DqnConfig& config, int obs_dim, int n_actions) {
   return {obs_dim, config.hidden, n_actions, nn::Activation::relu, nn::Activation::identity};
 }
@@ -50,9 +44,9 @@ DqnAgent::DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int ob
       target_(q_network(config, obs_dim, n_actions), config.batch, rng_),
       adam_({config.lr}),
       replay_(config.replay_capacity, obs_dim, true, 0),
-      d_q_(2 * config.batch, n_actions),
-      error_(config.batch),
-      loss_grad_(config.batch) {
+      loss_(config.batch, n_actions),
+      loss_settings_{config.gamma, config.loss, config.huber_delta, config.double_dqn,
+                     tc ? std::optional<float>(tc->weight) : std::nullopt} {
   target_.copy_weights_from(online_);
 }
 
@@ -97,48 +91,14 @@ std::int64_t DqnAgent::gradient_steps_due() const {
 }
 
 void DqnAgent::train_step() {
-  const int n = config_.batch;
-  replay_.sample(n, rng_, batch_);
-  // TC and double DQN both need the online Q at s': one forward over [s; s'].
-  const bool stacked = tc_.has_value() || config_.double_dqn;
-  const int rows = stacked ? 2 * n : n;
-  const nn::ConstMatrixMap q_next_target = target_.forward(batch_.next_obs());
-  const nn::ConstMatrixMap q = online_.forward(nn::top_rows(batch_.states, rows));
-
-  for (int i = 0; i < n; ++i) {
-    const int a_star = argmax_row(q_next_target, i);
-    const int a_next = config_.double_dqn ? argmax_row(q, n + i) : a_star;
-    const float y =
-        batch_.reward[i] + config_.gamma * batch_.not_terminal[i] * q_next_target(i, a_next);
-    error_[i] = q(i, batch_.discrete[i]) - y;
-  }
-  const float td_loss = nn::regression_loss(config_.loss, config_.huber_delta, error_, loss_grad_);
-
-  auto d_q = d_q_.topRows(rows);
-  d_q.setZero();
-  for (int i = 0; i < n; ++i) d_q(i, batch_.discrete[i]) = loss_grad_[i];
-
-  float tc_loss = 0.0f;
-  if (tc_) {
-    // L_TC = 1/2 mean_i (Q(s'_i, a*_i) - Q^-(s'_i, a*_i))^2, a* = argmax Q^-(s'_i, .)
-    double sum_sq = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const int a_star = argmax_row(q_next_target, i);
-      const float diff = q(n + i, a_star) - q_next_target(i, a_star);
-      sum_sq += double(diff) * diff;
-      d_q(n + i, a_star) = tc_->weight * diff / n;
-    }
-    tc_loss = static_cast<float>(0.5 * sum_sq / n);
-  }
-
-  online_.backward(nn::top_rows(d_q_, rows));
+  replay_.sample(config_.batch, rng_, batch_);
+  const LossTerms terms = loss_.compute(online_, target_, batch_, loss_settings_);
   if (config_.grad_clip > 0.0f) online_.clip_grad_norm(config_.grad_clip);
   adam_.step(online_);
-
   ++stats_.gradient_steps;
-  stats_.last_td_loss = td_loss;
-  stats_.last_tc_loss = tc_loss;
-  update_target(tc_loss);
+  stats_.last_td_loss = terms.td;
+  stats_.last_tc_loss = terms.tc;
+  update_target(terms.tc);
 }
 
 void DqnAgent::update_target(float tc_loss) {

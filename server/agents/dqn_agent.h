@@ -1,12 +1,13 @@
-// DQN and TC-DQN (ALGORITHMS.md): epsilon-greedy acting, Huber or MSE TD loss, hard or
-// Polyak target, optional double DQN, and with TC the temporal-consistency term computed
-// in the same stacked forward/backward pass as the TD term, plus the eta-gated target update.
+// DQN and TC-DQN agents (ALGORITHMS.md): epsilon-greedy acting, replay, the loss of
+// dqn_loss.h, gradient clipping, Adam, and the hard or Polyak target update, gated by
+// tc_eta for TC-DQN (a refused update is counted in stats).
 #pragma once
 
 #include <optional>
 
 #include "agents/agent.h"
 #include "agents/config.h"
+#include "agents/dqn_loss.h"
 #include "agents/replay_buffer.h"
 #include "nn/adam.h"
 #include "nn/mlp.h"
@@ -51,9 +52,8 @@ class DqnAgent final : public Agent {
   nn::Adam adam_;
   ReplayBuffer replay_;
   ReplayBatch batch_;
-  nn::Matrix d_q_;          // dL/dQ for the stacked rows
-  nn::Vector error_;        // Q(s, a) - y
-  nn::Vector loss_grad_;    // dL_TD/dQ(s, a)
+  DqnLoss loss_;
+  DqnLossSettings loss_settings_;
   AgentStats stats_;
 };
 

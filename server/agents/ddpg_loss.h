@@ -1,0 +1,42 @@
+// The DDPG / TC-DDPG losses of one mini-batch (ALGORITHMS.md) and their gradients.
+// Critic, given target actions a~' (noisy and clipped for TC-DDPG):
+//   y_i  = r_i + gamma (1 - term_i) Q^-(s'_i, a~'_i)
+//   L_Q  = mean_i (Q(s_i, a_i) - y_i)^2
+//   L_TC = 1/2 mean_i (Q(s'_i, a~'_i) - Q^-(s'_i, a~'_i))^2,   L = L_Q + lambda L_TC
+// with one stacked critic pass over [s, a; s', a~'] when TC is on.
+// Actor: L_mu = -mean_i Q(s_i, mu(s_i)), chained through the critic's input.
+#pragma once
+
+#include <optional>
+
+#include "agents/action_box.h"
+#include "agents/loss_terms.h"
+#include "agents/replay_buffer.h"
+#include "nn/mlp.h"
+
+namespace tcrl::agents {
+
+class DdpgLoss {
+ public:
+  DdpgLoss(int batch, int obs_dim, int action_dim);
+
+  // Leaves dL/dtheta in critic's gradients. critic needs room for 2 * batch rows with TC.
+  LossTerms critic(nn::Mlp& critic, nn::Mlp& target_critic, const ReplayBatch& batch,
+                   const nn::Matrix& target_action, float gamma, std::optional<float> tc_weight);
+
+  // Leaves dL_mu/dphi in actor's gradients; critic's parameter gradients are untouched.
+  // Returns L_mu.
+  float actor(nn::Mlp& actor, nn::Mlp& critic, const ReplayBatch& batch, const ActionBox& box);
+
+ private:
+  int obs_dim_;
+  int action_dim_;
+  nn::Matrix critic_input_;   // 2n x (obs_dim + action_dim): [s, a] then [s', a~']
+  nn::Matrix policy_action_;  // n x action_dim
+  nn::Matrix d_critic_;       // 2n x 1
+  nn::Matrix d_actor_;        // n x action_dim
+  nn::Vector error_;
+  nn::Vector loss_grad_;
+};
+
+}  // namespace tcrl::agents

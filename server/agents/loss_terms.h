@@ -1,0 +1,11 @@
+// The values of one gradient step's loss terms.
+#pragma once
+
+namespace tcrl::agents {
+
+struct LossTerms {
+  float td = 0.0f;  // TD (critic) loss
+  float tc = 0.0f;  // temporal-consistency loss; 0 without TC
+};
+
+}  // namespace tcrl::agents

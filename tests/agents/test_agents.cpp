@@ -1,0 +1,167 @@
+#include <catch2/catch.hpp>
+
+#include "agents/agent_factory.h"
+#include "agents/ddpg_agent.h"
+#include "agents/dqn_agent.h"
+
+using namespace tcrl;
+
+namespace {
+
+// Feeds n random transitions of a 3-dimensional observation and trains what is due.
+void feed(agents::Agent& agent, int n, std::uint64_t seed) {
+  nn::Rng rng(seed);
+  std::uniform_real_distribution<float> u(-1, 1);
+  agents::ExplorationState stream;
+  agent.begin_episode(stream);
+  std::vector<float> obs(agent.obs_dim()), next(agent.obs_dim());
+  for (auto& v : obs) v = u(rng);
+  for (int t = 0; t < n; ++t) {
+    const agents::Action a = agent.act(obs, true, stream);
+    for (auto& v : next) v = u(rng);
+    agent.observe({obs, a, u(rng), next, t % 17 == 16, false});
+    agent.train_due();
+    obs = next;
+  }
+}
+
+std::unique_ptr<agents::Agent> make(const std::string& algo, agents::Settings settings) {
+  const bool discrete = algo == "dqn" || algo == "tc-dqn";
+  return agents::make_agent({algo, 3,
+                             discrete ? agents::ActionSpace::discrete(3)
+                                      : agents::ActionSpace::box({-2.0f}, {2.0f}),
+                             std::move(settings), 5});
+}
+
+}  // namespace
+
+TEST_CASE("the TC gate skips a target copy when L_TC exceeds eta and counts it", "[agents][gate]") {
+  for (const std::string algo : {"tc-dqn", "tc-ddpg"}) {
+    auto gated = make(algo, {{"tc_eta", 0.0}, {"target_every", 10.0}, {"learning_starts", 20.0},
+                             {"batch", 16.0}});
+    feed(*gated, 120, 1);
+    const auto s = gated->stats();
+    INFO(algo);
+    CHECK(s.gradient_steps == 101);
+    CHECK(s.last_tc_loss > 0.0f);
+    CHECK(s.target_updates == 0);
+    CHECK(s.skipped_target_updates == 10);
+  }
+}
+
+TEST_CASE("the TC gate takes the target copy when L_TC is within eta", "[agents][gate]") {
+  for (const std::string algo : {"tc-dqn", "tc-ddpg"}) {
+    auto open = make(algo, {{"tc_eta", 1e9}, {"target_every", 10.0}, {"learning_starts", 20.0},
+                            {"batch", 16.0}});
+    feed(*open, 120, 1);
+    INFO(algo);
+    CHECK(open->stats().target_updates == 10);
+    CHECK(open->stats().skipped_target_updates == 0);
+    auto ungated = make(algo, {{"target_every", 10.0}, {"learning_starts", 20.0}, {"batch", 16.0}});
+    feed(*ungated, 120, 1);
+    CHECK(ungated->stats().target_updates == 10);
+  }
+}
+
+TEST_CASE("a skipped copy leaves the target net unchanged", "[agents][gate]") {
+  agents::TcDqnConfig c;
+  c.target_every = 5;
+  c.learning_starts = 10;
+  c.batch = 8;
+  c.tc.eta = 0.0f;
+  agents::DqnAgent gated(c, 3, 3, 5);
+  c.tc.eta.reset();
+  agents::DqnAgent open(c, 3, 3, 5);
+  feed(gated, 60, 2);
+  feed(open, 60, 2);
+  // Same seed and data: the runs differ only through the target copies.
+  CHECK(gated.stats().skipped_target_updates > 0);
+  CHECK(open.stats().target_updates > 0);
+  CHECK(gated.stats().last_tc_loss != open.stats().last_tc_loss);
+}
+
+TEST_CASE("plain DQN and DDPG report no TC loss and never skip", "[agents]") {
+  for (const std::string algo : {"dqn", "ddpg"}) {
+    auto agent = make(algo, {{"learning_starts", 20.0}, {"batch", 16.0}});
+    feed(*agent, 300, 3);
+    INFO(algo);
+    CHECK(agent->stats().last_tc_loss == 0.0f);
+    CHECK(agent->stats().skipped_target_updates == 0);
+    CHECK(agent->stats().last_td_loss > 0.0f);
+  }
+}
+
+TEST_CASE("gradient steps follow updates_per_step from learning_starts on", "[agents]") {
+  auto agent = make("tc-dqn", {{"learning_starts", 50.0}, {"batch", 16.0}, {"updates_per_step", 0.5}});
+  feed(*agent, 49, 4);
+  CHECK(agent->stats().gradient_steps == 0);
+  feed(*agent, 51, 4);  // 100 env steps in all: steps 50..100 owe 51 * 0.5
+  CHECK(agent->stats().env_steps == 100);
+  CHECK(agent->stats().gradient_steps == 25);
+  CHECK(agent->gradient_steps_due() == 0);
+}
+
+TEST_CASE("epsilon decays linearly from eps_start to eps_end", "[agents]") {
+  agents::DqnConfig c;
+  c.eps_decay_steps = 100;
+  c.learning_starts = 1000;
+  agents::DqnAgent agent(c, 3, 2, 1);
+  CHECK(agent.epsilon() == Approx(1.0));
+  feed(agent, 50, 1);
+  CHECK(agent.epsilon() == Approx(1.0 - 0.5 * 0.95));
+  feed(agent, 100, 1);
+  CHECK(agent.epsilon() == Approx(0.05));
+  CHECK(agent.stats().epsilon == Approx(0.05));
+}
+
+TEST_CASE("agents refuse observations and actions of the wrong size", "[agents]") {
+  for (const std::string algo : {"dqn", "ddpg"}) {
+    auto agent = make(algo, {});
+    agents::ExplorationState stream;
+    const std::vector<float> wrong = {1, 2}, right = {1, 2, 3};
+    CHECK_THROWS_AS(agent->act(wrong, true, stream), std::invalid_argument);
+    CHECK_THROWS_AS(agent->act(wrong, false, stream), std::invalid_argument);
+    const agents::Action bad = algo == "dqn" ? agents::Action{7, {}} : agents::Action{-1, {0.1f, 0.2f}};
+    CHECK_THROWS_AS(agent->observe({right, bad, 0, right, false, false}), std::invalid_argument);
+    CHECK(agent->stats().env_steps == 0);
+  }
+}
+
+TEST_CASE("DDPG actions stay in the box and greedy actions are repeatable", "[agents]") {
+  for (const std::string noise : {"gaussian", "ou"}) {
+    auto agent = agents::make_agent({"tc-ddpg", 3, agents::ActionSpace::box({-1.0f, 10.0f}, {3.0f, 11.0f}),
+                                     {{"learning_starts", 10.0}, {"noise", noise}, {"noise_sigma", 5.0},
+                                      {"batch", 8.0}},
+                                     2});
+    feed(*agent, 40, 1);
+    agents::ExplorationState stream;
+    agent->begin_episode(stream);
+    const std::vector<float> obs = {0.1f, 0.2f, 0.3f};
+    for (int i = 0; i < 200; ++i) {
+      const auto a = agent->act(obs, true, stream);
+      REQUIRE(a.continuous.size() == 2);
+      CHECK(a.continuous[0] >= -1.0f);
+      CHECK(a.continuous[0] <= 3.0f);
+      CHECK(a.continuous[1] >= 10.0f);
+      CHECK(a.continuous[1] <= 11.0f);
+    }
+    CHECK(agent->act(obs, false, stream).continuous == agent->act(obs, false, stream).continuous);
+    CHECK(agent->stats().noise_scale == Approx(5.0 * 2.0));
+  }
+}
+
+TEST_CASE("DDPG acts uniformly at random before learning_starts", "[agents]") {
+  auto agent = agents::make_agent({"ddpg", 3, agents::ActionSpace::box({-2.0f}, {2.0f}),
+                                   {{"learning_starts", 1000.0}}, 3});
+  agents::ExplorationState stream;
+  const std::vector<float> obs = {0, 0, 0};
+  double sum = 0, sum_sq = 0;
+  const int n = 4000;
+  for (int i = 0; i < n; ++i) {
+    const float a = agent->act(obs, true, stream).continuous[0];
+    sum += a;
+    sum_sq += a * a;
+  }
+  CHECK(sum / n == Approx(0.0).margin(0.1));
+  CHECK(sum_sq / n == Approx(16.0 / 12).margin(0.1));  // variance of U(-2, 2)
+}
