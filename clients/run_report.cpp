@@ -74,7 +74,7 @@ nlohmann::json RunReport::summary(std::int64_t steps, double wall_s,
                              : nlohmann::json(std::accumulate(eval_returns_.begin(), eval_returns_.end(), 0.0) /
                                               eval_returns_.size())},
   };
-  s.update(extra);
+  if (extra.is_object()) s.update(extra);
   return s;
 }
 

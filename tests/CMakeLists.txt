@@ -13,3 +13,19 @@ add_executable(tests_agents agents/test_losses.cpp agents/test_replay_buffer.cpp
 target_link_libraries(tests_agents PRIVATE tcrl_catch_main tcrl_agents)
 target_include_directories(tests_agents PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/nn)
 catch_discover_tests(tests_agents)
+
+add_executable(tests_envs envs/test_envs.cpp)
+target_link_libraries(tests_envs PRIVATE tcrl_catch_main tcrl_envs nlohmann_json::nlohmann_json)
+target_compile_definitions(tests_envs PRIVATE TCRL_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/envs/golden")
+catch_discover_tests(tests_envs)
+
+find_program(TCRL_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+foreach(env cartpole pendulum)
+  add_test(NAME "env replay tool matches ${env} golden trajectories"
+           COMMAND ${TCRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/envs/compare_replay.py
+                   $<TARGET_FILE:tcrl-env-replay> ${env} ${CMAKE_CURRENT_SOURCE_DIR}/envs/golden/${env}.jsonl)
+endforeach()
+
+add_executable(tests_clients clients/test_run_report.cpp clients/test_train_loop.cpp)
+target_link_libraries(tests_clients PRIVATE tcrl_catch_main tcrl_train_loop)
+catch_discover_tests(tests_clients)

@@ -1,5 +1,6 @@
 // One Config per algorithm, with defaults where the fields are declared.
-// Defaults follow ../shared/ALGORITHMS.md's table, tuned where bench/RESULTS.md says.
+// Defaults follow ../shared/ALGORITHMS.md's table except where bench/RESULTS.md records a
+// tuned value (DQN: MSE loss; TC-DQN: target copy every 30; TC-DDPG: critic copy every 50).
 // Every field is validated by validate() (config_fields.h) before an agent uses it.
 #pragma once
 
@@ -34,7 +35,7 @@ struct DqnConfig {
   float eps_start = 1.0f;              // epsilon-greedy schedule, linear in env steps
   float eps_end = 0.05f;
   int eps_decay_steps = 5000;
-  nn::LossKind loss = nn::LossKind::huber;
+  nn::LossKind loss = nn::LossKind::mse;  // the paper's; Huber is an option
   float huber_delta = 1.0f;
   TargetUpdate target_update = TargetUpdate::hard;
   int target_every = 100;              // gradient steps between hard copies
@@ -43,7 +44,11 @@ struct DqnConfig {
   float grad_clip = 10.0f;             // max global gradient L2 norm; 0 turns clipping off
 };
 
+// TC-DQN copies its target more often than DQN: the TC term keeps the online net
+// consistent with the target, which is what lets frequent copies stay stable
+// (bench/RESULTS.md compares both at both periods).
 struct TcDqnConfig : DqnConfig {
+  TcDqnConfig() { target_every = 30; }
   TcSettings tc;
 };
 
@@ -69,11 +74,12 @@ struct DdpgConfig {
   float grad_clip = 0.0f;              // max global gradient L2 norm; 0 turns clipping off
 };
 
-// TC-DDPG: the critic target is a gated hard copy and the target action is noisy
-// (ALGORITHMS.md, eqs. 3 and 5), so those two defaults differ from DDPG's.
+// TC-DDPG: the critic target is a gated hard copy (every 50 gradient steps) and the
+// target action is noisy (ALGORITHMS.md, eqs. 3 and 5), so those defaults differ from DDPG's.
 struct TcDdpgConfig : DdpgConfig {
   TcDdpgConfig() {
     critic_target = TargetUpdate::hard;
+    target_every = 50;
     target_noise = 0.2f;
   }
   TcSettings tc;

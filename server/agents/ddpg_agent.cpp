@@ -11,6 +11,9 @@
 namespace tcrl::agents {
 namespace {
 
+// Output layers start near zero, as in the DDPG paper (Lillicrap et al.).
+constexpr float kOutputInitLimit = 3e-3f;
+
 template <class Config>
 const Config& validated(const Config& config, int obs_dim, const ActionSpace& action) {
   validate(config);
@@ -23,11 +26,13 @@ const Config& validated(const Config& config, int obs_dim, const ActionSpace& ac
 }
 
 nn::MlpSpec actor_spec(const DdpgConfig& c, int obs_dim, int action_dim) {
-  return {obs_dim, c.actor_hidden, action_dim, nn::Activation::relu, nn::Activation::tanh};
+  return {obs_dim, c.actor_hidden, action_dim, nn::Activation::relu, nn::Activation::tanh,
+          kOutputInitLimit};
 }
 
 nn::MlpSpec critic_spec(const DdpgConfig& c, int obs_dim, int action_dim) {
-  return {obs_dim + action_dim, c.critic_hidden, 1, nn::Activation::relu, nn::Activation::identity};
+  return {obs_dim + action_dim, c.critic_hidden, 1, nn::Activation::relu,
+          nn::Activation::identity, kOutputInitLimit};
 }
 
 }  // namespace

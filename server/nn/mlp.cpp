@@ -16,6 +16,11 @@ Mlp::Mlp(const MlpSpec& spec, int max_batch, Rng& rng) {
   }
   layers_.emplace_back(n_in, spec.n_out, spec.output_activation, Init::glorot_uniform, max_batch,
                        rng);
+  if (spec.output_init_limit > 0.0f) {
+    std::uniform_real_distribution<float> uniform(-spec.output_init_limit, spec.output_init_limit);
+    Matrix& w = layers_.back().weight.value;
+    for (Eigen::Index i = 0; i < w.size(); ++i) w.data()[i] = uniform(rng);
+  }
 }
 
 ConstMatrixMap Mlp::forward(const ConstMatrixRef& x) {

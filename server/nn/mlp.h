@@ -13,12 +13,15 @@ struct MlpSpec {
   int n_out = 0;
   Activation hidden_activation = Activation::relu;
   Activation output_activation = Activation::identity;
+  // > 0: the output layer's weights start uniform in [-limit, limit] (the DDPG paper's
+  // 3e-3 keeps a tanh actor out of saturation); 0: Glorot uniform.
+  float output_init_limit = 0.0f;
 };
 
 class Mlp {
  public:
-  // Hidden layers use He uniform init (ReLU) or Glorot uniform (tanh, identity);
-  // the output layer uses Glorot uniform. Biases start at zero.
+  // Hidden layers use He uniform init (ReLU) or Glorot uniform (tanh, identity); the
+  // output layer uses Glorot uniform unless spec.output_init_limit is set. Biases start at zero.
   Mlp(const MlpSpec& spec, int max_batch, Rng& rng);
 
   // Output for the rows of x; keeps what backward needs.

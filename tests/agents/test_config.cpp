@@ -26,8 +26,9 @@ TEST_CASE("defaults follow ALGORITHMS.md's table", "[config]") {
   CHECK(dqn.hidden == std::vector<int>{64, 64});
   CHECK(dqn.batch == 64);
   CHECK(dqn.replay_capacity == 50000);
-  CHECK(dqn.target_every == 100);
-  CHECK(dqn.loss == nn::LossKind::huber);
+  CHECK(dqn.target_every == 30);
+  CHECK(agents::DqnConfig().target_every == 100);
+  CHECK(dqn.loss == nn::LossKind::mse);
   CHECK(dqn.tc.weight == 1.0f);
   CHECK_FALSE(dqn.tc.eta.has_value());
   agents::DdpgConfig ddpg;
@@ -36,7 +37,8 @@ TEST_CASE("defaults follow ALGORITHMS.md's table", "[config]") {
   CHECK(ddpg.target_noise == 0.0f);
   agents::TcDdpgConfig tc_ddpg;
   CHECK(tc_ddpg.critic_target == agents::TargetUpdate::hard);
-  CHECK(tc_ddpg.target_every == 200);
+  CHECK(tc_ddpg.target_every == 50);
+  CHECK(ddpg.target_every == 200);
   CHECK(tc_ddpg.target_noise == 0.2f);
   CHECK(tc_ddpg.target_noise_clip == 0.5f);
   REQUIRE_NOTHROW(agents::validate(dqn));

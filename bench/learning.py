@@ -1,0 +1,86 @@
+#!/usr/bin/python3
+"""Runs tcrl-train over several seeds and reports medians of the summary figures.
+
+Usage: bench/learning.py --env cartpole --algo tc-dqn [--seeds 1-5] [--steps N]
+       [--until-solved] [--jobs 1] [--set key=value ...] [--bin build/bin]
+Prints one line per seed and a median line; --json writes all summaries as JSON lines.
+Runs sequentially by default so wall times are not inflated by a neighbour.
+"""
+import argparse
+import concurrent.futures
+import json
+import os
+import statistics
+import subprocess
+import sys
+
+
+def seeds_of(text):
+    out = []
+    for part in text.split(","):
+        if "-" in part:
+            lo, hi = part.split("-")
+            out.extend(range(int(lo), int(hi) + 1))
+        else:
+            out.append(int(part))
+    return out
+
+
+def run(args, seed):
+    cmd = [os.path.join(args.bin, "tcrl-train"), "--env", args.env, "--algo", args.algo,
+           "--seed", str(seed), "--json", "--quiet"]
+    if args.steps:
+        cmd += ["--steps", str(args.steps)]
+    if args.until_solved:
+        cmd.append("--until-solved")
+    for kv in args.set or []:
+        cmd += ["--set", kv]
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    if out.returncode != 0:
+        sys.exit(f"tcrl-train failed for seed {seed}: {out.stderr.strip()}")
+    return json.loads(out.stdout.strip().splitlines()[-1])["summary"]
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--env", default="cartpole")
+    p.add_argument("--algo", default="tc-dqn")
+    p.add_argument("--seeds", default="1-5")
+    p.add_argument("--steps", type=int, default=0)
+    p.add_argument("--until-solved", action="store_true")
+    p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--set", action="append")
+    p.add_argument("--bin", default=os.path.join(os.path.dirname(__file__), "..", "build", "bin"))
+    p.add_argument("--json", help="file to write every summary to")
+    args = p.parse_args()
+
+    seeds = seeds_of(args.seeds)
+    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+        summaries = list(pool.map(lambda s: run(args, s), seeds))
+    keys = ["solved_at_step", "wall_s", "final_mean_return", "eval_mean_return", "gradient_steps_per_s"]
+    for s in summaries:
+        print(f"seed {s['seed']:>3}: " + "  ".join(f"{k} {s[k] if not isinstance(s[k], float) else round(s[k], 2)}"
+                                               for k in keys) + f"  steps {s['steps']}")
+
+    def median(key, missing=None):
+        values = [s[key] if s[key] is not None else missing for s in summaries]
+        values = [v for v in values if v is not None]
+        return statistics.median(values) if values else None
+
+    budget = summaries[0]["steps"] if summaries else 0
+    solved = sum(1 for s in summaries if s["solved"])
+    # an unsolved run counts as its whole budget (a lower bound on its steps to solve)
+    print(f"median over {len(summaries)} seeds ({args.env} {args.algo} {' '.join(args.set or [])}): "
+          f"solved {solved}/{len(summaries)}  "
+          f"steps_to_solve {median('solved_at_step', max(s['steps'] for s in summaries))}  "
+          f"wall_s {round(median('wall_s'), 2)}  final_mean_return {round(median('final_mean_return'), 1)}  "
+          f"eval_mean_return {round(median('eval_mean_return'), 1)}  "
+          f"gradient_steps_per_s {round(median('gradient_steps_per_s'))}")
+    if args.json:
+        with open(args.json, "w") as f:
+            for s in summaries:
+                f.write(json.dumps(s) + "\n")
+
+
+if __name__ == "__main__":
+    main()
