@@ -14,7 +14,7 @@ void ProgressLine::episode(std::int64_t episode, double episode_return, double m
                            std::int64_t step, double steps_per_s, bool force) {
   if (!enabled_) return;
   const auto now = std::chrono::steady_clock::now();
-  const auto interval = terminal_ ? std::chrono::milliseconds(100) : std::chrono::seconds(2);
+  const auto interval = terminal_ ? std::chrono::milliseconds(100) : std::chrono::seconds(1);
   if (!force && now - last_print_ < interval) return;
   last_print_ = now;
   out_ << (terminal_ ? "\r" : "") << "episode " << episode << "  return " << std::fixed
@@ -24,8 +24,10 @@ void ProgressLine::episode(std::int64_t episode, double episode_return, double m
   open_line_ = terminal_;
 }
 
-void ProgressLine::finish() {
-  if (open_line_) out_ << '\n' << std::flush;
+void ProgressLine::finish(const std::string& closing_line) {
+  if (!enabled_) return;
+  if (open_line_) out_ << '\n';
+  out_ << closing_line << '\n' << std::flush;
   open_line_ = false;
 }
 

@@ -1,11 +1,12 @@
 // The progress line run loops print on stderr: episode, return, mean of the last 10,
 // env steps and steps/s. On a terminal it rewrites one line; otherwise it prints a line
-// at most every few seconds, so logs stay short.
+// at most once a second, so logs stay short.
 #pragma once
 
 #include <chrono>
 #include <cstdint>
 #include <iosfwd>
+#include <string>
 
 namespace tcrl::clients {
 
@@ -15,8 +16,8 @@ class ProgressLine {
   // force prints even when the last line is recent (first, solved, last episode).
   void episode(std::int64_t episode, double episode_return, double mean_10, std::int64_t step,
                double steps_per_s, bool force = false);
-  // Ends the rewritten terminal line.
-  void finish();
+  // Ends the rewritten terminal line and prints a closing line (always, when enabled).
+  void finish(const std::string& closing_line);
 
  private:
   std::ostream& out_;

@@ -40,19 +40,21 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
       ->check(CLI::IsMember(agents::algorithm_names()));
   app.add_option("--seed", o.seed, "seed of the agent and the environment")->capture_default_str();
   app.add_option("--steps", o.steps, "env step budget (default: 50000 cartpole, 20000 pendulum)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1'000'000'000'000}));
   app.add_flag("--until-solved", o.until_solved, "stop as soon as the solve rule is met");
   app.add_flag("--json", o.json, "per-episode JSON lines and a summary line on stdout");
   app.add_option("--eval-episodes", o.eval_episodes, "greedy episodes after training")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  app.add_option("--set", o.set, "agent setting key=value (repeatable; see docs for keys)");
+  app.add_option("--set", o.set, "agent setting key=value (repeatable; --show-config lists the keys)");
   app.add_option("--config", o.config_file, "JSON file of agent settings ({\"lr\": 0.001, ...})")
       ->check(CLI::ExistingFile);
   app.add_option("--early-fall-reward", o.early_fall_reward,
                  "cart-pole: reward the agent sees when the pole falls before 500 steps "
                  "(the paper uses -100); reported returns stay the env's own");
   app.add_flag("--quiet", o.quiet, "no progress line on stderr");
+  app.add_flag("--show-config", o.show_config,
+               "print every setting of --algo with its value, meaning and range, then exit");
 }
 
 void finish_run_options(RunOptions& o) {
@@ -68,6 +70,14 @@ void finish_run_options(RunOptions& o) {
   if (o.early_fall_reward && !discrete_env) {
     throw std::invalid_argument("--early-fall-reward applies to cartpole only");
   }
+}
+
+std::string config_listing(const RunOptions& o, const agents::Settings& settings) {
+  std::string text = "settings of " + o.algo + " (--set key=value):\n";
+  for (const auto& field : agents::describe_config(o.algo, settings)) {
+    text += "  " + field.name + " = " + field.value + "\n      " + field.help + "\n";
+  }
+  return text;
 }
 
 agents::Settings load_settings(const RunOptions& o) {

@@ -25,7 +25,11 @@ struct RunOptions {
   std::string config_file;                  // JSON object of agent settings
   std::optional<double> early_fall_reward;  // cart-pole: reward when the pole falls early
   bool quiet = false;                       // no progress line
+  bool show_config = false;                 // print the algorithm's settings and exit
 };
+
+// The --show-config text: every setting of options.algo with its value and help.
+std::string config_listing(const RunOptions& options, const agents::Settings& settings);
 
 // Adds the shared flags; with_env adds --env (the env clients have theirs fixed).
 void add_run_flags(CLI::App& app, RunOptions& options, bool with_env);

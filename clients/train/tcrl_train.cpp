@@ -1,6 +1,8 @@
 // tcrl-train: trains an agent on a bundled environment in one process, with no network,
 // so learning can be timed apart from transport.
+#include <iomanip>
 #include <iostream>
+#include <sstream>
 
 #include <CLI/CLI.hpp>
 
@@ -32,6 +34,10 @@ int main(int argc, char** argv) {
 
   try {
     const auto settings = tcrl::clients::load_settings(options);
+    if (options.show_config) {
+      std::cout << tcrl::clients::config_listing(options, settings);
+      return 0;
+    }
     tcrl::clients::ProgressLine progress(std::cerr, !options.quiet);
     const auto summary = tcrl::clients::train(
         options, settings, [&](const nlohmann::json& episode, double steps_per_s) {
@@ -40,17 +46,25 @@ int main(int argc, char** argv) {
                            episode["mean_10"].get<double>(), episode["step"].get<std::int64_t>(),
                            steps_per_s);
         });
-    progress.finish();
+    std::ostringstream closing;
+    closing << "done: " << summary["episodes"] << " episodes, " << summary["steps"] << " steps in "
+            << std::fixed << std::setprecision(2) << summary["wall_s"].get<double>() << " s; "
+            << (summary["solved"].get<bool>()
+                    ? "solved at step " + summary["solved_at_step"].dump()
+                    : std::string("not solved"))
+            << "; last-10 mean " << std::setprecision(1) << summary["final_mean_return"].get<double>();
+    if (!summary["eval_mean_return"].is_null()) {
+      closing << "; greedy eval mean " << summary["eval_mean_return"].get<double>();
+    }
+    progress.finish(closing.str());
     if (options.json) {
       std::cout << nlohmann::json{{"summary", summary}}.dump() << std::endl;
     } else {
-      std::cout << "env " << summary["env"].get<std::string>() << "  algo "
-                << summary["algo"].get<std::string>() << "  steps " << summary["steps"]
-                << "  episodes " << summary["episodes"] << "  wall_s " << summary["wall_s"]
-                << "\nsolved " << summary["solved"] << " at step " << summary["solved_at_step"]
-                << "  (Gymnasium rule: " << summary["gym_solved"] << ")"
-                << "\nfinal_mean_return " << summary["final_mean_return"]
-                << "  eval_mean_return " << summary["eval_mean_return"] << "\n";
+      for (const char* key : {"env", "algo", "seed", "steps", "episodes", "wall_s", "env_steps_per_s",
+                              "updates", "solved", "solved_at_step", "gym_solved", "final_mean_return",
+                              "eval_mean_return", "target_updates", "skipped_target_updates"}) {
+        std::cout << std::setw(24) << std::left << key << summary[key].dump() << '\n';
+      }
     }
   } catch (const tcrl::agents::ConfigError& e) {
     std::cerr << "tcrl-train: " << e.what() << '\n';

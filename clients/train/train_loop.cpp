@@ -101,7 +101,7 @@ nlohmann::json train(const RunOptions& options, const agents::Settings& settings
   const double eval_wall_s = std::chrono::duration<double>(Clock::now() - t_eval).count();
 
   nlohmann::json config = nlohmann::json::object();
-  for (const auto& [name, value] : agents::describe_config(options.algo, settings)) config[name] = value;
+  for (const auto& field : agents::describe_config(options.algo, settings)) config[field.name] = field.value;
   return report.summary(
       step, wall_s,
       {{"updates", stats.gradient_steps},

@@ -51,8 +51,7 @@ std::unique_ptr<Agent> make_agent(const AgentSpec& spec) {
   unknown_algo(spec.algo);
 }
 
-std::vector<std::pair<std::string, std::string>> describe_config(const std::string& algo,
-                                                                 const Settings& settings) {
+std::vector<FieldDescription> describe_config(const std::string& algo, const Settings& settings) {
   if (algo == "dqn") return describe(configured<DqnConfig>(algo, settings));
   if (algo == "tc-dqn") return describe(configured<TcDqnConfig>(algo, settings));
   if (algo == "ddpg") return describe(configured<DdpgConfig>(algo, settings));

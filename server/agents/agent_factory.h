@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "agents/agent.h"
+#include "agents/config_fields.h"
 #include "agents/settings.h"
 
 namespace tcrl::agents {
@@ -25,9 +26,8 @@ struct AgentSpec {
 // Throws ConfigError naming the field (algo, obs_dim, action or a config field).
 std::unique_ptr<Agent> make_agent(const AgentSpec& spec);
 
-// The algorithm's effective config (defaults plus settings) as name=value pairs.
+// The algorithm's effective config (defaults plus settings), field by field.
 // Throws ConfigError like make_agent.
-std::vector<std::pair<std::string, std::string>> describe_config(const std::string& algo,
-                                                                 const Settings& settings);
+std::vector<FieldDescription> describe_config(const std::string& algo, const Settings& settings);
 
 }  // namespace tcrl::agents

@@ -313,17 +313,17 @@ void apply_settings(Config& config, const Settings& settings, const std::string&
 }
 
 template <class Config>
-std::vector<std::pair<std::string, std::string>> describe(const Config& config) {
+std::vector<FieldDescription> describe(const Config& config) {
   Config copy = config;
-  std::vector<std::pair<std::string, std::string>> out;
-  for (const ConfigField& field : config_fields(copy)) out.emplace_back(field.name, field.show());
+  std::vector<FieldDescription> out;
+  for (const ConfigField& field : config_fields(copy)) out.push_back({field.name, field.show(), field.help});
   return out;
 }
 
 #define TCRL_INSTANTIATE(Config)                                                              \
   template void validate<Config>(const Config&);                                              \
   template void apply_settings<Config>(Config&, const Settings&, const std::string&);         \
-  template std::vector<std::pair<std::string, std::string>> describe<Config>(const Config&);
+  template std::vector<FieldDescription> describe<Config>(const Config&);
 TCRL_INSTANTIATE(DqnConfig)
 TCRL_INSTANTIATE(TcDqnConfig)
 TCRL_INSTANTIATE(DdpgConfig)

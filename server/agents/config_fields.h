@@ -34,8 +34,14 @@ void apply_settings(Config& config, const Settings& settings, const std::string&
 template <class Config>
 void validate(const Config& config);
 
-// name=value for every field, in table order.
+struct FieldDescription {
+  std::string name;
+  std::string value;  // the current value as text
+  std::string help;   // meaning and accepted range
+};
+
+// Every field, in table order.
 template <class Config>
-std::vector<std::pair<std::string, std::string>> describe(const Config& config);
+std::vector<FieldDescription> describe(const Config& config);
 
 }  // namespace tcrl::agents
