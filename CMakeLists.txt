@@ -31,6 +31,7 @@ find_package(nlohmann_json 3 REQUIRED)
 add_subdirectory(envs)
 add_subdirectory(server)
 add_subdirectory(clients)
+add_subdirectory(bench)
 
 if(TCRL_BUILD_TESTS)
   enable_testing()

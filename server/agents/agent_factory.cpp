@@ -8,9 +8,8 @@ namespace tcrl::agents {
 namespace {
 
 [[noreturn]] void unknown_algo(const std::string& algo) {
-  std::string names;
-  for (const auto& name : algorithm_names()) names += (names.empty() ? "" : ", ") + name;
-  throw ConfigError("algo", "algo \"" + algo + "\" is unknown: expected one of " + names);
+  throw ConfigError("algo", "algo \"" + algo + "\" is unknown: expected one of " +
+                               join(algorithm_names(), ", "));
 }
 
 template <class Config>

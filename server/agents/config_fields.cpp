@@ -117,8 +117,9 @@ ConfigField bool_field(std::string name, bool& field, std::string help) {
 template <class E>
 ConfigField enum_field(std::string name, E& field, std::vector<std::pair<std::string, E>> names,
                        std::string help) {
-  std::string choices;
-  for (const auto& [text, e] : names) choices += (choices.empty() ? "" : ", ") + text;
+  std::vector<std::string> texts;
+  for (const auto& [text, e] : names) texts.push_back(text);
+  const std::string choices = join(texts, ", ");
   return {name, help + "; one of " + choices,
           [name, &field, names, choices](const SettingValue& v) {
             if (const std::string* s = std::get_if<std::string>(&v)) {
@@ -154,9 +155,9 @@ ConfigField widths_field(std::string name, std::vector<int>& field, std::string 
     return false;
   };
   auto show = [&field] {
-    std::string text;
-    for (int w : field) text += (text.empty() ? "" : ",") + std::to_string(w);
-    return text;
+    std::vector<std::string> texts;
+    for (int w : field) texts.push_back(std::to_string(w));
+    return join(texts, ",");
   };
   return {name, help + "; " + range,
           [name, &field, bad, range](const SettingValue& v) {
@@ -304,9 +305,10 @@ void apply_settings(Config& config, const Settings& settings, const std::string&
       }
     }
     if (!known) {
-      std::string names;
-      for (const ConfigField& field : fields) names += (names.empty() ? "" : ", ") + field.name;
-      throw ConfigError(name, "unknown config field '" + name + "' for " + algo + "; known: " + names);
+      std::vector<std::string> names;
+      for (const ConfigField& field : fields) names.push_back(field.name);
+      throw ConfigError(name, "unknown config field '" + name + "' for " + algo +
+                                  "; known: " + join(names, ", "));
     }
   }
   validate(config);

@@ -23,12 +23,23 @@ std::string to_text(const SettingValue& value) {
     }
     std::string operator()(const std::string& s) const { return "\"" + s + "\""; }
     std::string operator()(const std::vector<double>& v) const {
+      std::vector<std::string> parts;
+      for (double d : v) parts.push_back((*this)(d));
       std::string text = "[";
-      for (std::size_t i = 0; i < v.size(); ++i) text += (i ? "," : "") + (*this)(v[i]);
-      return text + "]";
+      text += join(parts, ",");
+      return text += "]";
     }
   };
   return std::visit(Visitor{}, value);
+}
+
+std::string join(const std::vector<std::string>& parts, const std::string& sep) {
+  std::string text;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    if (i > 0) text += sep;
+    text += parts[i];
+  }
+  return text;
 }
 
 }  // namespace tcrl::agents

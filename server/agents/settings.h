@@ -30,4 +30,7 @@ std::pair<std::string, SettingValue> parse_setting(const std::string& key_equals
 // A value as text, for messages and summaries.
 std::string to_text(const SettingValue& value);
 
+// The parts with sep between them.
+std::string join(const std::vector<std::string>& parts, const std::string& sep);
+
 }  // namespace tcrl::agents

@@ -1,0 +1,2 @@
+add_executable(tcrl-bench-gradient-steps gradient_steps.cpp)
+target_link_libraries(tcrl-bench-gradient-steps PRIVATE tcrl_agents CLI11::CLI11 nlohmann_json::nlohmann_json)

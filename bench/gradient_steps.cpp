@@ -1,0 +1,78 @@
+// tcrl-bench-gradient-steps: gradient steps per second of each algorithm with its
+// default nets, on a replay buffer of random transitions (no environment, no I/O).
+// Prints one JSON line per algorithm with the median over --repeats timed runs.
+#include <algorithm>
+#include <chrono>
+#include <random>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "agents/agent_factory.h"
+#include "nn/rng.h"
+
+namespace {
+
+using namespace tcrl;
+
+std::unique_ptr<agents::Agent> filled_agent(const std::string& algo, int transitions) {
+  const bool discrete = algo == "dqn" || algo == "tc-dqn";
+  const int obs_dim = discrete ? 4 : 3;
+  auto agent = agents::make_agent({algo, obs_dim,
+                                   discrete ? agents::ActionSpace::discrete(2)
+                                            : agents::ActionSpace::box({-2.0f}, {2.0f}),
+                                   {}, 1});
+  nn::Rng rng(2);
+  std::uniform_real_distribution<float> u(-1, 1);
+  agents::ExplorationState stream;
+  std::vector<float> obs(obs_dim), next(obs_dim);
+  for (int t = 0; t < transitions; ++t) {
+    for (auto& v : obs) v = u(rng);
+    for (auto& v : next) v = u(rng);
+    const agents::Action a = agent->act(obs, true, stream);
+    agent->observe({obs, a, u(rng), next, t % 200 == 199, false});
+  }
+  return agent;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Measures gradient steps per second of each algorithm's default nets.",
+               "tcrl-bench-gradient-steps"};
+  int steps = 5000;
+  int repeats = 5;
+  std::vector<std::string> algos = agents::algorithm_names();
+  app.add_option("--steps", steps, "gradient steps per timed run")->check(CLI::Range(1, 10'000'000))->capture_default_str();
+  app.add_option("--repeats", repeats, "timed runs; the median is reported")->check(CLI::Range(1, 1000))->capture_default_str();
+  app.add_option("--algo", algos, "algorithms to measure")->check(CLI::IsMember(agents::algorithm_names()));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "tcrl-bench-gradient-steps: " << e.what() << " (see --help)\n";
+    return 2;
+  }
+  for (const std::string& algo : algos) {
+    auto agent = filled_agent(algo, 5000);
+    for (int i = 0; i < 200; ++i) agent->train_step();  // warm caches
+    std::vector<double> rates;
+    for (int r = 0; r < repeats; ++r) {
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int i = 0; i < steps; ++i) agent->train_step();
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      rates.push_back(steps / s);
+    }
+    std::sort(rates.begin(), rates.end());
+    std::cout << nlohmann::json{{"algo", algo},
+                                {"gradient_steps_per_s", rates[rates.size() / 2]},
+                                {"us_per_step", 1e6 / rates[rates.size() / 2]},
+                                {"repeats", repeats},
+                                {"steps", steps}}
+                     .dump()
+              << std::endl;
+  }
+  return 0;
+}
