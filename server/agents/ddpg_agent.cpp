@@ -63,7 +63,9 @@ DdpgAgent::DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int
       critic_adam_({config.critic_lr}),
       replay_(config.replay_capacity, obs_dim, false, action_dim_),
       target_action_(config.batch, action_dim_),
-      loss_(config.batch, obs_dim, action_dim_) {
+      loss_(config.batch, obs_dim, action_dim_),
+      critic_target_schedule_{config.critic_target, config.target_every, config.tau,
+                              tc ? tc->eta : std::nullopt} {
   target_actor_.copy_weights_from(actor_);
   target_critic_.copy_weights_from(critic_);
 }
@@ -172,23 +174,8 @@ void DdpgAgent::train_step() {
   ++stats_.gradient_steps;
   stats_.last_td_loss = terms.td;
   stats_.last_tc_loss = terms.tc;
-  update_targets(terms.tc);
-}
-
-void DdpgAgent::update_targets(float tc_loss) {
   target_actor_.polyak_from(actor_, config_.tau);
-  const bool polyak = config_.critic_target == TargetUpdate::polyak;
-  if (!polyak && stats_.gradient_steps % config_.target_every != 0) return;
-  if (tc_ && tc_->eta && tc_loss > *tc_->eta) {
-    ++stats_.skipped_target_updates;
-    return;
-  }
-  if (polyak) {
-    target_critic_.polyak_from(critic_, config_.tau);
-  } else {
-    target_critic_.copy_weights_from(critic_);
-  }
-  ++stats_.target_updates;
+  update_target(critic_target_schedule_, terms.tc, critic_, target_critic_, stats_);
 }
 
 AgentStats DdpgAgent::stats() const {

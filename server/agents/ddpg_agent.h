@@ -11,6 +11,7 @@
 #include "agents/action_box.h"
 #include "agents/ddpg_loss.h"
 #include "agents/replay_buffer.h"
+#include "agents/target_update.h"
 #include "nn/adam.h"
 #include "nn/mlp.h"
 
@@ -42,7 +43,6 @@ class DdpgAgent final : public Agent {
   void check_obs(std::span<const float> obs) const;
   // a~' = clip(mu^-(s') + clip(N')) into target_action_, N' per sample (none for DDPG)
   void compute_target_actions();
-  void update_targets(float tc_loss);
 
   std::string algo_;
   DdpgConfig config_;
@@ -62,6 +62,7 @@ class DdpgAgent final : public Agent {
   ReplayBatch batch_;
   nn::Matrix target_action_;  // n x action_dim
   DdpgLoss loss_;
+  TargetSchedule critic_target_schedule_;
   AgentStats stats_;
 };
 

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "agents/config_fields.h"
+#include "agents/target_update.h"
 #include "agents/update_schedule.h"
 
 namespace tcrl::agents {
@@ -46,7 +47,9 @@ DqnAgent::DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int ob
       replay_(config.replay_capacity, obs_dim, true, 0),
       loss_(config.batch, n_actions),
       loss_settings_{config.gamma, config.loss, config.huber_delta, config.double_dqn,
-                     tc ? std::optional<float>(tc->weight) : std::nullopt} {
+                     tc ? std::optional<float>(tc->weight) : std::nullopt},
+      target_schedule_{config.target_update, config.target_every, config.tau,
+                       tc ? tc->eta : std::nullopt} {
   target_.copy_weights_from(online_);
 }
 
@@ -98,22 +101,7 @@ void DqnAgent::train_step() {
   ++stats_.gradient_steps;
   stats_.last_td_loss = terms.td;
   stats_.last_tc_loss = terms.tc;
-  update_target(terms.tc);
-}
-
-void DqnAgent::update_target(float tc_loss) {
-  const bool polyak = config_.target_update == TargetUpdate::polyak;
-  if (!polyak && stats_.gradient_steps % config_.target_every != 0) return;
-  if (tc_ && tc_->eta && tc_loss > *tc_->eta) {
-    ++stats_.skipped_target_updates;
-    return;
-  }
-  if (polyak) {
-    target_.polyak_from(online_, config_.tau);
-  } else {
-    target_.copy_weights_from(online_);
-  }
-  ++stats_.target_updates;
+  update_target(target_schedule_, terms.tc, online_, target_, stats_);
 }
 
 AgentStats DqnAgent::stats() const {

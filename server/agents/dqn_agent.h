@@ -9,6 +9,7 @@
 #include "agents/config.h"
 #include "agents/dqn_loss.h"
 #include "agents/replay_buffer.h"
+#include "agents/target_update.h"
 #include "nn/adam.h"
 #include "nn/mlp.h"
 
@@ -39,7 +40,6 @@ class DqnAgent final : public Agent {
  private:
   DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int obs_dim, int n_actions,
            std::uint64_t seed);
-  void update_target(float tc_loss);
 
   std::string algo_;
   DqnConfig config_;
@@ -54,6 +54,7 @@ class DqnAgent final : public Agent {
   ReplayBatch batch_;
   DqnLoss loss_;
   DqnLossSettings loss_settings_;
+  TargetSchedule target_schedule_;
   AgentStats stats_;
 };
 
