@@ -9,6 +9,7 @@ add_library(tcrl_agents
   agents/config_fields.cpp
   agents/replay_buffer.cpp
   agents/action_box.cpp
+  agents/policy.cpp
   agents/dqn_loss.cpp
   agents/ddpg_loss.cpp
   agents/dqn_agent.cpp

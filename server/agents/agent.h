@@ -4,12 +4,14 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "agents/action.h"
+#include "agents/policy.h"
 
 namespace tcrl::agents {
 
@@ -21,12 +23,6 @@ struct Transition {
   std::span<const float> next_obs;
   bool terminated;  // the episode ended inside the MDP: no bootstrap from next_obs
   bool truncated;   // a time limit ended the episode: next_obs still bootstraps
-};
-
-// Exploration state of one actor stream (one env process): the Ornstein-Uhlenbeck
-// position for DDPG agents. Reset it at each episode start with begin_episode().
-struct ExplorationState {
-  std::vector<float> ou_noise;
 };
 
 struct AgentStats {
@@ -48,13 +44,21 @@ class Agent {
   virtual int obs_dim() const = 0;
   virtual const ActionSpace& action_space() const = 0;
 
-  // Chooses an action for one observation of obs_dim() values. With explore, the
-  // algorithm's exploration applies (epsilon, noise, random warm-up). Throws
-  // std::invalid_argument on a wrong observation size.
+  // Chooses an action for one observation of obs_dim() values with the agent's own policy,
+  // which follows the nets after every gradient step. With explore, the algorithm's
+  // exploration applies (epsilon, noise, random warm-up). Throws std::invalid_argument on a
+  // wrong observation size.
   virtual Action act(std::span<const float> obs, bool explore, ExplorationState& stream) = 0;
 
   // Resets the stream's exploration process at an episode start.
   virtual void begin_episode(ExplorationState& stream) const = 0;
+
+  // A policy snapshot of the current acting net with its own generator (seeded by seed),
+  // for acting on another thread than the one that trains.
+  virtual std::unique_ptr<Policy> make_policy(std::uint64_t seed) const = 0;
+
+  // Copies the current acting weights into a policy made by make_policy().
+  virtual void publish(Policy& policy) const = 0;
 
   // Stores a transition and counts one env step. Throws std::invalid_argument on wrong sizes.
   virtual void observe(const Transition& transition) = 0;

@@ -61,6 +61,7 @@ DdpgAgent::DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int
       target_critic_(critic_spec(config, obs_dim, action_dim_), config.batch, rng_),
       actor_adam_({config.actor_lr}),
       critic_adam_({config.critic_lr}),
+      policy_(actor_spec(config, obs_dim, action_dim_), config, action, seed ^ kPolicySeedSalt),
       replay_(config.replay_capacity, obs_dim, false, action_dim_),
       target_action_(config.batch, action_dim_),
       loss_(config.batch, obs_dim, action_dim_),
@@ -68,6 +69,7 @@ DdpgAgent::DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int
                               tc ? tc->eta : std::nullopt} {
   target_actor_.copy_weights_from(actor_);
   target_critic_.copy_weights_from(critic_);
+  publish(policy_);
 }
 
 void DdpgAgent::check_obs(std::span<const float> obs) const {
@@ -77,44 +79,18 @@ void DdpgAgent::check_obs(std::span<const float> obs) const {
   }
 }
 
-void DdpgAgent::begin_episode(ExplorationState& stream) const {
-  stream.ou_noise.assign(action_dim_, 0.0f);
+Action DdpgAgent::act(std::span<const float> obs, bool explore, ExplorationState& stream) {
+  return policy_.act(obs, explore, stream, stats_.env_steps);
 }
 
-Action DdpgAgent::act(std::span<const float> obs, bool explore, ExplorationState& stream) {
-  check_obs(obs);
-  Action action;
-  action.continuous.resize(action_dim_);
-  if (explore && stats_.env_steps < config_.learning_starts) {
-    for (int j = 0; j < action_dim_; ++j) {
-      action.continuous[j] = std::uniform_real_distribution<float>(
-          action_space_.low[j], action_space_.high[j])(rng_);
-    }
-    return action;
-  }
-  const nn::ConstMatrixMap u = actor_.forward(Eigen::Map<const nn::Matrix>(obs.data(), 1, obs_dim_));
-  if (explore && config_.noise == NoiseKind::ornstein_uhlenbeck &&
-      static_cast<int>(stream.ou_noise.size()) != action_dim_) {
-    begin_episode(stream);
-  }
-  std::normal_distribution<float> normal(0.0f, 1.0f);
-  for (int j = 0; j < action_dim_; ++j) {
-    float a = box_.center[j] + box_.half_range[j] * u(0, j);
-    if (explore) {
-      const float sigma = config_.noise_sigma * box_.half_range[j];
-      if (config_.noise == NoiseKind::gaussian) {
-        a += sigma * normal(rng_);
-      } else {
-        float& x = stream.ou_noise[j];
-        x += config_.ou_theta * (0.0f - x) * config_.ou_dt +
-             sigma * std::sqrt(config_.ou_dt) * normal(rng_);
-        a += x;
-      }
-    }
-    action.continuous[j] = std::clamp(a, action_space_.low[j], action_space_.high[j]);
-  }
-  return action;
+std::unique_ptr<Policy> DdpgAgent::make_policy(std::uint64_t seed) const {
+  auto policy = std::make_unique<DdpgPolicy>(actor_spec(config_, obs_dim_, action_dim_), config_,
+                                             action_space_, seed);
+  publish(*policy);
+  return policy;
 }
+
+void DdpgAgent::publish(Policy& policy) const { policy.net().copy_weights_from(actor_); }
 
 void DdpgAgent::observe(const Transition& t) {
   if (static_cast<int>(t.action.continuous.size()) != action_dim_) {
@@ -176,11 +152,12 @@ void DdpgAgent::train_step() {
   stats_.last_tc_loss = terms.tc;
   target_actor_.polyak_from(actor_, config_.tau);
   update_target(critic_target_schedule_, terms.tc, critic_, target_critic_, stats_);
+  publish(policy_);
 }
 
 AgentStats DdpgAgent::stats() const {
   AgentStats s = stats_;
-  s.noise_scale = config_.noise_sigma * box_.half_range[0];
+  s.noise_scale = policy_.noise_scale(0);
   return s;
 }
 

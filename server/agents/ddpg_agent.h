@@ -27,7 +27,9 @@ class DdpgAgent final : public Agent {
   int obs_dim() const override { return obs_dim_; }
   const ActionSpace& action_space() const override { return action_space_; }
   Action act(std::span<const float> obs, bool explore, ExplorationState& stream) override;
-  void begin_episode(ExplorationState& stream) const override;
+  void begin_episode(ExplorationState& stream) const override { policy_.begin_episode(stream); }
+  std::unique_ptr<Policy> make_policy(std::uint64_t seed) const override;
+  void publish(Policy& policy) const override;
   void observe(const Transition& transition) override;
   std::int64_t gradient_steps_due() const override;
   void train_step() override;
@@ -58,6 +60,7 @@ class DdpgAgent final : public Agent {
   nn::Mlp target_critic_;
   nn::Adam actor_adam_;
   nn::Adam critic_adam_;
+  DdpgPolicy policy_;
   ReplayBuffer replay_;
   ReplayBatch batch_;
   nn::Matrix target_action_;  // n x action_dim

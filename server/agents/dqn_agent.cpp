@@ -44,6 +44,7 @@ DqnAgent::DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int ob
       online_(q_network(config, obs_dim, n_actions), 2 * config.batch, rng_),
       target_(q_network(config, obs_dim, n_actions), config.batch, rng_),
       adam_({config.lr}),
+      policy_(q_network(config, obs_dim, n_actions), config, seed ^ kPolicySeedSalt),
       replay_(config.replay_capacity, obs_dim, true, 0),
       loss_(config.batch, n_actions),
       loss_settings_{config.gamma, config.loss, config.huber_delta, config.double_dqn,
@@ -51,32 +52,20 @@ DqnAgent::DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int ob
       target_schedule_{config.target_update, config.target_every, config.tau,
                        tc ? tc->eta : std::nullopt} {
   target_.copy_weights_from(online_);
+  publish(policy_);
 }
 
-float DqnAgent::epsilon() const {
-  if (config_.eps_decay_steps == 0) return config_.eps_end;
-  const double progress =
-      std::min(1.0, static_cast<double>(stats_.env_steps) / config_.eps_decay_steps);
-  return static_cast<float>(config_.eps_start + progress * (config_.eps_end - config_.eps_start));
+Action DqnAgent::act(std::span<const float> obs, bool explore, ExplorationState& stream) {
+  return policy_.act(obs, explore, stream, stats_.env_steps);
 }
 
-nn::Vector DqnAgent::q_values(std::span<const float> obs) {
-  if (static_cast<int>(obs.size()) != obs_dim_) {
-    throw std::invalid_argument("obs has " + std::to_string(obs.size()) + " values, expected " +
-                                std::to_string(obs_dim_));
-  }
-  return online_.forward(Eigen::Map<const nn::Matrix>(obs.data(), 1, obs_dim_)).row(0).transpose();
+std::unique_ptr<Policy> DqnAgent::make_policy(std::uint64_t seed) const {
+  auto policy = std::make_unique<DqnPolicy>(q_network(config_, obs_dim_, action_space_.n), config_, seed);
+  publish(*policy);
+  return policy;
 }
 
-Action DqnAgent::act(std::span<const float> obs, bool explore, ExplorationState&) {
-  if (explore && std::uniform_real_distribution<float>(0.0f, 1.0f)(rng_) < epsilon()) {
-    if (static_cast<int>(obs.size()) != obs_dim_) q_values(obs);  // throws the size error
-    return {std::uniform_int_distribution<int>(0, action_space_.n - 1)(rng_), {}};
-  }
-  Eigen::Index best = 0;
-  q_values(obs).maxCoeff(&best);
-  return {static_cast<int>(best), {}};
-}
+void DqnAgent::publish(Policy& policy) const { policy.net().copy_weights_from(online_); }
 
 void DqnAgent::observe(const Transition& t) {
   if (t.action.discrete < 0 || t.action.discrete >= action_space_.n) {
@@ -102,6 +91,7 @@ void DqnAgent::train_step() {
   stats_.last_td_loss = terms.td;
   stats_.last_tc_loss = terms.tc;
   update_target(target_schedule_, terms.tc, online_, target_, stats_);
+  publish(policy_);
 }
 
 AgentStats DqnAgent::stats() const {

@@ -27,15 +27,15 @@ class DqnAgent final : public Agent {
   const ActionSpace& action_space() const override { return action_space_; }
   Action act(std::span<const float> obs, bool explore, ExplorationState& stream) override;
   void begin_episode(ExplorationState&) const override {}
+  std::unique_ptr<Policy> make_policy(std::uint64_t seed) const override;
+  void publish(Policy& policy) const override;
   void observe(const Transition& transition) override;
   std::int64_t gradient_steps_due() const override;
   void train_step() override;
   AgentStats stats() const override;
 
-  float epsilon() const;
+  float epsilon() const { return policy_.epsilon(stats_.env_steps); }
   const DqnConfig& config() const { return config_; }
-  // Greedy Q-values for one observation (for tests and diagnostics).
-  nn::Vector q_values(std::span<const float> obs);
 
  private:
   DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int obs_dim, int n_actions,
@@ -50,6 +50,7 @@ class DqnAgent final : public Agent {
   nn::Mlp online_;
   nn::Mlp target_;
   nn::Adam adam_;
+  DqnPolicy policy_;
   ReplayBuffer replay_;
   ReplayBatch batch_;
   DqnLoss loss_;

@@ -1,0 +1,103 @@
+// A policy: what acting needs, apart from learning. It holds its own copy of the acting
+// net (the Q-net or the actor) and its own random generator, so a server can act from a
+// policy snapshot while a learner thread trains the agent's nets.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "agents/action.h"
+#include "agents/action_box.h"
+#include "agents/config.h"
+#include "nn/mlp.h"
+
+namespace tcrl::agents {
+
+// Exploration state of one actor stream (one env process): the Ornstein-Uhlenbeck
+// position for DDPG agents. Reset it at each episode start with begin_episode().
+struct ExplorationState {
+  std::vector<float> ou_noise;
+};
+
+// An agent's own policy draws from seed ^ kPolicySeedSalt, apart from the training stream.
+inline constexpr std::uint64_t kPolicySeedSalt = 0x9E3779B97F4A7C15ULL;
+
+class Policy {
+ public:
+  // Rows a batch forward pass takes at once; larger batches are split.
+  static constexpr int kMaxBatch = 256;
+
+  virtual ~Policy() = default;
+
+  // One observation of obs_dim() values. With explore, the algorithm's exploration applies;
+  // env_steps (transitions seen so far) drives epsilon decay and the random warm-up.
+  // Throws std::invalid_argument on a wrong observation size.
+  virtual Action act(std::span<const float> obs, bool explore, ExplorationState& stream,
+                     std::int64_t env_steps) = 0;
+
+  // One action per row of obs (rows of obs_dim() values). Batch exploration has no actor
+  // stream, so DDPG uses Gaussian noise of the configured sigma even when noise is OU.
+  std::vector<Action> act_batch(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps);
+
+  virtual void begin_episode(ExplorationState& stream) const = 0;
+
+  // The acting net; agents copy their weights into it to publish a new snapshot.
+  nn::Mlp& net() { return net_; }
+  int obs_dim() const { return net_.n_in(); }
+
+ protected:
+  Policy(const nn::MlpSpec& spec, std::uint64_t seed);
+  void check_obs(std::span<const float> obs) const;
+  // Actions for the rows of obs (at most kMaxBatch), appended to out.
+  virtual void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
+                        std::vector<Action>& out) = 0;
+
+  nn::Rng rng_;
+  nn::Mlp net_;
+};
+
+// Epsilon-greedy on a Q-network.
+class DqnPolicy final : public Policy {
+ public:
+  DqnPolicy(const nn::MlpSpec& q_net, const DqnConfig& config, std::uint64_t seed);
+  Action act(std::span<const float> obs, bool explore, ExplorationState& stream,
+             std::int64_t env_steps) override;
+  void begin_episode(ExplorationState&) const override {}
+  float epsilon(std::int64_t env_steps) const;
+
+ private:
+  void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
+                std::vector<Action>& out) override;
+  float eps_start_, eps_end_;
+  int eps_decay_steps_;
+  int n_actions_;
+};
+
+// A tanh actor scaled to the box, plus Gaussian or OU noise, and uniform random actions
+// before learning_starts env steps.
+class DdpgPolicy final : public Policy {
+ public:
+  DdpgPolicy(const nn::MlpSpec& actor, const DdpgConfig& config, const ActionSpace& space,
+             std::uint64_t seed);
+  Action act(std::span<const float> obs, bool explore, ExplorationState& stream,
+             std::int64_t env_steps) override;
+  void begin_episode(ExplorationState& stream) const override;
+  // Exploration sigma in action units, per dimension.
+  float noise_scale(int dim) const { return noise_sigma_ * box_.half_range[dim]; }
+
+ private:
+  void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
+                std::vector<Action>& out) override;
+  Action random_action();
+  // Noise for dimension j: Gaussian, or the stream's OU step when stream is given.
+  float noise(int j, ExplorationState* stream);
+
+  ActionBox box_;
+  NoiseKind noise_kind_;
+  float noise_sigma_, ou_theta_, ou_dt_;
+  int learning_starts_;
+};
+
+}  // namespace tcrl::agents
