@@ -28,6 +28,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
+add_subdirectory(proto)
 add_subdirectory(envs)
 add_subdirectory(server)
 add_subdirectory(clients)

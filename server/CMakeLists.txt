@@ -16,3 +16,17 @@ add_library(tcrl_agents
   agents/ddpg_agent.cpp
   agents/agent_factory.cpp)
 target_link_libraries(tcrl_agents PUBLIC tcrl_nn)
+
+# The service: sockets and sessions; no arithmetic on weights.
+find_package(cppzmq REQUIRED)
+find_package(spdlog REQUIRED)
+add_library(tcrl_service
+  service/session.cpp
+  service/session_registry.cpp
+  service/learner.cpp
+  service/request_handler.cpp
+  service/router_loop.cpp)
+target_link_libraries(tcrl_service PUBLIC tcrl_agents tcrl_proto cppzmq spdlog::spdlog)
+
+add_executable(tcrl-server service/tcrl_server.cpp)
+target_link_libraries(tcrl-server PRIVATE tcrl_service CLI11::CLI11)

@@ -1,0 +1,5 @@
+# The wire codec: the only C++ code that includes msgpack.
+find_package(msgpack CONFIG REQUIRED)
+add_library(tcrl_proto value.cpp codec.cpp fields.cpp)
+target_include_directories(tcrl_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tcrl_proto PRIVATE msgpackc-cxx)

@@ -1,0 +1,114 @@
+#include "codec.h"
+
+#include <limits>
+#include <sstream>
+
+#include <msgpack.hpp>
+
+#include "error.h"
+
+namespace tcrl::proto {
+namespace {
+
+[[noreturn]] void bad(const std::string& what) { throw ProtocolError(code::kBadMessage, what); }
+
+Value from_object(const msgpack::object& o, std::size_t depth) {
+  if (depth > kMaxDepth) bad("message nests deeper than " + std::to_string(kMaxDepth) + " levels");
+  switch (o.type) {
+    case msgpack::type::NIL: return Value();
+    case msgpack::type::BOOLEAN: return Value(o.via.boolean);
+    case msgpack::type::POSITIVE_INTEGER:
+      if (o.via.u64 > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) {
+        bad("integer " + std::to_string(o.via.u64) + " is beyond int64");
+      }
+      return Value(static_cast<std::int64_t>(o.via.u64));
+    case msgpack::type::NEGATIVE_INTEGER: return Value(o.via.i64);
+    case msgpack::type::FLOAT32:
+    case msgpack::type::FLOAT64: return Value(o.via.f64);
+    case msgpack::type::STR: return Value(std::string(o.via.str.ptr, o.via.str.size));
+    case msgpack::type::BIN: return Value(Bin{std::string(o.via.bin.ptr, o.via.bin.size)});
+    case msgpack::type::ARRAY: {
+      Array array;
+      array.reserve(o.via.array.size);
+      for (std::uint32_t i = 0; i < o.via.array.size; ++i) {
+        array.push_back(from_object(o.via.array.ptr[i], depth + 1));
+      }
+      return Value(std::move(array));
+    }
+    case msgpack::type::MAP: {
+      Map map;
+      map.reserve(o.via.map.size);
+      for (std::uint32_t i = 0; i < o.via.map.size; ++i) {
+        const msgpack::object_kv& kv = o.via.map.ptr[i];
+        if (kv.key.type != msgpack::type::STR) bad("map keys must be strings");
+        map.emplace_back(std::string(kv.key.via.str.ptr, kv.key.via.str.size),
+                         from_object(kv.val, depth + 1));
+      }
+      return Value(std::move(map));
+    }
+    default: bad("msgpack ext types are not used by this protocol");
+  }
+}
+
+void pack(msgpack::packer<msgpack::sbuffer>& out, const Value& v) {
+  struct Visitor {
+    msgpack::packer<msgpack::sbuffer>& out;
+    void operator()(std::monostate) const { out.pack_nil(); }
+    void operator()(bool b) const { b ? out.pack_true() : out.pack_false(); }
+    void operator()(std::int64_t i) const { out.pack(i); }
+    void operator()(double d) const { out.pack_double(d); }
+    void operator()(const std::string& s) const { out.pack(s); }
+    void operator()(const Bin& b) const {
+      out.pack_bin(static_cast<std::uint32_t>(b.bytes.size()));
+      out.pack_bin_body(b.bytes.data(), static_cast<std::uint32_t>(b.bytes.size()));
+    }
+    void operator()(const Array& a) const {
+      out.pack_array(static_cast<std::uint32_t>(a.size()));
+      for (const Value& x : a) pack(out, x);
+    }
+    void operator()(const Map& m) const {
+      out.pack_map(static_cast<std::uint32_t>(m.size()));
+      for (const auto& [k, x] : m) {
+        out.pack(k);
+        pack(out, x);
+      }
+    }
+  };
+  std::visit(Visitor{out}, v.data);
+}
+
+}  // namespace
+
+Value decode(std::string_view bytes, std::size_t max_bytes) {
+  if (bytes.size() > max_bytes) {
+    throw ProtocolError(code::kLimit, "message has " + std::to_string(bytes.size()) +
+                                          " bytes, the limit is " + std::to_string(max_bytes));
+  }
+  if (bytes.empty()) bad("message body is empty");
+  const std::size_t n = bytes.size();
+  const msgpack::unpack_limit limit(n, n, n, n, n, kMaxDepth + 1);
+  std::size_t offset = 0;
+  msgpack::object_handle handle;
+  try {
+    handle = msgpack::unpack(bytes.data(), bytes.size(), offset, nullptr, nullptr, limit);
+  } catch (const msgpack::insufficient_bytes&) {
+    bad("message body is truncated msgpack");
+  } catch (const msgpack::depth_size_overflow&) {
+    bad("message nests deeper than " + std::to_string(kMaxDepth) + " levels");
+  } catch (const std::exception& e) {
+    bad(std::string("message body is not valid msgpack: ") + e.what());
+  }
+  if (offset != bytes.size()) {
+    bad("message body has " + std::to_string(bytes.size() - offset) + " bytes after its msgpack value");
+  }
+  return from_object(handle.get(), 0);
+}
+
+std::string encode(const Value& value) {
+  msgpack::sbuffer buffer;
+  msgpack::packer<msgpack::sbuffer> packer(buffer);
+  pack(packer, value);
+  return std::string(buffer.data(), buffer.size());
+}
+
+}  // namespace tcrl::proto

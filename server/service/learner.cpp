@@ -1,0 +1,51 @@
+#include "service/learner.h"
+
+#include <spdlog/spdlog.h>
+
+namespace tcrl::service {
+
+Learner::Learner(SessionRegistry& registry) : registry_(registry), thread_([this] { run(); }) {}
+
+Learner::~Learner() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_one();
+  thread_.join();
+}
+
+void Learner::notify() {
+  {
+    std::lock_guard lock(mutex_);
+    work_ = true;
+  }
+  wake_.notify_one();
+}
+
+void Learner::run() {
+  for (;;) {
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, [this] { return stop_ || work_; });
+      if (stop_) return;
+      work_ = false;
+    }
+    bool more = true;
+    while (more) {
+      more = false;
+      for (const auto& session : registry_.snapshot()) {
+        try {
+          session->learn_pending(kStepsPerTurn);
+          more = more || session->has_work();
+        } catch (const std::exception& e) {
+          spdlog::error("learner: session {}: {}", session->info().id, e.what());
+        }
+      }
+      std::lock_guard lock(mutex_);
+      if (stop_) return;
+    }
+  }
+}
+
+}  // namespace tcrl::service

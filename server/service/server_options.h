@@ -1,0 +1,18 @@
+// What tcrl-server is told on its command line.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+namespace tcrl::service {
+
+struct ServerOptions {
+  std::string endpoint = "tcp://127.0.0.1:5555";
+  std::size_t max_message_bytes = 1 << 20;  // enforced by ZMQ_MAXMSGSIZE and the decoder
+  std::size_t max_sessions = 64;
+  std::size_t max_actors_per_session = 256;
+  std::size_t max_batch = 4096;             // observations in one act request
+  bool sync_learner = false;                // train inline, exactly repeatable
+};
+
+}  // namespace tcrl::service

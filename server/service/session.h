@@ -1,0 +1,100 @@
+// One learning session: an agent, the policy snapshot actions come from, the actor
+// streams that feed it, and its episode bookkeeping.
+//
+// Threads: the network thread owns the actor streams and the bookkeeping; the agent is
+// touched only under learn_mutex (by the learner thread in async mode, inline in sync
+// mode); the policy only under policy_mutex. Actions therefore always come from a whole
+// published snapshot, never from weights being written.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "agents/agent.h"
+#include "agents/agent_factory.h"
+
+namespace tcrl::service {
+
+// A transition waiting for the learner.
+struct PendingTransition {
+  std::vector<float> obs;
+  agents::Action action;
+  float reward = 0.0f;
+  std::vector<float> next_obs;
+  bool terminated = false;
+  bool truncated = false;
+};
+
+// Per actor stream (one env process): what the next step needs to form a transition.
+struct ActorStream {
+  std::optional<std::vector<float>> prev_obs;  // none between episodes
+  agents::Action prev_action;
+  agents::ExplorationState exploration;
+  double episode_return = 0.0;
+  std::int64_t episode_length = 0;
+};
+
+struct SessionInfo {
+  std::string id;
+  std::string name;
+  agents::AgentSpec spec;  // algo, obs_dim, action space, settings, seed
+};
+
+class Session {
+ public:
+  // Kept returns; older episodes are still counted in episodes().
+  static constexpr std::size_t kMaxReturns = 10000;
+
+  // Throws agents::ConfigError on a bad spec.
+  explicit Session(SessionInfo info);
+
+  const SessionInfo& info() const { return info_; }
+
+  // Acting from the current snapshot (network thread).
+  agents::Action act(std::span<const float> obs, bool explore, agents::ExplorationState& stream);
+  std::vector<agents::Action> act_batch(const std::vector<float>& rows, std::size_t n_rows, bool explore);
+  void begin_episode(agents::ExplorationState& stream);
+
+  // Hands a transition to learning: inline (sync) or to the learner's queue (async).
+  void learn(PendingTransition transition, bool sync);
+
+  // Learner thread: observes what is queued and runs at most max_steps owed gradient
+  // steps, then publishes the policy. Returns the gradient steps run.
+  std::int64_t learn_pending(std::int64_t max_steps);
+  // True when transitions are queued or gradient steps are owed.
+  bool has_work();
+
+  agents::AgentStats agent_stats();
+  std::int64_t env_steps() const { return env_steps_.load(); }
+  std::size_t pending();
+
+  // Network-thread bookkeeping.
+  std::map<std::string, ActorStream>& actors() { return actors_; }
+  void record_episode(double episode_return);
+  std::int64_t episodes() const { return episodes_; }
+  const std::deque<double>& returns() const { return returns_; }
+
+ private:
+  void observe_locked(const PendingTransition& t);
+
+  SessionInfo info_;
+  std::mutex learn_mutex_;
+  std::unique_ptr<agents::Agent> agent_;
+  std::mutex policy_mutex_;
+  std::unique_ptr<agents::Policy> policy_;
+  std::mutex queue_mutex_;
+  std::vector<PendingTransition> queue_;
+  std::atomic<std::int64_t> env_steps_{0};
+  std::map<std::string, ActorStream> actors_;
+  std::int64_t episodes_ = 0;
+  std::deque<double> returns_;
+};
+
+}  // namespace tcrl::service

@@ -1,0 +1,63 @@
+#include "service/session_registry.h"
+
+#include <cstdio>
+#include <random>
+
+#include "error.h"
+
+namespace tcrl::service {
+
+SessionRegistry::SessionRegistry(std::size_t max_sessions)
+    : max_sessions_(max_sessions), id_rng_(std::random_device{}()) {}
+
+std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::AgentSpec spec) {
+  {
+    std::lock_guard lock(mutex_);
+    if (sessions_.size() >= max_sessions_) {
+      throw proto::ProtocolError(proto::code::kLimit, "the server already holds " +
+                                                          std::to_string(sessions_.size()) +
+                                                          " sessions, its --max-sessions limit");
+    }
+  }
+  std::string id;
+  {
+    std::lock_guard lock(mutex_);
+    do {
+      char text[17];
+      std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(id_rng_()));
+      id = text;
+    } while (sessions_.count(id) > 0);
+  }
+  auto session = std::make_shared<Session>(SessionInfo{id, std::move(name), std::move(spec)});
+  std::lock_guard lock(mutex_);
+  if (sessions_.size() >= max_sessions_) {
+    throw proto::ProtocolError(proto::code::kLimit, "the server holds its --max-sessions limit of sessions");
+  }
+  sessions_[id] = session;
+  return session;
+}
+
+std::shared_ptr<Session> SessionRegistry::find(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  const auto it = sessions_.find(id);
+  if (it == sessions_.end()) {
+    throw proto::ProtocolError(proto::code::kUnknownSession, "no session \"" + id.substr(0, 64) + "\"");
+  }
+  return it->second;
+}
+
+void SessionRegistry::close(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  if (sessions_.erase(id) == 0) {
+    throw proto::ProtocolError(proto::code::kUnknownSession, "no session \"" + id.substr(0, 64) + "\"");
+  }
+}
+
+std::vector<std::shared_ptr<Session>> SessionRegistry::snapshot() const {
+  std::lock_guard lock(mutex_);
+  std::vector<std::shared_ptr<Session>> out;
+  for (const auto& [id, s] : sessions_) out.push_back(s);
+  return out;
+}
+
+}  // namespace tcrl::service

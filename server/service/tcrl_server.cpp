@@ -1,0 +1,79 @@
+// tcrl-server: the online learning daemon. Environment processes connect over ZeroMQ
+// (DEALER or REQ to this ROUTER), stream observations and rewards, and get actions back
+// while one agent per session learns. proto/PROTOCOL.md is the wire spec.
+#include <csignal>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "service/learner.h"
+#include "service/router_loop.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void on_signal(int) { g_stop.store(true); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace tcrl::service;
+  CLI::App app{"tcrl-server: learns TC-DQN, DQN, TC-DDPG or DDPG agents online, one per session,\n"
+               "for environment processes that connect over ZeroMQ (see proto/PROTOCOL.md).",
+               "tcrl-server"};
+  ServerOptions options;
+  std::string learner = "async";
+  std::string log_level = "info";
+  app.add_option("--endpoint", options.endpoint, "ZeroMQ endpoint to bind (tcp://127.0.0.1:* picks a free port)")
+      ->capture_default_str();
+  app.add_option("--max-sessions", options.max_sessions, "sessions held at once")
+      ->check(CLI::Range(1, 100000))->capture_default_str();
+  app.add_option("--max-message-bytes", options.max_message_bytes,
+                 "largest request accepted (ZMQ_MAXMSGSIZE and the decoder)")
+      ->check(CLI::Range(256, 1 << 30))->capture_default_str();
+  app.add_option("--max-actors-per-session", options.max_actors_per_session, "actor streams per session")
+      ->check(CLI::Range(1, 100000))->capture_default_str();
+  app.add_option("--max-batch", options.max_batch, "observations in one act request, transitions in one observe")
+      ->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  app.add_option("--learner", learner, "async: a learner thread trains while the network thread answers; "
+                                       "sync: training inline, exactly repeatable")
+      ->check(CLI::IsMember({"async", "sync"}))->capture_default_str();
+  app.add_option("--log-level", log_level, "log level")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))->capture_default_str();
+  app.set_version_flag("--version", "tcrl-server 0.1.0 (protocol 1)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "tcrl-server: " << e.what() << " (see --help)\n";
+    return 2;
+  }
+  options.sync_learner = learner == "sync";
+  spdlog::set_default_logger(spdlog::stderr_color_mt("tcrl-server"));
+  spdlog::set_level(spdlog::level::from_str(log_level));
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  try {
+    zmq::context_t context(1);
+    SessionRegistry registry(options.max_sessions);
+    std::unique_ptr<Learner> learner_thread;
+    if (!options.sync_learner) learner_thread = std::make_unique<Learner>(registry);
+    RequestHandler handler(options, registry, learner_thread.get());
+    RouterLoop loop(context, options, handler);
+    std::cout << "tcrl-server listening on " << loop.endpoint() << std::endl;
+    spdlog::info("listening on {} ({} learner)", loop.endpoint(), learner);
+    loop.run(g_stop);
+    spdlog::info("stopping: {} sessions", registry.snapshot().size());
+  } catch (const zmq::error_t& e) {
+    std::cerr << "tcrl-server: cannot serve on " << options.endpoint << ": " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}
