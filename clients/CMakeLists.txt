@@ -1,4 +1,4 @@
-add_library(tcrl_run run_report.cpp run_options.cpp progress_line.cpp)
+add_library(tcrl_run run_report.cpp run_options.cpp progress_line.cpp episode_runner.cpp)
 target_include_directories(tcrl_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tcrl_run PUBLIC tcrl_agents tcrl_envs CLI11::CLI11 nlohmann_json::nlohmann_json)
 
@@ -7,3 +7,12 @@ target_link_libraries(tcrl_train_loop PUBLIC tcrl_run)
 
 add_executable(tcrl-train train/tcrl_train.cpp)
 target_link_libraries(tcrl-train PRIVATE tcrl_train_loop)
+
+# Environment processes of tcrl-server.
+find_package(cppzmq REQUIRED)
+add_library(tcrl_env_client net/lazy_pirate_client.cpp env_client/server_controller.cpp env_client/env_client_main.cpp)
+target_link_libraries(tcrl_env_client PUBLIC tcrl_run tcrl_proto cppzmq)
+add_executable(tcrl-cartpole env_client/tcrl_cartpole.cpp)
+target_link_libraries(tcrl-cartpole PRIVATE tcrl_env_client)
+add_executable(tcrl-pendulum env_client/tcrl_pendulum.cpp)
+target_link_libraries(tcrl-pendulum PRIVATE tcrl_env_client)

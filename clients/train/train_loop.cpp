@@ -1,52 +1,73 @@
 #include "train/train_loop.h"
 
-#include <chrono>
-#include <numeric>
-
 #include "agents/agent_factory.h"
-#include "environment.h"
-#include "run_report.h"
+#include "episode_runner.h"
 
 namespace tcrl::clients {
 namespace {
 
-// Evaluation starts are drawn from a stream apart from training's.
-constexpr std::uint64_t kEvalSeedOffset = 1'000'003;
-
 agents::ActionSpace action_space(const envs::EnvSpec& spec) {
   if (spec.n_actions > 0) return agents::ActionSpace::discrete(spec.n_actions);
-  return agents::ActionSpace::box({spec.low.begin(), spec.low.end()},
-                                  {spec.high.begin(), spec.high.end()});
+  return agents::ActionSpace::box({spec.low.begin(), spec.low.end()}, {spec.high.begin(), spec.high.end()});
 }
 
 envs::EnvAction to_env_action(const agents::Action& a) {
   return {a.discrete, {a.continuous.begin(), a.continuous.end()}};
 }
 
-void to_floats(const std::vector<double>& values, std::vector<float>& out) {
-  out.assign(values.begin(), values.end());
-}
+// An agent in this process: acts, observes each transition and trains what is due.
+class AgentController final : public Controller {
+ public:
+  AgentController(std::unique_ptr<agents::Agent> agent, const std::string& algo,
+                  const agents::Settings& settings)
+      : agent_(std::move(agent)), algo_(algo), settings_(settings) {}
 
-std::vector<double> evaluate(agents::Agent& agent, const std::string& env_name, std::uint64_t seed,
-                             int episodes) {
-  auto env = envs::make_environment(env_name);
-  agents::ExplorationState stream;
-  std::vector<double> returns;
-  std::vector<float> obs;
-  for (int e = 0; e < episodes; ++e) {
-    to_floats(env->reset(e == 0 ? std::optional<std::uint64_t>(seed + kEvalSeedOffset) : std::nullopt), obs);
-    agent.begin_episode(stream);
-    double total = 0.0;
-    for (;;) {
-      const auto step = env->step(to_env_action(agent.act(obs, false, stream)));
-      total += step.reward;
-      to_floats(step.obs, obs);
-      if (step.terminated || step.truncated) break;
-    }
-    returns.push_back(total);
+  envs::EnvAction begin_episode(const std::vector<double>& obs) override {
+    obs_.assign(obs.begin(), obs.end());
+    agent_->begin_episode(stream_);
+    return choose();
   }
-  return returns;
-}
+
+  std::optional<envs::EnvAction> step(const std::vector<double>& obs, double reward, bool terminated,
+                                      bool truncated) override {
+    next_obs_.assign(obs.begin(), obs.end());
+    agent_->observe({obs_, action_, static_cast<float>(reward), next_obs_, terminated, truncated});
+    agent_->train_due();
+    if (terminated || truncated) return std::nullopt;
+    std::swap(obs_, next_obs_);
+    return choose();
+  }
+
+  envs::EnvAction greedy(const std::vector<double>& obs) override {
+    const std::vector<float> o(obs.begin(), obs.end());
+    return to_env_action(agent_->act(o, false, eval_stream_));
+  }
+
+  nlohmann::json summary_fields() override {
+    const agents::AgentStats s = agent_->stats();
+    nlohmann::json config = nlohmann::json::object();
+    for (const auto& field : agents::describe_config(algo_, settings_)) config[field.name] = field.value;
+    return {{"updates", s.gradient_steps},
+            {"target_updates", s.target_updates},
+            {"skipped_target_updates", s.skipped_target_updates},
+            {"last_td_loss", s.last_td_loss},
+            {"last_tc_loss", s.last_tc_loss},
+            {"config", config}};
+  }
+
+ private:
+  envs::EnvAction choose() {
+    action_ = agent_->act(obs_, true, stream_);
+    return to_env_action(action_);
+  }
+
+  std::unique_ptr<agents::Agent> agent_;
+  std::string algo_;
+  agents::Settings settings_;
+  agents::ExplorationState stream_, eval_stream_;
+  agents::Action action_;
+  std::vector<float> obs_, next_obs_;
+};
 
 }  // namespace
 
@@ -54,66 +75,10 @@ nlohmann::json train(const RunOptions& options, const agents::Settings& settings
                      const EpisodeCallback& on_episode) {
   auto env = envs::make_environment(options.env);
   const envs::EnvSpec& spec = env->spec();
-  auto agent = agents::make_agent(
-      {options.algo, spec.obs_dim, action_space(spec), settings, options.seed});
-  RunReport report(options.env, options.algo, options.seed);
-
-  using Clock = std::chrono::steady_clock;
-  const auto t_start = Clock::now();
-  auto elapsed_s = [&] { return std::chrono::duration<double>(Clock::now() - t_start).count(); };
-
-  agents::ExplorationState stream;
-  std::vector<float> obs, next_obs;
-  to_floats(env->reset(options.seed), obs);
-  agent->begin_episode(stream);
-  double episode_return = 0.0;
-  int episode_length = 0;
-  std::int64_t step = 0;
-  while (step < options.steps) {
-    const agents::Action action = agent->act(obs, true, stream);
-    const envs::EnvStep result = env->step(to_env_action(action));
-    ++step;
-    to_floats(result.obs, next_obs);
-    float agent_reward = static_cast<float>(result.reward);
-    if (options.early_fall_reward && result.terminated && !result.truncated) {
-      agent_reward = static_cast<float>(*options.early_fall_reward);
-    }
-    agent->observe({obs, action, agent_reward, next_obs, result.terminated, result.truncated});
-    agent->train_due();
-    episode_return += result.reward;
-    ++episode_length;
-    std::swap(obs, next_obs);
-    if (result.terminated || result.truncated) {
-      const auto line = report.add_episode(episode_return, episode_length, step);
-      if (on_episode) on_episode(line, step / elapsed_s());
-      if (options.until_solved && report.solved()) break;
-      to_floats(env->reset(), obs);
-      agent->begin_episode(stream);
-      episode_return = 0.0;
-      episode_length = 0;
-    }
-  }
-  const double wall_s = elapsed_s();
-  const agents::AgentStats stats = agent->stats();
-
-  const auto t_eval = Clock::now();
-  report.set_eval_returns(evaluate(*agent, options.env, options.seed, options.eval_episodes));
-  const double eval_wall_s = std::chrono::duration<double>(Clock::now() - t_eval).count();
-
-  nlohmann::json config = nlohmann::json::object();
-  for (const auto& field : agents::describe_config(options.algo, settings)) config[field.name] = field.value;
-  return report.summary(
-      step, wall_s,
-      {{"updates", stats.gradient_steps},
-       {"gradient_steps_per_s", wall_s > 0 ? stats.gradient_steps / wall_s : 0.0},
-       {"target_updates", stats.target_updates},
-       {"skipped_target_updates", stats.skipped_target_updates},
-       {"last_td_loss", stats.last_td_loss},
-       {"last_tc_loss", stats.last_tc_loss},
-       {"eval_wall_s", eval_wall_s},
-       {"early_fall_reward", options.early_fall_reward ? nlohmann::json(*options.early_fall_reward)
-                                                       : nlohmann::json(nullptr)},
-       {"config", config}});
+  AgentController controller(
+      agents::make_agent({options.algo, spec.obs_dim, action_space(spec), settings, options.seed}),
+      options.algo, settings);
+  return run_episodes(options, controller, on_episode);
 }
 
 }  // namespace tcrl::clients

@@ -1,0 +1,86 @@
+#include "env_client/env_client_main.h"
+
+#include <iostream>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+
+#include "env_client/server_controller.h"
+#include "progress_line.h"
+
+namespace tcrl::clients {
+
+int env_client_main(int argc, char** argv, const std::string& env) {
+  const std::string name = "tcrl-" + env;
+  CLI::App app{"Runs " + env + " as an environment process of tcrl-server: each step sends the\n"
+               "observation and reward and gets the next action while the server learns.\n"
+               "Progress goes to stderr; with --json, one line per episode and a summary line\n"
+               "go to stdout.",
+               name};
+  RunOptions options;
+  options.env = env;
+  std::string endpoint = "tcp://127.0.0.1:5555";
+  std::string session;
+  std::string actor;
+  bool create_only = false;
+  int timeout_ms = 3000;
+  int retries = 20;
+  app.add_option("--endpoint", endpoint, "tcp-server endpoint")->capture_default_str();
+  add_run_flags(app, options, false);
+  app.add_option("--session", session, "join this existing session as one more actor stream");
+  app.add_flag("--create-only", create_only, "create a session, print its id and exit");
+  app.add_option("--actor", actor, "actor stream name (default: a name unique to this process)");
+  app.add_option("--timeout-ms", timeout_ms, "reply timeout per attempt")->check(CLI::Range(1, 3600000))->capture_default_str();
+  app.add_option("--retries", retries, "reconnects before giving up on a request")->check(CLI::Range(0, 1000000))->capture_default_str();
+  try {
+    app.parse(argc, argv);
+    finish_run_options(options);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << name << ": " << e.what() << " (see --help)\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << name << ": " << e.what() << '\n';
+    return 2;
+  }
+  if (actor.empty()) actor = env + "-" + std::to_string(::getpid());
+
+  try {
+    const auto settings = load_settings(options);
+    if (options.show_config) {
+      std::cout << config_listing(options, settings);
+      return 0;
+    }
+    LazyPirateClient client(endpoint, timeout_ms, retries);
+    if (session.empty()) session = create_session(client, options, settings);
+    if (create_only) {
+      std::cout << session << std::endl;
+      return 0;
+    }
+    ServerController controller(client, session, actor);
+    ProgressLine progress(std::cerr, !options.quiet);
+    const auto summary = run_episodes(options, controller, [&](const nlohmann::json& episode, double steps_per_s) {
+      if (options.json) std::cout << episode.dump() << '\n';
+      progress.episode(episode["episode"].get<std::int64_t>(), episode["return"].get<double>(),
+                       episode["mean_10"].get<double>(), episode["step"].get<std::int64_t>(), steps_per_s);
+    });
+    progress.finish("done: " + summary["episodes"].dump() + " episodes, " + summary["steps"].dump() +
+                    " steps, solved " + summary["solved"].dump() + ", last-10 mean " +
+                    summary["final_mean_return"].dump() + ", greedy eval mean " +
+                    summary["eval_mean_return"].dump() + " (session " + session + ")");
+    if (options.json) std::cout << nlohmann::json{{"summary", summary}}.dump() << std::endl;
+  } catch (const agents::ConfigError& e) {
+    std::cerr << name << ": " << e.what() << '\n';
+    return 2;
+  } catch (const ServerError& e) {
+    std::cerr << name << ": server refused: " << e.what() << '\n';
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << name << ": " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace tcrl::clients

@@ -1,0 +1,138 @@
+#include "env_client/server_controller.h"
+
+namespace tcrl::clients {
+namespace {
+
+using proto::Array;
+using proto::Map;
+using proto::Value;
+
+Value obs_value(const std::vector<double>& obs) {
+  return Value(proto::float32_bin(std::vector<float>(obs.begin(), obs.end())));
+}
+
+envs::EnvAction to_env_action(const Value& v) {
+  if (const auto* i = v.get_if<std::int64_t>()) return {static_cast<int>(*i), {}};
+  envs::EnvAction action;
+  if (const auto* a = v.get_if<Array>()) {
+    for (const Value& x : *a) {
+      if (!x.is_number()) throw std::runtime_error("server sent a non-numeric action value");
+      action.continuous.push_back(x.number());
+    }
+    return action;
+  }
+  throw std::runtime_error("server sent an action of type " + proto::type_name(v));
+}
+
+const Value& field(const Value& reply, const std::string& key) {
+  const Value* v = reply.find(key);
+  if (v == nullptr) throw std::runtime_error("server reply has no " + key);
+  return *v;
+}
+
+Value setting_value(const agents::SettingValue& s) {
+  struct Visitor {
+    Value operator()(bool b) const { return Value(b); }
+    Value operator()(double d) const { return Value(d); }
+    Value operator()(const std::string& t) const { return Value(t); }
+    Value operator()(const std::vector<double>& v) const {
+      Array a;
+      for (double d : v) a.emplace_back(d);
+      return Value(std::move(a));
+    }
+  };
+  return std::visit(Visitor{}, s);
+}
+
+nlohmann::json to_json(const Value& v) {
+  if (v.is_null()) return nullptr;
+  if (const auto* b = v.get_if<bool>()) return *b;
+  if (const auto* i = v.get_if<std::int64_t>()) return *i;
+  if (const auto* d = v.get_if<double>()) return *d;
+  if (const auto* s = v.get_if<std::string>()) return *s;
+  if (const auto* a = v.get_if<Array>()) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const Value& x : *a) out.push_back(to_json(x));
+    return out;
+  }
+  if (const auto* m = v.get_if<Map>()) {
+    nlohmann::json out = nlohmann::json::object();
+    for (const auto& [k, x] : *m) out[k] = to_json(x);
+    return out;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+ServerController::ServerController(LazyPirateClient& client, std::string session, std::string actor)
+    : client_(client), session_(std::move(session)), actor_(std::move(actor)) {}
+
+envs::EnvAction ServerController::begin_episode(const std::vector<double>& obs) {
+  const Value reply = client_.call(
+      {{"op", "step"}, {"session", session_}, {"actor", actor_}, {"obs", obs_value(obs)}, {"reset", true}});
+  return to_env_action(field(reply, "action"));
+}
+
+std::optional<envs::EnvAction> ServerController::step(const std::vector<double>& obs, double reward,
+                                                      bool terminated, bool truncated) {
+  const Value reply = client_.call({{"op", "step"},
+                                    {"session", session_},
+                                    {"actor", actor_},
+                                    {"obs", obs_value(obs)},
+                                    {"reward", reward},
+                                    {"terminated", terminated},
+                                    {"truncated", truncated}});
+  const Value& action = field(reply, "action");
+  if (action.is_null()) return std::nullopt;
+  return to_env_action(action);
+}
+
+envs::EnvAction ServerController::greedy(const std::vector<double>& obs) {
+  const Value reply =
+      client_.call({{"op", "act"}, {"session", session_}, {"obs", obs_value(obs)}, {"explore", false}});
+  return to_env_action(field(reply, "action"));
+}
+
+nlohmann::json ServerController::summary_fields() {
+  const nlohmann::json stats = to_json(field(client_.call({{"op", "stats"}, {"session", session_}}), "stats"));
+  return {{"session", session_},
+          {"actor", actor_},
+          {"updates", stats["gradient_steps"]},
+          {"target_updates", stats["target_updates"]},
+          {"skipped_target_updates", stats["skipped_target_updates"]},
+          {"last_td_loss", stats["last_td_loss"]},
+          {"last_tc_loss", stats["last_tc_loss"]},
+          {"session_env_steps", stats["env_steps"]},
+          {"session_episodes", stats["episodes"]},
+          {"retries", client_.retries_used()}};
+}
+
+std::string create_session(LazyPirateClient& client, const RunOptions& options,
+                           const agents::Settings& settings) {
+  const auto env = envs::make_environment(options.env);
+  const envs::EnvSpec& spec = env->spec();
+  Map action;
+  if (spec.n_actions > 0) {
+    action = {{"n", spec.n_actions}};
+  } else {
+    Array low, high;
+    for (double v : spec.low) low.emplace_back(v);
+    for (double v : spec.high) high.emplace_back(v);
+    action = {{"low", std::move(low)}, {"high", std::move(high)}};
+  }
+  Map config;
+  for (const auto& [key, value] : settings) config.emplace_back(key, setting_value(value));
+  const Value reply = client.call({{"op", "create"},
+                                   {"algo", options.algo},
+                                   {"obs_dim", spec.obs_dim},
+                                   {"action", std::move(action)},
+                                   {"seed", static_cast<std::int64_t>(options.seed)},
+                                   {"config", std::move(config)},
+                                   {"name", options.env + "-" + options.algo + "-seed" + std::to_string(options.seed)}});
+  const auto* id = field(reply, "session").get_if<std::string>();
+  if (id == nullptr) throw std::runtime_error("server reply's session is not a string");
+  return *id;
+}
+
+}  // namespace tcrl::clients

@@ -1,0 +1,33 @@
+// A Controller backed by a tcrl-server session: each env step is one step request whose
+// reply carries the next action; evaluation uses act with explore off.
+#pragma once
+
+#include <string>
+
+#include "episode_runner.h"
+#include "net/lazy_pirate_client.h"
+
+namespace tcrl::clients {
+
+class ServerController final : public Controller {
+ public:
+  ServerController(LazyPirateClient& client, std::string session, std::string actor);
+
+  envs::EnvAction begin_episode(const std::vector<double>& obs) override;
+  std::optional<envs::EnvAction> step(const std::vector<double>& obs, double reward, bool terminated,
+                                      bool truncated) override;
+  envs::EnvAction greedy(const std::vector<double>& obs) override;
+  nlohmann::json summary_fields() override;
+
+ private:
+  LazyPirateClient& client_;
+  std::string session_;
+  std::string actor_;
+};
+
+// Creates a session for the env (algo, obs_dim, action space, seed, settings as config)
+// and returns its id. Throws ServerError / ServerUnavailable.
+std::string create_session(LazyPirateClient& client, const RunOptions& options,
+                           const agents::Settings& settings);
+
+}  // namespace tcrl::clients

@@ -1,0 +1,80 @@
+#include "episode_runner.h"
+
+#include <chrono>
+
+#include "run_report.h"
+
+namespace tcrl::clients {
+namespace {
+
+// Evaluation starts are drawn from a stream apart from training's.
+constexpr std::uint64_t kEvalSeedOffset = 1'000'003;
+
+std::vector<double> evaluate(Controller& controller, const RunOptions& options) {
+  auto env = envs::make_environment(options.env);
+  std::vector<double> returns;
+  for (int e = 0; e < options.eval_episodes; ++e) {
+    std::vector<double> obs =
+        env->reset(e == 0 ? std::optional<std::uint64_t>(options.seed + kEvalSeedOffset) : std::nullopt);
+    double total = 0.0;
+    for (;;) {
+      const auto step = env->step(controller.greedy(obs));
+      total += step.reward;
+      obs = step.obs;
+      if (step.terminated || step.truncated) break;
+    }
+    returns.push_back(total);
+  }
+  return returns;
+}
+
+}  // namespace
+
+nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
+                            const EpisodeCallback& on_episode) {
+  auto env = envs::make_environment(options.env);
+  RunReport report(options.env, options.algo, options.seed);
+  using Clock = std::chrono::steady_clock;
+  const auto t_start = Clock::now();
+  auto elapsed_s = [&] { return std::chrono::duration<double>(Clock::now() - t_start).count(); };
+
+  envs::EnvAction action = controller.begin_episode(env->reset(options.seed));
+  double episode_return = 0.0;
+  int episode_length = 0;
+  std::int64_t step = 0;
+  while (step < options.steps) {
+    const envs::EnvStep result = env->step(action);
+    ++step;
+    double agent_reward = result.reward;
+    if (options.early_fall_reward && result.terminated && !result.truncated) {
+      agent_reward = *options.early_fall_reward;
+    }
+    const auto next = controller.step(result.obs, agent_reward, result.terminated, result.truncated);
+    episode_return += result.reward;
+    ++episode_length;
+    if (result.terminated || result.truncated) {
+      const auto line = report.add_episode(episode_return, episode_length, step);
+      if (on_episode) on_episode(line, step / elapsed_s());
+      if (options.until_solved && report.solved()) break;
+      action = controller.begin_episode(env->reset());
+      episode_return = 0.0;
+      episode_length = 0;
+    } else {
+      action = *next;
+    }
+  }
+  const double wall_s = elapsed_s();
+  nlohmann::json fields = controller.summary_fields();
+
+  const auto t_eval = Clock::now();
+  report.set_eval_returns(evaluate(controller, options));
+  fields["eval_wall_s"] = std::chrono::duration<double>(Clock::now() - t_eval).count();
+  fields["early_fall_reward"] =
+      options.early_fall_reward ? nlohmann::json(*options.early_fall_reward) : nlohmann::json(nullptr);
+  if (fields.contains("updates") && wall_s > 0) {
+    fields["gradient_steps_per_s"] = fields["updates"].get<double>() / wall_s;
+  }
+  return report.summary(step, wall_s, fields);
+}
+
+}  // namespace tcrl::clients

@@ -1,0 +1,40 @@
+// The episode loop every run shares: training episodes until the step budget (or the solve
+// rule), then greedy evaluation episodes, with the bookkeeping of RunReport. Who chooses
+// the actions and learns is a Controller: an in-process agent, or a tcrl-server session.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "environment.h"
+#include "run_options.h"
+
+namespace tcrl::clients {
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  // The first observation of a training episode; returns the first action.
+  virtual envs::EnvAction begin_episode(const std::vector<double>& obs) = 0;
+  // The result of the last action (reward as the agent should see it); returns the next
+  // action, or none when the step ended the episode.
+  virtual std::optional<envs::EnvAction> step(const std::vector<double>& obs, double reward,
+                                              bool terminated, bool truncated) = 0;
+  // The greedy action (no exploration, no learning), for evaluation.
+  virtual envs::EnvAction greedy(const std::vector<double>& obs) = 0;
+  // Fields the summary adds (updates, target updates, losses, config).
+  virtual nlohmann::json summary_fields() = 0;
+};
+
+// Called after each training episode with its JSON line and the current steps/s.
+using EpisodeCallback = std::function<void(const nlohmann::json& episode, double steps_per_s)>;
+
+// Runs options.steps training steps (fewer with until_solved), then options.eval_episodes
+// greedy episodes on fresh seeded starts; returns the summary object.
+nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
+                            const EpisodeCallback& on_episode);
+
+}  // namespace tcrl::clients

@@ -1,0 +1,55 @@
+// A request/reply client for tcrl-server with ZeroMQ's Lazy Pirate pattern: each request
+// waits at most timeout_ms for its reply; on a timeout the socket is closed, reopened and
+// the request sent again, up to `retries` times, so a server restart pauses the client.
+// Delivery is at least once: a retried step may reach the server twice.
+#pragma once
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include <zmq.hpp>
+
+#include "value.h"
+
+namespace tcrl::clients {
+
+// The server answered ok: false.
+class ServerError : public std::runtime_error {
+ public:
+  ServerError(std::string code, const std::string& message)
+      : std::runtime_error(code + ": " + message), code_(std::move(code)) {}
+  const std::string& code() const { return code_; }
+
+ private:
+  std::string code_;
+};
+
+// No reply after every retry.
+class ServerUnavailable : public std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+class LazyPirateClient {
+ public:
+  LazyPirateClient(std::string endpoint, int timeout_ms, int retries);
+
+  // Sends request (a map; v and id are added) and returns the reply map. Throws
+  // ServerError on an error reply, ServerUnavailable when no reply came in time.
+  proto::Value call(proto::Map request);
+
+  std::int64_t retries_used() const { return retries_used_; }
+
+ private:
+  void connect();
+
+  std::string endpoint_;
+  int timeout_ms_;
+  int retries_;
+  zmq::context_t context_{1};
+  std::unique_ptr<zmq::socket_t> socket_;
+  std::int64_t next_id_ = 1;
+  std::int64_t retries_used_ = 0;
+};
+
+}  // namespace tcrl::clients
