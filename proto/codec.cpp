@@ -1,7 +1,8 @@
 #include "codec.h"
 
 #include <limits>
-#include <sstream>
+#include <string_view>
+#include <unordered_set>
 
 #include <msgpack.hpp>
 
@@ -38,11 +39,13 @@ Value from_object(const msgpack::object& o, std::size_t depth) {
     case msgpack::type::MAP: {
       Map map;
       map.reserve(o.via.map.size);
+      std::unordered_set<std::string_view> keys;
       for (std::uint32_t i = 0; i < o.via.map.size; ++i) {
         const msgpack::object_kv& kv = o.via.map.ptr[i];
         if (kv.key.type != msgpack::type::STR) bad("map keys must be strings");
-        map.emplace_back(std::string(kv.key.via.str.ptr, kv.key.via.str.size),
-                         from_object(kv.val, depth + 1));
+        const std::string_view key(kv.key.via.str.ptr, kv.key.via.str.size);
+        if (!keys.insert(key).second) bad("map key \"" + std::string(key.substr(0, 64)) + "\" appears twice");
+        map.emplace_back(std::string(key), from_object(kv.val, depth + 1));
       }
       return Value(std::move(map));
     }

@@ -13,7 +13,7 @@ namespace tcrl::proto {
 inline constexpr std::size_t kMaxDepth = 32;
 
 // Decodes exactly one msgpack value filling all of bytes. Throws ProtocolError
-// (bad_message) on malformed data, trailing bytes, non-string map keys, integers beyond
+// (bad_message) on malformed data, trailing bytes, non-string or repeated map keys, integers beyond
 // int64, ext types or nesting deeper than kMaxDepth; (limit) when bytes exceed max_bytes.
 Value decode(std::string_view bytes, std::size_t max_bytes);
 

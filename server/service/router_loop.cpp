@@ -11,7 +11,9 @@ namespace tcrl::service {
 
 RouterLoop::RouterLoop(zmq::context_t& context, const ServerOptions& options, RequestHandler& handler)
     : socket_(context, zmq::socket_type::router), handler_(handler) {
-  socket_.set(zmq::sockopt::maxmsgsize, static_cast<std::int64_t>(options.max_message_bytes));
+  // Up to twice the limit a message is read and refused with a `limit` reply by the decoder;
+  // beyond that ZeroMQ drops the connection without reading it.
+  socket_.set(zmq::sockopt::maxmsgsize, static_cast<std::int64_t>(2 * options.max_message_bytes));
   socket_.set(zmq::sockopt::linger, 1000);
   socket_.bind(options.endpoint);
 }

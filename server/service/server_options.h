@@ -8,7 +8,7 @@ namespace tcrl::service {
 
 struct ServerOptions {
   std::string endpoint = "tcp://127.0.0.1:5555";
-  std::size_t max_message_bytes = 1 << 20;  // enforced by ZMQ_MAXMSGSIZE and the decoder
+  std::size_t max_message_bytes = 1 << 20;  // decoder refuses more; ZMQ_MAXMSGSIZE drops past 2x
   std::size_t max_sessions = 64;
   std::size_t max_actors_per_session = 256;
   std::size_t max_batch = 4096;             // observations in one act request

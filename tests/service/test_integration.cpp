@@ -1,0 +1,190 @@
+#include <catch2/catch.hpp>
+
+#include <future>
+
+#include <zmq_addon.hpp>
+
+#include "codec.h"
+#include "env_client/server_controller.h"
+#include "test_server.h"
+#include "train/train_loop.h"
+
+using namespace tcrl;
+using proto::Map;
+using proto::Value;
+
+namespace {
+
+clients::RunOptions options_for(std::string env, std::string algo, std::uint64_t seed, std::int64_t steps) {
+  clients::RunOptions o;
+  o.env = std::move(env);
+  o.algo = std::move(algo);
+  o.seed = seed;
+  o.steps = steps;
+  o.eval_episodes = 2;
+  clients::finish_run_options(o);
+  return o;
+}
+
+// One env client run through the server; joins `session` when given.
+nlohmann::json run_client(const std::string& endpoint, const clients::RunOptions& o, std::string session = "",
+                          const std::string& actor = "a1") {
+  clients::LazyPirateClient client(endpoint, 5000, 2);
+  if (session.empty()) session = clients::create_session(client, o, {});
+  clients::ServerController controller(client, session, actor);
+  return clients::run_episodes(o, controller, nullptr);
+}
+
+Value stats_of(clients::LazyPirateClient& client, const std::string& session) {
+  return *client.call({{"op", "stats"}, {"session", session}}).find("stats");
+}
+
+std::int64_t integer(const Value& v, const std::string& key) { return *v.find(key)->get_if<std::int64_t>(); }
+
+}  // namespace
+
+TEST_CASE("TC-DQN solves cart-pole through the server, exactly as in process", "[integration][learning]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  const auto o = options_for("cartpole", "tc-dqn", 3, 50000);
+  const auto through_server = run_client(server.endpoint(), o);
+  CHECK(through_server["solved"] == true);
+  const auto in_process = clients::train(o, {}, nullptr);
+  CHECK(through_server["returns"] == in_process["returns"]);
+  CHECK(through_server["eval_returns"] == in_process["eval_returns"]);
+}
+
+TEST_CASE("TC-DDPG reaches -250 on pendulum through the server", "[integration][learning]") {
+  testing::TestServer server(true);
+  const auto s = run_client(server.endpoint(), options_for("pendulum", "tc-ddpg", 1, 15000));
+  CHECK(s["final_mean_return"].get<double>() >= -250.0);
+}
+
+TEST_CASE("a sync-mode run repeated gives identical returns", "[integration]") {
+  const auto o = options_for("pendulum", "ddpg", 4, 2500);
+  nlohmann::json first, second;
+  {
+    testing::TestServer server(true);
+    first = run_client(server.endpoint(), o);
+  }
+  {
+    testing::TestServer server(true);
+    second = run_client(server.endpoint(), o);
+  }
+  REQUIRE(first["returns"].size() >= 10);
+  CHECK(first["returns"] == second["returns"]);
+}
+
+TEST_CASE("two sessions of different algorithms learn at once", "[integration]") {
+  testing::TestServer server(false);
+  auto cart = std::async(std::launch::async, [&] { return run_client(server.endpoint(), options_for("cartpole", "dqn", 1, 3000)); });
+  auto pend = std::async(std::launch::async, [&] { return run_client(server.endpoint(), options_for("pendulum", "tc-ddpg", 2, 3000)); });
+  const auto c = cart.get();
+  const auto p = pend.get();
+  CHECK(c["session"] != p["session"]);
+  CHECK(c["session_env_steps"] == 3000);
+  CHECK(p["session_env_steps"] == 3000);
+  CHECK(c["updates"].get<std::int64_t>() > 0);
+  CHECK(p["updates"].get<std::int64_t>() > 0);
+  CHECK(c["episodes"].get<int>() > 10);  // cart-pole episodes are short at first
+  CHECK(p["episodes"] == 15);            // 3000 / 200
+}
+
+TEST_CASE("two actor streams feed one session", "[integration]") {
+  testing::TestServer server(false);
+  clients::LazyPirateClient client(server.endpoint(), 5000, 2);
+  const auto o = options_for("cartpole", "tc-dqn", 5, 2000);
+  const std::string session = clients::create_session(client, o, {});
+  auto a = std::async(std::launch::async, [&] { return run_client(server.endpoint(), o, session, "left"); });
+  auto b = std::async(std::launch::async, [&] { return run_client(server.endpoint(), o, session, "right"); });
+  const auto ra = a.get();
+  const auto rb = b.get();
+  const Value stats = stats_of(client, session);
+  CHECK(integer(stats, "env_steps") == 4000);
+  CHECK(integer(stats, "actors") == 2);
+  CHECK(integer(stats, "episodes") == ra["episodes"].get<std::int64_t>() + rb["episodes"].get<std::int64_t>());
+}
+
+namespace {
+
+// Sends raw frames on a DEALER and returns the error code of the reply ("" for ok).
+std::string code_of(zmq::socket_t& dealer, const std::vector<std::string>& frames) {
+  std::vector<zmq::const_buffer> out;
+  for (const auto& f : frames) out.push_back(zmq::buffer(f));
+  zmq::send_multipart(dealer, out);
+  std::vector<zmq::message_t> reply;
+  REQUIRE(zmq::recv_multipart(dealer, std::back_inserter(reply)));
+  const Value body = proto::decode(reply.back().to_string_view(), 1 << 20);
+  if (*body.find("ok") == Value(true)) return "";
+  return *body.find("error")->find("code")->get_if<std::string>();
+}
+
+std::string code_of(zmq::socket_t& dealer, const Value& body) { return code_of(dealer, {"", proto::encode(body)}); }
+
+Value reply_of(zmq::socket_t& dealer, const Value& body) {
+  const std::string bytes = proto::encode(body);
+  std::array<zmq::const_buffer, 2> out = {zmq::const_buffer(), zmq::buffer(bytes)};
+  zmq::send_multipart(dealer, out);
+  std::vector<zmq::message_t> reply;
+  REQUIRE(zmq::recv_multipart(dealer, std::back_inserter(reply)));
+  return proto::decode(reply.back().to_string_view(), 1 << 20);
+}
+
+}  // namespace
+
+TEST_CASE("bad requests get their error codes while another client trains undisturbed", "[integration]") {
+  testing::TestServer server(false);
+  const auto o = options_for("cartpole", "tc-dqn", 6, 4000);
+  auto trainer = std::async(std::launch::async, [&] { return run_client(server.endpoint(), o); });
+
+  zmq::context_t context;
+  zmq::socket_t dealer(context, zmq::socket_type::dealer);
+  dealer.set(zmq::sockopt::rcvtimeo, 5000);
+  dealer.set(zmq::sockopt::linger, 0);
+  dealer.connect(server.endpoint());
+  Map create = {{"v", 1}, {"op", "create"}, {"algo", "ddpg"}, {"obs_dim", 3}};
+  create.emplace_back("action", Map{{"low", proto::Array{Value(-2.0)}}, {"high", proto::Array{Value(2.0)}}});
+  const Value created = reply_of(dealer, Value(std::move(create)));
+  REQUIRE(created.find("session") != nullptr);
+  const std::string s = *created.find("session")->get_if<std::string>();
+  auto req = [&](Map fields) {
+    Map body = {{"v", 1}};
+    for (auto& f : fields) body.push_back(std::move(f));
+    return Value(std::move(body));
+  };
+
+  CHECK(code_of(dealer, {"", std::string("\xc1\x00", 2)}) == "bad_message");            // not msgpack
+  CHECK(code_of(dealer, {"", proto::encode(Value(proto::Array{1, 2}))}) == "bad_message");  // not a map
+  CHECK(code_of(dealer, {"", "", "x"}) == "bad_message");                                 // stray frame
+  CHECK(code_of(dealer, {"", std::string(100 * 1024, 'x')}) == "limit");  // over the 64 KiB limit
+  CHECK(code_of(dealer, Value(Map{{"v", 9}, {"op", "hello"}})) == "bad_version");
+  CHECK(code_of(dealer, Value(Map{{"v", 1}, {"op", "hello"}, {"op", "list"}})) == "bad_message");  // repeated key
+  CHECK(code_of(dealer, Value(Map{{"v", 1}})) == "bad_field");                             // no op
+  CHECK(code_of(dealer, req({{"op", "fly"}})) == "unknown_op");
+  CHECK(code_of(dealer, req({{"op", "stats"}, {"session", "nope"}})) == "unknown_session");
+  CHECK(code_of(dealer, req({{"op", "act"}, {"session", s}, {"obs", proto::Array{1.0, 2.0}}})) == "bad_field");
+  CHECK(code_of(dealer, req({{"op", "act"}, {"session", s}, {"obs", proto::Array{1.0, NAN, 2.0}}})) == "bad_field");
+  CHECK(code_of(dealer, req({{"op", "act"}, {"session", s}, {"obs", "text"}})) == "bad_field");
+  CHECK(code_of(dealer, req({{"op", "act"}, {"session", 7}, {"obs", proto::Array{1.0, 2.0, 3.0}}})) == "bad_field");
+  CHECK(code_of(dealer, req({{"op", "create"}, {"algo", "ppo"}, {"obs_dim", 3}, {"action", Map{{"n", 2}}}})) == "bad_field");
+  CHECK(code_of(dealer, req({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 3}, {"action", Map{{"n", 2}}},
+                             {"config", Map{{"lr", -1.0}}}})) == "bad_field");
+  CHECK(code_of(dealer, req({{"op", "step"}, {"session", s}, {"actor", "x"}, {"obs", proto::Array{0.0, 0.0, 0.0}}})) == "");
+  CHECK(code_of(dealer, req({{"op", "step"}, {"session", s}, {"actor", "x"}, {"obs", proto::Array{0.0, 0.0, 0.0}},
+                             {"reward", "high"}})) == "bad_field");
+  CHECK(code_of(dealer, req({{"op", "observe"}, {"session", s},
+                             {"transitions", proto::Array{Map{{"obs", proto::Array{0.0, 0.0, 0.0}}, {"action", proto::Array{5.0}},
+                                                              {"reward", 1.0}, {"next_obs", proto::Array{0.0, 0.0, 0.0}}}}}})) == "bad_field");
+  for (int i = 0; i < 3; ++i) {
+    code_of(dealer, req({{"op", "step"}, {"session", s}, {"actor", "extra" + std::to_string(i)}, {"obs", proto::Array{0.0, 0.0, 0.0}}}));
+  }
+  CHECK(code_of(dealer, req({{"op", "step"}, {"session", s}, {"actor", "one-too-many"}, {"obs", proto::Array{0.0, 0.0, 0.0}}})) == "limit");
+
+  // The bad requests changed nothing: the ddpg session saw no transition.
+  const Value stats_reply = reply_of(dealer, req({{"op", "stats"}, {"session", s}}));
+  CHECK(integer(*stats_reply.find("stats"), "env_steps") == 0);
+
+  const auto trained = trainer.get();
+  CHECK(trained["session_env_steps"] == 4000);
+  CHECK(trained["retries"] == 0);
+  CHECK(trained["updates"].get<std::int64_t>() > 0);
+}
