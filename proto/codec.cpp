@@ -1,5 +1,6 @@
 #include "codec.h"
 
+#include <bit>
 #include <limits>
 #include <string_view>
 #include <unordered_set>
@@ -53,13 +54,21 @@ Value from_object(const msgpack::object& o, std::size_t depth) {
   }
 }
 
-void pack(msgpack::packer<msgpack::sbuffer>& out, const Value& v) {
+void pack(msgpack::sbuffer& buffer, msgpack::packer<msgpack::sbuffer>& out, const Value& v) {
   struct Visitor {
+    msgpack::sbuffer& buffer;
     msgpack::packer<msgpack::sbuffer>& out;
     void operator()(std::monostate) const { out.pack_nil(); }
     void operator()(bool b) const { b ? out.pack_true() : out.pack_false(); }
     void operator()(std::int64_t i) const { out.pack(i); }
-    void operator()(double d) const { out.pack_double(d); }
+    // Always float64: msgpack-c's pack_double would turn 1.0 into the integer 1.
+    void operator()(double d) const {
+      const auto bits = std::bit_cast<std::uint64_t>(d);
+      char bytes[9];
+      bytes[0] = static_cast<char>(0xcb);
+      for (int i = 0; i < 8; ++i) bytes[1 + i] = static_cast<char>(bits >> (56 - 8 * i));
+      buffer.write(bytes, sizeof bytes);
+    }
     void operator()(const std::string& s) const { out.pack(s); }
     void operator()(const Bin& b) const {
       out.pack_bin(static_cast<std::uint32_t>(b.bytes.size()));
@@ -67,17 +76,17 @@ void pack(msgpack::packer<msgpack::sbuffer>& out, const Value& v) {
     }
     void operator()(const Array& a) const {
       out.pack_array(static_cast<std::uint32_t>(a.size()));
-      for (const Value& x : a) pack(out, x);
+      for (const Value& x : a) pack(buffer, out, x);
     }
     void operator()(const Map& m) const {
       out.pack_map(static_cast<std::uint32_t>(m.size()));
       for (const auto& [k, x] : m) {
         out.pack(k);
-        pack(out, x);
+        pack(buffer, out, x);
       }
     }
   };
-  std::visit(Visitor{out}, v.data);
+  std::visit(Visitor{buffer, out}, v.data);
 }
 
 }  // namespace
@@ -110,7 +119,7 @@ Value decode(std::string_view bytes, std::size_t max_bytes) {
 std::string encode(const Value& value) {
   msgpack::sbuffer buffer;
   msgpack::packer<msgpack::sbuffer> packer(buffer);
-  pack(packer, value);
+  pack(buffer, packer, value);
   return std::string(buffer.data(), buffer.size());
 }
 

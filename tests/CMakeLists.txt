@@ -33,3 +33,8 @@ catch_discover_tests(tests_clients)
 add_executable(tests_service service/test_integration.cpp)
 target_link_libraries(tests_service PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop)
 catch_discover_tests(tests_service)
+
+add_executable(tests_proto proto/test_codec.cpp)
+target_link_libraries(tests_proto PRIVATE tcrl_catch_main tcrl_proto nlohmann_json::nlohmann_json)
+target_compile_definitions(tests_proto PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors")
+catch_discover_tests(tests_proto)

@@ -1,0 +1,97 @@
+#!/usr/bin/python3
+"""Writes the protocol test vectors: NAME.msgpack (the bytes on the wire) beside NAME.json
+(the decoded value). In JSON, a float32 bin is {"$bin_f32": [values]}.
+
+Usage: proto/vectors/make_vectors.py   (rewrites proto/vectors/*.msgpack and *.json)
+The C++ codec tests and the Python package's tests both check every pair.
+"""
+import json
+import os
+import struct
+
+import msgpack
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+class F32:
+    def __init__(self, values):
+        self.values = values
+
+
+def to_wire(v):
+    if isinstance(v, F32):
+        return struct.pack("<%df" % len(v.values), *v.values)
+    if isinstance(v, dict):
+        return {k: to_wire(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [to_wire(x) for x in v]
+    return v
+
+
+def to_json(v):
+    if isinstance(v, F32):
+        return {"$bin_f32": v.values}
+    if isinstance(v, dict):
+        return {k: to_json(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [to_json(x) for x in v]
+    return v
+
+
+VECTORS = {
+    "hello_request": {"v": 1, "op": "hello", "id": 1},
+    "hello_reply": {"v": 1, "id": 1, "ok": True, "server": "tcrl", "version": "0.1.0", "protocol": 1,
+                    "algos": ["tc-dqn", "dqn", "tc-ddpg", "ddpg"]},
+    "create_discrete": {"v": 1, "op": "create", "id": 2, "algo": "tc-dqn", "obs_dim": 4, "action": {"n": 2},
+                        "seed": 1, "config": {"lr": 0.001, "hidden": [64, 64], "loss": "mse", "double_dqn": False},
+                        "name": "cooling-setpoints"},
+    "create_box": {"v": 1, "op": "create", "id": 3, "algo": "tc-ddpg", "obs_dim": 3,
+                   "action": {"low": [-2.0], "high": [2.0]}, "seed": 7},
+    "create_reply": {"v": 1, "id": 2, "ok": True, "session": "9f2c4e01a7b3d655"},
+    "act_array": {"v": 1, "op": "act", "id": 4, "session": "9f2c4e01a7b3d655", "obs": [0.01, -0.5, 0.25, 1.5],
+                  "explore": True},
+    "act_bin": {"v": 1, "op": "act", "id": 5, "session": "9f2c4e01a7b3d655", "obs": F32([0.5, -1.25, 2.0, 0.0]),
+                "explore": False},
+    "act_batch": {"v": 1, "op": "act", "id": 6, "session": "9f2c4e01a7b3d655",
+                  "obs": [[0.0, 0.0, 0.0, 0.0], F32([1.0, 2.0, 3.0, 4.0])]},
+    "act_reply_discrete": {"v": 1, "id": 4, "ok": True, "action": 1},
+    "act_reply_batch_box": {"v": 1, "id": 6, "ok": True, "action": [[0.5], [-1.75]]},
+    "step_reset": {"v": 1, "op": "step", "id": 7, "session": "9f2c4e01a7b3d655", "actor": "a1",
+                   "obs": F32([0.0, 0.5, -0.25, 0.125]), "reset": True},
+    "step": {"v": 1, "op": "step", "id": 8, "session": "9f2c4e01a7b3d655", "actor": "a1",
+             "obs": [0.01, 0.2, -0.03, -0.4], "reward": 1.0, "terminated": False, "truncated": False},
+    "step_reply_episode_end": {"v": 1, "id": 9, "ok": True, "episode_return": 500.0, "episode_length": 500,
+                               "action": None},
+    "observe": {"v": 1, "op": "observe", "id": 10, "session": "9f2c4e01a7b3d655",
+                "transitions": [{"obs": [1.0, 0.0, 0.5], "action": [0.25], "reward": -3.5,
+                                 "next_obs": [0.9, 0.1, 0.75], "terminated": False, "truncated": True}]},
+    "stats_request": {"v": 1, "op": "stats", "id": 11, "session": "9f2c4e01a7b3d655"},
+    "stats_reply": {"v": 1, "id": 11, "ok": True,
+                    "stats": {"gradient_steps": 900, "target_updates": 30, "skipped_target_updates": 0,
+                              "last_td_loss": 0.125, "last_tc_loss": 0.0625, "epsilon": 0.05, "env_steps": 1900,
+                              "episodes": 12, "returns": [21.0, 35.0, 500.0], "actors": 1,
+                              "pending_transitions": 0, "algo": "tc-dqn", "name": "cooling-setpoints"}},
+    "list_request": {"v": 1, "op": "list", "id": 12},
+    "close_request": {"v": 1, "op": "close", "id": 14, "session": "9f2c4e01a7b3d655"},
+    "list_reply": {"v": 1, "id": 12, "ok": True,
+                   "sessions": [{"session": "9f2c4e01a7b3d655", "algo": "tc-dqn", "name": "cooling-setpoints",
+                                 "obs_dim": 4, "env_steps": 1024, "episodes": 7}]},
+    "error_reply": {"v": 1, "id": 13, "ok": False,
+                    "error": {"code": "bad_field", "message": "obs has 3 values, expected 4"}},
+    "error_reply_no_id": {"v": 1, "id": None, "ok": False,
+                          "error": {"code": "bad_message", "message": "message body must be a msgpack map, got an array"}},
+}
+
+
+def main():
+    for name, value in VECTORS.items():
+        with open(os.path.join(HERE, name + ".msgpack"), "wb") as f:
+            f.write(msgpack.packb(to_wire(value), use_bin_type=True))
+        with open(os.path.join(HERE, name + ".json"), "w") as f:
+            json.dump(to_json(value), f, indent=1)
+            f.write("\n")
+
+
+if __name__ == "__main__":
+    main()

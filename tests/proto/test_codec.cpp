@@ -1,0 +1,162 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "codec.h"
+#include "error.h"
+#include "fields.h"
+
+using namespace tcrl;
+using proto::Array;
+using proto::Map;
+using proto::Value;
+
+namespace {
+
+nlohmann::json to_json(const Value& v) {
+  if (v.is_null()) return nullptr;
+  if (const auto* b = v.get_if<bool>()) return *b;
+  if (const auto* i = v.get_if<std::int64_t>()) return *i;
+  if (const auto* d = v.get_if<double>()) return *d;
+  if (const auto* s = v.get_if<std::string>()) return *s;
+  if (const auto* bin = v.get_if<proto::Bin>()) {
+    std::vector<float> f(bin->bytes.size() / 4);
+    std::memcpy(f.data(), bin->bytes.data(), f.size() * 4);
+    return {{"$bin_f32", std::vector<double>(f.begin(), f.end())}};
+  }
+  if (const auto* a = v.get_if<Array>()) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const Value& x : *a) out.push_back(to_json(x));
+    return out;
+  }
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& [k, x] : *v.get_if<Map>()) out[k] = to_json(x);
+  return out;
+}
+
+std::string read(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::string code_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const proto::ProtocolError& e) {
+    return e.code();
+  }
+  return "none";
+}
+
+Value decode(const std::string& bytes) { return proto::decode(bytes, 1 << 20); }
+
+}  // namespace
+
+TEST_CASE("every test vector decodes to its JSON and re-encodes to the same bytes", "[proto]") {
+  int n = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(TCRL_VECTOR_DIR)) {
+    if (entry.path().extension() != ".msgpack") continue;
+    ++n;
+    const std::string bytes = read(entry.path());
+    auto json_path = entry.path();
+    json_path.replace_extension(".json");
+    INFO(entry.path().filename().string());
+    const Value value = decode(bytes);
+    CHECK(to_json(value) == nlohmann::json::parse(read(json_path)));
+    CHECK(proto::encode(value) == bytes);
+  }
+  CHECK(n >= 20);
+}
+
+TEST_CASE("values round-trip through msgpack", "[proto]") {
+  const Value v(Map{{"v", 1},
+                    {"op", "step"},
+                    {"neg", std::int64_t{-123456789012}},
+                    {"f", 0.1},
+                    {"nil", nullptr},
+                    {"bin", proto::float32_bin({1.5f, -2.0f})},
+                    {"nested", Array{Value(Array{1, 2}), Value(Map{{"k", true}})}}});
+  CHECK(decode(proto::encode(v)) == v);
+}
+
+TEST_CASE("malformed msgpack is bad_message", "[proto]") {
+  CHECK(code_of([] { decode(std::string("\xc1", 1)); }) == "bad_message");              // reserved byte
+  CHECK(code_of([] { decode(std::string("\x92\x01", 2)); }) == "bad_message");           // truncated array
+  CHECK(code_of([] { decode(std::string("\x01\x02", 2)); }) == "bad_message");           // trailing bytes
+  CHECK(code_of([] { decode(""); }) == "bad_message");
+  CHECK(code_of([] { decode(std::string("\x81\x01\x02", 3)); }) == "bad_message");       // integer key
+  CHECK(code_of([] { decode(std::string("\xd4\x01\x00", 3)); }) == "bad_message");       // ext
+  CHECK(code_of([] { decode(std::string("\xcf\xff\xff\xff\xff\xff\xff\xff\xff", 9)); }) == "bad_message");  // > int64
+  CHECK(code_of([] { decode(std::string(100, '\x91') + "\x01"); }) == "bad_message");    // 100 levels deep
+  CHECK(code_of([] { decode(std::string("\xdd\xff\xff\xff\xff", 5)); }) == "bad_message");  // array of 4G, 5 bytes
+  CHECK(code_of([] { decode(proto::encode(Value(Map{{"a", 1}, {"a", 2}}))); }) == "bad_message");
+  CHECK(code_of([] { proto::decode(std::string(2000, 'x'), 1000); }) == "limit");
+}
+
+TEST_CASE("the envelope checks the map, the version and the op", "[proto]") {
+  Value id;
+  CHECK(code_of([&] { proto::parse_envelope(Value(Array{}), id); }) == "bad_message");
+  CHECK(code_of([&] { proto::parse_envelope(Value(Map{{"v", 2}, {"op", "hello"}, {"id", 5}}), id); }) == "bad_version");
+  CHECK(id == Value(5));  // the id is known for the error reply
+  CHECK(code_of([&] { proto::parse_envelope(Value(Map{{"v", "1"}, {"op", "hello"}}), id); }) == "bad_field");
+  CHECK(code_of([&] { proto::parse_envelope(Value(Map{{"v", 1}}), id); }) == "bad_field");
+  CHECK(code_of([&] { proto::parse_envelope(Value(Map{{"v", 1}, {"op", 3}}), id); }) == "bad_field");
+  CHECK(code_of([&] { proto::parse_envelope(Value(Map{{"op", "x"}, {"id", Array{}}}), id); }) == "bad_field");
+  CHECK(proto::parse_envelope(Value(Map{{"op", "list"}, {"extra", "ignored"}}), id).op == "list");
+}
+
+TEST_CASE("float arrays come as numbers or float32 bin, finite and of the right size", "[proto]") {
+  CHECK(proto::float_array(Value(Array{1, 2.5}), "obs") == std::vector<float>{1.0f, 2.5f});
+  CHECK(proto::float_array(Value(proto::float32_bin({0.5f, -1.0f})), "obs", 2) == std::vector<float>{0.5f, -1.0f});
+  CHECK(code_of([] { proto::float_array(Value(Array{1, 2}), "obs", 3); }) == "bad_field");
+  CHECK(code_of([] { proto::float_array(Value(Array{1, "x"}), "obs"); }) == "bad_field");
+  CHECK(code_of([] { proto::float_array(Value(Array{1.0, INFINITY}), "obs"); }) == "bad_field");
+  CHECK(code_of([] { proto::float_array(Value(Array{1e39}), "obs"); }) == "bad_field");  // beyond float32
+  CHECK(code_of([] { proto::float_array(Value(proto::Bin{"abc"}), "obs"); }) == "bad_field");
+  CHECK(code_of([] { proto::float_array(Value(proto::float32_bin({NAN})), "obs"); }) == "bad_field");
+  CHECK(code_of([] { proto::float_array(Value("1,2"), "obs"); }) == "bad_field");
+  try {
+    proto::float_array(Value(Array{1, 2, 3}), "obs", 4);
+  } catch (const proto::ProtocolError& e) {
+    CHECK(std::string(e.what()) == "obs has 3 values, expected 4");
+  }
+}
+
+TEST_CASE("observations are one row or a batch, within the batch limit", "[proto]") {
+  const auto one = proto::observations(Value(Array{1, 2}), "obs", 2, 8);
+  CHECK_FALSE(one.batch);
+  CHECK(one.rows == 1);
+  const auto rows = proto::observations(Value(Array{Value(Array{1, 2}), Value(proto::float32_bin({3, 4}))}), "obs", 2, 8);
+  CHECK(rows.batch);
+  CHECK(rows.values == std::vector<float>{1, 2, 3, 4});
+  const auto packed = proto::observations(Value(proto::float32_bin({1, 2, 3, 4, 5, 6})), "obs", 2, 8);
+  CHECK(packed.rows == 3);
+  CHECK(code_of([] { proto::observations(Value(proto::float32_bin({1, 2, 3})), "obs", 2, 8); }) == "bad_field");
+  CHECK(code_of([] { proto::observations(Value(Array(9, Value(Array{1, 2}))), "obs", 2, 8); }) == "limit");
+  CHECK(code_of([] { proto::observations(Value(Array{Value(Array{1, 2}), Value(Array{1})}), "obs", 2, 8); }) == "bad_field");
+}
+
+TEST_CASE("action spaces are {n} or {low, high}", "[proto]") {
+  CHECK(proto::action_spec(Value(Map{{"n", 3}}), 8).n == 3);
+  const auto box = proto::action_spec(Value(Map{{"low", Array{-1.0, 0}}, {"high", Array{1.0, 5}}}), 8);
+  CHECK(box.high == std::vector<float>{1.0f, 5.0f});
+  CHECK(code_of([] { proto::action_spec(Value(Map{{"n", 1}}), 8); }) == "bad_field");
+  CHECK(code_of([] { proto::action_spec(Value(Map{{"low", Array{1.0}}, {"high", Array{-1.0}}}), 8); }) == "bad_field");
+  CHECK(code_of([] { proto::action_spec(Value(Map{{"low", Array{1.0}}}), 8); }) == "bad_field");
+  CHECK(code_of([] { proto::action_spec(Value(Map{{"n", 2}, {"low", Array{1.0}}, {"high", Array{2.0}}}), 8); }) == "bad_field");
+  CHECK(code_of([] { proto::action_spec(Value(Map{{"low", Array(9, Value(0.0))}, {"high", Array(9, Value(1.0))}}), 8); }) == "bad_field");
+  CHECK(code_of([] { proto::action_spec(Value(3), 8); }) == "bad_field");
+}
+
+TEST_CASE("config maps hold booleans, numbers, strings and number lists", "[proto]") {
+  const auto config = proto::config_map(Value(Map{{"lr", 0.001}, {"hidden", Array{64, 64}}, {"loss", "mse"}, {"double_dqn", true}}));
+  CHECK(std::get<double>(config.at("lr")) == 0.001);
+  CHECK(std::get<std::vector<double>>(config.at("hidden")) == std::vector<double>{64, 64});
+  CHECK(code_of([] { proto::config_map(Value(Map{{"x", Map{}}})); }) == "bad_field");
+  CHECK(code_of([] { proto::config_map(Value(Array{})); }) == "bad_field");
+}
