@@ -27,6 +27,8 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(cppzmq REQUIRED)
+find_package(spdlog REQUIRED)
 
 add_subdirectory(proto)
 add_subdirectory(envs)

@@ -18,8 +18,6 @@ add_library(tcrl_agents
 target_link_libraries(tcrl_agents PUBLIC tcrl_nn)
 
 # The service: sockets and sessions; no arithmetic on weights.
-find_package(cppzmq REQUIRED)
-find_package(spdlog REQUIRED)
 add_library(tcrl_service
   service/session.cpp
   service/session_registry.cpp

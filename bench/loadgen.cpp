@@ -1,0 +1,174 @@
+// tcrl-loadgen: concurrent request load on tcrl-server, beside a raw ZeroMQ echo measured
+// in the same run, so the ratio to the transport's limit is visible.
+// Prints one JSON line: requests_per_s, errors, p50_us, p99_us for the server and for
+// the echo, and their ratios.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <iostream>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <zmq_addon.hpp>
+
+#include "codec.h"
+
+namespace {
+
+using tcrl::proto::Map;
+using tcrl::proto::Value;
+using Clock = std::chrono::steady_clock;
+
+struct LoadResult {
+  double requests_per_s = 0;
+  std::int64_t errors = 0;
+  double p50_us = 0;
+  double p99_us = 0;
+};
+
+// K closed-loop DEALER clients sending `body` for `seconds`.
+LoadResult run_load(const std::string& endpoint, int clients, double seconds, const std::string& body) {
+  zmq::context_t context(1);
+  std::vector<std::vector<double>> latencies(clients);
+  std::vector<std::int64_t> errors(clients, 0);
+  std::vector<std::thread> threads;
+  const auto end = Clock::now() + std::chrono::duration<double>(seconds);
+  for (int c = 0; c < clients; ++c) {
+    threads.emplace_back([&, c] {
+      zmq::socket_t socket(context, zmq::socket_type::dealer);
+      socket.set(zmq::sockopt::linger, 0);
+      socket.set(zmq::sockopt::rcvtimeo, 2000);
+      socket.connect(endpoint);
+      std::array<zmq::const_buffer, 2> frames = {zmq::const_buffer(), zmq::buffer(body)};
+      std::vector<zmq::message_t> reply;
+      while (Clock::now() < end) {
+        const auto t0 = Clock::now();
+        zmq::send_multipart(socket, frames);
+        reply.clear();
+        if (!zmq::recv_multipart(socket, std::back_inserter(reply))) {
+          ++errors[c];
+          continue;
+        }
+        latencies[c].push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+        if (reply.back().size() > 0 && reply.back().to_string_view().find("error") != std::string_view::npos) ++errors[c];
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  std::vector<double> all;
+  LoadResult r;
+  for (int c = 0; c < clients; ++c) {
+    all.insert(all.end(), latencies[c].begin(), latencies[c].end());
+    r.errors += errors[c];
+  }
+  if (all.empty()) return r;
+  std::sort(all.begin(), all.end());
+  r.requests_per_s = all.size() / seconds;
+  r.p50_us = all[all.size() / 2];
+  r.p99_us = all[std::min(all.size() - 1, all.size() * 99 / 100)];
+  return r;
+}
+
+// A raw ROUTER echo on a free loopback port, on its own thread.
+class EchoServer {
+ public:
+  EchoServer() : socket_(context_, zmq::socket_type::router) {
+    socket_.bind("tcp://127.0.0.1:*");
+    endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
+    thread_ = std::thread([this] {
+      std::vector<zmq::message_t> frames;
+      while (!stop_) {
+        zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
+        zmq::poll(items, 1, std::chrono::milliseconds(50));
+        while (true) {
+          frames.clear();
+          if (!zmq::recv_multipart(socket_, std::back_inserter(frames), zmq::recv_flags::dontwait)) break;
+          zmq::send_multipart(socket_, frames);
+        }
+      }
+    });
+  }
+  ~EchoServer() {
+    stop_ = true;
+    thread_.join();
+  }
+  const std::string& endpoint() const { return endpoint_; }
+
+ private:
+  zmq::context_t context_{1};
+  zmq::socket_t socket_;
+  std::string endpoint_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+Value call(const std::string& endpoint, const Value& request) {
+  zmq::context_t context(1);
+  zmq::socket_t socket(context, zmq::socket_type::dealer);
+  socket.set(zmq::sockopt::rcvtimeo, 5000);
+  socket.set(zmq::sockopt::linger, 0);
+  socket.connect(endpoint);
+  const std::string bytes = tcrl::proto::encode(request);
+  std::array<zmq::const_buffer, 2> frames = {zmq::const_buffer(), zmq::buffer(bytes)};
+  zmq::send_multipart(socket, frames);
+  std::vector<zmq::message_t> reply;
+  if (!zmq::recv_multipart(socket, std::back_inserter(reply))) throw std::runtime_error("no reply from " + endpoint);
+  return tcrl::proto::decode(reply.back().to_string_view(), 1 << 24);
+}
+
+nlohmann::json to_json(const LoadResult& r) {
+  return {{"requests_per_s", r.requests_per_s}, {"errors", r.errors}, {"p50_us", r.p50_us}, {"p99_us", r.p99_us}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Puts concurrent act or step load on tcrl-server and on a raw ZeroMQ echo in the same run.",
+               "tcrl-loadgen"};
+  std::string endpoint = "tcp://127.0.0.1:5555";
+  int clients = 1;
+  double seconds = 3;
+  std::string op = "act";
+  app.add_option("--endpoint", endpoint, "tcrl-server endpoint")->capture_default_str();
+  app.add_option("--clients", clients, "concurrent clients")->check(CLI::Range(1, 1024))->capture_default_str();
+  app.add_option("--seconds", seconds, "duration of each of the two measurements")->check(CLI::Range(0.1, 600.0))->capture_default_str();
+  app.add_option("--op", op, "request to send")->check(CLI::IsMember({"act", "step"}))->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "tcrl-loadgen: " << e.what() << " (see --help)\n";
+    return 2;
+  }
+  try {
+    const Value created = call(endpoint, Value(Map{{"v", 1}, {"op", "create"}, {"algo", "tc-dqn"}, {"obs_dim", 4},
+                                                   {"action", Map{{"n", 2}}}, {"name", "loadgen"}}));
+    const Value* session = created.find("session");
+    if (session == nullptr) throw std::runtime_error("create failed: " + tcrl::proto::encode(created));
+    // step without reset: every request after the first is a transition the session learns.
+    Map request = {{"v", 1}, {"op", op}, {"session", *session}, {"obs", tcrl::proto::float32_bin({0.01f, 0.02f, -0.03f, 0.04f})}};
+    if (op == "step") {
+      request.emplace_back("actor", "loadgen");
+      request.emplace_back("reward", 1.0);
+    }
+    const std::string body = tcrl::proto::encode(Value(std::move(request)));
+    const LoadResult server = run_load(endpoint, clients, seconds, body);
+    EchoServer echo;
+    const LoadResult raw = run_load(echo.endpoint(), clients, seconds, body);
+    call(endpoint, Value(Map{{"v", 1}, {"op", "close"}, {"session", *session}}));
+    nlohmann::json out = to_json(server);
+    out["op"] = op;
+    out["clients"] = clients;
+    out["seconds"] = seconds;
+    out["echo"] = to_json(raw);
+    out["p50_ratio_to_echo"] = raw.p50_us > 0 ? server.p50_us / raw.p50_us : 0.0;
+    out["throughput_ratio_to_echo"] = raw.requests_per_s > 0 ? server.requests_per_s / raw.requests_per_s : 0.0;
+    std::cout << out.dump() << std::endl;
+  } catch (const std::exception& e) {
+    std::cerr << "tcrl-loadgen: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}
