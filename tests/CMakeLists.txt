@@ -38,3 +38,6 @@ add_executable(tests_proto proto/test_codec.cpp)
 target_link_libraries(tests_proto PRIVATE tcrl_catch_main tcrl_proto nlohmann_json::nlohmann_json)
 target_compile_definitions(tests_proto PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors")
 catch_discover_tests(tests_proto)
+
+add_test(NAME "executables work end to end through tcrl-server"
+         COMMAND ${TCRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service/check_executables.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "agents/agent_factory.h"
 #include "env_client/server_controller.h"
 #include "progress_line.h"
 
@@ -52,6 +53,7 @@ int env_client_main(int argc, char** argv, const std::string& env) {
       std::cout << config_listing(options, settings);
       return 0;
     }
+    if (session.empty()) agents::describe_config(options.algo, settings);  // refuses bad settings before connecting
     LazyPirateClient client(endpoint, timeout_ms, retries);
     if (session.empty()) session = create_session(client, options, settings);
     if (create_only) {
