@@ -15,6 +15,7 @@ inline constexpr const char* kBadField = "bad_field";            // missing, mis
 inline constexpr const char* kUnknownSession = "unknown_session";
 inline constexpr const char* kLimit = "limit";                   // a server limit was reached
 inline constexpr const char* kUnauthorized = "unauthorized";
+inline constexpr const char* kUnavailable = "unavailable";      // needs what the server lacks (save without a state dir)
 inline constexpr const char* kInternal = "internal";
 }  // namespace code
 

@@ -1,5 +1,5 @@
 # The learning core: no sockets, no msgpack.
-add_library(tcrl_nn nn/dense_layer.cpp nn/mlp.cpp nn/adam.cpp nn/loss.cpp)
+add_library(tcrl_nn nn/dense_layer.cpp nn/mlp.cpp nn/adam.cpp nn/loss.cpp nn/state_io.cpp)
 target_include_directories(tcrl_nn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tcrl_nn PUBLIC Eigen3::Eigen)
 
@@ -23,8 +23,10 @@ add_library(tcrl_service
   service/session_registry.cpp
   service/learner.cpp
   service/request_handler.cpp
-  service/router_loop.cpp)
-target_link_libraries(tcrl_service PUBLIC tcrl_agents tcrl_proto cppzmq spdlog::spdlog)
+  service/router_loop.cpp
+  service/checkpoint.cpp)
+target_link_libraries(tcrl_service PUBLIC tcrl_agents tcrl_proto cppzmq spdlog::spdlog
+                      PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
 add_executable(tcrl-server service/tcrl_server.cpp)
 target_link_libraries(tcrl-server PRIVATE tcrl_service CLI11::CLI11)

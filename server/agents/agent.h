@@ -72,6 +72,13 @@ class Agent {
 
   virtual AgentStats stats() const = 0;
 
+  // Everything learning needs to go on where it stopped: nets, Adam moments and step
+  // counters, replay contents, generators and counters. load_state() throws
+  // std::runtime_error when the state does not fit this agent (another config or space);
+  // the agent is then unusable and should be dropped.
+  virtual void save_state(nn::StateWriter& out) const = 0;
+  virtual void load_state(nn::StateReader& in) = 0;
+
   // Runs every owed gradient step; returns how many ran.
   std::int64_t train_due() {
     std::int64_t n = 0;

@@ -161,4 +161,31 @@ AgentStats DdpgAgent::stats() const {
   return s;
 }
 
+void DdpgAgent::save_state(nn::StateWriter& out) const {
+  out.mlp(actor_);
+  out.mlp(critic_);
+  out.mlp(target_actor_);
+  out.mlp(target_critic_);
+  out.i64(actor_adam_.steps());
+  out.i64(critic_adam_.steps());
+  replay_.save(out);
+  out.rng(rng_);
+  policy_.save_rng(out);
+  save_stats(out, stats_);
+}
+
+void DdpgAgent::load_state(nn::StateReader& in) {
+  in.mlp(actor_, "actor");
+  in.mlp(critic_, "critic");
+  in.mlp(target_actor_, "target actor");
+  in.mlp(target_critic_, "target critic");
+  actor_adam_.restore_steps(in.i64());
+  critic_adam_.restore_steps(in.i64());
+  replay_.load(in);
+  in.rng(rng_);
+  policy_.load_rng(in);
+  load_stats(in, stats_);
+  publish(policy_);
+}
+
 }  // namespace tcrl::agents

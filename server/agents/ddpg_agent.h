@@ -34,6 +34,8 @@ class DdpgAgent final : public Agent {
   std::int64_t gradient_steps_due() const override;
   void train_step() override;
   AgentStats stats() const override;
+  void save_state(nn::StateWriter& out) const override;
+  void load_state(nn::StateReader& in) override;
 
   const DdpgConfig& config() const { return config_; }
   // The critic's value of (obs, action), for tests and diagnostics.

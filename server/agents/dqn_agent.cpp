@@ -100,4 +100,25 @@ AgentStats DqnAgent::stats() const {
   return s;
 }
 
+void DqnAgent::save_state(nn::StateWriter& out) const {
+  out.mlp(online_);
+  out.mlp(target_);
+  out.i64(adam_.steps());
+  replay_.save(out);
+  out.rng(rng_);
+  policy_.save_rng(out);
+  save_stats(out, stats_);
+}
+
+void DqnAgent::load_state(nn::StateReader& in) {
+  in.mlp(online_, "Q-network");
+  in.mlp(target_, "target Q-network");
+  adam_.restore_steps(in.i64());
+  replay_.load(in);
+  in.rng(rng_);
+  policy_.load_rng(in);
+  load_stats(in, stats_);
+  publish(policy_);
+}
+
 }  // namespace tcrl::agents

@@ -33,6 +33,8 @@ class DqnAgent final : public Agent {
   std::int64_t gradient_steps_due() const override;
   void train_step() override;
   AgentStats stats() const override;
+  void save_state(nn::StateWriter& out) const override;
+  void load_state(nn::StateReader& in) override;
 
   float epsilon() const { return policy_.epsilon(stats_.env_steps); }
   const DqnConfig& config() const { return config_; }

@@ -12,6 +12,7 @@
 #include "agents/action_box.h"
 #include "agents/config.h"
 #include "nn/mlp.h"
+#include "nn/state_io.h"
 
 namespace tcrl::agents {
 
@@ -42,6 +43,10 @@ class Policy {
   std::vector<Action> act_batch(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps);
 
   virtual void begin_episode(ExplorationState& stream) const = 0;
+
+  // The generator's state, for checkpoints (the net is republished from the agent).
+  void save_rng(nn::StateWriter& out) const { out.rng(rng_); }
+  void load_rng(nn::StateReader& in) { in.rng(rng_); }
 
   // The acting net; agents copy their weights into it to publish a new snapshot.
   nn::Mlp& net() { return net_; }

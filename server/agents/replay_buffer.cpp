@@ -68,4 +68,45 @@ void ReplayBuffer::sample(int n, nn::Rng& rng, ReplayBatch& batch) const {
   }
 }
 
+void ReplayBuffer::save(nn::StateWriter& out) const {
+  out.i64(capacity_);
+  out.i64(next_);
+  out.i64(size_);
+  out.matrix(obs_);
+  out.matrix(next_obs_);
+  out.matrix(continuous_);
+  out.matrix(reward_.transpose());
+  nn::Matrix flags(3, capacity_);
+  for (int i = 0; i < capacity_; ++i) {
+    flags(0, i) = has_discrete_ ? static_cast<float>(discrete_[i]) : 0.0f;
+    flags(1, i) = terminated_[i];
+    flags(2, i) = truncated_[i];
+  }
+  out.matrix(flags);
+}
+
+void ReplayBuffer::load(nn::StateReader& in) {
+  if (in.i64() != capacity_) throw std::runtime_error("checkpoint's replay capacity differs from the config's");
+  const std::int64_t next = in.i64();
+  const std::int64_t size = in.i64();
+  if (next < 0 || next >= capacity_ || size < 0 || size > capacity_) {
+    throw std::runtime_error("checkpoint's replay position is out of range");
+  }
+  in.matrix(obs_, "replay observations");
+  in.matrix(next_obs_, "replay next observations");
+  in.matrix(continuous_, "replay actions");
+  nn::Matrix rewards(1, capacity_);
+  in.matrix(rewards, "replay rewards");
+  reward_ = rewards.row(0).transpose();
+  nn::Matrix flags(3, capacity_);
+  in.matrix(flags, "replay flags");
+  for (int i = 0; i < capacity_; ++i) {
+    if (has_discrete_) discrete_[i] = static_cast<int>(flags(0, i));
+    terminated_[i] = flags(1, i) != 0.0f;
+    truncated_[i] = flags(2, i) != 0.0f;
+  }
+  next_ = static_cast<int>(next);
+  size_ = static_cast<int>(size);
+}
+
 }  // namespace tcrl::agents

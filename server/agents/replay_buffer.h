@@ -6,6 +6,7 @@
 
 #include "nn/matrix.h"
 #include "nn/rng.h"
+#include "nn/state_io.h"
 
 namespace tcrl::agents {
 
@@ -37,6 +38,11 @@ class ReplayBuffer {
   // Fills batch with n transitions drawn uniformly with replacement. Throws
   // std::logic_error when the buffer is empty.
   void sample(int n, nn::Rng& rng, ReplayBatch& batch) const;
+
+  // Every stored transition and the ring position. load() throws std::runtime_error when
+  // the checkpoint's capacity or sizes differ from this buffer's.
+  void save(nn::StateWriter& out) const;
+  void load(nn::StateReader& in);
 
   int size() const { return size_; }
   int capacity() const { return capacity_; }

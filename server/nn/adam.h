@@ -25,6 +25,8 @@ class Adam {
   void step(Mlp& net);
 
   std::int64_t steps() const { return t_; }
+  // For restoring a checkpoint: the step counter the moments belong to.
+  void restore_steps(std::int64_t t) { t_ = t; }
   const AdamConfig& config() const { return config_; }
 
  private:

@@ -6,6 +6,7 @@
 #include "codec.h"
 #include "error.h"
 #include "fields.h"
+#include "service/checkpoint.h"
 
 namespace tcrl::service {
 namespace {
@@ -99,16 +100,17 @@ Map RequestHandler::dispatch(const std::string& op, const Value& body) {
   if (op == "stats") return stats(body);
   if (op == "list") return list();
   if (op == "close") return close(body);
+  if (op == "save") return save(body);
   throw proto::ProtocolError(proto::code::kUnknownOp,
                              "op \"" + op.substr(0, 64) +
-                                 "\" is unknown: expected hello, create, act, step, observe, stats, list or close");
+                                 "\" is unknown: expected hello, create, act, step, observe, stats, save, list or close");
 }
 
 Map RequestHandler::hello() {
   Array algos;
   for (const auto& a : agents::algorithm_names()) algos.emplace_back(a);
   Array ops;
-  for (const char* op : {"hello", "create", "act", "step", "observe", "stats", "list", "close"}) ops.emplace_back(op);
+  for (const char* op : {"hello", "create", "act", "step", "observe", "stats", "save", "list", "close"}) ops.emplace_back(op);
   return {{"server", "tcrl"},
           {"version", kServerVersion},
           {"protocol", proto::kProtocolVersion},
@@ -260,9 +262,20 @@ Map RequestHandler::list() {
   return {{"sessions", std::move(sessions)}};
 }
 
+Map RequestHandler::save(const Value& body) {
+  const auto session = registry_.find(proto::string_field(body, "session"));
+  if (options_.state_dir.empty()) {
+    throw proto::ProtocolError(proto::code::kUnavailable,
+                               "this server has no --state-dir; start it with one to save sessions");
+  }
+  const auto file = write_checkpoint(options_.state_dir, *session);
+  return {{"session", session->info().id}, {"path", file.string()}, {"env_steps", session->env_steps()}};
+}
+
 Map RequestHandler::close(const Value& body) {
   const std::string id = proto::string_field(body, "session");
   registry_.close(id);
+  if (!options_.state_dir.empty()) std::filesystem::remove(std::filesystem::path(options_.state_dir) / (id + ".ckpt"));
   spdlog::info("session {} closed", id);
   return {{"session", id}};
 }

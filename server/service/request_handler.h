@@ -33,6 +33,7 @@ class RequestHandler {
   proto::Map stats(const proto::Value& body);
   proto::Map list();
   proto::Map close(const proto::Value& body);
+  proto::Map save(const proto::Value& body);
   void learn(Session& session, PendingTransition transition);
 
   const ServerOptions& options_;

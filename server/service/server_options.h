@@ -13,6 +13,7 @@ struct ServerOptions {
   std::size_t max_actors_per_session = 256;
   std::size_t max_batch = 4096;             // observations in one act request
   bool sync_learner = false;                // train inline, exactly repeatable
+  std::string state_dir;                    // checkpoints; empty = sessions live in memory only
 };
 
 }  // namespace tcrl::service

@@ -1,5 +1,7 @@
 #include "service/session.h"
 
+#include <nlohmann/json.hpp>
+
 namespace tcrl::service {
 
 Session::Session(SessionInfo info)
@@ -86,6 +88,46 @@ void Session::record_episode(double episode_return) {
   ++episodes_;
   returns_.push_back(episode_return);
   if (returns_.size() > kMaxReturns) returns_.pop_front();
+}
+
+std::string Session::metadata_json() {
+  nlohmann::json settings = nlohmann::json::object();
+  for (const auto& [key, value] : info_.spec.settings) {
+    std::visit([&, k = key](const auto& v) { settings[k] = v; }, value);
+  }
+  const auto& spec = info_.spec;
+  return nlohmann::json{{"format", 1},
+                        {"session", info_.id},
+                        {"name", info_.name},
+                        {"algo", spec.algo},
+                        {"obs_dim", spec.obs_dim},
+                        {"action", {{"n", spec.action.n}, {"low", spec.action.low}, {"high", spec.action.high}}},
+                        {"seed", spec.seed},
+                        {"config", settings},
+                        {"env_steps", env_steps_.load()},
+                        {"episodes", episodes_},
+                        {"returns", returns_}}
+      .dump();
+}
+
+void Session::save_state(nn::StateWriter& out) {
+  learn_pending(0);
+  std::lock_guard lock(learn_mutex_);
+  agent_->save_state(out);
+  std::lock_guard policy_lock(policy_mutex_);
+  policy_->save_rng(out);
+}
+
+void Session::load_state(nn::StateReader& in, const std::string& metadata) {
+  const auto meta = nlohmann::json::parse(metadata);
+  std::lock_guard lock(learn_mutex_);
+  agent_->load_state(in);
+  std::lock_guard policy_lock(policy_mutex_);
+  policy_->load_rng(in);
+  agent_->publish(*policy_);
+  env_steps_ = meta.at("env_steps").get<std::int64_t>();
+  episodes_ = meta.at("episodes").get<std::int64_t>();
+  returns_ = meta.at("returns").get<std::deque<double>>();
 }
 
 }  // namespace tcrl::service

@@ -55,6 +55,14 @@ class Session {
   // Throws agents::ConfigError on a bad spec.
   explicit Session(SessionInfo info);
 
+  // Checkpoint contents: the bookkeeping as JSON, the learning state as binary. Queued
+  // transitions are observed first, so nothing received is lost.
+  std::string metadata_json();
+  void save_state(nn::StateWriter& out);
+  // Restores what save_state wrote, with the bookkeeping of metadata_json. Throws
+  // std::runtime_error when it does not fit.
+  void load_state(nn::StateReader& in, const std::string& metadata);
+
   const SessionInfo& info() const { return info_; }
 
   // Acting from the current snapshot (network thread).

@@ -37,6 +37,16 @@ std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::Agent
   return session;
 }
 
+void SessionRegistry::adopt(std::shared_ptr<Session> session) {
+  std::lock_guard lock(mutex_);
+  if (sessions_.size() >= max_sessions_) {
+    throw proto::ProtocolError(proto::code::kLimit, "the server holds its --max-sessions limit of sessions");
+  }
+  if (!sessions_.emplace(session->info().id, session).second) {
+    throw proto::ProtocolError(proto::code::kLimit, "session id " + session->info().id + " is already taken");
+  }
+}
+
 std::shared_ptr<Session> SessionRegistry::find(const std::string& id) const {
   std::lock_guard lock(mutex_);
   const auto it = sessions_.find(id);

@@ -20,6 +20,9 @@ class SessionRegistry {
   // Builds the session under a new id. Throws proto::ProtocolError (limit) when full,
   // agents::ConfigError on a bad spec.
   std::shared_ptr<Session> create(std::string name, agents::AgentSpec spec);
+  // Adds a session restored from a checkpoint under its own id. Throws
+  // proto::ProtocolError (limit) when full or the id is taken.
+  void adopt(std::shared_ptr<Session> session);
   // Throws proto::ProtocolError (unknown_session).
   std::shared_ptr<Session> find(const std::string& id) const;
   // Throws proto::ProtocolError (unknown_session).

@@ -2,12 +2,14 @@
 // (DEALER or REQ to this ROUTER), stream observations and rewards, and get actions back
 // while one agent per session learns. proto/PROTOCOL.md is the wire spec.
 #include <csignal>
+#include <filesystem>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "service/checkpoint.h"
 #include "service/learner.h"
 #include "service/router_loop.h"
 
@@ -29,6 +31,8 @@ int main(int argc, char** argv) {
   std::string log_level = "info";
   app.add_option("--endpoint", options.endpoint, "ZeroMQ endpoint to bind (tcp://127.0.0.1:* picks a free port)")
       ->capture_default_str();
+  app.add_option("--state-dir", options.state_dir,
+                 "directory for session checkpoints: restored at start, written by save and at SIGINT/SIGTERM");
   app.add_option("--max-sessions", options.max_sessions, "sessions held at once")
       ->check(CLI::Range(1, 100000))->capture_default_str();
   app.add_option("--max-message-bytes", options.max_message_bytes,
@@ -63,6 +67,7 @@ int main(int argc, char** argv) {
   try {
     zmq::context_t context(1);
     SessionRegistry registry(options.max_sessions);
+    if (!options.state_dir.empty()) restore_sessions(options.state_dir, registry);
     std::unique_ptr<Learner> learner_thread;
     if (!options.sync_learner) learner_thread = std::make_unique<Learner>(registry);
     RequestHandler handler(options, registry, learner_thread.get());
@@ -70,9 +75,23 @@ int main(int argc, char** argv) {
     std::cout << "tcrl-server listening on " << loop.endpoint() << std::endl;
     spdlog::info("listening on {} ({} learner)", loop.endpoint(), learner);
     loop.run(g_stop);
-    spdlog::info("stopping: {} sessions", registry.snapshot().size());
+    learner_thread.reset();  // joins: nothing trains while sessions are saved
+    if (!options.state_dir.empty()) {
+      for (const auto& session : registry.snapshot()) {
+        try {
+          write_checkpoint(options.state_dir, *session);
+        } catch (const std::exception& e) {
+          spdlog::error("cannot save session {}: {}", session->info().id, e.what());
+        }
+      }
+    }
+    spdlog::info("stopped: {} sessions{}", registry.snapshot().size(),
+                 options.state_dir.empty() ? "" : " saved to " + options.state_dir);
   } catch (const zmq::error_t& e) {
     std::cerr << "tcrl-server: cannot serve on " << options.endpoint << ": " << e.what() << '\n';
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "tcrl-server: " << e.what() << '\n';
     return 1;
   }
   return 0;

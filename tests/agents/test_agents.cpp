@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <sstream>
+
 #include "agents/agent_factory.h"
 #include "agents/ddpg_agent.h"
 #include "agents/dqn_agent.h"
@@ -164,4 +166,41 @@ TEST_CASE("DDPG acts uniformly at random before learning_starts", "[agents]") {
   }
   CHECK(sum / n == Approx(0.0).margin(0.1));
   CHECK(sum_sq / n == Approx(16.0 / 12).margin(0.1));  // variance of U(-2, 2)
+}
+
+TEST_CASE("an agent restored from its state goes on exactly as the original", "[agents][checkpoint]") {
+  for (const std::string algo : {"tc-dqn", "ddpg"}) {
+    INFO(algo);
+    const agents::Settings settings = {{"learning_starts", 50.0}, {"batch", 16.0}, {"target_every", 7.0}};
+    auto original = make(algo, settings);
+    feed(*original, 300, 1);
+    std::stringstream state;
+    nn::StateWriter writer(state);
+    original->save_state(writer);
+    auto restored = make(algo, settings);
+    nn::StateReader reader(state);
+    restored->load_state(reader);
+    feed(*original, 200, 2);
+    feed(*restored, 200, 2);
+    const auto a = original->stats(), b = restored->stats();
+    CHECK(a.env_steps == 500);
+    CHECK(b.env_steps == a.env_steps);
+    CHECK(b.gradient_steps == a.gradient_steps);
+    CHECK(b.target_updates == a.target_updates);
+    CHECK(b.last_td_loss == a.last_td_loss);
+    CHECK(b.last_tc_loss == a.last_tc_loss);
+  }
+}
+
+TEST_CASE("a state that does not fit the agent is refused", "[agents][checkpoint]") {
+  auto small = make("dqn", {{"hidden", std::string("8")}});
+  std::stringstream state;
+  nn::StateWriter writer(state);
+  small->save_state(writer);
+  auto other = make("dqn", {});
+  nn::StateReader reader(state);
+  CHECK_THROWS_AS(other->load_state(reader), std::runtime_error);
+  std::stringstream truncated(state.str().substr(0, 100));
+  nn::StateReader short_reader(truncated);
+  CHECK_THROWS_AS(make("dqn", {{"hidden", std::string("8")}})->load_state(short_reader), std::runtime_error);
 }

@@ -5,9 +5,59 @@ clients creating, joining and training sessions, flag errors, and a clean SIGTER
 Usage: check_executables.py BIN_DIR
 """
 import json
+import os
+import tempfile
 import signal
 import subprocess
 import sys
+
+
+def start_server(bin_dir, endpoint, state_dir):
+    server = subprocess.Popen([f"{bin_dir}/tcrl-server", "--endpoint", endpoint, "--state-dir", state_dir,
+                               "--log-level", "warn"], stdout=subprocess.PIPE, text=True)
+    line = server.stdout.readline().strip()
+    return server, line.rsplit(" ", 1)[-1]
+
+
+def restart_pauses_the_client(bin_dir, check):
+    """A server restart (checkpoint at SIGTERM, restore at start) pauses a client, which
+    reconnects and finishes its run in the restored session."""
+    with tempfile.TemporaryDirectory() as state_dir:
+        server, endpoint = start_server(bin_dir, "tcp://127.0.0.1:*", state_dir)
+        client = subprocess.Popen([f"{bin_dir}/tcrl-cartpole", "--endpoint", endpoint, "--steps", "6000", "--json",
+                                   "--quiet", "--eval-episodes", "0", "--timeout-ms", "300", "--retries", "100"],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        # restart once the client's session exists and has learned something
+        for _ in range(200):
+            if any(f.endswith(".ckpt") for f in os.listdir(state_dir)) or server.poll() is not None:
+                break
+            listed = subprocess.run([sys.executable, "-c", LIST_SCRIPT, endpoint], capture_output=True, text=True)
+            if listed.stdout.strip() not in ("", "0"):
+                break
+        server.send_signal(signal.SIGTERM)
+        server.wait(timeout=10)
+        saved = [f for f in os.listdir(state_dir) if f.endswith(".ckpt")]
+        check("SIGTERM saves the session to the state dir", len(saved) == 1, str(saved))
+        server, _ = start_server(bin_dir, endpoint, state_dir)
+        try:
+            out, err = client.communicate(timeout=120)
+            summary = json.loads(out.strip().splitlines()[-1])["summary"] if client.returncode == 0 else {}
+            check("the client reconnects to the restarted server and finishes",
+                  summary.get("steps") == 6000 and summary.get("retries", 0) > 0, err[-500:])
+            check("the restored session kept learning", summary.get("session_env_steps", 0) >= 5000, str(summary.get("session_env_steps")))
+        finally:
+            server.send_signal(signal.SIGTERM)
+            server.wait(timeout=10)
+
+
+# Prints the env steps of the first session on the server (0 when none).
+LIST_SCRIPT = """
+import sys, zmq, msgpack
+s = zmq.Context().socket(zmq.DEALER); s.setsockopt(zmq.LINGER, 0); s.RCVTIMEO = 1000; s.connect(sys.argv[1])
+s.send_multipart([b"", msgpack.packb({"v": 1, "op": "list"})])
+sessions = msgpack.unpackb(s.recv_multipart()[-1])["sessions"]
+print(sessions[0]["env_steps"] if sessions and sessions[0]["env_steps"] > 1000 else 0)
+"""
 
 
 def main():
@@ -59,9 +109,11 @@ def main():
             h = subprocess.run([f"{bin_dir}/{exe}", "--help"], capture_output=True, text=True)
             check(f"{exe} --help", h.returncode == 0 and "--help" in h.stdout, h.stderr)
     finally:
-        server.send_signal(signal.SIGTERM)
+        if server.poll() is None:
+            server.send_signal(signal.SIGTERM)
         code = server.wait(timeout=10)
     check("SIGTERM stops the server cleanly", code == 0, str(code))
+    restart_pauses_the_client(bin_dir, check)
     failed = sum(1 for _, ok in checks if not ok)
     print(f"{len(checks) - failed} passed, {failed} failed")
     sys.exit(1 if failed else 0)

@@ -7,6 +7,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "service/checkpoint.h"
 #include "service/learner.h"
 #include "service/router_loop.h"
 
@@ -14,8 +15,10 @@ namespace tcrl::testing {
 
 class TestServer {
  public:
-  explicit TestServer(bool sync_learner) {
-    spdlog::set_level(spdlog::level::warn);
+  explicit TestServer(bool sync_learner, std::string state_dir = "") {
+    spdlog::set_level(spdlog::level::off);
+    options_.state_dir = std::move(state_dir);
+    if (!options_.state_dir.empty()) restored_ = service::restore_sessions(options_.state_dir, registry_);
     options_.endpoint = "tcp://127.0.0.1:*";
     options_.sync_learner = sync_learner;
     options_.max_actors_per_session = 4;
@@ -31,6 +34,7 @@ class TestServer {
     thread_.join();
   }
   const std::string& endpoint() const { return endpoint_; }
+  std::size_t restored() const { return restored_; }
 
  private:
   service::ServerOptions options_;
@@ -40,6 +44,7 @@ class TestServer {
   std::unique_ptr<service::RequestHandler> handler_;
   std::unique_ptr<service::RouterLoop> loop_;
   std::string endpoint_;
+  std::size_t restored_ = 0;
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };

@@ -1,0 +1,50 @@
+// Binary state streams for checkpoints: little-endian integers and float32 arrays with
+// their shapes, so a reader can check that what it restores has the size it expects.
+#pragma once
+
+#include <cstdint>
+#include <istream>
+#include <ostream>
+#include <string>
+
+#include "nn/matrix.h"
+#include "nn/mlp.h"
+#include "nn/rng.h"
+
+namespace tcrl::nn {
+
+class StateWriter {
+ public:
+  explicit StateWriter(std::ostream& out) : out_(out) {}
+  void u64(std::uint64_t v);
+  void i64(std::int64_t v) { u64(static_cast<std::uint64_t>(v)); }
+  void f32(float v);
+  void bytes(const std::string& s);
+  void matrix(const Matrix& m);
+  void rng(const Rng& rng);
+  // Weights and Adam moments of every parameter.
+  void mlp(const Mlp& net);
+
+ private:
+  std::ostream& out_;
+};
+
+// Every read throws std::runtime_error when the stream ends early or a shape differs.
+class StateReader {
+ public:
+  explicit StateReader(std::istream& in) : in_(in) {}
+  std::uint64_t u64();
+  std::int64_t i64() { return static_cast<std::int64_t>(u64()); }
+  float f32();
+  std::string bytes(std::size_t max_size = std::size_t{1} << 32);
+  // Reads into m, which must already have the stored shape.
+  void matrix(Matrix& m, const std::string& what);
+  void rng(Rng& rng);
+  void mlp(Mlp& net, const std::string& what);
+
+ private:
+  void read(char* data, std::size_t n);
+  std::istream& in_;
+};
+
+}  // namespace tcrl::nn

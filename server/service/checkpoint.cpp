@@ -1,0 +1,126 @@
+#include "service/checkpoint.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+#include <zlib.h>
+
+namespace tcrl::service {
+namespace {
+
+constexpr char kMagic[] = "TCRLCKPT";
+constexpr std::uint64_t kFormat = 1;
+
+std::uint32_t crc_of(const std::string& bytes) {
+  return static_cast<std::uint32_t>(
+      crc32(0L, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size())));
+}
+
+void fsync_path(const std::filesystem::path& p, int flags) {
+  const int fd = ::open(p.c_str(), flags);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+agents::SettingValue setting_from_json(const std::string& key, const nlohmann::json& v) {
+  if (v.is_boolean()) return v.get<bool>();
+  if (v.is_number()) return v.get<double>();
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_array()) return v.get<std::vector<double>>();
+  throw std::runtime_error("checkpoint's config." + key + " has an unsupported type");
+}
+
+}  // namespace
+
+std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, Session& session) {
+  std::ostringstream body;
+  nn::StateWriter writer(body);
+  body.write(kMagic, 8);
+  writer.u64(kFormat);
+  writer.bytes(session.metadata_json());
+  std::ostringstream state;
+  nn::StateWriter state_writer(state);
+  session.save_state(state_writer);
+  writer.bytes(state.str());
+  std::string bytes = body.str();
+  const std::uint32_t crc = crc_of(bytes);
+  bytes.append(reinterpret_cast<const char*>(&crc), sizeof crc);
+
+  std::filesystem::create_directories(state_dir);
+  const auto file = state_dir / (session.info().id + ".ckpt");
+  const auto tmp = state_dir / (session.info().id + ".ckpt.tmp");
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  fsync_path(tmp, O_RDONLY);
+  std::filesystem::rename(tmp, file);
+  fsync_path(state_dir, O_RDONLY | O_DIRECTORY);
+  return file;
+}
+
+std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + file.string());
+  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  if (bytes.size() < 8 + 8 + 4 || bytes.compare(0, 8, kMagic) != 0) {
+    throw std::runtime_error(file.string() + " is not a tcrl checkpoint");
+  }
+  std::uint32_t stored = 0;
+  std::memcpy(&stored, bytes.data() + bytes.size() - 4, 4);
+  if (crc_of(bytes.substr(0, bytes.size() - 4)) != stored) {
+    throw std::runtime_error(file.string() + " is corrupt (CRC mismatch)");
+  }
+  std::istringstream body(bytes.substr(8, bytes.size() - 12));
+  nn::StateReader reader(body);
+  if (reader.u64() != kFormat) throw std::runtime_error(file.string() + " has an unknown checkpoint format");
+  const std::string metadata = reader.bytes(std::size_t{1} << 28);
+  const auto meta = nlohmann::json::parse(metadata);
+
+  SessionInfo info;
+  info.id = meta.at("session").get<std::string>();
+  info.name = meta.at("name").get<std::string>();
+  info.spec.algo = meta.at("algo").get<std::string>();
+  info.spec.obs_dim = meta.at("obs_dim").get<int>();
+  info.spec.action.n = meta.at("action").at("n").get<int>();
+  info.spec.action.low = meta.at("action").at("low").get<std::vector<float>>();
+  info.spec.action.high = meta.at("action").at("high").get<std::vector<float>>();
+  info.spec.seed = meta.at("seed").get<std::uint64_t>();
+  for (const auto& [key, value] : meta.at("config").items()) info.spec.settings[key] = setting_from_json(key, value);
+
+  auto session = std::make_shared<Session>(std::move(info));
+  std::istringstream state(reader.bytes());
+  nn::StateReader state_reader(state);
+  session->load_state(state_reader, metadata);
+  return session;
+}
+
+std::size_t restore_sessions(const std::filesystem::path& state_dir, SessionRegistry& registry) {
+  std::filesystem::create_directories(state_dir);
+  std::size_t restored = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(state_dir)) {
+    if (entry.path().extension() != ".ckpt") continue;
+    try {
+      auto session = read_checkpoint(entry.path());
+      registry.adopt(session);
+      ++restored;
+      spdlog::info("restored session {} ({}, {} env steps)", session->info().id, session->info().spec.algo,
+                   session->env_steps());
+    } catch (const std::exception& e) {
+      spdlog::error("skipping checkpoint {}: {}", entry.path().string(), e.what());
+    }
+  }
+  return restored;
+}
+
+}  // namespace tcrl::service

@@ -1,0 +1,26 @@
+// Session checkpoints in a state dir: one file per session, <id>.ckpt, written to a
+// temporary file, flushed and renamed, so a crash leaves the old checkpoint or the new
+// one, never half of one. Layout: "TCRLCKPT" magic, format 1, the metadata JSON, the
+// binary learning state, then a CRC-32 of everything before it.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "service/session_registry.h"
+
+namespace tcrl::service {
+
+// Returns the file written. Throws std::runtime_error when the dir cannot be written.
+std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, Session& session);
+
+// Rebuilds a session from its checkpoint. Throws std::runtime_error on a truncated or
+// corrupt file (CRC), another format, or state that does not fit its own config.
+std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file);
+
+// Adopts every readable checkpoint in state_dir (creating the dir if needed); a bad one is
+// logged and left where it is. Returns how many sessions came back.
+std::size_t restore_sessions(const std::filesystem::path& state_dir, SessionRegistry& registry);
+
+}  // namespace tcrl::service

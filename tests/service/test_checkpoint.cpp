@@ -1,0 +1,127 @@
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "env_client/server_controller.h"
+#include "test_server.h"
+
+using namespace tcrl;
+using proto::Array;
+using proto::Value;
+
+namespace {
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / ("tcrl-test-" + name + "-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+clients::RunOptions options(std::string env, std::string algo, std::int64_t steps) {
+  clients::RunOptions o;
+  o.env = std::move(env);
+  o.algo = std::move(algo);
+  o.seed = 3;
+  o.steps = steps;
+  o.eval_episodes = 0;
+  clients::finish_run_options(o);
+  return o;
+}
+
+std::vector<Value> greedy_actions(clients::LazyPirateClient& client, const std::string& session, int obs_dim) {
+  std::vector<Value> actions;
+  for (int i = 0; i < 8; ++i) {
+    Array obs;
+    for (int j = 0; j < obs_dim; ++j) obs.emplace_back(0.05 * (i - 4) + 0.01 * j);
+    actions.push_back(*client.call({{"op", "act"}, {"session", session}, {"obs", obs}, {"explore", false}}).find("action"));
+  }
+  return actions;
+}
+
+}  // namespace
+
+TEST_CASE("a saved session comes back after a restart with its learning state", "[checkpoint][integration]") {
+  const auto dir = fresh_dir("restore");
+  for (auto [env, algo, obs_dim] : {std::tuple{"cartpole", "tc-dqn", 4}, std::tuple{"pendulum", "tc-ddpg", 3}}) {
+    INFO(algo);
+    std::string session;
+    Value stats_before;
+    std::vector<Value> actions_before;
+    {
+      testing::TestServer server(true, dir.string());
+      clients::LazyPirateClient client(server.endpoint(), 5000, 0);
+      const auto o = options(env, algo, 1600);
+      session = clients::create_session(client, o, {});
+      clients::ServerController controller(client, session, "a");
+      clients::run_episodes(o, controller, nullptr);
+      const Value saved = client.call({{"op", "save"}, {"session", session}});
+      CHECK(std::filesystem::exists(*saved.find("path")->get_if<std::string>()));
+      stats_before = *client.call({{"op", "stats"}, {"session", session}}).find("stats");
+      actions_before = greedy_actions(client, session, obs_dim);
+    }
+    testing::TestServer restarted(true, dir.string());
+    CHECK(restarted.restored() >= 1);
+    clients::LazyPirateClient client(restarted.endpoint(), 5000, 0);
+    const Value stats_after = *client.call({{"op", "stats"}, {"session", session}}).find("stats");
+    for (const char* key : {"env_steps", "gradient_steps", "episodes", "returns", "target_updates", "last_td_loss"}) {
+      INFO(key);
+      CHECK(*stats_after.find(key) == *stats_before.find(key));
+    }
+    CHECK(greedy_actions(client, session, obs_dim) == actions_before);
+    // and it goes on learning
+    const auto o = options(env, algo, 400);
+    clients::ServerController controller(client, session, "b");
+    clients::run_episodes(o, controller, nullptr);
+    const Value later = *client.call({{"op", "stats"}, {"session", session}}).find("stats");
+    CHECK(*later.find("env_steps")->get_if<std::int64_t>() == *stats_before.find("env_steps")->get_if<std::int64_t>() + 400);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a corrupt checkpoint is skipped and left in place", "[checkpoint]") {
+  const auto dir = fresh_dir("corrupt");
+  std::string session;
+  {
+    testing::TestServer server(true, dir.string());
+    clients::LazyPirateClient client(server.endpoint(), 5000, 0);
+    session = clients::create_session(client, options("cartpole", "dqn", 10), {});
+    client.call({{"op", "save"}, {"session", session}});
+  }
+  const auto file = dir / (session + ".ckpt");
+  {
+    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(200);
+    f.put('\x7f');  // one flipped byte: the CRC no longer matches
+  }
+  std::ofstream(dir / "garbage.ckpt") << "not a checkpoint";
+  testing::TestServer restarted(true, dir.string());
+  CHECK(restarted.restored() == 0);
+  CHECK(std::filesystem::exists(file));
+  clients::LazyPirateClient client(restarted.endpoint(), 5000, 0);
+  CHECK_THROWS_AS(client.call({{"op", "stats"}, {"session", session}}), clients::ServerError);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("save without a state dir is unavailable and close removes the checkpoint", "[checkpoint]") {
+  {
+    testing::TestServer server(true);
+    clients::LazyPirateClient client(server.endpoint(), 5000, 0);
+    const std::string s = clients::create_session(client, options("cartpole", "dqn", 10), {});
+    try {
+      client.call({{"op", "save"}, {"session", s}});
+      FAIL("save succeeded without a state dir");
+    } catch (const clients::ServerError& e) {
+      CHECK(e.code() == "unavailable");
+    }
+  }
+  const auto dir = fresh_dir("close");
+  testing::TestServer server(true, dir.string());
+  clients::LazyPirateClient client(server.endpoint(), 5000, 0);
+  const std::string s = clients::create_session(client, options("cartpole", "dqn", 10), {});
+  client.call({{"op", "save"}, {"session", s}});
+  CHECK(std::filesystem::exists(dir / (s + ".ckpt")));
+  client.call({{"op", "close"}, {"session", s}});
+  CHECK_FALSE(std::filesystem::exists(dir / (s + ".ckpt")));
+  std::filesystem::remove_all(dir);
+}
