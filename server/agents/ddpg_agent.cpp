@@ -6,6 +6,7 @@
 #include <string>
 
 #include "agents/config_fields.h"
+#include "agents/learning_state.h"
 #include "agents/update_schedule.h"
 
 namespace tcrl::agents {
@@ -168,10 +169,7 @@ void DdpgAgent::save_state(nn::StateWriter& out) const {
   out.mlp(target_critic_);
   out.i64(actor_adam_.steps());
   out.i64(critic_adam_.steps());
-  replay_.save(out);
-  out.rng(rng_);
-  policy_.save_rng(out);
-  save_stats(out, stats_);
+  save_learning_state(out, replay_, rng_, policy_, stats_);
 }
 
 void DdpgAgent::load_state(nn::StateReader& in) {
@@ -181,10 +179,7 @@ void DdpgAgent::load_state(nn::StateReader& in) {
   in.mlp(target_critic_, "target critic");
   actor_adam_.restore_steps(in.i64());
   critic_adam_.restore_steps(in.i64());
-  replay_.load(in);
-  in.rng(rng_);
-  policy_.load_rng(in);
-  load_stats(in, stats_);
+  load_learning_state(in, replay_, rng_, policy_, stats_);
   publish(policy_);
 }
 

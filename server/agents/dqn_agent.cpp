@@ -4,6 +4,7 @@
 #include <string>
 
 #include "agents/config_fields.h"
+#include "agents/learning_state.h"
 #include "agents/target_update.h"
 #include "agents/update_schedule.h"
 
@@ -104,20 +105,14 @@ void DqnAgent::save_state(nn::StateWriter& out) const {
   out.mlp(online_);
   out.mlp(target_);
   out.i64(adam_.steps());
-  replay_.save(out);
-  out.rng(rng_);
-  policy_.save_rng(out);
-  save_stats(out, stats_);
+  save_learning_state(out, replay_, rng_, policy_, stats_);
 }
 
 void DqnAgent::load_state(nn::StateReader& in) {
   in.mlp(online_, "Q-network");
   in.mlp(target_, "target Q-network");
   adam_.restore_steps(in.i64());
-  replay_.load(in);
-  in.rng(rng_);
-  policy_.load_rng(in);
-  load_stats(in, stats_);
+  load_learning_state(in, replay_, rng_, policy_, stats_);
   publish(policy_);
 }
 

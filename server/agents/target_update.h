@@ -1,6 +1,5 @@
 // The Q / critic target update shared by every agent: a hard copy every `every` gradient
-// steps or a Polyak step after each one, refused when TC's gate says L_TC > eta; and the
-// counters every agent checkpoints.
+// steps or a Polyak step after each one, refused when TC's gate says L_TC > eta.
 #pragma once
 
 #include <cstdint>
@@ -9,7 +8,6 @@
 #include "agents/agent.h"
 #include "agents/config.h"
 #include "nn/mlp.h"
-#include "nn/state_io.h"
 
 namespace tcrl::agents {
 
@@ -36,24 +34,6 @@ inline void update_target(const TargetSchedule& schedule, float tc_loss, const n
     target.copy_weights_from(online);
   }
   ++stats.target_updates;
-}
-
-inline void save_stats(nn::StateWriter& out, const AgentStats& s) {
-  out.i64(s.env_steps);
-  out.i64(s.gradient_steps);
-  out.i64(s.target_updates);
-  out.i64(s.skipped_target_updates);
-  out.f32(s.last_td_loss);
-  out.f32(s.last_tc_loss);
-}
-
-inline void load_stats(nn::StateReader& in, AgentStats& s) {
-  s.env_steps = in.i64();
-  s.gradient_steps = in.i64();
-  s.target_updates = in.i64();
-  s.skipped_target_updates = in.i64();
-  s.last_td_loss = in.f32();
-  s.last_tc_loss = in.f32();
 }
 
 }  // namespace tcrl::agents
