@@ -3,6 +3,7 @@
 #include "agents/config_fields.h"
 #include "agents/ddpg_agent.h"
 #include "agents/dqn_agent.h"
+#include "agents/policy.h"
 
 namespace tcrl::agents {
 namespace {
@@ -19,7 +20,48 @@ Config configured(const std::string& algo, const Settings& settings) {
   return config;
 }
 
+// A net's weights, gradients and Adam moments, and its per-row forward/backward buffers.
+double mlp_bytes(int n_in, const std::vector<int>& hidden, int n_out, int max_batch) {
+  double bytes = 0;
+  int in = n_in;
+  std::vector<int> widths = hidden;
+  widths.push_back(n_out);
+  for (int out : widths) {
+    bytes += 4.0 * 4 * (double(in) * out + out) + 4.0 * max_batch * (2.0 * in + 2.0 * out);
+    in = out;
+  }
+  return bytes;
+}
+
+double replay_bytes(int capacity, int obs_dim, int continuous_dim) {
+  return double(capacity) * (4.0 * (2.0 * obs_dim + continuous_dim) + 4 + 4 + 2);
+}
+
 }  // namespace
+
+std::size_t estimated_memory_bytes(const AgentSpec& spec) {
+  const int policy_rows = Policy::kMaxBatch;
+  double bytes = 0;
+  if (spec.algo == "dqn" || spec.algo == "tc-dqn") {
+    const DqnConfig c = spec.algo == "dqn" ? configured<DqnConfig>(spec.algo, spec.settings)
+                                           : static_cast<DqnConfig>(configured<TcDqnConfig>(spec.algo, spec.settings));
+    const int n = spec.action.n;
+    bytes = mlp_bytes(spec.obs_dim, c.hidden, n, 2 * c.batch) + mlp_bytes(spec.obs_dim, c.hidden, n, c.batch) +
+            2 * mlp_bytes(spec.obs_dim, c.hidden, n, policy_rows) + replay_bytes(c.replay_capacity, spec.obs_dim, 0) +
+            4.0 * 2 * c.batch * (spec.obs_dim + n);
+  } else if (spec.algo == "ddpg" || spec.algo == "tc-ddpg") {
+    const DdpgConfig c = spec.algo == "ddpg" ? configured<DdpgConfig>(spec.algo, spec.settings)
+                                             : static_cast<DdpgConfig>(configured<TcDdpgConfig>(spec.algo, spec.settings));
+    const int a = spec.action.continuous_dim();
+    const int critic_in = spec.obs_dim + a;
+    bytes = 2 * mlp_bytes(spec.obs_dim, c.actor_hidden, a, c.batch) + mlp_bytes(critic_in, c.critic_hidden, 1, 2 * c.batch) +
+            mlp_bytes(critic_in, c.critic_hidden, 1, c.batch) + 2 * mlp_bytes(spec.obs_dim, c.actor_hidden, a, policy_rows) +
+            replay_bytes(c.replay_capacity, spec.obs_dim, a) + 4.0 * 2 * c.batch * (critic_in + spec.obs_dim + 2);
+  } else {
+    unknown_algo(spec.algo);
+  }
+  return static_cast<std::size_t>(bytes);
+}
 
 const std::vector<std::string>& algorithm_names() {
   static const std::vector<std::string> names = {"tc-dqn", "dqn", "tc-ddpg", "ddpg"};

@@ -26,6 +26,11 @@ struct AgentSpec {
 // Throws ConfigError naming the field (algo, obs_dim, action or a config field).
 std::unique_ptr<Agent> make_agent(const AgentSpec& spec);
 
+// About how many bytes the agent make_agent(spec) builds will allocate (its nets with their
+// Adam moments and batch buffers, two policy copies, the full replay buffer), so a server can
+// refuse a session before building it. Throws ConfigError like make_agent.
+std::size_t estimated_memory_bytes(const AgentSpec& spec);
+
 // The algorithm's effective config (defaults plus settings), field by field.
 // Throws ConfigError like make_agent.
 std::vector<FieldDescription> describe_config(const std::string& algo, const Settings& settings);

@@ -120,7 +120,8 @@ Map RequestHandler::hello() {
           {"limits", Map{{"max_message_bytes", static_cast<std::int64_t>(options_.max_message_bytes)},
                          {"max_sessions", static_cast<std::int64_t>(options_.max_sessions)},
                          {"max_actors_per_session", static_cast<std::int64_t>(options_.max_actors_per_session)},
-                         {"max_batch", static_cast<std::int64_t>(options_.max_batch)}}}};
+                         {"max_batch", static_cast<std::int64_t>(options_.max_batch)},
+                         {"max_session_mb", static_cast<std::int64_t>(options_.max_session_mb)}}}};
 }
 
 Map RequestHandler::create(const Value& body) {
@@ -136,6 +137,13 @@ Map RequestHandler::create(const Value& body) {
     for (auto& [key, value] : proto::config_map(*config)) spec.settings[key] = value;
   }
   const std::string name = proto::optional_string(body, "name").value_or("");
+  const double need_mb = static_cast<double>(agents::estimated_memory_bytes(spec)) / (1 << 20);
+  if (need_mb > static_cast<double>(options_.max_session_mb)) {
+    throw proto::ProtocolError(proto::code::kLimit,
+                               "this session would take about " + std::to_string(static_cast<long long>(need_mb)) +
+                                   " MiB (nets and replay buffer), the limit is " +
+                                   std::to_string(options_.max_session_mb) + " MiB (--max-session-mb)");
+  }
   const auto session = registry_.create(name, std::move(spec));
   spdlog::info("session {} created: {} {}", session->info().id, session->info().spec.algo, name);
   return {{"session", session->info().id}};
@@ -158,7 +166,10 @@ Map RequestHandler::act(const Value& body) {
 
 void RequestHandler::learn(Session& session, PendingTransition transition) {
   session.learn(std::move(transition), options_.sync_learner);
-  if (learner_ != nullptr) learner_->notify();
+  if (learner_ != nullptr) {
+    learner_->notify();
+    session.wait_for_learner(options_.max_learner_lag);
+  }
 }
 
 Map RequestHandler::step(const Value& body) {

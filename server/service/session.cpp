@@ -1,5 +1,7 @@
 #include "service/session.h"
 
+#include <chrono>
+
 #include <nlohmann/json.hpp>
 
 namespace tcrl::service {
@@ -46,23 +48,46 @@ void Session::learn(PendingTransition transition, bool sync) {
   queue_.push_back(std::move(transition));
 }
 
+void Session::wait_for_learner(std::size_t max_lag) {
+  std::unique_lock lock(queue_mutex_);
+  // The timeout only guards against a learner that stopped; it does not pace anything.
+  queue_space_.wait_for(lock, std::chrono::seconds(1), [&] { return queue_.size() <= max_lag; });
+}
+
 std::int64_t Session::learn_pending(std::int64_t max_steps) {
-  std::vector<PendingTransition> batch;
-  {
-    std::lock_guard lock(queue_mutex_);
-    batch.swap(queue_);
-  }
   std::lock_guard lock(learn_mutex_);
-  for (const auto& t : batch) observe_locked(t);
   std::int64_t n = 0;
-  for (const std::int64_t due = std::min(agent_->gradient_steps_due(), max_steps); n < due; ++n) {
-    agent_->train_step();
+  for (;;) {
+    // Train what the transitions observed so far owe, then observe the next one: the
+    // update-to-data ratio holds exactly, and the queue is the learner's lag.
+    for (; n < max_steps && agent_->gradient_steps_due() > 0; ++n) agent_->train_step();
+    if (n >= max_steps) break;
+    PendingTransition t;
+    {
+      std::lock_guard queue_lock(queue_mutex_);
+      if (queue_.empty()) break;
+      t = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    queue_space_.notify_all();
+    observe_locked(t);
   }
   if (n > 0) {
     std::lock_guard policy_lock(policy_mutex_);
     agent_->publish(*policy_);
   }
   return n;
+}
+
+void Session::observe_all_pending() {
+  std::lock_guard lock(learn_mutex_);
+  std::deque<PendingTransition> queued;
+  {
+    std::lock_guard queue_lock(queue_mutex_);
+    queued.swap(queue_);
+  }
+  queue_space_.notify_all();
+  for (const auto& t : queued) observe_locked(t);
 }
 
 bool Session::has_work() {
@@ -111,7 +136,7 @@ std::string Session::metadata_json() {
 }
 
 void Session::save_state(nn::StateWriter& out) {
-  learn_pending(0);
+  observe_all_pending();
   std::lock_guard lock(learn_mutex_);
   agent_->save_state(out);
   std::lock_guard policy_lock(policy_mutex_);

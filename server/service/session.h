@@ -8,6 +8,7 @@
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -72,10 +73,15 @@ class Session {
 
   // Hands a transition to learning: inline (sync) or to the learner's queue (async).
   void learn(PendingTransition transition, bool sync);
+  // Network thread, async: waits while more than max_lag transitions wait for the learner.
+  void wait_for_learner(std::size_t max_lag);
 
-  // Learner thread: observes what is queued and runs at most max_steps owed gradient
-  // steps, then publishes the policy. Returns the gradient steps run.
+  // Learner thread: runs the gradient steps owed, observing queued transitions one at a
+  // time as the steps they owe are done, up to max_steps; then publishes the policy.
+  // Returns the gradient steps run.
   std::int64_t learn_pending(std::int64_t max_steps);
+  // Observes every queued transition without training (before a checkpoint).
+  void observe_all_pending();
   // True when transitions are queued or gradient steps are owed.
   bool has_work();
 
@@ -98,7 +104,8 @@ class Session {
   std::mutex policy_mutex_;
   std::unique_ptr<agents::Policy> policy_;
   std::mutex queue_mutex_;
-  std::vector<PendingTransition> queue_;
+  std::condition_variable queue_space_;
+  std::deque<PendingTransition> queue_;
   std::atomic<std::int64_t> env_steps_{0};
   std::map<std::string, ActorStream> actors_;
   std::int64_t episodes_ = 0;

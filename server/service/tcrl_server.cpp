@@ -42,9 +42,16 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100000))->capture_default_str();
   app.add_option("--max-batch", options.max_batch, "observations in one act request, transitions in one observe")
       ->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  app.add_option("--max-session-mb", options.max_session_mb,
+                 "memory one session may take (nets and replay buffer, estimated before building it)")
+      ->check(CLI::Range(1, 1 << 24))->capture_default_str();
   app.add_option("--learner", learner, "async: a learner thread trains while the network thread answers; "
                                        "sync: training inline, exactly repeatable")
       ->check(CLI::IsMember({"async", "sync"}))->capture_default_str();
+  app.add_option("--max-learner-lag", options.max_learner_lag,
+                 "async: transitions a session may queue for the learner before step replies wait, so the "
+                 "update-to-data ratio holds and the policy stays fresh")
+      ->check(CLI::Range(1, 1 << 24))->capture_default_str();
   app.add_option("--log-level", log_level, "log level")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))->capture_default_str();
   app.set_version_flag("--version", "tcrl-server 0.1.0 (protocol 1)");

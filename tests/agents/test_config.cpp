@@ -106,6 +106,19 @@ TEST_CASE("a config set in code is validated when the agent is built", "[config]
   }
 }
 
+TEST_CASE("the memory estimate counts the replay buffer and the nets", "[config]") {
+  const agents::AgentSpec cartpole{"tc-dqn", 4, agents::ActionSpace::discrete(2), {}, 1};
+  const double mb = agents::estimated_memory_bytes(cartpole) / double(1 << 20);
+  CHECK(mb > 2.0);   // 50 000 transitions of 2 x 4 floats and flags alone take 2 MB
+  CHECK(mb < 10.0);
+  agents::AgentSpec huge = cartpole;
+  huge.settings = {{"replay_capacity", 10000000.0}};
+  huge.obs_dim = 1000;
+  CHECK(agents::estimated_memory_bytes(huge) > 70e9);
+  CHECK_THROWS_AS(agents::estimated_memory_bytes({"tc-dqn", 4, agents::ActionSpace::discrete(2), {{"lr", -1.0}}, 1}),
+                  agents::ConfigError);
+}
+
 TEST_CASE("make_agent refuses unknown algorithms and mismatched spaces", "[config]") {
   auto field_of = [](const agents::AgentSpec& spec) {
     try {

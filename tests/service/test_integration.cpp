@@ -168,6 +168,11 @@ TEST_CASE("bad requests get their error codes while another client trains undist
   CHECK(code_of(dealer, req({{"op", "create"}, {"algo", "ppo"}, {"obs_dim", 3}, {"action", Map{{"n", 2}}}})) == "bad_field");
   CHECK(code_of(dealer, req({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 3}, {"action", Map{{"n", 2}}},
                              {"config", Map{{"lr", -1.0}}}})) == "bad_field");
+  // a session too large for --max-session-mb is refused before anything is allocated
+  CHECK(code_of(dealer, req({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 65536}, {"action", Map{{"n", 2}}},
+                             {"config", Map{{"replay_capacity", 10000000.0}}}})) == "limit");
+  CHECK(code_of(dealer, req({{"op", "create"}, {"algo", "tc-ddpg"}, {"obs_dim", 3}, {"action", Map{{"low", proto::Array{-1.0}}, {"high", proto::Array{1.0}}}},
+                             {"config", Map{{"critic_hidden", proto::Array(8, Value(4096.0))}}}})) == "limit");
   CHECK(code_of(dealer, req({{"op", "step"}, {"session", s}, {"actor", "x"}, {"obs", proto::Array{0.0, 0.0, 0.0}}})) == "");
   CHECK(code_of(dealer, req({{"op", "step"}, {"session", s}, {"actor", "x"}, {"obs", proto::Array{0.0, 0.0, 0.0}},
                              {"reward", "high"}})) == "bad_field");
