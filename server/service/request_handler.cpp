@@ -155,13 +155,12 @@ Map RequestHandler::act(const Value& body) {
   const proto::Observations obs =
       proto::observations(proto::required(body, "obs"), "obs", spec.obs_dim, options_.max_batch);
   const bool explore = proto::bool_field(body, "explore", true);
-  if (!obs.batch) {
-    agents::ExplorationState stateless;
-    return {{"action", action_value(session->act(obs.values, explore, stateless))}};
-  }
-  Array actions;
-  for (const auto& a : session->act_batch(obs.values, obs.rows, explore)) actions.push_back(action_value(a));
-  return {{"action", std::move(actions)}};
+  // act has no actor stream, so one observation is a batch of one (DDPG noise: Gaussian).
+  const auto actions = session->act_batch(obs.values, obs.rows, explore);
+  if (!obs.batch) return {{"action", action_value(actions.front())}};
+  Array values;
+  for (const auto& a : actions) values.push_back(action_value(a));
+  return {{"action", std::move(values)}};
 }
 
 void RequestHandler::learn(Session& session, PendingTransition transition) {
