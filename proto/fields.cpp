@@ -109,6 +109,12 @@ double number_field(const Value& body, const std::string& key) {
   return d;
 }
 
+float float32_field(const Value& body, const std::string& key) {
+  const double d = number_field(body, key);
+  if (std::abs(d) > 3.4e38) bad_field(key + " = " + std::to_string(d) + " does not fit float32");
+  return static_cast<float>(d);
+}
+
 std::int64_t integer_field(const Value& body, const std::string& key, std::int64_t lo, std::int64_t hi) {
   const Value& v = required(body, key);
   const auto* i = v.get_if<std::int64_t>();

@@ -34,6 +34,8 @@ std::optional<std::string> optional_string(const Value& body, const std::string&
 bool bool_field(const Value& body, const std::string& key, bool default_value);
 // A finite number.
 double number_field(const Value& body, const std::string& key);
+// A finite number that fits float32 (rewards: the learning core computes in float32).
+float float32_field(const Value& body, const std::string& key);
 // An integer in [lo, hi].
 std::int64_t integer_field(const Value& body, const std::string& key, std::int64_t lo, std::int64_t hi);
 

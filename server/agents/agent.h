@@ -30,6 +30,7 @@ struct AgentStats {
   std::int64_t gradient_steps = 0;
   std::int64_t target_updates = 0;          // target updates performed
   std::int64_t skipped_target_updates = 0;  // target updates the TC gate refused
+  std::int64_t nonfinite_steps = 0;         // gradient steps dropped: the loss overflowed to inf/NaN
   float last_td_loss = 0.0f;                // TD (critic) loss of the last gradient step
   float last_tc_loss = 0.0f;                // TC loss of the last gradient step (0 without TC)
   std::optional<float> epsilon;             // DQN: current exploration epsilon

@@ -141,12 +141,20 @@ void DdpgAgent::train_step() {
   const std::optional<float> tc_weight = tc_ ? std::optional<float>(tc_->weight) : std::nullopt;
   const LossTerms terms =
       loss_.critic(critic_, target_critic_, batch_, target_action_, config_.gamma, tc_weight);
+  if (!terms.finite()) {  // an overflow must not turn every weight into NaN
+    ++stats_.gradient_steps;
+    ++stats_.nonfinite_steps;
+    return;
+  }
   if (config_.grad_clip > 0.0f) critic_.clip_grad_norm(config_.grad_clip);
   critic_adam_.step(critic_);
 
-  loss_.actor(actor_, critic_, batch_, box_);
-  if (config_.grad_clip > 0.0f) actor_.clip_grad_norm(config_.grad_clip);
-  actor_adam_.step(actor_);
+  if (std::isfinite(loss_.actor(actor_, critic_, batch_, box_))) {
+    if (config_.grad_clip > 0.0f) actor_.clip_grad_norm(config_.grad_clip);
+    actor_adam_.step(actor_);
+  } else {
+    ++stats_.nonfinite_steps;
+  }
 
   ++stats_.gradient_steps;
   stats_.last_td_loss = terms.td;

@@ -86,9 +86,13 @@ std::int64_t DqnAgent::gradient_steps_due() const {
 void DqnAgent::train_step() {
   replay_.sample(config_.batch, rng_, batch_);
   const LossTerms terms = loss_.compute(online_, target_, batch_, loss_settings_);
+  ++stats_.gradient_steps;
+  if (!terms.finite()) {  // an overflow must not turn every weight into NaN
+    ++stats_.nonfinite_steps;
+    return;
+  }
   if (config_.grad_clip > 0.0f) online_.clip_grad_norm(config_.grad_clip);
   adam_.step(online_);
-  ++stats_.gradient_steps;
   stats_.last_td_loss = terms.td;
   stats_.last_tc_loss = terms.tc;
   update_target(target_schedule_, terms.tc, online_, target_, stats_);

@@ -18,6 +18,7 @@ inline void save_learning_state(nn::StateWriter& out, const ReplayBuffer& replay
   out.i64(s.gradient_steps);
   out.i64(s.target_updates);
   out.i64(s.skipped_target_updates);
+  out.i64(s.nonfinite_steps);
   out.f32(s.last_td_loss);
   out.f32(s.last_tc_loss);
 }
@@ -32,6 +33,7 @@ inline void load_learning_state(nn::StateReader& in, ReplayBuffer& replay, nn::R
   s.gradient_steps = in.i64();
   s.target_updates = in.i64();
   s.skipped_target_updates = in.i64();
+  s.nonfinite_steps = in.i64();
   s.last_td_loss = in.f32();
   s.last_tc_loss = in.f32();
 }

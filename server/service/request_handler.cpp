@@ -51,6 +51,7 @@ Value stats_value(const agents::AgentStats& s) {
   Map m = {{"gradient_steps", s.gradient_steps},
            {"target_updates", s.target_updates},
            {"skipped_target_updates", s.skipped_target_updates},
+           {"nonfinite_steps", s.nonfinite_steps},
            {"last_td_loss", static_cast<double>(s.last_td_loss)},
            {"last_tc_loss", static_cast<double>(s.last_tc_loss)}};
   if (s.epsilon) m.emplace_back("epsilon", static_cast<double>(*s.epsilon));
@@ -195,10 +196,10 @@ Map RequestHandler::step(const Value& body) {
     session->begin_episode(stream.exploration);
   } else {
     // Everything is read before anything changes, so a bad field leaves the stream as it was.
-    const double reward = proto::number_field(body, "reward");
+    const float reward = proto::float32_field(body, "reward");
     const bool terminated = proto::bool_field(body, "terminated", false);
     const bool truncated = proto::bool_field(body, "truncated", false);
-    learn(*session, {*stream.prev_obs, stream.prev_action, static_cast<float>(reward), obs, terminated, truncated});
+    learn(*session, {*stream.prev_obs, stream.prev_action, reward, obs, terminated, truncated});
     stream.episode_return += reward;
     ++stream.episode_length;
     if (terminated || truncated) {
@@ -234,7 +235,7 @@ Map RequestHandler::observe(const Value& body) {
     PendingTransition p;
     p.obs = proto::float_array(proto::required(t, "obs"), at + "obs", spec.obs_dim);
     p.action = parse_action(proto::required(t, "action"), spec.action, at + "action");
-    p.reward = static_cast<float>(proto::number_field(t, "reward"));
+    p.reward = proto::float32_field(t, "reward");
     p.next_obs = proto::float_array(proto::required(t, "next_obs"), at + "next_obs", spec.obs_dim);
     p.terminated = proto::bool_field(t, "terminated", false);
     p.truncated = proto::bool_field(t, "truncated", false);

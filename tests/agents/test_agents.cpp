@@ -204,3 +204,23 @@ TEST_CASE("a state that does not fit the agent is refused", "[agents][checkpoint
   nn::StateReader short_reader(truncated);
   CHECK_THROWS_AS(make("dqn", {{"hidden", std::string("8")}})->load_state(short_reader), std::runtime_error);
 }
+
+TEST_CASE("an overflowing loss skips the update instead of poisoning the weights", "[agents]") {
+  for (const std::string algo : {"tc-dqn", "tc-ddpg"}) {
+    INFO(algo);
+    auto agent = make(algo, {{"learning_starts", 20.0}, {"batch", 8.0}});
+    const std::vector<float> obs = {0.1f, 0.2f, 0.3f};
+    agents::ExplorationState stream;
+    const agents::Action greedy_before = agent->act(obs, false, stream);
+    for (int t = 0; t < 40; ++t) {
+      const agents::Action a = agent->act(obs, true, stream);
+      agent->observe({obs, a, 3.0e38f, obs, false, false});  // finite, but its square is not
+      agent->train_due();
+    }
+    CHECK(agent->stats().nonfinite_steps > 0);
+    const agents::Action greedy_after = agent->act(obs, false, stream);
+    CHECK(greedy_after.discrete == greedy_before.discrete);
+    CHECK(greedy_after.continuous == greedy_before.continuous);
+    for (float v : greedy_after.continuous) CHECK(std::isfinite(v));
+  }
+}

@@ -127,6 +127,13 @@ TEST_CASE("float arrays come as numbers or float32 bin, finite and of the right 
   }
 }
 
+TEST_CASE("rewards must be finite and fit float32", "[proto]") {
+  CHECK(proto::float32_field(Value(Map{{"reward", -1.5}}), "reward") == -1.5f);
+  CHECK(code_of([] { proto::float32_field(Value(Map{{"reward", 1e300}}), "reward"); }) == "bad_field");
+  CHECK(code_of([] { proto::float32_field(Value(Map{{"reward", NAN}}), "reward"); }) == "bad_field");
+  CHECK(code_of([] { proto::float32_field(Value(Map{}), "reward"); }) == "bad_field");
+}
+
 TEST_CASE("observations are one row or a batch, within the batch limit", "[proto]") {
   const auto one = proto::observations(Value(Array{1, 2}), "obs", 2, 8);
   CHECK_FALSE(one.batch);
