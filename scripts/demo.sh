@@ -1,28 +1,43 @@
 #!/usr/bin/env bash
-# The main job: installs, builds, then trains TC-DQN on cart-pole until solved and
-# TC-DDPG on pendulum for 20 000 steps in one process each, with progress on stderr and
-# a summary of both at the end.
+# The main job: installs, builds, starts tcrl-server on a free loopback port, and lets the
+# bundled env clients learn through it: TC-DQN on cart-pole until solved, and TC-DDPG on
+# pendulum for 20 000 steps fed by two env processes (two actor streams of one session).
+# Progress goes to stderr; a summary of every run is printed at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 scripts/build.sh > /dev/null
+B=build/bin
 out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
 
-echo "== TC-DQN on CartPole-v1, until solved (mean of last 10 returns > 490) =="
-build/bin/tcrl-train --env cartpole --algo tc-dqn --seed 1 --steps 50000 --until-solved --json \
-  > "$out/cartpole.jsonl"
-echo "== TC-DDPG on Pendulum-v1, 20 000 steps =="
-build/bin/tcrl-train --env pendulum --algo tc-ddpg --seed 1 --steps 20000 --json \
-  > "$out/pendulum.jsonl"
+coproc SERVER { exec "$B/tcrl-server" --endpoint 'tcp://127.0.0.1:*' --state-dir "$out/state" --log-level warn; }
+server_pid=$SERVER_PID
+trap 'kill -TERM $server_pid 2>/dev/null || true; rm -rf "$out"' EXIT
+read -r line <&"${SERVER[0]}"
+endpoint=${line##* }
+echo "== $line"
 
-/usr/bin/python3 - "$out/cartpole.jsonl" "$out/pendulum.jsonl" <<'PY'
+echo "== TC-DQN on CartPole-v1 through the server, until solved (mean of last 10 returns > 490)"
+"$B/tcrl-cartpole" --endpoint "$endpoint" --algo tc-dqn --seed 1 --until-solved --json > "$out/cartpole.jsonl"
+
+echo "== TC-DDPG on Pendulum-v1 through the server: two env processes feed one session, 10 000 steps each"
+session=$("$B/tcrl-pendulum" --endpoint "$endpoint" --algo tc-ddpg --seed 1 --create-only)
+"$B/tcrl-pendulum" --endpoint "$endpoint" --session "$session" --actor a --seed 1 --steps 10000 --json > "$out/pendulum-a.jsonl" &
+actor_a=$!
+"$B/tcrl-pendulum" --endpoint "$endpoint" --session "$session" --actor b --seed 2 --steps 10000 --json > "$out/pendulum-b.jsonl"
+wait "$actor_a"
+
+/usr/bin/python3 - "$out"/cartpole.jsonl "$out"/pendulum-a.jsonl "$out"/pendulum-b.jsonl <<'PY'
 import json, sys
-print("\n== summary ==")
+print("\n== summary")
 for path in sys.argv[1:]:
     s = json.loads(open(path).read().splitlines()[-1])["summary"]
     solved = f"solved at step {s['solved_at_step']}" if s["solved"] else "not solved"
-    print(f"{s['env']:9} {s['algo']:8} {s['steps']:6} steps in {s['wall_s']:.2f} s "
-          f"({s['env_steps_per_s']:.0f} steps/s), {s['episodes']} episodes, {solved}; "
-          f"last-10 mean {s['final_mean_return']:.1f}, greedy eval mean {s['eval_mean_return']:.1f}")
+    print(f"{s['env']:9} {s['algo']:8} actor {s['actor']:<14} {s['steps']:6} steps in {s['wall_s']:.2f} s "
+          f"({s['env_steps_per_s']:.0f} steps/s), {s['episodes']} episodes, {solved}; last-10 mean "
+          f"{s['final_mean_return']:.1f}, greedy eval mean {s['eval_mean_return']:.1f}; session "
+          f"{s['session']}: {s['session_env_steps']} env steps, {s['updates']} gradient steps")
 PY
+kill -TERM "$server_pid"
+wait "$server_pid" || true
+echo "== server stopped; its sessions were checkpointed to the state dir on the way out"
