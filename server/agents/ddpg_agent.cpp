@@ -73,13 +73,6 @@ DdpgAgent::DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int
   publish(policy_);
 }
 
-void DdpgAgent::check_obs(std::span<const float> obs) const {
-  if (static_cast<int>(obs.size()) != obs_dim_) {
-    throw std::invalid_argument("obs has " + std::to_string(obs.size()) + " values, expected " +
-                                std::to_string(obs_dim_));
-  }
-}
-
 Action DdpgAgent::act(std::span<const float> obs, bool explore, ExplorationState& stream) {
   return policy_.act(obs, explore, stream, stats_.env_steps);
 }
@@ -105,18 +98,6 @@ void DdpgAgent::observe(const Transition& t) {
 std::int64_t DdpgAgent::gradient_steps_due() const {
   return gradient_steps_owed(stats_.env_steps, config_.learning_starts, config_.batch,
                              config_.updates_per_step, stats_.gradient_steps);
-}
-
-float DdpgAgent::q_value(std::span<const float> obs, std::span<const float> action) {
-  check_obs(obs);
-  if (static_cast<int>(action.size()) != action_dim_) {
-    throw std::invalid_argument("action has " + std::to_string(action.size()) + " values, expected " +
-                                std::to_string(action_dim_));
-  }
-  nn::Matrix input(1, obs_dim_ + action_dim_);
-  input.leftCols(obs_dim_) = Eigen::Map<const nn::Matrix>(obs.data(), 1, obs_dim_);
-  input.rightCols(action_dim_) = Eigen::Map<const nn::Matrix>(action.data(), 1, action_dim_);
-  return critic_.forward(input)(0, 0);
 }
 
 void DdpgAgent::compute_target_actions() {

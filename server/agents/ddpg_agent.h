@@ -37,14 +37,10 @@ class DdpgAgent final : public Agent {
   void save_state(nn::StateWriter& out) const override;
   void load_state(nn::StateReader& in) override;
 
-  const DdpgConfig& config() const { return config_; }
-  // The critic's value of (obs, action), for tests and diagnostics.
-  float q_value(std::span<const float> obs, std::span<const float> action);
 
  private:
   DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int obs_dim,
             const ActionSpace& action, std::uint64_t seed);
-  void check_obs(std::span<const float> obs) const;
   // a~' = clip(mu^-(s') + clip(N')) into target_action_, N' per sample (none for DDPG)
   void compute_target_actions();
 

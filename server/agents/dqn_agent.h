@@ -37,7 +37,6 @@ class DqnAgent final : public Agent {
   void load_state(nn::StateReader& in) override;
 
   float epsilon() const { return policy_.epsilon(stats_.env_steps); }
-  const DqnConfig& config() const { return config_; }
 
  private:
   DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int obs_dim, int n_actions,

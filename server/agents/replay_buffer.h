@@ -48,8 +48,6 @@ class ReplayBuffer {
   int capacity() const { return capacity_; }
   bool truncated_at(int i) const { return truncated_[i] != 0; }
   bool terminated_at(int i) const { return terminated_[i] != 0; }
-  // Index of the newest transition (valid when size() > 0).
-  int newest() const { return (next_ + capacity_ - 1) % capacity_; }
 
  private:
   int capacity_;

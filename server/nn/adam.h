@@ -27,7 +27,6 @@ class Adam {
   std::int64_t steps() const { return t_; }
   // For restoring a checkpoint: the step counter the moments belong to.
   void restore_steps(std::int64_t t) { t_ = t; }
-  const AdamConfig& config() const { return config_; }
 
  private:
   AdamConfig config_;

@@ -47,7 +47,6 @@ class Mlp {
   int n_in() const { return layers_.front().n_in(); }
   int n_out() const { return layers_.back().n_out(); }
   int max_batch() const { return layers_.front().max_batch(); }
-  std::vector<DenseLayer>& layers() { return layers_; }
 
  private:
   void check_same_shape(const Mlp& other) const;
