@@ -122,7 +122,8 @@ Map RequestHandler::hello() {
                          {"max_sessions", static_cast<std::int64_t>(options_.max_sessions)},
                          {"max_actors_per_session", static_cast<std::int64_t>(options_.max_actors_per_session)},
                          {"max_batch", static_cast<std::int64_t>(options_.max_batch)},
-                         {"max_session_mb", static_cast<std::int64_t>(options_.max_session_mb)}}}};
+                         {"max_session_mb", static_cast<std::int64_t>(options_.max_session_mb)},
+                         {"max_total_mb", static_cast<std::int64_t>(options_.max_total_mb)}}}};
 }
 
 Map RequestHandler::create(const Value& body) {
@@ -144,6 +145,15 @@ Map RequestHandler::create(const Value& body) {
                                "this session would take about " + std::to_string(static_cast<long long>(need_mb)) +
                                    " MiB (nets and replay buffer), the limit is " +
                                    std::to_string(options_.max_session_mb) + " MiB (--max-session-mb)");
+  }
+  double total_mb = need_mb;
+  for (const auto& s : registry_.snapshot()) total_mb += static_cast<double>(s->memory_bytes()) / (1 << 20);
+  if (total_mb > static_cast<double>(options_.max_total_mb)) {
+    throw proto::ProtocolError(proto::code::kLimit,
+                               "this session (about " + std::to_string(static_cast<long long>(need_mb)) +
+                                   " MiB) would bring the server's sessions to about " +
+                                   std::to_string(static_cast<long long>(total_mb)) + " MiB, the limit is " +
+                                   std::to_string(options_.max_total_mb) + " MiB (--max-total-mb)");
   }
   const auto session = registry_.create(name, std::move(spec));
   spdlog::info("session {} created: {} {}", session->info().id, session->info().spec.algo, name);

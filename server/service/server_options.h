@@ -13,6 +13,7 @@ struct ServerOptions {
   std::size_t max_actors_per_session = 256;
   std::size_t max_batch = 4096;             // observations in one act request
   std::size_t max_session_mb = 2048;        // memory one session may take (nets, replay)
+  std::size_t max_total_mb = 16384;         // memory all sessions together may take
   bool sync_learner = false;                // train inline, exactly repeatable
   std::size_t max_learner_lag = 64;         // async: transitions a session may queue before replies wait
   std::string state_dir;                    // checkpoints; empty = sessions live in memory only

@@ -8,6 +8,7 @@ namespace tcrl::service {
 
 Session::Session(SessionInfo info)
     : info_(std::move(info)),
+      memory_bytes_(agents::estimated_memory_bytes(info_.spec)),
       agent_(agents::make_agent(info_.spec)),
       policy_(agent_->make_policy(info_.spec.seed ^ agents::kPolicySeedSalt)) {}
 

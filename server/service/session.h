@@ -65,6 +65,8 @@ class Session {
   void load_state(nn::StateReader& in, const std::string& metadata);
 
   const SessionInfo& info() const { return info_; }
+  // The agent's estimated allocation (agents::estimated_memory_bytes), for the server's budget.
+  std::size_t memory_bytes() const { return memory_bytes_; }
 
   // Acting from the current snapshot (network thread).
   agents::Action act(std::span<const float> obs, bool explore, agents::ExplorationState& stream);
@@ -99,6 +101,7 @@ class Session {
   void observe_locked(const PendingTransition& t);
 
   SessionInfo info_;
+  std::size_t memory_bytes_;
   std::mutex learn_mutex_;
   std::unique_ptr<agents::Agent> agent_;
   std::mutex policy_mutex_;

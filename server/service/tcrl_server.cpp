@@ -45,6 +45,8 @@ int main(int argc, char** argv) {
   app.add_option("--max-session-mb", options.max_session_mb,
                  "memory one session may take (nets and replay buffer, estimated before building it)")
       ->check(CLI::Range(1, 1 << 24))->capture_default_str();
+  app.add_option("--max-total-mb", options.max_total_mb, "memory all sessions together may take")
+      ->check(CLI::Range(1, 1 << 24))->capture_default_str();
   app.add_option("--learner", learner, "async: a learner thread trains while the network thread answers; "
                                        "sync: training inline, exactly repeatable")
       ->check(CLI::IsMember({"async", "sync"}))->capture_default_str();

@@ -173,6 +173,11 @@ TEST_CASE("bad requests get their error codes while another client trains undist
                              {"config", Map{{"replay_capacity", 10000000.0}}}})) == "limit");
   CHECK(code_of(dealer, req({{"op", "create"}, {"algo", "tc-ddpg"}, {"obs_dim", 3}, {"action", Map{{"low", proto::Array{-1.0}}, {"high", proto::Array{1.0}}}},
                              {"config", Map{{"critic_hidden", proto::Array(8, Value(4096.0))}}}})) == "limit");
+  // each of these fits the per-session limit, together they pass the 200 MiB total
+  CHECK(code_of(dealer, req({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 1000}, {"action", Map{{"n", 2}}},
+                             {"config", Map{{"replay_capacity", 15000.0}}}})) == "");
+  CHECK(code_of(dealer, req({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 1000}, {"action", Map{{"n", 2}}},
+                             {"config", Map{{"replay_capacity", 15000.0}}}})) == "limit");
   CHECK(code_of(dealer, req({{"op", "step"}, {"session", s}, {"actor", "x"}, {"obs", proto::Array{0.0, 0.0, 0.0}}})) == "");
   CHECK(code_of(dealer, req({{"op", "step"}, {"session", s}, {"actor", "x"}, {"obs", proto::Array{0.0, 0.0, 0.0}},
                              {"reward", "high"}})) == "bad_field");

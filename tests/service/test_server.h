@@ -23,6 +23,7 @@ class TestServer {
     options_.sync_learner = sync_learner;
     options_.max_actors_per_session = 4;
     options_.max_message_bytes = 64 * 1024;
+    options_.max_total_mb = 200;
     if (!sync_learner) learner_ = std::make_unique<service::Learner>(registry_);
     handler_ = std::make_unique<service::RequestHandler>(options_, registry_, learner_.get());
     loop_ = std::make_unique<service::RouterLoop>(context_, options_, *handler_);
