@@ -70,7 +70,8 @@ ServerController::ServerController(LazyPirateClient& client, std::string session
 
 envs::EnvAction ServerController::begin_episode(const std::vector<double>& obs) {
   const Value reply = client_.call(
-      {{"op", "step"}, {"session", session_}, {"actor", actor_}, {"obs", obs_value(obs)}, {"reset", true}});
+      {{"op", "step"}, {"session", session_}, {"actor", actor_}, {"obs", obs_value(obs)}, {"reset", true},
+       {"seq", next_seq_++}});
   return to_env_action(field(reply, "action"));
 }
 
@@ -82,7 +83,8 @@ std::optional<envs::EnvAction> ServerController::step(const std::vector<double>&
                                     {"obs", obs_value(obs)},
                                     {"reward", reward},
                                     {"terminated", terminated},
-                                    {"truncated", truncated}});
+                                    {"truncated", truncated},
+                                    {"seq", next_seq_++}});
   const Value& action = field(reply, "action");
   if (action.is_null()) return std::nullopt;
   return to_env_action(action);

@@ -1,5 +1,6 @@
 // A Controller backed by a tcrl-server session: each env step is one step request whose
-// reply carries the next action; evaluation uses act with explore off.
+// reply carries the next action; evaluation uses act with explore off. Steps carry a
+// sequence number, so a step the client retries is not applied twice.
 #pragma once
 
 #include <string>
@@ -23,6 +24,7 @@ class ServerController final : public Controller {
   LazyPirateClient& client_;
   std::string session_;
   std::string actor_;
+  std::int64_t next_seq_ = 1;
 };
 
 // Creates a session for the env (algo, obs_dim, action space, seed, settings as config)

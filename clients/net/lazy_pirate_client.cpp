@@ -42,7 +42,7 @@ proto::Value LazyPirateClient::call(proto::Map request) {
       zmq::poll(items, 1, left);
       if ((items[0].revents & ZMQ_POLLIN) == 0) break;
       std::vector<zmq::message_t> reply_frames;
-      zmq::recv_multipart(*socket_, std::back_inserter(reply_frames));
+      if (!zmq::recv_multipart(*socket_, std::back_inserter(reply_frames))) continue;
       if (reply_frames.empty()) continue;
       proto::Value reply = proto::decode(reply_frames.back().to_string_view(), std::size_t{1} << 30);
       const proto::Value* reply_id = reply.find("id");

@@ -1,7 +1,8 @@
 // A request/reply client for tcrl-server with ZeroMQ's Lazy Pirate pattern: each request
 // waits at most timeout_ms for its reply; on a timeout the socket is closed, reopened and
 // the request sent again, up to `retries` times, so a server restart pauses the client.
-// Delivery is at least once: a retried step may reach the server twice.
+// Delivery is at least once: a retried request may reach the server twice (step requests
+// carry a seq so that the server answers a repeat without applying it again).
 #pragma once
 
 #include <memory>

@@ -184,36 +184,71 @@ void RequestHandler::learn(Session& session, PendingTransition transition) {
 
 Map RequestHandler::step(const Value& body) {
   const auto session = registry_.find(proto::string_field(body, "session"));
-  const auto& spec = session->info().spec;
-  const std::string actor = proto::optional_string(body, "actor", 128).value_or("default");
-  std::vector<float> obs = proto::float_array(proto::required(body, "obs"), "obs", spec.obs_dim);
-  const bool reset = proto::bool_field(body, "reset", false);
-  const bool explore = proto::bool_field(body, "explore", true);
+  StepRequest request;
+  request.actor = proto::optional_string(body, "actor", 128).value_or("default");
+  request.obs = proto::float_array(proto::required(body, "obs"), "obs", session->info().spec.obs_dim);
+  request.reset = proto::bool_field(body, "reset", false);
+  request.explore = proto::bool_field(body, "explore", true);
+  if (const Value* v = body.find("seq"); v && !v->is_null()) request.seq = proto::integer_field(body, "seq", 0, INT64_MAX);
+  if (const Value* v = body.find("reward"); v && !v->is_null()) request.reward = proto::float32_field(body, "reward");
+  request.terminated = proto::bool_field(body, "terminated", false);
+  request.truncated = proto::bool_field(body, "truncated", false);
+
   auto& actors = session->actors();
-  auto it = actors.find(actor);
+  auto it = actors.find(request.actor);
+  const bool starts_episode = request.reset || it == actors.end() || !it->second.prev_obs;
+  if (!starts_episode && !request.reward) {
+    throw proto::ProtocolError(proto::code::kBadField,
+                               "reward is missing: a step that does not start an episode carries the previous "
+                               "action's reward");
+  }
   if (it == actors.end()) {
     if (actors.size() >= options_.max_actors_per_session) {
       throw proto::ProtocolError(proto::code::kLimit, "session has " + std::to_string(actors.size()) +
                                                           " actor streams, the --max-actors-per-session limit");
     }
-    it = actors.emplace(actor, ActorStream{}).first;
+    it = actors.emplace(request.actor, ActorStream{}).first;
   }
   ActorStream& stream = it->second;
+  const auto seq = request.seq;
+  if (seq && stream.last_seq) {
+    if (*seq == *stream.last_seq && request.obs == stream.last_obs) {
+      Map repeated = stream.last_reply;
+      repeated.emplace_back("repeated", true);
+      return repeated;
+    }
+    if (*seq <= *stream.last_seq && !request.reset) {
+      throw proto::ProtocolError(proto::code::kBadField,
+                                 "seq " + std::to_string(*seq) + " is not after actor \"" + request.actor +
+                                     "\"'s last step (seq " + std::to_string(*stream.last_seq) +
+                                     "): a retry must repeat its step exactly, and a restarted client starts "
+                                     "with reset");
+    }
+  }
+  std::vector<float> seen = seq ? request.obs : std::vector<float>{};
+  Map reply = advance_stream(*session, stream, std::move(request));
+  if (seq) {
+    stream.last_seq = seq;
+    stream.last_obs = std::move(seen);
+    stream.last_reply = reply;
+  }
+  return reply;
+}
+
+// Forms the stream's transition (unless an episode starts), learns it and answers the next action.
+Map RequestHandler::advance_stream(Session& session, ActorStream& stream, StepRequest request) {
   Map reply;
-  if (reset || !stream.prev_obs) {
+  if (request.reset || !stream.prev_obs) {
     stream.episode_return = 0.0;
     stream.episode_length = 0;
-    session->begin_episode(stream.exploration);
+    session.begin_episode(stream.exploration);
   } else {
-    // Everything is read before anything changes, so a bad field leaves the stream as it was.
-    const float reward = proto::float32_field(body, "reward");
-    const bool terminated = proto::bool_field(body, "terminated", false);
-    const bool truncated = proto::bool_field(body, "truncated", false);
-    learn(*session, {*stream.prev_obs, stream.prev_action, reward, obs, terminated, truncated});
-    stream.episode_return += reward;
+    learn(session, {*stream.prev_obs, stream.prev_action, *request.reward, request.obs, request.terminated,
+                    request.truncated});
+    stream.episode_return += *request.reward;
     ++stream.episode_length;
-    if (terminated || truncated) {
-      session->record_episode(stream.episode_return);
+    if (request.terminated || request.truncated) {
+      session.record_episode(stream.episode_return);
       reply.emplace_back("episode_return", stream.episode_return);
       reply.emplace_back("episode_length", stream.episode_length);
       stream.prev_obs.reset();
@@ -221,9 +256,9 @@ Map RequestHandler::step(const Value& body) {
       return reply;
     }
   }
-  stream.prev_action = session->act(obs, explore, stream.exploration);
+  stream.prev_action = session.act(request.obs, request.explore, stream.exploration);
   reply.emplace_back("action", action_value(stream.prev_action));
-  stream.prev_obs = std::move(obs);
+  stream.prev_obs = std::move(request.obs);
   return reply;
 }
 

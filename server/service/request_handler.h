@@ -13,6 +13,18 @@
 
 namespace tcrl::service {
 
+// A step request's fields, all read and checked before anything changes.
+struct StepRequest {
+  std::string actor;
+  std::vector<float> obs;
+  bool reset = false;
+  bool explore = true;
+  std::optional<std::int64_t> seq;
+  std::optional<float> reward;  // required unless the step starts an episode
+  bool terminated = false;
+  bool truncated = false;
+};
+
 class RequestHandler {
  public:
   // learner is null with the sync learner.
@@ -29,6 +41,7 @@ class RequestHandler {
   proto::Map create(const proto::Value& body);
   proto::Map act(const proto::Value& body);
   proto::Map step(const proto::Value& body);
+  proto::Map advance_stream(Session& session, ActorStream& stream, StepRequest request);
   proto::Map observe(const proto::Value& body);
   proto::Map stats(const proto::Value& body);
   proto::Map list();

@@ -20,6 +20,7 @@
 
 #include "agents/agent.h"
 #include "agents/agent_factory.h"
+#include "value.h"
 
 namespace tcrl::service {
 
@@ -40,6 +41,11 @@ struct ActorStream {
   agents::ExplorationState exploration;
   double episode_return = 0.0;
   std::int64_t episode_length = 0;
+  // The last step that carried a seq: a retry of it (same seq, same obs) gets this reply
+  // again instead of being applied twice.
+  std::optional<std::int64_t> last_seq;
+  std::vector<float> last_obs;
+  proto::Map last_reply;
 };
 
 struct SessionInfo {

@@ -1,6 +1,8 @@
 #include <catch2/catch.hpp>
 
+#include <functional>
 #include <future>
+#include <set>
 
 #include <zmq_addon.hpp>
 
@@ -197,4 +199,148 @@ TEST_CASE("bad requests get their error codes while another client trains undist
   CHECK(trained["session_env_steps"] == 4000);
   CHECK(trained["retries"] == 0);
   CHECK(trained["updates"].get<std::int64_t>() > 0);
+}
+
+TEST_CASE("a step repeated with its seq is answered again, not applied twice", "[integration]") {
+  testing::TestServer server(true);
+  zmq::context_t context;
+  zmq::socket_t dealer(context, zmq::socket_type::dealer);
+  dealer.set(zmq::sockopt::rcvtimeo, 5000);
+  dealer.connect(server.endpoint());
+  const Value created = reply_of(dealer, Value(Map{{"v", 1}, {"op", "create"}, {"algo", "dqn"}, {"obs_dim", 2},
+                                                   {"action", Map{{"n", 3}}}, {"seed", 1}}));
+  const std::string s = *created.find("session")->get_if<std::string>();
+  auto step = [&](std::int64_t seq, double x, Map extra) {
+    Map body = {{"v", 1}, {"op", "step"}, {"session", s}, {"actor", "a"}, {"obs", proto::Array{x, 0.0}}, {"seq", seq}};
+    for (auto& f : extra) body.push_back(std::move(f));
+    return reply_of(dealer, Value(std::move(body)));
+  };
+  auto env_steps = [&] { return integer(*reply_of(dealer, Value(Map{{"v", 1}, {"op", "stats"}, {"session", s}})).find("stats"), "env_steps"); };
+
+  const Value first = step(1, 0.0, {{"reset", true}});
+  const Value second = step(2, 0.5, {{"reward", 1.0}});
+  REQUIRE(env_steps() == 1);
+  const Value again = step(2, 0.5, {{"reward", 1.0}});
+  CHECK(*again.find("repeated") == Value(true));
+  CHECK(*again.find("action") == *second.find("action"));
+  CHECK(second.find("repeated") == nullptr);
+  CHECK(env_steps() == 1);
+
+  // An older seq is refused and changes nothing; a different obs under the same seq too.
+  CHECK(*step(1, 0.7, {{"reward", 1.0}}).find("ok") == Value(false));
+  CHECK(*step(2, 0.7, {{"reward", 1.0}}).find("ok") == Value(false));
+  CHECK(env_steps() == 1);
+
+  // The episode's end, repeated, reports the same return once.
+  const Value end = step(3, 0.9, {{"reward", 2.0}, {"terminated", true}});
+  CHECK(*end.find("episode_return") == Value(3.0));
+  const Value end_again = step(3, 0.9, {{"reward", 2.0}, {"terminated", true}});
+  CHECK(*end_again.find("episode_return") == Value(3.0));
+  CHECK(end_again.find("action")->is_null());
+  CHECK(env_steps() == 2);
+  const Value stats = *reply_of(dealer, Value(Map{{"v", 1}, {"op", "stats"}, {"session", s}})).find("stats");
+  CHECK(integer(stats, "episodes") == 1);
+
+  // A restarted client numbers again from 1, starting with reset.
+  CHECK(*step(1, 0.0, {{"reset", true}}).find("ok") == Value(true));
+  CHECK(*step(2, 0.1, {{"reward", 1.0}}).find("ok") == Value(true));
+  CHECK(env_steps() == 3);
+  (void)first;
+}
+
+namespace {
+
+// Forwards between clients and the server, dropping the server's reply to chosen step
+// requests once each (the request was applied, the client never hears back).
+class LossyProxy {
+ public:
+  LossyProxy(const std::string& server, std::function<bool(const Value&)> drop_reply_to)
+      : drop_reply_to_(std::move(drop_reply_to)) {
+    front_.set(zmq::sockopt::linger, 0);
+    back_.set(zmq::sockopt::linger, 0);
+    front_.bind("tcp://127.0.0.1:*");
+    endpoint_ = front_.get(zmq::sockopt::last_endpoint);
+    back_.connect(server);
+    thread_ = std::thread([this] { run(); });
+  }
+  ~LossyProxy() {
+    stop_ = true;
+    thread_.join();
+  }
+  const std::string& endpoint() const { return endpoint_; }
+  int dropped() const { return dropped_; }
+
+ private:
+  void run() {
+    std::string client;  // one request is in flight at a time
+    bool drop = false;
+    while (!stop_) {
+      zmq::pollitem_t items[] = {{front_.handle(), 0, ZMQ_POLLIN, 0}, {back_.handle(), 0, ZMQ_POLLIN, 0}};
+      zmq::poll(items, 2, std::chrono::milliseconds(20));
+      std::vector<zmq::message_t> frames;
+      if ((items[0].revents & ZMQ_POLLIN) != 0 && zmq::recv_multipart(front_, std::back_inserter(frames))) {
+        client = frames.front().to_string();
+        const Value body = proto::decode(frames.back().to_string_view(), 1 << 20);
+        drop = drop_reply_to_(body);
+        std::array<zmq::const_buffer, 2> out = {zmq::const_buffer(), zmq::buffer(frames.back().to_string_view())};
+        zmq::send_multipart(back_, out);
+      }
+      frames.clear();
+      if ((items[1].revents & ZMQ_POLLIN) != 0 && zmq::recv_multipart(back_, std::back_inserter(frames))) {
+        if (drop) {
+          drop = false;
+          ++dropped_;
+          continue;
+        }
+        std::array<zmq::const_buffer, 3> out = {zmq::buffer(client), zmq::const_buffer(),
+                                                zmq::buffer(frames.back().to_string_view())};
+        zmq::send_multipart(front_, out);
+      }
+    }
+  }
+
+  std::function<bool(const Value&)> drop_reply_to_;
+  zmq::context_t context_{1};
+  zmq::socket_t front_{context_, zmq::socket_type::router};
+  zmq::socket_t back_{context_, zmq::socket_type::dealer};
+  std::string endpoint_;
+  std::atomic<bool> stop_{false};
+  std::atomic<int> dropped_{0};
+  std::thread thread_;
+};
+
+}  // namespace
+
+TEST_CASE("a client whose replies are lost retries without a step applied twice", "[integration]") {
+  testing::TestServer server(true);
+  std::set<std::int64_t> dropped_seqs;
+  // Drop the reply to step 50, to the first episode end, and to one reset.
+  bool end_dropped = false, reset_dropped = false;
+  LossyProxy proxy(server.endpoint(), [&](const Value& body) {
+    const Value* op = body.find("op");
+    const Value* seq = body.find("seq");
+    if (op == nullptr || !(*op == Value("step")) || seq == nullptr) return false;
+    const std::int64_t n = *seq->get_if<std::int64_t>();
+    if (dropped_seqs.count(n) != 0) return false;  // the retry goes through
+    const Value* terminated = body.find("terminated");
+    const Value* reset = body.find("reset");
+    bool drop = n == 50;
+    if (!end_dropped && terminated && *terminated == Value(true)) drop = end_dropped = true;
+    if (!reset_dropped && n > 50 && reset && *reset == Value(true)) drop = reset_dropped = true;
+    if (drop) dropped_seqs.insert(n);
+    return drop;
+  });
+  const auto o = options_for("cartpole", "dqn", 2, 600);
+  clients::LazyPirateClient client(proxy.endpoint(), 300, 3);
+  const std::string session = clients::create_session(client, o, {});
+  clients::ServerController controller(client, session, "a1");
+  const auto run = clients::run_episodes(o, controller, nullptr);
+
+  CHECK(proxy.dropped() == 3);
+  CHECK(run["retries"] == 3);
+  CHECK(run["session_env_steps"] == 600);
+  const Value stats = stats_of(client, session);
+  std::vector<double> server_returns;
+  for (const Value& r : *stats.find("returns")->get_if<proto::Array>()) server_returns.push_back(r.number());
+  CHECK(server_returns == run["returns"].get<std::vector<double>>());
 }
