@@ -1,6 +1,7 @@
 #include "fields.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "error.h"
@@ -19,15 +20,26 @@ std::string describe(const Value& v) {
   return type_name(v);
 }
 
-float finite_float(const Value& v, const std::string& field, std::size_t index) {
-  if (!v.is_number()) {
-    bad_field(field + "[" + std::to_string(index) + "] must be a number, got " + describe(v));
-  }
-  const double d = v.number();
-  if (!std::isfinite(d) || std::abs(d) > 3.4e38) {
-    bad_field(field + "[" + std::to_string(index) + "] must be a finite float32, got " + std::to_string(d));
+std::string short_number(double d) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", d);
+  return text;
+}
+
+// A learning signal: finite and within ±kMaxMagnitude.
+float checked_signal(double d, const std::string& name) {
+  if (!std::isfinite(d)) bad_field(name + " must be finite, got " + short_number(d));
+  if (std::abs(d) > kMaxMagnitude) {
+    bad_field(name + " = " + short_number(d) + " is outside ±" + short_number(kMaxMagnitude) +
+              ": scale observations, rewards and actions into that range (the learning core computes in float32)");
   }
   return static_cast<float>(d);
+}
+
+float finite_float(const Value& v, const std::string& field, std::size_t index) {
+  const std::string name = field + "[" + std::to_string(index) + "]";
+  if (!v.is_number()) bad_field(name + " must be a number, got " + describe(v));
+  return checked_signal(v.number(), name);
 }
 
 std::vector<float> floats_from_bin(const Bin& bin, const std::string& field) {
@@ -37,9 +49,7 @@ std::vector<float> floats_from_bin(const Bin& bin, const std::string& field) {
   }
   std::vector<float> values(bin.bytes.size() / sizeof(float));
   if (!values.empty()) std::memcpy(values.data(), bin.bytes.data(), bin.bytes.size());
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    if (!std::isfinite(values[i])) bad_field(field + "[" + std::to_string(i) + "] is not finite");
-  }
+  for (std::size_t i = 0; i < values.size(); ++i) checked_signal(values[i], field + "[" + std::to_string(i) + "]");
   return values;
 }
 
@@ -101,18 +111,10 @@ bool bool_field(const Value& body, const std::string& key, bool default_value) {
   return *b;
 }
 
-double number_field(const Value& body, const std::string& key) {
+float signal_field(const Value& body, const std::string& key) {
   const Value& v = required(body, key);
   if (!v.is_number()) bad_field(key + " must be a number, got " + describe(v));
-  const double d = v.number();
-  if (!std::isfinite(d)) bad_field(key + " must be finite, got " + std::to_string(d));
-  return d;
-}
-
-float float32_field(const Value& body, const std::string& key) {
-  const double d = number_field(body, key);
-  if (std::abs(d) > 3.4e38) bad_field(key + " = " + std::to_string(d) + " does not fit float32");
-  return static_cast<float>(d);
+  return checked_signal(v.number(), key);
 }
 
 std::int64_t integer_field(const Value& body, const std::string& key, std::int64_t lo, std::int64_t hi) {

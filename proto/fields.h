@@ -15,6 +15,12 @@ namespace tcrl::proto {
 
 inline constexpr int kProtocolVersion = 1;
 
+// The largest magnitude accepted for a learning signal (observations, rewards, actions,
+// action bounds). The learning core computes in float32: squared errors and Adam's second
+// moments of larger inputs overflow, and one such transition in the replay buffer would
+// spoil every batch that samples it. Users scale their signals into this range.
+inline constexpr double kMaxMagnitude = 1e6;
+
 // What every request carries: the op and the id to echo (any scalar, absent allowed).
 struct Envelope {
   std::string op;
@@ -32,15 +38,13 @@ std::string string_field(const Value& body, const std::string& key, std::size_t 
 std::optional<std::string> optional_string(const Value& body, const std::string& key,
                                            std::size_t max_length = 256);
 bool bool_field(const Value& body, const std::string& key, bool default_value);
-// A finite number.
-double number_field(const Value& body, const std::string& key);
-// A finite number that fits float32 (rewards: the learning core computes in float32).
-float float32_field(const Value& body, const std::string& key);
+// A finite number of magnitude at most kMaxMagnitude (rewards).
+float signal_field(const Value& body, const std::string& key);
 // An integer in [lo, hi].
 std::int64_t integer_field(const Value& body, const std::string& key, std::int64_t lo, std::int64_t hi);
 
 // A float array given as msgpack numbers or as bin of little-endian float32; every value
-// finite; expected_size when given must match.
+// finite and of magnitude at most kMaxMagnitude; expected_size when given must match.
 std::vector<float> float_array(const Value& v, const std::string& field,
                                std::optional<std::size_t> expected_size = std::nullopt);
 

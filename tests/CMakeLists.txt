@@ -30,7 +30,8 @@ add_executable(tests_clients clients/test_run_report.cpp clients/test_train_loop
 target_link_libraries(tests_clients PRIVATE tcrl_catch_main tcrl_train_loop)
 catch_discover_tests(tests_clients)
 
-add_executable(tests_service service/test_integration.cpp service/test_checkpoint.cpp)
+add_executable(tests_service service/test_integration.cpp service/test_checkpoint.cpp
+               service/test_hostile_requests.cpp)
 target_link_libraries(tests_service PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop)
 catch_discover_tests(tests_service)
 

@@ -190,7 +190,7 @@ Map RequestHandler::step(const Value& body) {
   request.reset = proto::bool_field(body, "reset", false);
   request.explore = proto::bool_field(body, "explore", true);
   if (const Value* v = body.find("seq"); v && !v->is_null()) request.seq = proto::integer_field(body, "seq", 0, INT64_MAX);
-  if (const Value* v = body.find("reward"); v && !v->is_null()) request.reward = proto::float32_field(body, "reward");
+  if (const Value* v = body.find("reward"); v && !v->is_null()) request.reward = proto::signal_field(body, "reward");
   request.terminated = proto::bool_field(body, "terminated", false);
   request.truncated = proto::bool_field(body, "truncated", false);
 
@@ -280,7 +280,7 @@ Map RequestHandler::observe(const Value& body) {
     PendingTransition p;
     p.obs = proto::float_array(proto::required(t, "obs"), at + "obs", spec.obs_dim);
     p.action = parse_action(proto::required(t, "action"), spec.action, at + "action");
-    p.reward = proto::float32_field(t, "reward");
+    p.reward = proto::signal_field(t, "reward");
     p.next_obs = proto::float_array(proto::required(t, "next_obs"), at + "next_obs", spec.obs_dim);
     p.terminated = proto::bool_field(t, "terminated", false);
     p.truncated = proto::bool_field(t, "truncated", false);

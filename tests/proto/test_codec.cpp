@@ -4,6 +4,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include <nlohmann/json.hpp>
 
@@ -127,11 +128,24 @@ TEST_CASE("float arrays come as numbers or float32 bin, finite and of the right 
   }
 }
 
-TEST_CASE("rewards must be finite and fit float32", "[proto]") {
-  CHECK(proto::float32_field(Value(Map{{"reward", -1.5}}), "reward") == -1.5f);
-  CHECK(code_of([] { proto::float32_field(Value(Map{{"reward", 1e300}}), "reward"); }) == "bad_field");
-  CHECK(code_of([] { proto::float32_field(Value(Map{{"reward", NAN}}), "reward"); }) == "bad_field");
-  CHECK(code_of([] { proto::float32_field(Value(Map{}), "reward"); }) == "bad_field");
+TEST_CASE("learning signals must be finite and within the magnitude bound", "[proto]") {
+  CHECK(proto::signal_field(Value(Map{{"reward", -1.5}}), "reward") == -1.5f);
+  CHECK(proto::signal_field(Value(Map{{"reward", -proto::kMaxMagnitude}}), "reward") == -1e6f);
+  CHECK(code_of([] { proto::signal_field(Value(Map{{"reward", 1e300}}), "reward"); }) == "bad_field");
+  CHECK(code_of([] { proto::signal_field(Value(Map{{"reward", NAN}}), "reward"); }) == "bad_field");
+  CHECK(code_of([] { proto::signal_field(Value(Map{{"reward", "1"}}), "reward"); }) == "bad_field");
+  CHECK(code_of([] { proto::signal_field(Value(Map{}), "reward"); }) == "bad_field");
+  // Finite float32 values that would overflow the learning core's squared errors.
+  const std::int64_t huge = std::numeric_limits<std::int64_t>::max();
+  CHECK(code_of([&] { proto::signal_field(Value(Map{{"reward", huge}}), "reward"); }) == "bad_field");
+  CHECK(code_of([] { proto::float_array(Value(Array{0.0, 2e6}), "obs"); }) == "bad_field");
+  CHECK(code_of([] { proto::float_array(proto::float32_bin({0.0f, -3e7f}), "obs"); }) == "bad_field");
+  try {
+    proto::float_array(Value(Array{0.0, 2.5e6}), "obs");
+    FAIL("2.5e6 was accepted");
+  } catch (const proto::ProtocolError& e) {
+    CHECK(std::string(e.what()).rfind("obs[1] = 2.5e+06 is outside ±1e+06", 0) == 0);
+  }
 }
 
 TEST_CASE("observations are one row or a batch, within the batch limit", "[proto]") {

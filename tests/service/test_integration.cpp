@@ -2,6 +2,7 @@
 
 #include <functional>
 #include <future>
+#include <limits>
 #include <set>
 
 #include <zmq_addon.hpp>
@@ -183,6 +184,11 @@ TEST_CASE("bad requests get their error codes while another client trains undist
   CHECK(code_of(dealer, req({{"op", "step"}, {"session", s}, {"actor", "x"}, {"obs", proto::Array{0.0, 0.0, 0.0}}})) == "");
   CHECK(code_of(dealer, req({{"op", "step"}, {"session", s}, {"actor", "x"}, {"obs", proto::Array{0.0, 0.0, 0.0}},
                              {"reward", "high"}})) == "bad_field");
+  // finite float32, but past the magnitude the float32 learning core can train on
+  CHECK(code_of(dealer, req({{"op", "step"}, {"session", s}, {"actor", "x"}, {"obs", proto::Array{0.0, 0.0, 0.0}},
+                             {"reward", std::numeric_limits<std::int64_t>::max()}})) == "bad_field");
+  CHECK(code_of(dealer, req({{"op", "step"}, {"session", s}, {"actor", "x"}, {"obs", proto::float32_bin({0.0f, 3e30f, 0.0f})},
+                             {"reward", 1.0}})) == "bad_field");
   CHECK(code_of(dealer, req({{"op", "observe"}, {"session", s},
                              {"transitions", proto::Array{Map{{"obs", proto::Array{0.0, 0.0, 0.0}}, {"action", proto::Array{5.0}},
                                                               {"reward", 1.0}, {"next_obs", proto::Array{0.0, 0.0, 0.0}}}}}})) == "bad_field");
