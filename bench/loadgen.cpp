@@ -1,7 +1,8 @@
 // tcrl-loadgen: concurrent request load on tcrl-server, beside a raw ZeroMQ echo measured
-// in the same run, so the ratio to the transport's limit is visible.
-// Prints one JSON line: requests_per_s, errors, p50_us, p99_us for the server and for
-// the echo, and their ratios.
+// in the same run, so the ratio to the transport's limit is visible. Server and echo are
+// measured in alternating rounds so that both see the same machine load.
+// Prints one JSON line: the medians over rounds of requests_per_s, p50_us and p99_us for
+// the server and for the echo, the errors, and the median of the per-round ratios.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -117,8 +118,23 @@ Value call(const std::string& endpoint, const Value& request) {
   return tcrl::proto::decode(reply.back().to_string_view(), 1 << 24);
 }
 
-nlohmann::json to_json(const LoadResult& r) {
-  return {{"requests_per_s", r.requests_per_s}, {"errors", r.errors}, {"p50_us", r.p50_us}, {"p99_us", r.p99_us}};
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  return n % 2 == 1 ? values[n / 2] : (values[n / 2 - 1] + values[n / 2]) / 2;
+}
+
+// Medians over rounds, errors summed.
+nlohmann::json summary(const std::vector<LoadResult>& rounds) {
+  std::vector<double> rps, p50, p99;
+  std::int64_t errors = 0;
+  for (const auto& r : rounds) {
+    rps.push_back(r.requests_per_s);
+    p50.push_back(r.p50_us);
+    p99.push_back(r.p99_us);
+    errors += r.errors;
+  }
+  return {{"requests_per_s", median(rps)}, {"errors", errors}, {"p50_us", median(p50)}, {"p99_us", median(p99)}};
 }
 
 }  // namespace
@@ -128,11 +144,13 @@ int main(int argc, char** argv) {
                "tcrl-loadgen"};
   std::string endpoint = "tcp://127.0.0.1:5555";
   int clients = 1;
-  double seconds = 3;
+  double seconds = 1;
+  int rounds = 5;
   std::string op = "act";
   app.add_option("--endpoint", endpoint, "tcrl-server endpoint")->capture_default_str();
   app.add_option("--clients", clients, "concurrent clients")->check(CLI::Range(1, 1024))->capture_default_str();
-  app.add_option("--seconds", seconds, "duration of each of the two measurements")->check(CLI::Range(0.1, 600.0))->capture_default_str();
+  app.add_option("--seconds", seconds, "duration of each measurement")->check(CLI::Range(0.1, 600.0))->capture_default_str();
+  app.add_option("--rounds", rounds, "rounds of server then echo measurement")->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--op", op, "request to send")->check(CLI::IsMember({"act", "step"}))->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -154,17 +172,28 @@ int main(int argc, char** argv) {
       request.emplace_back("reward", 1.0);
     }
     const std::string body = tcrl::proto::encode(Value(std::move(request)));
-    const LoadResult server = run_load(endpoint, clients, seconds, body);
     EchoServer echo;
-    const LoadResult raw = run_load(echo.endpoint(), clients, seconds, body);
+    std::vector<LoadResult> server_rounds, echo_rounds;
+    std::vector<double> p50_ratios, throughput_ratios;
+    for (int r = 0; r < rounds; ++r) {
+      server_rounds.push_back(run_load(endpoint, clients, seconds, body));
+      echo_rounds.push_back(run_load(echo.endpoint(), clients, seconds, body));
+      const LoadResult& a = server_rounds.back();
+      const LoadResult& b = echo_rounds.back();
+      p50_ratios.push_back(b.p50_us > 0 ? a.p50_us / b.p50_us : 0.0);
+      throughput_ratios.push_back(b.requests_per_s > 0 ? a.requests_per_s / b.requests_per_s : 0.0);
+      std::cerr << "round " << r + 1 << "/" << rounds << ": p50 " << a.p50_us << " us vs echo " << b.p50_us
+                << " us, " << a.requests_per_s << " vs " << b.requests_per_s << " requests/s\n";
+    }
     call(endpoint, Value(Map{{"v", 1}, {"op", "close"}, {"session", *session}}));
-    nlohmann::json out = to_json(server);
+    nlohmann::json out = summary(server_rounds);
     out["op"] = op;
     out["clients"] = clients;
     out["seconds"] = seconds;
-    out["echo"] = to_json(raw);
-    out["p50_ratio_to_echo"] = raw.p50_us > 0 ? server.p50_us / raw.p50_us : 0.0;
-    out["throughput_ratio_to_echo"] = raw.requests_per_s > 0 ? server.requests_per_s / raw.requests_per_s : 0.0;
+    out["rounds"] = rounds;
+    out["echo"] = summary(echo_rounds);
+    out["p50_ratio_to_echo"] = median(p50_ratios);
+    out["throughput_ratio_to_echo"] = median(throughput_ratios);
     std::cout << out.dump() << std::endl;
   } catch (const std::exception& e) {
     std::cerr << "tcrl-loadgen: " << e.what() << '\n';
