@@ -1,5 +1,7 @@
 #include "env_client/server_controller.h"
 
+#include "value_json.h"
+
 namespace tcrl::clients {
 namespace {
 
@@ -44,25 +46,6 @@ Value setting_value(const agents::SettingValue& s) {
   return std::visit(Visitor{}, s);
 }
 
-nlohmann::json to_json(const Value& v) {
-  if (v.is_null()) return nullptr;
-  if (const auto* b = v.get_if<bool>()) return *b;
-  if (const auto* i = v.get_if<std::int64_t>()) return *i;
-  if (const auto* d = v.get_if<double>()) return *d;
-  if (const auto* s = v.get_if<std::string>()) return *s;
-  if (const auto* a = v.get_if<Array>()) {
-    nlohmann::json out = nlohmann::json::array();
-    for (const Value& x : *a) out.push_back(to_json(x));
-    return out;
-  }
-  if (const auto* m = v.get_if<Map>()) {
-    nlohmann::json out = nlohmann::json::object();
-    for (const auto& [k, x] : *m) out[k] = to_json(x);
-    return out;
-  }
-  return nullptr;
-}
-
 }  // namespace
 
 ServerController::ServerController(LazyPirateClient& client, std::string session, std::string actor)
@@ -97,7 +80,7 @@ envs::EnvAction ServerController::greedy(const std::vector<double>& obs) {
 }
 
 nlohmann::json ServerController::summary_fields() {
-  const nlohmann::json stats = to_json(field(client_.call({{"op", "stats"}, {"session", session_}}), "stats"));
+  const nlohmann::json stats = proto::to_json(field(client_.call({{"op", "stats"}, {"session", session_}}), "stats"));
   return {{"session", session_},
           {"actor", actor_},
           {"updates", stats["gradient_steps"]},

@@ -1,7 +1,6 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -11,6 +10,7 @@
 #include "codec.h"
 #include "error.h"
 #include "fields.h"
+#include "value_json.h"
 
 using namespace tcrl;
 using proto::Array;
@@ -18,27 +18,6 @@ using proto::Map;
 using proto::Value;
 
 namespace {
-
-nlohmann::json to_json(const Value& v) {
-  if (v.is_null()) return nullptr;
-  if (const auto* b = v.get_if<bool>()) return *b;
-  if (const auto* i = v.get_if<std::int64_t>()) return *i;
-  if (const auto* d = v.get_if<double>()) return *d;
-  if (const auto* s = v.get_if<std::string>()) return *s;
-  if (const auto* bin = v.get_if<proto::Bin>()) {
-    std::vector<float> f(bin->bytes.size() / 4);
-    std::memcpy(f.data(), bin->bytes.data(), f.size() * 4);
-    return {{"$bin_f32", std::vector<double>(f.begin(), f.end())}};
-  }
-  if (const auto* a = v.get_if<Array>()) {
-    nlohmann::json out = nlohmann::json::array();
-    for (const Value& x : *a) out.push_back(to_json(x));
-    return out;
-  }
-  nlohmann::json out = nlohmann::json::object();
-  for (const auto& [k, x] : *v.get_if<Map>()) out[k] = to_json(x);
-  return out;
-}
 
 std::string read(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -68,7 +47,7 @@ TEST_CASE("every test vector decodes to its JSON and re-encodes to the same byte
     json_path.replace_extension(".json");
     INFO(entry.path().filename().string());
     const Value value = decode(bytes);
-    CHECK(to_json(value) == nlohmann::json::parse(read(json_path)));
+    CHECK(proto::to_json(value) == nlohmann::json::parse(read(json_path)));
     CHECK(proto::encode(value) == bytes);
   }
   CHECK(n >= 20);
