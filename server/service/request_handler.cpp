@@ -123,7 +123,8 @@ Map RequestHandler::hello() {
                          {"max_actors_per_session", static_cast<std::int64_t>(options_.max_actors_per_session)},
                          {"max_batch", static_cast<std::int64_t>(options_.max_batch)},
                          {"max_session_mb", static_cast<std::int64_t>(options_.max_session_mb)},
-                         {"max_total_mb", static_cast<std::int64_t>(options_.max_total_mb)}}}};
+                         {"max_total_mb", static_cast<std::int64_t>(options_.max_total_mb)},
+                         {"max_abs_value", proto::kMaxMagnitude}}}};
 }
 
 Map RequestHandler::create(const Value& body) {

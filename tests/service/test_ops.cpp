@@ -1,0 +1,191 @@
+// Every op's successful reply through a live server, field by field as proto/PROTOCOL.md
+// gives it, over a DEALER and over a REQ socket.
+#include <catch2/catch.hpp>
+
+#include <set>
+
+#include <zmq_addon.hpp>
+
+#include "codec.h"
+#include "fields.h"
+#include "test_server.h"
+
+using namespace tcrl;
+using proto::Array;
+using proto::Map;
+using proto::Value;
+
+namespace {
+
+// A DEALER or REQ client that sends one body and returns the decoded reply.
+class RawClient {
+ public:
+  RawClient(const std::string& endpoint, zmq::socket_type type) : socket_(context_, type), type_(type) {
+    socket_.set(zmq::sockopt::rcvtimeo, 5000);
+    socket_.set(zmq::sockopt::linger, 0);
+    socket_.connect(endpoint);
+  }
+
+  Value call(Map body) {
+    body.insert(body.begin(), {"v", 1});
+    const std::string bytes = proto::encode(Value(std::move(body)));
+    std::vector<zmq::message_t> reply;
+    if (type_ == zmq::socket_type::req) {
+      socket_.send(zmq::buffer(bytes), zmq::send_flags::none);  // REQ adds the empty frame
+    } else {
+      std::array<zmq::const_buffer, 2> frames = {zmq::const_buffer(), zmq::buffer(bytes)};
+      zmq::send_multipart(socket_, frames);
+    }
+    REQUIRE(zmq::recv_multipart(socket_, std::back_inserter(reply)));
+    return proto::decode(reply.back().to_string_view(), 1 << 20);
+  }
+
+ private:
+  zmq::context_t context_{1};
+  zmq::socket_t socket_;
+  zmq::socket_type type_;
+};
+
+const Value& at(const Value& v, const std::string& key) {
+  const Value* found = v.find(key);
+  INFO("field " << key);
+  REQUIRE(found != nullptr);
+  return *found;
+}
+
+std::int64_t integer(const Value& v, const std::string& key) {
+  const auto* i = at(v, key).get_if<std::int64_t>();
+  INFO("field " << key);
+  REQUIRE(i != nullptr);
+  return *i;
+}
+
+const std::string& text(const Value& v, const std::string& key) {
+  const auto* s = at(v, key).get_if<std::string>();
+  INFO("field " << key);
+  REQUIRE(s != nullptr);
+  return *s;
+}
+
+const Array& array(const Value& v, const std::string& key) {
+  const auto* a = at(v, key).get_if<Array>();
+  INFO("field " << key);
+  REQUIRE(a != nullptr);
+  return *a;
+}
+
+}  // namespace
+
+TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][ops]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  const auto socket_type = GENERATE(zmq::socket_type::dealer, zmq::socket_type::req);
+  RawClient client(server.endpoint(), socket_type);
+
+  const Value hello = client.call({{"op", "hello"}, {"id", "h-1"}});
+  CHECK(at(hello, "ok") == Value(true));
+  CHECK(at(hello, "id") == Value("h-1"));
+  CHECK(integer(hello, "v") == 1);
+  CHECK(text(hello, "server") == "tcrl");
+  CHECK(integer(hello, "protocol") == 1);
+  CHECK(array(hello, "algos") == Array{"tc-dqn", "dqn", "tc-ddpg", "ddpg"});
+  CHECK(array(hello, "ops").size() == 9);
+  CHECK(text(hello, "learner") == "sync");
+  const Value& limits = at(hello, "limits");
+  CHECK(integer(limits, "max_actors_per_session") == 4);  // TestServer's settings
+  CHECK(integer(limits, "max_message_bytes") == 64 * 1024);
+  CHECK(integer(limits, "max_total_mb") == 200);
+  CHECK(at(limits, "max_abs_value").number() == proto::kMaxMagnitude);
+
+  const Value created = client.call({{"op", "create"}, {"id", 2}, {"algo", "tc-dqn"}, {"obs_dim", 4},
+                                     {"action", Map{{"n", 3}}}, {"seed", 1}, {"name", "setpoints"},
+                                     {"config", Map{{"learning_starts", 20.0}, {"batch", 8.0}}}});
+  CHECK(integer(created, "id") == 2);
+  const std::string dqn = text(created, "session");
+  CHECK(dqn.size() == 16);
+  const std::string box = text(client.call({{"op", "create"}, {"algo", "ddpg"}, {"obs_dim", 2},
+                                            {"action", Map{{"low", Array{-1.0, 0.0}}, {"high", Array{1.0, 5.0}}}}}),
+                               "session");
+
+  SECTION("act: one observation, a batch of arrays, a batch in one bin") {
+    const Array obs = {0.1, 0.2, 0.3, 0.4};
+    const std::int64_t one = integer(client.call({{"op", "act"}, {"session", dqn}, {"obs", obs}}), "action");
+    CHECK((one >= 0 && one < 3));
+    const Array batch = array(client.call({{"op", "act"}, {"session", dqn}, {"obs", Array{obs, obs, obs}},
+                                           {"explore", false}}),
+                              "action");
+    REQUIRE(batch.size() == 3);
+    CHECK(batch[0] == batch[1]);  // greedy: the same observation, the same action
+    CHECK(batch[1] == batch[2]);
+    const Array from_bin = array(client.call({{"op", "act"}, {"session", box}, {"explore", false},
+                                              {"obs", proto::float32_bin({0, 1, 2, 3, 4, 5})}}),
+                                 "action");
+    REQUIRE(from_bin.size() == 3);
+    for (const Value& a : from_bin) {
+      const Array& xy = *a.get_if<Array>();
+      REQUIRE(xy.size() == 2);
+      CHECK(std::abs(xy[0].number()) <= 1.0);
+      CHECK((xy[1].number() >= 0.0 && xy[1].number() <= 5.0));
+    }
+  }
+
+  SECTION("step: an episode start, a step, an episode end with its return and length") {
+    const Array obs = {0.0, 0.0, 0.0, 0.0};
+    CHECK(at(client.call({{"op", "step"}, {"session", dqn}, {"actor", "a1"}, {"obs", obs}, {"reset", true}}),
+             "action").get_if<std::int64_t>() != nullptr);
+    client.call({{"op", "step"}, {"session", dqn}, {"actor", "a1"}, {"obs", obs}, {"reward", 1.5}});
+    const Value ended = client.call({{"op", "step"}, {"session", dqn}, {"actor", "a1"}, {"obs", obs},
+                                     {"reward", 2.0}, {"terminated", true}});
+    CHECK(at(ended, "action").is_null());
+    CHECK(at(ended, "episode_return").number() == 3.5);
+    CHECK(integer(ended, "episode_length") == 2);
+    const Value stats = at(client.call({{"op", "stats"}, {"session", dqn}}), "stats");
+    CHECK(integer(stats, "env_steps") == 2);
+    CHECK(integer(stats, "episodes") == 1);
+    CHECK(array(stats, "returns") == Array{3.5});
+    CHECK(integer(stats, "actors") == 1);
+  }
+
+  SECTION("observe: explicit transitions, learned as if stepped") {
+    Array transitions;
+    for (int i = 0; i < 30; ++i) {
+      transitions.push_back(Map{{"obs", Array{0.1 * i, 0.0}}, {"action", Array{0.5, 2.5}}, {"reward", -1.0},
+                                {"next_obs", Array{0.1 * i + 0.1, 0.0}}, {"terminated", false}, {"truncated", i == 29}});
+    }
+    CHECK(integer(client.call({{"op", "observe"}, {"session", box}, {"transitions", transitions}}), "observed") == 30);
+    const Value stats = at(client.call({{"op", "stats"}, {"session", box}}), "stats");
+    CHECK(integer(stats, "env_steps") == 30);
+    CHECK(text(stats, "algo") == "ddpg");
+    CHECK(at(stats, "noise_scale").is_number());
+    CHECK(integer(stats, "pending_transitions") == 0);
+    for (const char* key : {"gradient_steps", "target_updates", "skipped_target_updates", "nonfinite_steps"}) {
+      CHECK(integer(stats, key) >= 0);
+    }
+  }
+
+  SECTION("stats of a DQN session, list, close") {
+    const Value stats = at(client.call({{"op", "stats"}, {"session", dqn}}), "stats");
+    CHECK(text(stats, "algo") == "tc-dqn");
+    CHECK(text(stats, "name") == "setpoints");
+    CHECK(at(stats, "epsilon").is_number());
+    CHECK(at(stats, "last_td_loss").is_number());
+    CHECK(at(stats, "last_tc_loss").is_number());
+
+    const Array sessions = array(client.call({{"op", "list"}}), "sessions");
+    REQUIRE(sessions.size() == 2);
+    std::set<std::string> ids;
+    for (const Value& s : sessions) {
+      ids.insert(text(s, "session"));
+      CHECK(at(s, "algo").get_if<std::string>() != nullptr);
+      CHECK(integer(s, "obs_dim") > 0);
+      CHECK(integer(s, "env_steps") == 0);
+    }
+    CHECK(ids == std::set<std::string>{dqn, box});
+
+    CHECK(text(client.call({{"op", "close"}, {"session", dqn}}), "session") == dqn);
+    CHECK(array(client.call({{"op", "list"}}), "sessions").size() == 1);
+    const Value gone = client.call({{"op", "stats"}, {"session", dqn}, {"id", 9}});
+    CHECK(at(gone, "ok") == Value(false));
+    CHECK(integer(gone, "id") == 9);
+    CHECK(text(at(gone, "error"), "code") == "unknown_session");
+  }
+}
