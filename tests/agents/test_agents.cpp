@@ -224,3 +224,33 @@ TEST_CASE("an overflowing loss skips the update instead of poisoning the weights
     for (float v : greedy_after.continuous) CHECK(std::isfinite(v));
   }
 }
+
+TEST_CASE("a policy answers from its last published snapshot while the agent trains", "[agents][policy]") {
+  for (const std::string algo : {"tc-ddpg", "dqn"}) {
+    INFO(algo);
+    auto agent = make(algo, {{"learning_starts", 50.0}, {"batch", 16.0}});
+    feed(*agent, 100, 1);
+    auto policy = agent->make_policy(11);
+    agent->publish(*policy);
+    nn::Matrix obs(1, 3);
+    obs << 0.3f, -0.7f, 0.1f;
+    auto output = [&] {
+      const nn::ConstMatrixMap y = policy->net().forward(obs);
+      return std::vector<float>(y.data(), y.data() + y.size());
+    };
+    const auto published = output();
+
+    feed(*agent, 200, 2);  // the agent's own nets move on
+    CHECK(agent->stats().gradient_steps > 100);
+    CHECK(output() == published);  // the snapshot is untouched until the next publish
+
+    agent->publish(*policy);
+    CHECK(output() != published);
+    agents::ExplorationState stream;
+    const std::vector<float> row(obs.data(), obs.data() + 3);
+    const agents::Action from_policy = policy->act(row, false, stream, agent->stats().env_steps);
+    const agents::Action from_agent = agent->act(row, false, stream);
+    CHECK(from_policy.discrete == from_agent.discrete);
+    CHECK(from_policy.continuous == from_agent.continuous);
+  }
+}
