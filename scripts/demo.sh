@@ -32,7 +32,11 @@ import json, sys
 print("\n== summary")
 for path in sys.argv[1:]:
     s = json.loads(open(path).read().splitlines()[-1])["summary"]
-    solved = f"solved at step {s['solved_at_step']}" if s["solved"] else "not solved"
+    if s["env"] == "cartpole":
+        solved = f"solved at step {s['solved_at_step']}" if s["solved"] else "not solved"
+    else:
+        solved = (f"last-10 mean reached -200 at step {s['solved_at_step']}" if s["solved"]
+                  else "last-10 mean never reached -200")
     print(f"{s['env']:9} {s['algo']:8} actor {s['actor']:<14} {s['steps']:6} steps in {s['wall_s']:.2f} s "
           f"({s['env_steps_per_s']:.0f} steps/s), {s['episodes']} episodes, {solved}; last-10 mean "
           f"{s['final_mean_return']:.1f}, greedy eval mean {s['eval_mean_return']:.1f}; session "
