@@ -1,7 +1,6 @@
 // tcrl-bench-gradient-steps: gradient steps per second of each algorithm with its
 // default nets, on a replay buffer of random transitions (no environment, no I/O).
 // Prints one JSON line per algorithm with the median over --repeats timed runs.
-#include <algorithm>
 #include <chrono>
 #include <random>
 #include <iostream>
@@ -10,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "agents/agent_factory.h"
+#include "median.h"
 #include "nn/rng.h"
 
 namespace {
@@ -65,10 +65,10 @@ int main(int argc, char** argv) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       rates.push_back(steps / s);
     }
-    std::sort(rates.begin(), rates.end());
+    const double rate = tcrl::bench::median(rates);
     std::cout << nlohmann::json{{"algo", algo},
-                                {"gradient_steps_per_s", rates[rates.size() / 2]},
-                                {"us_per_step", 1e6 / rates[rates.size() / 2]},
+                                {"gradient_steps_per_s", rate},
+                                {"us_per_step", 1e6 / rate},
                                 {"repeats", repeats},
                                 {"steps", steps}}
                      .dump()

@@ -14,9 +14,11 @@
 #include <zmq_addon.hpp>
 
 #include "codec.h"
+#include "median.h"
 
 namespace {
 
+using tcrl::bench::median;
 using tcrl::proto::Map;
 using tcrl::proto::Value;
 using Clock = std::chrono::steady_clock;
@@ -116,12 +118,6 @@ Value call(const std::string& endpoint, const Value& request) {
   std::vector<zmq::message_t> reply;
   if (!zmq::recv_multipart(socket, std::back_inserter(reply))) throw std::runtime_error("no reply from " + endpoint);
   return tcrl::proto::decode(reply.back().to_string_view(), 1 << 24);
-}
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const std::size_t n = values.size();
-  return n % 2 == 1 ? values[n / 2] : (values[n / 2 - 1] + values[n / 2]) / 2;
 }
 
 // Medians over rounds, errors summed.

@@ -36,8 +36,8 @@ float checked_signal(double d, const std::string& name) {
   return static_cast<float>(d);
 }
 
-float finite_float(const Value& v, const std::string& field, std::size_t index) {
-  const std::string name = field + "[" + std::to_string(index) + "]";
+// A learning signal given as a msgpack number.
+float signal_value(const Value& v, const std::string& name) {
   if (!v.is_number()) bad_field(name + " must be a number, got " + describe(v));
   return checked_signal(v.number(), name);
 }
@@ -112,9 +112,7 @@ bool bool_field(const Value& body, const std::string& key, bool default_value) {
 }
 
 float signal_field(const Value& body, const std::string& key) {
-  const Value& v = required(body, key);
-  if (!v.is_number()) bad_field(key + " must be a number, got " + describe(v));
-  return checked_signal(v.number(), key);
+  return signal_value(required(body, key), key);
 }
 
 std::int64_t integer_field(const Value& body, const std::string& key, std::int64_t lo, std::int64_t hi) {
@@ -135,7 +133,7 @@ std::vector<float> float_array(const Value& v, const std::string& field,
     values = floats_from_bin(*bin, field);
   } else if (const auto* array = v.get_if<Array>()) {
     values.reserve(array->size());
-    for (std::size_t i = 0; i < array->size(); ++i) values.push_back(finite_float((*array)[i], field, i));
+    for (std::size_t i = 0; i < array->size(); ++i) values.push_back(signal_value((*array)[i], field + "[" + std::to_string(i) + "]"));
   } else {
     bad_field(field + " must be an array of numbers or float32 bin, got " + describe(v));
   }

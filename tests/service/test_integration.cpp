@@ -9,12 +9,14 @@
 
 #include "codec.h"
 #include "env_client/server_controller.h"
+#include "reply_fields.h"
 #include "test_server.h"
 #include "train/train_loop.h"
 
 using namespace tcrl;
 using proto::Map;
 using proto::Value;
+using testing::integer;
 
 namespace {
 
@@ -41,8 +43,6 @@ nlohmann::json run_client(const std::string& endpoint, const clients::RunOptions
 Value stats_of(clients::LazyPirateClient& client, const std::string& session) {
   return *client.call({{"op", "stats"}, {"session", session}}).find("stats");
 }
-
-std::int64_t integer(const Value& v, const std::string& key) { return *v.find(key)->get_if<std::int64_t>(); }
 
 }  // namespace
 

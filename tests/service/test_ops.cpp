@@ -8,12 +8,17 @@
 
 #include "codec.h"
 #include "fields.h"
+#include "reply_fields.h"
 #include "test_server.h"
 
 using namespace tcrl;
 using proto::Array;
 using proto::Map;
 using proto::Value;
+using testing::array;
+using testing::at;
+using testing::integer;
+using testing::text;
 
 namespace {
 
@@ -45,34 +50,6 @@ class RawClient {
   zmq::socket_t socket_;
   zmq::socket_type type_;
 };
-
-const Value& at(const Value& v, const std::string& key) {
-  const Value* found = v.find(key);
-  INFO("field " << key);
-  REQUIRE(found != nullptr);
-  return *found;
-}
-
-std::int64_t integer(const Value& v, const std::string& key) {
-  const auto* i = at(v, key).get_if<std::int64_t>();
-  INFO("field " << key);
-  REQUIRE(i != nullptr);
-  return *i;
-}
-
-const std::string& text(const Value& v, const std::string& key) {
-  const auto* s = at(v, key).get_if<std::string>();
-  INFO("field " << key);
-  REQUIRE(s != nullptr);
-  return *s;
-}
-
-const Array& array(const Value& v, const std::string& key) {
-  const auto* a = at(v, key).get_if<Array>();
-  INFO("field " << key);
-  REQUIRE(a != nullptr);
-  return *a;
-}
 
 }  // namespace
 
