@@ -1,0 +1,102 @@
+"""tcrl.Client: the server-wide operations (hello, create, list) over one connection."""
+import os
+from .connection import Connection
+from .errors import UnknownSession, error_from_reply
+from .session import Session
+
+_ENVELOPE = ("v", "id", "ok")
+
+
+class Client:
+    """A connection to one tcrl-server at ``endpoint`` (default: $TCRL_ENDPOINT, else
+    tcp://127.0.0.1:5555, the server's default).
+
+    ``timeout`` is how long one attempt waits for a reply, in seconds; ``retries`` is how
+    many times a request is sent again (on a fresh socket) before tcrl.Timeout is raised.
+    Every error reply raises a subclass of tcrl.TcrlError. A Client is not thread-safe:
+    use one per thread. As a context manager it closes its socket at the end of the block.
+
+        with tcrl.Client("tcp://127.0.0.1:5555") as client:
+            print(client.hello()["version"])
+    """
+
+    def __init__(self, endpoint=None, timeout=3.0, retries=3):
+        if endpoint is None:
+            endpoint = os.environ.get("TCRL_ENDPOINT", "tcp://127.0.0.1:5555")
+        self.connection = Connection(endpoint, timeout=timeout, retries=retries)
+        self._limits = None
+
+    @property
+    def endpoint(self):
+        return self.connection.endpoint
+
+    def request(self, op, **fields):
+        """Sends one request of operation ``op`` and returns the reply without its envelope
+        (``v``, ``id``, ``ok``). Raises the TcrlError subclass of an error reply. The
+        methods below are built on this; it is public for operations a newer server adds."""
+        reply = self.connection.call({"op": op, **fields})
+        if reply.get("ok") is not True:
+            raise error_from_reply(reply)
+        return {k: v for k, v in reply.items() if k not in _ENVELOPE}
+
+    def hello(self):
+        """The server's identity and limits: ``server``, ``version``, ``protocol``,
+        ``algos``, ``ops``, ``learner`` and ``limits`` (max_message_bytes, max_batch, ...)."""
+        reply = self.request("hello")
+        self._limits = reply.get("limits", {})
+        return reply
+
+    @property
+    def limits(self):
+        """The server's limits from ``hello`` (asked once, then cached)."""
+        if self._limits is None:
+            self.hello()
+        return self._limits
+
+    def create_session(self, algo, obs_dim, action, config=None, seed=None, name=None):
+        """Creates a learning session and returns its Session.
+
+        ``algo`` is ``tc-dqn``, ``dqn``, ``tc-ddpg`` or ``ddpg``; ``obs_dim`` the observation
+        length; ``action`` is ``{"n": N}`` for N discrete actions (DQN) or
+        ``{"low": [...], "high": [...]}`` for a box (DDPG). ``config`` maps agent settings
+        to values (the keys of ``tcrl-train --algo A --show-config``); ``seed`` seeds the
+        agent (default 0); ``name`` labels it in ``list``. Raises tcrl.BadField for an
+        invalid field or setting (the message names it) and tcrl.LimitExceeded when the
+        server is full. A ``create`` retried after a timeout may leave an unused session.
+        """
+        request = {"algo": algo, "obs_dim": obs_dim, "action": action}
+        if config is not None:
+            request["config"] = dict(config)
+        if seed is not None:
+            request["seed"] = seed
+        if name is not None:
+            request["name"] = name
+        reply = self.request("create", **request)
+        return Session(self, reply["session"], algo=algo, obs_dim=obs_dim, name=name, owned=True)
+
+    def session(self, session_id):
+        """Attaches to an existing session (created by any client, or restored from a
+        checkpoint). Raises tcrl.UnknownSession when the server has none with that id."""
+        for entry in self.list():
+            if entry.get("session") == session_id:
+                return Session(self, session_id, algo=entry.get("algo"), obs_dim=entry.get("obs_dim"),
+                               name=entry.get("name"), owned=False)
+        raise UnknownSession(f"no session {session_id!r} on {self.endpoint}")
+
+    def list(self):
+        """Every session on the server: a list of maps with ``session``, ``algo``, ``name``,
+        ``obs_dim``, ``env_steps`` and ``episodes``."""
+        return self.request("list")["sessions"]
+
+    def close(self):
+        """Closes the connection. Sessions stay on the server."""
+        self.connection.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __repr__(self):
+        return f"tcrl.Client({self.endpoint!r})"

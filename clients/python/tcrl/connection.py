@@ -1,0 +1,92 @@
+"""A request/reply connection to tcrl-server with ZeroMQ's Lazy Pirate pattern.
+
+Each request waits at most ``timeout`` seconds for its reply. On a timeout the DEALER
+socket is closed, reopened and the request sent again, up to ``retries`` times, so a
+server restart pauses a client instead of breaking it; after the last attempt
+``tcrl.Timeout`` is raised. Delivery is therefore at least once: a retried request may
+reach the server twice (``Session.step`` numbers its steps so the server answers a repeat
+without applying it again). Replies are matched to requests by ``id``; a late reply to an
+earlier attempt is discarded.
+
+A Connection is not thread-safe: use one per thread.
+"""
+import itertools
+import logging
+import time
+
+import zmq
+
+from . import wire
+from .errors import Timeout
+
+log = logging.getLogger("tcrl")
+
+
+class Connection:
+    """One DEALER socket to ``endpoint`` (for example ``tcp://127.0.0.1:5555``)."""
+
+    def __init__(self, endpoint, timeout=3.0, retries=3, context=None):
+        if not isinstance(endpoint, str) or "://" not in endpoint:
+            raise ValueError(f"endpoint must look like tcp://host:port, got {endpoint!r}")
+        if not timeout > 0:
+            raise ValueError(f"timeout must be a positive number of seconds, got {timeout!r}")
+        if not (isinstance(retries, int) and retries >= 0):
+            raise ValueError(f"retries must be an integer >= 0, got {retries!r}")
+        self.endpoint = endpoint
+        self.timeout = float(timeout)
+        self.retries = retries
+        self.retries_used = 0  # reconnects so far, over all requests
+        self._context = context or zmq.Context.instance()
+        self._ids = itertools.count(1)
+        self._socket = None
+        self._open()
+
+    def _open(self):
+        if self._socket is not None:
+            self._socket.close(linger=0)
+        self._socket = self._context.socket(zmq.DEALER)
+        self._socket.setsockopt(zmq.LINGER, 0)
+        self._socket.connect(self.endpoint)
+
+    def call(self, request):
+        """Sends ``request`` (a map; ``v`` and ``id`` are added) and returns the reply map,
+        whether ``ok`` is true or false. Raises tcrl.Timeout when no reply came."""
+        request_id = next(self._ids)
+        body = wire.pack({"v": wire.PROTOCOL_VERSION, "id": request_id, **request})
+        return self.exchange(body, request_id)
+
+    def exchange(self, body, request_id=None):
+        """Sends one already encoded body and returns the decoded reply whose ``id`` is
+        ``request_id`` (or nil: the server could not read the request's id)."""
+        if self._socket is None:
+            raise ValueError("the connection is closed")
+        for attempt in range(self.retries + 1):
+            if attempt > 0:
+                self.retries_used += 1
+                log.warning("no reply from %s in %.3g s; reconnecting (retry %d of %d)",
+                            self.endpoint, self.timeout, attempt, self.retries)
+                self._open()
+            self._socket.send_multipart([b"", body])
+            reply = self._await_reply(request_id, time.monotonic() + self.timeout)
+            if reply is not None:
+                return reply
+        self._open()  # a reply arriving later must not sit in the queue
+        raise Timeout(f"no reply from {self.endpoint} after {self.retries + 1} attempts of {self.timeout:g} s")
+
+    def _await_reply(self, request_id, deadline):
+        while True:
+            left_ms = (deadline - time.monotonic()) * 1000.0
+            if left_ms <= 0 or not self._socket.poll(max(1, int(left_ms)), zmq.POLLIN):
+                return None
+            frames = self._socket.recv_multipart()
+            reply = wire.unpack(frames[-1])
+            reply_id = reply.get("id")
+            if reply_id is None or reply_id == request_id:
+                return reply
+            log.debug("discarding a late reply to request %r", reply_id)
+
+    def close(self):
+        """Closes the socket; later calls raise ValueError."""
+        if self._socket is not None:
+            self._socket.close(linger=0)
+            self._socket = None

@@ -1,0 +1,103 @@
+"""Run loops that train or evaluate a session on any environment object with Gymnasium's
+signature: ``reset(seed=None) -> (obs, info)`` and ``step(action) -> (obs, reward,
+terminated, truncated, info)``. Gymnasium itself is not needed."""
+import time
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+from .progress import ProgressLine
+
+
+@dataclass
+class RunResult:
+    """What a run loop did: the return and length of every finished episode (in order),
+    the env steps taken, the wall time in seconds, and whether ``until`` stopped it."""
+    returns: List[float] = field(default_factory=list)
+    lengths: List[int] = field(default_factory=list)
+    steps: int = 0
+    wall_s: float = 0.0
+    stopped_early: bool = False
+
+    @property
+    def episodes(self):
+        return len(self.returns)
+
+    def mean_last(self, n):
+        """Mean of the last ``n`` returns (fewer when fewer episodes ended); 0.0 with none."""
+        last = self.returns[-n:]
+        return sum(last) / len(last) if last else 0.0
+
+
+def _reset(env, seed):
+    out = env.reset(seed=seed) if seed is not None else env.reset()
+    if not (isinstance(out, tuple) and len(out) == 2):
+        raise TypeError("env.reset() must return (obs, info) as Gymnasium's does")
+    return out[0]
+
+
+def _env_step(env, action):
+    out = env.step(action)
+    if not (isinstance(out, tuple) and len(out) == 5):
+        raise TypeError("env.step() must return (obs, reward, terminated, truncated, info) as Gymnasium's does")
+    obs, reward, terminated, truncated, _ = out
+    return obs, float(reward), bool(terminated), bool(truncated)
+
+
+def train(session, env, steps, seed=None, actor=None, explore=True, until=None, progress=True, stream=None):
+    """Trains ``session`` on ``env`` for ``steps`` env steps through the server's ``step``
+    op: every step sends the observation and reward, and the reply's action drives the
+    next one. Returns a RunResult with every finished episode's return.
+
+    ``seed`` is passed to the first ``env.reset``. ``actor`` names the stream (default
+    one per process). ``until(result)`` is asked after every episode; true stops the run
+    (for example ``lambda r: r.mean_last(10) > 490``). ``progress`` prints the progress
+    line to ``stream`` (default stderr) and a closing line. A run stopped by its budget
+    mid-episode does not count that episode.
+    """
+    if not (isinstance(steps, int) and steps >= 1):
+        raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
+    line = ProgressLine(stream, enabled=progress)
+    result = RunResult()
+    start = time.monotonic()
+    reply = session.step(_reset(env, seed), reset=True, explore=explore, actor=actor)
+    episode_return, episode_length = 0.0, 0
+    while result.steps < steps:
+        obs, reward, terminated, truncated = _env_step(env, reply.action)
+        result.steps += 1
+        episode_return += reward
+        episode_length += 1
+        reply = session.step(obs, reward=reward, terminated=terminated, truncated=truncated, explore=explore,
+                             actor=actor)
+        if not (terminated or truncated):
+            continue
+        result.returns.append(episode_return)
+        result.lengths.append(episode_length)
+        elapsed = time.monotonic() - start
+        result.stopped_early = until is not None and bool(until(result))
+        line.episode(result.episodes, episode_return, result.mean_last(10), result.steps,
+                     result.steps / max(elapsed, 1e-9), force=result.episodes == 1 or result.stopped_early)
+        if result.stopped_early:
+            break
+        episode_return, episode_length = 0.0, 0
+        if result.steps < steps:
+            reply = session.step(_reset(env, None), reset=True, explore=explore, actor=actor)
+    result.wall_s = time.monotonic() - start
+    line.finish(f"{result.steps} steps, {result.episodes} episodes in {result.wall_s:.1f} s, "
+                f"last-10 mean {result.mean_last(10):.1f}" + (", stopped by until" if result.stopped_early else ""))
+    return result
+
+
+def evaluate(session, env, episodes, seed=None, max_steps=100_000):
+    """Runs ``episodes`` greedy episodes with ``act(obs, explore=False)``, without learning,
+    and returns their returns. An episode longer than ``max_steps`` is cut there."""
+    returns = []
+    for i in range(episodes):
+        obs = _reset(env, seed if i == 0 else None)
+        total = 0.0
+        for _ in range(max_steps):
+            obs, reward, terminated, truncated = _env_step(env, session.act(obs, explore=False))
+            total += reward
+            if terminated or truncated:
+                break
+        returns.append(total)
+    return returns

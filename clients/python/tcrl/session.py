@@ -1,0 +1,196 @@
+"""tcrl.Session: one learning agent on the server, and the operations on it."""
+import logging
+import os
+import socket
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import numpy as np
+
+from . import wire
+
+log = logging.getLogger("tcrl")
+
+
+def default_actor():
+    """An actor stream name unique to this process: ``py-HOST-PID``."""
+    return f"py-{socket.gethostname()[:64]}-{os.getpid()}"
+
+
+@dataclass
+class StepReply:
+    """What the server answered to one ``step``.
+
+    ``action`` is the next action (an int for DQN, a float32 array for DDPG), or None when
+    this step ended the episode; then ``episode_return`` and ``episode_length`` are the
+    stream's sum of rewards and its step count. ``repeated`` is true when the server had
+    already applied this step (a retry) and answered it again without learning twice.
+    """
+    action: Any
+    episode_return: Optional[float] = None
+    episode_length: Optional[int] = None
+    repeated: bool = False
+
+    @property
+    def episode_ended(self):
+        return self.episode_return is not None
+
+
+def _action_from_wire(action):
+    if action is None or isinstance(action, int):
+        return action
+    return np.asarray(action, dtype=np.float32)
+
+
+def _batch_from_wire(actions):
+    if all(isinstance(a, int) for a in actions):
+        return np.asarray(actions, dtype=np.int64)
+    return np.asarray(actions, dtype=np.float32)
+
+
+def _is_batch(obs):
+    if isinstance(obs, np.ndarray):
+        if obs.ndim not in (1, 2):
+            raise ValueError(f"obs must be one observation (1-D) or a batch (2-D), got shape {obs.shape}")
+        return obs.ndim == 2
+    if not isinstance(obs, (list, tuple)) or len(obs) == 0:
+        raise ValueError("obs must be a numpy array or a non-empty list of numbers (or of observations)")
+    return isinstance(obs[0], (list, tuple, np.ndarray))
+
+
+def _chunks(items, size):
+    for start in range(0, len(items), size):
+        yield items[start:start + size]
+
+
+class Session:
+    """One session on the server: an agent that acts and learns.
+
+    Get one from Client.create_session or Client.session. Used as a context manager, a
+    session this object created is closed (dropped from the server, with its checkpoint)
+    when the block ends normally. When the block raises (a KeyboardInterrupt during a long
+    run, say), the session is kept and its id logged, so the learning is not lost; attach
+    to it again with Client.session(id). A session attached with Client.session(id) is
+    never closed by the block.
+    """
+
+    def __init__(self, client, session_id, algo=None, obs_dim=None, name=None, owned=False):
+        self.client = client
+        self.id = session_id
+        self.algo = algo
+        self.obs_dim = obs_dim
+        self.name = name
+        self._owned = owned
+        self._next_seq = {}  # actor -> the seq of its next step
+        self._started = set()  # actors whose first step from this object arrived
+
+    def _request(self, op, **fields):
+        return self.client.request(op, session=self.id, **fields)
+
+    def act(self, obs, explore=True):
+        """Actions for one observation or a batch, without learning.
+
+        ``obs`` is one observation (a 1-D numpy array or a list of numbers), or a batch (a
+        2-D numpy array, or a list of observations). Returns an int (DQN) or a float32
+        array (DDPG) for one observation; for a batch, an int64 array of shape (k,) or a
+        float32 array of shape (k, action_dim). ``explore`` false gives the greedy policy.
+        A batch larger than the server's ``max_batch`` is sent in several requests.
+        """
+        if not _is_batch(obs):
+            return _action_from_wire(self._request("act", obs=wire.float_array(obs), explore=explore)["action"])
+        actions = []
+        for rows in _chunks(obs, int(self.client.limits.get("max_batch", 4096))):
+            actions.extend(self._request("act", obs=wire.float_arrays(rows), explore=explore)["action"])
+        return _batch_from_wire(actions)
+
+    def step(self, obs, reward=None, terminated=False, truncated=False, reset=False, explore=True, actor=None):
+        """One environment step of an actor stream: learns from the transition it completes
+        and returns a StepReply with the next action.
+
+        ``obs`` is the observation after the previous action (or an episode's first, with
+        ``reset=True``; no reward needed then). ``terminated`` marks an end inside the MDP,
+        ``truncated`` a time limit; either ends the episode, and the reply's action is None.
+        ``actor`` names the stream (default: one name per process, see default_actor); the
+        first step this object sends on a stream starts an episode. Steps are numbered, so
+        a step the connection retried is applied once.
+        """
+        actor = default_actor() if actor is None else actor
+        seq = self._next_seq.get(actor, 0)
+        self._next_seq[actor] = seq + 1
+        request = {"actor": actor, "obs": wire.float_array(obs), "seq": seq, "explore": explore,
+                   "reset": bool(reset) or actor not in self._started}
+        if reward is not None:
+            request["reward"] = reward
+        if terminated:
+            request["terminated"] = True
+        if truncated:
+            request["truncated"] = True
+        reply = self._request("step", **request)
+        self._started.add(actor)
+        return StepReply(action=_action_from_wire(reply.get("action")), episode_return=reply.get("episode_return"),
+                         episode_length=reply.get("episode_length"), repeated=bool(reply.get("repeated", False)))
+
+    def observe(self, transitions):
+        """Learns explicit transitions, as if stepped. ``transitions`` is one map or a list
+        of maps with ``obs``, ``action``, ``reward``, ``next_obs`` and optionally
+        ``terminated`` and ``truncated``. Returns how many were learned. More than the
+        server's ``max_batch`` go in several requests; a request that times out may have
+        been applied, so a retried observe can learn a batch twice.
+        """
+        if isinstance(transitions, dict):
+            transitions = [transitions]
+        encoded = []
+        for t in transitions:
+            missing = {"obs", "action", "reward", "next_obs"} - set(t)
+            if missing:
+                raise ValueError(f"a transition needs obs, action, reward and next_obs; missing {sorted(missing)}")
+            action = t["action"]
+            encoded.append({"obs": wire.float_array(t["obs"]), "next_obs": wire.float_array(t["next_obs"]),
+                            "action": wire.float_array(action) if isinstance(action, np.ndarray) else action,
+                            "reward": t["reward"], "terminated": bool(t.get("terminated", False)),
+                            "truncated": bool(t.get("truncated", False))})
+        observed = 0
+        for chunk in _chunks(encoded, self._observe_chunk(encoded)):
+            observed += self._request("observe", transitions=chunk)["observed"]
+        return observed
+
+    def _observe_chunk(self, encoded):
+        """Transitions per observe request: within max_batch and, with room for the map
+        keys, within max_message_bytes."""
+        limits = self.client.limits
+        if not encoded:
+            return 1
+        one = len(wire.pack(encoded[0])) + 16
+        by_size = max(1, (int(limits.get("max_message_bytes", 1 << 20)) - 1024) // one)
+        return max(1, min(int(limits.get("max_batch", 4096)), by_size))
+
+    def stats(self):
+        """Learning statistics: gradient_steps, target_updates, skipped_target_updates,
+        nonfinite_steps, last_td_loss, last_tc_loss, epsilon (DQN) or noise_scale (DDPG),
+        env_steps, episodes, returns (the last 10 000 episode returns), actors,
+        pending_transitions, algo, name."""
+        return self._request("stats")["stats"]
+
+    def save(self):
+        """Writes the session's checkpoint and returns ``path`` and ``env_steps``. Raises
+        tcrl.Unavailable when the server was started without --state-dir."""
+        return self._request("save")
+
+    def close(self):
+        """Drops the session and its learning state (and checkpoint) from the server."""
+        self._request("close")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, traceback):
+        if not self._owned:
+            return
+        if exc_type is None:
+            self.close()
+        else:
+            log.warning("keeping session %s on %s after %s; Client.session(%r) attaches to it",
+                        self.id, self.client.endpoint, exc_type.__name__, self.id)
+
+    def __repr__(self):
+        return f"tcrl.Session({self.id!r}, algo={self.algo!r}, name={self.name!r})"
