@@ -1,0 +1,35 @@
+"""`pip install ./clients/python` works offline: the package's in-tree build backend needs
+nothing from PyPI, and the Debian packages satisfy its dependencies."""
+import os
+import subprocess
+import sys
+
+PACKAGE = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", "..", "clients", "python"))
+
+
+def pip_install(venv, *args):
+    # --no-index: any download attempt would fail the install
+    return subprocess.run([os.path.join(venv, "bin", "pip"), "install", "--no-index", "--no-cache-dir", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def imported_from(venv, cwd):
+    shown = subprocess.run([os.path.join(venv, "bin", "python"), "-c", "import tcrl; print(tcrl.__file__, tcrl.__version__)"],
+                           capture_output=True, text=True, cwd=cwd, env={"PATH": os.environ["PATH"]})
+    assert shown.returncode == 0, shown.stderr
+    return shown.stdout.split()
+
+
+def test_pip_installs_a_wheel_and_an_editable_checkout(tmp_path):
+    venv = str(tmp_path / "venv")
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", venv], check=True)
+    installed = pip_install(venv, PACKAGE)
+    assert installed.returncode == 0, installed.stdout + installed.stderr
+    path, version = imported_from(venv, str(tmp_path))
+    assert path.startswith(venv) and version == "0.1.0"
+    shown = subprocess.run([os.path.join(venv, "bin", "pip"), "show", "tcrl"], capture_output=True, text=True)
+    assert "Requires: msgpack, numpy, pyzmq" in shown.stdout
+    editable = pip_install(venv, "--force-reinstall", "--no-deps", "-e", PACKAGE)
+    assert editable.returncode == 0, editable.stdout + editable.stderr
+    path, _ = imported_from(venv, str(tmp_path))
+    assert path == os.path.join(PACKAGE, "tcrl", "__init__.py")

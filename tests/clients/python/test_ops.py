@@ -1,0 +1,174 @@
+"""Every operation of the tcrl package against a live tcrl-server."""
+import os
+
+import numpy as np
+import pytest
+
+import tcrl
+
+
+@pytest.fixture
+def client(endpoint):
+    with tcrl.Client(endpoint, timeout=5) as c:
+        yield c
+
+
+def dqn(client, **kw):
+    return client.create_session(algo="tc-dqn", obs_dim=4, action={"n": 2}, seed=3, **kw)
+
+
+def test_hello_reports_the_server_and_its_limits(client):
+    hello = client.hello()
+    assert hello["server"] == "tcrl" and hello["protocol"] == 1
+    assert set(hello["algos"]) == {"tc-dqn", "dqn", "tc-ddpg", "ddpg"}
+    assert {"hello", "create", "act", "step", "observe", "stats", "save", "list", "close"} <= set(hello["ops"])
+    assert not {"v", "id", "ok"} & set(hello)
+    assert client.limits["max_batch"] == 4096 and client.limits["max_abs_value"] == 1e6
+
+
+def test_create_list_and_attach(client):
+    discrete = dqn(client, name="setpoints", config={"lr": 5e-4, "hidden": [32, 32]})
+    box = client.create_session(algo="tc-ddpg", obs_dim=3, action={"low": np.array([-2.0]), "high": [2.0]})
+    assert len(discrete.id) == 16 and discrete.id != box.id
+    listed = {s["session"]: s for s in client.list()}
+    assert listed[discrete.id]["name"] == "setpoints" and listed[discrete.id]["obs_dim"] == 4
+    assert listed[box.id]["algo"] == "tc-ddpg" and listed[box.id]["obs_dim"] == 3
+    attached = client.session(discrete.id)
+    assert (attached.id, attached.algo, attached.obs_dim, attached.name) == (discrete.id, "tc-dqn", 4, "setpoints")
+
+
+def test_act_takes_one_observation_or_a_batch_as_numpy_or_lists(client):
+    session = dqn(client)
+    obs = np.array([0.01, -0.5, 0.25, 1.5], dtype=np.float32)
+    greedy = session.act(obs, explore=False)
+    assert isinstance(greedy, int) and greedy in (0, 1)
+    assert session.act(obs.tolist(), explore=False) == greedy
+    assert session.act(obs.astype(np.float64), explore=False) == greedy
+    batch = np.stack([obs, -obs, obs * 2])
+    actions = session.act(batch, explore=False)
+    assert actions.dtype == np.int64 and actions.shape == (3,) and actions[0] == greedy
+    assert session.act(batch.tolist(), explore=False).tolist() == actions.tolist()
+    assert session.act(batch[:1], explore=False).tolist() == [greedy]
+    assert set(session.act(np.zeros((64, 4)), explore=True).tolist()) == {0, 1}  # epsilon starts at 1
+
+
+def test_act_on_a_box_returns_float32_actions_inside_it(client):
+    session = client.create_session(algo="ddpg", obs_dim=3, action={"low": [-2.0, 0.0], "high": [2.0, 1.0]}, seed=2)
+    one = session.act(np.zeros(3))
+    assert one.dtype == np.float32 and one.shape == (2,)
+    batch = session.act(np.random.default_rng(0).normal(size=(5, 3)), explore=True)
+    assert batch.shape == (5, 2)
+    assert np.all(batch >= [-2.0, 0.0]) and np.all(batch <= [2.0, 1.0])
+
+
+def test_a_batch_over_max_batch_is_split_into_several_requests(start_server):
+    with tcrl.Client(start_server("--learner", "sync", "--max-batch", "8")) as client:
+        session = dqn(client)
+        batch = np.random.default_rng(1).normal(size=(20, 4)).astype(np.float32)
+        actions = session.act(batch, explore=False)
+        assert actions.tolist() == [session.act(row, explore=False) for row in batch]
+        transitions = [{"obs": row, "action": 1, "reward": 1.0, "next_obs": row} for row in batch]
+        assert session.observe(transitions) == 20
+        assert session.stats()["env_steps"] == 20
+
+
+def test_step_streams_an_episode_and_reports_its_return(client):
+    session = dqn(client)
+    first = session.step(np.zeros(4), reset=True)
+    assert first.action in (0, 1) and not first.episode_ended
+    middle = session.step([0.01, 0.02, 0.03, 0.04], reward=1.5)
+    assert middle.action in (0, 1) and not middle.repeated
+    end = session.step(np.full(4, 0.1), reward=2.0, terminated=True)
+    assert end.action is None and end.episode_ended
+    assert (end.episode_return, end.episode_length) == (3.5, 2)
+    stats = session.stats()
+    assert (stats["env_steps"], stats["episodes"], stats["returns"], stats["actors"]) == (2, 1, [3.5], 1)
+
+
+def test_steps_are_numbered_so_the_server_answers_a_repeat_without_learning_it(client):
+    session = dqn(client)
+    session.step(np.zeros(4), actor="a")
+    session.step(np.ones(4) * 0.1, reward=1.0, actor="a")  # seq 1
+    repeat = client.request("step", session=session.id, actor="a", obs=np.ones(4, np.float32) * 0.1, reward=1.0,
+                            seq=1)
+    assert repeat["repeated"] is True
+    assert session.stats()["env_steps"] == 1
+
+
+def test_a_new_session_object_starts_an_episode_on_an_existing_stream(client):
+    session = dqn(client)
+    for i in range(5):
+        session.step(np.full(4, 0.01 * i), reward=1.0, actor="plant")
+    again = client.session(session.id)  # a restarted script numbers its steps from 0 again
+    assert again.step(np.zeros(4), reward=1.0, actor="plant").action in (0, 1)
+    assert again.step(np.zeros(4), reward=1.0, terminated=True, actor="plant").episode_length == 1
+
+
+def test_actor_streams_are_separate_episodes(client):
+    session = dqn(client)
+    for actor in ("east", "west"):
+        session.step(np.zeros(4), actor=actor)
+    session.step(np.zeros(4), reward=1.0, terminated=True, actor="east")
+    session.step(np.zeros(4), reward=5.0, actor="west")
+    assert session.step(np.zeros(4), reward=5.0, truncated=True, actor="west").episode_return == 10.0
+    stats = session.stats()
+    assert stats["actors"] == 2 and stats["returns"] == [1.0, 10.0]
+
+
+def test_observe_learns_explicit_transitions(client):
+    session = client.create_session(algo="tc-ddpg", obs_dim=3, action={"low": [-2.0], "high": [2.0]},
+                                    config={"learning_starts": 4, "batch": 4})
+    one = {"obs": np.zeros(3), "action": np.array([0.5]), "reward": -1.0, "next_obs": [0.1, 0.2, 0.3]}
+    assert session.observe(one) == 1
+    assert session.observe([dict(one, truncated=True)] * 9) == 9
+    stats = session.stats()
+    assert stats["env_steps"] == 10 and stats["gradient_steps"] > 0
+    with pytest.raises(ValueError, match="next_obs"):
+        session.observe({"obs": [0, 0, 0], "action": [0.0], "reward": 0.0})
+
+
+def test_save_writes_a_checkpoint(start_server, tmp_path):
+    with tcrl.Client(start_server("--state-dir", str(tmp_path))) as client:
+        session = dqn(client)
+        session.step(np.zeros(4))
+        session.step(np.zeros(4), reward=1.0)
+        saved = session.save()
+        assert saved["session"] == session.id and saved["env_steps"] == 1
+        assert os.path.isfile(saved["path"]) and os.path.dirname(saved["path"]) == str(tmp_path)
+
+
+def test_close_drops_the_session(client):
+    session = dqn(client)
+    session.close()
+    assert session.id not in [s["session"] for s in client.list()]
+    with pytest.raises(tcrl.UnknownSession):
+        session.stats()
+    with pytest.raises(tcrl.UnknownSession):
+        client.session(session.id)
+
+
+def test_a_session_block_closes_the_session_it_created(client):
+    with dqn(client) as session:
+        session.act(np.zeros(4))
+    assert client.list() == []
+
+
+def test_a_session_block_that_raises_keeps_the_session(client):
+    with pytest.raises(KeyboardInterrupt):
+        with dqn(client) as session:
+            raise KeyboardInterrupt
+    assert [s["session"] for s in client.list()] == [session.id]
+
+
+def test_a_block_on_an_attached_session_leaves_it(client):
+    created = dqn(client)
+    with client.session(created.id):
+        pass
+    assert [s["session"] for s in client.list()] == [created.id]
+
+
+def test_a_client_block_closes_the_connection(endpoint):
+    with tcrl.Client(endpoint) as client:
+        client.hello()
+    with pytest.raises(ValueError, match="closed"):
+        client.hello()

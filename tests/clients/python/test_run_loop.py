@@ -1,0 +1,98 @@
+"""tcrl.train and tcrl.evaluate on Gymnasium-style environment objects."""
+import io
+
+import numpy as np
+import pytest
+
+import tcrl
+
+
+class Corridor:
+    """A deterministic env: obs is (t, 0); reward t at step t; terminated after `length`
+    steps. Records every action it was given."""
+
+    def __init__(self, length):
+        self.length = length
+        self.t = 0
+        self.actions = []
+        self.seeds = []
+
+    def reset(self, seed=None):
+        self.seeds.append(seed)
+        self.t = 0
+        return np.array([0.0, 0.0]), {}
+
+    def step(self, action):
+        self.actions.append(action)
+        self.t += 1
+        return np.array([self.t / 10, 0.0]), float(self.t), self.t >= self.length, False, {"t": self.t}
+
+
+class Valve:
+    """A continuous env that checks each action is a float32 array inside [-1, 1]."""
+
+    def reset(self, seed=None):
+        return [0.5, -0.5, 0.0], {}
+
+    def step(self, action):
+        assert isinstance(action, np.ndarray) and action.dtype == np.float32 and action.shape == (1,)
+        assert -1.0 <= action[0] <= 1.0
+        return [0.5, -0.5, float(action[0])], -abs(float(action[0])), False, True, {}
+
+
+@pytest.fixture
+def client(endpoint):
+    with tcrl.Client(endpoint) as c:
+        yield c
+
+
+def test_train_records_every_episode_and_stops_at_the_budget(client):
+    session = client.create_session(algo="dqn", obs_dim=2, action={"n": 3}, seed=5)
+    env = Corridor(length=4)
+    out = io.StringIO()
+    result = tcrl.train(session, env, steps=10, seed=9, stream=out)
+    assert (result.steps, result.returns, result.lengths) == (10, [10.0, 10.0], [4, 4])  # the third is cut
+    assert env.seeds == [9, None, None] and set(env.actions) <= {0, 1, 2} and len(env.actions) == 10
+    stats = session.stats()
+    assert stats["returns"] == [10.0, 10.0] and stats["env_steps"] == 10
+    lines = out.getvalue().splitlines()
+    assert lines[0].startswith("episode 1  return 10.0  mean10 10.0  step 4  steps/s ")
+    assert lines[-1].startswith("10 steps, 2 episodes in ") and "last-10 mean 10.0" in lines[-1]
+
+
+def test_until_stops_the_run_after_an_episode(client):
+    session = client.create_session(algo="tc-dqn", obs_dim=2, action={"n": 2})
+    result = tcrl.train(session, Corridor(length=3), steps=1000, until=lambda r: r.episodes == 5, progress=False)
+    assert result.stopped_early and result.episodes == 5 and result.steps == 15
+    assert session.stats()["episodes"] == 5
+
+
+def test_train_passes_box_actions_to_the_env(client):
+    session = client.create_session(algo="tc-ddpg", obs_dim=3, action={"low": [-1.0], "high": [1.0]}, seed=1)
+    result = tcrl.train(session, Valve(), steps=6, progress=False)
+    assert result.lengths == [1] * 6 and all(r <= 0 for r in result.returns)
+
+
+def test_two_runs_on_one_session_are_two_actor_streams(client):
+    session = client.create_session(algo="dqn", obs_dim=2, action={"n": 2})
+    tcrl.train(session, Corridor(length=2), steps=4, actor="a", progress=False)
+    tcrl.train(session, Corridor(length=3), steps=3, actor="b", progress=False)
+    assert session.stats()["actors"] == 2 and session.stats()["returns"] == [3.0, 3.0, 6.0]
+
+
+def test_evaluate_runs_greedy_episodes_without_learning(client):
+    session = client.create_session(algo="dqn", obs_dim=2, action={"n": 2})
+    assert tcrl.evaluate(session, Corridor(length=3), episodes=2) == [6.0, 6.0]
+    assert session.stats()["env_steps"] == 0
+
+
+def test_an_env_without_gymnasiums_signature_is_a_clear_error(client):
+    class OldGym(Corridor):
+        def reset(self, seed=None):
+            return np.zeros(2)
+
+    session = client.create_session(algo="dqn", obs_dim=2, action={"n": 2})
+    with pytest.raises(TypeError, match=r"\(obs, info\)"):
+        tcrl.train(session, OldGym(3), steps=5, progress=False)
+    with pytest.raises(ValueError, match="steps"):
+        tcrl.train(session, Corridor(3), steps=0)
