@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The main job: installs, builds, starts tcrl-server on a free loopback port, and lets the
 # bundled env clients learn through it: TC-DQN on cart-pole until solved, and TC-DDPG on
-# pendulum for 20 000 steps fed by two env processes (two actor streams of one session).
+# pendulum for 20 000 steps fed by two env processes (two actor streams of one session),
+# and TC-DQN on a pure-Python cart-pole driven by the tcrl Python package, whose learning
+# curve is saved to build/demo/python-cartpole.png.
 # Progress goes to stderr; a summary of every run is printed at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,6 +29,14 @@ actor_a=$!
 "$B/tcrl-pendulum" --endpoint "$endpoint" --session "$session" --actor b --seed 2 --steps 10000 --json > "$out/pendulum-b.jsonl"
 wait "$actor_a"
 
+echo "== TC-DQN on a pure-Python cart-pole, driven by the tcrl Python package, until solved"
+export PYTHONPATH=clients/python
+/usr/bin/python3 clients/python/examples/cartpole.py --endpoint "$endpoint" --seed 1 > "$out/python-cartpole.txt" || true
+python_session=$(awk '/^session /{sub(":", "", $2); print $2}' "$out/python-cartpole.txt")
+mkdir -p build/demo
+/usr/bin/python3 clients/python/examples/plot_learning_curve.py "$python_session" build/demo/python-cartpole.png \
+  --endpoint "$endpoint" > /dev/null
+
 /usr/bin/python3 - "$out"/cartpole.jsonl "$out"/pendulum-a.jsonl "$out"/pendulum-b.jsonl <<'PY'
 import json, sys
 print("\n== summary")
@@ -42,6 +52,8 @@ for path in sys.argv[1:]:
           f"{s['final_mean_return']:.1f}, greedy eval mean {s['eval_mean_return']:.1f}; session "
           f"{s['session']}: {s['session_env_steps']} env steps, {s['updates']} gradient steps")
 PY
+echo "python    $(cat "$out/python-cartpole.txt")"
+echo "          learning curve: build/demo/python-cartpole.png"
 kill -TERM "$server_pid"
 wait "$server_pid" || true
 echo "== server stopped; its sessions were checkpointed to the state dir on the way out"
