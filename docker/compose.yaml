@@ -2,7 +2,8 @@
 #   docker compose -f docker/compose.yaml up --build
 # The server keeps its checkpoints in the tcrl-state volume. pendulum-session creates a
 # TC-DDPG session and leaves its id in the shared volume; pendulum-a and pendulum-b then
-# feed that one session as two actor streams.
+# feed that one session as two actor streams. python-cartpole trains a pure-Python
+# cart-pole through the tcrl Python package.
 services:
   server:
     build: { context: .., dockerfile: docker/Dockerfile }
@@ -17,6 +18,11 @@ services:
     depends_on: [server]
     command: ["tcrl-cartpole", "--endpoint", "tcp://server:5555", "--algo", "tc-dqn", "--seed", "1",
               "--until-solved", "--json", "--retries", "100"]
+
+  python-cartpole:
+    image: tcrl
+    depends_on: [server]
+    command: ["python3", "/opt/tcrl/python/examples/cartpole.py", "--endpoint", "tcp://server:5555", "--seed", "1"]
 
   pendulum-session:
     image: tcrl
