@@ -28,6 +28,7 @@ class Client:
 
     @property
     def endpoint(self):
+        """The server's ZeroMQ endpoint."""
         return self.connection.endpoint
 
     def request(self, op, **fields):

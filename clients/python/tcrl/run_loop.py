@@ -20,6 +20,7 @@ class RunResult:
 
     @property
     def episodes(self):
+        """How many episodes ended."""
         return len(self.returns)
 
     def mean_last(self, n):

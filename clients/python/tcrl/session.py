@@ -33,6 +33,7 @@ class StepReply:
 
     @property
     def episode_ended(self):
+        """True when this step ended the episode (terminated or truncated)."""
         return self.episode_return is not None
 
 
@@ -81,6 +82,7 @@ class Session:
         self.obs_dim = obs_dim
         self.name = name
         self._owned = owned
+        self._default_actor = default_actor()
         self._next_seq = {}  # actor -> the seq of its next step
         self._started = set()  # actors whose first step from this object arrived
 
@@ -114,7 +116,7 @@ class Session:
         first step this object sends on a stream starts an episode. Steps are numbered, so
         a step the connection retried is applied once.
         """
-        actor = default_actor() if actor is None else actor
+        actor = self._default_actor if actor is None else actor
         seq = self._next_seq.get(actor, 0)
         self._next_seq[actor] = seq + 1
         request = {"actor": actor, "obs": wire.float_array(obs), "seq": seq, "explore": explore,
