@@ -1,5 +1,6 @@
 """tcrl.Client: the server-wide operations (hello, create, list) over one connection."""
 import os
+from . import wire
 from .connection import Connection
 from .errors import UnknownSession, error_from_reply
 from .session import Session
@@ -73,7 +74,7 @@ class Client:
         if name is not None:
             request["name"] = name
         reply = self.request("create", **request)
-        return Session(self, reply["session"], algo=algo, obs_dim=obs_dim, name=name, owned=True)
+        return Session(self, wire.reply_field(reply, "create", "session", str), algo=algo, obs_dim=obs_dim, name=name, owned=True)
 
     def session(self, session_id):
         """Attaches to an existing session (created by any client, or restored from a
@@ -87,7 +88,7 @@ class Client:
     def list(self):
         """Every session on the server: a list of maps with ``session``, ``algo``, ``name``,
         ``obs_dim``, ``env_steps`` and ``episodes``."""
-        return self.request("list")["sessions"]
+        return wire.reply_field(self.request("list"), "list", "sessions", list)
 
     def close(self):
         """Closes the connection. Sessions stay on the server."""

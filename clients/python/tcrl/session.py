@@ -99,10 +99,12 @@ class Session:
         A batch larger than the server's ``max_batch`` is sent in several requests.
         """
         if not _is_batch(obs):
-            return _action_from_wire(self._request("act", obs=wire.float_array(obs), explore=explore)["action"])
+            reply = self._request("act", obs=wire.float_array(obs), explore=explore)
+            return _action_from_wire(wire.reply_field(reply, "act", "action", (int, list)))
         actions = []
         for rows in _chunks(obs, int(self.client.limits.get("max_batch", 4096))):
-            actions.extend(self._request("act", obs=wire.float_arrays(rows), explore=explore)["action"])
+            reply = self._request("act", obs=wire.float_arrays(rows), explore=explore)
+            actions.extend(wire.reply_field(reply, "act", "action", list))
         return _batch_from_wire(actions)
 
     def step(self, obs, reward=None, terminated=False, truncated=False, reset=False, explore=True, actor=None):
@@ -153,7 +155,7 @@ class Session:
                             "truncated": bool(t.get("truncated", False))})
         observed = 0
         for chunk in _chunks(encoded, self._observe_chunk(encoded)):
-            observed += self._request("observe", transitions=chunk)["observed"]
+            observed += wire.reply_field(self._request("observe", transitions=chunk), "observe", "observed", int)
         return observed
 
     def _observe_chunk(self, encoded):
@@ -171,7 +173,7 @@ class Session:
         nonfinite_steps, last_td_loss, last_tc_loss, epsilon (DQN) or noise_scale (DDPG),
         env_steps, episodes, returns (the last 10 000 episode returns), actors,
         pending_transitions, algo, name."""
-        return self._request("stats")["stats"]
+        return wire.reply_field(self._request("stats"), "stats", "stats", dict)
 
     def save(self):
         """Writes the session's checkpoint and returns ``path`` and ``env_steps``. Raises

@@ -54,3 +54,12 @@ def unpack(body):
     if not isinstance(value, dict):
         raise BadReply(f"reply is a msgpack {type(value).__name__}, expected a map")
     return value
+
+
+def reply_field(reply, op, key, types):
+    """Returns reply[key] when it has one of ``types`` (never a bool); raises tcrl.BadReply
+    otherwise, so a reply that is not what the protocol says fails clearly."""
+    value = reply.get(key)
+    if isinstance(value, bool) or not isinstance(value, types):
+        raise BadReply(f"the {op} reply has no {key!r} of the expected type (got {value!r:.80})")
+    return value

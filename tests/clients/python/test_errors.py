@@ -125,3 +125,21 @@ def test_a_peer_that_is_not_tcrl_raises_bad_reply():
                 client.hello()
     finally:
         stop()
+
+
+def test_a_reply_missing_its_field_raises_bad_reply():
+    def answer(n, body):
+        request = tcrl.wire.unpack(body)
+        return [tcrl.wire.pack({"v": 1, "id": request["id"], "ok": True, "session": True})]
+
+    endpoint, stop = fake_server(answer)
+    try:
+        with tcrl.Client(endpoint, timeout=1, retries=0) as client:
+            with pytest.raises(tcrl.BadReply, match="'session'"):
+                client.create_session(algo="dqn", obs_dim=4, action={"n": 2})
+            with pytest.raises(tcrl.BadReply, match="'sessions'"):
+                client.list()
+            with pytest.raises(tcrl.BadReply, match="'stats'"):
+                tcrl.Session(client, "0000000000000000").stats()
+    finally:
+        stop()
