@@ -46,7 +46,12 @@ class Connection:
             self._socket.close(linger=0)
         self._socket = self._context.socket(zmq.DEALER)
         self._socket.setsockopt(zmq.LINGER, 0)
-        self._socket.connect(self.endpoint)
+        try:
+            self._socket.connect(self.endpoint)
+        except zmq.ZMQError as e:
+            self._socket.close(linger=0)
+            self._socket = None
+            raise ValueError(f"cannot connect to {self.endpoint!r}: {e}") from e
 
     def call(self, request):
         """Sends ``request`` (a map; ``v`` and ``id`` are added) and returns the reply map,
@@ -71,7 +76,9 @@ class Connection:
             if reply is not None:
                 return reply
         self._open()  # a reply arriving later must not sit in the queue
-        raise Timeout(f"no reply from {self.endpoint} after {self.retries + 1} attempts of {self.timeout:g} s")
+        attempts = self.retries + 1
+        raise Timeout(f"no reply from {self.endpoint} after {attempts} attempt{'s' if attempts > 1 else ''} "
+                      f"of {self.timeout:g} s")
 
     def _await_reply(self, request_id, deadline):
         while True:

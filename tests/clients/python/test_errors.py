@@ -77,6 +77,13 @@ def test_no_server_raises_timeout_after_the_retries():
             assert client.connection.retries_used == 2
 
 
+def test_a_malformed_endpoint_is_a_value_error_naming_it():
+    with pytest.raises(ValueError, match="tcp://host:port"):
+        tcrl.Client("localhost:5555")
+    with pytest.raises(ValueError, match="cannot connect to 'tcp://127.0.0.1'"):
+        tcrl.Client("tcp://127.0.0.1")
+
+
 def fake_server(answer):
     """A ROUTER on a free port whose thread calls answer(n, request_frames) for each
     request n = 0, 1, ... and sends back the list of bodies it returns."""
