@@ -5,7 +5,8 @@ named in pyproject.toml (setuptools, flit...). PyPI is out of reach where tcrl r
 this backend lives in the source tree and needs nothing: ``pip install ./clients/python``
 then works offline. It builds a pure-Python wheel of the ``tcrl`` folder, and an editable
 wheel (``pip install -e``) that points a .pth file at this checkout. The metadata comes
-from pyproject.toml's [project] table; the version from tcrl/__init__.py.
+from pyproject.toml's [project] table (console scripts from [project.scripts]); the
+version from tcrl/__init__.py.
 """
 import base64
 import hashlib
@@ -54,6 +55,10 @@ def _write_wheel(wheel_directory, files):
     files[f"{info}/METADATA"] = _metadata(project).encode()
     files[f"{info}/WHEEL"] = b"Wheel-Version: 1.0\nGenerator: tcrl_build\nRoot-Is-Purelib: true\nTag: py3-none-any\n"
     files[f"{info}/top_level.txt"] = f"{PACKAGE}\n".encode()
+    scripts = project.get("scripts", {})
+    if scripts:
+        lines = ["[console_scripts]"] + [f"{name} = {target}" for name, target in scripts.items()]
+        files[f"{info}/entry_points.txt"] = ("\n".join(lines) + "\n").encode()
     record = [_record_line(name, data) for name, data in files.items()] + [f"{info}/RECORD,,"]
     files[f"{info}/RECORD"] = ("\n".join(record) + "\n").encode()
     wheel_name = f"{dist}-py3-none-any.whl"

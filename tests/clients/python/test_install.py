@@ -29,6 +29,8 @@ def test_pip_installs_a_wheel_and_an_editable_checkout(tmp_path):
     assert path.startswith(venv) and version == "0.1.0"
     shown = subprocess.run([os.path.join(venv, "bin", "pip"), "show", "tcrl"], capture_output=True, text=True)
     assert "Requires: msgpack, numpy, pyzmq" in shown.stdout
+    command = subprocess.run([os.path.join(venv, "bin", "tcrl"), "--help"], capture_output=True, text=True)
+    assert command.returncode == 0 and "hello" in command.stdout
     editable = pip_install(venv, "--force-reinstall", "--no-deps", "-e", PACKAGE)
     assert editable.returncode == 0, editable.stdout + editable.stderr
     path, _ = imported_from(venv, str(tmp_path))

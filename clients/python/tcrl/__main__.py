@@ -1,0 +1,47 @@
+"""The tcrl command (or python3 -m tcrl): look at and manage the sessions of a running
+tcrl-server.
+
+    tcrl [--endpoint E] hello | list | stats SESSION | save SESSION | close SESSION
+
+Prints the reply as JSON on stdout. Exits 1 with the error code and message on stderr
+when the server refuses, 2 on a usage error.
+"""
+import argparse
+import json
+import sys
+
+from .client import Client
+from .errors import TcrlError
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="tcrl", description="Look at and manage the sessions of a "
+                                     "running tcrl-server; prints each reply as JSON.")
+    parser.add_argument("--endpoint", default=None,
+                        help="server endpoint (default: $TCRL_ENDPOINT, else tcp://127.0.0.1:5555)")
+    parser.add_argument("--timeout", type=float, default=3.0, help="seconds per attempt (default 3)")
+    parser.add_argument("--retries", type=int, default=1, help="resends before giving up (default 1)")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    commands.add_parser("hello", help="the server's version, algorithms and limits")
+    commands.add_parser("list", help="every session: id, algo, name, obs_dim, env_steps, episodes")
+    for name, text in (("stats", "a session's learning statistics"), ("save", "write a session's checkpoint"),
+                       ("close", "drop a session and its learning state")):
+        commands.add_parser(name, help=text).add_argument("session", help="session id")
+    args = parser.parse_args(argv)
+    try:
+        with Client(args.endpoint, timeout=args.timeout, retries=args.retries) as client:
+            if args.command == "hello":
+                reply = client.hello()
+            elif args.command == "list":
+                reply = client.list()
+            else:
+                reply = client.request(args.command, session=args.session)
+    except TcrlError as e:
+        print(f"tcrl {args.command}: {e}", file=sys.stderr)
+        return 1
+    print(json.dumps(reply, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,43 @@
+"""python3 -m tcrl: hello, list, stats, save and close from the command line."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+import tcrl
+
+PACKAGE = os.path.join(os.path.dirname(__file__), "..", "..", "..", "clients", "python")
+
+
+def tcrl_command(*args):
+    return subprocess.run([sys.executable, "-m", "tcrl", *args], capture_output=True, text=True, timeout=60,
+                          env=dict(os.environ, PYTHONPATH=PACKAGE))
+
+
+def test_the_command_line_shows_and_manages_sessions(start_server, tmp_path):
+    endpoint = start_server("--state-dir", str(tmp_path))
+    with tcrl.Client(endpoint) as client:
+        session = client.create_session(algo="dqn", obs_dim=2, action={"n": 2}, name="chiller")
+        session.step(np.zeros(2))
+        session.step(np.zeros(2), reward=1.0, terminated=True)
+    hello = tcrl_command("--endpoint", endpoint, "hello")
+    assert hello.returncode == 0 and json.loads(hello.stdout)["server"] == "tcrl"
+    listed = json.loads(tcrl_command("--endpoint", endpoint, "list").stdout)
+    assert [(s["session"], s["name"]) for s in listed] == [(session.id, "chiller")]
+    stats = json.loads(tcrl_command("--endpoint", endpoint, "stats", session.id).stdout)
+    assert stats["stats"]["returns"] == [1.0]
+    saved = json.loads(tcrl_command("--endpoint", endpoint, "save", session.id).stdout)
+    assert os.path.isfile(saved["path"])
+    assert tcrl_command("--endpoint", endpoint, "close", session.id).returncode == 0
+    gone = tcrl_command("--endpoint", endpoint, "stats", session.id)
+    assert gone.returncode == 1 and "unknown_session" in gone.stderr
+
+
+def test_the_command_line_explains_itself_and_its_errors():
+    shown = tcrl_command("--help")
+    assert shown.returncode == 0 and "stats" in shown.stdout and "--endpoint" in shown.stdout
+    assert tcrl_command("stats").returncode == 2  # no session id
+    silent = tcrl_command("--endpoint", "tcp://127.0.0.1:9", "--timeout", "0.05", "--retries", "0", "list")
+    assert silent.returncode == 1 and "timeout: no reply from tcp://127.0.0.1:9" in silent.stderr
