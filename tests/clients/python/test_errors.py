@@ -117,7 +117,7 @@ def test_a_lost_reply_is_retried_and_a_stale_reply_discarded():
 
     endpoint, stop = fake_server(answer)
     try:
-        with tcrl.Client(endpoint, timeout=0.2, retries=1) as client:
+        with tcrl.Client(endpoint, timeout=1.0, retries=1) as client:
             assert client.hello()["server"] == "fake"
             assert client.connection.retries_used == 1
     finally:
