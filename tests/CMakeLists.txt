@@ -44,7 +44,7 @@ add_test(NAME "executables work end to end through tcrl-server"
          COMMAND ${TCRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service/check_executables.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
 
 # The Python package's tests (pytest), against the executables of this build.
-foreach(name ops errors vectors run_loop cartpole mixed_clients examples command_line install)
+foreach(name ops errors vectors run_loop cartpole mixed_clients examples command_line restart install)
   add_test(NAME "python package: test_${name}.py"
            COMMAND ${TCRL_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/clients/python/test_${name}.py)
   set_tests_properties("python package: test_${name}.py" PROPERTIES
