@@ -96,13 +96,14 @@ class Session:
         2-D numpy array, or a list of observations). Returns an int (DQN) or a float32
         array (DDPG) for one observation; for a batch, an int64 array of shape (k,) or a
         float32 array of shape (k, action_dim). ``explore`` false gives the greedy policy.
-        A batch larger than the server's ``max_batch`` is sent in several requests.
+        A batch over the server's ``max_batch`` or ``max_message_bytes`` is sent in several
+        requests.
         """
         if not _is_batch(obs):
             reply = self._request("act", obs=wire.float_array(obs), explore=explore)
             return _action_from_wire(wire.reply_field(reply, "act", "action", (int, list)))
         actions = []
-        for rows in _chunks(obs, int(self.client.limits.get("max_batch", 4096))):
+        for rows in _chunks(obs, self._items_per_request(wire.float_array(obs[0]))):
             reply = self._request("act", obs=wire.float_arrays(rows), explore=explore)
             actions.extend(wire.reply_field(reply, "act", "action", list))
         return _batch_from_wire(actions)
@@ -137,9 +138,9 @@ class Session:
     def observe(self, transitions):
         """Learns explicit transitions, as if stepped. ``transitions`` is one map or a list
         of maps with ``obs``, ``action``, ``reward``, ``next_obs`` and optionally
-        ``terminated`` and ``truncated``. Returns how many were learned. More than the
-        server's ``max_batch`` go in several requests; a request that times out may have
-        been applied, so a retried observe can learn a batch twice.
+        ``terminated`` and ``truncated``. Returns how many were learned. More than fit the
+        server's ``max_batch`` and ``max_message_bytes`` go in several requests; a request
+        that times out may have been applied, so a retried observe can learn a batch twice.
         """
         if isinstance(transitions, dict):
             transitions = [transitions]
@@ -154,18 +155,15 @@ class Session:
                             "reward": t["reward"], "terminated": bool(t.get("terminated", False)),
                             "truncated": bool(t.get("truncated", False))})
         observed = 0
-        for chunk in _chunks(encoded, self._observe_chunk(encoded)):
+        for chunk in _chunks(encoded, self._items_per_request(encoded[0]) if encoded else 1):
             observed += wire.reply_field(self._request("observe", transitions=chunk), "observe", "observed", int)
         return observed
 
-    def _observe_chunk(self, encoded):
-        """Transitions per observe request: within max_batch and, with room for the map
-        keys, within max_message_bytes."""
+    def _items_per_request(self, encoded_item):
+        """How many items like this one (encoded) fit one request: at most max_batch, and
+        with room for the envelope, within max_message_bytes."""
         limits = self.client.limits
-        if not encoded:
-            return 1
-        one = len(wire.pack(encoded[0])) + 16
-        by_size = max(1, (int(limits.get("max_message_bytes", 1 << 20)) - 1024) // one)
+        by_size = (int(limits.get("max_message_bytes", 1 << 20)) - 1024) // (len(wire.pack(encoded_item)) + 16)
         return max(1, min(int(limits.get("max_batch", 4096)), by_size))
 
     def stats(self):

@@ -72,6 +72,16 @@ def test_a_batch_over_max_batch_is_split_into_several_requests(start_server):
         assert session.stats()["env_steps"] == 20
 
 
+def test_a_batch_over_max_message_bytes_is_split_into_several_requests(start_server):
+    with tcrl.Client(start_server("--learner", "sync", "--max-message-bytes", "4096")) as client:
+        session = client.create_session(algo="dqn", obs_dim=100, action={"n": 3})
+        batch = np.random.default_rng(2).normal(size=(30, 100)).astype(np.float32)  # 12 000 bytes of floats
+        assert session.act(batch, explore=False).tolist() == [session.act(row, explore=False) for row in batch]
+        assert session.act(batch.tolist(), explore=False).shape == (30,)
+        transitions = [{"obs": row, "action": 0, "reward": 0.5, "next_obs": row} for row in batch]
+        assert session.observe(transitions) == 30
+
+
 def test_step_streams_an_episode_and_reports_its_return(client):
     session = dqn(client)
     first = session.step(np.zeros(4), reset=True)
