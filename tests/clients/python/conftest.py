@@ -22,25 +22,37 @@ def executable(name):
     return path
 
 
+def launch_server(*flags, endpoint="tcp://127.0.0.1:*"):
+    """Starts a tcrl-server bound to endpoint (default: a free loopback port) and returns
+    the process and the endpoint it printed."""
+    server = subprocess.Popen([executable("tcrl-server"), "--endpoint", endpoint, "--log-level", "warn", *flags],
+                              stdout=subprocess.PIPE, text=True)
+    line = server.stdout.readline().strip()
+    assert line.startswith("tcrl-server listening on tcp://"), f"unexpected first line {line!r}"
+    return server, line.rsplit(" ", 1)[-1]
+
+
+def stop_server(server):
+    """Stops a server with SIGTERM; it must exit cleanly."""
+    if server.poll() is None:
+        server.send_signal(signal.SIGTERM)
+    assert server.wait(timeout=20) == 0
+
+
 @pytest.fixture
 def start_server():
     """Starts a tcrl-server with extra flags and returns its endpoint; every server is
-    stopped with SIGTERM at the end of the test, and must exit cleanly."""
+    stopped at the end of the test, and must exit cleanly."""
     servers = []
 
     def start(*flags):
-        server = subprocess.Popen([executable("tcrl-server"), "--endpoint", "tcp://127.0.0.1:*", "--log-level", "warn",
-                                   *flags], stdout=subprocess.PIPE, text=True)
+        server, endpoint = launch_server(*flags)
         servers.append(server)
-        line = server.stdout.readline().strip()
-        assert line.startswith("tcrl-server listening on tcp://"), f"unexpected first line {line!r}"
-        return line.rsplit(" ", 1)[-1]
+        return endpoint
 
     yield start
     for server in servers:
-        if server.poll() is None:
-            server.send_signal(signal.SIGTERM)
-        assert server.wait(timeout=20) == 0
+        stop_server(server)
 
 
 @pytest.fixture

@@ -1,54 +1,39 @@
 """A server restart pauses a Python training run instead of breaking it: the connection
 resends on a fresh socket until the restarted server (which restored the session from its
 checkpoint) answers, and the run finishes its budget in the restored session."""
-import signal
-import subprocess
 import threading
 import time
 
 import tcrl
 from cartpole import CartPole
-from conftest import executable
+from conftest import launch_server, stop_server
 
 STEPS = 4000
 
 
-def serve(endpoint, state_dir):
-    server = subprocess.Popen([executable("tcrl-server"), "--endpoint", endpoint, "--state-dir", state_dir,
-                               "--log-level", "warn"], stdout=subprocess.PIPE, text=True)
-    line = server.stdout.readline().strip()
-    assert line.startswith("tcrl-server listening on tcp://"), line
-    return server, line.rsplit(" ", 1)[-1]
-
-
-def stop(server):
-    server.send_signal(signal.SIGTERM)
-    assert server.wait(timeout=20) == 0
-
-
 def test_training_survives_a_server_restart(tmp_path):
-    server, endpoint = serve("tcp://127.0.0.1:*", str(tmp_path))
-    with tcrl.Client(endpoint, timeout=0.3, retries=200) as client:
-        session = client.create_session(algo="tc-dqn", obs_dim=4, action={"n": 2}, seed=3)
-        outcome = {}
+    server, endpoint = launch_server("--state-dir", str(tmp_path))
+    servers = [server]
+    client = tcrl.Client(endpoint, timeout=0.3, retries=200)
+    session = client.create_session(algo="tc-dqn", obs_dim=4, action={"n": 2}, seed=3)
+    outcome = {}
 
-        def run():
-            try:
-                outcome["result"] = tcrl.train(session, CartPole(), steps=STEPS, seed=3, progress=False)
-            except Exception as e:  # reported by the assertion below
-                outcome["error"] = e
-
-        trainer = threading.Thread(target=run)
-        trainer.start()
+    def run():
         try:
-            with tcrl.Client(endpoint, timeout=5) as monitor:
-                deadline = time.monotonic() + 60
-                while monitor.session(session.id).stats()["env_steps"] < 1000:
-                    assert trainer.is_alive() and time.monotonic() < deadline, outcome
-            stop(server)
-            server, _ = serve(endpoint, str(tmp_path))  # same port, same state dir
-        finally:
-            trainer.join(timeout=120)
+            outcome["result"] = tcrl.train(session, CartPole(), steps=STEPS, seed=3, progress=False)
+        except Exception as e:  # reported by the assertion below
+            outcome["error"] = e
+
+    trainer = threading.Thread(target=run)
+    trainer.start()
+    try:
+        with tcrl.Client(endpoint, timeout=5) as monitor:
+            deadline = time.monotonic() + 60
+            while monitor.session(session.id).stats()["env_steps"] < 1000:
+                assert trainer.is_alive() and time.monotonic() < deadline, outcome
+        stop_server(server)
+        servers.append(launch_server("--state-dir", str(tmp_path), endpoint=endpoint)[0])  # same port and state
+        trainer.join(timeout=120)
         assert "error" not in outcome, outcome.get("error")
         assert outcome["result"].steps == STEPS
         assert client.connection.retries_used > 0
@@ -58,4 +43,8 @@ def test_training_survives_a_server_restart(tmp_path):
         # server as the start of a new stream, so its transition is lost unless the old
         # server had applied it before saving.
         assert STEPS - 1 <= restored["env_steps"] <= STEPS
-    stop(server)
+    finally:
+        for server in servers:
+            stop_server(server)  # the trainer, if still retrying, then times out and ends
+        trainer.join(timeout=120)
+        client.close()
