@@ -19,7 +19,8 @@ import numpy as np
 import zmq
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:0] = [os.path.join(HERE, "..", "clients", "python"), os.path.join(HERE, "..", "clients", "python", "examples")]
+PACKAGE = os.path.join(HERE, "..", "clients", "python")
+sys.path[:0] = [PACKAGE, os.path.join(PACKAGE, "examples")]
 import tcrl  # noqa: E402
 from cartpole import CartPole  # noqa: E402
 

@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""The README's ten lines: train TC-DQN on cart-pole through tcrl-server at $TCRL_ENDPOINT (default tcp://127.0.0.1:5555)."""
+"""The README's ten lines: train TC-DQN on cart-pole through the tcrl-server at
+$TCRL_ENDPOINT (default tcp://127.0.0.1:5555)."""
 import tcrl
 from cartpole import CartPole
 

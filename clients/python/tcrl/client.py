@@ -1,5 +1,6 @@
 """tcrl.Client: the server-wide operations (hello, create, list) over one connection."""
 import os
+
 from . import wire
 from .connection import Connection
 from .errors import UnknownSession, error_from_reply
@@ -73,8 +74,8 @@ class Client:
             request["seed"] = seed
         if name is not None:
             request["name"] = name
-        reply = self.request("create", **request)
-        return Session(self, wire.reply_field(reply, "create", "session", str), algo=algo, obs_dim=obs_dim, name=name, owned=True)
+        session_id = wire.reply_field(self.request("create", **request), "create", "session", str)
+        return Session(self, session_id, algo=algo, obs_dim=obs_dim, name=name, owned=True)
 
     def session(self, session_id):
         """Attaches to an existing session (created by any client, or restored from a

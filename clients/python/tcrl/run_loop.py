@@ -3,7 +3,7 @@ signature: ``reset(seed=None) -> (obs, info)`` and ``step(action) -> (obs, rewar
 terminated, truncated, info)``. Gymnasium itself is not needed."""
 import time
 from dataclasses import dataclass, field
-from typing import List, Optional
+from typing import List
 
 from .progress import ProgressLine
 

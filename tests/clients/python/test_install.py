@@ -14,8 +14,9 @@ def pip_install(venv, *args):
 
 
 def imported_from(venv, cwd):
-    shown = subprocess.run([os.path.join(venv, "bin", "python"), "-c", "import tcrl; print(tcrl.__file__, tcrl.__version__)"],
-                           capture_output=True, text=True, cwd=cwd, env={"PATH": os.environ["PATH"]})
+    script = "import tcrl; print(tcrl.__file__, tcrl.__version__)"
+    shown = subprocess.run([os.path.join(venv, "bin", "python"), "-c", script], capture_output=True, text=True,
+                           cwd=cwd, env={"PATH": os.environ["PATH"]})
     assert shown.returncode == 0, shown.stderr
     return shown.stdout.split()
 
