@@ -6,17 +6,15 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 B=build/bin
+source bench/server.sh
 
 echo "## bench/python_client.py"
 /usr/bin/python3 bench/python_client.py --bin-dir "$B"
 
 echo "## clients/python/examples/cartpole.py until solved (async learner), seeds 1-5"
 for seed in 1 2 3 4 5; do
-  coproc SERVER { exec "$B/tcrl-server" --endpoint 'tcp://127.0.0.1:*' --log-level warn; }
-  server_pid=$SERVER_PID
-  read -r line <&"${SERVER[0]}"
-  PYTHONPATH=clients/python /usr/bin/python3 clients/python/examples/cartpole.py --endpoint "${line##* }" \
+  start_server
+  PYTHONPATH=clients/python /usr/bin/python3 clients/python/examples/cartpole.py --endpoint "$endpoint" \
     --seed $seed --eval-episodes 10 2>/dev/null || true
-  kill -TERM "$server_pid"
-  wait "$server_pid" 2>/dev/null || true
+  stop_server
 done

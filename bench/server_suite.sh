@@ -7,13 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 B=build/bin
 
-start_server() {  # prints the endpoint; the pid goes to $server_pid
-  coproc SERVER { exec "$B/tcrl-server" --endpoint 'tcp://127.0.0.1:*' --log-level warn "$@"; }
-  server_pid=$SERVER_PID
-  read -r line <&"${SERVER[0]}"
-  endpoint=${line##* }
-}
-stop_server() { kill -TERM "$server_pid"; wait "$server_pid" 2>/dev/null || true; }
+source bench/server.sh
 
 echo "## tcrl-loadgen (5 rounds of 1 s on the server then 1 s on a raw echo in the same process; medians)"
 for op_clients in "act 1" "step 1" "act 4" "act 16" "act 64"; do
