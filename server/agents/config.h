@@ -1,6 +1,6 @@
 // One Config per algorithm, with defaults where the fields are declared.
-// Defaults follow ../shared/ALGORITHMS.md's table except where bench/RESULTS.md records a
-// tuned value (DQN: MSE loss; TC-DQN: target copy every 30; TC-DDPG: critic copy every 50).
+// docs/ALGORITHMS.md says what each field does, why its default is what it is, and where
+// tcrl departs from the paper; bench/RESULTS.md has the measurements behind the defaults.
 // Every field is validated by validate() (config_fields.h) before an agent uses it.
 #pragma once
 
@@ -12,8 +12,14 @@
 namespace tcrl::agents {
 
 enum class TargetUpdate {
-  hard,    // copy the online net every target_every gradient steps
-  polyak,  // target <- tau * online + (1 - tau) * target after every gradient step
+  hard,     // copy the online net every target_every gradient steps
+  polyak,   // target <- tau * online + (1 - tau) * target after every gradient step
+  episode,  // copy the online net after the gradient step that follows an episode end
+};
+
+enum class EpsilonSchedule {
+  linear,       // eps_start to eps_end over eps_decay_steps env steps
+  exponential,  // eps_start * eps_decay^env_steps, never below eps_end
 };
 
 enum class NoiseKind { gaussian, ornstein_uhlenbeck };
@@ -32,9 +38,11 @@ struct DqnConfig {
   int replay_capacity = 50000;         // transitions kept
   int learning_starts = 1000;          // env steps before the first gradient step
   float updates_per_step = 1.0f;       // gradient steps per env step once learning
-  float eps_start = 1.0f;              // epsilon-greedy schedule, linear in env steps
+  float eps_start = 1.0f;              // epsilon-greedy schedule over env steps
   float eps_end = 0.05f;
   int eps_decay_steps = 5000;
+  EpsilonSchedule eps_schedule = EpsilonSchedule::linear;
+  float eps_decay = 0.999f;            // factor per env step when eps_schedule is exponential
   nn::LossKind loss = nn::LossKind::mse;  // the paper's; Huber is an option
   float huber_delta = 1.0f;
   TargetUpdate target_update = TargetUpdate::hard;
@@ -42,6 +50,7 @@ struct DqnConfig {
   float tau = 0.005f;                  // Polyak rate when target_update is polyak
   bool double_dqn = false;             // a' chosen by the online net, valued by the target
   float grad_clip = 10.0f;             // max global gradient L2 norm; 0 turns clipping off
+  bool bootstrap_truncated = true;     // false: a time-limit end is stored as terminal
 };
 
 // TC-DQN copies its target more often than DQN: the TC term keeps the online net
@@ -72,6 +81,7 @@ struct DdpgConfig {
   float target_noise = 0.0f;           // sigma of target-action noise, in half-ranges
   float target_noise_clip = 0.5f;      // clip of target-action noise, in half-ranges
   float grad_clip = 0.0f;              // max global gradient L2 norm; 0 turns clipping off
+  bool bootstrap_truncated = true;     // false: a time-limit end is stored as terminal
 };
 
 // TC-DDPG: the critic target is a gated hard copy (every 50 gradient steps) and the

@@ -188,7 +188,12 @@ ConfigField widths_field(std::string name, std::vector<int>& field, std::string 
 }
 
 const std::vector<std::pair<std::string, TargetUpdate>> kTargetUpdates = {
-    {"hard", TargetUpdate::hard}, {"polyak", TargetUpdate::polyak}};
+    {"hard", TargetUpdate::hard}, {"polyak", TargetUpdate::polyak}, {"episode", TargetUpdate::episode}};
+
+ConfigField bootstrap_truncated_field(bool& field) {
+  return bool_field("bootstrap_truncated", field,
+                    "a time-limit end (truncated) bootstraps from the next state; false stores it as terminal");
+}
 
 void add_tc_fields(std::vector<ConfigField>& fields, TcSettings& tc) {
   fields.push_back(float_field("tc_weight", tc.weight, 0, 1e6, false,
@@ -232,14 +237,20 @@ std::vector<ConfigField> config_fields(DqnConfig& c) {
       float_field("eps_start", c.eps_start, 0, 1, false, "initial exploration epsilon"),
       float_field("eps_end", c.eps_end, 0, 1, false, "final exploration epsilon"),
       int_field("eps_decay_steps", c.eps_decay_steps, 0, 1'000'000'000, "env steps of linear epsilon decay"),
+      enum_field<EpsilonSchedule>("eps_schedule", c.eps_schedule,
+                                  {{"linear", EpsilonSchedule::linear}, {"exponential", EpsilonSchedule::exponential}},
+                                  "epsilon schedule: linear over eps_decay_steps, or multiplied by eps_decay per env step"),
+      float_field("eps_decay", c.eps_decay, 0, 1, true, "epsilon factor per env step (eps_schedule exponential)"),
       enum_field<nn::LossKind>("loss", c.loss, {{"huber", nn::LossKind::huber}, {"mse", nn::LossKind::mse}},
                                "TD loss"),
       float_field("huber_delta", c.huber_delta, 0, 1e6, true, "Huber loss threshold"),
-      enum_field<TargetUpdate>("target_update", c.target_update, kTargetUpdates, "target network update rule"),
+      enum_field<TargetUpdate>("target_update", c.target_update, kTargetUpdates,
+                               "target network update rule (episode: a hard copy after each episode end)"),
       int_field("target_every", c.target_every, 1, 1'000'000'000, "gradient steps between hard target copies"),
       float_field("tau", c.tau, 0, 1, true, "Polyak rate of the target network"),
       bool_field("double_dqn", c.double_dqn, "double DQN targets"),
       float_field("grad_clip", c.grad_clip, 0, 1e6, false, "max gradient L2 norm, 0 = off"),
+      bootstrap_truncated_field(c.bootstrap_truncated),
   };
 }
 
@@ -268,12 +279,14 @@ std::vector<ConfigField> config_fields(DdpgConfig& c) {
       float_field("ou_theta", c.ou_theta, 0, 1e3, false, "Ornstein-Uhlenbeck mean reversion rate"),
       float_field("ou_dt", c.ou_dt, 0, 1e3, true, "Ornstein-Uhlenbeck time step"),
       float_field("tau", c.tau, 0, 1, true, "Polyak rate of the target networks"),
-      enum_field<TargetUpdate>("critic_target", c.critic_target, kTargetUpdates, "critic target update rule"),
+      enum_field<TargetUpdate>("critic_target", c.critic_target, kTargetUpdates,
+                               "critic target update rule (episode: a hard copy after each episode end)"),
       int_field("target_every", c.target_every, 1, 1'000'000'000, "gradient steps between hard critic copies"),
       float_field("target_noise", c.target_noise, 0, 1e3, false, "target-action noise sigma, in half-ranges"),
       float_field("target_noise_clip", c.target_noise_clip, 0, 1e3, false,
                   "target-action noise clip, in half-ranges"),
       float_field("grad_clip", c.grad_clip, 0, 1e6, false, "max gradient L2 norm, 0 = off"),
+      bootstrap_truncated_field(c.bootstrap_truncated),
   };
 }
 

@@ -7,6 +7,7 @@
 
 #include "agents/config_fields.h"
 #include "agents/learning_state.h"
+#include "agents/random_streams.h"
 #include "agents/update_schedule.h"
 
 namespace tcrl::agents {
@@ -55,19 +56,20 @@ DdpgAgent::DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int
       action_dim_(action.continuous_dim()),
       action_space_(action),
       box_(action),
-      rng_(seed),
-      actor_(actor_spec(config, obs_dim, action_dim_), config.batch, rng_),
-      critic_(critic_spec(config, obs_dim, action_dim_), 2 * config.batch, rng_),
-      target_actor_(actor_spec(config, obs_dim, action_dim_), config.batch, rng_),
-      target_critic_(critic_spec(config, obs_dim, action_dim_), config.batch, rng_),
+      init_rng_(stream_rng(seed, RandomStream::init)),
+      replay_rng_(stream_rng(seed, RandomStream::replay)),
+      target_noise_rng_(stream_rng(seed, RandomStream::target_noise)),
+      actor_(actor_spec(config, obs_dim, action_dim_), config.batch, init_rng_),
+      critic_(critic_spec(config, obs_dim, action_dim_), 2 * config.batch, init_rng_),
+      target_actor_(actor_spec(config, obs_dim, action_dim_), config.batch, init_rng_),
+      target_critic_(critic_spec(config, obs_dim, action_dim_), config.batch, init_rng_),
       actor_adam_({config.actor_lr}),
       critic_adam_({config.critic_lr}),
-      policy_(actor_spec(config, obs_dim, action_dim_), config, action, seed ^ kPolicySeedSalt),
+      policy_(actor_spec(config, obs_dim, action_dim_), config, action, stream_seed(seed, RandomStream::exploration)),
       replay_(config.replay_capacity, obs_dim, false, action_dim_),
       target_action_(config.batch, action_dim_),
       loss_(config.batch, obs_dim, action_dim_),
-      critic_target_schedule_{config.critic_target, config.target_every, config.tau,
-                              tc ? tc->eta : std::nullopt} {
+      critic_target_updater_({config.critic_target, config.target_every, config.tau, tc ? tc->eta : std::nullopt}) {
   target_actor_.copy_weights_from(actor_);
   target_critic_.copy_weights_from(critic_);
   publish(policy_);
@@ -91,7 +93,9 @@ void DdpgAgent::observe(const Transition& t) {
     throw std::invalid_argument("action has " + std::to_string(t.action.continuous.size()) +
                                 " values, expected " + std::to_string(action_dim_));
   }
-  replay_.add(t.obs, -1, t.action.continuous, t.reward, t.next_obs, t.terminated, t.truncated);
+  const bool terminal = t.terminated || (t.truncated && !config_.bootstrap_truncated);
+  replay_.add(t.obs, -1, t.action.continuous, t.reward, t.next_obs, terminal, t.truncated);
+  if (t.terminated || t.truncated) critic_target_updater_.episode_ended();
   ++stats_.env_steps;
 }
 
@@ -108,7 +112,7 @@ void DdpgAgent::compute_target_actions() {
     for (Eigen::Index i = 0; i < target_action_.rows(); ++i) {
       for (int j = 0; j < action_dim_; ++j) {
         const float bound = config_.target_noise_clip * box_.half_range[j];
-        const float noise = config_.target_noise * box_.half_range[j] * normal(rng_);
+        const float noise = config_.target_noise * box_.half_range[j] * normal(target_noise_rng_);
         target_action_(i, j) += std::clamp(noise, -bound, bound);
       }
     }
@@ -117,14 +121,16 @@ void DdpgAgent::compute_target_actions() {
 }
 
 void DdpgAgent::train_step() {
-  replay_.sample(config_.batch, rng_, batch_);
+  replay_.sample(config_.batch, replay_rng_, batch_);
   compute_target_actions();
   const std::optional<float> tc_weight = tc_ ? std::optional<float>(tc_->weight) : std::nullopt;
   const LossTerms terms =
       loss_.critic(critic_, target_critic_, batch_, target_action_, config_.gamma, tc_weight);
-  if (!terms.finite()) {  // an overflow must not turn every weight into NaN
-    ++stats_.gradient_steps;
+  ++stats_.gradient_steps;
+  const bool applied = terms.finite();  // an overflow must not turn every weight into NaN
+  if (!applied) {
     ++stats_.nonfinite_steps;
+    critic_target_updater_.after_step(false, terms.tc, critic_, target_critic_, stats_);
     return;
   }
   if (config_.grad_clip > 0.0f) critic_.clip_grad_norm(config_.grad_clip);
@@ -137,11 +143,10 @@ void DdpgAgent::train_step() {
     ++stats_.nonfinite_steps;
   }
 
-  ++stats_.gradient_steps;
   stats_.last_td_loss = terms.td;
   stats_.last_tc_loss = terms.tc;
   target_actor_.polyak_from(actor_, config_.tau);
-  update_target(critic_target_schedule_, terms.tc, critic_, target_critic_, stats_);
+  critic_target_updater_.after_step(true, terms.tc, critic_, target_critic_, stats_);
   publish(policy_);
 }
 
@@ -158,7 +163,10 @@ void DdpgAgent::save_state(nn::StateWriter& out) const {
   out.mlp(target_critic_);
   out.i64(actor_adam_.steps());
   out.i64(critic_adam_.steps());
-  save_learning_state(out, replay_, rng_, policy_, stats_);
+  out.rng(replay_rng_);
+  out.rng(target_noise_rng_);
+  critic_target_updater_.save(out);
+  save_learning_state(out, replay_, policy_, stats_);
 }
 
 void DdpgAgent::load_state(nn::StateReader& in) {
@@ -168,7 +176,10 @@ void DdpgAgent::load_state(nn::StateReader& in) {
   in.mlp(target_critic_, "target critic");
   actor_adam_.restore_steps(in.i64());
   critic_adam_.restore_steps(in.i64());
-  load_learning_state(in, replay_, rng_, policy_, stats_);
+  in.rng(replay_rng_);
+  in.rng(target_noise_rng_);
+  critic_target_updater_.load(in);
+  load_learning_state(in, replay_, policy_, stats_);
   publish(policy_);
 }
 

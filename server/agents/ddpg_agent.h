@@ -1,7 +1,8 @@
-// DDPG and TC-DDPG agents (ALGORITHMS.md): a tanh actor scaled to the action box, a
+// DDPG and TC-DDPG agents (docs/ALGORITHMS.md): a tanh actor scaled to the action box, a
 // critic on [s, a], Gaussian or Ornstein-Uhlenbeck exploration per actor stream, uniform
 // random warm-up, the losses of ddpg_loss.h, Adam, a Polyak actor target, and a Polyak or
 // hard critic target (TC-DDPG: a hard copy gated by tc_eta, refusals counted in stats).
+// Randomness comes from the streams of random_streams.h.
 #pragma once
 
 #include <optional>
@@ -37,6 +38,8 @@ class DdpgAgent final : public Agent {
   void save_state(nn::StateWriter& out) const override;
   void load_state(nn::StateReader& in) override;
 
+  // The mini-batch of the last gradient step, for tests and diagnostics.
+  const ReplayBatch& last_batch() const { return batch_; }
 
  private:
   DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int obs_dim,
@@ -51,7 +54,9 @@ class DdpgAgent final : public Agent {
   int action_dim_;
   ActionSpace action_space_;
   ActionBox box_;
-  nn::Rng rng_;
+  nn::Rng init_rng_;          // draws the initial weights only
+  nn::Rng replay_rng_;        // mini-batch sampling
+  nn::Rng target_noise_rng_;  // target-action noise
   nn::Mlp actor_;
   nn::Mlp critic_;
   nn::Mlp target_actor_;
@@ -63,7 +68,7 @@ class DdpgAgent final : public Agent {
   ReplayBatch batch_;
   nn::Matrix target_action_;  // n x action_dim
   DdpgLoss loss_;
-  TargetSchedule critic_target_schedule_;
+  TargetUpdater critic_target_updater_;
   AgentStats stats_;
 };
 

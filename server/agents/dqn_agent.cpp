@@ -5,6 +5,7 @@
 
 #include "agents/config_fields.h"
 #include "agents/learning_state.h"
+#include "agents/random_streams.h"
 #include "agents/target_update.h"
 #include "agents/update_schedule.h"
 
@@ -41,17 +42,17 @@ DqnAgent::DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int ob
       tc_(tc),
       obs_dim_(obs_dim),
       action_space_(ActionSpace::discrete(n_actions)),
-      rng_(seed),
-      online_(q_network(config, obs_dim, n_actions), 2 * config.batch, rng_),
-      target_(q_network(config, obs_dim, n_actions), config.batch, rng_),
+      init_rng_(stream_rng(seed, RandomStream::init)),
+      replay_rng_(stream_rng(seed, RandomStream::replay)),
+      online_(q_network(config, obs_dim, n_actions), 2 * config.batch, init_rng_),
+      target_(q_network(config, obs_dim, n_actions), config.batch, init_rng_),
       adam_({config.lr}),
-      policy_(q_network(config, obs_dim, n_actions), config, seed ^ kPolicySeedSalt),
+      policy_(q_network(config, obs_dim, n_actions), config, stream_seed(seed, RandomStream::exploration)),
       replay_(config.replay_capacity, obs_dim, true, 0),
       loss_(config.batch, n_actions),
       loss_settings_{config.gamma, config.loss, config.huber_delta, config.double_dqn,
                      tc ? std::optional<float>(tc->weight) : std::nullopt},
-      target_schedule_{config.target_update, config.target_every, config.tau,
-                       tc ? tc->eta : std::nullopt} {
+      target_updater_({config.target_update, config.target_every, config.tau, tc ? tc->eta : std::nullopt}) {
   target_.copy_weights_from(online_);
   publish(policy_);
 }
@@ -74,7 +75,9 @@ void DqnAgent::observe(const Transition& t) {
                                 " is out of range: expected 0 to " +
                                 std::to_string(action_space_.n - 1));
   }
-  replay_.add(t.obs, t.action.discrete, {}, t.reward, t.next_obs, t.terminated, t.truncated);
+  const bool terminal = t.terminated || (t.truncated && !config_.bootstrap_truncated);
+  replay_.add(t.obs, t.action.discrete, {}, t.reward, t.next_obs, terminal, t.truncated);
+  if (t.terminated || t.truncated) target_updater_.episode_ended();
   ++stats_.env_steps;
 }
 
@@ -84,19 +87,20 @@ std::int64_t DqnAgent::gradient_steps_due() const {
 }
 
 void DqnAgent::train_step() {
-  replay_.sample(config_.batch, rng_, batch_);
+  replay_.sample(config_.batch, replay_rng_, batch_);
   const LossTerms terms = loss_.compute(online_, target_, batch_, loss_settings_);
   ++stats_.gradient_steps;
-  if (!terms.finite()) {  // an overflow must not turn every weight into NaN
+  const bool applied = terms.finite();  // an overflow must not turn every weight into NaN
+  if (applied) {
+    if (config_.grad_clip > 0.0f) online_.clip_grad_norm(config_.grad_clip);
+    adam_.step(online_);
+    stats_.last_td_loss = terms.td;
+    stats_.last_tc_loss = terms.tc;
+  } else {
     ++stats_.nonfinite_steps;
-    return;
   }
-  if (config_.grad_clip > 0.0f) online_.clip_grad_norm(config_.grad_clip);
-  adam_.step(online_);
-  stats_.last_td_loss = terms.td;
-  stats_.last_tc_loss = terms.tc;
-  update_target(target_schedule_, terms.tc, online_, target_, stats_);
-  publish(policy_);
+  target_updater_.after_step(applied, terms.tc, online_, target_, stats_);
+  if (applied) publish(policy_);
 }
 
 AgentStats DqnAgent::stats() const {
@@ -109,14 +113,18 @@ void DqnAgent::save_state(nn::StateWriter& out) const {
   out.mlp(online_);
   out.mlp(target_);
   out.i64(adam_.steps());
-  save_learning_state(out, replay_, rng_, policy_, stats_);
+  out.rng(replay_rng_);
+  target_updater_.save(out);
+  save_learning_state(out, replay_, policy_, stats_);
 }
 
 void DqnAgent::load_state(nn::StateReader& in) {
   in.mlp(online_, "Q-network");
   in.mlp(target_, "target Q-network");
   adam_.restore_steps(in.i64());
-  load_learning_state(in, replay_, rng_, policy_, stats_);
+  in.rng(replay_rng_);
+  target_updater_.load(in);
+  load_learning_state(in, replay_, policy_, stats_);
   publish(policy_);
 }
 

@@ -1,6 +1,7 @@
-// DQN and TC-DQN agents (ALGORITHMS.md): epsilon-greedy acting, replay, the loss of
-// dqn_loss.h, gradient clipping, Adam, and the hard or Polyak target update, gated by
-// tc_eta for TC-DQN (a refused update is counted in stats).
+// DQN and TC-DQN agents (docs/ALGORITHMS.md): epsilon-greedy acting, replay, the loss of
+// dqn_loss.h, gradient clipping, Adam, and the hard, per-episode or Polyak target update,
+// gated by tc_eta for TC-DQN (a refused update is counted in stats). Randomness comes from
+// the streams of random_streams.h.
 #pragma once
 
 #include <optional>
@@ -37,6 +38,8 @@ class DqnAgent final : public Agent {
   void load_state(nn::StateReader& in) override;
 
   float epsilon() const { return policy_.epsilon(stats_.env_steps); }
+  // The mini-batch of the last gradient step, for tests and diagnostics.
+  const ReplayBatch& last_batch() const { return batch_; }
 
  private:
   DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int obs_dim, int n_actions,
@@ -47,7 +50,8 @@ class DqnAgent final : public Agent {
   std::optional<TcSettings> tc_;
   int obs_dim_;
   ActionSpace action_space_;
-  nn::Rng rng_;
+  nn::Rng init_rng_;    // draws the initial weights only
+  nn::Rng replay_rng_;  // mini-batch sampling
   nn::Mlp online_;
   nn::Mlp target_;
   nn::Adam adam_;
@@ -56,7 +60,7 @@ class DqnAgent final : public Agent {
   ReplayBatch batch_;
   DqnLoss loss_;
   DqnLossSettings loss_settings_;
-  TargetSchedule target_schedule_;
+  TargetUpdater target_updater_;
   AgentStats stats_;
 };
 

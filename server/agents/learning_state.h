@@ -1,5 +1,5 @@
-// What every agent checkpoints beside its nets and optimisers: the replay buffer, the
-// training generator, its own policy's generator and the counters.
+// What every agent checkpoints beside its nets, optimisers, training generators and target
+// updater: the replay buffer, its own policy's generator and the counters.
 #pragma once
 
 #include "agents/agent.h"
@@ -9,10 +9,9 @@
 
 namespace tcrl::agents {
 
-inline void save_learning_state(nn::StateWriter& out, const ReplayBuffer& replay, const nn::Rng& rng,
-                                const Policy& policy, const AgentStats& s) {
+inline void save_learning_state(nn::StateWriter& out, const ReplayBuffer& replay, const Policy& policy,
+                                const AgentStats& s) {
   replay.save(out);
-  out.rng(rng);
   policy.save_rng(out);
   out.i64(s.env_steps);
   out.i64(s.gradient_steps);
@@ -24,10 +23,8 @@ inline void save_learning_state(nn::StateWriter& out, const ReplayBuffer& replay
 }
 
 // Throws std::runtime_error when the stored replay does not fit this one.
-inline void load_learning_state(nn::StateReader& in, ReplayBuffer& replay, nn::Rng& rng, Policy& policy,
-                                AgentStats& s) {
+inline void load_learning_state(nn::StateReader& in, ReplayBuffer& replay, Policy& policy, AgentStats& s) {
   replay.load(in);
-  in.rng(rng);
   policy.load_rng(in);
   s.env_steps = in.i64();
   s.gradient_steps = in.i64();

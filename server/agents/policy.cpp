@@ -7,7 +7,18 @@
 
 namespace tcrl::agents {
 
-Policy::Policy(const nn::MlpSpec& spec, std::uint64_t seed) : rng_(seed), net_(spec, kMaxBatch, rng_) {}
+namespace {
+
+// A policy's net is overwritten by the first publish, so its initial weights come from a
+// generator of their own rather than from the exploration stream.
+nn::Mlp unpublished_net(const nn::MlpSpec& spec) {
+  nn::Rng unused(0);
+  return nn::Mlp(spec, Policy::kMaxBatch, unused);
+}
+
+}  // namespace
+
+Policy::Policy(const nn::MlpSpec& spec, std::uint64_t seed) : rng_(seed), net_(unpublished_net(spec)) {}
 
 void Policy::check_obs(std::span<const float> obs) const {
   if (static_cast<int>(obs.size()) != obs_dim()) {
@@ -17,28 +28,39 @@ void Policy::check_obs(std::span<const float> obs) const {
 }
 
 std::vector<Action> Policy::act_batch(const nn::ConstMatrixRef& obs, bool explore,
-                                      std::int64_t env_steps) {
+                                      std::int64_t env_steps, std::span<ExplorationState> streams) {
   if (obs.cols() != obs_dim()) {
     throw std::invalid_argument("obs rows have " + std::to_string(obs.cols()) +
                                 " values, expected " + std::to_string(obs_dim()));
+  }
+  if (!streams.empty() && static_cast<Eigen::Index>(streams.size()) != obs.rows()) {
+    throw std::invalid_argument(std::to_string(streams.size()) + " exploration streams for " +
+                                std::to_string(obs.rows()) + " rows");
   }
   std::vector<Action> actions;
   actions.reserve(obs.rows());
   for (Eigen::Index start = 0; start < obs.rows(); start += kMaxBatch) {
     const Eigen::Index n = std::min<Eigen::Index>(kMaxBatch, obs.rows() - start);
-    act_rows(obs.middleRows(start, n), explore, env_steps, actions);
+    act_rows(obs.middleRows(start, n), explore, env_steps,
+             streams.empty() ? streams : streams.subspan(start, n), actions);
   }
   return actions;
 }
 
 DqnPolicy::DqnPolicy(const nn::MlpSpec& q_net, const DqnConfig& config, std::uint64_t seed)
     : Policy(q_net, seed),
+      eps_schedule_(config.eps_schedule),
       eps_start_(config.eps_start),
       eps_end_(config.eps_end),
+      eps_decay_(config.eps_decay),
       eps_decay_steps_(config.eps_decay_steps),
       n_actions_(q_net.n_out) {}
 
 float DqnPolicy::epsilon(std::int64_t env_steps) const {
+  if (eps_schedule_ == EpsilonSchedule::exponential) {
+    const double eps = eps_start_ * std::pow(static_cast<double>(eps_decay_), static_cast<double>(env_steps));
+    return static_cast<float>(std::max<double>(eps, eps_end_));
+  }
   if (eps_decay_steps_ == 0) return eps_end_;
   const double progress = std::min(1.0, static_cast<double>(env_steps) / eps_decay_steps_);
   return static_cast<float>(eps_start_ + progress * (eps_end_ - eps_start_));
@@ -48,12 +70,12 @@ Action DqnPolicy::act(std::span<const float> obs, bool explore, ExplorationState
                       std::int64_t env_steps) {
   check_obs(obs);
   std::vector<Action> out;
-  act_rows(Eigen::Map<const nn::Matrix>(obs.data(), 1, obs_dim()), explore, env_steps, out);
+  act_rows(Eigen::Map<const nn::Matrix>(obs.data(), 1, obs_dim()), explore, env_steps, {}, out);
   return out.front();
 }
 
 void DqnPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
-                         std::vector<Action>& out) {
+                         std::span<ExplorationState>, std::vector<Action>& out) {
   const float eps = epsilon(env_steps);
   const nn::ConstMatrixMap q = net_.forward(obs);
   for (Eigen::Index i = 0; i < obs.rows(); ++i) {
@@ -98,36 +120,38 @@ float DdpgPolicy::noise(int j, ExplorationState* stream) {
   return x;
 }
 
-Action DdpgPolicy::act(std::span<const float> obs, bool explore, ExplorationState& stream,
-                       std::int64_t env_steps) {
-  check_obs(obs);
-  if (explore && env_steps < learning_starts_) return random_action();
-  if (stream.ou_noise.size() != static_cast<std::size_t>(box_.low.size())) begin_episode(stream);
-  const nn::ConstMatrixMap u = net_.forward(Eigen::Map<const nn::Matrix>(obs.data(), 1, obs_dim()));
+Action DdpgPolicy::noisy_action(const nn::ConstMatrixMap& u, Eigen::Index row, bool explore,
+                                ExplorationState* stream) {
+  const bool ou = noise_kind_ == NoiseKind::ornstein_uhlenbeck;
+  if (explore && ou && stream != nullptr && stream->ou_noise.size() != static_cast<std::size_t>(box_.low.size())) {
+    begin_episode(*stream);
+  }
   Action action;
   for (int j = 0; j < box_.low.size(); ++j) {
-    float a = box_.center[j] + box_.half_range[j] * u(0, j);
-    if (explore) a += noise(j, &stream);
+    float a = box_.center[j] + box_.half_range[j] * u(row, j);
+    if (explore) a += noise(j, stream);
     action.continuous.push_back(std::clamp(a, box_.low[j], box_.high[j]));
   }
   return action;
 }
 
+Action DdpgPolicy::act(std::span<const float> obs, bool explore, ExplorationState& stream,
+                       std::int64_t env_steps) {
+  check_obs(obs);
+  if (explore && env_steps < learning_starts_) return random_action();
+  const nn::ConstMatrixMap u = net_.forward(Eigen::Map<const nn::Matrix>(obs.data(), 1, obs_dim()));
+  return noisy_action(u, 0, explore, &stream);
+}
+
 void DdpgPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
-                          std::vector<Action>& out) {
+                          std::span<ExplorationState> streams, std::vector<Action>& out) {
   if (explore && env_steps < learning_starts_) {
     for (Eigen::Index i = 0; i < obs.rows(); ++i) out.push_back(random_action());
     return;
   }
   const nn::ConstMatrixMap u = net_.forward(obs);
   for (Eigen::Index i = 0; i < obs.rows(); ++i) {
-    Action action;
-    for (int j = 0; j < box_.low.size(); ++j) {
-      float a = box_.center[j] + box_.half_range[j] * u(i, j);
-      if (explore) a += noise(j, nullptr);
-      action.continuous.push_back(std::clamp(a, box_.low[j], box_.high[j]));
-    }
-    out.push_back(std::move(action));
+    out.push_back(noisy_action(u, i, explore, streams.empty() ? nullptr : &streams[i]));
   }
 }
 

@@ -22,9 +22,6 @@ struct ExplorationState {
   std::vector<float> ou_noise;
 };
 
-// An agent's own policy draws from seed ^ kPolicySeedSalt, apart from the training stream.
-inline constexpr std::uint64_t kPolicySeedSalt = 0x9E3779B97F4A7C15ULL;
-
 class Policy {
  public:
   // Rows a batch forward pass takes at once; larger batches are split.
@@ -38,9 +35,12 @@ class Policy {
   virtual Action act(std::span<const float> obs, bool explore, ExplorationState& stream,
                      std::int64_t env_steps) = 0;
 
-  // One action per row of obs (rows of obs_dim() values). Batch exploration has no actor
-  // stream, so DDPG uses Gaussian noise of the configured sigma even when noise is OU.
-  std::vector<Action> act_batch(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps);
+  // One action per row of obs (rows of obs_dim() values). streams, when not empty, holds one
+  // exploration state per row (row i explores with streams[i]: an OU process of its own);
+  // empty streams mean independent rows, for which DDPG's OU noise is Gaussian. Throws
+  // std::invalid_argument on a wrong row width or number of streams.
+  std::vector<Action> act_batch(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
+                                std::span<ExplorationState> streams = {});
 
   virtual void begin_episode(ExplorationState& stream) const = 0;
 
@@ -55,9 +55,10 @@ class Policy {
  protected:
   Policy(const nn::MlpSpec& spec, std::uint64_t seed);
   void check_obs(std::span<const float> obs) const;
-  // Actions for the rows of obs (at most kMaxBatch), appended to out.
+  // Actions for the rows of obs (at most kMaxBatch), appended to out; streams is empty or
+  // has one state per row.
   virtual void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
-                        std::vector<Action>& out) = 0;
+                        std::span<ExplorationState> streams, std::vector<Action>& out) = 0;
 
   nn::Rng rng_;
   nn::Mlp net_;
@@ -74,8 +75,9 @@ class DqnPolicy final : public Policy {
 
  private:
   void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
-                std::vector<Action>& out) override;
-  float eps_start_, eps_end_;
+                std::span<ExplorationState> streams, std::vector<Action>& out) override;
+  EpsilonSchedule eps_schedule_;
+  float eps_start_, eps_end_, eps_decay_;
   int eps_decay_steps_;
   int n_actions_;
 };
@@ -94,8 +96,10 @@ class DdpgPolicy final : public Policy {
 
  private:
   void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
-                std::vector<Action>& out) override;
+                std::span<ExplorationState> streams, std::vector<Action>& out) override;
   Action random_action();
+  // The action for output row u of the actor, with noise from stream when explore.
+  Action noisy_action(const nn::ConstMatrixMap& u, Eigen::Index row, bool explore, ExplorationState* stream);
   // Noise for dimension j: Gaussian, or the stream's OU step when stream is given.
   float noise(int j, ExplorationState* stream);
 

@@ -56,9 +56,11 @@ void ReplayBuffer::sample(int n, nn::Rng& rng, ReplayBatch& batch) const {
   batch.discrete.resize(has_discrete_ ? n : 0);
   batch.reward.resize(n);
   batch.not_terminal.resize(n);
+  batch.index.resize(n);
   std::uniform_int_distribution<int> pick(0, size_ - 1);
   for (int i = 0; i < n; ++i) {
     const int j = pick(rng);
+    batch.index[i] = j;
     batch.states.row(i) = obs_.row(j);
     batch.states.row(n + i) = next_obs_.row(j);
     if (continuous_dim_ > 0) batch.continuous.row(i) = continuous_.row(j);

@@ -17,6 +17,7 @@ struct ReplayBatch {
   nn::Matrix continuous;          // n x action_dim continuous actions
   nn::Vector reward;              // n rewards
   nn::Vector not_terminal;        // n values: 0 where the episode terminated, else 1
+  Eigen::VectorXi index;          // n positions in the buffer the transitions were drawn from
 
   int size() const { return static_cast<int>(reward.size()); }
   nn::ConstMatrixMap obs() const { return nn::top_rows(states, size()); }

@@ -1,5 +1,6 @@
 // The Q / critic target update shared by every agent: a hard copy every `every` gradient
-// steps or a Polyak step after each one, refused when TC's gate says L_TC > eta.
+// steps or at every episode end, or a Polyak step after each gradient step; refused when
+// TC's gate says L_TC > eta.
 #pragma once
 
 #include <cstdint>
@@ -8,32 +9,54 @@
 #include "agents/agent.h"
 #include "agents/config.h"
 #include "nn/mlp.h"
+#include "nn/state_io.h"
 
 namespace tcrl::agents {
 
 struct TargetSchedule {
   TargetUpdate rule = TargetUpdate::hard;
-  int every = 100;               // gradient steps between hard copies
-  float tau = 0.005f;            // Polyak rate
+  int every = 100;               // gradient steps between hard copies (rule hard)
+  float tau = 0.005f;            // Polyak rate (rule polyak)
   std::optional<float> tc_eta;   // gate; none = always update
 };
 
-// Runs the update due after stats.gradient_steps steps; counts it in stats.target_updates,
-// or in stats.skipped_target_updates when the gate refuses it.
-inline void update_target(const TargetSchedule& schedule, float tc_loss, const nn::Mlp& online,
-                          nn::Mlp& target, AgentStats& stats) {
-  const bool polyak = schedule.rule == TargetUpdate::polyak;
-  if (!polyak && stats.gradient_steps % schedule.every != 0) return;
-  if (schedule.tc_eta && tc_loss > *schedule.tc_eta) {
-    ++stats.skipped_target_updates;
-    return;
+class TargetUpdater {
+ public:
+  explicit TargetUpdater(const TargetSchedule& schedule) : schedule_(schedule) {}
+
+  // Rule episode: an observed transition ended an episode, so a copy is owed.
+  void episode_ended() {
+    if (schedule_.rule == TargetUpdate::episode) copy_owed_ = true;
   }
-  if (polyak) {
-    target.polyak_from(online, schedule.tau);
-  } else {
-    target.copy_weights_from(online);
+
+  // After gradient step number stats.gradient_steps. applied is false when the step was
+  // dropped (non-finite loss): a hard copy that falls due then is owed and taken after the
+  // next applied step, so none is lost. A copy or Polyak step is counted in
+  // stats.target_updates, or in stats.skipped_target_updates when the gate refuses it.
+  void after_step(bool applied, float tc_loss, const nn::Mlp& online, nn::Mlp& target, AgentStats& stats) {
+    const bool polyak = schedule_.rule == TargetUpdate::polyak;
+    if (schedule_.rule == TargetUpdate::hard && stats.gradient_steps % schedule_.every == 0) copy_owed_ = true;
+    if (!applied || (!polyak && !copy_owed_)) return;
+    copy_owed_ = false;
+    if (schedule_.tc_eta && tc_loss > *schedule_.tc_eta) {
+      ++stats.skipped_target_updates;
+      return;
+    }
+    if (polyak) {
+      target.polyak_from(online, schedule_.tau);
+    } else {
+      target.copy_weights_from(online);
+    }
+    ++stats.target_updates;
   }
-  ++stats.target_updates;
-}
+
+  bool copy_owed() const { return copy_owed_; }
+  void save(nn::StateWriter& out) const { out.u64(copy_owed_ ? 1 : 0); }
+  void load(nn::StateReader& in) { copy_owed_ = in.u64() != 0; }
+
+ private:
+  TargetSchedule schedule_;
+  bool copy_owed_ = false;
+};
 
 }  // namespace tcrl::agents

@@ -15,7 +15,9 @@ namespace tcrl::service {
 namespace {
 
 constexpr char kMagic[] = "TCRLCKPT";
-constexpr std::uint64_t kFormat = 1;
+// Format 2: one generator per random stream, the owed target copy, and the effective
+// config. Format 1 (tcrl 0.1) had one training generator and only the explicit settings.
+constexpr std::uint64_t kFormat = 2;
 
 std::uint32_t crc_of(const std::string& bytes) {
   return static_cast<std::uint32_t>(
@@ -83,7 +85,11 @@ std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
   }
   std::istringstream body(bytes.substr(8, bytes.size() - 12));
   nn::StateReader reader(body);
-  if (reader.u64() != kFormat) throw std::runtime_error(file.string() + " has an unknown checkpoint format");
+  if (const std::uint64_t format = reader.u64(); format != kFormat) {
+    throw std::runtime_error(file.string() + " has checkpoint format " + std::to_string(format) + ", this server reads " +
+                             std::to_string(kFormat) +
+                             (format == 1 ? " (format 1 was written by tcrl 0.1, whose defaults and generators differ)" : ""));
+  }
   const std::string metadata = reader.bytes(std::size_t{1} << 28);
   const auto meta = nlohmann::json::parse(metadata);
 
@@ -96,7 +102,10 @@ std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
   info.spec.action.low = meta.at("action").at("low").get<std::vector<float>>();
   info.spec.action.high = meta.at("action").at("high").get<std::vector<float>>();
   info.spec.seed = meta.at("seed").get<std::uint64_t>();
-  for (const auto& [key, value] : meta.at("config").items()) info.spec.settings[key] = setting_from_json(key, value);
+  // The agent is rebuilt from every setting it had, not from today's defaults.
+  for (const auto& [key, value] : meta.at("effective_config").items()) {
+    info.spec.settings[key] = setting_from_json(key, value);
+  }
 
   auto session = std::make_shared<Session>(std::move(info));
   std::istringstream state(reader.bytes());

@@ -167,8 +167,9 @@ Map RequestHandler::act(const Value& body) {
   const proto::Observations obs =
       proto::observations(proto::required(body, "obs"), "obs", spec.obs_dim, options_.max_batch);
   const bool explore = proto::bool_field(body, "explore", true);
-  // act has no actor stream, so one observation is a batch of one (DDPG noise: Gaussian).
-  const auto actions = session->act_batch(obs.values, obs.rows, explore);
+  const bool restart_noise = proto::bool_field(body, "reset", false);
+  // One observation is a batch of one: row 0's act stream.
+  const auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise);
   if (!obs.batch) return {{"action", action_value(actions.front())}};
   Array values;
   for (const auto& a : actions) values.push_back(action_value(a));

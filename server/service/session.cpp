@@ -4,13 +4,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agents/random_streams.h"
+
 namespace tcrl::service {
 
 Session::Session(SessionInfo info)
     : info_(std::move(info)),
       memory_bytes_(agents::estimated_memory_bytes(info_.spec)),
       agent_(agents::make_agent(info_.spec)),
-      policy_(agent_->make_policy(info_.spec.seed ^ agents::kPolicySeedSalt)) {}
+      policy_(agent_->make_policy(agents::stream_seed(info_.spec.seed, agents::RandomStream::exploration))) {}
 
 agents::Action Session::act(std::span<const float> obs, bool explore, agents::ExplorationState& stream) {
   std::lock_guard lock(policy_mutex_);
@@ -18,11 +20,13 @@ agents::Action Session::act(std::span<const float> obs, bool explore, agents::Ex
 }
 
 std::vector<agents::Action> Session::act_batch(const std::vector<float>& rows, std::size_t n_rows,
-                                               bool explore) {
+                                               bool explore, bool restart_noise) {
   const Eigen::Map<const nn::Matrix> obs(rows.data(), static_cast<Eigen::Index>(n_rows),
                                          static_cast<Eigen::Index>(rows.size() / n_rows));
   std::lock_guard lock(policy_mutex_);
-  return policy_->act_batch(obs, explore, env_steps_.load());
+  if (restart_noise) act_streams_.clear();
+  if (act_streams_.size() < n_rows) act_streams_.resize(n_rows);  // new streams start at rest
+  return policy_->act_batch(obs, explore, env_steps_.load(), std::span(act_streams_).first(n_rows));
 }
 
 void Session::begin_episode(agents::ExplorationState& stream) {
@@ -122,7 +126,11 @@ std::string Session::metadata_json() {
     std::visit([&, k = key](const auto& v) { settings[k] = v; }, value);
   }
   const auto& spec = info_.spec;
-  return nlohmann::json{{"format", 1},
+  // Every setting, defaults included, so a restore rebuilds this agent even after a
+  // release changes a default.
+  nlohmann::json effective = nlohmann::json::object();
+  for (const auto& field : agents::describe_config(spec.algo, spec.settings)) effective[field.name] = field.value;
+  return nlohmann::json{{"format", 2},
                         {"session", info_.id},
                         {"name", info_.name},
                         {"algo", spec.algo},
@@ -130,6 +138,7 @@ std::string Session::metadata_json() {
                         {"action", {{"n", spec.action.n}, {"low", spec.action.low}, {"high", spec.action.high}}},
                         {"seed", spec.seed},
                         {"config", settings},
+                        {"effective_config", effective},
                         {"env_steps", env_steps_.load()},
                         {"episodes", episodes_},
                         {"returns", returns_}}

@@ -76,7 +76,10 @@ class Session {
 
   // Acting from the current snapshot (network thread).
   agents::Action act(std::span<const float> obs, bool explore, agents::ExplorationState& stream);
-  std::vector<agents::Action> act_batch(const std::vector<float>& rows, std::size_t n_rows, bool explore);
+  // The act op: row i explores with the session's i-th act stream (DDPG: an OU process of
+  // its own that persists across calls); restart_noise restarts those streams first.
+  std::vector<agents::Action> act_batch(const std::vector<float>& rows, std::size_t n_rows, bool explore,
+                                        bool restart_noise);
   void begin_episode(agents::ExplorationState& stream);
 
   // Hands a transition to learning: inline (sync) or to the learner's queue (async).
@@ -112,6 +115,7 @@ class Session {
   std::unique_ptr<agents::Agent> agent_;
   std::mutex policy_mutex_;
   std::unique_ptr<agents::Policy> policy_;
+  std::vector<agents::ExplorationState> act_streams_;  // the act op's, one per batch row; under policy_mutex_
   std::mutex queue_mutex_;
   std::condition_variable queue_space_;
   std::deque<PendingTransition> queue_;

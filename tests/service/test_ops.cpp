@@ -166,3 +166,39 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
     CHECK(text(at(gone, "error"), "code") == "unknown_session");
   }
 }
+
+TEST_CASE("act with OU noise gives each batch row a process that persists across requests", "[integration][ops]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  RawClient client(server.endpoint(), zmq::socket_type::dealer);
+  // OU without drift: each act moves a row's noise by sigma sqrt(dt) = 0.1 (Gaussian noise: 1).
+  const std::string box =
+      text(client.call({{"op", "create"}, {"algo", "ddpg"}, {"obs_dim", 1},
+                        {"action", Map{{"low", Array{-10.0}}, {"high", Array{10.0}}}},
+                        {"config", Map{{"learning_starts", 0.0}, {"noise", "ou"}, {"ou_theta", 0.0}}}}),
+           "session");
+  const int rows = 200;
+  const Array batch(rows, Array{0.0});
+  auto actions = [&](bool explore, bool reset) {
+    const Array a = array(client.call({{"op", "act"}, {"session", box}, {"obs", batch}, {"explore", explore},
+                                       {"reset", reset}}),
+                          "action");
+    std::vector<double> out;
+    for (const Value& v : a) out.push_back(v.get_if<Array>()->at(0).number());
+    return out;
+  };
+  const std::vector<double> greedy = actions(false, false);
+  auto rms_from = [&](const std::vector<double>& a, const std::vector<double>& b) {
+    double s = 0;
+    for (int i = 0; i < rows; ++i) s += (a[i] - b[i]) * (a[i] - b[i]);
+    return std::sqrt(s / rows);
+  };
+  std::vector<double> previous = actions(true, false);
+  CHECK(rms_from(previous, greedy) == Approx(0.1).epsilon(0.2));  // rows start at rest
+  for (int call = 0; call < 15; ++call) {
+    const std::vector<double> next = actions(true, false);
+    CHECK(rms_from(next, previous) == Approx(0.1).epsilon(0.2));
+    previous = next;
+  }
+  CHECK(rms_from(previous, greedy) == Approx(0.4).epsilon(0.2));  // 16 steps of 0.1 wander 0.4
+  CHECK(rms_from(actions(true, true), greedy) == Approx(0.1).epsilon(0.2));  // reset: at rest again
+}

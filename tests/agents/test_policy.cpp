@@ -1,0 +1,90 @@
+// Exploration as a policy draws it: epsilon schedules and OU noise for batches.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "agents/agent_factory.h"
+#include "agents/dqn_agent.h"
+
+using namespace tcrl;
+
+namespace {
+
+// Exploration noise of each row: explored action minus greedy action.
+std::vector<float> noise_of(agents::Policy& policy, const nn::Matrix& obs, std::span<agents::ExplorationState> streams) {
+  const auto explored = policy.act_batch(obs, true, 1000, streams);
+  const auto greedy = policy.act_batch(obs, false, 1000);
+  std::vector<float> noise;
+  for (std::size_t i = 0; i < explored.size(); ++i) noise.push_back(explored[i].continuous[0] - greedy[i].continuous[0]);
+  return noise;
+}
+
+double rms(const std::vector<float>& v) {
+  double s = 0;
+  for (float x : v) s += double(x) * x;
+  return std::sqrt(s / v.size());
+}
+
+std::vector<float> minus(const std::vector<float>& a, const std::vector<float>& b) {
+  std::vector<float> d;
+  for (std::size_t i = 0; i < a.size(); ++i) d.push_back(a[i] - b[i]);
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("an act batch with OU noise gives each row its own OU process", "[agents][policy]") {
+  // sigma 0.1 of the half-range 10: the OU step adds sigma sqrt(dt) = 0.1 per call, Gaussian noise 1.
+  auto agent = agents::make_agent({"ddpg", 3, agents::ActionSpace::box({-10.0f}, {10.0f}),
+                                   {{"learning_starts", 0.0}, {"noise", std::string("ou")}, {"ou_theta", 0.0}},
+                                   4});
+  auto policy = agent->make_policy(8);
+  const int rows = 400;
+  nn::Matrix obs = nn::Matrix::Zero(rows, 3);  // one observation repeated: only the noise differs
+  std::vector<agents::ExplorationState> streams(rows);
+
+  const auto first = noise_of(*policy, obs, streams);
+  std::vector<float> previous = first, latest;
+  for (int call = 0; call < 24; ++call) {
+    latest = noise_of(*policy, obs, streams);
+    CHECK(rms(minus(latest, previous)) == Approx(0.1).epsilon(0.15));  // one OU step per call
+    previous = latest;
+  }
+  // After 25 steps of a driftless process, each row has wandered sigma sqrt(25 dt) = 0.5 from rest.
+  CHECK(rms(latest) == Approx(0.5).epsilon(0.15));
+  CHECK(rms(first) == Approx(0.1).epsilon(0.15));  // the rows start at rest
+
+  // Without per-row streams the rows are independent draws of the Gaussian sigma, 1.
+  const auto independent = noise_of(*policy, obs, {});
+  CHECK(rms(independent) == Approx(1.0).epsilon(0.15));
+  CHECK_THROWS_AS(policy->act_batch(obs, true, 1000, std::span(streams).first(3)), std::invalid_argument);
+}
+
+TEST_CASE("the exponential epsilon schedule multiplies by eps_decay per env step down to eps_end",
+          "[agents][policy]") {
+  agents::DqnConfig c;
+  c.eps_schedule = agents::EpsilonSchedule::exponential;
+  c.eps_decay = 0.999f;
+  c.eps_end = 0.01f;
+  agents::DqnPolicy policy({4, {8}, 2}, c, 1);
+  CHECK(policy.epsilon(0) == Approx(1.0));
+  CHECK(policy.epsilon(1000) == Approx(std::pow(0.999, 1000)).epsilon(1e-4));
+  CHECK(policy.epsilon(4602) > 0.01f);
+  CHECK(policy.epsilon(4700) == Approx(0.01));
+  CHECK(policy.epsilon(1'000'000) == Approx(0.01));
+}
+
+TEST_CASE("bootstrap_truncated false stores a time-limit end as terminal", "[agents]") {
+  for (const bool bootstrap : {true, false}) {
+    INFO("bootstrap_truncated " << bootstrap);
+    agents::DqnConfig c;
+    c.learning_starts = 8;
+    c.batch = 8;
+    c.bootstrap_truncated = bootstrap;
+    agents::DqnAgent agent(c, 3, 2, 1);
+    const std::vector<float> obs = {0.1f, 0.2f, 0.3f};
+    for (int t = 0; t < 8; ++t) agent.observe({obs, agents::Action{0, {}}, 1.0f, obs, false, true});
+    agent.train_due();
+    CHECK(agent.last_batch().not_terminal.sum() == (bootstrap ? 8.0f : 0.0f));
+  }
+}
