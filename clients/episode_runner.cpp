@@ -1,6 +1,7 @@
 #include "episode_runner.h"
 
 #include <chrono>
+#include <utility>
 
 #include "run_report.h"
 
@@ -33,7 +34,7 @@ std::vector<double> evaluate(Controller& controller, const RunOptions& options) 
 nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
                             const EpisodeCallback& on_episode) {
   auto env = envs::make_environment(options.env);
-  RunReport report(options.env, options.algo, options.seed);
+  RunReport report(options.env, options.algo, options.seed, options.solve_rule);
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
   auto elapsed_s = [&] { return std::chrono::duration<double>(Clock::now() - t_start).count(); };
@@ -41,6 +42,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
   envs::EnvAction action = controller.begin_episode(env->reset(options.seed));
   double episode_return = 0.0;
   int episode_length = 0;
+  std::vector<double> step_rewards;  // the episode's env rewards, with options.step_rewards
   std::int64_t step = 0;
   while (step < options.steps) {
     const envs::EnvStep result = env->step(action);
@@ -52,8 +54,10 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
     const auto next = controller.step(result.obs, agent_reward, result.terminated, result.truncated);
     episode_return += result.reward;
     ++episode_length;
+    if (options.step_rewards) step_rewards.push_back(result.reward);
     if (result.terminated || result.truncated) {
-      const auto line = report.add_episode(episode_return, episode_length, step);
+      auto line = report.add_episode(episode_return, episode_length, step);
+      if (options.step_rewards) line["rewards"] = std::exchange(step_rewards, {});
       if (on_episode) on_episode(line, step / elapsed_s());
       if (options.until_solved && report.solved()) break;
       action = controller.begin_episode(env->reset());
@@ -71,6 +75,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
   fields["eval_wall_s"] = std::chrono::duration<double>(Clock::now() - t_eval).count();
   fields["early_fall_reward"] =
       options.early_fall_reward ? nlohmann::json(*options.early_fall_reward) : nlohmann::json(nullptr);
+  fields["preset"] = options.preset;
   if (fields.contains("updates") && wall_s > 0) {
     fields["gradient_steps_per_s"] = fields["updates"].get<double>() / wall_s;
   }

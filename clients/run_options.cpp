@@ -7,6 +7,7 @@
 
 #include "agents/agent_factory.h"
 #include "environment.h"
+#include "presets.h"
 
 namespace tcrl::clients {
 namespace {
@@ -52,16 +53,27 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
   app.add_option("--early-fall-reward", o.early_fall_reward,
                  "cart-pole: reward the agent sees when the pole falls before 500 steps "
                  "(the paper uses -100); reported returns stay the env's own");
+  app.add_option("--preset", o.preset,
+                 "tcrl: tcrl's defaults; paper: the paper's cart-pole settings from its reference code "
+                 "(24-24 nets, copy at episode ends, epsilon x0.999 per step, -100 on an early fall, "
+                 "stop at a last-10 mean of 490 or more), and OU noise on pendulum")
+      ->check(CLI::IsMember(preset_names()))
+      ->capture_default_str();
+  app.add_flag("--step-rewards", o.step_rewards, "with --json, each episode line lists its step rewards");
   app.add_flag("--quiet", o.quiet, "no progress line on stderr");
   app.add_flag("--show-config", o.show_config,
                "print every setting of --algo with its value, meaning and range, then exit");
 }
 
 void finish_run_options(RunOptions& o) {
-  const bool discrete_env = o.env == "cartpole";
-  if (o.algo.empty()) o.algo = discrete_env ? "tc-dqn" : "tc-ddpg";
-  if (o.steps == 0) o.steps = discrete_env ? 50000 : 20000;
+  if (o.algo.empty()) o.algo = o.env == "cartpole" ? "tc-dqn" : "tc-ddpg";
   const bool discrete_algo = o.algo == "dqn" || o.algo == "tc-dqn";
+  if (o.show_config) o.env = discrete_algo ? "cartpole" : "pendulum";
+  const bool discrete_env = o.env == "cartpole";
+  if (o.steps == 0) o.steps = discrete_env ? 50000 : 20000;
+  const Preset chosen = preset(o.preset, o.env);
+  if (!o.early_fall_reward) o.early_fall_reward = chosen.early_fall_reward;
+  o.solve_rule = chosen.solve_rule;
   if (discrete_env != discrete_algo) {
     throw std::invalid_argument("--algo " + o.algo + " does not fit --env " + o.env + ": " +
                                 (discrete_env ? "cartpole needs dqn or tc-dqn"
@@ -81,7 +93,7 @@ std::string config_listing(const RunOptions& o, const agents::Settings& settings
 }
 
 agents::Settings load_settings(const RunOptions& o) {
-  agents::Settings settings;
+  agents::Settings settings = preset(o.preset, o.env).settings;
   if (!o.config_file.empty()) {
     std::ifstream in(o.config_file);
     if (!in) throw std::runtime_error("cannot read config file " + o.config_file);

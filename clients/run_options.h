@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "agents/settings.h"
+#include "run_report.h"
 
 namespace tcrl::clients {
 
@@ -26,6 +27,9 @@ struct RunOptions {
   std::optional<double> early_fall_reward;  // cart-pole: reward when the pole falls early
   bool quiet = false;                       // no progress line
   bool show_config = false;                 // print the algorithm's settings and exit
+  std::string preset = "tcrl";              // presets.h: tcrl (the defaults) or paper
+  std::optional<SolveRule> solve_rule;      // set by the preset; none: the env's usual rule
+  bool step_rewards = false;                // each episode's JSON line lists its step rewards
 };
 
 // The --show-config text: every setting of options.algo with its value and help.
@@ -34,12 +38,14 @@ std::string config_listing(const RunOptions& options, const agents::Settings& se
 // Adds the shared flags; with_env adds --env (the env clients have theirs fixed).
 void add_run_flags(CLI::App& app, RunOptions& options, bool with_env);
 
-// Fills defaults that depend on the env (algo, steps) and checks combinations; throws
-// std::invalid_argument with a one-line message.
+// Fills defaults that depend on the env (algo, steps) and the preset's shaping and stop
+// rule, and checks combinations; throws std::invalid_argument with a one-line message.
+// With show_config, an algorithm that does not fit the env shows its settings for the env
+// it fits.
 void finish_run_options(RunOptions& options);
 
-// The agent settings: the config file's fields, then each --set on top. Throws
-// agents::ConfigError or std::runtime_error (unreadable or malformed file).
+// The agent settings: the preset's, then the config file's fields, then each --set on
+// top. Throws agents::ConfigError or std::runtime_error (unreadable or malformed file).
 agents::Settings load_settings(const RunOptions& options);
 
 }  // namespace tcrl::clients

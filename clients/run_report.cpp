@@ -1,11 +1,18 @@
 #include "run_report.h"
 
 #include <numeric>
+#include <sstream>
 #include <stdexcept>
 
 namespace tcrl::clients {
 
-SolveRule paper_rule(const std::string& env) {
+std::string SolveRule::text() const {
+  std::ostringstream out;
+  out << "mean of the last " << window << " returns " << (strictly_above ? "> " : ">= ") << threshold;
+  return out.str();
+}
+
+SolveRule default_rule(const std::string& env) {
   if (env == "cartpole") return {10, 490.0, true};
   if (env == "pendulum") return {10, -200.0, false};
   throw std::invalid_argument("no solve rule for environment \"" + env + "\"");
@@ -16,11 +23,11 @@ std::optional<SolveRule> gymnasium_rule(const std::string& env) {
   return std::nullopt;
 }
 
-RunReport::RunReport(std::string env, std::string algo, std::uint64_t seed)
+RunReport::RunReport(std::string env, std::string algo, std::uint64_t seed, std::optional<SolveRule> rule)
     : env_(std::move(env)),
       algo_(std::move(algo)),
       seed_(seed),
-      rule_(paper_rule(env_)),
+      rule_(rule ? *rule : default_rule(env_)),
       gym_rule_(gymnasium_rule(env_)) {}
 
 bool RunReport::passes(const SolveRule& rule, const std::vector<double>& returns) {
@@ -63,6 +70,7 @@ nlohmann::json RunReport::summary(std::int64_t steps, double wall_s,
       {"wall_s", wall_s},
       {"env_steps_per_s", wall_s > 0 ? steps / wall_s : 0.0},
       {"solved", solved()},
+      {"solve_rule", rule_.text()},
       {"solved_at_step", optional_step(solved_at_step_)},
       {"gym_solved", gym_rule_ ? nlohmann::json(gym_solved_at_step_.has_value()) : nlohmann::json(nullptr)},
       {"gym_solved_at_step", optional_step(gym_solved_at_step_)},

@@ -15,18 +15,23 @@ namespace tcrl::clients {
 struct SolveRule {
   int window = 10;
   double threshold = 0.0;
-  bool strictly_above = true;  // ">" (the paper's 490) rather than ">="
+  bool strictly_above = true;  // ">" (the reference code's 490) rather than ">=" (the paper's text)
+
+  // As text: "mean of the last 10 returns > 490".
+  std::string text() const;
 };
 
-// The paper's rule for cart-pole (mean of last 10 > 490); for pendulum tcrl's own
-// (mean of last 10 >= -200). Throws std::invalid_argument for an unknown env.
-SolveRule paper_rule(const std::string& env);
+// tcrl's rule for cart-pole, from the paper's reference code (mean of the last 10 > 490;
+// the paper's text says "490 or more", which the paper preset uses); for pendulum tcrl's
+// own (mean of the last 10 >= -200). Throws std::invalid_argument for an unknown env.
+SolveRule default_rule(const std::string& env);
 // Gymnasium's reward_threshold rule (cart-pole: mean of last 100 >= 475); none for pendulum.
 std::optional<SolveRule> gymnasium_rule(const std::string& env);
 
 class RunReport {
  public:
-  RunReport(std::string env, std::string algo, std::uint64_t seed);
+  // rule: none for the env's default_rule().
+  RunReport(std::string env, std::string algo, std::uint64_t seed, std::optional<SolveRule> rule = std::nullopt);
 
   // Records a finished episode: its true (unshaped) return, its length, and the total env
   // steps when it ended. Returns the per-episode JSON line.

@@ -27,7 +27,7 @@ foreach(env cartpole pendulum)
                    $<TARGET_FILE:tcrl-env-replay> ${env} ${CMAKE_CURRENT_SOURCE_DIR}/envs/golden/${env}.jsonl)
 endforeach()
 
-add_executable(tests_clients clients/test_run_report.cpp clients/test_train_loop.cpp)
+add_executable(tests_clients clients/test_run_report.cpp clients/test_train_loop.cpp clients/test_presets.cpp)
 target_link_libraries(tests_clients PRIVATE tcrl_catch_main tcrl_train_loop)
 catch_discover_tests(tests_clients)
 

@@ -60,6 +60,24 @@ TEST_CASE("the early-fall reward shapes what the agent sees, not the reported re
   CHECK(shaped["early_fall_reward"] == -100.0);
 }
 
+TEST_CASE("with step_rewards each episode line lists the rewards that make its return", "[train]") {
+  clients::RunOptions options;
+  options.env = "pendulum";
+  options.steps = 600;
+  options.eval_episodes = 0;
+  options.step_rewards = true;
+  clients::finish_run_options(options);
+  int episodes = 0;
+  clients::train(options, {}, [&](const nlohmann::json& line, double) {
+    ++episodes;
+    REQUIRE(line["rewards"].size() == 200);
+    double total = 0;
+    for (const auto& r : line["rewards"]) total += r.get<double>();
+    CHECK(total == Approx(line["return"].get<double>()));
+  });
+  CHECK(episodes == 3);
+}
+
 TEST_CASE("bad settings and mismatched algorithms are refused before training", "[train]") {
   CHECK_THROWS_AS(run("cartpole", "tc-dqn", 1, 100, {{"batch", -3.0}}), agents::ConfigError);
   CHECK_THROWS_AS(run("cartpole", "ddpg", 1, 100), std::invalid_argument);

@@ -1,0 +1,29 @@
+// Named bundles of run settings. "tcrl" is tcrl's own defaults; "paper" is the paper's
+// cart-pole setup as its reference code has it (docs/ALGORITHMS.md, "The paper preset"):
+// 24-24 nets, a 2 000-transition replay, epsilon multiplied by 0.999 per step down to 0.01,
+// a target copy at every episode end, a time-limit end treated as terminal, -100 when the
+// pole falls early, and the stop rule as the paper writes it (a last-10 mean of 490 or
+// more). On pendulum the paper states only its exploration noise (Ornstein-Uhlenbeck).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "agents/settings.h"
+#include "run_report.h"
+
+namespace tcrl::clients {
+
+struct Preset {
+  agents::Settings settings;                // agent settings, beneath a config file and --set
+  std::optional<double> early_fall_reward;  // unless --early-fall-reward is given
+  std::optional<SolveRule> solve_rule;      // none: the env's usual rule
+};
+
+const std::vector<std::string>& preset_names();
+
+// The preset for an environment. Throws std::invalid_argument for an unknown name.
+Preset preset(const std::string& name, const std::string& env);
+
+}  // namespace tcrl::clients
