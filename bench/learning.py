@@ -2,7 +2,7 @@
 """Runs tcrl-train over several seeds and reports medians of the summary figures.
 
 Usage: bench/learning.py --env cartpole --algo tc-dqn [--seeds 1-5] [--steps N]
-       [--until-solved] [--jobs 1] [--set key=value ...] [--bin build/bin]
+       [--until-solved] [--eval-episodes N] [--jobs 1] [--set key=value ...] [--bin build/bin]
 Prints one line per seed and a median line; --json writes all summaries as JSON lines.
 Runs sequentially by default so wall times are not inflated by a neighbour.
 """
@@ -33,6 +33,8 @@ def run(args, seed):
         cmd += ["--steps", str(args.steps)]
     if args.until_solved:
         cmd.append("--until-solved")
+    if args.eval_episodes is not None:
+        cmd += ["--eval-episodes", str(args.eval_episodes)]
     for kv in args.set or []:
         cmd += ["--set", kv]
     out = subprocess.run(cmd, capture_output=True, text=True)
@@ -49,6 +51,7 @@ def main():
     p.add_argument("--steps", type=int, default=0)
     p.add_argument("--until-solved", action="store_true")
     p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--eval-episodes", type=int, help="greedy episodes after training (tcrl-train's default: 10)")
     p.add_argument("--set", action="append")
     p.add_argument("--bin", default=os.path.join(os.path.dirname(__file__), "..", "build", "bin"))
     p.add_argument("--json", help="file to write every summary to")

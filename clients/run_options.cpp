@@ -85,7 +85,8 @@ void finish_run_options(RunOptions& o) {
 }
 
 std::string config_listing(const RunOptions& o, const agents::Settings& settings) {
-  std::string text = "settings of " + o.algo + " (--set key=value):\n";
+  std::string text = "settings of " + o.algo + (o.preset == "tcrl" ? "" : " with preset " + o.preset) +
+                     " (--set key=value; docs/ALGORITHMS.md says what each does and why its default is what it is):\n";
   for (const auto& field : agents::describe_config(o.algo, settings)) {
     text += "  " + field.name + " = " + field.value + "\n      " + field.help + "\n";
   }

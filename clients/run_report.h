@@ -1,5 +1,5 @@
 // Episode bookkeeping shared by every run loop: returns, the solved rules, and the
-// per-episode and summary JSON objects of ../shared/DESIGN.md.
+// per-episode and summary JSON objects the executables print (README: tcrl-train).
 #pragma once
 
 #include <cstdint>

@@ -51,3 +51,11 @@ foreach(name ops errors vectors run_loop cartpole mixed_clients examples command
   set_tests_properties("python package: test_${name}.py" PROPERTIES
                        ENVIRONMENT "TCRL_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+
+# The bench drivers' tests (pytest): statistics, and the paper experiment's --quick mode.
+foreach(name stats paper)
+  add_test(NAME "bench: test_${name}.py"
+           COMMAND ${TCRL_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/bench/test_${name}.py)
+  set_tests_properties("bench: test_${name}.py" PROPERTIES
+                       ENVIRONMENT "TCRL_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};PYTHONDONTWRITEBYTECODE=1")
+endforeach()

@@ -32,9 +32,9 @@ struct TcSettings {
 
 struct DqnConfig {
   std::vector<int> hidden = {64, 64};  // ReLU hidden layer widths
-  float lr = 1e-3f;                    // Adam learning rate
+  float lr = 1.5e-3f;                  // Adam learning rate
   int batch = 64;                      // transitions per gradient step
-  float gamma = 0.99f;                 // discount
+  float gamma = 0.995f;                // discount
   int replay_capacity = 50000;         // transitions kept
   int learning_starts = 1000;          // env steps before the first gradient step
   float updates_per_step = 1.0f;       // gradient steps per env step once learning
@@ -85,7 +85,7 @@ struct DdpgConfig {
 };
 
 // TC-DDPG: the critic target is a gated hard copy (every 50 gradient steps) and the
-// target action is noisy (ALGORITHMS.md, eqs. 3 and 5), so those defaults differ from DDPG's.
+// target action is noisy (docs/ALGORITHMS.md, eqs. 3 and 5), so those defaults differ from DDPG's.
 struct TcDdpgConfig : DdpgConfig {
   TcDdpgConfig() {
     critic_target = TargetUpdate::hard;

@@ -1,4 +1,4 @@
-// The DDPG / TC-DDPG losses of one mini-batch (ALGORITHMS.md) and their gradients.
+// The DDPG / TC-DDPG losses of one mini-batch (docs/ALGORITHMS.md) and their gradients.
 // Critic, given target actions a~' (noisy and clipped for TC-DDPG):
 //   y_i  = r_i + gamma (1 - term_i) Q^-(s'_i, a~'_i)
 //   L_Q  = mean_i (Q(s_i, a_i) - y_i)^2

@@ -1,4 +1,4 @@
-// The DQN / TC-DQN loss of one mini-batch (ALGORITHMS.md) and its gradient:
+// The DQN / TC-DQN loss of one mini-batch (docs/ALGORITHMS.md) and its gradient:
 //   y_i  = r_i + gamma (1 - term_i) Q^-(s'_i, a'_i),  a' = argmax Q^- (or argmax Q: double DQN)
 //   L_TD = mean_i l(Q(s_i, a_i) - y_i)
 //   L_TC = 1/2 mean_i (Q(s'_i, a*_i) - Q^-(s'_i, a*_i))^2,  a* = argmax Q^-(s'_i, .)

@@ -1,4 +1,4 @@
-// When gradient steps and target updates are due; shared by every agent.
+// When gradient steps are due; shared by every agent.
 #pragma once
 
 #include <algorithm>

@@ -21,10 +21,14 @@ std::pair<std::string, std::string> error_of(const std::string& algo, const agen
 
 }  // namespace
 
-TEST_CASE("defaults follow ALGORITHMS.md's table", "[config]") {
+TEST_CASE("defaults are those of docs/ALGORITHMS.md's table", "[config]") {
   agents::TcDqnConfig dqn;
   CHECK(dqn.hidden == std::vector<int>{64, 64});
   CHECK(dqn.batch == 64);
+  CHECK(dqn.gamma == 0.995f);
+  CHECK(dqn.lr == 1.5e-3f);
+  CHECK(dqn.eps_schedule == agents::EpsilonSchedule::linear);
+  CHECK(dqn.bootstrap_truncated);
   CHECK(dqn.replay_capacity == 50000);
   CHECK(dqn.target_every == 30);
   CHECK(agents::DqnConfig().target_every == 100);

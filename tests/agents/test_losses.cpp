@@ -65,7 +65,7 @@ TEST_CASE("the TC-DQN loss L_TD + lambda L_TC matches finite differences", "[age
   check_dqn({0.9f, nn::LossKind::huber, 1.0f, false, 0.7f});
 }
 
-TEST_CASE("the TC-DQN loss is L_TD plus lambda times L_TC as ALGORITHMS.md defines them",
+TEST_CASE("the TC-DQN loss is L_TD plus lambda times L_TC as docs/ALGORITHMS.md defines them",
           "[agents]") {
   nn::Rng rng(3);
   const int n = 4;

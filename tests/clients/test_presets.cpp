@@ -71,7 +71,7 @@ TEST_CASE("run options take the preset's settings beneath --set and its shaping"
   CHECK(agents::to_text(clients::load_settings(pendulum).at("noise")) == "\"ou\"");
 }
 
-TEST_CASE("--show-config shows any algorithm's settings without --env", "[presets]") {
+TEST_CASE("the --show-config listing shows any algorithm's settings without --env", "[presets]") {
   clients::RunOptions options;  // env defaults to cartpole
   options.algo = "tc-ddpg";
   options.show_config = true;

@@ -1,0 +1,62 @@
+"""Each comparison's numbers: per-seed measures of both arms, paired Wilcoxon tests of the
+ones the paper's claims rest on, and a verdict per test."""
+import numpy as np
+
+import measures
+import stats
+
+# (key, label, which way is better, how to compute it from a record, whether the verdicts
+# table lists it: the measures the issue's claims are judged by)
+CARTPOLE_TESTS = [
+    ("steps_to_solve", "env steps to the stop rule (unsolved: the budget)", "lower", measures.steps_to_solve, True),
+    ("eval", "greedy eval mean return", "higher", measures.eval_mean, False),
+]
+PENDULUM_TESTS = [
+    ("last20", "mean return of the last 20 episodes", "higher", lambda r: measures.mean_last_returns(r, 20), True),
+    ("eval", "greedy eval mean return", "higher", measures.eval_mean, True),
+]
+# Per-episode paper measures, averaged over a run's episodes (pendulum).
+PENDULUM_EPISODE_MEASURES = [
+    ("above_average", "above-average step rewards per episode", "higher"),
+    ("max_reward", "maximum step reward per episode", "higher"),
+    ("median_reward", "median step reward per episode", "higher"),
+    ("reward_std", "sd of the step rewards per episode", None),
+]
+
+
+def _tested(label, better, base_values, treat_values, primary=False):
+    test = stats.paired_wilcoxon(base_values, treat_values)
+    return {"label": label, "better": better, "baseline": list(base_values), "treatment": list(treat_values),
+            "test": test, "verdict": stats.verdict(test, better) if better else "descriptive", "primary": primary}
+
+
+def analyse(comparison, base_runs, treat_runs):
+    """Numbers of one comparison; base_runs[i] and treat_runs[i] share a seed."""
+    seeds = [r["summary"]["seed"] for r in base_runs]
+    if seeds != [r["summary"]["seed"] for r in treat_runs]:
+        raise ValueError(f"{comparison.name}: the arms' seeds are not paired")
+    out = {"comparison": comparison, "seeds": seeds, "tests": {}, "arms": {}}
+    for key, runs in (("baseline", base_runs), ("treatment", treat_runs)):
+        out["arms"][key] = {"solved": sum(measures.solved(r) for r in runs), "n": len(runs),
+                            "config": runs[0]["summary"].get("config", {})}
+    if comparison.env == "cartpole":
+        for key, label, better, f, primary in CARTPOLE_TESTS:
+            out["tests"][key] = _tested(label, better, [f(r) for r in base_runs], [f(r) for r in treat_runs], primary)
+        grid = np.linspace(0, base_runs[0]["summary"]["steps"], 201)
+        for key, runs in (("baseline", base_runs), ("treatment", treat_runs)):
+            sd = measures.across_runs([measures.return_by_step(r, grid) for r in runs])["std"]
+            out["arms"][key]["mean_sd_across_seeds"] = float(np.nanmean(sd))
+    else:
+        threshold = measures.pooled_mean_reward(base_runs + treat_runs)
+        out["threshold"] = threshold
+        for key, label, better, f, primary in PENDULUM_TESTS:
+            out["tests"][key] = _tested(label, better, [f(r) for r in base_runs], [f(r) for r in treat_runs], primary)
+        for key, label, better in PENDULUM_EPISODE_MEASURES:
+            per_run = [[float(np.mean(measures.per_episode(r, threshold)[key])) for r in runs]
+                       for runs in (base_runs, treat_runs)]
+            out["tests"][key] = _tested(label, better, *per_run)
+        for key, runs in (("baseline", base_runs), ("treatment", treat_runs)):
+            returns = [measures.per_episode(r, threshold)["return"] for r in runs]
+            n = min(len(x) for x in returns)
+            out["arms"][key]["mean_sd_across_seeds"] = float(np.mean(np.std([x[:n] for x in returns], axis=0)))
+    return out

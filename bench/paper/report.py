@@ -1,0 +1,102 @@
+"""Writes the experiment's Markdown report from the analysed comparisons."""
+import stats
+
+OPEN_QUESTIONS = """\
+## What the paper leaves open, and how we chose
+
+- **Number of runs.** The paper never states how many runs it compared. Its cart-pole
+  p-value, 0.001953, is exactly 2/2^10, the smallest two-sided p the exact Wilcoxon
+  signed-rank test can give for 10 pairs: all 10 pairs favoured TC-DQN. We run {n} paired
+  seeds ({seeds}), chosen from seeds nobody tuned on (tcrl's defaults were chosen on seeds
+  1-30); at 10 pairs a single pair against the rest already moves p to 0.0039, so 10 pairs
+  can only confirm a very consistent effect.
+- **Pairing.** The two arms of a pair share the seed, and with it the initial weights, the
+  environment's starts and the replay draws (every use of randomness has its own stream),
+  so they differ only in what is compared until their policies diverge.
+- **Stop rule and budgets.** Cart-pole runs a fixed budget of {cartpole_budget} env steps;
+  "steps to the stop rule" is the end of the first episode at which the last 10 training
+  returns averaged above 490 (tcrl's rule; the paper preset uses "490 or more"), and a run
+  that never met it counts as the whole budget. The learning curves go on after the rule
+  is met, so they also show whether a solved agent stays solved. Pendulum runs
+  {pendulum_budget} env steps ({pendulum_episodes} episodes of 200 steps).
+- **"Above-average rewards in a 200-step period".** Counted per episode (one episode is
+  200 steps) against one average: the mean step reward over every step of both arms'
+  runs of the comparison, so both arms are counted against the same bar.
+- **Standard deviation.** Cart-pole: the standard deviation of the episode return across
+  seeds at each env step, averaged over the run (the paper's single figures, 170 and 166,
+  read as such an average). Pendulum: both the standard deviation of the step rewards
+  within each episode (the figure) and of the return across seeds (the table).
+- **Effect size.** The matched-pairs rank-biserial correlation r: the share of the rank
+  sum of pairs in which the treatment is higher minus the share in which it is lower
+  (+1: every pair higher, -1: every pair lower, 0: balanced). The verdict reads the sign
+  of r together with p < 0.05; "cannot be told" means no significant difference at this
+  number of pairs, not that the two are equal.
+"""
+
+
+def _num(x, digits=1):
+    if x is None:
+        return "-"
+    if abs(x) >= 1000:
+        return f"{x:,.0f}".replace(",", " ")
+    return f"{x:.{digits}f}"
+
+
+def _p(p):
+    return "-" if p is None else (f"{p:.2g}" if p < 0.001 else f"{p:.4f}")
+
+
+def _summary(values):
+    lo, mid, hi = stats.quartiles(values)
+    return f"{_num(mid)} [{_num(lo)}, {_num(hi)}]"
+
+
+def _tests_table(result):
+    c = result["comparison"]
+    lines = [f"| measure | better | {c.baseline.label}: median [IQR] | {c.treatment.label}: median [IQR] | "
+             "median paired difference | Wilcoxon p | r | verdict |", "|---|---|---|---|---|---|---|---|"]
+    for t in result["tests"].values():
+        test = t["test"]
+        lines.append(f"| {t['label']} | {t['better'] or '-'} | {_summary(t['baseline'])} | {_summary(t['treatment'])} | "
+                     f"{_num(test['median_diff'])} | {_p(test['p'])} | {test['r']:+.2f} | {t['verdict']} |")
+    return "\n".join(lines)
+
+
+def _arms_table(result):
+    c = result["comparison"]
+    lines = ["| arm | algo | settings | solved | sd across seeds (mean over the run) |", "|---|---|---|---|---|"]
+    for key, arm in (("baseline", c.baseline), ("treatment", c.treatment)):
+        a = result["arms"][key]
+        settings = ", ".join(arm.settings) or "defaults"
+        if arm.preset != "tcrl":
+            settings = f"preset {arm.preset}" + (f", {settings}" if arm.settings else "")
+        solved = f"{a['solved']}/{a['n']}" if c.env == "cartpole" else f"{a['solved']}/{a['n']} (last-10 ≥ -200)"
+        lines.append(f"| {arm.label} | {arm.algo} | {settings} | {solved} | {_num(a['mean_sd_across_seeds'])} |")
+    return "\n".join(lines)
+
+
+def comparison_section(result, figures, level="##"):
+    c = result["comparison"]
+    parts = [f"{level} {c.title}", "", f"Claim: {c.claim}.", "", _arms_table(result), "", _tests_table(result), ""]
+    if "threshold" in result:
+        parts += [f"The average step reward both arms are counted against: {result['threshold']:.3f}.", ""]
+    parts += [f"![{name}](paper/{name})" for name in figures]
+    return "\n".join(parts) + "\n"
+
+
+def verdict_table(results):
+    lines = ["| comparison | measure | p | r | verdict |", "|---|---|---|---|---|"]
+    for result in results:
+        for t in result["tests"].values():
+            if not t["primary"]:
+                continue
+            lines.append(f"| {result['comparison'].title} | {t['label']} | {_p(t['test']['p'])} | "
+                         f"{t['test']['r']:+.2f} | {t['verdict']} |")
+    return "\n".join(lines)
+
+
+def write(path, header, sections):
+    with open(path, "w") as f:
+        f.write(header)
+        for section in sections:
+            f.write("\n" + section)

@@ -1,0 +1,56 @@
+"""bench/paper/paper.py --quick: the whole experiment driver on 2 seeds and short budgets,
+through real tcrl-server processes: every comparison reported with its tests and figures,
+every run kept, and a rerun resumes instead of running again."""
+import json
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+DRIVER = os.path.join(HERE, "..", "..", "bench", "paper", "paper.py")
+sys.path.insert(0, os.path.join(HERE, "..", "..", "bench", "paper"))
+sys.path.insert(0, os.path.join(HERE, "..", "..", "bench"))
+import experiment  # noqa: E402
+
+
+def run_driver(out, *extra):
+    cmd = [sys.executable, DRIVER, "--quick", "--out", str(out), "--bin", os.environ["TCRL_BIN_DIR"], *extra]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+
+
+def test_quick_mode_reports_every_comparison_and_resumes(tmp_path):
+    first = run_driver(tmp_path)
+    assert first.returncode == 0, first.stderr
+    report = (tmp_path / "paper.md").read_text()
+    assert "## Verdicts" in report and "What the paper leaves open" in report
+    for c in experiment.COMPARISONS:
+        assert f"### {c.title}" in report
+    assert report.count("| holds |") + report.count("cannot be told") + report.count("does not hold") >= len(
+        experiment.COMPARISONS)
+    assert "Wilcoxon p" in report and "rank-biserial" in report
+
+    figures = [line.split("(paper/")[1].rstrip(")") for line in report.splitlines() if line.startswith("![")]
+    assert "cartpole_average_case.png" in figures and "pendulum_measures.png" in figures
+    for name in figures:
+        with open(tmp_path / "paper" / name, "rb") as f:
+            assert f.read(8) == b"\x89PNG\r\n\x1a\n", name
+
+    run_dir = tmp_path / "paper" / "runs"
+    kept = sorted(run_dir.iterdir())
+    needed = experiment.specs(experiment.COMPARISONS, [101, 102], experiment.QUICK_BUDGETS, "async")
+    assert len(kept) == len(needed)
+    record = json.loads(kept[0].read_text())
+    assert {"spec", "summary", "episodes"} <= record.keys()
+    assert "[" in first.stderr and "kept]" in first.stderr  # the progress line
+
+    stamps = {p.name: p.stat().st_mtime_ns for p in kept}
+    second = run_driver(tmp_path)
+    assert second.returncode == 0, second.stderr
+    assert {p.name: p.stat().st_mtime_ns for p in run_dir.iterdir()} == stamps  # nothing ran again
+    assert "run," not in second.stderr
+
+
+def test_bad_arguments_are_refused(tmp_path):
+    out = run_driver(tmp_path, "--seeds", "7")
+    assert out.returncode == 2
+    assert "at least 2 seeds" in out.stderr
