@@ -27,6 +27,8 @@ add_library(tcrl_service
   service/checkpoint.cpp)
 target_link_libraries(tcrl_service PUBLIC tcrl_agents tcrl_proto cppzmq spdlog::spdlog
                       PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)
+# The one place the server's version comes from: the project's.
+target_compile_definitions(tcrl_service PUBLIC TCRL_VERSION="${PROJECT_VERSION}")
 
 add_executable(tcrl-server service/tcrl_server.cpp)
 target_link_libraries(tcrl-server PRIVATE tcrl_service CLI11::CLI11)

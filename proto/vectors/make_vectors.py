@@ -41,7 +41,7 @@ def to_json(v):
 
 VECTORS = {
     "hello_request": {"v": 1, "op": "hello", "id": 1},
-    "hello_reply": {"v": 1, "id": 1, "ok": True, "server": "tcrl", "version": "0.1.0", "protocol": 1,
+    "hello_reply": {"v": 1, "id": 1, "ok": True, "server": "tcrl", "version": "0.2.0", "protocol": 1,
                     "algos": ["tc-dqn", "dqn", "tc-ddpg", "ddpg"]},
     "create_discrete": {"v": 1, "op": "create", "id": 2, "algo": "tc-dqn", "obs_dim": 4, "action": {"n": 2},
                         "seed": 1, "config": {"lr": 0.001, "hidden": [64, 64], "loss": "mse", "double_dqn": False},

@@ -15,8 +15,6 @@ using proto::Array;
 using proto::Map;
 using proto::Value;
 
-constexpr const char* kServerVersion = "0.1.0";
-
 Value action_value(const agents::Action& a) {
   if (a.continuous.empty()) return Value(a.discrete);
   Array values;
@@ -113,7 +111,7 @@ Map RequestHandler::hello() {
   Array ops;
   for (const char* op : {"hello", "create", "act", "step", "observe", "stats", "save", "list", "close"}) ops.emplace_back(op);
   return {{"server", "tcrl"},
-          {"version", kServerVersion},
+          {"version", TCRL_VERSION},
           {"protocol", proto::kProtocolVersion},
           {"algos", std::move(algos)},
           {"ops", std::move(ops)},

@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1 << 24))->capture_default_str();
   app.add_option("--log-level", log_level, "log level")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))->capture_default_str();
-  app.set_version_flag("--version", "tcrl-server 0.1.0 (protocol 1)");
+  app.set_version_flag("--version", "tcrl-server " TCRL_VERSION " (protocol 1)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

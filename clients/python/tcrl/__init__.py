@@ -16,7 +16,7 @@ from .errors import (BadField, BadMessage, BadReply, BadVersion, InternalError, 
 from .run_loop import RunResult, evaluate, train
 from .session import Session, StepReply
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = ["Client", "Connection", "Session", "StepReply", "RunResult", "train", "evaluate", "TcrlError",
            "BadMessage", "BadVersion", "UnknownOp", "BadField", "UnknownSession", "LimitExceeded", "Unavailable",

@@ -27,7 +27,7 @@ def test_pip_installs_a_wheel_and_an_editable_checkout(tmp_path):
     installed = pip_install(venv, PACKAGE)
     assert installed.returncode == 0, installed.stdout + installed.stderr
     path, version = imported_from(venv, str(tmp_path))
-    assert path.startswith(venv) and version == "0.1.0"
+    assert path.startswith(venv) and version == "0.2.0"
     shown = subprocess.run([os.path.join(venv, "bin", "pip"), "show", "tcrl"], capture_output=True, text=True)
     assert "Requires: msgpack, numpy, pyzmq" in shown.stdout
     command = subprocess.run([os.path.join(venv, "bin", "tcrl"), "--help"], capture_output=True, text=True)
