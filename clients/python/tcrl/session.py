@@ -89,22 +89,25 @@ class Session:
     def _request(self, op, **fields):
         return self.client.request(op, session=self.id, **fields)
 
-    def act(self, obs, explore=True):
+    def act(self, obs, explore=True, reset=False):
         """Actions for one observation or a batch, without learning.
 
         ``obs`` is one observation (a 1-D numpy array or a list of numbers), or a batch (a
         2-D numpy array, or a list of observations). Returns an int (DQN) or a float32
         array (DDPG) for one observation; for a batch, an int64 array of shape (k,) or a
         float32 array of shape (k, action_dim). ``explore`` false gives the greedy policy.
-        A batch over the server's ``max_batch`` or ``max_message_bytes`` is sent in several
-        requests.
+        With OU noise (DDPG, ``noise="ou"``), row i explores with the session's i-th act
+        noise process, which persists from call to call, so k environments stepped in
+        lockstep each get correlated noise; ``reset`` restarts the processes first. A batch
+        over the server's ``max_batch`` or ``max_message_bytes`` is sent in several
+        requests, and each request's rows are numbered from 0.
         """
         if not _is_batch(obs):
-            reply = self._request("act", obs=wire.float_array(obs), explore=explore)
+            reply = self._request("act", obs=wire.float_array(obs), explore=explore, reset=bool(reset))
             return _action_from_wire(wire.reply_field(reply, "act", "action", (int, list)))
         actions = []
-        for rows in _chunks(obs, self._items_per_request(wire.float_array(obs[0]))):
-            reply = self._request("act", obs=wire.float_arrays(rows), explore=explore)
+        for i, rows in enumerate(_chunks(obs, self._items_per_request(wire.float_array(obs[0])))):
+            reply = self._request("act", obs=wire.float_arrays(rows), explore=explore, reset=bool(reset) and i == 0)
             actions.extend(wire.reply_field(reply, "act", "action", list))
         return _batch_from_wire(actions)
 

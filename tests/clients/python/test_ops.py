@@ -52,6 +52,19 @@ def test_act_takes_one_observation_or_a_batch_as_numpy_or_lists(client):
     assert set(session.act(np.zeros((64, 4)), explore=True).tolist()) == {0, 1}  # epsilon starts at 1
 
 
+def test_act_with_ou_noise_keeps_a_process_per_row_until_reset(client):
+    # OU without drift: each act moves a row's noise by sigma sqrt(dt) = 0.1 of the half-range 10.
+    session = client.create_session(algo="ddpg", obs_dim=1, action={"low": [-10.0], "high": [10.0]}, seed=4,
+                                    config={"learning_starts": 0, "noise": "ou", "ou_theta": 0})
+    obs = np.zeros((300, 1))
+    greedy = session.act(obs, explore=False)
+    for _ in range(16):
+        noisy = session.act(obs)
+    wandered = np.sqrt(np.mean((noisy - greedy) ** 2))
+    restarted = np.sqrt(np.mean((session.act(obs, reset=True) - greedy) ** 2))
+    assert 0.3 < wandered < 0.5 and 0.07 < restarted < 0.13
+
+
 def test_act_on_a_box_returns_float32_actions_inside_it(client):
     session = client.create_session(algo="ddpg", obs_dim=3, action={"low": [-2.0, 0.0], "high": [2.0, 1.0]}, seed=2)
     one = session.act(np.zeros(3))
