@@ -9,38 +9,21 @@ Runs sequentially by default so wall times are not inflated by a neighbour.
 import argparse
 import concurrent.futures
 import json
-import os
 import statistics
-import subprocess
 import sys
 
-
-def seeds_of(text):
-    out = []
-    for part in text.split(","):
-        if "-" in part:
-            lo, hi = part.split("-")
-            out.extend(range(int(lo), int(hi) + 1))
-        else:
-            out.append(int(part))
-    return out
+import runs
 
 
 def run(args, seed):
-    cmd = [os.path.join(args.bin, "tcrl-train"), "--env", args.env, "--algo", args.algo,
-           "--seed", str(seed), "--json", "--quiet"]
-    if args.steps:
-        cmd += ["--steps", str(args.steps)]
-    if args.until_solved:
-        cmd.append("--until-solved")
-    if args.eval_episodes is not None:
-        cmd += ["--eval-episodes", str(args.eval_episodes)]
-    for kv in args.set or []:
-        cmd += ["--set", kv]
-    out = subprocess.run(cmd, capture_output=True, text=True)
-    if out.returncode != 0:
-        sys.exit(f"tcrl-train failed for seed {seed}: {out.stderr.strip()}")
-    return json.loads(out.stdout.strip().splitlines()[-1])["summary"]
+    spec = runs.RunSpec(env=args.env, algo=args.algo, seed=seed, steps=args.steps or (50000 if args.env == "cartpole"
+                                                                                     else 20000),
+                        settings=tuple(args.set or ()), until_solved=args.until_solved, via="process",
+                        eval_episodes=10 if args.eval_episodes is None else args.eval_episodes)
+    try:
+        return runs.run_one(spec, args.bin)["summary"]
+    except runs.RunFailed as e:
+        sys.exit(f"learning.py: seed {seed}: {e}")
 
 
 def main():
@@ -53,11 +36,11 @@ def main():
     p.add_argument("--jobs", type=int, default=1)
     p.add_argument("--eval-episodes", type=int, help="greedy episodes after training (tcrl-train's default: 10)")
     p.add_argument("--set", action="append")
-    p.add_argument("--bin", default=os.path.join(os.path.dirname(__file__), "..", "build", "bin"))
+    p.add_argument("--bin", default=runs.BIN_DEFAULT)
     p.add_argument("--json", help="file to write every summary to")
     args = p.parse_args()
 
-    seeds = seeds_of(args.seeds)
+    seeds = runs.seeds_of(args.seeds)
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
         summaries = list(pool.map(lambda s: run(args, s), seeds))
     keys = ["solved_at_step", "wall_s", "final_mean_return", "eval_mean_return", "gradient_steps_per_s"]
@@ -70,7 +53,6 @@ def main():
         values = [v for v in values if v is not None]
         return statistics.median(values) if values else None
 
-    budget = summaries[0]["steps"] if summaries else 0
     solved = sum(1 for s in summaries if s["solved"])
     # an unsolved run counts as its whole budget (a lower bound on its steps to solve)
     print(f"median over {len(summaries)} seeds ({args.env} {args.algo} {' '.join(args.set or [])}): "

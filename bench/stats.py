@@ -2,13 +2,16 @@
 effect size, and Mann-Whitney U tests for two independent samples (scipy.stats)."""
 import math
 import statistics
+import warnings
 
 import numpy as np
 from scipy import stats as scipy_stats
 
 
 def paired_wilcoxon(baseline, treatment):
-    """Two-sided Wilcoxon signed-rank test of treatment - baseline over paired values.
+    """Two-sided Wilcoxon signed-rank test of treatment - baseline over paired values; p is
+    exact where scipy can make it so (up to 50 pairs, no zero or tied differences), else from
+    the normal approximation.
 
     Returns n (pairs), n_nonzero (pairs that differ; zero differences are dropped, as
     Wilcoxon's own method does), p, the matched-pairs rank-biserial correlation r in [-1, 1]
@@ -28,7 +31,9 @@ def paired_wilcoxon(baseline, treatment):
         ranks = scipy_stats.rankdata(np.abs(nonzero))
         out["r"] = float((ranks[nonzero > 0].sum() - ranks[nonzero < 0].sum()) / ranks.sum())
     if nonzero.size >= 2:
-        out["p"] = float(scipy_stats.wilcoxon(b, a, zero_method="wilcox", alternative="two-sided").pvalue)
+        with warnings.catch_warnings():  # zeros or ties: scipy says it falls back to the normal approximation
+            warnings.simplefilter("ignore", UserWarning)
+            out["p"] = float(scipy_stats.wilcoxon(b, a, zero_method="wilcox", alternative="two-sided").pvalue)
     return out
 
 

@@ -9,7 +9,7 @@ import stats
 # table lists it: the measures the claims are judged by)
 CARTPOLE_TESTS = [
     ("steps_to_solve", "env steps to the stop rule (unsolved: the budget)", "lower", measures.steps_to_solve, True),
-    ("eval", "greedy eval mean return", "higher", measures.eval_mean, False),
+    ("eval", "greedy eval mean return after the whole budget", "higher", measures.eval_mean, True),
 ]
 PENDULUM_TESTS = [
     ("last20", "mean return of the last 20 episodes", "higher", lambda r: measures.mean_last_returns(r, 20), True),

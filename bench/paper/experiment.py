@@ -45,16 +45,17 @@ TC_DDPG_NO_TC = Arm("TC-DDPG without TC loss", "ddpg", ("critic_target=hard", "t
 
 COMPARISONS = [
     Comparison("cartpole", "cartpole", "Cart-pole: DQN against TC-DQN, tcrl's defaults", DQN, TC_DQN,
-               "TC-DQN reaches the stop rule in fewer steps than DQN (the paper: p = 0.001953)", "main"),
+               "TC-DQN reaches the stop rule in fewer steps than DQN (the paper: p = 0.001953), and learns as "
+               "steadily or more", "main"),
     Comparison("pendulum", "pendulum", "Pendulum: DDPG against TC-DDPG, tcrl's defaults", DDPG, TC_DDPG,
                "TC-DDPG earns more reward than DDPG (the paper: more above-average rewards, higher maximum "
                "and median rewards, a higher accumulated reward)", "main"),
     Comparison("copy30", "cartpole", "Cart-pole, target copy every 30 gradient steps",
                Arm("DQN, copy every 30", "dqn", ("target_every=30",)), TC_DQN,
-               "with frequent copies, TC-DQN learns faster than DQN", "copy_period"),
+               "with frequent copies, TC-DQN learns faster or more steadily than DQN", "copy_period"),
     Comparison("copy100", "cartpole", "Cart-pole, target copy every 100 gradient steps", DQN,
                Arm("TC-DQN, copy every 100", "tc-dqn", ("target_every=100",)),
-               "with DQN's copy period, TC-DQN learns faster than DQN", "copy_period"),
+               "with DQN's copy period, TC-DQN learns faster or more steadily than DQN", "copy_period"),
     Comparison("ablation_tc_loss", "pendulum", "DDPG + the TC loss alone", DDPG, DDPG_TC_LOSS,
                "the TC loss alone improves DDPG", "ablation"),
     Comparison("ablation_target_noise", "pendulum", "DDPG + target-action noise alone", DDPG, DDPG_TARGET_NOISE,

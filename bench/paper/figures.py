@@ -13,8 +13,8 @@ import measures  # noqa: E402
 COLOURS = {"baseline": "tab:blue", "treatment": "tab:red"}
 
 
-def _save(fig, path):
-    fig.tight_layout()
+def _save(fig, path, top=1.0):
+    fig.tight_layout(rect=(0, 0, 1, top))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return os.path.basename(path)
@@ -27,9 +27,9 @@ def _band(ax, x, rows, colour, label):
                     label=f"{label} (± 1 sd across seeds)")
 
 
-def cartpole_curves(comparison, base_runs, treat_runs, out_dir):
+def cartpole_curves(comparison, base_runs, treat_runs, out_dir, suffix=""):
     """Best case, average case and the standard deviation across seeds, against env steps.
-    Returns the figure file names."""
+    Returns the figure file names (suffix tells apart another learner's figures)."""
     budget = base_runs[0]["summary"]["steps"]
     grid = np.linspace(0, budget, 201)
     names = []
@@ -43,7 +43,7 @@ def cartpole_curves(comparison, base_runs, treat_runs, out_dir):
     ax.set(title=f"{comparison.title}: best case (fewest steps to the stop rule)", xlabel="env step",
            ylabel="episode return")
     ax.legend()
-    names.append(_save(fig, os.path.join(out_dir, f"{comparison.name}_best_case.png")))
+    names.append(_save(fig, os.path.join(out_dir, f"{comparison.name}_best_case{suffix}.png")))
 
     fig, ax = plt.subplots(figsize=(7, 4))
     for key, label, records in arms:
@@ -51,7 +51,7 @@ def cartpole_curves(comparison, base_runs, treat_runs, out_dir):
     ax.set(title=f"{comparison.title}: average case ({len(base_runs)} seeds)", xlabel="env step",
            ylabel="episode return")
     ax.legend(fontsize=8)
-    names.append(_save(fig, os.path.join(out_dir, f"{comparison.name}_average_case.png")))
+    names.append(_save(fig, os.path.join(out_dir, f"{comparison.name}_average_case{suffix}.png")))
 
     fig, ax = plt.subplots(figsize=(7, 4))
     for key, label, records in arms:
@@ -60,11 +60,11 @@ def cartpole_curves(comparison, base_runs, treat_runs, out_dir):
     ax.set(title=f"{comparison.title}: standard deviation across seeds", xlabel="env step",
            ylabel="sd of the episode return")
     ax.legend()
-    names.append(_save(fig, os.path.join(out_dir, f"{comparison.name}_std.png")))
+    names.append(_save(fig, os.path.join(out_dir, f"{comparison.name}_std{suffix}.png")))
     return names
 
 
-def pendulum_curves(comparison, base_runs, treat_runs, threshold, out_dir):
+def pendulum_curves(comparison, base_runs, treat_runs, threshold, out_dir, suffix=""):
     """One figure per paper measure, per episode, mean and band across seeds."""
     panels = [("above_average", f"step rewards above the average ({threshold:.2f}) per 200-step episode"),
               ("max_reward", "maximum step reward per episode"),
@@ -82,7 +82,7 @@ def pendulum_curves(comparison, base_runs, treat_runs, threshold, out_dir):
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("episode")
     fig.suptitle(f"{comparison.title} ({len(base_runs)} seeds)")
-    return [_save(fig, os.path.join(out_dir, f"{comparison.name}_measures.png"))]
+    return [_save(fig, os.path.join(out_dir, f"{comparison.name}_measures{suffix}.png"), top=0.98)]
 
 
 def paired_values(comparison, measure_label, baseline, treatment, out_dir, suffix):

@@ -53,22 +53,25 @@ def parse_args(argv):
 
 
 def run_comparisons(pool, comparisons, seeds, budgets, learner):
-    """Runs what the comparisons need; returns {comparison name: (baseline records, treatment records)}."""
+    """Runs what the comparisons need; returns {comparison name: (baseline records, treatment
+    records)} and the run time of all of them, in seconds (each run's own, summed)."""
     needed = experiment.specs(comparisons, seeds, budgets, learner)
-    by_spec = dict(zip(needed, pool.run(needed)))
-    return {c.name: tuple([by_spec[experiment.spec_of(arm, c.env, s, budgets, learner)] for s in seeds]
-                          for arm in (c.baseline, c.treatment))
-            for c in comparisons}
+    kept = pool.run(needed)
+    by_spec = dict(zip(needed, kept))
+    return ({c.name: tuple([by_spec[experiment.spec_of(arm, c.env, s, budgets, learner)] for s in seeds]
+                           for arm in (c.baseline, c.treatment))
+             for c in comparisons},
+            sum(r["wall_s"] for r in kept))
 
 
 def figures_of(result, base_runs, treat_runs, fig_dir, suffix=""):
     c = result["comparison"]
     if c.env == "cartpole":
-        names = figures.cartpole_curves(c, base_runs, treat_runs, fig_dir) if c.section == "main" else []
+        names = figures.cartpole_curves(c, base_runs, treat_runs, fig_dir, suffix) if c.section == "main" else []
         t = result["tests"]["steps_to_solve"]
         return names + figures.paired_values(c, "env steps to the stop rule", t["baseline"], t["treatment"], fig_dir,
                                              "steps_to_solve" + suffix)
-    names = figures.pendulum_curves(c, base_runs, treat_runs, result["threshold"], fig_dir) \
+    names = figures.pendulum_curves(c, base_runs, treat_runs, result["threshold"], fig_dir, suffix) \
         if c.section == "main" else []
     t = result["tests"]["last20"]
     return names + figures.paired_values(c, "mean return, last 20 episodes", t["baseline"], t["treatment"], fig_dir,
@@ -83,12 +86,13 @@ def main(argv=None):
     os.makedirs(fig_dir, exist_ok=True)
     pool = runs.RunPool(os.path.join(fig_dir, "runs"), args.bin, args.jobs)
 
-    records = run_comparisons(pool, experiment.COMPARISONS, args.seeds, budgets, args.learner)
+    records, run_s = run_comparisons(pool, experiment.COMPARISONS, args.seeds, budgets, args.learner)
     results = {c.name: analysis.analyse(c, *records[c.name]) for c in experiment.COMPARISONS}
     main_comparisons = [c for c in experiment.COMPARISONS if c.section == "main"]
     sync_results = []
     if args.sync_check and args.learner != "sync":
-        sync_records = run_comparisons(pool, main_comparisons, args.seeds, budgets, "sync")
+        sync_records, sync_run_s = run_comparisons(pool, main_comparisons, args.seeds, budgets, "sync")
+        run_s += sync_run_s
         for c in main_comparisons:
             result = analysis.analyse(c, *sync_records[c.name])
             names = figures_of(result, *sync_records[c.name], fig_dir, suffix="_sync")
@@ -111,8 +115,11 @@ def main(argv=None):
     n_runs = len(os.listdir(pool.run_dir))
     header = (f"# The paper's experiment, measured\n\n"
               f"Made by `{command.strip()}` on {datetime.date.today().isoformat()}, on {platform.node()} "
-              f"({os.cpu_count()} cores, {platform.machine()}); this invocation took {minutes:.1f} min "
-              f"({n_runs} runs kept in `paper/runs/`; runs kept from an earlier invocation are not run again).\n\n"
+              f"({os.cpu_count()} cores, {platform.machine()}). Its {n_runs} runs took {run_s / 60:.0f} min of run "
+              f"time, {args.jobs} at a time, so about {run_s / 60 / args.jobs:.0f} min from scratch; this "
+              f"invocation took {minutes:.1f} min (runs kept in `paper/runs/` from an earlier invocation are not "
+              f"run again). bench/RESULTS.md reads these results against the paper's claims and tcrl's "
+              f"defaults.\n\n"
               f"Every run goes through `tcrl-server` with the bundled C++ env clients (`tcrl-cartpole`, "
               f"`tcrl-pendulum`), one server per run, {args.jobs} at a time. Unless a section says otherwise, "
               f"the server uses the **{args.learner}** learner. Seeds: {args.seeds[0]}-{args.seeds[-1]} "
@@ -123,7 +130,7 @@ def main(argv=None):
                                              pendulum_budget=budgets["pendulum"],
                                              pendulum_episodes=budgets["pendulum"] // 200)
               + "\n## Verdicts\n\n" + report.verdict_table(list(results.values())) + "\n")
-    path = os.path.join(args.out, "paper.md")
+    path = os.path.normpath(os.path.join(args.out, "paper.md"))
     report.write(path, header, sections)
     print(f"wrote {path} ({minutes:.1f} min)")
 

@@ -26,6 +26,9 @@ OPEN_QUESTIONS = """\
   seeds at each env step, averaged over the run (the paper's single figures, 170 and 166,
   read as such an average). Pendulum: both the standard deviation of the step rewards
   within each episode (the figure) and of the return across seeds (the table).
+- **p-values** are two-sided, exact where the pairs allow it (at most 50 pairs and no
+  zero or tied differences), else from the normal approximation; a pair with equal values
+  (two unsolved cart-pole runs, both at the budget) is dropped, as Wilcoxon's method does.
 - **Effect size.** The matched-pairs rank-biserial correlation r: the share of the rank
   sum of pairs in which the treatment is higher minus the share in which it is lower
   (+1: every pair higher, -1: every pair lower, 0: balanced). The verdict reads the sign
