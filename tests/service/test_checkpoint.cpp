@@ -1,7 +1,11 @@
 #include <catch2/catch.hpp>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+
+#include <nlohmann/json.hpp>
+#include <zlib.h>
 
 #include "env_client/server_controller.h"
 #include "test_server.h"
@@ -39,7 +43,93 @@ std::vector<Value> greedy_actions(clients::LazyPirateClient& client, const std::
   return actions;
 }
 
+// A checkpoint's parts: magic (8 bytes), format (u64), metadata (u64 size + JSON), state
+// (u64 size + bytes), CRC-32 of all before it.
+struct CheckpointParts {
+  std::uint64_t format = 0;
+  std::string metadata;
+  std::string state;
+};
+
+std::string read_file(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+CheckpointParts split(const std::string& bytes) {
+  CheckpointParts parts;
+  std::size_t at = 8;
+  auto u64 = [&] {
+    std::uint64_t v = 0;
+    std::memcpy(&v, bytes.data() + at, 8);
+    at += 8;
+    return v;
+  };
+  parts.format = u64();
+  const std::uint64_t meta_size = u64();
+  parts.metadata = bytes.substr(at, meta_size);
+  at += meta_size;
+  const std::uint64_t state_size = u64();
+  parts.state = bytes.substr(at, state_size);
+  return parts;
+}
+
+// Writes parts back as a checkpoint with a valid CRC.
+void write_parts(const std::filesystem::path& file, const CheckpointParts& parts) {
+  std::string bytes = "TCRLCKPT";
+  auto u64 = [&](std::uint64_t v) { bytes.append(reinterpret_cast<const char*>(&v), 8); };
+  u64(parts.format);
+  u64(parts.metadata.size());
+  bytes += parts.metadata;
+  u64(parts.state.size());
+  bytes += parts.state;
+  const auto crc = static_cast<std::uint32_t>(
+      crc32(0L, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size())));
+  bytes.append(reinterpret_cast<const char*>(&crc), 4);
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes;
+}
+
+std::filesystem::path saved_session(const std::filesystem::path& dir, const std::string& algo) {
+  testing::TestServer server(true, dir.string());
+  clients::LazyPirateClient client(server.endpoint(), 5000, 0);
+  const std::string session = clients::create_session(client, options("cartpole", algo, 10), {{"lr", 2e-3}});
+  client.call({{"op", "save"}, {"session", session}});
+  return dir / (session + ".ckpt");
+}
+
 }  // namespace
+
+TEST_CASE("a restore rebuilds the agent from every setting it had, not from today's defaults", "[checkpoint]") {
+  const auto dir = fresh_dir("effective");
+  const auto file = saved_session(dir, "tc-dqn");
+  CheckpointParts parts = split(read_file(file));
+  CHECK(parts.format == 2);
+  auto meta = nlohmann::json::parse(parts.metadata);
+  CHECK(meta["config"] == nlohmann::json{{"lr", 2e-3}});  // what the client set
+  CHECK(meta["effective_config"]["gamma"] == "0.995");     // and every default beside it
+  CHECK(meta["effective_config"]["target_every"] == "30");
+  meta["effective_config"]["gamma"] = "0.9";  // as if the session had been made under another default
+  parts.metadata = meta.dump();
+  write_parts(file, parts);
+  const auto session = service::read_checkpoint(file);
+  CHECK(agents::to_text(session->info().spec.settings.at("gamma")) == "\"0.9\"");
+  CHECK(agents::to_text(session->info().spec.settings.at("lr")) == "\"0.002\"");
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a checkpoint of an older format is refused, named, and left in place", "[checkpoint]") {
+  const auto dir = fresh_dir("format1");
+  const auto file = saved_session(dir, "dqn");
+  CheckpointParts parts = split(read_file(file));
+  parts.format = 1;
+  write_parts(file, parts);
+  CHECK_THROWS_WITH(service::read_checkpoint(file), Catch::Matchers::Contains("checkpoint format 1") &&
+                                                        Catch::Matchers::Contains("tcrl 0.1"));
+  testing::TestServer restarted(true, dir.string());
+  CHECK(restarted.restored() == 0);
+  CHECK(std::filesystem::exists(file));
+  std::filesystem::remove_all(dir);
+}
 
 TEST_CASE("a saved session comes back after a restart with its learning state", "[checkpoint][integration]") {
   const auto dir = fresh_dir("restore");
