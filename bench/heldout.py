@@ -5,7 +5,7 @@ seeds, in process (tcrl-train) and through tcrl-server with the bundled env clie
 prints Markdown tables: the distribution over seeds against the targets, and a
 Mann-Whitney U test of in-process against through-the-server.
 
-  bench/heldout.py                      # seeds 101-130, async learner, about 10 min on 2 cores
+  bench/heldout.py                      # seeds 101-130, async learner, about 8 min on 2 cores
   bench/heldout.py --seeds 1-30         # the tuning seeds
   bench/heldout.py --learner sync --runs /tmp/heldout-sync
 
