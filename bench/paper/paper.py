@@ -54,14 +54,14 @@ def parse_args(argv):
 
 def run_comparisons(pool, comparisons, seeds, budgets, learner):
     """Runs what the comparisons need; returns {comparison name: (baseline records, treatment
-    records)} and the run time of all of them, in seconds (each run's own, summed)."""
+    records)}, the number of runs, and their run time in seconds (each run's own, summed)."""
     needed = experiment.specs(comparisons, seeds, budgets, learner)
     kept = pool.run(needed)
     by_spec = dict(zip(needed, kept))
     return ({c.name: tuple([by_spec[experiment.spec_of(arm, c.env, s, budgets, learner)] for s in seeds]
                            for arm in (c.baseline, c.treatment))
              for c in comparisons},
-            sum(r["wall_s"] for r in kept))
+            len(kept), sum(r["wall_s"] for r in kept))
 
 
 def figures_of(result, base_runs, treat_runs, fig_dir, suffix=""):
@@ -86,12 +86,13 @@ def main(argv=None):
     os.makedirs(fig_dir, exist_ok=True)
     pool = runs.RunPool(os.path.join(fig_dir, "runs"), args.bin, args.jobs)
 
-    records, run_s = run_comparisons(pool, experiment.COMPARISONS, args.seeds, budgets, args.learner)
+    records, n_runs, run_s = run_comparisons(pool, experiment.COMPARISONS, args.seeds, budgets, args.learner)
     results = {c.name: analysis.analyse(c, *records[c.name]) for c in experiment.COMPARISONS}
     main_comparisons = [c for c in experiment.COMPARISONS if c.section == "main"]
     sync_results = []
     if args.sync_check and args.learner != "sync":
-        sync_records, sync_run_s = run_comparisons(pool, main_comparisons, args.seeds, budgets, "sync")
+        sync_records, sync_n_runs, sync_run_s = run_comparisons(pool, main_comparisons, args.seeds, budgets, "sync")
+        n_runs += sync_n_runs
         run_s += sync_run_s
         for c in main_comparisons:
             result = analysis.analyse(c, *sync_records[c.name])
@@ -112,7 +113,6 @@ def main(argv=None):
 
     minutes = (time.monotonic() - t_start) / 60
     command = "bench/paper/paper.py " + " ".join(argv if argv is not None else sys.argv[1:])
-    n_runs = len(os.listdir(pool.run_dir))
     header = (f"# The paper's experiment, measured\n\n"
               f"Made by `{command.strip()}` on {datetime.date.today().isoformat()}, on {platform.node()} "
               f"({os.cpu_count()} cores, {platform.machine()}). Its {n_runs} runs took {run_s / 60:.0f} min of run "
