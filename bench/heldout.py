@@ -81,7 +81,10 @@ def main():
     p.add_argument("--runs", default=os.path.join(runs.BIN_DEFAULT, "..", "heldout-runs"))
     p.add_argument("--bin", default=runs.BIN_DEFAULT)
     args = p.parse_args()
-    seeds = runs.seeds_of(args.seeds)
+    try:
+        seeds = runs.seeds_of(args.seeds)
+    except ValueError as e:
+        p.error(str(e))
     pool = runs.RunPool(args.runs, args.bin, args.jobs)
 
     print(f"Seeds {args.seeds}; through the server: {args.learner} learner.\n")

@@ -40,7 +40,10 @@ def main():
     p.add_argument("--json", help="file to write every summary to")
     args = p.parse_args()
 
-    seeds = runs.seeds_of(args.seeds)
+    try:
+        seeds = runs.seeds_of(args.seeds)
+    except ValueError as e:
+        p.error(str(e))
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
         summaries = list(pool.map(lambda s: run(args, s), seeds))
     keys = ["solved_at_step", "wall_s", "final_mean_return", "eval_mean_return", "gradient_steps_per_s"]

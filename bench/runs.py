@@ -174,12 +174,19 @@ class RunPool:
 
 
 def seeds_of(text):
-    """'1-5,9' -> [1, 2, 3, 4, 5, 9]"""
+    """'1-5,9' -> [1, 2, 3, 4, 5, 9]; raises ValueError naming what it cannot read."""
     out = []
-    for part in text.split(","):
-        if "-" in part:
-            lo, hi = part.split("-")
-            out.extend(range(int(lo), int(hi) + 1))
-        else:
-            out.append(int(part))
+    try:
+        for part in text.split(","):
+            if "-" in part:
+                lo, hi = part.split("-")
+                if int(lo) > int(hi):
+                    raise ValueError
+                out.extend(range(int(lo), int(hi) + 1))
+            else:
+                out.append(int(part))
+    except ValueError:
+        raise ValueError(f"seeds {text!r}: expected numbers and ranges such as 1-5,9") from None
+    if any(seed < 0 for seed in out):
+        raise ValueError(f"seeds {text!r}: seeds are non-negative")
     return out

@@ -46,7 +46,10 @@ def parse_args(argv):
     p.add_argument("--out", default=RESULTS, help="where paper.md, paper/ and paper/runs/ go (default bench/results)")
     p.add_argument("--bin", default=runs.BIN_DEFAULT, help="the build's bin/ directory")
     args = p.parse_args(argv)
-    args.seeds = runs.seeds_of(args.seeds or ("101-102" if args.quick else "101-110"))
+    try:
+        args.seeds = runs.seeds_of(args.seeds or ("101-102" if args.quick else "101-110"))
+    except ValueError as e:
+        p.error(str(e))
     if len(args.seeds) < 2:
         p.error("--seeds needs at least 2 seeds to pair")
     return args

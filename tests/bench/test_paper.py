@@ -54,3 +54,7 @@ def test_bad_arguments_are_refused(tmp_path):
     out = run_driver(tmp_path, "--seeds", "7")
     assert out.returncode == 2
     assert "at least 2 seeds" in out.stderr
+    for bad in ("a-b", "9-3", "1,,2"):
+        out = run_driver(tmp_path, "--seeds", bad)
+        assert out.returncode == 2 and "expected numbers and ranges" in out.stderr, bad
+    assert not (tmp_path / "paper.md").exists()
