@@ -1,20 +1,47 @@
 #include "codec.h"
 
 #include <bit>
+#include <cstdio>
 #include <limits>
+#include <optional>
 #include <string_view>
 #include <unordered_set>
 
 #include <msgpack.hpp>
 
 #include "error.h"
+#include "utf8.h"
 
 namespace tcrl::proto {
 namespace {
 
 [[noreturn]] void bad(const std::string& what) { throw ProtocolError(code::kBadMessage, what); }
 
-Value from_object(const msgpack::object& o, std::size_t depth) {
+// Where a value sits in the message (a chain of map keys and array indices), spelled out
+// only when an error names it.
+struct Path {
+  const Path* parent = nullptr;
+  std::string_view key;
+  std::optional<std::size_t> index;  // an array element
+
+  std::string text() const {
+    if (parent == nullptr) return "the message";
+    const std::string up = parent->parent == nullptr ? "" : parent->text();
+    if (index) return up + "[" + std::to_string(*index) + "]";
+    return up.empty() ? std::string(key) : up + "." + std::string(key);
+  }
+};
+
+// msgpack's str is UTF-8: a string that is not would break every client that decodes it.
+void check_utf8(std::string_view s, const std::string& what) {
+  if (const auto at = invalid_utf8_at(s)) {
+    char byte[8];
+    std::snprintf(byte, sizeof byte, "0x%02x", static_cast<unsigned char>(s[*at]));
+    throw ProtocolError(code::kBadField, what + " is not valid UTF-8 (byte " + std::to_string(*at) + " is " + byte + ")");
+  }
+}
+
+Value from_object(const msgpack::object& o, std::size_t depth, const Path& path) {
   if (depth > kMaxDepth) bad("message nests deeper than " + std::to_string(kMaxDepth) + " levels");
   switch (o.type) {
     case msgpack::type::NIL: return Value();
@@ -27,13 +54,17 @@ Value from_object(const msgpack::object& o, std::size_t depth) {
     case msgpack::type::NEGATIVE_INTEGER: return Value(o.via.i64);
     case msgpack::type::FLOAT32:
     case msgpack::type::FLOAT64: return Value(o.via.f64);
-    case msgpack::type::STR: return Value(std::string(o.via.str.ptr, o.via.str.size));
+    case msgpack::type::STR: {
+      std::string text(o.via.str.ptr, o.via.str.size);
+      check_utf8(text, path.text());
+      return Value(std::move(text));
+    }
     case msgpack::type::BIN: return Value(Bin{std::string(o.via.bin.ptr, o.via.bin.size)});
     case msgpack::type::ARRAY: {
       Array array;
       array.reserve(o.via.array.size);
       for (std::uint32_t i = 0; i < o.via.array.size; ++i) {
-        array.push_back(from_object(o.via.array.ptr[i], depth + 1));
+        array.push_back(from_object(o.via.array.ptr[i], depth + 1, Path{&path, {}, i}));
       }
       return Value(std::move(array));
     }
@@ -45,8 +76,9 @@ Value from_object(const msgpack::object& o, std::size_t depth) {
         const msgpack::object_kv& kv = o.via.map.ptr[i];
         if (kv.key.type != msgpack::type::STR) bad("map keys must be strings");
         const std::string_view key(kv.key.via.str.ptr, kv.key.via.str.size);
-        if (!keys.insert(key).second) bad("map key \"" + std::string(key.substr(0, 64)) + "\" appears twice");
-        map.emplace_back(std::string(key), from_object(kv.val, depth + 1));
+        check_utf8(key, "a map key in " + path.text());
+        if (!keys.insert(key).second) bad("map key \"" + clip(key, 64) + "\" appears twice");
+        map.emplace_back(std::string(key), from_object(kv.val, depth + 1, Path{&path, key, std::nullopt}));
       }
       return Value(std::move(map));
     }
@@ -113,7 +145,7 @@ Value decode(std::string_view bytes, std::size_t max_bytes) {
   if (offset != bytes.size()) {
     bad("message body has " + std::to_string(bytes.size() - offset) + " bytes after its msgpack value");
   }
-  return from_object(handle.get(), 0);
+  return from_object(handle.get(), 0, Path{});
 }
 
 std::string encode(const Value& value) {

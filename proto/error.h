@@ -1,6 +1,8 @@
 // Protocol error codes and the exception that carries one to an error reply.
 #pragma once
 
+#include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -21,12 +23,15 @@ inline constexpr const char* kInternal = "internal";
 
 class ProtocolError : public std::runtime_error {
  public:
-  ProtocolError(std::string code, const std::string& message)
-      : std::runtime_error(message), code_(std::move(code)) {}
+  // retry_after_ms: a hint sent as error.retry_after_ms, for a refusal that passes.
+  ProtocolError(std::string code, const std::string& message, std::optional<std::int64_t> retry_after_ms = {})
+      : std::runtime_error(message), code_(std::move(code)), retry_after_ms_(retry_after_ms) {}
   const std::string& code() const { return code_; }
+  std::optional<std::int64_t> retry_after_ms() const { return retry_after_ms_; }
 
  private:
   std::string code_;
+  std::optional<std::int64_t> retry_after_ms_;
 };
 
 }  // namespace tcrl::proto

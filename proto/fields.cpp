@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "error.h"
+#include "utf8.h"
 
 namespace tcrl::proto {
 namespace {
@@ -12,7 +13,7 @@ namespace {
 [[noreturn]] void bad_field(const std::string& message) { throw ProtocolError(code::kBadField, message); }
 
 std::string describe(const Value& v) {
-  if (const auto* s = v.get_if<std::string>()) return "the string \"" + s->substr(0, 40) + "\"";
+  if (const auto* s = v.get_if<std::string>()) return "the string \"" + clip(*s, 40) + "\"";
   if (const auto* i = v.get_if<std::int64_t>()) return std::to_string(*i);
   if (const auto* d = v.get_if<double>()) return std::to_string(*d);
   if (const auto* a = v.get_if<Array>()) return "an array of " + std::to_string(a->size());
@@ -67,11 +68,11 @@ Envelope parse_envelope(const Value& body, Value& id_out) {
     id_out = *id;
   }
   if (const Value* v = body.find("v")) {
+    // PROTOCOL.md: any v other than the integer 1 (1.0 and "1" included) is bad_version.
     const auto* version = v->get_if<std::int64_t>();
-    if (version == nullptr) bad_field("v must be an integer protocol version, got " + describe(*v));
-    if (*version != kProtocolVersion) {
-      throw ProtocolError(code::kBadVersion, "protocol version " + std::to_string(*version) +
-                                                 " is not supported: this server speaks 1");
+    if (version == nullptr || *version != kProtocolVersion) {
+      throw ProtocolError(code::kBadVersion, "protocol version " + describe(*v) +
+                                                 " is not supported: this server speaks 1 (the integer)");
     }
   }
   const Value* op = body.find("op");
@@ -214,11 +215,16 @@ std::map<std::string, ConfigValue> config_map(const Value& v) {
   const auto* map = v.get_if<Map>();
   if (map == nullptr) bad_field("config must be a map, got " + describe(v));
   for (const auto& [key, value] : *map) {
+    if (key.empty() || key.size() > 64) {
+      bad_field("config keys must have 1 to 64 bytes, got \"" + clip(key, 64) + "\" (" + std::to_string(key.size()) +
+                " bytes)");
+    }
     if (const auto* b = value.get_if<bool>()) {
       out[key] = *b;
     } else if (value.is_number()) {
       out[key] = value.number();
     } else if (const auto* s = value.get_if<std::string>()) {
+      if (s->size() > 256) bad_field("config." + key + " has " + std::to_string(s->size()) + " bytes, at most 256 allowed");
       out[key] = *s;
     } else if (const auto* a = value.get_if<Array>()) {
       std::vector<double> numbers;

@@ -24,7 +24,11 @@ add_library(tcrl_service
   service/learner.cpp
   service/request_handler.cpp
   service/router_loop.cpp
-  service/checkpoint.cpp)
+  service/checkpoint.cpp
+  service/checkpoint_writer.cpp
+  service/mailbox.cpp
+  service/reply.cpp
+  service/server.cpp)
 target_link_libraries(tcrl_service PUBLIC tcrl_agents tcrl_proto cppzmq spdlog::spdlog
                       PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)
 # The one place the server's version comes from: the project's.

@@ -45,6 +45,12 @@ catch_discover_tests(tests_proto)
 add_test(NAME "executables work end to end through tcrl-server"
          COMMAND ${TCRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service/check_executables.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
 
+add_test(NAME "a heavy session, an unread client and an oversize reply stall or flood nothing"
+         COMMAND ${TCRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service/check_robustness.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+# It loads both cores with the heavy session's learner; its latency bounds need them.
+set_tests_properties("a heavy session, an unread client and an oversize reply stall or flood nothing"
+                     PROPERTIES RUN_SERIAL TRUE)
+
 # The Python package's tests (pytest), against the executables of this build.
 foreach(name ops errors vectors run_loop cartpole mixed_clients examples command_line restart install)
   add_test(NAME "python package: test_${name}.py"

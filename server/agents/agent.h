@@ -30,7 +30,7 @@ struct AgentStats {
   std::int64_t gradient_steps = 0;
   std::int64_t target_updates = 0;          // target updates performed
   std::int64_t skipped_target_updates = 0;  // target updates the TC gate refused
-  std::int64_t nonfinite_steps = 0;         // gradient steps dropped: the loss overflowed to inf/NaN
+  std::int64_t nonfinite_steps = 0;         // gradient steps dropped: the loss or a gradient overflowed to inf/NaN
   float last_td_loss = 0.0f;                // TD (critic) loss of the last gradient step
   float last_tc_loss = 0.0f;                // TC loss of the last gradient step (0 without TC)
   std::optional<float> epsilon;             // DQN: current exploration epsilon
@@ -72,6 +72,10 @@ class Agent {
   virtual void train_step() = 0;
 
   virtual AgentStats stats() const = 0;
+
+  // False once any net holds inf or NaN. Gradient steps never apply a non-finite loss or
+  // gradient, but an update of finite, huge gradients can still overflow a weight.
+  virtual bool nets_finite() const = 0;
 
   // Everything learning needs to go on where it stopped: nets, Adam moments and step
   // counters, replay contents, generators and counters. load_state() throws

@@ -127,7 +127,8 @@ void DdpgAgent::train_step() {
   const LossTerms terms =
       loss_.critic(critic_, target_critic_, batch_, target_action_, config_.gamma, tc_weight);
   ++stats_.gradient_steps;
-  const bool applied = terms.finite();  // an overflow must not turn every weight into NaN
+  // An overflow must not reach Adam: one inf gradient turns its weights into NaN for good.
+  const bool applied = terms.finite() && critic_.grads_finite();
   if (!applied) {
     ++stats_.nonfinite_steps;
     critic_target_updater_.after_step(false, terms.tc, critic_, target_critic_, stats_);
@@ -136,7 +137,7 @@ void DdpgAgent::train_step() {
   if (config_.grad_clip > 0.0f) critic_.clip_grad_norm(config_.grad_clip);
   critic_adam_.step(critic_);
 
-  if (std::isfinite(loss_.actor(actor_, critic_, batch_, box_))) {
+  if (std::isfinite(loss_.actor(actor_, critic_, batch_, box_)) && actor_.grads_finite()) {
     if (config_.grad_clip > 0.0f) actor_.clip_grad_norm(config_.grad_clip);
     actor_adam_.step(actor_);
   } else {
@@ -148,6 +149,11 @@ void DdpgAgent::train_step() {
   target_actor_.polyak_from(actor_, config_.tau);
   critic_target_updater_.after_step(true, terms.tc, critic_, target_critic_, stats_);
   publish(policy_);
+}
+
+bool DdpgAgent::nets_finite() const {
+  return actor_.weights_finite() && critic_.weights_finite() && target_actor_.weights_finite() &&
+         target_critic_.weights_finite();
 }
 
 AgentStats DdpgAgent::stats() const {

@@ -90,7 +90,8 @@ void DqnAgent::train_step() {
   replay_.sample(config_.batch, replay_rng_, batch_);
   const LossTerms terms = loss_.compute(online_, target_, batch_, loss_settings_);
   ++stats_.gradient_steps;
-  const bool applied = terms.finite();  // an overflow must not turn every weight into NaN
+  // An overflow must not reach Adam: one inf gradient turns its weights into NaN for good.
+  const bool applied = terms.finite() && online_.grads_finite();
   if (applied) {
     if (config_.grad_clip > 0.0f) online_.clip_grad_norm(config_.grad_clip);
     adam_.step(online_);
@@ -102,6 +103,8 @@ void DqnAgent::train_step() {
   target_updater_.after_step(applied, terms.tc, online_, target_, stats_);
   if (applied) publish(policy_);
 }
+
+bool DqnAgent::nets_finite() const { return online_.weights_finite() && target_.weights_finite(); }
 
 AgentStats DqnAgent::stats() const {
   AgentStats s = stats_;

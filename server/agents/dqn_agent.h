@@ -34,6 +34,7 @@ class DqnAgent final : public Agent {
   std::int64_t gradient_steps_due() const override;
   void train_step() override;
   AgentStats stats() const override;
+  bool nets_finite() const override;
   void save_state(nn::StateWriter& out) const override;
   void load_state(nn::StateReader& in) override;
 

@@ -93,4 +93,18 @@ float Mlp::clip_grad_norm(float max_norm) {
   return norm;
 }
 
+bool Mlp::weights_finite() const {
+  for (const Parameter* p : parameters()) {
+    if (!p->value.allFinite()) return false;
+  }
+  return true;
+}
+
+bool Mlp::grads_finite() const {
+  for (const Parameter* p : parameters()) {
+    if (!p->grad.allFinite()) return false;
+  }
+  return true;
+}
+
 }  // namespace tcrl::nn

@@ -42,23 +42,21 @@ agents::SettingValue setting_from_json(const std::string& key, const nlohmann::j
 
 }  // namespace
 
-std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, Session& session) {
+std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, const std::string& session_id,
+                                       const SessionSnapshot& snapshot) {
   std::ostringstream body;
   nn::StateWriter writer(body);
   body.write(kMagic, 8);
   writer.u64(kFormat);
-  writer.bytes(session.metadata_json());
-  std::ostringstream state;
-  nn::StateWriter state_writer(state);
-  session.save_state(state_writer);
-  writer.bytes(state.str());
+  writer.bytes(snapshot.metadata_json);
+  writer.bytes(snapshot.state);
   std::string bytes = body.str();
   const std::uint32_t crc = crc_of(bytes);
   bytes.append(reinterpret_cast<const char*>(&crc), sizeof crc);
 
   std::filesystem::create_directories(state_dir);
-  const auto file = state_dir / (session.info().id + ".ckpt");
-  const auto tmp = state_dir / (session.info().id + ".ckpt.tmp");
+  const auto file = state_dir / (session_id + ".ckpt");
+  const auto tmp = state_dir / (session_id + ".ckpt.tmp");
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
@@ -69,6 +67,14 @@ std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, S
   std::filesystem::rename(tmp, file);
   fsync_path(state_dir, O_RDONLY | O_DIRECTORY);
   return file;
+}
+
+std::filesystem::path save_session(const std::filesystem::path& state_dir, Session& session) {
+  return write_checkpoint(state_dir, session.info().id, session.snapshot());
+}
+
+void remove_checkpoint(const std::filesystem::path& state_dir, const std::string& session_id) {
+  std::filesystem::remove(state_dir / (session_id + ".ckpt"));
 }
 
 std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {

@@ -12,8 +12,14 @@
 
 namespace tcrl::service {
 
-// Returns the file written. Throws std::runtime_error when the dir cannot be written.
-std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, Session& session);
+// Writes a snapshot of the session with this id; returns the file written. Throws
+// std::runtime_error when the dir cannot be written.
+std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, const std::string& session_id,
+                                       const SessionSnapshot& snapshot);
+// Snapshots the session, then writes it.
+std::filesystem::path save_session(const std::filesystem::path& state_dir, Session& session);
+// Removes the session's checkpoint, if it has one.
+void remove_checkpoint(const std::filesystem::path& state_dir, const std::string& session_id);
 
 // Rebuilds a session from its checkpoint. Throws std::runtime_error on a truncated or
 // corrupt file (CRC), another format, or state that does not fit its own config.

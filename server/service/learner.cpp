@@ -9,7 +9,7 @@ Learner::Learner(SessionRegistry& registry) : registry_(registry), thread_([this
 Learner::~Learner() {
   {
     std::lock_guard lock(mutex_);
-    stop_ = true;
+    stop_ = true;  // also read by learn_pending at every gradient step
   }
   wake_.notify_one();
   thread_.join();
@@ -36,13 +36,11 @@ void Learner::run() {
       more = false;
       for (const auto& session : registry_.snapshot()) {
         try {
-          session->learn_pending(kStepsPerTurn);
-          more = more || session->has_work();
+          more = session->learn_pending(kStepsPerTurn, stop_).more || more;
         } catch (const std::exception& e) {
           spdlog::error("learner: session {}: {}", session->info().id, e.what());
         }
       }
-      std::lock_guard lock(mutex_);
       if (stop_) return;
     }
   }

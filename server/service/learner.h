@@ -1,7 +1,9 @@
 // The asynchronous learner: one thread that trains every session's owed gradient steps
 // while the network thread answers, publishing each session's policy after its steps.
+// Stopping it (the destructor) takes at most one gradient step of one session.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
@@ -20,7 +22,7 @@ class Learner {
   Learner(const Learner&) = delete;
   Learner& operator=(const Learner&) = delete;
 
-  // Wakes the learner: a transition was queued.
+  // Wakes the learner: a transition was queued, or a snapshot let go of a session.
   void notify();
 
  private:
@@ -29,7 +31,7 @@ class Learner {
   SessionRegistry& registry_;
   std::mutex mutex_;
   std::condition_variable wake_;
-  bool stop_ = false;
+  std::atomic<bool> stop_{false};
   bool work_ = false;
   std::thread thread_;
 };

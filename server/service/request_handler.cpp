@@ -6,7 +6,8 @@
 #include "codec.h"
 #include "error.h"
 #include "fields.h"
-#include "service/checkpoint.h"
+#include "service/reply.h"
+#include "utf8.h"
 
 namespace tcrl::service {
 namespace {
@@ -45,41 +46,48 @@ agents::Action parse_action(const Value& v, const agents::ActionSpace& space, co
   return action;
 }
 
-Value stats_value(const agents::AgentStats& s) {
+Value stats_value(const PublishedStats& published) {
+  const agents::AgentStats& s = published.agent;
   Map m = {{"gradient_steps", s.gradient_steps},
            {"target_updates", s.target_updates},
            {"skipped_target_updates", s.skipped_target_updates},
            {"nonfinite_steps", s.nonfinite_steps},
            {"last_td_loss", static_cast<double>(s.last_td_loss)},
-           {"last_tc_loss", static_cast<double>(s.last_tc_loss)}};
+           {"last_tc_loss", static_cast<double>(s.last_tc_loss)},
+           {"nets_finite", published.nets_finite}};
   if (s.epsilon) m.emplace_back("epsilon", static_cast<double>(*s.epsilon));
   if (s.noise_scale) m.emplace_back("noise_scale", static_cast<double>(*s.noise_scale));
   return Value(std::move(m));
 }
 
-}  // namespace
-
-RequestHandler::RequestHandler(const ServerOptions& options, SessionRegistry& registry, Learner* learner)
-    : options_(options), registry_(registry), learner_(learner) {}
-
-std::string RequestHandler::error_reply(const Value& id, const std::string& code, const std::string& message) {
-  return proto::encode(Value(Map{{"v", proto::kProtocolVersion},
-                                 {"id", id},
-                                 {"ok", false},
-                                 {"error", Map{{"code", code}, {"message", message}}}}));
+// Bytes of an act reply for rows actions, at most: msgpack float64 is 9 bytes, an int at
+// most 9, an array header 5, and the envelope well under 64 plus the id.
+std::size_t act_reply_bytes(std::size_t rows, const agents::ActionSpace& space) {
+  const std::size_t action = space.has_discrete() ? 9 : 5 + 9 * space.low.size();
+  return 5 + rows * action + 64 + 256;
 }
 
-std::string RequestHandler::handle(std::string_view body) {
-  Value id;
+double mib(std::size_t bytes) { return static_cast<double>(bytes) / (1 << 20); }
+
+std::string mib_text(std::size_t bytes) { return std::to_string(static_cast<long long>(mib(bytes) + 0.5)); }
+
+}  // namespace
+
+RequestHandler::RequestHandler(const ServerOptions& options, SessionRegistry& registry, Learner* learner,
+                               CheckpointWriter* writer, Mailbox& mailbox)
+    : options_(options), registry_(registry), learner_(learner), writer_(writer), mailbox_(mailbox) {}
+
+std::optional<std::string> RequestHandler::answer(const Value& id,
+                                                  const std::function<std::optional<Map>()>& run) {
   try {
-    const Value request = proto::decode(body, options_.max_message_bytes);
-    const proto::Envelope envelope = proto::parse_envelope(request, id);
-    Map reply = {{"v", proto::kProtocolVersion}, {"id", id}, {"ok", true}};
-    for (auto& field : dispatch(envelope.op, request)) reply.push_back(std::move(field));
-    return proto::encode(Value(std::move(reply)));
+    std::optional<Map> fields = run();
+    if (!fields) return std::nullopt;
+    return ok_reply(id, std::move(*fields), options_.max_reply_bytes);
   } catch (const proto::ProtocolError& e) {
     spdlog::debug("request failed: {}: {}", e.code(), e.what());
-    return error_reply(id, e.code(), e.what());
+    Map extra;
+    if (e.retry_after_ms()) extra.emplace_back("retry_after_ms", *e.retry_after_ms());
+    return error_reply(id, e.code(), e.what(), std::move(extra));
   } catch (const agents::ConfigError& e) {
     return error_reply(id, proto::code::kBadField, e.what());
   } catch (const std::invalid_argument& e) {
@@ -90,19 +98,77 @@ std::string RequestHandler::handle(std::string_view body) {
   }
 }
 
-Map RequestHandler::dispatch(const std::string& op, const Value& body) {
+std::optional<std::string> RequestHandler::handle(std::string peer, std::string_view body) {
+  Request request{std::move(peer), {}, {}, {}};
+  // request.id is filled as soon as the envelope is read, so even a failure echoes it.
+  return answer(request.id, [&]() -> std::optional<Map> {
+    request.body = proto::decode(body, options_.max_message_bytes);
+    request.op = proto::parse_envelope(request.body, request.id).op;
+    return dispatch(request);
+  });
+}
+
+std::optional<Map> RequestHandler::dispatch(Request& request) {
+  const std::string& op = request.op;
+  const Value& body = request.body;
   if (op == "hello") return hello();
   if (op == "create") return create(body);
   if (op == "act") return act(body);
-  if (op == "step") return step(body);
-  if (op == "observe") return observe(body);
+  if (op == "step") return step(request, false);
+  if (op == "observe") return observe(request);
   if (op == "stats") return stats(body);
   if (op == "list") return list();
-  if (op == "close") return close(body);
-  if (op == "save") return save(body);
+  if (op == "close") return close(request);
+  if (op == "save") return save(request);
   throw proto::ProtocolError(proto::code::kUnknownOp,
-                             "op \"" + op.substr(0, 64) +
+                             "op \"" + proto::clip(op, 64) +
                                  "\" is unknown: expected hello, create, act, step, observe, stats, save, list or close");
+}
+
+void RequestHandler::resume() {
+  for (auto it = parked_.begin(); it != parked_.end();) {
+    std::deque<Parked>& waiting = it->second;
+    const std::shared_ptr<Session> session = registry_.find_if_open(it->first);
+    while (!waiting.empty()) {
+      Parked& front = waiting.front();
+      const auto reply = answer(front.request.id, [&]() -> std::optional<Map> {
+        if (!session) throw proto::ProtocolError(proto::code::kUnknownSession, "session " + it->first + " was closed");
+        if (front.request.op == "observe") return queue_transitions(*session, front);
+        return step(front.request, true);
+      });
+      if (!reply) break;  // still no room: the ones behind it wait too
+      mailbox_.post(front.request.peer, *reply);
+      waiting.pop_front();
+    }
+    it = waiting.empty() ? parked_.erase(it) : std::next(it);
+  }
+}
+
+void RequestHandler::abandon_parked() {
+  for (auto& [session_id, waiting] : parked_) {
+    for (const Parked& p : waiting) {
+      std::string message = "the server is shutting down";
+      if (!p.transitions.empty()) {
+        message += ": " + std::to_string(p.queued) + " of this observe's " + std::to_string(p.transitions.size()) +
+                   " transitions were kept, the rest were not";
+      }
+      mailbox_.post(p.request.peer, error_reply(p.request.id, proto::code::kUnavailable, message));
+    }
+  }
+  parked_.clear();
+}
+
+void RequestHandler::park(Parked parked, const std::string& session_id) {
+  auto& waiting = parked_[session_id];
+  // One waiting request per actor stream is the normal case; beyond that a client is
+  // sending without waiting for replies.
+  if (waiting.size() >= options_.max_actors_per_session) {
+    throw proto::ProtocolError(proto::code::kLimit,
+                               std::to_string(waiting.size()) + " requests already wait for session " + session_id +
+                                   "'s learner (the limit is --max-actors-per-session); retry when one is answered",
+                               100);
+  }
+  waiting.push_back(std::move(parked));
 }
 
 Map RequestHandler::hello() {
@@ -117,12 +183,32 @@ Map RequestHandler::hello() {
           {"ops", std::move(ops)},
           {"learner", options_.sync_learner ? "sync" : "async"},
           {"limits", Map{{"max_message_bytes", static_cast<std::int64_t>(options_.max_message_bytes)},
+                         {"max_reply_bytes", static_cast<std::int64_t>(options_.max_reply_bytes)},
+                         {"max_unread_replies", static_cast<std::int64_t>(options_.max_unread_replies)},
                          {"max_sessions", static_cast<std::int64_t>(options_.max_sessions)},
                          {"max_actors_per_session", static_cast<std::int64_t>(options_.max_actors_per_session)},
                          {"max_batch", static_cast<std::int64_t>(options_.max_batch)},
+                         {"max_learner_lag", static_cast<std::int64_t>(options_.max_learner_lag)},
                          {"max_session_mb", static_cast<std::int64_t>(options_.max_session_mb)},
                          {"max_total_mb", static_cast<std::int64_t>(options_.max_total_mb)},
                          {"max_abs_value", proto::kMaxMagnitude}}}};
+}
+
+void RequestHandler::check_memory(const Session* session, std::size_t extra_bytes, const std::string& what) const {
+  const std::size_t session_bytes = (session ? session->memory_bytes() : 0) + extra_bytes;
+  if (mib(session_bytes) > static_cast<double>(options_.max_session_mb)) {
+    throw proto::ProtocolError(proto::code::kLimit,
+                               what + " would bring " + (session ? "this session" : "it") + " to about " +
+                                   mib_text(session_bytes) + " MiB, the limit is " +
+                                   std::to_string(options_.max_session_mb) + " MiB (--max-session-mb)");
+  }
+  std::size_t total = extra_bytes;
+  for (const auto& s : registry_.snapshot()) total += s->memory_bytes();
+  if (mib(total) > static_cast<double>(options_.max_total_mb)) {
+    throw proto::ProtocolError(proto::code::kLimit, what + " would bring the server's sessions to about " +
+                                                        mib_text(total) + " MiB, the limit is " +
+                                                        std::to_string(options_.max_total_mb) + " MiB (--max-total-mb)");
+  }
 }
 
 Map RequestHandler::create(const Value& body) {
@@ -138,22 +224,7 @@ Map RequestHandler::create(const Value& body) {
     for (auto& [key, value] : proto::config_map(*config)) spec.settings[key] = value;
   }
   const std::string name = proto::optional_string(body, "name").value_or("");
-  const double need_mb = static_cast<double>(agents::estimated_memory_bytes(spec)) / (1 << 20);
-  if (need_mb > static_cast<double>(options_.max_session_mb)) {
-    throw proto::ProtocolError(proto::code::kLimit,
-                               "this session would take about " + std::to_string(static_cast<long long>(need_mb)) +
-                                   " MiB (nets and replay buffer), the limit is " +
-                                   std::to_string(options_.max_session_mb) + " MiB (--max-session-mb)");
-  }
-  double total_mb = need_mb;
-  for (const auto& s : registry_.snapshot()) total_mb += static_cast<double>(s->memory_bytes()) / (1 << 20);
-  if (total_mb > static_cast<double>(options_.max_total_mb)) {
-    throw proto::ProtocolError(proto::code::kLimit,
-                               "this session (about " + std::to_string(static_cast<long long>(need_mb)) +
-                                   " MiB) would bring the server's sessions to about " +
-                                   std::to_string(static_cast<long long>(total_mb)) + " MiB, the limit is " +
-                                   std::to_string(options_.max_total_mb) + " MiB (--max-total-mb)");
-  }
+  check_memory(nullptr, agents::estimated_memory_bytes(spec), "this session (nets and replay buffer)");
   const auto session = registry_.create(name, std::move(spec));
   spdlog::info("session {} created: {} {}", session->info().id, session->info().spec.algo, name);
   return {{"session", session->info().id}};
@@ -166,6 +237,18 @@ Map RequestHandler::act(const Value& body) {
       proto::observations(proto::required(body, "obs"), "obs", spec.obs_dim, options_.max_batch);
   const bool explore = proto::bool_field(body, "explore", true);
   const bool restart_noise = proto::bool_field(body, "reset", false);
+  // Refused before any action is computed: the reply's size follows from the request's.
+  if (const std::size_t bytes = act_reply_bytes(obs.rows, spec.action); bytes > options_.max_reply_bytes) {
+    throw proto::ProtocolError(proto::code::kLimit,
+                               "the reply to " + std::to_string(obs.rows) + " observations would take about " +
+                                   std::to_string(bytes) + " bytes, the limit is " +
+                                   std::to_string(options_.max_reply_bytes) +
+                                   " (--max-reply-bytes): send fewer observations per request");
+  }
+  if (const std::size_t rows = session->act_streams(); obs.rows > rows) {
+    check_memory(session.get(), (obs.rows - rows) * session->act_stream_bytes(),
+                 "exploration streams for " + std::to_string(obs.rows) + " act rows");
+  }
   // One observation is a batch of one: row 0's act stream.
   const auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise);
   if (!obs.batch) return {{"action", action_value(actions.front())}};
@@ -174,30 +257,28 @@ Map RequestHandler::act(const Value& body) {
   return {{"action", std::move(values)}};
 }
 
-void RequestHandler::learn(Session& session, PendingTransition transition) {
-  session.learn(std::move(transition), options_.sync_learner);
-  if (learner_ != nullptr) {
-    learner_->notify();
-    session.wait_for_learner(options_.max_learner_lag);
-  }
-}
-
-Map RequestHandler::step(const Value& body) {
+std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
+  const Value& body = request.body;
   const auto session = registry_.find(proto::string_field(body, "session"));
-  StepRequest request;
-  request.actor = proto::optional_string(body, "actor", 128).value_or("default");
-  request.obs = proto::float_array(proto::required(body, "obs"), "obs", session->info().spec.obs_dim);
-  request.reset = proto::bool_field(body, "reset", false);
-  request.explore = proto::bool_field(body, "explore", true);
-  if (const Value* v = body.find("seq"); v && !v->is_null()) request.seq = proto::integer_field(body, "seq", 0, INT64_MAX);
-  if (const Value* v = body.find("reward"); v && !v->is_null()) request.reward = proto::signal_field(body, "reward");
-  request.terminated = proto::bool_field(body, "terminated", false);
-  request.truncated = proto::bool_field(body, "truncated", false);
+  const std::string& session_id = session->info().id;
+  StepRequest step;
+  step.actor = proto::optional_string(body, "actor", 128).value_or("default");
+  step.obs = proto::float_array(proto::required(body, "obs"), "obs", session->info().spec.obs_dim);
+  step.reset = proto::bool_field(body, "reset", false);
+  step.explore = proto::bool_field(body, "explore", true);
+  if (const Value* v = body.find("seq"); v && !v->is_null()) step.seq = proto::integer_field(body, "seq", 0, INT64_MAX);
+  if (const Value* v = body.find("reward"); v && !v->is_null()) step.reward = proto::signal_field(body, "reward");
+  step.terminated = proto::bool_field(body, "terminated", false);
+  step.truncated = proto::bool_field(body, "truncated", false);
+  if (!resuming && has_parked(session_id)) {  // keep this session's order
+    park({request}, session_id);
+    return std::nullopt;
+  }
 
   auto& actors = session->actors();
-  auto it = actors.find(request.actor);
-  const bool starts_episode = request.reset || it == actors.end() || !it->second.prev_obs;
-  if (!starts_episode && !request.reward) {
+  auto it = actors.find(step.actor);
+  const bool starts_episode = step.reset || it == actors.end() || !it->second.prev_obs;
+  if (!starts_episode && !step.reward) {
     throw proto::ProtocolError(proto::code::kBadField,
                                "reward is missing: a step that does not start an episode carries the previous "
                                "action's reward");
@@ -207,26 +288,31 @@ Map RequestHandler::step(const Value& body) {
       throw proto::ProtocolError(proto::code::kLimit, "session has " + std::to_string(actors.size()) +
                                                           " actor streams, the --max-actors-per-session limit");
     }
-    it = actors.emplace(request.actor, ActorStream{}).first;
+    check_memory(session.get(), session->actor_stream_bytes(), "a new actor stream");
+    it = actors.emplace(step.actor, ActorStream{}).first;
   }
   ActorStream& stream = it->second;
-  const auto seq = request.seq;
+  const auto seq = step.seq;
   if (seq && stream.last_seq) {
-    if (*seq == *stream.last_seq && request.obs == stream.last_obs) {
+    if (*seq == *stream.last_seq && step.obs == stream.last_obs) {
       Map repeated = stream.last_reply;
       repeated.emplace_back("repeated", true);
       return repeated;
     }
-    if (*seq <= *stream.last_seq && !request.reset) {
+    if (*seq <= *stream.last_seq && !step.reset) {
       throw proto::ProtocolError(proto::code::kBadField,
-                                 "seq " + std::to_string(*seq) + " is not after actor \"" + request.actor +
+                                 "seq " + std::to_string(*seq) + " is not after actor \"" + step.actor +
                                      "\"'s last step (seq " + std::to_string(*stream.last_seq) +
                                      "): a retry must repeat its step exactly, and a restarted client starts "
                                      "with reset");
     }
   }
-  std::vector<float> seen = seq ? request.obs : std::vector<float>{};
-  Map reply = advance_stream(*session, stream, std::move(request));
+  if (!starts_episode && session->room(options_.max_learner_lag, options_.sync_learner) == 0) {
+    if (!resuming) park({request}, session_id);
+    return std::nullopt;  // answered when the learner has taken a transition
+  }
+  std::vector<float> seen = seq ? step.obs : std::vector<float>{};
+  Map reply = advance_stream(*session, stream, std::move(step));
   if (seq) {
     stream.last_seq = seq;
     stream.last_obs = std::move(seen);
@@ -243,12 +329,14 @@ Map RequestHandler::advance_stream(Session& session, ActorStream& stream, StepRe
     stream.episode_length = 0;
     session.begin_episode(stream.exploration);
   } else {
-    learn(session, {*stream.prev_obs, stream.prev_action, *request.reward, request.obs, request.terminated,
-                    request.truncated});
     stream.episode_return += *request.reward;
     ++stream.episode_length;
-    if (request.terminated || request.truncated) {
-      session.record_episode(stream.episode_return);
+    const bool ends = request.terminated || request.truncated;
+    session.learn({*stream.prev_obs, stream.prev_action, *request.reward, request.obs, request.terminated,
+                   request.truncated},
+                  options_.sync_learner, ends ? std::optional<double>(stream.episode_return) : std::nullopt);
+    if (learner_ != nullptr) learner_->notify();
+    if (ends) {
       reply.emplace_back("episode_return", stream.episode_return);
       reply.emplace_back("episode_length", stream.episode_length);
       stream.prev_obs.reset();
@@ -262,7 +350,8 @@ Map RequestHandler::advance_stream(Session& session, ActorStream& stream, StepRe
   return reply;
 }
 
-Map RequestHandler::observe(const Value& body) {
+std::optional<Map> RequestHandler::observe(Request& request) {
+  const Value& body = request.body;
   const auto session = registry_.find(proto::string_field(body, "session"));
   const auto& spec = session->info().spec;
   const auto* list = proto::required(body, "transitions").get_if<Array>();
@@ -272,7 +361,7 @@ Map RequestHandler::observe(const Value& body) {
                                                         " entries, the limit is " + std::to_string(options_.max_batch));
   }
   // All are validated before any is learned.
-  std::vector<PendingTransition> transitions;
+  Parked parked{Request{request.peer, request.id, request.op, Value()}, {}, 0};  // the body is not needed again
   for (std::size_t i = 0; i < list->size(); ++i) {
     const Value& t = (*list)[i];
     const std::string at = "transitions[" + std::to_string(i) + "].";
@@ -284,15 +373,30 @@ Map RequestHandler::observe(const Value& body) {
     p.next_obs = proto::float_array(proto::required(t, "next_obs"), at + "next_obs", spec.obs_dim);
     p.terminated = proto::bool_field(t, "terminated", false);
     p.truncated = proto::bool_field(t, "truncated", false);
-    transitions.push_back(std::move(p));
+    parked.transitions.push_back(std::move(p));
   }
-  for (auto& p : transitions) learn(*session, std::move(p));
-  return {{"observed", static_cast<std::int64_t>(transitions.size())}};
+  if (!has_parked(session->info().id)) {
+    if (auto reply = queue_transitions(*session, parked)) return reply;
+  }
+  park(std::move(parked), session->info().id);
+  return std::nullopt;
+}
+
+// Queues as many of the observe's transitions as there is room for; the reply once all are.
+std::optional<Map> RequestHandler::queue_transitions(Session& session, Parked& parked) {
+  const std::size_t room = session.room(options_.max_learner_lag, options_.sync_learner);
+  const std::size_t n = std::min(room, parked.transitions.size() - parked.queued);
+  for (std::size_t k = 0; k < n; ++k) {
+    session.learn(std::move(parked.transitions[parked.queued++]), options_.sync_learner);
+  }
+  if (n > 0 && learner_ != nullptr) learner_->notify();
+  if (parked.queued < parked.transitions.size()) return std::nullopt;
+  return Map{{"observed", static_cast<std::int64_t>(parked.transitions.size())}};
 }
 
 Map RequestHandler::stats(const Value& body) {
   const auto session = registry_.find(proto::string_field(body, "session"));
-  Map stats = std::get<Map>(stats_value(session->agent_stats()).data);
+  Map stats = std::get<Map>(stats_value(session->published_stats()).data);
   Array returns;
   for (double r : session->returns()) returns.emplace_back(r);
   stats.emplace_back("env_steps", session->env_steps());
@@ -318,22 +422,24 @@ Map RequestHandler::list() {
   return {{"sessions", std::move(sessions)}};
 }
 
-Map RequestHandler::save(const Value& body) {
-  const auto session = registry_.find(proto::string_field(body, "session"));
-  if (options_.state_dir.empty()) {
+std::optional<Map> RequestHandler::save(Request& request) {
+  const auto session = registry_.find(proto::string_field(request.body, "session"));
+  if (writer_ == nullptr) {
     throw proto::ProtocolError(proto::code::kUnavailable,
                                "this server has no --state-dir; start it with one to save sessions");
   }
-  const auto file = write_checkpoint(options_.state_dir, *session);
-  return {{"session", session->info().id}, {"path", file.string()}, {"env_steps", session->env_steps()}};
+  writer_->save(session, request.peer, request.id);  // answered once the file is on disk
+  return std::nullopt;
 }
 
-Map RequestHandler::close(const Value& body) {
-  const std::string id = proto::string_field(body, "session");
+std::optional<Map> RequestHandler::close(Request& request) {
+  const std::string id = proto::string_field(request.body, "session");
   registry_.close(id);
-  if (!options_.state_dir.empty()) std::filesystem::remove(std::filesystem::path(options_.state_dir) / (id + ".ckpt"));
   spdlog::info("session {} closed", id);
-  return {{"session", id}};
+  resume();  // the session's parked requests are answered unknown_session
+  if (writer_ == nullptr) return Map{{"session", id}};
+  writer_->remove(id, request.peer, request.id);  // answered once the checkpoint is gone
+  return std::nullopt;
 }
 
 }  // namespace tcrl::service

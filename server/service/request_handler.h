@@ -1,17 +1,35 @@
-// Turns one request body into one reply body. Every failure, whatever it is, becomes an
-// error reply with a code and a message; handle() never throws and a failed request
-// leaves every session as it was.
+// Turns request bodies into reply bodies. Every failure, whatever it is, becomes an error
+// reply with a code and a message; a failed request leaves every session as it was.
+//
+// Nothing here waits. A step or observe whose transitions do not fit in its session's
+// learner queue (--max-learner-lag) is parked and answered once the learner has taken
+// enough of the queue; later steps and observes for that session park behind it, so each
+// session's order holds while every other session is answered at once. save and close
+// hand their disk work to the checkpoint writer. Deferred replies go out through the mailbox.
 #pragma once
 
+#include <deque>
+#include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 
+#include "service/checkpoint_writer.h"
 #include "service/learner.h"
+#include "service/mailbox.h"
 #include "service/server_options.h"
 #include "service/session_registry.h"
 #include "value.h"
 
 namespace tcrl::service {
+
+// A request as the handler holds it: who sent it, the id to echo, the op and the body.
+struct Request {
+  std::string peer;
+  proto::Value id;
+  std::string op;
+  proto::Value body;
+};
 
 // A step request's fields, all read and checked before anything changes.
 struct StepRequest {
@@ -27,31 +45,51 @@ struct StepRequest {
 
 class RequestHandler {
  public:
-  // learner is null with the sync learner.
-  RequestHandler(const ServerOptions& options, SessionRegistry& registry, Learner* learner);
+  // learner is null with the sync learner, writer null without a state dir.
+  RequestHandler(const ServerOptions& options, SessionRegistry& registry, Learner* learner,
+                 CheckpointWriter* writer, Mailbox& mailbox);
 
-  std::string handle(std::string_view body);
-
-  // The error reply for a failure found before a body could be read (stray frames).
-  static std::string error_reply(const proto::Value& id, const std::string& code, const std::string& message);
+  // The reply, or none when it will come through the mailbox.
+  std::optional<std::string> handle(std::string peer, std::string_view body);
+  // Network thread, after a wake-up: answers the parked requests that now fit.
+  void resume();
+  // At shutdown: every parked request is answered `unavailable`.
+  void abandon_parked();
 
  private:
-  proto::Map dispatch(const std::string& op, const proto::Value& body);
+  // A parked step (re-run when there is room) or observe (its validated transitions queued
+  // as room opens, answered when the last one is).
+  struct Parked {
+    Request request;
+    std::vector<PendingTransition> transitions;
+    std::size_t queued = 0;
+  };
+
+  std::optional<std::string> answer(const proto::Value& id, const std::function<std::optional<proto::Map>()>& run);
+  std::optional<proto::Map> dispatch(Request& request);
   proto::Map hello();
   proto::Map create(const proto::Value& body);
   proto::Map act(const proto::Value& body);
-  proto::Map step(const proto::Value& body);
+  std::optional<proto::Map> step(Request& request, bool resuming);
   proto::Map advance_stream(Session& session, ActorStream& stream, StepRequest request);
-  proto::Map observe(const proto::Value& body);
+  std::optional<proto::Map> observe(Request& request);
+  std::optional<proto::Map> queue_transitions(Session& session, Parked& parked);
   proto::Map stats(const proto::Value& body);
   proto::Map list();
-  proto::Map close(const proto::Value& body);
-  proto::Map save(const proto::Value& body);
-  void learn(Session& session, PendingTransition transition);
+  std::optional<proto::Map> close(Request& request);
+  std::optional<proto::Map> save(Request& request);
+  void park(Parked parked, const std::string& session_id);
+  bool has_parked(const std::string& session_id) const { return parked_.count(session_id) > 0; }
+  // Throws limit when extra_bytes more for session (or a new session, when null) would pass
+  // --max-session-mb or --max-total-mb.
+  void check_memory(const Session* session, std::size_t extra_bytes, const std::string& what) const;
 
   const ServerOptions& options_;
   SessionRegistry& registry_;
   Learner* learner_;
+  CheckpointWriter* writer_;
+  Mailbox& mailbox_;
+  std::map<std::string, std::deque<Parked>> parked_;  // by session id, oldest first
 };
 
 }  // namespace tcrl::service

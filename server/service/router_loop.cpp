@@ -6,56 +6,80 @@
 #include <zmq_addon.hpp>
 
 #include "error.h"
+#include "service/reply.h"
 
 namespace tcrl::service {
 
-RouterLoop::RouterLoop(zmq::context_t& context, const ServerOptions& options, RequestHandler& handler)
-    : socket_(context, zmq::socket_type::router), handler_(handler) {
+RouterLoop::RouterLoop(zmq::context_t& context, const ServerOptions& options, RequestHandler& handler,
+                       Mailbox& mailbox)
+    : socket_(context, zmq::socket_type::router), handler_(handler), mailbox_(mailbox) {
   // Up to twice the limit a message is read and refused with a `limit` reply by the decoder;
   // beyond that ZeroMQ drops the connection without reading it.
   socket_.set(zmq::sockopt::maxmsgsize, static_cast<std::int64_t>(2 * options.max_message_bytes));
+  socket_.set(zmq::sockopt::sndhwm, options.max_unread_replies);
+  // A reply to a peer at its high-water mark (or gone) fails instead of vanishing, so it is counted.
+  socket_.set(zmq::sockopt::router_mandatory, true);
   socket_.set(zmq::sockopt::linger, 1000);
   socket_.bind(options.endpoint);
 }
 
 std::string RouterLoop::endpoint() const { return socket_.get(zmq::sockopt::last_endpoint); }
 
+void RouterLoop::send(const std::string& peer, const std::string& body, bool delimited) {
+  std::array<zmq::const_buffer, 3> frames = {zmq::buffer(peer), zmq::const_buffer(), zmq::buffer(body)};
+  try {
+    const auto sent = delimited ? zmq::send_multipart(socket_, frames, zmq::send_flags::dontwait)
+                                : zmq::send_multipart(socket_, std::array{frames[0], frames[2]}, zmq::send_flags::dontwait);
+    if (sent) return;
+  } catch (const zmq::error_t& e) {
+    if (e.num() != EHOSTUNREACH && e.num() != EAGAIN) throw;
+  }
+  ++dropped_;
+  if (warned_peers_.insert(peer).second) {
+    spdlog::warn("a client is not reading its replies (or is gone): reply dropped; {} dropped so far", dropped_);
+  }
+}
+
 void RouterLoop::serve_one(std::vector<zmq::message_t>& frames) {
   // frames[0] is the peer's routing id, added by ROUTER.
-  std::string reply;
-  bool delimited = true;
+  const std::string peer = frames[0].to_string();
   if (frames.size() == 3 && frames[1].size() == 0) {
-    reply = handler_.handle(frames[2].to_string_view());
-  } else if (frames.size() == 2) {
-    delimited = false;
-    reply = RequestHandler::error_reply(
-        proto::Value(), proto::code::kBadMessage,
-        "expected frames [\"\", body] (an empty delimiter, then one msgpack body), got one frame");
-  } else {
-    reply = RequestHandler::error_reply(
-        proto::Value(), proto::code::kBadMessage,
-        "expected frames [\"\", body] (an empty delimiter, then one msgpack body), got " +
-            std::to_string(frames.size() - 1) + " frames");
+    if (auto reply = handler_.handle(peer, frames[2].to_string_view())) send(peer, *reply);
+    return;
   }
-  std::array<zmq::const_buffer, 3> out = {zmq::buffer(frames[0].data(), frames[0].size()), zmq::const_buffer(),
-                                          zmq::buffer(reply)};
-  if (delimited) {
-    zmq::send_multipart(socket_, out);
+  std::string fault;
+  if (frames.size() == 2) {
+    fault = "got one frame";
+  } else if (frames.size() == 3) {
+    fault = "got a first frame of " + std::to_string(frames[1].size()) + " bytes where the empty delimiter belongs";
   } else {
-    std::array<zmq::const_buffer, 2> bare = {out[0], out[2]};
-    zmq::send_multipart(socket_, bare);
+    fault = "got " + std::to_string(frames.size() - 1) + " frames";
   }
+  send(peer,
+       error_reply(proto::Value(), proto::code::kBadMessage,
+                   "expected frames [\"\", body] (an empty delimiter, then one msgpack body), " + fault),
+       frames.size() != 2);
+}
+
+void RouterLoop::send_mailbox() {
+  for (const auto& reply : mailbox_.take()) send(reply.peer, reply.body);
 }
 
 void RouterLoop::run(const std::atomic<bool>& stop) {
   std::vector<zmq::message_t> frames;
   while (!stop.load()) {
-    zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
+    zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}, {nullptr, mailbox_.fd(), ZMQ_POLLIN, 0}};
     try {
-      zmq::poll(items, 1, std::chrono::milliseconds(100));
+      zmq::poll(items, 2, std::chrono::milliseconds(100));
     } catch (const zmq::error_t& e) {
       if (e.num() == EINTR) continue;
       throw;
+    }
+    const bool woken = (items[1].revents & ZMQ_POLLIN) != 0;
+    if (woken || (items[0].revents & ZMQ_POLLIN) == 0) {  // a wake-up, or the periodic check
+      send_mailbox();     // replies first: a wake-up may also have been a posted reply
+      handler_.resume();  // a learner's queue may have room
+      send_mailbox();
     }
     if ((items[0].revents & ZMQ_POLLIN) == 0) continue;
     for (;;) {
@@ -69,8 +93,11 @@ void RouterLoop::run(const std::atomic<bool>& stop) {
       }
       if (!n) break;
       serve_one(frames);
+      send_mailbox();  // a close without a state dir, or a step admitted after a close, posts replies
     }
   }
+  handler_.abandon_parked();
+  send_mailbox();
 }
 
 }  // namespace tcrl::service

@@ -9,13 +9,15 @@ namespace tcrl::service {
 struct ServerOptions {
   std::string endpoint = "tcp://127.0.0.1:5555";
   std::size_t max_message_bytes = 1 << 20;  // decoder refuses more; ZMQ_MAXMSGSIZE drops past 2x
+  std::size_t max_reply_bytes = 4 << 20;    // a larger reply is refused with limit
+  int max_unread_replies = 16;              // per connection (ZMQ_SNDHWM); more are dropped
   std::size_t max_sessions = 64;
   std::size_t max_actors_per_session = 256;
   std::size_t max_batch = 4096;             // observations in one act request
   std::size_t max_session_mb = 2048;        // memory one session may take (nets, replay)
   std::size_t max_total_mb = 16384;         // memory all sessions together may take
   bool sync_learner = false;                // train inline, exactly repeatable
-  std::size_t max_learner_lag = 64;         // async: transitions a session may queue before replies wait
+  std::size_t max_learner_lag = 64;         // async: transitions a session's learner queue holds; steps beyond wait
   std::string state_dir;                    // checkpoints; empty = sessions live in memory only
 };
 

@@ -1,6 +1,6 @@
 #include "service/session.h"
 
-#include <chrono>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -12,7 +12,25 @@ Session::Session(SessionInfo info)
     : info_(std::move(info)),
       memory_bytes_(agents::estimated_memory_bytes(info_.spec)),
       agent_(agents::make_agent(info_.spec)),
-      policy_(agent_->make_policy(agents::stream_seed(info_.spec.seed, agents::RandomStream::exploration))) {}
+      policy_(agent_->make_policy(agents::stream_seed(info_.spec.seed, agents::RandomStream::exploration))) {
+  published_.agent = agent_->stats();
+}
+
+std::size_t Session::actor_stream_bytes() const {
+  const std::size_t obs = static_cast<std::size_t>(info_.spec.obs_dim) * sizeof(float);
+  const std::size_t action = info_.spec.action.low.size();
+  // prev_obs and last_obs; prev_action, its OU state and the kept reply's values; the map
+  // node, the name (at most 128 bytes) and the reply's other fields.
+  return 2 * obs + action * (2 * sizeof(float) + sizeof(proto::Value)) + 1024;
+}
+
+std::size_t Session::act_stream_bytes() const {
+  return info_.spec.action.low.size() * sizeof(float) + sizeof(agents::ExplorationState);
+}
+
+std::size_t Session::memory_bytes() const {
+  return memory_bytes_ + actors_.size() * actor_stream_bytes() + act_streams_.size() * act_stream_bytes();
+}
 
 agents::Action Session::act(std::span<const float> obs, bool explore, agents::ExplorationState& stream) {
   std::lock_guard lock(policy_mutex_);
@@ -38,89 +56,89 @@ void Session::observe_locked(const PendingTransition& t) {
   agent_->observe({t.obs, t.action, t.reward, t.next_obs, t.terminated, t.truncated});
 }
 
-void Session::learn(PendingTransition transition, bool sync) {
-  ++env_steps_;
-  if (sync) {
-    std::lock_guard lock(learn_mutex_);
-    observe_locked(transition);
-    if (agent_->train_due() > 0) {
-      std::lock_guard policy_lock(policy_mutex_);
-      agent_->publish(*policy_);
-    }
-    return;
-  }
-  std::lock_guard lock(queue_mutex_);
-  queue_.push_back(std::move(transition));
-}
-
-void Session::wait_for_learner(std::size_t max_lag) {
-  std::unique_lock lock(queue_mutex_);
-  // The timeout only guards against a learner that stopped; it does not pace anything.
-  queue_space_.wait_for(lock, std::chrono::seconds(1), [&] { return queue_.size() <= max_lag; });
-}
-
-std::int64_t Session::learn_pending(std::int64_t max_steps) {
-  std::lock_guard lock(learn_mutex_);
-  std::int64_t n = 0;
-  for (;;) {
-    // Train what the transitions observed so far owe, then observe the next one: the
-    // update-to-data ratio holds exactly, and the queue is the learner's lag.
-    for (; n < max_steps && agent_->gradient_steps_due() > 0; ++n) agent_->train_step();
-    if (n >= max_steps) break;
-    PendingTransition t;
-    {
-      std::lock_guard queue_lock(queue_mutex_);
-      if (queue_.empty()) break;
-      t = std::move(queue_.front());
-      queue_.pop_front();
-    }
-    queue_space_.notify_all();
-    observe_locked(t);
-  }
-  if (n > 0) {
-    std::lock_guard policy_lock(policy_mutex_);
-    agent_->publish(*policy_);
-  }
-  return n;
-}
-
-void Session::observe_all_pending() {
-  std::lock_guard lock(learn_mutex_);
-  std::deque<PendingTransition> queued;
-  {
-    std::lock_guard queue_lock(queue_mutex_);
-    queued.swap(queue_);
-  }
-  queue_space_.notify_all();
-  for (const auto& t : queued) observe_locked(t);
-}
-
-bool Session::has_work() {
-  {
-    std::lock_guard lock(queue_mutex_);
-    if (!queue_.empty()) return true;
-  }
-  std::lock_guard lock(learn_mutex_);
-  return agent_->gradient_steps_due() > 0;
-}
-
-agents::AgentStats Session::agent_stats() {
-  std::lock_guard lock(learn_mutex_);
-  return agent_->stats();
-}
-
-std::size_t Session::pending() {
-  std::lock_guard lock(queue_mutex_);
-  return queue_.size();
-}
-
-void Session::record_episode(double episode_return) {
+void Session::record_episode_locked(double episode_return) {
   ++episodes_;
   returns_.push_back(episode_return);
   if (returns_.size() > kMaxReturns) returns_.pop_front();
 }
 
-std::string Session::metadata_json() {
+void Session::publish_locked(bool policy) {
+  if (policy) {
+    std::lock_guard policy_lock(policy_mutex_);
+    agent_->publish(*policy_);
+  }
+  PublishedStats fresh{agent_->stats(), agent_->nets_finite()};
+  std::lock_guard stats_lock(stats_mutex_);
+  published_ = std::move(fresh);
+}
+
+std::size_t Session::room(std::size_t max_lag, bool sync) {
+  if (sync) return SIZE_MAX;
+  std::lock_guard lock(queue_mutex_);
+  const std::size_t free = queue_.size() < max_lag ? max_lag - queue_.size() : 0;
+  if (free == 0) room_wanted_ = true;
+  return free;
+}
+
+void Session::learn(PendingTransition transition, bool sync, std::optional<double> episode_return) {
+  if (sync) {
+    std::lock_guard lock(learn_mutex_);
+    observe_locked(transition);
+    publish_locked(agent_->train_due() > 0);
+  }
+  std::lock_guard lock(queue_mutex_);
+  ++env_steps_;
+  if (episode_return) record_episode_locked(*episode_return);
+  if (!sync) queue_.push_back(std::move(transition));
+}
+
+Session::Turn Session::learn_pending(std::int64_t max_steps, const std::atomic<bool>& stop) {
+  Turn turn;
+  if (snapshot_wanted_.load()) return turn;  // the writer is about to take the lock
+  std::lock_guard lock(learn_mutex_);
+  const auto interrupted = [&] { return stop.load() || snapshot_wanted_.load(); };
+  bool stopped_early = false;
+  for (;;) {
+    // Train what the transitions observed so far owe, then observe the next one: the
+    // update-to-data ratio holds exactly, and the queue is the learner's lag.
+    for (; turn.steps < max_steps && agent_->gradient_steps_due() > 0; ++turn.steps) {
+      if (interrupted()) {
+        stopped_early = true;
+        break;
+      }
+      agent_->train_step();
+    }
+    if (stopped_early || turn.steps >= max_steps) break;
+    PendingTransition t;
+    bool wake_waiter = false;
+    {
+      std::lock_guard queue_lock(queue_mutex_);
+      if (queue_.empty()) break;
+      t = std::move(queue_.front());
+      queue_.pop_front();
+      wake_waiter = std::exchange(room_wanted_, false);
+    }
+    if (wake_waiter && room_listener_) room_listener_();
+    observe_locked(t);
+  }
+  publish_locked(turn.steps > 0);
+  std::lock_guard queue_lock(queue_mutex_);
+  turn.more = !queue_.empty() || agent_->gradient_steps_due() > 0;
+  return turn;
+}
+
+PublishedStats Session::published_stats() const {
+  std::lock_guard lock(stats_mutex_);
+  return published_;
+}
+
+std::size_t Session::pending() const {
+  std::lock_guard lock(queue_mutex_);
+  return queue_.size();
+}
+
+std::string Session::metadata_json(std::int64_t env_steps, std::int64_t episodes,
+                                   const std::deque<double>& returns) const {
   nlohmann::json settings = nlohmann::json::object();
   for (const auto& [key, value] : info_.spec.settings) {
     std::visit([&, k = key](const auto& v) { settings[k] = v; }, value);
@@ -139,27 +157,54 @@ std::string Session::metadata_json() {
                         {"seed", spec.seed},
                         {"config", settings},
                         {"effective_config", effective},
-                        {"env_steps", env_steps_.load()},
-                        {"episodes", episodes_},
-                        {"returns", returns_}}
+                        {"env_steps", env_steps},
+                        {"episodes", episodes},
+                        {"returns", returns}}
       .dump();
 }
 
-void Session::save_state(nn::StateWriter& out) {
-  observe_all_pending();
+SessionSnapshot Session::snapshot() {
+  snapshot_wanted_ = true;  // the learner leaves its turn at the next gradient step
   std::lock_guard lock(learn_mutex_);
+  snapshot_wanted_ = false;
+  std::int64_t env_steps = 0;
+  std::int64_t episodes = 0;
+  std::deque<double> returns;
+  std::deque<PendingTransition> queued;
+  bool wake_waiter = false;
+  {
+    // Every transition counted in env_steps is either observed already or in this queue.
+    std::lock_guard queue_lock(queue_mutex_);
+    env_steps = env_steps_.load();
+    episodes = episodes_;
+    returns = returns_;
+    queued.swap(queue_);
+    wake_waiter = std::exchange(room_wanted_, false);
+  }
+  if (wake_waiter && room_listener_) room_listener_();
+  for (const auto& t : queued) observe_locked(t);
+  if (!queued.empty()) publish_locked(false);
+
+  std::ostringstream state;
+  nn::StateWriter out(state);
   agent_->save_state(out);
-  std::lock_guard policy_lock(policy_mutex_);
-  policy_->save_rng(out);
+  {
+    std::lock_guard policy_lock(policy_mutex_);
+    policy_->save_rng(out);
+  }
+  return {metadata_json(env_steps, episodes, returns), state.str(), env_steps};
 }
 
 void Session::load_state(nn::StateReader& in, const std::string& metadata) {
   const auto meta = nlohmann::json::parse(metadata);
   std::lock_guard lock(learn_mutex_);
   agent_->load_state(in);
-  std::lock_guard policy_lock(policy_mutex_);
-  policy_->load_rng(in);
-  agent_->publish(*policy_);
+  {
+    std::lock_guard policy_lock(policy_mutex_);
+    policy_->load_rng(in);
+  }
+  publish_locked(true);
+  std::lock_guard queue_lock(queue_mutex_);
   env_steps_ = meta.at("env_steps").get<std::int64_t>();
   episodes_ = meta.at("episodes").get<std::int64_t>();
   returns_ = meta.at("returns").get<std::deque<double>>();

@@ -1,16 +1,19 @@
 // One learning session: an agent, the policy snapshot actions come from, the actor
 // streams that feed it, and its episode bookkeeping.
 //
-// Threads: the network thread owns the actor streams and the bookkeeping; the agent is
-// touched only under learn_mutex (by the learner thread in async mode, inline in sync
-// mode); the policy only under policy_mutex. Actions therefore always come from a whole
-// published snapshot, never from weights being written.
+// Threads: the network thread owns the actor streams and writes the bookkeeping; the
+// agent is touched only under learn_mutex (by the learner thread in async mode, inline in
+// sync mode, by the checkpoint writer for a snapshot); the policy only under policy_mutex.
+// Actions therefore always come from a whole published snapshot, never from weights being
+// written. Nothing the network thread calls waits for a learner's turn: it queues
+// transitions, reads the statistics the learner publishes, and asks before queueing
+// whether there is room.
 #pragma once
 
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -54,6 +57,20 @@ struct SessionInfo {
   agents::AgentSpec spec;  // algo, obs_dim, action space, settings, seed
 };
 
+// A consistent copy of a session for a checkpoint: the bookkeeping as JSON and the
+// learning state as bytes, taken at one instant between two gradient steps.
+struct SessionSnapshot {
+  std::string metadata_json;
+  std::string state;
+  std::int64_t env_steps = 0;
+};
+
+// What the learner publishes for stats: read without waiting for its turn.
+struct PublishedStats {
+  agents::AgentStats agent;
+  bool nets_finite = true;  // false once a net holds inf or NaN
+};
+
 class Session {
  public:
   // Kept returns; older episodes are still counted in episodes().
@@ -62,17 +79,22 @@ class Session {
   // Throws agents::ConfigError on a bad spec.
   explicit Session(SessionInfo info);
 
-  // Checkpoint contents: the bookkeeping as JSON, the learning state as binary. Queued
-  // transitions are observed first, so nothing received is lost.
-  std::string metadata_json();
-  void save_state(nn::StateWriter& out);
-  // Restores what save_state wrote, with the bookkeeping of metadata_json. Throws
-  // std::runtime_error when it does not fit.
+  // Checkpoint contents. snapshot() waits for the learner's current gradient step (never
+  // for its turn), observes the queued transitions so nothing received is lost, and copies
+  // the bookkeeping and the learning state. Not for the network thread.
+  SessionSnapshot snapshot();
+  // Restores what snapshot() took. Throws std::runtime_error when it does not fit.
   void load_state(nn::StateReader& in, const std::string& metadata);
 
   const SessionInfo& info() const { return info_; }
-  // The agent's estimated allocation (agents::estimated_memory_bytes), for the server's budget.
-  std::size_t memory_bytes() const { return memory_bytes_; }
+  // The estimated allocation, for the server's memory limits: the agent's
+  // (agents::estimated_memory_bytes) plus the actor streams and the act op's row streams.
+  // Network thread.
+  std::size_t memory_bytes() const;
+  // What one more actor stream, or one more act row stream, adds to memory_bytes().
+  std::size_t actor_stream_bytes() const;
+  std::size_t act_stream_bytes() const;
+  std::size_t act_streams() const { return act_streams_.size(); }
 
   // Acting from the current snapshot (network thread).
   agents::Action act(std::span<const float> obs, bool explore, agents::ExplorationState& stream);
@@ -82,47 +104,64 @@ class Session {
                                         bool restart_noise);
   void begin_episode(agents::ExplorationState& stream);
 
-  // Hands a transition to learning: inline (sync) or to the learner's queue (async).
-  void learn(PendingTransition transition, bool sync);
-  // Network thread, async: waits while more than max_lag transitions wait for the learner.
-  void wait_for_learner(std::size_t max_lag);
+  // Async: how many more transitions the learner's queue takes before it holds max_lag.
+  // When there is none, the session remembers that someone waits and calls the room
+  // listener as soon as the learner takes one. Sync: unlimited.
+  std::size_t room(std::size_t max_lag, bool sync);
+  // Hands a transition to learning: inline (sync) or to the learner's queue (async; the
+  // caller checked room()). A transition that ends an episode carries its return, recorded
+  // with it so a snapshot never sees one without the other.
+  void learn(PendingTransition transition, bool sync, std::optional<double> episode_return = std::nullopt);
+  // Called (on the learner's or the writer's thread) when queue space opens for a waiter.
+  void set_room_listener(std::function<void()> listener) { room_listener_ = std::move(listener); }
 
   // Learner thread: runs the gradient steps owed, observing queued transitions one at a
-  // time as the steps they owe are done, up to max_steps; then publishes the policy.
-  // Returns the gradient steps run.
-  std::int64_t learn_pending(std::int64_t max_steps);
-  // Observes every queued transition without training (before a checkpoint).
-  void observe_all_pending();
-  // True when transitions are queued or gradient steps are owed.
-  bool has_work();
+  // time as the steps they owe are done, up to max_steps, and stops early at the next step
+  // boundary when stop is set or a snapshot is wanted. Publishes the policy and the stats.
+  struct Turn {
+    std::int64_t steps = 0;
+    bool more = false;  // transitions queued or gradient steps owed
+  };
+  Turn learn_pending(std::int64_t max_steps, const std::atomic<bool>& stop);
 
-  agents::AgentStats agent_stats();
+  PublishedStats published_stats() const;
   std::int64_t env_steps() const { return env_steps_.load(); }
-  std::size_t pending();
+  std::size_t pending() const;
 
   // Network-thread bookkeeping.
   std::map<std::string, ActorStream>& actors() { return actors_; }
-  void record_episode(double episode_return);
   std::int64_t episodes() const { return episodes_; }
   const std::deque<double>& returns() const { return returns_; }
 
  private:
   void observe_locked(const PendingTransition& t);
+  void record_episode_locked(double episode_return);
+  // learn_mutex_ held: the stats, and the acting weights when policy is set.
+  void publish_locked(bool policy);
+  std::string metadata_json(std::int64_t env_steps, std::int64_t episodes, const std::deque<double>& returns) const;
 
   SessionInfo info_;
   std::size_t memory_bytes_;
   std::mutex learn_mutex_;
   std::unique_ptr<agents::Agent> agent_;
+  std::atomic<bool> snapshot_wanted_{false};
   std::mutex policy_mutex_;
   std::unique_ptr<agents::Policy> policy_;
-  std::vector<agents::ExplorationState> act_streams_;  // the act op's, one per batch row; under policy_mutex_
-  std::mutex queue_mutex_;
-  std::condition_variable queue_space_;
+  // The act op's, one per batch row: changed by the network thread under policy_mutex_.
+  std::vector<agents::ExplorationState> act_streams_;
+  mutable std::mutex stats_mutex_;
+  PublishedStats published_;
+  // Under queue_mutex_: the queue, and every write to the bookkeeping (env_steps_,
+  // episodes_, returns_), so a snapshot sees them agree. The network thread, their only
+  // writer, reads them without it.
+  mutable std::mutex queue_mutex_;
   std::deque<PendingTransition> queue_;
+  bool room_wanted_ = false;
+  std::function<void()> room_listener_;
   std::atomic<std::int64_t> env_steps_{0};
-  std::map<std::string, ActorStream> actors_;
   std::int64_t episodes_ = 0;
   std::deque<double> returns_;
+  std::map<std::string, ActorStream> actors_;
 };
 
 }  // namespace tcrl::service

@@ -4,11 +4,12 @@
 #include <random>
 
 #include "error.h"
+#include "utf8.h"
 
 namespace tcrl::service {
 
-SessionRegistry::SessionRegistry(std::size_t max_sessions)
-    : max_sessions_(max_sessions), id_rng_(std::random_device{}()) {}
+SessionRegistry::SessionRegistry(std::size_t max_sessions, std::function<void()> room_listener)
+    : max_sessions_(max_sessions), room_listener_(std::move(room_listener)), id_rng_(std::random_device{}()) {}
 
 std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::AgentSpec spec) {
   {
@@ -29,6 +30,7 @@ std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::Agent
     } while (sessions_.count(id) > 0);
   }
   auto session = std::make_shared<Session>(SessionInfo{id, std::move(name), std::move(spec)});
+  session->set_room_listener(room_listener_);
   std::lock_guard lock(mutex_);
   if (sessions_.size() >= max_sessions_) {
     throw proto::ProtocolError(proto::code::kLimit, "the server holds its --max-sessions limit of sessions");
@@ -38,6 +40,7 @@ std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::Agent
 }
 
 void SessionRegistry::adopt(std::shared_ptr<Session> session) {
+  session->set_room_listener(room_listener_);
   std::lock_guard lock(mutex_);
   if (sessions_.size() >= max_sessions_) {
     throw proto::ProtocolError(proto::code::kLimit, "the server holds its --max-sessions limit of sessions");
@@ -51,15 +54,21 @@ std::shared_ptr<Session> SessionRegistry::find(const std::string& id) const {
   std::lock_guard lock(mutex_);
   const auto it = sessions_.find(id);
   if (it == sessions_.end()) {
-    throw proto::ProtocolError(proto::code::kUnknownSession, "no session \"" + id.substr(0, 64) + "\"");
+    throw proto::ProtocolError(proto::code::kUnknownSession, "no session \"" + proto::clip(id, 64) + "\"");
   }
   return it->second;
+}
+
+std::shared_ptr<Session> SessionRegistry::find_if_open(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  const auto it = sessions_.find(id);
+  return it == sessions_.end() ? nullptr : it->second;
 }
 
 void SessionRegistry::close(const std::string& id) {
   std::lock_guard lock(mutex_);
   if (sessions_.erase(id) == 0) {
-    throw proto::ProtocolError(proto::code::kUnknownSession, "no session \"" + id.substr(0, 64) + "\"");
+    throw proto::ProtocolError(proto::code::kUnknownSession, "no session \"" + proto::clip(id, 64) + "\"");
   }
 }
 

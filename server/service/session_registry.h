@@ -2,6 +2,7 @@
 // creates, finds and closes; the learner takes snapshots.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -15,7 +16,8 @@ namespace tcrl::service {
 
 class SessionRegistry {
  public:
-  explicit SessionRegistry(std::size_t max_sessions);
+  // room_listener is given to every session (Session::set_room_listener).
+  explicit SessionRegistry(std::size_t max_sessions, std::function<void()> room_listener = {});
 
   // Builds the session under a new id. Throws proto::ProtocolError (limit) when full,
   // agents::ConfigError on a bad spec.
@@ -25,6 +27,8 @@ class SessionRegistry {
   void adopt(std::shared_ptr<Session> session);
   // Throws proto::ProtocolError (unknown_session).
   std::shared_ptr<Session> find(const std::string& id) const;
+  // Null when there is no such session.
+  std::shared_ptr<Session> find_if_open(const std::string& id) const;
   // Throws proto::ProtocolError (unknown_session).
   void close(const std::string& id);
   std::vector<std::shared_ptr<Session>> snapshot() const;
@@ -32,6 +36,7 @@ class SessionRegistry {
 
  private:
   std::size_t max_sessions_;
+  std::function<void()> room_listener_;
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;
   nn::Rng id_rng_;

@@ -9,9 +9,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
-#include "service/checkpoint.h"
-#include "service/learner.h"
-#include "service/router_loop.h"
+#include "service/server.h"
 
 namespace {
 
@@ -38,6 +36,12 @@ int main(int argc, char** argv) {
   app.add_option("--max-message-bytes", options.max_message_bytes,
                  "largest request accepted (ZMQ_MAXMSGSIZE and the decoder)")
       ->check(CLI::Range(256, 1 << 30))->capture_default_str();
+  app.add_option("--max-reply-bytes", options.max_reply_bytes,
+                 "largest reply sent; a request whose reply would be larger is refused with limit")
+      ->check(CLI::Range(256, 1 << 30))->capture_default_str();
+  app.add_option("--max-unread-replies", options.max_unread_replies,
+                 "replies queued for a client that does not read them (ZMQ_SNDHWM); later ones are dropped")
+      ->check(CLI::Range(1, 100000))->capture_default_str();
   app.add_option("--max-actors-per-session", options.max_actors_per_session, "actor streams per session")
       ->check(CLI::Range(1, 100000))->capture_default_str();
   app.add_option("--max-batch", options.max_batch, "observations in one act request, transitions in one observe")
@@ -51,8 +55,8 @@ int main(int argc, char** argv) {
                                        "sync: training inline, exactly repeatable")
       ->check(CLI::IsMember({"async", "sync"}))->capture_default_str();
   app.add_option("--max-learner-lag", options.max_learner_lag,
-                 "async: transitions a session may queue for the learner before step replies wait, so the "
-                 "update-to-data ratio holds and the policy stays fresh")
+                 "async: transitions a session's learner queue holds; a step or observe beyond it is answered "
+                 "when the learner has taken one, so the update-to-data ratio holds and the policy stays fresh")
       ->check(CLI::Range(1, 1 << 24))->capture_default_str();
   app.add_option("--log-level", log_level, "log level")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))->capture_default_str();
@@ -74,28 +78,11 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {
-    zmq::context_t context(1);
-    SessionRegistry registry(options.max_sessions);
-    if (!options.state_dir.empty()) restore_sessions(options.state_dir, registry);
-    std::unique_ptr<Learner> learner_thread;
-    if (!options.sync_learner) learner_thread = std::make_unique<Learner>(registry);
-    RequestHandler handler(options, registry, learner_thread.get());
-    RouterLoop loop(context, options, handler);
-    std::cout << "tcrl-server listening on " << loop.endpoint() << std::endl;
-    spdlog::info("listening on {} ({} learner)", loop.endpoint(), learner);
-    loop.run(g_stop);
-    learner_thread.reset();  // joins: nothing trains while sessions are saved
-    if (!options.state_dir.empty()) {
-      for (const auto& session : registry.snapshot()) {
-        try {
-          write_checkpoint(options.state_dir, *session);
-        } catch (const std::exception& e) {
-          spdlog::error("cannot save session {}: {}", session->info().id, e.what());
-        }
-      }
-    }
-    spdlog::info("stopped: {} sessions{}", registry.snapshot().size(),
-                 options.state_dir.empty() ? "" : " saved to " + options.state_dir);
+    Server server(options);
+    std::cout << "tcrl-server listening on " << server.endpoint() << std::endl;
+    spdlog::info("listening on {} ({} learner, {} sessions restored)", server.endpoint(), learner, server.restored());
+    server.run(g_stop);
+    spdlog::info("stopped");
   } catch (const zmq::error_t& e) {
     std::cerr << "tcrl-server: cannot serve on " << options.endpoint << ": " << e.what() << '\n';
     return 1;

@@ -83,7 +83,9 @@ TEST_CASE("the envelope checks the map, the version and the op", "[proto]") {
   CHECK(code_of([&] { proto::parse_envelope(Value(Array{}), id); }) == "bad_message");
   CHECK(code_of([&] { proto::parse_envelope(Value(Map{{"v", 2}, {"op", "hello"}, {"id", 5}}), id); }) == "bad_version");
   CHECK(id == Value(5));  // the id is known for the error reply
-  CHECK(code_of([&] { proto::parse_envelope(Value(Map{{"v", "1"}, {"op", "hello"}}), id); }) == "bad_field");
+  // PROTOCOL.md: any v other than the integer 1 is bad_version, 1.0 and "1" included.
+  CHECK(code_of([&] { proto::parse_envelope(Value(Map{{"v", "1"}, {"op", "hello"}}), id); }) == "bad_version");
+  CHECK(code_of([&] { proto::parse_envelope(Value(Map{{"v", 1.0}, {"op", "hello"}}), id); }) == "bad_version");
   CHECK(code_of([&] { proto::parse_envelope(Value(Map{{"v", 1}}), id); }) == "bad_field");
   CHECK(code_of([&] { proto::parse_envelope(Value(Map{{"v", 1}, {"op", 3}}), id); }) == "bad_field");
   CHECK(code_of([&] { proto::parse_envelope(Value(Map{{"op", "x"}, {"id", Array{}}}), id); }) == "bad_field");

@@ -99,8 +99,11 @@ const std::set<std::string> kCodes = {proto::code::kBadMessage, proto::code::kBa
                                       proto::code::kBadField,   proto::code::kUnknownSession, proto::code::kLimit,
                                       proto::code::kUnavailable};
 
+// A sync handler without a state dir answers every request at once.
 Value call(service::RequestHandler& handler, const Value& body) {
-  return proto::decode(handler.handle(proto::encode(body)), 1 << 20);
+  const auto reply = handler.handle("peer", proto::encode(body));
+  REQUIRE(reply.has_value());
+  return proto::decode(*reply, 1 << 20);
 }
 
 std::string session_of(const Value& created) {
@@ -118,7 +121,8 @@ TEST_CASE("corrupted requests each get a clear error and leave the server workin
   options.max_message_bytes = 64 * 1024;
   options.max_total_mb = 256;
   service::SessionRegistry registry(8);
-  service::RequestHandler handler(options, registry, nullptr);
+  service::Mailbox mailbox;
+  service::RequestHandler handler(options, registry, nullptr, nullptr, mailbox);
 
   const std::string dqn = session_of(call(handler, Value(Map{{"v", 1}, {"op", "create"}, {"algo", "tc-dqn"},
                                                             {"obs_dim", 4}, {"action", Map{{"n", 2}}}, {"seed", 3},
@@ -160,9 +164,10 @@ TEST_CASE("corrupted requests each get a clear error and leave the server workin
       case 1: bytes = proto::encode(fuzz.mutate_fields(seed)); break;
       default: bytes = fuzz.mutate_bytes(proto::encode(fuzz.mutate_fields(seed)));
     }
-    std::string reply_bytes;
-    REQUIRE_NOTHROW(reply_bytes = handler.handle(bytes));
-    const Value reply = proto::decode(reply_bytes, 1 << 20);
+    std::optional<std::string> reply_bytes;
+    REQUIRE_NOTHROW(reply_bytes = handler.handle("peer", bytes));
+    REQUIRE(reply_bytes.has_value());
+    const Value reply = proto::decode(*reply_bytes, 1 << 20);
     const Value* ok = reply.find("ok");
     REQUIRE(ok != nullptr);
     REQUIRE(ok->get_if<bool>() != nullptr);

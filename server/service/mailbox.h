@@ -1,0 +1,39 @@
+// What other threads hand the network thread: replies to send (a checkpoint on disk, a
+// close done) and wake-ups (a learner's queue has room for a waiting request). The network
+// thread polls fd() beside its socket, so it sleeps until there is something to do.
+#pragma once
+
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace tcrl::service {
+
+struct OutgoingReply {
+  std::string peer;  // the ROUTER routing id
+  std::string body;
+};
+
+class Mailbox {
+ public:
+  Mailbox();  // throws std::system_error when no eventfd can be made
+  ~Mailbox();
+  Mailbox(const Mailbox&) = delete;
+  Mailbox& operator=(const Mailbox&) = delete;
+
+  // Any thread; never blocks.
+  void post(std::string peer, std::string body);
+  void wake();
+
+  // Network thread: readable after a post() or wake(); take() clears it and returns the
+  // replies posted so far, oldest first.
+  int fd() const { return fd_; }
+  std::vector<OutgoingReply> take();
+
+ private:
+  int fd_;
+  std::mutex mutex_;
+  std::vector<OutgoingReply> replies_;
+};
+
+}  // namespace tcrl::service

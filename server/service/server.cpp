@@ -1,0 +1,46 @@
+#include "service/server.h"
+
+#include <spdlog/spdlog.h>
+
+#include "service/checkpoint.h"
+
+namespace tcrl::service {
+namespace {
+
+std::size_t restore(const ServerOptions& options, SessionRegistry& registry) {
+  return options.state_dir.empty() ? 0 : restore_sessions(options.state_dir, registry);
+}
+
+}  // namespace
+
+Server::Server(ServerOptions options)
+    : options_(std::move(options)),
+      registry_(options_.max_sessions, [this] { mailbox_.wake(); }),
+      restored_(restore(options_, registry_)),
+      learner_(options_.sync_learner ? nullptr : std::make_unique<Learner>(registry_)),
+      writer_(options_.state_dir.empty()
+                  ? nullptr
+                  : std::make_unique<CheckpointWriter>(options_.state_dir, mailbox_,
+                                                       [this] {
+                                                         if (learner_) learner_->notify();
+                                                       })),
+      handler_(options_, registry_, learner_.get(), writer_.get(), mailbox_),
+      loop_(context_, options_, handler_, mailbox_) {}
+
+void Server::run(const std::atomic<bool>& stop) {
+  loop_.run(stop);
+  writer_.reset();   // the saves asked for are written (the learner gives way to each snapshot)
+  learner_.reset();  // at its next gradient step: nothing trains while sessions are saved
+  if (options_.state_dir.empty()) return;
+  const auto sessions = registry_.snapshot();
+  for (const auto& session : sessions) {
+    try {
+      save_session(options_.state_dir, *session);
+    } catch (const std::exception& e) {
+      spdlog::error("cannot save session {}: {}", session->info().id, e.what());
+    }
+  }
+  spdlog::info("{} sessions saved to {}", sessions.size(), options_.state_dir);
+}
+
+}  // namespace tcrl::service

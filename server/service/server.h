@@ -1,0 +1,48 @@
+// A whole tcrl-server, its parts built in the order they depend on each other: the
+// sessions restored from the state dir, the learner, the checkpoint writer, the request
+// handler and the ROUTER loop. tcrl-server's main and the integration tests both run this.
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include <zmq.hpp>
+
+#include "service/checkpoint_writer.h"
+#include "service/learner.h"
+#include "service/mailbox.h"
+#include "service/request_handler.h"
+#include "service/router_loop.h"
+#include "service/server_options.h"
+#include "service/session_registry.h"
+
+namespace tcrl::service {
+
+class Server {
+ public:
+  // Restores the state dir's sessions and binds. Throws zmq::error_t when the endpoint
+  // cannot be bound, std::runtime_error when the state dir cannot be made.
+  explicit Server(ServerOptions options);
+
+  std::string endpoint() const { return loop_.endpoint(); }
+  std::size_t restored() const { return restored_; }
+
+  // Serves until stop is set. Then the learner stops at its next gradient step, queued
+  // checkpoint jobs finish, and every session is checkpointed (with a state dir).
+  void run(const std::atomic<bool>& stop);
+
+ private:
+  ServerOptions options_;
+  zmq::context_t context_{1};
+  Mailbox mailbox_;
+  SessionRegistry registry_;
+  std::size_t restored_ = 0;
+  std::unique_ptr<Learner> learner_;
+  std::unique_ptr<CheckpointWriter> writer_;
+  RequestHandler handler_;
+  RouterLoop loop_;
+};
+
+}  // namespace tcrl::service
