@@ -220,6 +220,14 @@ std::optional<std::pair<std::string, std::string>> consistency_error(const Confi
                                                    " is above eps_start = " + number_text(c.eps_start)};
     }
   }
+  if constexpr (std::is_base_of_v<DdpgConfig, Config>) {
+    // The OU step x <- (1 - theta dt) x + sigma sqrt(dt) z grows without bound unless
+    // |1 - theta dt| < 1: beyond it the noise, and the actions, overflow to NaN.
+    if (c.noise == NoiseKind::ornstein_uhlenbeck && !(c.ou_theta * c.ou_dt < 2.0f)) {
+      return std::pair{std::string("ou_theta"), "ou_theta * ou_dt = " + number_text(c.ou_theta * c.ou_dt) +
+                                                    " must be below 2, or the OU noise grows without bound"};
+    }
+  }
   return std::nullopt;
 }
 

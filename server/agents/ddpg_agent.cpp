@@ -127,22 +127,24 @@ void DdpgAgent::train_step() {
   const LossTerms terms =
       loss_.critic(critic_, target_critic_, batch_, target_action_, config_.gamma, tc_weight);
   ++stats_.gradient_steps;
-  // An overflow must not reach Adam: one inf gradient turns its weights into NaN for good.
-  const bool applied = terms.finite() && critic_.grads_finite();
+  // An overflow must not reach the weights: Adam also refuses gradients it cannot square.
+  bool applied = terms.finite();
+  if (applied) {
+    if (config_.grad_clip > 0.0f) critic_.clip_grad_norm(config_.grad_clip);
+    applied = critic_adam_.step(critic_);
+  }
   if (!applied) {
     ++stats_.nonfinite_steps;
     critic_target_updater_.after_step(false, terms.tc, critic_, target_critic_, stats_);
     return;
   }
-  if (config_.grad_clip > 0.0f) critic_.clip_grad_norm(config_.grad_clip);
-  critic_adam_.step(critic_);
 
-  if (std::isfinite(loss_.actor(actor_, critic_, batch_, box_)) && actor_.grads_finite()) {
+  bool actor_applied = std::isfinite(loss_.actor(actor_, critic_, batch_, box_));
+  if (actor_applied) {
     if (config_.grad_clip > 0.0f) actor_.clip_grad_norm(config_.grad_clip);
-    actor_adam_.step(actor_);
-  } else {
-    ++stats_.nonfinite_steps;
+    actor_applied = actor_adam_.step(actor_);
   }
+  if (!actor_applied) ++stats_.nonfinite_steps;
 
   stats_.last_td_loss = terms.td;
   stats_.last_tc_loss = terms.tc;

@@ -90,11 +90,13 @@ void DqnAgent::train_step() {
   replay_.sample(config_.batch, replay_rng_, batch_);
   const LossTerms terms = loss_.compute(online_, target_, batch_, loss_settings_);
   ++stats_.gradient_steps;
-  // An overflow must not reach Adam: one inf gradient turns its weights into NaN for good.
-  const bool applied = terms.finite() && online_.grads_finite();
+  // An overflow must not reach the weights: Adam also refuses gradients it cannot square.
+  bool applied = terms.finite();
   if (applied) {
     if (config_.grad_clip > 0.0f) online_.clip_grad_norm(config_.grad_clip);
-    adam_.step(online_);
+    applied = adam_.step(online_);
+  }
+  if (applied) {
     stats_.last_td_loss = terms.td;
     stats_.last_tc_loss = terms.tc;
   } else {

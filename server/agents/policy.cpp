@@ -128,8 +128,14 @@ Action DdpgPolicy::noisy_action(const nn::ConstMatrixMap& u, Eigen::Index row, b
   }
   Action action;
   for (int j = 0; j < box_.low.size(); ++j) {
+    // Never a non-finite action: an actor that is no longer finite (stats: nets_finite)
+    // acts at the box's centre, and noise that overflowed is left out.
     float a = box_.center[j] + box_.half_range[j] * u(row, j);
-    if (explore) a += noise(j, stream);
+    if (!std::isfinite(a)) a = box_.center[j];
+    if (explore) {
+      const float noisy = a + noise(j, stream);
+      if (std::isfinite(noisy)) a = noisy;
+    }
     action.continuous.push_back(std::clamp(a, box_.low[j], box_.high[j]));
   }
   return action;

@@ -4,7 +4,10 @@
 
 namespace tcrl::nn {
 
-void Adam::step(Mlp& net) {
+bool Adam::step(Mlp& net) {
+  for (const Parameter* p : net.parameters()) {
+    if (!(p->grad.array().abs() <= kMaxGradient).all()) return false;  // NaN compares false too
+  }
   ++t_;
   const float b1 = config_.beta1;
   const float b2 = config_.beta2;
@@ -19,6 +22,7 @@ void Adam::step(Mlp& net) {
     p->value.array() -=
         config_.lr * (m * m_correction) / ((v * v_correction).sqrt() + config_.eps);
   }
+  return true;
 }
 
 }  // namespace tcrl::nn

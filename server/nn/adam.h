@@ -19,10 +19,15 @@ class Adam {
  public:
   explicit Adam(AdamConfig config) : config_(config) {}
 
+  // The largest gradient magnitude a step takes: its square, and so v, stays finite in
+  // float32 (an inf in v makes Eigen's vectorised sqrt, and then the weight, NaN).
+  static constexpr float kMaxGradient = 1e18f;
+
   // One update of every parameter of net from its current gradients:
   // m <- b1 m + (1-b1) g; v <- b2 v + (1-b2) g^2;
   // p <- p - lr * (m / (1-b1^t)) / (sqrt(v / (1-b2^t)) + eps).
-  void step(Mlp& net);
+  // Returns false, changing nothing, when a gradient is NaN or beyond kMaxGradient.
+  bool step(Mlp& net);
 
   std::int64_t steps() const { return t_; }
   // For restoring a checkpoint: the step counter the moments belong to.

@@ -100,11 +100,4 @@ bool Mlp::weights_finite() const {
   return true;
 }
 
-bool Mlp::grads_finite() const {
-  for (const Parameter* p : parameters()) {
-    if (!p->grad.allFinite()) return false;
-  }
-  return true;
-}
-
 }  // namespace tcrl::nn

@@ -44,9 +44,8 @@ class Mlp {
   // before scaling.
   float clip_grad_norm(float max_norm);
 
-  // False when any weight or bias, or any gradient, is inf or NaN.
+  // False when any weight or bias is inf or NaN.
   bool weights_finite() const;
-  bool grads_finite() const;
 
   int n_in() const { return layers_.front().n_in(); }
   int n_out() const { return layers_.back().n_out(); }

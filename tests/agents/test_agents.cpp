@@ -225,6 +225,42 @@ TEST_CASE("an overflowing loss skips the update instead of poisoning the weights
   }
 }
 
+TEST_CASE("with lr 1, gamma 1 and no clipping, inputs at the 1e6 bound never make a net non-finite", "[agents]") {
+  // Losses that stay finite while gradients pass 1e19: their squares overflowed Adam's
+  // second moment and the weights turned NaN for good before Adam refused such steps.
+  for (const std::string algo : {"dqn", "ddpg"}) {
+    INFO(algo);
+    const agents::Settings settings =
+        algo == "dqn" ? agents::Settings{{"lr", 1.0}, {"gamma", 1.0}, {"grad_clip", 0.0}, {"learning_starts", 32.0},
+                                         {"batch", 32.0}}
+                      : agents::Settings{{"actor_lr", 1.0}, {"critic_lr", 1.0}, {"gamma", 1.0}, {"grad_clip", 0.0},
+                                         {"learning_starts", 32.0}, {"batch", 32.0}};
+    const int obs_dim = 1000;
+    auto agent = agents::make_agent({algo, obs_dim,
+                                     algo == "dqn" ? agents::ActionSpace::discrete(2)
+                                                   : agents::ActionSpace::box({-1.0f}, {1.0f}),
+                                     settings, 5});
+    nn::Rng rng(9);
+    std::bernoulli_distribution coin(0.5);
+    const auto bound = [&] { return coin(rng) ? 1e6f : -1e6f; };
+    agents::ExplorationState stream;
+    agent->begin_episode(stream);
+    std::vector<float> obs(obs_dim), next(obs_dim);
+    for (int t = 0; t < 100; ++t) {
+      for (auto& v : obs) v = bound();
+      for (auto& v : next) v = bound();
+      const agents::Action a = agent->act(obs, true, stream);
+      agent->observe({obs, a, bound(), next, false, false});
+      agent->train_due();
+    }
+    CHECK(agent->stats().gradient_steps > 60);
+    CHECK(agent->stats().nonfinite_steps > 0);  // the overflowing steps were refused, and counted
+    CHECK(agent->nets_finite());
+    const agents::Action greedy = agent->act(obs, false, stream);
+    for (float v : greedy.continuous) CHECK(std::isfinite(v));
+  }
+}
+
 TEST_CASE("a policy answers from its last published snapshot while the agent trains", "[agents][policy]") {
   for (const std::string algo : {"tc-ddpg", "dqn"}) {
     INFO(algo);

@@ -85,6 +85,16 @@ TEST_CASE("fields that must agree are checked together", "[config]") {
   CHECK(error_of("tc-dqn", {{"eps_start", 0.1}, {"eps_end", 0.2}}).first == "eps_end");
 }
 
+TEST_CASE("OU noise that would grow without bound (theta * dt >= 2) is refused", "[config]") {
+  const auto [field, message] = error_of("tc-ddpg", {{"noise", std::string("ou")}, {"ou_theta", 10.0}, {"ou_dt", 1.0}});
+  CHECK(field == "ou_theta");
+  CHECK_THAT(message, Contains("below 2"));
+  CHECK(error_of("ddpg", {{"noise", std::string("ou")}, {"ou_theta", 1.0}, {"ou_dt", 2.0}}).first == "ou_theta");
+  CHECK_NOTHROW(agents::describe_config("ddpg", {{"noise", std::string("ou")}, {"ou_theta", 1.9}, {"ou_dt", 1.0}}));
+  // Gaussian noise does not use them.
+  CHECK_NOTHROW(agents::describe_config("ddpg", {{"ou_theta", 10.0}, {"ou_dt", 1.0}}));
+}
+
 TEST_CASE("valid settings from text and typed values are applied", "[config]") {
   agents::TcDqnConfig c;
   agents::apply_settings(c, {{"hidden", std::string("32,16,8")}, {"lr", 0.002}, {"double_dqn", true},

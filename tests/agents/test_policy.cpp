@@ -60,6 +60,25 @@ TEST_CASE("an act batch with OU noise gives each row its own OU process", "[agen
   CHECK_THROWS_AS(policy->act_batch(obs, true, 1000, std::span(streams).first(3)), std::invalid_argument);
 }
 
+TEST_CASE("an actor that is no longer finite still answers finite actions in the box", "[agents][policy]") {
+  auto agent = agents::make_agent({"ddpg", 3, agents::ActionSpace::box({-1.0f, 2.0f}, {3.0f, 4.0f}),
+                                   {{"learning_starts", 0.0}}, 4});
+  auto policy = agent->make_policy(8);
+  for (nn::Parameter* p : policy->net().parameters()) p->value.setConstant(std::nanf(""));
+  agents::ExplorationState stream;
+  for (const bool explore : {false, true}) {
+    const agents::Action a = policy->act(std::vector<float>{0.1f, 0.2f, 0.3f}, explore, stream, 1000);
+    REQUIRE(a.continuous.size() == 2);
+    CHECK(a.continuous[0] == (explore ? a.continuous[0] : 1.0f));  // greedy: the box's centre
+    CHECK(a.continuous[1] == (explore ? a.continuous[1] : 3.0f));
+    for (int j = 0; j < 2; ++j) {
+      CHECK(std::isfinite(a.continuous[j]));
+      CHECK(a.continuous[j] >= (j == 0 ? -1.0f : 2.0f));
+      CHECK(a.continuous[j] <= (j == 0 ? 3.0f : 4.0f));
+    }
+  }
+}
+
 TEST_CASE("the exponential epsilon schedule multiplies by eps_decay per env step down to eps_end",
           "[agents][policy]") {
   agents::DqnConfig c;

@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "nn/adam.h"
 
 using namespace tcrl;
@@ -52,4 +54,32 @@ TEST_CASE("Adam advances its step counter once per step for all parameters", "[n
     CHECK(moved.minCoeff() == Approx(0.01f).epsilon(1e-4));
     CHECK(moved.maxCoeff() == Approx(0.01f).epsilon(1e-4));
   }
+}
+
+TEST_CASE("Adam refuses, changing nothing, a gradient that is NaN or whose square overflows", "[nn][adam]") {
+  for (const float bad : {std::nanf(""), 1e19f, -1e30f}) {
+    INFO(bad);
+    nn::Rng rng(3);
+    nn::Mlp net({2, {3}, 1}, 1, rng);
+    for (auto* p : net.parameters()) p->grad.setConstant(0.5f);
+    net.parameters().back()->grad(0, 0) = bad;
+    std::vector<nn::Matrix> before;
+    for (auto* p : net.parameters()) before.push_back(p->value);
+    nn::Adam adam({1.0f});
+    CHECK_FALSE(adam.step(net));
+    CHECK(adam.steps() == 0);
+    auto params = net.parameters();
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      CHECK(params[i]->value == before[i]);
+      CHECK(params[i]->adam_v.isZero());
+    }
+  }
+  // The largest gradient it takes still gives finite weights.
+  nn::Rng rng(4);
+  nn::Mlp net({2, {3}, 1}, 1, rng);
+  for (auto* p : net.parameters()) p->grad.setConstant(nn::Adam::kMaxGradient);
+  nn::Adam adam({1.0f});
+  CHECK(adam.step(net));
+  CHECK(adam.step(net));
+  CHECK(net.weights_finite());
 }
