@@ -384,8 +384,8 @@ std::optional<Map> RequestHandler::observe(Request& request) {
 
 // Queues as many of the observe's transitions as there is room for; the reply once all are.
 std::optional<Map> RequestHandler::queue_transitions(Session& session, Parked& parked) {
-  const std::size_t room = session.room(options_.max_learner_lag, options_.sync_learner);
-  const std::size_t n = std::min(room, parked.transitions.size() - parked.queued);
+  const std::size_t remaining = parked.transitions.size() - parked.queued;
+  const std::size_t n = std::min(session.room(options_.max_learner_lag, options_.sync_learner, remaining), remaining);
   for (std::size_t k = 0; k < n; ++k) {
     session.learn(std::move(parked.transitions[parked.queued++]), options_.sync_learner);
   }

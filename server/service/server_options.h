@@ -10,7 +10,7 @@ struct ServerOptions {
   std::string endpoint = "tcp://127.0.0.1:5555";
   std::size_t max_message_bytes = 1 << 20;  // decoder refuses more; ZMQ_MAXMSGSIZE drops past 2x
   std::size_t max_reply_bytes = 4 << 20;    // a larger reply is refused with limit
-  int max_unread_replies = 16;              // per connection (ZMQ_SNDHWM); more are dropped
+  int max_unread_replies = 64;              // per connection (ZMQ_SNDHWM); more are dropped
   std::size_t max_sessions = 64;
   std::size_t max_actors_per_session = 256;
   std::size_t max_batch = 4096;             // observations in one act request

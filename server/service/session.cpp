@@ -72,11 +72,11 @@ void Session::publish_locked(bool policy) {
   published_ = std::move(fresh);
 }
 
-std::size_t Session::room(std::size_t max_lag, bool sync) {
+std::size_t Session::room(std::size_t max_lag, bool sync, std::size_t wanted) {
   if (sync) return SIZE_MAX;
   std::lock_guard lock(queue_mutex_);
   const std::size_t free = queue_.size() < max_lag ? max_lag - queue_.size() : 0;
-  if (free == 0) room_wanted_ = true;
+  if (free < wanted) room_wanted_ = true;
   return free;
 }
 

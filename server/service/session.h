@@ -105,9 +105,9 @@ class Session {
   void begin_episode(agents::ExplorationState& stream);
 
   // Async: how many more transitions the learner's queue takes before it holds max_lag.
-  // When there is none, the session remembers that someone waits and calls the room
-  // listener as soon as the learner takes one. Sync: unlimited.
-  std::size_t room(std::size_t max_lag, bool sync);
+  // When that is fewer than wanted, the session remembers that someone waits and calls the
+  // room listener as soon as the learner takes one. Sync: unlimited.
+  std::size_t room(std::size_t max_lag, bool sync, std::size_t wanted = 1);
   // Hands a transition to learning: inline (sync) or to the learner's queue (async; the
   // caller checked room()). A transition that ends an episode carries its return, recorded
   // with it so a snapshot never sees one without the other.

@@ -8,6 +8,7 @@
 
 #include "codec.h"
 #include "fields.h"
+#include "raw_client.h"
 #include "reply_fields.h"
 #include "test_server.h"
 
@@ -20,38 +21,7 @@ using testing::at;
 using testing::integer;
 using testing::text;
 
-namespace {
-
-// A DEALER or REQ client that sends one body and returns the decoded reply.
-class RawClient {
- public:
-  RawClient(const std::string& endpoint, zmq::socket_type type) : socket_(context_, type), type_(type) {
-    socket_.set(zmq::sockopt::rcvtimeo, 5000);
-    socket_.set(zmq::sockopt::linger, 0);
-    socket_.connect(endpoint);
-  }
-
-  Value call(Map body) {
-    body.insert(body.begin(), {"v", 1});
-    const std::string bytes = proto::encode(Value(std::move(body)));
-    std::vector<zmq::message_t> reply;
-    if (type_ == zmq::socket_type::req) {
-      socket_.send(zmq::buffer(bytes), zmq::send_flags::none);  // REQ adds the empty frame
-    } else {
-      std::array<zmq::const_buffer, 2> frames = {zmq::const_buffer(), zmq::buffer(bytes)};
-      zmq::send_multipart(socket_, frames);
-    }
-    REQUIRE(zmq::recv_multipart(socket_, std::back_inserter(reply)));
-    return proto::decode(reply.back().to_string_view(), 1 << 20);
-  }
-
- private:
-  zmq::context_t context_{1};
-  zmq::socket_t socket_;
-  zmq::socket_type type_;
-};
-
-}  // namespace
+using testing::RawClient;
 
 TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][ops]") {
   testing::TestServer server(/*sync_learner=*/true);
@@ -71,6 +41,9 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
   CHECK(integer(limits, "max_actors_per_session") == 4);  // TestServer's settings
   CHECK(integer(limits, "max_message_bytes") == 64 * 1024);
   CHECK(integer(limits, "max_total_mb") == 200);
+  CHECK(integer(limits, "max_reply_bytes") == 4 << 20);
+  CHECK(integer(limits, "max_unread_replies") == 64);
+  CHECK(integer(limits, "max_learner_lag") == 64);
   CHECK(at(limits, "max_abs_value").number() == proto::kMaxMagnitude);
 
   const Value created = client.call({{"op", "create"}, {"id", 2}, {"algo", "tc-dqn"}, {"obs_dim", 4},
@@ -146,6 +119,7 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
     CHECK(at(stats, "epsilon").is_number());
     CHECK(at(stats, "last_td_loss").is_number());
     CHECK(at(stats, "last_tc_loss").is_number());
+    CHECK(at(stats, "nets_finite") == Value(true));
 
     const Array sessions = array(client.call({{"op", "list"}}), "sessions");
     REQUIRE(sessions.size() == 2);

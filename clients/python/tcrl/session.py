@@ -8,6 +8,7 @@ from typing import Any, Optional
 import numpy as np
 
 from . import wire
+from .errors import LimitExceeded
 
 log = logging.getLogger("tcrl")
 
@@ -100,14 +101,25 @@ class Session:
         noise process, which persists from call to call, so k environments stepped in
         lockstep each get correlated noise; ``reset`` restarts the processes first. A batch
         over the server's ``max_batch`` or ``max_message_bytes`` is sent in several
-        requests, and each request's rows are numbered from 0.
+        requests (and so is one whose reply would pass ``max_reply_bytes``), and each
+        request's rows are numbered from 0.
         """
         if not _is_batch(obs):
             reply = self._request("act", obs=wire.float_array(obs), explore=explore, reset=bool(reset))
             return _action_from_wire(wire.reply_field(reply, "act", "action", (int, list)))
         actions = []
-        for i, rows in enumerate(_chunks(obs, self._items_per_request(wire.float_array(obs[0])))):
-            reply = self._request("act", obs=wire.float_arrays(rows), explore=explore, reset=bool(reset) and i == 0)
+        size = self._items_per_request(wire.float_array(obs[0]))
+        while len(actions) < len(obs):
+            rows = obs[len(actions):len(actions) + size]
+            try:
+                reply = self._request("act", obs=wire.float_arrays(rows), explore=explore,
+                                      reset=bool(reset) and not actions)
+            except LimitExceeded as e:
+                # Its reply would pass max_reply_bytes (refused before acting): fewer rows.
+                if size == 1 or "max-reply-bytes" not in e.message:
+                    raise
+                size = max(1, size // 2)
+                continue
             actions.extend(wire.reply_field(reply, "act", "action", list))
         return _batch_from_wire(actions)
 
@@ -171,7 +183,7 @@ class Session:
 
     def stats(self):
         """Learning statistics: gradient_steps, target_updates, skipped_target_updates,
-        nonfinite_steps, last_td_loss, last_tc_loss, epsilon (DQN) or noise_scale (DDPG),
+        nonfinite_steps, last_td_loss, last_tc_loss, nets_finite, epsilon (DQN) or noise_scale (DDPG),
         env_steps, episodes, returns (the last 10 000 episode returns), actors,
         pending_transitions, algo, name."""
         return wire.reply_field(self._request("stats"), "stats", "stats", dict)

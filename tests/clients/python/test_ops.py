@@ -95,6 +95,18 @@ def test_a_batch_over_max_message_bytes_is_split_into_several_requests(start_ser
         assert session.observe(transitions) == 30
 
 
+def test_a_batch_whose_reply_would_pass_max_reply_bytes_is_split_into_several_requests(start_server):
+    with tcrl.Client(start_server("--learner", "sync", "--max-reply-bytes", "20000")) as client:
+        box = {"low": [-1.0] * 256, "high": [1.0] * 256}  # about 2.3 KB of reply per row
+        session = client.create_session(algo="ddpg", obs_dim=2, action=box,
+                                        config={"actor_hidden": [8], "critic_hidden": [8]})
+        batch = np.random.default_rng(3).normal(size=(40, 2)).astype(np.float32)
+        actions = session.act(batch, explore=False)
+        assert actions.shape == (40, 256)
+        singles = np.stack([session.act(row, explore=False) for row in batch])
+        assert np.allclose(actions, singles, atol=1e-5)  # a batch GEMM may round differently
+
+
 def test_step_streams_an_episode_and_reports_its_return(client):
     session = dqn(client)
     first = session.step(np.zeros(4), reset=True)
