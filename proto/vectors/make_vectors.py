@@ -72,7 +72,8 @@ VECTORS = {
     "stats_request": {"v": 1, "op": "stats", "id": 11, "session": "9f2c4e01a7b3d655"},
     "stats_reply": {"v": 1, "id": 11, "ok": True,
                     "stats": {"gradient_steps": 900, "target_updates": 30, "skipped_target_updates": 0,
-                              "last_td_loss": 0.125, "last_tc_loss": 0.0625, "epsilon": 0.05, "env_steps": 1900,
+                              "nonfinite_steps": 0, "last_td_loss": 0.125, "last_tc_loss": 0.0625, "nets_finite": True,
+                              "epsilon": 0.05, "env_steps": 1900,
                               "episodes": 12, "returns": [21.0, 35.0, 500.0], "actors": 1,
                               "pending_transitions": 0, "algo": "tc-dqn", "name": "cooling-setpoints"}},
     "list_request": {"v": 1, "op": "list", "id": 12},
@@ -84,6 +85,17 @@ VECTORS = {
                     "error": {"code": "bad_field", "message": "obs has 3 values, expected 4"}},
     "error_reply_no_id": {"v": 1, "id": None, "ok": False,
                           "error": {"code": "bad_message", "message": "message body must be a msgpack map, got an array"}},
+    # v must be the integer 1: a float or a string is bad_version, as any other value.
+    "hello_version_float": {"v": 1.0, "op": "hello", "id": 14},
+    "hello_version_string": {"v": "1", "op": "hello", "id": 15},
+    "bad_version_reply": {"v": 1, "id": 14, "ok": False,
+                          "error": {"code": "bad_version",
+                                    "message": "protocol version 1.000000 is not supported: this server speaks 1 (the integer)"}},
+    # Too many requests waiting for one session's learner: limit, with a retry hint.
+    "limit_reply_retry": {"v": 1, "id": 16, "ok": False,
+                          "error": {"code": "limit", "retry_after_ms": 100,
+                                    "message": "4 requests already wait for session 9f2c4e01a7b3d655's learner "
+                                               "(the limit is --max-actors-per-session); retry when one is answered"}},
 }
 
 

@@ -10,6 +10,7 @@
 #include "codec.h"
 #include "error.h"
 #include "fields.h"
+#include "utf8.h"
 #include "value_json.h"
 
 using namespace tcrl;
@@ -161,4 +162,27 @@ TEST_CASE("config maps hold booleans, numbers, strings and number lists", "[prot
   CHECK(std::get<std::vector<double>>(config.at("hidden")) == std::vector<double>{64, 64});
   CHECK(code_of([] { proto::config_map(Value(Map{{"x", Map{}}})); }) == "bad_field");
   CHECK(code_of([] { proto::config_map(Value(Array{})); }) == "bad_field");
+}
+
+TEST_CASE("UTF-8 is checked byte by byte and strings are cut between characters", "[proto][utf8]") {
+  CHECK_FALSE(proto::invalid_utf8_at("plain ascii").has_value());
+  CHECK_FALSE(proto::invalid_utf8_at("\xc3\xa9t\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80").has_value());  // été € 😀
+  CHECK(proto::invalid_utf8_at("ab\xff") == 2u);
+  CHECK(proto::invalid_utf8_at("\xc0\x80") == 0u);          // overlong NUL
+  CHECK(proto::invalid_utf8_at("\xe0\x80\xaf") == 0u);      // overlong '/'
+  CHECK(proto::invalid_utf8_at("\xed\xa0\x80") == 0u);      // a UTF-16 surrogate
+  CHECK(proto::invalid_utf8_at("\xf4\x90\x80\x80") == 0u);  // past U+10FFFF
+  CHECK(proto::invalid_utf8_at("x\xe2\x82") == 1u);         // truncated
+  CHECK(proto::invalid_utf8_at("\x80") == 0u);              // a lone continuation byte
+
+  CHECK(proto::clip("short", 10) == "short");
+  CHECK(proto::clip("\xc3\xa9\xc3\xa9\xc3\xa9", 3) == "\xc3\xa9...");  // not half of the second é
+  CHECK(proto::clip("abcdef", 3) == "abc...");
+
+  // The decoder refuses a string value or key that is not UTF-8, naming where it is.
+  const std::string bad_value = proto::encode(Value(Map{{"op", "create"}, {"name", std::string("\xff")}}));
+  CHECK_THROWS_WITH(proto::decode(bad_value, 1 << 20), Catch::Matchers::Contains("name is not valid UTF-8"));
+  const std::string nested =
+      proto::encode(Value(Map{{"config", Map{{"noise", Array{Value(std::string("ok")), Value(std::string("\xfe"))}}}}}));
+  CHECK_THROWS_WITH(proto::decode(nested, 1 << 20), Catch::Matchers::Contains("config.noise[1] is not valid UTF-8"));
 }

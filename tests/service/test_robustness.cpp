@@ -3,6 +3,9 @@
 // or take memory past the limits through actor and act streams.
 #include <catch2/catch.hpp>
 
+#include <fstream>
+#include <iterator>
+
 #include "agents/agent_factory.h"
 #include "raw_client.h"
 #include "reply_fields.h"
@@ -236,4 +239,19 @@ TEST_CASE("act rows of a wide action box count against the memory limits", "[rob
   CHECK_THAT(error_message(reply), Catch::Matchers::Contains("exploration streams for 4096 act rows"));
   const Value small = client.call({{"op", "act"}, {"session", session}, {"obs", Array{Value(Array{0.1}), Value(Array{0.2})}}});
   CHECK(at(small, "ok") == Value(true));
+}
+
+TEST_CASE("the version vectors get the replies PROTOCOL.md gives", "[robustness][vectors]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  RawClient client(server.endpoint());
+  const auto vector = [](const std::string& name) {
+    std::ifstream in(std::string(TCRL_VECTOR_DIR) + "/" + name + ".msgpack", std::ios::binary);
+    return std::string{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  };
+  client.send_frames({"", vector("hello_version_float")});
+  CHECK(client.receive() == proto::decode(vector("bad_version_reply"), 1 << 20));  // byte for byte as decoded
+  client.send_frames({"", vector("hello_version_string")});
+  const Value reply = client.receive();
+  CHECK(integer(reply, "id") == 15);
+  CHECK(error_code(reply) == "bad_version");
 }

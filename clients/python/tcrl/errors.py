@@ -9,14 +9,16 @@ class TcrlError(Exception):
     """An error reply from tcrl-server, or no reply at all (Timeout).
 
     ``code`` is the protocol's error code (``bad_field``, ``unknown_session``, ...);
-    ``message`` says what was expected and what came.
+    ``message`` says what was expected and what came; ``retry_after_ms`` is the server's
+    hint for a refusal that passes by itself (else None).
     """
 
     code = "error"
 
-    def __init__(self, message, code=None):
+    def __init__(self, message, code=None, retry_after_ms=None):
         super().__init__(message)
         self.message = message
+        self.retry_after_ms = retry_after_ms
         if code is not None:
             self.code = code
 
@@ -89,5 +91,8 @@ def error_from_reply(reply):
     error = reply.get("error") if isinstance(reply.get("error"), dict) else {}
     code = error.get("code") if isinstance(error.get("code"), str) else "internal"
     message = error.get("message") if isinstance(error.get("message"), str) else "error reply without a message"
+    retry = error.get("retry_after_ms") if isinstance(error.get("retry_after_ms"), int) else None
     cls = ERRORS_BY_CODE.get(code)
-    return cls(message) if cls is not None else TcrlError(message, code=code)
+    if cls is None:
+        return TcrlError(message, code=code, retry_after_ms=retry)
+    return cls(message, retry_after_ms=retry)

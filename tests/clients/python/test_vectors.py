@@ -9,6 +9,8 @@ import msgpack
 import numpy as np
 import pytest
 
+import tcrl
+import tcrl.errors
 from tcrl import wire
 
 VECTORS = sorted(glob.glob(os.path.join(os.path.dirname(__file__), "..", "..", "..", "proto", "vectors", "*.msgpack")))
@@ -61,3 +63,14 @@ def test_the_encoder_writes_the_vector_bytes(path):
 def test_replies_decode_through_the_package():
     path = next(p for p in VECTORS if p.endswith("stats_reply.msgpack"))
     assert wire.unpack(open(path, "rb").read()) == expected(path)
+
+
+def test_error_vectors_become_the_package_exceptions_with_their_retry_hint():
+    def error_of(name):
+        path = next(p for p in VECTORS if os.path.basename(p) == name + ".msgpack")
+        return tcrl.errors.error_from_reply(wire.unpack(open(path, "rb").read()))
+
+    limited = error_of("limit_reply_retry")
+    assert isinstance(limited, tcrl.LimitExceeded) and limited.retry_after_ms == 100
+    assert isinstance(error_of("bad_version_reply"), tcrl.BadVersion)
+    assert error_of("error_reply").retry_after_ms is None
