@@ -277,6 +277,14 @@ std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
 
   auto& actors = session->actors();
   auto it = actors.find(step.actor);
+  // A retry of the stream's last numbered step gets its reply again, whatever the stream's
+  // state now (an episode it started may need a reward from the next step).
+  if (it != actors.end() && step.seq && it->second.last_seq && *step.seq == *it->second.last_seq &&
+      step.obs == it->second.last_obs) {
+    Map repeated = it->second.last_reply;
+    repeated.emplace_back("repeated", true);
+    return repeated;
+  }
   const bool starts_episode = step.reset || it == actors.end() || !it->second.prev_obs;
   if (!starts_episode && !step.reward) {
     throw proto::ProtocolError(proto::code::kBadField,
@@ -294,11 +302,6 @@ std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
   ActorStream& stream = it->second;
   const auto seq = step.seq;
   if (seq && stream.last_seq) {
-    if (*seq == *stream.last_seq && step.obs == stream.last_obs) {
-      Map repeated = stream.last_reply;
-      repeated.emplace_back("repeated", true);
-      return repeated;
-    }
     if (*seq <= *stream.last_seq && !step.reset) {
       throw proto::ProtocolError(proto::code::kBadField,
                                  "seq " + std::to_string(*seq) + " is not after actor \"" + step.actor +
