@@ -11,6 +11,8 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(TCRL_NATIVE "Optimise for this machine's CPU (-march=native); turn off for portable images" ON)
 option(TCRL_BUILD_TESTS "Build the tests" ON)
+set(TCRL_SANITIZE "" CACHE STRING
+    "Sanitizers to build with: address,undefined or thread (scripts/sanitize.sh); empty for none")
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # GCC 12 reports false positives inside its own AVX-512 intrinsics as Eigen uses them.
@@ -22,6 +24,14 @@ if(CMAKE_BUILD_TYPE STREQUAL "Release")
 endif()
 if(TCRL_NATIVE)
   add_compile_options(-march=native)
+endif()
+if(TCRL_SANITIZE)
+  # Any report fails the run: UBSan does not recover, ASan and TSan stop at the first.
+  add_compile_options(-fsanitize=${TCRL_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-uninitialized)  # the same AVX-512 intrinsics false positives, instrumented
+  endif()
+  add_link_options(-fsanitize=${TCRL_SANITIZE})
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

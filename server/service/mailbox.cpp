@@ -20,6 +20,7 @@ void Mailbox::post(std::string peer, std::string body) {
   {
     std::lock_guard lock(mutex_);
     replies_.push_back({std::move(peer), std::move(body)});
+    has_replies_ = true;
   }
   wake();
 }
@@ -34,6 +35,7 @@ std::vector<OutgoingReply> Mailbox::take() {
   std::uint64_t count = 0;
   [[maybe_unused]] const auto n = ::read(fd_, &count, sizeof count);  // EAGAIN when nothing came
   std::lock_guard lock(mutex_);
+  has_replies_ = false;
   return std::exchange(replies_, {});
 }
 

@@ -3,6 +3,7 @@
 // thread polls fd() beside its socket, so it sleeps until there is something to do.
 #pragma once
 
+#include <atomic>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -29,11 +30,14 @@ class Mailbox {
   // replies posted so far, oldest first.
   int fd() const { return fd_; }
   std::vector<OutgoingReply> take();
+  // Cheap check between requests: replies were posted since the last take().
+  bool has_replies() const { return has_replies_.load(); }
 
  private:
   int fd_;
   std::mutex mutex_;
   std::vector<OutgoingReply> replies_;
+  std::atomic<bool> has_replies_{false};
 };
 
 }  // namespace tcrl::service

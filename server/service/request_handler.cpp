@@ -271,7 +271,7 @@ std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
   step.terminated = proto::bool_field(body, "terminated", false);
   step.truncated = proto::bool_field(body, "truncated", false);
   if (!resuming && has_parked(session_id)) {  // keep this session's order
-    park({request}, session_id);
+    park(Parked{request, {}, 0}, session_id);
     return std::nullopt;
   }
 
@@ -311,7 +311,7 @@ std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
     }
   }
   if (!starts_episode && session->room(options_.max_learner_lag, options_.sync_learner) == 0) {
-    if (!resuming) park({request}, session_id);
+    if (!resuming) park(Parked{request, {}, 0}, session_id);
     return std::nullopt;  // answered when the learner has taken a transition
   }
   std::vector<float> seen = seq ? step.obs : std::vector<float>{};

@@ -93,7 +93,8 @@ void RouterLoop::run(const std::atomic<bool>& stop) {
       }
       if (!n) break;
       serve_one(frames);
-      send_mailbox();  // a close without a state dir, or a step admitted after a close, posts replies
+      // A close answers the session's waiting requests through the mailbox.
+      if (mailbox_.has_replies()) send_mailbox();
     }
   }
   handler_.abandon_parked();

@@ -91,9 +91,17 @@ TEST_CASE("TC-DQN solves cart-pole within 50 000 steps", "[learning]") {
   CHECK(s["solved_at_step"].get<std::int64_t>() <= 50000);
 }
 
-TEST_CASE("DQN solves cart-pole within 50 000 steps", "[learning]") {
-  const auto s = run("cartpole", "dqn", 5, 50000);
-  CHECK(s["solved"] == true);
+TEST_CASE("DQN solves cart-pole within 50 000 steps on at least 3 of 5 seeds", "[learning]") {
+  // DQN solved 27/30 tuning seeds (RESULTS.md), so one seed fails about one run in ten
+  // once a machine's float rounding (AVX2 against AVX-512, another -O) changes its
+  // trajectory; 3 of 5 fails well under one in a hundred.
+  int solved = 0;
+  for (std::uint64_t seed = 5; seed < 10; ++seed) {
+    const auto s = run("cartpole", "dqn", seed, 50000);
+    INFO("seed " << seed << " solved " << s["solved"]);
+    if (s["solved"] == true) ++solved;
+  }
+  CHECK(solved >= 3);
 }
 
 TEST_CASE("TC-DDPG reaches a last-10 mean of -250 on pendulum within 15 000 steps", "[learning]") {

@@ -26,8 +26,8 @@ HEAVY = {"hidden": [512, 512], "batch": 512, "updates_per_step": 64, "learning_s
 MAX_LAG = 64
 
 
-def start_server(bin_dir, *flags):
-    server = subprocess.Popen([f"{bin_dir}/tcrl-server", "--endpoint", "tcp://127.0.0.1:*", "--log-level", "warn",
+def start_server(server_path, *flags):
+    server = subprocess.Popen([server_path, "--endpoint", "tcp://127.0.0.1:*", "--log-level", "warn",
                                *flags], stdout=subprocess.PIPE, text=True)
     return server, server.stdout.readline().strip().rsplit(" ", 1)[-1]
 
@@ -73,10 +73,14 @@ def percentile(values, q):
     return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
-def heavy_session_does_not_stall_others(bin_dir, check):
+def measure_heavy_load(server_path, rounds=300, give_up_after=10):
+    """Feeds a heavy session through one client while another times hello, act (on a light
+    session) and stats (on the heavy one), then SIGTERMs the server. Returns the figures:
+    latency (seconds per op), unanswered, max_pending, fed, exit_s, returncode, saved
+    (checkpoints written). Stops timing after give_up_after unanswered requests."""
     context = zmq.Context()
     with tempfile.TemporaryDirectory() as state_dir:
-        server, endpoint = start_server(bin_dir, "--state-dir", state_dir, "--max-learner-lag", str(MAX_LAG))
+        server, endpoint = start_server(server_path, "--state-dir", state_dir, "--max-learner-lag", str(MAX_LAG))
         feeder, watcher = Client(context, endpoint), Client(context, endpoint)
         heavy = create(feeder, "tc-dqn", 4, {"n": 2}, HEAVY)
         light = create(watcher, "tc-dqn", 4, {"n": 2})
@@ -96,9 +100,11 @@ def heavy_session_does_not_stall_others(bin_dir, check):
             time.sleep(0.05)
         latency = {"hello": [], "act": [], "stats": []}
         unanswered, max_pending = 0, 0
-        for i in range(300):
+        for _ in range(rounds):
             for op, fields in (("hello", {}), ("act", {"session": light, "obs": [0.0, 0.1, 0.0, -0.1]}),
                                ("stats", {"session": heavy})):
+                if unanswered >= give_up_after:
+                    break
                 reply, seconds = watcher.request(timeout_s=2.0, op=op, **fields)
                 if reply is None or not reply.get("ok"):
                     unanswered += 1
@@ -106,36 +112,50 @@ def heavy_session_does_not_stall_others(bin_dir, check):
                 latency[op].append(seconds)
                 if op == "stats":
                     max_pending = max(max_pending, reply["stats"]["pending_transitions"])
-        stalled_feed = fed[0]
-        for op, values in latency.items():
-            print(f"  {op:5s} while a heavy session trains: median {1000 * percentile(values, 0.5):.2f} ms, "
-                  f"p99 {1000 * percentile(values, 0.99):.2f} ms, max {1000 * max(values):.2f} ms, n={len(values)}")
-        check("no hello, act or stats went unanswered while a heavy session trained", unanswered == 0, str(unanswered))
-        for op in ("hello", "act", "stats"):
-            check(f"{op} p99 stays under 50 ms while a heavy session trains",
-                  len(latency[op]) == 300 and percentile(latency[op], 0.99) < 0.050,
-                  f"p99 {percentile(latency[op], 0.99):.4f} s")
-        check("the heavy session was still backlogged (the load was real)", max_pending >= MAX_LAG // 2 and
-              stalled_feed < 600 + 100 * 50, f"max pending {max_pending}, fed {stalled_feed}")
-        check("the heavy session's queue stays within --max-learner-lag", max_pending <= MAX_LAG, str(max_pending))
-
+        fed_while_timing = fed[0]
         start = time.monotonic()
         server.send_signal(signal.SIGTERM)
         try:
-            server.wait(timeout=30)
+            server.wait(timeout=300)
         except subprocess.TimeoutExpired:
             server.kill()
+            server.wait()
         exit_s = time.monotonic() - start
-        print(f"  heavy session: at most {max_pending} transitions queued; {stalled_feed} fed")
-        print(f"  SIGTERM during heavy training: exited in {exit_s:.2f} s")
         stop.set()
-        check("SIGTERM during heavy training exits within 10 s, cleanly", exit_s < 10 and server.returncode == 0,
-              f"{exit_s:.1f} s, rc {server.returncode}")
         saved = sorted(f for f in os.listdir(state_dir) if f.endswith(".ckpt"))
-        check("SIGTERM checkpoints both sessions", len(saved) == 2, str(saved))
         feeder.close()
         watcher.close()
     context.term()
+    return {"latency": latency, "unanswered": unanswered, "max_pending": max_pending, "fed": fed_while_timing,
+            "exit_s": exit_s, "returncode": server.returncode, "saved": saved}
+
+
+def latency_line(op, values):
+    if not values:
+        return f"  {op:5s}: none answered"
+    return (f"  {op:5s} while a heavy session trains: median {1000 * percentile(values, 0.5):.2f} ms, "
+            f"p99 {1000 * percentile(values, 0.99):.2f} ms, max {1000 * max(values):.2f} ms, n={len(values)}")
+
+
+def heavy_session_does_not_stall_others(bin_dir, check):
+    m = measure_heavy_load(f"{bin_dir}/tcrl-server")
+    latency = m["latency"]
+    for op, values in latency.items():
+        print(latency_line(op, values))
+    print(f"  heavy session: at most {m['max_pending']} transitions queued; {m['fed']} fed")
+    print(f"  SIGTERM during heavy training: exited in {m['exit_s']:.2f} s")
+    check("no hello, act or stats went unanswered while a heavy session trained", m["unanswered"] == 0,
+          str(m["unanswered"]))
+    for op in ("hello", "act", "stats"):
+        check(f"{op} p99 stays under 50 ms while a heavy session trains",
+              len(latency[op]) == 300 and percentile(latency[op], 0.99) < 0.050,
+              f"p99 {percentile(latency[op], 0.99):.4f} s" if latency[op] else "none answered")
+    check("the heavy session was still backlogged (the load was real)", m["max_pending"] >= MAX_LAG // 2 and
+          m["fed"] < 600 + 100 * 50, f"max pending {m['max_pending']}, fed {m['fed']}")
+    check("the heavy session's queue stays within --max-learner-lag", m["max_pending"] <= MAX_LAG, str(m["max_pending"]))
+    check("SIGTERM during heavy training exits within 10 s, cleanly", m["exit_s"] < 10 and m["returncode"] == 0,
+          f"{m['exit_s']:.1f} s, rc {m['returncode']}")
+    check("SIGTERM checkpoints both sessions", len(m["saved"]) == 2, str(m["saved"]))
 
 
 def rss_kib(pid):
@@ -145,7 +165,7 @@ def rss_kib(pid):
 
 def unread_replies_cost_bounded_memory(bin_dir, check):
     context = zmq.Context()
-    server, endpoint = start_server(bin_dir, "--max-unread-replies", "16")
+    server, endpoint = start_server(f"{bin_dir}/tcrl-server", "--max-unread-replies", "16")
     try:
         client = Client(context, endpoint)
         box = {"low": [-1.0] * 64, "high": [1.0] * 64}
@@ -187,7 +207,7 @@ def unread_replies_cost_bounded_memory(bin_dir, check):
 
 def oversize_reply_is_refused(bin_dir, check):
     context = zmq.Context()
-    server, endpoint = start_server(bin_dir, "--max-reply-bytes", "100000")
+    server, endpoint = start_server(f"{bin_dir}/tcrl-server", "--max-reply-bytes", "100000")
     try:
         client = Client(context, endpoint)
         hello, _ = client.request(op="hello")

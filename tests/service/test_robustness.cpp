@@ -45,7 +45,7 @@ std::string error_message(const Value& reply) { return text(at(reply, "error"), 
 
 }  // namespace
 
-TEST_CASE("a step beyond a slow learner's queue waits for room in order, and nothing else waits", "[robustness]") {
+TEST_CASE("a step beyond a slow learner's queue waits for room in order, and nothing else waits", "[robustness][heavy]") {
   auto options = testing::test_options(/*sync_learner=*/false);
   options.max_learner_lag = 1;
   options.max_actors_per_session = 16;  // also the bound on requests waiting per session

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Builds tcrl with sanitizers (at -O1, as they recommend) and runs tests under them. Any
+# sanitizer report fails.
+#   scripts/sanitize.sh address   ASan + UBSan build in build-asan/: the codec, nets, agents
+#                                 and service suites (everything a network input reaches),
+#                                 but the long learning runs and the heavy-load test, whose
+#                                 code paths the short tests cover
+#   scripts/sanitize.sh thread    TSan build in build-tsan/: the racing-clients, robustness
+#                                 and step-model tests
+# Run scripts/setup.sh first on a fresh machine (scripts/test.sh does).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+kind=${1:-}
+case "$kind" in
+  address)
+    cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 -DTCRL_SANITIZE=address,undefined >/dev/null
+    cmake --build build-asan -j "$(nproc)" --target tests_proto tests_nn tests_agents tests_service
+    export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1
+    export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+    for suite in tests_proto tests_nn tests_agents tests_service; do
+      echo "== $suite under ASan + UBSan"
+      build-asan/bin/$suite "~[learning]~[heavy]"
+    done
+    ;;
+  thread)
+    cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 -DTCRL_SANITIZE=thread >/dev/null
+    cmake --build build-tsan -j "$(nproc)" --target tests_service
+    export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 second_deadlock_stack=1"
+    # The heavy-session test is left out: its 512-wide nets under TSan outlast its timeouts.
+    build-tsan/bin/tests_service "[races],[robustness]~[heavy],[model]"
+    ;;
+  *)
+    echo "usage: scripts/sanitize.sh address|thread" >&2
+    exit 2
+    ;;
+esac
