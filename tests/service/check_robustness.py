@@ -41,15 +41,17 @@ class Client:
         self.socket.connect(endpoint)
         self.next_id = 0
 
-    def request(self, timeout_s=5.0, **fields):
+    def request(self, timeout_s=5.0, stop=None, **fields):
+        """stop: an Event that ends the wait early (as a timeout)."""
         self.next_id += 1
         body = {"v": 1, "id": self.next_id, **fields}
         start = time.monotonic()
         self.socket.send_multipart([b"", msgpack.packb(body, use_bin_type=True)])
-        while self.socket.poll(int(1000 * max(0.0, start + timeout_s - time.monotonic()))):
-            reply = msgpack.unpackb(self.socket.recv_multipart()[-1], raw=False)
-            if reply.get("id") == self.next_id:
-                return reply, time.monotonic() - start
+        while (left := start + timeout_s - time.monotonic()) > 0 and not (stop and stop.is_set()):
+            if self.socket.poll(int(1000 * min(left, 0.2))):
+                reply = msgpack.unpackb(self.socket.recv_multipart()[-1], raw=False)
+                if reply.get("id") == self.next_id:
+                    return reply, time.monotonic() - start
         return None, time.monotonic() - start
 
     def close(self):
@@ -89,7 +91,8 @@ def measure_heavy_load(server_path, rounds=300, give_up_after=10):
 
         def feed():
             while not stop.is_set():
-                reply, _ = feeder.request(timeout_s=600, op="observe", session=heavy, transitions=transitions(100, fed[0]))
+                reply, _ = feeder.request(timeout_s=600, stop=stop, op="observe", session=heavy,
+                                          transitions=transitions(100, fed[0]))
                 if reply is None or not reply.get("ok"):
                     break
                 fed[0] += 100
@@ -122,6 +125,7 @@ def measure_heavy_load(server_path, rounds=300, give_up_after=10):
             server.wait()
         exit_s = time.monotonic() - start
         stop.set()
+        thread.join()
         saved = sorted(f for f in os.listdir(state_dir) if f.endswith(".ckpt"))
         feeder.close()
         watcher.close()
