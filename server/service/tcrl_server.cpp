@@ -42,17 +42,19 @@ int main(int argc, char** argv) {
   app.add_option("--max-unread-replies", options.max_unread_replies,
                  "replies queued for a client that does not read them (ZMQ_SNDHWM); later ones are dropped")
       ->check(CLI::Range(1, 100000))->capture_default_str();
-  app.add_option("--max-actors-per-session", options.max_actors_per_session, "actor streams per session")
+  app.add_option("--max-actors-per-session", options.max_actors_per_session,
+                 "actor streams per session, and requests that may wait for one session's learner")
       ->check(CLI::Range(1, 100000))->capture_default_str();
   app.add_option("--max-batch", options.max_batch, "observations in one act request, transitions in one observe")
       ->check(CLI::Range(1, 1 << 20))->capture_default_str();
   app.add_option("--max-session-mb", options.max_session_mb,
-                 "memory one session may take (nets and replay buffer, estimated before building it)")
+                 "memory one session may take (nets, replay buffer, actor and act streams; estimated before "
+                 "building them)")
       ->check(CLI::Range(1, 1 << 24))->capture_default_str();
   app.add_option("--max-total-mb", options.max_total_mb, "memory all sessions together may take")
       ->check(CLI::Range(1, 1 << 24))->capture_default_str();
   app.add_option("--learner", learner, "async: a learner thread trains while the network thread answers; "
-                                       "sync: training inline, exactly repeatable")
+                                       "sync: training inline on the network thread, exactly repeatable")
       ->check(CLI::IsMember({"async", "sync"}))->capture_default_str();
   app.add_option("--max-learner-lag", options.max_learner_lag,
                  "async: transitions a session's learner queue holds; a step or observe beyond it is answered "
