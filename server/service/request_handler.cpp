@@ -99,9 +99,10 @@ std::optional<std::string> RequestHandler::answer(const Value& id,
 }
 
 std::optional<std::string> RequestHandler::handle(std::string peer, std::string_view body) {
-  Request request{std::move(peer), {}, {}, {}};
+  Request request{std::move(peer), {}, {}, {}, {}};
   // request.id is filled as soon as the envelope is read, so even a failure echoes it.
   return answer(request.id, [&]() -> std::optional<Map> {
+    request.raw = body;
     request.body = proto::decode(body, options_.max_message_bytes);
     request.op = proto::parse_envelope(request.body, request.id).op;
     return dispatch(request);
@@ -134,6 +135,7 @@ void RequestHandler::resume() {
       const auto reply = answer(front.request.id, [&]() -> std::optional<Map> {
         if (!session) throw proto::ProtocolError(proto::code::kUnknownSession, "session " + it->first + " was closed");
         if (front.request.op == "observe") return queue_transitions(*session, front);
+        if (front.request.body.is_null()) front.request.body = proto::decode(front.raw_step, options_.max_message_bytes);
         return step(front.request, true);
       });
       if (!reply) break;  // still no room: the ones behind it wait too
@@ -158,17 +160,46 @@ void RequestHandler::abandon_parked() {
   parked_.clear();
 }
 
-void RequestHandler::park(Parked parked, const std::string& session_id) {
-  auto& waiting = parked_[session_id];
+std::size_t RequestHandler::Parked::bytes(const agents::AgentSpec& spec) const {
+  const std::size_t transition = 2 * static_cast<std::size_t>(spec.obs_dim) * sizeof(float) +
+                                 spec.action.low.size() * sizeof(float) + sizeof(PendingTransition);
+  return sizeof(Parked) + raw_step.size() + (transitions.size() - queued) * transition;
+}
+
+std::size_t RequestHandler::parked_bytes() const {
+  std::size_t total = 0;
+  for (const auto& [session_id, waiting] : parked_) {
+    const auto session = registry_.find_if_open(session_id);
+    if (!session) continue;
+    for (const Parked& p : waiting) total += p.bytes(session->info().spec);
+  }
+  return total;
+}
+
+void RequestHandler::park(Parked parked, const Session& session) {
+  const std::string& session_id = session.info().id;
+  const auto found = parked_.find(session_id);
+  const std::size_t waiting = found == parked_.end() ? 0 : found->second.size();
   // One waiting request per actor stream is the normal case; beyond that a client is
   // sending without waiting for replies.
-  if (waiting.size() >= options_.max_actors_per_session) {
+  if (waiting >= options_.max_actors_per_session) {
     throw proto::ProtocolError(proto::code::kLimit,
-                               std::to_string(waiting.size()) + " requests already wait for session " + session_id +
+                               std::to_string(waiting) + " requests already wait for session " + session_id +
                                    "'s learner (the limit is --max-actors-per-session); retry when one is answered",
                                100);
   }
-  waiting.push_back(std::move(parked));
+  std::size_t session_waiting = parked.bytes(session.info().spec);
+  if (found != parked_.end()) {
+    for (const Parked& p : found->second) session_waiting += p.bytes(session.info().spec);
+  }
+  check_memory(&session, session_waiting, parked_bytes() + parked.bytes(session.info().spec),
+               "the requests waiting for this session's learner");
+  parked_[session_id].push_back(std::move(parked));
+}
+
+void RequestHandler::park_step(const Request& request, const Session& session) {
+  // Kept as its bytes: a decoded body of numbers takes several times more.
+  park(Parked{Request{request.peer, request.id, request.op, Value(), {}}, std::string(request.raw), {}, 0}, session);
 }
 
 Map RequestHandler::hello() {
@@ -195,14 +226,19 @@ Map RequestHandler::hello() {
 }
 
 void RequestHandler::check_memory(const Session* session, std::size_t extra_bytes, const std::string& what) const {
-  const std::size_t session_bytes = (session ? session->memory_bytes() : 0) + extra_bytes;
+  check_memory(session, extra_bytes, parked_bytes() + extra_bytes, what);
+}
+
+void RequestHandler::check_memory(const Session* session, std::size_t session_extra, std::size_t server_extra,
+                                  const std::string& what) const {
+  const std::size_t session_bytes = (session ? session->memory_bytes() : 0) + session_extra;
   if (mib(session_bytes) > static_cast<double>(options_.max_session_mb)) {
     throw proto::ProtocolError(proto::code::kLimit,
                                what + " would bring " + (session ? "this session" : "it") + " to about " +
                                    mib_text(session_bytes) + " MiB, the limit is " +
                                    std::to_string(options_.max_session_mb) + " MiB (--max-session-mb)");
   }
-  std::size_t total = extra_bytes;
+  std::size_t total = server_extra;
   for (const auto& s : registry_.snapshot()) total += s->memory_bytes();
   if (mib(total) > static_cast<double>(options_.max_total_mb)) {
     throw proto::ProtocolError(proto::code::kLimit, what + " would bring the server's sessions to about " +
@@ -271,7 +307,7 @@ std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
   step.terminated = proto::bool_field(body, "terminated", false);
   step.truncated = proto::bool_field(body, "truncated", false);
   if (!resuming && has_parked(session_id)) {  // keep this session's order
-    park(Parked{request, {}, 0}, session_id);
+    park_step(request, *session);
     return std::nullopt;
   }
 
@@ -311,7 +347,7 @@ std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
     }
   }
   if (!starts_episode && session->room(options_.max_learner_lag, options_.sync_learner) == 0) {
-    if (!resuming) park(Parked{request, {}, 0}, session_id);
+    if (!resuming) park_step(request, *session);
     return std::nullopt;  // answered when the learner has taken a transition
   }
   std::vector<float> seen = seq ? step.obs : std::vector<float>{};
@@ -364,7 +400,7 @@ std::optional<Map> RequestHandler::observe(Request& request) {
                                                         " entries, the limit is " + std::to_string(options_.max_batch));
   }
   // All are validated before any is learned.
-  Parked parked{Request{request.peer, request.id, request.op, Value()}, {}, 0};  // the body is not needed again
+  Parked parked{Request{request.peer, request.id, request.op, Value(), {}}, {}, {}, 0};  // validated: no body kept
   for (std::size_t i = 0; i < list->size(); ++i) {
     const Value& t = (*list)[i];
     const std::string at = "transitions[" + std::to_string(i) + "].";
@@ -381,7 +417,7 @@ std::optional<Map> RequestHandler::observe(Request& request) {
   if (!has_parked(session->info().id)) {
     if (auto reply = queue_transitions(*session, parked)) return reply;
   }
-  park(std::move(parked), session->info().id);
+  park(std::move(parked), *session);
   return std::nullopt;
 }
 

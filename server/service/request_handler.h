@@ -23,12 +23,14 @@
 
 namespace tcrl::service {
 
-// A request as the handler holds it: who sent it, the id to echo, the op and the body.
+// A request as the handler holds it: who sent it, the id to echo, the op, the decoded
+// body and the bytes it came as.
 struct Request {
   std::string peer;
   proto::Value id;
   std::string op;
   proto::Value body;
+  std::string_view raw;  // valid while the request is handled, not once it is parked
 };
 
 // A step request's fields, all read and checked before anything changes.
@@ -57,12 +59,15 @@ class RequestHandler {
   void abandon_parked();
 
  private:
-  // A parked step (re-run when there is room) or observe (its validated transitions queued
-  // as room opens, answered when the last one is).
+  // A parked step (kept as its bytes, decoded and re-run when there is room) or observe
+  // (its validated transitions queued as room opens, answered when the last one is).
   struct Parked {
-    Request request;
+    Request request;  // a step's body is decoded from raw_step when it is re-run
+    std::string raw_step;
     std::vector<PendingTransition> transitions;
     std::size_t queued = 0;
+    // What it holds, counted against the memory limits while it waits.
+    std::size_t bytes(const agents::AgentSpec& spec) const;
   };
 
   std::optional<std::string> answer(const proto::Value& id, const std::function<std::optional<proto::Map>()>& run);
@@ -78,11 +83,18 @@ class RequestHandler {
   proto::Map list();
   std::optional<proto::Map> close(Request& request);
   std::optional<proto::Map> save(Request& request);
-  void park(Parked parked, const std::string& session_id);
+  // Throws limit when the session already has max_actors_per_session requests waiting, or
+  // when what waits would pass the memory limits.
+  void park(Parked parked, const Session& session);
+  void park_step(const Request& request, const Session& session);
+  std::size_t parked_bytes() const;  // all sessions
   bool has_parked(const std::string& session_id) const { return parked_.count(session_id) > 0; }
   // Throws limit when extra_bytes more for session (or a new session, when null) would pass
-  // --max-session-mb or --max-total-mb.
+  // --max-session-mb or --max-total-mb; requests already waiting count towards the total.
   void check_memory(const Session* session, std::size_t extra_bytes, const std::string& what) const;
+  // The same with what the session and the server as a whole would gain given apart.
+  void check_memory(const Session* session, std::size_t session_extra, std::size_t server_extra,
+                    const std::string& what) const;
 
   const ServerOptions& options_;
   SessionRegistry& registry_;

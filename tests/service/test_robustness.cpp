@@ -255,3 +255,43 @@ TEST_CASE("the version vectors get the replies PROTOCOL.md gives", "[robustness]
   CHECK(integer(reply, "id") == 15);
   CHECK(error_code(reply) == "bad_version");
 }
+
+TEST_CASE("requests waiting for a session's learner count against the memory limits", "[robustness][memory]") {
+  const agents::Settings settings = {{"hidden", std::vector<double>{4.0}}, {"replay_capacity", 64.0}, {"batch", 32.0},
+                                     {"learning_starts", 32.0}, {"updates_per_step", 64.0}};
+  const agents::AgentSpec spec{"dqn", 65536, agents::ActionSpace::discrete(2), settings, 1};
+  const double base_mb = static_cast<double>(agents::estimated_memory_bytes(spec)) / (1 << 20);
+  auto options = testing::test_options(/*sync_learner=*/false);
+  options.max_learner_lag = 1;
+  options.max_actors_per_session = 64;
+  options.max_message_bytes = 1 << 20;
+  options.max_total_mb = 4096;
+  options.max_session_mb = static_cast<std::size_t>(base_mb) + 2;  // the stream, and about 4 waiting steps
+  testing::TestServer server(options);
+  RawClient client(server.endpoint());
+  const std::string session = session_of(client.call(
+      {{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 65536}, {"action", Map{{"n", 2}}},
+       {"config", Map{{"hidden", Array{4.0}}, {"replay_capacity", 64.0}, {"batch", 32.0},
+                      {"learning_starts", 32.0}, {"updates_per_step", 64.0}}}}));
+  const Value obs = proto::float32_bin(std::vector<float>(65536, 0.25f));
+  const auto step = [&](std::int64_t id, bool reset) {
+    Map body = {{"op", "step"}, {"id", id}, {"session", session}, {"actor", "a"}, {"obs", obs}};
+    if (reset) body.emplace_back("reset", true); else body.emplace_back("reward", 1.0);
+    return body;
+  };
+  for (std::int64_t id = 0; id <= 40; ++id) REQUIRE(at(client.call(step(id, id == 0)), "ok") == Value(true));
+  // Learning has started (64 gradient steps per transition); 20 steps of 256 KiB sent at once.
+  for (std::int64_t id = 100; id < 120; ++id) client.send(step(id, false));
+  int limited = 0;
+  for (int k = 0; k < 20; ++k) {
+    const Value reply = client.receive();
+    if (at(reply, "ok") == Value(true)) continue;
+    INFO(shown(reply));
+    CHECK(error_code(reply) == "limit");
+    CHECK_THAT(error_message(reply), Catch::Matchers::Contains("waiting for this session's learner") &&
+                                         Catch::Matchers::Contains("--max-session-mb"));
+    ++limited;
+  }
+  CHECK(limited > 0);
+  CHECK(limited < 20);
+}
