@@ -94,7 +94,7 @@ void Session::learn(PendingTransition transition, bool sync, std::optional<doubl
 
 Session::Turn Session::learn_pending(std::int64_t max_steps, const std::atomic<bool>& stop) {
   Turn turn;
-  if (snapshot_wanted_.load()) return turn;  // the writer is about to take the lock
+  if (snapshot_wanted_.load()) return turn;  // a snapshot is being taken: the others first
   std::lock_guard lock(learn_mutex_);
   const auto interrupted = [&] { return stop.load() || snapshot_wanted_.load(); };
   bool stopped_early = false;
@@ -164,9 +164,14 @@ std::string Session::metadata_json(std::int64_t env_steps, std::int64_t episodes
 }
 
 SessionSnapshot Session::snapshot() {
-  snapshot_wanted_ = true;  // the learner leaves its turn at the next gradient step
+  // The learner leaves its turn at the next gradient step and skips this session until
+  // the copy is taken, training the others meanwhile.
+  snapshot_wanted_ = true;
+  struct Done {
+    std::atomic<bool>& flag;
+    ~Done() { flag = false; }
+  } done{snapshot_wanted_};
   std::lock_guard lock(learn_mutex_);
-  snapshot_wanted_ = false;
   std::int64_t env_steps = 0;
   std::int64_t episodes = 0;
   std::deque<double> returns;

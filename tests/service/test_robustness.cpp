@@ -256,7 +256,9 @@ TEST_CASE("the version vectors get the replies PROTOCOL.md gives", "[robustness]
   CHECK(error_code(reply) == "bad_version");
 }
 
-TEST_CASE("requests waiting for a session's learner count against the memory limits", "[robustness][memory]") {
+// [heavy]: its 64 gradient steps per transition on 65 536 inputs outlast the reply timeout
+// under ThreadSanitizer, so the sanitizer runs leave it out.
+TEST_CASE("requests waiting for a session's learner count against the memory limits", "[robustness][memory][heavy]") {
   const agents::Settings settings = {{"hidden", std::vector<double>{4.0}}, {"replay_capacity", 64.0}, {"batch", 32.0},
                                      {"learning_starts", 32.0}, {"updates_per_step", 64.0}};
   const agents::AgentSpec spec{"dqn", 65536, agents::ActionSpace::discrete(2), settings, 1};
@@ -279,7 +281,8 @@ TEST_CASE("requests waiting for a session's learner count against the memory lim
     if (reset) body.emplace_back("reset", true); else body.emplace_back("reward", 1.0);
     return body;
   };
-  for (std::int64_t id = 0; id <= 40; ++id) REQUIRE(at(client.call(step(id, id == 0)), "ok") == Value(true));
+  // A reset and 32 transitions: learning_starts, so learning starts with the next.
+  for (std::int64_t id = 0; id <= 32; ++id) REQUIRE(at(client.call(step(id, id == 0)), "ok") == Value(true));
   // Learning has started (64 gradient steps per transition); 20 steps of 256 KiB sent at once.
   for (std::int64_t id = 100; id < 120; ++id) client.send(step(id, false));
   int limited = 0;
