@@ -51,12 +51,9 @@ void SessionRegistry::adopt(std::shared_ptr<Session> session) {
 }
 
 std::shared_ptr<Session> SessionRegistry::find(const std::string& id) const {
-  std::lock_guard lock(mutex_);
-  const auto it = sessions_.find(id);
-  if (it == sessions_.end()) {
-    throw proto::ProtocolError(proto::code::kUnknownSession, "no session \"" + proto::clip(id, 64) + "\"");
-  }
-  return it->second;
+  auto session = find_if_open(id);
+  if (!session) throw proto::ProtocolError(proto::code::kUnknownSession, "no session \"" + proto::clip(id, 64) + "\"");
+  return session;
 }
 
 std::shared_ptr<Session> SessionRegistry::find_if_open(const std::string& id) const {
