@@ -17,7 +17,7 @@ namespace {
 using namespace tcrl;
 
 std::unique_ptr<agents::Agent> filled_agent(const std::string& algo, int transitions) {
-  const bool discrete = algo == "dqn" || algo == "tc-dqn";
+  const bool discrete = agents::find_algorithm(algo).action == agents::ActionKind::discrete;
   const int obs_dim = discrete ? 4 : 3;
   auto agent = agents::make_agent({algo, obs_dim,
                                    discrete ? agents::ActionSpace::discrete(2)

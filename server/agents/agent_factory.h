@@ -1,7 +1,10 @@
-// Builds an agent from an algorithm name, spaces, settings and a seed.
+// The algorithm registry: every algorithm tcrl offers, by the name flags and the wire use,
+// with the action space it needs, its factory, its config description and its memory
+// estimate. Adding an algorithm is one entry in agent_factory.cpp.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -12,23 +15,41 @@
 
 namespace tcrl::agents {
 
-// The algorithm names tcrl accepts, as they appear on flags and on the wire.
-const std::vector<std::string>& algorithm_names();
-
 struct AgentSpec {
-  std::string algo;    // one of algorithm_names()
+  std::string algo;    // an Algorithm's name
   int obs_dim = 0;
   ActionSpace action;
   Settings settings;   // config overrides, validated against the algorithm's config
   std::uint64_t seed = 0;
 };
 
-// Throws ConfigError naming the field (algo, obs_dim, action or a config field).
+// The action space an algorithm acts in.
+enum class ActionKind { discrete, box };
+
+struct Algorithm {
+  std::string name;
+  ActionKind action;
+  // Builds the agent; throws ConfigError naming the field (obs_dim, action or a config field).
+  std::function<std::unique_ptr<Agent>(const AgentSpec&)> make;
+  // The effective config (defaults plus settings), field by field; throws ConfigError.
+  std::function<std::vector<FieldDescription>(const Settings&)> describe;
+  // About how many bytes make(spec) allocates; throws ConfigError like make.
+  std::function<double(const AgentSpec&)> memory_bytes;
+};
+
+// Every algorithm, in the order hello and --help list them.
+const std::vector<Algorithm>& algorithms();
+// Throws ConfigError (field "algo") naming the known algorithms.
+const Algorithm& find_algorithm(const std::string& name);
+std::vector<std::string> algorithm_names();
+
+// The registry's entry for spec.algo, checked against spec.action's kind. Throws ConfigError
+// naming the field (algo, obs_dim, action or a config field).
 std::unique_ptr<Agent> make_agent(const AgentSpec& spec);
 
-// About how many bytes the agent make_agent(spec) builds will allocate (its nets with their
-// Adam moments and batch buffers, two policy copies, the full replay buffer), so a server can
-// refuse a session before building it. Throws ConfigError like make_agent.
+// About how many bytes make_agent(spec) will allocate (nets with their Adam moments and
+// batch buffers, two policy copies, the full replay buffer), so a server can refuse a
+// session before building it. Throws ConfigError like make_agent.
 std::size_t estimated_memory_bytes(const AgentSpec& spec);
 
 // The algorithm's effective config (defaults plus settings), field by field.

@@ -39,6 +39,15 @@ nn::MlpSpec critic_spec(const DdpgConfig& c, int obs_dim, int action_dim) {
 
 }  // namespace
 
+double DdpgAgent::memory_bytes(const DdpgConfig& config, int obs_dim, const ActionSpace& action) {
+  const int a = action.continuous_dim();
+  const nn::MlpSpec actor = actor_spec(config, obs_dim, a), critic = critic_spec(config, obs_dim, a);
+  return 2 * nn::Mlp::memory_bytes(actor, config.batch) + nn::Mlp::memory_bytes(critic, 2 * config.batch) +
+         nn::Mlp::memory_bytes(critic, config.batch) + 2 * nn::Mlp::memory_bytes(actor, Policy::kMaxBatch) +
+         ReplayBuffer::memory_bytes(config.replay_capacity, obs_dim, false, a) +
+         sizeof(float) * 2.0 * config.batch * (critic.n_in + obs_dim + 2);  // the mini-batch and the loss buffers
+}
+
 DdpgAgent::DdpgAgent(const DdpgConfig& config, int obs_dim, const ActionSpace& action,
                      std::uint64_t seed)
     : DdpgAgent(validated(config, obs_dim, action), std::nullopt, obs_dim, action, seed) {}

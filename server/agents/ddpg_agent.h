@@ -23,6 +23,9 @@ class DdpgAgent final : public Agent {
   // Throws ConfigError on an invalid config or action space.
   DdpgAgent(const DdpgConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed);
   DdpgAgent(const TcDdpgConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed);
+  // What such an agent allocates, and the two policy copies acting needs, from the net
+  // specs the constructor builds.
+  static double memory_bytes(const DdpgConfig& config, int obs_dim, const ActionSpace& action);
 
   const std::string& algo() const override { return algo_; }
   int obs_dim() const override { return obs_dim_; }

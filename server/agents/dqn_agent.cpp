@@ -29,6 +29,14 @@ const Config& validated(const Config& config, int obs_dim, int n_actions) {
 
 }  // namespace
 
+double DqnAgent::memory_bytes(const DqnConfig& config, int obs_dim, int n_actions) {
+  const nn::MlpSpec q = q_network(config, obs_dim, n_actions);
+  return nn::Mlp::memory_bytes(q, 2 * config.batch) + nn::Mlp::memory_bytes(q, config.batch) +
+         2 * nn::Mlp::memory_bytes(q, Policy::kMaxBatch) +
+         ReplayBuffer::memory_bytes(config.replay_capacity, obs_dim, true, 0) +
+         sizeof(float) * 2.0 * config.batch * (obs_dim + n_actions);  // the mini-batch and the loss buffers
+}
+
 DqnAgent::DqnAgent(const DqnConfig& config, int obs_dim, int n_actions, std::uint64_t seed)
     : DqnAgent(validated(config, obs_dim, n_actions), std::nullopt, obs_dim, n_actions, seed) {}
 

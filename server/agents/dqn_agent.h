@@ -22,6 +22,9 @@ class DqnAgent final : public Agent {
   DqnAgent(const DqnConfig& config, int obs_dim, int n_actions, std::uint64_t seed);
   // TC-DQN.
   DqnAgent(const TcDqnConfig& config, int obs_dim, int n_actions, std::uint64_t seed);
+  // What such an agent allocates, and the two policy copies acting needs (its own and a
+  // published one), from the net specs the constructor builds.
+  static double memory_bytes(const DqnConfig& config, int obs_dim, int n_actions);
 
   const std::string& algo() const override { return algo_; }
   int obs_dim() const override { return obs_dim_; }

@@ -5,6 +5,11 @@
 
 namespace tcrl::agents {
 
+double ReplayBuffer::memory_bytes(int capacity, int obs_dim, bool has_discrete, int continuous_dim) {
+  // s and s' rows, continuous actions, a discrete action, a reward, and two end flags
+  return double(capacity) * (sizeof(float) * (2.0 * obs_dim + continuous_dim) + (has_discrete ? 4 : 0) + 4 + 2);
+}
+
 ReplayBuffer::ReplayBuffer(int capacity, int obs_dim, bool has_discrete, int continuous_dim)
     : capacity_(capacity),
       obs_dim_(obs_dim),

@@ -30,6 +30,8 @@ class ReplayBuffer {
  public:
   // Throws std::invalid_argument on a non-positive capacity or obs_dim.
   ReplayBuffer(int capacity, int obs_dim, bool has_discrete, int continuous_dim);
+  // What such a buffer allocates.
+  static double memory_bytes(int capacity, int obs_dim, bool has_discrete, int continuous_dim);
 
   // Stores one transition, overwriting the oldest when full. Throws std::invalid_argument
   // on wrong sizes.

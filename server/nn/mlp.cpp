@@ -23,6 +23,20 @@ Mlp::Mlp(const MlpSpec& spec, int max_batch, Rng& rng) {
   }
 }
 
+double Mlp::memory_bytes(const MlpSpec& spec, int max_batch) {
+  double bytes = 0;
+  int n_in = spec.n_in;
+  std::vector<int> widths = spec.hidden;
+  widths.push_back(spec.n_out);
+  for (int n_out : widths) {
+    const double params = double(n_in) * n_out + n_out;
+    // value, gradient and two Adam moments; input, output, d_pre and d_input per row
+    bytes += sizeof(float) * (4 * params + double(max_batch) * (2.0 * n_in + 2.0 * n_out));
+    n_in = n_out;
+  }
+  return bytes;
+}
+
 ConstMatrixMap Mlp::forward(const ConstMatrixRef& x) {
   layers_.front().forward(x);
   for (std::size_t i = 1; i < layers_.size(); ++i) layers_[i].forward(layers_[i - 1].output());

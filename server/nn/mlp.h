@@ -51,6 +51,10 @@ class Mlp {
   int n_out() const { return layers_.back().n_out(); }
   int max_batch() const { return layers_.front().max_batch(); }
 
+  // What Mlp(spec, max_batch, rng) allocates: weights and biases with their gradients and
+  // Adam moments, and each layer's per-row forward and backward buffers.
+  static double memory_bytes(const MlpSpec& spec, int max_batch);
+
  private:
   void check_same_shape(const Mlp& other) const;
 

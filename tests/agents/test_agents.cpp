@@ -28,7 +28,7 @@ void feed(agents::Agent& agent, int n, std::uint64_t seed) {
 }
 
 std::unique_ptr<agents::Agent> make(const std::string& algo, agents::Settings settings) {
-  const bool discrete = algo == "dqn" || algo == "tc-dqn";
+  const bool discrete = agents::find_algorithm(algo).action == agents::ActionKind::discrete;
   return agents::make_agent({algo, 3,
                              discrete ? agents::ActionSpace::discrete(3)
                                       : agents::ActionSpace::box({-2.0f}, {2.0f}),
