@@ -99,7 +99,7 @@ std::optional<std::string> RequestHandler::answer(const Value& id,
 }
 
 std::optional<std::string> RequestHandler::handle(std::string peer, std::string_view body) {
-  Request request{std::move(peer), {}, {}, {}, {}};
+  Request request{std::move(peer), {}, {}, {}, {}, {}};
   // request.id is filled as soon as the envelope is read, so even a failure echoes it.
   return answer(request.id, [&]() -> std::optional<Map> {
     request.raw = body;
@@ -109,21 +109,30 @@ std::optional<std::string> RequestHandler::handle(std::string peer, std::string_
   });
 }
 
+const std::vector<RequestHandler::Op>& RequestHandler::ops() {
+  static const std::vector<Op> table = {
+      {"hello", &RequestHandler::hello, false},   {"create", &RequestHandler::create, false},
+      {"act", &RequestHandler::act, true},        {"step", &RequestHandler::step, true},
+      {"observe", &RequestHandler::observe, true}, {"stats", &RequestHandler::stats, true},
+      {"save", &RequestHandler::save, true},      {"list", &RequestHandler::list, false},
+      {"close", &RequestHandler::close, true},
+  };
+  return table;
+}
+
 std::optional<Map> RequestHandler::dispatch(Request& request) {
-  const std::string& op = request.op;
-  const Value& body = request.body;
-  if (op == "hello") return hello();
-  if (op == "create") return create(body);
-  if (op == "act") return act(body);
-  if (op == "step") return step(request, false);
-  if (op == "observe") return observe(request);
-  if (op == "stats") return stats(body);
-  if (op == "list") return list();
-  if (op == "close") return close(request);
-  if (op == "save") return save(request);
-  throw proto::ProtocolError(proto::code::kUnknownOp,
-                             "op \"" + proto::clip(op, 64) +
-                                 "\" is unknown: expected hello, create, act, step, observe, stats, save, list or close");
+  for (const Op& op : ops()) {
+    if (request.op != op.name) continue;
+    if (op.needs_session) request.session = registry_.find(proto::string_field(request.body, "session"));
+    return (this->*op.run)(request);
+  }
+  std::vector<std::string> names;
+  for (const Op& op : ops()) names.emplace_back(op.name);
+  const std::string last = names.back();
+  names.pop_back();
+  throw proto::ProtocolError(proto::code::kUnknownOp, "op \"" + proto::clip(request.op, 64) +
+                                                          "\" is unknown: expected " + agents::join(names, ", ") +
+                                                          " or " + last);
 }
 
 void RequestHandler::resume() {
@@ -136,6 +145,7 @@ void RequestHandler::resume() {
         if (!session) throw proto::ProtocolError(proto::code::kUnknownSession, "session " + it->first + " was closed");
         if (front.request.op == "observe") return queue_transitions(*session, front);
         if (front.request.body.is_null()) front.request.body = proto::decode(front.raw_step, options_.max_message_bytes);
+        front.request.session = session;
         return step(front.request, true);
       });
       if (!reply) break;  // still no room: the ones behind it wait too
@@ -199,19 +209,19 @@ void RequestHandler::park(Parked parked, const Session& session) {
 
 void RequestHandler::park_step(const Request& request, const Session& session) {
   // Kept as its bytes: a decoded body of numbers takes several times more.
-  park(Parked{Request{request.peer, request.id, request.op, Value(), {}}, std::string(request.raw), {}, 0}, session);
+  park(Parked{Request{request.peer, request.id, request.op, Value(), {}, {}}, std::string(request.raw), {}, 0}, session);
 }
 
-Map RequestHandler::hello() {
+std::optional<Map> RequestHandler::hello(Request&) {
   Array algos;
-  for (const auto& a : agents::algorithm_names()) algos.emplace_back(a);
-  Array ops;
-  for (const char* op : {"hello", "create", "act", "step", "observe", "stats", "save", "list", "close"}) ops.emplace_back(op);
-  return {{"server", "tcrl"},
+  for (const auto& a : agents::algorithms()) algos.emplace_back(a.name);
+  Array names;
+  for (const Op& op : ops()) names.emplace_back(op.name);
+  return Map{{"server", "tcrl"},
           {"version", TCRL_VERSION},
           {"protocol", proto::kProtocolVersion},
           {"algos", std::move(algos)},
-          {"ops", std::move(ops)},
+          {"ops", std::move(names)},
           {"learner", options_.sync_learner ? "sync" : "async"},
           {"limits", Map{{"max_message_bytes", static_cast<std::int64_t>(options_.max_message_bytes)},
                          {"max_reply_bytes", static_cast<std::int64_t>(options_.max_reply_bytes)},
@@ -247,7 +257,8 @@ void RequestHandler::check_memory(const Session* session, std::size_t session_ex
   }
 }
 
-Map RequestHandler::create(const Value& body) {
+std::optional<Map> RequestHandler::create(Request& request) {
+  const Value& body = request.body;
   agents::AgentSpec spec;
   spec.algo = proto::string_field(body, "algo", 32);
   spec.obs_dim = static_cast<int>(proto::integer_field(body, "obs_dim", 1, 65536));
@@ -263,11 +274,12 @@ Map RequestHandler::create(const Value& body) {
   check_memory(nullptr, agents::estimated_memory_bytes(spec), "this session (nets and replay buffer)");
   const auto session = registry_.create(name, std::move(spec));
   spdlog::info("session {} created: {} {}", session->info().id, session->info().spec.algo, name);
-  return {{"session", session->info().id}};
+  return Map{{"session", session->info().id}};
 }
 
-Map RequestHandler::act(const Value& body) {
-  const auto session = registry_.find(proto::string_field(body, "session"));
+std::optional<Map> RequestHandler::act(Request& request) {
+  const Value& body = request.body;
+  const std::shared_ptr<Session>& session = request.session;
   const auto& spec = session->info().spec;
   const proto::Observations obs =
       proto::observations(proto::required(body, "obs"), "obs", spec.obs_dim, options_.max_batch);
@@ -287,15 +299,15 @@ Map RequestHandler::act(const Value& body) {
   }
   // One observation is a batch of one: row 0's act stream.
   const auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise);
-  if (!obs.batch) return {{"action", action_value(actions.front())}};
+  if (!obs.batch) return Map{{"action", action_value(actions.front())}};
   Array values;
   for (const auto& a : actions) values.push_back(action_value(a));
-  return {{"action", std::move(values)}};
+  return Map{{"action", std::move(values)}};
 }
 
 std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
   const Value& body = request.body;
-  const auto session = registry_.find(proto::string_field(body, "session"));
+  const std::shared_ptr<Session>& session = request.session;
   const std::string& session_id = session->info().id;
   StepRequest step;
   step.actor = proto::optional_string(body, "actor", 128).value_or("default");
@@ -391,7 +403,7 @@ Map RequestHandler::advance_stream(Session& session, ActorStream& stream, StepRe
 
 std::optional<Map> RequestHandler::observe(Request& request) {
   const Value& body = request.body;
-  const auto session = registry_.find(proto::string_field(body, "session"));
+  const std::shared_ptr<Session>& session = request.session;
   const auto& spec = session->info().spec;
   const auto* list = proto::required(body, "transitions").get_if<Array>();
   if (list == nullptr) throw proto::ProtocolError(proto::code::kBadField, "transitions must be an array");
@@ -400,7 +412,7 @@ std::optional<Map> RequestHandler::observe(Request& request) {
                                                         " entries, the limit is " + std::to_string(options_.max_batch));
   }
   // All are validated before any is learned.
-  Parked parked{Request{request.peer, request.id, request.op, Value(), {}}, {}, {}, 0};  // validated: no body kept
+  Parked parked{Request{request.peer, request.id, request.op, Value(), {}, {}}, {}, {}, 0};  // validated: no body kept
   for (std::size_t i = 0; i < list->size(); ++i) {
     const Value& t = (*list)[i];
     const std::string at = "transitions[" + std::to_string(i) + "].";
@@ -433,8 +445,8 @@ std::optional<Map> RequestHandler::queue_transitions(Session& session, Parked& p
   return Map{{"observed", static_cast<std::int64_t>(parked.transitions.size())}};
 }
 
-Map RequestHandler::stats(const Value& body) {
-  const auto session = registry_.find(proto::string_field(body, "session"));
+std::optional<Map> RequestHandler::stats(Request& request) {
+  const std::shared_ptr<Session>& session = request.session;
   Map stats = std::get<Map>(stats_value(session->published_stats()).data);
   Array returns;
   for (double r : session->returns()) returns.emplace_back(r);
@@ -445,10 +457,10 @@ Map RequestHandler::stats(const Value& body) {
   stats.emplace_back("pending_transitions", static_cast<std::int64_t>(session->pending()));
   stats.emplace_back("algo", session->info().spec.algo);
   stats.emplace_back("name", session->info().name);
-  return {{"stats", std::move(stats)}};
+  return Map{{"stats", std::move(stats)}};
 }
 
-Map RequestHandler::list() {
+std::optional<Map> RequestHandler::list(Request&) {
   Array sessions;
   for (const auto& s : registry_.snapshot()) {
     sessions.emplace_back(Map{{"session", s->info().id},
@@ -458,21 +470,21 @@ Map RequestHandler::list() {
                               {"env_steps", s->env_steps()},
                               {"episodes", s->episodes()}});
   }
-  return {{"sessions", std::move(sessions)}};
+  return Map{{"sessions", std::move(sessions)}};
 }
 
 std::optional<Map> RequestHandler::save(Request& request) {
-  const auto session = registry_.find(proto::string_field(request.body, "session"));
   if (writer_ == nullptr) {
     throw proto::ProtocolError(proto::code::kUnavailable,
                                "this server has no --state-dir; start it with one to save sessions");
   }
-  writer_->save(session, request.peer, request.id);  // answered once the file is on disk
+  writer_->save(request.session, request.peer, request.id);  // answered once the file is on disk
   return std::nullopt;
 }
 
 std::optional<Map> RequestHandler::close(Request& request) {
-  const std::string id = proto::string_field(request.body, "session");
+  const std::string id = request.session->info().id;
+  request.session.reset();
   registry_.close(id);
   spdlog::info("session {} closed", id);
   resume();  // the session's parked requests are answered unknown_session

@@ -31,6 +31,7 @@ struct Request {
   std::string op;
   proto::Value body;
   std::string_view raw;  // valid while the request is handled, not once it is parked
+  std::shared_ptr<Session> session;  // the open session body.session names, for ops that need one
 };
 
 // A step request's fields, all read and checked before anything changes.
@@ -70,17 +71,28 @@ class RequestHandler {
     std::size_t bytes(const agents::AgentSpec& spec) const;
   };
 
+  // One op: its name on the wire, its handler (a reply, or none when it comes through the
+  // mailbox), and whether it works on a session (then dispatch finds it first).
+  struct Op {
+    const char* name;
+    std::optional<proto::Map> (RequestHandler::*run)(Request&);
+    bool needs_session;
+  };
+  // Every op, in the order hello lists them; dispatch, hello and the unknown-op error use it.
+  static const std::vector<Op>& ops();
+
   std::optional<std::string> answer(const proto::Value& id, const std::function<std::optional<proto::Map>()>& run);
   std::optional<proto::Map> dispatch(Request& request);
-  proto::Map hello();
-  proto::Map create(const proto::Value& body);
-  proto::Map act(const proto::Value& body);
+  std::optional<proto::Map> hello(Request& request);
+  std::optional<proto::Map> create(Request& request);
+  std::optional<proto::Map> act(Request& request);
+  std::optional<proto::Map> step(Request& request) { return step(request, false); }
   std::optional<proto::Map> step(Request& request, bool resuming);
   proto::Map advance_stream(Session& session, ActorStream& stream, StepRequest request);
   std::optional<proto::Map> observe(Request& request);
   std::optional<proto::Map> queue_transitions(Session& session, Parked& parked);
-  proto::Map stats(const proto::Value& body);
-  proto::Map list();
+  std::optional<proto::Map> stats(Request& request);
+  std::optional<proto::Map> list(Request& request);
   std::optional<proto::Map> close(Request& request);
   std::optional<proto::Map> save(Request& request);
   // Throws limit when the session already has max_actors_per_session requests waiting, or
