@@ -13,7 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <zmq_addon.hpp>
 
-#include "codec.h"
+#include "proto/codec.h"
 #include "median.h"
 
 namespace {

@@ -1,9 +1,9 @@
-#include "episode_runner.h"
+#include "clients/episode_runner.h"
 
 #include <chrono>
 #include <utility>
 
-#include "run_report.h"
+#include "clients/run_report.h"
 
 namespace tcrl::clients {
 namespace {

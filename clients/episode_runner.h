@@ -9,8 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "environment.h"
-#include "run_options.h"
+#include "envs/environment.h"
+#include "clients/run_options.h"
 
 namespace tcrl::clients {
 

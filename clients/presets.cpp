@@ -1,4 +1,4 @@
-#include "presets.h"
+#include "clients/presets.h"
 
 #include <stdexcept>
 

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "agents/settings.h"
-#include "run_report.h"
+#include "clients/run_report.h"
 
 namespace tcrl::clients {
 

@@ -1,4 +1,4 @@
-#include "progress_line.h"
+#include "clients/progress_line.h"
 
 #include <cstdio>
 #include <iomanip>

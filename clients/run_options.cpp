@@ -1,4 +1,4 @@
-#include "run_options.h"
+#include "clients/run_options.h"
 
 #include <fstream>
 #include <stdexcept>
@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 
 #include "agents/agent_factory.h"
-#include "environment.h"
-#include "presets.h"
+#include "envs/environment.h"
+#include "clients/presets.h"
 
 namespace tcrl::clients {
 namespace {

@@ -10,7 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "agents/settings.h"
-#include "run_report.h"
+#include "clients/run_report.h"
 
 namespace tcrl::clients {
 

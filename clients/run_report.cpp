@@ -1,4 +1,4 @@
-#include "run_report.h"
+#include "clients/run_report.h"
 
 #include <numeric>
 #include <sstream>

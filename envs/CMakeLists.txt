@@ -1,5 +1,5 @@
 add_library(tcrl_envs cartpole.cpp pendulum.cpp environment.cpp)
-target_include_directories(tcrl_envs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(tcrl_envs PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_executable(tcrl-env-replay tcrl_env_replay.cpp)
 target_link_libraries(tcrl-env-replay PRIVATE tcrl_envs CLI11::CLI11 nlohmann_json::nlohmann_json)

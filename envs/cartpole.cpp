@@ -1,4 +1,4 @@
-#include "cartpole.h"
+#include "envs/cartpole.h"
 
 #include <cmath>
 #include <stdexcept>

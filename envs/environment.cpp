@@ -1,9 +1,9 @@
-#include "environment.h"
+#include "envs/environment.h"
 
 #include <stdexcept>
 
-#include "cartpole.h"
-#include "pendulum.h"
+#include "envs/cartpole.h"
+#include "envs/pendulum.h"
 
 namespace tcrl::envs {
 namespace {

@@ -1,4 +1,4 @@
-#include "pendulum.h"
+#include "envs/pendulum.h"
 
 #include <algorithm>
 #include <cmath>

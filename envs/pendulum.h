@@ -8,7 +8,7 @@
 #include <optional>
 #include <random>
 
-#include "step_result.h"
+#include "envs/step_result.h"
 
 namespace tcrl::envs {
 

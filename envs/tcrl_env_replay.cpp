@@ -9,7 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "environment.h"
+#include "envs/environment.h"
 
 namespace {
 

@@ -1,5 +1,5 @@
 # The wire codec: the only C++ code that includes msgpack.
 find_package(msgpack CONFIG REQUIRED)
 add_library(tcrl_proto value.cpp value_json.cpp codec.cpp fields.cpp utf8.cpp)
-target_include_directories(tcrl_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(tcrl_proto PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcrl_proto PUBLIC nlohmann_json::nlohmann_json PRIVATE msgpackc-cxx)

@@ -1,4 +1,4 @@
-#include "codec.h"
+#include "proto/codec.h"
 
 #include <bit>
 #include <cstdio>
@@ -9,8 +9,8 @@
 
 #include <msgpack.hpp>
 
-#include "error.h"
-#include "utf8.h"
+#include "proto/error.h"
+#include "proto/utf8.h"
 
 namespace tcrl::proto {
 namespace {

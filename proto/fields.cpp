@@ -1,11 +1,11 @@
-#include "fields.h"
+#include "proto/fields.h"
 
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 
-#include "error.h"
-#include "utf8.h"
+#include "proto/error.h"
+#include "proto/utf8.h"
 
 namespace tcrl::proto {
 namespace {

@@ -9,7 +9,7 @@
 #include <variant>
 #include <vector>
 
-#include "value.h"
+#include "proto/value.h"
 
 namespace tcrl::proto {
 

@@ -1,4 +1,4 @@
-#include "utf8.h"
+#include "proto/utf8.h"
 
 namespace tcrl::proto {
 namespace {

@@ -1,4 +1,4 @@
-#include "value.h"
+#include "proto/value.h"
 
 #include <bit>
 #include <cstring>

@@ -1,4 +1,4 @@
-#include "value_json.h"
+#include "proto/value_json.h"
 
 #include <cstring>
 

@@ -5,7 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "value.h"
+#include "proto/value.h"
 
 namespace tcrl::proto {
 

@@ -1,4 +1,4 @@
-#include "env_client/env_client_main.h"
+#include "clients/env_client/env_client_main.h"
 
 #include <iostream>
 #include <unistd.h>
@@ -6,8 +6,8 @@
 #include <CLI/CLI.hpp>
 
 #include "agents/agent_factory.h"
-#include "env_client/server_controller.h"
-#include "progress_line.h"
+#include "clients/env_client/server_controller.h"
+#include "clients/progress_line.h"
 
 namespace tcrl::clients {
 

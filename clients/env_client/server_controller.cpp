@@ -1,6 +1,6 @@
-#include "env_client/server_controller.h"
+#include "clients/env_client/server_controller.h"
 
-#include "value_json.h"
+#include "proto/value_json.h"
 
 namespace tcrl::clients {
 namespace {

@@ -5,8 +5,8 @@
 
 #include <string>
 
-#include "episode_runner.h"
-#include "net/lazy_pirate_client.h"
+#include "clients/episode_runner.h"
+#include "clients/net/lazy_pirate_client.h"
 
 namespace tcrl::clients {
 

@@ -1,11 +1,11 @@
-#include "net/lazy_pirate_client.h"
+#include "clients/net/lazy_pirate_client.h"
 
 #include <iostream>
 
 #include <zmq_addon.hpp>
 
-#include "codec.h"
-#include "fields.h"
+#include "proto/codec.h"
+#include "proto/fields.h"
 
 namespace tcrl::clients {
 

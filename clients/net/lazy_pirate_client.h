@@ -11,7 +11,7 @@
 
 #include <zmq.hpp>
 
-#include "value.h"
+#include "proto/value.h"
 
 namespace tcrl::clients {
 

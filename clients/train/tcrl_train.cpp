@@ -7,9 +7,9 @@
 #include <CLI/CLI.hpp>
 
 #include "agents/settings.h"
-#include "progress_line.h"
-#include "run_options.h"
-#include "train/train_loop.h"
+#include "clients/progress_line.h"
+#include "clients/run_options.h"
+#include "clients/train/train_loop.h"
 
 int main(int argc, char** argv) {
   CLI::App app{

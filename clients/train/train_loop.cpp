@@ -1,7 +1,7 @@
-#include "train/train_loop.h"
+#include "clients/train/train_loop.h"
 
 #include "agents/agent_factory.h"
-#include "episode_runner.h"
+#include "clients/episode_runner.h"
 
 namespace tcrl::clients {
 namespace {

@@ -4,8 +4,8 @@
 #include <nlohmann/json.hpp>
 
 #include "agents/settings.h"
-#include "episode_runner.h"
-#include "run_options.h"
+#include "clients/episode_runner.h"
+#include "clients/run_options.h"
 
 namespace tcrl::clients {
 

@@ -2,7 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "error.h"
+#include "proto/error.h"
 #include "service/checkpoint.h"
 #include "service/reply.h"
 

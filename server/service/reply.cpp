@@ -1,8 +1,8 @@
 #include "service/reply.h"
 
-#include "codec.h"
-#include "error.h"
-#include "fields.h"
+#include "proto/codec.h"
+#include "proto/error.h"
+#include "proto/fields.h"
 
 namespace tcrl::service {
 

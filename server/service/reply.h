@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-#include "value.h"
+#include "proto/value.h"
 
 namespace tcrl::service {
 

@@ -3,11 +3,11 @@
 #include <spdlog/spdlog.h>
 
 #include "agents/settings.h"
-#include "codec.h"
-#include "error.h"
-#include "fields.h"
+#include "proto/codec.h"
+#include "proto/error.h"
+#include "proto/fields.h"
 #include "service/reply.h"
-#include "utf8.h"
+#include "proto/utf8.h"
 
 namespace tcrl::service {
 namespace {
@@ -90,9 +90,9 @@ std::optional<std::string> RequestHandler::answer(const Value& id,
     return error_reply(id, e.code(), e.what(), std::move(extra));
   } catch (const agents::ConfigError& e) {
     return error_reply(id, proto::code::kBadField, e.what());
-  } catch (const std::invalid_argument& e) {
-    return error_reply(id, proto::code::kBadField, e.what());
   } catch (const std::exception& e) {
+    // Requests are validated before they reach an agent, so anything else (a shape an
+    // agent refuses, say) is the server's fault, not the client's.
     spdlog::error("internal error: {}", e.what());
     return error_reply(id, proto::code::kInternal, e.what());
   }

@@ -19,7 +19,7 @@
 #include "service/mailbox.h"
 #include "service/server_options.h"
 #include "service/session_registry.h"
-#include "value.h"
+#include "proto/value.h"
 
 namespace tcrl::service {
 

@@ -5,7 +5,7 @@
 #include <spdlog/spdlog.h>
 #include <zmq_addon.hpp>
 
-#include "error.h"
+#include "proto/error.h"
 #include "service/reply.h"
 
 namespace tcrl::service {

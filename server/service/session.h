@@ -23,7 +23,7 @@
 
 #include "agents/agent.h"
 #include "agents/agent_factory.h"
-#include "value.h"
+#include "proto/value.h"
 
 namespace tcrl::service {
 

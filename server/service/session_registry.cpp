@@ -3,8 +3,8 @@
 #include <cstdio>
 #include <random>
 
-#include "error.h"
-#include "utf8.h"
+#include "proto/error.h"
+#include "proto/utf8.h"
 
 namespace tcrl::service {
 

@@ -1,8 +1,8 @@
 #include <catch2/catch.hpp>
 
 #include "agents/agent_factory.h"
-#include "presets.h"
-#include "run_options.h"
+#include "clients/presets.h"
+#include "clients/run_options.h"
 
 using namespace tcrl;
 using Catch::Matchers::Contains;

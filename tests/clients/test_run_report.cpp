@@ -1,6 +1,6 @@
 #include <catch2/catch.hpp>
 
-#include "run_report.h"
+#include "clients/run_report.h"
 
 using namespace tcrl;
 

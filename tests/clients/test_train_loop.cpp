@@ -1,6 +1,6 @@
 #include <catch2/catch.hpp>
 
-#include "train/train_loop.h"
+#include "clients/train/train_loop.h"
 
 using namespace tcrl;
 

@@ -4,9 +4,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cartpole.h"
-#include "environment.h"
-#include "pendulum.h"
+#include "envs/cartpole.h"
+#include "envs/environment.h"
+#include "envs/pendulum.h"
 
 using namespace tcrl;
 using nlohmann::json;

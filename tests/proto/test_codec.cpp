@@ -7,11 +7,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "codec.h"
-#include "error.h"
-#include "fields.h"
-#include "utf8.h"
-#include "value_json.h"
+#include "proto/codec.h"
+#include "proto/error.h"
+#include "proto/fields.h"
+#include "proto/utf8.h"
+#include "proto/value_json.h"
 
 using namespace tcrl;
 using proto::Array;

@@ -6,8 +6,8 @@
 
 #include <zmq_addon.hpp>
 
-#include "codec.h"
-#include "value.h"
+#include "proto/codec.h"
+#include "proto/value.h"
 
 namespace tcrl::testing {
 

@@ -4,7 +4,7 @@
 
 #include <catch2/catch.hpp>
 
-#include "value.h"
+#include "proto/value.h"
 
 namespace tcrl::testing {
 

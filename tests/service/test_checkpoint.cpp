@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <zlib.h>
 
-#include "env_client/server_controller.h"
+#include "clients/env_client/server_controller.h"
 #include "test_server.h"
 
 using namespace tcrl;

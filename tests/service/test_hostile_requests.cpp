@@ -8,8 +8,8 @@
 #include <random>
 #include <set>
 
-#include "codec.h"
-#include "error.h"
+#include "proto/codec.h"
+#include "proto/error.h"
 #include "service/request_handler.h"
 
 using namespace tcrl;

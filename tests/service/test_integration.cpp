@@ -7,11 +7,11 @@
 
 #include <zmq_addon.hpp>
 
-#include "codec.h"
-#include "env_client/server_controller.h"
+#include "proto/codec.h"
+#include "clients/env_client/server_controller.h"
 #include "reply_fields.h"
 #include "test_server.h"
-#include "train/train_loop.h"
+#include "clients/train/train_loop.h"
 
 using namespace tcrl;
 using proto::Map;

@@ -6,8 +6,8 @@
 
 #include <zmq_addon.hpp>
 
-#include "codec.h"
-#include "fields.h"
+#include "proto/codec.h"
+#include "proto/fields.h"
 #include "raw_client.h"
 #include "reply_fields.h"
 #include "test_server.h"

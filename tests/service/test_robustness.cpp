@@ -10,8 +10,8 @@
 #include "raw_client.h"
 #include "reply_fields.h"
 #include "test_server.h"
-#include "utf8.h"
-#include "value_json.h"
+#include "proto/utf8.h"
+#include "proto/value_json.h"
 
 using namespace tcrl;
 using proto::Array;
