@@ -9,6 +9,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "proto/fields.h"
 #include "service/server.h"
 
 namespace {
@@ -62,7 +63,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1 << 24))->capture_default_str();
   app.add_option("--log-level", log_level, "log level")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))->capture_default_str();
-  app.set_version_flag("--version", "tcrl-server " TCRL_VERSION " (protocol 1)");
+  app.set_version_flag("--version", std::string("tcrl-server ") + TCRL_VERSION + " (protocol " +
+                                         std::to_string(tcrl::proto::kProtocolVersion) + ")");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -27,8 +27,10 @@ PACKAGE = "tcrl"
 def _project():
     with open(os.path.join(ROOT, "pyproject.toml"), "rb") as f:
         project = tomllib.load(f)["project"]
-    with open(os.path.join(ROOT, PACKAGE, "__init__.py"), encoding="utf-8") as f:
-        project["version"] = re.search(r'^__version__ = "([^"]+)"', f.read(), re.M).group(1)
+    # The version has one place, the top-level CMakeLists.txt; an installed package carries it
+    # in a generated _version.py.
+    with open(os.path.join(ROOT, "..", "..", "CMakeLists.txt"), encoding="utf-8") as f:
+        project["version"] = re.search(r"project\(tcrl VERSION ([0-9.]+)", f.read()).group(1)
     return project
 
 
@@ -76,6 +78,7 @@ def _package_files():
                 path = os.path.join(folder, name)
                 with open(path, "rb") as f:
                     files[os.path.relpath(path, ROOT).replace(os.sep, "/")] = f.read()
+    files[f"{PACKAGE}/_version.py"] = f'VERSION = "{_project()["version"]}"\n'.encode()
     return files
 
 

@@ -16,7 +16,22 @@ from .errors import (BadField, BadMessage, BadReply, BadVersion, InternalError, 
 from .run_loop import RunResult, evaluate, train
 from .session import Session, StepReply
 
-__version__ = "0.2.0"
+
+
+def _version():
+    """The project's version: written into an installed package, else read where it is kept."""
+    try:
+        from ._version import VERSION
+        return VERSION
+    except ImportError:  # running from the source tree
+        import os
+        import re
+        cmake = os.path.join(os.path.dirname(__file__), "..", "..", "..", "CMakeLists.txt")
+        with open(cmake, encoding="utf-8") as f:
+            return re.search(r"project\(tcrl VERSION ([0-9.]+)", f.read()).group(1)
+
+
+__version__ = _version()
 
 __all__ = ["Client", "Connection", "Session", "StepReply", "RunResult", "train", "evaluate", "TcrlError",
            "BadMessage", "BadVersion", "UnknownOp", "BadField", "UnknownSession", "LimitExceeded", "Unavailable",

@@ -1,10 +1,17 @@
 """`pip install ./clients/python` works offline: the package's in-tree build backend needs
 nothing from PyPI, and the Debian packages satisfy its dependencies."""
 import os
+import re
 import subprocess
 import sys
 
-PACKAGE = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", "..", "clients", "python"))
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+PACKAGE = os.path.join(ROOT, "clients", "python")
+
+
+def project_version():
+    with open(os.path.join(ROOT, "CMakeLists.txt"), encoding="utf-8") as f:
+        return re.search(r"project\(tcrl VERSION ([0-9.]+)", f.read()).group(1)
 
 
 def pip_install(venv, *args):
@@ -27,12 +34,12 @@ def test_pip_installs_a_wheel_and_an_editable_checkout(tmp_path):
     installed = pip_install(venv, PACKAGE)
     assert installed.returncode == 0, installed.stdout + installed.stderr
     path, version = imported_from(venv, str(tmp_path))
-    assert path.startswith(venv) and version == "0.2.0"
+    assert path.startswith(venv) and version == project_version()
     shown = subprocess.run([os.path.join(venv, "bin", "pip"), "show", "tcrl"], capture_output=True, text=True)
     assert "Requires: msgpack, numpy, pyzmq" in shown.stdout
     command = subprocess.run([os.path.join(venv, "bin", "tcrl"), "--help"], capture_output=True, text=True)
     assert command.returncode == 0 and "hello" in command.stdout
     editable = pip_install(venv, "--force-reinstall", "--no-deps", "-e", PACKAGE)
     assert editable.returncode == 0, editable.stdout + editable.stderr
-    path, _ = imported_from(venv, str(tmp_path))
-    assert path == os.path.join(PACKAGE, "tcrl", "__init__.py")
+    path, version = imported_from(venv, str(tmp_path))
+    assert path == os.path.join(PACKAGE, "tcrl", "__init__.py") and version == project_version()
