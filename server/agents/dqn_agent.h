@@ -44,6 +44,9 @@ class DqnAgent final : public Agent {
   float epsilon() const { return policy_.epsilon(stats_.env_steps); }
   // The mini-batch of the last gradient step, for tests and diagnostics.
   const ReplayBatch& last_batch() const { return batch_; }
+  // The nets, for tests and diagnostics.
+  const nn::Mlp& online_net() const { return online_; }
+  const nn::Mlp& target_net() const { return target_; }
 
  private:
   DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int obs_dim, int n_actions,

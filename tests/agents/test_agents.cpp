@@ -27,6 +27,13 @@ void feed(agents::Agent& agent, int n, std::uint64_t seed) {
   }
 }
 
+// Every weight and bias of a net, in parameter order.
+std::vector<float> weights(const nn::Mlp& net) {
+  std::vector<float> out;
+  for (const nn::Parameter* p : net.parameters()) out.insert(out.end(), p->value.data(), p->value.data() + p->value.size());
+  return out;
+}
+
 std::unique_ptr<agents::Agent> make(const std::string& algo, agents::Settings settings) {
   const bool discrete = agents::find_algorithm(algo).action == agents::ActionKind::discrete;
   return agents::make_agent({algo, 3,
@@ -74,12 +81,18 @@ TEST_CASE("a skipped copy leaves the target net unchanged", "[agents][gate]") {
   agents::DqnAgent gated(c, 3, 3, 5);
   c.tc.eta.reset();
   agents::DqnAgent open(c, 3, 3, 5);
+  const auto initial = weights(gated.target_net());
+  REQUIRE(initial == weights(open.target_net()));  // same seed: same starting nets
   feed(gated, 60, 2);
   feed(open, 60, 2);
-  // Same seed and data: the runs differ only through the target copies.
+  // eta 0 refuses every copy (L_TC > 0): the target keeps its first weights while the online
+  // net learns; without a gate the target follows the online net.
   CHECK(gated.stats().skipped_target_updates > 0);
+  CHECK(gated.stats().target_updates == 0);
+  CHECK(weights(gated.target_net()) == initial);
+  CHECK(weights(gated.online_net()) != initial);
   CHECK(open.stats().target_updates > 0);
-  CHECK(gated.stats().last_tc_loss != open.stats().last_tc_loss);
+  CHECK(weights(open.target_net()) != initial);
 }
 
 TEST_CASE("plain DQN and DDPG report no TC loss and never skip", "[agents]") {

@@ -2,6 +2,8 @@
 
 #include "agents/agent_factory.h"
 #include "agents/config_fields.h"
+#include "agents/ddpg_agent.h"
+#include "agents/dqn_agent.h"
 
 using namespace tcrl;
 using Catch::Matchers::Contains;
@@ -110,14 +112,20 @@ TEST_CASE("valid settings from text and typed values are applied", "[config]") {
 }
 
 TEST_CASE("a config set in code is validated when the agent is built", "[config]") {
-  agents::DqnConfig c;
-  c.gamma = 2.0f;
-  try {
-    agents::validate(c);
-    FAIL("validate accepted gamma = 2");
-  } catch (const agents::ConfigError& e) {
-    CHECK(e.field() == "gamma");
-  }
+  agents::DqnConfig dqn;
+  dqn.gamma = 2.0f;
+  agents::TcDdpgConfig ddpg;
+  ddpg.batch = 0;
+  auto field_of = [](const auto& build) {
+    try {
+      build();
+    } catch (const agents::ConfigError& e) {
+      return e.field();
+    }
+    return std::string("none: the agent was built");
+  };
+  CHECK(field_of([&] { agents::DqnAgent(dqn, 4, 2, 1); }) == "gamma");
+  CHECK(field_of([&] { agents::DdpgAgent(ddpg, 3, agents::ActionSpace::box({-1.0f}, {1.0f}), 1); }) == "batch");
 }
 
 TEST_CASE("the memory estimate counts the replay buffer and the nets", "[config]") {

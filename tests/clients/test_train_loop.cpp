@@ -48,16 +48,50 @@ TEST_CASE("the summary carries the fields of DESIGN.md", "[train]") {
   CHECK(s["config"]["target_every"] == "100");
 }
 
+namespace {
+
+// Pushes the cart left, so the pole falls within a few dozen steps; records the rewards and
+// episode lengths the agent is given.
+class AlwaysLeft final : public clients::Controller {
+ public:
+  envs::EnvAction begin_episode(const std::vector<double>&) override {
+    lengths.push_back(0);
+    return {0, {}};
+  }
+  std::optional<envs::EnvAction> step(const std::vector<double>&, double reward, bool terminated,
+                                      bool truncated) override {
+    ++lengths.back();
+    (terminated ? end_rewards : step_rewards).push_back(reward);
+    if (terminated || truncated) return std::nullopt;
+    return envs::EnvAction{0, {}};
+  }
+  envs::EnvAction greedy(const std::vector<double>&) override { return {0, {}}; }
+  nlohmann::json summary_fields() override { return nlohmann::json::object(); }
+
+  std::vector<double> step_rewards, end_rewards;
+  std::vector<int> lengths;
+};
+
+}  // namespace
+
 TEST_CASE("the early-fall reward shapes what the agent sees, not the reported returns", "[train]") {
-  const auto shaped = run("cartpole", "tc-dqn", 2, 1500, {}, -100.0);
-  const auto plain = run("cartpole", "tc-dqn", 2, 1500);
-  // Both start identically; every reported return is an episode length (1 per step).
-  double total = 0;
-  for (const auto& r : shaped["returns"]) total += r.get<double>();
-  CHECK(total <= 1500);
-  CHECK(shaped["returns"][0] == plain["returns"][0]);
-  for (const auto& r : shaped["returns"]) CHECK(r.get<double>() >= 8);
-  CHECK(shaped["early_fall_reward"] == -100.0);
+  clients::RunOptions options;
+  options.env = "cartpole";
+  options.steps = 300;
+  options.eval_episodes = 0;
+  options.early_fall_reward = -100.0;
+  clients::finish_run_options(options);
+  AlwaysLeft agent;
+  const auto summary = clients::run_episodes(options, agent, nullptr);
+  // Every early fall reached the agent as -100, every other step as the env's 1 ...
+  REQUIRE(agent.end_rewards.size() >= 5);
+  for (double r : agent.end_rewards) CHECK(r == -100.0);
+  for (double r : agent.step_rewards) CHECK(r == 1.0);
+  // ... while each reported return is the env's own: the episode's length.
+  const auto& returns = summary["returns"];
+  REQUIRE(returns.size() == agent.end_rewards.size());
+  for (std::size_t i = 0; i < returns.size(); ++i) CHECK(returns[i].get<double>() == agent.lengths[i]);
+  CHECK(summary["early_fall_reward"] == -100.0);
 }
 
 TEST_CASE("with step_rewards each episode line lists the rewards that make its return", "[train]") {

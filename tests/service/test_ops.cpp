@@ -35,7 +35,7 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
   CHECK(text(hello, "server") == "tcrl");
   CHECK(integer(hello, "protocol") == 1);
   CHECK(array(hello, "algos") == Array{"tc-dqn", "dqn", "tc-ddpg", "ddpg"});
-  CHECK(array(hello, "ops").size() == 9);
+  CHECK(array(hello, "ops") == Array{"hello", "create", "act", "step", "observe", "stats", "save", "list", "close"});
   CHECK(text(hello, "learner") == "sync");
   const Value& limits = at(hello, "limits");
   CHECK(integer(limits, "max_actors_per_session") == 4);  // TestServer's settings
@@ -53,7 +53,8 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
   const std::string dqn = text(created, "session");
   CHECK(dqn.size() == 16);
   const std::string box = text(client.call({{"op", "create"}, {"algo", "ddpg"}, {"obs_dim", 2},
-                                            {"action", Map{{"low", Array{-1.0, 0.0}}, {"high", Array{1.0, 5.0}}}}}),
+                                            {"action", Map{{"low", Array{-1.0, 0.0}}, {"high", Array{1.0, 5.0}}}},
+                                            {"config", Map{{"learning_starts", 10.0}, {"batch", 8.0}}}}),
                                "session");
 
   SECTION("act: one observation, a batch of arrays, a batch in one bin") {
@@ -107,9 +108,13 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
     CHECK(text(stats, "algo") == "ddpg");
     CHECK(at(stats, "noise_scale").is_number());
     CHECK(integer(stats, "pending_transitions") == 0);
-    for (const char* key : {"gradient_steps", "target_updates", "skipped_target_updates", "nonfinite_steps"}) {
-      CHECK(integer(stats, key) >= 0);
-    }
+    // Sync learner: one gradient step per transition from the 10th on, each followed by
+    // DDPG's Polyak target update; plain DDPG never gates one.
+    CHECK(integer(stats, "gradient_steps") == 21);
+    CHECK(integer(stats, "target_updates") == 21);
+    CHECK(integer(stats, "skipped_target_updates") == 0);
+    CHECK(integer(stats, "nonfinite_steps") == 0);
+    CHECK(at(stats, "last_td_loss").number() > 0.0);
   }
 
   SECTION("stats of a DQN session, list, close") {

@@ -43,10 +43,11 @@ def expected(path):
         return json.load(f)
 
 
-def test_there_are_vectors_for_every_op():
-    names = {os.path.basename(p).split("_")[0].split(".")[0] for p in VECTORS}
-    assert len(VECTORS) >= 20
-    assert {"hello", "create", "act", "step", "observe", "stats", "list", "close", "error"} <= names
+def test_there_are_request_vectors_for_every_op_hello_lists():
+    requested = {expected(p)["op"] for p in VECTORS if "op" in expected(p)}
+    hello = expected(os.path.join(os.path.dirname(VECTORS[0]), "hello_reply.msgpack"))
+    assert requested == set(hello["ops"])
+    assert {"hello", "create", "act", "step", "observe", "stats", "save", "list", "close"} <= requested
 
 
 @pytest.mark.parametrize("path", VECTORS, ids=os.path.basename)
