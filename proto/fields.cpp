@@ -27,30 +27,36 @@ std::string short_number(double d) {
   return text;
 }
 
-// A learning signal: finite and within ±kMaxMagnitude.
-float checked_signal(double d, const std::string& name) {
+// A learning signal: finite and within ±max_magnitude.
+double checked_signal(double d, const std::string& name, double max_magnitude) {
   if (!std::isfinite(d)) bad_field(name + " must be finite, got " + short_number(d));
-  if (std::abs(d) > kMaxMagnitude) {
-    bad_field(name + " = " + short_number(d) + " is outside ±" + short_number(kMaxMagnitude) +
-              ": scale observations, rewards and actions into that range (the learning core computes in float32)");
+  if (std::abs(d) > max_magnitude) {
+    bad_field(name + " = " + short_number(d) + " is outside ±" + short_number(max_magnitude) +
+              (max_magnitude <= kMaxMagnitude
+                   ? ": the learning core computes in float32; create the session with obs_scaling running or "
+                     "range (and reward_scale) to send raw plant values, or scale them into that range"
+                   : ""));
   }
-  return static_cast<float>(d);
+  return d;
 }
 
 // A learning signal given as a msgpack number.
-float signal_value(const Value& v, const std::string& name) {
+double signal_value(const Value& v, const std::string& name, double max_magnitude) {
   if (!v.is_number()) bad_field(name + " must be a number, got " + describe(v));
-  return checked_signal(v.number(), name);
+  return checked_signal(v.number(), name, max_magnitude);
 }
 
-std::vector<float> floats_from_bin(const Bin& bin, const std::string& field) {
+std::vector<double> doubles_from_bin(const Bin& bin, const std::string& field, double max_magnitude) {
   if (bin.bytes.size() % sizeof(float) != 0) {
     bad_field(field + " bin has " + std::to_string(bin.bytes.size()) +
               " bytes, expected a multiple of 4 (little-endian float32)");
   }
-  std::vector<float> values(bin.bytes.size() / sizeof(float));
-  if (!values.empty()) std::memcpy(values.data(), bin.bytes.data(), bin.bytes.size());
-  for (std::size_t i = 0; i < values.size(); ++i) checked_signal(values[i], field + "[" + std::to_string(i) + "]");
+  std::vector<float> floats(bin.bytes.size() / sizeof(float));
+  if (!floats.empty()) std::memcpy(floats.data(), bin.bytes.data(), bin.bytes.size());
+  std::vector<double> values(floats.begin(), floats.end());
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    checked_signal(values[i], field + "[" + std::to_string(i) + "]", max_magnitude);
+  }
   return values;
 }
 
@@ -112,8 +118,8 @@ bool bool_field(const Value& body, const std::string& key, bool default_value) {
   return *b;
 }
 
-float signal_field(const Value& body, const std::string& key) {
-  return signal_value(required(body, key), key);
+double signal_field(const Value& body, const std::string& key, double max_magnitude) {
+  return signal_value(required(body, key), key, max_magnitude);
 }
 
 std::int64_t integer_field(const Value& body, const std::string& key, std::int64_t lo, std::int64_t hi) {
@@ -129,12 +135,20 @@ std::int64_t integer_field(const Value& body, const std::string& key, std::int64
 
 std::vector<float> float_array(const Value& v, const std::string& field,
                                std::optional<std::size_t> expected_size) {
-  std::vector<float> values;
+  const std::vector<double> values = signal_array(v, field, expected_size);
+  return std::vector<float>(values.begin(), values.end());
+}
+
+std::vector<double> signal_array(const Value& v, const std::string& field, std::optional<std::size_t> expected_size,
+                                 double max_magnitude) {
+  std::vector<double> values;
   if (const auto* bin = v.get_if<Bin>()) {
-    values = floats_from_bin(*bin, field);
+    values = doubles_from_bin(*bin, field, max_magnitude);
   } else if (const auto* array = v.get_if<Array>()) {
     values.reserve(array->size());
-    for (std::size_t i = 0; i < array->size(); ++i) values.push_back(signal_value((*array)[i], field + "[" + std::to_string(i) + "]"));
+    for (std::size_t i = 0; i < array->size(); ++i) {
+      values.push_back(signal_value((*array)[i], field + "[" + std::to_string(i) + "]", max_magnitude));
+    }
   } else {
     bad_field(field + " must be an array of numbers or float32 bin, got " + describe(v));
   }
@@ -146,7 +160,7 @@ std::vector<float> float_array(const Value& v, const std::string& field,
 }
 
 Observations observations(const Value& v, const std::string& field, std::size_t obs_dim,
-                          std::size_t max_rows) {
+                          std::size_t max_rows, double max_magnitude) {
   Observations out;
   const auto* array = v.get_if<Array>();
   const bool nested = array != nullptr && !array->empty() &&
@@ -160,12 +174,12 @@ Observations observations(const Value& v, const std::string& field, std::size_t 
     out.rows = array->size();
     out.values.reserve(out.rows * obs_dim);
     for (std::size_t r = 0; r < array->size(); ++r) {
-      const auto row = float_array((*array)[r], field + "[" + std::to_string(r) + "]", obs_dim);
+      const auto row = signal_array((*array)[r], field + "[" + std::to_string(r) + "]", obs_dim, max_magnitude);
       out.values.insert(out.values.end(), row.begin(), row.end());
     }
     return out;
   }
-  out.values = float_array(v, field);
+  out.values = signal_array(v, field, std::nullopt, max_magnitude);
   if (v.get_if<Bin>() != nullptr && out.values.size() > obs_dim && out.values.size() % obs_dim == 0) {
     out.rows = out.values.size() / obs_dim;
     if (out.rows > max_rows) {

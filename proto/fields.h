@@ -38,8 +38,8 @@ std::string string_field(const Value& body, const std::string& key, std::size_t 
 std::optional<std::string> optional_string(const Value& body, const std::string& key,
                                            std::size_t max_length = 256);
 bool bool_field(const Value& body, const std::string& key, bool default_value);
-// A finite number of magnitude at most kMaxMagnitude (rewards).
-float signal_field(const Value& body, const std::string& key);
+// A finite number of magnitude at most max_magnitude (rewards).
+double signal_field(const Value& body, const std::string& key, double max_magnitude = kMaxMagnitude);
 // An integer in [lo, hi].
 std::int64_t integer_field(const Value& body, const std::string& key, std::int64_t lo, std::int64_t hi);
 
@@ -47,17 +47,21 @@ std::int64_t integer_field(const Value& body, const std::string& key, std::int64
 // finite and of magnitude at most kMaxMagnitude; expected_size when given must match.
 std::vector<float> float_array(const Value& v, const std::string& field,
                                std::optional<std::size_t> expected_size = std::nullopt);
+// The same in double, with values up to max_magnitude: raw signals a session scales itself.
+std::vector<double> signal_array(const Value& v, const std::string& field,
+                                 std::optional<std::size_t> expected_size = std::nullopt,
+                                 double max_magnitude = kMaxMagnitude);
 
 // Observations: one (an array of obs_dim numbers, or bin of obs_dim floats) or a batch
 // (an array of such observations, or bin of k * obs_dim floats with k > 1). Rows are
 // stored one after another in values.
 struct Observations {
-  std::vector<float> values;
+  std::vector<double> values;
   std::size_t rows = 0;
   bool batch = false;
 };
 Observations observations(const Value& v, const std::string& field, std::size_t obs_dim,
-                          std::size_t max_rows);
+                          std::size_t max_rows, double max_magnitude = kMaxMagnitude);
 
 // {"n": N} or {"low": [...], "high": [...]}
 struct ActionSpec {

@@ -7,6 +7,7 @@ add_library(tcrl_agents
   agents/action.cpp
   agents/settings.cpp
   agents/config_fields.cpp
+  agents/input_scaler.cpp
   agents/replay_buffer.cpp
   agents/action_box.cpp
   agents/policy.cpp

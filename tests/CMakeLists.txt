@@ -9,7 +9,7 @@ target_include_directories(tests_nn PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/nn)
 catch_discover_tests(tests_nn)
 
 add_executable(tests_agents agents/test_losses.cpp agents/test_replay_buffer.cpp
-               agents/test_config.cpp agents/test_agents.cpp
+               agents/test_config.cpp agents/test_input_scaler.cpp agents/test_agents.cpp
                agents/test_random_streams.cpp agents/test_target_update.cpp agents/test_policy.cpp)
 target_link_libraries(tests_agents PRIVATE tcrl_catch_main tcrl_agents)
 target_include_directories(tests_agents PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/nn)
@@ -32,7 +32,7 @@ target_link_libraries(tests_clients PRIVATE tcrl_catch_main tcrl_train_loop)
 catch_discover_tests(tests_clients)
 
 add_executable(tests_service service/test_integration.cpp service/test_checkpoint.cpp
-               service/test_hostile_requests.cpp service/test_ops.cpp service/test_robustness.cpp
+               service/test_hostile_requests.cpp service/test_input_scaling.cpp service/test_ops.cpp service/test_robustness.cpp
                service/test_step_model.cpp service/test_races.cpp)
 target_link_libraries(tests_service PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop
                       nlohmann_json::nlohmann_json ZLIB::ZLIB)

@@ -9,8 +9,11 @@ using proto::Array;
 using proto::Map;
 using proto::Value;
 
+// Sent as float64 numbers: the server scales raw signals in double (obs_scaling).
 Value obs_value(const std::vector<double>& obs) {
-  return Value(proto::float32_bin(std::vector<float>(obs.begin(), obs.end())));
+  proto::Array values;
+  for (double v : obs) values.emplace_back(v);
+  return Value(std::move(values));
 }
 
 envs::EnvAction to_env_action(const Value& v) {

@@ -1,6 +1,7 @@
 #include "clients/train/train_loop.h"
 
 #include "agents/agent_factory.h"
+#include "agents/input_scaler.h"
 #include "clients/episode_runner.h"
 
 namespace tcrl::clients {
@@ -15,32 +16,37 @@ envs::EnvAction to_env_action(const agents::Action& a) {
   return {a.discrete, {a.continuous.begin(), a.continuous.end()}};
 }
 
-// An agent in this process: acts, observes each transition and trains what is due.
+// An agent in this process: scales its inputs as a server session does
+// (agents/input_scaler.h), acts, observes each transition and trains what is due.
 class AgentController final : public Controller {
  public:
   AgentController(std::unique_ptr<agents::Agent> agent, const std::string& algo,
                   const agents::Settings& settings)
-      : agent_(std::move(agent)), algo_(algo), settings_(settings) {}
+      : agent_(std::move(agent)),
+        algo_(algo),
+        settings_(settings),
+        scaler_(agent_->input_config(), agent_->obs_dim()) {}
 
   envs::EnvAction begin_episode(const std::vector<double>& obs) override {
-    obs_.assign(obs.begin(), obs.end());
+    raw_obs_ = obs;
+    scaler_.observe(raw_obs_);
     agent_->begin_episode(stream_);
     return choose();
   }
 
   std::optional<envs::EnvAction> step(const std::vector<double>& obs, double reward, bool terminated,
                                       bool truncated) override {
-    next_obs_.assign(obs.begin(), obs.end());
-    agent_->observe({obs_, action_, static_cast<float>(reward), next_obs_, terminated, truncated});
+    scaler_.observe(obs);  // both ends are scaled with the statistics that include the new one
+    const std::vector<float> scaled = scaler_.scale(raw_obs_), next = scaler_.scale(obs);
+    agent_->observe({scaled, action_, static_cast<float>(scaler_.scale_reward(reward)), next, terminated, truncated});
     agent_->train_due();
     if (terminated || truncated) return std::nullopt;
-    std::swap(obs_, next_obs_);
+    raw_obs_ = obs;
     return choose();
   }
 
   envs::EnvAction greedy(const std::vector<double>& obs) override {
-    const std::vector<float> o(obs.begin(), obs.end());
-    return to_env_action(agent_->act(o, false, eval_stream_));
+    return to_env_action(agent_->act(scaler_.scale(obs), false, eval_stream_));
   }
 
   nlohmann::json summary_fields() override {
@@ -57,7 +63,7 @@ class AgentController final : public Controller {
 
  private:
   envs::EnvAction choose() {
-    action_ = agent_->act(obs_, true, stream_);
+    action_ = agent_->act(scaler_.scale(raw_obs_), true, stream_);
     return to_env_action(action_);
   }
 
@@ -66,7 +72,8 @@ class AgentController final : public Controller {
   agents::Settings settings_;
   agents::ExplorationState stream_, eval_stream_;
   agents::Action action_;
-  std::vector<float> obs_, next_obs_;
+  agents::InputScaler scaler_;
+  std::vector<double> raw_obs_;
 };
 
 }  // namespace

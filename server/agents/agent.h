@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "agents/action.h"
+#include "agents/config.h"
 #include "agents/policy.h"
 
 namespace tcrl::agents {
@@ -44,6 +45,8 @@ class Agent {
   virtual const std::string& algo() const = 0;
   virtual int obs_dim() const = 0;
   virtual const ActionSpace& action_space() const = 0;
+  // How the session scales raw inputs before they reach this agent (part of its config).
+  virtual const InputConfig& input_config() const = 0;
 
   // Chooses an action for one observation of obs_dim() values with the agent's own policy,
   // which follows the nets after every gradient step. With explore, the algorithm's

@@ -24,6 +24,24 @@ enum class EpsilonSchedule {
 
 enum class NoiseKind { gaussian, ornstein_uhlenbeck };
 
+enum class ObsScaling {
+  none,     // observations reach the nets as sent
+  running,  // (x - mean) / std per signal, from the running mean and variance of what the session saw
+  range,    // obs_low..obs_high mapped to [-1, 1] per signal
+};
+
+// How a session turns raw plant signals into the inputs of the float32 learning core; the
+// session applies it in double precision before acting and before learning, the same way
+// for both (service/session.h, agents/input_scaler.h).
+struct InputConfig {
+  ObsScaling obs_scaling = ObsScaling::none;
+  std::vector<double> obs_low;   // range: each signal's expected low and high, obs_dim values each
+  std::vector<double> obs_high;
+  float obs_clip = 10.0f;        // scaled observations are clipped to [-obs_clip, obs_clip]
+  int obs_freeze_after = 0;      // running: the statistics stop changing after this many observations; 0 = never
+  float reward_scale = 1.0f;     // rewards are multiplied by this before learning; reported returns stay raw
+};
+
 // The temporal-consistency term shared by TC-DQN and TC-DDPG.
 struct TcSettings {
   float weight = 1.0f;        // lambda in L = L_TD + lambda * L_TC
@@ -51,6 +69,7 @@ struct DqnConfig {
   bool double_dqn = false;             // a' chosen by the online net, valued by the target
   float grad_clip = 10.0f;             // max global gradient L2 norm; 0 turns clipping off
   bool bootstrap_truncated = true;     // false: a time-limit end is stored as terminal
+  InputConfig input;
 };
 
 // TC-DQN copies its target more often than DQN: the TC term keeps the online net
@@ -82,6 +101,7 @@ struct DdpgConfig {
   float target_noise_clip = 0.5f;      // clip of target-action noise, in half-ranges
   float grad_clip = 0.0f;              // max global gradient L2 norm; 0 turns clipping off
   bool bootstrap_truncated = true;     // false: a time-limit end is stored as terminal
+  InputConfig input;
 };
 
 // TC-DDPG: the critic target is a gated hard copy (every 50 gradient steps) and the

@@ -1,5 +1,6 @@
 #include "agents/config_fields.h"
 
+#include <charconv>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -10,10 +11,13 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::string number_text(double v) {
-  std::ostringstream out;
-  out << v;
-  return out.str();
+// The shortest text that reads back as exactly v, so a checkpoint's effective config
+// rebuilds the same agent.
+template <class T>
+std::string number_text(T v) {
+  char text[64];
+  const auto end = std::to_chars(text, text + sizeof text, v).ptr;
+  return std::string(text, end);
 }
 
 [[noreturn]] void fail(const std::string& name, const SettingValue& value, const std::string& what) {
@@ -187,6 +191,85 @@ ConfigField widths_field(std::string name, std::vector<int>& field, std::string 
           show};
 }
 
+// The largest raw signal bound accepted: scaled sessions take plant values (watts, pascals)
+// far beyond what the float32 core could, and compute in double.
+constexpr double kMaxRawBound = 1e30;
+
+ConfigField numbers_field(std::string name, std::vector<double>& field, std::string help) {
+  const std::string range = "a list of finite numbers within ±1e30, as \"0,1e5\" or a list; empty = unset";
+  auto bad = [](const std::vector<double>& values) {
+    for (double d : values) {
+      if (!std::isfinite(d) || std::abs(d) > kMaxRawBound) return true;
+    }
+    return values.size() > 65536;
+  };
+  auto show = [&field] {
+    std::vector<std::string> texts;
+    for (double d : field) texts.push_back(number_text(d));
+    return join(texts, ",");
+  };
+  return {name, help + "; " + range,
+          [name, &field, bad, range](const SettingValue& v) {
+            std::vector<double> numbers;
+            if (const auto* list = std::get_if<std::vector<double>>(&v)) {
+              numbers = *list;
+            } else if (const std::string* s = std::get_if<std::string>(&v)) {
+              std::stringstream in(*s);
+              for (std::string part; std::getline(in, part, ',');) numbers.push_back(to_number(name, SettingValue(part)));
+            } else if (const double* d = std::get_if<double>(&v)) {
+              numbers = {*d};
+            } else {
+              fail(name, v, "is not a list of numbers");
+            }
+            if (bad(numbers)) fail(name, v, "is out of range: expected " + range);
+            field = numbers;
+          },
+          [name, &field, bad, range, show]() -> std::optional<std::string> {
+            if (bad(field)) return name + " = " + show() + " is out of range: expected " + range;
+            return std::nullopt;
+          },
+          show};
+}
+
+void add_input_fields(std::vector<ConfigField>& fields, InputConfig& input) {
+  fields.push_back(enum_field<ObsScaling>(
+      "obs_scaling", input.obs_scaling,
+      {{"none", ObsScaling::none}, {"running", ObsScaling::running}, {"range", ObsScaling::range}},
+      "how raw observations are scaled before the nets: none, running (mean and std of what the session saw), "
+      "or range (obs_low..obs_high to [-1, 1])"));
+  fields.push_back(numbers_field("obs_low", input.obs_low, "obs_scaling range: each signal's low end (obs_dim values)"));
+  fields.push_back(numbers_field("obs_high", input.obs_high, "obs_scaling range: each signal's high end (obs_dim values)"));
+  fields.push_back(float_field("obs_clip", input.obs_clip, 0, 1e6, true,
+                               "scaled observations are clipped to [-obs_clip, obs_clip]"));
+  fields.push_back(int_field("obs_freeze_after", input.obs_freeze_after, 0, 2'000'000'000,
+                             "obs_scaling running: the statistics stop changing after this many observations, 0 = never"));
+  fields.push_back(float_field("reward_scale", input.reward_scale, 0, 1e30, true,
+                               "rewards are multiplied by this before learning (returns are reported unscaled)"));
+}
+
+// What is wrong with an input config on its own (its sizes against obs_dim are checked by
+// the InputScaler that uses it).
+std::optional<std::pair<std::string, std::string>> input_error(const InputConfig& input) {
+  const bool range = input.obs_scaling == ObsScaling::range;
+  if (!range && (!input.obs_low.empty() || !input.obs_high.empty())) {
+    return std::pair{std::string("obs_low"), std::string("obs_low and obs_high apply to obs_scaling range only")};
+  }
+  if (!range) return std::nullopt;
+  if (input.obs_low.empty() || input.obs_low.size() != input.obs_high.size()) {
+    return std::pair{std::string("obs_low"), "obs_scaling range needs obs_low and obs_high of obs_dim values each, got " +
+                                                 std::to_string(input.obs_low.size()) + " and " +
+                                                 std::to_string(input.obs_high.size())};
+  }
+  for (std::size_t i = 0; i < input.obs_low.size(); ++i) {
+    if (!(input.obs_low[i] < input.obs_high[i])) {
+      return std::pair{std::string("obs_low"), "obs_low[" + std::to_string(i) + "] = " + number_text(input.obs_low[i]) +
+                                                   " is not below obs_high[" + std::to_string(i) +
+                                                   "] = " + number_text(input.obs_high[i])};
+    }
+  }
+  return std::nullopt;
+}
+
 const std::vector<std::pair<std::string, TargetUpdate>> kTargetUpdates = {
     {"hard", TargetUpdate::hard}, {"polyak", TargetUpdate::polyak}, {"episode", TargetUpdate::episode}};
 
@@ -214,6 +297,7 @@ std::optional<std::string> check_consistency(int batch, int replay_capacity) {
 template <class Config>
 std::optional<std::pair<std::string, std::string>> consistency_error(const Config& c) {
   if (auto e = check_consistency(c.batch, c.replay_capacity)) return std::pair{std::string("batch"), *e};
+  if (auto e = input_error(c.input)) return e;
   if constexpr (std::is_base_of_v<DqnConfig, Config>) {
     if (c.eps_end > c.eps_start) {
       return std::pair{std::string("eps_end"), "eps_end = " + number_text(c.eps_end) +
@@ -234,7 +318,7 @@ std::optional<std::pair<std::string, std::string>> consistency_error(const Confi
 }  // namespace
 
 std::vector<ConfigField> config_fields(DqnConfig& c) {
-  return {
+  std::vector<ConfigField> fields = {
       widths_field("hidden", c.hidden, "hidden layer widths of the Q-network (ReLU)"),
       float_field("lr", c.lr, 0, 1, true, "Adam learning rate"),
       int_field("batch", c.batch, 1, 4096, "transitions per gradient step"),
@@ -260,6 +344,8 @@ std::vector<ConfigField> config_fields(DqnConfig& c) {
       float_field("grad_clip", c.grad_clip, 0, 1e6, false, "max gradient L2 norm, 0 = off"),
       bootstrap_truncated_field(c.bootstrap_truncated),
   };
+  add_input_fields(fields, c.input);
+  return fields;
 }
 
 std::vector<ConfigField> config_fields(TcDqnConfig& c) {
@@ -269,7 +355,7 @@ std::vector<ConfigField> config_fields(TcDqnConfig& c) {
 }
 
 std::vector<ConfigField> config_fields(DdpgConfig& c) {
-  return {
+  std::vector<ConfigField> fields = {
       widths_field("actor_hidden", c.actor_hidden, "hidden layer widths of the actor (ReLU)"),
       widths_field("critic_hidden", c.critic_hidden, "hidden layer widths of the critic (ReLU)"),
       float_field("actor_lr", c.actor_lr, 0, 1, true, "Adam learning rate of the actor"),
@@ -296,6 +382,8 @@ std::vector<ConfigField> config_fields(DdpgConfig& c) {
       float_field("grad_clip", c.grad_clip, 0, 1e6, false, "max gradient L2 norm, 0 = off"),
       bootstrap_truncated_field(c.bootstrap_truncated),
   };
+  add_input_fields(fields, c.input);
+  return fields;
 }
 
 std::vector<ConfigField> config_fields(TcDdpgConfig& c) {

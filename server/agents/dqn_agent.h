@@ -29,6 +29,7 @@ class DqnAgent final : public Agent {
   const std::string& algo() const override { return algo_; }
   int obs_dim() const override { return obs_dim_; }
   const ActionSpace& action_space() const override { return action_space_; }
+  const InputConfig& input_config() const override { return config_.input; }
   Action act(std::span<const float> obs, bool explore, ExplorationState& stream) override;
   void begin_episode(ExplorationState&) const override {}
   std::unique_ptr<Policy> make_policy(std::uint64_t seed) const override;

@@ -12,6 +12,8 @@ void StateWriter::u64(std::uint64_t v) { out_.write(reinterpret_cast<const char*
 
 void StateWriter::f32(float v) { out_.write(reinterpret_cast<const char*>(&v), sizeof v); }
 
+void StateWriter::f64(double v) { u64(std::bit_cast<std::uint64_t>(v)); }
+
 void StateWriter::bytes(const std::string& s) {
   u64(s.size());
   out_.write(s.data(), static_cast<std::streamsize>(s.size()));
@@ -49,6 +51,8 @@ std::uint64_t StateReader::u64() {
   read(reinterpret_cast<char*>(&v), sizeof v);
   return v;
 }
+
+double StateReader::f64() { return std::bit_cast<double>(u64()); }
 
 float StateReader::f32() {
   float v = 0;

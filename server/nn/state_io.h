@@ -19,6 +19,7 @@ class StateWriter {
   void u64(std::uint64_t v);
   void i64(std::int64_t v) { u64(static_cast<std::uint64_t>(v)); }
   void f32(float v);
+  void f64(double v);
   void bytes(const std::string& s);
   void matrix(const Matrix& m);
   void rng(const Rng& rng);
@@ -36,6 +37,7 @@ class StateReader {
   std::uint64_t u64();
   std::int64_t i64() { return static_cast<std::int64_t>(u64()); }
   float f32();
+  double f64();
   std::string bytes(std::size_t max_size = std::size_t{1} << 32);
   // Reads into m, which must already have the stored shape.
   void matrix(Matrix& m, const std::string& what);

@@ -17,7 +17,7 @@ namespace {
 constexpr char kMagic[] = "TCRLCKPT";
 // Format 2: one generator per random stream, the owed target copy, and the effective
 // config. Format 1 (tcrl 0.1) had one training generator and only the explicit settings.
-constexpr std::uint64_t kFormat = 2;
+constexpr std::uint64_t kFormat = 3;  // 3 adds the input scaling state; 2 is still read
 
 std::uint32_t crc_of(const std::string& bytes) {
   return static_cast<std::uint32_t>(
@@ -91,8 +91,9 @@ std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
   }
   std::istringstream body(bytes.substr(8, bytes.size() - 12));
   nn::StateReader reader(body);
-  if (const std::uint64_t format = reader.u64(); format != kFormat) {
-    throw std::runtime_error(file.string() + " has checkpoint format " + std::to_string(format) + ", this server reads " +
+  const std::uint64_t format = reader.u64();
+  if (format != kFormat && format != 2) {
+    throw std::runtime_error(file.string() + " has checkpoint format " + std::to_string(format) + ", this server reads 2 and " +
                              std::to_string(kFormat) +
                              (format == 1 ? " (format 1 was written by tcrl 0.1, whose defaults and generators differ)" : ""));
   }
@@ -116,7 +117,7 @@ std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
   auto session = std::make_shared<Session>(std::move(info));
   std::istringstream state(reader.bytes());
   nn::StateReader state_reader(state);
-  session->load_state(state_reader, metadata);
+  session->load_state(state_reader, metadata, /*has_input_state=*/format >= 3);
   return session;
 }
 

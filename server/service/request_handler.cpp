@@ -60,12 +60,36 @@ Value stats_value(const PublishedStats& published) {
   return Value(std::move(m));
 }
 
+Array numbers(const std::vector<double>& values) {
+  Array out;
+  for (double v : values) out.emplace_back(v);
+  return out;
+}
+
+// How the session scales its inputs, and the running statistics when it keeps them.
+Value inputs_value(const agents::InputScaler& scaler) {
+  const agents::InputConfig& c = scaler.config();
+  static const char* const names[] = {"none", "running", "range"};
+  Map m = {{"obs_scaling", names[static_cast<int>(c.obs_scaling)]},
+           {"reward_scale", static_cast<double>(c.reward_scale)}};
+  if (c.obs_scaling == agents::ObsScaling::running) {
+    m.emplace_back("obs_count", scaler.count());
+    m.emplace_back("obs_frozen", scaler.frozen());
+    m.emplace_back("obs_mean", numbers(scaler.mean()));
+    m.emplace_back("obs_std", numbers(scaler.std()));
+  }
+  return Value(std::move(m));
+}
+
 // Bytes of an act reply for rows actions, at most: msgpack float64 is 9 bytes, an int at
 // most 9, an array header 5, and the envelope well under 64 plus the id.
 std::size_t act_reply_bytes(std::size_t rows, const agents::ActionSpace& space) {
   const std::size_t action = space.has_discrete() ? 9 : 5 + 9 * space.low.size();
   return 5 + rows * action + 64 + 256;
 }
+
+// A raw reward may be as large as this; after reward_scale it must be within the core's ±1e6.
+constexpr double kMaxRawReward = 1e30;
 
 double mib(std::size_t bytes) { return static_cast<double>(bytes) / (1 << 20); }
 
@@ -171,8 +195,8 @@ void RequestHandler::abandon_parked() {
 }
 
 std::size_t RequestHandler::Parked::bytes(const agents::AgentSpec& spec) const {
-  const std::size_t transition = 2 * static_cast<std::size_t>(spec.obs_dim) * sizeof(float) +
-                                 spec.action.low.size() * sizeof(float) + sizeof(PendingTransition);
+  const std::size_t transition = 2 * static_cast<std::size_t>(spec.obs_dim) * sizeof(double) +
+                                 spec.action.low.size() * sizeof(float) + sizeof(RawTransition);
   return sizeof(Parked) + raw_step.size() + (transitions.size() - queued) * transition;
 }
 
@@ -282,7 +306,7 @@ std::optional<Map> RequestHandler::act(Request& request) {
   const std::shared_ptr<Session>& session = request.session;
   const auto& spec = session->info().spec;
   const proto::Observations obs =
-      proto::observations(proto::required(body, "obs"), "obs", spec.obs_dim, options_.max_batch);
+      proto::observations(proto::required(body, "obs"), "obs", spec.obs_dim, options_.max_batch, session->max_raw_obs());
   const bool explore = proto::bool_field(body, "explore", true);
   const bool restart_noise = proto::bool_field(body, "reset", false);
   // Refused before any action is computed: the reply's size follows from the request's.
@@ -311,11 +335,14 @@ std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
   const std::string& session_id = session->info().id;
   StepRequest step;
   step.actor = proto::optional_string(body, "actor", 128).value_or("default");
-  step.obs = proto::float_array(proto::required(body, "obs"), "obs", session->info().spec.obs_dim);
+  step.obs = proto::signal_array(proto::required(body, "obs"), "obs", session->info().spec.obs_dim, session->max_raw_obs());
   step.reset = proto::bool_field(body, "reset", false);
   step.explore = proto::bool_field(body, "explore", true);
   if (const Value* v = body.find("seq"); v && !v->is_null()) step.seq = proto::integer_field(body, "seq", 0, INT64_MAX);
-  if (const Value* v = body.find("reward"); v && !v->is_null()) step.reward = proto::signal_field(body, "reward");
+  if (const Value* v = body.find("reward"); v && !v->is_null()) {
+    step.reward = proto::signal_field(body, "reward", kMaxRawReward);
+    session->learned_reward(*step.reward, "reward");  // refused now if scaling leaves it out of range
+  }
   step.terminated = proto::bool_field(body, "terminated", false);
   step.truncated = proto::bool_field(body, "truncated", false);
   if (!resuming && has_parked(session_id)) {  // keep this session's order
@@ -362,7 +389,7 @@ std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
     if (!resuming) park_step(request, *session);
     return std::nullopt;  // answered when the learner has taken a transition
   }
-  std::vector<float> seen = seq ? step.obs : std::vector<float>{};
+  std::vector<double> seen = seq ? step.obs : std::vector<double>{};
   Map reply = advance_stream(*session, stream, std::move(step));
   if (seq) {
     stream.last_seq = seq;
@@ -378,7 +405,7 @@ Map RequestHandler::advance_stream(Session& session, ActorStream& stream, StepRe
   if (request.reset || !stream.prev_obs) {
     stream.episode_return = 0.0;
     stream.episode_length = 0;
-    session.begin_episode(stream.exploration);
+    session.begin_episode(request.obs, stream.exploration);
   } else {
     stream.episode_return += *request.reward;
     ++stream.episode_length;
@@ -417,11 +444,12 @@ std::optional<Map> RequestHandler::observe(Request& request) {
     const Value& t = (*list)[i];
     const std::string at = "transitions[" + std::to_string(i) + "].";
     if (t.get_if<Map>() == nullptr) throw proto::ProtocolError(proto::code::kBadField, at + " must be a map");
-    PendingTransition p;
-    p.obs = proto::float_array(proto::required(t, "obs"), at + "obs", spec.obs_dim);
+    RawTransition p;
+    p.obs = proto::signal_array(proto::required(t, "obs"), at + "obs", spec.obs_dim, session->max_raw_obs());
     p.action = parse_action(proto::required(t, "action"), spec.action, at + "action");
-    p.reward = proto::signal_field(t, "reward");
-    p.next_obs = proto::float_array(proto::required(t, "next_obs"), at + "next_obs", spec.obs_dim);
+    p.reward = proto::signal_field(t, "reward", kMaxRawReward);
+    session->learned_reward(p.reward, at + "reward");
+    p.next_obs = proto::signal_array(proto::required(t, "next_obs"), at + "next_obs", spec.obs_dim, session->max_raw_obs());
     p.terminated = proto::bool_field(t, "terminated", false);
     p.truncated = proto::bool_field(t, "truncated", false);
     parked.transitions.push_back(std::move(p));
@@ -438,7 +466,7 @@ std::optional<Map> RequestHandler::queue_transitions(Session& session, Parked& p
   const std::size_t remaining = parked.transitions.size() - parked.queued;
   const std::size_t n = std::min(session.room(options_.max_learner_lag, options_.sync_learner, remaining), remaining);
   for (std::size_t k = 0; k < n; ++k) {
-    session.learn(std::move(parked.transitions[parked.queued++]), options_.sync_learner);
+    session.learn(parked.transitions[parked.queued++], options_.sync_learner);
   }
   if (n > 0 && learner_ != nullptr) learner_->notify();
   if (parked.queued < parked.transitions.size()) return std::nullopt;
@@ -457,6 +485,8 @@ std::optional<Map> RequestHandler::stats(Request& request) {
   stats.emplace_back("pending_transitions", static_cast<std::int64_t>(session->pending()));
   stats.emplace_back("algo", session->info().spec.algo);
   stats.emplace_back("name", session->info().name);
+  stats.emplace_back("inputs", inputs_value(session->input_scaler()));
+  if (!session->input_warning().empty()) stats.emplace_back("input_warning", session->input_warning());
   return Map{{"stats", std::move(stats)}};
 }
 

@@ -37,11 +37,11 @@ struct Request {
 // A step request's fields, all read and checked before anything changes.
 struct StepRequest {
   std::string actor;
-  std::vector<float> obs;
+  std::vector<double> obs;  // raw, as sent
   bool reset = false;
   bool explore = true;
   std::optional<std::int64_t> seq;
-  std::optional<float> reward;  // required unless the step starts an episode
+  std::optional<double> reward;  // raw; required unless the step starts an episode
   bool terminated = false;
   bool truncated = false;
 };
@@ -65,7 +65,7 @@ class RequestHandler {
   struct Parked {
     Request request;  // a step's body is decoded from raw_step when it is re-run
     std::string raw_step;
-    std::vector<PendingTransition> transitions;
+    std::vector<RawTransition> transitions;
     std::size_t queued = 0;
     // What it holds, counted against the memory limits while it waits.
     std::size_t bytes(const agents::AgentSpec& spec) const;

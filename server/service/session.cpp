@@ -1,10 +1,14 @@
 #include "service/session.h"
 
+#include <cmath>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
 #include "agents/random_streams.h"
+#include "proto/error.h"
+#include "proto/fields.h"
 
 namespace tcrl::service {
 
@@ -12,12 +16,23 @@ Session::Session(SessionInfo info)
     : info_(std::move(info)),
       memory_bytes_(agents::estimated_memory_bytes(info_.spec)),
       agent_(agents::make_agent(info_.spec)),
-      policy_(agent_->make_policy(agents::stream_seed(info_.spec.seed, agents::RandomStream::exploration))) {
+      policy_(agent_->make_policy(agents::stream_seed(info_.spec.seed, agents::RandomStream::exploration))),
+      scaler_(agent_->input_config(), info_.spec.obs_dim) {
   published_.agent = agent_->stats();
 }
 
+double Session::learned_reward(double raw, const std::string& field) const {
+  const double scaled = scaler_.scale_reward(raw);
+  if (!std::isfinite(scaled) || std::abs(scaled) > proto::kMaxMagnitude) {
+    throw proto::ProtocolError(proto::code::kBadField,
+                               field + " = " + std::to_string(raw) + " times reward_scale is outside ±1e6, the learning "
+                               "core's range: set reward_scale so typical rewards are within about ±10");
+  }
+  return scaled;
+}
+
 std::size_t Session::actor_stream_bytes() const {
-  const std::size_t obs = static_cast<std::size_t>(info_.spec.obs_dim) * sizeof(float);
+  const std::size_t obs = static_cast<std::size_t>(info_.spec.obs_dim) * sizeof(double);
   const std::size_t action = info_.spec.action.low.size();
   // prev_obs and last_obs; prev_action, its OU state and the kept reply's values; the map
   // node, the name (at most 128 bytes) and the reply's other fields.
@@ -32,24 +47,42 @@ std::size_t Session::memory_bytes() const {
   return memory_bytes_ + actors_.size() * actor_stream_bytes() + act_streams_.size() * act_stream_bytes();
 }
 
-agents::Action Session::act(std::span<const float> obs, bool explore, agents::ExplorationState& stream) {
+agents::Action Session::act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) {
+  const std::vector<float> scaled = scaler_.scale(obs);
   std::lock_guard lock(policy_mutex_);
-  return policy_->act(obs, explore, stream, env_steps_.load());
+  return policy_->act(scaled, explore, stream, env_steps_.load());
 }
 
-std::vector<agents::Action> Session::act_batch(const std::vector<float>& rows, std::size_t n_rows,
+std::vector<agents::Action> Session::act_batch(const std::vector<double>& rows, std::size_t n_rows,
                                                bool explore, bool restart_noise) {
-  const Eigen::Map<const nn::Matrix> obs(rows.data(), static_cast<Eigen::Index>(n_rows),
-                                         static_cast<Eigen::Index>(rows.size() / n_rows));
+  const std::size_t width = rows.size() / n_rows;
+  std::vector<float> scaled(rows.size());
+  for (std::size_t r = 0; r < n_rows; ++r) {
+    scaler_.scale_into(std::span(rows).subspan(r * width, width), std::span(scaled).subspan(r * width, width));
+  }
+  const Eigen::Map<const nn::Matrix> obs(scaled.data(), static_cast<Eigen::Index>(n_rows),
+                                         static_cast<Eigen::Index>(width));
   std::lock_guard lock(policy_mutex_);
   if (restart_noise) act_streams_.clear();
   if (act_streams_.size() < n_rows) act_streams_.resize(n_rows);  // new streams start at rest
   return policy_->act_batch(obs, explore, env_steps_.load(), std::span(act_streams_).first(n_rows));
 }
 
-void Session::begin_episode(agents::ExplorationState& stream) {
+void Session::begin_episode(std::span<const double> obs, agents::ExplorationState& stream) {
+  {
+    std::lock_guard lock(queue_mutex_);
+    see_input_locked(obs, 0.0);
+  }
   std::lock_guard lock(policy_mutex_);
   policy_->begin_episode(stream);
+}
+
+void Session::see_input_locked(std::span<const double> obs, double reward) {
+  scaler_.observe(obs);
+  if (auto warning = scaler_.check_unscaled(obs, reward)) {
+    input_warning_ = *warning;
+    spdlog::warn("session {}: {}", info_.id, input_warning_);
+  }
 }
 
 void Session::observe_locked(const PendingTransition& t) {
@@ -80,7 +113,16 @@ std::size_t Session::room(std::size_t max_lag, bool sync, std::size_t wanted) {
   return free;
 }
 
-void Session::learn(PendingTransition transition, bool sync, std::optional<double> episode_return) {
+void Session::learn(const RawTransition& raw, bool sync, std::optional<double> episode_return) {
+  PendingTransition transition{{}, raw.action, 0.0f, {}, raw.terminated, raw.truncated};
+  {
+    // Both ends are scaled with the same statistics, those that include next_obs.
+    std::lock_guard lock(queue_mutex_);
+    see_input_locked(raw.next_obs, raw.reward);
+    transition.obs = scaler_.scale(raw.obs);
+    transition.next_obs = scaler_.scale(raw.next_obs);
+    transition.reward = static_cast<float>(scaler_.scale_reward(raw.reward));
+  }
   if (sync) {
     std::lock_guard lock(learn_mutex_);
     observe_locked(transition);
@@ -148,7 +190,7 @@ std::string Session::metadata_json(std::int64_t env_steps, std::int64_t episodes
   // release changes a default.
   nlohmann::json effective = nlohmann::json::object();
   for (const auto& field : agents::describe_config(spec.algo, spec.settings)) effective[field.name] = field.value;
-  return nlohmann::json{{"format", 2},
+  return nlohmann::json{{"format", 3},
                         {"session", info_.id},
                         {"name", info_.name},
                         {"algo", spec.algo},
@@ -176,6 +218,7 @@ SessionSnapshot Session::snapshot() {
   std::int64_t episodes = 0;
   std::deque<double> returns;
   std::deque<PendingTransition> queued;
+  std::ostringstream input_state;
   bool wake_waiter = false;
   {
     // Every transition counted in env_steps is either observed already or in this queue.
@@ -183,6 +226,8 @@ SessionSnapshot Session::snapshot() {
     env_steps = env_steps_.load();
     episodes = episodes_;
     returns = returns_;
+    nn::StateWriter input_out(input_state);
+    scaler_.save_state(input_out);
     queued.swap(queue_);
     wake_waiter = std::exchange(room_wanted_, false);
   }
@@ -197,10 +242,11 @@ SessionSnapshot Session::snapshot() {
     std::lock_guard policy_lock(policy_mutex_);
     policy_->save_rng(out);
   }
+  out.bytes(input_state.str());
   return {metadata_json(env_steps, episodes, returns), state.str(), env_steps};
 }
 
-void Session::load_state(nn::StateReader& in, const std::string& metadata) {
+void Session::load_state(nn::StateReader& in, const std::string& metadata, bool has_input_state) {
   const auto meta = nlohmann::json::parse(metadata);
   std::lock_guard lock(learn_mutex_);
   agent_->load_state(in);
@@ -210,6 +256,11 @@ void Session::load_state(nn::StateReader& in, const std::string& metadata) {
   }
   publish_locked(true);
   std::lock_guard queue_lock(queue_mutex_);
+  if (has_input_state) {
+    std::istringstream input_state(in.bytes());
+    nn::StateReader input_in(input_state);
+    scaler_.load_state(input_in);
+  }
   env_steps_ = meta.at("env_steps").get<std::int64_t>();
   episodes_ = meta.at("episodes").get<std::int64_t>();
   returns_ = meta.at("returns").get<std::deque<double>>();

@@ -23,11 +23,23 @@
 
 #include "agents/agent.h"
 #include "agents/agent_factory.h"
+#include "agents/input_scaler.h"
 #include "proto/value.h"
 
 namespace tcrl::service {
 
-// A transition waiting for the learner.
+// A transition as a client sent it: raw observations and reward, before the session's
+// input scaling.
+struct RawTransition {
+  std::vector<double> obs;
+  agents::Action action;
+  double reward = 0.0;
+  std::vector<double> next_obs;
+  bool terminated = false;
+  bool truncated = false;
+};
+
+// A transition waiting for the learner: scaled, as the nets see it.
 struct PendingTransition {
   std::vector<float> obs;
   agents::Action action;
@@ -39,7 +51,7 @@ struct PendingTransition {
 
 // Per actor stream (one env process): what the next step needs to form a transition.
 struct ActorStream {
-  std::optional<std::vector<float>> prev_obs;  // none between episodes
+  std::optional<std::vector<double>> prev_obs;  // raw; none between episodes
   agents::Action prev_action;
   agents::ExplorationState exploration;
   double episode_return = 0.0;
@@ -47,7 +59,7 @@ struct ActorStream {
   // The last step that carried a seq: a retry of it (same seq, same obs) gets this reply
   // again instead of being applied twice.
   std::optional<std::int64_t> last_seq;
-  std::vector<float> last_obs;
+  std::vector<double> last_obs;
   proto::Map last_reply;
 };
 
@@ -83,8 +95,9 @@ class Session {
   // for its turn), observes the queued transitions so nothing received is lost, and copies
   // the bookkeeping and the learning state. Not for the network thread.
   SessionSnapshot snapshot();
-  // Restores what snapshot() took. Throws std::runtime_error when it does not fit.
-  void load_state(nn::StateReader& in, const std::string& metadata);
+  // Restores what snapshot() took (checkpoints before format 3 have no input scaling
+  // state). Throws std::runtime_error when it does not fit.
+  void load_state(nn::StateReader& in, const std::string& metadata, bool has_input_state);
 
   const SessionInfo& info() const { return info_; }
   // The estimated allocation, for the server's memory limits: the agent's
@@ -96,22 +109,33 @@ class Session {
   std::size_t act_stream_bytes() const;
   std::size_t act_streams() const { return act_streams_.size(); }
 
-  // Acting from the current snapshot (network thread).
-  agents::Action act(std::span<const float> obs, bool explore, agents::ExplorationState& stream);
+  // Input scaling (agents/input_scaler.h), network thread. The largest raw observation
+  // value the session takes; the reward as learned, or bad_field naming field when scaling
+  // leaves it beyond the core's range.
+  double max_raw_obs() const { return scaler_.max_raw_obs(); }
+  double learned_reward(double raw, const std::string& field) const;
+  // The first time an unscaled session sees an input far from order 1: what it was.
+  const std::string& input_warning() const { return input_warning_; }
+  const agents::InputScaler& input_scaler() const { return scaler_; }
+
+  // Acting from the current snapshot on raw observations (network thread).
+  agents::Action act(std::span<const double> obs, bool explore, agents::ExplorationState& stream);
   // The act op: row i explores with the session's i-th act stream (DDPG: an OU process of
   // its own that persists across calls); restart_noise restarts those streams first.
-  std::vector<agents::Action> act_batch(const std::vector<float>& rows, std::size_t n_rows, bool explore,
+  std::vector<agents::Action> act_batch(const std::vector<double>& rows, std::size_t n_rows, bool explore,
                                         bool restart_noise);
-  void begin_episode(agents::ExplorationState& stream);
+  // An episode starts at obs (raw): the running scaling counts it, the stream's noise restarts.
+  void begin_episode(std::span<const double> obs, agents::ExplorationState& stream);
 
   // Async: how many more transitions the learner's queue takes before it holds max_lag.
   // When that is fewer than wanted, the session remembers that someone waits and calls the
   // room listener as soon as the learner takes one. Sync: unlimited.
   std::size_t room(std::size_t max_lag, bool sync, std::size_t wanted = 1);
-  // Hands a transition to learning: inline (sync) or to the learner's queue (async; the
-  // caller checked room()). A transition that ends an episode carries its return, recorded
-  // with it so a snapshot never sees one without the other.
-  void learn(PendingTransition transition, bool sync, std::optional<double> episode_return = std::nullopt);
+  // Hands a transition to learning: counts its next_obs into the running scaling, scales it,
+  // and learns it inline (sync) or queues it for the learner (async; the caller checked
+  // room()). A transition that ends an episode carries its return, recorded with it so a
+  // snapshot never sees one without the other.
+  void learn(const RawTransition& transition, bool sync, std::optional<double> episode_return = std::nullopt);
   // Called (on the learner's or the writer's thread) when queue space opens for a waiter.
   void set_room_listener(std::function<void()> listener) { room_listener_ = std::move(listener); }
 
@@ -136,6 +160,8 @@ class Session {
  private:
   void observe_locked(const PendingTransition& t);
   void record_episode_locked(double episode_return);
+  // queue_mutex_ held: counts obs into the scaling, and warns once of unscaled inputs.
+  void see_input_locked(std::span<const double> obs, double reward);
   // learn_mutex_ held: the stats, and the acting weights when policy is set.
   void publish_locked(bool policy);
   std::string metadata_json(std::int64_t env_steps, std::int64_t episodes, const std::deque<double>& returns) const;
@@ -152,8 +178,8 @@ class Session {
   mutable std::mutex stats_mutex_;
   PublishedStats published_;
   // Under queue_mutex_: the queue, and every write to the bookkeeping (env_steps_,
-  // episodes_, returns_), so a snapshot sees them agree. The network thread, their only
-  // writer, reads them without it.
+  // episodes_, returns_) and to the input scaling, so a snapshot sees them agree. The
+  // network thread, their only writer, reads them without it.
   mutable std::mutex queue_mutex_;
   std::deque<PendingTransition> queue_;
   bool room_wanted_ = false;
@@ -161,6 +187,8 @@ class Session {
   std::atomic<std::int64_t> env_steps_{0};
   std::int64_t episodes_ = 0;
   std::deque<double> returns_;
+  agents::InputScaler scaler_;
+  std::string input_warning_;
   std::map<std::string, ActorStream> actors_;
 };
 

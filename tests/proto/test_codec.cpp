@@ -136,12 +136,23 @@ TEST_CASE("observations are one row or a batch, within the batch limit", "[proto
   CHECK(one.rows == 1);
   const auto rows = proto::observations(Value(Array{Value(Array{1, 2}), Value(proto::float32_bin({3, 4}))}), "obs", 2, 8);
   CHECK(rows.batch);
-  CHECK(rows.values == std::vector<float>{1, 2, 3, 4});
+  CHECK(rows.values == std::vector<double>{1, 2, 3, 4});
   const auto packed = proto::observations(Value(proto::float32_bin({1, 2, 3, 4, 5, 6})), "obs", 2, 8);
   CHECK(packed.rows == 3);
   CHECK(code_of([] { proto::observations(Value(proto::float32_bin({1, 2, 3})), "obs", 2, 8); }) == "bad_field");
   CHECK(code_of([] { proto::observations(Value(Array(9, Value(Array{1, 2}))), "obs", 2, 8); }) == "limit");
   CHECK(code_of([] { proto::observations(Value(Array{Value(Array{1, 2}), Value(Array{1})}), "obs", 2, 8); }) == "bad_field");
+}
+
+TEST_CASE("raw signals keep double precision and take a larger bound only where asked", "[proto]") {
+  // 1e7 W plus a third of a watt: float32 would round it to the watt.
+  const Value raw(Array{1e7 + 1.0 / 3, -2.5e9});
+  CHECK(code_of([&] { proto::signal_array(raw, "obs", 2); }) == "bad_field");  // the core's ±1e6
+  CHECK(proto::signal_array(raw, "obs", 2, 1e30) == std::vector<double>{1e7 + 1.0 / 3, -2.5e9});
+  CHECK(proto::observations(raw, "obs", 2, 8, 1e30).values[0] == 1e7 + 1.0 / 3);
+  CHECK(code_of([] { proto::signal_array(Value(Array{1e31}), "obs", 1, 1e30); }) == "bad_field");
+  CHECK(code_of([] { proto::signal_array(Value(Array{NAN}), "obs", 1, 1e30); }) == "bad_field");
+  CHECK(proto::signal_field(Value(Map{{"reward", -3e8}}), "reward", 1e30) == -3e8);
 }
 
 TEST_CASE("action spaces are {n} or {low, high}", "[proto]") {

@@ -103,7 +103,7 @@ TEST_CASE("a restore rebuilds the agent from every setting it had, not from toda
   const auto dir = fresh_dir("effective");
   const auto file = saved_session(dir, "tc-dqn");
   CheckpointParts parts = split(read_file(file));
-  CHECK(parts.format == 2);
+  CHECK(parts.format == 3);
   auto meta = nlohmann::json::parse(parts.metadata);
   CHECK(meta["config"] == nlohmann::json{{"lr", 2e-3}});  // what the client set
   CHECK(meta["effective_config"]["gamma"] == "0.995");     // and every default beside it
@@ -114,6 +114,22 @@ TEST_CASE("a restore rebuilds the agent from every setting it had, not from toda
   const auto session = service::read_checkpoint(file);
   CHECK(agents::to_text(session->info().spec.settings.at("gamma")) == "\"0.9\"");
   CHECK(agents::to_text(session->info().spec.settings.at("lr")) == "\"0.002\"");
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a format-2 checkpoint, from before input scaling, is still read", "[checkpoint]") {
+  const auto dir = fresh_dir("format2");
+  const auto file = saved_session(dir, "dqn");
+  CheckpointParts parts = split(read_file(file));
+  // Format 3 appended the input scaling state: its size (u64), then the signal count, the
+  // observation count and a mean and a sum of squares per signal (cart-pole: 4).
+  const std::size_t input_state = 8 + 8 + 8 + 4 * 2 * 8;
+  parts.state.resize(parts.state.size() - input_state);
+  parts.format = 2;
+  write_parts(file, parts);
+  const auto session = service::read_checkpoint(file);
+  CHECK(session->info().spec.algo == "dqn");
+  CHECK(session->input_scaler().config().obs_scaling == agents::ObsScaling::none);
   std::filesystem::remove_all(dir);
 }
 
