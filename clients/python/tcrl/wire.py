@@ -1,8 +1,10 @@
 """msgpack bodies for the tcrl protocol (proto/PROTOCOL.md).
 
-Anywhere in a request, a numpy array of floats goes out as a ``bin`` of little-endian
-float32, other numpy arrays as msgpack arrays, numpy scalars as plain numbers, and lists
-as msgpack arrays. Replies decode strings to ``str`` and ``bin`` to ``bytes``.
+Anywhere in a request, a numpy float32 array goes out as a ``bin`` of little-endian float32
+(compact), a float64 array as msgpack float64 numbers (exact: a session with obs_scaling
+scales raw plant values in double), other numpy arrays as msgpack arrays, numpy scalars as
+plain numbers, and lists as msgpack arrays. Replies decode strings to ``str`` and ``bin``
+to ``bytes``.
 """
 import msgpack
 import numpy as np
@@ -13,20 +15,24 @@ PROTOCOL_VERSION = 1
 
 
 def float_array(values):
-    """Returns the wire form of one float array: a numpy array becomes float32 bytes (a
-    ``bin``), anything else (a list or tuple of numbers) is sent as a msgpack array."""
+    """Returns the wire form of one float array: a numpy float32 (or float16) array becomes
+    float32 bytes (a ``bin``), any other numpy array float64 numbers, and anything else (a
+    list or tuple of numbers) is sent as it is, a msgpack array."""
     if isinstance(values, np.ndarray):
-        return np.ascontiguousarray(values, dtype="<f4").tobytes()
+        if values.dtype in (np.float32, np.float16):
+            return np.ascontiguousarray(values, dtype="<f4").tobytes()
+        return np.asarray(values, dtype=np.float64).ravel().tolist()
     return values
 
 
 def float_arrays(rows):
-    """The wire form of a batch of float arrays: a 2-D numpy array with more than one row is
-    one ``bin`` of all rows (the protocol's compact batch); anything else is an array of rows."""
+    """The wire form of a batch of float arrays: a 2-D numpy float32 array with more than one
+    row is one ``bin`` of all rows (the protocol's compact batch); anything else is an array
+    of rows."""
     if isinstance(rows, np.ndarray):
         if rows.ndim != 2:
             raise ValueError(f"a batch must be 2-D (rows of observations), got shape {rows.shape}")
-        if rows.shape[0] > 1:
+        if rows.shape[0] > 1 and rows.dtype in (np.float32, np.float16):
             return float_array(rows)
         return [float_array(row) for row in rows]
     return [float_array(row) for row in rows]

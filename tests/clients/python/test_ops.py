@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import tcrl
+import tcrl.wire
 
 
 @pytest.fixture
@@ -50,6 +51,26 @@ def test_act_takes_one_observation_or_a_batch_as_numpy_or_lists(client):
     assert session.act(batch.tolist(), explore=False).tolist() == actions.tolist()
     assert session.act(batch[:1], explore=False).tolist() == [greedy]
     assert set(session.act(np.zeros((64, 4)), explore=True).tolist()) == {0, 1}  # epsilon starts at 1
+
+
+def test_raw_plant_values_go_out_in_float64_and_a_scaling_session_takes_them(client):
+    # 1e7 W and a third: float32 would round the third away; float64 arrays go out exact.
+    raw = np.array([1e7 + 1 / 3, 101325.0])
+    assert tcrl.wire.float_array(raw) == [1e7 + 1 / 3, 101325.0]
+    assert isinstance(tcrl.wire.float_array(raw.astype(np.float32)), bytes)
+    plain = client.create_session(algo="tc-ddpg", obs_dim=2, action={"low": [0.0], "high": [1.0]}, seed=2)
+    with pytest.raises(tcrl.BadField, match="obs_scaling"):
+        plain.step(raw, reset=True)
+    scaled = client.create_session(algo="tc-ddpg", obs_dim=2, action={"low": [0.0], "high": [1.0]}, seed=2,
+                                   config={"obs_scaling": "running", "reward_scale": 0.01})
+    scaled.step(raw, reset=True)
+    for k in range(1, 4):
+        reply = scaled.step(raw + k, reward=-250.0)
+        assert 0.0 <= reply.action[0] <= 1.0
+    inputs = scaled.stats()["inputs"]
+    assert inputs["obs_scaling"] == "running" and inputs["obs_count"] == 4
+    assert inputs["obs_mean"] == pytest.approx([1e7 + 1 / 3 + 1.5, 101326.5], rel=1e-15)
+    assert "input_warning" not in scaled.stats()
 
 
 def test_act_with_ou_noise_keeps_a_process_per_row_until_reset(client):
@@ -124,7 +145,7 @@ def test_steps_are_numbered_so_the_server_answers_a_repeat_without_learning_it(c
     session = dqn(client)
     session.step(np.zeros(4), actor="a")
     session.step(np.ones(4) * 0.1, reward=1.0, actor="a")  # seq 1
-    repeat = client.request("step", session=session.id, actor="a", obs=np.ones(4, np.float32) * 0.1, reward=1.0,
+    repeat = client.request("step", session=session.id, actor="a", obs=np.ones(4) * 0.1, reward=1.0,
                             seq=1)
     assert repeat["repeated"] is True
     assert session.stats()["env_steps"] == 1
