@@ -30,7 +30,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("session", help="session id (see tcrl.Client.list or the server's list op)")
     parser.add_argument("png", help="output PNG file")
-    parser.add_argument("--endpoint", default="tcp://127.0.0.1:5555", help="tcrl-server endpoint")
+    parser.add_argument("--endpoint", default=None,
+                        help="tcrl-server endpoint (default: $TCRL_ENDPOINT, else tcp://127.0.0.1:5555)")
     parser.add_argument("--window", type=int, default=10, help="episodes in the running mean")
     args = parser.parse_args()
     try:

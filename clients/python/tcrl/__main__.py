@@ -10,24 +10,31 @@ import argparse
 import json
 import sys
 
-from .client import Client
+from .client import DEFAULT_RETRIES, DEFAULT_TIMEOUT, Client
 from .errors import TcrlError
 
 
-def main(argv=None):
+def make_parser():
+    """The command line's parser; its defaults are tcrl.Client's."""
     parser = argparse.ArgumentParser(prog="tcrl", description="Look at and manage the sessions of a "
                                      "running tcrl-server; prints each reply as JSON.")
     parser.add_argument("--endpoint", default=None,
                         help="server endpoint (default: $TCRL_ENDPOINT, else tcp://127.0.0.1:5555)")
-    parser.add_argument("--timeout", type=float, default=3.0, help="seconds per attempt (default 3)")
-    parser.add_argument("--retries", type=int, default=1, help="resends before giving up (default 1)")
+    parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT,
+                        help=f"seconds per attempt (default {DEFAULT_TIMEOUT:g})")
+    parser.add_argument("--retries", type=int, default=DEFAULT_RETRIES,
+                        help=f"resends before giving up (default {DEFAULT_RETRIES})")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands.add_parser("hello", help="the server's version, algorithms and limits")
     commands.add_parser("list", help="every session: id, algo, name, obs_dim, env_steps, episodes")
     for name, text in (("stats", "a session's learning statistics"), ("save", "write a session's checkpoint"),
                        ("close", "drop a session and its learning state")):
         commands.add_parser(name, help=text).add_argument("session", help="session id")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    args = make_parser().parse_args(argv)
     try:
         with Client(args.endpoint, timeout=args.timeout, retries=args.retries) as client:
             if args.command == "hello":

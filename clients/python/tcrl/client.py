@@ -8,6 +8,9 @@ from .session import Session
 
 _ENVELOPE = ("v", "id", "ok")
 
+DEFAULT_TIMEOUT = 3.0  # seconds one attempt waits for a reply
+DEFAULT_RETRIES = 3    # resends, on a fresh socket, before tcrl.Timeout
+
 
 class Client:
     """A connection to one tcrl-server at ``endpoint`` (default: $TCRL_ENDPOINT, else
@@ -22,7 +25,7 @@ class Client:
             print(client.hello()["version"])
     """
 
-    def __init__(self, endpoint=None, timeout=3.0, retries=3):
+    def __init__(self, endpoint=None, timeout=DEFAULT_TIMEOUT, retries=DEFAULT_RETRIES):
         if endpoint is None:
             endpoint = os.environ.get("TCRL_ENDPOINT", "tcp://127.0.0.1:5555")
         self.connection = Connection(endpoint, timeout=timeout, retries=retries)

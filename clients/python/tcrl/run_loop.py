@@ -90,10 +90,19 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
 
 def evaluate(session, env, episodes, seed=None, max_steps=100_000):
     """Runs ``episodes`` greedy episodes with ``act(obs, explore=False)``, without learning,
-    and returns their returns. An episode longer than ``max_steps`` is cut there."""
+    and returns their returns. ``seed`` is None (the env's own starts), one int (seeds the
+    first reset; later episodes continue the env's generator), or a list of one seed per
+    episode, so each episode's start can be reproduced on its own. An episode longer than
+    ``max_steps`` is cut there."""
+    if isinstance(seed, (list, tuple)):
+        if len(seed) != episodes:
+            raise ValueError(f"seed has {len(seed)} per-episode seeds for {episodes} episodes")
+        seeds = list(seed)
+    else:
+        seeds = [seed] + [None] * (episodes - 1)
     returns = []
     for i in range(episodes):
-        obs = _reset(env, seed if i == 0 else None)
+        obs = _reset(env, seeds[i])
         total = 0.0
         for _ in range(max_steps):
             obs, reward, terminated, truncated = _env_step(env, session.act(obs, explore=False))

@@ -41,3 +41,10 @@ def test_the_command_line_explains_itself_and_its_errors():
     assert tcrl_command("stats").returncode == 2  # no session id
     silent = tcrl_command("--endpoint", "tcp://127.0.0.1:9", "--timeout", "0.05", "--retries", "0", "list")
     assert silent.returncode == 1 and "timeout: no reply from tcp://127.0.0.1:9" in silent.stderr
+
+
+def test_the_command_line_retries_as_a_client_does():
+    import tcrl.__main__
+    import tcrl.client
+    args = tcrl.__main__.make_parser().parse_args(["hello"])
+    assert (args.retries, args.timeout) == (tcrl.client.DEFAULT_RETRIES, tcrl.client.DEFAULT_TIMEOUT) == (3, 3.0)

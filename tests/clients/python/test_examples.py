@@ -12,8 +12,11 @@ EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "..", "..", "clients", 
 PACKAGE = os.path.join(EXAMPLES, "..")
 
 
-def run(script, *args):
+def run(script, *args, env_endpoint=None):
     env = dict(os.environ, PYTHONPATH=PACKAGE)
+    env.pop("TCRL_ENDPOINT", None)
+    if env_endpoint:
+        env["TCRL_ENDPOINT"] = env_endpoint
     return subprocess.run([sys.executable, os.path.join(EXAMPLES, script), *args], capture_output=True, text=True,
                           env=env, timeout=300)
 
@@ -47,6 +50,9 @@ def test_plot_says_when_there_is_nothing_to_plot(endpoint, tmp_path):
     assert empty.returncode == 1 and "no finished episodes" in empty.stderr
     unknown = run("plot_learning_curve.py", "0000000000000000", str(tmp_path / "x.png"), "--endpoint", endpoint)
     assert unknown.returncode != 0 and "unknown_session" in unknown.stderr
+    # Without --endpoint it asks the server $TCRL_ENDPOINT names.
+    from_env = run("plot_learning_curve.py", session.id, str(tmp_path / "x.png"), env_endpoint=endpoint)
+    assert from_env.returncode == 1 and "no finished episodes" in from_env.stderr
 
 
 def test_the_readme_quickstart_is_the_example_and_it_solves(endpoint):

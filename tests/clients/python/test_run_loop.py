@@ -86,6 +86,18 @@ def test_evaluate_runs_greedy_episodes_without_learning(client):
     assert session.stats()["env_steps"] == 0
 
 
+def test_evaluate_seeds_each_episode_from_a_list_or_the_first_from_an_int(client):
+    session = client.create_session(algo="dqn", obs_dim=2, action={"n": 2})
+    env = Corridor(length=2)
+    tcrl.evaluate(session, env, episodes=3, seed=[11, 12, 13])
+    assert env.seeds == [11, 12, 13]
+    env.seeds.clear()
+    tcrl.evaluate(session, env, episodes=3, seed=7)
+    assert env.seeds == [7, None, None]
+    with pytest.raises(ValueError, match="2 per-episode seeds for 3 episodes"):
+        tcrl.evaluate(session, env, episodes=3, seed=[1, 2])
+
+
 def test_an_env_without_gymnasiums_signature_is_a_clear_error(client):
     class OldGym(Corridor):
         def reset(self, seed=None):
