@@ -77,6 +77,16 @@ void remove_checkpoint(const std::filesystem::path& state_dir, const std::string
   std::filesystem::remove(state_dir / (session_id + ".ckpt"));
 }
 
+std::filesystem::path closed_dir(const std::filesystem::path& state_dir) { return state_dir / "closed"; }
+
+std::filesystem::path retire_session(const std::filesystem::path& state_dir, const std::string& session_id,
+                                     const SessionSnapshot& snapshot) {
+  const auto kept = write_checkpoint(closed_dir(state_dir), session_id, snapshot);
+  remove_checkpoint(state_dir, session_id);
+  fsync_path(state_dir, O_RDONLY | O_DIRECTORY);
+  return kept;
+}
+
 std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw std::runtime_error("cannot read " + file.string());

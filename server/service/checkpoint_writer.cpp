@@ -26,11 +26,13 @@ CheckpointWriter::~CheckpointWriter() {
 
 void CheckpointWriter::save(std::shared_ptr<Session> session, std::string peer, proto::Value id) {
   std::string session_id = session->info().id;
-  enqueue({std::move(session), std::move(session_id), std::move(peer), std::move(id)});
+  enqueue({Kind::save, std::move(session), std::move(session_id), std::move(peer), std::move(id)});
 }
 
-void CheckpointWriter::remove(std::string session_id, std::string peer, proto::Value id) {
-  enqueue({nullptr, std::move(session_id), std::move(peer), std::move(id)});
+void CheckpointWriter::close(std::shared_ptr<Session> session, bool discard, std::string peer, proto::Value id) {
+  std::string session_id = session->info().id;
+  enqueue({discard ? Kind::discard : Kind::keep_closed, std::move(session), std::move(session_id), std::move(peer),
+           std::move(id)});
 }
 
 void CheckpointWriter::enqueue(Job job) {
@@ -57,12 +59,18 @@ void CheckpointWriter::run() {
 
 std::string CheckpointWriter::perform(const Job& job) {
   try {
-    if (!job.session) {
+    if (job.kind == Kind::discard) {
       remove_checkpoint(state_dir_, job.session_id);
+      std::filesystem::remove(closed_dir(state_dir_) / (job.session_id + ".ckpt"));
       return ok_reply(job.id, {{"session", job.session_id}});
     }
     const SessionSnapshot snapshot = job.session->snapshot();
     if (after_snapshot_) after_snapshot_();
+    if (job.kind == Kind::keep_closed) {
+      const auto kept = retire_session(state_dir_, job.session_id, snapshot);
+      spdlog::info("session {} closed; its checkpoint is kept as {}", job.session_id, kept.string());
+      return ok_reply(job.id, {{"session", job.session_id}, {"kept", kept.string()}});
+    }
     const auto file = write_checkpoint(state_dir_, job.session_id, snapshot);
     spdlog::debug("session {} saved to {} at {} env steps", job.session_id, file.string(), snapshot.env_steps);
     return ok_reply(job.id, {{"session", job.session_id}, {"path", file.string()}, {"env_steps", snapshot.env_steps}});

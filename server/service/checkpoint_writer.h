@@ -29,12 +29,16 @@ class CheckpointWriter {
   // The save op: replies {session, path, env_steps} to peer, or an `internal` error naming
   // what failed.
   void save(std::shared_ptr<Session> session, std::string peer, proto::Value id);
-  // The close op's disk part: replies {session} once the checkpoint is gone.
-  void remove(std::string session_id, std::string peer, proto::Value id);
+  // The close op's disk part, for a session already out of the registry: its final state
+  // is kept in closed_dir() (checkpoint.h) and its live checkpoint removed, then replies
+  // {session, kept: path}; with discard both are deleted and the reply is {session}.
+  void close(std::shared_ptr<Session> session, bool discard, std::string peer, proto::Value id);
 
  private:
+  enum class Kind { save, keep_closed, discard };
   struct Job {
-    std::shared_ptr<Session> session;  // null: remove session_id's checkpoint
+    Kind kind;
+    std::shared_ptr<Session> session;
     std::string session_id;
     std::string peer;
     proto::Value id;

@@ -139,7 +139,7 @@ const std::vector<RequestHandler::Op>& RequestHandler::ops() {
       {"act", &RequestHandler::act, true},        {"step", &RequestHandler::step, true},
       {"observe", &RequestHandler::observe, true}, {"stats", &RequestHandler::stats, true},
       {"save", &RequestHandler::save, true},      {"list", &RequestHandler::list, false},
-      {"close", &RequestHandler::close, true},
+      {"close", &RequestHandler::close, true},    {"end_stream", &RequestHandler::end_stream, true},
   };
   return table;
 }
@@ -367,14 +367,18 @@ std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
                                "action's reward");
   }
   if (it == actors.end()) {
+    expire_idle_streams(*session);
     if (actors.size() >= options_.max_actors_per_session) {
-      throw proto::ProtocolError(proto::code::kLimit, "session has " + std::to_string(actors.size()) +
-                                                          " actor streams, the --max-actors-per-session limit");
+      throw proto::ProtocolError(proto::code::kLimit,
+                                 "session has " + std::to_string(actors.size()) +
+                                     " actor streams, the --max-actors-per-session limit: end finished streams "
+                                     "with end_stream, or wait for idle ones to expire (--actor-idle-seconds)");
     }
     check_memory(session.get(), session->actor_stream_bytes(), "a new actor stream");
     it = actors.emplace(step.actor, ActorStream{}).first;
   }
   ActorStream& stream = it->second;
+  stream.last_step = std::chrono::steady_clock::now();
   const auto seq = step.seq;
   if (seq && stream.last_seq) {
     if (*seq <= *stream.last_seq && !step.reset) {
@@ -512,14 +516,42 @@ std::optional<Map> RequestHandler::save(Request& request) {
   return std::nullopt;
 }
 
+void RequestHandler::expire_idle_streams(Session& session) {
+  const auto now = std::chrono::steady_clock::now();
+  const auto idle = std::chrono::duration<double>(options_.actor_idle_seconds);
+  auto& actors = session.actors();
+  for (auto it = actors.begin(); it != actors.end();) {
+    if (now - it->second.last_step > idle) {
+      spdlog::info("session {}: actor stream \"{}\" expired after {} s without a step", session.info().id,
+                   proto::clip(it->first, 128), options_.actor_idle_seconds);
+      it = actors.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+std::optional<Map> RequestHandler::end_stream(Request& request) {
+  const std::string actor = proto::string_field(request.body, "actor", 128);
+  if (has_parked(request.session->info().id)) {  // a waiting step of this stream must not lose its stream
+    throw proto::ProtocolError(proto::code::kLimit,
+                               "session " + request.session->info().id +
+                                   " has requests waiting for its learner; end the stream once they are answered",
+                               100);
+  }
+  const bool ended = request.session->actors().erase(actor) > 0;
+  return Map{{"session", request.session->info().id}, {"actor", actor}, {"ended", ended}};
+}
+
 std::optional<Map> RequestHandler::close(Request& request) {
+  const bool discard = proto::bool_field(request.body, "discard", false);
   const std::string id = request.session->info().id;
-  request.session.reset();
   registry_.close(id);
-  spdlog::info("session {} closed", id);
+  spdlog::info("session {} closed{}", id, discard ? ", its checkpoints discarded" : "");
   resume();  // the session's parked requests are answered unknown_session
   if (writer_ == nullptr) return Map{{"session", id}};
-  writer_->remove(id, request.peer, request.id);  // answered once the checkpoint is gone
+  // Answered once its final state is kept aside (or, with discard, once it is gone).
+  writer_->close(std::move(request.session), discard, request.peer, request.id);
   return std::nullopt;
 }
 

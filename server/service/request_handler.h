@@ -94,6 +94,9 @@ class RequestHandler {
   std::optional<proto::Map> stats(Request& request);
   std::optional<proto::Map> list(Request& request);
   std::optional<proto::Map> close(Request& request);
+  std::optional<proto::Map> end_stream(Request& request);
+  // Drops the session's actor streams that sent no step for --actor-idle-seconds.
+  void expire_idle_streams(Session& session);
   std::optional<proto::Map> save(Request& request);
   // Throws limit when the session already has max_actors_per_session requests waiting, or
   // when what waits would pass the memory limits.

@@ -13,6 +13,7 @@ struct ServerOptions {
   int max_unread_replies = 64;              // per connection (ZMQ_SNDHWM); more are dropped
   std::size_t max_sessions = 64;
   std::size_t max_actors_per_session = 256;
+  double actor_idle_seconds = 3600;         // an actor stream without a step for this long is dropped
   std::size_t max_batch = 4096;             // observations in one act request
   std::size_t max_session_mb = 2048;        // memory one session may take (nets, replay)
   std::size_t max_total_mb = 16384;         // memory all sessions together may take

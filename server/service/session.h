@@ -11,6 +11,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -61,6 +62,7 @@ struct ActorStream {
   std::optional<std::int64_t> last_seq;
   std::vector<double> last_obs;
   proto::Map last_reply;
+  std::chrono::steady_clock::time_point last_step;  // for --actor-idle-seconds
 };
 
 struct SessionInfo {

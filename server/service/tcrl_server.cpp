@@ -46,6 +46,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-actors-per-session", options.max_actors_per_session,
                  "actor streams per session, and requests that may wait for one session's learner")
       ->check(CLI::Range(1, 100000))->capture_default_str();
+  app.add_option("--actor-idle-seconds", options.actor_idle_seconds,
+                 "an actor stream that sent no step for this long is dropped when a new stream needs room "
+                 "(its next step starts an episode); raise it above the plant's slowest control period")
+      ->check(CLI::Range(0.001, 1e9))->capture_default_str();
   app.add_option("--max-batch", options.max_batch, "observations in one act request, transitions in one observe")
       ->check(CLI::Range(1, 1 << 20))->capture_default_str();
   app.add_option("--max-session-mb", options.max_session_mb,

@@ -209,7 +209,7 @@ TEST_CASE("a corrupt checkpoint is skipped and left in place", "[checkpoint]") {
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("save without a state dir is unavailable and close removes the checkpoint", "[checkpoint]") {
+TEST_CASE("save without a state dir is unavailable; close keeps the last state aside, discard deletes it", "[checkpoint]") {
   {
     testing::TestServer server(true);
     clients::LazyPirateClient client(server.endpoint(), 5000, 0);
@@ -227,7 +227,28 @@ TEST_CASE("save without a state dir is unavailable and close removes the checkpo
   const std::string s = clients::create_session(client, options("cartpole", "dqn", 10), {});
   client.call({{"op", "save"}, {"session", s}});
   CHECK(std::filesystem::exists(dir / (s + ".ckpt")));
-  client.call({{"op", "close"}, {"session", s}});
+  for (int t = 0; t < 5; ++t) {  // learned after the save: the kept file has it
+    proto::Map step{{"op", "step"}, {"session", s}, {"obs", Array{0.0, 0.0, 0.0, 0.0}}};
+    if (t == 0) step.emplace_back("reset", true); else step.emplace_back("reward", 1.0);
+    client.call(step);
+  }
+  const Value closed = client.call({{"op", "close"}, {"session", s}});
   CHECK_FALSE(std::filesystem::exists(dir / (s + ".ckpt")));
+  const auto kept = dir / "closed" / (s + ".ckpt");
+  CHECK(*closed.find("kept") == Value(kept.string()));
+  CHECK(service::read_checkpoint(kept)->env_steps() == 4);
+  {
+    // Not restored from there; moved back into the state dir, it is.
+    testing::TestServer restarted(true, dir.string());
+    CHECK(restarted.restored() == 0);
+  }
+  std::filesystem::rename(kept, dir / (s + ".ckpt"));
+  testing::TestServer restarted(true, dir.string());
+  CHECK(restarted.restored() == 1);
+  clients::LazyPirateClient again(restarted.endpoint(), 5000, 0);
+  const Value discarded = again.call({{"op", "close"}, {"session", s}, {"discard", true}});
+  CHECK(discarded.find("kept") == nullptr);
+  CHECK_FALSE(std::filesystem::exists(dir / (s + ".ckpt")));
+  CHECK_FALSE(std::filesystem::exists(kept));
   std::filesystem::remove_all(dir);
 }

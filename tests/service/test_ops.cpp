@@ -2,7 +2,9 @@
 // gives it, over a DEALER and over a REQ socket.
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <set>
+#include <thread>
 
 #include <zmq_addon.hpp>
 
@@ -35,7 +37,7 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
   CHECK(text(hello, "server") == "tcrl");
   CHECK(integer(hello, "protocol") == 1);
   CHECK(array(hello, "algos") == Array{"tc-dqn", "dqn", "tc-ddpg", "ddpg"});
-  CHECK(array(hello, "ops") == Array{"hello", "create", "act", "step", "observe", "stats", "save", "list", "close"});
+  CHECK(array(hello, "ops") == Array{"hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream"});
   CHECK(text(hello, "learner") == "sync");
   const Value& limits = at(hello, "limits");
   CHECK(integer(limits, "max_actors_per_session") == 4);  // TestServer's settings
@@ -180,4 +182,34 @@ TEST_CASE("act with OU noise gives each batch row a process that persists across
   }
   CHECK(rms_from(previous, greedy) == Approx(0.4).epsilon(0.2));  // 16 steps of 0.1 wander 0.4
   CHECK(rms_from(actions(true, true), greedy) == Approx(0.1).epsilon(0.2));  // reset: at rest again
+}
+
+TEST_CASE("actor streams end on request and expire when idle, so new ones find room", "[integration][ops]") {
+  service::ServerOptions options = testing::test_options(/*sync_learner=*/true);
+  options.actor_idle_seconds = 0.05;  // max_actors_per_session is 4
+  testing::TestServer server(options);
+  RawClient client(server.endpoint(), zmq::socket_type::dealer);
+  const std::string s = text(client.call({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 1}, {"action", Map{{"n", 2}}}}),
+                             "session");
+  auto step = [&](const std::string& actor) {
+    return client.call({{"op", "step"}, {"session", s}, {"actor", actor}, {"obs", Array{0.0}}, {"reset", true}});
+  };
+  auto actors = [&] { return integer(at(client.call({{"op", "stats"}, {"session", s}}), "stats"), "actors"); };
+  for (const char* a : {"a", "b", "c", "d"}) REQUIRE(at(step(a), "ok") == Value(true));
+  const Value full = step("e");
+  CHECK(text(at(full, "error"), "code") == "limit");
+  CHECK_THAT(text(at(full, "error"), "message"), Catch::Matchers::Contains("end_stream"));
+
+  const Value ended = client.call({{"op", "end_stream"}, {"session", s}, {"actor", "a"}});
+  CHECK(at(ended, "ended") == Value(true));
+  CHECK(text(ended, "actor") == "a");
+  CHECK(at(client.call({{"op", "end_stream"}, {"session", s}, {"actor", "a"}}), "ended") == Value(false));
+  CHECK(actors() == 3);
+  CHECK(at(step("e"), "ok") == Value(true));  // the ended stream's room
+
+  // Past the idle time, the streams that sent nothing since are dropped to make room.
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  REQUIRE(at(step("b"), "ok") == Value(true));  // b steps again: it stays
+  REQUIRE(at(step("f"), "ok") == Value(true));  // making f drops c, d and e
+  CHECK(actors() == 2);
 }

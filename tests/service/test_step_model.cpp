@@ -156,7 +156,7 @@ TEST_CASE("5 500 random steps over three streams do exactly what PROTOCOL.md say
   }
 }
 
-TEST_CASE("200 create, train, save and close rounds leave no session, stream or file behind", "[model][lifecycle]") {
+TEST_CASE("200 create, train, save and close rounds leave no session or stream behind, and only the kept checkpoints", "[model][lifecycle]") {
   const auto dir = std::filesystem::temp_directory_path() / ("tcrl-lifecycle-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   {
@@ -185,13 +185,24 @@ TEST_CASE("200 create, train, save and close rounds leave no session, stream or 
         const Value saved = client.call({{"op", "save"}, {"session", id}});
         REQUIRE(std::filesystem::exists(text(saved, "path")));  // on disk when answered
       }
-      REQUIRE(at(client.call({{"op", "close"}, {"session", id}}), "ok") == Value(true));
-      CHECK_FALSE(std::filesystem::exists(dir / (id + ".ckpt")));  // gone when answered
+      // Every other round discards; the others keep the closed session's last state aside.
+      const bool discard = round % 3 == 0;
+      const Value closed = client.call({{"op", "close"}, {"session", id}, {"discard", discard}});
+      REQUIRE(at(closed, "ok") == Value(true));
+      CHECK_FALSE(std::filesystem::exists(dir / (id + ".ckpt")));  // no live checkpoint when answered
+      CHECK(std::filesystem::exists(dir / "closed" / (id + ".ckpt")) == !discard);
+      if (!discard) CHECK(text(closed, "kept") == (dir / "closed" / (id + ".ckpt")).string());
       CHECK(testing::array(client.call({{"op", "list"}}), "sessions").empty());
       CHECK(text(at(client.call({{"op", "stats"}, {"session", id}}), "error"), "code") == "unknown_session");
     }
   }
-  // Nothing was left for the shutdown checkpoint to write.
-  CHECK(std::filesystem::is_empty(dir));
+  // Nothing was left for the shutdown checkpoint to write, and only the kept ones are aside.
+  std::size_t kept = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) CHECK(entry.path().filename() == "closed");
+  for (const auto& entry : std::filesystem::directory_iterator(dir / "closed")) {
+    CHECK(entry.path().extension() == ".ckpt");  // no temporaries
+    ++kept;
+  }
+  CHECK(kept == 133);  // the rounds not divisible by 3
   std::filesystem::remove_all(dir);
 }

@@ -2,13 +2,14 @@
 import logging
 import os
 import socket
+import weakref
 from dataclasses import dataclass
 from typing import Any, Optional
 
 import numpy as np
 
 from . import wire
-from .errors import LimitExceeded
+from .errors import LimitExceeded, TcrlError
 
 log = logging.getLogger("tcrl")
 
@@ -65,15 +66,48 @@ def _chunks(items, size):
         yield items[start:start + size]
 
 
+def _end_streams(client, session_id, actors):
+    """Ends each of actors on the session, then forgets them; quietly stops when the
+    connection is closed or the session is gone (at garbage collection nothing may raise)."""
+    ended = 0
+    for actor in sorted(actors):
+        try:
+            ended += bool(client.request("end_stream", session=session_id, actor=actor).get("ended"))
+        except (TcrlError, ValueError) as e:
+            log.debug("could not end actor stream %s of session %s: %s", actor, session_id, e)
+            break
+    actors.clear()
+    return ended
+
+
+def _end_streams_at_collection(client, session_id, actors):
+    """_end_streams with one short attempt per request, so collecting a Session (or leaving
+    the interpreter) never waits long for a server that is gone."""
+    if not actors:
+        return
+    connection = client.connection
+    timeout, retries = connection.timeout, connection.retries
+    connection.timeout, connection.retries = min(timeout, 0.5), 0
+    try:
+        _end_streams(client, session_id, actors)
+    except Exception as e:  # at interpreter exit ZeroMQ may already be gone
+        log.debug("could not end the actor streams of session %s: %s", session_id, e)
+    finally:
+        connection.timeout, connection.retries = timeout, retries
+
+
 class Session:
     """One session on the server: an agent that acts and learns.
 
     Get one from Client.create_session or Client.session. Used as a context manager, a
-    session this object created is closed (dropped from the server, with its checkpoint)
-    when the block ends normally. When the block raises (a KeyboardInterrupt during a long
-    run, say), the session is kept and its id logged, so the learning is not lost; attach
-    to it again with Client.session(id). A session attached with Client.session(id) is
-    never closed by the block.
+    session this object created is closed when the block ends normally: it leaves the
+    server, and a server with --state-dir keeps its last state in STATE_DIR/closed/ (move
+    the file back into the state dir to bring it back). When the block raises (a
+    KeyboardInterrupt during a long run, say), the session stays on the server and its id is
+    logged; attach to it again with Client.session(id). A session attached with
+    Client.session(id) is never closed by the block; the block ends the actor streams this
+    object started instead, as does garbage collection of the object, so a notebook that
+    reruns its cells does not pile up streams on the server.
     """
 
     def __init__(self, client, session_id, algo=None, obs_dim=None, name=None, owned=False):
@@ -86,6 +120,8 @@ class Session:
         self._default_actor = default_actor()
         self._next_seq = {}  # actor -> the seq of its next step
         self._started = set()  # actors whose first step from this object arrived
+        # At garbage collection the streams this object started are ended (best effort).
+        self._finalizer = weakref.finalize(self, _end_streams_at_collection, client, session_id, self._started)
 
     def _request(self, op, **fields):
         return self.client.request(op, session=self.id, **fields)
@@ -193,15 +229,26 @@ class Session:
         tcrl.Unavailable when the server was started without --state-dir."""
         return self._request("save")
 
-    def close(self):
-        """Drops the session and its learning state (and checkpoint) from the server."""
-        self._request("close")
+    def close(self, discard=False):
+        """Takes the session off the server. With --state-dir, its last state is kept in
+        STATE_DIR/closed/ and the reply's ``kept`` names the file; ``discard=True`` deletes
+        its checkpoints instead."""
+        reply = self._request("close", discard=bool(discard))
+        self._started.clear()  # nothing left to end
+        return reply
+
+    def end_streams(self):
+        """Ends the actor streams this object started, freeing them on the server; a later
+        step on one starts a new episode. Returns how many the server still had."""
+        ended = _end_streams(self.client, self.id, self._started)
+        return ended
 
     def __enter__(self):
         return self
 
     def __exit__(self, exc_type, exc, traceback):
         if not self._owned:
+            self.end_streams()
             return
         if exc_type is None:
             self.close()

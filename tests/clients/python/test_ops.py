@@ -1,4 +1,5 @@
 """Every operation of the tcrl package against a live tcrl-server."""
+import gc
 import os
 
 import numpy as np
@@ -216,11 +217,40 @@ def test_a_session_block_that_raises_keeps_the_session(client):
     assert [s["session"] for s in client.list()] == [session.id]
 
 
-def test_a_block_on_an_attached_session_leaves_it(client):
+def test_a_block_on_an_attached_session_leaves_it_and_ends_the_streams_it_started(client):
     created = dqn(client)
-    with client.session(created.id):
-        pass
+    created.step(np.zeros(4), actor="kept")
+    with client.session(created.id) as attached:
+        attached.step(np.zeros(4), actor="notebook-cell")
+        assert created.stats()["actors"] == 2
     assert [s["session"] for s in client.list()] == [created.id]
+    assert created.stats()["actors"] == 1  # only the attached object's stream ended
+
+
+def test_a_collected_session_object_ends_its_streams(client):
+    created = dqn(client)
+    for run in range(3):  # a notebook cell run three times
+        attached = client.session(created.id)
+        attached.step(np.zeros(4), actor=f"cell-{run}")
+        del attached
+        gc.collect()
+    assert created.stats()["actors"] == 0
+    created.step(np.zeros(4), actor="a")
+    assert created.end_streams() == 1 and created.stats()["actors"] == 0
+
+
+def test_close_keeps_the_last_state_aside_unless_discarded(start_server, tmp_path):
+    with tcrl.Client(start_server("--state-dir", str(tmp_path))) as client:
+        kept = dqn(client)
+        kept.step(np.zeros(4))
+        kept.step(np.zeros(4), reward=1.0)
+        assert kept.close()["kept"] == str(tmp_path / "closed" / f"{kept.id}.ckpt")
+        assert os.path.isfile(tmp_path / "closed" / f"{kept.id}.ckpt")
+        gone = dqn(client)
+        gone.save()
+        assert "kept" not in gone.close(discard=True)
+        assert not os.path.exists(tmp_path / f"{gone.id}.ckpt")
+        assert not os.path.exists(tmp_path / "closed" / f"{gone.id}.ckpt")
 
 
 def test_a_client_block_closes_the_connection(endpoint):
