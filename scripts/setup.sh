@@ -7,7 +7,7 @@ packages=(
   build-essential cmake pkg-config
   libeigen3-dev catch2 libcli11-dev nlohmann-json3-dev
   libzmq3-dev cppzmq-dev libmsgpack-cxx-dev libspdlog-dev zlib1g-dev
-  python3 python3-zmq python3-msgpack python3-numpy python3-scipy python3-pytest python3-matplotlib python3-pip python3-venv
+  python3 python3-zmq python3-msgpack python3-numpy python3-scipy python3-pytest python3-matplotlib python3-onnx python3-pip python3-venv
 )
 
 if [ "$(id -u)" -eq 0 ]; then

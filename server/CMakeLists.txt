@@ -21,6 +21,7 @@ target_link_libraries(tcrl_agents PUBLIC tcrl_nn)
 # The service: sockets and sessions; no arithmetic on weights.
 add_library(tcrl_service
   service/session.cpp
+  service/policy_export.cpp
   service/session_registry.cpp
   service/learner.cpp
   service/request_handler.cpp

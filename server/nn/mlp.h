@@ -47,6 +47,7 @@ class Mlp {
   // False when any weight or bias is inf or NaN.
   bool weights_finite() const;
 
+  const std::vector<DenseLayer>& layers() const { return layers_; }
   int n_in() const { return layers_.front().n_in(); }
   int n_out() const { return layers_.back().n_out(); }
   int max_batch() const { return layers_.front().max_batch(); }

@@ -6,6 +6,7 @@
 #include "proto/codec.h"
 #include "proto/error.h"
 #include "proto/fields.h"
+#include "service/policy_export.h"
 #include "service/reply.h"
 #include "proto/utf8.h"
 
@@ -140,6 +141,7 @@ const std::vector<RequestHandler::Op>& RequestHandler::ops() {
       {"observe", &RequestHandler::observe, true}, {"stats", &RequestHandler::stats, true},
       {"save", &RequestHandler::save, true},      {"list", &RequestHandler::list, false},
       {"close", &RequestHandler::close, true},    {"end_stream", &RequestHandler::end_stream, true},
+      {"export", &RequestHandler::export_policy, true},
   };
   return table;
 }
@@ -541,6 +543,10 @@ std::optional<Map> RequestHandler::end_stream(Request& request) {
   }
   const bool ended = request.session->actors().erase(actor) > 0;
   return Map{{"session", request.session->info().id}, {"actor", actor}, {"ended", ended}};
+}
+
+std::optional<Map> RequestHandler::export_policy(Request& request) {
+  return Map{{"policy", service::export_policy(*request.session)}};
 }
 
 std::optional<Map> RequestHandler::close(Request& request) {

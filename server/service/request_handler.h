@@ -95,6 +95,7 @@ class RequestHandler {
   std::optional<proto::Map> list(Request& request);
   std::optional<proto::Map> close(Request& request);
   std::optional<proto::Map> end_stream(Request& request);
+  std::optional<proto::Map> export_policy(Request& request);
   // Drops the session's actor streams that sent no step for --actor-idle-seconds.
   void expire_idle_streams(Session& session);
   std::optional<proto::Map> save(Request& request);

@@ -77,6 +77,11 @@ void Session::begin_episode(std::span<const double> obs, agents::ExplorationStat
   policy_->begin_episode(stream);
 }
 
+void Session::read_acting_net(const std::function<void(const nn::Mlp&)>& read) {
+  std::lock_guard lock(policy_mutex_);
+  read(policy_->net());
+}
+
 void Session::see_input_locked(std::span<const double> obs, double reward) {
   scaler_.observe(obs);
   if (auto warning = scaler_.check_unscaled(obs, reward)) {

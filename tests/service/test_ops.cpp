@@ -37,7 +37,7 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
   CHECK(text(hello, "server") == "tcrl");
   CHECK(integer(hello, "protocol") == 1);
   CHECK(array(hello, "algos") == Array{"tc-dqn", "dqn", "tc-ddpg", "ddpg"});
-  CHECK(array(hello, "ops") == Array{"hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream"});
+  CHECK(array(hello, "ops") == Array{"hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream", "export"});
   CHECK(text(hello, "learner") == "sync");
   const Value& limits = at(hello, "limits");
   CHECK(integer(limits, "max_actors_per_session") == 4);  // TestServer's settings

@@ -13,6 +13,7 @@ from .client import Client
 from .connection import Connection
 from .errors import (BadField, BadMessage, BadReply, BadVersion, InternalError, LimitExceeded, TcrlError, Timeout,
                      Unauthorized, Unavailable, UnknownOp, UnknownSession)
+from .policy import Policy
 from .run_loop import RunResult, evaluate, train
 from .session import Session, StepReply
 
@@ -33,6 +34,6 @@ def _version():
 
 __version__ = _version()
 
-__all__ = ["Client", "Connection", "Session", "StepReply", "RunResult", "train", "evaluate", "TcrlError",
+__all__ = ["Client", "Connection", "Session", "StepReply", "Policy", "RunResult", "train", "evaluate", "TcrlError",
            "BadMessage", "BadVersion", "UnknownOp", "BadField", "UnknownSession", "LimitExceeded", "Unavailable",
            "Unauthorized", "InternalError", "BadReply", "Timeout"]

@@ -2,6 +2,7 @@
 tcrl-server.
 
     tcrl [--endpoint E] hello | list | stats SESSION | save SESSION | close SESSION
+    tcrl [--endpoint E] export SESSION out.onnx | out.json
 
 Prints the reply as JSON on stdout. Exits 1 with the error code and message on stderr
 when the server refuses, 2 on a usage error.
@@ -30,7 +31,24 @@ def make_parser():
     for name, text in (("stats", "a session's learning statistics"), ("save", "write a session's checkpoint"),
                        ("close", "drop a session and its learning state")):
         commands.add_parser(name, help=text).add_argument("session", help="session id")
+    export = commands.add_parser("export", help="write a session's greedy policy to run without a server: "
+                                 "PATH.onnx as ONNX, any other PATH as the portable tcrl-policy file (JSON)")
+    export.add_argument("session", help="session id")
+    export.add_argument("path", help="the file to write (.onnx for ONNX)")
     return parser
+
+
+def export(client, session_id, path):
+    """Writes the session's policy to path (ONNX for .onnx); returns what was written."""
+    policy = client.session(session_id).export()
+    if path.endswith(".onnx"):
+        policy.to_onnx(path)
+        written = "onnx"
+    else:
+        policy.save(path)
+        written = "tcrl-policy"
+    return {"session": session_id, "path": path, "format": written, "algo": policy.algo,
+            "env_steps": policy.env_steps}
 
 
 def main(argv=None):
@@ -41,9 +59,11 @@ def main(argv=None):
                 reply = client.hello()
             elif args.command == "list":
                 reply = client.list()
+            elif args.command == "export":
+                reply = export(client, args.session, args.path)
             else:
                 reply = client.request(args.command, session=args.session)
-    except TcrlError as e:
+    except (TcrlError, OSError, ImportError) as e:  # a server refusal, a file not written, no onnx package
         print(f"tcrl {args.command}: {e}", file=sys.stderr)
         return 1
     print(json.dumps(reply, indent=1))

@@ -224,6 +224,13 @@ class Session:
         pending_transitions, algo, name."""
         return wire.reply_field(self._request("stats"), "stats", "stats", dict)
 
+    def export(self):
+        """The session's greedy policy as a tcrl.Policy, which runs without the server: its
+        input scaling as it is now (running statistics frozen), the acting net, the output
+        rule. ``.save(path)`` writes the portable file, ``.to_onnx(path)`` an ONNX model."""
+        from .policy import Policy
+        return Policy(wire.reply_field(self._request("export"), "export", "policy", dict))
+
     def save(self):
         """Writes the session's checkpoint and returns ``path`` and ``env_steps``. Raises
         tcrl.Unavailable when the server was started without --state-dir."""

@@ -47,7 +47,7 @@ def test_there_are_request_vectors_for_every_op_hello_lists():
     requested = {expected(p)["op"] for p in VECTORS if "op" in expected(p)}
     hello = expected(os.path.join(os.path.dirname(VECTORS[0]), "hello_reply.msgpack"))
     assert requested == set(hello["ops"])
-    assert {"hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream"} <= requested
+    assert {"hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream", "export"} <= requested
 
 
 @pytest.mark.parametrize("path", VECTORS, ids=os.path.basename)
