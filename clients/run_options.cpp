@@ -67,17 +67,19 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
 
 void finish_run_options(RunOptions& o) {
   if (o.algo.empty()) o.algo = o.env == "cartpole" ? "tc-dqn" : "tc-ddpg";
-  const bool discrete_algo = agents::find_algorithm(o.algo).action == agents::ActionKind::discrete;
+  const agents::ActionKind algo_kind = agents::find_algorithm(o.algo).action;
+  const bool discrete_algo = algo_kind == agents::ActionKind::discrete;
   if (o.show_config) o.env = discrete_algo ? "cartpole" : "pendulum";
   const bool discrete_env = envs::make_environment(o.env)->spec().n_actions > 0;
   if (o.steps == 0) o.steps = discrete_env ? 50000 : 20000;
   const Preset chosen = preset(o.preset, o.env);
   if (!o.early_fall_reward) o.early_fall_reward = chosen.early_fall_reward;
   o.solve_rule = chosen.solve_rule;
-  if (discrete_env != discrete_algo) {
+  const agents::ActionKind env_kind = discrete_env ? agents::ActionKind::discrete : agents::ActionKind::box;
+  if (algo_kind != env_kind && !o.show_config) {
     std::vector<std::string> fitting;
     for (const auto& a : agents::algorithms()) {
-      if ((a.action == agents::ActionKind::discrete) == discrete_env) fitting.push_back(a.name);
+      if (a.action == (discrete_env ? agents::ActionKind::discrete : agents::ActionKind::box)) fitting.push_back(a.name);
     }
     throw std::invalid_argument("--algo " + o.algo + " does not fit --env " + o.env + ": " + o.env + " needs " +
                                 agents::join(fitting, " or "));

@@ -197,17 +197,16 @@ Observations observations(const Value& v, const std::string& field, std::size_t 
 }
 
 ActionSpec action_spec(const Value& v, std::size_t max_dim) {
-  if (v.get_if<Map>() == nullptr) bad_field("action must be a map {n} or {low, high}, got " + describe(v));
+  if (v.get_if<Map>() == nullptr) {
+    bad_field("action must be a map {n}, {low, high} or both (hybrid), got " + describe(v));
+  }
   ActionSpec spec;
   const Value* n = v.find("n");
   const Value* low = v.find("low");
   const Value* high = v.find("high");
-  if (n != nullptr && (low != nullptr || high != nullptr)) bad_field("action has both n and low/high");
-  if (n != nullptr) {
-    spec.n = static_cast<int>(integer_field(v, "n", 2, 1'000'000));
-    return spec;
-  }
-  if (low == nullptr || high == nullptr) bad_field("action needs n, or both low and high");
+  if (n != nullptr) spec.n = static_cast<int>(integer_field(v, "n", 2, 1'000'000));
+  if (n != nullptr && low == nullptr && high == nullptr) return spec;
+  if (low == nullptr || high == nullptr) bad_field("action needs n, both low and high, or all three (hybrid)");
   spec.low = float_array(*low, "action.low");
   spec.high = float_array(*high, "action.high", spec.low.size());
   if (spec.low.empty() || spec.low.size() > max_dim) {

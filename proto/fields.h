@@ -63,7 +63,8 @@ struct Observations {
 Observations observations(const Value& v, const std::string& field, std::size_t obs_dim,
                           std::size_t max_rows, double max_magnitude = kMaxMagnitude);
 
-// {"n": N} or {"low": [...], "high": [...]}
+// {"n": N}, {"low": [...], "high": [...]}, or all three: a hybrid space (a discrete choice
+// and a box).
 struct ActionSpec {
   int n = 0;
   std::vector<float> low;

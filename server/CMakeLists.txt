@@ -14,6 +14,7 @@ add_library(tcrl_agents
   agents/dqn_loss.cpp
   agents/ddpg_loss.cpp
   agents/dqn_agent.cpp
+  agents/hybrid_agent.cpp
   agents/ddpg_agent.cpp
   agents/agent_factory.cpp)
 target_link_libraries(tcrl_agents PUBLIC tcrl_nn)

@@ -16,8 +16,19 @@ Value obs_value(const std::vector<double>& obs) {
   return Value(std::move(values));
 }
 
+// An integer, an array of numbers, or a hybrid {"discrete": k, "continuous": [...]}.
 envs::EnvAction to_env_action(const Value& v) {
   if (const auto* i = v.get_if<std::int64_t>()) return {static_cast<int>(*i), {}};
+  if (v.get_if<Map>() != nullptr) {
+    const Value* k = v.find("discrete");
+    const Value* c = v.find("continuous");
+    if (k == nullptr || c == nullptr || k->get_if<std::int64_t>() == nullptr) {
+      throw std::runtime_error("server sent a hybrid action without an integer discrete and a continuous part");
+    }
+    envs::EnvAction action = to_env_action(*c);
+    action.discrete = static_cast<int>(*k->get_if<std::int64_t>());
+    return action;
+  }
   envs::EnvAction action;
   if (const auto* a = v.get_if<Array>()) {
     for (const Value& x : *a) {
@@ -100,14 +111,14 @@ std::string create_session(LazyPirateClient& client, const RunOptions& options,
                            const agents::Settings& settings) {
   const auto env = envs::make_environment(options.env);
   const envs::EnvSpec& spec = env->spec();
-  Map action;
-  if (spec.n_actions > 0) {
-    action = {{"n", spec.n_actions}};
-  } else {
+  Map action;  // {n}, {low, high}, or all three for a hybrid env
+  if (spec.n_actions > 0) action.emplace_back("n", spec.n_actions);
+  if (!spec.low.empty()) {
     Array low, high;
     for (double v : spec.low) low.emplace_back(v);
     for (double v : spec.high) high.emplace_back(v);
-    action = {{"low", std::move(low)}, {"high", std::move(high)}};
+    action.emplace_back("low", std::move(low));
+    action.emplace_back("high", std::move(high));
   }
   Map config;
   for (const auto& [key, value] : settings) config.emplace_back(key, setting_value(value));

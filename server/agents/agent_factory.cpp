@@ -2,6 +2,7 @@
 
 #include "agents/ddpg_agent.h"
 #include "agents/dqn_agent.h"
+#include "agents/hybrid_agent.h"
 
 namespace tcrl::agents {
 namespace {
@@ -39,21 +40,49 @@ Algorithm ddpg_entry(const std::string& name) {
           }};
 }
 
+template <class Config>
+Algorithm hybrid_entry(const std::string& name) {
+  return {name, ActionKind::hybrid,
+          [name](const AgentSpec& spec) {
+            return std::make_unique<HybridAgent>(configured<Config>(name, spec.settings), spec.obs_dim, spec.action,
+                                                 spec.seed);
+          },
+          [name](const Settings& settings) { return describe(configured<Config>(name, settings)); },
+          [name](const AgentSpec& spec) {
+            return HybridAgent::memory_bytes(configured<Config>(name, spec.settings), spec.obs_dim, spec.action);
+          }};
+}
+
 const char* kind_text(ActionKind kind) {
-  return kind == ActionKind::discrete ? "a discrete action space {n}" : "a box action space {low, high}";
+  switch (kind) {
+    case ActionKind::discrete:
+      return "a discrete action space {n}";
+    case ActionKind::box:
+      return "a box action space {low, high}";
+    case ActionKind::hybrid:
+      break;
+  }
+  return "a hybrid action space {n, low, high}";
+}
+
+ActionKind kind_of(const ActionSpace& space) {
+  if (space.has_discrete() && !space.low.empty()) return ActionKind::hybrid;
+  return space.has_discrete() ? ActionKind::discrete : ActionKind::box;
 }
 
 // The registry entry for spec, checked against the kind of spec.action.
 const Algorithm& checked(const AgentSpec& spec) {
   const Algorithm& algorithm = find_algorithm(spec.algo);
-  const bool discrete = spec.action.has_discrete() && spec.action.low.empty();
-  const bool box = !spec.action.has_discrete() && !spec.action.low.empty();
-  if ((algorithm.action == ActionKind::discrete && !discrete) || (algorithm.action == ActionKind::box && !box)) {
-    throw ConfigError("action", spec.algo + " needs " + kind_text(algorithm.action) + ", got " +
-                                    (spec.action.has_discrete() && !spec.action.low.empty() ? "both"
-                                     : spec.action.has_discrete()                          ? "a discrete one"
-                                     : spec.action.low.empty()                             ? "an empty one"
-                                                                                           : "a box"));
+  if (!spec.action.has_discrete() && spec.action.low.empty()) {
+    throw ConfigError("action", spec.algo + " needs " + kind_text(algorithm.action) + ", got an empty one");
+  }
+  if (const ActionKind got = kind_of(spec.action); got != algorithm.action) {
+    std::vector<std::string> fitting;
+    for (const Algorithm& a : algorithms()) {
+      if (a.action == got) fitting.push_back(a.name);
+    }
+    throw ConfigError("action", spec.algo + " needs " + kind_text(algorithm.action) + ", got " + kind_text(got) +
+                                    " (for which: " + join(fitting, ", ") + ")");
   }
   return algorithm;
 }
@@ -66,6 +95,8 @@ const std::vector<Algorithm>& algorithms() {
       dqn_entry<DqnConfig>("dqn"),
       ddpg_entry<TcDdpgConfig>("tc-ddpg"),
       ddpg_entry<DdpgConfig>("ddpg"),
+      hybrid_entry<TcHybridConfig>("tc-hybrid"),
+      hybrid_entry<HybridConfig>("hybrid"),
   };
   return table;
 }

@@ -23,8 +23,8 @@ struct AgentSpec {
   std::uint64_t seed = 0;
 };
 
-// The action space an algorithm acts in.
-enum class ActionKind { discrete, box };
+// The action space an algorithm acts in: {n}, {low, high}, or both (hybrid).
+enum class ActionKind { discrete, box, hybrid };
 
 struct Algorithm {
   std::string name;

@@ -115,4 +115,19 @@ struct TcDdpgConfig : DdpgConfig {
   TcSettings tc;
 };
 
+// Hybrid sessions (the paper's Pseudo-Code 1): a DQN head over the discrete part of the
+// action and a DDPG head over its box, fed by one observation and one reward and trained
+// from the same transitions. Each head keeps its own config (flags and wire settings carry
+// the prefixes dqn_ and ddpg_); with condition_on_discrete the DDPG actor and critic also
+// see the discrete choice, one-hot (docs/ALGORITHMS.md). The input scaling is shared.
+template <class DiscreteHead, class ContinuousHead>
+struct HybridConfigOf {
+  DiscreteHead discrete;
+  ContinuousHead continuous;
+  bool condition_on_discrete = true;
+  InputConfig input;
+};
+using HybridConfig = HybridConfigOf<DqnConfig, DdpgConfig>;
+using TcHybridConfig = HybridConfigOf<TcDqnConfig, TcDdpgConfig>;  // TC in both heads
+
 }  // namespace tcrl::agents

@@ -1,5 +1,6 @@
 #include "agents/config_fields.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -295,7 +296,24 @@ std::optional<std::string> check_consistency(int batch, int replay_capacity) {
 }
 
 template <class Config>
+std::optional<std::pair<std::string, std::string>> consistency_error(const Config& c);
+
+// A hybrid config: each head on its own (field names with the head's prefix), then the
+// shared input scaling.
+template <class Q, class C>
+std::optional<std::pair<std::string, std::string>> hybrid_consistency_error(const HybridConfigOf<Q, C>& c) {
+  for (auto [prefix, error] : {std::pair{std::string("dqn_"), consistency_error(c.discrete)},
+                               std::pair{std::string("ddpg_"), consistency_error(c.continuous)}}) {
+    if (error) return std::pair{prefix + error->first, error->second};
+  }
+  return input_error(c.input);
+}
+
+template <class Config>
 std::optional<std::pair<std::string, std::string>> consistency_error(const Config& c) {
+  if constexpr (std::is_same_v<Config, HybridConfig> || std::is_same_v<Config, TcHybridConfig>) {
+    return hybrid_consistency_error(c);
+  } else {
   if (auto e = check_consistency(c.batch, c.replay_capacity)) return std::pair{std::string("batch"), *e};
   if (auto e = input_error(c.input)) return e;
   if constexpr (std::is_base_of_v<DqnConfig, Config>) {
@@ -313,6 +331,50 @@ std::optional<std::pair<std::string, std::string>> consistency_error(const Confi
     }
   }
   return std::nullopt;
+  }
+}
+
+// A head's fields under its prefix, without the input fields (the hybrid has them once).
+template <class Head>
+void add_head_fields(std::vector<ConfigField>& fields, Head& head, const std::string& prefix) {
+  InputConfig unused;
+  std::vector<ConfigField> input;
+  add_input_fields(input, unused);
+  for (ConfigField& field : config_fields(head)) {
+    const bool is_input =
+        std::any_of(input.begin(), input.end(), [&](const ConfigField& f) { return f.name == field.name; });
+    if (is_input) continue;
+    const std::string old_name = field.name;
+    field.name = prefix + old_name;
+    field.help = (prefix == "dqn_" ? "DQN head: " : "DDPG head: ") + field.help;
+    // The head's own messages name the unprefixed field: name the prefixed one instead.
+    field.assign = [assign = field.assign, name = field.name, old_name](const SettingValue& v) {
+      try {
+        assign(v);
+      } catch (const ConfigError& e) {
+        std::string message = e.what();
+        if (message.rfind(old_name, 0) == 0) message = name + message.substr(old_name.size());
+        throw ConfigError(name, message);
+      }
+    };
+    field.check = [check = field.check, name = field.name, old_name]() -> std::optional<std::string> {
+      auto error = check();
+      if (error && error->rfind(old_name, 0) == 0) *error = name + error->substr(old_name.size());
+      return error;
+    };
+    fields.push_back(std::move(field));
+  }
+}
+
+template <class Q, class C>
+std::vector<ConfigField> hybrid_fields(HybridConfigOf<Q, C>& c) {
+  std::vector<ConfigField> fields;
+  add_head_fields(fields, c.discrete, "dqn_");
+  add_head_fields(fields, c.continuous, "ddpg_");
+  fields.push_back(bool_field("condition_on_discrete", c.condition_on_discrete,
+                              "the DDPG head's actor and critic also see the discrete choice, one-hot"));
+  add_input_fields(fields, c.input);
+  return fields;
 }
 
 }  // namespace
@@ -392,6 +454,9 @@ std::vector<ConfigField> config_fields(TcDdpgConfig& c) {
   return fields;
 }
 
+std::vector<ConfigField> config_fields(HybridConfig& c) { return hybrid_fields(c); }
+std::vector<ConfigField> config_fields(TcHybridConfig& c) { return hybrid_fields(c); }
+
 template <class Config>
 void validate(const Config& config) {
   Config copy = config;
@@ -439,6 +504,8 @@ TCRL_INSTANTIATE(DqnConfig)
 TCRL_INSTANTIATE(TcDqnConfig)
 TCRL_INSTANTIATE(DdpgConfig)
 TCRL_INSTANTIATE(TcDdpgConfig)
+TCRL_INSTANTIATE(HybridConfig)
+TCRL_INSTANTIATE(TcHybridConfig)
 #undef TCRL_INSTANTIATE
 
 }  // namespace tcrl::agents

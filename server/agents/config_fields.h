@@ -24,6 +24,8 @@ std::vector<ConfigField> config_fields(DqnConfig& config);
 std::vector<ConfigField> config_fields(TcDqnConfig& config);
 std::vector<ConfigField> config_fields(DdpgConfig& config);
 std::vector<ConfigField> config_fields(TcDdpgConfig& config);
+std::vector<ConfigField> config_fields(HybridConfig& config);
+std::vector<ConfigField> config_fields(TcHybridConfig& config);
 
 // Applies settings to config, checking each one; throws ConfigError naming the first bad
 // field (unknown name, wrong type, out of range), leaving config unspecified on error.

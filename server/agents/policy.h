@@ -44,9 +44,9 @@ class Policy {
 
   virtual void begin_episode(ExplorationState& stream) const = 0;
 
-  // The generator's state, for checkpoints (the net is republished from the agent).
-  void save_rng(nn::StateWriter& out) const { out.rng(rng_); }
-  void load_rng(nn::StateReader& in) { in.rng(rng_); }
+  // The generators' state, for checkpoints (the nets are republished from the agent).
+  virtual void save_rng(nn::StateWriter& out) const { out.rng(rng_); }
+  virtual void load_rng(nn::StateReader& in) { in.rng(rng_); }
 
   // The acting net; agents copy their weights into it to publish a new snapshot.
   nn::Mlp& net() { return net_; }

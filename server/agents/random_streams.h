@@ -15,6 +15,7 @@ enum class RandomStream : std::uint64_t {
   replay = 2,        // mini-batch sampling
   exploration = 3,   // epsilon draws, exploration noise, uniform warm-up actions (the policy's)
   target_noise = 4,  // TC-DDPG's target-action noise
+  hybrid_box = 5,    // a hybrid agent's DDPG head: its streams derive from this one's seed
 };
 
 // The seed of one stream: SplitMix64 of the session seed and the stream's number, so

@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include "proto/error.h"
+
 namespace tcrl::service {
 namespace {
 
@@ -59,6 +61,11 @@ Map inputs_of(const agents::InputScaler& scaler, int obs_dim) {
 
 Map export_policy(Session& session) {
   const agents::AgentSpec& spec = session.info().spec;
+  if (spec.action.has_discrete() && !spec.action.low.empty()) {
+    throw proto::ProtocolError(proto::code::kUnavailable,
+                               "export of hybrid sessions (" + spec.algo + ") is not supported yet: only discrete and "
+                               "box sessions can be exported");
+  }
   Array layers;
   session.read_acting_net([&](const nn::Mlp& net) {
     for (const nn::DenseLayer& layer : net.layers()) {

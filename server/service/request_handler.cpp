@@ -17,16 +17,29 @@ using proto::Array;
 using proto::Map;
 using proto::Value;
 
+// An integer (discrete), an array (box), or {"discrete": k, "continuous": [...]} (hybrid).
 Value action_value(const agents::Action& a) {
   if (a.continuous.empty()) return Value(a.discrete);
   Array values;
   for (float v : a.continuous) values.emplace_back(static_cast<double>(v));
-  return Value(std::move(values));
+  if (a.discrete < 0) return Value(std::move(values));
+  return Value(Map{{"discrete", a.discrete}, {"continuous", std::move(values)}});
 }
 
 // The action a transition carries, checked against the session's space.
 agents::Action parse_action(const Value& v, const agents::ActionSpace& space, const std::string& field) {
   agents::Action action;
+  if (space.has_discrete() && !space.low.empty()) {
+    if (v.get_if<Map>() == nullptr) {
+      throw proto::ProtocolError(proto::code::kBadField,
+                                 field + " must be a hybrid action {\"discrete\": k, \"continuous\": [...]}");
+    }
+    agents::ActionSpace discrete = agents::ActionSpace::discrete(space.n);
+    agents::ActionSpace box = agents::ActionSpace::box(space.low, space.high);
+    action.discrete = parse_action(proto::required(v, "discrete"), discrete, field + ".discrete").discrete;
+    action.continuous = parse_action(proto::required(v, "continuous"), box, field + ".continuous").continuous;
+    return action;
+  }
   if (space.has_discrete()) {
     const auto* i = v.get_if<std::int64_t>();
     if (i == nullptr || *i < 0 || *i >= space.n) {
@@ -85,7 +98,8 @@ Value inputs_value(const agents::InputScaler& scaler) {
 // Bytes of an act reply for rows actions, at most: msgpack float64 is 9 bytes, an int at
 // most 9, an array header 5, and the envelope well under 64 plus the id.
 std::size_t act_reply_bytes(std::size_t rows, const agents::ActionSpace& space) {
-  const std::size_t action = space.has_discrete() ? 9 : 5 + 9 * space.low.size();
+  const std::size_t action = (space.has_discrete() ? 9 : 0) + (space.low.empty() ? 0 : 5 + 9 * space.low.size()) +
+                             (space.has_discrete() && !space.low.empty() ? 32 : 0);  // a hybrid map's keys
   return 5 + rows * action + 64 + 256;
 }
 

@@ -36,7 +36,7 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
   CHECK(integer(hello, "v") == 1);
   CHECK(text(hello, "server") == "tcrl");
   CHECK(integer(hello, "protocol") == 1);
-  CHECK(array(hello, "algos") == Array{"tc-dqn", "dqn", "tc-ddpg", "ddpg"});
+  CHECK(array(hello, "algos") == Array{"tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid"});
   CHECK(array(hello, "ops") == Array{"hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream", "export"});
   CHECK(text(hello, "learner") == "sync");
   const Value& limits = at(hello, "limits");
@@ -212,4 +212,51 @@ TEST_CASE("actor streams end on request and expire when idle, so new ones find r
   REQUIRE(at(step("b"), "ok") == Value(true));  // b steps again: it stays
   REQUIRE(at(step("f"), "ok") == Value(true));  // making f drops c, d and e
   CHECK(actors() == 2);
+}
+
+TEST_CASE("a hybrid session speaks {discrete, continuous} actions in step, act and observe", "[integration][ops][hybrid]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  RawClient client(server.endpoint(), zmq::socket_type::dealer);
+  const Value created = client.call({{"op", "create"}, {"algo", "tc-hybrid"}, {"obs_dim", 2},
+                                     {"action", Map{{"n", 5}, {"low", Array{-1.0, 0.0}}, {"high", Array{1.0, 2.0}}}},
+                                     {"config", Map{{"dqn_learning_starts", 5.0}, {"ddpg_learning_starts", 5.0},
+                                                    {"dqn_batch", 4.0}, {"ddpg_batch", 4.0}}}});
+  const std::string s = text(created, "session");
+  auto check_action = [](const Value& a) {
+    REQUIRE(a.get_if<Map>() != nullptr);
+    const std::int64_t k = integer(a, "discrete");
+    CHECK((k >= 0 && k < 5));
+    const Array& c = array(a, "continuous");
+    REQUIRE(c.size() == 2);
+    CHECK(std::abs(c[0].number()) <= 1.0);
+    CHECK((c[1].number() >= 0.0 && c[1].number() <= 2.0));
+  };
+  for (int t = 0; t < 12; ++t) {
+    Map step{{"op", "step"}, {"session", s}, {"obs", Array{0.1 * t, -0.2}}};
+    if (t == 0) step.emplace_back("reset", true); else step.emplace_back("reward", -1.0);
+    check_action(at(client.call(std::move(step)), "action"));
+  }
+  const Array batch = array(client.call({{"op", "act"}, {"session", s}, {"obs", Array{Array{0.0, 0.0}, Array{1.0, 1.0}}},
+                                         {"explore", false}}),
+                            "action");
+  REQUIRE(batch.size() == 2);
+  for (const Value& a : batch) check_action(a);
+
+  const Map good{{"discrete", 3}, {"continuous", Array{0.5, 1.5}}};
+  auto observe = [&](Value action) {
+    return client.call({{"op", "observe"}, {"session", s},
+                        {"transitions", Array{Map{{"obs", Array{0.0, 0.0}}, {"action", std::move(action)}, {"reward", 1.0},
+                                                  {"next_obs", Array{0.1, 0.0}}}}}});
+  };
+  CHECK(integer(observe(Value(good)), "observed") == 1);
+  const Value stats = at(client.call({{"op", "stats"}, {"session", s}}), "stats");
+  CHECK(integer(stats, "env_steps") == 12);
+  CHECK(integer(stats, "gradient_steps") > 0);
+  for (const Value& bad : {Value(3), Value(Array{0.5, 1.5}), Value(Map{{"discrete", 5}, {"continuous", Array{0.5, 1.5}}}),
+                           Value(Map{{"discrete", 1}, {"continuous", Array{0.5, 2.5}}}), Value(Map{{"continuous", Array{0.5, 1.5}}})}) {
+    const Value refused = observe(bad);
+    CHECK(text(at(refused, "error"), "code") == "bad_field");
+  }
+  const Value exported = client.call({{"op", "export"}, {"session", s}});
+  CHECK(text(at(exported, "error"), "code") == "unavailable");
 }

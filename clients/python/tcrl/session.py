@@ -40,15 +40,35 @@ class StepReply:
 
 
 def _action_from_wire(action):
+    """An int (discrete), a float32 array (box), or for a hybrid session the tuple
+    (k, float32 array), Gymnasium's form for a Tuple(Discrete, Box) space."""
     if action is None or isinstance(action, int):
         return action
+    if isinstance(action, dict):
+        return int(action["discrete"]), np.asarray(action["continuous"], dtype=np.float32)
     return np.asarray(action, dtype=np.float32)
 
 
 def _batch_from_wire(actions):
     if all(isinstance(a, int) for a in actions):
         return np.asarray(actions, dtype=np.int64)
+    if actions and isinstance(actions[0], dict):
+        return [_action_from_wire(a) for a in actions]  # a list of (k, array) tuples
     return np.asarray(actions, dtype=np.float32)
+
+
+def action_to_wire(action):
+    """The wire form of an action: a hybrid (k, array) tuple or {"discrete", "continuous"}
+    map becomes the protocol's map; a numpy array float values; an int stays."""
+    if isinstance(action, dict):
+        return {"discrete": int(action["discrete"]), "continuous": wire.float_array(action["continuous"])}
+    if isinstance(action, tuple) and len(action) == 2 and isinstance(action[1], (list, tuple, np.ndarray)):
+        return {"discrete": int(action[0]), "continuous": wire.float_array(action[1])}
+    if isinstance(action, np.ndarray):
+        return wire.float_array(action)
+    if isinstance(action, np.integer):
+        return int(action)
+    return action
 
 
 def _is_batch(obs):
@@ -142,7 +162,7 @@ class Session:
         """
         if not _is_batch(obs):
             reply = self._request("act", obs=wire.float_array(obs), explore=explore, reset=bool(reset))
-            return _action_from_wire(wire.reply_field(reply, "act", "action", (int, list)))
+            return _action_from_wire(wire.reply_field(reply, "act", "action", (int, list, dict)))
         actions = []
         size = self._items_per_request(wire.float_array(obs[0]))
         while len(actions) < len(obs):
@@ -202,7 +222,7 @@ class Session:
                 raise ValueError(f"a transition needs obs, action, reward and next_obs; missing {sorted(missing)}")
             action = t["action"]
             encoded.append({"obs": wire.float_array(t["obs"]), "next_obs": wire.float_array(t["next_obs"]),
-                            "action": wire.float_array(action) if isinstance(action, np.ndarray) else action,
+                            "action": action_to_wire(action),
                             "reward": t["reward"], "terminated": bool(t.get("terminated", False)),
                             "truncated": bool(t.get("truncated", False))})
         observed = 0

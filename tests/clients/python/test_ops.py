@@ -22,7 +22,7 @@ def dqn(client, **kw):
 def test_hello_reports_the_server_and_its_limits(client):
     hello = client.hello()
     assert hello["server"] == "tcrl" and hello["protocol"] == 1
-    assert set(hello["algos"]) == {"tc-dqn", "dqn", "tc-ddpg", "ddpg"}
+    assert set(hello["algos"]) == {"tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid"}
     assert {"hello", "create", "act", "step", "observe", "stats", "save", "list", "close"} <= set(hello["ops"])
     assert not {"v", "id", "ok"} & set(hello)
     assert client.limits["max_batch"] == 4096 and client.limits["max_abs_value"] == 1e6
@@ -258,3 +258,23 @@ def test_a_client_block_closes_the_connection(endpoint):
         client.hello()
     with pytest.raises(ValueError, match="closed"):
         client.hello()
+
+
+def test_a_hybrid_session_answers_tuples_and_takes_tuples_or_maps(client):
+    session = client.create_session(algo="tc-hybrid", obs_dim=2, action={"n": 5, "low": [-1.0, -1.0], "high": [1.0, 1.0]},
+                                    seed=1, config={"dqn_learning_starts": 4, "ddpg_learning_starts": 4,
+                                                    "dqn_batch": 4, "ddpg_batch": 4})
+    reply = session.step(np.array([0.1, 0.2]), reset=True)
+    k, valves = reply.action  # Gymnasium's Tuple(Discrete(5), Box(2)) form
+    assert isinstance(k, int) and 0 <= k < 5
+    assert valves.dtype == np.float32 and valves.shape == (2,) and np.all(np.abs(valves) <= 1)
+    one = session.act(np.array([0.1, 0.2]), explore=False)
+    assert isinstance(one, tuple) and isinstance(one[0], int)
+    batch = session.act(np.zeros((3, 2), dtype=np.float32), explore=False)
+    assert len(batch) == 3 and all(isinstance(a, tuple) and a[1].shape == (2,) for a in batch)
+    transitions = [{"obs": [0.0, 0.0], "action": (2, np.array([0.5, -0.5])), "reward": 1.0, "next_obs": [0.1, 0.0]},
+                   {"obs": [0.1, 0.0], "action": {"discrete": 4, "continuous": [1.0, 0.0]}, "reward": 0.0,
+                    "next_obs": [0.2, 0.0], "terminated": True}]
+    assert session.observe(transitions) == 2
+    with pytest.raises(tcrl.BadField, match="discrete"):
+        session.observe([{"obs": [0.0, 0.0], "action": (9, [0.0, 0.0]), "reward": 0.0, "next_obs": [0.0, 0.0]}])

@@ -1,0 +1,165 @@
+#include "agents/hybrid_agent.h"
+
+#include <stdexcept>
+
+#include "agents/config_fields.h"
+#include "agents/random_streams.h"
+
+namespace tcrl::agents {
+namespace {
+
+// The DDPG head's input: the observation, then the discrete choice one-hot when conditioned.
+void continuous_input(std::span<const float> obs, int choice, bool condition, int n, std::vector<float>& out) {
+  out.assign(obs.begin(), obs.end());
+  if (!condition) return;
+  out.resize(obs.size() + static_cast<std::size_t>(n), 0.0f);
+  out[obs.size() + static_cast<std::size_t>(choice)] = 1.0f;
+}
+
+// Acting: the DQN head's choice, then the DDPG head's box action given it.
+class HybridPolicy final : public Policy {
+ public:
+  HybridPolicy(std::unique_ptr<Policy> discrete, std::unique_ptr<Policy> continuous, bool condition, int n)
+      : Policy(nn::MlpSpec{discrete->obs_dim(), {1}, 1}, 0),  // the base's net is unused
+        discrete_(std::move(discrete)),
+        continuous_(std::move(continuous)),
+        condition_(condition),
+        n_(n) {}
+
+  Action act(std::span<const float> obs, bool explore, ExplorationState& stream, std::int64_t env_steps) override {
+    check_obs(obs);
+    Action action = discrete_->act(obs, explore, stream, env_steps);
+    continuous_input(obs, action.discrete, condition_, n_, input_);
+    action.continuous = continuous_->act(input_, explore, stream, env_steps).continuous;
+    return action;
+  }
+  void begin_episode(ExplorationState& stream) const override { continuous_->begin_episode(stream); }
+  void save_rng(nn::StateWriter& out) const override {
+    discrete_->save_rng(out);
+    continuous_->save_rng(out);
+  }
+  void load_rng(nn::StateReader& in) override {
+    discrete_->load_rng(in);
+    continuous_->load_rng(in);
+  }
+
+  Policy& discrete() { return *discrete_; }
+  Policy& continuous() { return *continuous_; }
+
+ private:
+  void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
+                std::span<ExplorationState> streams, std::vector<Action>& out) override {
+    ExplorationState independent;
+    for (Eigen::Index i = 0; i < obs.rows(); ++i) {
+      std::vector<float> row(obs.row(i).data(), obs.row(i).data() + obs.cols());
+      ExplorationState& stream = streams.empty() ? independent : streams[i];
+      out.push_back(act(row, explore, stream, env_steps));
+    }
+  }
+
+  std::unique_ptr<Policy> discrete_, continuous_;
+  bool condition_;
+  int n_;
+  std::vector<float> input_;
+};
+
+void check_space(const ActionSpace& action) {
+  validate(action);
+  if (!action.has_discrete() || action.continuous_dim() == 0) {
+    throw ConfigError("action", "a hybrid agent needs an action space with both n and low/high");
+  }
+}
+
+}  // namespace
+
+HybridAgent::HybridAgent(const HybridConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed)
+    : HybridAgent(config, "hybrid", obs_dim, action, seed) {}
+
+HybridAgent::HybridAgent(const TcHybridConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed)
+    : HybridAgent(config, "tc-hybrid", obs_dim, action, seed) {}
+
+template <class Config>
+HybridAgent::HybridAgent(const Config& config, std::string algo, int obs_dim, const ActionSpace& action,
+                         std::uint64_t seed)
+    : algo_(std::move(algo)), obs_dim_(obs_dim), space_(action), input_(config.input),
+      condition_(config.condition_on_discrete) {
+  validate(config);
+  check_space(action);
+  discrete_ = std::make_unique<DqnAgent>(config.discrete, obs_dim, action.n, seed);
+  continuous_ = std::make_unique<DdpgAgent>(config.continuous, continuous_obs_dim(condition_, obs_dim, action),
+                                            box_of(action), stream_seed(seed, RandomStream::hybrid_box));
+}
+
+Action HybridAgent::act(std::span<const float> obs, bool explore, ExplorationState& stream) {
+  Action action = discrete_->act(obs, explore, stream);
+  continuous_input(obs, action.discrete, condition_, space_.n, c_obs_);
+  action.continuous = continuous_->act(c_obs_, explore, stream).continuous;
+  return action;
+}
+
+std::unique_ptr<Policy> HybridAgent::make_policy(std::uint64_t seed) const {
+  return std::make_unique<HybridPolicy>(discrete_->make_policy(seed),
+                                        continuous_->make_policy(stream_seed(seed, RandomStream::hybrid_box)),
+                                        condition_, space_.n);
+}
+
+void HybridAgent::publish(Policy& policy) const {
+  auto& hybrid = dynamic_cast<HybridPolicy&>(policy);
+  discrete_->publish(hybrid.discrete());
+  continuous_->publish(hybrid.continuous());
+}
+
+void HybridAgent::observe(const Transition& t) {
+  if (t.action.discrete < 0 || t.action.discrete >= space_.n ||
+      static_cast<int>(t.action.continuous.size()) != space_.continuous_dim()) {
+    throw std::invalid_argument("a hybrid transition needs a discrete index in 0.." + std::to_string(space_.n - 1) +
+                                " and " + std::to_string(space_.continuous_dim()) + " continuous values");
+  }
+  discrete_->observe({t.obs, Action{t.action.discrete, {}}, t.reward, t.next_obs, t.terminated, t.truncated});
+  // At s' the DDPG head will act given the DQN head's choice there: its greedy one.
+  const int next_choice = condition_ ? discrete_->act(t.next_obs, false, greedy_stream_).discrete : 0;
+  continuous_input(t.obs, t.action.discrete, condition_, space_.n, c_obs_);
+  continuous_input(t.next_obs, next_choice, condition_, space_.n, c_next_obs_);
+  continuous_->observe({c_obs_, Action{-1, t.action.continuous}, t.reward, c_next_obs_, t.terminated, t.truncated});
+}
+
+std::int64_t HybridAgent::gradient_steps_due() const {
+  return discrete_->gradient_steps_due() + continuous_->gradient_steps_due();
+}
+
+void HybridAgent::train_step() {
+  if (discrete_->gradient_steps_due() > 0) {
+    discrete_->train_step();
+  } else {
+    continuous_->train_step();
+  }
+}
+
+AgentStats HybridAgent::stats() const {
+  const AgentStats q = discrete_->stats(), c = continuous_->stats();
+  AgentStats s;
+  s.env_steps = q.env_steps;
+  s.gradient_steps = q.gradient_steps + c.gradient_steps;
+  s.target_updates = q.target_updates + c.target_updates;
+  s.skipped_target_updates = q.skipped_target_updates + c.skipped_target_updates;
+  s.nonfinite_steps = q.nonfinite_steps + c.nonfinite_steps;
+  s.last_td_loss = q.last_td_loss + c.last_td_loss;  // the two heads' TD losses, summed
+  s.last_tc_loss = q.last_tc_loss + c.last_tc_loss;
+  s.epsilon = q.epsilon;
+  s.noise_scale = c.noise_scale;
+  return s;
+}
+
+bool HybridAgent::nets_finite() const { return discrete_->nets_finite() && continuous_->nets_finite(); }
+
+void HybridAgent::save_state(nn::StateWriter& out) const {
+  discrete_->save_state(out);
+  continuous_->save_state(out);
+}
+
+void HybridAgent::load_state(nn::StateReader& in) {
+  discrete_->load_state(in);
+  continuous_->load_state(in);
+}
+
+}  // namespace tcrl::agents
