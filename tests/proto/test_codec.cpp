@@ -155,14 +155,18 @@ TEST_CASE("raw signals keep double precision and take a larger bound only where 
   CHECK(proto::signal_field(Value(Map{{"reward", -3e8}}), "reward", 1e30) == -3e8);
 }
 
-TEST_CASE("action spaces are {n} or {low, high}", "[proto]") {
+TEST_CASE("action spaces are {n}, {low, high}, or all three (hybrid)", "[proto]") {
   CHECK(proto::action_spec(Value(Map{{"n", 3}}), 8).n == 3);
   const auto box = proto::action_spec(Value(Map{{"low", Array{-1.0, 0}}, {"high", Array{1.0, 5}}}), 8);
   CHECK(box.high == std::vector<float>{1.0f, 5.0f});
   CHECK(code_of([] { proto::action_spec(Value(Map{{"n", 1}}), 8); }) == "bad_field");
   CHECK(code_of([] { proto::action_spec(Value(Map{{"low", Array{1.0}}, {"high", Array{-1.0}}}), 8); }) == "bad_field");
   CHECK(code_of([] { proto::action_spec(Value(Map{{"low", Array{1.0}}}), 8); }) == "bad_field");
-  CHECK(code_of([] { proto::action_spec(Value(Map{{"n", 2}, {"low", Array{1.0}}, {"high", Array{2.0}}}), 8); }) == "bad_field");
+  const auto hybrid = proto::action_spec(Value(Map{{"n", 5}, {"low", Array{1.0}}, {"high", Array{2.0}}}), 8);
+  CHECK(hybrid.n == 5);
+  CHECK(hybrid.low == std::vector<float>{1.0f});
+  CHECK(code_of([] { proto::action_spec(Value(Map{{"n", 2}, {"low", Array{1.0}}}), 8); }) == "bad_field");
+  CHECK(code_of([] { proto::action_spec(Value(Map{{"n", 1}, {"low", Array{1.0}}, {"high", Array{2.0}}}), 8); }) == "bad_field");
   CHECK(code_of([] { proto::action_spec(Value(Map{{"low", Array(9, Value(0.0))}, {"high", Array(9, Value(1.0))}}), 8); }) == "bad_field");
   CHECK(code_of([] { proto::action_spec(Value(3), 8); }) == "bad_field");
 }
