@@ -11,9 +11,15 @@ namespace {
 // Evaluation starts are drawn from a stream apart from training's.
 constexpr std::uint64_t kEvalSeedOffset = 1'000'003;
 
-std::vector<double> evaluate(Controller& controller, const RunOptions& options) {
-  auto env = envs::make_environment(options.env);
+struct Evaluation {
   std::vector<double> returns;
+  nlohmann::json totals = nlohmann::json::object();  // the env's episode totals, mean over episodes
+};
+
+Evaluation evaluate(Controller& controller, const RunOptions& options) {
+  auto env = envs::make_environment(options.env);
+  Evaluation evaluation;
+  std::vector<double>& returns = evaluation.returns;
   for (int e = 0; e < options.eval_episodes; ++e) {
     std::vector<double> obs =
         env->reset(e == 0 ? std::optional<std::uint64_t>(options.seed + kEvalSeedOffset) : std::nullopt);
@@ -25,9 +31,28 @@ std::vector<double> evaluate(Controller& controller, const RunOptions& options) 
       if (step.terminated || step.truncated) break;
     }
     returns.push_back(total);
+    for (const auto& [name, value] : env->episode_totals()) {
+      evaluation.totals[name] = evaluation.totals.value(name, 0.0) + value / options.eval_episodes;
+    }
   }
-  return returns;
+  return evaluation;
 }
+
+// The env's rule-based controller: greedy is its action; nothing is learned.
+class BaselineController final : public Controller {
+ public:
+  explicit BaselineController(const std::string& env) : env_(envs::make_environment(env)) {}
+  envs::EnvAction begin_episode(const std::vector<double>& obs) override { return greedy(obs); }
+  std::optional<envs::EnvAction> step(const std::vector<double>& obs, double, bool terminated, bool truncated) override {
+    if (terminated || truncated) return std::nullopt;
+    return greedy(obs);
+  }
+  envs::EnvAction greedy(const std::vector<double>& obs) override { return env_->baseline_action(obs); }
+  nlohmann::json summary_fields() override { return {{"controller", "baseline"}}; }
+
+ private:
+  std::unique_ptr<envs::Environment> env_;
+};
 
 }  // namespace
 
@@ -71,7 +96,9 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
   nlohmann::json fields = controller.summary_fields();
 
   const auto t_eval = Clock::now();
-  report.set_eval_returns(evaluate(controller, options));
+  Evaluation evaluation = evaluate(controller, options);
+  report.set_eval_returns(evaluation.returns);
+  if (!evaluation.totals.empty()) fields["eval_totals"] = evaluation.totals;
   fields["eval_wall_s"] = std::chrono::duration<double>(Clock::now() - t_eval).count();
   fields["early_fall_reward"] =
       options.early_fall_reward ? nlohmann::json(*options.early_fall_reward) : nlohmann::json(nullptr);
@@ -80,6 +107,13 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
     fields["gradient_steps_per_s"] = fields["updates"].get<double>() / wall_s;
   }
   return report.summary(step, wall_s, fields);
+}
+
+nlohmann::json run_baseline(const RunOptions& options) {
+  BaselineController controller(options.env);
+  RunOptions evaluation_only = options;
+  evaluation_only.steps = 0;
+  return run_episodes(evaluation_only, controller, nullptr);
 }
 
 }  // namespace tcrl::clients

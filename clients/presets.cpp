@@ -10,6 +10,16 @@ const std::vector<std::string>& preset_names() {
 }
 
 Preset preset(const std::string& name, const std::string& env) {
+  if (env.rfind("cooling", 0) == 0) {
+    if (name == "paper") throw std::invalid_argument("preset paper has no settings for " + env + ": use tcrl");
+    // The plant's signals in their units, scaled by their physical ranges (envs/COOLING.md):
+    // zone temperatures °C, loads kW, price €/kWh, then the hour as sin and cos.
+    return {{{"obs_scaling", std::string("range")},
+             {"obs_low", std::vector<double>{18.0, 18.0, 0.0, 0.0, 0.0, -1.0, -1.0}},
+             {"obs_high", std::vector<double>{27.0, 27.0, 60.0, 45.0, 0.5, 1.0, 1.0}}},
+            std::nullopt,
+            std::nullopt};
+  }
   if (name == "tcrl") return {};
   if (name != "paper") {
     throw std::invalid_argument("preset \"" + name + "\" is unknown: expected tcrl or paper");

@@ -59,32 +59,51 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
                  "stop at a last-10 mean of 490 or more), and OU noise on pendulum")
       ->check(CLI::IsMember(preset_names()))
       ->capture_default_str();
+  app.add_flag("--baseline", o.baseline,
+               "run the env's documented rule-based controller on the evaluation episodes' seeds instead of "
+               "learning (cooling envs; envs/COOLING.md)");
   app.add_flag("--step-rewards", o.step_rewards, "with --json, each episode line lists its step rewards");
   app.add_flag("--quiet", o.quiet, "no progress line on stderr");
   app.add_flag("--show-config", o.show_config,
                "print every setting of --algo with its value, meaning and range, then exit");
 }
 
+namespace {
+
+agents::ActionKind kind_of(const envs::EnvSpec& spec) {
+  if (spec.n_actions > 0 && !spec.low.empty()) return agents::ActionKind::hybrid;
+  return spec.n_actions > 0 ? agents::ActionKind::discrete : agents::ActionKind::box;
+}
+
+// The TC variant of each action kind, the default --algo.
+std::string default_algo(agents::ActionKind kind) {
+  return kind == agents::ActionKind::discrete ? "tc-dqn" : kind == agents::ActionKind::box ? "tc-ddpg" : "tc-hybrid";
+}
+
+}  // namespace
+
 void finish_run_options(RunOptions& o) {
-  if (o.algo.empty()) o.algo = o.env == "cartpole" ? "tc-dqn" : "tc-ddpg";
+  if (o.show_config && !o.algo.empty()) {  // any env of the algorithm's kind lists its settings
+    const agents::ActionKind kind = agents::find_algorithm(o.algo).action;
+    o.env = kind == agents::ActionKind::discrete ? "cartpole" : kind == agents::ActionKind::box ? "pendulum" : "cooling";
+  }
+  const envs::EnvSpec spec = envs::make_environment(o.env)->spec();
+  const agents::ActionKind env_kind = kind_of(spec);
+  if (o.algo.empty()) o.algo = default_algo(env_kind);
   const agents::ActionKind algo_kind = agents::find_algorithm(o.algo).action;
-  const bool discrete_algo = algo_kind == agents::ActionKind::discrete;
-  if (o.show_config) o.env = discrete_algo ? "cartpole" : "pendulum";
-  const bool discrete_env = envs::make_environment(o.env)->spec().n_actions > 0;
-  if (o.steps == 0) o.steps = discrete_env ? 50000 : 20000;
+  if (o.steps == 0) o.steps = o.env == "cartpole" ? 50000 : 20000;
   const Preset chosen = preset(o.preset, o.env);
   if (!o.early_fall_reward) o.early_fall_reward = chosen.early_fall_reward;
   o.solve_rule = chosen.solve_rule;
-  const agents::ActionKind env_kind = discrete_env ? agents::ActionKind::discrete : agents::ActionKind::box;
-  if (algo_kind != env_kind && !o.show_config) {
+  if (algo_kind != env_kind) {
     std::vector<std::string> fitting;
     for (const auto& a : agents::algorithms()) {
-      if (a.action == (discrete_env ? agents::ActionKind::discrete : agents::ActionKind::box)) fitting.push_back(a.name);
+      if (a.action == env_kind) fitting.push_back(a.name);
     }
     throw std::invalid_argument("--algo " + o.algo + " does not fit --env " + o.env + ": " + o.env + " needs " +
                                 agents::join(fitting, " or "));
   }
-  if (o.early_fall_reward && !discrete_env) {
+  if (o.early_fall_reward && o.env != "cartpole") {
     throw std::invalid_argument("--early-fall-reward applies to cartpole only");
   }
 }

@@ -1,5 +1,7 @@
 #include "clients/run_report.h"
 
+#include <limits>
+
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -15,6 +17,8 @@ std::string SolveRule::text() const {
 SolveRule default_rule(const std::string& env) {
   if (env == "cartpole") return {10, 490.0, true};
   if (env == "pendulum") return {10, -200.0, false};
+  // The cooling plant has no solved state: runs go on for their step budget.
+  if (env.rfind("cooling", 0) == 0) return {10, std::numeric_limits<double>::infinity(), false};
   throw std::invalid_argument("no solve rule for environment \"" + env + "\"");
 }
 

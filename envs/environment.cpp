@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "envs/cartpole.h"
+#include "envs/cooling.h"
 #include "envs/pendulum.h"
 
 namespace tcrl::envs {
@@ -81,17 +82,107 @@ class PendulumEnvironment final : public Environment {
   Pendulum env_;
 };
 
+// The cooling plant (envs/COOLING.md) in three variants: a set-point and two valves
+// (hybrid), the set-point alone with the valves fixed at 60 % open, or the valves
+// alone with the set-point fixed at its middle (10 °C).
+class CoolingEnvironment final : public Environment {
+ public:
+  enum class Variant { hybrid, setpoint, valves };
+  explicit CoolingEnvironment(Variant variant) : variant_(variant) {}
+
+  const EnvSpec& spec() const override {
+    static const EnvSpec hybrid{"cooling", CoolingPlant::kObsDim, CoolingPlant::kSetpoints, {-1.0, -1.0}, {1.0, 1.0},
+                                CoolingPlant::kMaxEpisodeSteps, CoolingPlant::kStateDim};
+    static const EnvSpec setpoint{"cooling-setpoint", CoolingPlant::kObsDim, CoolingPlant::kSetpoints, {}, {},
+                                  CoolingPlant::kMaxEpisodeSteps, CoolingPlant::kStateDim};
+    static const EnvSpec valves{"cooling-valves", CoolingPlant::kObsDim, 0, {-1.0, -1.0}, {1.0, 1.0},
+                                CoolingPlant::kMaxEpisodeSteps, CoolingPlant::kStateDim};
+    return variant_ == Variant::hybrid ? hybrid : variant_ == Variant::setpoint ? setpoint : valves;
+  }
+  std::vector<double> reset(std::optional<std::uint64_t> seed) override {
+    totals_ = {};
+    return to_vector(env_.reset(seed));
+  }
+  std::vector<double> set_state(const std::vector<double>& state) override {
+    totals_ = {};
+    env_.set_state(to_state<CoolingPlant::State>(state, "cooling"));
+    return to_vector(env_.observation());
+  }
+  EnvStep step(const EnvAction& action) override {
+    const auto r = env_.step(plant_action(action));
+    totals_.energy_kwh += env_.last_cost().energy_kwh;
+    totals_.cost += env_.last_cost().cost;
+    totals_.violation_kh += env_.last_cost().violation_kh;
+    return {to_vector(r.obs), r.reward, r.terminated, r.truncated};
+  }
+  std::vector<double> state() const override { return to_vector(env_.state()); }
+  int elapsed_steps() const override { return env_.elapsed_steps(); }
+  std::vector<std::pair<std::string, double>> episode_totals() const override {
+    return {{"energy_kwh", totals_.energy_kwh}, {"cost", totals_.cost}, {"violation_kh", totals_.violation_kh}};
+  }
+  EnvAction baseline_action(const std::vector<double>& obs) const override {
+    const CoolingPlant::Action a = cooling_baseline(obs);
+    switch (variant_) {
+      case Variant::hybrid:
+        return {a.setpoint, {a.valve.begin(), a.valve.end()}};
+      case Variant::setpoint:
+        return {a.setpoint, {}};
+      case Variant::valves:
+        break;
+    }
+    return {-1, {a.valve.begin(), a.valve.end()}};
+  }
+
+ private:
+  static constexpr double kFixedValve = 0.2;  // 60 % open
+  static constexpr int kFixedSetpoint = 2;    // 10 °C
+
+  CoolingPlant::Action plant_action(const EnvAction& action) const {
+    CoolingPlant::Action a;
+    a.setpoint = kFixedSetpoint;
+    a.valve.fill(kFixedValve);
+    const bool wants_discrete = variant_ != Variant::valves, wants_box = variant_ != Variant::setpoint;
+    if (wants_discrete) {
+      if (action.discrete < 0 || action.discrete >= CoolingPlant::kSetpoints) {
+        throw std::invalid_argument(spec().name + " takes a set-point index 0 to 4, got " +
+                                    std::to_string(action.discrete));
+      }
+      a.setpoint = action.discrete;
+    }
+    if (wants_box != (action.continuous.size() == CoolingPlant::kSites)) {
+      throw std::invalid_argument(spec().name + (wants_box ? " takes two valve settings, got " : " takes no valve "
+                                                                                                 "settings, got ") +
+                                  std::to_string(action.continuous.size()));
+    }
+    if (wants_box) std::copy(action.continuous.begin(), action.continuous.end(), a.valve.begin());
+    return a;
+  }
+
+  Variant variant_;
+  CoolingPlant env_;
+  CoolingPlant::StepCost totals_;
+};
+
 }  // namespace
 
+EnvAction Environment::baseline_action(const std::vector<double>&) const {
+  throw std::logic_error(spec().name + " has no baseline controller");
+}
+
 const std::vector<std::string>& environment_names() {
-  static const std::vector<std::string> names = {"cartpole", "pendulum"};
+  static const std::vector<std::string> names = {"cartpole", "pendulum", "cooling", "cooling-setpoint", "cooling-valves"};
   return names;
 }
 
 std::unique_ptr<Environment> make_environment(const std::string& name) {
   if (name == "cartpole") return std::make_unique<CartPoleEnvironment>();
   if (name == "pendulum") return std::make_unique<PendulumEnvironment>();
-  throw std::invalid_argument("unknown environment \"" + name + "\": expected cartpole or pendulum");
+  if (name == "cooling") return std::make_unique<CoolingEnvironment>(CoolingEnvironment::Variant::hybrid);
+  if (name == "cooling-setpoint") return std::make_unique<CoolingEnvironment>(CoolingEnvironment::Variant::setpoint);
+  if (name == "cooling-valves") return std::make_unique<CoolingEnvironment>(CoolingEnvironment::Variant::valves);
+  std::string names;
+  for (const auto& n : environment_names()) names += (names.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("unknown environment \"" + name + "\": expected one of " + names);
 }
 
 }  // namespace tcrl::envs

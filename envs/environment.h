@@ -6,15 +6,16 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tcrl::envs {
 
 struct EnvSpec {
-  std::string name;          // "cartpole" or "pendulum"
+  std::string name;          // one of environment_names()
   int obs_dim = 0;
   int n_actions = 0;         // discrete actions; 0 for a box
-  std::vector<double> low;   // box bounds; empty for discrete
+  std::vector<double> low;   // box bounds; empty for discrete (both set: a hybrid action)
   std::vector<double> high;
   int max_episode_steps = 0;
   int state_dim = 0;         // length of an exact initial state for set_state()
@@ -46,6 +47,12 @@ class Environment {
   // The internal state after the last reset or step.
   virtual std::vector<double> state() const = 0;
   virtual int elapsed_steps() const = 0;
+  // Totals since the last reset that the env reports beside its return (the cooling
+  // plant's energy, cost and comfort violation); none for the others.
+  virtual std::vector<std::pair<std::string, double>> episode_totals() const { return {}; }
+  // A documented rule-based controller's action for obs, for envs that have one (the
+  // cooling plant's); throws std::logic_error for the others.
+  virtual EnvAction baseline_action(const std::vector<double>& obs) const;
 };
 
 // The names make_environment accepts.

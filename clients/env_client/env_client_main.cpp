@@ -11,7 +11,7 @@
 
 namespace tcrl::clients {
 
-int env_client_main(int argc, char** argv, const std::string& env) {
+int env_client_main(int argc, char** argv, const std::string& env, const std::vector<std::string>& variants) {
   const std::string name = "tcrl-" + env;
   CLI::App app{"Runs " + env + " as an environment process of tcrl-server: each step sends the\n"
                "observation and reward and gets the next action while the server learns.\n"
@@ -27,6 +27,9 @@ int env_client_main(int argc, char** argv, const std::string& env) {
   int timeout_ms = 3000;
   int retries = 20;
   app.add_option("--endpoint", endpoint, "tcp-server endpoint")->capture_default_str();
+  if (!variants.empty()) {
+    app.add_option("--env", options.env, "variant of the environment")->check(CLI::IsMember(variants))->capture_default_str();
+  }
   add_run_flags(app, options, false);
   app.add_option("--session", session, "join this existing session as one more actor stream");
   app.add_flag("--create-only", create_only, "create a session, print its id and exit");
@@ -45,12 +48,19 @@ int env_client_main(int argc, char** argv, const std::string& env) {
     std::cerr << name << ": " << e.what() << '\n';
     return 2;
   }
-  if (actor.empty()) actor = env + "-" + std::to_string(::getpid());
+  if (actor.empty()) actor = options.env + "-" + std::to_string(::getpid());
 
   try {
     const auto settings = load_settings(options);
     if (options.show_config) {
       std::cout << config_listing(options, settings);
+      return 0;
+    }
+    if (options.baseline) {  // no server: the rule-based controller on the evaluation seeds
+      const auto summary = run_baseline(options);
+      std::cerr << name << ": baseline greedy eval mean " << summary["eval_mean_return"].dump() << " over "
+                << options.eval_episodes << " episodes\n";
+      if (options.json) std::cout << nlohmann::json{{"summary", summary}}.dump() << std::endl;
       return 0;
     }
     if (session.empty()) agents::describe_config(options.algo, settings);  // refuses bad settings before connecting

@@ -39,13 +39,15 @@ int main(int argc, char** argv) {
       return 0;
     }
     tcrl::clients::ProgressLine progress(std::cerr, !options.quiet);
-    const auto summary = tcrl::clients::train(
-        options, settings, [&](const nlohmann::json& episode, double steps_per_s) {
-          if (options.json) std::cout << episode.dump() << '\n';
-          progress.episode(episode["episode"].get<std::int64_t>(), episode["return"].get<double>(),
-                           episode["mean_10"].get<double>(), episode["step"].get<std::int64_t>(),
-                           steps_per_s);
-        });
+    const auto summary =
+        options.baseline
+            ? tcrl::clients::run_baseline(options)
+            : tcrl::clients::train(options, settings, [&](const nlohmann::json& episode, double steps_per_s) {
+                if (options.json) std::cout << episode.dump() << '\n';
+                progress.episode(episode["episode"].get<std::int64_t>(), episode["return"].get<double>(),
+                                 episode["mean_10"].get<double>(), episode["step"].get<std::int64_t>(),
+                                 steps_per_s);
+              });
     std::ostringstream closing;
     closing << "done: " << summary["episodes"] << " episodes, " << summary["steps"] << " steps in "
             << std::fixed << std::setprecision(2) << summary["wall_s"].get<double>() << " s; "

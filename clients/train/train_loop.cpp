@@ -2,35 +2,38 @@
 
 #include "agents/agent_factory.h"
 #include "agents/input_scaler.h"
+#include "agents/random_streams.h"
 #include "clients/episode_runner.h"
 
 namespace tcrl::clients {
 namespace {
 
+// {n}, {low, high}, or both for a hybrid env.
 agents::ActionSpace action_space(const envs::EnvSpec& spec) {
-  if (spec.n_actions > 0) return agents::ActionSpace::discrete(spec.n_actions);
-  return agents::ActionSpace::box({spec.low.begin(), spec.low.end()}, {spec.high.begin(), spec.high.end()});
+  return {spec.n_actions, {spec.low.begin(), spec.low.end()}, {spec.high.begin(), spec.high.end()}};
 }
 
 envs::EnvAction to_env_action(const agents::Action& a) {
   return {a.discrete, {a.continuous.begin(), a.continuous.end()}};
 }
 
-// An agent in this process: scales its inputs as a server session does
-// (agents/input_scaler.h), acts, observes each transition and trains what is due.
+// An agent in this process, run as a server session runs it: inputs scaled
+// (agents/input_scaler.h), actions from a policy published after each training, so a run
+// here and one through tcrl-server --learner sync take the same actions.
 class AgentController final : public Controller {
  public:
   AgentController(std::unique_ptr<agents::Agent> agent, const std::string& algo,
-                  const agents::Settings& settings)
+                  const agents::Settings& settings, std::uint64_t seed)
       : agent_(std::move(agent)),
         algo_(algo),
         settings_(settings),
-        scaler_(agent_->input_config(), agent_->obs_dim()) {}
+        scaler_(agent_->input_config(), agent_->obs_dim()),
+        policy_(agent_->make_policy(agents::stream_seed(seed, agents::RandomStream::exploration))) {}
 
   envs::EnvAction begin_episode(const std::vector<double>& obs) override {
     raw_obs_ = obs;
     scaler_.observe(raw_obs_);
-    agent_->begin_episode(stream_);
+    policy_->begin_episode(stream_);
     return choose();
   }
 
@@ -39,14 +42,14 @@ class AgentController final : public Controller {
     scaler_.observe(obs);  // both ends are scaled with the statistics that include the new one
     const std::vector<float> scaled = scaler_.scale(raw_obs_), next = scaler_.scale(obs);
     agent_->observe({scaled, action_, static_cast<float>(scaler_.scale_reward(reward)), next, terminated, truncated});
-    agent_->train_due();
+    if (agent_->train_due() > 0) agent_->publish(*policy_);
     if (terminated || truncated) return std::nullopt;
     raw_obs_ = obs;
     return choose();
   }
 
   envs::EnvAction greedy(const std::vector<double>& obs) override {
-    return to_env_action(agent_->act(scaler_.scale(obs), false, eval_stream_));
+    return to_env_action(policy_->act(scaler_.scale(obs), false, eval_stream_, agent_->stats().env_steps));
   }
 
   nlohmann::json summary_fields() override {
@@ -63,7 +66,7 @@ class AgentController final : public Controller {
 
  private:
   envs::EnvAction choose() {
-    action_ = agent_->act(scaler_.scale(raw_obs_), true, stream_);
+    action_ = policy_->act(scaler_.scale(raw_obs_), true, stream_, agent_->stats().env_steps);
     return to_env_action(action_);
   }
 
@@ -73,6 +76,7 @@ class AgentController final : public Controller {
   agents::ExplorationState stream_, eval_stream_;
   agents::Action action_;
   agents::InputScaler scaler_;
+  std::unique_ptr<agents::Policy> policy_;
   std::vector<double> raw_obs_;
 };
 
@@ -84,7 +88,7 @@ nlohmann::json train(const RunOptions& options, const agents::Settings& settings
   const envs::EnvSpec& spec = env->spec();
   AgentController controller(
       agents::make_agent({options.algo, spec.obs_dim, action_space(spec), settings, options.seed}),
-      options.algo, settings);
+      options.algo, settings, options.seed);
   return run_episodes(options, controller, on_episode);
 }
 

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "envs/cartpole.h"
+#include "envs/cooling.h"
 #include "envs/environment.h"
 #include "envs/pendulum.h"
 
@@ -122,4 +123,57 @@ TEST_CASE("angle normalisation follows Python's floor modulo", "[envs]") {
   CHECK(envs::Pendulum::angle_normalize(-pi - 0.5) == Approx(pi - 0.5));
   CHECK(envs::Pendulum::angle_normalize(-7.0) == Approx(-7.0 + 2 * pi));
   CHECK(envs::Pendulum::angle_normalize(-pi) == Approx(-pi));
+}
+
+TEST_CASE("the cooling plant follows its documented equations", "[envs][cooling]") {
+  auto env = envs::make_environment("cooling");
+  // Midnight, zones at 23 and 22 °C, no load noise; 10 °C supply, both valves open.
+  env->set_state({23.0, 22.0, 0.0, 0.0, 0.0});
+  const auto r = env->step({2, {1.0, 1.0}});
+  // Q = 6·13 = 78 and 4·12 = 48 kW against the night loads of 15 and 10 kW.
+  CHECK(r.obs[0] == Approx(23.0 + (15.0 - 78.0) * 0.25 / 60.0).margin(1e-12));
+  CHECK(r.obs[1] == Approx(22.0 + (10.0 - 48.0) * 0.25 / 40.0).margin(1e-12));
+  // COP 4 at 10 °C: (78 + 48) / 4 + 2 + 2 kW of pumps, for 15 minutes at 0.12 €/kWh.
+  const double kwh = ((78.0 + 48.0) / 4.0 + 4.0) * 0.25;
+  CHECK(r.reward == Approx(-kwh * 0.12).margin(1e-12));
+  const auto totals = env->episode_totals();
+  CHECK(totals.at(0).first == "energy_kwh");
+  CHECK(totals.at(0).second == Approx(kwh));
+  CHECK(totals.at(2).second == 0.0);  // inside the comfort band
+  // The supply temperatures are the paper's factors mapped onto 6-14 °C.
+  CHECK(envs::CoolingPlant::supply_temperature(0) == Approx(6.0));
+  CHECK(envs::CoolingPlant::supply_temperature(4) == Approx(14.0));
+}
+
+TEST_CASE("the cooling plant is seeded, a day long, and checks its actions per variant", "[envs][cooling]") {
+  auto a = envs::make_environment("cooling"), b = envs::make_environment("cooling");
+  CHECK(a->reset(7) == b->reset(7));
+  int steps = 0;
+  for (bool done = false; !done; ++steps) {
+    const auto ra = a->step({1, {0.2, -0.4}}), rb = b->step({1, {0.2, -0.4}});
+    CHECK(ra.obs == rb.obs);
+    CHECK_FALSE(ra.terminated);
+    done = ra.truncated;
+  }
+  CHECK(steps == 96);
+  CHECK(a->reset(8) != b->reset(7));
+  CHECK_THROWS_AS(envs::make_environment("cooling")->step({5, {0.0, 0.0}}), std::invalid_argument);
+  CHECK_THROWS_AS(envs::make_environment("cooling")->step({1, {0.0}}), std::invalid_argument);
+  CHECK_THROWS_AS(envs::make_environment("cooling-setpoint")->step({1, {0.0, 0.0}}), std::invalid_argument);
+  CHECK_NOTHROW(envs::make_environment("cooling-setpoint")->step({1, {}}));
+  CHECK_NOTHROW(envs::make_environment("cooling-valves")->step({-1, {0.0, 0.0}}));
+  CHECK(envs::make_environment("cooling-valves")->spec().n_actions == 0);
+}
+
+TEST_CASE("the cooling baseline keeps both zones comfortable for a day", "[envs][cooling]") {
+  auto env = envs::make_environment("cooling");
+  auto obs = env->reset(1);
+  for (bool done = false; !done;) {
+    const auto r = env->step(env->baseline_action(obs));
+    obs = r.obs;
+    done = r.truncated;
+  }
+  CHECK(env->episode_totals().at(2).second < 0.05);  // K·h outside [21, 24] °C
+  CHECK(env->episode_totals().at(1).second > 0.0);   // at a cost
+  CHECK_THROWS_AS(envs::make_environment("cartpole")->baseline_action({0, 0, 0, 0}), std::logic_error);
 }

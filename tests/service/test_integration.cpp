@@ -16,7 +16,9 @@
 using namespace tcrl;
 using proto::Map;
 using proto::Value;
+using testing::at;
 using testing::integer;
+using testing::text;
 
 namespace {
 
@@ -349,4 +351,21 @@ TEST_CASE("a client whose replies are lost retries without a step applied twice"
   std::vector<double> server_returns;
   for (const Value& r : *stats.find("returns")->get_if<proto::Array>()) server_returns.push_back(r.number());
   CHECK(server_returns == run["returns"].get<std::vector<double>>());
+}
+
+TEST_CASE("tc-hybrid runs the cooling plant through the server, exactly as in process", "[integration][cooling]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  const auto o = options_for("cooling", "tc-hybrid", 2, 1500);
+  const auto settings = clients::load_settings(o);  // the cooling preset: scaled raw signals
+  clients::LazyPirateClient client(server.endpoint(), 5000, 2);
+  const std::string session = clients::create_session(client, o, settings);
+  clients::ServerController controller(client, session, "plant");
+  const auto through_server = clients::run_episodes(o, controller, nullptr);
+  const auto in_process = clients::train(o, settings, nullptr);
+  CHECK(through_server["returns"] == in_process["returns"]);
+  CHECK(through_server["eval_returns"] == in_process["eval_returns"]);
+  REQUIRE(through_server.contains("eval_totals"));
+  CHECK(through_server["eval_totals"]["energy_kwh"].get<double>() > 0.0);
+  const Value stats = stats_of(client, session);
+  CHECK(text(at(stats, "inputs"), "obs_scaling") == "range");
 }

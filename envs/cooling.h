@@ -1,0 +1,67 @@
+// A small cooling supply network, in the spirit of load shifting in a cooling supply
+// system (Schreiber et al. 2020, the paper's reference [11]): one chiller with a discrete
+// supply-temperature set-point feeds two consumer sites through valves; each site's zone
+// has its own thermal inertia and a daily cooling load with seeded noise; electricity is
+// priced by the hour. envs/COOLING.md gives the equations and units. Double precision,
+// seeded, with an exact-state setter like the other envs.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <random>
+#include <vector>
+
+#include "envs/step_result.h"
+
+namespace tcrl::envs {
+
+class CoolingPlant {
+ public:
+  static constexpr int kSites = 2;
+  static constexpr int kSetpoints = 5;
+  // The paper's set-point list, factors of the nominal supply temperature.
+  static constexpr std::array<double, kSetpoints> kSetpointFactors = {0.95, 0.975, 1.0, 1.025, 1.05};
+  static constexpr int kObsDim = 7;            // T_1, T_2 (°C), load_1, load_2 (kW), price (€/kWh), sin, cos of the hour
+  static constexpr int kStepsPerDay = 96;      // 15-minute steps
+  static constexpr int kMaxEpisodeSteps = kStepsPerDay;
+  static constexpr int kStateDim = 5;          // T_1, T_2, step of the day, load noise 1 and 2
+  using Obs = std::array<double, kObsDim>;
+  using State = std::array<double, kStateDim>;
+
+  struct Action {
+    int setpoint = 2;                        // index into kSetpointFactors
+    std::array<double, kSites> valve{};      // each in [-1, 1]: opening (v + 1) / 2
+  };
+  // What one step cost, for reports: energy in kWh, its cost in €, comfort violation in K·h.
+  struct StepCost {
+    double energy_kwh = 0, cost = 0, violation_kh = 0;
+  };
+
+  Obs reset(std::optional<std::uint64_t> seed = std::nullopt);
+  void set_state(const State& state);
+  StepResult<kObsDim> step(const Action& action);
+  Obs observation() const;
+  const State& state() const { return state_; }
+  int elapsed_steps() const { return steps_; }
+  const StepCost& last_cost() const { return last_; }
+  // The supply temperature (°C) of set-point index k.
+  static double supply_temperature(int k);
+
+ private:
+  double load(int site) const;  // kW at the current step, noise included
+  double price() const;         // €/kWh at the current step
+
+  State state_{};
+  int steps_ = 0;
+  StepCost last_;
+  std::mt19937_64 rng_{0};
+};
+
+// The rule-based controller envs/COOLING.md documents: each valve opens in proportion to
+// its zone's temperature (closed at 21.5 °C, fully open at 23.5 °C); the set-point is
+// 10 °C, 8 °C while a zone is above 23.5 °C, and 12 °C in the evening price peak while
+// every zone is below 22.5 °C.
+CoolingPlant::Action cooling_baseline(const std::vector<double>& obs);
+
+}  // namespace tcrl::envs
