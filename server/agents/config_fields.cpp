@@ -39,6 +39,19 @@ double to_number(const std::string& name, const SettingValue& value) {
   fail(name, value, "is not a number");
 }
 
+// A list of numbers from a typed list, one number, or text such as "64,64".
+std::vector<double> to_numbers(const std::string& name, const SettingValue& value) {
+  if (const auto* list = std::get_if<std::vector<double>>(&value)) return *list;
+  if (const double* d = std::get_if<double>(&value)) return {*d};
+  std::vector<double> numbers;
+  if (const std::string* s = std::get_if<std::string>(&value)) {
+    std::stringstream in(*s);
+    for (std::string part; std::getline(in, part, ',');) numbers.push_back(to_number(name, SettingValue(part)));
+    return numbers;
+  }
+  fail(name, value, "is not a list of numbers");
+}
+
 std::string range_text(double lo, double hi, bool lo_open) {
   return std::string(lo_open ? "(" : "[") + number_text(lo) + ", " +
          (hi == kInf ? std::string("inf)") : number_text(hi) + "]");
@@ -166,19 +179,8 @@ ConfigField widths_field(std::string name, std::vector<int>& field, std::string 
   };
   return {name, help + "; " + range,
           [name, &field, bad, range](const SettingValue& v) {
-            std::vector<double> numbers;
-            if (const auto* list = std::get_if<std::vector<double>>(&v)) {
-              numbers = *list;
-            } else if (const std::string* s = std::get_if<std::string>(&v)) {
-              std::stringstream in(*s);
-              for (std::string part; std::getline(in, part, ',');) {
-                numbers.push_back(to_number(name, SettingValue(part)));
-              }
-            } else if (const double* d = std::get_if<double>(&v)) {
-              numbers = {*d};
-            }
             std::vector<int> widths;
-            for (double d : numbers) {
+            for (double d : to_numbers(name, v)) {
               if (d != std::floor(d) || d < 1 || d > kMaxWidth) fail(name, v, "is out of range: expected " + range);
               widths.push_back(static_cast<int>(d));
             }
@@ -211,17 +213,7 @@ ConfigField numbers_field(std::string name, std::vector<double>& field, std::str
   };
   return {name, help + "; " + range,
           [name, &field, bad, range](const SettingValue& v) {
-            std::vector<double> numbers;
-            if (const auto* list = std::get_if<std::vector<double>>(&v)) {
-              numbers = *list;
-            } else if (const std::string* s = std::get_if<std::string>(&v)) {
-              std::stringstream in(*s);
-              for (std::string part; std::getline(in, part, ',');) numbers.push_back(to_number(name, SettingValue(part)));
-            } else if (const double* d = std::get_if<double>(&v)) {
-              numbers = {*d};
-            } else {
-              fail(name, v, "is not a list of numbers");
-            }
+            const std::vector<double> numbers = to_numbers(name, v);
             if (bad(numbers)) fail(name, v, "is out of range: expected " + range);
             field = numbers;
           },
