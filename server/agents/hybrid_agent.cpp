@@ -43,6 +43,9 @@ class HybridPolicy final : public Policy {
     continuous_->load_rng(in);
   }
 
+  std::vector<const nn::Mlp*> acting_nets() const override {
+    return {discrete_->acting_nets().front(), continuous_->acting_nets().front()};
+  }
   Policy& discrete() { return *discrete_; }
   Policy& continuous() { return *continuous_; }
 

@@ -50,6 +50,8 @@ class Policy {
 
   // The acting net; agents copy their weights into it to publish a new snapshot.
   nn::Mlp& net() { return net_; }
+  // Every net acting uses, in the order they run (a hybrid's Q-net, then its actor).
+  virtual std::vector<const nn::Mlp*> acting_nets() const { return {&net_}; }
   int obs_dim() const { return net_.n_in(); }
 
  protected:

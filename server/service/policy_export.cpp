@@ -2,7 +2,6 @@
 
 #include <cstring>
 
-#include "proto/error.h"
 
 namespace tcrl::service {
 namespace {
@@ -57,37 +56,38 @@ Map inputs_of(const agents::InputScaler& scaler, int obs_dim) {
   return m;
 }
 
+// A net's layers; weight is n_in x n_out, stored row-major: row i holds input i's weights.
+Array layers_of(const nn::Mlp& net) {
+  Array layers;
+  for (const nn::DenseLayer& layer : net.layers()) {
+    layers.emplace_back(Map{{"n_in", layer.n_in()},
+                            {"n_out", layer.n_out()},
+                            {"weight", float32_bin(layer.weight.value.data(), layer.weight.value.size())},
+                            {"bias", float32_bin(layer.bias.value.data(), layer.bias.value.size())},
+                            {"activation", activation_name(layer.activation())}});
+  }
+  return layers;
+}
+
 }  // namespace
 
 Map export_policy(Session& session) {
   const agents::AgentSpec& spec = session.info().spec;
-  if (spec.action.has_discrete() && !spec.action.low.empty()) {
-    throw proto::ProtocolError(proto::code::kUnavailable,
-                               "export of hybrid sessions (" + spec.algo + ") is not supported yet: only discrete and "
-                               "box sessions can be exported");
-  }
-  Array layers;
-  session.read_acting_net([&](const nn::Mlp& net) {
-    for (const nn::DenseLayer& layer : net.layers()) {
-      // weight is n_in x n_out, stored row-major: row i holds input i's weights.
-      layers.emplace_back(Map{{"n_in", layer.n_in()},
-                              {"n_out", layer.n_out()},
-                              {"weight", float32_bin(layer.weight.value.data(), layer.weight.value.size())},
-                              {"bias", float32_bin(layer.bias.value.data(), layer.bias.value.size())},
-                              {"activation", activation_name(layer.activation())}});
-    }
+  std::vector<Array> nets;
+  session.read_acting_nets([&](const std::vector<const nn::Mlp*>& acting) {
+    for (const nn::Mlp* net : acting) nets.push_back(layers_of(*net));
   });
+  const bool hybrid = spec.action.has_discrete() && !spec.action.low.empty();
   Map action;
-  std::string output;
-  if (spec.action.has_discrete()) {
-    action = {{"n", spec.action.n}};
-    output = "argmax";  // the greedy action: the index of the largest Q-value, the first on a tie
-  } else {
-    action = {{"low", numbers({spec.action.low.begin(), spec.action.low.end()})},
-              {"high", numbers({spec.action.high.begin(), spec.action.high.end()})}};
-    output = "box";  // centre + half_range * u, clipped to [low, high]
+  if (spec.action.has_discrete()) action.emplace_back("n", spec.action.n);
+  if (!spec.action.low.empty()) {
+    action.emplace_back("low", numbers({spec.action.low.begin(), spec.action.low.end()}));
+    action.emplace_back("high", numbers({spec.action.high.begin(), spec.action.high.end()}));
   }
-  return {{"format", "tcrl-policy"},
+  // argmax: the index of the largest Q-value, the first on a tie; box: centre + half_range * u,
+  // clipped to [low, high]; hybrid: the argmax of layers, then box_layers' box action given it.
+  const std::string output = hybrid ? "hybrid" : spec.action.has_discrete() ? "argmax" : "box";
+  Map out{{"format", "tcrl-policy"},
           {"version", 1},
           {"session", session.info().id},
           {"algo", spec.algo},
@@ -95,8 +95,15 @@ Map export_policy(Session& session) {
           {"env_steps", session.env_steps()},
           {"action", std::move(action)},
           {"inputs", inputs_of(session.input_scaler(), spec.obs_dim)},
-          {"layers", std::move(layers)},
+          {"layers", nets.at(0)},
           {"output", output}};
+  if (hybrid) {
+    // The actor's input is the scaled observation, then the choice one-hot when conditioned.
+    const bool conditioned = nets.at(1).front().find("n_in")->number() > spec.obs_dim;
+    out.emplace_back("box_layers", nets.at(1));
+    out.emplace_back("condition_on_discrete", conditioned);
+  }
+  return out;
 }
 
 }  // namespace tcrl::service

@@ -77,9 +77,9 @@ void Session::begin_episode(std::span<const double> obs, agents::ExplorationStat
   policy_->begin_episode(stream);
 }
 
-void Session::read_acting_net(const std::function<void(const nn::Mlp&)>& read) {
+void Session::read_acting_nets(const std::function<void(const std::vector<const nn::Mlp*>&)>& read) {
   std::lock_guard lock(policy_mutex_);
-  read(policy_->net());
+  read(policy_->acting_nets());
 }
 
 void Session::see_input_locked(std::span<const double> obs, double reward) {

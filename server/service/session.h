@@ -128,9 +128,9 @@ class Session {
                                         bool restart_noise);
   // An episode starts at obs (raw): the running scaling counts it, the stream's noise restarts.
   void begin_episode(std::span<const double> obs, agents::ExplorationState& stream);
-  // Calls read with the published acting net (the Q-net or the actor), which holds still
-  // meanwhile; network thread.
-  void read_acting_net(const std::function<void(const nn::Mlp&)>& read);
+  // Calls read with the published acting nets (the Q-net or the actor; a hybrid's Q-net,
+  // then its actor), which hold still meanwhile; network thread.
+  void read_acting_nets(const std::function<void(const std::vector<const nn::Mlp*>&)>& read);
 
   // Async: how many more transitions the learner's queue takes before it holds max_lag.
   // When that is fewer than wanted, the session remembers that someone waits and calls the

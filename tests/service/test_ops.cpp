@@ -257,6 +257,9 @@ TEST_CASE("a hybrid session speaks {discrete, continuous} actions in step, act a
     const Value refused = observe(bad);
     CHECK(text(at(refused, "error"), "code") == "bad_field");
   }
-  const Value exported = client.call({{"op", "export"}, {"session", s}});
-  CHECK(text(at(exported, "error"), "code") == "unavailable");
+  const Value reply = client.call({{"op", "export"}, {"session", s}});
+  const Value& exported = at(reply, "policy");
+  CHECK(text(exported, "output") == "hybrid");
+  CHECK(at(exported, "condition_on_discrete") == Value(true));
+  CHECK(integer(array(exported, "box_layers").front(), "n_in") == 2 + 5);  // obs, then the choice one-hot
 }

@@ -40,16 +40,14 @@ class Policy:
         self.offset = np.asarray(inputs["offset"], dtype=np.float64)
         self.scale = np.asarray(inputs["scale"], dtype=np.float64)
         self.clip = None if inputs["clip"] is None else float(inputs["clip"])
-        self.layers = []
-        for layer in description["layers"]:
-            n_in, n_out = int(layer["n_in"]), int(layer["n_out"])
-            weight, bias = _floats(layer["weight"]), _floats(layer["bias"])
-            if weight.size != n_in * n_out or bias.size != n_out or layer["activation"] not in _ACTIVATIONS:
-                raise ValueError(f"layer {len(self.layers)} does not match its n_in {n_in} and n_out {n_out}")
-            self.layers.append((weight.reshape(n_in, n_out), bias.reshape(1, n_out), layer["activation"]))
-        if self.output not in ("argmax", "box") or self.layers[0][0].shape[0] != self.obs_dim:
+        self.layers = _layers(description["layers"])
+        # hybrid: layers is the Q-net; box_layers the actor, whose input is the scaled
+        # observation followed, with condition_on_discrete, by the choice one-hot.
+        self.box_layers = _layers(description["box_layers"]) if self.output == "hybrid" else []
+        self.condition_on_discrete = bool(description.get("condition_on_discrete", False))
+        if self.output not in ("argmax", "box", "hybrid") or self.layers[0][0].shape[0] != self.obs_dim:
             raise ValueError(f"output {self.output!r} or the first layer does not fit obs_dim {self.obs_dim}")
-        if self.output == "box":
+        if self.output != "argmax":
             low = np.asarray(self.action["low"], dtype=np.float32)
             high = np.asarray(self.action["high"], dtype=np.float32)
             self._low, self._high = low, high
@@ -64,13 +62,14 @@ class Policy:
     def save(self, path):
         """Writes the portable tcrl-policy file (JSON): weights as nested lists, each float32
         written so that it reads back exactly."""
-        layers = [{"n_in": w.shape[0], "n_out": w.shape[1], "weight": w.astype(float).tolist(),
-                   "bias": b.ravel().astype(float).tolist(), "activation": act} for w, b, act in self.layers]
         description = {"format": FORMAT, "version": VERSION, "session": self.session, "algo": self.algo,
                        "obs_dim": self.obs_dim, "env_steps": self.env_steps, "action": self.action,
                        "inputs": {"obs_scaling": self.obs_scaling, "offset": self.offset.tolist(),
                                   "scale": self.scale.tolist(), "clip": self.clip},
-                       "layers": layers, "output": self.output}
+                       "layers": _layers_to_json(self.layers), "output": self.output}
+        if self.output == "hybrid":
+            description["box_layers"] = _layers_to_json(self.box_layers)
+            description["condition_on_discrete"] = self.condition_on_discrete
         with open(path, "w", encoding="utf-8") as f:
             json.dump(description, f)
             f.write("\n")
@@ -83,27 +82,40 @@ class Policy:
         return np.clip((x - self.offset) / self.scale, -self.clip, self.clip).astype(np.float32)
 
     def act(self, obs):
-        """The greedy action for one observation (an int, or a float32 array), or actions for
-        a batch (a 2-D array of observations: an int64 array, or rows of float32)."""
+        """The greedy action for one observation (an int, a float32 array, or for a hybrid
+        policy the tuple (k, float32 array)), or actions for a batch (a 2-D array of
+        observations: an int64 array, rows of float32, or a list of tuples)."""
         x = np.asarray(obs, dtype=np.float64)
         single = x.ndim == 1
         if x.shape[-1] != self.obs_dim or x.ndim not in (1, 2):
             raise ValueError(f"obs must have {self.obs_dim} values per row, got shape {x.shape}")
-        h = self.scaled(x)
-        for weight, bias, activation in self.layers:
-            h = _ACTIVATIONS[activation](h @ weight + bias).astype(np.float32)
+        scaled = self.scaled(x)
+        h = _forward(self.layers, scaled)
         if self.output == "argmax":
             actions = np.argmax(h, axis=1)
             return int(actions[0]) if single else actions.astype(np.int64)
-        a = self._center + self._half * h
-        a = np.where(np.isfinite(a), a, self._center)  # as the server: never a non-finite action
-        a = np.clip(a, self._low, self._high).astype(np.float32)
+        if self.output == "hybrid":
+            choices = np.argmax(h, axis=1)
+            actor_input = scaled
+            if self.condition_on_discrete:
+                one_hot = np.eye(int(self.action["n"]), dtype=np.float32)[choices]
+                actor_input = np.concatenate([scaled, one_hot], axis=1)
+            boxes = self._box(_forward(self.box_layers, actor_input))
+            pairs = [(int(k), a) for k, a in zip(choices, boxes)]
+            return pairs[0] if single else pairs
+        a = self._box(h)
         return a[0] if single else a
+
+    def _box(self, u):
+        a = self._center + self._half * u
+        a = np.where(np.isfinite(a), a, self._center)  # as the server: never a non-finite action
+        return np.clip(a, self._low, self._high).astype(np.float32)
 
     def to_onnx(self, path):
         """Writes the policy as an ONNX model (opset 13, checked with onnx.checker): input
         ``obs`` (float64, rows of obs_dim raw values), output ``action`` (int64 indices, or
-        float32 rows in the box). Needs the onnx package (Debian: python3-onnx)."""
+        float32 rows in the box; a hybrid policy has the outputs ``discrete`` and
+        ``continuous``). Needs the onnx package (Debian: python3-onnx)."""
         from .policy_onnx import onnx_model
         import onnx
         model = onnx_model(self)
@@ -113,6 +125,28 @@ class Policy:
 
     def __repr__(self):
         return f"tcrl.Policy(algo={self.algo!r}, obs_dim={self.obs_dim}, output={self.output!r})"
+
+
+def _layers(described):
+    layers = []
+    for layer in described:
+        n_in, n_out = int(layer["n_in"]), int(layer["n_out"])
+        weight, bias = _floats(layer["weight"]), _floats(layer["bias"])
+        if weight.size != n_in * n_out or bias.size != n_out or layer["activation"] not in _ACTIVATIONS:
+            raise ValueError(f"layer {len(layers)} does not match its n_in {n_in} and n_out {n_out}")
+        layers.append((weight.reshape(n_in, n_out), bias.reshape(1, n_out), layer["activation"]))
+    return layers
+
+
+def _layers_to_json(layers):
+    return [{"n_in": w.shape[0], "n_out": w.shape[1], "weight": w.astype(float).tolist(),
+             "bias": b.ravel().astype(float).tolist(), "activation": act} for w, b, act in layers]
+
+
+def _forward(layers, h):
+    for weight, bias, activation in layers:
+        h = _ACTIVATIONS[activation](h @ weight + bias).astype(np.float32)
+    return h
 
 
 def _floats(value):

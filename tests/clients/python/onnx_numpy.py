@@ -35,6 +35,11 @@ def run(model, feeds):
             y = x[0].astype(_CAST[attrs["to"]])
         elif op in ("Min", "Max"):
             y = (np.minimum if op == "Min" else np.maximum)(x[0], x[1])
+        elif op == "OneHot":
+            depth, off_on = int(x[1]), x[2]
+            y = np.where(np.arange(depth) == x[0][..., None], off_on[1], off_on[0]).astype(off_on.dtype)
+        elif op == "Concat":
+            y = np.concatenate(x, axis=attrs["axis"])
         elif op == "ArgMax":
             y = np.argmax(x[0], axis=attrs.get("axis", 0))
             if attrs.get("keepdims", 1):
@@ -42,6 +47,6 @@ def run(model, feeds):
             y = y.astype(np.int64)
         else:
             raise NotImplementedError(f"operator {op} is not in this evaluator")
-        assert y.dtype == x[0].dtype or op in ("Cast", "ArgMax"), f"{op} changed the type to {y.dtype}"
+        assert y.dtype == x[0].dtype or op in ("Cast", "ArgMax", "OneHot"), f"{op} changed the type to {y.dtype}"
         values[node.output[0]] = y
     return [values[o.name] for o in model.graph.output]

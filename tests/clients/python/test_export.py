@@ -30,6 +30,10 @@ KINDS = {
     # a box session without scaling
     "box": dict(algo="ddpg", obs_dim=3, action={"low": [-2.0], "high": [2.0]},
                 config={"learning_starts": 50, "batch": 16}),
+    # a hybrid session (a set-point and two valves) scaling by running statistics
+    "hybrid": dict(algo="tc-hybrid", obs_dim=3, action={"n": 5, "low": [-1.0, 0.0], "high": [1.0, 2.0]},
+                   config={"obs_scaling": "running", "dqn_learning_starts": 50, "ddpg_learning_starts": 50,
+                           "dqn_batch": 16, "ddpg_batch": 16}),
 }
 
 
@@ -56,7 +60,7 @@ def trained(client, kind):
 def test_the_exported_policy_acts_as_the_server_does(client, kind, tmp_path):
     session = trained(client, kind)
     obs = raw_observations(kind, 1000, np.random.default_rng(17))
-    server = np.asarray(session.act(obs, explore=False))
+    server = session.act(obs, explore=False)
     policy = session.export()
     assert policy.algo == KINDS[kind]["algo"] and policy.env_steps == session.stats()["env_steps"]
 
@@ -67,20 +71,34 @@ def test_the_exported_policy_acts_as_the_server_does(client, kind, tmp_path):
     policy.to_onnx(onnx_path)
     model = onnx.load(onnx_path)
     onnx.checker.check_model(model)
-    from_onnx = run(model, {"obs": obs.astype(np.float64)})[0]
+    from_onnx = run(model, {"obs": obs.astype(np.float64)})
 
-    for actions in (loaded.act(obs), from_onnx):
-        if policy.output == "argmax":
-            # float32 sums in another order may flip a near-tie; nowhere else may they differ.
-            q = _q_values(loaded, obs)
-            top2 = np.sort(q, axis=1)[:, -2:]
-            clear = top2[:, 1] - top2[:, 0] > 1e-4
-            assert clear.sum() > 900
+    # float32 sums in another order may flip a near-tie of Q-values; nowhere else may they differ.
+    if policy.output != "box":
+        top2 = np.sort(_q_values(loaded, obs), axis=1)[:, -2:]
+        clear = top2[:, 1] - top2[:, 0] > 1e-4
+    if policy.output == "argmax":
+        server = np.asarray(server)
+        assert clear.sum() > 900
+        for actions in (loaded.act(obs), from_onnx[0]):
             assert np.array_equal(actions[clear], server[clear])
-        else:
-            np.testing.assert_allclose(actions, server, rtol=0, atol=1e-5)
+    elif policy.output == "box":
+        for actions in (loaded.act(obs), from_onnx[0]):
+            np.testing.assert_allclose(actions, np.asarray(server), rtol=0, atol=1e-5)
+    else:
+        server_k = np.array([k for k, _ in server])
+        server_box = np.stack([a for _, a in server])
+        mine = loaded.act(obs)
+        assert clear.sum() > 900 and len(set(server_k[clear])) > 1  # the choice varies across observations
+        for k, box in ((np.array([k for k, _ in mine]), np.stack([a for _, a in mine])), tuple(from_onnx)):
+            assert np.array_equal(k[clear], server_k[clear])
+            np.testing.assert_allclose(box[clear], server_box[clear], rtol=0, atol=1e-5)
     # One observation gives what the batch gave for it.
-    assert np.allclose(np.asarray(loaded.act(obs[3])), server[3], atol=1e-5)
+    one = loaded.act(obs[3])
+    if policy.output == "hybrid":
+        assert one[0] == server[3][0] and np.allclose(one[1], server[3][1], atol=1e-5)
+    else:
+        assert np.allclose(np.asarray(one), np.asarray(server)[3], atol=1e-5)
 
 
 def _q_values(policy, obs):
