@@ -113,6 +113,7 @@ nlohmann::json run_baseline(const RunOptions& options) {
   BaselineController controller(options.env);
   RunOptions evaluation_only = options;
   evaluation_only.steps = 0;
+  evaluation_only.algo = "baseline";
   return run_episodes(evaluation_only, controller, nullptr);
 }
 

@@ -2,8 +2,9 @@
 # The main job: installs, builds, starts tcrl-server on a free loopback port, and lets the
 # bundled env clients learn through it: TC-DQN on cart-pole until solved, and TC-DDPG on
 # pendulum for 20 000 steps fed by two env processes (two actor streams of one session),
-# and TC-DQN on a pure-Python cart-pole driven by the tcrl Python package, whose learning
-# curve is saved to build/demo/python-cartpole.png.
+# TC-DQN on a pure-Python cart-pole driven by the tcrl Python package, whose learning
+# curve is saved to build/demo/python-cartpole.png, and TC-hybrid on the cooling plant
+# (a chiller set-point and two valves, raw °C/kW/€ signals) against its rule-based baseline.
 # Progress goes to stderr; a summary of every run is printed at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,6 +30,10 @@ actor_a=$!
 "$B/tcrl-pendulum" --endpoint "$endpoint" --session "$session" --actor b --seed 2 --steps 10000 --json > "$out/pendulum-b.jsonl"
 wait "$actor_a"
 
+echo "== TC-hybrid on the cooling plant through the server: a set-point and two valves, 20 000 steps (208 days)"
+"$B/tcrl-cooling" --endpoint "$endpoint" --algo tc-hybrid --seed 1 --steps 20000 --eval-episodes 5 --json > "$out/cooling.jsonl"
+"$B/tcrl-cooling" --baseline --seed 1 --eval-episodes 5 --json --quiet > "$out/cooling-baseline.jsonl" 2>/dev/null
+
 echo "== TC-DQN on a pure-Python cart-pole, driven by the tcrl Python package, until solved"
 export PYTHONPATH=clients/python
 /usr/bin/python3 clients/python/examples/cartpole.py --endpoint "$endpoint" --seed 1 > "$out/python-cartpole.txt" || true
@@ -37,11 +42,18 @@ mkdir -p build/demo
 /usr/bin/python3 clients/python/examples/plot_learning_curve.py "$python_session" build/demo/python-cartpole.png \
   --endpoint "$endpoint" > /dev/null
 
-/usr/bin/python3 - "$out"/cartpole.jsonl "$out"/pendulum-a.jsonl "$out"/pendulum-b.jsonl <<'PY'
+/usr/bin/python3 - "$out"/cartpole.jsonl "$out"/pendulum-a.jsonl "$out"/pendulum-b.jsonl "$out"/cooling.jsonl \
+    "$out"/cooling-baseline.jsonl <<'PY'
 import json, sys
 print("\n== summary")
 for path in sys.argv[1:]:
     s = json.loads(open(path).read().splitlines()[-1])["summary"]
+    if s["env"] == "cooling":
+        t = s["eval_totals"]
+        who = "rule-based baseline" if s.get("controller") == "baseline" else f"{s['algo']} after {s['steps']} steps"
+        print(f"cooling   {who}: greedy day {s['eval_mean_return']:.1f} (cost {t['cost']:.1f} EUR, "
+              f"{t['energy_kwh']:.0f} kWh, comfort violation {t['violation_kh']:.2f} K.h per day)")
+        continue
     if s["env"] == "cartpole":
         solved = f"solved at step {s['solved_at_step']}" if s["solved"] else "not solved"
     else:
