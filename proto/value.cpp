@@ -21,11 +21,18 @@ double Value::number() const {
   return std::get<double>(data);
 }
 
-Bin float32_bin(const std::vector<float>& values) {
+Bin float32_bin(std::span<const float> values) {
   Bin bin;
   bin.bytes.resize(values.size() * sizeof(float));
   if (!values.empty()) std::memcpy(bin.bytes.data(), values.data(), bin.bytes.size());
   return bin;
+}
+
+Array number_array(std::span<const double> values) {
+  Array out;
+  out.reserve(values.size());
+  for (double v : values) out.emplace_back(v);
+  return out;
 }
 
 std::string type_name(const Value& value) {

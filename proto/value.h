@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <utility>
 #include <variant>
@@ -50,7 +51,10 @@ struct Value {
 };
 
 // A float32 array as bin bytes (little-endian), the compact form of float arrays.
-Bin float32_bin(const std::vector<float>& values);
+Bin float32_bin(std::span<const float> values);
+inline Bin float32_bin(const std::vector<float>& values) { return float32_bin(std::span<const float>(values)); }
+// Numbers as an array of msgpack floats.
+Array number_array(std::span<const double> values);
 
 // The name of a value's type, for error messages ("a string", "a map", ...).
 std::string type_name(const Value& value);

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <utility>
 
+#include "agents/input_scaler.h"
+
 namespace tcrl::agents {
 namespace {
 
@@ -227,7 +229,9 @@ ConfigField numbers_field(std::string name, std::vector<double>& field, std::str
 void add_input_fields(std::vector<ConfigField>& fields, InputConfig& input) {
   fields.push_back(enum_field<ObsScaling>(
       "obs_scaling", input.obs_scaling,
-      {{"none", ObsScaling::none}, {"running", ObsScaling::running}, {"range", ObsScaling::range}},
+      {{obs_scaling_name(ObsScaling::none), ObsScaling::none},
+       {obs_scaling_name(ObsScaling::running), ObsScaling::running},
+       {obs_scaling_name(ObsScaling::range), ObsScaling::range}},
       "how raw observations are scaled before the nets: none, running (mean and std of what the session saw), "
       "or range (obs_low..obs_high to [-1, 1])"));
   fields.push_back(numbers_field("obs_low", input.obs_low, "obs_scaling range: each signal's low end (obs_dim values)"));

@@ -25,6 +25,18 @@ std::string short_number(double d) {
 
 }  // namespace
 
+const char* obs_scaling_name(ObsScaling scaling) {
+  switch (scaling) {
+    case ObsScaling::running:
+      return "running";
+    case ObsScaling::range:
+      return "range";
+    case ObsScaling::none:
+      break;
+  }
+  return "none";
+}
+
 InputScaler::InputScaler(const InputConfig& config, int obs_dim)
     : config_(config), mean_(static_cast<std::size_t>(obs_dim), 0.0), m2_(static_cast<std::size_t>(obs_dim), 0.0) {
   if (config_.obs_scaling == ObsScaling::range && static_cast<int>(config_.obs_low.size()) != obs_dim) {

@@ -17,6 +17,9 @@
 
 namespace tcrl::agents {
 
+// "none", "running" or "range": the names obs_scaling takes.
+const char* obs_scaling_name(ObsScaling scaling);
+
 class InputScaler {
  public:
   // Throws ConfigError (field obs_low) when the declared ranges do not have obs_dim values.

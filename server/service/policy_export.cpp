@@ -1,7 +1,5 @@
 #include "service/policy_export.h"
 
-#include <cstring>
-
 
 namespace tcrl::service {
 namespace {
@@ -10,18 +8,9 @@ using proto::Array;
 using proto::Map;
 using proto::Value;
 
-Array numbers(const std::vector<double>& values) {
-  Array out;
-  for (double v : values) out.emplace_back(v);
-  return out;
-}
+Value float32_bin(const float* data, std::size_t n) { return Value(proto::float32_bin(std::span(data, n))); }
 
-Value float32_bin(const float* data, std::size_t n) {
-  proto::Bin bin;
-  bin.bytes.resize(n * sizeof(float));
-  if (n > 0) std::memcpy(bin.bytes.data(), data, bin.bytes.size());
-  return Value(std::move(bin));
-}
+Array numbers(const std::vector<double>& values) { return proto::number_array(values); }
 
 const char* activation_name(nn::Activation a) {
   switch (a) {
@@ -39,19 +28,16 @@ const char* activation_name(nn::Activation a) {
 Map inputs_of(const agents::InputScaler& scaler, int obs_dim) {
   const agents::InputConfig& c = scaler.config();
   std::vector<double> offset(obs_dim, 0.0), scale(obs_dim, 1.0);
-  const char* kind = "none";
   if (c.obs_scaling == agents::ObsScaling::running) {
-    kind = "running";
     offset = scaler.mean();
     scale = scaler.std();
   } else if (c.obs_scaling == agents::ObsScaling::range) {
-    kind = "range";
     for (int i = 0; i < obs_dim; ++i) {
       offset[i] = (c.obs_low[i] + c.obs_high[i]) / 2;
       scale[i] = (c.obs_high[i] - c.obs_low[i]) / 2;
     }
   }
-  Map m{{"obs_scaling", kind}, {"offset", numbers(offset)}, {"scale", numbers(scale)}};
+  Map m{{"obs_scaling", agents::obs_scaling_name(c.obs_scaling)}, {"offset", numbers(offset)}, {"scale", numbers(scale)}};
   m.emplace_back("clip", c.obs_scaling == agents::ObsScaling::none ? Value() : Value(static_cast<double>(c.obs_clip)));
   return m;
 }

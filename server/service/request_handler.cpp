@@ -74,23 +74,16 @@ Value stats_value(const PublishedStats& published) {
   return Value(std::move(m));
 }
 
-Array numbers(const std::vector<double>& values) {
-  Array out;
-  for (double v : values) out.emplace_back(v);
-  return out;
-}
-
 // How the session scales its inputs, and the running statistics when it keeps them.
 Value inputs_value(const agents::InputScaler& scaler) {
   const agents::InputConfig& c = scaler.config();
-  static const char* const names[] = {"none", "running", "range"};
-  Map m = {{"obs_scaling", names[static_cast<int>(c.obs_scaling)]},
+  Map m = {{"obs_scaling", agents::obs_scaling_name(c.obs_scaling)},
            {"reward_scale", static_cast<double>(c.reward_scale)}};
   if (c.obs_scaling == agents::ObsScaling::running) {
     m.emplace_back("obs_count", scaler.count());
     m.emplace_back("obs_frozen", scaler.frozen());
-    m.emplace_back("obs_mean", numbers(scaler.mean()));
-    m.emplace_back("obs_std", numbers(scaler.std()));
+    m.emplace_back("obs_mean", proto::number_array(scaler.mean()));
+    m.emplace_back("obs_std", proto::number_array(scaler.std()));
   }
   return Value(std::move(m));
 }

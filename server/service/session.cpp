@@ -119,21 +119,19 @@ std::size_t Session::room(std::size_t max_lag, bool sync, std::size_t wanted) {
 }
 
 void Session::learn(const RawTransition& raw, bool sync, std::optional<double> episode_return) {
-  PendingTransition transition{{}, raw.action, 0.0f, {}, raw.terminated, raw.truncated};
-  {
-    // Both ends are scaled with the same statistics, those that include next_obs.
-    std::lock_guard lock(queue_mutex_);
-    see_input_locked(raw.next_obs, raw.reward);
-    transition.obs = scaler_.scale(raw.obs);
-    transition.next_obs = scaler_.scale(raw.next_obs);
-    transition.reward = static_cast<float>(scaler_.scale_reward(raw.reward));
-  }
+  // One critical section (sync: under learn_mutex_ too, in the snapshot's lock order), so a
+  // snapshot sees the scaling, the transition and the bookkeeping agree.
+  std::unique_lock learn_lock(learn_mutex_, std::defer_lock);
+  if (sync) learn_lock.lock();
+  std::lock_guard lock(queue_mutex_);
+  // Both ends are scaled with the same statistics, those that include next_obs.
+  see_input_locked(raw.next_obs, raw.reward);
+  PendingTransition transition{scaler_.scale(raw.obs), raw.action, static_cast<float>(scaler_.scale_reward(raw.reward)),
+                               scaler_.scale(raw.next_obs), raw.terminated, raw.truncated};
   if (sync) {
-    std::lock_guard lock(learn_mutex_);
     observe_locked(transition);
     publish_locked(agent_->train_due() > 0);
   }
-  std::lock_guard lock(queue_mutex_);
   ++env_steps_;
   if (episode_return) record_episode_locked(*episode_return);
   if (!sync) queue_.push_back(std::move(transition));
