@@ -70,11 +70,6 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
 
 namespace {
 
-agents::ActionKind kind_of(const envs::EnvSpec& spec) {
-  if (spec.n_actions > 0 && !spec.low.empty()) return agents::ActionKind::hybrid;
-  return spec.n_actions > 0 ? agents::ActionKind::discrete : agents::ActionKind::box;
-}
-
 // The TC variant of each action kind, the default --algo.
 std::string default_algo(agents::ActionKind kind) {
   return kind == agents::ActionKind::discrete ? "tc-dqn" : kind == agents::ActionKind::box ? "tc-ddpg" : "tc-hybrid";
@@ -88,7 +83,8 @@ void finish_run_options(RunOptions& o) {
     o.env = kind == agents::ActionKind::discrete ? "cartpole" : kind == agents::ActionKind::box ? "pendulum" : "cooling";
   }
   const envs::EnvSpec spec = envs::make_environment(o.env)->spec();
-  const agents::ActionKind env_kind = kind_of(spec);
+  const agents::ActionKind env_kind =
+      agents::action_kind({spec.n_actions, {spec.low.begin(), spec.low.end()}, {spec.high.begin(), spec.high.end()}});
   if (o.algo.empty()) o.algo = default_algo(env_kind);
   const agents::ActionKind algo_kind = agents::find_algorithm(o.algo).action;
   if (o.steps == 0) o.steps = o.env == "cartpole" ? 50000 : 20000;

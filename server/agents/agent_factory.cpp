@@ -1,5 +1,7 @@
 #include "agents/agent_factory.h"
 
+#include <type_traits>
+
 #include "agents/ddpg_agent.h"
 #include "agents/dqn_agent.h"
 #include "agents/hybrid_agent.h"
@@ -14,42 +16,28 @@ Config configured(const std::string& algo, const Settings& settings) {
   return config;
 }
 
-template <class Config>
-Algorithm dqn_entry(const std::string& name) {
-  return {name, ActionKind::discrete,
-          [name](const AgentSpec& spec) {
-            return std::make_unique<DqnAgent>(configured<Config>(name, spec.settings), spec.obs_dim, spec.action.n,
-                                              spec.seed);
-          },
-          [name](const Settings& settings) { return describe(configured<Config>(name, settings)); },
-          [name](const AgentSpec& spec) {
-            return DqnAgent::memory_bytes(configured<Config>(name, spec.settings), spec.obs_dim, spec.action.n);
-          }};
+// What an agent's constructor and memory estimate take for the action: DQN the number of
+// actions, the others the whole space.
+template <class AgentT>
+auto action_argument(const ActionSpace& space) {
+  if constexpr (std::is_same_v<AgentT, DqnAgent>) {
+    return space.n;
+  } else {
+    return space;
+  }
 }
 
-template <class Config>
-Algorithm ddpg_entry(const std::string& name) {
-  return {name, ActionKind::box,
+template <class AgentT, class Config>
+Algorithm entry(const std::string& name, ActionKind kind) {
+  return {name, kind,
           [name](const AgentSpec& spec) {
-            return std::make_unique<DdpgAgent>(configured<Config>(name, spec.settings), spec.obs_dim, spec.action,
-                                               spec.seed);
+            return std::make_unique<AgentT>(configured<Config>(name, spec.settings), spec.obs_dim,
+                                            action_argument<AgentT>(spec.action), spec.seed);
           },
           [name](const Settings& settings) { return describe(configured<Config>(name, settings)); },
           [name](const AgentSpec& spec) {
-            return DdpgAgent::memory_bytes(configured<Config>(name, spec.settings), spec.obs_dim, spec.action);
-          }};
-}
-
-template <class Config>
-Algorithm hybrid_entry(const std::string& name) {
-  return {name, ActionKind::hybrid,
-          [name](const AgentSpec& spec) {
-            return std::make_unique<HybridAgent>(configured<Config>(name, spec.settings), spec.obs_dim, spec.action,
-                                                 spec.seed);
-          },
-          [name](const Settings& settings) { return describe(configured<Config>(name, settings)); },
-          [name](const AgentSpec& spec) {
-            return HybridAgent::memory_bytes(configured<Config>(name, spec.settings), spec.obs_dim, spec.action);
+            return AgentT::memory_bytes(configured<Config>(name, spec.settings), spec.obs_dim,
+                                        action_argument<AgentT>(spec.action));
           }};
 }
 
@@ -65,10 +53,7 @@ const char* kind_text(ActionKind kind) {
   return "a hybrid action space {n, low, high}";
 }
 
-ActionKind kind_of(const ActionSpace& space) {
-  if (space.has_discrete() && !space.low.empty()) return ActionKind::hybrid;
-  return space.has_discrete() ? ActionKind::discrete : ActionKind::box;
-}
+
 
 // The registry entry for spec, checked against the kind of spec.action.
 const Algorithm& checked(const AgentSpec& spec) {
@@ -76,7 +61,7 @@ const Algorithm& checked(const AgentSpec& spec) {
   if (!spec.action.has_discrete() && spec.action.low.empty()) {
     throw ConfigError("action", spec.algo + " needs " + kind_text(algorithm.action) + ", got an empty one");
   }
-  if (const ActionKind got = kind_of(spec.action); got != algorithm.action) {
+  if (const ActionKind got = action_kind(spec.action); got != algorithm.action) {
     std::vector<std::string> fitting;
     for (const Algorithm& a : algorithms()) {
       if (a.action == got) fitting.push_back(a.name);
@@ -91,14 +76,19 @@ const Algorithm& checked(const AgentSpec& spec) {
 
 const std::vector<Algorithm>& algorithms() {
   static const std::vector<Algorithm> table = {
-      dqn_entry<TcDqnConfig>("tc-dqn"),
-      dqn_entry<DqnConfig>("dqn"),
-      ddpg_entry<TcDdpgConfig>("tc-ddpg"),
-      ddpg_entry<DdpgConfig>("ddpg"),
-      hybrid_entry<TcHybridConfig>("tc-hybrid"),
-      hybrid_entry<HybridConfig>("hybrid"),
+      entry<DqnAgent, TcDqnConfig>("tc-dqn", ActionKind::discrete),
+      entry<DqnAgent, DqnConfig>("dqn", ActionKind::discrete),
+      entry<DdpgAgent, TcDdpgConfig>("tc-ddpg", ActionKind::box),
+      entry<DdpgAgent, DdpgConfig>("ddpg", ActionKind::box),
+      entry<HybridAgent, TcHybridConfig>("tc-hybrid", ActionKind::hybrid),
+      entry<HybridAgent, HybridConfig>("hybrid", ActionKind::hybrid),
   };
   return table;
+}
+
+ActionKind action_kind(const ActionSpace& space) {
+  if (space.has_discrete() && !space.low.empty()) return ActionKind::hybrid;
+  return space.has_discrete() ? ActionKind::discrete : ActionKind::box;
 }
 
 std::vector<std::string> algorithm_names() {

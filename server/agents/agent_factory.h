@@ -37,6 +37,9 @@ struct Algorithm {
   std::function<double(const AgentSpec&)> memory_bytes;
 };
 
+// The kind of a space: both parts are hybrid.
+ActionKind action_kind(const ActionSpace& space);
+
 // Every algorithm, in the order hello and --help list them.
 const std::vector<Algorithm>& algorithms();
 // Throws ConfigError (field "algo") naming the known algorithms.

@@ -10,7 +10,6 @@ using proto::Value;
 
 Value float32_bin(const float* data, std::size_t n) { return Value(proto::float32_bin(std::span(data, n))); }
 
-Array numbers(const std::vector<double>& values) { return proto::number_array(values); }
 
 const char* activation_name(nn::Activation a) {
   switch (a) {
@@ -37,7 +36,9 @@ Map inputs_of(const agents::InputScaler& scaler, int obs_dim) {
       scale[i] = (c.obs_high[i] - c.obs_low[i]) / 2;
     }
   }
-  Map m{{"obs_scaling", agents::obs_scaling_name(c.obs_scaling)}, {"offset", numbers(offset)}, {"scale", numbers(scale)}};
+  Map m{{"obs_scaling", agents::obs_scaling_name(c.obs_scaling)},
+        {"offset", proto::number_array(offset)},
+        {"scale", proto::number_array(scale)}};
   m.emplace_back("clip", c.obs_scaling == agents::ObsScaling::none ? Value() : Value(static_cast<double>(c.obs_clip)));
   return m;
 }
@@ -67,8 +68,8 @@ Map export_policy(Session& session) {
   Map action;
   if (spec.action.has_discrete()) action.emplace_back("n", spec.action.n);
   if (!spec.action.low.empty()) {
-    action.emplace_back("low", numbers({spec.action.low.begin(), spec.action.low.end()}));
-    action.emplace_back("high", numbers({spec.action.high.begin(), spec.action.high.end()}));
+    action.emplace_back("low", proto::number_array(std::vector<double>(spec.action.low.begin(), spec.action.low.end())));
+    action.emplace_back("high", proto::number_array(std::vector<double>(spec.action.high.begin(), spec.action.high.end())));
   }
   // argmax: the index of the largest Q-value, the first on a tie; box: centre + half_range * u,
   // clipped to [low, high]; hybrid: the argmax of layers, then box_layers' box action given it.

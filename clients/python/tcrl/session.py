@@ -267,8 +267,7 @@ class Session:
     def end_streams(self):
         """Ends the actor streams this object started, freeing them on the server; a later
         step on one starts a new episode. Returns how many the server still had."""
-        ended = _end_streams(self.client, self.id, self._started)
-        return ended
+        return _end_streams(self.client, self.id, self._started)
 
     def __enter__(self):
         return self
