@@ -88,6 +88,19 @@ Value inputs_value(const agents::InputScaler& scaler) {
   return Value(std::move(m));
 }
 
+// A step's reply: the next action, or the episode's end (its return and length, and no
+// action); repeated when it answers a retry again.
+Map step_reply(const StepOutcome& outcome, bool repeated) {
+  Map reply;
+  if (outcome.episode_return) {
+    reply.emplace_back("episode_return", *outcome.episode_return);
+    reply.emplace_back("episode_length", outcome.episode_length);
+  }
+  reply.emplace_back("action", outcome.action ? action_value(*outcome.action) : Value());
+  if (repeated) reply.emplace_back("repeated", true);
+  return reply;
+}
+
 // Bytes of an act reply for rows actions, at most: msgpack float64 is 9 bytes, an int at
 // most 9, an array header 5, and the envelope well under 64 plus the id.
 std::size_t act_reply_bytes(std::size_t rows, const agents::ActionSpace& space) {
@@ -98,10 +111,6 @@ std::size_t act_reply_bytes(std::size_t rows, const agents::ActionSpace& space) 
 
 // A raw reward may be as large as this; after reward_scale it must be within the core's ±1e6.
 constexpr double kMaxRawReward = 1e30;
-
-double mib(std::size_t bytes) { return static_cast<double>(bytes) / (1 << 20); }
-
-std::string mib_text(std::size_t bytes) { return std::to_string(static_cast<long long>(mib(bytes) + 0.5)); }
 
 }  // namespace
 
@@ -235,8 +244,8 @@ void RequestHandler::park(Parked parked, const Session& session) {
   if (found != parked_.end()) {
     for (const Parked& p : found->second) session_waiting += p.bytes(session.info().spec);
   }
-  check_memory(&session, session_waiting, parked_bytes() + parked.bytes(session.info().spec),
-               "the requests waiting for this session's learner");
+  registry_.check_memory(&session, session_waiting, parked_bytes() + parked.bytes(session.info().spec),
+                         "the requests waiting for this session's learner");
   parked_[session_id].push_back(std::move(parked));
 }
 
@@ -269,25 +278,7 @@ std::optional<Map> RequestHandler::hello(Request&) {
 }
 
 void RequestHandler::check_memory(const Session* session, std::size_t extra_bytes, const std::string& what) const {
-  check_memory(session, extra_bytes, parked_bytes() + extra_bytes, what);
-}
-
-void RequestHandler::check_memory(const Session* session, std::size_t session_extra, std::size_t server_extra,
-                                  const std::string& what) const {
-  const std::size_t session_bytes = (session ? session->memory_bytes() : 0) + session_extra;
-  if (mib(session_bytes) > static_cast<double>(options_.max_session_mb)) {
-    throw proto::ProtocolError(proto::code::kLimit,
-                               what + " would bring " + (session ? "this session" : "it") + " to about " +
-                                   mib_text(session_bytes) + " MiB, the limit is " +
-                                   std::to_string(options_.max_session_mb) + " MiB (--max-session-mb)");
-  }
-  std::size_t total = server_extra;
-  for (const auto& s : registry_.snapshot()) total += s->memory_bytes();
-  if (mib(total) > static_cast<double>(options_.max_total_mb)) {
-    throw proto::ProtocolError(proto::code::kLimit, what + " would bring the server's sessions to about " +
-                                                        mib_text(total) + " MiB, the limit is " +
-                                                        std::to_string(options_.max_total_mb) + " MiB (--max-total-mb)");
-  }
+  registry_.check_memory(session, extra_bytes, parked_bytes() + extra_bytes, what);
 }
 
 std::optional<Map> RequestHandler::create(Request& request) {
@@ -304,8 +295,7 @@ std::optional<Map> RequestHandler::create(Request& request) {
     for (auto& [key, value] : proto::config_map(*config)) spec.settings[key] = value;
   }
   const std::string name = proto::optional_string(body, "name").value_or("");
-  check_memory(nullptr, agents::estimated_memory_bytes(spec), "this session (nets and replay buffer)");
-  const auto session = registry_.create(name, std::move(spec));
+  const auto session = registry_.create(name, std::move(spec), parked_bytes());
   spdlog::info("session {} created: {} {}", session->info().id, session->info().spec.algo, name);
   return Map{{"session", session->info().id}};
 }
@@ -359,86 +349,31 @@ std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
     return std::nullopt;
   }
 
-  auto& actors = session->actors();
-  auto it = actors.find(step.actor);
-  // A retry of the stream's last numbered step gets its reply again, whatever the stream's
-  // state now (an episode it started may need a reward from the next step).
-  if (it != actors.end() && step.seq && it->second.last_seq && *step.seq == *it->second.last_seq &&
-      step.obs == it->second.last_obs) {
-    Map repeated = it->second.last_reply;
-    repeated.emplace_back("repeated", true);
-    return repeated;
-  }
-  const bool starts_episode = step.reset || it == actors.end() || !it->second.prev_obs;
-  if (!starts_episode && !step.reward) {
-    throw proto::ProtocolError(proto::code::kBadField,
-                               "reward is missing: a step that does not start an episode carries the previous "
-                               "action's reward");
-  }
-  if (it == actors.end()) {
-    expire_idle_streams(*session);
-    if (actors.size() >= options_.max_actors_per_session) {
+  ActorStreams& streams = session->streams();
+  const ActorStreams::Plan plan = streams.plan(step);
+  if (plan.repeated) return step_reply(*plan.repeated, true);
+  if (plan.new_stream) {
+    const auto now = Clock::now();
+    const auto idle = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.actor_idle_seconds));
+    for (const std::string& actor : streams.expire_idle(idle, now)) {
+      spdlog::info("session {}: actor stream \"{}\" expired after {} s without a step", session_id,
+                   proto::clip(actor, 128), options_.actor_idle_seconds);
+    }
+    if (streams.size() >= options_.max_actors_per_session) {
       throw proto::ProtocolError(proto::code::kLimit,
-                                 "session has " + std::to_string(actors.size()) +
+                                 "session has " + std::to_string(streams.size()) +
                                      " actor streams, the --max-actors-per-session limit: end finished streams "
                                      "with end_stream, or wait for idle ones to expire (--actor-idle-seconds)");
     }
     check_memory(session.get(), session->actor_stream_bytes(), "a new actor stream");
-    it = actors.emplace(step.actor, ActorStream{}).first;
   }
-  ActorStream& stream = it->second;
-  stream.last_step = std::chrono::steady_clock::now();
-  const auto seq = step.seq;
-  if (seq && stream.last_seq) {
-    if (*seq <= *stream.last_seq && !step.reset) {
-      throw proto::ProtocolError(proto::code::kBadField,
-                                 "seq " + std::to_string(*seq) + " is not after actor \"" + step.actor +
-                                     "\"'s last step (seq " + std::to_string(*stream.last_seq) +
-                                     "): a retry must repeat its step exactly, and a restarted client starts "
-                                     "with reset");
-    }
-  }
-  if (!starts_episode && session->room(options_.max_learner_lag, options_.sync_learner) == 0) {
+  if (!plan.starts_episode && session->room(options_.max_learner_lag, options_.sync_learner) == 0) {
     if (!resuming) park_step(request, *session);
     return std::nullopt;  // answered when the learner has taken a transition
   }
-  std::vector<double> seen = seq ? step.obs : std::vector<double>{};
-  Map reply = advance_stream(*session, stream, std::move(step));
-  if (seq) {
-    stream.last_seq = seq;
-    stream.last_obs = std::move(seen);
-    stream.last_reply = reply;
-  }
-  return reply;
-}
-
-// Forms the stream's transition (unless an episode starts), learns it and answers the next action.
-Map RequestHandler::advance_stream(Session& session, ActorStream& stream, StepRequest request) {
-  Map reply;
-  if (request.reset || !stream.prev_obs) {
-    stream.episode_return = 0.0;
-    stream.episode_length = 0;
-    session.begin_episode(request.obs, stream.exploration);
-  } else {
-    stream.episode_return += *request.reward;
-    ++stream.episode_length;
-    const bool ends = request.terminated || request.truncated;
-    session.learn({*stream.prev_obs, stream.prev_action, *request.reward, request.obs, request.terminated,
-                   request.truncated},
-                  options_.sync_learner, ends ? std::optional<double>(stream.episode_return) : std::nullopt);
-    if (learner_ != nullptr) learner_->notify();
-    if (ends) {
-      reply.emplace_back("episode_return", stream.episode_return);
-      reply.emplace_back("episode_length", stream.episode_length);
-      stream.prev_obs.reset();
-      reply.emplace_back("action", Value());
-      return reply;
-    }
-  }
-  stream.prev_action = session.act(request.obs, request.explore, stream.exploration);
-  reply.emplace_back("action", action_value(stream.prev_action));
-  stream.prev_obs = std::move(request.obs);
-  return reply;
+  const StepOutcome outcome = streams.step(*session, std::move(step), options_.sync_learner, Clock::now());
+  if (!plan.starts_episode && learner_ != nullptr) learner_->notify();
+  return step_reply(outcome, false);
 }
 
 std::optional<Map> RequestHandler::observe(Request& request) {
@@ -494,7 +429,7 @@ std::optional<Map> RequestHandler::stats(Request& request) {
   stats.emplace_back("env_steps", session->env_steps());
   stats.emplace_back("episodes", session->episodes());
   stats.emplace_back("returns", std::move(returns));
-  stats.emplace_back("actors", static_cast<std::int64_t>(session->actors().size()));
+  stats.emplace_back("actors", static_cast<std::int64_t>(session->streams().size()));
   stats.emplace_back("pending_transitions", static_cast<std::int64_t>(session->pending()));
   stats.emplace_back("algo", session->info().spec.algo);
   stats.emplace_back("name", session->info().name);
@@ -525,21 +460,6 @@ std::optional<Map> RequestHandler::save(Request& request) {
   return std::nullopt;
 }
 
-void RequestHandler::expire_idle_streams(Session& session) {
-  const auto now = std::chrono::steady_clock::now();
-  const auto idle = std::chrono::duration<double>(options_.actor_idle_seconds);
-  auto& actors = session.actors();
-  for (auto it = actors.begin(); it != actors.end();) {
-    if (now - it->second.last_step > idle) {
-      spdlog::info("session {}: actor stream \"{}\" expired after {} s without a step", session.info().id,
-                   proto::clip(it->first, 128), options_.actor_idle_seconds);
-      it = actors.erase(it);
-    } else {
-      ++it;
-    }
-  }
-}
-
 std::optional<Map> RequestHandler::end_stream(Request& request) {
   const std::string actor = proto::string_field(request.body, "actor", 128);
   if (has_parked(request.session->info().id)) {  // a waiting step of this stream must not lose its stream
@@ -548,7 +468,7 @@ std::optional<Map> RequestHandler::end_stream(Request& request) {
                                    " has requests waiting for its learner; end the stream once they are answered",
                                100);
   }
-  const bool ended = request.session->actors().erase(actor) > 0;
+  const bool ended = request.session->streams().end(actor);
   return Map{{"session", request.session->info().id}, {"actor", actor}, {"ended", ended}};
 }
 

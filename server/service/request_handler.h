@@ -34,18 +34,6 @@ struct Request {
   std::shared_ptr<Session> session;  // the open session body.session names, for ops that need one
 };
 
-// A step request's fields, all read and checked before anything changes.
-struct StepRequest {
-  std::string actor;
-  std::vector<double> obs;  // raw, as sent
-  bool reset = false;
-  bool explore = true;
-  std::optional<std::int64_t> seq;
-  std::optional<double> reward;  // raw; required unless the step starts an episode
-  bool terminated = false;
-  bool truncated = false;
-};
-
 class RequestHandler {
  public:
   // learner is null with the sync learner, writer null without a state dir.
@@ -88,7 +76,6 @@ class RequestHandler {
   std::optional<proto::Map> act(Request& request);
   std::optional<proto::Map> step(Request& request) { return step(request, false); }
   std::optional<proto::Map> step(Request& request, bool resuming);
-  proto::Map advance_stream(Session& session, ActorStream& stream, StepRequest request);
   std::optional<proto::Map> observe(Request& request);
   std::optional<proto::Map> queue_transitions(Session& session, Parked& parked);
   std::optional<proto::Map> stats(Request& request);
@@ -96,8 +83,6 @@ class RequestHandler {
   std::optional<proto::Map> close(Request& request);
   std::optional<proto::Map> end_stream(Request& request);
   std::optional<proto::Map> export_policy(Request& request);
-  // Drops the session's actor streams that sent no step for --actor-idle-seconds.
-  void expire_idle_streams(Session& session);
   std::optional<proto::Map> save(Request& request);
   // Throws limit when the session already has max_actors_per_session requests waiting, or
   // when what waits would pass the memory limits.
@@ -105,12 +90,9 @@ class RequestHandler {
   void park_step(const Request& request, const Session& session);
   std::size_t parked_bytes() const;  // all sessions
   bool has_parked(const std::string& session_id) const { return parked_.count(session_id) > 0; }
-  // Throws limit when extra_bytes more for session (or a new session, when null) would pass
-  // --max-session-mb or --max-total-mb; requests already waiting count towards the total.
+  // Throws limit when extra_bytes more for session would pass the memory limits
+  // (SessionRegistry::check_memory); requests already waiting count towards the total.
   void check_memory(const Session* session, std::size_t extra_bytes, const std::string& what) const;
-  // The same with what the session and the server as a whole would gain given apart.
-  void check_memory(const Session* session, std::size_t session_extra, std::size_t server_extra,
-                    const std::string& what) const;
 
   const ServerOptions& options_;
   SessionRegistry& registry_;

@@ -15,7 +15,7 @@ std::size_t restore(const ServerOptions& options, SessionRegistry& registry) {
 
 Server::Server(ServerOptions options)
     : options_(std::move(options)),
-      registry_(options_.max_sessions, [this] { mailbox_.wake(); }),
+      registry_(options_, [this] { mailbox_.wake(); }),
       restored_(restore(options_, registry_)),
       learner_(options_.sync_learner ? nullptr : std::make_unique<Learner>(registry_)),
       writer_(options_.state_dir.empty()

@@ -34,9 +34,9 @@ double Session::learned_reward(double raw, const std::string& field) const {
 std::size_t Session::actor_stream_bytes() const {
   const std::size_t obs = static_cast<std::size_t>(info_.spec.obs_dim) * sizeof(double);
   const std::size_t action = info_.spec.action.low.size();
-  // prev_obs and last_obs; prev_action, its OU state and the kept reply's values; the map
-  // node, the name (at most 128 bytes) and the reply's other fields.
-  return 2 * obs + action * (2 * sizeof(float) + sizeof(proto::Value)) + 1024;
+  // prev_obs and last_obs; prev_action, its OU state and the kept outcome's action; the
+  // map node, the name (at most 128 bytes) and the rest of ActorStream.
+  return 2 * obs + 3 * action * sizeof(float) + sizeof(ActorStream) + 512;
 }
 
 std::size_t Session::act_stream_bytes() const {
@@ -44,7 +44,7 @@ std::size_t Session::act_stream_bytes() const {
 }
 
 std::size_t Session::memory_bytes() const {
-  return memory_bytes_ + actors_.size() * actor_stream_bytes() + act_streams_.size() * act_stream_bytes();
+  return memory_bytes_ + streams_.size() * actor_stream_bytes() + act_streams_.size() * act_stream_bytes();
 }
 
 agents::Action Session::act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) {

@@ -1,5 +1,5 @@
 // One learning session: an agent, the policy snapshot actions come from, the actor
-// streams that feed it, and its episode bookkeeping.
+// streams that feed it (service/actor_streams.h), and its episode bookkeeping.
 //
 // Threads: the network thread owns the actor streams and writes the bookkeeping; the
 // agent is touched only under learn_mutex (by the learner thread in async mode, inline in
@@ -26,6 +26,7 @@
 #include "agents/agent_factory.h"
 #include "agents/input_scaler.h"
 #include "proto/value.h"
+#include "service/actor_streams.h"
 
 namespace tcrl::service {
 
@@ -48,21 +49,6 @@ struct PendingTransition {
   std::vector<float> next_obs;
   bool terminated = false;
   bool truncated = false;
-};
-
-// Per actor stream (one env process): what the next step needs to form a transition.
-struct ActorStream {
-  std::optional<std::vector<double>> prev_obs;  // raw; none between episodes
-  agents::Action prev_action;
-  agents::ExplorationState exploration;
-  double episode_return = 0.0;
-  std::int64_t episode_length = 0;
-  // The last step that carried a seq: a retry of it (same seq, same obs) gets this reply
-  // again instead of being applied twice.
-  std::optional<std::int64_t> last_seq;
-  std::vector<double> last_obs;
-  proto::Map last_reply;
-  std::chrono::steady_clock::time_point last_step;  // for --actor-idle-seconds
 };
 
 struct SessionInfo {
@@ -158,7 +144,7 @@ class Session {
   std::size_t pending() const;
 
   // Network-thread bookkeeping.
-  std::map<std::string, ActorStream>& actors() { return actors_; }
+  ActorStreams& streams() { return streams_; }
   std::int64_t episodes() const { return episodes_; }
   const std::deque<double>& returns() const { return returns_; }
 
@@ -194,7 +180,7 @@ class Session {
   std::deque<double> returns_;
   agents::InputScaler scaler_;
   std::string input_warning_;
-  std::map<std::string, ActorStream> actors_;
+  ActorStreams streams_;
 };
 
 }  // namespace tcrl::service

@@ -8,18 +8,53 @@
 
 namespace tcrl::service {
 
-SessionRegistry::SessionRegistry(std::size_t max_sessions, std::function<void()> room_listener)
-    : max_sessions_(max_sessions), room_listener_(std::move(room_listener)), id_rng_(std::random_device{}()) {}
+namespace {
 
-std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::AgentSpec spec) {
+double mib(std::size_t bytes) { return static_cast<double>(bytes) / (1 << 20); }
+
+std::string mib_text(std::size_t bytes) { return std::to_string(static_cast<long long>(mib(bytes) + 0.5)); }
+
+}  // namespace
+
+SessionRegistry::SessionRegistry(const ServerOptions& options, std::function<void()> room_listener)
+    : max_sessions_(options.max_sessions),
+      max_session_mb_(options.max_session_mb),
+      max_total_mb_(options.max_total_mb),
+      room_listener_(std::move(room_listener)),
+      id_rng_(std::random_device{}()) {}
+
+void SessionRegistry::check_count_locked() const {
+  if (sessions_.size() >= max_sessions_) {
+    throw proto::ProtocolError(proto::code::kLimit, "the server already holds " + std::to_string(sessions_.size()) +
+                                                        " sessions, its --max-sessions limit");
+  }
+}
+
+void SessionRegistry::check_memory(const Session* session, std::size_t session_extra, std::size_t server_extra,
+                                   const std::string& what) const {
+  const std::size_t session_bytes = (session ? session->memory_bytes() : 0) + session_extra;
+  if (mib(session_bytes) > static_cast<double>(max_session_mb_)) {
+    throw proto::ProtocolError(proto::code::kLimit,
+                               what + " would bring " + (session ? "this session" : "it") + " to about " +
+                                   mib_text(session_bytes) + " MiB, the limit is " + std::to_string(max_session_mb_) +
+                                   " MiB (--max-session-mb)");
+  }
+  std::size_t total = server_extra;
+  for (const auto& s : snapshot()) total += s->memory_bytes();
+  if (mib(total) > static_cast<double>(max_total_mb_)) {
+    throw proto::ProtocolError(proto::code::kLimit, what + " would bring the server's sessions to about " +
+                                                        mib_text(total) + " MiB, the limit is " +
+                                                        std::to_string(max_total_mb_) + " MiB (--max-total-mb)");
+  }
+}
+
+std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::AgentSpec spec, std::size_t waiting_bytes) {
   {
     std::lock_guard lock(mutex_);
-    if (sessions_.size() >= max_sessions_) {
-      throw proto::ProtocolError(proto::code::kLimit, "the server already holds " +
-                                                          std::to_string(sessions_.size()) +
-                                                          " sessions, its --max-sessions limit");
-    }
+    check_count_locked();
   }
+  const std::size_t bytes = agents::estimated_memory_bytes(spec);
+  check_memory(nullptr, bytes, waiting_bytes + bytes, "this session (nets and replay buffer)");
   std::string id;
   {
     std::lock_guard lock(mutex_);
@@ -32,19 +67,16 @@ std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::Agent
   auto session = std::make_shared<Session>(SessionInfo{id, std::move(name), std::move(spec)});
   session->set_room_listener(room_listener_);
   std::lock_guard lock(mutex_);
-  if (sessions_.size() >= max_sessions_) {
-    throw proto::ProtocolError(proto::code::kLimit, "the server holds its --max-sessions limit of sessions");
-  }
+  check_count_locked();
   sessions_[id] = session;
   return session;
 }
 
 void SessionRegistry::adopt(std::shared_ptr<Session> session) {
+  check_memory(nullptr, session->memory_bytes(), session->memory_bytes(), "this session (nets and replay buffer)");
   session->set_room_listener(room_listener_);
   std::lock_guard lock(mutex_);
-  if (sessions_.size() >= max_sessions_) {
-    throw proto::ProtocolError(proto::code::kLimit, "the server holds its --max-sessions limit of sessions");
-  }
+  check_count_locked();
   if (!sessions_.emplace(session->info().id, session).second) {
     throw proto::ProtocolError(proto::code::kLimit, "session id " + session->info().id + " is already taken");
   }

@@ -1,5 +1,6 @@
-// The live sessions by id, with the max-sessions limit. Thread-safe: the network thread
-// creates, finds and closes; the learner takes snapshots.
+// The live sessions by id, and what admits one: the --max-sessions limit and the memory
+// limits (--max-session-mb, --max-total-mb). Thread-safe: the network thread creates,
+// finds and closes; the learner takes snapshots.
 #pragma once
 
 #include <functional>
@@ -10,21 +11,30 @@
 #include <vector>
 
 #include "nn/rng.h"
+#include "service/server_options.h"
 #include "service/session.h"
 
 namespace tcrl::service {
 
 class SessionRegistry {
  public:
-  // room_listener is given to every session (Session::set_room_listener).
-  explicit SessionRegistry(std::size_t max_sessions, std::function<void()> room_listener = {});
+  // The limits come from options; room_listener is given to every session
+  // (Session::set_room_listener).
+  explicit SessionRegistry(const ServerOptions& options, std::function<void()> room_listener = {});
 
-  // Builds the session under a new id. Throws proto::ProtocolError (limit) when full,
-  // agents::ConfigError on a bad spec.
-  std::shared_ptr<Session> create(std::string name, agents::AgentSpec spec);
+  // Builds the session under a new id. Throws proto::ProtocolError (limit) when the server
+  // holds --max-sessions or the session's estimated memory (agents::estimated_memory_bytes)
+  // does not fit, with waiting_bytes held outside the sessions; agents::ConfigError on a
+  // bad spec.
+  std::shared_ptr<Session> create(std::string name, agents::AgentSpec spec, std::size_t waiting_bytes = 0);
   // Adds a session restored from a checkpoint under its own id. Throws
-  // proto::ProtocolError (limit) when full or the id is taken.
+  // proto::ProtocolError (limit) when it is not admitted, as for create, or the id is taken.
   void adopt(std::shared_ptr<Session> session);
+  // Throws proto::ProtocolError (limit) when session (null: a new one) growing by
+  // session_extra bytes would pass --max-session-mb, or the sessions' memory plus
+  // server_extra would pass --max-total-mb. what names the growth in the message.
+  void check_memory(const Session* session, std::size_t session_extra, std::size_t server_extra,
+                    const std::string& what) const;
   // Throws proto::ProtocolError (unknown_session).
   std::shared_ptr<Session> find(const std::string& id) const;
   // Null when there is no such session.
@@ -32,10 +42,14 @@ class SessionRegistry {
   // Throws proto::ProtocolError (unknown_session).
   void close(const std::string& id);
   std::vector<std::shared_ptr<Session>> snapshot() const;
-  std::size_t max_sessions() const { return max_sessions_; }
 
  private:
+  // Throws limit when holding max_sessions_; mutex_ held.
+  void check_count_locked() const;
+
   std::size_t max_sessions_;
+  std::size_t max_session_mb_;
+  std::size_t max_total_mb_;
   std::function<void()> room_listener_;
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;

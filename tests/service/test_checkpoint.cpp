@@ -209,6 +209,29 @@ TEST_CASE("a corrupt checkpoint is skipped and left in place", "[checkpoint]") {
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("a restore is admitted by the memory limits as a create is, and a refused one stays on disk", "[checkpoint][memory]") {
+  const auto dir = fresh_dir("admit");
+  std::string session;
+  {
+    testing::TestServer server(true, dir.string());
+    clients::LazyPirateClient client(server.endpoint(), 5000, 0);
+    agents::Settings settings;
+    settings["replay_capacity"] = 200000.0;  // about 7 MiB of replay
+    session = clients::create_session(client, options("cartpole", "dqn", 10), settings);
+    client.call({{"op", "save"}, {"session", session}});
+  }
+  service::ServerOptions small = testing::test_options(true, dir.string());
+  small.max_session_mb = 4;
+  {
+    testing::TestServer restarted(small);
+    CHECK(restarted.restored() == 0);
+    CHECK(std::filesystem::exists(dir / (session + ".ckpt")));
+  }
+  testing::TestServer roomy(true, dir.string());
+  CHECK(roomy.restored() == 1);
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("save without a state dir is unavailable; close keeps the last state aside, discard deletes it", "[checkpoint]") {
   {
     testing::TestServer server(true);

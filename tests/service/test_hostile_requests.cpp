@@ -120,7 +120,8 @@ TEST_CASE("corrupted requests each get a clear error and leave the server workin
   options.sync_learner = true;
   options.max_message_bytes = 64 * 1024;
   options.max_total_mb = 256;
-  service::SessionRegistry registry(8);
+  options.max_sessions = 8;
+  service::SessionRegistry registry(options);
   service::Mailbox mailbox;
   service::RequestHandler handler(options, registry, nullptr, nullptr, mailbox);
 

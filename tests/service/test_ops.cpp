@@ -207,11 +207,11 @@ TEST_CASE("actor streams end on request and expire when idle, so new ones find r
   CHECK(actors() == 3);
   CHECK(at(step("e"), "ok") == Value(true));  // the ended stream's room
 
-  // Past the idle time, the streams that sent nothing since are dropped to make room.
-  std::this_thread::sleep_for(std::chrono::milliseconds(150));
-  REQUIRE(at(step("b"), "ok") == Value(true));  // b steps again: it stays
-  REQUIRE(at(step("f"), "ok") == Value(true));  // making f drops c, d and e
-  CHECK(actors() == 2);
+  // Past the idle time, the streams that sent nothing since are dropped when a new one is
+  // made (which streams stay is test_actor_streams.cpp's, on explicit times).
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  REQUIRE(at(step("f"), "ok") == Value(true));  // making f drops b, c, d and e
+  CHECK(actors() == 1);
 }
 
 TEST_CASE("a hybrid session speaks {discrete, continuous} actions in step, act and observe", "[integration][ops][hybrid]") {

@@ -1,0 +1,85 @@
+#include "service/actor_streams.h"
+
+#include "proto/error.h"
+#include "service/session.h"
+
+namespace tcrl::service {
+
+ActorStreams::Plan ActorStreams::plan(const StepRequest& step) const {
+  Plan plan;
+  const auto it = streams_.find(step.actor);
+  plan.new_stream = it == streams_.end();
+  if (plan.new_stream) {
+    plan.starts_episode = true;
+  } else {
+    const ActorStream& stream = it->second;
+    // A retry of the stream's last numbered step gets its answer again, whatever the
+    // stream's state now (an episode it started may need a reward from the next step).
+    if (step.seq && stream.last_seq && *step.seq == *stream.last_seq && step.obs == stream.last_obs) {
+      plan.repeated = &stream.last_outcome;
+      return plan;
+    }
+    plan.starts_episode = step.reset || !stream.prev_obs;
+    if (step.seq && stream.last_seq && *step.seq <= *stream.last_seq && !step.reset) {
+      throw proto::ProtocolError(proto::code::kBadField,
+                                 "seq " + std::to_string(*step.seq) + " is not after actor \"" + step.actor +
+                                     "\"'s last step (seq " + std::to_string(*stream.last_seq) +
+                                     "): a retry must repeat its step exactly, and a restarted client starts "
+                                     "with reset");
+    }
+  }
+  if (!plan.starts_episode && !step.reward) {
+    throw proto::ProtocolError(proto::code::kBadField,
+                               "reward is missing: a step that does not start an episode carries the previous "
+                               "action's reward");
+  }
+  return plan;
+}
+
+StepOutcome ActorStreams::step(Session& session, StepRequest step, bool sync, Clock::time_point now) {
+  ActorStream& stream = streams_[step.actor];
+  stream.last_step = now;
+  StepOutcome outcome;
+  if (step.reset || !stream.prev_obs) {
+    stream.episode_return = 0.0;
+    stream.episode_length = 0;
+    session.begin_episode(step.obs, stream.exploration);
+  } else {
+    stream.episode_return += *step.reward;
+    ++stream.episode_length;
+    const bool ends = step.terminated || step.truncated;
+    session.learn({*stream.prev_obs, stream.prev_action, *step.reward, step.obs, step.terminated, step.truncated},
+                  sync, ends ? std::optional<double>(stream.episode_return) : std::nullopt);
+    if (ends) {
+      outcome.episode_return = stream.episode_return;
+      outcome.episode_length = stream.episode_length;
+      stream.prev_obs.reset();
+    }
+  }
+  if (!outcome.episode_return) {
+    stream.prev_action = session.act(step.obs, step.explore, stream.exploration);
+    outcome.action = stream.prev_action;
+  }
+  if (step.seq) {
+    stream.last_seq = step.seq;
+    stream.last_obs = step.obs;
+    stream.last_outcome = outcome;
+  }
+  if (outcome.action) stream.prev_obs = std::move(step.obs);
+  return outcome;
+}
+
+std::vector<std::string> ActorStreams::expire_idle(Clock::duration idle, Clock::time_point now) {
+  std::vector<std::string> expired;
+  for (auto it = streams_.begin(); it != streams_.end();) {
+    if (now - it->second.last_step > idle) {
+      expired.push_back(it->first);
+      it = streams_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  return expired;
+}
+
+}  // namespace tcrl::service

@@ -1,0 +1,85 @@
+// The actor streams of one session: one per env process that steps it. A stream turns
+// the steps it is sent into transitions: it keeps the previous observation and action,
+// the episode's return and length, and its last numbered step's outcome, so that a retry
+// is answered again instead of applied twice.
+//
+// Network thread only. Times are passed in, so expiry can be tested without waiting.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "agents/action.h"
+#include "agents/policy.h"
+
+namespace tcrl::service {
+
+class Session;
+
+using Clock = std::chrono::steady_clock;
+
+// A step request's fields, all read and checked before anything changes.
+struct StepRequest {
+  std::string actor;
+  std::vector<double> obs;  // raw, as sent
+  bool reset = false;
+  bool explore = true;
+  std::optional<std::int64_t> seq;
+  std::optional<double> reward;  // raw; required unless the step starts an episode
+  bool terminated = false;
+  bool truncated = false;
+};
+
+// What a step answers: the next action, or the end of the episode.
+struct StepOutcome {
+  std::optional<agents::Action> action;  // none when the step ended the episode
+  std::optional<double> episode_return;  // with episode_length, when it ended the episode
+  std::int64_t episode_length = 0;
+};
+
+// One env process's stream: what its next step needs to form a transition.
+struct ActorStream {
+  std::optional<std::vector<double>> prev_obs;  // raw; none between episodes
+  agents::Action prev_action;
+  agents::ExplorationState exploration;
+  double episode_return = 0.0;
+  std::int64_t episode_length = 0;
+  // The last step that carried a seq, and what it answered.
+  std::optional<std::int64_t> last_seq;
+  std::vector<double> last_obs;
+  StepOutcome last_outcome;
+  Clock::time_point last_step;  // for --actor-idle-seconds
+};
+
+class ActorStreams {
+ public:
+  // What a step would do, found before anything changes.
+  struct Plan {
+    const StepOutcome* repeated = nullptr;  // a retry of the stream's last numbered step: answer this again
+    bool new_stream = false;
+    bool starts_episode = false;  // then it learns nothing and needs no room in the learner's queue
+  };
+  // Throws proto::ProtocolError (bad_field) for a step that does not follow its stream's
+  // last one (seq) or lacks the reward it owes.
+  Plan plan(const StepRequest& step) const;
+
+  // Applies a planned step to its stream (made when new): starts an episode, or forms the
+  // transition from the previous step and hands it to session.learn (sync: learned
+  // inline); then acts on the new observation unless the episode ended.
+  StepOutcome step(Session& session, StepRequest step, bool sync, Clock::time_point now);
+
+  // Drops the streams whose last step is more than idle before now; returns their names.
+  std::vector<std::string> expire_idle(Clock::duration idle, Clock::time_point now);
+  // Drops a stream; false when there was none of that name.
+  bool end(const std::string& actor) { return streams_.erase(actor) > 0; }
+  std::size_t size() const { return streams_.size(); }
+
+ private:
+  std::map<std::string, ActorStream> streams_;
+};
+
+}  // namespace tcrl::service

@@ -1,0 +1,109 @@
+// Actor streams on their own: forming transitions and episode returns, retries answered
+// once, out-of-order steps refused, and idle expiry on explicit times.
+#include <catch2/catch.hpp>
+
+#include "proto/error.h"
+#include "service/actor_streams.h"
+#include "service/session.h"
+
+using namespace tcrl;
+using service::ActorStreams;
+using service::Clock;
+using service::StepRequest;
+
+namespace {
+
+service::Session dqn_session() {
+  agents::AgentSpec spec;
+  spec.algo = "dqn";
+  spec.obs_dim = 1;
+  spec.action = agents::ActionSpace::discrete(2);
+  spec.seed = 5;
+  spec.settings["learning_starts"] = 1000.0;
+  return service::Session({"s", "", spec});
+}
+
+StepRequest step(const std::string& actor, double obs, std::optional<double> reward = std::nullopt) {
+  StepRequest s;
+  s.actor = actor;
+  s.obs = {obs};
+  s.reward = reward;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("a stream forms one transition per step and ends its episode with the summed return", "[streams]") {
+  service::Session session = dqn_session();
+  ActorStreams streams;
+  const Clock::time_point t0 = Clock::now();
+
+  const ActorStreams::Plan first = streams.plan(step("a", 0.0));
+  CHECK(first.new_stream);
+  CHECK(first.starts_episode);
+  CHECK(streams.step(session, step("a", 0.0), true, t0).action.has_value());
+  CHECK(session.env_steps() == 0);  // starting an episode learns nothing
+
+  CHECK_FALSE(streams.plan(step("a", 0.1, 1.5)).starts_episode);
+  CHECK(streams.step(session, step("a", 0.1, 1.5), true, t0).action.has_value());
+  StepRequest last = step("a", 0.2, 2.0);
+  last.terminated = true;
+  const service::StepOutcome ended = streams.step(session, last, true, t0);
+  CHECK_FALSE(ended.action.has_value());
+  REQUIRE(ended.episode_return.has_value());
+  CHECK(*ended.episode_return == 3.5);
+  CHECK(ended.episode_length == 2);
+  CHECK(session.env_steps() == 2);
+  REQUIRE(session.returns().size() == 1);
+  CHECK(session.returns().back() == 3.5);
+  // After the end, the next step starts an episode: no reward is owed.
+  CHECK(streams.plan(step("a", 0.0)).starts_episode);
+}
+
+TEST_CASE("a retry of a numbered step is answered again and not learned twice", "[streams]") {
+  service::Session session = dqn_session();
+  ActorStreams streams;
+  const Clock::time_point t0 = Clock::now();
+  StepRequest start = step("a", 0.0);
+  start.seq = 1;
+  streams.step(session, start, true, t0);
+  StepRequest next = step("a", 0.5, 1.0);
+  next.seq = 2;
+  const service::StepOutcome answered = streams.step(session, next, true, t0);
+  REQUIRE(session.env_steps() == 1);
+
+  const ActorStreams::Plan retry = streams.plan(next);
+  REQUIRE(retry.repeated != nullptr);
+  CHECK(retry.repeated->action->discrete == answered.action->discrete);
+  CHECK(session.env_steps() == 1);
+
+  // The same seq with another observation is no retry: it is out of order.
+  StepRequest other = step("a", 0.7, 1.0);
+  other.seq = 2;
+  CHECK_THROWS_AS(streams.plan(other), proto::ProtocolError);
+  other.seq = 1;
+  CHECK_THROWS_AS(streams.plan(other), proto::ProtocolError);
+  // A step that owes a reward and carries none is refused.
+  CHECK_THROWS_AS(streams.plan(step("a", 0.7)), proto::ProtocolError);
+}
+
+TEST_CASE("streams idle for longer than the limit expire and active ones stay", "[streams]") {
+  service::Session session = dqn_session();
+  ActorStreams streams;
+  const Clock::time_point t0 = Clock::now();
+  streams.step(session, step("old", 0.0), true, t0);
+  streams.step(session, step("busy", 0.0), true, t0);
+  streams.step(session, step("busy", 0.1, 0.0), true, t0 + std::chrono::seconds(50));
+  REQUIRE(streams.size() == 2);
+
+  CHECK(streams.expire_idle(std::chrono::seconds(60), t0 + std::chrono::seconds(60)).empty());
+  const auto expired = streams.expire_idle(std::chrono::seconds(60), t0 + std::chrono::seconds(61));
+  CHECK(expired == std::vector<std::string>{"old"});
+  CHECK(streams.size() == 1);
+  CHECK_FALSE(streams.plan(step("busy", 0.2, 0.0)).new_stream);
+  CHECK(streams.plan(step("old", 0.2)).new_stream);
+
+  CHECK(streams.end("busy"));
+  CHECK_FALSE(streams.end("busy"));
+  CHECK(streams.size() == 0);
+}
