@@ -25,12 +25,13 @@ std::unique_ptr<agents::Agent> filled_agent(const std::string& algo, int transit
                                    {}, 1});
   nn::Rng rng(2);
   std::uniform_real_distribution<float> u(-1, 1);
+  const auto policy = agent->make_policy(3);  // never published into: the actions are random anyway
   agents::ExplorationState stream;
   std::vector<float> obs(obs_dim), next(obs_dim);
   for (int t = 0; t < transitions; ++t) {
     for (auto& v : obs) v = u(rng);
     for (auto& v : next) v = u(rng);
-    const agents::Action a = agent->act(obs, true, stream);
+    const agents::Action a = policy->act(std::vector<double>(obs.begin(), obs.end()), true, stream, t);
     agent->observe({obs, a, u(rng), next, t % 200 == 199, false});
   }
   return agent;

@@ -10,6 +10,7 @@ add_library(tcrl_agents
   agents/input_scaler.cpp
   agents/replay_buffer.cpp
   agents/action_box.cpp
+  agents/exploration.cpp
   agents/policy.cpp
   agents/dqn_loss.cpp
   agents/ddpg_loss.cpp

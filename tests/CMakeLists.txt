@@ -36,7 +36,8 @@ add_executable(tests_service service/test_integration.cpp service/test_checkpoin
                service/test_step_model.cpp service/test_races.cpp service/test_actor_streams.cpp)
 target_link_libraries(tests_service PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop
                       nlohmann_json::nlohmann_json ZLIB::ZLIB)
-target_compile_definitions(tests_service PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors")
+target_compile_definitions(tests_service PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors"
+                           TCRL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/service/data")
 catch_discover_tests(tests_service)
 
 add_executable(tests_proto proto/test_codec.cpp)

@@ -28,7 +28,9 @@ class AgentController final : public Controller {
         algo_(algo),
         settings_(settings),
         scaler_(agent_->input_config(), agent_->obs_dim()),
-        policy_(agent_->make_policy(agents::stream_seed(seed, agents::RandomStream::exploration))) {}
+        policy_(agent_->make_policy(agents::stream_seed(seed, agents::RandomStream::exploration))) {
+    policy_->set_input_scaler(&scaler_);
+  }
 
   envs::EnvAction begin_episode(const std::vector<double>& obs) override {
     raw_obs_ = obs;
@@ -49,7 +51,7 @@ class AgentController final : public Controller {
   }
 
   envs::EnvAction greedy(const std::vector<double>& obs) override {
-    return to_env_action(policy_->act(scaler_.scale(obs), false, eval_stream_, agent_->stats().env_steps));
+    return to_env_action(policy_->act(obs, false, eval_stream_, agent_->stats().env_steps));
   }
 
   nlohmann::json summary_fields() override {
@@ -66,7 +68,7 @@ class AgentController final : public Controller {
 
  private:
   envs::EnvAction choose() {
-    action_ = policy_->act(scaler_.scale(raw_obs_), true, stream_, agent_->stats().env_steps);
+    action_ = policy_->act(raw_obs_, true, stream_, agent_->stats().env_steps);
     return to_env_action(action_);
   }
 

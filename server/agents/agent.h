@@ -1,6 +1,7 @@
-// The interface every learning agent offers to trainers and to the server.
-// A later hybrid agent (a DQN head and a DDPG head over one state and one reward)
-// implements the same interface with an Action that carries both parts.
+// The interface every learning agent offers to trainers and to the server: learning only.
+// Acting is a Policy's (agents/policy.h): the agent makes one and publishes its current
+// acting weights into it after it trains. A hybrid agent (a DQN head and a DDPG head over
+// one state and one reward) implements it with an Action that carries both parts.
 #pragma once
 
 #include <cstdint>
@@ -48,20 +49,12 @@ class Agent {
   // How the session scales raw inputs before they reach this agent (part of its config).
   virtual const InputConfig& input_config() const = 0;
 
-  // Chooses an action for one observation of obs_dim() values with the agent's own policy,
-  // which follows the nets after every gradient step. With explore, the algorithm's
-  // exploration applies (epsilon, noise, random warm-up). Throws std::invalid_argument on a
-  // wrong observation size.
-  virtual Action act(std::span<const float> obs, bool explore, ExplorationState& stream) = 0;
-
-  // Resets the stream's exploration process at an episode start.
-  virtual void begin_episode(ExplorationState& stream) const = 0;
-
-  // A policy snapshot of the current acting net with its own generator (seeded by seed),
-  // for acting on another thread than the one that trains.
+  // A policy with the algorithm's exploration, its own generator (seeded by seed) and a copy
+  // of the current acting net, for acting on another thread than the one that trains.
   virtual std::unique_ptr<Policy> make_policy(std::uint64_t seed) const = 0;
 
-  // Copies the current acting weights into a policy made by make_policy().
+  // Copies the current acting weights into a policy made by make_policy(): after a
+  // gradient step, the policy acts on what the agent has learned.
   virtual void publish(Policy& policy) const = 0;
 
   // Stores a transition and counts one env step. Throws std::invalid_argument on wrong sizes.

@@ -43,7 +43,9 @@ double DdpgAgent::memory_bytes(const DdpgConfig& config, int obs_dim, const Acti
   const int a = action.continuous_dim();
   const nn::MlpSpec actor = actor_spec(config, obs_dim, a), critic = critic_spec(config, obs_dim, a);
   return 2 * nn::Mlp::memory_bytes(actor, config.batch) + nn::Mlp::memory_bytes(critic, 2 * config.batch) +
-         nn::Mlp::memory_bytes(critic, config.batch) + 2 * nn::Mlp::memory_bytes(actor, Policy::kMaxBatch) +
+         nn::Mlp::memory_bytes(critic, config.batch) +
+         nn::Mlp::memory_bytes(actor, Policy::kMaxBatch) +  // the session's published policy
+        
          ReplayBuffer::memory_bytes(config.replay_capacity, obs_dim, false, a) +
          sizeof(float) * 2.0 * config.batch * (critic.n_in + obs_dim + 2);  // the mini-batch and the loss buffers
 }
@@ -74,18 +76,13 @@ DdpgAgent::DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int
       target_critic_(critic_spec(config, obs_dim, action_dim_), config.batch, init_rng_),
       actor_adam_({config.actor_lr}),
       critic_adam_({config.critic_lr}),
-      policy_(actor_spec(config, obs_dim, action_dim_), config, action, stream_seed(seed, RandomStream::exploration)),
+      exploration_(config, action),
       replay_(config.replay_capacity, obs_dim, false, action_dim_),
       target_action_(config.batch, action_dim_),
       loss_(config.batch, obs_dim, action_dim_),
       critic_target_updater_({config.critic_target, config.target_every, config.tau, tc ? tc->eta : std::nullopt}) {
   target_actor_.copy_weights_from(actor_);
   target_critic_.copy_weights_from(critic_);
-  publish(policy_);
-}
-
-Action DdpgAgent::act(std::span<const float> obs, bool explore, ExplorationState& stream) {
-  return policy_.act(obs, explore, stream, stats_.env_steps);
 }
 
 std::unique_ptr<Policy> DdpgAgent::make_policy(std::uint64_t seed) const {
@@ -159,7 +156,6 @@ void DdpgAgent::train_step() {
   stats_.last_tc_loss = terms.tc;
   target_actor_.polyak_from(actor_, config_.tau);
   critic_target_updater_.after_step(true, terms.tc, critic_, target_critic_, stats_);
-  publish(policy_);
 }
 
 bool DdpgAgent::nets_finite() const {
@@ -169,7 +165,7 @@ bool DdpgAgent::nets_finite() const {
 
 AgentStats DdpgAgent::stats() const {
   AgentStats s = stats_;
-  s.noise_scale = policy_.noise_scale(0);
+  s.noise_scale = exploration_.scale(0);
   return s;
 }
 
@@ -183,7 +179,7 @@ void DdpgAgent::save_state(nn::StateWriter& out) const {
   out.rng(replay_rng_);
   out.rng(target_noise_rng_);
   critic_target_updater_.save(out);
-  save_learning_state(out, replay_, policy_, stats_);
+  save_learning_state(out, replay_, stats_);
 }
 
 void DdpgAgent::load_state(nn::StateReader& in) {
@@ -196,8 +192,7 @@ void DdpgAgent::load_state(nn::StateReader& in) {
   in.rng(replay_rng_);
   in.rng(target_noise_rng_);
   critic_target_updater_.load(in);
-  load_learning_state(in, replay_, policy_, stats_);
-  publish(policy_);
+  load_learning_state(in, replay_, stats_);
 }
 
 }  // namespace tcrl::agents

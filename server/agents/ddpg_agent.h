@@ -23,16 +23,14 @@ class DdpgAgent final : public Agent {
   // Throws ConfigError on an invalid config or action space.
   DdpgAgent(const DdpgConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed);
   DdpgAgent(const TcDdpgConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed);
-  // What such an agent allocates, and the two policy copies acting needs, from the net
-  // specs the constructor builds.
+  // What such an agent allocates, and the policy a session acts from, from the net specs
+  // the constructor builds.
   static double memory_bytes(const DdpgConfig& config, int obs_dim, const ActionSpace& action);
 
   const std::string& algo() const override { return algo_; }
   int obs_dim() const override { return obs_dim_; }
   const ActionSpace& action_space() const override { return action_space_; }
   const InputConfig& input_config() const override { return config_.input; }
-  Action act(std::span<const float> obs, bool explore, ExplorationState& stream) override;
-  void begin_episode(ExplorationState& stream) const override { policy_.begin_episode(stream); }
   std::unique_ptr<Policy> make_policy(std::uint64_t seed) const override;
   void publish(Policy& policy) const override;
   void observe(const Transition& transition) override;
@@ -68,7 +66,7 @@ class DdpgAgent final : public Agent {
   nn::Mlp target_critic_;
   nn::Adam actor_adam_;
   nn::Adam critic_adam_;
-  DdpgPolicy policy_;
+  BoxNoise exploration_;  // its settings, for stats: acting is the policy's
   ReplayBuffer replay_;
   ReplayBatch batch_;
   nn::Matrix target_action_;  // n x action_dim

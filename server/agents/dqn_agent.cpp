@@ -32,7 +32,7 @@ const Config& validated(const Config& config, int obs_dim, int n_actions) {
 double DqnAgent::memory_bytes(const DqnConfig& config, int obs_dim, int n_actions) {
   const nn::MlpSpec q = q_network(config, obs_dim, n_actions);
   return nn::Mlp::memory_bytes(q, 2 * config.batch) + nn::Mlp::memory_bytes(q, config.batch) +
-         2 * nn::Mlp::memory_bytes(q, Policy::kMaxBatch) +
+         nn::Mlp::memory_bytes(q, Policy::kMaxBatch) +  // the session's published policy
          ReplayBuffer::memory_bytes(config.replay_capacity, obs_dim, true, 0) +
          sizeof(float) * 2.0 * config.batch * (obs_dim + n_actions);  // the mini-batch and the loss buffers
 }
@@ -55,18 +55,21 @@ DqnAgent::DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int ob
       online_(q_network(config, obs_dim, n_actions), 2 * config.batch, init_rng_),
       target_(q_network(config, obs_dim, n_actions), config.batch, init_rng_),
       adam_({config.lr}),
-      policy_(q_network(config, obs_dim, n_actions), config, stream_seed(seed, RandomStream::exploration)),
+      exploration_(config, n_actions),
       replay_(config.replay_capacity, obs_dim, true, 0),
       loss_(config.batch, n_actions),
       loss_settings_{config.gamma, config.loss, config.huber_delta, config.double_dqn,
                      tc ? std::optional<float>(tc->weight) : std::nullopt},
       target_updater_({config.target_update, config.target_every, config.tau, tc ? tc->eta : std::nullopt}) {
   target_.copy_weights_from(online_);
-  publish(policy_);
 }
 
-Action DqnAgent::act(std::span<const float> obs, bool explore, ExplorationState& stream) {
-  return policy_.act(obs, explore, stream, stats_.env_steps);
+int DqnAgent::greedy_action(std::span<const float> obs) {
+  if (static_cast<int>(obs.size()) != obs_dim_) {
+    throw std::invalid_argument("obs has " + std::to_string(obs.size()) + " values, expected " + std::to_string(obs_dim_));
+  }
+  const nn::ConstMatrixMap q = online_.forward(Eigen::Map<const nn::Matrix>(obs.data(), 1, obs_dim_));
+  return EpsilonGreedy::greedy(q, 0);
 }
 
 std::unique_ptr<Policy> DqnAgent::make_policy(std::uint64_t seed) const {
@@ -111,7 +114,6 @@ void DqnAgent::train_step() {
     ++stats_.nonfinite_steps;
   }
   target_updater_.after_step(applied, terms.tc, online_, target_, stats_);
-  if (applied) publish(policy_);
 }
 
 bool DqnAgent::nets_finite() const { return online_.weights_finite() && target_.weights_finite(); }
@@ -128,7 +130,7 @@ void DqnAgent::save_state(nn::StateWriter& out) const {
   out.i64(adam_.steps());
   out.rng(replay_rng_);
   target_updater_.save(out);
-  save_learning_state(out, replay_, policy_, stats_);
+  save_learning_state(out, replay_, stats_);
 }
 
 void DqnAgent::load_state(nn::StateReader& in) {
@@ -137,8 +139,7 @@ void DqnAgent::load_state(nn::StateReader& in) {
   adam_.restore_steps(in.i64());
   in.rng(replay_rng_);
   target_updater_.load(in);
-  load_learning_state(in, replay_, policy_, stats_);
-  publish(policy_);
+  load_learning_state(in, replay_, stats_);
 }
 
 }  // namespace tcrl::agents

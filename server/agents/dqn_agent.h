@@ -1,4 +1,4 @@
-// DQN and TC-DQN agents (docs/ALGORITHMS.md): epsilon-greedy acting, replay, the loss of
+// DQN and TC-DQN agents (docs/ALGORITHMS.md): an epsilon-greedy policy, replay, the loss of
 // dqn_loss.h, gradient clipping, Adam, and the hard, per-episode or Polyak target update,
 // gated by tc_eta for TC-DQN (a refused update is counted in stats). Randomness comes from
 // the streams of random_streams.h.
@@ -22,16 +22,14 @@ class DqnAgent final : public Agent {
   DqnAgent(const DqnConfig& config, int obs_dim, int n_actions, std::uint64_t seed);
   // TC-DQN.
   DqnAgent(const TcDqnConfig& config, int obs_dim, int n_actions, std::uint64_t seed);
-  // What such an agent allocates, and the two policy copies acting needs (its own and a
-  // published one), from the net specs the constructor builds.
+  // What such an agent allocates, and the policy a session acts from, from the net specs
+  // the constructor builds.
   static double memory_bytes(const DqnConfig& config, int obs_dim, int n_actions);
 
   const std::string& algo() const override { return algo_; }
   int obs_dim() const override { return obs_dim_; }
   const ActionSpace& action_space() const override { return action_space_; }
   const InputConfig& input_config() const override { return config_.input; }
-  Action act(std::span<const float> obs, bool explore, ExplorationState& stream) override;
-  void begin_episode(ExplorationState&) const override {}
   std::unique_ptr<Policy> make_policy(std::uint64_t seed) const override;
   void publish(Policy& policy) const override;
   void observe(const Transition& transition) override;
@@ -42,7 +40,9 @@ class DqnAgent final : public Agent {
   void save_state(nn::StateWriter& out) const override;
   void load_state(nn::StateReader& in) override;
 
-  float epsilon() const { return policy_.epsilon(stats_.env_steps); }
+  float epsilon() const { return exploration_.epsilon(stats_.env_steps); }
+  // The online Q-net's argmax for one observation (a hybrid agent's choice at s').
+  int greedy_action(std::span<const float> obs);
   // The mini-batch of the last gradient step, for tests and diagnostics.
   const ReplayBatch& last_batch() const { return batch_; }
   // The nets, for tests and diagnostics.
@@ -63,7 +63,7 @@ class DqnAgent final : public Agent {
   nn::Mlp online_;
   nn::Mlp target_;
   nn::Adam adam_;
-  DqnPolicy policy_;
+  EpsilonGreedy exploration_;  // its settings, for stats: acting is the policy's
   ReplayBuffer replay_;
   ReplayBatch batch_;
   DqnLoss loss_;

@@ -16,7 +16,8 @@ void continuous_input(std::span<const float> obs, int choice, bool condition, in
   out[obs.size() + static_cast<std::size_t>(choice)] = 1.0f;
 }
 
-// Acting: the DQN head's choice, then the DDPG head's box action given it.
+// Acting: the DQN head's choices, then the DDPG head's box actions given them, for all
+// rows at once. The heads' generators are their own; preprocessing happens once, here.
 class HybridPolicy final : public Policy {
  public:
   HybridPolicy(std::unique_ptr<Policy> discrete, std::unique_ptr<Policy> continuous, bool condition, int n)
@@ -26,13 +27,6 @@ class HybridPolicy final : public Policy {
         condition_(condition),
         n_(n) {}
 
-  Action act(std::span<const float> obs, bool explore, ExplorationState& stream, std::int64_t env_steps) override {
-    check_obs(obs);
-    Action action = discrete_->act(obs, explore, stream, env_steps);
-    continuous_input(obs, action.discrete, condition_, n_, input_);
-    action.continuous = continuous_->act(input_, explore, stream, env_steps).continuous;
-    return action;
-  }
   void begin_episode(ExplorationState& stream) const override { continuous_->begin_episode(stream); }
   void save_rng(nn::StateWriter& out) const override {
     discrete_->save_rng(out);
@@ -52,18 +46,21 @@ class HybridPolicy final : public Policy {
  private:
   void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
                 std::span<ExplorationState> streams, std::vector<Action>& out) override {
-    ExplorationState independent;
-    for (Eigen::Index i = 0; i < obs.rows(); ++i) {
-      std::vector<float> row(obs.row(i).data(), obs.row(i).data() + obs.cols());
-      ExplorationState& stream = streams.empty() ? independent : streams[i];
-      out.push_back(act(row, explore, stream, env_steps));
+    const std::vector<Action> choices = discrete_->act_preprocessed(obs, explore, env_steps, streams);
+    input_.resize(obs.rows(), continuous_->obs_dim());
+    input_.leftCols(obs.cols()) = obs;
+    if (condition_) {
+      input_.rightCols(n_).setZero();
+      for (Eigen::Index i = 0; i < obs.rows(); ++i) input_(i, obs.cols() + choices[i].discrete) = 1.0f;
     }
+    const std::vector<Action> boxes = continuous_->act_preprocessed(input_, explore, env_steps, streams);
+    for (Eigen::Index i = 0; i < obs.rows(); ++i) out.push_back({choices[i].discrete, boxes[i].continuous});
   }
 
   std::unique_ptr<Policy> discrete_, continuous_;
   bool condition_;
   int n_;
-  std::vector<float> input_;
+  nn::Matrix input_;  // the DDPG head's rows
 };
 
 void check_space(const ActionSpace& action) {
@@ -93,13 +90,6 @@ HybridAgent::HybridAgent(const Config& config, std::string algo, int obs_dim, co
                                             box_of(action), stream_seed(seed, RandomStream::hybrid_box));
 }
 
-Action HybridAgent::act(std::span<const float> obs, bool explore, ExplorationState& stream) {
-  Action action = discrete_->act(obs, explore, stream);
-  continuous_input(obs, action.discrete, condition_, space_.n, c_obs_);
-  action.continuous = continuous_->act(c_obs_, explore, stream).continuous;
-  return action;
-}
-
 std::unique_ptr<Policy> HybridAgent::make_policy(std::uint64_t seed) const {
   return std::make_unique<HybridPolicy>(discrete_->make_policy(seed),
                                         continuous_->make_policy(stream_seed(seed, RandomStream::hybrid_box)),
@@ -120,7 +110,7 @@ void HybridAgent::observe(const Transition& t) {
   }
   discrete_->observe({t.obs, Action{t.action.discrete, {}}, t.reward, t.next_obs, t.terminated, t.truncated});
   // At s' the DDPG head will act given the DQN head's choice there: its greedy one.
-  const int next_choice = condition_ ? discrete_->act(t.next_obs, false, greedy_stream_).discrete : 0;
+  const int next_choice = condition_ ? discrete_->greedy_action(t.next_obs) : 0;
   continuous_input(t.obs, t.action.discrete, condition_, space_.n, c_obs_);
   continuous_input(t.next_obs, next_choice, condition_, space_.n, c_next_obs_);
   continuous_->observe({c_obs_, Action{-1, t.action.continuous}, t.reward, c_next_obs_, t.terminated, t.truncated});

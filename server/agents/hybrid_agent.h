@@ -32,8 +32,6 @@ class HybridAgent final : public Agent {
   int obs_dim() const override { return obs_dim_; }
   const ActionSpace& action_space() const override { return space_; }
   const InputConfig& input_config() const override { return input_; }
-  Action act(std::span<const float> obs, bool explore, ExplorationState& stream) override;
-  void begin_episode(ExplorationState& stream) const override { continuous_->begin_episode(stream); }
   std::unique_ptr<Policy> make_policy(std::uint64_t seed) const override;
   void publish(Policy& policy) const override;
   void observe(const Transition& transition) override;
@@ -61,7 +59,6 @@ class HybridAgent final : public Agent {
   std::unique_ptr<DqnAgent> discrete_;
   std::unique_ptr<DdpgAgent> continuous_;
   std::vector<float> c_obs_, c_next_obs_;  // the DDPG head's inputs
-  ExplorationState greedy_stream_;         // for the DQN head's greedy choice at s'
 };
 
 }  // namespace tcrl::agents

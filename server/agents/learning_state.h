@@ -1,18 +1,20 @@
 // What every agent checkpoints beside its nets, optimisers, training generators and target
-// updater: the replay buffer, its own policy's generator and the counters.
+// updater: the replay buffer and the counters.
 #pragma once
 
 #include "agents/agent.h"
-#include "agents/policy.h"
 #include "agents/replay_buffer.h"
+#include "nn/rng.h"
 #include "nn/state_io.h"
 
 namespace tcrl::agents {
 
-inline void save_learning_state(nn::StateWriter& out, const ReplayBuffer& replay, const Policy& policy,
-                                const AgentStats& s) {
+// Checkpoints before this format also held, after the replay buffer, the generator of a
+// policy copy agents kept for themselves; a reader skips it.
+constexpr std::uint64_t kFormatWithoutAgentPolicy = 4;
+
+inline void save_learning_state(nn::StateWriter& out, const ReplayBuffer& replay, const AgentStats& s) {
   replay.save(out);
-  policy.save_rng(out);
   out.i64(s.env_steps);
   out.i64(s.gradient_steps);
   out.i64(s.target_updates);
@@ -22,10 +24,12 @@ inline void save_learning_state(nn::StateWriter& out, const ReplayBuffer& replay
   out.f32(s.last_tc_loss);
 }
 
-// Throws std::runtime_error when the stored replay does not fit this one.
-inline void load_learning_state(nn::StateReader& in, ReplayBuffer& replay, Policy& policy, AgentStats& s) {
+inline void load_learning_state(nn::StateReader& in, ReplayBuffer& replay, AgentStats& s) {
   replay.load(in);
-  policy.load_rng(in);
+  if (in.format() < kFormatWithoutAgentPolicy) {
+    nn::Rng unused;
+    in.rng(unused);
+  }
   s.env_steps = in.i64();
   s.gradient_steps = in.i64();
   s.target_updates = in.i64();

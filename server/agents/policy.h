@@ -1,6 +1,11 @@
-// A policy: what acting needs, apart from learning. It holds its own copy of the acting
-// net (the Q-net or the actor) and its own random generator, so a server can act from a
-// policy snapshot while a learner thread trains the agent's nets.
+// A policy: what acting needs, apart from learning, made of three parts:
+//   - observation preprocessing: the session's input scaling (agents/input_scaler.h), so
+//     raw plant signals are scaled exactly as they are for learning;
+//   - the acting net (the Q-net or the actor), its own copy, which the agent publishes into
+//     (Agent::publish) after it trains;
+//   - exploration (agents/exploration.h) with its own generator.
+// A server acts from a policy while a learner thread trains the agent's nets; tcrl-train
+// acts the same way. A hybrid policy is two heads under one preprocessing.
 #pragma once
 
 #include <cstdint>
@@ -11,16 +16,12 @@
 #include "agents/action.h"
 #include "agents/action_box.h"
 #include "agents/config.h"
+#include "agents/exploration.h"
+#include "agents/input_scaler.h"
 #include "nn/mlp.h"
 #include "nn/state_io.h"
 
 namespace tcrl::agents {
-
-// Exploration state of one actor stream (one env process): the Ornstein-Uhlenbeck
-// position for DDPG agents. Reset it at each episode start with begin_episode().
-struct ExplorationState {
-  std::vector<float> ou_noise;
-};
 
 class Policy {
  public:
@@ -29,19 +30,27 @@ class Policy {
 
   virtual ~Policy() = default;
 
-  // One observation of obs_dim() values. With explore, the algorithm's exploration applies;
+  // The preprocessing: raw observations go through scaler before the nets. The scaler is
+  // not owned; it must outlive the policy and change only on the thread that acts. Without
+  // one, observations reach the nets as sent (cast to float).
+  void set_input_scaler(const InputScaler* scaler) { scaler_ = scaler; }
+  const InputScaler* input_scaler() const { return scaler_; }
+
+  // One raw observation of obs_dim() values. With explore, the exploration applies;
   // env_steps (transitions seen so far) drives epsilon decay and the random warm-up.
   // Throws std::invalid_argument on a wrong observation size.
-  virtual Action act(std::span<const float> obs, bool explore, ExplorationState& stream,
-                     std::int64_t env_steps) = 0;
+  Action act(std::span<const double> obs, bool explore, ExplorationState& stream, std::int64_t env_steps);
+  // One action per row: rows holds n_rows raw observations one after another. streams, when
+  // not empty, holds one exploration state per row (row i explores with streams[i]: an OU
+  // process of its own); empty streams mean independent rows, for which OU noise is
+  // Gaussian. Throws std::invalid_argument on a wrong row width or number of streams.
+  std::vector<Action> act_batch(std::span<const double> rows, std::size_t n_rows, bool explore,
+                                std::int64_t env_steps, std::span<ExplorationState> streams = {});
+  // The same on observations already preprocessed, as the nets see them (rows of obs_dim()).
+  std::vector<Action> act_preprocessed(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
+                                       std::span<ExplorationState> streams = {});
 
-  // One action per row of obs (rows of obs_dim() values). streams, when not empty, holds one
-  // exploration state per row (row i explores with streams[i]: an OU process of its own);
-  // empty streams mean independent rows, for which DDPG's OU noise is Gaussian. Throws
-  // std::invalid_argument on a wrong row width or number of streams.
-  std::vector<Action> act_batch(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
-                                std::span<ExplorationState> streams = {});
-
+  // Resets the stream's exploration process at an episode start.
   virtual void begin_episode(ExplorationState& stream) const = 0;
 
   // The generators' state, for checkpoints (the nets are republished from the agent).
@@ -56,59 +65,42 @@ class Policy {
 
  protected:
   Policy(const nn::MlpSpec& spec, std::uint64_t seed);
-  void check_obs(std::span<const float> obs) const;
-  // Actions for the rows of obs (at most kMaxBatch), appended to out; streams is empty or
-  // has one state per row.
+  // Actions for the preprocessed rows of obs (at most kMaxBatch), appended to out; streams
+  // is empty or has one state per row.
   virtual void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
                         std::span<ExplorationState> streams, std::vector<Action>& out) = 0;
 
   nn::Rng rng_;
   nn::Mlp net_;
+
+ private:
+  const InputScaler* scaler_ = nullptr;
 };
 
 // Epsilon-greedy on a Q-network.
 class DqnPolicy final : public Policy {
  public:
   DqnPolicy(const nn::MlpSpec& q_net, const DqnConfig& config, std::uint64_t seed);
-  Action act(std::span<const float> obs, bool explore, ExplorationState& stream,
-             std::int64_t env_steps) override;
   void begin_episode(ExplorationState&) const override {}
-  float epsilon(std::int64_t env_steps) const;
 
  private:
   void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
                 std::span<ExplorationState> streams, std::vector<Action>& out) override;
-  EpsilonSchedule eps_schedule_;
-  float eps_start_, eps_end_, eps_decay_;
-  int eps_decay_steps_;
-  int n_actions_;
+  EpsilonGreedy exploration_;
 };
 
-// A tanh actor scaled to the box, plus Gaussian or OU noise, and uniform random actions
-// before learning_starts env steps.
+// A tanh actor scaled to the box, plus the box noise (uniform actions during the warm-up).
 class DdpgPolicy final : public Policy {
  public:
-  DdpgPolicy(const nn::MlpSpec& actor, const DdpgConfig& config, const ActionSpace& space,
-             std::uint64_t seed);
-  Action act(std::span<const float> obs, bool explore, ExplorationState& stream,
-             std::int64_t env_steps) override;
-  void begin_episode(ExplorationState& stream) const override;
-  // Exploration sigma in action units, per dimension.
-  float noise_scale(int dim) const { return noise_sigma_ * box_.half_range[dim]; }
+  DdpgPolicy(const nn::MlpSpec& actor, const DdpgConfig& config, const ActionSpace& space, std::uint64_t seed);
+  void begin_episode(ExplorationState& stream) const override { exploration_.begin_episode(stream); }
 
  private:
   void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
                 std::span<ExplorationState> streams, std::vector<Action>& out) override;
-  Action random_action();
-  // The action for output row u of the actor, with noise from stream when explore.
-  Action noisy_action(const nn::ConstMatrixMap& u, Eigen::Index row, bool explore, ExplorationState* stream);
-  // Noise for dimension j: Gaussian, or the stream's OU step when stream is given.
-  float noise(int j, ExplorationState* stream);
 
   ActionBox box_;
-  NoiseKind noise_kind_;
-  float noise_sigma_, ou_theta_, ou_dt_;
-  int learning_starts_;
+  BoxNoise exploration_;
 };
 
 }  // namespace tcrl::agents

@@ -31,9 +31,12 @@ class StateWriter {
 };
 
 // Every read throws std::runtime_error when the stream ends early or a shape differs.
+// format is the version of the layout being read (a checkpoint's format number; the
+// largest value means the current layout), for readers of older layouts to branch on.
 class StateReader {
  public:
-  explicit StateReader(std::istream& in) : in_(in) {}
+  explicit StateReader(std::istream& in, std::uint64_t format = UINT64_MAX) : in_(in), format_(format) {}
+  std::uint64_t format() const { return format_; }
   std::uint64_t u64();
   std::int64_t i64() { return static_cast<std::int64_t>(u64()); }
   float f32();
@@ -47,6 +50,7 @@ class StateReader {
  private:
   void read(char* data, std::size_t n);
   std::istream& in_;
+  std::uint64_t format_;
 };
 
 }  // namespace tcrl::nn

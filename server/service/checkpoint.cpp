@@ -17,7 +17,10 @@ namespace {
 constexpr char kMagic[] = "TCRLCKPT";
 // Format 2: one generator per random stream, the owed target copy, and the effective
 // config. Format 1 (tcrl 0.1) had one training generator and only the explicit settings.
-constexpr std::uint64_t kFormat = 3;  // 3 adds the input scaling state; 2 is still read
+// kCheckpointFormat (session.h): 3 added the input scaling state; 4 dropped the generator
+// of the agents' own policy copy. 2 and 3 are still read.
+constexpr std::uint64_t kFormat = kCheckpointFormat;
+constexpr std::uint64_t kOldestReadFormat = 2;
 
 std::uint32_t crc_of(const std::string& bytes) {
   return static_cast<std::uint32_t>(
@@ -102,9 +105,9 @@ std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
   std::istringstream body(bytes.substr(8, bytes.size() - 12));
   nn::StateReader reader(body);
   const std::uint64_t format = reader.u64();
-  if (format != kFormat && format != 2) {
-    throw std::runtime_error(file.string() + " has checkpoint format " + std::to_string(format) + ", this server reads 2 and " +
-                             std::to_string(kFormat) +
+  if (format < kOldestReadFormat || format > kFormat) {
+    throw std::runtime_error(file.string() + " has checkpoint format " + std::to_string(format) + ", this server reads " +
+                             std::to_string(kOldestReadFormat) + " to " + std::to_string(kFormat) +
                              (format == 1 ? " (format 1 was written by tcrl 0.1, whose defaults and generators differ)" : ""));
   }
   const std::string metadata = reader.bytes(std::size_t{1} << 28);
@@ -126,8 +129,8 @@ std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
 
   auto session = std::make_shared<Session>(std::move(info));
   std::istringstream state(reader.bytes());
-  nn::StateReader state_reader(state);
-  session->load_state(state_reader, metadata, /*has_input_state=*/format >= 3);
+  nn::StateReader state_reader(state, format);
+  session->load_state(state_reader, metadata);
   return session;
 }
 

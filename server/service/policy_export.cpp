@@ -24,12 +24,12 @@ const char* activation_name(nn::Activation a) {
 }
 
 // scaled = clip((x - offset) / scale, -clip, clip), computed in double, then float32.
-Map inputs_of(const agents::InputScaler& scaler, int obs_dim) {
-  const agents::InputConfig& c = scaler.config();
+Map inputs_of(const agents::InputScaler* scaler, int obs_dim) {
+  const agents::InputConfig c = scaler ? scaler->config() : agents::InputConfig{};
   std::vector<double> offset(obs_dim, 0.0), scale(obs_dim, 1.0);
   if (c.obs_scaling == agents::ObsScaling::running) {
-    offset = scaler.mean();
-    scale = scaler.std();
+    offset = scaler->mean();
+    scale = scaler->std();
   } else if (c.obs_scaling == agents::ObsScaling::range) {
     for (int i = 0; i < obs_dim; ++i) {
       offset[i] = (c.obs_low[i] + c.obs_high[i]) / 2;
@@ -61,8 +61,10 @@ Array layers_of(const nn::Mlp& net) {
 Map export_policy(Session& session) {
   const agents::AgentSpec& spec = session.info().spec;
   std::vector<Array> nets;
-  session.read_acting_nets([&](const std::vector<const nn::Mlp*>& acting) {
-    for (const nn::Mlp* net : acting) nets.push_back(layers_of(*net));
+  Map inputs;
+  session.read_policy([&](const agents::Policy& policy) {
+    inputs = inputs_of(policy.input_scaler(), spec.obs_dim);
+    for (const nn::Mlp* net : policy.acting_nets()) nets.push_back(layers_of(*net));
   });
   const bool hybrid = spec.action.has_discrete() && !spec.action.low.empty();
   Map action;
@@ -81,7 +83,7 @@ Map export_policy(Session& session) {
           {"obs_dim", spec.obs_dim},
           {"env_steps", session.env_steps()},
           {"action", std::move(action)},
-          {"inputs", inputs_of(session.input_scaler(), spec.obs_dim)},
+          {"inputs", std::move(inputs)},
           {"layers", nets.at(0)},
           {"output", output}};
   if (hybrid) {

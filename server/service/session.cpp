@@ -18,6 +18,7 @@ Session::Session(SessionInfo info)
       agent_(agents::make_agent(info_.spec)),
       policy_(agent_->make_policy(agents::stream_seed(info_.spec.seed, agents::RandomStream::exploration))),
       scaler_(agent_->input_config(), info_.spec.obs_dim) {
+  policy_->set_input_scaler(&scaler_);  // changed only on the network thread, which acts
   published_.agent = agent_->stats();
 }
 
@@ -48,24 +49,16 @@ std::size_t Session::memory_bytes() const {
 }
 
 agents::Action Session::act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) {
-  const std::vector<float> scaled = scaler_.scale(obs);
   std::lock_guard lock(policy_mutex_);
-  return policy_->act(scaled, explore, stream, env_steps_.load());
+  return policy_->act(obs, explore, stream, env_steps_.load());
 }
 
 std::vector<agents::Action> Session::act_batch(const std::vector<double>& rows, std::size_t n_rows,
                                                bool explore, bool restart_noise) {
-  const std::size_t width = rows.size() / n_rows;
-  std::vector<float> scaled(rows.size());
-  for (std::size_t r = 0; r < n_rows; ++r) {
-    scaler_.scale_into(std::span(rows).subspan(r * width, width), std::span(scaled).subspan(r * width, width));
-  }
-  const Eigen::Map<const nn::Matrix> obs(scaled.data(), static_cast<Eigen::Index>(n_rows),
-                                         static_cast<Eigen::Index>(width));
   std::lock_guard lock(policy_mutex_);
   if (restart_noise) act_streams_.clear();
   if (act_streams_.size() < n_rows) act_streams_.resize(n_rows);  // new streams start at rest
-  return policy_->act_batch(obs, explore, env_steps_.load(), std::span(act_streams_).first(n_rows));
+  return policy_->act_batch(rows, n_rows, explore, env_steps_.load(), std::span(act_streams_).first(n_rows));
 }
 
 void Session::begin_episode(std::span<const double> obs, agents::ExplorationState& stream) {
@@ -77,9 +70,9 @@ void Session::begin_episode(std::span<const double> obs, agents::ExplorationStat
   policy_->begin_episode(stream);
 }
 
-void Session::read_acting_nets(const std::function<void(const std::vector<const nn::Mlp*>&)>& read) {
+void Session::read_policy(const std::function<void(const agents::Policy&)>& read) {
   std::lock_guard lock(policy_mutex_);
-  read(policy_->acting_nets());
+  read(*policy_);
 }
 
 void Session::see_input_locked(std::span<const double> obs, double reward) {
@@ -193,7 +186,7 @@ std::string Session::metadata_json(std::int64_t env_steps, std::int64_t episodes
   // release changes a default.
   nlohmann::json effective = nlohmann::json::object();
   for (const auto& field : agents::describe_config(spec.algo, spec.settings)) effective[field.name] = field.value;
-  return nlohmann::json{{"format", 3},
+  return nlohmann::json{{"format", kCheckpointFormat},
                         {"session", info_.id},
                         {"name", info_.name},
                         {"algo", spec.algo},
@@ -249,7 +242,7 @@ SessionSnapshot Session::snapshot() {
   return {metadata_json(env_steps, episodes, returns), state.str(), env_steps};
 }
 
-void Session::load_state(nn::StateReader& in, const std::string& metadata, bool has_input_state) {
+void Session::load_state(nn::StateReader& in, const std::string& metadata) {
   const auto meta = nlohmann::json::parse(metadata);
   std::lock_guard lock(learn_mutex_);
   agent_->load_state(in);
@@ -259,7 +252,7 @@ void Session::load_state(nn::StateReader& in, const std::string& metadata, bool 
   }
   publish_locked(true);
   std::lock_guard queue_lock(queue_mutex_);
-  if (has_input_state) {
+  if (in.format() >= 3) {  // before, sessions had no input scaling
     std::istringstream input_state(in.bytes());
     nn::StateReader input_in(input_state);
     scaler_.load_state(input_in);

@@ -57,6 +57,9 @@ struct SessionInfo {
   agents::AgentSpec spec;  // algo, obs_dim, action space, settings, seed
 };
 
+// The layout snapshot() writes, the checkpoint format (service/checkpoint.h).
+constexpr std::uint64_t kCheckpointFormat = 4;
+
 // A consistent copy of a session for a checkpoint: the bookkeeping as JSON and the
 // learning state as bytes, taken at one instant between two gradient steps.
 struct SessionSnapshot {
@@ -83,9 +86,9 @@ class Session {
   // for its turn), observes the queued transitions so nothing received is lost, and copies
   // the bookkeeping and the learning state. Not for the network thread.
   SessionSnapshot snapshot();
-  // Restores what snapshot() took (checkpoints before format 3 have no input scaling
-  // state). Throws std::runtime_error when it does not fit.
-  void load_state(nn::StateReader& in, const std::string& metadata, bool has_input_state);
+  // Restores what snapshot() took, in the layout of in.format() (before format 3, sessions
+  // had no input scaling state). Throws std::runtime_error when it does not fit.
+  void load_state(nn::StateReader& in, const std::string& metadata);
 
   const SessionInfo& info() const { return info_; }
   // The estimated allocation, for the server's memory limits: the agent's
@@ -114,9 +117,9 @@ class Session {
                                         bool restart_noise);
   // An episode starts at obs (raw): the running scaling counts it, the stream's noise restarts.
   void begin_episode(std::span<const double> obs, agents::ExplorationState& stream);
-  // Calls read with the published acting nets (the Q-net or the actor; a hybrid's Q-net,
-  // then its actor), which hold still meanwhile; network thread.
-  void read_acting_nets(const std::function<void(const std::vector<const nn::Mlp*>&)>& read);
+  // Calls read with the published policy (its preprocessing and acting nets), which holds
+  // still meanwhile; network thread.
+  void read_policy(const std::function<void(const agents::Policy&)>& read);
 
   // Async: how many more transitions the learner's queue takes before it holds max_lag.
   // When that is fewer than wanted, the session remembers that someone waits and calls the

@@ -5,6 +5,7 @@
 #include "agents/agent_factory.h"
 #include "agents/ddpg_agent.h"
 #include "agents/dqn_agent.h"
+#include "acting_agent.h"
 
 using namespace tcrl;
 
@@ -14,15 +15,14 @@ namespace {
 void feed(agents::Agent& agent, int n, std::uint64_t seed) {
   nn::Rng rng(seed);
   std::uniform_real_distribution<float> u(-1, 1);
-  agents::ExplorationState stream;
-  agent.begin_episode(stream);
+  testing::ActingAgent actor(agent);
+  actor.begin_episode();
   std::vector<float> obs(agent.obs_dim()), next(agent.obs_dim());
   for (auto& v : obs) v = u(rng);
   for (int t = 0; t < n; ++t) {
-    const agents::Action a = agent.act(obs, true, stream);
+    const agents::Action a = actor.act(obs, true);
     for (auto& v : next) v = u(rng);
-    agent.observe({obs, a, u(rng), next, t % 17 == 16, false});
-    agent.train_due();
+    actor.learn({obs, a, u(rng), next, t % 17 == 16, false});
     obs = next;
   }
 }
@@ -132,10 +132,10 @@ TEST_CASE("epsilon decays linearly from eps_start to eps_end", "[agents]") {
 TEST_CASE("agents refuse observations and actions of the wrong size", "[agents]") {
   for (const std::string algo : {"dqn", "ddpg"}) {
     auto agent = make(algo, {});
-    agents::ExplorationState stream;
+    testing::ActingAgent actor(*agent);
     const std::vector<float> wrong = {1, 2}, right = {1, 2, 3};
-    CHECK_THROWS_AS(agent->act(wrong, true, stream), std::invalid_argument);
-    CHECK_THROWS_AS(agent->act(wrong, false, stream), std::invalid_argument);
+    CHECK_THROWS_AS(actor.act(wrong, true), std::invalid_argument);
+    CHECK_THROWS_AS(actor.act(wrong, false), std::invalid_argument);
     const agents::Action bad = algo == "dqn" ? agents::Action{7, {}} : agents::Action{-1, {0.1f, 0.2f}};
     CHECK_THROWS_AS(agent->observe({right, bad, 0, right, false, false}), std::invalid_argument);
     CHECK(agent->stats().env_steps == 0);
@@ -149,18 +149,18 @@ TEST_CASE("DDPG actions stay in the box and greedy actions are repeatable", "[ag
                                       {"batch", 8.0}},
                                      2});
     feed(*agent, 40, 1);
-    agents::ExplorationState stream;
-    agent->begin_episode(stream);
+    testing::ActingAgent actor(*agent);
+    actor.begin_episode();
     const std::vector<float> obs = {0.1f, 0.2f, 0.3f};
     for (int i = 0; i < 200; ++i) {
-      const auto a = agent->act(obs, true, stream);
+      const auto a = actor.act(obs, true);
       REQUIRE(a.continuous.size() == 2);
       CHECK(a.continuous[0] >= -1.0f);
       CHECK(a.continuous[0] <= 3.0f);
       CHECK(a.continuous[1] >= 10.0f);
       CHECK(a.continuous[1] <= 11.0f);
     }
-    CHECK(agent->act(obs, false, stream).continuous == agent->act(obs, false, stream).continuous);
+    CHECK(actor.act(obs, false).continuous == actor.act(obs, false).continuous);
     CHECK(agent->stats().noise_scale == Approx(5.0 * 2.0));
   }
 }
@@ -168,12 +168,12 @@ TEST_CASE("DDPG actions stay in the box and greedy actions are repeatable", "[ag
 TEST_CASE("DDPG acts uniformly at random before learning_starts", "[agents]") {
   auto agent = agents::make_agent({"ddpg", 3, agents::ActionSpace::box({-2.0f}, {2.0f}),
                                    {{"learning_starts", 1000.0}}, 3});
-  agents::ExplorationState stream;
+  testing::ActingAgent actor(*agent);
   const std::vector<float> obs = {0, 0, 0};
   double sum = 0, sum_sq = 0;
   const int n = 4000;
   for (int i = 0; i < n; ++i) {
-    const float a = agent->act(obs, true, stream).continuous[0];
+    const float a = actor.act(obs, true).continuous[0];
     sum += a;
     sum_sq += a * a;
   }
@@ -223,15 +223,15 @@ TEST_CASE("an overflowing loss skips the update instead of poisoning the weights
     INFO(algo);
     auto agent = make(algo, {{"learning_starts", 20.0}, {"batch", 8.0}});
     const std::vector<float> obs = {0.1f, 0.2f, 0.3f};
-    agents::ExplorationState stream;
-    const agents::Action greedy_before = agent->act(obs, false, stream);
+    testing::ActingAgent actor(*agent);
+    const agents::Action greedy_before = actor.act(obs, false);
     for (int t = 0; t < 40; ++t) {
-      const agents::Action a = agent->act(obs, true, stream);
-      agent->observe({obs, a, 3.0e38f, obs, false, false});  // finite, but its square is not
-      agent->train_due();
+      const agents::Action a = actor.act(obs, true);
+      actor.learn({obs, a, 3.0e38f, obs, false, false});  // finite, but its square is not
     }
     CHECK(agent->stats().nonfinite_steps > 0);
-    const agents::Action greedy_after = agent->act(obs, false, stream);
+    agent->publish(actor.policy());
+    const agents::Action greedy_after = actor.act(obs, false);
     CHECK(greedy_after.discrete == greedy_before.discrete);
     CHECK(greedy_after.continuous == greedy_before.continuous);
     for (float v : greedy_after.continuous) CHECK(std::isfinite(v));
@@ -256,20 +256,20 @@ TEST_CASE("with lr 1, gamma 1 and no clipping, inputs at the 1e6 bound never mak
     nn::Rng rng(9);
     std::bernoulli_distribution coin(0.5);
     const auto bound = [&] { return coin(rng) ? 1e6f : -1e6f; };
-    agents::ExplorationState stream;
-    agent->begin_episode(stream);
+    testing::ActingAgent actor(*agent);
+    actor.begin_episode();
     std::vector<float> obs(obs_dim), next(obs_dim);
     for (int t = 0; t < 100; ++t) {
       for (auto& v : obs) v = bound();
       for (auto& v : next) v = bound();
-      const agents::Action a = agent->act(obs, true, stream);
-      agent->observe({obs, a, bound(), next, false, false});
-      agent->train_due();
+      const agents::Action a = actor.act(obs, true);
+      actor.learn({obs, a, bound(), next, false, false});
     }
     CHECK(agent->stats().gradient_steps > 60);
     CHECK(agent->stats().nonfinite_steps > 0);  // the overflowing steps were refused, and counted
     CHECK(agent->nets_finite());
-    const agents::Action greedy = agent->act(obs, false, stream);
+    agent->publish(actor.policy());
+    const agents::Action greedy = actor.act(obs, false);
     for (float v : greedy.continuous) CHECK(std::isfinite(v));
   }
 }
@@ -295,11 +295,13 @@ TEST_CASE("a policy answers from its last published snapshot while the agent tra
 
     agent->publish(*policy);
     CHECK(output() != published);
+    // Published, it acts as a policy made from the agent's current nets.
+    auto fresh = agent->make_policy(12);
     agents::ExplorationState stream;
-    const std::vector<float> row(obs.data(), obs.data() + 3);
+    const std::vector<double> row(obs.data(), obs.data() + 3);
     const agents::Action from_policy = policy->act(row, false, stream, agent->stats().env_steps);
-    const agents::Action from_agent = agent->act(row, false, stream);
-    CHECK(from_policy.discrete == from_agent.discrete);
-    CHECK(from_policy.continuous == from_agent.continuous);
+    const agents::Action from_fresh = fresh->act(row, false, stream, agent->stats().env_steps);
+    CHECK(from_policy.discrete == from_fresh.discrete);
+    CHECK(from_policy.continuous == from_fresh.continuous);
   }
 }

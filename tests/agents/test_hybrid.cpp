@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "agents/agent_factory.h"
+#include "acting_agent.h"
 
 using namespace tcrl;
 
@@ -27,12 +28,11 @@ double reward_of(const agents::Action& a) {
 void train(agents::Agent& agent, int steps, std::uint64_t seed) {
   std::mt19937 rng(static_cast<unsigned>(seed));
   std::uniform_real_distribution<float> u(-1, 1);
-  agents::ExplorationState stream;
+  testing::ActingAgent actor(agent);
   for (int t = 0; t < steps; ++t) {
     const std::vector<float> obs = {u(rng)};
-    const agents::Action a = agent.act(obs, true, stream);
-    agent.observe({obs, a, static_cast<float>(reward_of(a)), obs, true, false});
-    agent.train_due();
+    const agents::Action a = actor.act(obs, true);
+    actor.learn({obs, a, static_cast<float>(reward_of(a)), obs, true, false});
   }
 }
 
@@ -47,9 +47,9 @@ TEST_CASE("hybrid agents answer a discrete choice and a box action from one obse
   for (const std::string algo : {"hybrid", "tc-hybrid"}) {
     INFO(algo);
     auto agent = make(algo, kFast);
-    agents::ExplorationState stream;
+    testing::ActingAgent actor(*agent);
     for (int i = 0; i < 50; ++i) {
-      const agents::Action a = agent->act(std::vector<float>{0.3f}, true, stream);
+      const agents::Action a = actor.act(std::vector<float>{0.3f}, true);
       CHECK((a.discrete >= 0 && a.discrete < 2));
       REQUIRE(a.continuous.size() == 1);
       CHECK(std::abs(a.continuous[0]) <= 1.0f);
@@ -66,10 +66,10 @@ TEST_CASE("a hybrid agent learns the set-point and the valve setting that goes w
     INFO(algo);
     auto agent = make(algo, kFast);
     train(*agent, 4000, 2);
-    agents::ExplorationState stream;
+    testing::ActingAgent actor(*agent);
     int good = 0;
     for (int i = 0; i < 100; ++i) {
-      const agents::Action a = agent->act(std::vector<float>{-1.0f + 0.02f * i}, false, stream);
+      const agents::Action a = actor.act(std::vector<float>{-1.0f + 0.02f * i}, false);
       good += a.discrete == 1 && std::abs(a.continuous[0] - 0.6f) < 0.2f;
     }
     CHECK(good >= 90);
@@ -85,10 +85,10 @@ TEST_CASE("a hybrid agent's state survives a save and load", "[agents][hybrid]")
   auto restored = make("tc-hybrid", kFast, 99);  // another seed: every weight comes from the state
   nn::StateReader in(bytes);
   restored->load_state(in);
-  agents::ExplorationState s1, s2;
+  testing::ActingAgent original_actor(*agent), restored_actor(*restored);
   for (float x : {-0.8f, -0.1f, 0.4f, 0.9f}) {
-    const agents::Action a = agent->act(std::vector<float>{x}, false, s1);
-    const agents::Action b = restored->act(std::vector<float>{x}, false, s2);
+    const agents::Action a = original_actor.act(std::vector<float>{x}, false);
+    const agents::Action b = restored_actor.act(std::vector<float>{x}, false);
     CHECK(a.discrete == b.discrete);
     CHECK(a.continuous == b.continuous);
   }

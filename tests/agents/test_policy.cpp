@@ -12,8 +12,8 @@ namespace {
 
 // Exploration noise of each row: explored action minus greedy action.
 std::vector<float> noise_of(agents::Policy& policy, const nn::Matrix& obs, std::span<agents::ExplorationState> streams) {
-  const auto explored = policy.act_batch(obs, true, 1000, streams);
-  const auto greedy = policy.act_batch(obs, false, 1000);
+  const auto explored = policy.act_preprocessed(obs, true, 1000, streams);
+  const auto greedy = policy.act_preprocessed(obs, false, 1000);
   std::vector<float> noise;
   for (std::size_t i = 0; i < explored.size(); ++i) noise.push_back(explored[i].continuous[0] - greedy[i].continuous[0]);
   return noise;
@@ -57,7 +57,7 @@ TEST_CASE("an act batch with OU noise gives each row its own OU process", "[agen
   // Without per-row streams the rows are independent draws of the Gaussian sigma, 1.
   const auto independent = noise_of(*policy, obs, {});
   CHECK(rms(independent) == Approx(1.0).epsilon(0.15));
-  CHECK_THROWS_AS(policy->act_batch(obs, true, 1000, std::span(streams).first(3)), std::invalid_argument);
+  CHECK_THROWS_AS(policy->act_preprocessed(obs, true, 1000, std::span(streams).first(3)), std::invalid_argument);
 }
 
 TEST_CASE("an actor that is no longer finite still answers finite actions in the box", "[agents][policy]") {
@@ -67,7 +67,7 @@ TEST_CASE("an actor that is no longer finite still answers finite actions in the
   for (nn::Parameter* p : policy->net().parameters()) p->value.setConstant(std::nanf(""));
   agents::ExplorationState stream;
   for (const bool explore : {false, true}) {
-    const agents::Action a = policy->act(std::vector<float>{0.1f, 0.2f, 0.3f}, explore, stream, 1000);
+    const agents::Action a = policy->act(std::vector<double>{0.1, 0.2, 0.3}, explore, stream, 1000);
     REQUIRE(a.continuous.size() == 2);
     CHECK(a.continuous[0] == (explore ? a.continuous[0] : 1.0f));  // greedy: the box's centre
     CHECK(a.continuous[1] == (explore ? a.continuous[1] : 3.0f));
@@ -85,12 +85,37 @@ TEST_CASE("the exponential epsilon schedule multiplies by eps_decay per env step
   c.eps_schedule = agents::EpsilonSchedule::exponential;
   c.eps_decay = 0.999f;
   c.eps_end = 0.01f;
-  agents::DqnPolicy policy({4, {8}, 2}, c, 1);
-  CHECK(policy.epsilon(0) == Approx(1.0));
-  CHECK(policy.epsilon(1000) == Approx(std::pow(0.999, 1000)).epsilon(1e-4));
-  CHECK(policy.epsilon(4602) > 0.01f);
-  CHECK(policy.epsilon(4700) == Approx(0.01));
-  CHECK(policy.epsilon(1'000'000) == Approx(0.01));
+  const agents::EpsilonGreedy exploration(c, 2);
+  CHECK(exploration.epsilon(0) == Approx(1.0));
+  CHECK(exploration.epsilon(1000) == Approx(std::pow(0.999, 1000)).epsilon(1e-4));
+  CHECK(exploration.epsilon(4602) > 0.01f);
+  CHECK(exploration.epsilon(4700) == Approx(0.01));
+  CHECK(exploration.epsilon(1'000'000) == Approx(0.01));
+}
+
+TEST_CASE("a policy preprocesses raw observations with its input scaler before its net", "[agents][policy][input]") {
+  auto agent = agents::make_agent({"ddpg", 2, agents::ActionSpace::box({-1.0f}, {1.0f}), {}, 6});
+  auto policy = agent->make_policy(1);
+  agents::InputConfig ranges;
+  ranges.obs_scaling = agents::ObsScaling::range;
+  ranges.obs_low = {0.0, -5e6};
+  ranges.obs_high = {1000.0, 5e6};
+  const agents::InputScaler scaler(ranges, 2);
+  agents::ExplorationState stream;
+  const std::vector<std::vector<double>> raw = {{0.0, -5e6}, {250.0, 1e6}, {900.0, 4e6}};
+  std::vector<float> unscaled_actions;
+  for (const auto& obs : raw) unscaled_actions.push_back(policy->act(obs, false, stream, 0).continuous[0]);
+  policy->set_input_scaler(&scaler);
+  int differs = 0;
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    const std::vector<float> scaled = scaler.scale(raw[i]);
+    const agents::Action from_raw = policy->act(raw[i], false, stream, 0);
+    const agents::Action from_scaled =
+        policy->act_preprocessed(Eigen::Map<const nn::Matrix>(scaled.data(), 1, 2), false, 0).front();
+    CHECK(from_raw.continuous == from_scaled.continuous);
+    differs += from_raw.continuous[0] != unscaled_actions[i];
+  }
+  CHECK(differs == 3);  // unscaled, the same rows meet the net as other inputs
 }
 
 TEST_CASE("bootstrap_truncated false stores a time-limit end as terminal", "[agents]") {

@@ -103,7 +103,7 @@ TEST_CASE("a restore rebuilds the agent from every setting it had, not from toda
   const auto dir = fresh_dir("effective");
   const auto file = saved_session(dir, "tc-dqn");
   CheckpointParts parts = split(read_file(file));
-  CHECK(parts.format == 3);
+  CHECK(parts.format == 4);
   auto meta = nlohmann::json::parse(parts.metadata);
   CHECK(meta["config"] == nlohmann::json{{"lr", 2e-3}});  // what the client set
   CHECK(meta["effective_config"]["gamma"] == "0.995");     // and every default beside it
@@ -117,18 +117,53 @@ TEST_CASE("a restore rebuilds the agent from every setting it had, not from toda
   std::filesystem::remove_all(dir);
 }
 
+// Format-3 checkpoints written by tcrl 0.2.0 (commit ba85b3b) of a DQN and a TC-hybrid
+// session, with the greedy actions and counters they had then (tests/service/data/README.md).
+TEST_CASE("format-3 checkpoints, from before agents dropped their own policy copy, are still read", "[checkpoint]") {
+  const std::filesystem::path data = TCRL_TEST_DATA_DIR;
+  const auto expected = nlohmann::json::parse(read_file(data / "format3-expected.json"));
+  for (const std::string algo : {"dqn", "tc-hybrid"}) {
+    INFO(algo);
+    const auto& want = expected.at(algo);
+    const auto session = service::read_checkpoint(data / ("format3-" + algo + ".ckpt"));
+    CHECK(session->info().id == want.at("session").get<std::string>());
+    CHECK(session->env_steps() == want.at("env_steps").get<std::int64_t>());
+    CHECK(session->episodes() == want.at("episodes").get<std::int64_t>());
+    CHECK(session->published_stats().agent.gradient_steps == want.at("gradient_steps").get<std::int64_t>());
+    std::vector<double> rows;
+    for (const auto& probe : want.at("probes")) {
+      for (double v : probe) rows.push_back(v);
+    }
+    const auto actions = session->act_batch(rows, want.at("probes").size(), false, false);
+    REQUIRE(actions.size() == want.at("greedy").size());
+    for (std::size_t i = 0; i < actions.size(); ++i) {
+      const auto& greedy = want.at("greedy")[i];
+      if (algo == "dqn") {
+        CHECK(actions[i].discrete == greedy.get<int>());
+      } else {
+        CHECK(actions[i].discrete == greedy[0].get<int>());
+        // Floats from another machine's SIMD may differ in the last bits.
+        CHECK(actions[i].continuous.at(0) == Approx(greedy[1][0].get<double>()).margin(1e-5));
+      }
+    }
+  }
+}
+
 TEST_CASE("a format-2 checkpoint, from before input scaling, is still read", "[checkpoint]") {
   const auto dir = fresh_dir("format2");
-  const auto file = saved_session(dir, "dqn");
-  CheckpointParts parts = split(read_file(file));
+  std::filesystem::create_directories(dir);
+  CheckpointParts parts = split(read_file(std::filesystem::path(TCRL_TEST_DATA_DIR) / "format3-dqn.ckpt"));
+  REQUIRE(parts.format == 3);
   // Format 3 appended the input scaling state: its size (u64), then the signal count, the
-  // observation count and a mean and a sum of squares per signal (cart-pole: 4).
+  // observation count and a mean and a sum of squares per signal (4).
   const std::size_t input_state = 8 + 8 + 8 + 4 * 2 * 8;
   parts.state.resize(parts.state.size() - input_state);
   parts.format = 2;
+  const auto file = dir / "format2.ckpt";
   write_parts(file, parts);
   const auto session = service::read_checkpoint(file);
   CHECK(session->info().spec.algo == "dqn");
+  CHECK(session->env_steps() == 60);
   CHECK(session->input_scaler().config().obs_scaling == agents::ObsScaling::none);
   std::filesystem::remove_all(dir);
 }

@@ -1,0 +1,36 @@
+// An agent that acts as a session runs it: through a policy of its own making, published
+// into after every training, with one actor stream. For the agent tests.
+#pragma once
+
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "agents/agent.h"
+
+namespace tcrl::testing {
+
+class ActingAgent {
+ public:
+  explicit ActingAgent(agents::Agent& agent, std::uint64_t policy_seed = 1)
+      : agent_(agent), policy_(agent.make_policy(policy_seed)) {}
+
+  agents::Action act(std::span<const float> obs, bool explore) {
+    const std::vector<double> raw(obs.begin(), obs.end());
+    return policy_->act(raw, explore, stream_, agent_.stats().env_steps);
+  }
+  void begin_episode() { policy_->begin_episode(stream_); }
+  // Observes the transition, trains what is due, and publishes when it trained.
+  void learn(const agents::Transition& t) {
+    agent_.observe(t);
+    if (agent_.train_due() > 0) agent_.publish(*policy_);
+  }
+  agents::Policy& policy() { return *policy_; }
+
+ private:
+  agents::Agent& agent_;
+  std::unique_ptr<agents::Policy> policy_;
+  agents::ExplorationState stream_;
+};
+
+}  // namespace tcrl::testing
