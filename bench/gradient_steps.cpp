@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "agents/agent_factory.h"
+#include "envs/environment.h"
 #include "median.h"
 #include "nn/rng.h"
 
@@ -16,13 +17,19 @@ namespace {
 
 using namespace tcrl;
 
+// The shapes of the benchmark task each algorithm runs on: cart-pole (discrete), pendulum
+// (box), the cooling plant (hybrid).
+agents::AgentSpec spec_of(const std::string& algo) {
+  const agents::ActionKind kind = agents::find_algorithm(algo).action;
+  const char* env = kind == agents::ActionKind::discrete ? "cartpole" : kind == agents::ActionKind::box ? "pendulum" : "cooling";
+  const envs::EnvSpec& task = envs::make_environment(env)->spec();
+  return {algo, task.obs_dim, {task.n_actions, {task.low.begin(), task.low.end()}, {task.high.begin(), task.high.end()}}, {}, 1};
+}
+
 std::unique_ptr<agents::Agent> filled_agent(const std::string& algo, int transitions) {
-  const bool discrete = agents::find_algorithm(algo).action == agents::ActionKind::discrete;
-  const int obs_dim = discrete ? 4 : 3;
-  auto agent = agents::make_agent({algo, obs_dim,
-                                   discrete ? agents::ActionSpace::discrete(2)
-                                            : agents::ActionSpace::box({-2.0f}, {2.0f}),
-                                   {}, 1});
+  const agents::AgentSpec spec = spec_of(algo);
+  const int obs_dim = spec.obs_dim;
+  auto agent = agents::make_agent(spec);
   nn::Rng rng(2);
   std::uniform_real_distribution<float> u(-1, 1);
   const auto policy = agent->make_policy(3);  // never published into: the actions are random anyway

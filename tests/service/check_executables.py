@@ -108,6 +108,11 @@ def main():
                     "tcrl-loadgen", "tcrl-bench-gradient-steps"):
             h = subprocess.run([f"{bin_dir}/{exe}", "--help"], capture_output=True, text=True)
             check(f"{exe} --help", h.returncode == 0 and "--help" in h.stdout, h.stderr)
+        bench = subprocess.run([f"{bin_dir}/tcrl-bench-gradient-steps", "--steps", "20", "--repeats", "1"],
+                               capture_output=True, text=True)
+        measured = [json.loads(line)["algo"] for line in bench.stdout.splitlines()] if bench.returncode == 0 else []
+        check("tcrl-bench-gradient-steps measures every algorithm by default",
+              sorted(measured) == sorted(["tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid"]), bench.stderr)
     finally:
         if server.poll() is None:
             server.send_signal(signal.SIGTERM)
