@@ -29,6 +29,7 @@ add_library(tcrl_service
   service/learner.cpp
   service/request_handler.cpp
   service/router_loop.cpp
+  service/checkpoint_file.cpp
   service/checkpoint.cpp
   service/checkpoint_writer.cpp
   service/mailbox.cpp

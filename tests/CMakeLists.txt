@@ -33,7 +33,8 @@ catch_discover_tests(tests_clients)
 
 add_executable(tests_service service/test_integration.cpp service/test_checkpoint.cpp
                service/test_hostile_requests.cpp service/test_input_scaling.cpp service/test_ops.cpp service/test_robustness.cpp
-               service/test_step_model.cpp service/test_races.cpp service/test_actor_streams.cpp)
+               service/test_step_model.cpp service/test_races.cpp service/test_actor_streams.cpp
+               service/test_durability.cpp)
 target_link_libraries(tests_service PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop
                       nlohmann_json::nlohmann_json ZLIB::ZLIB)
 target_compile_definitions(tests_service PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors"
@@ -47,6 +48,9 @@ catch_discover_tests(tests_proto)
 
 add_test(NAME "executables work end to end through tcrl-server"
          COMMAND ${TCRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service/check_executables.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+
+add_test(NAME "kill -9 while training or checkpointing loses at most the checkpoint interval"
+         COMMAND ${TCRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service/check_durability.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
 
 add_test(NAME "a heavy session, an unread client and an oversize reply stall or flood nothing"
          COMMAND ${TCRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service/check_robustness.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})

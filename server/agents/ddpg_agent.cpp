@@ -192,7 +192,7 @@ void DdpgAgent::load_state(nn::StateReader& in) {
   in.rng(replay_rng_);
   in.rng(target_noise_rng_);
   critic_target_updater_.load(in);
-  load_learning_state(in, replay_, stats_);
+  load_learning_state(in, replay_, 0, stats_);
 }
 
 }  // namespace tcrl::agents

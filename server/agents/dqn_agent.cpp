@@ -139,7 +139,7 @@ void DqnAgent::load_state(nn::StateReader& in) {
   adam_.restore_steps(in.i64());
   in.rng(replay_rng_);
   target_updater_.load(in);
-  load_learning_state(in, replay_, stats_);
+  load_learning_state(in, replay_, action_space_.n, stats_);
 }
 
 }  // namespace tcrl::agents

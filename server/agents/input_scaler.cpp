@@ -141,7 +141,11 @@ void InputScaler::load_state(nn::StateReader& in) {
   for (std::size_t i = 0; i < mean_.size(); ++i) {
     mean_[i] = in.f64();
     m2_[i] = in.f64();
+    if (!std::isfinite(mean_[i]) || !std::isfinite(m2_[i]) || m2_[i] < 0.0) {
+      throw std::runtime_error("input scaling state of signal " + std::to_string(i) + " is not a mean and a variance");
+    }
   }
+  if (count_ < 0) throw std::runtime_error("input scaling state counts a negative number of observations");
 }
 
 }  // namespace tcrl::agents

@@ -24,8 +24,9 @@ inline void save_learning_state(nn::StateWriter& out, const ReplayBuffer& replay
   out.f32(s.last_tc_loss);
 }
 
-inline void load_learning_state(nn::StateReader& in, ReplayBuffer& replay, AgentStats& s) {
-  replay.load(in);
+// n_actions: the discrete actions the replay's transitions may hold (0 without).
+inline void load_learning_state(nn::StateReader& in, ReplayBuffer& replay, int n_actions, AgentStats& s) {
+  replay.load(in, n_actions);
   if (in.format() < kFormatWithoutAgentPolicy) {
     nn::Rng unused;
     in.rng(unused);
@@ -37,6 +38,10 @@ inline void load_learning_state(nn::StateReader& in, ReplayBuffer& replay, Agent
   s.nonfinite_steps = in.i64();
   s.last_td_loss = in.f32();
   s.last_tc_loss = in.f32();
+  if (s.env_steps < 0 || s.gradient_steps < 0 || s.target_updates < 0 || s.skipped_target_updates < 0 ||
+      s.nonfinite_steps < 0) {
+    throw std::runtime_error("checkpoint's learning counters are negative");
+  }
 }
 
 }  // namespace tcrl::agents

@@ -1,6 +1,8 @@
 #include "agents/replay_buffer.h"
 
+#include <cmath>
 #include <stdexcept>
+#include <vector>
 #include <string>
 
 namespace tcrl::agents {
@@ -76,44 +78,81 @@ void ReplayBuffer::sample(int n, nn::Rng& rng, ReplayBatch& batch) const {
 }
 
 void ReplayBuffer::save(nn::StateWriter& out) const {
+  // The filled rows only: the buffer fills from row 0, so they are the first size_.
   out.i64(capacity_);
   out.i64(next_);
   out.i64(size_);
-  out.matrix(obs_);
-  out.matrix(next_obs_);
-  out.matrix(continuous_);
-  out.matrix(reward_.transpose());
-  nn::Matrix flags(3, capacity_);
-  for (int i = 0; i < capacity_; ++i) {
-    flags(0, i) = has_discrete_ ? static_cast<float>(discrete_[i]) : 0.0f;
-    flags(1, i) = terminated_[i];
-    flags(2, i) = truncated_[i];
+  out.matrix_rows(obs_, size_);
+  out.matrix_rows(next_obs_, size_);
+  out.matrix_rows(continuous_, size_);
+  nn::Matrix per_row(size_, 4);  // discrete action, reward, terminated, truncated
+  for (int i = 0; i < size_; ++i) {
+    per_row(i, 0) = has_discrete_ ? static_cast<float>(discrete_[i]) : 0.0f;
+    per_row(i, 1) = reward_[i];
+    per_row(i, 2) = terminated_[i];
+    per_row(i, 3) = truncated_[i];
   }
-  out.matrix(flags);
+  out.matrix(per_row);
 }
 
-void ReplayBuffer::load(nn::StateReader& in) {
+void ReplayBuffer::load(nn::StateReader& in, int n_actions) {
   if (in.i64() != capacity_) throw std::runtime_error("checkpoint's replay capacity differs from the config's");
   const std::int64_t next = in.i64();
   const std::int64_t size = in.i64();
-  if (next < 0 || next >= capacity_ || size < 0 || size > capacity_) {
+  if (next < 0 || next >= capacity_ || size < 0 || size > capacity_ || (size < capacity_ && next != size)) {
     throw std::runtime_error("checkpoint's replay position is out of range");
   }
-  in.matrix(obs_, "replay observations");
-  in.matrix(next_obs_, "replay next observations");
-  in.matrix(continuous_, "replay actions");
-  nn::Matrix rewards(1, capacity_);
-  in.matrix(rewards, "replay rewards");
-  reward_ = rewards.row(0).transpose();
-  nn::Matrix flags(3, capacity_);
-  in.matrix(flags, "replay flags");
-  for (int i = 0; i < capacity_; ++i) {
-    if (has_discrete_) discrete_[i] = static_cast<int>(flags(0, i));
-    terminated_[i] = flags(1, i) != 0.0f;
-    truncated_[i] = flags(2, i) != 0.0f;
+  const int rows = static_cast<int>(size);
+  std::vector<float> discrete(rows), reward(rows), terminated(rows), truncated(rows);
+  if (in.format() < kFormatFilledReplay) {  // every row, filled or not
+    in.matrix(obs_, "replay observations");
+    in.matrix(next_obs_, "replay next observations");
+    in.matrix(continuous_, "replay actions");
+    nn::Matrix rewards(1, capacity_), flags(3, capacity_);
+    in.matrix(rewards, "replay rewards");
+    in.matrix(flags, "replay flags");
+    for (int i = 0; i < rows; ++i) {
+      discrete[i] = flags(0, i);
+      reward[i] = rewards(0, i);
+      terminated[i] = flags(1, i);
+      truncated[i] = flags(2, i);
+    }
+  } else {
+    in.matrix_rows(obs_, rows, "replay observations");
+    in.matrix_rows(next_obs_, rows, "replay next observations");
+    in.matrix_rows(continuous_, rows, "replay actions");
+    nn::Matrix per_row(rows, 4);
+    in.matrix(per_row, "replay rewards and flags");
+    for (int i = 0; i < rows; ++i) {
+      discrete[i] = per_row(i, 0);
+      reward[i] = per_row(i, 1);
+      terminated[i] = per_row(i, 2);
+      truncated[i] = per_row(i, 3);
+    }
+  }
+  // Checked as if it came from the network: a sampled index must never leave the nets' shapes.
+  const auto refuse = [](int i, const std::string& what) {
+    throw std::runtime_error("checkpoint's replay transition " + std::to_string(i) + " has " + what);
+  };
+  for (int i = 0; i < rows; ++i) {
+    if (!obs_.row(i).allFinite() || !next_obs_.row(i).allFinite() || !continuous_.row(i).allFinite() ||
+        !std::isfinite(reward[i])) {
+      refuse(i, "a value that is not finite");
+    }
+    if (has_discrete_ && !(discrete[i] >= 0.0f && discrete[i] < static_cast<float>(n_actions) &&
+                           discrete[i] == std::floor(discrete[i]))) {
+      refuse(i, "discrete action " + std::to_string(discrete[i]) + ", outside 0.." + std::to_string(n_actions - 1));
+    }
+    for (float flag : {terminated[i], truncated[i]}) {
+      if (flag != 0.0f && flag != 1.0f) refuse(i, "an end flag that is neither 0 nor 1");
+    }
+    if (has_discrete_) discrete_[i] = static_cast<int>(discrete[i]);
+    reward_[i] = reward[i];
+    terminated_[i] = terminated[i] != 0.0f;
+    truncated_[i] = truncated[i] != 0.0f;
   }
   next_ = static_cast<int>(next);
-  size_ = static_cast<int>(size);
+  size_ = rows;
 }
 
 }  // namespace tcrl::agents

@@ -10,6 +10,9 @@
 
 namespace tcrl::agents {
 
+// Checkpoints before this format held every row of a replay buffer, filled or not.
+constexpr std::uint64_t kFormatFilledReplay = 4;
+
 // A sampled mini-batch of n transitions, laid out for stacked forward passes.
 struct ReplayBatch {
   nn::Matrix states;              // 2n x obs_dim: rows [0, n) are s, rows [n, 2n) are s'
@@ -42,10 +45,12 @@ class ReplayBuffer {
   // std::logic_error when the buffer is empty.
   void sample(int n, nn::Rng& rng, ReplayBatch& batch) const;
 
-  // Every stored transition and the ring position. load() throws std::runtime_error when
-  // the checkpoint's capacity or sizes differ from this buffer's.
+  // Every stored transition and the ring position. load() checks what it reads as if it
+  // came from the network (positions, finite values, discrete actions in 0..n_actions-1,
+  // end flags) and throws std::runtime_error when anything is off or the checkpoint's
+  // capacity or sizes differ from this buffer's.
   void save(nn::StateWriter& out) const;
-  void load(nn::StateReader& in);
+  void load(nn::StateReader& in, int n_actions);
 
   int size() const { return size_; }
   int capacity() const { return capacity_; }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 
 #include "nn/mlp.h"
 
@@ -31,7 +32,11 @@ class Adam {
 
   std::int64_t steps() const { return t_; }
   // For restoring a checkpoint: the step counter the moments belong to.
-  void restore_steps(std::int64_t t) { t_ = t; }
+  // Throws std::runtime_error on a negative count (a checkpoint that cannot be ours).
+  void restore_steps(std::int64_t t) {
+    if (t < 0) throw std::runtime_error("checkpoint's optimiser step count is negative");
+    t_ = t;
+  }
 
  private:
   AdamConfig config_;

@@ -1,5 +1,6 @@
 #include "nn/state_io.h"
 
+#include <algorithm>
 #include <bit>
 #include <sstream>
 #include <stdexcept>
@@ -23,6 +24,12 @@ void StateWriter::matrix(const Matrix& m) {
   u64(static_cast<std::uint64_t>(m.rows()));
   u64(static_cast<std::uint64_t>(m.cols()));
   out_.write(reinterpret_cast<const char*>(m.data()), static_cast<std::streamsize>(m.size() * sizeof(float)));
+}
+
+void StateWriter::matrix_rows(const Matrix& m, Eigen::Index rows) {
+  u64(static_cast<std::uint64_t>(rows));
+  u64(static_cast<std::uint64_t>(m.cols()));
+  out_.write(reinterpret_cast<const char*>(m.data()), static_cast<std::streamsize>(rows * m.cols() * sizeof(float)));
 }
 
 void StateWriter::rng(const Rng& rng) {
@@ -63,8 +70,15 @@ float StateReader::f32() {
 std::string StateReader::bytes(std::size_t max_size) {
   const std::uint64_t n = u64();
   if (n > max_size) throw std::runtime_error("checkpoint holds a block of " + std::to_string(n) + " bytes, more than expected");
-  std::string s(n, '\0');
-  read(s.data(), n);
+  // Grown as the bytes arrive, so a size that lies cannot allocate more than the stream holds.
+  std::string s;
+  constexpr std::size_t kChunk = 1 << 20;
+  for (std::uint64_t done = 0; done < n;) {
+    const std::size_t part = static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, n - done));
+    s.resize(static_cast<std::size_t>(done) + part);
+    read(s.data() + done, part);
+    done += part;
+  }
   return s;
 }
 
@@ -76,6 +90,16 @@ void StateReader::matrix(Matrix& m, const std::string& what) {
                              ", expected " + std::to_string(m.rows()) + "x" + std::to_string(m.cols()));
   }
   read(reinterpret_cast<char*>(m.data()), static_cast<std::size_t>(m.size()) * sizeof(float));
+}
+
+void StateReader::matrix_rows(Matrix& m, Eigen::Index rows, const std::string& what) {
+  const std::uint64_t stored_rows = u64();
+  const std::uint64_t cols = u64();
+  if (stored_rows != static_cast<std::uint64_t>(rows) || rows > m.rows() || cols != static_cast<std::uint64_t>(m.cols())) {
+    throw std::runtime_error("checkpoint's " + what + " is " + std::to_string(stored_rows) + "x" + std::to_string(cols) +
+                             ", expected " + std::to_string(rows) + "x" + std::to_string(m.cols()));
+  }
+  read(reinterpret_cast<char*>(m.data()), static_cast<std::size_t>(rows * m.cols()) * sizeof(float));
 }
 
 void StateReader::rng(Rng& rng) {

@@ -22,6 +22,8 @@ class StateWriter {
   void f64(double v);
   void bytes(const std::string& s);
   void matrix(const Matrix& m);
+  // The first rows of m (a prefix of its row-major storage), as a rows x cols matrix.
+  void matrix_rows(const Matrix& m, Eigen::Index rows);
   void rng(const Rng& rng);
   // Weights and Adam moments of every parameter.
   void mlp(const Mlp& net);
@@ -44,6 +46,8 @@ class StateReader {
   std::string bytes(std::size_t max_size = std::size_t{1} << 32);
   // Reads into m, which must already have the stored shape.
   void matrix(Matrix& m, const std::string& what);
+  // Reads a rows x cols matrix into the first rows of m.
+  void matrix_rows(Matrix& m, Eigen::Index rows, const std::string& what);
   void rng(Rng& rng);
   void mlp(Mlp& net, const std::string& what);
 

@@ -1,38 +1,25 @@
 #include "service/checkpoint.h"
 
-#include <fcntl.h>
-#include <unistd.h>
+#include <sys/stat.h>
 
-#include <cstring>
-#include <fstream>
-#include <sstream>
+#include <chrono>
+#include <ctime>
+#include <map>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
-#include <zlib.h>
 
 namespace tcrl::service {
 namespace {
 
-constexpr char kMagic[] = "TCRLCKPT";
-// Format 2: one generator per random stream, the owed target copy, and the effective
-// config. Format 1 (tcrl 0.1) had one training generator and only the explicit settings.
 // kCheckpointFormat (session.h): 3 added the input scaling state; 4 dropped the generator
-// of the agents' own policy copy. 2 and 3 are still read.
+// of the agents' own policy copy and writes only the filled part of the replay buffers.
+// 2 and 3 are still read.
 constexpr std::uint64_t kFormat = kCheckpointFormat;
 constexpr std::uint64_t kOldestReadFormat = 2;
 
-std::uint32_t crc_of(const std::string& bytes) {
-  return static_cast<std::uint32_t>(
-      crc32(0L, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size())));
-}
-
-void fsync_path(const std::filesystem::path& p, int flags) {
-  const int fd = ::open(p.c_str(), flags);
-  if (fd >= 0) {
-    ::fsync(fd);
-    ::close(fd);
-  }
+std::filesystem::path temporary_path(const std::filesystem::path& state_dir, const std::string& session_id) {
+  return state_dir / (session_id + ".ckpt.tmp");
 }
 
 agents::SettingValue setting_from_json(const std::string& key, const nlohmann::json& v) {
@@ -43,110 +30,210 @@ agents::SettingValue setting_from_json(const std::string& key, const nlohmann::j
   throw std::runtime_error("checkpoint's config." + key + " has an unsupported type");
 }
 
+
+void remove_if_there(const std::filesystem::path& file) {
+  std::error_code ec;
+  std::filesystem::remove(file, ec);
+  if (ec) throw CheckpointError("cannot remove " + file.string() + ": " + ec.message());
+}
+
+void rename_or_throw(const std::filesystem::path& from, const std::filesystem::path& to) {
+  std::error_code ec;
+  std::filesystem::rename(from, to, ec);
+  if (ec) throw CheckpointError("cannot rename " + from.string() + " to " + to.string() + ": " + ec.message());
+}
+
+std::chrono::system_clock::time_point modified_at(const std::filesystem::path& file) {
+  struct stat st {};
+  if (::stat(file.c_str(), &st) != 0) return std::chrono::system_clock::now();
+  return std::chrono::system_clock::time_point(std::chrono::seconds(st.st_mtim.tv_sec) +
+                                                std::chrono::nanoseconds(st.st_mtim.tv_nsec));
+}
+
+std::string timestamp() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y%m%dT%H%M%SZ", &utc);
+  return text;
+}
+
+// Restores one session from file into the registry. Throws CheckpointError when the file
+// cannot be read or trusted; std::runtime_error (an unsupported format) or
+// proto::ProtocolError (not admitted) otherwise.
+void restore_one(const std::filesystem::path& file, const std::string& id, SessionRegistry& registry) {
+  auto session = read_checkpoint(file);
+  if (session->info().id != id) throw CheckpointError(file.string() + " holds session " + session->info().id);
+  registry.adopt(session);
+  spdlog::info("restored session {} ({}, {} env steps) from {}", session->info().id, session->info().spec.algo,
+               session->env_steps(), file.filename().string());
+}
+
 }  // namespace
 
-std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, const std::string& session_id,
-                                       const SessionSnapshot& snapshot) {
-  std::ostringstream body;
-  nn::StateWriter writer(body);
-  body.write(kMagic, 8);
-  writer.u64(kFormat);
-  writer.bytes(snapshot.metadata_json);
-  writer.bytes(snapshot.state);
-  std::string bytes = body.str();
-  const std::uint32_t crc = crc_of(bytes);
-  bytes.append(reinterpret_cast<const char*>(&crc), sizeof crc);
-
-  std::filesystem::create_directories(state_dir);
-  const auto file = state_dir / (session_id + ".ckpt");
-  const auto tmp = state_dir / (session_id + ".ckpt.tmp");
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fsync_path(tmp, O_RDONLY);
-  std::filesystem::rename(tmp, file);
-  fsync_path(state_dir, O_RDONLY | O_DIRECTORY);
-  return file;
+std::filesystem::path checkpoint_path(const std::filesystem::path& state_dir, const std::string& session_id) {
+  return state_dir / (session_id + ".ckpt");
 }
 
-std::filesystem::path save_session(const std::filesystem::path& state_dir, Session& session) {
-  return write_checkpoint(state_dir, session.info().id, session.snapshot());
-}
-
-void remove_checkpoint(const std::filesystem::path& state_dir, const std::string& session_id) {
-  std::filesystem::remove(state_dir / (session_id + ".ckpt"));
+std::filesystem::path previous_checkpoint_path(const std::filesystem::path& state_dir, const std::string& session_id) {
+  return state_dir / (session_id + ".ckpt.prev");
 }
 
 std::filesystem::path closed_dir(const std::filesystem::path& state_dir) { return state_dir / "closed"; }
 
+std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, const std::string& session_id,
+                                       const SessionSnapshot& snapshot) {
+  std::error_code ec;
+  std::filesystem::create_directories(state_dir, ec);
+  if (ec) throw CheckpointError("cannot create " + state_dir.string() + ": " + ec.message());
+  const auto file = checkpoint_path(state_dir, session_id);
+  const auto tmp = temporary_path(state_dir, session_id);
+  try {
+    write_checkpoint_file(tmp, kFormat, snapshot.metadata_json, snapshot.state);
+    if (std::filesystem::exists(file)) rename_or_throw(file, previous_checkpoint_path(state_dir, session_id));
+    rename_or_throw(tmp, file);
+  } catch (...) {
+    std::filesystem::remove(tmp, ec);  // the old checkpoints stay as they were
+    throw;
+  }
+  sync_directory(state_dir);
+  return file;
+}
+
+std::filesystem::path save_session(const std::filesystem::path& state_dir, Session& session) {
+  const SessionSnapshot snapshot = session.snapshot();
+  try {
+    const auto file = write_checkpoint(state_dir, session.info().id, snapshot);
+    session.record_checkpoint(snapshot, file.string());
+    return file;
+  } catch (const CheckpointError& e) {
+    session.record_checkpoint_failure(e.what());
+    throw;
+  }
+}
+
+void remove_checkpoint(const std::filesystem::path& state_dir, const std::string& session_id) {
+  remove_if_there(checkpoint_path(state_dir, session_id));
+  remove_if_there(previous_checkpoint_path(state_dir, session_id));
+  remove_if_there(temporary_path(state_dir, session_id));
+  if (std::filesystem::exists(state_dir)) sync_directory(state_dir);
+}
+
 std::filesystem::path retire_session(const std::filesystem::path& state_dir, const std::string& session_id,
                                      const SessionSnapshot& snapshot) {
   const auto kept = write_checkpoint(closed_dir(state_dir), session_id, snapshot);
-  remove_checkpoint(state_dir, session_id);
-  fsync_path(state_dir, O_RDONLY | O_DIRECTORY);
+  remove_if_there(previous_checkpoint_path(closed_dir(state_dir), session_id));  // one kept state per closed session
+  try {
+    remove_checkpoint(state_dir, session_id);
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(kept, ec);  // still live: nothing changed
+    throw;
+  }
   return kept;
 }
 
 std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + file.string());
-  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  if (bytes.size() < 8 + 8 + 4 || bytes.compare(0, 8, kMagic) != 0) {
-    throw std::runtime_error(file.string() + " is not a tcrl checkpoint");
-  }
-  std::uint32_t stored = 0;
-  std::memcpy(&stored, bytes.data() + bytes.size() - 4, 4);
-  if (crc_of(bytes.substr(0, bytes.size() - 4)) != stored) {
-    throw std::runtime_error(file.string() + " is corrupt (CRC mismatch)");
-  }
-  std::istringstream body(bytes.substr(8, bytes.size() - 12));
-  nn::StateReader reader(body);
-  const std::uint64_t format = reader.u64();
+  CheckpointFileReader reader(file);
+  const std::uint64_t format = reader.format();
   if (format < kOldestReadFormat || format > kFormat) {
     throw std::runtime_error(file.string() + " has checkpoint format " + std::to_string(format) + ", this server reads " +
                              std::to_string(kOldestReadFormat) + " to " + std::to_string(kFormat) +
                              (format == 1 ? " (format 1 was written by tcrl 0.1, whose defaults and generators differ)" : ""));
   }
-  const std::string metadata = reader.bytes(std::size_t{1} << 28);
-  const auto meta = nlohmann::json::parse(metadata);
+  const std::string& metadata = reader.metadata();
+  try {
+    const auto meta = nlohmann::json::parse(metadata);
+    SessionInfo info;
+    info.id = meta.at("session").get<std::string>();
+    info.name = meta.at("name").get<std::string>();
+    info.spec.algo = meta.at("algo").get<std::string>();
+    info.spec.obs_dim = meta.at("obs_dim").get<int>();
+    info.spec.action.n = meta.at("action").at("n").get<int>();
+    info.spec.action.low = meta.at("action").at("low").get<std::vector<float>>();
+    info.spec.action.high = meta.at("action").at("high").get<std::vector<float>>();
+    info.spec.seed = meta.at("seed").get<std::uint64_t>();
+    // The agent is rebuilt from every setting it had, not from today's defaults.
+    for (const auto& [key, value] : meta.at("effective_config").items()) {
+      info.spec.settings[key] = setting_from_json(key, value);
+    }
 
-  SessionInfo info;
-  info.id = meta.at("session").get<std::string>();
-  info.name = meta.at("name").get<std::string>();
-  info.spec.algo = meta.at("algo").get<std::string>();
-  info.spec.obs_dim = meta.at("obs_dim").get<int>();
-  info.spec.action.n = meta.at("action").at("n").get<int>();
-  info.spec.action.low = meta.at("action").at("low").get<std::vector<float>>();
-  info.spec.action.high = meta.at("action").at("high").get<std::vector<float>>();
-  info.spec.seed = meta.at("seed").get<std::uint64_t>();
-  // The agent is rebuilt from every setting it had, not from today's defaults.
-  for (const auto& [key, value] : meta.at("effective_config").items()) {
-    info.spec.settings[key] = setting_from_json(key, value);
+    if (info.id.size() != 16 || info.id.find_first_not_of("0123456789abcdef") != std::string::npos) {
+      throw CheckpointError(file.string() + " names session \"" + info.id.substr(0, 64) +
+                            "\", which is not a session id (16 hex digits)");
+    }
+
+    auto session = std::make_shared<Session>(std::move(info));
+    nn::StateReader state_reader(reader.state(), format);
+    session->load_state(state_reader, metadata);
+    reader.check_state_consumed();
+    session->record_restore(modified_at(file), file.string());
+    return session;
+  } catch (const CheckpointError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw CheckpointError(file.string() + " does not hold a session this server can rebuild: " + e.what());
   }
-
-  auto session = std::make_shared<Session>(std::move(info));
-  std::istringstream state(reader.bytes());
-  nn::StateReader state_reader(state, format);
-  session->load_state(state_reader, metadata);
-  return session;
 }
 
 std::size_t restore_sessions(const std::filesystem::path& state_dir, SessionRegistry& registry) {
   std::filesystem::create_directories(state_dir);
-  std::size_t restored = 0;
+  std::map<std::string, bool> ids;  // each session once, whichever of its files there are
   for (const auto& entry : std::filesystem::directory_iterator(state_dir)) {
-    if (entry.path().extension() != ".ckpt") continue;
+    const std::string name = entry.path().filename().string();
+    const auto ends_with = [&](const std::string& suffix) {
+      return name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+    };
+    if (ends_with(".ckpt.tmp")) {
+      spdlog::warn("removing {}: a checkpoint write that was interrupted (the checkpoints before it are intact)",
+                   entry.path().string());
+      std::error_code ec;
+      std::filesystem::remove(entry.path(), ec);
+    } else if (ends_with(".ckpt")) {
+      ids[name.substr(0, name.size() - 5)] = true;
+    } else if (ends_with(".ckpt.prev")) {
+      ids[name.substr(0, name.size() - 10)] = true;
+    }
+  }
+  std::size_t restored = 0;
+  for (const auto& [id, unused] : ids) {
+    const auto newest = checkpoint_path(state_dir, id);
+    const auto previous = previous_checkpoint_path(state_dir, id);
+    auto skip = [&](const std::filesystem::path& file, const std::exception& e) {
+      spdlog::error("skipping checkpoint {}: {}; it is left in place", file.string(), e.what());
+    };
+    const bool has_newest = std::filesystem::exists(newest);
+    if (has_newest) {
+      try {
+        restore_one(newest, id, registry);
+        ++restored;
+        continue;
+      } catch (const CheckpointError& e) {
+        if (!std::filesystem::exists(previous)) {
+          skip(newest, e);
+          continue;
+        }
+        // Set aside, or the next checkpoint would make it the previous one in place of a good one.
+        const auto aside = state_dir / (id + ".ckpt.unreadable-" + timestamp());
+        spdlog::error("checkpoint {} cannot be used ({}); it is kept as {} and the previous checkpoint is used",
+                      newest.string(), e.what(), aside.filename().string());
+        std::error_code ec;
+        std::filesystem::rename(newest, aside, ec);
+        if (ec) {
+          spdlog::error("cannot rename {}: {}; session {} is not restored", newest.string(), ec.message(), id);
+          continue;
+        }
+      } catch (const std::exception& e) {  // not admitted, or a format this server does not read
+        skip(newest, e);
+        continue;
+      }
+    }
     try {
-      auto session = read_checkpoint(entry.path());
-      registry.adopt(session);
+      restore_one(previous, id, registry);
       ++restored;
-      spdlog::info("restored session {} ({}, {} env steps)", session->info().id, session->info().spec.algo,
-                   session->env_steps());
     } catch (const std::exception& e) {
-      spdlog::error("skipping checkpoint {}: {}", entry.path().string(), e.what());
+      skip(previous, e);
     }
   }
   return restored;

@@ -1,40 +1,50 @@
-// Session checkpoints in a state dir: one file per session, <id>.ckpt, written to a
-// temporary file, flushed and renamed, so a crash leaves the old checkpoint or the new
-// one, never half of one. Layout: "TCRLCKPT" magic, the format number, the metadata JSON,
-// the binary learning state, then a CRC-32 of everything before it. A closed session's
-// last checkpoint is kept aside in <state dir>/closed/<id>.ckpt, which restores skip:
-// moving it back into the state dir brings the session back at the next start.
+// Session checkpoints in a state dir. Per session: <id>.ckpt, the newest, and
+// <id>.ckpt.prev, the one before it. A new checkpoint is written to <id>.ckpt.tmp, flushed,
+// and only then takes the newest's place (the newest becoming the previous), so a crash or
+// a full disk leaves the last two good checkpoints as they were. A closed session's last
+// checkpoint is kept aside in <state dir>/closed/<id>.ckpt, which restores skip: moving it
+// back into the state dir brings the session back at the next start. The file layout is
+// checkpoint_file.h's.
 #pragma once
 
 #include <filesystem>
 #include <memory>
 #include <string>
 
+#include "service/checkpoint_file.h"
 #include "service/session_registry.h"
 
 namespace tcrl::service {
 
-// Writes a snapshot of the session with this id; returns the file written. Throws
-// std::runtime_error when the dir cannot be written.
-std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, const std::string& session_id,
-                                       const SessionSnapshot& snapshot);
-// Snapshots the session, then writes it.
-std::filesystem::path save_session(const std::filesystem::path& state_dir, Session& session);
-// Removes the session's checkpoint, if it has one.
-void remove_checkpoint(const std::filesystem::path& state_dir, const std::string& session_id);
+std::filesystem::path checkpoint_path(const std::filesystem::path& state_dir, const std::string& session_id);
+std::filesystem::path previous_checkpoint_path(const std::filesystem::path& state_dir, const std::string& session_id);
 // Where closed sessions' checkpoints are kept.
 std::filesystem::path closed_dir(const std::filesystem::path& state_dir);
+
+// Writes a snapshot of the session with this id as its newest checkpoint; returns the file.
+// Throws CheckpointError naming the file and the system's reason; the session's existing
+// checkpoints are then untouched and no temporary is left.
+std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, const std::string& session_id,
+                                       const SessionSnapshot& snapshot);
+// Snapshots the session, writes it and records it in the session's checkpoint status.
+std::filesystem::path save_session(const std::filesystem::path& state_dir, Session& session);
+// Removes the session's checkpoints (newest, previous and any temporary).
+void remove_checkpoint(const std::filesystem::path& state_dir, const std::string& session_id);
 // A closed session: writes its snapshot into closed_dir() and then removes its live
-// checkpoint; returns the kept file.
+// checkpoints; returns the kept file. Throws CheckpointError, having changed nothing.
 std::filesystem::path retire_session(const std::filesystem::path& state_dir, const std::string& session_id,
                                      const SessionSnapshot& snapshot);
 
-// Rebuilds a session from its checkpoint. Throws std::runtime_error on a truncated or
-// corrupt file (CRC), another format, or state that does not fit its own config.
+// Rebuilds a session from its checkpoint. Throws CheckpointError on a truncated or corrupt
+// file or one whose contents do not fit (every value is checked as if it came from the
+// network), std::runtime_error on an unsupported format.
 std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file);
 
-// Adopts every readable checkpoint in state_dir (creating the dir if needed); a bad one is
-// logged and left where it is. Returns how many sessions came back.
+// Adopts every session of state_dir (creating the dir if needed) from its newest readable
+// checkpoint. A newest one that cannot be read while a previous one exists is reported and
+// renamed aside (<id>.ckpt.unreadable-<time>, never deleted), and the previous one is
+// used; a session with no readable checkpoint is reported and its files left in place.
+// Temporaries of interrupted writes are removed. Returns how many sessions came back.
 std::size_t restore_sessions(const std::filesystem::path& state_dir, SessionRegistry& registry);
 
 }  // namespace tcrl::service

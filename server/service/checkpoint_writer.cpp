@@ -8,11 +8,14 @@
 
 namespace tcrl::service {
 
-CheckpointWriter::CheckpointWriter(std::filesystem::path state_dir, Mailbox& mailbox,
-                                   std::function<void()> after_snapshot)
+CheckpointWriter::CheckpointWriter(std::filesystem::path state_dir, SessionRegistry& registry, Mailbox& mailbox,
+                                   std::function<void()> after_snapshot, double checkpoint_every_seconds)
     : state_dir_(std::move(state_dir)),
+      registry_(registry),
       mailbox_(mailbox),
       after_snapshot_(std::move(after_snapshot)),
+      period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+          std::chrono::duration<double>(checkpoint_every_seconds))),
       thread_([this] { run(); }) {}
 
 CheckpointWriter::~CheckpointWriter() {
@@ -44,12 +47,25 @@ void CheckpointWriter::enqueue(Job job) {
 }
 
 void CheckpointWriter::run() {
+  const bool periodic = period_ > std::chrono::steady_clock::duration::zero();
+  auto next_due = std::chrono::steady_clock::now() + period_;
   for (;;) {
     Job job;
     {
       std::unique_lock lock(mutex_);
-      wake_.wait(lock, [this] { return stop_ || !jobs_.empty(); });
-      if (jobs_.empty()) return;  // stop_, and every job done
+      const auto ready = [this] { return stop_ || !jobs_.empty(); };
+      if (periodic) {
+        wake_.wait_until(lock, next_due, ready);
+      } else {
+        wake_.wait(lock, ready);
+      }
+      if (jobs_.empty()) {
+        if (stop_) return;  // every job done; the server checkpoints every session itself
+        lock.unlock();
+        checkpoint_changed_sessions();
+        next_due = std::chrono::steady_clock::now() + period_;
+        continue;
+      }
       job = std::move(jobs_.front());
       jobs_.pop_front();
     }
@@ -57,26 +73,52 @@ void CheckpointWriter::run() {
   }
 }
 
+void CheckpointWriter::checkpoint_changed_sessions() {
+  for (const auto& session : registry_.snapshot()) {
+    if (!session->changed_since_checkpoint()) continue;
+    try {
+      const auto file = save_session(state_dir_, *session);
+      spdlog::debug("session {} checkpointed to {} at {} env steps", session->info().id, file.string(),
+                    session->checkpoint_status().env_steps);
+    } catch (const std::exception& e) {
+      spdlog::error("session {}: periodic checkpoint failed, the previous one is kept; retrying in the next period: {}",
+                    session->info().id, e.what());
+    }
+    if (after_snapshot_) after_snapshot_();
+  }
+}
+
 std::string CheckpointWriter::perform(const Job& job) {
   try {
     if (job.kind == Kind::discard) {
       remove_checkpoint(state_dir_, job.session_id);
-      std::filesystem::remove(closed_dir(state_dir_) / (job.session_id + ".ckpt"));
+      remove_checkpoint(closed_dir(state_dir_), job.session_id);
+      registry_.finish_close(job.session_id);
       return ok_reply(job.id, {{"session", job.session_id}});
     }
-    const SessionSnapshot snapshot = job.session->snapshot();
-    if (after_snapshot_) after_snapshot_();
     if (job.kind == Kind::keep_closed) {
+      const SessionSnapshot snapshot = job.session->snapshot();
+      if (after_snapshot_) after_snapshot_();
       const auto kept = retire_session(state_dir_, job.session_id, snapshot);
+      registry_.finish_close(job.session_id);
       spdlog::info("session {} closed; its checkpoint is kept as {}", job.session_id, kept.string());
       return ok_reply(job.id, {{"session", job.session_id}, {"kept", kept.string()}});
     }
-    const auto file = write_checkpoint(state_dir_, job.session_id, snapshot);
-    spdlog::debug("session {} saved to {} at {} env steps", job.session_id, file.string(), snapshot.env_steps);
-    return ok_reply(job.id, {{"session", job.session_id}, {"path", file.string()}, {"env_steps", snapshot.env_steps}});
+    const auto file = save_session(state_dir_, *job.session);
+    if (after_snapshot_) after_snapshot_();
+    const CheckpointStatus status = job.session->checkpoint_status();
+    spdlog::debug("session {} saved to {} at {} env steps", job.session_id, file.string(), status.env_steps);
+    return ok_reply(job.id, {{"session", job.session_id}, {"path", file.string()}, {"env_steps", status.env_steps}});
   } catch (const std::exception& e) {
-    spdlog::error("session {}: checkpoint failed: {}", job.session_id, e.what());
-    return error_reply(job.id, proto::code::kInternal, "session " + job.session_id + ": checkpoint failed: " + e.what());
+    if (after_snapshot_) after_snapshot_();
+    const bool closing = job.kind != Kind::save;
+    if (closing) registry_.abort_close(job.session_id);  // a failed close changes nothing
+    const std::string what = closing ? "close" : "save";
+    spdlog::error("session {}: {} failed: {}", job.session_id, what, e.what());
+    return error_reply(job.id, proto::code::kUnavailable,
+                       "session " + job.session_id + ": " + what + " failed, " +
+                           (closing ? "the session stays open" : "its previous checkpoints are intact") + ": " +
+                           e.what());
   }
 }
 

@@ -1,9 +1,14 @@
 // The checkpoint writer: a thread that snapshots sessions and writes (or removes) their
 // checkpoints in the order asked, so the network thread never waits for a learner's step
 // or for the disk. Each job's reply is posted to the mailbox once its file is on disk (or
-// gone): a client whose save succeeded knows its session would survive a crash.
+// gone): a client whose save succeeded knows its session would survive a crash. Every
+// --checkpoint-every seconds it also checkpoints each session that learned anything since
+// its last good checkpoint, so a crash loses at most that much; a write that fails (a full
+// or read-only disk) leaves the previous checkpoints as they were and is tried again at
+// the next period.
 #pragma once
 
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <filesystem>
@@ -15,23 +20,28 @@
 
 #include "service/mailbox.h"
 #include "service/session.h"
+#include "service/session_registry.h"
 
 namespace tcrl::service {
 
 class CheckpointWriter {
  public:
   // after_snapshot runs after each snapshot (the learner skipped that session meanwhile).
-  CheckpointWriter(std::filesystem::path state_dir, Mailbox& mailbox, std::function<void()> after_snapshot);
+  // checkpoint_every_seconds 0: no periodic checkpoints.
+  CheckpointWriter(std::filesystem::path state_dir, SessionRegistry& registry, Mailbox& mailbox,
+                   std::function<void()> after_snapshot, double checkpoint_every_seconds);
   ~CheckpointWriter();  // finishes the jobs queued, then joins
   CheckpointWriter(const CheckpointWriter&) = delete;
   CheckpointWriter& operator=(const CheckpointWriter&) = delete;
 
-  // The save op: replies {session, path, env_steps} to peer, or an `internal` error naming
-  // what failed.
+  // The save op: replies {session, path, env_steps} to peer, or `unavailable` naming what
+  // failed (the previous checkpoints are intact).
   void save(std::shared_ptr<Session> session, std::string peer, proto::Value id);
-  // The close op's disk part, for a session already out of the registry: its final state
-  // is kept in closed_dir() (checkpoint.h) and its live checkpoint removed, then replies
-  // {session, kept: path}; with discard both are deleted and the reply is {session}.
+  // The close op's disk part, for a session the registry is closing (begin_close): its
+  // final state is kept in closed_dir() (checkpoint.h) and its live checkpoints removed,
+  // then the registry forgets it and the reply is {session, kept: path}; with discard all
+  // are deleted and the reply is {session}. When that fails, the registry gets the session
+  // back as it was and the reply is `unavailable`.
   void close(std::shared_ptr<Session> session, bool discard, std::string peer, proto::Value id);
 
  private:
@@ -46,10 +56,13 @@ class CheckpointWriter {
   void enqueue(Job job);
   void run();
   std::string perform(const Job& job);
+  void checkpoint_changed_sessions();
 
   std::filesystem::path state_dir_;
+  SessionRegistry& registry_;
   Mailbox& mailbox_;
   std::function<void()> after_snapshot_;
+  std::chrono::steady_clock::duration period_;  // zero: none
   std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<Job> jobs_;

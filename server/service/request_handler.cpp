@@ -101,6 +101,30 @@ Map step_reply(const StepOutcome& outcome, bool repeated) {
   return reply;
 }
 
+double unix_seconds(std::chrono::system_clock::time_point t) {
+  return std::chrono::duration<double>(t.time_since_epoch()).count();
+}
+
+// When the last good checkpoint was written (Unix seconds) and what it held; the last
+// failure's reason and time while no good one has followed it.
+Value checkpoint_value(const CheckpointStatus& status) {
+  Map m;
+  if (status.written_at) {
+    const double age = std::chrono::duration<double>(std::chrono::system_clock::now() - *status.written_at).count();
+    m.emplace_back("written_at", unix_seconds(*status.written_at));
+    m.emplace_back("age_seconds", std::max(0.0, age));
+    m.emplace_back("env_steps", status.env_steps);
+    m.emplace_back("path", status.path);
+  } else {
+    m.emplace_back("written_at", Value());
+  }
+  if (!status.error.empty() && status.failed_at) {
+    m.emplace_back("error", status.error);
+    m.emplace_back("failed_at", unix_seconds(*status.failed_at));
+  }
+  return Value(std::move(m));
+}
+
 // Bytes of an act reply for rows actions, at most: msgpack float64 is 9 bytes, an int at
 // most 9, an array header 5, and the envelope well under 64 plus the id.
 std::size_t act_reply_bytes(std::size_t rows, const agents::ActionSpace& space) {
@@ -180,6 +204,10 @@ std::optional<Map> RequestHandler::dispatch(Request& request) {
 void RequestHandler::resume() {
   for (auto it = parked_.begin(); it != parked_.end();) {
     std::deque<Parked>& waiting = it->second;
+    if (registry_.closing(it->first)) {  // answered once the close has succeeded or failed
+      ++it;
+      continue;
+    }
     const std::shared_ptr<Session> session = registry_.find_if_open(it->first);
     while (!waiting.empty()) {
       Parked& front = waiting.front();
@@ -435,6 +463,7 @@ std::optional<Map> RequestHandler::stats(Request& request) {
   stats.emplace_back("name", session->info().name);
   stats.emplace_back("inputs", inputs_value(session->input_scaler()));
   if (!session->input_warning().empty()) stats.emplace_back("input_warning", session->input_warning());
+  if (writer_ != nullptr) stats.emplace_back("checkpoint", checkpoint_value(session->checkpoint_status()));
   return Map{{"stats", std::move(stats)}};
 }
 
@@ -479,11 +508,16 @@ std::optional<Map> RequestHandler::export_policy(Request& request) {
 std::optional<Map> RequestHandler::close(Request& request) {
   const bool discard = proto::bool_field(request.body, "discard", false);
   const std::string id = request.session->info().id;
-  registry_.close(id);
-  spdlog::info("session {} closed{}", id, discard ? ", its checkpoints discarded" : "");
-  resume();  // the session's parked requests are answered unknown_session
-  if (writer_ == nullptr) return Map{{"session", id}};
-  // Answered once its final state is kept aside (or, with discard, once it is gone).
+  if (writer_ == nullptr) {
+    registry_.close(id);
+    spdlog::info("session {} closed", id);
+    resume();  // the session's parked requests are answered unknown_session
+    return Map{{"session", id}};
+  }
+  // Out of reach meanwhile; answered once its final state is kept aside (or, with discard,
+  // once it is gone), and back as it was if that fails. Its parked requests wait for that.
+  registry_.begin_close(id);
+  spdlog::info("session {} closing{}", id, discard ? ", its checkpoints to be discarded" : "");
   writer_->close(std::move(request.session), discard, request.peer, request.id);
   return std::nullopt;
 }

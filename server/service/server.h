@@ -30,8 +30,9 @@ class Server {
   std::size_t restored() const { return restored_; }
 
   // Serves until stop is set. Then the learner stops at its next gradient step, queued
-  // checkpoint jobs finish, and every session is checkpointed (with a state dir).
-  void run(const std::atomic<bool>& stop);
+  // checkpoint jobs finish, and every session is checkpointed (with a state dir). False
+  // when a session could not be saved.
+  bool run(const std::atomic<bool>& stop);
 
  private:
   ServerOptions options_;

@@ -20,6 +20,7 @@ struct ServerOptions {
   bool sync_learner = false;                // train inline, exactly repeatable
   std::size_t max_learner_lag = 64;         // async: transitions a session's learner queue holds; steps beyond wait
   std::string state_dir;                    // checkpoints; empty = sessions live in memory only
+  double checkpoint_every_seconds = 300;    // with a state dir: changed sessions are checkpointed this often; 0 = never
 };
 
 }  // namespace tcrl::service

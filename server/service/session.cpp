@@ -239,7 +239,35 @@ SessionSnapshot Session::snapshot() {
     policy_->save_rng(out);
   }
   out.bytes(input_state.str());
-  return {metadata_json(env_steps, episodes, returns), state.str(), env_steps};
+  return {metadata_json(env_steps, episodes, returns), std::move(state).str(), env_steps, agent_->stats().gradient_steps};
+}
+
+void Session::record_checkpoint(const SessionSnapshot& snapshot, const std::string& path) {
+  std::lock_guard lock(checkpoint_mutex_);
+  checkpoint_ = {std::chrono::system_clock::now(), snapshot.env_steps, snapshot.gradient_steps, path, {}, {}};
+}
+
+void Session::record_checkpoint_failure(const std::string& error) {
+  std::lock_guard lock(checkpoint_mutex_);
+  checkpoint_.error = error;
+  checkpoint_.failed_at = std::chrono::system_clock::now();
+}
+
+void Session::record_restore(std::chrono::system_clock::time_point written_at, const std::string& path) {
+  const std::int64_t gradient_steps = published_stats().agent.gradient_steps;
+  std::lock_guard lock(checkpoint_mutex_);
+  checkpoint_ = {written_at, env_steps_.load(), gradient_steps, path, {}, {}};
+}
+
+CheckpointStatus Session::checkpoint_status() const {
+  std::lock_guard lock(checkpoint_mutex_);
+  return checkpoint_;
+}
+
+bool Session::changed_since_checkpoint() const {
+  const CheckpointStatus status = checkpoint_status();
+  return !status.written_at || env_steps_.load() != status.env_steps ||
+         published_stats().agent.gradient_steps != status.gradient_steps;
 }
 
 void Session::load_state(nn::StateReader& in, const std::string& metadata) {

@@ -66,6 +66,17 @@ struct SessionSnapshot {
   std::string metadata_json;
   std::string state;
   std::int64_t env_steps = 0;
+  std::int64_t gradient_steps = 0;
+};
+
+// What the session's checkpoint writes did, for stats and the periodic checkpoints.
+struct CheckpointStatus {
+  std::optional<std::chrono::system_clock::time_point> written_at;  // the last good checkpoint
+  std::int64_t env_steps = -1;  // what it held
+  std::int64_t gradient_steps = -1;
+  std::string path;
+  std::string error;  // the last attempt's, when it failed; cleared by a good one
+  std::optional<std::chrono::system_clock::time_point> failed_at;
 };
 
 // What the learner publishes for stats: read without waiting for its turn.
@@ -91,6 +102,16 @@ class Session {
   void load_state(nn::StateReader& in, const std::string& metadata);
 
   const SessionInfo& info() const { return info_; }
+
+  // Checkpoint bookkeeping, set by whoever writes or reads the session's checkpoints; any
+  // thread.
+  void record_checkpoint(const SessionSnapshot& snapshot, const std::string& path);
+  void record_checkpoint_failure(const std::string& error);
+  void record_restore(std::chrono::system_clock::time_point written_at, const std::string& path);
+  CheckpointStatus checkpoint_status() const;
+  // True when it learned anything (a transition, a gradient step) since its last good
+  // checkpoint, or has none.
+  bool changed_since_checkpoint() const;
   // The estimated allocation, for the server's memory limits: the agent's
   // (agents::estimated_memory_bytes) plus the actor streams and the act op's row streams.
   // Network thread.
@@ -184,6 +205,8 @@ class Session {
   agents::InputScaler scaler_;
   std::string input_warning_;
   ActorStreams streams_;
+  mutable std::mutex checkpoint_mutex_;
+  CheckpointStatus checkpoint_;
 };
 
 }  // namespace tcrl::service

@@ -24,7 +24,7 @@ SessionRegistry::SessionRegistry(const ServerOptions& options, std::function<voi
       id_rng_(std::random_device{}()) {}
 
 void SessionRegistry::check_count_locked() const {
-  if (sessions_.size() >= max_sessions_) {
+  if (sessions_.size() + closing_.size() >= max_sessions_) {
     throw proto::ProtocolError(proto::code::kLimit, "the server already holds " + std::to_string(sessions_.size()) +
                                                         " sessions, its --max-sessions limit");
   }
@@ -40,7 +40,12 @@ void SessionRegistry::check_memory(const Session* session, std::size_t session_e
                                    " MiB (--max-session-mb)");
   }
   std::size_t total = server_extra;
-  for (const auto& s : snapshot()) total += s->memory_bytes();
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto* sessions : {&sessions_, &closing_}) {
+      for (const auto& [id, s] : *sessions) total += s->memory_bytes();
+    }
+  }
   if (mib(total) > static_cast<double>(max_total_mb_)) {
     throw proto::ProtocolError(proto::code::kLimit, what + " would bring the server's sessions to about " +
                                                         mib_text(total) + " MiB, the limit is " +
@@ -95,10 +100,36 @@ std::shared_ptr<Session> SessionRegistry::find_if_open(const std::string& id) co
 }
 
 void SessionRegistry::close(const std::string& id) {
+  begin_close(id);
+  finish_close(id);
+}
+
+void SessionRegistry::begin_close(const std::string& id) {
   std::lock_guard lock(mutex_);
-  if (sessions_.erase(id) == 0) {
+  const auto it = sessions_.find(id);
+  if (it == sessions_.end()) {
     throw proto::ProtocolError(proto::code::kUnknownSession, "no session \"" + proto::clip(id, 64) + "\"");
   }
+  closing_[id] = std::move(it->second);
+  sessions_.erase(it);
+}
+
+void SessionRegistry::finish_close(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  closing_.erase(id);
+}
+
+void SessionRegistry::abort_close(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  const auto it = closing_.find(id);
+  if (it == closing_.end()) return;
+  sessions_[id] = std::move(it->second);
+  closing_.erase(it);
+}
+
+bool SessionRegistry::closing(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  return closing_.count(id) > 0;
 }
 
 std::vector<std::shared_ptr<Session>> SessionRegistry::snapshot() const {

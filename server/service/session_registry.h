@@ -41,6 +41,14 @@ class SessionRegistry {
   std::shared_ptr<Session> find_if_open(const std::string& id) const;
   // Throws proto::ProtocolError (unknown_session).
   void close(const std::string& id);
+  // A close in two steps, for one whose checkpoint is written on another thread:
+  // begin_close takes the session out of find() and snapshot() (throws unknown_session);
+  // then finish_close forgets it, or abort_close, when the close failed, puts it back as it
+  // was. closing() is true in between.
+  void begin_close(const std::string& id);
+  void finish_close(const std::string& id);
+  void abort_close(const std::string& id);
+  bool closing(const std::string& id) const;
   std::vector<std::shared_ptr<Session>> snapshot() const;
 
  private:
@@ -53,6 +61,7 @@ class SessionRegistry {
   std::function<void()> room_listener_;
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;
+  std::map<std::string, std::shared_ptr<Session>> closing_;  // still in memory, still counted
   nn::Rng id_rng_;
 };
 

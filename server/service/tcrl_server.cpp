@@ -31,7 +31,11 @@ int main(int argc, char** argv) {
   app.add_option("--endpoint", options.endpoint, "ZeroMQ endpoint to bind (tcp://127.0.0.1:* picks a free port)")
       ->capture_default_str();
   app.add_option("--state-dir", options.state_dir,
-                 "directory for session checkpoints: restored at start, written by save and at SIGINT/SIGTERM");
+                 "directory for session checkpoints: restored at start, written by save, every --checkpoint-every seconds and at SIGINT/SIGTERM (the last two of each session are kept)");
+  app.add_option("--checkpoint-every", options.checkpoint_every_seconds,
+                 "with --state-dir: seconds between checkpoints of every session that learned anything since its "
+                 "last one, so a crash loses at most this much; 0 = only at save and shutdown")
+      ->check(CLI::Range(0.0, 1e9))->capture_default_str();
   app.add_option("--max-sessions", options.max_sessions, "sessions held at once")
       ->check(CLI::Range(1, 100000))->capture_default_str();
   app.add_option("--max-message-bytes", options.max_message_bytes,
@@ -89,8 +93,9 @@ int main(int argc, char** argv) {
     Server server(options);
     std::cout << "tcrl-server listening on " << server.endpoint() << std::endl;
     spdlog::info("listening on {} ({} learner, {} sessions restored)", server.endpoint(), learner, server.restored());
-    server.run(g_stop);
+    const bool saved = server.run(g_stop);
     spdlog::info("stopped");
+    if (!saved) return 1;
   } catch (const zmq::error_t& e) {
     std::cerr << "tcrl-server: cannot serve on " << options.endpoint << ": " << e.what() << '\n';
     return 1;

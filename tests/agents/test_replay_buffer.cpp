@@ -1,6 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <cmath>
+#include <cstring>
+#include <limits>
 #include <set>
+#include <sstream>
 
 #include "agents/replay_buffer.h"
 
@@ -102,4 +106,76 @@ TEST_CASE("the replay buffer rejects transitions of the wrong size", "[replay]")
   nn::Rng rng(1);
   agents::ReplayBatch batch;
   CHECK_THROWS_AS(buffer.sample(1, rng, batch), std::logic_error);
+}
+
+namespace {
+
+// A saved buffer of 5 transitions (obs_dim 2, discrete actions 0 and 1), then the byte
+// offset of its per-transition table's values: capacity, next and size (3 x 8 bytes),
+// obs, next_obs and the 0-column continuous actions (each an 8 + 8 byte shape and
+// 5 x 2, 5 x 2, 5 x 0 floats), the table's own shape (16 bytes).
+std::pair<std::string, std::size_t> saved_buffer() {
+  agents::ReplayBuffer replay(10, 2, true, 0);
+  for (int i = 0; i < 5; ++i) {
+    const std::vector<float> obs = {0.1f * i, -0.1f * i};
+    replay.add(obs, i % 2, {}, 1.0f, obs, false, false);
+  }
+  std::stringstream bytes;
+  nn::StateWriter out(bytes);
+  replay.save(out);
+  return {bytes.str(), 24 + (16 + 40) + (16 + 40) + 16 + 16};
+}
+
+void set_float(std::string& bytes, std::size_t at, float v) { std::memcpy(bytes.data() + at, &v, sizeof v); }
+
+std::string load_error(const std::string& bytes) {
+  agents::ReplayBuffer replay(10, 2, true, 0);
+  std::stringstream in(bytes);
+  nn::StateReader reader(in);
+  try {
+    replay.load(reader, 2);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "loaded";
+}
+
+}  // namespace
+
+TEST_CASE("a saved replay buffer holds only its filled rows and loads back exactly", "[replay][checkpoint]") {
+  auto [bytes, table] = saved_buffer();
+  CHECK(bytes.size() == table + 5 * 4 * 4);  // nothing of the 5 unfilled rows
+  CHECK(load_error(bytes) == "loaded");
+  agents::ReplayBuffer replay(10, 2, true, 0);
+  std::stringstream in(bytes);
+  nn::StateReader reader(in);
+  replay.load(reader, 2);
+  CHECK(replay.size() == 5);
+  nn::Rng rng(1);
+  agents::ReplayBatch batch;
+  replay.sample(64, rng, batch);
+  for (int i = 0; i < batch.size(); ++i) {
+    CHECK(batch.discrete[i] == batch.index[i] % 2);
+    CHECK(batch.states(i, 0) == Approx(0.1f * batch.index[i]));
+  }
+}
+
+TEST_CASE("a replay buffer read from a checkpoint is checked as if it came from the network", "[replay][checkpoint]") {
+  const auto [bytes, table] = saved_buffer();
+  auto edited = [&, bytes = bytes](std::size_t at, float v) {
+    std::string copy = bytes;
+    set_float(copy, at, v);
+    return load_error(copy);
+  };
+  // Row 3's discrete action (table column 0), reward (column 1), terminated flag (column 2).
+  CHECK_THAT(edited(table + 3 * 16, 1000.0f), Catch::Matchers::Contains("discrete action 1000"));
+  CHECK_THAT(edited(table + 3 * 16, -1.0f), Catch::Matchers::Contains("outside 0..1"));
+  CHECK_THAT(edited(table + 3 * 16, 0.5f), Catch::Matchers::Contains("discrete action"));
+  CHECK_THAT(edited(table + 3 * 16 + 4, std::nanf("")), Catch::Matchers::Contains("not finite"));
+  CHECK_THAT(edited(table + 3 * 16 + 8, 7.0f), Catch::Matchers::Contains("end flag"));
+  CHECK_THAT(edited(24 + 16, std::numeric_limits<float>::infinity()), Catch::Matchers::Contains("not finite"));
+  std::string position = bytes;
+  const std::int64_t next = 9;  // with 5 stored, the ring's next slot must be 5
+  std::memcpy(position.data() + 8, &next, sizeof next);
+  CHECK_THAT(load_error(position), Catch::Matchers::Contains("position"));
 }

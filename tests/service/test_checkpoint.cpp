@@ -174,6 +174,7 @@ TEST_CASE("a checkpoint of an older format is refused, named, and left in place"
   CheckpointParts parts = split(read_file(file));
   parts.format = 1;
   write_parts(file, parts);
+  std::filesystem::remove(dir / (file.stem().string() + ".ckpt.prev"));  // nothing to fall back on
   CHECK_THROWS_WITH(service::read_checkpoint(file), Catch::Matchers::Contains("checkpoint format 1") &&
                                                         Catch::Matchers::Contains("tcrl 0.1"));
   testing::TestServer restarted(true, dir.string());
@@ -230,6 +231,7 @@ TEST_CASE("a corrupt checkpoint is skipped and left in place", "[checkpoint]") {
     client.call({{"op", "save"}, {"session", session}});
   }
   const auto file = dir / (session + ".ckpt");
+  std::filesystem::remove(dir / (session + ".ckpt.prev"));  // nothing to fall back on (test_durability.cpp has that)
   {
     std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
     f.seekp(200);

@@ -1,0 +1,153 @@
+#!/usr/bin/python3
+"""The real tcrl-server killed with SIGKILL, never asked to save:
+
+- killed while it trains a session with --checkpoint-every 0.5: restarted on the same
+  state dir, the session is back with at least the env steps of the last periodic
+  checkpoint it reported, and it learns on;
+- killed again and again while a session with a large replay buffer is checkpointed every
+  0.05 s (so the kill often lands in the middle of a write): each restart brings the
+  session back from a good checkpoint, no temporary file survives the restart, and the
+  env steps never go backwards;
+- SIGTERM when a session cannot be saved exits non-zero.
+
+Usage: check_durability.py BIN_DIR.
+"""
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import msgpack
+import zmq
+
+
+def start_server(server_path, state_dir, *flags):
+    server = subprocess.Popen([server_path, "--endpoint", "tcp://127.0.0.1:*", "--log-level", "warn",
+                               "--state-dir", state_dir, *flags], stdout=subprocess.PIPE, text=True)
+    return server, server.stdout.readline().strip().rsplit(" ", 1)[-1]
+
+
+class Client:
+    def __init__(self, context, endpoint):
+        self.socket = context.socket(zmq.DEALER)
+        self.socket.setsockopt(zmq.LINGER, 0)
+        self.socket.connect(endpoint)
+        self.next_id = 0
+
+    def call(self, **fields):
+        self.next_id += 1
+        self.socket.send_multipart([b"", msgpack.packb({"v": 1, "id": self.next_id, **fields}, use_bin_type=True)])
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            if self.socket.poll(200):
+                reply = msgpack.unpackb(self.socket.recv_multipart()[-1], raw=False)
+                if reply.get("id") == self.next_id:
+                    return reply
+        raise TimeoutError(f"no reply to {fields.get('op')}")
+
+    def close(self):
+        self.socket.close()
+
+
+def stats(client, session):
+    return client.call(op="stats", session=session)["stats"]
+
+
+def train(client, session, steps, rng, obs_dim):
+    client.call(op="step", session=session, obs=[0.0] * obs_dim, reset=True)
+    for t in range(steps):
+        obs = [rng.uniform(-1, 1) for _ in range(obs_dim)]
+        reply = client.call(op="step", session=session, obs=obs, reward=rng.uniform(-1, 1), terminated=(t % 50 == 49))
+        assert reply["ok"], reply
+        if t % 50 == 49:
+            client.call(op="step", session=session, obs=obs, reset=True)
+
+
+def kill(server):
+    server.send_signal(signal.SIGKILL)
+    server.wait(timeout=10)
+
+
+def main():
+    bin_dir = sys.argv[1]
+    server_path = os.path.join(bin_dir, "tcrl-server")
+    checks = []
+
+    def check(name, ok, detail=""):
+        checks.append((name, ok))
+        print(("ok   " if ok else "FAIL ") + name + ("" if ok else f": {detail}"), flush=True)
+
+    context = zmq.Context()
+    rng = random.Random(5)
+    with tempfile.TemporaryDirectory() as state_dir:
+        # 1. Killed while training, no save ever sent.
+        server, endpoint = start_server(server_path, state_dir, "--checkpoint-every", "0.5")
+        client = Client(context, endpoint)
+        session = client.call(op="create", algo="tc-dqn", obs_dim=4, action={"n": 2}, seed=3,
+                              config={"learning_starts": 100, "batch": 16})["session"]
+        train(client, session, 600, rng, 4)
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and stats(client, session)["checkpoint"].get("env_steps", -1) < 600:
+            time.sleep(0.05)  # polled: the periodic checkpoint reports itself in stats
+        checkpointed = stats(client, session)["checkpoint"].get("env_steps", -1)
+        check("a periodic checkpoint is reported in stats", checkpointed == 600, str(checkpointed))
+        train(client, session, 100, rng, 4)  # steps after it: at most these are lost
+        kill(server)
+        client.close()
+
+        server, endpoint = start_server(server_path, state_dir, "--checkpoint-every", "0.5")
+        client = Client(context, endpoint)
+        listed = [s["session"] for s in client.call(op="list")["sessions"]]
+        check("after kill -9 the session is back", session in listed, str(listed))
+        back = stats(client, session)
+        check("it lost at most the steps since its last checkpoint",
+              600 <= back["env_steps"] <= 700, str(back["env_steps"]))
+        before = back["gradient_steps"]
+        train(client, session, 200, rng, 4)
+        later = stats(client, session)
+        check("and it learns on", later["env_steps"] == back["env_steps"] + 200 and later["gradient_steps"] > before,
+              f"{later['env_steps']} env steps, {later['gradient_steps']} gradient steps")
+        client.call(op="close", session=session, discard=True)
+        kill(server)
+        client.close()
+
+        # 2. Killed over and over while checkpoints are being written.
+        big = {"replay_capacity": 1000000, "learning_starts": 1000000, "hidden": [8]}
+        server, endpoint = start_server(server_path, state_dir, "--checkpoint-every", "0.05")
+        client = Client(context, endpoint)
+        session = client.call(op="create", algo="dqn", obs_dim=64, action={"n": 2}, seed=4, config=big)["session"]
+        train(client, session, 4000, rng, 64)
+        last = 0
+        for round_ in range(6):
+            train(client, session, 300, rng, 64)
+            time.sleep(rng.uniform(0.0, 0.1))
+            kill(server)
+            client.close()
+            server, endpoint = start_server(server_path, state_dir, "--checkpoint-every", "0.05")
+            client = Client(context, endpoint)
+            leftovers = [f for f in os.listdir(state_dir) if f.endswith(".tmp")]
+            steps = stats(client, session)["env_steps"] if session in [
+                s["session"] for s in client.call(op="list")["sessions"]] else -1
+            check(f"kill {round_ + 1} during checkpoint writes: the session is back from a good checkpoint, "
+                  f"no temporary left", steps >= last and not leftovers, f"{steps} env steps (before: {last}), "
+                  f"left: {leftovers}, files: {sorted(os.listdir(state_dir))}")
+            last = max(last, steps)
+
+        # 3. SIGTERM with a session that cannot be saved: a directory where its checkpoint goes.
+        os.mkdir(os.path.join(state_dir, session + ".ckpt.tmp"))
+        open(os.path.join(state_dir, session + ".ckpt.tmp", "keep"), "w").close()
+        server.send_signal(signal.SIGTERM)
+        code = server.wait(timeout=30)
+        check("SIGTERM exits non-zero when a session could not be saved", code != 0, str(code))
+        client.close()
+    context.term()
+    failed = sum(1 for _, ok in checks if not ok)
+    print(f"{len(checks) - failed} passed, {failed} failed")
+    sys.exit(1 if failed else 0)
+
+
+if __name__ == "__main__":
+    main()

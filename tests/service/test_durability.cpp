@@ -1,0 +1,208 @@
+// Checkpoints under failure: a write that fails part way, a corrupt newest checkpoint, a
+// close that cannot keep the state, interrupted writes' temporaries, and the periodic
+// checkpoints. (kill -9 of the real server: check_durability.py.)
+#include <catch2/catch.hpp>
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "raw_client.h"
+#include "reply_fields.h"
+#include "test_server.h"
+
+using namespace tcrl;
+using namespace tcrl::testing;
+using proto::Array;
+using proto::Map;
+using proto::Value;
+
+namespace {
+
+std::filesystem::path state_dir_for(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / ("tcrl-durability-" + name + "-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+// A DQN session that only stores transitions; hidden "64,64" makes a checkpoint of about
+// 110 KB, "8" one of a few KB.
+std::string new_session(RawClient& client, const std::string& hidden = "8") {
+  return text(client.call({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 4}, {"action", Map{{"n", 2}}}, {"seed", 2},
+                           {"config", Map{{"hidden", hidden}, {"replay_capacity", 50000.0}, {"learning_starts", 1e6}}}}),
+              "session");
+}
+
+// n transitions, after an episode start.
+void run_steps(RawClient& client, const std::string& session, int n) {
+  client.call({{"op", "step"}, {"session", session}, {"obs", Array{0.1, 0.2, 0.3, 0.4}}, {"reset", true}});
+  for (int t = 0; t < n; ++t) {
+    REQUIRE(at(client.call({{"op", "step"}, {"session", session}, {"obs", Array{0.1 * t, 0.2, 0.3, 0.4}},
+                            {"reward", 1.0}}),
+               "ok") == Value(true));
+  }
+}
+
+std::int64_t env_steps_in(const std::filesystem::path& file) { return service::read_checkpoint(file)->env_steps(); }
+
+bool has_temporary(const std::filesystem::path& dir) {
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() == ".tmp") return true;
+  }
+  return false;
+}
+
+// Files larger than limit cannot be written meanwhile (EFBIG), as on a full disk.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t limit) {
+    std::signal(SIGXFSZ, SIG_IGN);  // the write fails instead of the process dying
+    ::getrlimit(RLIMIT_FSIZE, &saved_);
+    rlimit small = saved_;
+    small.rlim_cur = limit;
+    ::setrlimit(RLIMIT_FSIZE, &small);
+  }
+  ~FileSizeLimit() { ::setrlimit(RLIMIT_FSIZE, &saved_); }
+
+ private:
+  rlimit saved_{};
+};
+
+}  // namespace
+
+TEST_CASE("a save that fails part way answers unavailable and keeps the last two checkpoints", "[durability]") {
+  const auto dir = state_dir_for("failed-save");
+  TestServer server(true, dir.string());
+  RawClient client(server.endpoint());
+  const std::string big = new_session(client, "64,64");
+  const std::string small = new_session(client);
+  run_steps(client, big, 300);
+  REQUIRE(at(client.call({{"op", "save"}, {"session", big}}), "ok") == Value(true));
+  run_steps(client, big, 300);
+  REQUIRE(at(client.call({{"op", "save"}, {"session", big}}), "ok") == Value(true));  // now 600 and 300 are kept
+  run_steps(client, big, 300);
+  {
+    FileSizeLimit limit(16 * 1024);  // the big session's checkpoint takes about 110 KB
+    const Value failed = client.call({{"op", "save"}, {"session", big}});
+    CHECK(text(at(failed, "error"), "code") == "unavailable");
+    CHECK_THAT(text(at(failed, "error"), "message"), Catch::Matchers::Contains("File too large") &&
+                                                         Catch::Matchers::Contains("previous checkpoints are intact"));
+    CHECK_FALSE(has_temporary(dir));
+    CHECK(env_steps_in(dir / (big + ".ckpt")) == 600);
+    CHECK(env_steps_in(dir / (big + ".ckpt.prev")) == 300);
+    // stats says so, and another session that fits is saved meanwhile.
+    const Value checkpoint = at(at(client.call({{"op", "stats"}, {"session", big}}), "stats"), "checkpoint");
+    CHECK_THAT(text(checkpoint, "error"), Catch::Matchers::Contains("File too large"));
+    CHECK(integer(checkpoint, "env_steps") == 600);
+    CHECK(at(client.call({{"op", "save"}, {"session", small}}), "ok") == Value(true));
+  }
+  // Once there is room again the same save works, and the error is gone from stats.
+  REQUIRE(at(client.call({{"op", "save"}, {"session", big}}), "ok") == Value(true));
+  CHECK(env_steps_in(dir / (big + ".ckpt")) == 900);
+  CHECK(env_steps_in(dir / (big + ".ckpt.prev")) == 600);
+  CHECK(at(at(client.call({{"op", "stats"}, {"session", big}}), "stats"), "checkpoint").find("error") == nullptr);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a corrupt newest checkpoint is set aside and the previous one restores", "[durability]") {
+  const auto dir = state_dir_for("fallback");
+  std::string session;
+  {
+    TestServer server(true, dir.string());
+    RawClient client(server.endpoint());
+    session = new_session(client);
+    run_steps(client, session, 20);
+    client.call({{"op", "save"}, {"session", session}});
+    run_steps(client, session, 20);
+    client.call({{"op", "save"}, {"session", session}});
+    run_steps(client, session, 20);
+  }  // saved at shutdown: newest 60, previous 40
+  {
+    std::fstream f(dir / (session + ".ckpt"), std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(100);
+    f.put('\x55');
+  }
+  TestServer restarted(true, dir.string());
+  CHECK(restarted.restored() == 1);
+  RawClient client(restarted.endpoint());
+  CHECK(integer(at(client.call({{"op", "stats"}, {"session", session}}), "stats"), "env_steps") == 40);
+  int aside = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    aside += entry.path().filename().string().rfind(session + ".ckpt.unreadable-", 0) == 0;
+  }
+  CHECK(aside == 1);  // never deleted
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a close that cannot keep the session's state changes nothing", "[durability]") {
+  const auto dir = state_dir_for("close");
+  TestServer server(true, dir.string());
+  RawClient client(server.endpoint());
+  const std::string session = new_session(client);
+  run_steps(client, session, 10);
+  REQUIRE(at(client.call({{"op", "save"}, {"session", session}}), "ok") == Value(true));
+  std::ofstream(dir / "closed") << "a file where the closed sessions' directory goes";
+  const Value failed = client.call({{"op", "close"}, {"session", session}});
+  CHECK(text(at(failed, "error"), "code") == "unavailable");
+  CHECK_THAT(text(at(failed, "error"), "message"), Catch::Matchers::Contains("the session stays open"));
+  CHECK(integer(at(client.call({{"op", "stats"}, {"session", session}}), "stats"), "env_steps") == 10);
+  CHECK(std::filesystem::exists(dir / (session + ".ckpt")));
+  run_steps(client, session, 5);  // and it is served as before
+  std::filesystem::remove(dir / "closed");
+  REQUIRE(at(client.call({{"op", "close"}, {"session", session}}), "ok") == Value(true));
+  CHECK(env_steps_in(dir / "closed" / (session + ".ckpt")) == 15);
+  CHECK_FALSE(std::filesystem::exists(dir / (session + ".ckpt")));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a temporary left by an interrupted write is removed at start, the checkpoint kept", "[durability]") {
+  const auto dir = state_dir_for("temporary");
+  std::string session;
+  {
+    TestServer server(true, dir.string());
+    RawClient client(server.endpoint());
+    session = new_session(client);
+    run_steps(client, session, 3);
+  }
+  std::ofstream(dir / (session + ".ckpt.tmp")) << "half a checkpoint";
+  TestServer restarted(true, dir.string());
+  CHECK(restarted.restored() == 1);
+  CHECK_FALSE(std::filesystem::exists(dir / (session + ".ckpt.tmp")));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("periodic checkpoints write the sessions that learned and leave the others", "[durability]") {
+  const auto dir = state_dir_for("periodic");
+  service::ServerOptions options = test_options(/*sync_learner=*/true, dir.string());
+  options.checkpoint_every_seconds = 0.05;
+  TestServer server(options);
+  RawClient client(server.endpoint());
+  const std::string busy = new_session(client);
+  const std::string idle = new_session(client);
+  auto checkpointed_steps = [&](const std::string& s) {
+    const Value checkpoint = at(at(client.call({{"op", "stats"}, {"session", s}}), "stats"), "checkpoint");
+    return checkpoint.find("env_steps") ? integer(checkpoint, "env_steps") : std::int64_t{-1};
+  };
+  auto wait_for = [&](const std::string& s, std::int64_t steps) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (checkpointed_steps(s) != steps && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return checkpointed_steps(s);
+  };
+  CHECK(wait_for(idle, 0) == 0);  // each session once, from the start
+  CHECK(wait_for(busy, 0) == 0);
+  const auto idle_written = std::filesystem::last_write_time(dir / (idle + ".ckpt"));
+  run_steps(client, busy, 25);
+  CHECK(wait_for(busy, 25) == 25);
+  CHECK(env_steps_in(dir / (busy + ".ckpt")) == 25);
+  run_steps(client, busy, 25);
+  CHECK(wait_for(busy, 50) == 50);
+  CHECK(std::filesystem::last_write_time(dir / (idle + ".ckpt")) == idle_written);  // unchanged: not rewritten
+  CHECK_FALSE(std::filesystem::exists(dir / (idle + ".ckpt.prev")));
+  std::filesystem::remove_all(dir);
+}
