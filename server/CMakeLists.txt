@@ -26,6 +26,7 @@ add_library(tcrl_service
   service/actor_streams.cpp
   service/policy_export.cpp
   service/session_registry.cpp
+  service/restorer.cpp
   service/learner.cpp
   service/request_handler.cpp
   service/router_loop.cpp

@@ -1,6 +1,9 @@
 #include "clients/net/lazy_pirate_client.h"
 
+#include <algorithm>
+#include <chrono>
 #include <iostream>
+#include <thread>
 
 #include <zmq_addon.hpp>
 
@@ -25,6 +28,27 @@ proto::Value LazyPirateClient::call(proto::Map request) {
   proto::Map body = {{"v", proto::kProtocolVersion}, {"id", id}};
   for (auto& field : request) body.push_back(std::move(field));
   const std::string bytes = proto::encode(proto::Value(std::move(body)));
+  const auto give_up = std::chrono::steady_clock::now() + kMaxUnavailableWait;
+  for (;;) {
+    proto::Value reply = exchange(bytes, id);
+    const proto::Value* ok = reply.find("ok");
+    if (ok != nullptr && *ok == proto::Value(true)) return reply;
+    const proto::Value* error = reply.find("error");
+    const proto::Value* code = error ? error->find("code") : nullptr;
+    const proto::Value* message = error ? error->find("message") : nullptr;
+    const proto::Value* retry = error ? error->find("retry_after_ms") : nullptr;
+    const std::string code_text = code && code->get_if<std::string>() ? *code->get_if<std::string>() : "internal";
+    // Not applied, and the server says when to ask again (a session still being restored).
+    if (code_text == "unavailable" && retry && retry->get_if<std::int64_t>() && std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(std::clamp<std::int64_t>(*retry->get_if<std::int64_t>(), 1, 5000)));
+      continue;
+    }
+    throw ServerError(code_text, message && message->get_if<std::string>() ? *message->get_if<std::string>()
+                                                                           : "error reply without a message");
+  }
+}
+
+proto::Value LazyPirateClient::exchange(const std::string& bytes, std::int64_t id) {
   for (int attempt = 0; attempt <= retries_; ++attempt) {
     if (attempt > 0) {
       ++retries_used_;
@@ -47,15 +71,6 @@ proto::Value LazyPirateClient::call(proto::Map request) {
       proto::Value reply = proto::decode(reply_frames.back().to_string_view(), std::size_t{1} << 30);
       const proto::Value* reply_id = reply.find("id");
       if (reply_id != nullptr && !reply_id->is_null() && !(*reply_id == proto::Value(id))) continue;  // stale
-      const proto::Value* ok = reply.find("ok");
-      if (ok == nullptr || !(*ok == proto::Value(true))) {
-        const proto::Value* error = reply.find("error");
-        const proto::Value* code = error ? error->find("code") : nullptr;
-        const proto::Value* message = error ? error->find("message") : nullptr;
-        throw ServerError(code && code->get_if<std::string>() ? *code->get_if<std::string>() : "internal",
-                          message && message->get_if<std::string>() ? *message->get_if<std::string>()
-                                                                      : "error reply without a message");
-      }
       return reply;
     }
   }

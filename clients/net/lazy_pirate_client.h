@@ -2,9 +2,12 @@
 // waits at most timeout_ms for its reply; on a timeout the socket is closed, reopened and
 // the request sent again, up to `retries` times, so a server restart pauses the client.
 // Delivery is at least once: a retried request may reach the server twice (step requests
-// carry a seq so that the server answers a repeat without applying it again).
+// carry a seq so that the server answers a repeat without applying it again). A request
+// answered `unavailable` with a retry hint (a session the restarted server is still
+// restoring) was not applied: it is sent again after the hint, for up to a minute.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -35,6 +38,9 @@ class LazyPirateClient {
  public:
   LazyPirateClient(std::string endpoint, int timeout_ms, int retries);
 
+  // How long call() keeps asking again while the server answers unavailable with a hint.
+  static constexpr std::chrono::seconds kMaxUnavailableWait{60};
+
   // Sends request (a map; v and id are added) and returns the reply map. Throws
   // ServerError on an error reply, ServerUnavailable when no reply came in time.
   proto::Value call(proto::Map request);
@@ -43,6 +49,8 @@ class LazyPirateClient {
 
  private:
   void connect();
+  // One request's bytes out, its reply (ok or not) back, with the timeouts and retries.
+  proto::Value exchange(const std::string& bytes, std::int64_t id);
 
   std::string endpoint_;
   int timeout_ms_;

@@ -4,7 +4,7 @@
 
 #include <chrono>
 #include <ctime>
-#include <map>
+#include <set>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -177,9 +177,9 @@ std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
   }
 }
 
-std::size_t restore_sessions(const std::filesystem::path& state_dir, SessionRegistry& registry) {
+std::vector<std::string> sessions_to_restore(const std::filesystem::path& state_dir) {
   std::filesystem::create_directories(state_dir);
-  std::map<std::string, bool> ids;  // each session once, whichever of its files there are
+  std::set<std::string> ids;  // each session once, whichever of its files there are
   for (const auto& entry : std::filesystem::directory_iterator(state_dir)) {
     const std::string name = entry.path().filename().string();
     const auto ends_with = [&](const std::string& suffix) {
@@ -191,52 +191,47 @@ std::size_t restore_sessions(const std::filesystem::path& state_dir, SessionRegi
       std::error_code ec;
       std::filesystem::remove(entry.path(), ec);
     } else if (ends_with(".ckpt")) {
-      ids[name.substr(0, name.size() - 5)] = true;
+      ids.insert(name.substr(0, name.size() - 5));
     } else if (ends_with(".ckpt.prev")) {
-      ids[name.substr(0, name.size() - 10)] = true;
+      ids.insert(name.substr(0, name.size() - 10));
     }
   }
-  std::size_t restored = 0;
-  for (const auto& [id, unused] : ids) {
-    const auto newest = checkpoint_path(state_dir, id);
-    const auto previous = previous_checkpoint_path(state_dir, id);
-    auto skip = [&](const std::filesystem::path& file, const std::exception& e) {
-      spdlog::error("skipping checkpoint {}: {}; it is left in place", file.string(), e.what());
-    };
-    const bool has_newest = std::filesystem::exists(newest);
-    if (has_newest) {
-      try {
-        restore_one(newest, id, registry);
-        ++restored;
-        continue;
-      } catch (const CheckpointError& e) {
-        if (!std::filesystem::exists(previous)) {
-          skip(newest, e);
-          continue;
-        }
-        // Set aside, or the next checkpoint would make it the previous one in place of a good one.
-        const auto aside = state_dir / (id + ".ckpt.unreadable-" + timestamp());
-        spdlog::error("checkpoint {} cannot be used ({}); it is kept as {} and the previous checkpoint is used",
-                      newest.string(), e.what(), aside.filename().string());
-        std::error_code ec;
-        std::filesystem::rename(newest, aside, ec);
-        if (ec) {
-          spdlog::error("cannot rename {}: {}; session {} is not restored", newest.string(), ec.message(), id);
-          continue;
-        }
-      } catch (const std::exception& e) {  // not admitted, or a format this server does not read
-        skip(newest, e);
-        continue;
-      }
-    }
+  return {ids.begin(), ids.end()};
+}
+
+bool restore_session(const std::filesystem::path& state_dir, const std::string& id, SessionRegistry& registry) {
+  const auto newest = checkpoint_path(state_dir, id);
+  const auto previous = previous_checkpoint_path(state_dir, id);
+  auto skip = [&](const std::filesystem::path& file, const std::exception& e) {
+    spdlog::error("skipping checkpoint {}: {}; it is left in place", file.string(), e.what());
+    return false;
+  };
+  if (std::filesystem::exists(newest)) {
     try {
-      restore_one(previous, id, registry);
-      ++restored;
-    } catch (const std::exception& e) {
-      skip(previous, e);
+      restore_one(newest, id, registry);
+      return true;
+    } catch (const CheckpointError& e) {
+      if (!std::filesystem::exists(previous)) return skip(newest, e);
+      // Set aside, or the next checkpoint would make it the previous one in place of a good one.
+      const auto aside = state_dir / (id + ".ckpt.unreadable-" + timestamp());
+      spdlog::error("checkpoint {} cannot be used ({}); it is kept as {} and the previous checkpoint is used",
+                    newest.string(), e.what(), aside.filename().string());
+      std::error_code ec;
+      std::filesystem::rename(newest, aside, ec);
+      if (ec) {
+        spdlog::error("cannot rename {}: {}; session {} is not restored", newest.string(), ec.message(), id);
+        return false;
+      }
+    } catch (const std::exception& e) {  // not admitted, or a format this server does not read
+      return skip(newest, e);
     }
   }
-  return restored;
+  try {
+    restore_one(previous, id, registry);
+    return true;
+  } catch (const std::exception& e) {
+    return skip(previous, e);
+  }
 }
 
 }  // namespace tcrl::service

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "service/checkpoint_file.h"
 #include "service/session_registry.h"
@@ -40,11 +41,14 @@ std::filesystem::path retire_session(const std::filesystem::path& state_dir, con
 // network), std::runtime_error on an unsupported format.
 std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file);
 
-// Adopts every session of state_dir (creating the dir if needed) from its newest readable
-// checkpoint. A newest one that cannot be read while a previous one exists is reported and
-// renamed aside (<id>.ckpt.unreadable-<time>, never deleted), and the previous one is
-// used; a session with no readable checkpoint is reported and its files left in place.
-// Temporaries of interrupted writes are removed. Returns how many sessions came back.
-std::size_t restore_sessions(const std::filesystem::path& state_dir, SessionRegistry& registry);
+// The sessions state_dir holds checkpoints of (creating the dir if needed), after removing
+// the temporaries of interrupted writes.
+std::vector<std::string> sessions_to_restore(const std::filesystem::path& state_dir);
+// Adopts one session from its newest readable checkpoint; false when none could be used. A
+// newest one that cannot be read while a previous one exists is reported and renamed aside
+// (<id>.ckpt.unreadable-<time>, never deleted), and the previous one is used; a checkpoint
+// of a format this server does not read, or a session the memory limits do not admit, is
+// reported and left in place.
+bool restore_session(const std::filesystem::path& state_dir, const std::string& id, SessionRegistry& registry);
 
 }  // namespace tcrl::service

@@ -477,6 +477,8 @@ std::optional<Map> RequestHandler::list(Request&) {
                               {"env_steps", s->env_steps()},
                               {"episodes", s->episodes()}});
   }
+  // Still being read from their checkpoints: their requests are answered unavailable, with a retry hint.
+  for (const std::string& id : registry_.restoring()) sessions.emplace_back(Map{{"session", id}, {"restoring", true}});
   return Map{{"sessions", std::move(sessions)}};
 }
 

@@ -5,18 +5,9 @@
 #include "service/checkpoint.h"
 
 namespace tcrl::service {
-namespace {
-
-std::size_t restore(const ServerOptions& options, SessionRegistry& registry) {
-  return options.state_dir.empty() ? 0 : restore_sessions(options.state_dir, registry);
-}
-
-}  // namespace
-
 Server::Server(ServerOptions options)
     : options_(std::move(options)),
       registry_(options_, [this] { mailbox_.wake(); }),
-      restored_(restore(options_, registry_)),
       learner_(options_.sync_learner ? nullptr : std::make_unique<Learner>(registry_)),
       writer_(options_.state_dir.empty()
                   ? nullptr
@@ -27,10 +18,16 @@ Server::Server(ServerOptions options)
                         },
                         options_.checkpoint_every_seconds)),
       handler_(options_, registry_, learner_.get(), writer_.get(), mailbox_),
-      loop_(context_, options_, handler_, mailbox_) {}
+      loop_(context_, options_, handler_, mailbox_),
+      restorer_(options_.state_dir.empty() ? nullptr : std::make_unique<Restorer>(options_.state_dir, registry_)) {}
+
+std::size_t Server::restored() { return restorer_ ? restorer_->wait() : 0; }
+
+std::size_t Server::to_restore() const { return restorer_ ? restorer_->to_restore() : 0; }
 
 bool Server::run(const std::atomic<bool>& stop) {
   loop_.run(stop);
+  restorer_.reset();  // after the session it is reading: the others stay on disk as they are
   writer_.reset();   // the saves asked for are written (the learner gives way to each snapshot)
   learner_.reset();  // at its next gradient step: nothing trains while sessions are saved
   if (options_.state_dir.empty()) return true;

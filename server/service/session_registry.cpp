@@ -24,7 +24,7 @@ SessionRegistry::SessionRegistry(const ServerOptions& options, std::function<voi
       id_rng_(std::random_device{}()) {}
 
 void SessionRegistry::check_count_locked() const {
-  if (sessions_.size() + closing_.size() >= max_sessions_) {
+  if (sessions_.size() + closing_.size() + restoring_.size() >= max_sessions_) {
     throw proto::ProtocolError(proto::code::kLimit, "the server already holds " + std::to_string(sessions_.size()) +
                                                         " sessions, its --max-sessions limit");
   }
@@ -67,7 +67,7 @@ std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::Agent
       char text[17];
       std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(id_rng_()));
       id = text;
-    } while (sessions_.count(id) > 0);
+    } while (sessions_.count(id) > 0 || restoring_.count(id) > 0);
   }
   auto session = std::make_shared<Session>(SessionInfo{id, std::move(name), std::move(spec)});
   session->set_room_listener(room_listener_);
@@ -81,6 +81,7 @@ void SessionRegistry::adopt(std::shared_ptr<Session> session) {
   check_memory(nullptr, session->memory_bytes(), session->memory_bytes(), "this session (nets and replay buffer)");
   session->set_room_listener(room_listener_);
   std::lock_guard lock(mutex_);
+  restoring_.erase(session->info().id);  // it no longer waits to be counted
   check_count_locked();
   if (!sessions_.emplace(session->info().id, session).second) {
     throw proto::ProtocolError(proto::code::kLimit, "session id " + session->info().id + " is already taken");
@@ -89,8 +90,30 @@ void SessionRegistry::adopt(std::shared_ptr<Session> session) {
 
 std::shared_ptr<Session> SessionRegistry::find(const std::string& id) const {
   auto session = find_if_open(id);
-  if (!session) throw proto::ProtocolError(proto::code::kUnknownSession, "no session \"" + proto::clip(id, 64) + "\"");
-  return session;
+  if (session) return session;
+  {
+    std::lock_guard lock(mutex_);
+    if (restoring_.count(id) > 0) {
+      throw proto::ProtocolError(proto::code::kUnavailable,
+                                 "session " + id + " is still being restored from its checkpoint; retry shortly", 500);
+    }
+  }
+  throw proto::ProtocolError(proto::code::kUnknownSession, "no session \"" + proto::clip(id, 64) + "\"");
+}
+
+void SessionRegistry::expect_restore(const std::vector<std::string>& ids) {
+  std::lock_guard lock(mutex_);
+  restoring_.insert(ids.begin(), ids.end());
+}
+
+void SessionRegistry::restore_done(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  restoring_.erase(id);
+}
+
+std::vector<std::string> SessionRegistry::restoring() const {
+  std::lock_guard lock(mutex_);
+  return {restoring_.begin(), restoring_.end()};
 }
 
 std::shared_ptr<Session> SessionRegistry::find_if_open(const std::string& id) const {

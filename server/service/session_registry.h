@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -35,8 +36,14 @@ class SessionRegistry {
   // server_extra would pass --max-total-mb. what names the growth in the message.
   void check_memory(const Session* session, std::size_t session_extra, std::size_t server_extra,
                     const std::string& what) const;
-  // Throws proto::ProtocolError (unknown_session).
+  // Throws proto::ProtocolError: unknown_session, or unavailable with a retry hint while the
+  // session is still being restored.
   std::shared_ptr<Session> find(const std::string& id) const;
+  // Sessions whose checkpoints are being read at start: they count against --max-sessions
+  // and find() asks to retry them until restore_done() (adopted or not).
+  void expect_restore(const std::vector<std::string>& ids);
+  void restore_done(const std::string& id);
+  std::vector<std::string> restoring() const;
   // Null when there is no such session.
   std::shared_ptr<Session> find_if_open(const std::string& id) const;
   // Throws proto::ProtocolError (unknown_session).
@@ -62,6 +69,7 @@ class SessionRegistry {
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;
   std::map<std::string, std::shared_ptr<Session>> closing_;  // still in memory, still counted
+  std::set<std::string> restoring_;
   nn::Rng id_rng_;
 };
 

@@ -92,7 +92,8 @@ int main(int argc, char** argv) {
   try {
     Server server(options);
     std::cout << "tcrl-server listening on " << server.endpoint() << std::endl;
-    spdlog::info("listening on {} ({} learner, {} sessions restored)", server.endpoint(), learner, server.restored());
+    spdlog::info("listening on {} ({} learner, {} sessions to restore)", server.endpoint(), learner,
+                 server.to_restore());
     const bool saved = server.run(g_stop);
     spdlog::info("stopped");
     if (!saved) return 1;

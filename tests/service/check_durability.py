@@ -24,20 +24,27 @@ import msgpack
 import zmq
 
 
+SERVERS = []  # every server started, killed at the end whatever happened
+
+
 def start_server(server_path, state_dir, *flags):
     server = subprocess.Popen([server_path, "--endpoint", "tcp://127.0.0.1:*", "--log-level", "warn",
                                "--state-dir", state_dir, *flags], stdout=subprocess.PIPE, text=True)
+    SERVERS.append(server)
     return server, server.stdout.readline().strip().rsplit(" ", 1)[-1]
 
 
 class Client:
+    """call() asks again, as the bundled clients do, while the server answers unavailable
+    with a retry hint (a session it is still restoring); call_once() does not."""
+
     def __init__(self, context, endpoint):
         self.socket = context.socket(zmq.DEALER)
         self.socket.setsockopt(zmq.LINGER, 0)
         self.socket.connect(endpoint)
         self.next_id = 0
 
-    def call(self, **fields):
+    def call_once(self, **fields):
         self.next_id += 1
         self.socket.send_multipart([b"", msgpack.packb({"v": 1, "id": self.next_id, **fields}, use_bin_type=True)])
         deadline = time.monotonic() + 20
@@ -47,6 +54,15 @@ class Client:
                 if reply.get("id") == self.next_id:
                     return reply
         raise TimeoutError(f"no reply to {fields.get('op')}")
+
+    def call(self, **fields):
+        deadline = time.monotonic() + 60
+        while True:
+            reply = self.call_once(**fields)
+            error = reply.get("error") or {}
+            if error.get("code") != "unavailable" or "retry_after_ms" not in error or time.monotonic() > deadline:
+                return reply
+            time.sleep(error["retry_after_ms"] / 1000.0)
 
     def close(self):
         self.socket.close()
@@ -136,7 +152,24 @@ def main():
                   f"left: {leftovers}, files: {sorted(os.listdir(state_dir))}")
             last = max(last, steps)
 
-        # 3. SIGTERM with a session that cannot be saved: a directory where its checkpoint goes.
+        # 3. Restarted, it answers at once; the session's requests ask to be retried until it is read.
+        kill(server)
+        client.close()
+        started = time.monotonic()
+        server, endpoint = start_server(server_path, state_dir, "--checkpoint-every", "0.05")
+        client = Client(context, endpoint)
+        hello = client.call_once(op="hello")
+        answered_after = time.monotonic() - started
+        replies = []
+        while len(replies) < 1000 and not (replies and replies[-1].get("ok")):
+            replies.append(client.call_once(op="stats", session=session))
+        waiting = [r for r in replies if not r.get("ok")]
+        check("a restarting server answers hello while it restores, and a restoring session asks to be retried",
+              hello.get("ok") and replies[-1].get("ok") and all(
+                  r["error"]["code"] == "unavailable" and r["error"].get("retry_after_ms", 0) > 0 for r in waiting),
+              f"hello after {answered_after:.2f} s, {len(waiting)} retries, last: {replies[-1]}")
+
+        # 4. SIGTERM with a session that cannot be saved: a directory where its checkpoint goes.
         os.mkdir(os.path.join(state_dir, session + ".ckpt.tmp"))
         open(os.path.join(state_dir, session + ".ckpt.tmp", "keep"), "w").close()
         server.send_signal(signal.SIGTERM)
@@ -150,4 +183,10 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    finally:
+        for s in SERVERS:
+            if s.poll() is None:
+                s.kill()
+                s.wait()

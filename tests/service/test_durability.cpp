@@ -206,3 +206,30 @@ TEST_CASE("periodic checkpoints write the sessions that learned and leave the ot
   CHECK_FALSE(std::filesystem::exists(dir / (idle + ".ckpt.prev")));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("a session still being restored is listed and answered unavailable with a retry hint", "[durability]") {
+  service::ServerOptions options;
+  options.sync_learner = true;
+  service::SessionRegistry registry(options);
+  service::Mailbox mailbox;
+  service::RequestHandler handler(options, registry, nullptr, nullptr, mailbox);
+  auto call = [&](Map body) {
+    body.insert(body.begin(), {"v", 1});
+    const auto reply = handler.handle("peer", proto::encode(Value(std::move(body))));
+    REQUIRE(reply.has_value());
+    return proto::decode(*reply, 1 << 20);
+  };
+  const std::string id = "0123456789abcdef";
+  registry.expect_restore({id});
+  const Value waiting = call({{"op", "stats"}, {"session", id}});
+  CHECK(text(at(waiting, "error"), "code") == "unavailable");
+  CHECK(integer(at(waiting, "error"), "retry_after_ms") > 0);
+  const Value listed = call({{"op", "list"}});
+  REQUIRE(at(listed, "sessions").get_if<Array>()->size() == 1);
+  CHECK(at(at(listed, "sessions").get_if<Array>()->front(), "restoring") == Value(true));
+  CHECK(text(call({{"op", "hello"}}), "server") == "tcrl");  // the rest is served meanwhile
+
+  registry.restore_done(id);  // its checkpoint could not be used: now it is simply not there
+  CHECK(text(at(call({{"op", "stats"}, {"session", id}}), "error"), "code") == "unknown_session");
+  CHECK(at(call({{"op", "list"}}), "sessions").get_if<Array>()->empty());
+}

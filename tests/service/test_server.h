@@ -34,17 +34,22 @@ class TestServer {
     server_ = std::make_unique<service::Server>(std::move(options));
     endpoint_ = server_->endpoint();
     thread_ = std::thread([this] { server_->run(stop_); });
+    // The tests ask for restored sessions at once: they wait for the restore here (serving
+    // while restoring is test_durability.cpp's and check_durability.py's).
+    restored_ = server_->restored();
   }
   ~TestServer() {
     stop_ = true;
     thread_.join();
   }
   const std::string& endpoint() const { return endpoint_; }
-  std::size_t restored() const { return server_->restored(); }
+  // How many of the state dir's sessions came back.
+  std::size_t restored() const { return restored_; }
 
  private:
   std::unique_ptr<service::Server> server_;
   std::string endpoint_;
+  std::size_t restored_ = 0;
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };

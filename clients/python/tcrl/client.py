@@ -1,15 +1,17 @@
 """tcrl.Client: the server-wide operations (hello, create, list) over one connection."""
 import os
+import time
 
 from . import wire
 from .connection import Connection
-from .errors import UnknownSession, error_from_reply
+from .errors import Unavailable, UnknownSession, error_from_reply
 from .session import Session
 
 _ENVELOPE = ("v", "id", "ok")
 
 DEFAULT_TIMEOUT = 3.0  # seconds one attempt waits for a reply
 DEFAULT_RETRIES = 3    # resends, on a fresh socket, before tcrl.Timeout
+MAX_UNAVAILABLE_WAIT = 60.0  # seconds a request is asked again while the server answers unavailable with a hint
 
 
 class Client:
@@ -18,7 +20,9 @@ class Client:
 
     ``timeout`` is how long one attempt waits for a reply, in seconds; ``retries`` is how
     many times a request is sent again (on a fresh socket) before tcrl.Timeout is raised.
-    Every error reply raises a subclass of tcrl.TcrlError. A Client is not thread-safe:
+    Every error reply raises a subclass of tcrl.TcrlError, except that a request answered
+    ``unavailable`` with a retry hint (a session a restarted server is still restoring) is
+    asked again after the hint, for up to a minute. A Client is not thread-safe:
     use one per thread. As a context manager it closes its socket at the end of the block.
 
         with tcrl.Client("tcp://127.0.0.1:5555") as client:
@@ -40,10 +44,17 @@ class Client:
         """Sends one request of operation ``op`` and returns the reply without its envelope
         (``v``, ``id``, ``ok``). Raises the TcrlError subclass of an error reply. The
         methods below are built on this; it is public for operations a newer server adds."""
-        reply = self.connection.call({"op": op, **fields})
-        if reply.get("ok") is not True:
-            raise error_from_reply(reply)
-        return {k: v for k, v in reply.items() if k not in _ENVELOPE}
+        give_up = time.monotonic() + MAX_UNAVAILABLE_WAIT
+        while True:
+            reply = self.connection.call({"op": op, **fields})
+            if reply.get("ok") is True:
+                return {k: v for k, v in reply.items() if k not in _ENVELOPE}
+            error = error_from_reply(reply)
+            # Not applied, and the server says when to ask again (a session still being restored).
+            if isinstance(error, Unavailable) and error.retry_after_ms is not None and time.monotonic() < give_up:
+                time.sleep(min(max(error.retry_after_ms, 1), 5000) / 1000.0)
+                continue
+            raise error
 
     def hello(self):
         """The server's identity and limits: ``server``, ``version``, ``protocol``,
