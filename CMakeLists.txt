@@ -11,6 +11,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(TCRL_NATIVE "Optimise for this machine's CPU (-march=native); turn off for portable images" ON)
 option(TCRL_BUILD_TESTS "Build the tests" ON)
+option(TCRL_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; scripts/fuzz.sh)" OFF)
 set(TCRL_SANITIZE "" CACHE STRING
     "Sanitizers to build with: address,undefined or thread (scripts/sanitize.sh); empty for none")
 
@@ -33,6 +34,9 @@ if(TCRL_SANITIZE)
   endif()
   add_link_options(-fsanitize=${TCRL_SANITIZE})
 endif()
+if(TCRL_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for the fuzzer in every library
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
@@ -47,6 +51,9 @@ add_subdirectory(server)
 add_subdirectory(clients)
 add_subdirectory(bench)
 
+if(TCRL_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 if(TCRL_BUILD_TESTS)
   enable_testing()
   find_package(Catch2 2 REQUIRED)

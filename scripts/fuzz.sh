@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets with clang, ASan and UBSan in build-fuzz/ and runs each for
+# SECONDS (default 60): fuzz_request (the decoder and the request handler, seeded with
+# proto/vectors) and fuzz_checkpoint (checkpoint restore, seeded with tests/service/data).
+# A crash, leak or sanitizer report fails. Prints each target's executions and rate.
+# Run scripts/setup.sh first on a fresh machine (scripts/test.sh does).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-60}
+cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug \
+      -DCMAKE_CXX_FLAGS=-O1 -DTCRL_SANITIZE=address,undefined -DTCRL_FUZZ=ON -DTCRL_BUILD_TESTS=OFF >/dev/null
+cmake --build build-fuzz -j "$(nproc)" --target fuzz_request fuzz_checkpoint
+export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+mkdir -p "$work/request" "$work/checkpoint"
+cp proto/vectors/*.msgpack "$work/request/"
+cp tests/service/data/*.ckpt "$work/checkpoint/"
+for target in request checkpoint; do
+  echo "== fuzz_$target for $seconds s"
+  max_len=65536
+  [ "$target" = checkpoint ] && max_len=262144  # the seed checkpoints are 25-60 KB
+  build-fuzz/bin/fuzz_$target -max_total_time="$seconds" -print_final_stats=1 -rss_limit_mb=4096 \
+      -max_len="$max_len" "$work/$target" 2>"$work/$target.log" || {
+    tail -60 "$work/$target.log"
+    echo "fuzz_$target failed" >&2
+    exit 1
+  }
+  grep -E "^stat::(number_of_executed_units|average_exec_per_sec|peak_rss_mb)" "$work/$target.log"
+done
