@@ -27,8 +27,9 @@ foreach(env cartpole pendulum)
                    $<TARGET_FILE:tcrl-env-replay> ${env} ${CMAKE_CURRENT_SOURCE_DIR}/envs/golden/${env}.jsonl)
 endforeach()
 
-add_executable(tests_clients clients/test_run_report.cpp clients/test_train_loop.cpp clients/test_presets.cpp)
-target_link_libraries(tests_clients PRIVATE tcrl_catch_main tcrl_train_loop)
+add_executable(tests_clients clients/test_run_report.cpp clients/test_train_loop.cpp clients/test_presets.cpp
+               clients/test_lazy_pirate.cpp)
+target_link_libraries(tests_clients PRIVATE tcrl_catch_main tcrl_train_loop tcrl_env_client)
 catch_discover_tests(tests_clients)
 
 add_executable(tests_service service/test_integration.cpp service/test_checkpoint.cpp

@@ -150,3 +150,25 @@ def test_a_reply_missing_its_field_raises_bad_reply():
                 tcrl.Session(client, "0000000000000000").stats()
     finally:
         stop()
+
+
+def test_a_session_still_being_restored_is_asked_again_after_the_hint():
+    def answer(n, body):
+        request = tcrl.wire.unpack(body)
+        if request["op"] == "stats" and n < 2:  # restoring: retry after 20 ms
+            return [tcrl.wire.pack({"v": 1, "id": request["id"], "ok": False,
+                                    "error": {"code": "unavailable", "message": "restoring", "retry_after_ms": 20}})]
+        if request["op"] == "save":  # unavailable without a hint: no retry
+            return [tcrl.wire.pack({"v": 1, "id": request["id"], "ok": False,
+                                    "error": {"code": "unavailable", "message": "disk full"}})]
+        return [tcrl.wire.pack({"v": 1, "id": request["id"], "ok": True, "stats": {"env_steps": 7}})]
+
+    endpoint, stop = fake_server(answer)
+    try:
+        with tcrl.Client(endpoint, timeout=1, retries=0) as client:
+            session = tcrl.Session(client, "0000000000000000")
+            assert session.stats()["env_steps"] == 7  # after two answers to wait
+            with pytest.raises(tcrl.Unavailable, match="disk full"):
+                session.save()
+    finally:
+        stop()
