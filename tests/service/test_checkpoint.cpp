@@ -16,12 +16,6 @@ using proto::Value;
 
 namespace {
 
-std::filesystem::path fresh_dir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("tcrl-test-" + name + "-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  return dir;
-}
-
 clients::RunOptions options(std::string env, std::string algo, std::int64_t steps) {
   clients::RunOptions o;
   o.env = std::move(env);
@@ -100,7 +94,7 @@ std::filesystem::path saved_session(const std::filesystem::path& dir, const std:
 }  // namespace
 
 TEST_CASE("a restore rebuilds the agent from every setting it had, not from today's defaults", "[checkpoint]") {
-  const auto dir = fresh_dir("effective");
+  const auto dir = testing::fresh_state_dir("effective");
   const auto file = saved_session(dir, "tc-dqn");
   CheckpointParts parts = split(read_file(file));
   CHECK(parts.format == 4);
@@ -150,7 +144,7 @@ TEST_CASE("format-3 checkpoints, from before agents dropped their own policy cop
 }
 
 TEST_CASE("a format-2 checkpoint, from before input scaling, is still read", "[checkpoint]") {
-  const auto dir = fresh_dir("format2");
+  const auto dir = testing::fresh_state_dir("format2");
   std::filesystem::create_directories(dir);
   CheckpointParts parts = split(read_file(std::filesystem::path(TCRL_TEST_DATA_DIR) / "format3-dqn.ckpt"));
   REQUIRE(parts.format == 3);
@@ -169,7 +163,7 @@ TEST_CASE("a format-2 checkpoint, from before input scaling, is still read", "[c
 }
 
 TEST_CASE("a checkpoint of an older format is refused, named, and left in place", "[checkpoint]") {
-  const auto dir = fresh_dir("format1");
+  const auto dir = testing::fresh_state_dir("format1");
   const auto file = saved_session(dir, "dqn");
   CheckpointParts parts = split(read_file(file));
   parts.format = 1;
@@ -184,7 +178,7 @@ TEST_CASE("a checkpoint of an older format is refused, named, and left in place"
 }
 
 TEST_CASE("a saved session comes back after a restart with its learning state", "[checkpoint][integration]") {
-  const auto dir = fresh_dir("restore");
+  const auto dir = testing::fresh_state_dir("restore");
   for (auto [env, algo, obs_dim] : {std::tuple{"cartpole", "tc-dqn", 4}, std::tuple{"pendulum", "tc-ddpg", 3}}) {
     INFO(algo);
     std::string session;
@@ -222,7 +216,7 @@ TEST_CASE("a saved session comes back after a restart with its learning state", 
 }
 
 TEST_CASE("a corrupt checkpoint is skipped and left in place", "[checkpoint]") {
-  const auto dir = fresh_dir("corrupt");
+  const auto dir = testing::fresh_state_dir("corrupt");
   std::string session;
   {
     testing::TestServer server(true, dir.string());
@@ -247,7 +241,7 @@ TEST_CASE("a corrupt checkpoint is skipped and left in place", "[checkpoint]") {
 }
 
 TEST_CASE("a restore is admitted by the memory limits as a create is, and a refused one stays on disk", "[checkpoint][memory]") {
-  const auto dir = fresh_dir("admit");
+  const auto dir = testing::fresh_state_dir("admit");
   std::string session;
   {
     testing::TestServer server(true, dir.string());
@@ -281,7 +275,7 @@ TEST_CASE("save without a state dir is unavailable; close keeps the last state a
       CHECK(e.code() == "unavailable");
     }
   }
-  const auto dir = fresh_dir("close");
+  const auto dir = testing::fresh_state_dir("close");
   testing::TestServer server(true, dir.string());
   clients::LazyPirateClient client(server.endpoint(), 5000, 0);
   const std::string s = clients::create_session(client, options("cartpole", "dqn", 10), {});

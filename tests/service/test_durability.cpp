@@ -23,12 +23,6 @@ using proto::Value;
 
 namespace {
 
-std::filesystem::path state_dir_for(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("tcrl-durability-" + name + "-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  return dir;
-}
-
 // A DQN session that only stores transitions; hidden "64,64" makes a checkpoint of about
 // 110 KB, "8" one of a few KB.
 std::string new_session(RawClient& client, const std::string& hidden = "8") {
@@ -75,7 +69,7 @@ class FileSizeLimit {
 }  // namespace
 
 TEST_CASE("a save that fails part way answers unavailable and keeps the last two checkpoints", "[durability]") {
-  const auto dir = state_dir_for("failed-save");
+  const auto dir = fresh_state_dir("durability-failed-save");
   TestServer server(true, dir.string());
   RawClient client(server.endpoint());
   const std::string big = new_session(client, "64,64");
@@ -109,7 +103,7 @@ TEST_CASE("a save that fails part way answers unavailable and keeps the last two
 }
 
 TEST_CASE("a corrupt newest checkpoint is set aside and the previous one restores", "[durability]") {
-  const auto dir = state_dir_for("fallback");
+  const auto dir = fresh_state_dir("durability-fallback");
   std::string session;
   {
     TestServer server(true, dir.string());
@@ -139,7 +133,7 @@ TEST_CASE("a corrupt newest checkpoint is set aside and the previous one restore
 }
 
 TEST_CASE("a close that cannot keep the session's state changes nothing", "[durability]") {
-  const auto dir = state_dir_for("close");
+  const auto dir = fresh_state_dir("durability-close");
   TestServer server(true, dir.string());
   RawClient client(server.endpoint());
   const std::string session = new_session(client);
@@ -160,7 +154,7 @@ TEST_CASE("a close that cannot keep the session's state changes nothing", "[dura
 }
 
 TEST_CASE("a temporary left by an interrupted write is removed at start, the checkpoint kept", "[durability]") {
-  const auto dir = state_dir_for("temporary");
+  const auto dir = fresh_state_dir("durability-temporary");
   std::string session;
   {
     TestServer server(true, dir.string());
@@ -176,7 +170,7 @@ TEST_CASE("a temporary left by an interrupted write is removed at start, the che
 }
 
 TEST_CASE("periodic checkpoints write the sessions that learned and leave the others", "[durability]") {
-  const auto dir = state_dir_for("periodic");
+  const auto dir = fresh_state_dir("durability-periodic");
   service::ServerOptions options = test_options(/*sync_learner=*/true, dir.string());
   options.checkpoint_every_seconds = 0.05;
   TestServer server(options);

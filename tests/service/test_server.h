@@ -1,7 +1,11 @@
 // An in-process tcrl-server bound to a free loopback port, for integration tests.
 #pragma once
 
+#include <unistd.h>
+
 #include <atomic>
+#include <filesystem>
+#include <string>
 #include <memory>
 #include <thread>
 
@@ -11,6 +15,13 @@
 #include "service/server.h"
 
 namespace tcrl::testing {
+
+// An empty directory in the temp dir for one test's state (tcrl-test-NAME-PID).
+inline std::filesystem::path fresh_state_dir(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / ("tcrl-test-" + name + "-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir;
+}
 
 // The options the integration tests share: small limits, a free port.
 inline service::ServerOptions test_options(bool sync_learner, std::string state_dir = "") {
