@@ -38,6 +38,7 @@ ActorStreams::Plan ActorStreams::plan(const StepRequest& step) const {
 
 StepOutcome ActorStreams::step(Session& session, StepRequest step, bool sync, Clock::time_point now) {
   ActorStream& stream = streams_[step.actor];
+  size_ = streams_.size();
   stream.last_step = now;
   StepOutcome outcome;
   if (step.reset || !stream.prev_obs) {
@@ -79,7 +80,14 @@ std::vector<std::string> ActorStreams::expire_idle(Clock::duration idle, Clock::
       ++it;
     }
   }
+  size_ = streams_.size();
   return expired;
+}
+
+bool ActorStreams::end(const std::string& actor) {
+  const bool ended = streams_.erase(actor) > 0;
+  size_ = streams_.size();
+  return ended;
 }
 
 }  // namespace tcrl::service

@@ -3,9 +3,11 @@
 // the episode's return and length, and its last numbered step's outcome, so that a retry
 // is answered again instead of applied twice.
 //
-// Network thread only. Times are passed in, so expiry can be tested without waiting.
+// Network thread only, but size(), which any thread may read (for the memory limits).
+// Times are passed in, so expiry can be tested without waiting.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <map>
@@ -75,11 +77,12 @@ class ActorStreams {
   // Drops the streams whose last step is more than idle before now; returns their names.
   std::vector<std::string> expire_idle(Clock::duration idle, Clock::time_point now);
   // Drops a stream; false when there was none of that name.
-  bool end(const std::string& actor) { return streams_.erase(actor) > 0; }
-  std::size_t size() const { return streams_.size(); }
+  bool end(const std::string& actor);
+  std::size_t size() const { return size_.load(); }
 
  private:
   std::map<std::string, ActorStream> streams_;
+  std::atomic<std::size_t> size_{0};  // streams_.size(), kept for readers on other threads
 };
 
 }  // namespace tcrl::service

@@ -30,7 +30,6 @@ agents::SettingValue setting_from_json(const std::string& key, const nlohmann::j
   throw std::runtime_error("checkpoint's config." + key + " has an unsupported type");
 }
 
-
 void remove_if_there(const std::filesystem::path& file) {
   std::error_code ec;
   std::filesystem::remove(file, ec);
@@ -107,7 +106,7 @@ std::filesystem::path save_session(const std::filesystem::path& state_dir, Sessi
     const auto file = write_checkpoint(state_dir, session.info().id, snapshot);
     session.record_checkpoint(snapshot, file.string());
     return file;
-  } catch (const CheckpointError& e) {
+  } catch (const std::exception& e) {
     session.record_checkpoint_failure(e.what());
     throw;
   }

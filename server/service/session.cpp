@@ -45,7 +45,12 @@ std::size_t Session::act_stream_bytes() const {
 }
 
 std::size_t Session::memory_bytes() const {
-  return memory_bytes_ + streams_.size() * actor_stream_bytes() + act_streams_.size() * act_stream_bytes();
+  std::size_t act_streams = 0;
+  {
+    std::lock_guard lock(policy_mutex_);  // the act op resizes them under it
+    act_streams = act_streams_.size();
+  }
+  return memory_bytes_ + streams_.size() * actor_stream_bytes() + act_streams * act_stream_bytes();
 }
 
 agents::Action Session::act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) {

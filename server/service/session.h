@@ -114,7 +114,7 @@ class Session {
   bool changed_since_checkpoint() const;
   // The estimated allocation, for the server's memory limits: the agent's
   // (agents::estimated_memory_bytes) plus the actor streams and the act op's row streams.
-  // Network thread.
+  // Any thread (the restorer admits sessions while the network thread serves).
   std::size_t memory_bytes() const;
   // What one more actor stream, or one more act row stream, adds to memory_bytes().
   std::size_t actor_stream_bytes() const;
@@ -186,7 +186,7 @@ class Session {
   std::mutex learn_mutex_;
   std::unique_ptr<agents::Agent> agent_;
   std::atomic<bool> snapshot_wanted_{false};
-  std::mutex policy_mutex_;
+  mutable std::mutex policy_mutex_;
   std::unique_ptr<agents::Policy> policy_;
   // The act op's, one per batch row: changed by the network thread under policy_mutex_.
   std::vector<agents::ExplorationState> act_streams_;
