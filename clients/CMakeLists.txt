@@ -9,8 +9,8 @@ add_executable(tcrl-train train/tcrl_train.cpp)
 target_link_libraries(tcrl-train PRIVATE tcrl_train_loop)
 
 # Environment processes of tcrl-server.
-add_library(tcrl_env_client net/lazy_pirate_client.cpp env_client/server_controller.cpp env_client/env_client_main.cpp)
-target_link_libraries(tcrl_env_client PUBLIC tcrl_run tcrl_proto cppzmq)
+add_library(tcrl_env_client net/lazy_pirate_client.cpp net/handshake_monitor.cpp env_client/server_controller.cpp env_client/env_client_main.cpp)
+target_link_libraries(tcrl_env_client PUBLIC tcrl_run tcrl_proto tcrl_curve cppzmq)
 add_executable(tcrl-cartpole env_client/tcrl_cartpole.cpp)
 target_link_libraries(tcrl-cartpole PRIVATE tcrl_env_client)
 add_executable(tcrl-pendulum env_client/tcrl_pendulum.cpp)

@@ -4,46 +4,68 @@
 # TC-DDPG session and leaves its id in the shared volume; pendulum-a and pendulum-b then
 # feed that one session as two actor streams. python-cartpole trains a pure-Python
 # cart-pole through the tcrl Python package.
+# Connections use CURVE: the keys service makes the server's pair and one client pair
+# ("plant") in the tcrl-keys volume once; the server admits the keys in /keys/authorized.
+# On real machines each simulator host makes its own pair (README: "Simulators on other
+# machines").
+x-client-keys: &client-keys
+  volumes: ["tcrl-keys:/keys:ro", "tcrl-shared:/shared"]
+  environment:
+    TCRL_SERVER_KEY: /keys/server/server.key
+    TCRL_CLIENT_KEY: /keys/plant/plant.key_secret
+
 services:
-  server:
+  keys:
     build: { context: .., dockerfile: docker/Dockerfile }
     image: tcrl
-    command: ["tcrl-server", "--endpoint", "tcp://0.0.0.0:5555", "--state-dir", "/state", "--log-level", "info"]
-    volumes: ["tcrl-state:/state"]
+    volumes: ["tcrl-keys:/keys"]
+    entrypoint: ["sh", "-c", "test -f /keys/server/server.key_secret || { tcrl-keygen /keys/server server && tcrl-keygen /keys/plant plant && mkdir -p /keys/authorized && cp /keys/plant/plant.key /keys/authorized/; }"]
+
+  server:
+    image: tcrl
+    depends_on:
+      keys: { condition: service_completed_successfully }
+    command: ["tcrl-server", "--endpoint", "tcp://0.0.0.0:5555", "--state-dir", "/state", "--log-level", "info",
+              "--curve-secret-key", "/keys/server/server.key_secret", "--authorized-keys", "/keys/authorized"]
+    volumes: ["tcrl-state:/state", "tcrl-keys:/keys:ro"]
     stop_signal: SIGTERM
     stop_grace_period: 30s
 
   cartpole:
+    <<: *client-keys
     image: tcrl
     depends_on: [server]
     command: ["tcrl-cartpole", "--endpoint", "tcp://server:5555", "--algo", "tc-dqn", "--seed", "1",
-              "--until-solved", "--json", "--retries", "100"]
+              "--until-solved", "--json", "--retries", "100",
+              "--server-key", "/keys/server/server.key", "--client-key", "/keys/plant/plant.key_secret"]
 
   python-cartpole:
+    <<: *client-keys
     image: tcrl
     depends_on: [server]
     command: ["python3", "/opt/tcrl/python/examples/cartpole.py", "--endpoint", "tcp://server:5555", "--seed", "1"]
 
   pendulum-session:
+    <<: *client-keys
     image: tcrl
     depends_on: [server]
-    volumes: ["tcrl-shared:/shared"]
-    entrypoint: ["sh", "-c", "tcrl-pendulum --endpoint tcp://server:5555 --algo tc-ddpg --seed 2 --create-only --retries 100 > /shared/pendulum.session"]
+    entrypoint: ["sh", "-c", "tcrl-pendulum --endpoint tcp://server:5555 --server-key $$TCRL_SERVER_KEY --client-key $$TCRL_CLIENT_KEY --algo tc-ddpg --seed 2 --create-only --retries 100 > /shared/pendulum.session"]
 
   pendulum-a:
+    <<: *client-keys
     image: tcrl
     depends_on:
       pendulum-session: { condition: service_completed_successfully }
-    volumes: ["tcrl-shared:/shared"]
-    entrypoint: ["sh", "-c", "exec tcrl-pendulum --endpoint tcp://server:5555 --session $$(cat /shared/pendulum.session) --actor a --seed 2 --steps 20000 --json --retries 100"]
+    entrypoint: ["sh", "-c", "exec tcrl-pendulum --endpoint tcp://server:5555 --server-key $$TCRL_SERVER_KEY --client-key $$TCRL_CLIENT_KEY --session $$(cat /shared/pendulum.session) --actor a --seed 2 --steps 20000 --json --retries 100"]
 
   pendulum-b:
+    <<: *client-keys
     image: tcrl
     depends_on:
       pendulum-session: { condition: service_completed_successfully }
-    volumes: ["tcrl-shared:/shared"]
-    entrypoint: ["sh", "-c", "exec tcrl-pendulum --endpoint tcp://server:5555 --session $$(cat /shared/pendulum.session) --actor b --seed 3 --steps 20000 --json --retries 100"]
+    entrypoint: ["sh", "-c", "exec tcrl-pendulum --endpoint tcp://server:5555 --server-key $$TCRL_SERVER_KEY --client-key $$TCRL_CLIENT_KEY --session $$(cat /shared/pendulum.session) --actor b --seed 3 --steps 20000 --json --retries 100"]
 
 volumes:
   tcrl-state:
   tcrl-shared:
+  tcrl-keys:

@@ -35,15 +35,15 @@ catch_discover_tests(tests_clients)
 add_executable(tests_service service/test_integration.cpp service/test_checkpoint.cpp
                service/test_hostile_requests.cpp service/test_input_scaling.cpp service/test_ops.cpp service/test_robustness.cpp
                service/test_step_model.cpp service/test_races.cpp service/test_actor_streams.cpp
-               service/test_durability.cpp)
+               service/test_durability.cpp service/test_curve.cpp)
 target_link_libraries(tests_service PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop
                       nlohmann_json::nlohmann_json ZLIB::ZLIB)
 target_compile_definitions(tests_service PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors"
                            TCRL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/service/data")
 catch_discover_tests(tests_service)
 
-add_executable(tests_proto proto/test_codec.cpp)
-target_link_libraries(tests_proto PRIVATE tcrl_catch_main tcrl_proto nlohmann_json::nlohmann_json)
+add_executable(tests_proto proto/test_codec.cpp proto/test_curve_certificate.cpp)
+target_link_libraries(tests_proto PRIVATE tcrl_catch_main tcrl_proto tcrl_curve nlohmann_json::nlohmann_json)
 target_compile_definitions(tests_proto PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors")
 catch_discover_tests(tests_proto)
 
@@ -60,7 +60,7 @@ set_tests_properties("a heavy session, an unread client and an oversize reply st
                      PROPERTIES RUN_SERIAL TRUE)
 
 # The Python package's tests (pytest), against the executables of this build.
-foreach(name ops errors vectors run_loop cartpole mixed_clients examples command_line restart install export)
+foreach(name ops errors vectors run_loop cartpole mixed_clients examples command_line restart install export curve)
   add_test(NAME "python package: test_${name}.py"
            COMMAND ${TCRL_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/clients/python/test_${name}.py)
   set_tests_properties("python package: test_${name}.py" PROPERTIES

@@ -26,7 +26,18 @@ int env_client_main(int argc, char** argv, const std::string& env, const std::ve
   bool create_only = false;
   int timeout_ms = 3000;
   int retries = 20;
-  app.add_option("--endpoint", endpoint, "tcp-server endpoint")->capture_default_str();
+  std::string server_key;
+  std::string client_key;
+  app.add_option("--endpoint", endpoint, "tcrl-server endpoint")->capture_default_str();
+  auto* server_key_option = app.add_option("--server-key", server_key,
+                 "a CURVE server's public certificate (its NAME.key): encrypts the connection and checks the server")
+      ->check(CLI::ExistingFile);
+  auto* client_key_option = app.add_option("--client-key", client_key,
+                 "with --server-key: this client's certificate, NAME.key_secret (tcrl-keygen makes the pair; the "
+                 "server must have its NAME.key in --authorized-keys)")
+      ->check(CLI::ExistingFile);
+  server_key_option->needs(client_key_option);
+  client_key_option->needs(server_key_option);
   if (!variants.empty()) {
     app.add_option("--env", options.env, "variant of the environment")->check(CLI::IsMember(variants))->capture_default_str();
   }
@@ -64,7 +75,9 @@ int env_client_main(int argc, char** argv, const std::string& env, const std::ve
       return 0;
     }
     if (session.empty()) agents::describe_config(options.algo, settings);  // refuses bad settings before connecting
-    LazyPirateClient client(endpoint, timeout_ms, retries);
+    std::optional<proto::CurveClientKeys> curve;
+    if (!server_key.empty()) curve = proto::read_client_keys(server_key, client_key);
+    LazyPirateClient client(endpoint, timeout_ms, retries, std::move(curve));
     if (session.empty()) session = create_session(client, options, settings);
     if (create_only) {
       std::cout << session << std::endl;

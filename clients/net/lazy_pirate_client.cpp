@@ -12,14 +12,22 @@
 
 namespace tcrl::clients {
 
-LazyPirateClient::LazyPirateClient(std::string endpoint, int timeout_ms, int retries)
-    : endpoint_(std::move(endpoint)), timeout_ms_(timeout_ms), retries_(retries) {
+LazyPirateClient::LazyPirateClient(std::string endpoint, int timeout_ms, int retries,
+                                   std::optional<proto::CurveClientKeys> curve)
+    : endpoint_(std::move(endpoint)), timeout_ms_(timeout_ms), retries_(retries), curve_(std::move(curve)) {
   connect();
 }
 
 void LazyPirateClient::connect() {
+  monitor_.reset();
   socket_ = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::dealer);
   socket_->set(zmq::sockopt::linger, 0);
+  if (curve_) {
+    socket_->set(zmq::sockopt::curve_serverkey, curve_->server_public_key);
+    socket_->set(zmq::sockopt::curve_publickey, curve_->client.public_key);
+    socket_->set(zmq::sockopt::curve_secretkey, curve_->client.secret_key);
+  }
+  monitor_ = std::make_unique<HandshakeMonitor>(context_, *socket_);  // before the first handshake can end
   socket_->connect(endpoint_);
 }
 
@@ -62,9 +70,12 @@ proto::Value LazyPirateClient::exchange(const std::string& bytes, std::int64_t i
     for (;;) {
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
       if (left.count() <= 0) break;
-      zmq::pollitem_t items[] = {{socket_->handle(), 0, ZMQ_POLLIN, 0}};
-      zmq::poll(items, 1, left);
-      if ((items[0].revents & ZMQ_POLLIN) == 0) break;
+      zmq::pollitem_t items[] = {{socket_->handle(), 0, ZMQ_POLLIN, 0}, {monitor_->handle(), 0, ZMQ_POLLIN, 0}};
+      zmq::poll(items, 2, left);
+      if ((items[1].revents & ZMQ_POLLIN) != 0) {
+        if (auto refusal = monitor_->refusal()) throw ConnectionRefused(*refusal);
+      }
+      if ((items[0].revents & ZMQ_POLLIN) == 0) continue;
       std::vector<zmq::message_t> reply_frames;
       if (!zmq::recv_multipart(*socket_, std::back_inserter(reply_frames))) continue;
       if (reply_frames.empty()) continue;

@@ -13,8 +13,9 @@ namespace tcrl::service {
 namespace {
 
 // kCheckpointFormat (session.h): 3 added the input scaling state; 4 dropped the generator
-// of the agents' own policy copy and writes only the filled part of the replay buffers.
-// 2 and 3 are still read.
+// of the agents' own policy copy and writes only the filled part of the replay buffers;
+// 5 added the owner (the CURVE key that created the session) to the metadata. 2 to 4 are
+// still read, as sessions without an owner.
 constexpr std::uint64_t kFormat = kCheckpointFormat;
 constexpr std::uint64_t kOldestReadFormat = 2;
 
@@ -147,6 +148,7 @@ std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
     SessionInfo info;
     info.id = meta.at("session").get<std::string>();
     info.name = meta.at("name").get<std::string>();
+    info.owner = meta.value("owner", std::string());  // formats before 5 have none
     info.spec.algo = meta.at("algo").get<std::string>();
     info.spec.obs_dim = meta.at("obs_dim").get<int>();
     info.spec.action.n = meta.at("action").at("n").get<int>();
@@ -174,6 +176,21 @@ std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
   } catch (const std::exception& e) {
     throw CheckpointError(file.string() + " does not hold a session this server can rebuild: " + e.what());
   }
+}
+
+std::string restoring_owner(const std::filesystem::path& state_dir, const std::string& session_id) {
+  for (const auto& file : {checkpoint_path(state_dir, session_id), previous_checkpoint_path(state_dir, session_id)}) {
+    const std::string metadata = unverified_metadata(file);
+    if (metadata.empty()) continue;
+    try {
+      const auto meta = nlohmann::json::parse(metadata);
+      const auto owner = meta.find("owner");
+      return owner != meta.end() && owner->is_string() ? owner->get<std::string>() : std::string();
+    } catch (const std::exception&) {
+      continue;
+    }
+  }
+  return {};
 }
 
 std::vector<std::string> sessions_to_restore(const std::filesystem::path& state_dir) {

@@ -43,6 +43,11 @@ std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file);
 
 // The sessions state_dir holds checkpoints of (creating the dir if needed), after removing
 // the temporaries of interrupted writes.
+// Who a session in the state dir belongs to, from its newest readable checkpoint's
+// metadata without verifying it: for showing a session still being restored to its owner
+// only. Empty when unknown (or the session was made without CURVE).
+std::string restoring_owner(const std::filesystem::path& state_dir, const std::string& session_id);
+
 std::vector<std::string> sessions_to_restore(const std::filesystem::path& state_dir);
 // Adopts one session from its newest readable checkpoint; false when none could be used. A
 // newest one that cannot be read while a previous one exists is reported and renamed aside

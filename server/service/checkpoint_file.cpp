@@ -90,6 +90,17 @@ void write_checkpoint_file(const std::filesystem::path& file, std::uint64_t form
   if (::close(fd) != 0) throw CheckpointError(system_error("close", file));
 }
 
+std::string unverified_metadata(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  char magic[kMagicSize];
+  std::uint64_t header[2] = {0, 0};  // format, metadata size
+  if (!in.read(magic, kMagicSize) || std::memcmp(magic, kMagic, kMagicSize) != 0) return {};
+  if (!in.read(reinterpret_cast<char*>(header), sizeof header) || header[1] > kMaxMetadata) return {};
+  std::string metadata(header[1], '\0');
+  if (!in.read(metadata.data(), static_cast<std::streamsize>(metadata.size()))) return {};
+  return metadata;
+}
+
 void sync_directory(const std::filesystem::path& dir) {
   FileDescriptor d{::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC)};
   if (d.fd < 0) throw CheckpointError(system_error("open", dir));

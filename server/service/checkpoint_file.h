@@ -27,6 +27,11 @@ void write_checkpoint_file(const std::filesystem::path& file, std::uint64_t form
 // Flushes a directory's entries (a rename into it) to disk. Throws CheckpointError.
 void sync_directory(const std::filesystem::path& dir);
 
+// The metadata JSON of a checkpoint file, read without checking the CRC (so without
+// reading the whole file): for hints only, never for what is restored. Empty when the
+// file cannot be read or is not a checkpoint.
+std::string unverified_metadata(const std::filesystem::path& file);
+
 // Reads a checkpoint file: the constructor checks the magic and the CRC in one pass over
 // the file and reads the format and the metadata; state() is then positioned at the
 // learning state's first byte. Throws CheckpointError on a file that is not a checkpoint,

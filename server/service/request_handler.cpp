@@ -109,6 +109,7 @@ double unix_seconds(std::chrono::system_clock::time_point t) {
 // failure's reason and time while no good one has followed it.
 Value checkpoint_value(const CheckpointStatus& status) {
   Map m;
+  m.reserve(6);  // also keeps GCC 12 from a false -Warray-bounds at -O3
   if (status.written_at) {
     const double age = std::chrono::duration<double>(std::chrono::system_clock::now() - *status.written_at).count();
     m.emplace_back("written_at", unix_seconds(*status.written_at));
@@ -139,8 +140,8 @@ constexpr double kMaxRawReward = 1e30;
 }  // namespace
 
 RequestHandler::RequestHandler(const ServerOptions& options, SessionRegistry& registry, Learner* learner,
-                               CheckpointWriter* writer, Mailbox& mailbox)
-    : options_(options), registry_(registry), learner_(learner), writer_(writer), mailbox_(mailbox) {}
+                               CheckpointWriter* writer, Mailbox& mailbox, const ClientKeys* keys)
+    : options_(options), registry_(registry), learner_(learner), writer_(writer), mailbox_(mailbox), keys_(keys) {}
 
 std::optional<std::string> RequestHandler::answer(const Value& id,
                                                   const std::function<std::optional<Map>()>& run) {
@@ -163,8 +164,8 @@ std::optional<std::string> RequestHandler::answer(const Value& id,
   }
 }
 
-std::optional<std::string> RequestHandler::handle(std::string peer, std::string_view body) {
-  Request request{std::move(peer), {}, {}, {}, {}, {}};
+std::optional<std::string> RequestHandler::handle(std::string peer, std::string_view body, std::string client) {
+  Request request{std::move(peer), std::move(client), {}, {}, {}, {}, {}};
   // request.id is filled as soon as the envelope is read, so even a failure echoes it.
   return answer(request.id, [&]() -> std::optional<Map> {
     request.raw = body;
@@ -189,7 +190,10 @@ const std::vector<RequestHandler::Op>& RequestHandler::ops() {
 std::optional<Map> RequestHandler::dispatch(Request& request) {
   for (const Op& op : ops()) {
     if (request.op != op.name) continue;
-    if (op.needs_session) request.session = registry_.find(proto::string_field(request.body, "session"));
+    if (op.needs_session) {
+      request.session = registry_.find(proto::string_field(request.body, "session"));
+      check_owner(request);
+    }
     return (this->*op.run)(request);
   }
   std::vector<std::string> names;
@@ -199,6 +203,21 @@ std::optional<Map> RequestHandler::dispatch(Request& request) {
   throw proto::ProtocolError(proto::code::kUnknownOp, "op \"" + proto::clip(request.op, 64) +
                                                           "\" is unknown: expected " + agents::join(names, ", ") +
                                                           " or " + last);
+}
+
+bool RequestHandler::may_reach(const std::string& client, const std::string& owner) const {
+  return keys_ == nullptr || client == owner || keys_->admin(client);
+}
+
+void RequestHandler::check_owner(const Request& request) const {
+  const std::string& owner = request.session->info().owner;
+  if (may_reach(request.client, owner)) return;
+  spdlog::warn("client {} was refused {} on session {}, which belongs to {}", keys_->name_of(request.client),
+               request.op, request.session->info().id, owner.empty() ? "no key (admins only)" : keys_->name_of(owner));
+  throw proto::ProtocolError(proto::code::kUnauthorized,
+                             "session " + request.session->info().id +
+                                 (owner.empty() ? " was created without CURVE: only an admin key (STATE_DIR/admin-keys) may reach it"
+                                                : " belongs to another client key"));
 }
 
 void RequestHandler::resume() {
@@ -279,10 +298,10 @@ void RequestHandler::park(Parked parked, const Session& session) {
 
 void RequestHandler::park_step(const Request& request, const Session& session) {
   // Kept as its bytes: a decoded body of numbers takes several times more.
-  park(Parked{Request{request.peer, request.id, request.op, Value(), {}, {}}, std::string(request.raw), {}, 0}, session);
+  park(Parked{Request{request.peer, request.client, request.id, request.op, Value(), {}, {}}, std::string(request.raw), {}, 0}, session);
 }
 
-std::optional<Map> RequestHandler::hello(Request&) {
+std::optional<Map> RequestHandler::hello(Request& request) {
   Array algos;
   for (const auto& a : agents::algorithms()) algos.emplace_back(a.name);
   Array names;
@@ -293,6 +312,11 @@ std::optional<Map> RequestHandler::hello(Request&) {
           {"algos", std::move(algos)},
           {"ops", std::move(names)},
           {"learner", options_.sync_learner ? "sync" : "async"},
+          {"curve", keys_ != nullptr},
+          {"client", keys_ == nullptr ? Value()
+                                      : Value(Map{{"key", request.client},
+                                                  {"name", keys_->name_of(request.client)},
+                                                  {"admin", keys_->admin(request.client)}})},
           {"limits", Map{{"max_message_bytes", static_cast<std::int64_t>(options_.max_message_bytes)},
                          {"max_reply_bytes", static_cast<std::int64_t>(options_.max_reply_bytes)},
                          {"max_unread_replies", static_cast<std::int64_t>(options_.max_unread_replies)},
@@ -323,8 +347,9 @@ std::optional<Map> RequestHandler::create(Request& request) {
     for (auto& [key, value] : proto::config_map(*config)) spec.settings[key] = value;
   }
   const std::string name = proto::optional_string(body, "name").value_or("");
-  const auto session = registry_.create(name, std::move(spec), parked_bytes());
-  spdlog::info("session {} created: {} {}", session->info().id, session->info().spec.algo, name);
+  const auto session = registry_.create(name, std::move(spec), parked_bytes(), request.client);
+  spdlog::info("session {} created: {} {}{}", session->info().id, session->info().spec.algo, name,
+               keys_ == nullptr ? "" : " for client " + keys_->name_of(request.client));
   return Map{{"session", session->info().id}};
 }
 
@@ -415,7 +440,7 @@ std::optional<Map> RequestHandler::observe(Request& request) {
                                                         " entries, the limit is " + std::to_string(options_.max_batch));
   }
   // All are validated before any is learned.
-  Parked parked{Request{request.peer, request.id, request.op, Value(), {}, {}}, {}, {}, 0};  // validated: no body kept
+  Parked parked{Request{request.peer, request.client, request.id, request.op, Value(), {}, {}}, {}, {}, 0};  // validated: no body kept
   for (std::size_t i = 0; i < list->size(); ++i) {
     const Value& t = (*list)[i];
     const std::string at = "transitions[" + std::to_string(i) + "].";
@@ -461,24 +486,31 @@ std::optional<Map> RequestHandler::stats(Request& request) {
   stats.emplace_back("pending_transitions", static_cast<std::int64_t>(session->pending()));
   stats.emplace_back("algo", session->info().spec.algo);
   stats.emplace_back("name", session->info().name);
+  if (keys_ != nullptr) stats.emplace_back("owner", keys_->name_of(session->info().owner));
   stats.emplace_back("inputs", inputs_value(session->input_scaler()));
   if (!session->input_warning().empty()) stats.emplace_back("input_warning", session->input_warning());
   if (writer_ != nullptr) stats.emplace_back("checkpoint", checkpoint_value(session->checkpoint_status()));
   return Map{{"stats", std::move(stats)}};
 }
 
-std::optional<Map> RequestHandler::list(Request&) {
+std::optional<Map> RequestHandler::list(Request& request) {
   Array sessions;
   for (const auto& s : registry_.snapshot()) {
-    sessions.emplace_back(Map{{"session", s->info().id},
-                              {"algo", s->info().spec.algo},
-                              {"name", s->info().name},
-                              {"obs_dim", s->info().spec.obs_dim},
-                              {"env_steps", s->env_steps()},
-                              {"episodes", s->episodes()}});
+    if (!may_reach(request.client, s->info().owner)) continue;  // with CURVE, a client sees its own
+    Map entry = {{"session", s->info().id},
+                 {"algo", s->info().spec.algo},
+                 {"name", s->info().name},
+                 {"obs_dim", s->info().spec.obs_dim},
+                 {"env_steps", s->env_steps()},
+                 {"episodes", s->episodes()}};
+    if (keys_ != nullptr) entry.emplace_back("owner", keys_->name_of(s->info().owner));
+    sessions.emplace_back(std::move(entry));
   }
-  // Still being read from their checkpoints: their requests are answered unavailable, with a retry hint.
-  for (const std::string& id : registry_.restoring()) sessions.emplace_back(Map{{"session", id}, {"restoring", true}});
+  // Still being read from their checkpoints: their requests are answered unavailable, with a
+  // retry hint. Shown to the owner their checkpoint names (and to admins).
+  for (const auto& [id, owner] : registry_.restoring()) {
+    if (may_reach(request.client, owner)) sessions.emplace_back(Map{{"session", id}, {"restoring", true}});
+  }
   return Map{{"sessions", std::move(sessions)}};
 }
 

@@ -15,6 +15,7 @@
 #include <string_view>
 
 #include "service/checkpoint_writer.h"
+#include "service/client_keys.h"
 #include "service/learner.h"
 #include "service/mailbox.h"
 #include "service/server_options.h"
@@ -23,10 +24,11 @@
 
 namespace tcrl::service {
 
-// A request as the handler holds it: who sent it, the id to echo, the op, the decoded
-// body and the bytes it came as.
+// A request as the handler holds it: who sent it (the connection, and with CURVE the
+// client's key), the id to echo, the op, the decoded body and the bytes it came as.
 struct Request {
   std::string peer;
+  std::string client;  // the Z85 public key CURVE authenticated; empty without CURVE
   proto::Value id;
   std::string op;
   proto::Value body;
@@ -36,12 +38,14 @@ struct Request {
 
 class RequestHandler {
  public:
-  // learner is null with the sync learner, writer null without a state dir.
+  // learner is null with the sync learner, writer null without a state dir, keys null
+  // without CURVE (then every client may reach every session).
   RequestHandler(const ServerOptions& options, SessionRegistry& registry, Learner* learner,
-                 CheckpointWriter* writer, Mailbox& mailbox);
+                 CheckpointWriter* writer, Mailbox& mailbox, const ClientKeys* keys = nullptr);
 
-  // The reply, or none when it will come through the mailbox.
-  std::optional<std::string> handle(std::string peer, std::string_view body);
+  // The reply, or none when it will come through the mailbox. client is the sender's
+  // CURVE key (its messages' User-Id), empty without CURVE.
+  std::optional<std::string> handle(std::string peer, std::string_view body, std::string client = {});
   // Network thread, after a wake-up: answers the parked requests that now fit.
   void resume();
   // At shutdown: every parked request is answered `unavailable`.
@@ -71,6 +75,10 @@ class RequestHandler {
 
   std::optional<std::string> answer(const proto::Value& id, const std::function<std::optional<proto::Map>()>& run);
   std::optional<proto::Map> dispatch(Request& request);
+  // With CURVE: throws unauthorized unless the request's client created its session or is an admin.
+  void check_owner(const Request& request) const;
+  // With CURVE: whether client may see the session owner created.
+  bool may_reach(const std::string& client, const std::string& owner) const;
   std::optional<proto::Map> hello(Request& request);
   std::optional<proto::Map> create(Request& request);
   std::optional<proto::Map> act(Request& request);
@@ -99,6 +107,7 @@ class RequestHandler {
   Learner* learner_;
   CheckpointWriter* writer_;
   Mailbox& mailbox_;
+  const ClientKeys* keys_;
   std::map<std::string, std::deque<Parked>> parked_;  // by session id, oldest first
 };
 

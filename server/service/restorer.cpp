@@ -1,6 +1,7 @@
 #include "service/restorer.h"
 
 #include <chrono>
+#include <map>
 
 #include <spdlog/spdlog.h>
 
@@ -10,7 +11,9 @@ namespace tcrl::service {
 
 Restorer::Restorer(std::filesystem::path state_dir, SessionRegistry& registry)
     : state_dir_(std::move(state_dir)), registry_(registry), ids_(sessions_to_restore(state_dir_)) {
-  registry_.expect_restore(ids_);
+  std::map<std::string, std::string> owners;
+  for (const auto& id : ids_) owners[id] = restoring_owner(state_dir_, id);
+  registry_.expect_restore(owners);
   thread_ = std::thread([this] { run(); });
 }
 

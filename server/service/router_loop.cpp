@@ -10,9 +10,17 @@
 
 namespace tcrl::service {
 
+bool reachable_from_other_hosts(const std::string& endpoint) {
+  const std::string tcp = "tcp://";
+  if (endpoint.compare(0, tcp.size(), tcp) != 0) return false;  // ipc, inproc
+  std::string host = endpoint.substr(tcp.size(), endpoint.rfind(':') - tcp.size());
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  return !(host.compare(0, 4, "127.") == 0 || host == "::1" || host == "localhost" || host == "lo");
+}
+
 RouterLoop::RouterLoop(zmq::context_t& context, const ServerOptions& options, RequestHandler& handler,
-                       Mailbox& mailbox)
-    : socket_(context, zmq::socket_type::router), handler_(handler), mailbox_(mailbox) {
+                       Mailbox& mailbox, const std::string& curve_secret_key)
+    : socket_(context, zmq::socket_type::router), handler_(handler), mailbox_(mailbox), curve_(!curve_secret_key.empty()) {
   // Up to twice the limit a message is read and refused with a `limit` reply by the decoder;
   // beyond that ZeroMQ drops the connection without reading it.
   socket_.set(zmq::sockopt::maxmsgsize, static_cast<std::int64_t>(2 * options.max_message_bytes));
@@ -20,6 +28,11 @@ RouterLoop::RouterLoop(zmq::context_t& context, const ServerOptions& options, Re
   // A reply to a peer at its high-water mark (or gone) fails instead of vanishing, so it is counted.
   socket_.set(zmq::sockopt::router_mandatory, true);
   socket_.set(zmq::sockopt::linger, 1000);
+  if (curve_) {
+    socket_.set(zmq::sockopt::curve_server, true);
+    socket_.set(zmq::sockopt::curve_secretkey, curve_secret_key);
+    socket_.set(zmq::sockopt::zap_domain, "tcrl");
+  }
   socket_.bind(options.endpoint);
 }
 
@@ -44,7 +57,14 @@ void RouterLoop::serve_one(std::vector<zmq::message_t>& frames) {
   // frames[0] is the peer's routing id, added by ROUTER.
   const std::string peer = frames[0].to_string();
   if (frames.size() == 3 && frames[1].size() == 0) {
-    if (auto reply = handler_.handle(peer, frames[2].to_string_view())) send(peer, *reply);
+    std::string client;
+    if (curve_) {
+      // Set by the ZAP handler at the handshake; a message without it cannot have passed it.
+      const char* user_id = zmq_msg_gets(frames[2].handle(), "User-Id");
+      if (user_id == nullptr || *user_id == '\0') return;
+      client = user_id;
+    }
+    if (auto reply = handler_.handle(peer, frames[2].to_string_view(), std::move(client))) send(peer, *reply);
     return;
   }
   std::string fault;
@@ -65,9 +85,10 @@ void RouterLoop::send_mailbox() {
   for (const auto& reply : mailbox_.take()) send(reply.peer, reply.body);
 }
 
-void RouterLoop::run(const std::atomic<bool>& stop) {
+void RouterLoop::run(const std::atomic<bool>& stop, const std::function<void()>& periodic) {
   std::vector<zmq::message_t> frames;
   while (!stop.load()) {
+    if (periodic) periodic();
     zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}, {nullptr, mailbox_.fd(), ZMQ_POLLIN, 0}};
     try {
       zmq::poll(items, 2, std::chrono::milliseconds(100));

@@ -2,9 +2,12 @@
 // each request handed to the RequestHandler in arrival order, and every reply sent, the
 // ones that come later through the mailbox included. A peer that does not read its replies
 // costs at most --max-unread-replies of them (ZMQ_SNDHWM); the rest are dropped and logged.
+// With a CURVE secret key the socket is a CURVE server: only clients the context's ZAP
+// handler admits connect, and each request is handed on with its client's key.
 #pragma once
 
 #include <atomic>
+#include <functional>
 #include <set>
 #include <string>
 
@@ -15,17 +18,23 @@
 
 namespace tcrl::service {
 
+// False for endpoints only this machine can reach: ipc://, inproc://, and tcp:// on a
+// loopback address (127.x.x.x, ::1, localhost). A wildcard or any other address is reachable.
+bool reachable_from_other_hosts(const std::string& endpoint);
+
 class RouterLoop {
  public:
-  // Binds now; throws zmq::error_t when the endpoint cannot be bound.
-  RouterLoop(zmq::context_t& context, const ServerOptions& options, RequestHandler& handler, Mailbox& mailbox);
+  // Binds now; throws zmq::error_t when the endpoint cannot be bound. curve_secret_key
+  // (Z85) makes it a CURVE server; empty: plaintext.
+  RouterLoop(zmq::context_t& context, const ServerOptions& options, RequestHandler& handler, Mailbox& mailbox,
+             const std::string& curve_secret_key = {});
 
   // The endpoint actually bound (a wildcard port resolved).
   std::string endpoint() const;
 
-  // Serves until stop becomes true (checked at least every 100 ms); requests already
-  // received are answered first, parked ones answered `unavailable`.
-  void run(const std::atomic<bool>& stop);
+  // Serves until stop becomes true (checked, and periodic called, at least every 100 ms);
+  // requests already received are answered first, parked ones answered `unavailable`.
+  void run(const std::atomic<bool>& stop, const std::function<void()>& periodic = {});
 
   // Replies dropped so far because their peer had --max-unread-replies unread, or was gone.
   std::size_t dropped_replies() const { return dropped_; }
@@ -38,6 +47,7 @@ class RouterLoop {
   zmq::socket_t socket_;
   RequestHandler& handler_;
   Mailbox& mailbox_;
+  const bool curve_;
   std::size_t dropped_ = 0;
   std::set<std::string> warned_peers_;  // each peer's first dropped reply is logged
 };

@@ -5,8 +5,30 @@
 #include "service/checkpoint.h"
 
 namespace tcrl::service {
+namespace {
+
+proto::CurveCertificate server_certificate(const ServerOptions& options) {
+  if (options.curve_secret_key_file.empty() != options.authorized_keys_dir.empty()) {
+    throw std::runtime_error("CURVE needs both --curve-secret-key and --authorized-keys");
+  }
+  if (options.curve_secret_key_file.empty()) return {};
+  return proto::read_certificate(options.curve_secret_key_file, true);
+}
+
+std::unique_ptr<ClientKeys> load_client_keys(const ServerOptions& options) {
+  if (options.authorized_keys_dir.empty()) return nullptr;
+  const std::filesystem::path admins =
+      options.state_dir.empty() ? std::filesystem::path() : std::filesystem::path(options.state_dir) / "admin-keys";
+  return std::make_unique<ClientKeys>(options.authorized_keys_dir, admins);
+}
+
+}  // namespace
+
 Server::Server(ServerOptions options)
     : options_(std::move(options)),
+      certificate_(server_certificate(options_)),
+      keys_(load_client_keys(options_)),
+      zap_(keys_ ? std::make_unique<ZapAuthenticator>(context_, *keys_) : nullptr),
       registry_(options_, [this] { mailbox_.wake(); }),
       learner_(options_.sync_learner ? nullptr : std::make_unique<Learner>(registry_)),
       writer_(options_.state_dir.empty()
@@ -17,16 +39,30 @@ Server::Server(ServerOptions options)
                           if (learner_) learner_->notify();
                         },
                         options_.checkpoint_every_seconds)),
-      handler_(options_, registry_, learner_.get(), writer_.get(), mailbox_),
-      loop_(context_, options_, handler_, mailbox_),
-      restorer_(options_.state_dir.empty() ? nullptr : std::make_unique<Restorer>(options_.state_dir, registry_)) {}
+      handler_(options_, registry_, learner_.get(), writer_.get(), mailbox_, keys_.get()),
+      loop_(context_, options_, handler_, mailbox_, certificate_.secret_key),
+      restorer_(options_.state_dir.empty() ? nullptr : std::make_unique<Restorer>(options_.state_dir, registry_)) {
+  if (!keys_ && reachable_from_other_hosts(endpoint())) {
+    spdlog::warn("{} is reachable from other machines without CURVE: anyone who reaches it can create, read and close "
+                 "every session. Give --curve-secret-key and --authorized-keys (tcrl-keygen makes the keys)",
+                 endpoint());
+  }
+}
 
 std::size_t Server::restored() { return restorer_ ? restorer_->wait() : 0; }
 
 std::size_t Server::to_restore() const { return restorer_ ? restorer_->to_restore() : 0; }
 
-bool Server::run(const std::atomic<bool>& stop) {
-  loop_.run(stop);
+bool Server::run(const std::atomic<bool>& stop, std::atomic<bool>* reload_keys) {
+  loop_.run(stop, [&] {
+    if (reload_keys != nullptr && reload_keys->exchange(false)) {
+      if (keys_) {
+        keys_->reload();
+      } else {
+        spdlog::info("SIGHUP: this server has no CURVE keys to reload");
+      }
+    }
+  });
   restorer_.reset();  // after the session it is reading: the others stay on disk as they are
   writer_.reset();   // the saves asked for are written (the learner gives way to each snapshot)
   learner_.reset();  // at its next gradient step: nothing trains while sessions are saved

@@ -1,6 +1,8 @@
 // A whole tcrl-server, its parts built in the order they depend on each other: the
 // session registry, the learner, the checkpoint writer, the request handler, the ROUTER
-// loop, and the restorer, which reads the state dir's sessions while the server answers. tcrl-server's main and the integration tests both run this.
+// loop, and the restorer, which reads the state dir's sessions while the server answers.
+// With CURVE, the client keys and their ZAP handler come first, before anything binds.
+// tcrl-server's main and the integration tests both run this.
 #pragma once
 
 #include <atomic>
@@ -10,7 +12,9 @@
 
 #include <zmq.hpp>
 
+#include "proto/curve_certificate.h"
 #include "service/checkpoint_writer.h"
+#include "service/client_keys.h"
 #include "service/learner.h"
 #include "service/mailbox.h"
 #include "service/request_handler.h"
@@ -18,16 +22,22 @@
 #include "service/router_loop.h"
 #include "service/server_options.h"
 #include "service/session_registry.h"
+#include "service/zap_authenticator.h"
 
 namespace tcrl::service {
 
 class Server {
  public:
   // Binds and starts restoring the state dir's sessions. Throws zmq::error_t when the
-  // endpoint cannot be bound, std::runtime_error when the state dir cannot be made.
+  // endpoint cannot be bound, std::runtime_error when the state dir cannot be made or a
+  // CURVE certificate or the authorized keys directory cannot be read.
   explicit Server(ServerOptions options);
 
   std::string endpoint() const { return loop_.endpoint(); }
+  // The server's CURVE public key (Z85), empty without CURVE.
+  const std::string& public_key() const { return certificate_.public_key; }
+  // Null without CURVE.
+  ClientKeys* client_keys() { return keys_.get(); }
   // The sessions the state dir held at start; restored() waits until each was read and
   // says how many came back.
   std::size_t to_restore() const;
@@ -35,12 +45,16 @@ class Server {
 
   // Serves until stop is set. Then the learner stops at its next gradient step, queued
   // checkpoint jobs finish, and every session is checkpointed (with a state dir). False
-  // when a session could not be saved.
-  bool run(const std::atomic<bool>& stop);
+  // when a session could not be saved. When reload_keys is set (at SIGHUP), the client
+  // keys are read again and it is cleared.
+  bool run(const std::atomic<bool>& stop, std::atomic<bool>* reload_keys = nullptr);
 
  private:
   ServerOptions options_;
+  proto::CurveCertificate certificate_;  // the server's own, with CURVE
   zmq::context_t context_{1};
+  std::unique_ptr<ClientKeys> keys_;
+  std::unique_ptr<ZapAuthenticator> zap_;
   Mailbox mailbox_;
   SessionRegistry registry_;
   std::unique_ptr<Learner> learner_;

@@ -21,6 +21,9 @@ struct ServerOptions {
   std::size_t max_learner_lag = 64;         // async: transitions a session's learner queue holds; steps beyond wait
   std::string state_dir;                    // checkpoints; empty = sessions live in memory only
   double checkpoint_every_seconds = 300;    // with a state dir: changed sessions are checkpointed this often; 0 = never
+  // CURVE: both set, or neither (plaintext, every client may reach every session).
+  std::string curve_secret_key_file;        // the server's NAME.key_secret
+  std::string authorized_keys_dir;          // the clients' NAME.key certificates
 };
 
 }  // namespace tcrl::service

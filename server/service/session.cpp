@@ -194,6 +194,7 @@ std::string Session::metadata_json(std::int64_t env_steps, std::int64_t episodes
   return nlohmann::json{{"format", kCheckpointFormat},
                         {"session", info_.id},
                         {"name", info_.name},
+                        {"owner", info_.owner},
                         {"algo", spec.algo},
                         {"obs_dim", spec.obs_dim},
                         {"action", {{"n", spec.action.n}, {"low", spec.action.low}, {"high", spec.action.high}}},

@@ -55,10 +55,11 @@ struct SessionInfo {
   std::string id;
   std::string name;
   agents::AgentSpec spec;  // algo, obs_dim, action space, settings, seed
+  std::string owner;       // the Z85 public key of the CURVE client that created it; empty without CURVE
 };
 
 // The layout snapshot() writes, the checkpoint format (service/checkpoint.h).
-constexpr std::uint64_t kCheckpointFormat = 4;
+constexpr std::uint64_t kCheckpointFormat = 5;
 
 // A consistent copy of a session for a checkpoint: the bookkeeping as JSON and the
 // learning state as bytes, taken at one instant between two gradient steps.

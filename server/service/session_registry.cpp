@@ -53,7 +53,8 @@ void SessionRegistry::check_memory(const Session* session, std::size_t session_e
   }
 }
 
-std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::AgentSpec spec, std::size_t waiting_bytes) {
+std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::AgentSpec spec, std::size_t waiting_bytes,
+                                                 std::string owner) {
   {
     std::lock_guard lock(mutex_);
     check_count_locked();
@@ -69,7 +70,7 @@ std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::Agent
       id = text;
     } while (sessions_.count(id) > 0 || restoring_.count(id) > 0);
   }
-  auto session = std::make_shared<Session>(SessionInfo{id, std::move(name), std::move(spec)});
+  auto session = std::make_shared<Session>(SessionInfo{id, std::move(name), std::move(spec), std::move(owner)});
   session->set_room_listener(room_listener_);
   std::lock_guard lock(mutex_);
   check_count_locked();
@@ -101,9 +102,9 @@ std::shared_ptr<Session> SessionRegistry::find(const std::string& id) const {
   throw proto::ProtocolError(proto::code::kUnknownSession, "no session \"" + proto::clip(id, 64) + "\"");
 }
 
-void SessionRegistry::expect_restore(const std::vector<std::string>& ids) {
+void SessionRegistry::expect_restore(const std::map<std::string, std::string>& owners) {
   std::lock_guard lock(mutex_);
-  restoring_.insert(ids.begin(), ids.end());
+  restoring_.insert(owners.begin(), owners.end());
 }
 
 void SessionRegistry::restore_done(const std::string& id) {
@@ -111,9 +112,9 @@ void SessionRegistry::restore_done(const std::string& id) {
   restoring_.erase(id);
 }
 
-std::vector<std::string> SessionRegistry::restoring() const {
+std::map<std::string, std::string> SessionRegistry::restoring() const {
   std::lock_guard lock(mutex_);
-  return {restoring_.begin(), restoring_.end()};
+  return restoring_;
 }
 
 std::shared_ptr<Session> SessionRegistry::find_if_open(const std::string& id) const {

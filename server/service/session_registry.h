@@ -26,8 +26,9 @@ class SessionRegistry {
   // Builds the session under a new id. Throws proto::ProtocolError (limit) when the server
   // holds --max-sessions or the session's estimated memory (agents::estimated_memory_bytes)
   // does not fit, with waiting_bytes held outside the sessions; agents::ConfigError on a
-  // bad spec.
-  std::shared_ptr<Session> create(std::string name, agents::AgentSpec spec, std::size_t waiting_bytes = 0);
+  // bad spec. owner is the creating client's CURVE key (empty without CURVE).
+  std::shared_ptr<Session> create(std::string name, agents::AgentSpec spec, std::size_t waiting_bytes = 0,
+                                  std::string owner = {});
   // Adds a session restored from a checkpoint under its own id. Throws
   // proto::ProtocolError (limit) when it is not admitted, as for create, or the id is taken.
   void adopt(std::shared_ptr<Session> session);
@@ -40,10 +41,11 @@ class SessionRegistry {
   // session is still being restored.
   std::shared_ptr<Session> find(const std::string& id) const;
   // Sessions whose checkpoints are being read at start: they count against --max-sessions
-  // and find() asks to retry them until restore_done() (adopted or not).
-  void expect_restore(const std::vector<std::string>& ids);
+  // and find() asks to retry them until restore_done() (adopted or not). By id, with the
+  // owner their checkpoints name (checkpoint.h: restoring_owner), for list.
+  void expect_restore(const std::map<std::string, std::string>& owners);
   void restore_done(const std::string& id);
-  std::vector<std::string> restoring() const;
+  std::map<std::string, std::string> restoring() const;
   // Null when there is no such session.
   std::shared_ptr<Session> find_if_open(const std::string& id) const;
   // Throws proto::ProtocolError (unknown_session).
@@ -69,7 +71,7 @@ class SessionRegistry {
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;
   std::map<std::string, std::shared_ptr<Session>> closing_;  // still in memory, still counted
-  std::set<std::string> restoring_;
+  std::map<std::string, std::string> restoring_;  // id -> owner
   nn::Rng id_rng_;
 };
 

@@ -15,8 +15,10 @@
 namespace {
 
 std::atomic<bool> g_stop{false};
+std::atomic<bool> g_reload_keys{false};
 
 void on_signal(int) { g_stop.store(true); }
+void on_hangup(int) { g_reload_keys.store(true); }
 
 }  // namespace
 
@@ -36,6 +38,17 @@ int main(int argc, char** argv) {
                  "with --state-dir: seconds between checkpoints of every session that learned anything since its "
                  "last one, so a crash loses at most this much; 0 = only at save and shutdown")
       ->check(CLI::Range(0.0, 1e9))->capture_default_str();
+  auto* curve_key = app.add_option("--curve-secret-key", options.curve_secret_key_file,
+                 "the server's CurveZMQ certificate, NAME.key_secret (tcrl-keygen DIR NAME makes one): encrypts "
+                 "every connection and admits only the clients in --authorized-keys; each session then belongs to "
+                 "the key that created it")
+      ->check(CLI::ExistingFile);
+  auto* authorized = app.add_option("--authorized-keys", options.authorized_keys_dir,
+                 "with --curve-secret-key: directory of the clients' public certificates (NAME.key); re-read at "
+                 "SIGHUP. Keys listed by NAME or Z85 key in STATE_DIR/admin-keys see every session")
+      ->check(CLI::ExistingDirectory);
+  curve_key->needs(authorized);
+  authorized->needs(curve_key);
   app.add_option("--max-sessions", options.max_sessions, "sessions held at once")
       ->check(CLI::Range(1, 100000))->capture_default_str();
   app.add_option("--max-message-bytes", options.max_message_bytes,
@@ -89,12 +102,17 @@ int main(int argc, char** argv) {
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+  std::signal(SIGHUP, on_hangup);
   try {
     Server server(options);
     std::cout << "tcrl-server listening on " << server.endpoint() << std::endl;
     spdlog::info("listening on {} ({} learner, {} sessions to restore)", server.endpoint(), learner,
                  server.to_restore());
-    const bool saved = server.run(g_stop);
+    if (server.client_keys() != nullptr) {
+      spdlog::info("CURVE on: server key {}, {} client keys authorized in {} (SIGHUP re-reads them)",
+                   server.public_key(), server.client_keys()->size(), options.authorized_keys_dir);
+    }
+    const bool saved = server.run(g_stop, &g_reload_keys);
     spdlog::info("stopped");
     if (!saved) return 1;
   } catch (const zmq::error_t& e) {

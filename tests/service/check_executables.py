@@ -51,6 +51,38 @@ def restart_pauses_the_client(bin_dir, check):
 
 
 # Prints the env steps of the first session on the server (0 when none).
+def curve_clients(bin_dir, check):
+    """Keys from tcrl-keygen: the bundled client with an authorized key trains through a
+    CURVE server on a wildcard address; one with an unknown key is told so at once."""
+    with tempfile.TemporaryDirectory() as keys:
+        for where, name in (("server", "server"), ("authorized", "plant-a"), ("unknown", "plant-b")):
+            made = subprocess.run([f"{bin_dir}/tcrl-keygen", f"{keys}/{where}", name], capture_output=True, text=True)
+            check(f"tcrl-keygen writes {name}'s pair", made.returncode == 0 and "public key" in made.stdout, made.stderr)
+        server = subprocess.Popen([f"{bin_dir}/tcrl-server", "--endpoint", "tcp://0.0.0.0:*", "--log-level", "warn",
+                                   "--curve-secret-key", f"{keys}/server/server.key_secret",
+                                   "--authorized-keys", f"{keys}/authorized"],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        port = server.stdout.readline().strip().rsplit(":", 1)[-1]
+        try:
+            def cartpole(who, where):
+                return subprocess.run([f"{bin_dir}/tcrl-cartpole", "--endpoint", f"tcp://127.0.0.1:{port}",
+                                       "--server-key", f"{keys}/server/server.key",
+                                       "--client-key", f"{keys}/{where}/{who}.key_secret", "--steps", "500",
+                                       "--eval-episodes", "0", "--json", "--quiet"],
+                                      capture_output=True, text=True, timeout=120)
+            trained = cartpole("plant-a", "authorized")
+            summary = json.loads(trained.stdout.strip().splitlines()[-1])["summary"] if trained.returncode == 0 else {}
+            check("an authorized key trains through a CURVE server", summary.get("steps") == 500, trained.stderr[-500:])
+            refused = cartpole("plant-b", "unknown")
+            check("an unknown key is refused with a clear message",
+                  refused.returncode == 1 and "refused this client's CURVE key" in refused.stderr, refused.stderr)
+        finally:
+            server.send_signal(signal.SIGTERM)
+            _, err = server.communicate(timeout=10)
+        check("the CURVE server stopped cleanly and did not warn of plaintext",
+              server.returncode == 0 and "without CURVE" not in err, err[-500:])
+
+
 LIST_SCRIPT = """
 import sys, zmq, msgpack
 s = zmq.Context().socket(zmq.DEALER); s.setsockopt(zmq.LINGER, 0); s.RCVTIMEO = 1000; s.connect(sys.argv[1])
@@ -105,7 +137,7 @@ def main():
         flag = client("cartpole", "--bogus")
         check("a wrong flag is exit code 2", flag.returncode == 2, str(flag.returncode))
         for exe in ("tcrl-server", "tcrl-cartpole", "tcrl-pendulum", "tcrl-cooling", "tcrl-train", "tcrl-env-replay",
-                    "tcrl-loadgen", "tcrl-bench-gradient-steps"):
+                    "tcrl-loadgen", "tcrl-bench-gradient-steps", "tcrl-keygen"):
             h = subprocess.run([f"{bin_dir}/{exe}", "--help"], capture_output=True, text=True)
             check(f"{exe} --help", h.returncode == 0 and "--help" in h.stdout, h.stderr)
         bench = subprocess.run([f"{bin_dir}/tcrl-bench-gradient-steps", "--steps", "20", "--repeats", "1"],
@@ -119,6 +151,7 @@ def main():
         code = server.wait(timeout=10)
     check("SIGTERM stops the server cleanly", code == 0, str(code))
     restart_pauses_the_client(bin_dir, check)
+    curve_clients(bin_dir, check)
     failed = sum(1 for _, ok in checks if not ok)
     print(f"{len(checks) - failed} passed, {failed} failed")
     sys.exit(1 if failed else 0)

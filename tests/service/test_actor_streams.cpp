@@ -20,7 +20,7 @@ service::Session dqn_session() {
   spec.action = agents::ActionSpace::discrete(2);
   spec.seed = 5;
   spec.settings["learning_starts"] = 1000.0;
-  return service::Session({"s", "", spec});
+  return service::Session({"s", "", spec, ""});
 }
 
 StepRequest step(const std::string& actor, double obs, std::optional<double> reward = std::nullopt) {

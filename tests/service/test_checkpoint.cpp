@@ -97,8 +97,9 @@ TEST_CASE("a restore rebuilds the agent from every setting it had, not from toda
   const auto dir = testing::fresh_state_dir("effective");
   const auto file = saved_session(dir, "tc-dqn");
   CheckpointParts parts = split(read_file(file));
-  CHECK(parts.format == 4);
+  CHECK(parts.format == service::kCheckpointFormat);
   auto meta = nlohmann::json::parse(parts.metadata);
+  CHECK(meta["owner"] == "");  // made without CURVE
   CHECK(meta["config"] == nlohmann::json{{"lr", 2e-3}});  // what the client set
   CHECK(meta["effective_config"]["gamma"] == "0.995");     // and every default beside it
   CHECK(meta["effective_config"]["target_every"] == "30");

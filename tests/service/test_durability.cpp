@@ -214,7 +214,7 @@ TEST_CASE("a session still being restored is listed and answered unavailable wit
     return proto::decode(*reply, 1 << 20);
   };
   const std::string id = "0123456789abcdef";
-  registry.expect_restore({id});
+  registry.expect_restore({{id, ""}});
   const Value waiting = call({{"op", "stats"}, {"session", id}});
   CHECK(text(at(waiting, "error"), "code") == "unavailable");
   CHECK(integer(at(waiting, "error"), "retry_after_ms") > 0);

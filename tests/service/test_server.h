@@ -54,6 +54,7 @@ class TestServer {
     thread_.join();
   }
   const std::string& endpoint() const { return endpoint_; }
+  service::Server& server() { return *server_; }
   // How many of the state dir's sessions came back.
   std::size_t restored() const { return restored_; }
 

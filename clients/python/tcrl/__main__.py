@@ -1,8 +1,8 @@
 """The tcrl command (or python3 -m tcrl): look at and manage the sessions of a running
 tcrl-server.
 
-    tcrl [--endpoint E] hello | list | stats SESSION | save SESSION | close SESSION
-    tcrl [--endpoint E] export SESSION out.onnx | out.json
+    tcrl [--endpoint E] [--server-key S.key --client-key C.key_secret] hello | list | stats SESSION
+    tcrl ... save SESSION | close SESSION | export SESSION out.onnx | out.json
 
 Prints the reply as JSON on stdout. Exits 1 with the error code and message on stderr
 when the server refuses, 2 on a usage error.
@@ -25,6 +25,10 @@ def make_parser():
                         help=f"seconds per attempt (default {DEFAULT_TIMEOUT:g})")
     parser.add_argument("--retries", type=int, default=DEFAULT_RETRIES,
                         help=f"resends before giving up (default {DEFAULT_RETRIES})")
+    parser.add_argument("--server-key", default=None,
+                        help="a CURVE server's public certificate, its NAME.key (default: $TCRL_SERVER_KEY)")
+    parser.add_argument("--client-key", default=None,
+                        help="with --server-key: this client's NAME.key_secret (default: $TCRL_CLIENT_KEY)")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands.add_parser("hello", help="the server's version, algorithms and limits")
     commands.add_parser("list", help="every session: id, algo, name, obs_dim, env_steps, episodes")
@@ -54,7 +58,8 @@ def export(client, session_id, path):
 def main(argv=None):
     args = make_parser().parse_args(argv)
     try:
-        with Client(args.endpoint, timeout=args.timeout, retries=args.retries) as client:
+        with Client(args.endpoint, timeout=args.timeout, retries=args.retries, server_key=args.server_key,
+                    client_key=args.client_key) as client:
             if args.command == "hello":
                 reply = client.hello()
             elif args.command == "list":
@@ -63,7 +68,7 @@ def main(argv=None):
                 reply = export(client, args.session, args.path)
             else:
                 reply = client.request(args.command, session=args.session)
-    except (TcrlError, OSError, ImportError) as e:  # a server refusal, a file not written, no onnx package
+    except (TcrlError, OSError, ImportError, ValueError) as e:  # a refusal, a file, no onnx package, a bad key
         print(f"tcrl {args.command}: {e}", file=sys.stderr)
         return 1
     print(json.dumps(reply, indent=1))

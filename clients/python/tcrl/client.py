@@ -5,6 +5,7 @@ import time
 from . import wire
 from .connection import Connection
 from .errors import Unavailable, UnknownSession, error_from_reply
+from .keys import load_curve_keys
 from .session import Session
 
 _ENVELOPE = ("v", "id", "ok")
@@ -25,14 +26,24 @@ class Client:
     asked again after the hint, for up to a minute. A Client is not thread-safe:
     use one per thread. As a context manager it closes its socket at the end of the block.
 
+    For a CURVE server (``tcrl-server --curve-secret-key``), ``server_key`` is the path of
+    the server's public certificate (its NAME.key) and ``client_key`` the path of this
+    client's secret one (NAME.key_secret); they default to $TCRL_SERVER_KEY and
+    $TCRL_CLIENT_KEY. A server that refuses the handshake raises tcrl.Refused.
+
         with tcrl.Client("tcp://127.0.0.1:5555") as client:
             print(client.hello()["version"])
     """
 
-    def __init__(self, endpoint=None, timeout=DEFAULT_TIMEOUT, retries=DEFAULT_RETRIES):
+    def __init__(self, endpoint=None, timeout=DEFAULT_TIMEOUT, retries=DEFAULT_RETRIES, server_key=None,
+                 client_key=None):
         if endpoint is None:
             endpoint = os.environ.get("TCRL_ENDPOINT", "tcp://127.0.0.1:5555")
-        self.connection = Connection(endpoint, timeout=timeout, retries=retries)
+        if server_key is None and client_key is None:
+            server_key = os.environ.get("TCRL_SERVER_KEY") or None
+            client_key = os.environ.get("TCRL_CLIENT_KEY") or None
+        curve = load_curve_keys(server_key, client_key)
+        self.connection = Connection(endpoint, timeout=timeout, retries=retries, curve=curve)
         self._limits = None
 
     @property
@@ -58,7 +69,9 @@ class Client:
 
     def hello(self):
         """The server's identity and limits: ``server``, ``version``, ``protocol``,
-        ``algos``, ``ops``, ``learner`` and ``limits`` (max_message_bytes, max_batch, ...)."""
+        ``algos``, ``ops``, ``learner``, ``limits`` (max_message_bytes, max_batch, ...),
+        ``curve`` (whether connections are authenticated) and, with CURVE, ``client``: this
+        client's ``key``, its certificate ``name`` and whether it is ``admin``."""
         reply = self.request("hello")
         self._limits = reply.get("limits", {})
         return reply
@@ -101,8 +114,9 @@ class Client:
         raise UnknownSession(f"no session {session_id!r} on {self.endpoint}")
 
     def list(self):
-        """Every session on the server: a list of maps with ``session``, ``algo``, ``name``,
-        ``obs_dim``, ``env_steps`` and ``episodes``."""
+        """Every session this client may reach (with CURVE: its own, or all for an admin): a
+        list of maps with ``session``, ``algo``, ``name``, ``obs_dim``, ``env_steps`` and
+        ``episodes``, and with CURVE the ``owner``'s certificate name."""
         return wire.reply_field(self.request("list"), "list", "sessions", list)
 
     def close(self):

@@ -8,6 +8,11 @@ reach the server twice (``Session.step`` numbers its steps so the server answers
 without applying it again). Replies are matched to requests by ``id``; a late reply to an
 earlier attempt is discarded.
 
+With ``curve`` (tcrl.keys.CurveKeys) the connection is encrypted and authenticated. A
+handshake the server refuses raises ``tcrl.Refused`` at once instead of waiting out every
+retry: a ZAP refusal or a mechanism mismatch, or the connection closed in three handshakes
+in a row (what a CURVE server does to a plaintext client or a wrong server key).
+
 A Connection is not thread-safe: use one per thread.
 """
 import itertools
@@ -15,17 +20,24 @@ import logging
 import time
 
 import zmq
+from zmq.utils.monitor import recv_monitor_message
 
 from . import wire
-from .errors import Timeout
+from .errors import Refused, Timeout
 
 log = logging.getLogger("tcrl")
+
+_HANDSHAKE_EVENTS = (zmq.EVENT_HANDSHAKE_FAILED_AUTH | zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL
+                     | zmq.EVENT_HANDSHAKE_FAILED_NO_DETAIL | zmq.EVENT_HANDSHAKE_SUCCEEDED)
+CLOSED_HANDSHAKES_TO_GIVE_UP = 3
+_MISMATCH_ADVICE = ("with a CURVE server give server_key (the server's NAME.key) and client_key (this client's "
+                    "NAME.key_secret); with a plaintext server leave them out")
 
 
 class Connection:
     """One DEALER socket to ``endpoint`` (for example ``tcp://127.0.0.1:5555``)."""
 
-    def __init__(self, endpoint, timeout=3.0, retries=3, context=None):
+    def __init__(self, endpoint, timeout=3.0, retries=3, context=None, curve=None):
         if not isinstance(endpoint, str) or "://" not in endpoint:
             raise ValueError(f"endpoint must look like tcp://host:port, got {endpoint!r}")
         if not timeout > 0:
@@ -37,21 +49,54 @@ class Connection:
         self.retries = retries
         self.retries_used = 0  # reconnects so far, over all requests
         self._context = context or zmq.Context.instance()
+        self.curve = curve
         self._ids = itertools.count(1)
         self._socket = None
+        self._monitor = None
+        self._closed_handshakes = 0  # in a row, since the last one that succeeded
         self._open()
 
-    def _open(self):
+    def _close_socket(self):
+        if self._monitor is not None:
+            self._socket.disable_monitor()
+            self._monitor.close(linger=0)
+            self._monitor = None
         if self._socket is not None:
             self._socket.close(linger=0)
+            self._socket = None
+
+    def _open(self):
+        self._close_socket()
         self._socket = self._context.socket(zmq.DEALER)
         self._socket.setsockopt(zmq.LINGER, 0)
+        if self.curve is not None:
+            self.curve.apply(self._socket)
+        self._monitor = self._socket.get_monitor_socket(_HANDSHAKE_EVENTS)
         try:
             self._socket.connect(self.endpoint)
         except zmq.ZMQError as e:
-            self._socket.close(linger=0)
-            self._socket = None
+            self._close_socket()
             raise ValueError(f"cannot connect to {self.endpoint!r}: {e}") from e
+
+    def _check_handshakes(self):
+        """Raises Refused when the monitor's events say the server refuses this client."""
+        while self._monitor.poll(0, zmq.POLLIN):
+            event = recv_monitor_message(self._monitor)
+            kind, value = event["event"], event["value"]
+            if kind == zmq.EVENT_HANDSHAKE_SUCCEEDED:
+                self._closed_handshakes = 0
+            elif kind == zmq.EVENT_HANDSHAKE_FAILED_AUTH:
+                raise Refused(f"the server at {self.endpoint} refused this client's CURVE key (ZAP status {value}): "
+                              "its public certificate (NAME.key) must be in the server's --authorized-keys directory")
+            elif kind == zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL:
+                raise Refused(f"the server at {self.endpoint} does not speak this client's security mechanism "
+                              f"(ZeroMQ protocol error {value:#x}): {_MISMATCH_ADVICE}")
+            else:
+                self._closed_handshakes += 1
+                if self._closed_handshakes >= CLOSED_HANDSHAKES_TO_GIVE_UP:
+                    raise Refused(f"the server at {self.endpoint} closed the connection in each of "
+                                  f"{self._closed_handshakes} handshakes: server_key may not be this server's key; "
+                                  f"{_MISMATCH_ADVICE}")
 
     def call(self, request):
         """Sends ``request`` (a map; ``v`` and ``id`` are added) and returns the reply map,
@@ -81,10 +126,18 @@ class Connection:
                       f"of {self.timeout:g} s")
 
     def _await_reply(self, request_id, deadline):
+        poller = zmq.Poller()
+        poller.register(self._socket, zmq.POLLIN)
+        poller.register(self._monitor, zmq.POLLIN)
         while True:
             left_ms = (deadline - time.monotonic()) * 1000.0
-            if left_ms <= 0 or not self._socket.poll(max(1, int(left_ms)), zmq.POLLIN):
+            if left_ms <= 0:
                 return None
+            ready = dict(poller.poll(max(1, int(left_ms))))
+            if self._monitor in ready:
+                self._check_handshakes()
+            if self._socket not in ready:
+                continue
             frames = self._socket.recv_multipart()
             reply = wire.unpack(frames[-1])
             reply_id = reply.get("id")
@@ -94,6 +147,4 @@ class Connection:
 
     def close(self):
         """Closes the socket; later calls raise ValueError."""
-        if self._socket is not None:
-            self._socket.close(linger=0)
-            self._socket = None
+        self._close_socket()

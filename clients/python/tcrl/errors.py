@@ -62,8 +62,15 @@ class Unavailable(TcrlError):
 
 
 class Unauthorized(TcrlError):
-    """The transport's authentication refused the request."""
+    """With CURVE: the session belongs to another client key (only its creator and admins may use it)."""
     code = "unauthorized"
+
+
+class Refused(TcrlError, ConnectionError):
+    """The server refused the connection's handshake: a CURVE server that does not know this
+    client's key, a CURVE server reached without keys (or with the wrong server key), or a
+    plaintext server reached with keys. Not a server code: retrying cannot mend it."""
+    code = "refused"
 
 
 class InternalError(TcrlError):
