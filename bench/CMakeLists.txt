@@ -2,4 +2,4 @@ add_executable(tcrl-bench-gradient-steps gradient_steps.cpp)
 target_link_libraries(tcrl-bench-gradient-steps PRIVATE tcrl_agents tcrl_envs CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(tcrl-loadgen loadgen.cpp)
-target_link_libraries(tcrl-loadgen PRIVATE tcrl_proto cppzmq CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(tcrl-loadgen PRIVATE tcrl_proto tcrl_curve cppzmq CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <iostream>
+#include <optional>
 #include <thread>
 
 #include <CLI/CLI.hpp>
@@ -14,6 +15,7 @@
 #include <zmq_addon.hpp>
 
 #include "proto/codec.h"
+#include "proto/curve_certificate.h"
 #include "median.h"
 
 namespace {
@@ -22,6 +24,7 @@ using tcrl::bench::median;
 using tcrl::proto::Map;
 using tcrl::proto::Value;
 using Clock = std::chrono::steady_clock;
+using Curve = std::optional<tcrl::proto::CurveClientKeys>;
 
 struct LoadResult {
   double requests_per_s = 0;
@@ -30,8 +33,9 @@ struct LoadResult {
   double p99_us = 0;
 };
 
-// K closed-loop DEALER clients sending `body` for `seconds`.
-LoadResult run_load(const std::string& endpoint, int clients, double seconds, const std::string& body) {
+// K closed-loop DEALER clients sending `body` for `seconds`, CURVE clients with curve.
+LoadResult run_load(const std::string& endpoint, int clients, double seconds, const std::string& body,
+                    const Curve& curve = std::nullopt) {
   zmq::context_t context(1);
   std::vector<std::vector<double>> latencies(clients);
   std::vector<std::int64_t> errors(clients, 0);
@@ -42,6 +46,7 @@ LoadResult run_load(const std::string& endpoint, int clients, double seconds, co
       zmq::socket_t socket(context, zmq::socket_type::dealer);
       socket.set(zmq::sockopt::linger, 0);
       socket.set(zmq::sockopt::rcvtimeo, 2000);
+      if (curve) tcrl::proto::use_curve_client(socket, *curve);
       socket.connect(endpoint);
       std::array<zmq::const_buffer, 2> frames = {zmq::const_buffer(), zmq::buffer(body)};
       std::vector<zmq::message_t> reply;
@@ -106,11 +111,12 @@ class EchoServer {
   std::thread thread_;
 };
 
-Value call(const std::string& endpoint, const Value& request) {
+Value call(const std::string& endpoint, const Value& request, const Curve& curve) {
   zmq::context_t context(1);
   zmq::socket_t socket(context, zmq::socket_type::dealer);
   socket.set(zmq::sockopt::rcvtimeo, 5000);
   socket.set(zmq::sockopt::linger, 0);
+  if (curve) tcrl::proto::use_curve_client(socket, *curve);
   socket.connect(endpoint);
   const std::string bytes = tcrl::proto::encode(request);
   std::array<zmq::const_buffer, 2> frames = {zmq::const_buffer(), zmq::buffer(bytes)};
@@ -148,6 +154,15 @@ int main(int argc, char** argv) {
   app.add_option("--seconds", seconds, "duration of each measurement")->check(CLI::Range(0.1, 600.0))->capture_default_str();
   app.add_option("--rounds", rounds, "rounds of server then echo measurement")->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--op", op, "request to send")->check(CLI::IsMember({"act", "step"}))->capture_default_str();
+  std::string server_key;
+  std::string client_key;
+  auto* server_key_option = app.add_option("--server-key", server_key,
+                 "a CURVE server's NAME.key: the server's clients use CURVE (the echo stays plaintext)")
+      ->check(CLI::ExistingFile);
+  auto* client_key_option = app.add_option("--client-key", client_key, "with --server-key: the clients' NAME.key_secret")
+      ->check(CLI::ExistingFile);
+  server_key_option->needs(client_key_option);
+  client_key_option->needs(server_key_option);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -157,8 +172,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    Curve curve;
+    if (!server_key.empty()) curve = tcrl::proto::read_client_keys(server_key, client_key);
     const Value created = call(endpoint, Value(Map{{"v", 1}, {"op", "create"}, {"algo", "tc-dqn"}, {"obs_dim", 4},
-                                                   {"action", Map{{"n", 2}}}, {"name", "loadgen"}}));
+                                                   {"action", Map{{"n", 2}}}, {"name", "loadgen"}}), curve);
     const Value* session = created.find("session");
     if (session == nullptr) throw std::runtime_error("create failed: " + tcrl::proto::encode(created));
     // step without reset: every request after the first is a transition the session learns.
@@ -172,7 +189,7 @@ int main(int argc, char** argv) {
     std::vector<LoadResult> server_rounds, echo_rounds;
     std::vector<double> p50_ratios, throughput_ratios;
     for (int r = 0; r < rounds; ++r) {
-      server_rounds.push_back(run_load(endpoint, clients, seconds, body));
+      server_rounds.push_back(run_load(endpoint, clients, seconds, body, curve));
       echo_rounds.push_back(run_load(echo.endpoint(), clients, seconds, body));
       const LoadResult& a = server_rounds.back();
       const LoadResult& b = echo_rounds.back();
@@ -181,12 +198,13 @@ int main(int argc, char** argv) {
       std::cerr << "round " << r + 1 << "/" << rounds << ": p50 " << a.p50_us << " us vs echo " << b.p50_us
                 << " us, " << a.requests_per_s << " vs " << b.requests_per_s << " requests/s\n";
     }
-    call(endpoint, Value(Map{{"v", 1}, {"op", "close"}, {"session", *session}}));
+    call(endpoint, Value(Map{{"v", 1}, {"op", "close"}, {"session", *session}}), curve);
     nlohmann::json out = summary(server_rounds);
     out["op"] = op;
     out["clients"] = clients;
     out["seconds"] = seconds;
     out["rounds"] = rounds;
+    out["curve"] = curve.has_value();
     out["echo"] = summary(echo_rounds);
     out["p50_ratio_to_echo"] = median(p50_ratios);
     out["throughput_ratio_to_echo"] = median(throughput_ratios);

@@ -154,6 +154,12 @@ CurveClientKeys read_client_keys(const std::filesystem::path& server_key_file,
   return {read_certificate(server_key_file).public_key, read_certificate(client_key_file, true)};
 }
 
+void use_curve_client(zmq::socket_t& socket, const CurveClientKeys& keys) {
+  socket.set(zmq::sockopt::curve_serverkey, keys.server_public_key);
+  socket.set(zmq::sockopt::curve_publickey, keys.client.public_key);
+  socket.set(zmq::sockopt::curve_secretkey, keys.client.secret_key);
+}
+
 std::map<std::string, std::string> read_public_keys(const std::filesystem::path& dir,
                                                     std::vector<std::string>& problems) {
   std::error_code ec;

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <zmq.hpp>
+
 namespace tcrl::proto {
 
 // A file that is not a usable certificate: the message names the file and what is wrong.
@@ -57,5 +59,8 @@ struct CurveClientKeys {
 // Reads both files. Throws CertificateError.
 CurveClientKeys read_client_keys(const std::filesystem::path& server_key_file,
                                  const std::filesystem::path& client_key_file);
+
+// Makes socket a CURVE client of that server; call before it connects.
+void use_curve_client(zmq::socket_t& socket, const CurveClientKeys& keys);
 
 }  // namespace tcrl::proto

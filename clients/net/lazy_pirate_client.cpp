@@ -22,11 +22,7 @@ void LazyPirateClient::connect() {
   monitor_.reset();
   socket_ = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::dealer);
   socket_->set(zmq::sockopt::linger, 0);
-  if (curve_) {
-    socket_->set(zmq::sockopt::curve_serverkey, curve_->server_public_key);
-    socket_->set(zmq::sockopt::curve_publickey, curve_->client.public_key);
-    socket_->set(zmq::sockopt::curve_secretkey, curve_->client.secret_key);
-  }
+  if (curve_) proto::use_curve_client(*socket_, *curve_);
   monitor_ = std::make_unique<HandshakeMonitor>(context_, *socket_);  // before the first handshake can end
   socket_->connect(endpoint_);
 }

@@ -25,11 +25,7 @@ class RawClient {
       : socket_(context_, type), type_(type) {
     socket_.set(zmq::sockopt::rcvtimeo, timeout_ms);
     socket_.set(zmq::sockopt::linger, 0);
-    if (curve) {
-      socket_.set(zmq::sockopt::curve_serverkey, curve->server_public_key);
-      socket_.set(zmq::sockopt::curve_publickey, curve->client.public_key);
-      socket_.set(zmq::sockopt::curve_secretkey, curve->client.secret_key);
-    }
+    if (curve) proto::use_curve_client(socket_, *curve);
     monitor_ = std::make_unique<clients::HandshakeMonitor>(context_, socket_);
     socket_.connect(endpoint);
   }
