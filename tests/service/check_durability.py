@@ -4,10 +4,11 @@
 - killed while it trains a session with --checkpoint-every 0.5: restarted on the same
   state dir, the session is back with at least the env steps of the last periodic
   checkpoint it reported, and it learns on;
-- killed again and again while a session with a large replay buffer is checkpointed every
-  0.05 s (so the kill often lands in the middle of a write): each restart brings the
-  session back from a good checkpoint, no temporary file survives the restart, and the
-  env steps never go backwards;
+- killed again and again in the middle of a checkpoint write (while a session trains and
+  is checkpointed every 0.05 s, the kill comes as soon as its temporary file appears, and
+  the file is still there after the kill): each restart brings the session back from a
+  good checkpoint, no temporary file survives the restart, and the env steps never go
+  backwards;
 - SIGTERM when a session cannot be saved exits non-zero.
 
 Usage: check_durability.py BIN_DIR.
@@ -72,14 +73,19 @@ def stats(client, session):
     return client.call(op="stats", session=session)["stats"]
 
 
-def train(client, session, steps, rng, obs_dim):
+def train(client, session, steps, rng, obs_dim, until=None):
+    """steps env steps in episodes of 50, or fewer: it stops as soon as until() is true.
+    Returns whether until() stopped it."""
     client.call(op="step", session=session, obs=[0.0] * obs_dim, reset=True)
     for t in range(steps):
         obs = [rng.uniform(-1, 1) for _ in range(obs_dim)]
         reply = client.call(op="step", session=session, obs=obs, reward=rng.uniform(-1, 1), terminated=(t % 50 == 49))
         assert reply["ok"], reply
+        if until is not None and until():
+            return True
         if t % 50 == 49:
             client.call(op="step", session=session, obs=obs, reset=True)
+    return False
 
 
 def kill(server):
@@ -137,10 +143,12 @@ def main():
         session = client.call(op="create", algo="dqn", obs_dim=64, action={"n": 2}, seed=4, config=big)["session"]
         train(client, session, 4000, rng, 64)
         last = 0
+        temporary = os.path.join(state_dir, session + ".ckpt.tmp")
         for round_ in range(6):
-            train(client, session, 300, rng, 64)
-            time.sleep(rng.uniform(0.0, 0.1))
+            writing = train(client, session, 20000, rng, 64, until=lambda: os.path.exists(temporary))
             kill(server)
+            check(f"kill {round_ + 1} lands in the middle of a checkpoint write",
+                  writing and os.path.exists(temporary), "no write was seen in 20 000 steps")
             client.close()
             server, endpoint = start_server(server_path, state_dir, "--checkpoint-every", "0.05")
             client = Client(context, endpoint)
