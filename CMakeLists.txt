@@ -44,6 +44,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(cppzmq REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(prometheus-cpp CONFIG REQUIRED)
 
 add_subdirectory(proto)
 add_subdirectory(envs)

@@ -60,12 +60,17 @@ set_tests_properties("a heavy session, an unread client and an oversize reply st
                      PROPERTIES RUN_SERIAL TRUE)
 
 # The Python package's tests (pytest), against the executables of this build.
-foreach(name ops errors vectors run_loop cartpole mixed_clients examples command_line restart install export curve)
+foreach(name ops errors vectors run_loop cartpole mixed_clients examples command_line restart install export curve metrics)
   add_test(NAME "python package: test_${name}.py"
            COMMAND ${TCRL_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/clients/python/test_${name}.py)
   set_tests_properties("python package: test_${name}.py" PROPERTIES
                        ENVIRONMENT "TCRL_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+
+add_test(NAME "docker: compose, Prometheus and Grafana files agree with each other and with the server"
+         COMMAND ${TCRL_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/docker/test_docker_files.py)
+set_tests_properties("docker: compose, Prometheus and Grafana files agree with each other and with the server"
+                     PROPERTIES ENVIRONMENT "TCRL_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};PYTHONDONTWRITEBYTECODE=1")
 
 # The bench drivers' tests (pytest): statistics, and the paper experiment's --quick mode.
 foreach(name stats paper)

@@ -35,6 +35,7 @@ struct AgentStats {
   std::int64_t nonfinite_steps = 0;         // gradient steps dropped: the loss or a gradient overflowed to inf/NaN
   float last_td_loss = 0.0f;                // TD (critic) loss of the last gradient step
   float last_tc_loss = 0.0f;                // TC loss of the last gradient step (0 without TC)
+  std::int64_t replay_size = 0;             // transitions the replay buffer holds (not checkpointed: it is the buffer's)
   std::optional<float> epsilon;             // DQN: current exploration epsilon
   std::optional<float> noise_scale;         // DDPG: exploration sigma in action units (dim 0)
 };

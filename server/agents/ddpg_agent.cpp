@@ -166,6 +166,7 @@ bool DdpgAgent::nets_finite() const {
 AgentStats DdpgAgent::stats() const {
   AgentStats s = stats_;
   s.noise_scale = exploration_.scale(0);
+  s.replay_size = replay_.size();
   return s;
 }
 

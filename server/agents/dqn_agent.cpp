@@ -121,6 +121,7 @@ bool DqnAgent::nets_finite() const { return online_.weights_finite() && target_.
 AgentStats DqnAgent::stats() const {
   AgentStats s = stats_;
   s.epsilon = epsilon();
+  s.replay_size = replay_.size();
   return s;
 }
 

@@ -140,6 +140,7 @@ AgentStats HybridAgent::stats() const {
   s.last_tc_loss = q.last_tc_loss + c.last_tc_loss;
   s.epsilon = q.epsilon;
   s.noise_scale = c.noise_scale;
+  s.replay_size = q.replay_size;  // each head keeps the same transitions
   return s;
 }
 

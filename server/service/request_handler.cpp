@@ -1,5 +1,8 @@
 #include "service/request_handler.h"
 
+#include <algorithm>
+#include <chrono>
+
 #include <spdlog/spdlog.h>
 
 #include "agents/settings.h"
@@ -68,6 +71,9 @@ Value stats_value(const PublishedStats& published) {
            {"nonfinite_steps", s.nonfinite_steps},
            {"last_td_loss", static_cast<double>(s.last_td_loss)},
            {"last_tc_loss", static_cast<double>(s.last_tc_loss)},
+           {"td_loss", published.smoothed_td_loss},
+           {"tc_loss", published.smoothed_tc_loss},
+           {"replay_size", s.replay_size},
            {"nets_finite", published.nets_finite}};
   if (s.epsilon) m.emplace_back("epsilon", static_cast<double>(*s.epsilon));
   if (s.noise_scale) m.emplace_back("noise_scale", static_cast<double>(*s.noise_scale));
@@ -140,23 +146,35 @@ constexpr double kMaxRawReward = 1e30;
 }  // namespace
 
 RequestHandler::RequestHandler(const ServerOptions& options, SessionRegistry& registry, Learner* learner,
-                               CheckpointWriter* writer, Mailbox& mailbox, const ClientKeys* keys)
-    : options_(options), registry_(registry), learner_(learner), writer_(writer), mailbox_(mailbox), keys_(keys) {}
+                               CheckpointWriter* writer, Mailbox& mailbox, const ClientKeys* keys, Metrics* metrics)
+    : options_(options),
+      registry_(registry),
+      learner_(learner),
+      writer_(writer),
+      mailbox_(mailbox),
+      keys_(keys),
+      metrics_(metrics) {}
 
-std::optional<std::string> RequestHandler::answer(const Value& id,
-                                                  const std::function<std::optional<Map>()>& run) {
+std::optional<std::string> RequestHandler::answer(const Value& id, const std::function<std::optional<Map>()>& run,
+                                                  std::string* code) {
+  std::string ignored;
+  std::string& reply_code = code != nullptr ? *code : ignored;
+  reply_code = "ok";
   try {
     std::optional<Map> fields = run();
     if (!fields) return std::nullopt;
     return ok_reply(id, std::move(*fields), options_.max_reply_bytes);
   } catch (const proto::ProtocolError& e) {
+    reply_code = e.code();
     spdlog::debug("request failed: {}: {}", e.code(), e.what());
     Map extra;
     if (e.retry_after_ms()) extra.emplace_back("retry_after_ms", *e.retry_after_ms());
     return error_reply(id, e.code(), e.what(), std::move(extra));
   } catch (const agents::ConfigError& e) {
+    reply_code = proto::code::kBadField;
     return error_reply(id, proto::code::kBadField, e.what());
   } catch (const std::exception& e) {
+    reply_code = proto::code::kInternal;
     // Requests are validated before they reach an agent, so anything else (a shape an
     // agent refuses, say) is the server's fault, not the client's.
     spdlog::error("internal error: {}", e.what());
@@ -165,14 +183,25 @@ std::optional<std::string> RequestHandler::answer(const Value& id,
 }
 
 std::optional<std::string> RequestHandler::handle(std::string peer, std::string_view body, std::string client) {
+  const auto started = std::chrono::steady_clock::now();
   Request request{std::move(peer), std::move(client), {}, {}, {}, {}, {}};
+  std::string code;
   // request.id is filled as soon as the envelope is read, so even a failure echoes it.
-  return answer(request.id, [&]() -> std::optional<Map> {
-    request.raw = body;
-    request.body = proto::decode(body, options_.max_message_bytes);
-    request.op = proto::parse_envelope(request.body, request.id).op;
-    return dispatch(request);
-  });
+  auto reply = answer(
+      request.id,
+      [&]() -> std::optional<Map> {
+        request.raw = body;
+        request.body = proto::decode(body, options_.max_message_bytes);
+        request.op = proto::parse_envelope(request.body, request.id).op;
+        return dispatch(request);
+      },
+      &code);
+  if (metrics_ != nullptr) {
+    const bool known = std::any_of(ops().begin(), ops().end(), [&](const Op& op) { return request.op == op.name; });
+    metrics_->count_request(known ? request.op : "invalid", reply ? code : "deferred",
+                            std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+  }
+  return reply;
 }
 
 const std::vector<RequestHandler::Op>& RequestHandler::ops() {

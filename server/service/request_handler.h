@@ -18,6 +18,7 @@
 #include "service/client_keys.h"
 #include "service/learner.h"
 #include "service/mailbox.h"
+#include "service/metrics.h"
 #include "service/server_options.h"
 #include "service/session_registry.h"
 #include "proto/value.h"
@@ -39,9 +40,11 @@ struct Request {
 class RequestHandler {
  public:
   // learner is null with the sync learner, writer null without a state dir, keys null
-  // without CURVE (then every client may reach every session).
+  // without CURVE (then every client may reach every session), metrics null without
+  // --metrics-endpoint.
   RequestHandler(const ServerOptions& options, SessionRegistry& registry, Learner* learner,
-                 CheckpointWriter* writer, Mailbox& mailbox, const ClientKeys* keys = nullptr);
+                 CheckpointWriter* writer, Mailbox& mailbox, const ClientKeys* keys = nullptr,
+                 Metrics* metrics = nullptr);
 
   // The reply, or none when it will come through the mailbox. client is the sender's
   // CURVE key (its messages' User-Id), empty without CURVE.
@@ -73,7 +76,9 @@ class RequestHandler {
   // Every op, in the order hello lists them; dispatch, hello and the unknown-op error use it.
   static const std::vector<Op>& ops();
 
-  std::optional<std::string> answer(const proto::Value& id, const std::function<std::optional<proto::Map>()>& run);
+  // The reply to run's outcome; code, when given, is set to the reply's code ("ok" or the error's).
+  std::optional<std::string> answer(const proto::Value& id, const std::function<std::optional<proto::Map>()>& run,
+                                    std::string* code = nullptr);
   std::optional<proto::Map> dispatch(Request& request);
   // With CURVE: throws unauthorized unless the request's client created its session or is an admin.
   void check_owner(const Request& request) const;
@@ -108,6 +113,7 @@ class RequestHandler {
   CheckpointWriter* writer_;
   Mailbox& mailbox_;
   const ClientKeys* keys_;
+  Metrics* metrics_;
   std::map<std::string, std::deque<Parked>> parked_;  // by session id, oldest first
 };
 

@@ -30,6 +30,8 @@ Server::Server(ServerOptions options)
       keys_(load_client_keys(options_)),
       zap_(keys_ ? std::make_unique<ZapAuthenticator>(context_, *keys_) : nullptr),
       registry_(options_, [this] { mailbox_.wake(); }),
+      metrics_(options_.metrics_endpoint.empty() ? nullptr
+                                                 : std::make_unique<Metrics>(options_.metrics_endpoint, registry_)),
       learner_(options_.sync_learner ? nullptr : std::make_unique<Learner>(registry_)),
       writer_(options_.state_dir.empty()
                   ? nullptr
@@ -39,7 +41,7 @@ Server::Server(ServerOptions options)
                           if (learner_) learner_->notify();
                         },
                         options_.checkpoint_every_seconds)),
-      handler_(options_, registry_, learner_.get(), writer_.get(), mailbox_, keys_.get()),
+      handler_(options_, registry_, learner_.get(), writer_.get(), mailbox_, keys_.get(), metrics_.get()),
       loop_(context_, options_, handler_, mailbox_, certificate_.secret_key),
       restorer_(options_.state_dir.empty() ? nullptr : std::make_unique<Restorer>(options_.state_dir, registry_)) {
   if (!keys_ && reachable_from_other_hosts(endpoint())) {

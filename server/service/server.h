@@ -17,6 +17,7 @@
 #include "service/client_keys.h"
 #include "service/learner.h"
 #include "service/mailbox.h"
+#include "service/metrics.h"
 #include "service/request_handler.h"
 #include "service/restorer.h"
 #include "service/router_loop.h"
@@ -38,6 +39,8 @@ class Server {
   const std::string& public_key() const { return certificate_.public_key; }
   // Null without CURVE.
   ClientKeys* client_keys() { return keys_.get(); }
+  // Where /metrics is served (http://HOST:PORT/metrics), empty without --metrics-endpoint.
+  std::string metrics_url() const { return metrics_ ? metrics_->url() : std::string(); }
   // The sessions the state dir held at start; restored() waits until each was read and
   // says how many came back.
   std::size_t to_restore() const;
@@ -57,6 +60,7 @@ class Server {
   std::unique_ptr<ZapAuthenticator> zap_;
   Mailbox mailbox_;
   SessionRegistry registry_;
+  std::unique_ptr<Metrics> metrics_;
   std::unique_ptr<Learner> learner_;
   std::unique_ptr<CheckpointWriter> writer_;
   RequestHandler handler_;

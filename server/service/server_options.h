@@ -24,6 +24,7 @@ struct ServerOptions {
   // CURVE: both set, or neither (plaintext, every client may reach every session).
   std::string curve_secret_key_file;        // the server's NAME.key_secret
   std::string authorized_keys_dir;          // the clients' NAME.key certificates
+  std::string metrics_endpoint;             // HOST:PORT serving Prometheus /metrics; empty = none
 };
 
 }  // namespace tcrl::service

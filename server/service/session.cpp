@@ -1,6 +1,8 @@
 #include "service/session.h"
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -98,6 +100,17 @@ void Session::record_episode_locked(double episode_return) {
   if (returns_.size() > kMaxReturns) returns_.pop_front();
 }
 
+EpisodeSummary Session::episode_summary() const {
+  std::lock_guard lock(queue_mutex_);
+  EpisodeSummary summary;
+  summary.episodes = episodes_;
+  if (returns_.empty()) return summary;
+  summary.last_return = returns_.back();
+  const std::size_t n = std::min<std::size_t>(100, returns_.size());
+  summary.mean_return_100 = std::accumulate(returns_.end() - static_cast<std::ptrdiff_t>(n), returns_.end(), 0.0) / n;
+  return summary;
+}
+
 void Session::publish_locked(bool policy) {
   if (policy) {
     std::lock_guard policy_lock(policy_mutex_);
@@ -105,6 +118,19 @@ void Session::publish_locked(bool policy) {
   }
   PublishedStats fresh{agent_->stats(), agent_->nets_finite()};
   std::lock_guard stats_lock(stats_mutex_);
+  const std::int64_t new_steps = fresh.agent.gradient_steps - published_.agent.gradient_steps;
+  if (new_steps > 0) {
+    // The last step's losses stand for the new steps; the first sample starts the averages.
+    const bool first = !published_.losses_sampled;
+    fresh.losses_sampled = true;
+    const double keep = first ? 0.0 : std::pow(1.0 - 1.0 / PublishedStats::kLossSmoothingSteps, new_steps);
+    fresh.smoothed_td_loss = keep * published_.smoothed_td_loss + (1.0 - keep) * fresh.agent.last_td_loss;
+    fresh.smoothed_tc_loss = keep * published_.smoothed_tc_loss + (1.0 - keep) * fresh.agent.last_tc_loss;
+  } else {
+    fresh.smoothed_td_loss = published_.smoothed_td_loss;
+    fresh.smoothed_tc_loss = published_.smoothed_tc_loss;
+    fresh.losses_sampled = published_.losses_sampled;
+  }
   published_ = std::move(fresh);
 }
 

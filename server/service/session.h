@@ -84,6 +84,19 @@ struct CheckpointStatus {
 struct PublishedStats {
   agents::AgentStats agent;
   bool nets_finite = true;  // false once a net holds inf or NaN
+  // Exponential averages of the losses over gradient steps (time constant
+  // kLossSmoothingSteps), sampled at each publication: one step's loss is noise.
+  double smoothed_td_loss = 0.0;
+  double smoothed_tc_loss = 0.0;
+  bool losses_sampled = false;  // since this server started the session
+  static constexpr double kLossSmoothingSteps = 100.0;
+};
+
+// The episode bookkeeping in brief, readable from any thread.
+struct EpisodeSummary {
+  std::int64_t episodes = 0;
+  std::optional<double> last_return;
+  std::optional<double> mean_return_100;  // of the last 100 (or fewer) kept returns
 };
 
 class Session {
@@ -172,6 +185,8 @@ class Session {
   ActorStreams& streams() { return streams_; }
   std::int64_t episodes() const { return episodes_; }
   const std::deque<double>& returns() const { return returns_; }
+  // Any thread (metrics): under the bookkeeping's lock, which the learner holds only briefly.
+  EpisodeSummary episode_summary() const;
 
  private:
   void observe_locked(const PendingTransition& t);

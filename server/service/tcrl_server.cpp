@@ -49,6 +49,9 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingDirectory);
   curve_key->needs(authorized);
   authorized->needs(curve_key);
+  app.add_option("--metrics-endpoint", options.metrics_endpoint,
+                 "HOST:PORT to serve Prometheus metrics at /metrics (requests, sessions, each session's "
+                 "learning, memory); port 0 picks a free one, printed at start");
   app.add_option("--max-sessions", options.max_sessions, "sessions held at once")
       ->check(CLI::Range(1, 100000))->capture_default_str();
   app.add_option("--max-message-bytes", options.max_message_bytes,
@@ -106,6 +109,7 @@ int main(int argc, char** argv) {
   try {
     Server server(options);
     std::cout << "tcrl-server listening on " << server.endpoint() << std::endl;
+    if (!options.metrics_endpoint.empty()) std::cout << "tcrl-server metrics on " << server.metrics_url() << std::endl;
     spdlog::info("listening on {} ({} learner, {} sessions to restore)", server.endpoint(), learner,
                  server.to_restore());
     if (server.client_keys() != nullptr) {

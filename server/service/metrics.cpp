@@ -1,0 +1,166 @@
+#include "service/metrics.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+
+#include <prometheus/collectable.h>
+#include <prometheus/metric_family.h>
+
+namespace tcrl::service {
+namespace {
+
+using prometheus::ClientMetric;
+using prometheus::MetricFamily;
+using prometheus::MetricType;
+
+// Request handling times: 5 µs to 10 s.
+const prometheus::Histogram::BucketBoundaries kRequestBuckets = {5e-6, 1e-5, 2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3,
+                                                                 1e-2, 2e-2, 5e-2, 0.1,  0.2,  0.5,  1.0,  10.0};
+
+// One family, filled metric by metric.
+struct FamilyBuilder {
+  MetricFamily family;
+  FamilyBuilder(std::string name, std::string help, MetricType type) { family = {std::move(name), std::move(help), type, {}}; }
+  void add(double value, std::vector<ClientMetric::Label> labels = {}) {
+    ClientMetric m;
+    m.label = std::move(labels);
+    if (family.type == MetricType::Counter) {
+      m.counter.value = value;
+    } else {
+      m.gauge.value = value;
+    }
+    family.metric.push_back(std::move(m));
+  }
+};
+
+// Resident and virtual memory of this process, from /proc/self/statm (in pages).
+std::pair<double, double> process_memory_bytes() {
+  std::ifstream statm("/proc/self/statm");
+  double size_pages = 0, resident_pages = 0;
+  statm >> size_pages >> resident_pages;
+  const double page = static_cast<double>(::sysconf(_SC_PAGESIZE));
+  return {resident_pages * page, size_pages * page};
+}
+
+// The per-session and server-wide gauges, read from the registry at each scrape.
+class SessionCollector : public prometheus::Collectable {
+ public:
+  explicit SessionCollector(const SessionRegistry& registry) : registry_(registry) {}
+
+  std::vector<MetricFamily> Collect() const override {
+    FamilyBuilder sessions("tcrl_sessions", "Sessions open on the server", MetricType::Gauge);
+    FamilyBuilder streams("tcrl_actor_streams", "Actor streams of all sessions", MetricType::Gauge);
+    FamilyBuilder env_steps("tcrl_env_steps_total", "Transitions the session learned from", MetricType::Counter);
+    FamilyBuilder gradient_steps("tcrl_gradient_steps_total", "Gradient steps the session's learner took",
+                                 MetricType::Counter);
+    FamilyBuilder episodes("tcrl_episodes_total", "Episodes the session's actors finished", MetricType::Counter);
+    FamilyBuilder last_return("tcrl_episode_return", "Return of the session's last finished episode",
+                              MetricType::Gauge);
+    FamilyBuilder mean_return("tcrl_episode_return_mean100", "Mean return of the session's last 100 episodes",
+                              MetricType::Gauge);
+    FamilyBuilder td_loss("tcrl_td_loss", "TD (critic) loss, averaged over the last ~100 gradient steps",
+                          MetricType::Gauge);
+    FamilyBuilder tc_loss("tcrl_tc_loss", "TC loss, averaged over the last ~100 gradient steps (0 without TC)",
+                          MetricType::Gauge);
+    FamilyBuilder target_updates("tcrl_target_updates_total", "Target network updates performed",
+                                 MetricType::Counter);
+    FamilyBuilder skipped("tcrl_target_updates_skipped_total", "Target updates the TC gate refused",
+                          MetricType::Counter);
+    FamilyBuilder replay("tcrl_replay_size", "Transitions in the session's replay buffer", MetricType::Gauge);
+    FamilyBuilder lag("tcrl_learner_lag", "Transitions received that the session's learner has not taken yet",
+                      MetricType::Gauge);
+    FamilyBuilder checkpoint_age("tcrl_checkpoint_age_seconds", "Seconds since the session's last good checkpoint",
+                                 MetricType::Gauge);
+    FamilyBuilder resident("process_resident_memory_bytes", "Resident memory of tcrl-server", MetricType::Gauge);
+    FamilyBuilder virtual_memory("process_virtual_memory_bytes", "Virtual memory of tcrl-server", MetricType::Gauge);
+
+    const auto open = registry_.snapshot();
+    double total_streams = 0;
+    const auto now = std::chrono::system_clock::now();
+    for (const auto& session : open) {
+      const SessionInfo& info = session->info();
+      const std::vector<ClientMetric::Label> labels = {{"session", info.id}, {"algo", info.spec.algo}, {"name", info.name}};
+      const PublishedStats published = session->published_stats();
+      const EpisodeSummary summary = session->episode_summary();
+      const agents::AgentStats& agent = published.agent;
+      total_streams += static_cast<double>(session->streams().size());
+      env_steps.add(static_cast<double>(session->env_steps()), labels);
+      gradient_steps.add(static_cast<double>(agent.gradient_steps), labels);
+      episodes.add(static_cast<double>(summary.episodes), labels);
+      if (summary.last_return) last_return.add(*summary.last_return, labels);
+      if (summary.mean_return_100) mean_return.add(*summary.mean_return_100, labels);
+      td_loss.add(published.smoothed_td_loss, labels);
+      tc_loss.add(published.smoothed_tc_loss, labels);
+      target_updates.add(static_cast<double>(agent.target_updates), labels);
+      skipped.add(static_cast<double>(agent.skipped_target_updates), labels);
+      replay.add(static_cast<double>(agent.replay_size), labels);
+      lag.add(static_cast<double>(session->pending()), labels);
+      if (const auto written = session->checkpoint_status().written_at) {
+        checkpoint_age.add(std::max(0.0, std::chrono::duration<double>(now - *written).count()), labels);
+      }
+    }
+    sessions.add(static_cast<double>(open.size()));
+    streams.add(total_streams);
+    const auto [resident_bytes, virtual_bytes] = process_memory_bytes();
+    resident.add(resident_bytes);
+    virtual_memory.add(virtual_bytes);
+
+    std::vector<MetricFamily> families;
+    for (FamilyBuilder* f : {&sessions, &streams, &env_steps, &gradient_steps, &episodes, &last_return, &mean_return,
+                             &td_loss, &tc_loss, &target_updates, &skipped, &replay, &lag, &checkpoint_age, &resident,
+                             &virtual_memory}) {
+      families.push_back(std::move(f->family));
+    }
+    return families;
+  }
+
+ private:
+  const SessionRegistry& registry_;
+};
+
+}  // namespace
+
+Metrics::Metrics(const std::string& bind_address, const SessionRegistry& registry)
+    : host_(bind_address.substr(0, bind_address.rfind(':'))),
+      requests_(std::make_shared<prometheus::Registry>()),
+      requests_total_(prometheus::BuildCounter()
+                          .Name("tcrl_requests_total")
+                          .Help("Requests handled, by op and by reply code (ok, an error code, or deferred)")
+                          .Register(*requests_)),
+      request_seconds_(prometheus::BuildHistogram()
+                           .Name("tcrl_request_duration_seconds")
+                           .Help("Time the network thread took to handle a request, by op")
+                           .Register(*requests_)),
+      sessions_(std::make_shared<SessionCollector>(registry)) {
+  try {
+    exposer_ = std::make_unique<prometheus::Exposer>(bind_address, 1);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot serve metrics on " + bind_address + ": " + e.what());
+  }
+  exposer_->RegisterCollectable(requests_);
+  exposer_->RegisterCollectable(sessions_);
+}
+
+Metrics::~Metrics() { exposer_.reset(); }
+
+std::string Metrics::url() const {
+  const auto ports = exposer_->GetListeningPorts();
+  return "http://" + host_ + ":" + (ports.empty() ? std::string("?") : std::to_string(ports.front())) + "/metrics";
+}
+
+void Metrics::count_request(const std::string& op, const std::string& code, double seconds) {
+  auto counter = counters_.find({op, code});
+  if (counter == counters_.end()) {
+    counter = counters_.emplace(std::make_pair(op, code), &requests_total_.Add({{"op", op}, {"code", code}})).first;
+  }
+  counter->second->Increment();
+  auto histogram = histograms_.find(op);
+  if (histogram == histograms_.end()) {
+    histogram = histograms_.emplace(op, &request_seconds_.Add({{"op", op}}, kRequestBuckets)).first;
+  }
+  histogram->second->Observe(seconds);
+}
+
+}  // namespace tcrl::service

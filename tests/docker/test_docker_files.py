@@ -1,0 +1,122 @@
+"""The docker/ files, checked without a Docker engine: compose.yaml, the Prometheus config
+and the Grafana provisioning parse and agree with each other, and every series the
+dashboard queries is one a live tcrl-server exports.
+
+TCRL_BIN_DIR names the folder of the executables (ctest sets it; default build/bin)."""
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import urllib.request
+
+import pytest
+import yaml
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+DOCKER = os.path.join(REPO, "docker")
+BIN_DIR = os.environ.get("TCRL_BIN_DIR", os.path.join(REPO, "build", "bin"))
+sys.path.insert(0, os.path.join(REPO, "clients", "python"))
+import tcrl  # noqa: E402
+
+
+def load_yaml(*path):
+    with open(os.path.join(DOCKER, *path), encoding="utf-8") as f:
+        return yaml.safe_load(f)
+
+
+def flag(command, name):
+    return command[command.index(name) + 1]
+
+
+@pytest.fixture(scope="module")
+def compose():
+    return load_yaml("compose.yaml")
+
+
+def test_prometheus_scrapes_the_port_the_server_serves_metrics_on(compose):
+    server = compose["services"]["server"]["command"]
+    metrics_port = flag(server, "--metrics-endpoint").rsplit(":", 1)[1]
+    targets = [t for job in load_yaml("prometheus.yml")["scrape_configs"] for c in job["static_configs"]
+               for t in c["targets"]]
+    assert targets == [f"server:{metrics_port}"]
+    prometheus = compose["services"]["prometheus"]
+    assert "./prometheus.yml:/etc/prometheus/prometheus.yml:ro" in prometheus["volumes"]
+    promtool = shutil.which("promtool")
+    if promtool:  # Debian's prometheus package has it
+        checked = subprocess.run([promtool, "check", "config", os.path.join(DOCKER, "prometheus.yml")],
+                                 capture_output=True, text=True)
+        assert checked.returncode == 0, checked.stdout + checked.stderr
+
+
+def test_grafana_loads_the_dashboard_from_the_prometheus_data_source(compose):
+    grafana = compose["services"]["grafana"]
+    for volume in grafana["volumes"]:
+        source = volume.split(":", 1)[0]
+        assert os.path.isdir(os.path.join(DOCKER, source)), volume
+    source = load_yaml("grafana", "provisioning", "datasources", "prometheus.yaml")["datasources"][0]
+    assert source["url"] == "http://prometheus:9090" and source["uid"] == "prometheus"
+    provider = load_yaml("grafana", "provisioning", "dashboards", "tcrl.yaml")["providers"][0]
+    assert provider["options"]["path"] == "/var/lib/grafana/dashboards"
+    home = grafana["environment"]["GF_DASHBOARDS_DEFAULT_HOME_DASHBOARD_PATH"]
+    assert os.path.isfile(os.path.join(DOCKER, "grafana", "dashboards", os.path.basename(home)))
+    dashboard = dashboard_json()
+    assert dashboard["uid"] == "tcrl"
+    for panel in dashboard["panels"]:
+        assert panel["datasource"]["uid"] == source["uid"], panel["title"]
+
+
+def test_every_client_service_has_the_keys_the_curve_server_needs(compose):
+    services = compose["services"]
+    assert "--curve-secret-key" in services["server"]["command"]
+    for name, service in services.items():
+        text = json.dumps(service)
+        if "tcp://server:5555" in text and "python" not in name:
+            assert "--server-key" in text and "--client-key" in text, name
+        if "tcp://server:5555" in text:
+            assert service["environment"]["TCRL_CLIENT_KEY"].endswith(".key_secret"), name
+
+
+def dashboard_json():
+    with open(os.path.join(DOCKER, "grafana", "dashboards", "tcrl.json"), encoding="utf-8") as f:
+        return json.load(f)
+
+
+def exported_names():
+    """The metric names a server with one trained, checkpointed session exports."""
+    with tempfile.TemporaryDirectory() as state:
+        server = subprocess.Popen([os.path.join(BIN_DIR, "tcrl-server"), "--endpoint", "tcp://127.0.0.1:*",
+                                   "--log-level", "warn", "--learner", "sync", "--state-dir", state,
+                                   "--metrics-endpoint", "127.0.0.1:0"], stdout=subprocess.PIPE, text=True)
+        try:
+            endpoint = server.stdout.readline().strip().rsplit(" ", 1)[-1]
+            url = server.stdout.readline().strip().rsplit(" ", 1)[-1]
+            with tcrl.Client(endpoint) as client:
+                session = client.create_session(algo="dqn", obs_dim=2, action={"n": 2})
+                session.step([0.0, 0.0], reset=True)
+                session.step([0.1, 0.0], reward=1.0, terminated=True)
+                session.save()
+            with urllib.request.urlopen(url, timeout=10) as response:
+                text = response.read().decode()
+        finally:
+            server.terminate()
+            server.wait(timeout=20)
+    names = set()
+    for line in text.splitlines():
+        if line and not line.startswith("#"):
+            name = re.split(r"[{ ]", line, maxsplit=1)[0]
+            names.add(re.sub(r"_(bucket|sum|count)$", "", name))
+            names.add(name)
+    return names
+
+
+def test_every_series_the_dashboard_queries_is_exported():
+    queried = set()
+    for panel in dashboard_json()["panels"]:
+        for target in panel["targets"]:
+            queried |= set(re.findall(r"\b((?:tcrl|process)_[a-z0-9_]+)\b", target["expr"]))
+    queried |= set(re.findall(r"\b(tcrl_[a-z0-9_]+)\b", json.dumps(dashboard_json()["templating"])))
+    exported = exported_names()
+    assert queried and queried <= exported, sorted(queried - exported)
