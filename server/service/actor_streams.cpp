@@ -50,7 +50,8 @@ StepOutcome ActorStreams::step(Session& session, StepRequest step, bool sync, Cl
     ++stream.episode_length;
     const bool ends = step.terminated || step.truncated;
     session.learn({*stream.prev_obs, stream.prev_action, *step.reward, step.obs, step.terminated, step.truncated},
-                  sync, ends ? std::optional<double>(stream.episode_return) : std::nullopt);
+                  sync, ends ? std::optional<EpisodeEnd>(EpisodeEnd{stream.episode_return, stream.episode_length, step.actor})
+                             : std::nullopt);
     if (ends) {
       outcome.episode_return = stream.episode_return;
       outcome.episode_length = stream.episode_length;

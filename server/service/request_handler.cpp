@@ -132,6 +132,42 @@ Value checkpoint_value(const CheckpointStatus& status) {
   return Value(std::move(m));
 }
 
+// The action space as create takes it: {"n": k}, {"low": [...], "high": [...]}, or both.
+Value action_space_value(const agents::ActionSpace& space) {
+  Map m;
+  if (space.has_discrete()) m.emplace_back("n", space.n);
+  if (!space.low.empty()) {
+    m.emplace_back("low", proto::number_array(std::vector<double>(space.low.begin(), space.low.end())));
+    m.emplace_back("high", proto::number_array(std::vector<double>(space.high.begin(), space.high.end())));
+  }
+  return Value(std::move(m));
+}
+
+// What a session is, for stats and list: how it was made and when it was last used.
+void add_description(Map& m, const Session& session) {
+  const SessionInfo& info = session.info();
+  m.emplace_back("algo", info.spec.algo);
+  m.emplace_back("name", info.name);
+  m.emplace_back("obs_dim", info.spec.obs_dim);
+  m.emplace_back("action", action_space_value(info.spec.action));
+  m.emplace_back("seed", static_cast<std::int64_t>(info.spec.seed));
+  Map config;
+  for (const auto& [name, value] : session.effective_config()) config.emplace_back(name, value);
+  m.emplace_back("config", std::move(config));
+  m.emplace_back("created_at", session.created_at() > 0 ? Value(session.created_at()) : Value());
+  m.emplace_back("last_active_at", session.last_active_at());
+}
+
+// One history entry; env_steps and time are null when not known (restored from format < 5).
+Value episode_value(std::int64_t episode, const EpisodeRecord& e) {
+  return Value(Map{{"episode", episode},
+                   {"return", e.episode_return},
+                   {"length", e.length},
+                   {"env_steps", e.env_steps >= 0 ? Value(e.env_steps) : Value()},
+                   {"time", e.time > 0 ? Value(e.time) : Value()},
+                   {"actor", e.actor}});
+}
+
 // Bytes of an act reply for rows actions, at most: msgpack float64 is 9 bytes, an int at
 // most 9, an array header 5, and the envelope well under 64 plus the id.
 std::size_t act_reply_bytes(std::size_t rows, const agents::ActionSpace& space) {
@@ -404,6 +440,7 @@ std::optional<Map> RequestHandler::act(Request& request) {
   }
   // One observation is a batch of one: row 0's act stream.
   const auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise);
+  session->mark_active();
   if (!obs.batch) return Map{{"action", action_value(actions.front())}};
   Array values;
   for (const auto& a : actions) values.push_back(action_value(a));
@@ -454,6 +491,7 @@ std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
     return std::nullopt;  // answered when the learner has taken a transition
   }
   const StepOutcome outcome = streams.step(*session, std::move(step), options_.sync_learner, Clock::now());
+  session->mark_active();
   if (!plan.starts_episode && learner_ != nullptr) learner_->notify();
   return step_reply(outcome, false);
 }
@@ -499,22 +537,52 @@ std::optional<Map> RequestHandler::queue_transitions(Session& session, Parked& p
     session.learn(parked.transitions[parked.queued++], options_.sync_learner);
   }
   if (n > 0 && learner_ != nullptr) learner_->notify();
+  if (n > 0) session.mark_active();
   if (parked.queued < parked.transitions.size()) return std::nullopt;
   return Map{{"observed", static_cast<std::int64_t>(parked.transitions.size())}};
 }
 
 std::optional<Map> RequestHandler::stats(Request& request) {
   const std::shared_ptr<Session>& session = request.session;
-  Map stats = std::get<Map>(stats_value(session->published_stats()).data);
+  const Value& body = request.body;
+  const Value* last = body.find("last_episodes");
+  const Value* since = body.find("since_episode");
+  if (last != nullptr && since != nullptr) {
+    throw proto::ProtocolError(proto::code::kBadField, "give last_episodes or since_episode, not both");
+  }
+  const std::deque<EpisodeRecord>& history = session->history();
+  const std::int64_t first_kept = session->episodes() - static_cast<std::int64_t>(history.size());
+  std::size_t from = 0;  // into history
+  if (last != nullptr) {
+    const auto n = static_cast<std::size_t>(proto::integer_field(body, "last_episodes", 0, INT64_MAX));
+    from = history.size() - std::min(n, history.size());
+  } else if (since != nullptr) {
+    const std::int64_t k = proto::integer_field(body, "since_episode", 0, INT64_MAX);
+    from = static_cast<std::size_t>(std::clamp<std::int64_t>(k - first_kept, 0, static_cast<std::int64_t>(history.size())));
+  }
+  const PublishedStats published = session->published_stats();
+  Map stats = std::get<Map>(stats_value(published).data);
   Array returns;
-  for (double r : session->returns()) returns.emplace_back(r);
+  Array entries;
+  for (std::size_t i = from; i < history.size(); ++i) {
+    returns.emplace_back(history[i].episode_return);
+    if (last != nullptr || since != nullptr) entries.push_back(episode_value(first_kept + static_cast<std::int64_t>(i), history[i]));
+  }
+  const EpisodeSummary episodes = session->episode_summary();
   stats.emplace_back("env_steps", session->env_steps());
   stats.emplace_back("episodes", session->episodes());
   stats.emplace_back("returns", std::move(returns));
+  if (last != nullptr || since != nullptr) stats.emplace_back("history", std::move(entries));
+  stats.emplace_back("summary", Map{{"episodes", episodes.episodes},
+                                    {"last_return", episodes.last_return ? Value(*episodes.last_return) : Value()},
+                                    {"mean_return_100", episodes.mean_return_100 ? Value(*episodes.mean_return_100) : Value()},
+                                    {"td_loss", published.smoothed_td_loss},
+                                    {"tc_loss", published.smoothed_tc_loss},
+                                    {"env_steps_per_s", session->rates().env_steps_per_second()},
+                                    {"gradient_steps_per_s", session->rates().gradient_steps_per_second()}});
   stats.emplace_back("actors", static_cast<std::int64_t>(session->streams().size()));
   stats.emplace_back("pending_transitions", static_cast<std::int64_t>(session->pending()));
-  stats.emplace_back("algo", session->info().spec.algo);
-  stats.emplace_back("name", session->info().name);
+  add_description(stats, *session);
   if (keys_ != nullptr) stats.emplace_back("owner", keys_->name_of(session->info().owner));
   stats.emplace_back("inputs", inputs_value(session->input_scaler()));
   if (!session->input_warning().empty()) stats.emplace_back("input_warning", session->input_warning());
@@ -526,12 +594,8 @@ std::optional<Map> RequestHandler::list(Request& request) {
   Array sessions;
   for (const auto& s : registry_.snapshot()) {
     if (!may_reach(request.client, s->info().owner)) continue;  // with CURVE, a client sees its own
-    Map entry = {{"session", s->info().id},
-                 {"algo", s->info().spec.algo},
-                 {"name", s->info().name},
-                 {"obs_dim", s->info().spec.obs_dim},
-                 {"env_steps", s->env_steps()},
-                 {"episodes", s->episodes()}};
+    Map entry = {{"session", s->info().id}, {"env_steps", s->env_steps()}, {"episodes", s->episodes()}};
+    add_description(entry, *s);
     if (keys_ != nullptr) entry.emplace_back("owner", keys_->name_of(s->info().owner));
     sessions.emplace_back(std::move(entry));
   }

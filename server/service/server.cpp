@@ -56,7 +56,15 @@ std::size_t Server::restored() { return restorer_ ? restorer_->wait() : 0; }
 std::size_t Server::to_restore() const { return restorer_ ? restorer_->to_restore() : 0; }
 
 bool Server::run(const std::atomic<bool>& stop, std::atomic<bool>* reload_keys) {
+  auto next_rate_sample = std::chrono::steady_clock::now();
   loop_.run(stop, [&] {
+    if (const auto now = std::chrono::steady_clock::now(); now >= next_rate_sample) {  // for stats' steps per second
+      next_rate_sample = now + std::chrono::seconds(1);
+      const double unix_time = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+      for (const auto& session : registry_.snapshot()) {
+        session->rates().sample(unix_time, session->env_steps(), session->published_stats().agent.gradient_steps);
+      }
+    }
     if (reload_keys != nullptr && reload_keys->exchange(false)) {
       if (keys_) {
         keys_->reload();

@@ -13,12 +13,44 @@
 #include "proto/fields.h"
 
 namespace tcrl::service {
+namespace {
+
+double unix_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+void StepRates::sample(double unix_time, std::int64_t env_steps, std::int64_t gradient_steps) {
+  samples_.push_back({unix_time, env_steps, gradient_steps});
+  while (samples_.size() > 2 && samples_.back().time - samples_[1].time >= kWindowSeconds) samples_.pop_front();
+}
+
+double StepRates::env_steps_per_second() const {
+  if (samples_.size() < 2 || samples_.back().time - samples_.front().time < 1.0) return 0.0;
+  return static_cast<double>(samples_.back().env_steps - samples_.front().env_steps) /
+         (samples_.back().time - samples_.front().time);
+}
+
+double StepRates::gradient_steps_per_second() const {
+  if (samples_.size() < 2 || samples_.back().time - samples_.front().time < 1.0) return 0.0;
+  return static_cast<double>(samples_.back().gradient_steps - samples_.front().gradient_steps) /
+         (samples_.back().time - samples_.front().time);
+}
+
 
 Session::Session(SessionInfo info)
     : info_(std::move(info)),
+      effective_config_([this] {
+        std::vector<std::pair<std::string, std::string>> fields;
+        for (const auto& f : agents::describe_config(info_.spec.algo, info_.spec.settings)) fields.emplace_back(f.name, f.value);
+        return fields;
+      }()),
       memory_bytes_(agents::estimated_memory_bytes(info_.spec)),
       agent_(agents::make_agent(info_.spec)),
       policy_(agent_->make_policy(agents::stream_seed(info_.spec.seed, agents::RandomStream::exploration))),
+      created_at_(unix_now()),
+      last_active_at_(created_at_),
       scaler_(agent_->input_config(), info_.spec.obs_dim) {
   policy_->set_input_scaler(&scaler_);  // changed only on the network thread, which acts
   published_.agent = agent_->stats();
@@ -94,20 +126,24 @@ void Session::observe_locked(const PendingTransition& t) {
   agent_->observe({t.obs, t.action, t.reward, t.next_obs, t.terminated, t.truncated});
 }
 
-void Session::record_episode_locked(double episode_return) {
+void Session::record_episode_locked(EpisodeRecord record) {
   ++episodes_;
-  returns_.push_back(episode_return);
-  if (returns_.size() > kMaxReturns) returns_.pop_front();
+  history_.push_back(std::move(record));
+  if (history_.size() > kMaxReturns) history_.pop_front();
 }
+
+void Session::mark_active() { last_active_at_ = unix_now(); }
 
 EpisodeSummary Session::episode_summary() const {
   std::lock_guard lock(queue_mutex_);
   EpisodeSummary summary;
   summary.episodes = episodes_;
-  if (returns_.empty()) return summary;
-  summary.last_return = returns_.back();
-  const std::size_t n = std::min<std::size_t>(100, returns_.size());
-  summary.mean_return_100 = std::accumulate(returns_.end() - static_cast<std::ptrdiff_t>(n), returns_.end(), 0.0) / n;
+  if (history_.empty()) return summary;
+  summary.last_return = history_.back().episode_return;
+  const std::size_t n = std::min<std::size_t>(100, history_.size());
+  double sum = 0.0;
+  for (auto it = history_.end() - static_cast<std::ptrdiff_t>(n); it != history_.end(); ++it) sum += it->episode_return;
+  summary.mean_return_100 = sum / static_cast<double>(n);
   return summary;
 }
 
@@ -142,7 +178,7 @@ std::size_t Session::room(std::size_t max_lag, bool sync, std::size_t wanted) {
   return free;
 }
 
-void Session::learn(const RawTransition& raw, bool sync, std::optional<double> episode_return) {
+void Session::learn(const RawTransition& raw, bool sync, std::optional<EpisodeEnd> episode_end) {
   // One critical section (sync: under learn_mutex_ too, in the snapshot's lock order), so a
   // snapshot sees the scaling, the transition and the bookkeeping agree.
   std::unique_lock learn_lock(learn_mutex_, std::defer_lock);
@@ -157,7 +193,10 @@ void Session::learn(const RawTransition& raw, bool sync, std::optional<double> e
     publish_locked(agent_->train_due() > 0);
   }
   ++env_steps_;
-  if (episode_return) record_episode_locked(*episode_return);
+  if (episode_end) {
+    record_episode_locked({episode_end->episode_return, episode_end->length, env_steps_.load(), unix_now(),
+                           std::move(episode_end->actor)});
+  }
   if (!sync) queue_.push_back(std::move(transition));
 }
 
@@ -207,7 +246,7 @@ std::size_t Session::pending() const {
 }
 
 std::string Session::metadata_json(std::int64_t env_steps, std::int64_t episodes,
-                                   const std::deque<double>& returns) const {
+                                   const std::deque<EpisodeRecord>& history) const {
   nlohmann::json settings = nlohmann::json::object();
   for (const auto& [key, value] : info_.spec.settings) {
     std::visit([&, k = key](const auto& v) { settings[k] = v; }, value);
@@ -216,7 +255,10 @@ std::string Session::metadata_json(std::int64_t env_steps, std::int64_t episodes
   // Every setting, defaults included, so a restore rebuilds this agent even after a
   // release changes a default.
   nlohmann::json effective = nlohmann::json::object();
-  for (const auto& field : agents::describe_config(spec.algo, spec.settings)) effective[field.name] = field.value;
+  for (const auto& [name, value] : effective_config_) effective[name] = value;
+  // [return, length, env steps, time, actor] per episode: compact, for 10 000 of them.
+  nlohmann::json history_json = nlohmann::json::array();
+  for (const EpisodeRecord& e : history) history_json.push_back({e.episode_return, e.length, e.env_steps, e.time, e.actor});
   return nlohmann::json{{"format", kCheckpointFormat},
                         {"session", info_.id},
                         {"name", info_.name},
@@ -229,7 +271,9 @@ std::string Session::metadata_json(std::int64_t env_steps, std::int64_t episodes
                         {"effective_config", effective},
                         {"env_steps", env_steps},
                         {"episodes", episodes},
-                        {"returns", returns}}
+                        {"created_at", created_at_},
+                        {"last_active_at", last_active_at_.load()},
+                        {"history", history_json}}
       .dump();
 }
 
@@ -244,7 +288,7 @@ SessionSnapshot Session::snapshot() {
   std::lock_guard lock(learn_mutex_);
   std::int64_t env_steps = 0;
   std::int64_t episodes = 0;
-  std::deque<double> returns;
+  std::deque<EpisodeRecord> history;
   std::deque<PendingTransition> queued;
   std::ostringstream input_state;
   bool wake_waiter = false;
@@ -253,7 +297,7 @@ SessionSnapshot Session::snapshot() {
     std::lock_guard queue_lock(queue_mutex_);
     env_steps = env_steps_.load();
     episodes = episodes_;
-    returns = returns_;
+    history = history_;
     nn::StateWriter input_out(input_state);
     scaler_.save_state(input_out);
     queued.swap(queue_);
@@ -271,7 +315,7 @@ SessionSnapshot Session::snapshot() {
     policy_->save_rng(out);
   }
   out.bytes(input_state.str());
-  return {metadata_json(env_steps, episodes, returns), std::move(state).str(), env_steps, agent_->stats().gradient_steps};
+  return {metadata_json(env_steps, episodes, history), std::move(state).str(), env_steps, agent_->stats().gradient_steps};
 }
 
 void Session::record_checkpoint(const SessionSnapshot& snapshot, const std::string& path) {
@@ -319,7 +363,22 @@ void Session::load_state(nn::StateReader& in, const std::string& metadata) {
   }
   env_steps_ = meta.at("env_steps").get<std::int64_t>();
   episodes_ = meta.at("episodes").get<std::int64_t>();
-  returns_ = meta.at("returns").get<std::deque<double>>();
+  history_.clear();
+  if (meta.contains("history")) {  // format 5
+    for (const auto& e : meta.at("history")) {
+      history_.push_back({e.at(0).get<double>(), e.at(1).get<std::int64_t>(), e.at(2).get<std::int64_t>(),
+                          e.at(3).get<double>(), e.at(4).get<std::string>()});
+    }
+    created_at_ = meta.at("created_at").get<double>();
+    last_active_at_ = meta.at("last_active_at").get<double>();
+  } else {  // returns only; when the session was made is not known either
+    for (double r : meta.at("returns").get<std::vector<double>>()) history_.push_back({r, 0, -1, 0.0, ""});
+    created_at_ = 0.0;
+  }
+  if (history_.size() > kMaxReturns || static_cast<std::int64_t>(history_.size()) > episodes_) {
+    throw std::runtime_error("the checkpoint holds " + std::to_string(history_.size()) + " episodes of history for " +
+                             std::to_string(episodes_) + " episodes");
+  }
 }
 
 }  // namespace tcrl::service

@@ -92,6 +92,41 @@ struct PublishedStats {
   static constexpr double kLossSmoothingSteps = 100.0;
 };
 
+// One finished episode, as stats' history reports it.
+struct EpisodeRecord {
+  double episode_return = 0.0;
+  std::int64_t length = 0;      // its transitions
+  std::int64_t env_steps = -1;  // the session's env steps when it ended; -1: unknown (restored from format < 5)
+  double time = 0.0;            // Unix seconds when it ended; 0: unknown
+  std::string actor;            // the actor stream it ran on
+};
+
+// What a transition that ends an episode carries besides itself.
+struct EpisodeEnd {
+  double episode_return = 0.0;
+  std::int64_t length = 0;
+  std::string actor;
+};
+
+// Env and gradient steps per second over the last minute, from samples the network
+// thread takes about once a second (network thread only).
+class StepRates {
+ public:
+  void sample(double unix_time, std::int64_t env_steps, std::int64_t gradient_steps);
+  // Zero until two samples a second or more apart.
+  double env_steps_per_second() const;
+  double gradient_steps_per_second() const;
+
+ private:
+  struct Sample {
+    double time;
+    std::int64_t env_steps;
+    std::int64_t gradient_steps;
+  };
+  static constexpr double kWindowSeconds = 60.0;
+  std::deque<Sample> samples_;
+};
+
 // The episode bookkeeping in brief, readable from any thread.
 struct EpisodeSummary {
   std::int64_t episodes = 0;
@@ -101,7 +136,7 @@ struct EpisodeSummary {
 
 class Session {
  public:
-  // Kept returns; older episodes are still counted in episodes().
+  // Kept episodes (history()); older ones are still counted in episodes().
   static constexpr std::size_t kMaxReturns = 10000;
 
   // Throws agents::ConfigError on a bad spec.
@@ -116,6 +151,8 @@ class Session {
   void load_state(nn::StateReader& in, const std::string& metadata);
 
   const SessionInfo& info() const { return info_; }
+  // Every setting of the agent, defaults included, by name, as text (what --show-config prints).
+  const std::vector<std::pair<std::string, std::string>>& effective_config() const { return effective_config_; }
 
   // Checkpoint bookkeeping, set by whoever writes or reads the session's checkpoints; any
   // thread.
@@ -164,7 +201,7 @@ class Session {
   // and learns it inline (sync) or queues it for the learner (async; the caller checked
   // room()). A transition that ends an episode carries its return, recorded with it so a
   // snapshot never sees one without the other.
-  void learn(const RawTransition& transition, bool sync, std::optional<double> episode_return = std::nullopt);
+  void learn(const RawTransition& transition, bool sync, std::optional<EpisodeEnd> episode_end = std::nullopt);
   // Called (on the learner's or the writer's thread) when queue space opens for a waiter.
   void set_room_listener(std::function<void()> listener) { room_listener_ = std::move(listener); }
 
@@ -184,20 +221,28 @@ class Session {
   // Network-thread bookkeeping.
   ActorStreams& streams() { return streams_; }
   std::int64_t episodes() const { return episodes_; }
-  const std::deque<double>& returns() const { return returns_; }
+  // The last kMaxReturns episodes, oldest first: the first is episode episodes() - size().
+  const std::deque<EpisodeRecord>& history() const { return history_; }
+  // Unix seconds the session was created (kept in checkpoints), and last fed or asked for
+  // actions (step, observe, act).
+  double created_at() const { return created_at_; }
+  double last_active_at() const { return last_active_at_.load(); }
+  void mark_active();
+  StepRates& rates() { return rates_; }
   // Any thread (metrics): under the bookkeeping's lock, which the learner holds only briefly.
   EpisodeSummary episode_summary() const;
 
  private:
   void observe_locked(const PendingTransition& t);
-  void record_episode_locked(double episode_return);
+  void record_episode_locked(EpisodeRecord record);
   // queue_mutex_ held: counts obs into the scaling, and warns once of unscaled inputs.
   void see_input_locked(std::span<const double> obs, double reward);
   // learn_mutex_ held: the stats, and the acting weights when policy is set.
   void publish_locked(bool policy);
-  std::string metadata_json(std::int64_t env_steps, std::int64_t episodes, const std::deque<double>& returns) const;
+  std::string metadata_json(std::int64_t env_steps, std::int64_t episodes, const std::deque<EpisodeRecord>& history) const;
 
   SessionInfo info_;
+  std::vector<std::pair<std::string, std::string>> effective_config_;
   std::size_t memory_bytes_;
   std::mutex learn_mutex_;
   std::unique_ptr<agents::Agent> agent_;
@@ -209,7 +254,7 @@ class Session {
   mutable std::mutex stats_mutex_;
   PublishedStats published_;
   // Under queue_mutex_: the queue, and every write to the bookkeeping (env_steps_,
-  // episodes_, returns_) and to the input scaling, so a snapshot sees them agree. The
+  // episodes_, history_) and to the input scaling, so a snapshot sees them agree. The
   // network thread, their only writer, reads them without it.
   mutable std::mutex queue_mutex_;
   std::deque<PendingTransition> queue_;
@@ -217,7 +262,10 @@ class Session {
   std::function<void()> room_listener_;
   std::atomic<std::int64_t> env_steps_{0};
   std::int64_t episodes_ = 0;
-  std::deque<double> returns_;
+  std::deque<EpisodeRecord> history_;
+  double created_at_;
+  std::atomic<double> last_active_at_;
+  StepRates rates_;
   agents::InputScaler scaler_;
   std::string input_warning_;
   ActorStreams streams_;

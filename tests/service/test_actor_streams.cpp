@@ -54,8 +54,11 @@ TEST_CASE("a stream forms one transition per step and ends its episode with the 
   CHECK(*ended.episode_return == 3.5);
   CHECK(ended.episode_length == 2);
   CHECK(session.env_steps() == 2);
-  REQUIRE(session.returns().size() == 1);
-  CHECK(session.returns().back() == 3.5);
+  REQUIRE(session.history().size() == 1);
+  CHECK(session.history().back().episode_return == 3.5);
+  CHECK(session.history().back().length == 2);
+  CHECK(session.history().back().actor == "a");
+  CHECK(session.history().back().env_steps == session.env_steps());
   // After the end, the next step starts an episode: no reward is owed.
   CHECK(streams.plan(step("a", 0.0)).starts_episode);
 }

@@ -125,6 +125,11 @@ TEST_CASE("format-3 checkpoints, from before agents dropped their own policy cop
     CHECK(session->env_steps() == want.at("env_steps").get<std::int64_t>());
     CHECK(session->episodes() == want.at("episodes").get<std::int64_t>());
     CHECK(session->published_stats().agent.gradient_steps == want.at("gradient_steps").get<std::int64_t>());
+    // Returns only: when each episode ended, and on which actor, was not kept before format 5.
+    REQUIRE_FALSE(session->history().empty());
+    CHECK(session->history().back().env_steps == -1);
+    CHECK(session->history().back().time == 0.0);
+    CHECK(session->created_at() == 0.0);
     std::vector<double> rows;
     for (const auto& probe : want.at("probes")) {
       for (double v : probe) rows.push_back(v);

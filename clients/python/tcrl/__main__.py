@@ -1,8 +1,12 @@
 """The tcrl command (or python3 -m tcrl): look at and manage the sessions of a running
 tcrl-server.
 
-    tcrl [--endpoint E] [--server-key S.key --client-key C.key_secret] hello | list | stats SESSION
-    tcrl ... save SESSION | close SESSION | export SESSION out.onnx | out.json
+    tcrl [--endpoint E] [--server-key S.key --client-key C.key_secret] hello | list | save SESSION | close SESSION
+    tcrl ... stats SESSION [--history N | --since K | --returns] | export SESSION out.onnx | out.json
+
+stats prints the session's statistics and summary without the episode returns; --history
+N adds its last N episodes (return, length, env step, time, actor), --since K those from
+episode K on, --returns every kept return as before.
 
 Prints the reply as JSON on stdout. Exits 1 with the error code and message on stderr
 when the server refuses, 2 on a usage error.
@@ -32,8 +36,13 @@ def make_parser():
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands.add_parser("hello", help="the server's version, algorithms and limits")
     commands.add_parser("list", help="every session: id, algo, name, obs_dim, env_steps, episodes")
-    for name, text in (("stats", "a session's learning statistics"), ("save", "write a session's checkpoint"),
-                       ("close", "drop a session and its learning state")):
+    stats = commands.add_parser("stats", help="a session's learning statistics and summary")
+    stats.add_argument("session", help="session id")
+    history = stats.add_mutually_exclusive_group()
+    history.add_argument("--history", type=int, metavar="N", help="also its last N episodes")
+    history.add_argument("--since", type=int, metavar="K", help="also its episodes from episode K on")
+    history.add_argument("--returns", action="store_true", help="also every kept episode return")
+    for name, text in (("save", "write a session's checkpoint"), ("close", "drop a session and its learning state")):
         commands.add_parser(name, help=text).add_argument("session", help="session id")
     export = commands.add_parser("export", help="write a session's greedy policy to run without a server: "
                                  "PATH.onnx as ONNX, any other PATH as the portable tcrl-policy file (JSON)")
@@ -55,6 +64,23 @@ def export(client, session_id, path):
             "env_steps": policy.env_steps}
 
 
+def stats(client, args):
+    """The stats reply, its returns cut to what was asked for (none by default)."""
+    fields = {"session": args.session}
+    if args.history is not None:
+        fields["last_episodes"] = args.history
+    elif args.since is not None:
+        fields["since_episode"] = args.since
+    elif not args.returns:
+        fields["last_episodes"] = 0
+    reply = client.request("stats", **fields)
+    if args.history is None and args.since is None:
+        reply["stats"].pop("history", None)
+        if not args.returns:
+            reply["stats"].pop("returns", None)
+    return reply
+
+
 def main(argv=None):
     args = make_parser().parse_args(argv)
     try:
@@ -66,6 +92,8 @@ def main(argv=None):
                 reply = client.list()
             elif args.command == "export":
                 reply = export(client, args.session, args.path)
+            elif args.command == "stats":
+                reply = stats(client, args)
             else:
                 reply = client.request(args.command, session=args.session)
     except (TcrlError, OSError, ImportError, ValueError) as e:  # a refusal, a file, no onnx package, a bad key

@@ -237,12 +237,26 @@ class Session:
         by_size = (int(limits.get("max_message_bytes", 1 << 20)) - 1024) // (len(wire.pack(encoded_item)) + 16)
         return max(1, min(int(limits.get("max_batch", 4096)), by_size))
 
-    def stats(self):
+    def stats(self, last_episodes=None, since_episode=None):
         """Learning statistics: gradient_steps, target_updates, skipped_target_updates,
-        nonfinite_steps, last_td_loss, last_tc_loss, nets_finite, epsilon (DQN) or noise_scale (DDPG),
-        env_steps, episodes, returns (the last 10 000 episode returns), actors,
-        pending_transitions, algo, name."""
-        return wire.reply_field(self._request("stats"), "stats", "stats", dict)
+        nonfinite_steps, last_td_loss, last_tc_loss, td_loss and tc_loss (averaged over about
+        100 gradient steps), replay_size, nets_finite, epsilon (DQN) or noise_scale (DDPG),
+        env_steps, episodes, returns (the last 10 000 episode returns), summary (last and
+        last-100 mean return, smoothed losses, env and gradient steps per second), actors,
+        pending_transitions, and how the session was made: algo, name, obs_dim, action,
+        seed, config (every setting), created_at and last_active_at (Unix seconds).
+
+        With ``last_episodes=N`` or ``since_episode=K``, ``returns`` holds only those
+        episodes and ``history`` lists them: episode number, return, length, env_steps when
+        it ended, time and actor. Watching a long run with ``last_episodes`` costs little."""
+        fields = {}
+        if last_episodes is not None and since_episode is not None:
+            raise ValueError("give last_episodes or since_episode, not both")
+        if last_episodes is not None:
+            fields["last_episodes"] = last_episodes
+        if since_episode is not None:
+            fields["since_episode"] = since_episode
+        return wire.reply_field(self._request("stats", **fields), "stats", "stats", dict)
 
     def export(self):
         """The session's greedy policy as a tcrl.Policy, which runs without the server: its

@@ -26,8 +26,14 @@ def test_the_command_line_shows_and_manages_sessions(start_server, tmp_path):
     assert hello.returncode == 0 and json.loads(hello.stdout)["server"] == "tcrl"
     listed = json.loads(tcrl_command("--endpoint", endpoint, "list").stdout)
     assert [(s["session"], s["name"]) for s in listed] == [(session.id, "chiller")]
-    stats = json.loads(tcrl_command("--endpoint", endpoint, "stats", session.id).stdout)
-    assert stats["stats"]["returns"] == [1.0]
+    stats = json.loads(tcrl_command("--endpoint", endpoint, "stats", session.id).stdout)["stats"]
+    assert "returns" not in stats and stats["summary"]["episodes"] == 1 and stats["summary"]["last_return"] == 1.0
+    assert stats["algo"] == "dqn" and stats["action"] == {"n": 2} and "gamma" in stats["config"]
+    history = json.loads(tcrl_command("--endpoint", endpoint, "stats", session.id, "--history", "5").stdout)["stats"]
+    assert history["returns"] == [1.0]
+    assert [(e["episode"], e["return"], e["length"], e["env_steps"]) for e in history["history"]] == [(0, 1.0, 1, 1)]
+    every = json.loads(tcrl_command("--endpoint", endpoint, "stats", session.id, "--returns").stdout)["stats"]
+    assert every["returns"] == [1.0] and "history" not in every
     saved = json.loads(tcrl_command("--endpoint", endpoint, "save", session.id).stdout)
     assert os.path.isfile(saved["path"])
     assert tcrl_command("--endpoint", endpoint, "close", session.id).returncode == 0

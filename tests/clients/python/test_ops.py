@@ -278,3 +278,19 @@ def test_a_hybrid_session_answers_tuples_and_takes_tuples_or_maps(client):
     assert session.observe(transitions) == 2
     with pytest.raises(tcrl.BadField, match="discrete"):
         session.observe([{"obs": [0.0, 0.0], "action": (9, [0.0, 0.0]), "reward": 0.0, "next_obs": [0.0, 0.0]}])
+
+
+def test_stats_gives_part_of_the_history_on_request(endpoint):
+    with tcrl.Client(endpoint) as client:
+        session = client.create_session(algo="dqn", obs_dim=2, action={"n": 2})
+        for e in range(3):
+            session.step(np.zeros(2), reset=True, actor="north")
+            session.step(np.ones(2), reward=float(e), terminated=True, actor="north")
+        assert session.stats()["returns"] == [0.0, 1.0, 2.0] and "history" not in session.stats()
+        last = session.stats(last_episodes=2)
+        assert last["returns"] == [1.0, 2.0]
+        assert [(h["episode"], h["actor"], h["env_steps"]) for h in last["history"]] == [(1, "north", 2), (2, "north", 3)]
+        assert [h["episode"] for h in session.stats(since_episode=2)["history"]] == [2]
+        with pytest.raises(ValueError):
+            session.stats(last_episodes=1, since_episode=1)
+        assert session.stats()["summary"]["mean_return_100"] == 1.0
