@@ -339,7 +339,9 @@ TEST_CASE("a client whose replies are lost retries without a step applied twice"
     return drop;
   });
   const auto o = options_for("cartpole", "dqn", 2, 600);
-  clients::LazyPirateClient client(proxy.endpoint(), 300, 3);
+  // Each dropped reply costs one timeout; 1 s leaves room for a slow machine (sanitizers, a
+  // build alongside), so that only the drops cause retries.
+  clients::LazyPirateClient client(proxy.endpoint(), 1000, 3);
   const std::string session = clients::create_session(client, o, {});
   clients::ServerController controller(client, session, "a1");
   const auto run = clients::run_episodes(o, controller, nullptr);
