@@ -38,6 +38,7 @@ add_library(tcrl_service
   service/client_keys.cpp
   service/zap_authenticator.cpp
   service/metrics.cpp
+  service/log_format.cpp
   service/server.cpp)
 target_link_libraries(tcrl_service PUBLIC tcrl_agents tcrl_proto tcrl_curve cppzmq spdlog::spdlog prometheus-cpp::pull
                       PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)

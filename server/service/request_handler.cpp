@@ -192,25 +192,24 @@ RequestHandler::RequestHandler(const ServerOptions& options, SessionRegistry& re
       metrics_(metrics) {}
 
 std::optional<std::string> RequestHandler::answer(const Value& id, const std::function<std::optional<Map>()>& run,
-                                                  std::string* code) {
-  std::string ignored;
-  std::string& reply_code = code != nullptr ? *code : ignored;
-  reply_code = "ok";
+                                                  Outcome* outcome) {
+  Outcome ignored;
+  Outcome& out = outcome != nullptr ? *outcome : ignored;
+  out = Outcome{};
   try {
     std::optional<Map> fields = run();
     if (!fields) return std::nullopt;
     return ok_reply(id, std::move(*fields), options_.max_reply_bytes);
   } catch (const proto::ProtocolError& e) {
-    reply_code = e.code();
-    spdlog::debug("request failed: {}: {}", e.code(), e.what());
+    out = {e.code(), e.what()};
     Map extra;
     if (e.retry_after_ms()) extra.emplace_back("retry_after_ms", *e.retry_after_ms());
     return error_reply(id, e.code(), e.what(), std::move(extra));
   } catch (const agents::ConfigError& e) {
-    reply_code = proto::code::kBadField;
+    out = {proto::code::kBadField, e.what()};
     return error_reply(id, proto::code::kBadField, e.what());
   } catch (const std::exception& e) {
-    reply_code = proto::code::kInternal;
+    out = {proto::code::kInternal, e.what()};
     // Requests are validated before they reach an agent, so anything else (a shape an
     // agent refuses, say) is the server's fault, not the client's.
     spdlog::error("internal error: {}", e.what());
@@ -221,7 +220,7 @@ std::optional<std::string> RequestHandler::answer(const Value& id, const std::fu
 std::optional<std::string> RequestHandler::handle(std::string peer, std::string_view body, std::string client) {
   const auto started = std::chrono::steady_clock::now();
   Request request{std::move(peer), std::move(client), {}, {}, {}, {}, {}};
-  std::string code;
+  Outcome outcome;
   // request.id is filled as soon as the envelope is read, so even a failure echoes it.
   auto reply = answer(
       request.id,
@@ -231,10 +230,15 @@ std::optional<std::string> RequestHandler::handle(std::string peer, std::string_
         request.op = proto::parse_envelope(request.body, request.id).op;
         return dispatch(request);
       },
-      &code);
+      &outcome);
+  const bool known = std::any_of(ops().begin(), ops().end(), [&](const Op& op) { return request.op == op.name; });
+  const std::string op = known ? request.op : "invalid";
+  if (outcome.code != "ok") {
+    spdlog::debug("rejected {}{}: {}: {}", op, request.session ? " on session " + request.session->info().id : "",
+                  outcome.code, outcome.message);
+  }
   if (metrics_ != nullptr) {
-    const bool known = std::any_of(ops().begin(), ops().end(), [&](const Op& op) { return request.op == op.name; });
-    metrics_->count_request(known ? request.op : "invalid", reply ? code : "deferred",
+    metrics_->count_request(op, reply ? outcome.code : "deferred",
                             std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
   }
   return reply;
@@ -490,8 +494,13 @@ std::optional<Map> RequestHandler::step(Request& request, bool resuming) {
     if (!resuming) park_step(request, *session);
     return std::nullopt;  // answered when the learner has taken a transition
   }
+  const std::string actor = plan.new_stream ? step.actor : std::string();
   const StepOutcome outcome = streams.step(*session, std::move(step), options_.sync_learner, Clock::now());
   session->mark_active();
+  if (plan.new_stream) {
+    spdlog::info("session {}: actor stream \"{}\" joined ({} streams)", session_id, proto::clip(actor, 128),
+                 streams.size());
+  }
   if (!plan.starts_episode && learner_ != nullptr) learner_->notify();
   return step_reply(outcome, false);
 }

@@ -76,9 +76,14 @@ class RequestHandler {
   // Every op, in the order hello lists them; dispatch, hello and the unknown-op error use it.
   static const std::vector<Op>& ops();
 
-  // The reply to run's outcome; code, when given, is set to the reply's code ("ok" or the error's).
+  // How a request was answered: "ok", or an error's code and message.
+  struct Outcome {
+    std::string code = "ok";
+    std::string message;
+  };
+  // The reply to run's outcome, which outcome (when given) records.
   std::optional<std::string> answer(const proto::Value& id, const std::function<std::optional<proto::Map>()>& run,
-                                    std::string* code = nullptr);
+                                    Outcome* outcome = nullptr);
   std::optional<proto::Map> dispatch(Request& request);
   // With CURVE: throws unauthorized unless the request's client created its session or is an admin.
   void check_owner(const Request& request) const;

@@ -134,6 +134,18 @@ void Session::record_episode_locked(EpisodeRecord record) {
 
 void Session::mark_active() { last_active_at_ = unix_now(); }
 
+void Session::log_gate_locked(const agents::AgentStats& stats) {
+  const std::int64_t new_skips = stats.skipped_target_updates - gate_skips_logged_;
+  if (new_skips <= 0) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (gate_skips_logged_ > 0 && now - gate_logged_at_ < std::chrono::minutes(1)) return;
+  spdlog::info("session {}: the TC gate (tc_eta) refused {} target update{} since {} ({} of {} so far)", info_.id,
+               new_skips, new_skips == 1 ? "" : "s", gate_skips_logged_ > 0 ? "the last such line" : "the start",
+               stats.skipped_target_updates, stats.skipped_target_updates + stats.target_updates);
+  gate_skips_logged_ = stats.skipped_target_updates;
+  gate_logged_at_ = now;
+}
+
 EpisodeSummary Session::episode_summary() const {
   std::lock_guard lock(queue_mutex_);
   EpisodeSummary summary;
@@ -153,6 +165,7 @@ void Session::publish_locked(bool policy) {
     agent_->publish(*policy_);
   }
   PublishedStats fresh{agent_->stats(), agent_->nets_finite()};
+  log_gate_locked(fresh.agent);
   std::lock_guard stats_lock(stats_mutex_);
   const std::int64_t new_steps = fresh.agent.gradient_steps - published_.agent.gradient_steps;
   if (new_steps > 0) {

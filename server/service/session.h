@@ -239,6 +239,8 @@ class Session {
   void see_input_locked(std::span<const double> obs, double reward);
   // learn_mutex_ held: the stats, and the acting weights when policy is set.
   void publish_locked(bool policy);
+  // learn_mutex_ held: logs the target updates the TC gate refused, at most once a minute.
+  void log_gate_locked(const agents::AgentStats& stats);
   std::string metadata_json(std::int64_t env_steps, std::int64_t episodes, const std::deque<EpisodeRecord>& history) const;
 
   SessionInfo info_;
@@ -253,6 +255,8 @@ class Session {
   std::vector<agents::ExplorationState> act_streams_;
   mutable std::mutex stats_mutex_;
   PublishedStats published_;
+  std::int64_t gate_skips_logged_ = 0;  // under learn_mutex_, as is the time of that log line
+  std::chrono::steady_clock::time_point gate_logged_at_{};
   // Under queue_mutex_: the queue, and every write to the bookkeeping (env_steps_,
   // episodes_, history_) and to the input scaling, so a snapshot sees them agree. The
   // network thread, their only writer, reads them without it.

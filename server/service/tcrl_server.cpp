@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "proto/fields.h"
+#include "service/log_format.h"
 #include "service/server.h"
 
 namespace {
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
   ServerOptions options;
   std::string learner = "async";
   std::string log_level = "info";
+  std::string log_format = "text";
   app.add_option("--endpoint", options.endpoint, "ZeroMQ endpoint to bind (tcp://127.0.0.1:* picks a free port)")
       ->capture_default_str();
   app.add_option("--state-dir", options.state_dir,
@@ -87,6 +89,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1 << 24))->capture_default_str();
   app.add_option("--log-level", log_level, "log level")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))->capture_default_str();
+  app.add_option("--log-format", log_format,
+                 "text, or json: one {\"time\", \"level\", \"logger\", \"message\"} object per line, for log shippers")
+      ->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+  app.set_config("--config", "",
+                 "read flags from this file (TOML or INI: one `name = value` per line, the flag names without "
+                 "--, e.g. max-sessions = 16); flags on the command line win");
+  app.allow_config_extras(CLI::config_extras_mode::error);  // a misspelt setting must not pass unnoticed
   app.set_version_flag("--version", std::string("tcrl-server ") + TCRL_VERSION + " (protocol " +
                                          std::to_string(tcrl::proto::kProtocolVersion) + ")");
   try {
@@ -102,6 +111,7 @@ int main(int argc, char** argv) {
   options.sync_learner = learner == "sync";
   spdlog::set_default_logger(spdlog::stderr_color_mt("tcrl-server"));
   spdlog::set_level(spdlog::level::from_str(log_level));
+  use_log_format(log_format);
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

@@ -83,6 +83,44 @@ def curve_clients(bin_dir, check):
               server.returncode == 0 and "without CURVE" not in err, err[-500:])
 
 
+HELLO_SCRIPT = """
+import sys, zmq, msgpack
+s = zmq.Context().socket(zmq.DEALER); s.connect(sys.argv[1])
+s.send_multipart([b"", msgpack.packb({"v": 1, "op": "hello"})])
+s.send_multipart([b"", msgpack.packb({"v": 1, "op": "stats", "session": 'nope"\\n'})])
+print(msgpack.unpackb(s.recv_multipart()[-1])["limits"]["max_sessions"])
+s.recv_multipart()
+"""
+
+
+def config_file_and_json_logs(bin_dir, check):
+    """--config FILE sets flags (the command line wins; an unknown setting is refused), and
+    --log-format json writes one JSON object per line, rejected requests at debug."""
+    with tempfile.TemporaryDirectory() as tmp:
+        config = os.path.join(tmp, "tcrl-server.toml")
+        with open(config, "w") as f:
+            f.write('# test settings\nendpoint = "tcp://127.0.0.1:*"\nmax-sessions = 3\nlog-format = "json"\n'
+                    'log-level = "debug"\nmax-batch = 9\n')
+        server = subprocess.Popen([f"{bin_dir}/tcrl-server", "--config", config, "--max-sessions", "5"],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        endpoint = server.stdout.readline().strip().rsplit(" ", 1)[-1]
+        hello = subprocess.run([sys.executable, "-c", HELLO_SCRIPT, endpoint], capture_output=True, text=True)
+        server.send_signal(signal.SIGTERM)
+        _, err = server.communicate(timeout=10)
+        check("--config sets the flags and the command line wins", hello.stdout.strip() == "5", hello.stderr)
+        lines = [json.loads(line) for line in err.splitlines()] if err.strip() else []
+        check("--log-format json writes one JSON object per line",
+              lines and all({"time", "level", "logger", "message"} <= set(line) for line in lines), err[-500:])
+        check("a rejected request is logged at debug with its code",
+              any(line["level"] == "debug" and "unknown_session" in line["message"] for line in lines), err[-500:])
+        with open(config, "a") as f:
+            f.write("max-sesions = 4\n")
+        misspelt = subprocess.run([f"{bin_dir}/tcrl-server", "--config", config], capture_output=True, text=True,
+                                  timeout=10)
+        check("a misspelt setting in the config file is refused", misspelt.returncode == 2 and "max-sesions" in
+              misspelt.stderr, misspelt.stderr)
+
+
 LIST_SCRIPT = """
 import sys, zmq, msgpack
 s = zmq.Context().socket(zmq.DEALER); s.setsockopt(zmq.LINGER, 0); s.RCVTIMEO = 1000; s.connect(sys.argv[1])
@@ -152,6 +190,7 @@ def main():
     check("SIGTERM stops the server cleanly", code == 0, str(code))
     restart_pauses_the_client(bin_dir, check)
     curve_clients(bin_dir, check)
+    config_file_and_json_logs(bin_dir, check)
     failed = sum(1 for _, ok in checks if not ok)
     print(f"{len(checks) - failed} passed, {failed} failed")
     sys.exit(1 if failed else 0)
