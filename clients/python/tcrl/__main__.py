@@ -3,6 +3,7 @@ tcrl-server.
 
     tcrl [--endpoint E] [--server-key S.key --client-key C.key_secret] hello | list | save SESSION | close SESSION
     tcrl ... stats SESSION [--history N | --since K | --returns] | export SESSION out.onnx | out.json
+    tcrl ... watch [--interval S]   (a live view of every session until Ctrl-C)
 
 stats prints the session's statistics and summary without the episode returns; --history
 N adds its last N episodes (return, length, env step, time, actor), --since K those from
@@ -16,6 +17,7 @@ import json
 import sys
 
 from .client import DEFAULT_RETRIES, DEFAULT_TIMEOUT, Client
+from . import watch as watch_view
 from .errors import TcrlError
 
 
@@ -44,6 +46,9 @@ def make_parser():
     history.add_argument("--returns", action="store_true", help="also every kept episode return")
     for name, text in (("save", "write a session's checkpoint"), ("close", "drop a session and its learning state")):
         commands.add_parser(name, help=text).add_argument("session", help="session id")
+    watch = commands.add_parser("watch", help="a live view of every session, redrawn until Ctrl-C: steps/s, "
+                                "last-100 mean return with a sparkline, losses, learner lag, actors")
+    watch.add_argument("--interval", type=float, default=2.0, help="seconds between refreshes (default 2)")
     export = commands.add_parser("export", help="write a session's greedy policy to run without a server: "
                                  "PATH.onnx as ONNX, any other PATH as the portable tcrl-policy file (JSON)")
     export.add_argument("session", help="session id")
@@ -94,6 +99,8 @@ def main(argv=None):
                 reply = export(client, args.session, args.path)
             elif args.command == "stats":
                 reply = stats(client, args)
+            elif args.command == "watch":
+                return watch_view.watch(client, interval=args.interval)
             else:
                 reply = client.request(args.command, session=args.session)
     except (TcrlError, OSError, ImportError, ValueError) as e:  # a refusal, a file, no onnx package, a bad key

@@ -1,0 +1,64 @@
+"""tcrl watch in a real terminal (tmux): it shows every session and redraws as they
+train, and Ctrl-C ends it cleanly."""
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import tcrl
+from test_command_line import PACKAGE
+from tcrl.watch import sparkline
+
+TMUX = shutil.which("tmux")
+
+
+def test_a_sparkline_shows_the_shape_of_the_returns():
+    assert sparkline([1, 2, 3, 4, 5, 6, 7, 8], width=8) == "▁▂▃▄▅▆▇█"
+    assert len(sparkline(list(range(100)), width=24)) == 24
+    assert sparkline([]) == "" and sparkline([3.0, 3.0]) == "▅▅"
+
+
+def pane(tmux, name):
+    return subprocess.run([*tmux, "capture-pane", "-p", "-t", name], capture_output=True, text=True).stdout
+
+
+def wait_for(condition, what, seconds=30):
+    deadline = time.monotonic() + seconds
+    while not condition():
+        assert time.monotonic() < deadline, what
+        time.sleep(0.1)
+
+
+def drive(session, episodes):
+    for e in range(episodes):
+        session.step(np.zeros(2), reset=True)
+        session.step(np.ones(2), reward=float(e), terminated=True)
+
+
+@pytest.mark.skipif(TMUX is None, reason="tmux is not installed (scripts/setup.sh installs it): the terminal test "
+                    "of tcrl watch needs it")
+def test_watch_redraws_as_sessions_train_and_stops_at_ctrl_c(endpoint, tmp_path):
+    tmux = [TMUX, "-L", f"tcrl-test-{os.getpid()}", "-f", "/dev/null"]
+    with tcrl.Client(endpoint) as client:
+        session = client.create_session(algo="dqn", obs_dim=2, action={"n": 2}, name="chiller-7")
+        drive(session, 3)
+        name = "watch"
+        command = f"env PYTHONPATH={PACKAGE} {sys.executable} -m tcrl --endpoint {endpoint} watch --interval 0.2"
+        subprocess.run([*tmux, "new-session", "-d", "-s", name, "-x", "220", "-y", "20", command], check=True)
+        try:
+            wait_for(lambda: "chiller-7" in pane(tmux, name) and session.id in pane(tmux, name),
+                     "watch never showed the session")
+            row = next(line for line in pane(tmux, name).splitlines() if "chiller-7" in line)
+            assert " 3 " in row and "dqn" in row, row  # three env steps
+            drive(session, 4)
+            wait_for(lambda: any("chiller-7" in line and " 7 " in line for line in pane(tmux, name).splitlines()),
+                     "watch did not redraw the new env steps")
+            subprocess.run([*tmux, "send-keys", "-t", name, "C-c"], check=True)
+            wait_for(lambda: subprocess.run([*tmux, "has-session", "-t", name], capture_output=True).returncode != 0,
+                     "watch did not stop at Ctrl-C", seconds=10)
+        finally:
+            subprocess.run([*tmux, "kill-server"], capture_output=True)
