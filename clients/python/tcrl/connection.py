@@ -72,6 +72,9 @@ class Connection:
         if self.curve is not None:
             self.curve.apply(self._socket)
         self._monitor = self._socket.get_monitor_socket(_HANDSHAKE_EVENTS)
+        self._poller = zmq.Poller()
+        self._poller.register(self._socket, zmq.POLLIN)
+        self._poller.register(self._monitor, zmq.POLLIN)
         try:
             self._socket.connect(self.endpoint)
         except zmq.ZMQError as e:
@@ -126,14 +129,11 @@ class Connection:
                       f"of {self.timeout:g} s")
 
     def _await_reply(self, request_id, deadline):
-        poller = zmq.Poller()
-        poller.register(self._socket, zmq.POLLIN)
-        poller.register(self._monitor, zmq.POLLIN)
         while True:
             left_ms = (deadline - time.monotonic()) * 1000.0
             if left_ms <= 0:
                 return None
-            ready = dict(poller.poll(max(1, int(left_ms))))
+            ready = dict(self._poller.poll(max(1, int(left_ms))))
             if self._monitor in ready:
                 self._check_handshakes()
             if self._socket not in ready:
