@@ -30,6 +30,7 @@ log = logging.getLogger("tcrl")
 _HANDSHAKE_EVENTS = (zmq.EVENT_HANDSHAKE_FAILED_AUTH | zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL
                      | zmq.EVENT_HANDSHAKE_FAILED_NO_DETAIL | zmq.EVENT_HANDSHAKE_SUCCEEDED)
 CLOSED_HANDSHAKES_TO_GIVE_UP = 3
+_FAST_POLL_MS = 50
 _MISMATCH_ADVICE = ("with a CURVE server give server_key (the server's NAME.key) and client_key (this client's "
                     "NAME.key_secret); with a plaintext server leave them out")
 
@@ -133,7 +134,15 @@ class Connection:
             left_ms = (deadline - time.monotonic()) * 1000.0
             if left_ms <= 0:
                 return None
-            ready = dict(self._poller.poll(max(1, int(left_ms))))
+            # A reply usually comes within milliseconds: the socket alone is polled first, and
+            # the handshake monitor with it only after that, which costs a refusal 50 ms.
+            if self._socket.poll(min(_FAST_POLL_MS, max(1, int(left_ms))), zmq.POLLIN):
+                ready = {self._socket: zmq.POLLIN}
+            else:
+                left_ms = (deadline - time.monotonic()) * 1000.0
+                if left_ms <= 0:
+                    return None
+                ready = dict(self._poller.poll(max(1, int(left_ms))))
             if self._monitor in ready:
                 self._check_handshakes()
             if self._socket not in ready:
