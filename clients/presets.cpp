@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "agents/session_presets.h"
+
 namespace tcrl::clients {
 
 const std::vector<std::string>& preset_names() {
@@ -24,23 +26,9 @@ Preset preset(const std::string& name, const std::string& env) {
   if (name != "paper") {
     throw std::invalid_argument("preset \"" + name + "\" is unknown: expected tcrl or paper");
   }
-  if (env == "pendulum") return {{{"noise", std::string("ou")}}, std::nullopt, std::nullopt};
-  return {{{"hidden", std::string("24,24")},
-           {"lr", 1e-3},
-           {"batch", 64.0},
-           {"gamma", 0.99},
-           {"replay_capacity", 2000.0},
-           {"learning_starts", 1000.0},
-           {"updates_per_step", 1.0},
-           {"eps_start", 1.0},
-           {"eps_end", 0.01},
-           {"eps_schedule", std::string("exponential")},
-           {"eps_decay", 0.999},
-           {"loss", std::string("mse")},
-           {"target_update", std::string("episode")},
-           {"double_dqn", false},
-           {"grad_clip", 0.0},
-           {"bootstrap_truncated", false}},
+  // The agent settings are the server's paper preset (agents/session_presets.h).
+  if (env == "pendulum") return {agents::session_preset("paper", "ddpg"), std::nullopt, std::nullopt};
+  return {agents::session_preset("paper", "dqn"),
           -100.0,
           SolveRule{10, 490.0, false}};
 }

@@ -5,6 +5,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "agents/agent_factory.h"
+#include "agents/session_presets.h"
 #include "agents/settings.h"
 #include "proto/codec.h"
 #include "proto/error.h"
@@ -412,7 +414,11 @@ std::optional<Map> RequestHandler::create(Request& request) {
   if (const Value* seed = body.find("seed"); seed && !seed->is_null()) {
     spec.seed = static_cast<std::uint64_t>(proto::integer_field(body, "seed", 0, INT64_MAX));
   }
-  if (const Value* config = body.find("config")) {
+  if (const Value* preset = body.find("preset"); preset && !preset->is_null()) {
+    agents::find_algorithm(spec.algo);  // an unknown algo is named as such, not as a preset's fault
+    spec.settings = agents::session_preset(proto::string_field(body, "preset", 64), spec.algo);
+  }
+  if (const Value* config = body.find("config")) {  // on top of the preset
     for (auto& [key, value] : proto::config_map(*config)) spec.settings[key] = value;
   }
   const std::string name = proto::optional_string(body, "name").value_or("");

@@ -169,3 +169,36 @@ TEST_CASE("steps per second are measured over the last minute of samples", "[int
   rates.sample(1201.0, 100 * 200, 0);  // stopped
   CHECK(rates.env_steps_per_second() < 100.0);
 }
+
+TEST_CASE("create starts from a named preset, with the session's config on top", "[integration][introspection]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  RawClient client(server.endpoint());
+  const auto create = [&](Map fields) {
+    Map request = {{"op", "create"}, {"obs_dim", 2}};
+    for (auto& field : fields) request.push_back(std::move(field));
+    return client.call(std::move(request));
+  };
+  const Value paper = create({{"algo", "tc-dqn"}, {"action", Map{{"n", 2}}}, {"preset", "paper"},
+                              {"config", Map{{"lr", 0.002}}}});
+  const Value paper_config = at(stats(client, text(paper, "session")), "config");
+  CHECK(text(paper_config, "hidden") == "24,24");
+  CHECK(text(paper_config, "target_update") == "episode");
+  CHECK(text(paper_config, "lr") == "0.002");  // the config wins over the preset
+
+  const Value building = create({{"algo", "tc-hybrid"}, {"action", Map{{"n", 2}, {"low", Array{0.0}}, {"high", Array{1.0}}}},
+                                 {"preset", "building-15min"}});
+  const Value building_config = at(stats(client, text(building, "session")), "config");
+  CHECK(text(building_config, "dqn_gamma") == "0.99");
+  CHECK(text(building_config, "ddpg_gamma") == "0.99");
+  CHECK(text(building_config, "obs_scaling") == "running");
+
+  const Value ours = create({{"algo", "ddpg"}, {"action", Map{{"low", Array{0.0}}, {"high", Array{1.0}}}}, {"preset", "tcrl"}});
+  CHECK(text(at(stats(client, text(ours, "session")), "config"), "noise") == "gaussian");
+
+  const Value unknown = create({{"algo", "dqn"}, {"action", Map{{"n", 2}}}, {"preset", "fast"}});
+  CHECK(text(at(unknown, "error"), "code") == "bad_field");
+  CHECK_THAT(text(at(unknown, "error"), "message"), Catch::Contains("tcrl, paper, building-15min"));
+  const Value no_hybrid = create({{"algo", "hybrid"}, {"action", Map{{"n", 2}, {"low", Array{0.0}}, {"high", Array{1.0}}}},
+                                  {"preset", "paper"}});
+  CHECK(text(at(no_hybrid, "error"), "code") == "bad_field");
+}

@@ -83,14 +83,16 @@ class Client:
             self.hello()
         return self._limits
 
-    def create_session(self, algo, obs_dim, action, config=None, seed=None, name=None):
+    def create_session(self, algo, obs_dim, action, config=None, seed=None, name=None, preset=None):
         """Creates a learning session and returns its Session.
 
         ``algo`` is ``tc-dqn``, ``dqn``, ``tc-ddpg`` or ``ddpg``; ``obs_dim`` the observation
         length; ``action`` is ``{"n": N}`` for N discrete actions (DQN) or
         ``{"low": [...], "high": [...]}`` for a box (DDPG). ``config`` maps agent settings
         to values (the keys of ``tcrl-train --algo A --show-config``); ``seed`` seeds the
-        agent (default 0); ``name`` labels it in ``list``. Raises tcrl.BadField for an
+        agent (default 0); ``name`` labels it in ``list``; ``preset`` names settings to start
+        from, beneath ``config``: ``tcrl`` (the defaults), ``paper`` or ``building-15min``
+        (15-minute control steps: gamma 0.99, running input scaling). Raises tcrl.BadField for an
         invalid field or setting (the message names it) and tcrl.LimitExceeded when the
         server is full. A ``create`` retried after a timeout may leave an unused session.
         """
@@ -101,6 +103,8 @@ class Client:
             request["seed"] = seed
         if name is not None:
             request["name"] = name
+        if preset is not None:
+            request["preset"] = preset
         session_id = wire.reply_field(self.request("create", **request), "create", "session", str)
         return Session(self, session_id, algo=algo, obs_dim=obs_dim, name=name, owned=True)
 

@@ -294,3 +294,13 @@ def test_stats_gives_part_of_the_history_on_request(endpoint):
         with pytest.raises(ValueError):
             session.stats(last_episodes=1, since_episode=1)
         assert session.stats()["summary"]["mean_return_100"] == 1.0
+
+
+def test_a_session_starts_from_a_named_preset(endpoint):
+    with tcrl.Client(endpoint) as client:
+        session = client.create_session(algo="tc-ddpg", obs_dim=3, action={"low": [0.0], "high": [1.0]},
+                                        preset="building-15min", config={"actor_lr": 5e-4})
+        config = session.stats()["config"]
+        assert config["gamma"] == "0.99" and config["obs_scaling"] == "running" and float(config["actor_lr"]) == 5e-4
+        with pytest.raises(tcrl.BadField, match="unknown"):
+            client.create_session(algo="dqn", obs_dim=2, action={"n": 2}, preset="fastest")

@@ -1,0 +1,51 @@
+#include "agents/session_presets.h"
+
+#include "agents/agent_factory.h"
+
+namespace tcrl::agents {
+
+const std::vector<std::string>& session_preset_names() {
+  static const std::vector<std::string> names = {"tcrl", "paper", "building-15min"};
+  return names;
+}
+
+Settings session_preset(const std::string& name, const std::string& algo) {
+  const ActionKind kind = find_algorithm(algo).action;
+  if (name == "tcrl") return {};
+  if (name == "paper") {
+    if (kind == ActionKind::box) return {{"noise", std::string("ou")}};
+    if (kind == ActionKind::hybrid) {
+      throw ConfigError("preset", "preset paper has no settings for " + algo +
+                                      " (the paper gives its hybrid no settings of its own): use tcrl or building-15min");
+    }
+    return {{"hidden", std::string("24,24")},
+            {"lr", 1e-3},
+            {"batch", 64.0},
+            {"gamma", 0.99},
+            {"replay_capacity", 2000.0},
+            {"learning_starts", 1000.0},
+            {"updates_per_step", 1.0},
+            {"eps_start", 1.0},
+            {"eps_end", 0.01},
+            {"eps_schedule", std::string("exponential")},
+            {"eps_decay", 0.999},
+            {"loss", std::string("mse")},
+            {"target_update", std::string("episode")},
+            {"double_dqn", false},
+            {"grad_clip", 0.0},
+            {"bootstrap_truncated", false}};
+  }
+  if (name == "building-15min") {
+    Settings s = {{"obs_scaling", std::string("running")}};
+    if (kind == ActionKind::hybrid) {
+      s["dqn_gamma"] = 0.99;
+      s["ddpg_gamma"] = 0.99;
+    } else {
+      s["gamma"] = 0.99;
+    }
+    return s;
+  }
+  throw ConfigError("preset", "preset \"" + name + "\" is unknown: expected " + join(session_preset_names(), ", "));
+}
+
+}  // namespace tcrl::agents
