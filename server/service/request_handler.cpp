@@ -157,7 +157,7 @@ void add_description(Map& m, const Session& session) {
   for (const auto& [name, value] : session.effective_config()) config.emplace_back(name, value);
   m.emplace_back("config", std::move(config));
   m.emplace_back("created_at", session.created_at() > 0 ? Value(session.created_at()) : Value());
-  m.emplace_back("last_active_at", session.last_active_at());
+  m.emplace_back("last_active_at", session.last_active_at() > 0 ? Value(session.last_active_at()) : Value());
 }
 
 // One history entry; env_steps and time are null when not known (restored from format < 5).

@@ -379,14 +379,20 @@ void Session::load_state(nn::StateReader& in, const std::string& metadata) {
   history_.clear();
   if (meta.contains("history")) {  // format 5
     for (const auto& e : meta.at("history")) {
-      history_.push_back({e.at(0).get<double>(), e.at(1).get<std::int64_t>(), e.at(2).get<std::int64_t>(),
-                          e.at(3).get<double>(), e.at(4).get<std::string>()});
+      EpisodeRecord record{e.at(0).get<double>(), e.at(1).get<std::int64_t>(), e.at(2).get<std::int64_t>(),
+                           e.at(3).get<double>(), e.at(4).get<std::string>()};
+      if (!std::isfinite(record.episode_return) || record.length < 0 || record.env_steps < -1 ||
+          record.env_steps > env_steps_ || !std::isfinite(record.time) || record.time < 0) {
+        throw std::runtime_error("the checkpoint's episode history holds an impossible entry");
+      }
+      history_.push_back(std::move(record));
     }
     created_at_ = meta.at("created_at").get<double>();
     last_active_at_ = meta.at("last_active_at").get<double>();
   } else {  // returns only; when the session was made is not known either
     for (double r : meta.at("returns").get<std::vector<double>>()) history_.push_back({r, 0, -1, 0.0, ""});
     created_at_ = 0.0;
+    last_active_at_ = 0.0;
   }
   if (history_.size() > kMaxReturns || static_cast<std::int64_t>(history_.size()) > episodes_) {
     throw std::runtime_error("the checkpoint holds " + std::to_string(history_.size()) + " episodes of history for " +

@@ -224,7 +224,7 @@ class Session {
   // The last kMaxReturns episodes, oldest first: the first is episode episodes() - size().
   const std::deque<EpisodeRecord>& history() const { return history_; }
   // Unix seconds the session was created (kept in checkpoints), and last fed or asked for
-  // actions (step, observe, act).
+  // actions (step, observe, act); 0 when not known (restored from a format before 5).
   double created_at() const { return created_at_; }
   double last_active_at() const { return last_active_at_.load(); }
   void mark_active();

@@ -130,6 +130,7 @@ TEST_CASE("format-3 checkpoints, from before agents dropped their own policy cop
     CHECK(session->history().back().env_steps == -1);
     CHECK(session->history().back().time == 0.0);
     CHECK(session->created_at() == 0.0);
+    CHECK(session->last_active_at() == 0.0);
     std::vector<double> rows;
     for (const auto& probe : want.at("probes")) {
       for (double v : probe) rows.push_back(v);

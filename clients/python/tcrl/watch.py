@@ -60,7 +60,7 @@ def session_rows(client):
                      _number(summary.get("gradient_steps_per_s"), 0), _number(summary.get("mean_return_100")),
                      sparkline(stats.get("returns", [])), _number(summary.get("td_loss"), 4),
                      _number(summary.get("tc_loss"), 4), str(stats.get("pending_transitions", "")),
-                     f"{stats.get('actors', '')} / {_ago(max(0.0, now - stats.get('last_active_at', now)))}"])
+                     f"{stats.get('actors', '')} / {_ago(max(0.0, now - (stats.get('last_active_at') or now)))}"])
     return rows
 
 
