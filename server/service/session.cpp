@@ -26,17 +26,15 @@ void StepRates::sample(double unix_time, std::int64_t env_steps, std::int64_t gr
   while (samples_.size() > 2 && samples_.back().time - samples_[1].time >= kWindowSeconds) samples_.pop_front();
 }
 
-double StepRates::env_steps_per_second() const {
+double StepRates::per_second(std::int64_t Sample::*count) const {
   if (samples_.size() < 2 || samples_.back().time - samples_.front().time < 1.0) return 0.0;
-  return static_cast<double>(samples_.back().env_steps - samples_.front().env_steps) /
+  return static_cast<double>(samples_.back().*count - samples_.front().*count) /
          (samples_.back().time - samples_.front().time);
 }
 
-double StepRates::gradient_steps_per_second() const {
-  if (samples_.size() < 2 || samples_.back().time - samples_.front().time < 1.0) return 0.0;
-  return static_cast<double>(samples_.back().gradient_steps - samples_.front().gradient_steps) /
-         (samples_.back().time - samples_.front().time);
-}
+double StepRates::env_steps_per_second() const { return per_second(&Sample::env_steps); }
+
+double StepRates::gradient_steps_per_second() const { return per_second(&Sample::gradient_steps); }
 
 
 Session::Session(SessionInfo info)

@@ -123,6 +123,8 @@ class StepRates {
     std::int64_t env_steps;
     std::int64_t gradient_steps;
   };
+  double per_second(std::int64_t Sample::*count) const;
+
   static constexpr double kWindowSeconds = 60.0;
   std::deque<Sample> samples_;
 };

@@ -70,10 +70,8 @@ void ZapAuthenticator::answer(std::vector<zmq::message_t>& request) {
   }
   const bool admit = refusal.empty();
   if (admit) {
-    ++admitted_;
     spdlog::debug("admitted client {} ({}) from {}", keys_.name_of(key), key, address);
   } else {
-    ++refused_;
     const bool first = warned_.size() < kMaxWarnedKeys && warned_.insert(key + "|" + mechanism).second;
     const auto level = first ? spdlog::level::warn : spdlog::level::debug;
     spdlog::log(level, "refused a client from {} with key {}: {}", address, key.empty() ? "(none)" : key, refusal);

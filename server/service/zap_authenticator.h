@@ -5,7 +5,6 @@
 #pragma once
 
 #include <atomic>
-#include <cstddef>
 #include <set>
 #include <string>
 #include <thread>
@@ -25,9 +24,6 @@ class ZapAuthenticator {
   ZapAuthenticator(const ZapAuthenticator&) = delete;
   ZapAuthenticator& operator=(const ZapAuthenticator&) = delete;
 
-  std::size_t admitted() const { return admitted_; }
-  std::size_t refused() const { return refused_; }
-
  private:
   void run();
   void answer(std::vector<zmq::message_t>& request);
@@ -35,8 +31,6 @@ class ZapAuthenticator {
   const ClientKeys& keys_;
   zmq::socket_t socket_;
   std::atomic<bool> stop_{false};
-  std::atomic<std::size_t> admitted_{0};
-  std::atomic<std::size_t> refused_{0};
   std::set<std::string> warned_;  // keys whose refusal was logged at warn (bounded)
   std::thread thread_;
 };
