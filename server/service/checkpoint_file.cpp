@@ -72,6 +72,31 @@ struct FileDescriptor {
   }
 };
 
+std::uint64_t read_u64(std::istream& in, const std::filesystem::path& file) {
+  std::uint64_t v = 0;
+  if (!in.read(reinterpret_cast<char*>(&v), sizeof v)) throw CheckpointError(file.string() + " is truncated");
+  return v;
+}
+
+struct Header {
+  std::uint64_t format;
+  std::string metadata;
+};
+
+// What follows the magic: the format and the metadata block. Throws CheckpointError.
+Header read_header(std::istream& in, const std::filesystem::path& file, std::uintmax_t size) {
+  Header header{read_u64(in, file), {}};
+  const std::uint64_t metadata_size = read_u64(in, file);
+  if (metadata_size > kMaxMetadata || metadata_size > size) {
+    throw CheckpointError(file.string() + " has a metadata block of " + std::to_string(metadata_size) + " bytes");
+  }
+  header.metadata.resize(metadata_size);
+  if (!in.read(header.metadata.data(), static_cast<std::streamsize>(metadata_size))) {
+    throw CheckpointError(file.string() + " is truncated");
+  }
+  return header;
+}
+
 }  // namespace
 
 void write_checkpoint_file(const std::filesystem::path& file, std::uint64_t format, const std::string& metadata,
@@ -91,14 +116,16 @@ void write_checkpoint_file(const std::filesystem::path& file, std::uint64_t form
 }
 
 std::string unverified_metadata(const std::filesystem::path& file) {
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(file, ec);
   std::ifstream in(file, std::ios::binary);
   char magic[kMagicSize];
-  std::uint64_t header[2] = {0, 0};  // format, metadata size
-  if (!in.read(magic, kMagicSize) || std::memcmp(magic, kMagic, kMagicSize) != 0) return {};
-  if (!in.read(reinterpret_cast<char*>(header), sizeof header) || header[1] > kMaxMetadata) return {};
-  std::string metadata(header[1], '\0');
-  if (!in.read(metadata.data(), static_cast<std::streamsize>(metadata.size()))) return {};
-  return metadata;
+  if (ec || !in.read(magic, kMagicSize) || std::memcmp(magic, kMagic, kMagicSize) != 0) return {};
+  try {
+    return read_header(in, file, size).metadata;
+  } catch (const CheckpointError&) {
+    return {};
+  }
 }
 
 void sync_directory(const std::filesystem::path& dir) {
@@ -138,21 +165,10 @@ CheckpointFileReader::CheckpointFileReader(const std::filesystem::path& file) : 
 
   // Pass 2: the header, then the reader stays at the learning state.
   in_.seekg(static_cast<std::streamoff>(kMagicSize));
-  auto u64 = [&] {
-    std::uint64_t v = 0;
-    if (!in_.read(reinterpret_cast<char*>(&v), sizeof v)) throw CheckpointError(file.string() + " is truncated");
-    return v;
-  };
-  format_ = u64();
-  const std::uint64_t metadata_size = u64();
-  if (metadata_size > kMaxMetadata || metadata_size > size) {
-    throw CheckpointError(file.string() + " has a metadata block of " + std::to_string(metadata_size) + " bytes");
-  }
-  metadata_.resize(metadata_size);
-  if (!in_.read(metadata_.data(), static_cast<std::streamsize>(metadata_size))) {
-    throw CheckpointError(file.string() + " is truncated");
-  }
-  state_size_ = u64();
+  Header header = read_header(in_, file, size);
+  format_ = header.format;
+  metadata_ = std::move(header.metadata);
+  state_size_ = read_u64(in_, file);
   state_begin_ = in_.tellg();
   if (static_cast<std::uintmax_t>(state_begin_) + state_size_ + 4 != size) {
     throw CheckpointError(file.string() + "'s learning state does not end where the file does");
