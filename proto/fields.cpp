@@ -222,14 +222,14 @@ ActionSpec action_spec(const Value& v, std::size_t max_dim) {
   return spec;
 }
 
-std::map<std::string, ConfigValue> config_map(const Value& v) {
+std::map<std::string, ConfigValue> config_map(const Value& v, const std::string& field) {
   std::map<std::string, ConfigValue> out;
   if (v.is_null()) return out;
   const auto* map = v.get_if<Map>();
-  if (map == nullptr) bad_field("config must be a map, got " + describe(v));
+  if (map == nullptr) bad_field(field + " must be a map, got " + describe(v));
   for (const auto& [key, value] : *map) {
     if (key.empty() || key.size() > 64) {
-      bad_field("config keys must have 1 to 64 bytes, got \"" + clip(key, 64) + "\" (" + std::to_string(key.size()) +
+      bad_field(field + " keys must have 1 to 64 bytes, got \"" + clip(key, 64) + "\" (" + std::to_string(key.size()) +
                 " bytes)");
     }
     if (const auto* b = value.get_if<bool>()) {
@@ -237,17 +237,17 @@ std::map<std::string, ConfigValue> config_map(const Value& v) {
     } else if (value.is_number()) {
       out[key] = value.number();
     } else if (const auto* s = value.get_if<std::string>()) {
-      if (s->size() > 256) bad_field("config." + key + " has " + std::to_string(s->size()) + " bytes, at most 256 allowed");
+      if (s->size() > 256) bad_field(field + "." + key + " has " + std::to_string(s->size()) + " bytes, at most 256 allowed");
       out[key] = *s;
     } else if (const auto* a = value.get_if<Array>()) {
       std::vector<double> numbers;
       for (std::size_t i = 0; i < a->size(); ++i) {
-        if (!(*a)[i].is_number()) bad_field("config." + key + "[" + std::to_string(i) + "] must be a number");
+        if (!(*a)[i].is_number()) bad_field(field + "." + key + "[" + std::to_string(i) + "] must be a number");
         numbers.push_back((*a)[i].number());
       }
       out[key] = numbers;
     } else {
-      bad_field("config." + key + " must be a boolean, number, string or list of numbers, got " + describe(value));
+      bad_field(field + "." + key + " must be a boolean, number, string or list of numbers, got " + describe(value));
     }
   }
   return out;

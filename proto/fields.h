@@ -72,8 +72,9 @@ struct ActionSpec {
 };
 ActionSpec action_spec(const Value& v, std::size_t max_dim);
 
-// A config map: values are booleans, numbers, strings or lists of numbers.
+// A config map: values are booleans, numbers, strings or lists of numbers. field names the
+// map in messages ("config", or configure's "settings").
 using ConfigValue = std::variant<bool, double, std::string, std::vector<double>>;
-std::map<std::string, ConfigValue> config_map(const Value& v);
+std::map<std::string, ConfigValue> config_map(const Value& v, const std::string& field = "config");
 
 }  // namespace tcrl::proto

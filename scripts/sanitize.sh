@@ -6,7 +6,7 @@
 #                                 but the long learning runs and the heavy-load test, whose
 #                                 code paths the short tests cover
 #   scripts/sanitize.sh thread    TSan build in build-tsan/: the racing-clients, robustness
-#                                 step-model, durability and CURVE tests
+#                                 step-model, durability, CURVE and configure tests
 # Run scripts/setup.sh first on a fresh machine (scripts/test.sh does).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,7 +27,7 @@ case "$kind" in
     cmake --build build-tsan -j "$(nproc)" --target tests_service
     export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 second_deadlock_stack=1"
     # The heavy-session test is left out: its 512-wide nets under TSan outlast its timeouts.
-    build-tsan/bin/tests_service "[races],[robustness]~[heavy],[model],[durability],[curve]"
+    build-tsan/bin/tests_service "[races],[robustness]~[heavy],[model],[durability],[curve],[configure]"
     ;;
   *)
     echo "usage: scripts/sanitize.sh address|thread" >&2

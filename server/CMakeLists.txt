@@ -18,7 +18,8 @@ add_library(tcrl_agents
   agents/hybrid_agent.cpp
   agents/ddpg_agent.cpp
   agents/agent_factory.cpp
-  agents/session_presets.cpp)
+  agents/session_presets.cpp
+  agents/live_settings.cpp)
 target_link_libraries(tcrl_agents PUBLIC tcrl_nn)
 
 # The service: sockets and sessions; no arithmetic on weights.

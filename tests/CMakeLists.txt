@@ -10,7 +10,8 @@ catch_discover_tests(tests_nn)
 
 add_executable(tests_agents agents/test_losses.cpp agents/test_replay_buffer.cpp
                agents/test_config.cpp agents/test_input_scaler.cpp agents/test_hybrid.cpp agents/test_agents.cpp
-               agents/test_random_streams.cpp agents/test_target_update.cpp agents/test_policy.cpp)
+               agents/test_random_streams.cpp agents/test_target_update.cpp agents/test_policy.cpp
+               agents/test_live_settings.cpp)
 target_link_libraries(tests_agents PRIVATE tcrl_catch_main tcrl_agents)
 target_include_directories(tests_agents PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/nn)
 catch_discover_tests(tests_agents)
@@ -35,7 +36,8 @@ catch_discover_tests(tests_clients)
 add_executable(tests_service service/test_integration.cpp service/test_checkpoint.cpp
                service/test_hostile_requests.cpp service/test_input_scaling.cpp service/test_ops.cpp service/test_robustness.cpp
                service/test_step_model.cpp service/test_races.cpp service/test_actor_streams.cpp
-               service/test_durability.cpp service/test_curve.cpp service/test_introspection.cpp)
+               service/test_durability.cpp service/test_curve.cpp service/test_introspection.cpp
+               service/test_configure.cpp)
 target_link_libraries(tests_service PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop
                       nlohmann_json::nlohmann_json ZLIB::ZLIB)
 target_compile_definitions(tests_service PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors"

@@ -14,6 +14,7 @@
 #include "agents/action.h"
 #include "agents/config.h"
 #include "agents/policy.h"
+#include "agents/settings.h"
 
 namespace tcrl::agents {
 
@@ -38,6 +39,7 @@ struct AgentStats {
   std::int64_t replay_size = 0;             // transitions the replay buffer holds (not checkpointed: it is the buffer's)
   std::optional<float> epsilon;             // DQN: current exploration epsilon
   std::optional<float> noise_scale;         // DDPG: exploration sigma in action units (dim 0)
+  bool learning = true;                     // false: learning is switched off (configure)
 };
 
 class Agent {
@@ -63,6 +65,18 @@ class Agent {
 
   // Gradient steps owed by the update-to-data ratio given the env steps so far.
   virtual std::int64_t gradient_steps_due() const = 0;
+
+  // The configure op: sets the live settings in changes (agents/live_settings.h) and keeps
+  // every other; returns the settings as applied. Changing any exploration setting restarts
+  // that schedule at env_steps (the count the policy acts with), starting from the current
+  // epsilon or noise scale unless changes gives eps_start or noise_sigma. A new
+  // updates_per_step counts from the env steps observed so far, keeping what is owed.
+  // Throws ConfigError, changing nothing, on a bad value or a setting that is not live.
+  // Publish afterwards: the policy's exploration changes with the agent's.
+  virtual Settings reconfigure(const Settings& changes, std::int64_t env_steps) = 0;
+  // Off: transitions are still stored and counted, but no gradient steps are owed. Back on:
+  // the update ratio counts from then, owing nothing for the time off.
+  virtual void set_learning(bool on) = 0;
 
   // One gradient step (and the target update it triggers). Throws std::logic_error
   // when the replay buffer is empty.

@@ -92,6 +92,8 @@ struct DdpgConfig {
   float updates_per_step = 1.0f;
   NoiseKind noise = NoiseKind::gaussian;
   float noise_sigma = 0.1f;            // exploration noise, in half-ranges of the action box
+  std::optional<float> noise_sigma_end;  // none: noise_sigma throughout; else reached linearly
+  int noise_decay_steps = 10000;       //   over this many env steps
   float ou_theta = 0.15f;              // Ornstein-Uhlenbeck mean reversion
   float ou_dt = 0.01f;                 // Ornstein-Uhlenbeck time step
   float tau = 0.005f;                  // Polyak rate of the actor target (and critic if polyak)

@@ -8,7 +8,6 @@
 #include "agents/config_fields.h"
 #include "agents/learning_state.h"
 #include "agents/random_streams.h"
-#include "agents/update_schedule.h"
 
 namespace tcrl::agents {
 namespace {
@@ -86,13 +85,16 @@ DdpgAgent::DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int
 }
 
 std::unique_ptr<Policy> DdpgAgent::make_policy(std::uint64_t seed) const {
-  auto policy = std::make_unique<DdpgPolicy>(actor_spec(config_, obs_dim_, action_dim_), config_,
+  auto policy = std::make_unique<DdpgPolicy>(actor_spec(config_, obs_dim_, action_dim_), exploration_,
                                              action_space_, seed);
   publish(*policy);
   return policy;
 }
 
-void DdpgAgent::publish(Policy& policy) const { policy.net().copy_weights_from(actor_); }
+void DdpgAgent::publish(Policy& policy) const {
+  policy.net().copy_weights_from(actor_);
+  dynamic_cast<DdpgPolicy&>(policy).set_exploration(exploration_);
+}
 
 void DdpgAgent::observe(const Transition& t) {
   if (static_cast<int>(t.action.continuous.size()) != action_dim_) {
@@ -106,9 +108,31 @@ void DdpgAgent::observe(const Transition& t) {
 }
 
 std::int64_t DdpgAgent::gradient_steps_due() const {
-  return gradient_steps_owed(stats_.env_steps, config_.learning_starts, config_.batch,
-                             config_.updates_per_step, stats_.gradient_steps);
+  return schedule_.owed(stats_.env_steps, config_.learning_starts, config_.batch, config_.updates_per_step,
+                        stats_.gradient_steps);
 }
+
+Reconfiguration<DdpgConfig> DdpgAgent::plan(const Settings& changes, std::int64_t env_steps) const {
+  return plan_reconfiguration(config_, changes, algo_, "noise_sigma", exploration_.sigma(env_steps));
+}
+
+void DdpgAgent::adopt(const Reconfiguration<DdpgConfig>& plan, std::int64_t env_steps) {
+  actor_adam_.set_lr(plan.config.actor_lr);
+  critic_adam_.set_lr(plan.config.critic_lr);
+  if (plan.config.updates_per_step != config_.updates_per_step) {
+    schedule_.restart(stats_.env_steps, stats_.gradient_steps, gradient_steps_due());
+  }
+  config_ = plan.config;
+  if (plan.exploration) exploration_ = BoxNoise(config_, action_space_, env_steps);
+}
+
+Settings DdpgAgent::reconfigure(const Settings& changes, std::int64_t env_steps) {
+  auto next = plan(changes, env_steps);
+  adopt(next, env_steps);
+  return next.applied;
+}
+
+void DdpgAgent::set_learning(bool on) { schedule_.set_learning(on, stats_.env_steps, stats_.gradient_steps); }
 
 void DdpgAgent::compute_target_actions() {
   target_action_ = target_actor_.forward(batch_.next_obs());
@@ -165,8 +189,9 @@ bool DdpgAgent::nets_finite() const {
 
 AgentStats DdpgAgent::stats() const {
   AgentStats s = stats_;
-  s.noise_scale = exploration_.scale(0);
+  s.noise_scale = exploration_.scale(0, stats_.env_steps);
   s.replay_size = replay_.size();
+  s.learning = schedule_.learning();
   return s;
 }
 
@@ -181,6 +206,7 @@ void DdpgAgent::save_state(nn::StateWriter& out) const {
   out.rng(target_noise_rng_);
   critic_target_updater_.save(out);
   save_learning_state(out, replay_, stats_);
+  save_live_state(out, schedule_, exploration_.from_env_steps());
 }
 
 void DdpgAgent::load_state(nn::StateReader& in) {
@@ -194,6 +220,7 @@ void DdpgAgent::load_state(nn::StateReader& in) {
   in.rng(target_noise_rng_);
   critic_target_updater_.load(in);
   load_learning_state(in, replay_, 0, stats_);
+  exploration_ = BoxNoise(config_, action_space_, load_live_state(in, schedule_));
 }
 
 }  // namespace tcrl::agents

@@ -11,8 +11,10 @@
 #include "agents/config.h"
 #include "agents/action_box.h"
 #include "agents/ddpg_loss.h"
+#include "agents/live_settings.h"
 #include "agents/replay_buffer.h"
 #include "agents/target_update.h"
+#include "agents/update_schedule.h"
 #include "nn/adam.h"
 #include "nn/mlp.h"
 
@@ -35,12 +37,18 @@ class DdpgAgent final : public Agent {
   void publish(Policy& policy) const override;
   void observe(const Transition& transition) override;
   std::int64_t gradient_steps_due() const override;
+  Settings reconfigure(const Settings& changes, std::int64_t env_steps) override;
+  void set_learning(bool on) override;
   void train_step() override;
   AgentStats stats() const override;
   bool nets_finite() const override;
   void save_state(nn::StateWriter& out) const override;
   void load_state(nn::StateReader& in) override;
 
+  // reconfigure() in two halves, for a hybrid agent's heads: work out (throws ConfigError,
+  // changing nothing), then apply.
+  Reconfiguration<DdpgConfig> plan(const Settings& changes, std::int64_t env_steps) const;
+  void adopt(const Reconfiguration<DdpgConfig>& plan, std::int64_t env_steps);
   // The mini-batch of the last gradient step, for tests and diagnostics.
   const ReplayBatch& last_batch() const { return batch_; }
 
@@ -72,6 +80,7 @@ class DdpgAgent final : public Agent {
   nn::Matrix target_action_;  // n x action_dim
   DdpgLoss loss_;
   TargetUpdater critic_target_updater_;
+  UpdateSchedule schedule_;
   AgentStats stats_;
 };
 

@@ -7,7 +7,6 @@
 #include "agents/learning_state.h"
 #include "agents/random_streams.h"
 #include "agents/target_update.h"
-#include "agents/update_schedule.h"
 
 namespace tcrl::agents {
 namespace {
@@ -73,12 +72,15 @@ int DqnAgent::greedy_action(std::span<const float> obs) {
 }
 
 std::unique_ptr<Policy> DqnAgent::make_policy(std::uint64_t seed) const {
-  auto policy = std::make_unique<DqnPolicy>(q_network(config_, obs_dim_, action_space_.n), config_, seed);
+  auto policy = std::make_unique<DqnPolicy>(q_network(config_, obs_dim_, action_space_.n), exploration_, seed);
   publish(*policy);
   return policy;
 }
 
-void DqnAgent::publish(Policy& policy) const { policy.net().copy_weights_from(online_); }
+void DqnAgent::publish(Policy& policy) const {
+  policy.net().copy_weights_from(online_);
+  dynamic_cast<DqnPolicy&>(policy).set_exploration(exploration_);
+}
 
 void DqnAgent::observe(const Transition& t) {
   if (t.action.discrete < 0 || t.action.discrete >= action_space_.n) {
@@ -93,9 +95,30 @@ void DqnAgent::observe(const Transition& t) {
 }
 
 std::int64_t DqnAgent::gradient_steps_due() const {
-  return gradient_steps_owed(stats_.env_steps, config_.learning_starts, config_.batch,
-                             config_.updates_per_step, stats_.gradient_steps);
+  return schedule_.owed(stats_.env_steps, config_.learning_starts, config_.batch, config_.updates_per_step,
+                        stats_.gradient_steps);
 }
+
+Reconfiguration<DqnConfig> DqnAgent::plan(const Settings& changes, std::int64_t env_steps) const {
+  return plan_reconfiguration(config_, changes, algo_, "eps_start", exploration_.epsilon(env_steps));
+}
+
+void DqnAgent::adopt(const Reconfiguration<DqnConfig>& plan, std::int64_t env_steps) {
+  adam_.set_lr(plan.config.lr);
+  if (plan.config.updates_per_step != config_.updates_per_step) {
+    schedule_.restart(stats_.env_steps, stats_.gradient_steps, gradient_steps_due());
+  }
+  config_ = plan.config;
+  if (plan.exploration) exploration_ = EpsilonGreedy(config_, action_space_.n, env_steps);
+}
+
+Settings DqnAgent::reconfigure(const Settings& changes, std::int64_t env_steps) {
+  auto next = plan(changes, env_steps);
+  adopt(next, env_steps);
+  return next.applied;
+}
+
+void DqnAgent::set_learning(bool on) { schedule_.set_learning(on, stats_.env_steps, stats_.gradient_steps); }
 
 void DqnAgent::train_step() {
   replay_.sample(config_.batch, replay_rng_, batch_);
@@ -122,6 +145,7 @@ AgentStats DqnAgent::stats() const {
   AgentStats s = stats_;
   s.epsilon = epsilon();
   s.replay_size = replay_.size();
+  s.learning = schedule_.learning();
   return s;
 }
 
@@ -132,6 +156,7 @@ void DqnAgent::save_state(nn::StateWriter& out) const {
   out.rng(replay_rng_);
   target_updater_.save(out);
   save_learning_state(out, replay_, stats_);
+  save_live_state(out, schedule_, exploration_.from_env_steps());
 }
 
 void DqnAgent::load_state(nn::StateReader& in) {
@@ -141,6 +166,7 @@ void DqnAgent::load_state(nn::StateReader& in) {
   in.rng(replay_rng_);
   target_updater_.load(in);
   load_learning_state(in, replay_, action_space_.n, stats_);
+  exploration_ = EpsilonGreedy(config_, action_space_.n, load_live_state(in, schedule_));
 }
 
 }  // namespace tcrl::agents

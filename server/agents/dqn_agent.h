@@ -9,8 +9,10 @@
 #include "agents/agent.h"
 #include "agents/config.h"
 #include "agents/dqn_loss.h"
+#include "agents/live_settings.h"
 #include "agents/replay_buffer.h"
 #include "agents/target_update.h"
+#include "agents/update_schedule.h"
 #include "nn/adam.h"
 #include "nn/mlp.h"
 
@@ -34,6 +36,8 @@ class DqnAgent final : public Agent {
   void publish(Policy& policy) const override;
   void observe(const Transition& transition) override;
   std::int64_t gradient_steps_due() const override;
+  Settings reconfigure(const Settings& changes, std::int64_t env_steps) override;
+  void set_learning(bool on) override;
   void train_step() override;
   AgentStats stats() const override;
   bool nets_finite() const override;
@@ -41,6 +45,10 @@ class DqnAgent final : public Agent {
   void load_state(nn::StateReader& in) override;
 
   float epsilon() const { return exploration_.epsilon(stats_.env_steps); }
+  // reconfigure() in two halves, for a hybrid agent's heads: work out (throws ConfigError,
+  // changing nothing), then apply.
+  Reconfiguration<DqnConfig> plan(const Settings& changes, std::int64_t env_steps) const;
+  void adopt(const Reconfiguration<DqnConfig>& plan, std::int64_t env_steps);
   // The online Q-net's argmax for one observation (a hybrid agent's choice at s').
   int greedy_action(std::span<const float> obs);
   // The mini-batch of the last gradient step, for tests and diagnostics.
@@ -69,6 +77,7 @@ class DqnAgent final : public Agent {
   DqnLoss loss_;
   DqnLossSettings loss_settings_;
   TargetUpdater target_updater_;
+  UpdateSchedule schedule_;
   AgentStats stats_;
 };
 

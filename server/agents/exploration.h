@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "agents/action.h"
@@ -22,11 +23,14 @@ struct ExplorationState {
   std::vector<float> ou_noise;
 };
 
+// Both schedules run over env steps counted from from_env_steps: 0 for a new session, the
+// env step of the change when a live session's exploration is reconfigured.
 class EpsilonGreedy {
  public:
-  EpsilonGreedy(const DqnConfig& config, int n_actions);
+  EpsilonGreedy(const DqnConfig& config, int n_actions, std::int64_t from_env_steps = 0);
   // Epsilon after env_steps transitions (linear or exponential decay).
   float epsilon(std::int64_t env_steps) const;
+  std::int64_t from_env_steps() const { return from_; }
   // With explore, a uniform action with probability eps; otherwise greedy().
   int choose(const nn::ConstMatrixMap& q, Eigen::Index row, bool explore, float eps, nn::Rng& rng) const;
   // The index of the largest Q-value in the row (the first on a tie).
@@ -37,27 +41,35 @@ class EpsilonGreedy {
   float start_, end_, decay_;
   int decay_steps_;
   int n_actions_;
+  std::int64_t from_;
 };
 
 class BoxNoise {
  public:
-  BoxNoise(const DdpgConfig& config, const ActionSpace& space);
+  BoxNoise(const DdpgConfig& config, const ActionSpace& space, std::int64_t from_env_steps = 0);
   // Exploring before learning_starts env steps: actions are uniform in the box.
   bool warming_up(std::int64_t env_steps) const { return env_steps < learning_starts_; }
   Action uniform_action(nn::Rng& rng) const;
   void begin_episode(ExplorationState& stream) const;
-  // Exploration sigma in action units, per dimension.
-  float scale(int dim) const { return sigma_ * box_.half_range[dim]; }
-  // Adds noise to each dimension of action: Gaussian, or the stream's OU step when the
-  // noise is OU and a stream is given (none: rows that explore independently). Noise that
-  // overflowed is left out. The caller clips to the box.
-  void perturb(std::vector<float>& action, nn::Rng& rng, ExplorationState* stream) const;
+  // Exploration sigma after env_steps transitions, in half-ranges: noise_sigma, moving
+  // linearly to noise_sigma_end over noise_decay_steps when an end is set.
+  float sigma(std::int64_t env_steps) const;
+  // The same in action units, for one dimension.
+  float scale(int dim, std::int64_t env_steps) const { return sigma(env_steps) * box_.half_range[dim]; }
+  std::int64_t from_env_steps() const { return from_; }
+  // Adds noise of sigma(env_steps) to each dimension of action: Gaussian, or the stream's
+  // OU step when the noise is OU and a stream is given (none: rows that explore
+  // independently). Noise that overflowed is left out. The caller clips to the box.
+  void perturb(std::vector<float>& action, std::int64_t env_steps, nn::Rng& rng, ExplorationState* stream) const;
 
  private:
   ActionBox box_;
   NoiseKind kind_;
   float sigma_, ou_theta_, ou_dt_;
+  std::optional<float> sigma_end_;
+  int decay_steps_;
   int learning_starts_;
+  std::int64_t from_;
 };
 
 }  // namespace tcrl::agents

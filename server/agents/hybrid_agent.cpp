@@ -120,6 +120,34 @@ std::int64_t HybridAgent::gradient_steps_due() const {
   return discrete_->gradient_steps_due() + continuous_->gradient_steps_due();
 }
 
+Settings HybridAgent::reconfigure(const Settings& changes, std::int64_t env_steps) {
+  Settings for_discrete, for_continuous;
+  for (const auto& [name, value] : changes) {
+    if (name.rfind("dqn_", 0) == 0) {
+      for_discrete[name.substr(4)] = value;
+    } else if (name.rfind("ddpg_", 0) == 0) {
+      for_continuous[name.substr(5)] = value;
+    } else {
+      throw ConfigError(name, name + " cannot change on a live session: a hybrid session's live settings are its "
+                                     "heads' (dqn_..., ddpg_...)");
+    }
+  }
+  // Both heads are checked before either changes.
+  const auto discrete_plan = discrete_->plan(for_discrete, env_steps);
+  const auto continuous_plan = continuous_->plan(for_continuous, env_steps);
+  if (!for_discrete.empty()) discrete_->adopt(discrete_plan, env_steps);
+  if (!for_continuous.empty()) continuous_->adopt(continuous_plan, env_steps);
+  Settings applied;
+  for (const auto& [name, value] : discrete_plan.applied) applied["dqn_" + name] = value;
+  for (const auto& [name, value] : continuous_plan.applied) applied["ddpg_" + name] = value;
+  return applied;
+}
+
+void HybridAgent::set_learning(bool on) {
+  discrete_->set_learning(on);
+  continuous_->set_learning(on);
+}
+
 void HybridAgent::train_step() {
   if (discrete_->gradient_steps_due() > 0) {
     discrete_->train_step();
@@ -141,6 +169,7 @@ AgentStats HybridAgent::stats() const {
   s.epsilon = q.epsilon;
   s.noise_scale = c.noise_scale;
   s.replay_size = q.replay_size;  // each head keeps the same transitions
+  s.learning = q.learning;        // switched for both together
   return s;
 }
 

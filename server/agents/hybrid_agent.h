@@ -36,6 +36,9 @@ class HybridAgent final : public Agent {
   void publish(Policy& policy) const override;
   void observe(const Transition& transition) override;
   std::int64_t gradient_steps_due() const override;
+  // Settings go to the head their prefix names (dqn_, ddpg_); learning switches both.
+  Settings reconfigure(const Settings& changes, std::int64_t env_steps) override;
+  void set_learning(bool on) override;
   void train_step() override;
   AgentStats stats() const override;
   bool nets_finite() const override;

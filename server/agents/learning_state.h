@@ -4,6 +4,7 @@
 
 #include "agents/agent.h"
 #include "agents/replay_buffer.h"
+#include "agents/update_schedule.h"
 #include "nn/rng.h"
 #include "nn/state_io.h"
 
@@ -12,6 +13,27 @@ namespace tcrl::agents {
 // Checkpoints before this format also held, after the replay buffer, the generator of a
 // policy copy agents kept for themselves; a reader skips it.
 constexpr std::uint64_t kFormatWithoutAgentPolicy = 4;
+// From this format on, each agent (each hybrid head) also keeps what a live session's
+// configure changes: the learning switch, the gradient-step schedule's origin, and the env
+// step its exploration schedule started at. Before it, those were always on, 0 and 0.
+constexpr std::uint64_t kFormatWithLiveSettings = 6;
+
+inline void save_live_state(nn::StateWriter& out, const UpdateSchedule& schedule, std::int64_t exploration_from) {
+  schedule.save(out);
+  out.i64(exploration_from);
+}
+
+// Returns the env step the exploration schedule started at.
+inline std::int64_t load_live_state(nn::StateReader& in, UpdateSchedule& schedule) {
+  if (in.format() < kFormatWithLiveSettings) {
+    schedule = UpdateSchedule{};
+    return 0;
+  }
+  schedule.load(in);
+  const std::int64_t exploration_from = in.i64();
+  if (exploration_from < 0) throw std::runtime_error("checkpoint's exploration schedule starts before step 0");
+  return exploration_from;
+}
 
 inline void save_learning_state(nn::StateWriter& out, const ReplayBuffer& replay, const AgentStats& s) {
   replay.save(out);

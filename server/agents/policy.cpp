@@ -69,8 +69,8 @@ std::vector<Action> Policy::act_preprocessed(const nn::ConstMatrixRef& obs, bool
   return actions;
 }
 
-DqnPolicy::DqnPolicy(const nn::MlpSpec& q_net, const DqnConfig& config, std::uint64_t seed)
-    : Policy(q_net, seed), exploration_(config, q_net.n_out) {}
+DqnPolicy::DqnPolicy(const nn::MlpSpec& q_net, const EpsilonGreedy& exploration, std::uint64_t seed)
+    : Policy(q_net, seed), exploration_(exploration) {}
 
 void DqnPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
                          std::span<ExplorationState>, std::vector<Action>& out) {
@@ -79,9 +79,9 @@ void DqnPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64
   for (Eigen::Index i = 0; i < obs.rows(); ++i) out.push_back({exploration_.choose(q, i, explore, eps, rng_), {}});
 }
 
-DdpgPolicy::DdpgPolicy(const nn::MlpSpec& actor, const DdpgConfig& config, const ActionSpace& space,
+DdpgPolicy::DdpgPolicy(const nn::MlpSpec& actor, const BoxNoise& exploration, const ActionSpace& space,
                        std::uint64_t seed)
-    : Policy(actor, seed), box_(space), exploration_(config, space) {}
+    : Policy(actor, seed), box_(space), exploration_(exploration) {}
 
 void DdpgPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
                           std::span<ExplorationState> streams, std::vector<Action>& out) {
@@ -98,7 +98,7 @@ void DdpgPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int6
       const float a = box_.center[j] + box_.half_range[j] * u(i, j);
       action.continuous.push_back(std::isfinite(a) ? a : box_.center[j]);
     }
-    if (explore) exploration_.perturb(action.continuous, rng_, streams.empty() ? nullptr : &streams[i]);
+    if (explore) exploration_.perturb(action.continuous, env_steps, rng_, streams.empty() ? nullptr : &streams[i]);
     for (Eigen::Index j = 0; j < box_.low.size(); ++j) {
       action.continuous[j] = std::clamp(action.continuous[j], box_.low[j], box_.high[j]);
     }

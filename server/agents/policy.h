@@ -80,8 +80,10 @@ class Policy {
 // Epsilon-greedy on a Q-network.
 class DqnPolicy final : public Policy {
  public:
-  DqnPolicy(const nn::MlpSpec& q_net, const DqnConfig& config, std::uint64_t seed);
+  DqnPolicy(const nn::MlpSpec& q_net, const EpsilonGreedy& exploration, std::uint64_t seed);
   void begin_episode(ExplorationState&) const override {}
+  // The agent publishes its exploration settings with its weights (they change on configure).
+  void set_exploration(const EpsilonGreedy& exploration) { exploration_ = exploration; }
 
  private:
   void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
@@ -92,8 +94,9 @@ class DqnPolicy final : public Policy {
 // A tanh actor scaled to the box, plus the box noise (uniform actions during the warm-up).
 class DdpgPolicy final : public Policy {
  public:
-  DdpgPolicy(const nn::MlpSpec& actor, const DdpgConfig& config, const ActionSpace& space, std::uint64_t seed);
+  DdpgPolicy(const nn::MlpSpec& actor, const BoxNoise& exploration, const ActionSpace& space, std::uint64_t seed);
   void begin_episode(ExplorationState& stream) const override { exploration_.begin_episode(stream); }
+  void set_exploration(const BoxNoise& exploration) { exploration_ = exploration; }
 
  private:
   void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,

@@ -31,6 +31,8 @@ class Adam {
   bool step(Mlp& net);
 
   std::int64_t steps() const { return t_; }
+  // A new learning rate for the steps to come; the moments stay.
+  void set_lr(float lr) { config_.lr = lr; }
   // For restoring a checkpoint: the step counter the moments belong to.
   // Throws std::runtime_error on a negative count (a checkpoint that cannot be ours).
   void restore_steps(std::int64_t t) {

@@ -14,8 +14,10 @@ namespace {
 
 // kCheckpointFormat (session.h): 3 added the input scaling state; 4 dropped the generator
 // of the agents' own policy copy and writes only the filled part of the replay buffers;
-// 5 added the owner (the CURVE key that created the session) to the metadata. 2 to 4 are
-// still read, as sessions without an owner.
+// 5 added the owner (the CURVE key that created the session) to the metadata; 6 the live
+// settings' state to each agent (agents/learning_state.h) and the configure records to the
+// metadata. 2 to 5 are still read: 2 to 4 as sessions without an owner, all as sessions
+// never configured.
 constexpr std::uint64_t kFormat = kCheckpointFormat;
 constexpr std::uint64_t kOldestReadFormat = 2;
 

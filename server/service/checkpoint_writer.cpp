@@ -29,13 +29,20 @@ CheckpointWriter::~CheckpointWriter() {
 
 void CheckpointWriter::save(std::shared_ptr<Session> session, std::string peer, proto::Value id) {
   std::string session_id = session->info().id;
-  enqueue({Kind::save, std::move(session), std::move(session_id), std::move(peer), std::move(id)});
+  enqueue({Kind::save, std::move(session), std::move(session_id), std::move(peer), std::move(id), {}});
 }
 
 void CheckpointWriter::close(std::shared_ptr<Session> session, bool discard, std::string peer, proto::Value id) {
   std::string session_id = session->info().id;
   enqueue({discard ? Kind::discard : Kind::keep_closed, std::move(session), std::move(session_id), std::move(peer),
-           std::move(id)});
+           std::move(id), {}});
+}
+
+void CheckpointWriter::change_and_save(std::shared_ptr<Session> session, std::function<proto::Map()> change,
+                                       std::string peer, proto::Value id) {
+  std::string session_id = session->info().id;
+  enqueue({Kind::change_and_save, std::move(session), std::move(session_id), std::move(peer), std::move(id),
+           std::move(change)});
 }
 
 void CheckpointWriter::enqueue(Job job) {
@@ -88,7 +95,33 @@ void CheckpointWriter::checkpoint_changed_sessions() {
   }
 }
 
+std::string CheckpointWriter::change_and_save(const Job& job) {
+  proto::Map fields;
+  try {
+    fields = job.change();
+  } catch (const agents::ConfigError& e) {
+    if (after_snapshot_) after_snapshot_();  // the change may have paused the learner
+    return error_reply(job.id, proto::code::kBadField, e.what());
+  } catch (const std::exception& e) {
+    if (after_snapshot_) after_snapshot_();
+    spdlog::error("session {}: internal error in a change: {}", job.session_id, e.what());
+    return error_reply(job.id, proto::code::kInternal, e.what());
+  }
+  try {
+    const auto file = save_session(state_dir_, *job.session);
+    if (after_snapshot_) after_snapshot_();
+    fields.emplace_back("saved", file.string());
+  } catch (const std::exception& e) {
+    if (after_snapshot_) after_snapshot_();
+    spdlog::error("session {}: the checkpoint after a change failed, the change stays made: {}", job.session_id,
+                  e.what());
+    fields.emplace_back("save_error", e.what());
+  }
+  return ok_reply(job.id, std::move(fields));
+}
+
 std::string CheckpointWriter::perform(const Job& job) {
+  if (job.kind == Kind::change_and_save) return change_and_save(job);
   try {
     if (job.kind == Kind::discard) {
       remove_checkpoint(state_dir_, job.session_id);

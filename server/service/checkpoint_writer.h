@@ -26,7 +26,8 @@ namespace tcrl::service {
 
 class CheckpointWriter {
  public:
-  // after_snapshot runs after each snapshot (the learner skipped that session meanwhile).
+  // after_snapshot runs after each snapshot or change (the learner skipped that session
+  // meanwhile).
   // checkpoint_every_seconds 0: no periodic checkpoints.
   CheckpointWriter(std::filesystem::path state_dir, SessionRegistry& registry, Mailbox& mailbox,
                    std::function<void()> after_snapshot, double checkpoint_every_seconds);
@@ -43,16 +44,25 @@ class CheckpointWriter {
   // are deleted and the reply is {session}. When that fails, the registry gets the session
   // back as it was and the reply is `unavailable`.
   void close(std::shared_ptr<Session> session, bool discard, std::string peer, proto::Value id);
+  // A change that reaches the session's checkpoint before its client hears of it (the
+  // configure op): runs change on this thread (so the network thread never waits for the
+  // learner), saves the session, and replies change's fields plus `saved` (the path) or,
+  // when the write failed, `save_error` (the change stays made). A ConfigError from change
+  // is replied bad_field, and nothing is saved.
+  void change_and_save(std::shared_ptr<Session> session, std::function<proto::Map()> change, std::string peer,
+                       proto::Value id);
 
  private:
-  enum class Kind { save, keep_closed, discard };
+  enum class Kind { save, keep_closed, discard, change_and_save };
   struct Job {
     Kind kind;
     std::shared_ptr<Session> session;
     std::string session_id;
     std::string peer;
     proto::Value id;
+    std::function<proto::Map()> change;  // change_and_save
   };
+  std::string change_and_save(const Job& job);
   void enqueue(Job job);
   void run();
   std::string perform(const Job& job);

@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "agents/agent_factory.h"
+#include "agents/live_settings.h"
 #include "agents/session_presets.h"
 #include "agents/settings.h"
 #include "proto/codec.h"
@@ -76,7 +77,8 @@ Value stats_value(const PublishedStats& published) {
            {"td_loss", published.smoothed_td_loss},
            {"tc_loss", published.smoothed_tc_loss},
            {"replay_size", s.replay_size},
-           {"nets_finite", published.nets_finite}};
+           {"nets_finite", published.nets_finite},
+           {"learning", s.learning}};
   if (s.epsilon) m.emplace_back("epsilon", static_cast<double>(*s.epsilon));
   if (s.noise_scale) m.emplace_back("noise_scale", static_cast<double>(*s.noise_scale));
   return Value(std::move(m));
@@ -170,6 +172,16 @@ Value episode_value(std::int64_t episode, const EpisodeRecord& e) {
                    {"actor", e.actor}});
 }
 
+// One configure op: when, at which env step, by whom (with CURVE: the key's name), and each
+// setting's old and new value.
+Map config_change_fields(const ConfigChange& change) {
+  Array changes;
+  for (const SettingChange& c : change.changes) changes.emplace_back(Map{{"name", c.name}, {"from", c.from}, {"to", c.to}});
+  Map m = {{"time", change.time}, {"env_steps", change.env_steps}, {"changes", std::move(changes)}};
+  if (!change.client.empty()) m.emplace_back("client", change.client);
+  return m;
+}
+
 // Bytes of an act reply for rows actions, at most: msgpack float64 is 9 bytes, an int at
 // most 9, an array header 5, and the envelope well under 64 plus the id.
 std::size_t act_reply_bytes(std::size_t rows, const agents::ActionSpace& space) {
@@ -253,7 +265,7 @@ const std::vector<RequestHandler::Op>& RequestHandler::ops() {
       {"observe", &RequestHandler::observe, true}, {"stats", &RequestHandler::stats, true},
       {"save", &RequestHandler::save, true},      {"list", &RequestHandler::list, false},
       {"close", &RequestHandler::close, true},    {"end_stream", &RequestHandler::end_stream, true},
-      {"export", &RequestHandler::export_policy, true},
+      {"export", &RequestHandler::export_policy, true}, {"configure", &RequestHandler::configure, true},
   };
   return table;
 }
@@ -602,7 +614,51 @@ std::optional<Map> RequestHandler::stats(Request& request) {
   stats.emplace_back("inputs", inputs_value(session->input_scaler()));
   if (!session->input_warning().empty()) stats.emplace_back("input_warning", session->input_warning());
   if (writer_ != nullptr) stats.emplace_back("checkpoint", checkpoint_value(session->checkpoint_status()));
+  Array configured;
+  for (const ConfigChange& change : session->config_changes()) {
+    configured.emplace_back(config_change_fields(change));
+  }
+  stats.emplace_back("configured", std::move(configured));
   return Map{{"stats", std::move(stats)}};
+}
+
+std::optional<Map> RequestHandler::configure(Request& request) {
+  const Value* settings = request.body.find("settings");
+  if (settings == nullptr) {
+    throw proto::ProtocolError(proto::code::kBadField,
+                               "configure needs settings: a map of live settings, e.g. {\"lr\": 0.0005, \"learning\": false}");
+  }
+  agents::Settings changes;
+  for (auto& [key, value] : proto::config_map(*settings, "settings")) changes[key] = value;
+  const std::shared_ptr<Session> session = request.session;
+  const std::string& algo = session->info().spec.algo;
+  agents::check_live_settings(algo, changes);
+  // The values against the session's current config, so a bad one is told at once; the
+  // agent checks them again when it applies them.
+  agents::Settings now;
+  for (const auto& [name, value] : session->effective_config()) now[name] = value;
+  for (const auto& [name, value] : changes) {
+    if (name != "learning") now[name] = value;
+  }
+  agents::describe_config(algo, now);
+  auto apply = [session, changes, client = keys_ != nullptr ? keys_->name_of(request.client) : std::string()]() {
+    const ConfigChange change = session->configure(changes, client);
+    Map fields = config_change_fields(change);
+    fields.insert(fields.begin(), {"session", session->info().id});
+    fields.emplace_back("learning", session->published_stats().agent.learning);
+    return fields;
+  };
+  if (writer_ == nullptr) {  // no checkpoints: applied here, at once
+    struct WakeLearner {    // it skipped the session meanwhile, whatever the outcome
+      Learner* learner;
+      ~WakeLearner() {
+        if (learner != nullptr) learner->notify();
+      }
+    } wake{learner_};
+    return apply();
+  }
+  writer_->change_and_save(session, std::move(apply), request.peer, request.id);  // answered once it is on disk
+  return std::nullopt;
 }
 
 std::optional<Map> RequestHandler::list(Request& request) {

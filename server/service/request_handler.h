@@ -4,8 +4,8 @@
 // Nothing here waits. A step or observe whose transitions do not fit in its session's
 // learner queue (--max-learner-lag) is parked and answered once the learner has taken
 // enough of the queue; later steps and observes for that session park behind it, so each
-// session's order holds while every other session is answered at once. save and close
-// hand their disk work to the checkpoint writer. Deferred replies go out through the mailbox.
+// session's order holds while every other session is answered at once. save, close and
+// configure hand their work to the checkpoint writer. Deferred replies go out through the mailbox.
 #pragma once
 
 #include <deque>
@@ -102,6 +102,9 @@ class RequestHandler {
   std::optional<proto::Map> end_stream(Request& request);
   std::optional<proto::Map> export_policy(Request& request);
   std::optional<proto::Map> save(Request& request);
+  // Live settings (agents/live_settings.h): checked here; applied and checkpointed by the
+  // writer when there is one, at once otherwise.
+  std::optional<proto::Map> configure(Request& request);
   // Throws limit when the session already has max_actors_per_session requests waiting, or
   // when what waits would pass the memory limits.
   void park(Parked parked, const Session& session);

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include "agents/live_settings.h"
 #include "agents/random_streams.h"
 #include "proto/error.h"
 #include "proto/fields.h"
@@ -17,6 +18,19 @@ namespace {
 
 double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+std::vector<std::pair<std::string, std::string>> described(const std::string& algo, const agents::Settings& settings) {
+  std::vector<std::pair<std::string, std::string>> fields;
+  for (const auto& f : agents::describe_config(algo, settings)) fields.emplace_back(f.name, f.value);
+  return fields;
+}
+
+std::string text_of(const std::vector<std::pair<std::string, std::string>>& fields, const std::string& name) {
+  for (const auto& [n, value] : fields) {
+    if (n == name) return value;
+  }
+  return {};
 }
 
 }  // namespace
@@ -39,11 +53,7 @@ double StepRates::gradient_steps_per_second() const { return per_second(&Sample:
 
 Session::Session(SessionInfo info)
     : info_(std::move(info)),
-      effective_config_([this] {
-        std::vector<std::pair<std::string, std::string>> fields;
-        for (const auto& f : agents::describe_config(info_.spec.algo, info_.spec.settings)) fields.emplace_back(f.name, f.value);
-        return fields;
-      }()),
+      effective_config_(described(info_.spec.algo, info_.spec.settings)),
       memory_bytes_(agents::estimated_memory_bytes(info_.spec)),
       agent_(agents::make_agent(info_.spec)),
       policy_(agent_->make_policy(agents::stream_seed(info_.spec.seed, agents::RandomStream::exploration))),
@@ -213,9 +223,9 @@ void Session::learn(const RawTransition& raw, bool sync, std::optional<EpisodeEn
 
 Session::Turn Session::learn_pending(std::int64_t max_steps, const std::atomic<bool>& stop) {
   Turn turn;
-  if (snapshot_wanted_.load()) return turn;  // a snapshot is being taken: the others first
+  if (pauses_wanted_.load() > 0) return turn;  // a snapshot or a configure: the others first
   std::lock_guard lock(learn_mutex_);
-  const auto interrupted = [&] { return stop.load() || snapshot_wanted_.load(); };
+  const auto interrupted = [&] { return stop.load() || pauses_wanted_.load() > 0; };
   bool stopped_early = false;
   for (;;) {
     // Train what the transitions observed so far owe, then observe the next one: the
@@ -266,7 +276,14 @@ std::string Session::metadata_json(std::int64_t env_steps, std::int64_t episodes
   // Every setting, defaults included, so a restore rebuilds this agent even after a
   // release changes a default.
   nlohmann::json effective = nlohmann::json::object();
-  for (const auto& [name, value] : effective_config_) effective[name] = value;
+  for (const auto& [name, value] : effective_config()) effective[name] = value;
+  // [time, env steps, client, [[name, from, to], ...]] per configure op.
+  nlohmann::json configured = nlohmann::json::array();
+  for (const ConfigChange& c : config_changes()) {
+    nlohmann::json changes = nlohmann::json::array();
+    for (const SettingChange& change : c.changes) changes.push_back({change.name, change.from, change.to});
+    configured.push_back({c.time, c.env_steps, c.client, changes});
+  }
   // [return, length, env steps, time, actor] per episode: compact, for 10 000 of them.
   nlohmann::json history_json = nlohmann::json::array();
   for (const EpisodeRecord& e : history) history_json.push_back({e.episode_return, e.length, e.env_steps, e.time, e.actor});
@@ -284,19 +301,71 @@ std::string Session::metadata_json(std::int64_t env_steps, std::int64_t episodes
                         {"episodes", episodes},
                         {"created_at", created_at_},
                         {"last_active_at", last_active_at_.load()},
-                        {"history", history_json}}
+                        {"history", history_json},
+                        {"configured", configured}}
       .dump();
+}
+
+Session::LearnerPause::LearnerPause(Session& session) : session_(session) {
+  ++session_.pauses_wanted_;
+  lock_ = std::unique_lock(session_.learn_mutex_);
+}
+
+Session::LearnerPause::~LearnerPause() {
+  lock_.unlock();
+  --session_.pauses_wanted_;
+}
+
+std::vector<std::pair<std::string, std::string>> Session::effective_config() const {
+  std::lock_guard lock(config_mutex_);
+  return effective_config_;
+}
+
+std::vector<ConfigChange> Session::config_changes() const {
+  std::lock_guard lock(config_mutex_);
+  return {config_changes_.begin(), config_changes_.end()};
+}
+
+ConfigChange Session::configure(const agents::Settings& changes, const std::string& client_name) {
+  agents::check_live_settings(info_.spec.algo, changes);
+  agents::Settings for_agent = changes;
+  std::optional<bool> learning;
+  if (const auto it = for_agent.find("learning"); it != for_agent.end()) {
+    learning = std::get<bool>(it->second);
+    for_agent.erase(it);
+  }
+  const LearnerPause pause(*this);
+  const auto before = effective_config();
+  const bool was_learning = agent_->stats().learning;
+  // The agent checks every value before it changes anything; the rest cannot fail.
+  const agents::Settings applied = for_agent.empty() ? agents::Settings{} : agent_->reconfigure(for_agent, env_steps_.load());
+  if (learning) agent_->set_learning(*learning);
+  agents::Settings now;
+  for (const auto& [name, value] : before) now[name] = value;
+  for (const auto& [name, value] : applied) now[name] = value;
+  auto after = described(info_.spec.algo, now);
+
+  ConfigChange change{unix_now(), env_steps_.load(), client_name, {}};
+  if (learning) change.changes.push_back({"learning", was_learning ? "true" : "false", *learning ? "true" : "false"});
+  for (const auto& [name, value] : applied) change.changes.push_back({name, text_of(before, name), text_of(after, name)});
+  {
+    std::lock_guard lock(config_mutex_);
+    effective_config_ = std::move(after);
+    config_changes_.push_back(change);
+    if (config_changes_.size() > kMaxConfigChanges) config_changes_.pop_front();
+  }
+  publish_locked(true);  // the policy acts with the new exploration from the next action on
+  std::vector<std::string> parts;
+  for (const SettingChange& c : change.changes) parts.push_back(c.name + " " + c.from + " -> " + c.to);
+  spdlog::info("session {} configured at {} env steps{}: {}", info_.id, change.env_steps,
+               client_name.empty() ? "" : " by " + client_name, agents::join(parts, ", "));
+  return change;
 }
 
 SessionSnapshot Session::snapshot() {
   // The learner leaves its turn at the next gradient step and skips this session until
   // the copy is taken, training the others meanwhile.
-  snapshot_wanted_ = true;
-  struct Done {
-    std::atomic<bool>& flag;
-    ~Done() { flag = false; }
-  } done{snapshot_wanted_};
-  std::lock_guard lock(learn_mutex_);
+  const LearnerPause pause(*this);
   std::int64_t env_steps = 0;
   std::int64_t episodes = 0;
   std::deque<EpisodeRecord> history;
@@ -391,6 +460,19 @@ void Session::load_state(nn::StateReader& in, const std::string& metadata) {
     for (double r : meta.at("returns").get<std::vector<double>>()) history_.push_back({r, 0, -1, 0.0, ""});
     created_at_ = 0.0;
     last_active_at_ = 0.0;
+  }
+  std::deque<ConfigChange> configured;
+  for (const auto& c : meta.value("configured", nlohmann::json::array())) {  // format 6
+    ConfigChange change{c.at(0).get<double>(), c.at(1).get<std::int64_t>(), c.at(2).get<std::string>(), {}};
+    for (const auto& s : c.at(3)) {
+      change.changes.push_back({s.at(0).get<std::string>(), s.at(1).get<std::string>(), s.at(2).get<std::string>()});
+    }
+    configured.push_back(std::move(change));
+  }
+  if (configured.size() > kMaxConfigChanges) throw std::runtime_error("the checkpoint holds too many configure records");
+  {
+    std::lock_guard config_lock(config_mutex_);
+    config_changes_ = std::move(configured);
   }
   if (history_.size() > kMaxReturns || static_cast<std::int64_t>(history_.size()) > episodes_) {
     throw std::runtime_error("the checkpoint holds " + std::to_string(history_.size()) + " episodes of history for " +

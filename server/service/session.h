@@ -59,7 +59,7 @@ struct SessionInfo {
 };
 
 // The layout snapshot() writes, the checkpoint format (service/checkpoint.h).
-constexpr std::uint64_t kCheckpointFormat = 5;
+constexpr std::uint64_t kCheckpointFormat = 6;
 
 // A consistent copy of a session for a checkpoint: the bookkeeping as JSON and the
 // learning state as bytes, taken at one instant between two gradient steps.
@@ -129,6 +129,21 @@ class StepRates {
   std::deque<Sample> samples_;
 };
 
+// One setting a configure changed, as text (the effective config's, before and after).
+struct SettingChange {
+  std::string name;
+  std::string from;
+  std::string to;
+};
+
+// One configure op, as stats and the checkpoint keep it.
+struct ConfigChange {
+  double time = 0.0;           // Unix seconds
+  std::int64_t env_steps = 0;  // the session's env steps then
+  std::string client;          // the name of the CURVE key that asked (its certificate's); empty without CURVE
+  std::vector<SettingChange> changes;
+};
+
 // The episode bookkeeping in brief, readable from any thread.
 struct EpisodeSummary {
   std::int64_t episodes = 0;
@@ -140,6 +155,8 @@ class Session {
  public:
   // Kept episodes (history()); older ones are still counted in episodes().
   static constexpr std::size_t kMaxReturns = 10000;
+  // Kept configure ops (config_changes()), the latest.
+  static constexpr std::size_t kMaxConfigChanges = 100;
 
   // Throws agents::ConfigError on a bad spec.
   explicit Session(SessionInfo info);
@@ -152,9 +169,20 @@ class Session {
   // had no input scaling state). Throws std::runtime_error when it does not fit.
   void load_state(nn::StateReader& in, const std::string& metadata);
 
+  // How it was created or restored; configure does not change it (see effective_config()).
   const SessionInfo& info() const { return info_; }
-  // Every setting of the agent, defaults included, by name, as text (what --show-config prints).
-  const std::vector<std::pair<std::string, std::string>>& effective_config() const { return effective_config_; }
+  // Every setting of the agent as it is now (configure changes the live ones), defaults
+  // included, by name, as text (what --show-config prints). Any thread.
+  std::vector<std::pair<std::string, std::string>> effective_config() const;
+
+  // The configure op: changes live settings (agents/live_settings.h; `learning` switches
+  // learning off or on). Checks every name and value first and throws agents::ConfigError
+  // changing nothing. Waits for the learner's current gradient step, like snapshot(), so
+  // not for the network thread when a checkpoint writer runs. The policy acts with the new
+  // exploration at once; the change is logged and kept (config_changes(), checkpoints).
+  ConfigChange configure(const agents::Settings& changes, const std::string& client_name);
+  // The last kMaxConfigChanges configure ops, oldest first. Any thread.
+  std::vector<ConfigChange> config_changes() const;
 
   // Checkpoint bookkeeping, set by whoever writes or reads the session's checkpoints; any
   // thread.
@@ -245,12 +273,28 @@ class Session {
   void log_gate_locked(const agents::AgentStats& stats);
   std::string metadata_json(std::int64_t env_steps, std::int64_t episodes, const std::deque<EpisodeRecord>& history) const;
 
+  // Holds learn_mutex_ for a snapshot or a configure: meanwhile the learner leaves its turn
+  // at the next gradient step and skips this session.
+  class LearnerPause {
+   public:
+    explicit LearnerPause(Session& session);
+    ~LearnerPause();
+    LearnerPause(const LearnerPause&) = delete;
+    LearnerPause& operator=(const LearnerPause&) = delete;
+
+   private:
+    Session& session_;
+    std::unique_lock<std::mutex> lock_;
+  };
+
   SessionInfo info_;
+  mutable std::mutex config_mutex_;  // effective_config_ and config_changes_
   std::vector<std::pair<std::string, std::string>> effective_config_;
+  std::deque<ConfigChange> config_changes_;
   std::size_t memory_bytes_;
   std::mutex learn_mutex_;
   std::unique_ptr<agents::Agent> agent_;
-  std::atomic<bool> snapshot_wanted_{false};
+  std::atomic<int> pauses_wanted_{0};  // LearnerPauses waiting for or holding learn_mutex_
   mutable std::mutex policy_mutex_;
   std::unique_ptr<agents::Policy> policy_;
   // The act op's, one per batch row: changed by the network thread under policy_mutex_.

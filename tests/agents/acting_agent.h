@@ -3,6 +3,7 @@
 #pragma once
 
 #include <memory>
+#include <random>
 #include <span>
 #include <vector>
 
@@ -32,5 +33,22 @@ class ActingAgent {
   std::unique_ptr<agents::Policy> policy_;
   agents::ExplorationState stream_;
 };
+
+// Feeds n random transitions (uniform in [-1, 1], an episode end every 17) through an
+// ActingAgent, training what is due.
+inline void feed(agents::Agent& agent, int n, std::uint64_t seed) {
+  nn::Rng rng(seed);
+  std::uniform_real_distribution<float> u(-1, 1);
+  ActingAgent actor(agent);
+  actor.begin_episode();
+  std::vector<float> obs(agent.obs_dim()), next(agent.obs_dim());
+  for (auto& v : obs) v = u(rng);
+  for (int t = 0; t < n; ++t) {
+    const agents::Action a = actor.act(obs, true);
+    for (auto& v : next) v = u(rng);
+    actor.learn({obs, a, u(rng), next, t % 17 == 16, false});
+    obs = next;
+  }
+}
 
 }  // namespace tcrl::testing

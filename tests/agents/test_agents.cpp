@@ -11,21 +11,7 @@ using namespace tcrl;
 
 namespace {
 
-// Feeds n random transitions of a 3-dimensional observation and trains what is due.
-void feed(agents::Agent& agent, int n, std::uint64_t seed) {
-  nn::Rng rng(seed);
-  std::uniform_real_distribution<float> u(-1, 1);
-  testing::ActingAgent actor(agent);
-  actor.begin_episode();
-  std::vector<float> obs(agent.obs_dim()), next(agent.obs_dim());
-  for (auto& v : obs) v = u(rng);
-  for (int t = 0; t < n; ++t) {
-    const agents::Action a = actor.act(obs, true);
-    for (auto& v : next) v = u(rng);
-    actor.learn({obs, a, u(rng), next, t % 17 == 16, false});
-    obs = next;
-  }
-}
+using testing::feed;
 
 // Every weight and bias of a net, in parameter order.
 std::vector<float> weights(const nn::Mlp& net) {

@@ -14,6 +14,7 @@ using namespace tcrl;
 using proto::Array;
 using proto::Map;
 using proto::Value;
+using testing::array;
 using testing::at;
 using testing::integer;
 using testing::RawClient;
@@ -154,6 +155,7 @@ TEST_CASE("with CURVE, a session belongs to the key that created it", "[integrat
       {{"op", "export"}, {"session", session}},
       {{"op", "save"}, {"session", session}},
       {{"op", "close"}, {"session", session}},
+      {{"op", "configure"}, {"session", session}, {"settings", Map{{"learning", false}}}},
   };
   for (const Map& op : ops) {
     const Value reply = bob->call(op);
@@ -169,7 +171,14 @@ TEST_CASE("with CURVE, a session belongs to the key that created it", "[integrat
   CHECK(integer(after, "env_steps") == integer(trained, "env_steps"));
   CHECK(integer(after, "gradient_steps") == integer(trained, "gradient_steps"));
   CHECK(integer(after, "actors") == 1);
+  CHECK(at(after, "learning") == Value(true));  // bob's configure changed nothing
+  CHECK(array(after, "configured").empty());
   CHECK(integer(train(*alice, session, 5, 40), "env_steps") == 39 + 4);
+  // Her own configure is recorded under her certificate's name.
+  const Value configured = alice->call({{"op", "configure"}, {"session", session}, {"settings", Map{{"lr", 0.001}}}});
+  CHECK(text(configured, "client") == "alice");
+  CHECK(text(array(at(alice->call({{"op", "stats"}, {"session", session}}), "stats"), "configured").at(0), "client") ==
+        "alice");
 
   // An admin sees and reaches both.
   const auto root = client_of(server, keys.client("root"));

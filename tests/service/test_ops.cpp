@@ -37,7 +37,8 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
   CHECK(text(hello, "server") == "tcrl");
   CHECK(integer(hello, "protocol") == 1);
   CHECK(array(hello, "algos") == Array{"tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid"});
-  CHECK(array(hello, "ops") == Array{"hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream", "export"});
+  CHECK(array(hello, "ops") == Array{"hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream", "export",
+                                          "configure"});
   CHECK(text(hello, "learner") == "sync");
   const Value& limits = at(hello, "limits");
   CHECK(integer(limits, "max_actors_per_session") == 4);  // TestServer's settings
@@ -145,6 +146,24 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
     CHECK(at(gone, "ok") == Value(false));
     CHECK(integer(gone, "id") == 9);
     CHECK(text(at(gone, "error"), "code") == "unknown_session");
+  }
+
+  SECTION("configure: the changes, each from and to, and the learning switch") {
+    const Value reply = client.call({{"op", "configure"}, {"id", 21}, {"session", box},
+                                     {"settings", Map{{"learning", false}, {"critic_lr", 0.0005}}}});
+    CHECK(integer(reply, "id") == 21);
+    CHECK(text(reply, "session") == box);
+    CHECK(integer(reply, "env_steps") == 0);
+    CHECK(at(reply, "time").is_number());
+    CHECK(at(reply, "learning") == Value(false));
+    CHECK(array(reply, "changes") == Array{Map{{"name", "learning"}, {"from", "true"}, {"to", "false"}},
+                                           Map{{"name", "critic_lr"}, {"from", "0.001"}, {"to", "5e-04"}}});
+    const Value stats = at(client.call({{"op", "stats"}, {"session", box}}), "stats");
+    CHECK(at(stats, "learning") == Value(false));
+    const Array& configured = array(stats, "configured");
+    REQUIRE(configured.size() == 1);
+    CHECK(array(configured[0], "changes") == array(reply, "changes"));
+    CHECK(integer(configured[0], "env_steps") == 0);
   }
 }
 

@@ -1,4 +1,4 @@
-// Racing clients on shared sessions: act, step, observe, stats, save and close from eight
+// Racing clients on shared sessions: act, step, observe, stats, save, configure and close from eight
 // threads at once against the async learner and the checkpoint writer. Every reply must be
 // well formed with an expected code, and the server must serve on. CI also runs this under
 // ThreadSanitizer (scripts/sanitize.sh), where any data race in tcrl's code fails it.
@@ -50,7 +50,7 @@ std::string code_of(const std::optional<Value>& reply) {
 
 }  // namespace
 
-TEST_CASE("eight clients racing act, step, observe, stats, save and close on shared sessions", "[races]") {
+TEST_CASE("eight clients racing act, step, observe, stats, save, configure and close on shared sessions", "[races]") {
   const auto dir = std::filesystem::temp_directory_path() / ("tcrl-races-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   auto options = testing::test_options(/*sync_learner=*/false, dir.string());
@@ -102,6 +102,10 @@ TEST_CASE("eight clients racing act, step, observe, stats, save and close on sha
                                               {"terminated", true}}}}};
             break;
           case 4: body = {{"op", "list"}}; break;
+          case 5:  // live settings change under the learner and the checkpoint writer
+            body = {{"op", "configure"}, {"session", session},
+                    {"settings", Map{{"learning", rng() % 4 != 0}, {box ? "noise_sigma" : "eps_end", 0.01 * (rng() % 5)}}}};
+            break;
           default:
             body = {{"op", "step"}, {"session", session}, {"actor", actor}, {"obs", obs}, {"reward", 1.0},
                     {"truncated", i % 40 == 39}};

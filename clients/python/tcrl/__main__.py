@@ -4,10 +4,16 @@ tcrl-server.
     tcrl [--endpoint E] [--server-key S.key --client-key C.key_secret] hello | list | save SESSION | close SESSION
     tcrl ... stats SESSION [--history N | --since K | --returns] | export SESSION out.onnx | out.json
     tcrl ... watch [--interval S]   (a live view of every session until Ctrl-C)
+    tcrl ... configure SESSION KEY=VALUE ...   (live settings: learning=false, lr=5e-4, ...)
 
 stats prints the session's statistics and summary without the episode returns; --history
 N adds its last N episodes (return, length, env step, time, actor), --since K those from
 episode K on, --returns every kept return as before.
+
+configure changes a live session's settings: learning (true or false), the learning rates,
+updates_per_step and the exploration schedule (eps_* for DQN, noise_sigma, noise_sigma_end
+and noise_decay_steps for DDPG; a hybrid's with dqn_ or ddpg_ in front). Values are read
+as JSON where they parse (true, 0.0005, 20000) and as text otherwise (linear, none).
 
 Prints the reply as JSON on stdout. Exits 1 with the error code and message on stderr
 when the server refuses, 2 on a usage error.
@@ -46,6 +52,11 @@ def make_parser():
     history.add_argument("--returns", action="store_true", help="also every kept episode return")
     for name, text in (("save", "write a session's checkpoint"), ("close", "drop a session and its learning state")):
         commands.add_parser(name, help=text).add_argument("session", help="session id")
+    configure = commands.add_parser("configure", help="change a live session's settings: learning on/off, "
+                                    "learning rates, updates_per_step, exploration schedule")
+    configure.add_argument("session", help="session id")
+    configure.add_argument("settings", nargs="+", metavar="KEY=VALUE",
+                           help="e.g. learning=false, lr=5e-4, eps_end=0.01 eps_decay_steps=20000")
     watch = commands.add_parser("watch", help="a live view of every session, redrawn until Ctrl-C: steps/s, "
                                 "last-100 mean return with a sparkline, losses, learner lag, actors")
     watch.add_argument("--interval", type=float, default=2.0, help="seconds between refreshes (default 2)")
@@ -67,6 +78,24 @@ def export(client, session_id, path):
         written = "tcrl-policy"
     return {"session": session_id, "path": path, "format": written, "algo": policy.algo,
             "env_steps": policy.env_steps}
+
+
+def parse_settings(pairs):
+    """KEY=VALUE arguments as a settings map: values that parse as JSON (true, 5e-4) are
+    those, others stay text (linear, none). Raises ValueError on an argument without '='."""
+    settings = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key:
+            raise ValueError(f"expected KEY=VALUE, got {pair!r}")
+        try:
+            value = json.loads(text)
+        except ValueError:
+            value = text
+        if not isinstance(value, (bool, int, float, str)):
+            value = text
+        settings[key] = value
+    return settings
 
 
 def stats(client, args):
@@ -99,6 +128,8 @@ def main(argv=None):
                 reply = export(client, args.session, args.path)
             elif args.command == "stats":
                 reply = stats(client, args)
+            elif args.command == "configure":
+                reply = client.session(args.session).configure(**parse_settings(args.settings))
             elif args.command == "watch":
                 return watch_view.watch(client, interval=args.interval)
             else:

@@ -265,6 +265,25 @@ class Session:
         from .policy import Policy
         return Policy(wire.reply_field(self._request("export"), "export", "policy", dict))
 
+    def configure(self, **settings):
+        """Changes settings of the live session and returns what changed: ``changes`` (each
+        setting's ``name``, ``from`` and ``to``), ``env_steps`` and ``time`` of the change,
+        ``learning``, and with --state-dir ``saved`` (the checkpoint holding it).
+
+        Live settings: ``learning`` (False stops gradient steps, transitions are still
+        stored; True resumes without a backlog), the learning rates (``lr``; ``actor_lr``,
+        ``critic_lr``), ``updates_per_step``, and the exploration schedule: ``eps_start``,
+        ``eps_end``, ``eps_decay_steps``, ``eps_schedule``, ``eps_decay`` (DQN) or
+        ``noise_sigma``, ``noise_sigma_end``, ``noise_decay_steps`` (DDPG). A hybrid session
+        takes them with its heads' prefixes (``dqn_lr``, ``ddpg_noise_sigma``). Changing the
+        exploration restarts its schedule now, from the current epsilon or noise unless
+        ``eps_start`` or ``noise_sigma`` is given. The rest (net sizes, replay capacity,
+        input scaling, the learning rule) is refused with tcrl.BadField saying why.
+        Example: ``session.configure(eps_end=0.01, eps_decay_steps=20000)``."""
+        if not settings:
+            raise ValueError("configure needs at least one setting, e.g. configure(learning=False)")
+        return self._request("configure", settings=settings)
+
     def save(self):
         """Writes the session's checkpoint and returns ``path`` and ``env_steps``. Raises
         tcrl.Unavailable when the server was started without --state-dir."""

@@ -1,6 +1,7 @@
 """tcrl watch: a live terminal view of every session of a server, redrawn every few
 seconds until Ctrl-C: env and gradient steps per second, the last-100 mean return with a
-sparkline of the last 100 returns, the smoothed losses, the learner lag and the actors.
+sparkline of the last 100 returns, the smoothed losses, the learner lag and the actors (grad/s
+reads "off" for a session whose learning is switched off by configure).
 Each refresh costs one list and one small stats request per session."""
 import math
 import sys
@@ -57,7 +58,8 @@ def session_rows(client):
         summary = stats.get("summary", {})
         rows.append([stats.get("name") or entry["session"], entry["session"], stats.get("algo", ""),
                      str(stats.get("env_steps", "")), _number(summary.get("env_steps_per_s"), 0),
-                     _number(summary.get("gradient_steps_per_s"), 0), _number(summary.get("mean_return_100")),
+                     _number(summary.get("gradient_steps_per_s"), 0) if stats.get("learning", True) else "off",
+                     _number(summary.get("mean_return_100")),
                      sparkline(stats.get("returns", [])), _number(summary.get("td_loss"), 4),
                      _number(summary.get("tc_loss"), 4), str(stats.get("pending_transitions", "")),
                      f"{stats.get('actors', '')} / {_ago(max(0.0, now - (stats.get('last_active_at') or now)))}"])

@@ -1,10 +1,11 @@
-"""python3 -m tcrl: hello, list, stats, save and close from the command line."""
+"""python3 -m tcrl: hello, list, stats, save, close and configure from the command line."""
 import json
 import os
 import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 import tcrl
 
@@ -54,3 +55,39 @@ def test_the_command_line_retries_as_a_client_does():
     import tcrl.client
     args = tcrl.__main__.make_parser().parse_args(["hello"])
     assert (args.retries, args.timeout) == (tcrl.client.DEFAULT_RETRIES, tcrl.client.DEFAULT_TIMEOUT) == (3, 3.0)
+
+
+def test_configure_steers_a_live_session_from_python_and_the_command_line(start_server, tmp_path):
+    endpoint = start_server("--state-dir", str(tmp_path))
+    with tcrl.Client(endpoint) as client:
+        session = client.create_session(algo="tc-ddpg", obs_dim=2, action={"low": [0.0], "high": [4.0]},
+                                        config={"learning_starts": 10, "batch": 8})
+        for t in range(30):
+            session.step(np.full(2, 0.1 * t), reward=None if t == 0 else 1.0)
+        assert session.stats(last_episodes=0)["gradient_steps"] > 0
+        reply = session.configure(learning=False, noise_sigma_end=0.0, noise_decay_steps=100)
+        learned = session.stats(last_episodes=0)["gradient_steps"]  # what it learned before the switch
+        assert reply["learning"] is False and os.path.isfile(reply["saved"])
+        assert {c["name"]: (c["from"], c["to"]) for c in reply["changes"]} == {
+            "learning": ("true", "false"), "noise_sigma": ("0.1", "0.1"), "noise_sigma_end": ("none", "0"),
+            "noise_decay_steps": ("10000", "100")}
+        for t in range(20):
+            session.step(np.full(2, 0.05 * t), reward=1.0)
+        frozen = session.stats(last_episodes=0)
+        assert frozen["gradient_steps"] == learned and frozen["learning"] is False
+        assert frozen["noise_scale"] < 0.2  # 0.1 half-ranges of 2, decaying
+        with pytest.raises(tcrl.BadField, match="critic_hidden cannot change on a live session"):
+            session.configure(critic_hidden=[32])
+        with pytest.raises(ValueError, match="at least one setting"):
+            session.configure()
+
+    done = tcrl_command("--endpoint", endpoint, "configure", session.id, "learning=true", "critic_lr=5e-4")
+    assert done.returncode == 0, done.stderr
+    changes = {c["name"]: c["to"] for c in json.loads(done.stdout)["changes"]}
+    assert changes == {"learning": "true", "critic_lr": "5e-04"}
+    stats = json.loads(tcrl_command("--endpoint", endpoint, "stats", session.id).stdout)["stats"]
+    assert stats["learning"] is True and stats["config"]["critic_lr"] == "5e-04" and len(stats["configured"]) == 2
+    refused = tcrl_command("--endpoint", endpoint, "configure", session.id, "replay_capacity=10")
+    assert refused.returncode == 1 and "replay_capacity cannot change on a live session" in refused.stderr
+    usage = tcrl_command("--endpoint", endpoint, "configure", session.id, "learning")
+    assert usage.returncode == 1 and "expected KEY=VALUE" in usage.stderr

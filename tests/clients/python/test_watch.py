@@ -39,6 +39,17 @@ def drive(session, episodes):
         session.step(np.ones(2), reward=float(e), terminated=True)
 
 
+def test_a_frozen_session_shows_its_learning_off(endpoint):
+    from tcrl.watch import HEADER, session_rows
+    with tcrl.Client(endpoint) as client:
+        session = client.create_session(algo="dqn", obs_dim=2, action={"n": 2}, name="ahu")
+        drive(session, 2)
+        column = HEADER.index("grad/s")
+        assert session_rows(client)[0][column] == "0"
+        session.configure(learning=False)
+        assert session_rows(client)[0][column] == "off"
+
+
 @pytest.mark.skipif(TMUX is None, reason="tmux is not installed (scripts/setup.sh installs it): the terminal test "
                     "of tcrl watch needs it")
 def test_watch_redraws_as_sessions_train_and_stops_at_ctrl_c(endpoint, tmp_path):
