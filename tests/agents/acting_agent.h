@@ -51,4 +51,11 @@ inline void feed(agents::Agent& agent, int n, std::uint64_t seed) {
   }
 }
 
+// Every weight and bias of a net, in parameter order.
+inline std::vector<float> weights(const nn::Mlp& net) {
+  std::vector<float> out;
+  for (const nn::Parameter* p : net.parameters()) out.insert(out.end(), p->value.data(), p->value.data() + p->value.size());
+  return out;
+}
+
 }  // namespace tcrl::testing

@@ -12,13 +12,7 @@ using namespace tcrl;
 namespace {
 
 using testing::feed;
-
-// Every weight and bias of a net, in parameter order.
-std::vector<float> weights(const nn::Mlp& net) {
-  std::vector<float> out;
-  for (const nn::Parameter* p : net.parameters()) out.insert(out.end(), p->value.data(), p->value.data() + p->value.size());
-  return out;
-}
+using testing::weights;
 
 std::unique_ptr<agents::Agent> make(const std::string& algo, agents::Settings settings) {
   const bool discrete = agents::find_algorithm(algo).action == agents::ActionKind::discrete;

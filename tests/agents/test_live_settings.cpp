@@ -15,6 +15,7 @@
 
 using namespace tcrl;
 using testing::feed;
+using testing::weights;
 
 namespace {
 
@@ -24,12 +25,6 @@ std::unique_ptr<agents::Agent> make(const std::string& algo, agents::Settings se
                                     : kind == agents::ActionKind::box   ? agents::ActionSpace::box({-2.0f}, {2.0f})
                                                                         : agents::ActionSpace{3, {-2.0f}, {2.0f}};
   return agents::make_agent({algo, 3, space, std::move(settings), 5});
-}
-
-std::vector<float> weights(const nn::Mlp& net) {
-  std::vector<float> out;
-  for (const nn::Parameter* p : net.parameters()) out.insert(out.end(), p->value.data(), p->value.data() + p->value.size());
-  return out;
 }
 
 double total_change(const std::vector<float>& before, const std::vector<float>& after) {
