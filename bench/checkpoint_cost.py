@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """What one session's checkpoint costs: the file, the time to save it, the server's peak
-resident memory while it saves and while it restores, how long other clients wait
-meanwhile, and how long a restarted server takes to answer and to restore.
+resident memory while it saves and while it restores, how long another client's requests
+wait meanwhile (p50, p99 and the slowest, against the same client's before the save), and
+how long a restarted server takes to answer and to restore.
 
-    bench/checkpoint_cost.py build/bin/tcrl-server [--transitions 100000] [--capacity 1000000]
+    bench/checkpoint_cost.py build/bin/tcrl-server [--transitions 100000] [--capacity 1000000] [--probe hello|act]
 
 The session is a DQN with 64 observations and the given replay capacity, filled with that
 many random transitions through observe. Memory is read from /proc (VmRSS before, VmHWM
@@ -12,7 +13,6 @@ after: the high-water mark). Run it for two builds side by side to compare them.
 import argparse
 import json
 import os
-import random
 import signal
 import subprocess
 import tempfile
@@ -20,6 +20,7 @@ import threading
 import time
 
 import msgpack
+import numpy as np
 import zmq
 
 OBS_DIM = 64
@@ -59,14 +60,23 @@ class Client:
         raise TimeoutError(fields.get("op"))
 
 
-def hello_latencies(context, endpoint, stop, out):
-    """Another client's hello, one after the other, until stop: the slowest wait."""
+def probe_latencies(context, endpoint, request, stop, out):
+    """Another client's request (hello, or act on a small session), one every 10 ms until
+    stop: (when it was sent, how long its reply took) each."""
     client = Client(context, endpoint)
     while not stop.is_set():
         start = time.monotonic()
-        client.call(op="hello")
-        out.append(time.monotonic() - start)
+        assert client.call(**request)["ok"]
+        out.append((start, time.monotonic() - start))
         time.sleep(0.01)
+
+
+def percentiles_ms(waits):
+    """p50, p99 and the slowest of a list of seconds, in ms."""
+    ordered = sorted(waits)
+    pick = lambda q: ordered[min(len(ordered) - 1, int(q * len(ordered)))]  # noqa: E731
+    return {"p50_ms": round(1000 * pick(0.5), 2), "p99_ms": round(1000 * pick(0.99), 2),
+            "max_ms": round(1000 * ordered[-1], 2), "n": len(ordered)}
 
 
 def main():
@@ -74,36 +84,47 @@ def main():
     parser.add_argument("server")
     parser.add_argument("--transitions", type=int, default=100000)
     parser.add_argument("--capacity", type=int, default=1000000)
+    parser.add_argument("--probe", choices=["hello", "act"], default="hello",
+                        help="what the other client sends: hello, or act on a small DQN session of its own")
+    parser.add_argument("--idle-seconds", type=float, default=3.0,
+                        help="how long the probe runs before the save, for its idle latencies")
     args = parser.parse_args()
     context = zmq.Context()
-    rng = random.Random(1)
+    rng = np.random.default_rng(1)
     result = {"server": args.server, "transitions": args.transitions, "capacity": args.capacity}
     with tempfile.TemporaryDirectory() as state_dir:
         server, endpoint = start(args.server, state_dir)
         client = Client(context, endpoint)
         session = client.call(op="create", algo="dqn", obs_dim=OBS_DIM, action={"n": 2}, seed=1,
                               config={"replay_capacity": args.capacity, "learning_starts": 10 ** 9})["session"]
-        batch = []
-        for t in range(args.transitions):
-            obs = [rng.uniform(-1, 1) for _ in range(OBS_DIM)]
-            batch.append({"obs": obs, "action": t % 2, "reward": 0.5, "next_obs": obs})
-            if len(batch) == 2048 or t == args.transitions - 1:
-                assert client.call(op="observe", session=session, transitions=batch)["ok"]
-                batch = []
+        for first in range(0, args.transitions, 2048):
+            rows = rng.uniform(-1, 1, size=(min(2048, args.transitions - first), OBS_DIM)).tolist()
+            batch = [{"obs": obs, "action": (first + i) % 2, "reward": 0.5, "next_obs": obs} for i, obs in enumerate(rows)]
+            assert client.call(op="observe", session=session, transitions=batch)["ok"]
         result["rss_before_save_mib"] = round(mib(server.pid, "VmRSS"))
+        request = {"op": "hello"}
+        if args.probe == "act":
+            small = client.call(op="create", algo="dqn", obs_dim=OBS_DIM, action={"n": 2}, seed=2)["session"]
+            request = {"op": "act", "session": small, "obs": [0.1] * OBS_DIM}
         stop, waits = threading.Event(), []
-        watcher = threading.Thread(target=hello_latencies, args=(context, endpoint, stop, waits))
+        watcher = threading.Thread(target=probe_latencies, args=(context, endpoint, request, stop, waits))
         watcher.start()
-        time.sleep(0.2)
+        start_idle = time.monotonic()
+        time.sleep(args.idle_seconds)
         start_save = time.monotonic()
         saved = client.call(op="save", session=session)
-        result["save_s"] = round(time.monotonic() - start_save, 2)
+        end_save = time.monotonic()
+        result["save_s"] = round(end_save - start_save, 2)
         time.sleep(0.2)
         stop.set()
         watcher.join()
         assert saved["ok"], saved
         result["peak_rss_save_mib"] = round(mib(server.pid, "VmHWM"))
-        result["slowest_hello_during_save_ms"] = round(1000 * max(waits), 1)
+        idle = percentiles_ms([w for t, w in waits if start_idle + 0.2 <= t < start_save])
+        during = percentiles_ms([w for t, w in waits if start_save <= t < end_save])
+        result[f"{args.probe}_idle"] = idle
+        result[f"{args.probe}_during_save"] = during
+        result["p99_during_over_idle"] = round(during["p99_ms"] / idle["p99_ms"], 2)
         result["file_mib"] = round(os.path.getsize(saved["path"]) / 2 ** 20, 1)
         server.send_signal(signal.SIGKILL)
         server.wait()

@@ -37,7 +37,7 @@ add_executable(tests_service service/test_integration.cpp service/test_checkpoin
                service/test_hostile_requests.cpp service/test_input_scaling.cpp service/test_ops.cpp service/test_robustness.cpp
                service/test_step_model.cpp service/test_races.cpp service/test_actor_streams.cpp
                service/test_durability.cpp service/test_curve.cpp service/test_introspection.cpp
-               service/test_configure.cpp)
+               service/test_configure.cpp service/test_learner_pool.cpp)
 target_link_libraries(tests_service PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop
                       nlohmann_json::nlohmann_json ZLIB::ZLIB)
 target_compile_definitions(tests_service PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors"

@@ -395,6 +395,7 @@ std::optional<Map> RequestHandler::hello(Request& request) {
           {"algos", std::move(algos)},
           {"ops", std::move(names)},
           {"learner", options_.sync_learner ? "sync" : "async"},
+          {"learner_threads", static_cast<std::int64_t>(learner_ != nullptr ? learner_->threads() : 0)},
           {"curve", keys_ != nullptr},
           {"client", keys_ == nullptr ? Value()
                                       : Value(Map{{"key", request.client},

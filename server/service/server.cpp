@@ -32,7 +32,7 @@ Server::Server(ServerOptions options)
       registry_(options_, [this] { mailbox_.wake(); }),
       metrics_(options_.metrics_endpoint.empty() ? nullptr
                                                  : std::make_unique<Metrics>(options_.metrics_endpoint, registry_)),
-      learner_(options_.sync_learner ? nullptr : std::make_unique<Learner>(registry_)),
+      learner_(options_.sync_learner ? nullptr : std::make_unique<Learner>(registry_, options_.learner_threads)),
       writer_(options_.state_dir.empty()
                   ? nullptr
                   : std::make_unique<CheckpointWriter>(

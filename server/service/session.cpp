@@ -224,7 +224,9 @@ void Session::learn(const RawTransition& raw, bool sync, std::optional<EpisodeEn
 Session::Turn Session::learn_pending(std::int64_t max_steps, const std::atomic<bool>& stop) {
   Turn turn;
   if (pauses_wanted_.load() > 0) return turn;  // a snapshot or a configure: the others first
-  std::lock_guard lock(learn_mutex_);
+  // Another learner thread (or a snapshot) has the session: its holder reports what is left.
+  const std::unique_lock lock(learn_mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) return turn;
   const auto interrupted = [&] { return stop.load() || pauses_wanted_.load() > 0; };
   bool stopped_early = false;
   for (;;) {

@@ -238,6 +238,8 @@ class Session {
   // Learner thread: runs the gradient steps owed, observing queued transitions one at a
   // time as the steps they owe are done, up to max_steps, and stops early at the next step
   // boundary when stop is set or a snapshot is wanted. Publishes the policy and the stats.
+  // Returns at once, with nothing done and more false, while another learner thread or a
+  // snapshot holds the session: that holder reports what is left.
   struct Turn {
     std::int64_t steps = 0;
     bool more = false;  // transitions queued or gradient steps owed

@@ -11,6 +11,7 @@
 
 #include "proto/fields.h"
 #include "service/log_format.h"
+#include "service/learner.h"
 #include "service/server.h"
 
 namespace {
@@ -83,6 +84,11 @@ int main(int argc, char** argv) {
   app.add_option("--learner", learner, "async: a learner thread trains while the network thread answers; "
                                        "sync: training inline on the network thread, exactly repeatable")
       ->check(CLI::IsMember({"async", "sync"}))->capture_default_str();
+  options.learner_threads = tcrl::service::Learner::default_threads();
+  app.add_option("--learner-threads", options.learner_threads,
+                 "async: threads that train sessions in parallel, each session on one thread at a time (default: "
+                 "the cores less one for the network thread, at least 1); more threads than busy sessions idle")
+      ->check(CLI::Range(1, 1024))->capture_default_str();
   app.add_option("--max-learner-lag", options.max_learner_lag,
                  "async: transitions a session's learner queue holds; a step or observe beyond it is answered "
                  "when the learner has taken one, so the update-to-data ratio holds and the policy stays fresh")
@@ -120,7 +126,8 @@ int main(int argc, char** argv) {
     Server server(options);
     std::cout << "tcrl-server listening on " << server.endpoint() << std::endl;
     if (!options.metrics_endpoint.empty()) std::cout << "tcrl-server metrics on " << server.metrics_url() << std::endl;
-    spdlog::info("listening on {} ({} learner, {} sessions to restore)", server.endpoint(), learner,
+    spdlog::info("listening on {} ({} learner{}, {} sessions to restore)", server.endpoint(), learner,
+                 options.sync_learner ? "" : " with " + std::to_string(options.learner_threads) + " threads",
                  server.to_restore());
     if (server.client_keys() != nullptr) {
       spdlog::info("CURVE on: server key {}, {} client keys authorized in {} (SIGHUP re-reads them)",

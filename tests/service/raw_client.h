@@ -5,6 +5,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <chrono>
 #include <memory>
 #include <optional>
@@ -83,5 +84,29 @@ class RawClient {
   zmq::socket_type type_;
   std::unique_ptr<clients::HandshakeMonitor> monitor_;  // of socket_
 };
+
+// One request and its reply on a DEALER socket, without Catch (whose assertions are not
+// thread-safe, so this is what client threads use): none when no reply came within the
+// socket's receive timeout.
+inline std::optional<proto::Value> call_quietly(zmq::socket_t& socket, proto::Map body) {
+  body.insert(body.begin(), {"v", 1});
+  const std::string bytes = proto::encode(proto::Value(std::move(body)));
+  std::array<zmq::const_buffer, 2> frames = {zmq::const_buffer(), zmq::buffer(bytes)};
+  zmq::send_multipart(socket, frames);
+  std::vector<zmq::message_t> reply;
+  if (!zmq::recv_multipart(socket, std::back_inserter(reply))) return std::nullopt;
+  return proto::decode(reply.back().to_string_view(), 1 << 20);
+}
+
+// The reply's code ("ok" for success), or what was wrong with it.
+inline std::string code_of(const std::optional<proto::Value>& reply) {
+  if (!reply) return "no reply";
+  const proto::Value* ok = reply->find("ok");
+  if (ok == nullptr) return "no ok field";
+  if (*ok == proto::Value(true)) return "ok";
+  const proto::Value* error = reply->find("error");
+  const proto::Value* code = error ? error->find("code") : nullptr;
+  return code && code->get_if<std::string>() ? *code->get_if<std::string>() : "malformed error";
+}
 
 }  // namespace tcrl::testing

@@ -40,6 +40,7 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
   CHECK(array(hello, "ops") == Array{"hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream", "export",
                                           "configure"});
   CHECK(text(hello, "learner") == "sync");
+  CHECK(integer(hello, "learner_threads") == 0);
   const Value& limits = at(hello, "limits");
   CHECK(integer(limits, "max_actors_per_session") == 4);  // TestServer's settings
   CHECK(integer(limits, "max_message_bytes") == 64 * 1024);

@@ -1,5 +1,5 @@
 // Racing clients on shared sessions: act, step, observe, stats, save, configure and close from eight
-// threads at once against the async learner and the checkpoint writer. Every reply must be
+// threads at once against a pool of two learner threads and the checkpoint writer. Every reply must be
 // well formed with an expected code, and the server must serve on. CI also runs this under
 // ThreadSanitizer (scripts/sanitize.sh), where any data race in tcrl's code fails it.
 #include <catch2/catch.hpp>
@@ -21,34 +21,10 @@ using proto::Map;
 using proto::Value;
 using testing::at;
 using testing::RawClient;
+using testing::call_quietly;
+using testing::code_of;
 using testing::text;
 
-namespace {
-
-// One request and its reply, without Catch (whose assertions are not thread-safe): none
-// when no reply came within 20 s.
-std::optional<Value> call_quietly(zmq::socket_t& socket, Map body) {
-  body.insert(body.begin(), {"v", 1});
-  const std::string bytes = proto::encode(Value(std::move(body)));
-  std::array<zmq::const_buffer, 2> frames = {zmq::const_buffer(), zmq::buffer(bytes)};
-  zmq::send_multipart(socket, frames);
-  std::vector<zmq::message_t> reply;
-  if (!zmq::recv_multipart(socket, std::back_inserter(reply))) return std::nullopt;
-  return proto::decode(reply.back().to_string_view(), 1 << 20);
-}
-
-// The reply's code ("ok" for success), or what was wrong with it.
-std::string code_of(const std::optional<Value>& reply) {
-  if (!reply) return "no reply";
-  const Value* ok = reply->find("ok");
-  if (ok == nullptr) return "no ok field";
-  if (*ok == Value(true)) return "ok";
-  const Value* error = reply->find("error");
-  const Value* code = error ? error->find("code") : nullptr;
-  return code && code->get_if<std::string>() ? *code->get_if<std::string>() : "malformed error";
-}
-
-}  // namespace
 
 TEST_CASE("eight clients racing act, step, observe, stats, save, configure and close on shared sessions", "[races]") {
   const auto dir = std::filesystem::temp_directory_path() / ("tcrl-races-" + std::to_string(::getpid()));
@@ -56,6 +32,7 @@ TEST_CASE("eight clients racing act, step, observe, stats, save, configure and c
   auto options = testing::test_options(/*sync_learner=*/false, dir.string());
   options.max_actors_per_session = 64;
   options.max_learner_lag = 4;
+  options.learner_threads = 2;  // the sessions also train in parallel
   testing::TestServer server(options);
   RawClient admin(server.endpoint());
   const auto create = [&](bool box) {
