@@ -61,14 +61,14 @@ class Client:
 
 
 def probe_latencies(context, endpoint, request, stop, out):
-    """Another client's request (hello, or act on a small session), one every 10 ms until
+    """Another client's request (hello, or act on a small session), one every 2 ms until
     stop: (when it was sent, how long its reply took) each."""
     client = Client(context, endpoint)
     while not stop.is_set():
         start = time.monotonic()
         assert client.call(**request)["ok"]
         out.append((start, time.monotonic() - start))
-        time.sleep(0.01)
+        time.sleep(0.002)
 
 
 def percentiles_ms(waits):
@@ -87,7 +87,8 @@ def main():
     parser.add_argument("--probe", choices=["hello", "act"], default="hello",
                         help="what the other client sends: hello, or act on a small DQN session of its own")
     parser.add_argument("--idle-seconds", type=float, default=3.0,
-                        help="how long the probe runs before the save, for its idle latencies")
+                        help="how long the probe runs before each save, for its idle latencies")
+    parser.add_argument("--saves", type=int, default=1, help="saves, each after an idle stretch")
     args = parser.parse_args()
     context = zmq.Context()
     rng = np.random.default_rng(1)
@@ -109,19 +110,25 @@ def main():
         stop, waits = threading.Event(), []
         watcher = threading.Thread(target=probe_latencies, args=(context, endpoint, request, stop, waits))
         watcher.start()
-        start_idle = time.monotonic()
-        time.sleep(args.idle_seconds)
-        start_save = time.monotonic()
-        saved = client.call(op="save", session=session)
-        end_save = time.monotonic()
-        result["save_s"] = round(end_save - start_save, 2)
+        idle_windows, save_windows = [], []
+        for _ in range(args.saves):
+            start_idle = time.monotonic()
+            time.sleep(args.idle_seconds)
+            start_save = time.monotonic()
+            saved = client.call(op="save", session=session)
+            save_windows.append((start_save, time.monotonic()))
+            idle_windows.append((start_idle + 0.2, start_save))
+            assert saved["ok"], saved
         time.sleep(0.2)
         stop.set()
         watcher.join()
-        assert saved["ok"], saved
+        result["save_s"] = [round(b - a, 2) for a, b in save_windows]
         result["peak_rss_save_mib"] = round(mib(server.pid, "VmHWM"))
-        idle = percentiles_ms([w for t, w in waits if start_idle + 0.2 <= t < start_save])
-        during = percentiles_ms([w for t, w in waits if start_save <= t < end_save])
+
+        def within(windows):
+            return [w for t, w in waits if any(a <= t < b for a, b in windows)]
+        idle = percentiles_ms(within(idle_windows))
+        during = percentiles_ms(within(save_windows))
         result[f"{args.probe}_idle"] = idle
         result[f"{args.probe}_during_save"] = during
         result["p99_during_over_idle"] = round(during["p99_ms"] / idle["p99_ms"], 2)

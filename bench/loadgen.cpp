@@ -33,8 +33,9 @@ struct LoadResult {
   double p99_us = 0;
 };
 
-// K closed-loop DEALER clients sending `body` for `seconds`, CURVE clients with curve.
-LoadResult run_load(const std::string& endpoint, int clients, double seconds, const std::string& body,
+// K closed-loop DEALER clients for `seconds`, client c sending bodies[c % bodies.size()],
+// CURVE clients with curve.
+LoadResult run_load(const std::string& endpoint, int clients, double seconds, const std::vector<std::string>& bodies,
                     const Curve& curve = std::nullopt) {
   zmq::context_t context(1);
   std::vector<std::vector<double>> latencies(clients);
@@ -48,6 +49,7 @@ LoadResult run_load(const std::string& endpoint, int clients, double seconds, co
       socket.set(zmq::sockopt::rcvtimeo, 2000);
       if (curve) tcrl::proto::use_curve_client(socket, *curve);
       socket.connect(endpoint);
+      const std::string& body = bodies[static_cast<std::size_t>(c) % bodies.size()];
       std::array<zmq::const_buffer, 2> frames = {zmq::const_buffer(), zmq::buffer(body)};
       std::vector<zmq::message_t> reply;
       while (Clock::now() < end) {
@@ -178,19 +180,24 @@ int main(int argc, char** argv) {
                                                    {"action", Map{{"n", 2}}}, {"name", "loadgen"}}), curve);
     const Value* session = created.find("session");
     if (session == nullptr) throw std::runtime_error("create failed: " + tcrl::proto::encode(created));
-    // step without reset: every request after the first is a transition the session learns.
-    Map request = {{"v", 1}, {"op", op}, {"session", *session}, {"obs", tcrl::proto::float32_bin({0.01f, 0.02f, -0.03f, 0.04f})}};
-    if (op == "step") {
-      request.emplace_back("actor", "loadgen");
-      request.emplace_back("reward", 1.0);
+    // step without reset: every request after a stream's first is a transition the session
+    // learns. Each client steps its own actor stream.
+    std::vector<std::string> bodies;
+    for (int c = 0; c < (op == "step" ? clients : 1); ++c) {
+      Map request = {{"v", 1}, {"op", op}, {"session", *session},
+                     {"obs", tcrl::proto::float32_bin({0.01f, 0.02f, -0.03f, 0.04f})}};
+      if (op == "step") {
+        request.emplace_back("actor", "loadgen-" + std::to_string(c));
+        request.emplace_back("reward", 1.0);
+      }
+      bodies.push_back(tcrl::proto::encode(Value(std::move(request))));
     }
-    const std::string body = tcrl::proto::encode(Value(std::move(request)));
     EchoServer echo;
     std::vector<LoadResult> server_rounds, echo_rounds;
     std::vector<double> p50_ratios, throughput_ratios;
     for (int r = 0; r < rounds; ++r) {
-      server_rounds.push_back(run_load(endpoint, clients, seconds, body, curve));
-      echo_rounds.push_back(run_load(echo.endpoint(), clients, seconds, body));
+      server_rounds.push_back(run_load(endpoint, clients, seconds, bodies, curve));
+      echo_rounds.push_back(run_load(echo.endpoint(), clients, seconds, bodies));
       const LoadResult& a = server_rounds.back();
       const LoadResult& b = echo_rounds.back();
       p50_ratios.push_back(b.p50_us > 0 ? a.p50_us / b.p50_us : 0.0);
