@@ -6,7 +6,6 @@
 #include <spdlog/spdlog.h>
 
 #include "agents/agent_factory.h"
-#include "agents/live_settings.h"
 #include "agents/session_presets.h"
 #include "agents/settings.h"
 #include "proto/codec.h"
@@ -632,16 +631,7 @@ std::optional<Map> RequestHandler::configure(Request& request) {
   agents::Settings changes;
   for (auto& [key, value] : proto::config_map(*settings, "settings")) changes[key] = value;
   const std::shared_ptr<Session> session = request.session;
-  const std::string& algo = session->info().spec.algo;
-  agents::check_live_settings(algo, changes);
-  // The values against the session's current config, so a bad one is told at once; the
-  // agent checks them again when it applies them.
-  agents::Settings now;
-  for (const auto& [name, value] : session->effective_config()) now[name] = value;
-  for (const auto& [name, value] : changes) {
-    if (name != "learning") now[name] = value;
-  }
-  agents::describe_config(algo, now);
+  session->check_configure(changes);  // a bad one is told at once, not after the writer's queue
   auto apply = [session, changes, client = keys_ != nullptr ? keys_->name_of(request.client) : std::string()]() {
     const ConfigChange change = session->configure(changes, client);
     Map fields = config_change_fields(change);

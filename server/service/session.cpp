@@ -26,6 +26,17 @@ std::vector<std::pair<std::string, std::string>> described(const std::string& al
   return fields;
 }
 
+// The effective config with changes on top (learning, the session's switch, is not a field).
+agents::Settings with_changes(const std::vector<std::pair<std::string, std::string>>& effective,
+                              const agents::Settings& changes) {
+  agents::Settings settings;
+  for (const auto& [name, value] : effective) settings[name] = value;
+  for (const auto& [name, value] : changes) {
+    if (name != "learning") settings[name] = value;
+  }
+  return settings;
+}
+
 std::string text_of(const std::vector<std::pair<std::string, std::string>>& fields, const std::string& name) {
   for (const auto& [n, value] : fields) {
     if (n == name) return value;
@@ -328,8 +339,13 @@ std::vector<ConfigChange> Session::config_changes() const {
   return {config_changes_.begin(), config_changes_.end()};
 }
 
-ConfigChange Session::configure(const agents::Settings& changes, const std::string& client_name) {
+void Session::check_configure(const agents::Settings& changes) const {
   agents::check_live_settings(info_.spec.algo, changes);
+  agents::describe_config(info_.spec.algo, with_changes(effective_config(), changes));
+}
+
+ConfigChange Session::configure(const agents::Settings& changes, const std::string& client_name) {
+  check_configure(changes);
   agents::Settings for_agent = changes;
   std::optional<bool> learning;
   if (const auto it = for_agent.find("learning"); it != for_agent.end()) {
@@ -342,10 +358,7 @@ ConfigChange Session::configure(const agents::Settings& changes, const std::stri
   // The agent checks every value before it changes anything; the rest cannot fail.
   const agents::Settings applied = for_agent.empty() ? agents::Settings{} : agent_->reconfigure(for_agent, env_steps_.load());
   if (learning) agent_->set_learning(*learning);
-  agents::Settings now;
-  for (const auto& [name, value] : before) now[name] = value;
-  for (const auto& [name, value] : applied) now[name] = value;
-  auto after = described(info_.spec.algo, now);
+  auto after = described(info_.spec.algo, with_changes(before, applied));
 
   ConfigChange change{unix_now(), env_steps_.load(), client_name, {}};
   if (learning) change.changes.push_back({"learning", was_learning ? "true" : "false", *learning ? "true" : "false"});

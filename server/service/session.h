@@ -181,6 +181,9 @@ class Session {
   // not for the network thread when a checkpoint writer runs. The policy acts with the new
   // exploration at once; the change is logged and kept (config_changes(), checkpoints).
   ConfigChange configure(const agents::Settings& changes, const std::string& client_name);
+  // What configure checks first, changing nothing: the names (agents::check_live_settings)
+  // and the values on top of the current config. Throws agents::ConfigError. Any thread.
+  void check_configure(const agents::Settings& changes) const;
   // The last kMaxConfigChanges configure ops, oldest first. Any thread.
   std::vector<ConfigChange> config_changes() const;
 
