@@ -10,6 +10,14 @@ endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(TCRL_NATIVE "Optimise for this machine's CPU (-march=native); turn off for portable images" ON)
+# libxsmm's JIT kernels multiply the nets' small matrices 1.5-2x faster than Eigen
+# (bench/RESULTS.md); Debian packages it for amd64 only, so elsewhere Eigen does it all.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set(TCRL_LIBXSMM_DEFAULT ON)
+else()
+  set(TCRL_LIBXSMM_DEFAULT OFF)
+endif()
+option(TCRL_LIBXSMM "Multiply with libxsmm's JIT kernels (libxsmm-dev); off: Eigen only" ${TCRL_LIBXSMM_DEFAULT})
 option(TCRL_BUILD_TESTS "Build the tests" ON)
 option(TCRL_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; scripts/fuzz.sh)" OFF)
 set(TCRL_SANITIZE "" CACHE STRING
@@ -45,6 +53,18 @@ find_package(cppzmq REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)
+if(TCRL_LIBXSMM)
+  # Debian ships libxsmm as static archives; libxsmm.a refers to BLAS symbols for the large
+  # products tcrl never hands it, which libxsmmnoblas.a stubs out: it must come after.
+  find_path(LIBXSMM_INCLUDE_DIR libxsmm.h REQUIRED)
+  find_library(LIBXSMM_LIBRARY xsmm REQUIRED)
+  find_library(LIBXSMM_NOBLAS_LIBRARY xsmmnoblas REQUIRED)
+  find_package(Threads REQUIRED)
+  add_library(tcrl_libxsmm INTERFACE)
+  target_include_directories(tcrl_libxsmm INTERFACE ${LIBXSMM_INCLUDE_DIR})
+  target_link_libraries(tcrl_libxsmm INTERFACE ${LIBXSMM_LIBRARY} ${LIBXSMM_NOBLAS_LIBRARY} Threads::Threads ${CMAKE_DL_LIBS} m)
+  message(STATUS "Multiplying with libxsmm: ${LIBXSMM_LIBRARY}")
+endif()
 
 add_subdirectory(proto)
 add_subdirectory(envs)

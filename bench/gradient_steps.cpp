@@ -1,6 +1,7 @@
 // tcrl-bench-gradient-steps: gradient steps per second of each algorithm with its
 // default nets, on a replay buffer of random transitions (no environment, no I/O).
-// Prints one JSON line per algorithm with the median over --repeats timed runs.
+// Prints one JSON line per algorithm with the median over --repeats timed runs, the FLOPs of
+// one step and the fraction of this machine's measured single-core FMA peak they reach.
 #include <chrono>
 #include <random>
 #include <iostream>
@@ -10,7 +11,10 @@
 
 #include "agents/agent_factory.h"
 #include "envs/environment.h"
+#include "fma_peak.h"
 #include "median.h"
+#include "nn/gemm.h"
+#include "step_flops.h"
 #include "nn/rng.h"
 
 namespace {
@@ -63,6 +67,7 @@ int main(int argc, char** argv) {
     std::cerr << "tcrl-bench-gradient-steps: " << e.what() << " (see --help)\n";
     return 2;
   }
+  const double peak = tcrl::bench::measured_fma_peak_flops();
   for (const std::string& algo : algos) {
     auto agent = filled_agent(algo, 5000);
     for (int i = 0; i < 200; ++i) agent->train_step();  // warm caches
@@ -74,13 +79,25 @@ int main(int argc, char** argv) {
       rates.push_back(steps / s);
     }
     const double rate = tcrl::bench::median(rates);
-    std::cout << nlohmann::json{{"algo", algo},
-                                {"gradient_steps_per_s", rate},
-                                {"us_per_step", 1e6 / rate},
-                                {"repeats", repeats},
-                                {"steps", steps}}
-                     .dump()
-              << std::endl;
+    const agents::AgentSpec spec = spec_of(algo);
+    const int outputs = spec.action.has_discrete() ? spec.action.n : spec.action.continuous_dim();
+    const std::optional<double> flops = tcrl::bench::step_flops(algo, spec.obs_dim, outputs);
+    nlohmann::json line{{"algo", algo},
+                        {"gradient_steps_per_s", rate},
+                        {"us_per_step", 1e6 / rate},
+                        {"repeats", repeats},
+                        {"steps", steps},
+                        {"matrix_backend", nn::matrix_backend()},
+                        {"peak_gflops", peak / 1e9},
+                        {"mflop_per_step", nullptr},
+                        {"gflops", nullptr},
+                        {"fraction_of_peak", nullptr}};
+    if (flops) {
+      line["mflop_per_step"] = *flops / 1e6;
+      line["gflops"] = *flops * rate / 1e9;
+      line["fraction_of_peak"] = *flops * rate / peak;
+    }
+    std::cout << line.dump() << std::endl;
   }
   return 0;
 }

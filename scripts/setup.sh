@@ -9,6 +9,10 @@ packages=(
   libzmq3-dev cppzmq-dev libmsgpack-cxx-dev libspdlog-dev zlib1g-dev prometheus-cpp-dev prometheus
   python3 python3-zmq python3-msgpack python3-yaml python3-numpy python3-scipy python3-pytest python3-matplotlib python3-onnx python3-pip python3-venv
 )
+# libxsmm (the nets' matrix products, CMake option TCRL_LIBXSMM) is packaged for amd64 only.
+if [ "$(dpkg --print-architecture)" = amd64 ]; then
+  packages+=(libxsmm-dev)
+fi
 
 if [ "$(id -u)" -eq 0 ]; then
   as_root=()

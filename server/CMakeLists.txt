@@ -1,7 +1,11 @@
 # The learning core: no sockets, no msgpack.
-add_library(tcrl_nn nn/dense_layer.cpp nn/mlp.cpp nn/adam.cpp nn/loss.cpp nn/state_io.cpp)
+add_library(tcrl_nn nn/gemm.cpp nn/dense_layer.cpp nn/mlp.cpp nn/adam.cpp nn/loss.cpp nn/state_io.cpp)
 target_include_directories(tcrl_nn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tcrl_nn PUBLIC Eigen3::Eigen)
+if(TCRL_LIBXSMM)
+  target_compile_definitions(tcrl_nn PRIVATE TCRL_WITH_LIBXSMM)
+  target_link_libraries(tcrl_nn PRIVATE tcrl_libxsmm)
+endif()
 
 add_library(tcrl_agents
   agents/action.cpp

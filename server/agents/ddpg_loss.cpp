@@ -57,7 +57,7 @@ float DdpgLoss::actor(nn::Mlp& actor, nn::Mlp& critic, const ReplayBatch& batch,
   critic_input_.topRows(n).rightCols(action_dim_) = policy_action_;
   const float objective = critic.forward(nn::top_rows(critic_input_, n)).mean();
   d_critic_.topRows(n).setConstant(-1.0f / n);
-  const nn::ConstMatrixMap d_input = critic.backward(nn::top_rows(d_critic_, n), false);
+  const nn::ConstMatrixMap d_input = critic.backward(nn::top_rows(d_critic_, n), nn::Gradients::input);
   d_actor_ = d_input.rightCols(action_dim_);
   d_actor_.array().rowwise() *= box.half_range.array();
   actor.backward(d_actor_);

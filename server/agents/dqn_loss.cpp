@@ -44,7 +44,8 @@ LossTerms DqnLoss::compute(nn::Mlp& online, nn::Mlp& target, const ReplayBatch& 
     }
     terms.tc = static_cast<float>(0.5 * sum_sq / n);
   }
-  online.backward(nn::top_rows(d_q_, rows));
+  // Double DQN without TC only reads the s' rows: their gradient is zero, so backward skips them.
+  online.backward(nn::top_rows(d_q_, settings.tc_weight ? rows : n));
   return terms;
 }
 

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "nn/gemm.h"
+
 namespace tcrl::nn {
 
 DenseLayer::DenseLayer(int n_in, int n_out, Activation activation, Init init, int max_batch,
@@ -11,7 +13,6 @@ DenseLayer::DenseLayer(int n_in, int n_out, Activation activation, Init init, in
     : weight(n_in, n_out),
       bias(1, n_out),
       activation_(activation),
-      input_(max_batch, n_in),
       output_(max_batch, n_out),
       d_pre_(max_batch, n_out),
       d_input_(max_batch, n_in) {
@@ -26,18 +27,19 @@ DenseLayer::DenseLayer(int n_in, int n_out, Activation activation, Init init, in
   for (Eigen::Index i = 0; i < weight.value.size(); ++i) weight.value.data()[i] = uniform(rng);
 }
 
-ConstMatrixMap DenseLayer::forward(const ConstMatrixRef& x) {
-  if (x.cols() != n_in() || x.rows() > max_batch()) {
-    throw std::invalid_argument("dense layer forward: got " + std::to_string(x.rows()) + "x" +
+ConstMatrixMap DenseLayer::forward(const Matrix& x, Eigen::Index rows) {
+  if (x.cols() != n_in() || rows > max_batch() || rows > x.rows() || rows < 0) {
+    throw std::invalid_argument("dense layer forward: got " + std::to_string(rows) + "x" +
                                 std::to_string(x.cols()) + ", expected at most " +
                                 std::to_string(max_batch()) + "x" + std::to_string(n_in()));
   }
-  n_rows_ = x.rows();
-  auto in = input_.topRows(n_rows_);
+  input_ = &x;
+  n_rows_ = rows;
+  input_grad_rows_ = 0;
   auto out = output_.topRows(n_rows_);
-  in = x;
-  out.noalias() = in * weight.value;
-  out.rowwise() += bias.value.row(0);
+  // The bias first, then the product added to it: one pass fewer than adding b afterwards.
+  out.rowwise() = bias.value.row(0);
+  multiply(top_rows(x, n_rows_), weight.value, out, Into::accumulate);
   switch (activation_) {
     case Activation::identity: break;
     case Activation::relu: out = out.cwiseMax(0.0f); break;
@@ -46,25 +48,28 @@ ConstMatrixMap DenseLayer::forward(const ConstMatrixRef& x) {
   return top_rows(output_, n_rows_);
 }
 
-ConstMatrixMap DenseLayer::backward(const ConstMatrixRef& dy, bool param_grads) {
-  if (dy.rows() != n_rows_ || dy.cols() != n_out()) {
+ConstMatrixMap DenseLayer::backward(const ConstMatrixRef& dy, Gradients want) {
+  if (input_ == nullptr || dy.rows() > n_rows_ || dy.cols() != n_out()) {
     throw std::invalid_argument("dense layer backward: got " + std::to_string(dy.rows()) + "x" +
-                                std::to_string(dy.cols()) + ", expected " +
-                                std::to_string(n_rows_) + "x" + std::to_string(n_out()));
+                                std::to_string(dy.cols()) + ", expected at most " +
+                                std::to_string(n_rows_) + "x" + std::to_string(n_out()) +
+                                (input_ == nullptr ? " after a forward pass" : ""));
   }
-  auto out = output_.topRows(n_rows_);
-  auto d_pre = d_pre_.topRows(n_rows_);
+  const Eigen::Index rows = dy.rows();
+  auto out = output_.topRows(rows);
+  auto d_pre = d_pre_.topRows(rows);
   switch (activation_) {
     case Activation::identity: d_pre = dy; break;
     case Activation::relu: d_pre.array() = (out.array() > 0.0f).select(dy.array(), 0.0f); break;
     case Activation::tanh: d_pre.array() = dy.array() * (1.0f - out.array().square()); break;
   }
-  if (param_grads) {
-    weight.grad.noalias() = input_.topRows(n_rows_).transpose() * d_pre;
+  if (want != Gradients::input) {
+    multiply_transposed_a(top_rows(*input_, rows), d_pre, weight.grad, Into::overwrite);
     bias.grad = d_pre.colwise().sum();
   }
-  d_input_.topRows(n_rows_).noalias() = d_pre * weight.value.transpose();
-  return top_rows(d_input_, n_rows_);
+  input_grad_rows_ = want == Gradients::parameters ? 0 : rows;
+  if (input_grad_rows_ > 0) multiply_transposed_b(d_pre, weight.value, d_input_.topRows(rows), Into::overwrite);
+  return input_grad();
 }
 
 }  // namespace tcrl::nn

@@ -1,11 +1,14 @@
 #include "nn/mlp.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace tcrl::nn {
 
-Mlp::Mlp(const MlpSpec& spec, int max_batch, Rng& rng) {
+Mlp::Mlp(const MlpSpec& spec, int max_batch, Rng& rng)
+    : input_(std::max(max_batch, 0), std::max(spec.n_in, 0)) {  // DenseLayer refuses bad sizes
   int n_in = spec.n_in;
   layers_.reserve(spec.hidden.size() + 1);
   const Init hidden_init =
@@ -24,30 +27,39 @@ Mlp::Mlp(const MlpSpec& spec, int max_batch, Rng& rng) {
 }
 
 double Mlp::memory_bytes(const MlpSpec& spec, int max_batch) {
-  double bytes = 0;
+  double bytes = sizeof(float) * double(max_batch) * spec.n_in;  // the kept input
   int n_in = spec.n_in;
   std::vector<int> widths = spec.hidden;
   widths.push_back(spec.n_out);
   for (int n_out : widths) {
     const double params = double(n_in) * n_out + n_out;
-    // value, gradient and two Adam moments; input, output, d_pre and d_input per row
-    bytes += sizeof(float) * (4 * params + double(max_batch) * (2.0 * n_in + 2.0 * n_out));
+    // value, gradient and two Adam moments; output, d_pre and d_input per row
+    bytes += sizeof(float) * (4 * params + double(max_batch) * (n_in + 2.0 * n_out));
     n_in = n_out;
   }
   return bytes;
 }
 
 ConstMatrixMap Mlp::forward(const ConstMatrixRef& x) {
-  layers_.front().forward(x);
-  for (std::size_t i = 1; i < layers_.size(); ++i) layers_[i].forward(layers_[i - 1].output());
+  if (x.cols() != n_in() || x.rows() > max_batch()) {
+    throw std::invalid_argument("network forward: got " + std::to_string(x.rows()) + "x" +
+                                std::to_string(x.cols()) + ", expected at most " +
+                                std::to_string(max_batch()) + "x" + std::to_string(n_in()));
+  }
+  const Eigen::Index rows = x.rows();
+  input_.topRows(rows) = x;
+  layers_.front().forward(input_, rows);
+  // Each layer reads the one below's output buffer in place.
+  for (std::size_t i = 1; i < layers_.size(); ++i) layers_[i].forward(layers_[i - 1].output_buffer(), rows);
   return layers_.back().output();
 }
 
-ConstMatrixMap Mlp::backward(const ConstMatrixRef& dy, bool param_grads) {
-  layers_.back().backward(dy, param_grads);
-  for (std::size_t i = layers_.size() - 1; i-- > 0;) {
-    layers_[i].backward(layers_[i + 1].input_grad(), param_grads);
-  }
+ConstMatrixMap Mlp::backward(const ConstMatrixRef& dy, Gradients want) {
+  // Every layer above the first passes dL/dx down; only the first may skip it.
+  const auto wanted = [&](std::size_t i) { return i > 0 && want == Gradients::parameters ? Gradients::both : want; };
+  const std::size_t last = layers_.size() - 1;
+  layers_[last].backward(dy, wanted(last));
+  for (std::size_t i = last; i-- > 0;) layers_[i].backward(layers_[i + 1].input_grad(), wanted(i));
   return layers_.front().input_grad();
 }
 
@@ -98,20 +110,19 @@ void Mlp::polyak_from(const Mlp& other, float tau) {
 
 float Mlp::clip_grad_norm(float max_norm) {
   double sum_sq = 0.0;
-  for (const Parameter* p : parameters()) sum_sq += p->grad.squaredNorm();
+  for_each_parameter([&](const Parameter& p) { sum_sq += p.grad.squaredNorm(); });
   const float norm = static_cast<float>(std::sqrt(sum_sq));
   if (norm > max_norm && norm > 0.0f) {
     const float scale = max_norm / norm;
-    for (Parameter* p : parameters()) p->grad *= scale;
+    for_each_parameter([&](Parameter& p) { p.grad *= scale; });
   }
   return norm;
 }
 
 bool Mlp::weights_finite() const {
-  for (const Parameter* p : parameters()) {
-    if (!p->value.allFinite()) return false;
-  }
-  return true;
+  bool finite = true;
+  for_each_parameter([&](const Parameter& p) { finite = finite && p.value.allFinite(); });
+  return finite;
 }
 
 }  // namespace tcrl::nn

@@ -24,16 +24,34 @@ class Mlp {
   // output layer uses Glorot uniform unless spec.output_init_limit is set. Biases start at zero.
   Mlp(const MlpSpec& spec, int max_batch, Rng& rng);
 
-  // Output for the rows of x; keeps what backward needs.
+  // Output for the rows of x (a copy of x is kept for backward, so x may change after).
+  // Throws std::invalid_argument on a wrong column count or more than max_batch rows.
   ConstMatrixMap forward(const ConstMatrixRef& x);
 
-  // dy is dL/doutput for the rows of the last forward; overwrites the parameter
-  // gradients when param_grads is true. Returns dL/dx.
-  ConstMatrixMap backward(const ConstMatrixRef& dy, bool param_grads = true);
+  // dy is dL/doutput for the first rows of the last forward (fewer than it had when the rest
+  // have no gradient). Overwrites the parameter gradients
+  // unless `want` is Gradients::input; returns dL/dx unless it is Gradients::parameters
+  // (then the view has no rows, and the first layer skips that product).
+  ConstMatrixMap backward(const ConstMatrixRef& dy, Gradients want = Gradients::parameters);
 
   // Every trainable tensor, in a fixed order (weights then bias, layer by layer).
   std::vector<Parameter*> parameters();
   std::vector<const Parameter*> parameters() const;
+  // Calls f on every trainable tensor in the order of parameters(), without allocating.
+  template <class F>
+  void for_each_parameter(F&& f) {
+    for (auto& layer : layers_) {
+      f(layer.weight);
+      f(layer.bias);
+    }
+  }
+  template <class F>
+  void for_each_parameter(F&& f) const {
+    for (const auto& layer : layers_) {
+      f(layer.weight);
+      f(layer.bias);
+    }
+  }
 
   // Hard copy (target <- online) and Polyak average: this <- tau * other + (1 - tau) * this.
   // Both throw std::invalid_argument when the shapes differ.
@@ -53,13 +71,14 @@ class Mlp {
   int max_batch() const { return layers_.front().max_batch(); }
 
   // What Mlp(spec, max_batch, rng) allocates: weights and biases with their gradients and
-  // Adam moments, and each layer's per-row forward and backward buffers.
+  // Adam moments, the kept input and each layer's per-row forward and backward buffers.
   static double memory_bytes(const MlpSpec& spec, int max_batch);
 
  private:
   void check_same_shape(const Mlp& other) const;
 
   std::vector<DenseLayer> layers_;
+  Matrix input_;  // max_batch x n_in: x of the last forward, which the first layer reads
 };
 
 }  // namespace tcrl::nn

@@ -95,7 +95,8 @@ TEST_CASE("the TC term vanishes when the target equals the online net", "[agents
   target.copy_weights_from(online);
   const ReplayBatch batch = random_batch(4, 2, 2, 0, rng);
   agents::DqnLoss loss(4, 2);
-  CHECK(loss.compute(online, target, batch, {0.9f, nn::LossKind::huber, 1.0f, false, 1.0f}).tc == 0.0f);
+  // Zero up to rounding: the stacked 8-row pass and the 4-row pass may take different kernels.
+  CHECK(loss.compute(online, target, batch, {0.9f, nn::LossKind::huber, 1.0f, false, 1.0f}).tc <= 1e-12f);
 }
 
 TEST_CASE("the DDPG critic loss gradient matches finite differences", "[agents][gradient]") {

@@ -22,6 +22,7 @@ void check_layer(nn::Activation activation) {
 
   layer.forward(x);
   const nn::Matrix dx = layer.backward(dy);
+  CHECK(layer.backward(dy, nn::Gradients::parameters).rows() == 0);
   const nn::Matrix d_weight = layer.weight.grad;
   const nn::Matrix d_bias = layer.bias.grad;
 
@@ -61,9 +62,13 @@ TEST_CASE("a dense layer computes act(x W + b)", "[nn]") {
 TEST_CASE("a dense layer rejects inputs of the wrong shape", "[nn]") {
   nn::Rng rng(1);
   nn::DenseLayer layer(3, 2, nn::Activation::relu, nn::Init::he_uniform, 4, rng);
-  CHECK_THROWS_AS(layer.forward(nn::Matrix::Zero(2, 5)), std::invalid_argument);
-  CHECK_THROWS_AS(layer.forward(nn::Matrix::Zero(5, 3)), std::invalid_argument);
-  layer.forward(nn::Matrix::Zero(2, 3));
+  const nn::Matrix too_wide = nn::Matrix::Zero(2, 5), too_tall = nn::Matrix::Zero(5, 3);
+  const nn::Matrix two_rows = nn::Matrix::Zero(2, 3);
+  CHECK_THROWS_AS(layer.backward(nn::Matrix::Zero(2, 2)), std::invalid_argument);  // no forward yet
+  CHECK_THROWS_AS(layer.forward(too_wide), std::invalid_argument);
+  CHECK_THROWS_AS(layer.forward(too_tall), std::invalid_argument);
+  CHECK_THROWS_AS(layer.forward(two_rows, 3), std::invalid_argument);  // more rows than x has
+  layer.forward(two_rows);
   CHECK_THROWS_AS(layer.backward(nn::Matrix::Zero(3, 2)), std::invalid_argument);
 }
 

@@ -21,7 +21,7 @@ TEST_CASE("an MLP's parameter and input gradients match finite differences", "[n
     const nn::Matrix dy = testing::random_matrix(6, 2, rng);
     auto loss = [&] { return double(net.forward(x).cwiseProduct(dy).sum()); };
     net.forward(x);
-    const nn::Matrix dx = net.backward(dy);
+    const nn::Matrix dx = net.backward(dy, nn::Gradients::both);
     std::vector<nn::Matrix> grads;
     for (auto* p : net.parameters()) grads.push_back(p->grad);
     auto params = net.parameters();
@@ -36,12 +36,43 @@ TEST_CASE("backward without parameter gradients leaves them untouched", "[nn]") 
   nn::Mlp net(small_spec(nn::Activation::relu, nn::Activation::identity), 4, rng);
   const nn::Matrix x = testing::random_matrix(4, 3, rng);
   net.forward(x);
-  const nn::Matrix dx_full = net.backward(nn::Matrix::Ones(4, 2));
+  const nn::Matrix dx_full = net.backward(nn::Matrix::Ones(4, 2), nn::Gradients::both);
   for (auto* p : net.parameters()) p->grad.setConstant(7.0f);
   net.forward(x);
-  const nn::Matrix dx = net.backward(nn::Matrix::Ones(4, 2), false);
+  const nn::Matrix dx = net.backward(nn::Matrix::Ones(4, 2), nn::Gradients::input);
   CHECK(dx.isApprox(dx_full));
   for (auto* p : net.parameters()) CHECK((p->grad.array() == 7.0f).all());
+}
+
+TEST_CASE("backward for the parameters alone gives the same gradients and no dL/dx", "[nn]") {
+  nn::Rng rng(6);
+  nn::Mlp net(small_spec(nn::Activation::relu, nn::Activation::identity), 4, rng);
+  const nn::Matrix x = testing::random_matrix(4, 3, rng);
+  const nn::Matrix dy = testing::random_matrix(4, 2, rng);
+  net.forward(x);
+  net.backward(dy, nn::Gradients::both);
+  std::vector<nn::Matrix> full;
+  for (auto* p : net.parameters()) full.push_back(p->grad);
+  net.forward(x);
+  CHECK(net.backward(dy).rows() == 0);
+  const auto params = net.parameters();
+  for (std::size_t i = 0; i < params.size(); ++i) CHECK(params[i]->grad == full[i]);
+}
+
+TEST_CASE("an MLP keeps its own copy of the input for backward", "[nn]") {
+  nn::Rng rng(8);
+  nn::Mlp net(small_spec(nn::Activation::relu, nn::Activation::identity), 4, rng);
+  nn::Matrix x = testing::random_matrix(4, 3, rng);
+  const nn::Matrix dy = testing::random_matrix(4, 2, rng);
+  net.forward(x);
+  net.backward(dy);
+  const nn::Matrix expected = net.parameters().front()->grad;
+  net.forward(x);
+  x.setConstant(100.0f);  // the caller reuses its buffer before backward
+  net.backward(dy);
+  CHECK(net.parameters().front()->grad == expected);
+  CHECK_THROWS_AS(net.forward(nn::Matrix::Zero(5, 3)), std::invalid_argument);
+  CHECK_THROWS_AS(net.forward(nn::Matrix::Zero(2, 4)), std::invalid_argument);
 }
 
 TEST_CASE("a hard copy makes two networks compute the same outputs", "[nn]") {
@@ -84,4 +115,22 @@ TEST_CASE("gradient clipping scales the global norm down to the limit only", "[n
   double sum_sq = 0;
   for (auto* p : net.parameters()) sum_sq += p->grad.squaredNorm();
   CHECK(std::sqrt(sum_sq) == Approx(1.0));
+}
+
+TEST_CASE("backward over the first rows equals backward with zero gradient on the rest", "[nn]") {
+  nn::Rng rng(9);
+  nn::Mlp net(small_spec(nn::Activation::relu, nn::Activation::identity), 6, rng);
+  const nn::Matrix x = testing::random_matrix(6, 3, rng);
+  nn::Matrix dy = testing::random_matrix(6, 2, rng);
+  dy.bottomRows(2).setZero();
+  net.forward(x);
+  net.backward(dy);
+  std::vector<nn::Matrix> padded;
+  for (auto* p : net.parameters()) padded.push_back(p->grad);
+  net.forward(x);
+  const nn::Matrix dx = net.backward(dy.topRows(4), nn::Gradients::both);
+  CHECK(dx.rows() == 4);
+  const auto params = net.parameters();
+  for (std::size_t i = 0; i < params.size(); ++i) CHECK(params[i]->grad.isApprox(padded[i], 1e-6f));
+  CHECK_THROWS_AS(net.backward(testing::random_matrix(7, 2, rng)), std::invalid_argument);
 }
