@@ -3,7 +3,7 @@ include(Catch)
 add_library(tcrl_catch_main OBJECT catch_main.cpp)
 target_link_libraries(tcrl_catch_main PUBLIC Catch2::Catch2)
 
-add_executable(tests_nn nn/test_dense_layer.cpp nn/test_mlp.cpp nn/test_adam.cpp nn/test_loss.cpp)
+add_executable(tests_nn nn/test_gemm.cpp nn/test_dense_layer.cpp nn/test_mlp.cpp nn/test_adam.cpp nn/test_loss.cpp)
 target_link_libraries(tests_nn PRIVATE tcrl_catch_main tcrl_nn)
 target_include_directories(tests_nn PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/nn)
 catch_discover_tests(tests_nn)
