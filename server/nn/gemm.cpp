@@ -19,6 +19,16 @@ void check_shapes(const char* what, Eigen::Index m, Eigen::Index k, Eigen::Index
   }
 }
 
+// The Eigen product, written over c or added to it.
+template <class Product>
+void eigen_into(MatrixRef c, const Product& product, Into into) {
+  if (into == Into::accumulate) {
+    c.noalias() += product;
+  } else {
+    c.noalias() = product;
+  }
+}
+
 #ifdef TCRL_WITH_LIBXSMM
 // libxsmm is column-major: a row-major m x n matrix is its n x m transpose there, so the
 // row-major c = a b is the column-major c' = b' a'. Returns false when libxsmm has no kernel
@@ -51,11 +61,7 @@ void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, MatrixRef c, Int
 #ifdef TCRL_WITH_LIBXSMM
   if (libxsmm_multiply(a, b, c, into, false)) return;
 #endif
-  if (into == Into::accumulate) {
-    c.noalias() += a * b;
-  } else {
-    c.noalias() = a * b;
-  }
+  eigen_into(c, a * b, into);
 }
 
 void multiply_transposed_a(const ConstMatrixRef& a, const ConstMatrixRef& b, MatrixRef c, Into into) {
@@ -63,27 +69,19 @@ void multiply_transposed_a(const ConstMatrixRef& a, const ConstMatrixRef& b, Mat
 #ifdef TCRL_WITH_LIBXSMM
   if (libxsmm_multiply(a, b, c, into, true)) return;
 #endif
-  if (into == Into::accumulate) {
-    c.noalias() += a.transpose() * b;
-  } else {
-    c.noalias() = a.transpose() * b;
-  }
+  eigen_into(c, a.transpose() * b, into);
 }
 
 void multiply_transposed_b(const ConstMatrixRef& a, const ConstMatrixRef& b, MatrixRef c, Into into) {
   check_shapes("multiply_transposed_b", a.rows(), a.cols(), b.cols(), b.rows(), c);
 #ifdef TCRL_WITH_LIBXSMM
-  // libxsmm 1.17 transposes only its second operand, which here is a: b is transposed into a
-  // per-thread buffer instead (a weight matrix: small next to the product).
+  // libxsmm 1.17 cannot transpose its first operand, which b becomes, so b is transposed into
+  // a per-thread buffer first (a weight matrix: small next to the product).
   thread_local Matrix b_transposed;
   b_transposed = b.transpose();
   if (libxsmm_multiply(a, b_transposed, c, into, false)) return;
 #endif
-  if (into == Into::accumulate) {
-    c.noalias() += a * b.transpose();
-  } else {
-    c.noalias() = a * b.transpose();
-  }
+  eigen_into(c, a * b.transpose(), into);
 }
 
 const char* matrix_backend() {

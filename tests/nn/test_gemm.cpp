@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <limits>
 #include <string>
 
 #include "nn/gemm.h"
@@ -73,6 +74,20 @@ TEST_CASE("a product of shapes that do not fit is refused", "[nn]") {
   nn::Matrix empty(0, 2);
   nn::multiply(nn::Matrix(0, 4), nn::Matrix::Ones(4, 2), empty, nn::Into::overwrite);  // no rows: nothing to do
   CHECK(empty.rows() == 0);
+}
+
+TEST_CASE("writing over c never reads it, so garbage in c cannot leak into the product", "[nn]") {
+  nn::Rng rng(15);
+  const nn::Matrix a = testing::random_matrix(100, 64, rng), b = testing::random_matrix(64, 64, rng);
+  nn::Matrix c = nn::Matrix::Constant(100, 64, std::numeric_limits<float>::quiet_NaN());
+  nn::multiply(a, b, c, nn::Into::overwrite);
+  CHECK(c.allFinite());
+  c.setConstant(std::numeric_limits<float>::quiet_NaN());
+  nn::multiply_transposed_b(a, b, c.leftCols(64), nn::Into::overwrite);
+  CHECK(c.allFinite());
+  nn::Matrix g = nn::Matrix::Constant(64, 64, std::numeric_limits<float>::infinity());
+  nn::multiply_transposed_a(a, a, g, nn::Into::overwrite);
+  CHECK(g.allFinite());
 }
 
 TEST_CASE("a product is the same bits every time", "[nn]") {
