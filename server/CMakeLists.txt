@@ -29,6 +29,7 @@ target_link_libraries(tcrl_agents PUBLIC tcrl_nn)
 # The service: sockets and sessions; no arithmetic on weights.
 add_library(tcrl_service
   service/session.cpp
+  service/sized_state.cpp
   service/actor_streams.cpp
   service/policy_export.cpp
   service/session_registry.cpp

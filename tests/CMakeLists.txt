@@ -33,7 +33,7 @@ add_executable(tests_clients clients/test_run_report.cpp clients/test_train_loop
 target_link_libraries(tests_clients PRIVATE tcrl_catch_main tcrl_train_loop tcrl_env_client)
 catch_discover_tests(tests_clients)
 
-add_executable(tests_service service/test_integration.cpp service/test_checkpoint.cpp
+add_executable(tests_service service/test_integration.cpp service/test_checkpoint.cpp service/test_sized_state.cpp
                service/test_hostile_requests.cpp service/test_input_scaling.cpp service/test_ops.cpp service/test_robustness.cpp
                service/test_step_model.cpp service/test_races.cpp service/test_actor_streams.cpp
                service/test_durability.cpp service/test_curve.cpp service/test_introspection.cpp

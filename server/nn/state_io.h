@@ -21,6 +21,8 @@ class StateWriter {
   void f32(float v);
   void f64(double v);
   void bytes(const std::string& s);
+  // What another StateWriter wrote, appended as it is (no length in front).
+  void raw(const std::string& written) { out_.write(written.data(), static_cast<std::streamsize>(written.size())); }
   void matrix(const Matrix& m);
   // The first rows of m (a prefix of its row-major storage), as a rows x cols matrix.
   void matrix_rows(const Matrix& m, Eigen::Index rows);

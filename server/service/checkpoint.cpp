@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include "service/sized_state.h"
+
 namespace tcrl::service {
 namespace {
 
@@ -104,12 +106,14 @@ std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, c
 }
 
 std::filesystem::path save_session(const std::filesystem::path& state_dir, Session& session) {
-  const SessionSnapshot snapshot = session.snapshot();
+  SessionSnapshot snapshot = session.snapshot();
   try {
     const auto file = write_checkpoint(state_dir, session.info().id, snapshot);
     session.record_checkpoint(snapshot, file.string());
+    release_pages(snapshot.state);
     return file;
   } catch (const std::exception& e) {
+    release_pages(snapshot.state);
     session.record_checkpoint_failure(e.what());
     throw;
   }

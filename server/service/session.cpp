@@ -12,6 +12,7 @@
 #include "agents/random_streams.h"
 #include "proto/error.h"
 #include "proto/fields.h"
+#include "service/sized_state.h"
 
 namespace tcrl::service {
 namespace {
@@ -402,15 +403,22 @@ SessionSnapshot Session::snapshot() {
   for (const auto& t : queued) observe_locked(t);
   if (!queued.empty()) publish_locked(false);
 
-  std::ostringstream state;
-  nn::StateWriter out(state);
-  agent_->save_state(out);
+  const std::string input_bytes = input_state.str();
+  // The acting generators move with every act, and their text form with them: taken once, so
+  // both passes of sized_state write the same bytes.
+  std::ostringstream policy_rng;
   {
+    nn::StateWriter rng_out(policy_rng);
     std::lock_guard policy_lock(policy_mutex_);
-    policy_->save_rng(out);
+    policy_->save_rng(rng_out);
   }
-  out.bytes(input_state.str());
-  return {metadata_json(env_steps, episodes, history), std::move(state).str(), env_steps, agent_->stats().gradient_steps};
+  const std::string policy_rng_bytes = policy_rng.str();
+  std::string state = sized_state([&](nn::StateWriter& out) {
+    agent_->save_state(out);
+    out.raw(policy_rng_bytes);
+    out.bytes(input_bytes);
+  });
+  return {metadata_json(env_steps, episodes, history), std::move(state), env_steps, agent_->stats().gradient_steps};
 }
 
 void Session::record_checkpoint(const SessionSnapshot& snapshot, const std::string& path) {

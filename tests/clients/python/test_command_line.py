@@ -3,6 +3,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -64,6 +65,10 @@ def test_configure_steers_a_live_session_from_python_and_the_command_line(start_
                                         config={"learning_starts": 10, "batch": 8})
         for t in range(30):
             session.step(np.full(2, 0.1 * t), reward=None if t == 0 else 1.0)
+        # The async learner takes the 20 owed steps in its own time: wait until it has begun.
+        deadline = time.monotonic() + 30
+        while session.stats(last_episodes=0)["gradient_steps"] == 0 and time.monotonic() < deadline:
+            time.sleep(0.01)
         assert session.stats(last_episodes=0)["gradient_steps"] > 0
         reply = session.configure(learning=False, noise_sigma_end=0.0, noise_decay_steps=100)
         learned = session.stats(last_episodes=0)["gradient_steps"]  # what it learned before the switch
