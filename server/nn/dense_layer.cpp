@@ -33,7 +33,7 @@ ConstMatrixMap DenseLayer::forward(const Matrix& x, Eigen::Index rows) {
                                 std::to_string(x.cols()) + ", expected at most " +
                                 std::to_string(max_batch()) + "x" + std::to_string(n_in()));
   }
-  input_ = &x;
+  input_.matrix = &x;
   n_rows_ = rows;
   input_grad_rows_ = 0;
   auto out = output_.topRows(n_rows_);
@@ -49,11 +49,11 @@ ConstMatrixMap DenseLayer::forward(const Matrix& x, Eigen::Index rows) {
 }
 
 ConstMatrixMap DenseLayer::backward(const ConstMatrixRef& dy, Gradients want) {
-  if (input_ == nullptr || dy.rows() > n_rows_ || dy.cols() != n_out()) {
+  if (input_.matrix == nullptr || dy.rows() > n_rows_ || dy.cols() != n_out()) {
     throw std::invalid_argument("dense layer backward: got " + std::to_string(dy.rows()) + "x" +
                                 std::to_string(dy.cols()) + ", expected at most " +
                                 std::to_string(n_rows_) + "x" + std::to_string(n_out()) +
-                                (input_ == nullptr ? " after a forward pass" : ""));
+                                (input_.matrix == nullptr ? " after a forward pass" : ""));
   }
   const Eigen::Index rows = dy.rows();
   auto out = output_.topRows(rows);
@@ -64,7 +64,7 @@ ConstMatrixMap DenseLayer::backward(const ConstMatrixRef& dy, Gradients want) {
     case Activation::tanh: d_pre.array() = dy.array() * (1.0f - out.array().square()); break;
   }
   if (want != Gradients::input) {
-    multiply_transposed_a(top_rows(*input_, rows), d_pre, weight.grad, Into::overwrite);
+    multiply_transposed_a(top_rows(*input_.matrix, rows), d_pre, weight.grad, Into::overwrite);
     bias.grad = d_pre.colwise().sum();
   }
   input_grad_rows_ = want == Gradients::parameters ? 0 : rows;

@@ -47,8 +47,21 @@ class DenseLayer {
   Parameter bias;    // 1 x n_out
 
  private:
+  // x of the last forward (its first n_rows_ rows). A copied or moved layer does not take
+  // it over, since it points into another object's buffer: the copy's backward then asks for
+  // a forward of its own instead of reading memory that may be gone.
+  struct InputView {
+    const Matrix* matrix = nullptr;
+    InputView() = default;
+    InputView(const InputView&) {}
+    InputView& operator=(const InputView&) {
+      matrix = nullptr;
+      return *this;
+    }
+  };
+
   Activation activation_;
-  const Matrix* input_ = nullptr;  // x of the last forward (its first n_rows_ rows)
+  InputView input_;
   Matrix output_;   // max_batch x n_out: y of the last forward
   Matrix d_pre_;    // max_batch x n_out: dL/d(xW + b)
   Matrix d_input_;  // max_batch x n_in: dL/dx

@@ -93,3 +93,15 @@ TEST_CASE("the same seed initialises the same weights", "[nn]") {
   CHECK(la.weight.value == lb.weight.value);
   CHECK(la.weight.value != lc.weight.value);
 }
+
+TEST_CASE("a copied layer needs a forward of its own before backward", "[nn]") {
+  nn::Rng rng(2);
+  nn::DenseLayer layer(3, 2, nn::Activation::relu, nn::Init::he_uniform, 4, rng);
+  const nn::Matrix x = nn::Matrix::Ones(2, 3), dy = nn::Matrix::Ones(2, 2);
+  layer.forward(x);
+  nn::DenseLayer copy = layer;
+  CHECK_THROWS_AS(copy.backward(dy), std::invalid_argument);
+  CHECK_NOTHROW(layer.backward(dy));
+  copy.forward(x);
+  CHECK(nn::Matrix(copy.backward(dy)) == nn::Matrix(layer.backward(dy)));
+}
