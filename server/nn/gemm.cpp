@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #ifdef TCRL_WITH_LIBXSMM
 #include <libxsmm.h>
@@ -76,8 +77,11 @@ void multiply_transposed_b(const ConstMatrixRef& a, const ConstMatrixRef& b, Mat
   check_shapes("multiply_transposed_b", a.rows(), a.cols(), b.cols(), b.rows(), c);
 #ifdef TCRL_WITH_LIBXSMM
   // libxsmm 1.17 cannot transpose its first operand, which b becomes, so b is transposed into
-  // a per-thread buffer first (a weight matrix: small next to the product).
-  thread_local Matrix b_transposed;
+  // a per-thread buffer first (a weight matrix: small next to the product). The buffer only
+  // grows, so layers of different shapes taking turns allocate nothing.
+  thread_local std::vector<float> scratch;
+  if (scratch.size() < static_cast<std::size_t>(b.size())) scratch.resize(static_cast<std::size_t>(b.size()));
+  Eigen::Map<Matrix> b_transposed(scratch.data(), b.cols(), b.rows());
   b_transposed = b.transpose();
   if (libxsmm_multiply(a, b_transposed, c, into, false)) return;
 #endif
