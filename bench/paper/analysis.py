@@ -41,18 +41,20 @@ def adjust_for_multiple_tests(results):
             t["verdict_unadjusted"] = stats.verdict(t["test"], t["better"])
 
 
-def analyse(comparison, base_runs, treat_runs):
-    """Numbers of one comparison; base_runs[i] and treat_runs[i] share a seed."""
+def measure(comparison, base_runs, treat_runs):
+    """Every per-seed figure the comparison's tests and arm tables need, from its runs
+    (base_runs[i] and treat_runs[i] share a seed): plain numbers, so the report can be
+    rebuilt from them alone (bench/paper/summary.py)."""
     seeds = [r["summary"]["seed"] for r in base_runs]
     if seeds != [r["summary"]["seed"] for r in treat_runs]:
         raise ValueError(f"{comparison.name}: the arms' seeds are not paired")
-    out = {"comparison": comparison, "seeds": seeds, "tests": {}, "arms": {}}
+    out = {"seeds": seeds, "arms": {}, "values": {}}
     for key, runs in (("baseline", base_runs), ("treatment", treat_runs)):
         out["arms"][key] = {"solved": sum(measures.solved(r) for r in runs), "n": len(runs),
                             "config": runs[0]["summary"].get("config", {})}
     if comparison.env == "cartpole":
-        for key, label, better, f, primary in CARTPOLE_TESTS:
-            out["tests"][key] = _tested(label, better, [f(r) for r in base_runs], [f(r) for r in treat_runs], primary)
+        for key, _, _, f, _ in CARTPOLE_TESTS:
+            out["values"][key] = {"baseline": [f(r) for r in base_runs], "treatment": [f(r) for r in treat_runs]}
         grid = np.linspace(0, base_runs[0]["summary"]["steps"], 201)
         for key, runs in (("baseline", base_runs), ("treatment", treat_runs)):
             sd = measures.across_runs([measures.return_by_step(r, grid) for r in runs])["std"]
@@ -60,14 +62,39 @@ def analyse(comparison, base_runs, treat_runs):
     else:
         threshold = measures.pooled_mean_reward(base_runs + treat_runs)
         out["threshold"] = threshold
-        for key, label, better, f, primary in PENDULUM_TESTS:
-            out["tests"][key] = _tested(label, better, [f(r) for r in base_runs], [f(r) for r in treat_runs], primary)
-        for key, label, better in PENDULUM_EPISODE_MEASURES:
-            per_run = [[float(np.mean(measures.per_episode(r, threshold)[key])) for r in runs]
-                       for runs in (base_runs, treat_runs)]
-            out["tests"][key] = _tested(label, better, *per_run)
+        for key, _, _, f, _ in PENDULUM_TESTS:
+            out["values"][key] = {"baseline": [f(r) for r in base_runs], "treatment": [f(r) for r in treat_runs]}
+        for key, _, _ in PENDULUM_EPISODE_MEASURES:
+            out["values"][key] = {arm: [float(np.mean(measures.per_episode(r, threshold)[key])) for r in runs]
+                                  for arm, runs in (("baseline", base_runs), ("treatment", treat_runs))}
         for key, runs in (("baseline", base_runs), ("treatment", treat_runs)):
             returns = [measures.per_episode(r, threshold)["return"] for r in runs]
             n = min(len(x) for x in returns)
             out["arms"][key]["mean_sd_across_seeds"] = float(np.mean(np.std([x[:n] for x in returns], axis=0)))
     return out
+
+
+def tests_of(env):
+    """(key, label, which way is better or None, whether the verdicts table lists it) of
+    every test a comparison on env runs, in the report's order."""
+    if env == "cartpole":
+        return [(key, label, better, primary) for key, label, better, _, primary in CARTPOLE_TESTS]
+    return ([(key, label, better, primary) for key, label, better, _, primary in PENDULUM_TESTS]
+            + [(key, label, better, False) for key, label, better in PENDULUM_EPISODE_MEASURES])
+
+
+def analyse_measured(comparison, measured):
+    """The comparison's tests over measured (what measure returns): one paired Wilcoxon
+    test per figure, with a verdict each."""
+    out = {"comparison": comparison, "seeds": measured["seeds"], "arms": measured["arms"], "tests": {}}
+    if "threshold" in measured:
+        out["threshold"] = measured["threshold"]
+    for key, label, better, primary in tests_of(comparison.env):
+        v = measured["values"][key]
+        out["tests"][key] = _tested(label, better, v["baseline"], v["treatment"], primary)
+    return out
+
+
+def analyse(comparison, base_runs, treat_runs):
+    """Numbers of one comparison from its runs; base_runs[i] and treat_runs[i] share a seed."""
+    return analyse_measured(comparison, measure(comparison, base_runs, treat_runs))

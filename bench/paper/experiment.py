@@ -72,6 +72,12 @@ COMPARISONS = [
                "with OU exploration, TC-DDPG earns more reward than DDPG", "paper_preset"),
 ]
 
+# The comparisons that test the TC loss with everything else equal: the headline of the
+# report. The defaults comparisons (cartpole, pendulum) also change the target update
+# (DQN copies every 100 gradient steps, TC-DQN every 30; TC-DDPG copies its critic hard and
+# adds target noise), so they cannot say what the loss alone does.
+HEADLINE = ["copy30", "copy100", "ablation_in_context"]
+
 
 def spec_of(arm, env, seed, budgets, learner):
     return runs.RunSpec(env=env, algo=arm.algo, seed=seed, steps=budgets[env], settings=arm.settings,

@@ -93,6 +93,25 @@ def comparison_section(result, figures, level="##"):
     return "\n".join(parts) + "\n"
 
 
+def headline(results):
+    """The paper's claims where only the TC loss differs between the arms."""
+    lines = ["## Headline: the TC loss with everything else equal", "",
+             "tcrl's defaults differ between the arms in more than the TC loss: DQN copies its target every "
+             "100 gradient steps and TC-DQN every 30, and TC-DDPG also copies its critic hard and adds noise to "
+             "the target action. So the paper's claims are judged here on the comparisons that hold everything "
+             "but the loss equal; the defaults comparisons follow in the verdicts table and their sections.", "",
+             "| comparison | measure | better | baseline: median | treatment: median | Holm p | r | verdict (Holm) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for result in results:
+        c = result["comparison"]
+        for t in (t for t in result["tests"].values() if t["primary"]):
+            lines.append(f"| {c.title} ({c.baseline.label} against {c.treatment.label}) | {t['label']} | "
+                         f"{t['better']} | {_num(stats.quartiles(t['baseline'])[1])} | "
+                         f"{_num(stats.quartiles(t['treatment'])[1])} | {_p(t['test'].get('holm_p'))} | "
+                         f"{t['test']['r']:+.2f} | {t['verdict']} |")
+    return "\n".join(lines) + "\n"
+
+
 def verdict_table(results):
     lines = ["| comparison | measure | p | Holm p | r | verdict (Holm) | verdict before the correction |",
              "|---|---|---|---|---|---|---|"]

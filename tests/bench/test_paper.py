@@ -44,6 +44,32 @@ def test_quick_mode_reports_every_comparison_and_resumes(tmp_path):
     assert {"spec", "summary", "episodes"} <= record.keys()
     assert "[" in first.stderr and "kept]" in first.stderr  # the progress line
 
+    assert "## Headline: the TC loss with everything else equal" in report
+    headline = report.split("## Headline")[1].split("## Verdicts")[0]
+    for name in experiment.HEADLINE:
+        title = next(c.title for c in experiment.COMPARISONS if c.name == name)
+        assert f"| {title} (" in headline
+
+    # The compact summary rebuilds the same report (tests, Holm, verdicts) with no runs.
+    summary = json.loads((tmp_path / "paper_summary.json").read_text())
+    assert len(summary["runs"]) == len(needed)
+    assert set(summary["comparisons"]) == {c.name for c in experiment.COMPARISONS}
+    rebuilt_dir = tmp_path / "rebuilt"
+    rebuilt = run_driver(rebuilt_dir, "--from-summary", str(tmp_path / "paper_summary.json"))
+    assert rebuilt.returncode == 0, rebuilt.stderr
+    rebuilt_report = (rebuilt_dir / "paper.md").read_text()
+    assert "Rebuilt by" in rebuilt_report
+    assert rebuilt_report.split("## What the paper leaves open")[1] == report.split("## What the paper leaves open")[1]
+    assert not (rebuilt_dir / "paper" / "runs").exists() or not list((rebuilt_dir / "paper" / "runs").iterdir())
+
+    # A changed figure changes the recomputed tests: nothing is copied from the summary's verdicts.
+    first_test = summary["comparisons"]["cartpole"]["values"]["steps_to_solve"]
+    first_test["treatment"] = [v + 1000 for v in first_test["baseline"]]
+    (tmp_path / "changed.json").write_text(json.dumps(summary))
+    changed = run_driver(tmp_path / "changed", "--from-summary", str(tmp_path / "changed.json"))
+    assert changed.returncode == 0, changed.stderr
+    assert (tmp_path / "changed" / "paper.md").read_text() != rebuilt_report
+
     stamps = {p.name: p.stat().st_mtime_ns for p in kept}
     second = run_driver(tmp_path)
     assert second.returncode == 0, second.stderr
@@ -59,3 +85,12 @@ def test_bad_arguments_are_refused(tmp_path):
         out = run_driver(tmp_path, "--seeds", bad)
         assert out.returncode == 2 and "expected numbers and ranges" in out.stderr, bad
     assert not (tmp_path / "paper.md").exists()
+
+
+def test_a_bad_summary_is_refused(tmp_path):
+    (tmp_path / "old.json").write_text(json.dumps({"format": 0, "comparisons": {}}))
+    (tmp_path / "short.json").write_text(json.dumps({"format": 1, "meta": {}, "comparisons": {"cartpole": {}}}))
+    for name, message in (("old.json", "summary format 0"), ("short.json", "no figures for comparison"),
+                          ("absent.json", "No such file")):
+        out = run_driver(tmp_path / "out", "--from-summary", str(tmp_path / name))
+        assert out.returncode != 0 and message in out.stderr, (name, out.stderr)
