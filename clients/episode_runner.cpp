@@ -1,6 +1,8 @@
 #include "clients/episode_runner.h"
 
 #include <chrono>
+#include <fstream>
+#include <stdexcept>
 #include <utility>
 
 #include "clients/run_report.h"
@@ -15,7 +17,44 @@ struct Evaluation {
   nlohmann::json totals = nlohmann::json::object();  // the env's episode totals, mean over episodes
 };
 
-Evaluation evaluate(Controller& controller, const RunOptions& options) {
+// The --trace CSV: a header, then one row per greedy step. Opened before training, so a
+// path that cannot be written fails before the run, not after it.
+class EvaluationTrace {
+ public:
+  explicit EvaluationTrace(const std::string& path) {
+    if (path.empty()) return;
+    out_.open(path);
+    if (!out_) throw std::invalid_argument("--trace " + path + ": cannot write the file");
+    out_.precision(10);  // raw plant signals (watt-hours in the 1e5) keep their digits
+    path_ = path;
+  }
+  void row(int episode, int step, const std::vector<double>& obs, const envs::EnvAction& action, double reward) {
+    if (path_.empty()) return;
+    if (!header_written_) {
+      out_ << "episode,step";
+      for (std::size_t i = 0; i < obs.size(); ++i) out_ << ",obs" << i;
+      if (action.discrete >= 0) out_ << ",action";
+      for (std::size_t i = 0; i < action.continuous.size(); ++i) out_ << ",action" << i;
+      out_ << ",reward\n";
+      header_written_ = true;
+    }
+    out_ << episode << ',' << step;
+    for (double x : obs) out_ << ',' << x;
+    if (action.discrete >= 0) out_ << ',' << action.discrete;
+    for (double x : action.continuous) out_ << ',' << x;
+    out_ << ',' << reward << '\n';
+    if (!out_) throw std::runtime_error("--trace " + path_ + ": writing failed");
+  }
+
+ private:
+  std::ofstream out_;
+  std::string path_;
+  bool header_written_ = false;
+};
+
+// Each row of trace is the observation an action was chosen on, the action, and the
+// reward it earned.
+Evaluation evaluate(Controller& controller, const RunOptions& options, EvaluationTrace& trace) {
   auto env = envs::make_environment(options.env);
   Evaluation evaluation;
   std::vector<double>& returns = evaluation.returns;
@@ -23,8 +62,10 @@ Evaluation evaluate(Controller& controller, const RunOptions& options) {
     std::vector<double> obs =
         env->reset(e == 0 ? std::optional<std::uint64_t>(options.seed + kEvalSeedOffset) : std::nullopt);
     double total = 0.0;
-    for (;;) {
-      const auto step = env->step(controller.greedy(obs));
+    for (int t = 0;; ++t) {
+      const envs::EnvAction action = controller.greedy(obs);
+      const auto step = env->step(action);
+      trace.row(e, t, obs, action, step.reward);
       total += step.reward;
       obs = step.obs;
       if (step.terminated || step.truncated) break;
@@ -58,6 +99,7 @@ class BaselineController final : public Controller {
 nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
                             const EpisodeCallback& on_episode) {
   auto env = envs::make_environment(options.env);
+  EvaluationTrace trace(options.trace);
   RunReport report(options.env, options.algo, options.seed, options.solve_rule);
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
@@ -95,7 +137,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
   nlohmann::json fields = controller.summary_fields();
 
   const auto t_eval = Clock::now();
-  Evaluation evaluation = evaluate(controller, options);
+  Evaluation evaluation = evaluate(controller, options, trace);
   report.set_eval_returns(evaluation.returns);
   if (!evaluation.totals.empty()) fields["eval_totals"] = evaluation.totals;
   fields["eval_wall_s"] = std::chrono::duration<double>(Clock::now() - t_eval).count();

@@ -64,6 +64,9 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
                "run the env's documented rule-based controller on the evaluation episodes' seeds instead of "
                "learning (cooling and heating envs; envs/COOLING.md, envs/HEATING.md)");
   app.add_flag("--step-rewards", o.step_rewards, "with --json, each episode line lists its step rewards");
+  app.add_option("--trace", o.trace,
+                 "write every step of the greedy evaluation episodes to this CSV file (episode, step, the "
+                 "observation, the action, the reward): what the learned controller, or --baseline, does");
   app.add_flag("--quiet", o.quiet, "no progress line on stderr");
   app.add_flag("--show-config", o.show_config,
                "print every setting of --algo with its value, meaning and range, then exit");

@@ -31,6 +31,7 @@ struct RunOptions {
   std::optional<SolveRule> solve_rule;      // set by the preset; none: the env's usual rule
   bool step_rewards = false;                // each episode's JSON line lists its step rewards
   bool baseline = false;                    // run the env's rule-based controller, no learning
+  std::string trace;                        // a CSV file of every greedy evaluation step; empty: none
 };
 
 // The --show-config text: every setting of options.algo with its value and help.

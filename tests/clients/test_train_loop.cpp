@@ -1,5 +1,9 @@
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
 #include "clients/train/train_loop.h"
 
 using namespace tcrl;
@@ -146,4 +150,74 @@ TEST_CASE("TC-DDPG reaches a last-10 mean of -250 on pendulum within 15 000 step
 TEST_CASE("DDPG reaches a last-10 mean of -250 on pendulum within 15 000 steps", "[learning]") {
   const auto s = run("pendulum", "ddpg", 3, 15000);
   CHECK(s["final_mean_return"].get<double>() >= -250.0);
+}
+
+namespace {
+
+// The rows of a --trace CSV, split at commas (the header first).
+std::vector<std::vector<std::string>> read_csv(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream fields(line);
+    for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("the trace file holds every greedy step: the observation acted on, the action and the reward", "[train]") {
+  const std::string path = (std::filesystem::temp_directory_path() / "tcrl_test_trace.csv").string();
+  clients::RunOptions options;
+  options.env = "cooling";
+  options.eval_episodes = 2;
+  options.trace = path;
+  options.baseline = true;
+  clients::finish_run_options(options);
+  const nlohmann::json summary = clients::run_baseline(options);
+
+  const auto rows = read_csv(path);
+  std::filesystem::remove(path);
+  REQUIRE(rows.size() > 1);
+  // episode, step, 7 observations, the set-point, two valves, the reward
+  const std::vector<std::string> header = {"episode", "step", "obs0", "obs1", "obs2", "obs3", "obs4",
+                                           "obs5", "obs6", "action", "action0", "action1", "reward"};
+  CHECK(rows[0] == header);
+  std::vector<double> returns(2, 0.0);
+  auto env = envs::make_environment("cooling");
+  std::vector<double> obs = env->reset(options.seed + envs::kEvalSeedOffset);
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    const auto& row = rows[r];
+    REQUIRE(row.size() == header.size());
+    const int episode = std::stoi(row[0]);
+    REQUIRE((episode == 0 || episode == 1));
+    if (r > 1 && std::stoi(row[1]) == 0) obs = env->reset();  // the next evaluation episode
+    for (int i = 0; i < 7; ++i) CHECK(std::stod(row[2 + i]) == Approx(obs[i]).margin(1e-6));
+    // The rule's own action on that observation, and the reward the env gives for it.
+    const envs::EnvAction action = env->baseline_action(obs);
+    CHECK(std::stoi(row[9]) == action.discrete);
+    const envs::EnvStep step = env->step(action);
+    CHECK(std::stod(row[12]) == Approx(step.reward).margin(1e-6));
+    returns[episode] += std::stod(row[12]);
+    obs = step.obs;
+  }
+  const auto& eval = summary["eval_returns"];
+  REQUIRE(eval.size() == 2);
+  CHECK(returns[0] == Approx(eval[0].get<double>()).epsilon(1e-4));
+  CHECK(returns[1] == Approx(eval[1].get<double>()).epsilon(1e-4));
+}
+
+TEST_CASE("a trace file that cannot be written is refused before any training", "[train]") {
+  clients::RunOptions options;
+  options.env = "pendulum";
+  options.steps = 1000;
+  options.trace = "/nonexistent-directory/trace.csv";
+  clients::finish_run_options(options);
+  int episodes = 0;
+  CHECK_THROWS_WITH(clients::train(options, {}, [&](const nlohmann::json&, double) { ++episodes; }),
+                    Catch::Contains("--trace /nonexistent-directory/trace.csv: cannot write the file"));
+  CHECK(episodes == 0);
 }
