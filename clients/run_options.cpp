@@ -106,6 +106,9 @@ void finish_run_options(RunOptions& o) {
   if (o.early_fall_reward && o.env != "cartpole") {
     throw std::invalid_argument("--early-fall-reward applies to cartpole only");
   }
+  if (!o.trace.empty() && o.eval_episodes == 0) {
+    throw std::invalid_argument("--trace records the greedy evaluation episodes, and --eval-episodes is 0");
+  }
 }
 
 std::string config_listing(const RunOptions& o, const agents::Settings& settings) {

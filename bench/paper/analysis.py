@@ -94,7 +94,3 @@ def analyse_measured(comparison, measured):
         out["tests"][key] = _tested(label, better, v["baseline"], v["treatment"], primary)
     return out
 
-
-def analyse(comparison, base_runs, treat_runs):
-    """Numbers of one comparison from its runs; base_runs[i] and treat_runs[i] share a seed."""
-    return analyse_measured(comparison, measure(comparison, base_runs, treat_runs))

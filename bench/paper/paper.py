@@ -89,7 +89,7 @@ def figures_of(result, base_runs, treat_runs, fig_dir, suffix=""):
 
 def run_experiment(args, fig_dir):
     """Runs (or reads kept) runs, draws the figures and writes the compact summary; returns
-    (meta, measured, sync_measured, figure names by comparison)."""
+    (meta, measured, sync_measured), the figures' names in meta["figures"]."""
     budgets = experiment.QUICK_BUDGETS if args.quick else experiment.BUDGETS
     pool = runs.RunPool(os.path.join(fig_dir, "runs"), args.bin, args.jobs)
     records, kept = run_comparisons(pool, experiment.COMPARISONS, args.seeds, budgets, args.learner)

@@ -39,4 +39,18 @@ def load(path, comparisons):
     missing = [c.name for c in comparisons if c.name not in doc["comparisons"]]
     if missing:
         raise ValueError(f"{path}: no figures for comparison(s) {', '.join(missing)}")
-    return doc["meta"], doc["comparisons"], doc.get("sync_comparisons", {})
+    sync = doc.get("sync_comparisons", {})
+    for name, measured in list(doc["comparisons"].items()) + [(n + " (sync)", m) for n, m in sync.items()]:
+        _check_measured(path, name, measured)
+    return doc["meta"], doc["comparisons"], sync
+
+
+def _check_measured(path, name, measured):
+    """Every test's figures: two lists of numbers, one per seed."""
+    n = len(measured.get("seeds", []))
+    for key, arms in measured.get("values", {}).items():
+        for arm in ("baseline", "treatment"):
+            values = arms.get(arm) if isinstance(arms, dict) else None
+            if not isinstance(values, list) or len(values) != n or not all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+                raise ValueError(f"{path}: comparison {name}, {key}, {arm}: expected {n} numbers, one per seed")

@@ -220,4 +220,10 @@ TEST_CASE("a trace file that cannot be written is refused before any training", 
   CHECK_THROWS_WITH(clients::train(options, {}, [&](const nlohmann::json&, double) { ++episodes; }),
                     Catch::Contains("--trace /nonexistent-directory/trace.csv: cannot write the file"));
   CHECK(episodes == 0);
+
+  clients::RunOptions no_evaluation;
+  no_evaluation.env = "pendulum";
+  no_evaluation.eval_episodes = 0;
+  no_evaluation.trace = "trace.csv";
+  CHECK_THROWS_WITH(clients::finish_run_options(no_evaluation), Catch::Contains("--eval-episodes is 0"));
 }
