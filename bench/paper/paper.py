@@ -73,16 +73,16 @@ def run_comparisons(pool, comparisons, seeds, budgets, learner):
              for c in comparisons}, kept)
 
 
-def figures_of(result, base_runs, treat_runs, fig_dir, suffix=""):
-    c = result["comparison"]
+def figures_of(c, measured, base_runs, treat_runs, fig_dir, suffix=""):
+    """Draws comparison c's figures from its runs and measured figures; returns their names."""
     if c.env == "cartpole":
         names = figures.cartpole_curves(c, base_runs, treat_runs, fig_dir, suffix) if c.section == "main" else []
-        t = result["tests"]["steps_to_solve"]
+        t = measured["values"]["steps_to_solve"]
         return names + figures.paired_values(c, "env steps to the stop rule", t["baseline"], t["treatment"], fig_dir,
                                              "steps_to_solve" + suffix)
-    names = figures.pendulum_curves(c, base_runs, treat_runs, result["threshold"], fig_dir, suffix) \
+    names = figures.pendulum_curves(c, base_runs, treat_runs, measured["threshold"], fig_dir, suffix) \
         if c.section == "main" else []
-    t = result["tests"]["last20"]
+    t = measured["values"]["last20"]
     return names + figures.paired_values(c, "mean return, last 20 episodes", t["baseline"], t["treatment"], fig_dir,
                                          "last20" + suffix)
 
@@ -96,7 +96,7 @@ def run_experiment(args, fig_dir):
     measured = {c.name: analysis.measure(c, *records[c.name]) for c in experiment.COMPARISONS}
     figure_names = {}
     for c in experiment.COMPARISONS:
-        figure_names[c.name] = figures_of(analysis.analyse_measured(c, measured[c.name]), *records[c.name], fig_dir)
+        figure_names[c.name] = figures_of(c, measured[c.name], *records[c.name], fig_dir)
     sync_measured = {}
     if args.sync_check and args.learner != "sync":
         main_comparisons = [c for c in experiment.COMPARISONS if c.section == "main"]
@@ -104,8 +104,8 @@ def run_experiment(args, fig_dir):
         kept += sync_kept
         for c in main_comparisons:
             sync_measured[c.name] = analysis.measure(c, *sync_records[c.name])
-            figure_names[c.name + "_sync"] = figures_of(analysis.analyse_measured(c, sync_measured[c.name]),
-                                                        *sync_records[c.name], fig_dir, suffix="_sync")
+            figure_names[c.name + "_sync"] = figures_of(c, sync_measured[c.name], *sync_records[c.name], fig_dir,
+                                                        suffix="_sync")
     meta = {"command": "bench/paper/paper.py " + " ".join(args.argv), "date": datetime.date.today().isoformat(),
             "machine": f"{platform.node()} ({os.cpu_count()} cores, {platform.machine()})",
             "seeds": args.seeds, "budgets": budgets, "learner": args.learner, "jobs": args.jobs,

@@ -34,6 +34,8 @@ def load(path, comparisons):
     that lacks a comparison the experiment has."""
     with open(path) as f:
         doc = json.load(f)
+    if not isinstance(doc, dict) or not isinstance(doc.get("comparisons"), dict):
+        raise ValueError(f"{path}: not a summary (a JSON object with format, meta and comparisons)")
     if doc.get("format") != FORMAT:
         raise ValueError(f"{path}: summary format {doc.get('format')!r}, this driver reads {FORMAT}")
     missing = [c.name for c in comparisons if c.name not in doc["comparisons"]]

@@ -88,6 +88,7 @@ def test_bad_arguments_are_refused(tmp_path):
 
 
 def test_a_bad_summary_is_refused(tmp_path):
+    (tmp_path / "list.json").write_text("[1, 2]")
     (tmp_path / "old.json").write_text(json.dumps({"format": 0, "comparisons": {}}))
     (tmp_path / "short.json").write_text(json.dumps({"format": 1, "meta": {}, "comparisons": {"cartpole": {}}}))
     full = {c.name: {"seeds": [1, 2], "values": {"eval": {"baseline": [1.0, 2.0], "treatment": [1.0, 2.0]}}}
@@ -96,6 +97,6 @@ def test_a_bad_summary_is_refused(tmp_path):
     (tmp_path / "text.json").write_text(json.dumps({"format": 1, "meta": {}, "comparisons": full}))
     for name, message in (("old.json", "summary format 0"), ("short.json", "no figures for comparison"),
                           ("text.json", "comparison copy30, eval, treatment: expected 2 numbers"),
-                          ("absent.json", "No such file")):
+                          ("list.json", "not a summary"), ("absent.json", "No such file")):
         out = run_driver(tmp_path / "out", "--from-summary", str(tmp_path / name))
         assert out.returncode != 0 and message in out.stderr, (name, out.stderr)
