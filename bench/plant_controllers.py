@@ -13,11 +13,13 @@ seeds and against an oracle that knows each day in advance, on held-out seeds.
            each learned variant trained with --preset (default building-15min, nothing
            else set) for each budget of --budgets; prints per controller the median cost,
            energy and comfort violation per day, how many seeds beat the tuned rule, and the
-           median share of the gap between the tuned rule and the oracle it closes
+           median share of the gap between the tuned rule and the oracle it closes;
+           with --residual, each learned variant learns a correction to the tuned rule of
+           its variant (tcrl-train --residual --rule) instead of acting alone
 
     bench/plant_controllers.py [--plant heating] tune [--train-seeds 1-20]
     bench/plant_controllers.py [--plant heating] ablate [--seeds 1-5] --try "" --try "dqn_gamma=0.97 ddpg_gamma=0.97"
-    bench/plant_controllers.py [--plant heating] report [--seeds 101-110] [--budgets 20000,50000,105120] [--jobs 2]
+    bench/plant_controllers.py [--plant heating] report [--seeds 101-110] [--budgets 20000,50000,105120] [--jobs 2] [--residual]
 """
 import argparse
 import concurrent.futures
@@ -107,9 +109,14 @@ def reference_runs(bin_dir, plant, controller, seeds, variant, rule=None, grid_s
     return {r["seed"]: r for r in map(json.loads, done.stdout.splitlines())}
 
 
-def learned_run(bin_dir, env, algo, seed, steps, preset, settings=()):
+def rule_flags(plant, rule):
+    """tcrl-train's flags that make a tuned rule ({name: value}) the incumbent of --residual."""
+    return ("--residual", "--rule", ",".join(str(rule[name]) for name, _, _ in PLANTS[plant]["parameters"]))
+
+
+def learned_run(bin_dir, env, algo, seed, steps, preset, settings=(), flags=()):
     cmd = [os.path.join(bin_dir, "tcrl-train"), "--env", env, "--algo", algo, "--seed", str(seed), "--steps",
-           str(steps), "--eval-episodes", str(DAYS), "--preset", preset, "--json", "--quiet"]
+           str(steps), "--eval-episodes", str(DAYS), "--preset", preset, "--json", "--quiet", *flags]
     cmd += [x for setting in settings for x in ("--set", setting)]
     done = subprocess.run(cmd, capture_output=True, text=True, check=True)
     summary = json.loads(done.stdout.strip().splitlines()[-1])["summary"]
@@ -119,7 +126,7 @@ def learned_run(bin_dir, env, algo, seed, steps, preset, settings=()):
 
 
 def train_all(bin_dir, jobs, runs):
-    """Runs learned_run for every {key: (env, algo, seed, steps, preset, settings)} of runs,
+    """Runs learned_run for every {key: (env, algo, seed, steps, preset, settings, flags)} of runs,
     jobs at a time, with a progress count on stderr; returns {key: its result}."""
     with concurrent.futures.ThreadPoolExecutor(jobs) as pool:
         futures = {key: pool.submit(learned_run, bin_dir, *run) for key, run in runs.items()}
@@ -144,14 +151,17 @@ def report(args):
     oracle_runs = rows[2][2]
     seed_list = sorted(oracle_runs)
     budgets = [int(b) for b in args.budgets.split(",")]
-    learned = train_all(args.bin, args.jobs, {(label, steps, seed): (env, algo, seed, steps, args.preset, ())
+    flags = {v: rule_flags(args.plant, tuned["rules"][v]["parameters"]) if args.residual else () for v in plant["variants"]}
+    learned = train_all(args.bin, args.jobs, {(label, steps, seed): (env, algo, seed, steps, args.preset, (), flags[env])
                                               for label, env, algo in plant["learned"] for steps in budgets
                                               for seed in seed_list})
+    on_rule = ", on the tuned rule" if args.residual else ""
     for label, env, algo in plant["learned"]:
         for steps in budgets:
-            rows.append((f"{label}, {steps} steps", env, {s: learned[(label, steps, s)] for s in seed_list}))
+            rows.append((f"{label}{on_rule}, {steps} steps", env, {s: learned[(label, steps, s)] for s in seed_list}))
 
-    print(f"held-out seeds {seeds}, {DAYS} greedy days each; learned: --preset {args.preset}, no other setting; "
+    print(f"held-out seeds {seeds}, {DAYS} greedy days each; learned: --preset {args.preset}"
+          f"{', --residual on the tuned rule of its variant' if args.residual else ''}, no other setting; "
           f"rules tuned on seeds {tuned['train_seeds']}\n")
     print(f"| controller | return/day | cost {plant['currency']}/day | energy kWh/day | violation K.h/day | "
           "beats the tuned rule of its variant | gap closed, tuned rule -> oracle (median) |")
@@ -186,9 +196,11 @@ def ablate(args):
     rule = reference_runs(args.bin, args.plant, "rule", args.seeds, env, tuned["rules"][env]["parameters"])
     seed_list = sorted(rule)
     tries = [t.split() if t else [] for t in args.tries]
-    learned = train_all(args.bin, args.jobs, {(i, s): (env, algo, s, args.steps, args.preset, t)
+    flags = rule_flags(args.plant, tuned["rules"][env]["parameters"]) if args.residual else ()
+    learned = train_all(args.bin, args.jobs, {(i, s): (env, algo, s, args.steps, args.preset, t, flags)
                                               for i, t in enumerate(tries) for s in seed_list})
-    print(f"{label}, seeds {args.seeds}, {args.steps} steps, --preset {args.preset}; tuned rule median "
+    print(f"{label}{', --residual on the tuned rule' if args.residual else ''}, seeds {args.seeds}, "
+          f"{args.steps} steps, --preset {args.preset}; tuned rule median "
           f"{statistics.median(rule[s]['return'] for s in seed_list):.2f}\n")
     print("| settings | median return | mean return | violation K.h/day | beats the tuned rule |")
     print("|---|---|---|---|---|")
@@ -224,6 +236,9 @@ def main():
     a.add_argument("--try", dest="tries", action="append", default=[],
                    help='settings to try, as "dqn_gamma=0.97 ddpg_gamma=0.97" (repeatable; "" is the preset alone)')
     a.add_argument("--jobs", type=int, default=2)
+    for p in (r, a):
+        p.add_argument("--residual", action="store_true",
+                       help="learned variants correct the tuned rule of their variant (tcrl-train --residual --rule)")
     for p in (t, r, a):
         p.add_argument("--bin", default=os.path.join(HERE, "..", "build", "bin"))
         p.add_argument("--rules", help="the tuned rules' file (default bench/results/PLANT_rules.json)")

@@ -78,20 +78,22 @@ Evaluation evaluate(Controller& controller, const RunOptions& options, Evaluatio
   return evaluation;
 }
 
-// The env's rule-based controller: greedy is its action; nothing is learned.
+// The plant's incumbent controller: greedy is its action; nothing is learned.
 class BaselineController final : public Controller {
  public:
-  explicit BaselineController(const std::string& env) : env_(envs::make_environment(env)) {}
+  BaselineController(envs::Incumbent incumbent, std::string name)
+      : incumbent_(std::move(incumbent)), name_(std::move(name)) {}
   envs::EnvAction begin_episode(const std::vector<double>& obs) override { return greedy(obs); }
   std::optional<envs::EnvAction> step(const std::vector<double>& obs, double, bool terminated, bool truncated) override {
     if (terminated || truncated) return std::nullopt;
     return greedy(obs);
   }
-  envs::EnvAction greedy(const std::vector<double>& obs) override { return env_->baseline_action(obs); }
-  nlohmann::json summary_fields() override { return {{"controller", "baseline"}}; }
+  envs::EnvAction greedy(const std::vector<double>& obs) override { return incumbent_(obs); }
+  nlohmann::json summary_fields() override { return {{"controller", name_}}; }
 
  private:
-  std::unique_ptr<envs::Environment> env_;
+  envs::Incumbent incumbent_;
+  std::string name_;
 };
 
 }  // namespace
@@ -151,7 +153,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
 }
 
 nlohmann::json run_baseline(const RunOptions& options) {
-  BaselineController controller(options.env);
+  BaselineController controller(incumbent_of(options), options.rule.empty() ? "baseline" : "rule");
   RunOptions evaluation_only = options;
   evaluation_only.steps = 0;
   evaluation_only.algo = "baseline";

@@ -37,9 +37,9 @@ using EpisodeCallback = std::function<void(const nlohmann::json& episode, double
 nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
                             const EpisodeCallback& on_episode);
 
-// The env's rule-based controller (Environment::baseline_action) on the evaluation
-// episodes of options, without training; the summary of run_episodes. Throws
-// std::logic_error for an env without one.
+// The plant's incumbent controller (incumbent_of(options): the rule of --rule, else the
+// env's simple baseline) on the evaluation episodes of options, without training; the
+// summary of run_episodes. Throws std::invalid_argument for an env without one.
 nlohmann::json run_baseline(const RunOptions& options);
 
 }  // namespace tcrl::clients

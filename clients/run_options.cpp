@@ -61,8 +61,18 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
       ->check(CLI::IsMember(preset_names()))
       ->capture_default_str();
   app.add_flag("--baseline", o.baseline,
-               "run the env's documented rule-based controller on the evaluation episodes' seeds instead of "
-               "learning (cooling and heating envs; envs/COOLING.md, envs/HEATING.md)");
+               "run the plant's incumbent controller (the rule of --rule, else the env's simple rule-based "
+               "baseline) on the evaluation episodes' seeds instead of learning (cooling and heating envs; "
+               "envs/COOLING.md, envs/HEATING.md)");
+  app.add_flag("--residual", o.residual,
+               "learn a correction to the plant's incumbent controller (the rule of --rule, else the simple "
+               "baseline): the agent sees the incumbent's action and moves it, a discrete choice by one step "
+               "either way and a continuous action by up to half its range (cooling and heating envs; "
+               "docs/ALGORITHMS.md, \"Residual learning\")");
+  app.add_option("--rule", o.rule,
+                 "the plant's tunable rule, its nine parameters comma-separated in the order of "
+                 "envs/cooling_rule.h or envs/heating_rule.h: the incumbent of --residual and --baseline")
+      ->delimiter(',');
   app.add_flag("--step-rewards", o.step_rewards, "with --json, each episode line lists its step rewards");
   app.add_option("--trace", o.trace,
                  "write every step of the greedy evaluation episodes to this CSV file (episode, step, the "
@@ -106,9 +116,20 @@ void finish_run_options(RunOptions& o) {
   if (o.early_fall_reward && o.env != "cartpole") {
     throw std::invalid_argument("--early-fall-reward applies to cartpole only");
   }
+  if (o.residual && o.baseline) {
+    throw std::invalid_argument("--residual learns on top of the incumbent and --baseline runs it alone: choose one");
+  }
+  if (!o.rule.empty() && !o.residual && !o.baseline) {
+    throw std::invalid_argument("--rule sets the incumbent of --residual or --baseline, and neither is given");
+  }
+  if (o.residual || o.baseline) incumbent_of(o);  // an env without one, or a bad rule, is named here
   if (!o.trace.empty() && o.eval_episodes == 0) {
     throw std::invalid_argument("--trace records the greedy evaluation episodes, and --eval-episodes is 0");
   }
+}
+
+envs::Incumbent incumbent_of(const RunOptions& o) {
+  return envs::make_incumbent(o.env, o.rule.empty() ? std::nullopt : std::optional<std::vector<double>>(o.rule));
 }
 
 std::string config_listing(const RunOptions& o, const agents::Settings& settings) {

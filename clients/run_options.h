@@ -11,6 +11,7 @@
 
 #include "agents/settings.h"
 #include "clients/run_report.h"
+#include "envs/incumbent.h"
 
 namespace tcrl::clients {
 
@@ -32,7 +33,13 @@ struct RunOptions {
   bool step_rewards = false;                // each episode's JSON line lists its step rewards
   bool baseline = false;                    // run the env's rule-based controller, no learning
   std::string trace;                        // a CSV file of every greedy evaluation step; empty: none
+  bool residual = false;                    // learn a correction to the incumbent (clients/residual.h)
+  std::vector<double> rule;                 // the tunable rule's parameters; empty: the simple baseline
 };
+
+// The plant's incumbent controller of options: the tunable rule with options.rule, or the
+// env's simple baseline. Throws std::invalid_argument for an env without one.
+envs::Incumbent incumbent_of(const RunOptions& options);
 
 // The --show-config text: every setting of options.algo with its value and help.
 std::string config_listing(const RunOptions& options, const agents::Settings& settings);

@@ -16,14 +16,14 @@
 
 #include "bench/plants/cooling_oracle.h"
 #include "bench/plants/heating_oracle.h"
-#include "envs/cooling_rule.h"
 #include "envs/environment.h"
-#include "envs/heating_rule.h"
+#include "envs/incumbent.h"
 
 namespace {
 
 using namespace tcrl;
 using nlohmann::json;
+using envs::Incumbent;
 
 // A seed of a --seeds list: digits only.
 std::uint64_t seed_of(const std::string& text, const std::string& whole) {
@@ -79,31 +79,15 @@ std::optional<std::uint64_t> day_seed(std::uint64_t seed, int day) {
   return day == 0 ? std::optional<std::uint64_t>(seed + envs::kEvalSeedOffset) : std::nullopt;
 }
 
-// A rule's action in the variant's terms, or the variant's simple baseline (no rule).
-using Controller = std::function<envs::EnvAction(const envs::Environment&, const std::vector<double>&)>;
-
-Controller controller_of(const std::string& plant, const std::string& variant, const std::optional<std::vector<double>>& rule) {
-  if (!rule) return [](const envs::Environment& env, const std::vector<double>& obs) { return env.baseline_action(obs); };
-  if (plant == "cooling") {
-    const auto r = envs::CoolingRule::from_vector(*rule);
-    return [r, variant](const envs::Environment&, const std::vector<double>& obs) {
-      return envs::variant_action(variant, r.act(obs));
-    };
-  }
-  const auto r = envs::HeatingRule::from_vector(*rule);
-  return [r, variant](const envs::Environment&, const std::vector<double>& obs) {
-    return envs::variant_action(variant, r.act(obs));
-  };
-}
-
-Totals run_controller(const Controller& controller, const std::string& variant, std::uint64_t seed, int days) {
+// The rule or the simple baseline (envs/incumbent.h) on a seed's evaluation days.
+Totals run_controller(const Incumbent& controller, const std::string& variant, std::uint64_t seed, int days) {
   auto env = envs::make_environment(variant);
   Totals totals;
   for (int d = 0; d < days; ++d) {
     std::vector<double> obs = env->reset(day_seed(seed, d));
     double day_return = 0;
     for (bool done = false; !done;) {
-      const auto r = env->step(controller(*env, obs));
+      const auto r = env->step(controller(obs));
       day_return += r.reward;
       obs = r.obs;
       done = r.terminated || r.truncated;
@@ -165,7 +149,7 @@ int main(int argc, char** argv) {
     const auto seeds = seeds_of(seeds_text);
     if (rules_from_stdin) {
       for (std::string line; std::getline(std::cin, line);) {
-        const Controller c = controller_of(plant, variant, numbers_of(line));
+        const Incumbent c = envs::make_incumbent(variant, numbers_of(line));
         double total = 0;
         for (auto seed : seeds) total += run_controller(c, variant, seed, days).ret / static_cast<double>(seeds.size());
         std::cout << total << std::endl;
@@ -178,7 +162,7 @@ int main(int argc, char** argv) {
       if (rule_text.empty()) throw std::invalid_argument("--controller rule needs --rule");
       rule = numbers_of(rule_text);
     }
-    const Controller c = controller_of(plant, variant, rule);
+    const Incumbent c = envs::make_incumbent(variant, rule);
     for (auto seed : seeds) {
       const auto start = std::chrono::steady_clock::now();
       Totals t;

@@ -8,6 +8,7 @@
 #include "agents/agent_factory.h"
 #include "clients/env_client/server_controller.h"
 #include "clients/progress_line.h"
+#include "clients/residual.h"
 
 namespace tcrl::clients {
 
@@ -83,9 +84,9 @@ int env_client_main(int argc, char** argv, const std::string& env, const std::ve
       std::cout << session << std::endl;
       return 0;
     }
-    ServerController controller(client, session, actor);
+    const auto controller = with_residual(options, std::make_unique<ServerController>(client, session, actor));
     ProgressLine progress(std::cerr, !options.quiet);
-    const auto summary = run_episodes(options, controller, [&](const nlohmann::json& episode, double steps_per_s) {
+    const auto summary = run_episodes(options, *controller, [&](const nlohmann::json& episode, double steps_per_s) {
       if (options.json) std::cout << episode.dump() << '\n';
       progress.episode(episode["episode"].get<std::int64_t>(), episode["return"].get<double>(),
                        episode["mean_10"].get<double>(), episode["step"].get<std::int64_t>(), steps_per_s);

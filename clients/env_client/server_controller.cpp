@@ -1,5 +1,7 @@
 #include "clients/env_client/server_controller.h"
 
+#include "clients/residual.h"
+
 #include "proto/value_json.h"
 
 namespace tcrl::clients {
@@ -109,8 +111,7 @@ nlohmann::json ServerController::summary_fields() {
 
 std::string create_session(LazyPirateClient& client, const RunOptions& options,
                            const agents::Settings& settings) {
-  const auto env = envs::make_environment(options.env);
-  const envs::EnvSpec& spec = env->spec();
+  const envs::EnvSpec spec = learner_spec(options);
   Map action;  // {n}, {low, high}, or all three for a hybrid env
   if (spec.n_actions > 0) action.emplace_back("n", spec.n_actions);
   if (!spec.low.empty()) {

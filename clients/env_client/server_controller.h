@@ -27,7 +27,8 @@ class ServerController final : public Controller {
   std::int64_t next_seq_ = 1;
 };
 
-// Creates a session for the env (algo, obs_dim, action space, seed, settings as config)
+// Creates a session for the env (algo, obs_dim, action space, seed, settings as config;
+// with --residual, the residual space: clients/residual.h)
 // and returns its id. Throws ServerError / ServerUnavailable.
 std::string create_session(LazyPirateClient& client, const RunOptions& options,
                            const agents::Settings& settings);

@@ -4,6 +4,7 @@
 #include "agents/scaled_feed.h"
 #include "agents/random_streams.h"
 #include "clients/episode_runner.h"
+#include "clients/residual.h"
 
 namespace tcrl::clients {
 namespace {
@@ -89,12 +90,12 @@ class AgentController final : public Controller {
 
 nlohmann::json train(const RunOptions& options, const agents::Settings& settings,
                      const EpisodeCallback& on_episode) {
-  auto env = envs::make_environment(options.env);
-  const envs::EnvSpec& spec = env->spec();
-  AgentController controller(
-      agents::make_agent({options.algo, spec.obs_dim, action_space(spec), settings, options.seed}),
-      options.algo, settings, options.seed);
-  return run_episodes(options, controller, on_episode);
+  const envs::EnvSpec spec = learner_spec(options);
+  const auto controller = with_residual(
+      options, std::make_unique<AgentController>(
+                   agents::make_agent({options.algo, spec.obs_dim, action_space(spec), settings, options.seed}),
+                   options.algo, settings, options.seed));
+  return run_episodes(options, *controller, on_episode);
 }
 
 }  // namespace tcrl::clients

@@ -166,6 +166,19 @@ def main():
         check("the pendulum client trains a DDPG session", pend.returncode == 0 and
               json.loads(pend.stdout.strip().splitlines()[-1])["summary"]["episodes"] == 2, pend.stderr)
 
+        # the cooling plant's tuned rule (bench/results/cooling_rules.json) as the incumbent
+        residual = ["--residual", "--rule", "23.4795,0.5282,13.4966,13.0394,8.1073,2.6051,13.7208,0.2412,13.2516",
+                    "--preset", "building-15min", "--steps", "2000", "--eval-episodes", "1", "--seed", "3", "--json"]
+        served = client("cooling", *residual)
+        local = subprocess.run([f"{bin_dir}/tcrl-train", "--env", "cooling", "--quiet", *residual],
+                               capture_output=True, text=True, timeout=120)
+        summaries = [json.loads(r.stdout.strip().splitlines()[-1])["summary"] if r.returncode == 0 else {}
+                     for r in (served, local)]
+        check("a residual session learns through the server as tcrl-train --residual does in process",
+              summaries[0].get("residual") is True and summaries[0].get("eval_returns") is not None and
+              all(summaries[0].get(k) == summaries[1].get(k) for k in ("returns", "eval_returns")),
+              served.stderr + local.stderr)
+
         bad = client("pendulum", "--set", "actor_lr=7", "--steps", "10")
         check("a bad setting is refused by the server with its field named",
               bad.returncode == 2 and "actor_lr" in bad.stderr, bad.stderr)

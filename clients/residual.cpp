@@ -1,0 +1,74 @@
+#include "clients/residual.h"
+
+#include <algorithm>
+
+namespace tcrl::clients {
+
+ResidualSpace::ResidualSpace(envs::EnvSpec env) : env_(std::move(env)), agent_(env_) {
+  if (env_.n_actions > 0) agent_.n_actions = 2 * kMaxDiscreteOffset + 1;
+  for (std::size_t i = 0; i < env_.low.size(); ++i) {
+    const double reach = kContinuousReach * (env_.high[i] - env_.low[i]);
+    agent_.low[i] = -reach;
+    agent_.high[i] = reach;
+  }
+  agent_.obs_dim += (env_.n_actions > 0 ? 1 : 0) + static_cast<int>(env_.low.size());
+}
+
+std::vector<double> ResidualSpace::agent_obs(const std::vector<double>& obs, const envs::EnvAction& incumbent) const {
+  std::vector<double> out = obs;
+  if (env_.n_actions > 0) out.push_back(incumbent.discrete);
+  out.insert(out.end(), incumbent.continuous.begin(), incumbent.continuous.end());
+  return out;
+}
+
+envs::EnvAction ResidualSpace::plant_action(const envs::EnvAction& incumbent, const envs::EnvAction& residual) const {
+  envs::EnvAction a = incumbent;
+  if (env_.n_actions > 0) {
+    a.discrete = std::clamp(incumbent.discrete + residual.discrete - kMaxDiscreteOffset, 0, env_.n_actions - 1);
+  }
+  for (std::size_t i = 0; i < a.continuous.size(); ++i) {
+    a.continuous[i] = std::clamp(incumbent.continuous[i] + residual.continuous.at(i), env_.low[i], env_.high[i]);
+  }
+  return a;
+}
+
+ResidualController::ResidualController(std::unique_ptr<Controller> learner, envs::Incumbent incumbent,
+                                       ResidualSpace space)
+    : learner_(std::move(learner)), incumbent_(std::move(incumbent)), space_(std::move(space)) {}
+
+envs::EnvAction ResidualController::begin_episode(const std::vector<double>& obs) {
+  const envs::EnvAction incumbent = incumbent_(obs);
+  return space_.plant_action(incumbent, learner_->begin_episode(space_.agent_obs(obs, incumbent)));
+}
+
+std::optional<envs::EnvAction> ResidualController::step(const std::vector<double>& obs, double reward,
+                                                        bool terminated, bool truncated) {
+  const envs::EnvAction incumbent = incumbent_(obs);
+  const auto residual = learner_->step(space_.agent_obs(obs, incumbent), reward, terminated, truncated);
+  if (!residual) return std::nullopt;
+  return space_.plant_action(incumbent, *residual);
+}
+
+envs::EnvAction ResidualController::greedy(const std::vector<double>& obs) {
+  const envs::EnvAction incumbent = incumbent_(obs);
+  return space_.plant_action(incumbent, learner_->greedy(space_.agent_obs(obs, incumbent)));
+}
+
+nlohmann::json ResidualController::summary_fields() {
+  nlohmann::json fields = learner_->summary_fields();
+  fields["residual"] = true;
+  return fields;
+}
+
+envs::EnvSpec learner_spec(const RunOptions& options) {
+  const envs::EnvSpec env = envs::make_environment(options.env)->spec();
+  return options.residual ? ResidualSpace(env).agent_spec() : env;
+}
+
+std::unique_ptr<Controller> with_residual(const RunOptions& options, std::unique_ptr<Controller> learner) {
+  if (!options.residual) return learner;
+  return std::make_unique<ResidualController>(std::move(learner), incumbent_of(options),
+                                              ResidualSpace(envs::make_environment(options.env)->spec()));
+}
+
+}  // namespace tcrl::clients

@@ -1,0 +1,60 @@
+// Learning a correction to the plant's incumbent controller (--residual): the agent sees
+// the observation with the incumbent's action appended, and its action is an offset the
+// plant receives on top of the incumbent's. A discrete choice moves the incumbent's by
+// -1, 0 or +1 (three choices, clamped to the env's range); a continuous action adds at
+// most half the action's range either way (clamped to the env's bounds). So zero moves
+// keep the incumbent's day, and what is learned is where to depart from it.
+// docs/ALGORITHMS.md, "Residual learning", says why and what it measured.
+#pragma once
+
+#include <memory>
+
+#include "clients/episode_runner.h"
+#include "envs/incumbent.h"
+
+namespace tcrl::clients {
+
+// The residual action space and observation of an env, and how a residual action and
+// the incumbent's make the action the plant receives.
+class ResidualSpace {
+ public:
+  static constexpr int kMaxDiscreteOffset = 1;
+  static constexpr double kContinuousReach = 0.5;  // of the action's range, each way
+
+  explicit ResidualSpace(envs::EnvSpec env);
+  // What the agent learns on: the residual action space, the observation with the
+  // incumbent's action appended (its discrete choice as a number, then its continuous values).
+  const envs::EnvSpec& agent_spec() const { return agent_; }
+  std::vector<double> agent_obs(const std::vector<double>& obs, const envs::EnvAction& incumbent) const;
+  // The plant's action: the incumbent's moved by the residual, inside the env's bounds.
+  envs::EnvAction plant_action(const envs::EnvAction& incumbent, const envs::EnvAction& residual) const;
+
+ private:
+  envs::EnvSpec env_, agent_;
+};
+
+// A Controller that learns a residual through another one (an in-process agent or a
+// server session created with ResidualSpace::agent_spec()).
+class ResidualController final : public Controller {
+ public:
+  ResidualController(std::unique_ptr<Controller> learner, envs::Incumbent incumbent, ResidualSpace space);
+  envs::EnvAction begin_episode(const std::vector<double>& obs) override;
+  std::optional<envs::EnvAction> step(const std::vector<double>& obs, double reward, bool terminated,
+                                      bool truncated) override;
+  envs::EnvAction greedy(const std::vector<double>& obs) override;
+  nlohmann::json summary_fields() override;
+
+ private:
+  std::unique_ptr<Controller> learner_;
+  envs::Incumbent incumbent_;
+  ResidualSpace space_;
+};
+
+// The spec the agent or session learns on: the env's, or its residual space with --residual.
+envs::EnvSpec learner_spec(const RunOptions& options);
+
+// Wraps learner in a ResidualController when options.residual is set (the incumbent is
+// options' rule or the env's simple baseline); returns it unchanged otherwise.
+std::unique_ptr<Controller> with_residual(const RunOptions& options, std::unique_ptr<Controller> learner);
+
+}  // namespace tcrl::clients
