@@ -14,6 +14,7 @@ from .connection import Connection
 from .errors import (BadField, BadMessage, BadReply, BadVersion, InputWarning, InternalError, LimitExceeded, Refused,
                      TcrlError, Timeout, Unauthorized, Unavailable, UnknownOp, UnknownSession)
 from .policy import Policy
+from .residual import Residual
 from .run_loop import RunResult, evaluate, train
 from .session import Session, StepReply
 
@@ -33,6 +34,6 @@ def _version():
 
 __version__ = _version()
 
-__all__ = ["Client", "Connection", "Session", "StepReply", "Policy", "RunResult", "train", "evaluate", "TcrlError",
+__all__ = ["Client", "Connection", "Session", "StepReply", "Policy", "Residual", "RunResult", "train", "evaluate", "TcrlError",
            "BadMessage", "BadVersion", "UnknownOp", "BadField", "UnknownSession", "LimitExceeded", "Unavailable",
            "Unauthorized", "InternalError", "BadReply", "Timeout", "Refused", "InputWarning"]
