@@ -48,6 +48,15 @@ def test_a_tiny_search_and_report(tmp_path, plant):
     assert runs["oracle"]["101"]["return"] >= runs["tuned rule"]["101"]["return"]
 
 
+def test_residual_runs_learn_on_the_tuned_rule_of_their_variant():
+    rules = os.path.join(HERE, "..", "..", "bench", "results", "cooling_rules.json")
+    out = driver("ablate", "--residual", "--variant", "tc-ddpg, set-point fixed", "--seeds", "1", "--steps", "300",
+                 "--try", "", "--rules", rules)
+    assert out.startswith("tc-ddpg, set-point fixed, --residual on the tuned rule, seeds 1, 300 steps"), out
+    row = [line for line in out.splitlines() if line.startswith("| (preset only)")]
+    assert len(row) == 1 and row[0].rstrip(" |").endswith("/1"), out
+
+
 @pytest.mark.parametrize("args, said", [
     (["--seeds", "x"], "expected seeds and ranges"),
     (["--seeds", "9-3"], "runs backwards"),
