@@ -36,12 +36,15 @@ Settings session_preset(const std::string& name, const std::string& algo) {
             {"bootstrap_truncated", false}};
   }
   if (name == "building-15min") {
+    // A set-point or stage is valued over about 20 steps (5 hours), valves over about 100
+    // (a day): docs/ALGORITHMS.md, "Tuning for a plant", has the measurements.
+    constexpr double discrete_gamma = 0.95, continuous_gamma = 0.99;
     Settings s = {{"obs_scaling", std::string("running")}};
     if (kind == ActionKind::hybrid) {
-      s["dqn_gamma"] = 0.99;
-      s["ddpg_gamma"] = 0.99;
+      s["dqn_gamma"] = discrete_gamma;
+      s["ddpg_gamma"] = continuous_gamma;
     } else {
-      s["gamma"] = 0.99;
+      s["gamma"] = kind == ActionKind::discrete ? discrete_gamma : continuous_gamma;
     }
     return s;
   }

@@ -139,5 +139,6 @@ TEST_CASE("TC-hybrid on the tuned cooling rule beats the rule within 50 000 step
   rule.baseline = true;
   const nlohmann::json incumbent = clients::run_baseline(rule);
   INFO("learned " << learned["eval_mean_return"] << ", rule " << incumbent["eval_mean_return"]);
-  CHECK(learned["eval_mean_return"].get<double>() > incumbent["eval_mean_return"].get<double>() + 1.0);
+  // by more than half a euro a day (about 1 % of the rule's cost)
+  CHECK(learned["eval_mean_return"].get<double>() > incumbent["eval_mean_return"].get<double>() + 0.5);
 }

@@ -188,7 +188,7 @@ TEST_CASE("create starts from a named preset, with the session's config on top",
   const Value building = create({{"algo", "tc-hybrid"}, {"action", Map{{"n", 2}, {"low", Array{0.0}}, {"high", Array{1.0}}}},
                                  {"preset", "building-15min"}});
   const Value building_config = at(stats(client, text(building, "session")), "config");
-  CHECK(text(building_config, "dqn_gamma") == "0.99");
+  CHECK(text(building_config, "dqn_gamma") == "0.95");
   CHECK(text(building_config, "ddpg_gamma") == "0.99");
   CHECK(text(building_config, "obs_scaling") == "running");
 
