@@ -102,7 +102,7 @@ TEST_CASE("a residual that never moves runs exactly the incumbent's days, and th
   }
 }
 
-TEST_CASE("--residual and --rule are refused where they cannot apply, with the reason", "[residual]") {
+TEST_CASE("residual and rule options are refused where they cannot apply, with the reason", "[residual]") {
   clients::RunOptions cartpole;
   cartpole.env = "cartpole";
   cartpole.residual = true;
