@@ -153,7 +153,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
 }
 
 nlohmann::json run_baseline(const RunOptions& options) {
-  BaselineController controller(incumbent_of(options), options.rule.empty() ? "baseline" : "rule");
+  BaselineController controller(incumbent_of(options), incumbent_name(options));
   RunOptions evaluation_only = options;
   evaluation_only.steps = 0;
   evaluation_only.algo = "baseline";

@@ -33,8 +33,11 @@ envs::EnvAction ResidualSpace::plant_action(const envs::EnvAction& incumbent, co
 }
 
 ResidualController::ResidualController(std::unique_ptr<Controller> learner, envs::Incumbent incumbent,
-                                       ResidualSpace space)
-    : learner_(std::move(learner)), incumbent_(std::move(incumbent)), space_(std::move(space)) {}
+                                       std::string incumbent_name, ResidualSpace space)
+    : learner_(std::move(learner)),
+      incumbent_(std::move(incumbent)),
+      incumbent_name_(std::move(incumbent_name)),
+      space_(std::move(space)) {}
 
 envs::EnvAction ResidualController::begin_episode(const std::vector<double>& obs) {
   const envs::EnvAction incumbent = incumbent_(obs);
@@ -57,6 +60,7 @@ envs::EnvAction ResidualController::greedy(const std::vector<double>& obs) {
 nlohmann::json ResidualController::summary_fields() {
   nlohmann::json fields = learner_->summary_fields();
   fields["residual"] = true;
+  fields["incumbent"] = incumbent_name_;
   return fields;
 }
 
@@ -67,7 +71,7 @@ envs::EnvSpec learner_spec(const RunOptions& options) {
 
 std::unique_ptr<Controller> with_residual(const RunOptions& options, std::unique_ptr<Controller> learner) {
   if (!options.residual) return learner;
-  return std::make_unique<ResidualController>(std::move(learner), incumbent_of(options),
+  return std::make_unique<ResidualController>(std::move(learner), incumbent_of(options), incumbent_name(options),
                                               ResidualSpace(envs::make_environment(options.env)->spec()));
 }
 

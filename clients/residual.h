@@ -8,6 +8,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 
 #include "clients/episode_runner.h"
 #include "envs/incumbent.h"
@@ -37,7 +38,9 @@ class ResidualSpace {
 // server session created with ResidualSpace::agent_spec()).
 class ResidualController final : public Controller {
  public:
-  ResidualController(std::unique_ptr<Controller> learner, envs::Incumbent incumbent, ResidualSpace space);
+  // incumbent_name goes into the summary ("rule" or "baseline").
+  ResidualController(std::unique_ptr<Controller> learner, envs::Incumbent incumbent, std::string incumbent_name,
+                     ResidualSpace space);
   envs::EnvAction begin_episode(const std::vector<double>& obs) override;
   std::optional<envs::EnvAction> step(const std::vector<double>& obs, double reward, bool terminated,
                                       bool truncated) override;
@@ -47,6 +50,7 @@ class ResidualController final : public Controller {
  private:
   std::unique_ptr<Controller> learner_;
   envs::Incumbent incumbent_;
+  std::string incumbent_name_;
   ResidualSpace space_;
 };
 

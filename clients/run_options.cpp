@@ -122,7 +122,8 @@ void finish_run_options(RunOptions& o) {
   if (!o.rule.empty() && !o.residual && !o.baseline) {
     throw std::invalid_argument("--rule sets the incumbent of --residual or --baseline, and neither is given");
   }
-  if (o.residual || o.baseline) incumbent_of(o);  // an env without one, or a bad rule, is named here
+  // an env without an incumbent, or a bad rule, is named here (--show-config lists settings only)
+  if ((o.residual || o.baseline) && !o.show_config) incumbent_of(o);
   if (!o.trace.empty() && o.eval_episodes == 0) {
     throw std::invalid_argument("--trace records the greedy evaluation episodes, and --eval-episodes is 0");
   }
@@ -131,6 +132,8 @@ void finish_run_options(RunOptions& o) {
 envs::Incumbent incumbent_of(const RunOptions& o) {
   return envs::make_incumbent(o.env, o.rule.empty() ? std::nullopt : std::optional<std::vector<double>>(o.rule));
 }
+
+std::string incumbent_name(const RunOptions& o) { return o.rule.empty() ? "baseline" : "rule"; }
 
 std::string config_listing(const RunOptions& o, const agents::Settings& settings) {
   std::string text = "settings of " + o.algo + (o.preset == "tcrl" ? "" : " with preset " + o.preset) +

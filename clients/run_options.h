@@ -40,6 +40,8 @@ struct RunOptions {
 // The plant's incumbent controller of options: the tunable rule with options.rule, or the
 // env's simple baseline. Throws std::invalid_argument for an env without one.
 envs::Incumbent incumbent_of(const RunOptions& options);
+// "rule" with options.rule, else "baseline": what a summary calls the incumbent.
+std::string incumbent_name(const RunOptions& options);
 
 // The --show-config text: every setting of options.algo with its value and help.
 std::string config_listing(const RunOptions& options, const agents::Settings& settings);

@@ -89,6 +89,7 @@ TEST_CASE("a residual that never moves runs exactly the incumbent's days, and th
   CHECK(residual["eval_returns"] == baseline["eval_returns"]);
   CHECK(residual["eval_totals"] == baseline["eval_totals"]);
   CHECK(residual["residual"] == true);
+  CHECK(residual["incumbent"] == "rule");
   CHECK(baseline["controller"] == "rule");
 
   const auto cooling_rule = envs::CoolingRule::from_vector(kTunedCoolingRule);
@@ -123,6 +124,11 @@ TEST_CASE("residual and rule options are refused where they cannot apply, with t
   clients::RunOptions heating_without_rule = residual_options("heating");
   heating_without_rule.rule.clear();
   CHECK_NOTHROW(clients::finish_run_options(heating_without_rule));  // the simple thermostat is the incumbent
+
+  clients::RunOptions listing = residual_options("cooling-setpoint");
+  listing.algo = "tc-dqn";
+  listing.show_config = true;
+  CHECK_NOTHROW(clients::finish_run_options(listing));  // the settings are listed whatever the env
 }
 
 TEST_CASE("TC-hybrid on the tuned cooling rule beats the rule within 50 000 steps", "[learning][residual]") {
