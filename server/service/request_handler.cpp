@@ -334,15 +334,26 @@ void RequestHandler::resume() {
   }
 }
 
+namespace {
+// How long a client whose waiting request a stopping server answered should wait before
+// asking again: about what a restart takes.
+constexpr std::int64_t kShutdownRetryAfterMs = 500;
+}  // namespace
+
 void RequestHandler::abandon_parked() {
   for (auto& [session_id, waiting] : parked_) {
     for (const Parked& p : waiting) {
       std::string message = "the server is shutting down";
-      if (!p.transitions.empty()) {
+      Map extra;
+      if (p.transitions.empty() || p.queued == 0) {
+        // Nothing of the request was applied, so asking again (a restarted server) is safe.
+        message += "; nothing of this request was applied";
+        extra.emplace_back("retry_after_ms", kShutdownRetryAfterMs);
+      } else {
         message += ": " + std::to_string(p.queued) + " of this observe's " + std::to_string(p.transitions.size()) +
                    " transitions were kept, the rest were not";
       }
-      mailbox_.post(p.request.peer, error_reply(p.request.id, proto::code::kUnavailable, message));
+      mailbox_.post(p.request.peer, error_reply(p.request.id, proto::code::kUnavailable, message, std::move(extra)));
     }
   }
   parked_.clear();

@@ -145,6 +145,34 @@ TEST_CASE("more waiting requests than a session allows get limit with a retry hi
   CHECK(limited);
 }
 
+TEST_CASE("steps still waiting when the server stops are answered unavailable with a retry hint", "[robustness]") {
+  auto options = testing::test_options(/*sync_learner=*/false);
+  options.max_learner_lag = 1;
+  options.max_actors_per_session = 64;
+  testing::TestServer server(options);
+  RawClient client(server.endpoint());
+  const std::string session = session_of(client.call({{"op", "create"}, {"algo", "tc-dqn"}, {"obs_dim", 4},
+                                                      {"action", Map{{"n", 2}}}, {"seed", 1},
+                                                      {"config", Map{{"hidden", Array{512.0, 512.0}}, {"batch", 2.0},
+                                                                     {"updates_per_step", 64.0},
+                                                                     {"learning_starts", 2.0}}}}));
+  client.send(step_body(session, 0, true));
+  for (std::int64_t id = 1; id <= 12; ++id) client.send(step_body(session, id, false));
+  REQUIRE(at(client.receive(), "ok") == Value(true));  // the learner is busy; the later steps wait
+  server.stop();
+  int unavailable = 0;
+  for (int k = 1; k <= 12; ++k) {
+    const Value reply = client.receive();
+    if (at(reply, "ok") == Value(true)) continue;
+    INFO(shown(reply));
+    CHECK(error_code(reply) == "unavailable");
+    CHECK_THAT(error_message(reply), Catch::Matchers::Contains("nothing of this request was applied"));
+    CHECK(integer(at(reply, "error"), "retry_after_ms") > 0);
+    ++unavailable;
+  }
+  CHECK(unavailable > 0);
+}
+
 TEST_CASE("strings that are not UTF-8 are refused, and messages never split a character", "[robustness][utf8]") {
   testing::TestServer server(/*sync_learner=*/true);
   RawClient client(server.endpoint());

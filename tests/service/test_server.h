@@ -49,9 +49,12 @@ class TestServer {
     // while restoring is test_durability.cpp's and check_durability.py's).
     restored_ = server_->restored();
   }
-  ~TestServer() {
+  ~TestServer() { stop(); }
+  // Stops serving (what SIGTERM does) and waits for the serve loop to end; the server
+  // object, and its socket, stay until destruction.
+  void stop() {
     stop_ = true;
-    thread_.join();
+    if (thread_.joinable()) thread_.join();
   }
   const std::string& endpoint() const { return endpoint_; }
   service::Server& server() { return *server_; }
