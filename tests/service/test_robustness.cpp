@@ -43,6 +43,18 @@ std::string session_of(const Value& created) {
 std::string error_code(const Value& reply) { return text(at(reply, "error"), "code"); }
 std::string error_message(const Value& reply) { return text(at(reply, "error"), "message"); }
 
+// Creates a session whose learner takes long per transition (512-512 nets, 64 gradient
+// steps each) and sends it a reset and then `steps` steps at once, so most of them wait.
+void send_steps_to_a_slow_learner(RawClient& client, std::int64_t steps) {
+  const std::string session = session_of(client.call({{"op", "create"}, {"algo", "tc-dqn"}, {"obs_dim", 4},
+                                                      {"action", Map{{"n", 2}}}, {"seed", 1},
+                                                      {"config", Map{{"hidden", Array{512.0, 512.0}}, {"batch", 2.0},
+                                                                     {"updates_per_step", 64.0},
+                                                                     {"learning_starts", 2.0}}}}));
+  client.send(step_body(session, 0, true));
+  for (std::int64_t id = 1; id <= steps; ++id) client.send(step_body(session, id, false));
+}
+
 }  // namespace
 
 TEST_CASE("a step beyond a slow learner's queue waits for room in order, and nothing else waits", "[robustness][heavy]") {
@@ -126,13 +138,7 @@ TEST_CASE("more waiting requests than a session allows get limit with a retry hi
   options.max_learner_lag = 1;  // and max_actors_per_session 4: four may wait
   testing::TestServer server(options);
   RawClient client(server.endpoint());
-  const std::string session = session_of(client.call({{"op", "create"}, {"algo", "tc-dqn"}, {"obs_dim", 4},
-                                                      {"action", Map{{"n", 2}}}, {"seed", 1},
-                                                      {"config", Map{{"hidden", Array{512.0, 512.0}}, {"batch", 2.0},
-                                                                     {"updates_per_step", 64.0},
-                                                                     {"learning_starts", 2.0}}}}));
-  client.send(step_body(session, 0, true));
-  for (std::int64_t id = 1; id <= 12; ++id) client.send(step_body(session, id, false));
+  send_steps_to_a_slow_learner(client, 12);
   bool limited = false;
   for (int k = 0; k <= 12 && !limited; ++k) {
     const Value reply = client.receive();
@@ -151,13 +157,7 @@ TEST_CASE("steps still waiting when the server stops are answered unavailable wi
   options.max_actors_per_session = 64;
   testing::TestServer server(options);
   RawClient client(server.endpoint());
-  const std::string session = session_of(client.call({{"op", "create"}, {"algo", "tc-dqn"}, {"obs_dim", 4},
-                                                      {"action", Map{{"n", 2}}}, {"seed", 1},
-                                                      {"config", Map{{"hidden", Array{512.0, 512.0}}, {"batch", 2.0},
-                                                                     {"updates_per_step", 64.0},
-                                                                     {"learning_starts", 2.0}}}}));
-  client.send(step_body(session, 0, true));
-  for (std::int64_t id = 1; id <= 12; ++id) client.send(step_body(session, id, false));
+  send_steps_to_a_slow_learner(client, 12);
   REQUIRE(at(client.receive(), "ok") == Value(true));  // the learner is busy; the later steps wait
   server.stop();
   int unavailable = 0;
