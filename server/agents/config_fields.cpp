@@ -454,6 +454,8 @@ std::vector<ConfigField> config_fields(DdpgConfig& c) {
       float_field("target_noise", c.target_noise, 0, 1e3, false, "target-action noise sigma, in half-ranges"),
       float_field("target_noise_clip", c.target_noise_clip, 0, 1e3, false,
                   "target-action noise clip, in half-ranges"),
+      bool_field("twin_critic", c.twin_critic,
+                 "clipped double-Q: two critics learn from the smaller of their two target values"),
       float_field("grad_clip", c.grad_clip, 0, 1e6, false, "max gradient L2 norm, 0 = off"),
       bootstrap_truncated_field(c.bootstrap_truncated),
   };

@@ -38,11 +38,18 @@ nn::MlpSpec critic_spec(const DdpgConfig& c, int obs_dim, int action_dim) {
 
 }  // namespace
 
+struct DdpgAgent::TwinCritic {
+  nn::Mlp critic;
+  nn::Mlp target;
+  nn::Adam adam;
+};
+
 double DdpgAgent::memory_bytes(const DdpgConfig& config, int obs_dim, const ActionSpace& action) {
   const int a = action.continuous_dim();
   const nn::MlpSpec actor = actor_spec(config, obs_dim, a), critic = critic_spec(config, obs_dim, a);
-  return 2 * nn::Mlp::memory_bytes(actor, config.batch) + nn::Mlp::memory_bytes(critic, 2 * config.batch) +
-         nn::Mlp::memory_bytes(critic, config.batch) +
+  const int critics = config.twin_critic ? 2 : 1;
+  return 2 * nn::Mlp::memory_bytes(actor, config.batch) +
+         critics * (nn::Mlp::memory_bytes(critic, 2 * config.batch) + nn::Mlp::memory_bytes(critic, config.batch)) +
          nn::Mlp::memory_bytes(actor, Policy::kMaxBatch) +  // the session's published policy
         
          ReplayBuffer::memory_bytes(config.replay_capacity, obs_dim, false, a) +
@@ -82,7 +89,15 @@ DdpgAgent::DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int
       critic_target_updater_({config.critic_target, config.target_every, config.tau, tc ? tc->eta : std::nullopt}) {
   target_actor_.copy_weights_from(actor_);
   target_critic_.copy_weights_from(critic_);
+  if (config.twin_critic) {
+    const nn::MlpSpec spec = critic_spec(config, obs_dim, action_dim_);
+    twin_ = std::make_unique<TwinCritic>(TwinCritic{nn::Mlp(spec, 2 * config.batch, init_rng_),
+                                                    nn::Mlp(spec, config.batch, init_rng_), nn::Adam({config.critic_lr})});
+    twin_->target.copy_weights_from(twin_->critic);
+  }
 }
+
+DdpgAgent::~DdpgAgent() = default;
 
 std::unique_ptr<Policy> DdpgAgent::make_policy(std::uint64_t seed) const {
   auto policy = std::make_unique<DdpgPolicy>(actor_spec(config_, obs_dim_, action_dim_), exploration_,
@@ -119,6 +134,7 @@ Reconfiguration<DdpgConfig> DdpgAgent::plan(const Settings& changes, std::int64_
 void DdpgAgent::adopt(const Reconfiguration<DdpgConfig>& plan, std::int64_t env_steps) {
   actor_adam_.set_lr(plan.config.actor_lr);
   critic_adam_.set_lr(plan.config.critic_lr);
+  if (twin_) twin_->adam.set_lr(plan.config.critic_lr);
   if (plan.config.updates_per_step != config_.updates_per_step) {
     schedule_.restart(stats_.env_steps, stats_.gradient_steps, gradient_steps_due());
   }
@@ -150,6 +166,16 @@ void DdpgAgent::compute_target_actions() {
   box_.clip(target_action_);
 }
 
+bool DdpgAgent::step_critic(nn::Mlp& critic, nn::Mlp& target, nn::Adam& adam, nn::Mlp* twin_target,
+                            LossTerms& terms) {
+  const std::optional<float> tc_weight = tc_ ? std::optional<float>(tc_->weight) : std::nullopt;
+  terms = loss_.critic(critic, target, batch_, target_action_, config_.gamma, tc_weight, twin_target);
+  // An overflow must not reach the weights: Adam also refuses gradients it cannot square.
+  if (!terms.finite()) return false;
+  if (config_.grad_clip > 0.0f) critic.clip_grad_norm(config_.grad_clip);
+  return adam.step(critic);
+}
+
 void DdpgAgent::train_step() {
   replay_.sample(config_.batch, replay_rng_, batch_);
   if (next_input_hook_) {
@@ -157,16 +183,10 @@ void DdpgAgent::train_step() {
     next_input_hook_(Eigen::Map<nn::Matrix>(batch_.states.data() + batch_.states.cols() * n, n, batch_.states.cols()));
   }
   compute_target_actions();
-  const std::optional<float> tc_weight = tc_ ? std::optional<float>(tc_->weight) : std::nullopt;
-  const LossTerms terms =
-      loss_.critic(critic_, target_critic_, batch_, target_action_, config_.gamma, tc_weight);
+  LossTerms terms, twin_terms;
+  bool applied = step_critic(critic_, target_critic_, critic_adam_, twin_ ? &twin_->target : nullptr, terms);
+  if (applied && twin_) applied = step_critic(twin_->critic, twin_->target, twin_->adam, &target_critic_, twin_terms);
   ++stats_.gradient_steps;
-  // An overflow must not reach the weights: Adam also refuses gradients it cannot square.
-  bool applied = terms.finite();
-  if (applied) {
-    if (config_.grad_clip > 0.0f) critic_.clip_grad_norm(config_.grad_clip);
-    applied = critic_adam_.step(critic_);
-  }
   if (!applied) {
     ++stats_.nonfinite_steps;
     critic_target_updater_.after_step(false, terms.tc, critic_, target_critic_, stats_);
@@ -180,15 +200,19 @@ void DdpgAgent::train_step() {
   }
   if (!actor_applied) ++stats_.nonfinite_steps;
 
-  stats_.last_td_loss = terms.td;
-  stats_.last_tc_loss = terms.tc;
+  // The gate reads the worse of the twins' TC terms; both targets follow its decision.
+  const float tc_loss = twin_ ? std::max(terms.tc, twin_terms.tc) : terms.tc;
+  stats_.last_td_loss = twin_ ? 0.5f * (terms.td + twin_terms.td) : terms.td;
+  stats_.last_tc_loss = tc_loss;
   target_actor_.polyak_from(actor_, config_.tau);
-  critic_target_updater_.after_step(true, terms.tc, critic_, target_critic_, stats_);
+  if (critic_target_updater_.after_step(true, tc_loss, critic_, target_critic_, stats_) && twin_) {
+    critic_target_updater_.update(twin_->critic, twin_->target);
+  }
 }
 
 bool DdpgAgent::nets_finite() const {
   return actor_.weights_finite() && critic_.weights_finite() && target_actor_.weights_finite() &&
-         target_critic_.weights_finite();
+         target_critic_.weights_finite() && (!twin_ || (twin_->critic.weights_finite() && twin_->target.weights_finite()));
 }
 
 AgentStats DdpgAgent::stats() const {
@@ -206,6 +230,11 @@ void DdpgAgent::save_state(nn::StateWriter& out) const {
   out.mlp(target_critic_);
   out.i64(actor_adam_.steps());
   out.i64(critic_adam_.steps());
+  if (twin_) {  // the config, kept with the checkpoint, says whether these are there
+    out.mlp(twin_->critic);
+    out.mlp(twin_->target);
+    out.i64(twin_->adam.steps());
+  }
   out.rng(replay_rng_);
   out.rng(target_noise_rng_);
   critic_target_updater_.save(out);
@@ -220,6 +249,11 @@ void DdpgAgent::load_state(nn::StateReader& in) {
   in.mlp(target_critic_, "target critic");
   actor_adam_.restore_steps(in.i64());
   critic_adam_.restore_steps(in.i64());
+  if (twin_) {
+    in.mlp(twin_->critic, "twin critic");
+    in.mlp(twin_->target, "twin target critic");
+    twin_->adam.restore_steps(in.i64());
+  }
   in.rng(replay_rng_);
   in.rng(target_noise_rng_);
   critic_target_updater_.load(in);

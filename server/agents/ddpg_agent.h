@@ -1,7 +1,9 @@
 // DDPG and TC-DDPG agents (docs/ALGORITHMS.md): a tanh actor scaled to the action box, a
 // critic on [s, a], Gaussian or Ornstein-Uhlenbeck exploration per actor stream, uniform
 // random warm-up, the losses of ddpg_loss.h, Adam, a Polyak actor target, and a Polyak or
-// hard critic target (TC-DDPG: a hard copy gated by tc_eta, refusals counted in stats).
+// hard critic target (TC-DDPG: a hard copy gated by tc_eta, refusals counted in stats);
+// with twin_critic a second critic and target (clipped double-Q) that follow the first's
+// target schedule.
 // Randomness comes from the streams of random_streams.h.
 #pragma once
 
@@ -25,6 +27,7 @@ class DdpgAgent final : public Agent {
   // Throws ConfigError on an invalid config or action space.
   DdpgAgent(const DdpgConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed);
   DdpgAgent(const TcDdpgConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed);
+  ~DdpgAgent() override;
   // What such an agent allocates, and the policy a session acts from, from the net specs
   // the constructor builds.
   static double memory_bytes(const DdpgConfig& config, int obs_dim, const ActionSpace& action);
@@ -63,6 +66,8 @@ class DdpgAgent final : public Agent {
             const ActionSpace& action, std::uint64_t seed);
   // a~' = clip(mu^-(s') + clip(N')) into target_action_, N' per sample (none for DDPG)
   void compute_target_actions();
+  // One critic's loss, gradient and Adam step; whether the step was applied.
+  bool step_critic(nn::Mlp& critic, nn::Mlp& target, nn::Adam& adam, nn::Mlp* twin_target, LossTerms& terms);
 
   std::string algo_;
   NextInputHook next_input_hook_;
@@ -81,6 +86,8 @@ class DdpgAgent final : public Agent {
   nn::Mlp target_critic_;
   nn::Adam actor_adam_;
   nn::Adam critic_adam_;
+  struct TwinCritic;                   // twin_critic: the second critic, its target, its Adam
+  std::unique_ptr<TwinCritic> twin_;
   BoxNoise exploration_;  // its settings, for stats: acting is the policy's
   ReplayBuffer replay_;
   ReplayBatch batch_;

@@ -11,25 +11,28 @@ DdpgLoss::DdpgLoss(int batch, int obs_dim, int action_dim)
       policy_action_(batch, action_dim),
       d_critic_(2 * batch, 1),
       d_actor_(batch, action_dim),
+      bootstrap_(batch),
       error_(batch),
       loss_grad_(batch) {}
 
 LossTerms DdpgLoss::critic(nn::Mlp& critic, nn::Mlp& target_critic, const ReplayBatch& batch,
                            const nn::Matrix& target_action, float gamma,
-                           std::optional<float> tc_weight) {
+                           std::optional<float> tc_weight, nn::Mlp* twin_target) {
   const int n = batch.size();
   critic_input_.topRows(n).leftCols(obs_dim_) = batch.obs();
   critic_input_.topRows(n).rightCols(action_dim_) = batch.continuous;
   critic_input_.middleRows(n, n).leftCols(obs_dim_) = batch.next_obs();
   critic_input_.middleRows(n, n).rightCols(action_dim_) = target_action;
 
-  const nn::ConstMatrixMap q_next_target = target_critic.forward(
-      nn::ConstMatrixMap(critic_input_.data() + critic_input_.cols() * n, n, critic_input_.cols()));
+  const nn::ConstMatrixMap next_input(critic_input_.data() + critic_input_.cols() * n, n, critic_input_.cols());
+  const nn::ConstMatrixMap q_next_target = target_critic.forward(next_input);
+  bootstrap_.head(n) = q_next_target.col(0);
+  if (twin_target) bootstrap_.head(n) = bootstrap_.head(n).cwiseMin(twin_target->forward(next_input).col(0));
   const int rows = tc_weight ? 2 * n : n;
   const nn::ConstMatrixMap q = critic.forward(nn::top_rows(critic_input_, rows));
 
   for (int i = 0; i < n; ++i) {
-    const float y = batch.reward[i] + gamma * batch.not_terminal[i] * q_next_target(i, 0);
+    const float y = batch.reward[i] + gamma * batch.not_terminal[i] * bootstrap_[i];
     error_[i] = q(i, 0) - y;
   }
   LossTerms terms;

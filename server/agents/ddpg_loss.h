@@ -1,6 +1,7 @@
 // The DDPG / TC-DDPG losses of one mini-batch (docs/ALGORITHMS.md) and their gradients.
 // Critic, given target actions a~' (noisy and clipped for TC-DDPG):
 //   y_i  = r_i + gamma (1 - term_i) Q^-(s'_i, a~'_i)
+//          (clipped double-Q: the smaller of the two target critics' Q^-(s'_i, a~'_i))
 //   L_Q  = mean_i (Q(s_i, a_i) - y_i)^2
 //   L_TC = 1/2 mean_i (Q(s'_i, a~'_i) - Q^-(s'_i, a~'_i))^2,   L = L_Q + lambda L_TC
 // with one stacked critic pass over [s, a; s', a~'] when TC is on.
@@ -21,8 +22,11 @@ class DdpgLoss {
   DdpgLoss(int batch, int obs_dim, int action_dim);
 
   // Leaves dL/dtheta in critic's gradients. critic needs room for 2 * batch rows with TC.
+  // With twin_target (the other critic's target), y takes the smaller of the two targets'
+  // values; L_TC stays against critic's own target.
   LossTerms critic(nn::Mlp& critic, nn::Mlp& target_critic, const ReplayBatch& batch,
-                   const nn::Matrix& target_action, float gamma, std::optional<float> tc_weight);
+                   const nn::Matrix& target_action, float gamma, std::optional<float> tc_weight,
+                   nn::Mlp* twin_target = nullptr);
 
   // Leaves dL_mu/dphi in actor's gradients; critic's parameter gradients are untouched.
   // Returns L_mu.
@@ -35,6 +39,7 @@ class DdpgLoss {
   nn::Matrix policy_action_;  // n x action_dim
   nn::Matrix d_critic_;       // 2n x 1
   nn::Matrix d_actor_;        // n x action_dim
+  nn::Vector bootstrap_;      // n: Q^-(s', a~'), or the smaller of two
   nn::Vector error_;
   nn::Vector loss_grad_;
 };

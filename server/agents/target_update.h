@@ -33,21 +33,29 @@ class TargetUpdater {
   // dropped (non-finite loss): a hard copy that falls due then is owed and taken after the
   // next applied step, so none is lost. A copy or Polyak step is counted in
   // stats.target_updates, or in stats.skipped_target_updates when the gate refuses it.
-  void after_step(bool applied, float tc_loss, const nn::Mlp& online, nn::Mlp& target, AgentStats& stats) {
+  // Returns whether the target was updated.
+  bool after_step(bool applied, float tc_loss, const nn::Mlp& online, nn::Mlp& target, AgentStats& stats) {
     const bool polyak = schedule_.rule == TargetUpdate::polyak;
     if (schedule_.rule == TargetUpdate::hard && stats.gradient_steps % schedule_.every == 0) copy_owed_ = true;
-    if (!applied || (!polyak && !copy_owed_)) return;
+    if (!applied || (!polyak && !copy_owed_)) return false;
     copy_owed_ = false;
     if (schedule_.tc_eta && tc_loss > *schedule_.tc_eta) {
       ++stats.skipped_target_updates;
-      return;
+      return false;
     }
-    if (polyak) {
+    update(online, target);
+    ++stats.target_updates;
+    return true;
+  }
+
+  // The rule's update of one target from its online net, ungated and uncounted: for a
+  // second net that follows the decisions after_step made for the first.
+  void update(const nn::Mlp& online, nn::Mlp& target) const {
+    if (schedule_.rule == TargetUpdate::polyak) {
       target.polyak_from(online, schedule_.tau);
     } else {
       target.copy_weights_from(online);
     }
-    ++stats.target_updates;
   }
 
   bool copy_owed() const { return copy_owed_; }

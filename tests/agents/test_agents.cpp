@@ -162,9 +162,10 @@ TEST_CASE("DDPG acts uniformly at random before learning_starts", "[agents]") {
 }
 
 TEST_CASE("an agent restored from its state goes on exactly as the original", "[agents][checkpoint]") {
-  for (const std::string algo : {"tc-dqn", "ddpg"}) {
-    INFO(algo);
-    const agents::Settings settings = {{"learning_starts", 50.0}, {"batch", 16.0}, {"target_every", 7.0}};
+  for (const auto& [algo, twin] : {std::pair<std::string, bool>{"tc-dqn", false}, {"ddpg", false}, {"tc-ddpg", true}}) {
+    INFO(algo << (twin ? " with twin critics" : ""));
+    agents::Settings settings = {{"learning_starts", 50.0}, {"batch", 16.0}, {"target_every", 7.0}};
+    if (twin) settings["twin_critic"] = true;
     auto original = make(algo, settings);
     feed(*original, 300, 1);
     std::stringstream state;
