@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "agents/settings.h"
 #include "clients/episode_runner.h"
 #include "envs/incumbent.h"
 
@@ -29,6 +30,10 @@ class ResidualSpace {
   std::vector<double> agent_obs(const std::vector<double>& obs, const envs::EnvAction& incumbent) const;
   // The plant's action: the incumbent's moved by the residual, inside the env's bounds.
   envs::EnvAction plant_action(const envs::EnvAction& incumbent, const envs::EnvAction& residual) const;
+  // Settings whose declared observation ranges (obs_low, obs_high) cover the env's
+  // observation get the incumbent's action's ranges appended (its choices 0..n-1, its
+  // bounds), so they cover the agent's; other settings come back unchanged.
+  agents::Settings with_incumbent_ranges(agents::Settings settings) const;
 
  private:
   envs::EnvSpec env_, agent_;

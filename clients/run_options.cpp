@@ -8,6 +8,7 @@
 #include "agents/agent_factory.h"
 #include "envs/environment.h"
 #include "clients/presets.h"
+#include "clients/residual.h"
 
 namespace tcrl::clients {
 namespace {
@@ -164,6 +165,7 @@ agents::Settings load_settings(const RunOptions& o) {
     auto [key, value] = agents::parse_setting(kv);
     settings[key] = value;
   }
+  if (o.residual) return ResidualSpace(envs::make_environment(o.env)->spec()).with_incumbent_ranges(std::move(settings));
   return settings;
 }
 

@@ -41,19 +41,6 @@ double to_number(const std::string& name, const SettingValue& value) {
   fail(name, value, "is not a number");
 }
 
-// A list of numbers from a typed list, one number, or text such as "64,64".
-std::vector<double> to_numbers(const std::string& name, const SettingValue& value) {
-  if (const auto* list = std::get_if<std::vector<double>>(&value)) return *list;
-  if (const double* d = std::get_if<double>(&value)) return {*d};
-  std::vector<double> numbers;
-  if (const std::string* s = std::get_if<std::string>(&value)) {
-    std::stringstream in(*s);
-    for (std::string part; std::getline(in, part, ',');) numbers.push_back(to_number(name, SettingValue(part)));
-    return numbers;
-  }
-  fail(name, value, "is not a list of numbers");
-}
-
 std::string range_text(double lo, double hi, bool lo_open) {
   return std::string(lo_open ? "(" : "[") + number_text(lo) + ", " +
          (hi == kInf ? std::string("inf)") : number_text(hi) + "]");
@@ -387,6 +374,19 @@ std::vector<ConfigField> hybrid_fields(HybridConfigOf<Q, C>& c) {
 }
 
 }  // namespace
+
+// A list of numbers from a typed list, one number, or text such as "64,64".
+std::vector<double> to_numbers(const std::string& name, const SettingValue& value) {
+  if (const auto* list = std::get_if<std::vector<double>>(&value)) return *list;
+  if (const double* d = std::get_if<double>(&value)) return {*d};
+  std::vector<double> numbers;
+  if (const std::string* s = std::get_if<std::string>(&value)) {
+    std::stringstream in(*s);
+    for (std::string part; std::getline(in, part, ',');) numbers.push_back(to_number(name, SettingValue(part)));
+    return numbers;
+  }
+  fail(name, value, "is not a list of numbers");
+}
 
 std::vector<ConfigField> config_fields(DqnConfig& c) {
   std::vector<ConfigField> fields = {

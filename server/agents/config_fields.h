@@ -20,6 +20,10 @@ struct ConfigField {
   std::function<std::string()> show;                  // the current value as text
 };
 
+// A list of numbers from a typed list, one number, or text such as "64,64"; throws
+// ConfigError naming the setting when it is none of these.
+std::vector<double> to_numbers(const std::string& name, const SettingValue& value);
+
 std::vector<ConfigField> config_fields(DqnConfig& config);
 std::vector<ConfigField> config_fields(TcDqnConfig& config);
 std::vector<ConfigField> config_fields(DdpgConfig& config);

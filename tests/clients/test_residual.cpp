@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include "agents/config_fields.h"
 #include "clients/residual.h"
 #include "clients/train/train_loop.h"
 #include "envs/cooling_rule.h"
@@ -101,6 +102,38 @@ TEST_CASE("a residual that never moves runs exactly the incumbent's days, and th
     CHECK(obs[8] == action.valve[0]);
     CHECK(obs[9] == action.valve[1]);
   }
+}
+
+TEST_CASE("declared observation ranges are extended by the incumbent's action's ranges", "[residual]") {
+  clients::RunOptions options = residual_options("cooling");
+  options.algo = "tc-hybrid";
+  options.preset = "tcrl";  // declares the plant's 7 signals' ranges
+  options.steps = 1200;
+  clients::finish_run_options(options);
+  const agents::Settings settings = clients::load_settings(options);
+  // then the set-point's choice 0..4 and both valves' [-1, 1]
+  CHECK(std::get<std::vector<double>>(settings.at("obs_low")) ==
+        std::vector<double>{18.0, 18.0, 0.0, 0.0, 0.0, -1.0, -1.0, 0.0, -1.0, -1.0});
+  CHECK(std::get<std::vector<double>>(settings.at("obs_high")) ==
+        std::vector<double>{27.0, 27.0, 60.0, 45.0, 0.5, 1.0, 1.0, 4.0, 1.0, 1.0});
+  const nlohmann::json run = clients::train(options, settings, nullptr);
+  CHECK(run["steps"].get<int>() == 1200);
+
+  clients::RunOptions heating = residual_options("heating-modulating");
+  heating.rule.clear();
+  heating.preset = "tcrl";
+  heating.algo = "tc-ddpg";
+  clients::finish_run_options(heating);
+  CHECK(std::get<std::vector<double>>(clients::load_settings(heating).at("obs_low")).size() == 10);
+
+  clients::RunOptions own = residual_options("cooling");
+  own.algo = "tc-hybrid";
+  own.set = {"obs_scaling=range", "obs_low=0,0,0,0,0,0,0,0,0,0", "obs_high=1,1,1,1,1,1,1,1,1,1"};
+  clients::finish_run_options(own);
+  CHECK(agents::to_numbers("obs_low", clients::load_settings(own).at("obs_low")).size() == 10);  // already the agent's
+  own.set = {"obs_scaling=range", "obs_low=18,18,0,0,0,-1,-1", "obs_high=27,27,60,45,0.5,1,1"};
+  CHECK(agents::to_numbers("obs_high", clients::load_settings(own).at("obs_high")) ==
+        std::vector<double>{27.0, 27.0, 60.0, 45.0, 0.5, 1.0, 1.0, 4.0, 1.0, 1.0});  // a list given as text
 }
 
 TEST_CASE("residual and rule options are refused where they cannot apply, with the reason", "[residual]") {
