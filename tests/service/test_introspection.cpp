@@ -190,6 +190,8 @@ TEST_CASE("create starts from a named preset, with the session's config on top",
   const Value building_config = at(stats(client, text(building, "session")), "config");
   CHECK(text(building_config, "dqn_gamma") == "0.95");
   CHECK(text(building_config, "ddpg_gamma") == "0.99");
+  CHECK(text(building_config, "ddpg_twin_critic") == "true");
+  CHECK(text(building_config, "dqn_double_dqn") == "false");  // the preset leaves the rest at the defaults
   CHECK(text(building_config, "obs_scaling") == "running");
 
   const Value ours = create({{"algo", "ddpg"}, {"action", Map{{"low", Array{0.0}}, {"high", Array{1.0}}}}, {"preset", "tcrl"}});

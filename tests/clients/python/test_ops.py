@@ -304,6 +304,7 @@ def test_a_session_starts_from_a_named_preset(endpoint):
                                         preset="building-15min", config={"actor_lr": 5e-4})
         config = session.stats()["config"]
         assert config["gamma"] == "0.99" and config["obs_scaling"] == "running" and float(config["actor_lr"]) == 5e-4
+        assert config["twin_critic"] == "true"
         with pytest.raises(tcrl.BadField, match="unknown"):
             client.create_session(algo="dqn", obs_dim=2, action={"n": 2}, preset="fastest")
 
