@@ -92,8 +92,8 @@ class Client:
         to values (the keys of ``tcrl-train --algo A --show-config``); ``seed`` seeds the
         agent (default 0); ``name`` labels it in ``list``; ``preset`` names settings to start
         from, beneath ``config``: ``tcrl`` (the defaults), ``paper`` or ``building-15min``
-        (15-minute control steps: gamma 0.95 for a discrete choice, 0.99 for continuous settings,
-        running input scaling). Raises tcrl.BadField for an
+        (15-minute control steps: gamma 0.95 for a discrete choice, 0.99 and twin critics for
+        continuous settings, running input scaling). Raises tcrl.BadField for an
         invalid field or setting (the message names it) and tcrl.LimitExceeded when the
         server is full. A ``create`` retried after a timeout may leave an unused session.
         """
