@@ -59,6 +59,19 @@ class Residual:
         info = dict(info or {}, applied_action=applied)
         return self._observe(obs), reward, terminated, truncated, info
 
+    def obs_ranges(self, low, high):
+        """``(obs_low, obs_high)`` for the residual session from the plant's signals' ranges
+        (``obs_dim`` values each): the incumbent's action's ranges appended, its choices
+        0..n-1 and then its bounds, as the C++ clients' ``--residual`` does. For a session
+        with ``obs_scaling="range"``."""
+        low, high = [float(v) for v in low], [float(v) for v in high]
+        plant_dim = self.obs_dim - (1 if self._n else 0) - len(self._low)
+        if len(low) != plant_dim or len(high) != plant_dim:
+            raise ValueError(f"low and high must have the plant's {plant_dim} values each, got {len(low)} and {len(high)}")
+        extra_low = ([0.0] if self._n else []) + self._low.tolist()
+        extra_high = ([float(self._n - 1)] if self._n else []) + self._high.tolist()
+        return low + extra_low, high + extra_high
+
     def plant_action(self, incumbent, residual):
         """The incumbent's action moved by ``residual``, inside the plant's bounds, in the
         form the plant takes (int, float32 array, or a (choice, array) tuple)."""
