@@ -60,6 +60,14 @@ def test_a_residual_moves_the_incumbent_one_step_and_half_the_range_inside_the_b
     assert box.action == {"low": [-5.0, -2.0], "high": [5.0, 2.0]} and box.obs_dim == 3
 
 
+def test_declared_ranges_get_the_incumbents_action_ranges_appended():
+    plant = tcrl.Residual(Tank(), tank_rule, obs_dim=1, action={"n": 4, "low": [-1.0], "high": [1.0]})
+    assert plant.obs_ranges([0.0], [10.0]) == ([0.0, 0.0, -1.0], [10.0, 3.0, 1.0])
+    assert len(plant.obs_ranges([0.0], [10.0])[0]) == plant.obs_dim
+    with pytest.raises(ValueError, match="the plant's 1 values each, got 2 and 2"):
+        plant.obs_ranges([0.0, 0.0], [1.0, 1.0])
+
+
 def test_wrong_incumbents_and_plants_are_refused_with_the_reason():
     with pytest.raises(TypeError, match="incumbent must be a callable"):
         tcrl.Residual(Tank(), None, obs_dim=1, action={"n": 4})
