@@ -166,12 +166,12 @@ void DdpgAgent::compute_target_actions() {
   box_.clip(target_action_);
 }
 
-bool DdpgAgent::step_critic(nn::Mlp& critic, nn::Mlp& target, nn::Adam& adam, nn::Mlp* twin_target,
-                            LossTerms& terms) {
+LossTerms DdpgAgent::critic_loss(nn::Mlp& critic, nn::Mlp& target, nn::Mlp* twin_target) {
   const std::optional<float> tc_weight = tc_ ? std::optional<float>(tc_->weight) : std::nullopt;
-  terms = loss_.critic(critic, target, batch_, target_action_, config_.gamma, tc_weight, twin_target);
-  // An overflow must not reach the weights: Adam also refuses gradients it cannot square.
-  if (!terms.finite()) return false;
+  return loss_.critic(critic, target, batch_, target_action_, config_.gamma, tc_weight, twin_target);
+}
+
+bool DdpgAgent::step_critic(nn::Mlp& critic, nn::Adam& adam) {
   if (config_.grad_clip > 0.0f) critic.clip_grad_norm(config_.grad_clip);
   return adam.step(critic);
 }
@@ -183,9 +183,13 @@ void DdpgAgent::train_step() {
     next_input_hook_(Eigen::Map<nn::Matrix>(batch_.states.data() + batch_.states.cols() * n, n, batch_.states.cols()));
   }
   compute_target_actions();
-  LossTerms terms, twin_terms;
-  bool applied = step_critic(critic_, target_critic_, critic_adam_, twin_ ? &twin_->target : nullptr, terms);
-  if (applied && twin_) applied = step_critic(twin_->critic, twin_->target, twin_->adam, &target_critic_, twin_terms);
+  const LossTerms terms = critic_loss(critic_, target_critic_, twin_ ? &twin_->target : nullptr);
+  const LossTerms twin_terms = twin_ ? critic_loss(twin_->critic, twin_->target, &target_critic_) : LossTerms{};
+  // An overflow must not reach the weights of either critic: Adam also refuses gradients
+  // it cannot square.
+  bool applied = terms.finite() && (!twin_ || twin_terms.finite());
+  if (applied) applied = step_critic(critic_, critic_adam_);
+  if (applied && twin_) applied = step_critic(twin_->critic, twin_->adam);
   ++stats_.gradient_steps;
   if (!applied) {
     ++stats_.nonfinite_steps;

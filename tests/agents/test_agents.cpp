@@ -200,9 +200,11 @@ TEST_CASE("a state that does not fit the agent is refused", "[agents][checkpoint
 }
 
 TEST_CASE("an overflowing loss skips the update instead of poisoning the weights", "[agents]") {
-  for (const std::string algo : {"tc-dqn", "tc-ddpg"}) {
-    INFO(algo);
-    auto agent = make(algo, {{"learning_starts", 20.0}, {"batch", 8.0}});
+  for (const auto& [algo, twin] : {std::pair<std::string, bool>{"tc-dqn", false}, {"tc-ddpg", false}, {"tc-ddpg", true}}) {
+    INFO(algo << (twin ? " with twin critics" : ""));
+    agents::Settings settings = {{"learning_starts", 20.0}, {"batch", 8.0}};
+    if (twin) settings["twin_critic"] = true;
+    auto agent = make(algo, settings);
     const std::vector<float> obs = {0.1f, 0.2f, 0.3f};
     testing::ActingAgent actor(*agent);
     const agents::Action greedy_before = actor.act(obs, false);
@@ -216,6 +218,7 @@ TEST_CASE("an overflowing loss skips the update instead of poisoning the weights
     CHECK(greedy_after.discrete == greedy_before.discrete);
     CHECK(greedy_after.continuous == greedy_before.continuous);
     for (float v : greedy_after.continuous) CHECK(std::isfinite(v));
+    CHECK(agent->nets_finite());
   }
 }
 
