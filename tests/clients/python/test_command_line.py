@@ -78,7 +78,13 @@ def test_configure_steers_a_live_session_from_python_and_the_command_line(start_
             "noise_decay_steps": ("10000", "100")}
         for t in range(20):
             session.step(np.full(2, 0.05 * t), reward=1.0)
+        # The learner takes in the queued transitions in its own time (learning off, it still
+        # stores them), and the agent's noise schedule counts only those it has taken in.
+        deadline = time.monotonic() + 30
+        while session.stats(last_episodes=0)["replay_size"] < 49 and time.monotonic() < deadline:
+            time.sleep(0.01)
         frozen = session.stats(last_episodes=0)
+        assert frozen["replay_size"] == 49  # 29 + 20 transitions
         assert frozen["gradient_steps"] == learned and frozen["learning"] is False
         assert frozen["noise_scale"] < 0.2  # 0.1 half-ranges of 2, decaying
         with pytest.raises(tcrl.BadField, match="critic_hidden cannot change on a live session"):
