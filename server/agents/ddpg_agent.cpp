@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 
 #include "agents/config_fields.h"
 #include "agents/learning_state.h"
@@ -166,11 +167,6 @@ void DdpgAgent::compute_target_actions() {
   box_.clip(target_action_);
 }
 
-LossTerms DdpgAgent::critic_loss(nn::Mlp& critic, nn::Mlp& target, nn::Mlp* twin_target) {
-  const std::optional<float> tc_weight = tc_ ? std::optional<float>(tc_->weight) : std::nullopt;
-  return loss_.critic(critic, target, batch_, target_action_, config_.gamma, tc_weight, twin_target);
-}
-
 bool DdpgAgent::step_critic(nn::Mlp& critic, nn::Adam& adam) {
   if (config_.grad_clip > 0.0f) critic.clip_grad_norm(config_.grad_clip);
   return adam.step(critic);
@@ -183,8 +179,14 @@ void DdpgAgent::train_step() {
     next_input_hook_(Eigen::Map<nn::Matrix>(batch_.states.data() + batch_.states.cols() * n, n, batch_.states.cols()));
   }
   compute_target_actions();
-  const LossTerms terms = critic_loss(critic_, target_critic_, twin_ ? &twin_->target : nullptr);
-  const LossTerms twin_terms = twin_ ? critic_loss(twin_->critic, twin_->target, &target_critic_) : LossTerms{};
+  const std::optional<float> tc_weight = tc_ ? std::optional<float>(tc_->weight) : std::nullopt;
+  LossTerms terms, twin_terms;
+  if (twin_) {
+    std::tie(terms, twin_terms) = loss_.twin_critics(critic_, target_critic_, twin_->critic, twin_->target, batch_,
+                                                     target_action_, config_.gamma, tc_weight);
+  } else {
+    terms = loss_.critic(critic_, target_critic_, batch_, target_action_, config_.gamma, tc_weight);
+  }
   // An overflow must not reach the weights of either critic: Adam also refuses gradients
   // it cannot square.
   bool applied = terms.finite() && (!twin_ || twin_terms.finite());

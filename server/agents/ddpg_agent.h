@@ -66,8 +66,6 @@ class DdpgAgent final : public Agent {
             const ActionSpace& action, std::uint64_t seed);
   // a~' = clip(mu^-(s') + clip(N')) into target_action_, N' per sample (none for DDPG)
   void compute_target_actions();
-  // One critic's loss, its gradient left in critic (twin_target: the other critic's target).
-  LossTerms critic_loss(nn::Mlp& critic, nn::Mlp& target, nn::Mlp* twin_target);
   // Clips critic's gradient and takes its Adam step; whether Adam applied it.
   bool step_critic(nn::Mlp& critic, nn::Adam& adam);
 

@@ -11,28 +11,53 @@ DdpgLoss::DdpgLoss(int batch, int obs_dim, int action_dim)
       policy_action_(batch, action_dim),
       d_critic_(2 * batch, 1),
       d_actor_(batch, action_dim),
+      next_target_(batch),
+      twin_next_target_(batch),
       bootstrap_(batch),
       error_(batch),
       loss_grad_(batch) {}
 
-LossTerms DdpgLoss::critic(nn::Mlp& critic, nn::Mlp& target_critic, const ReplayBatch& batch,
-                           const nn::Matrix& target_action, float gamma,
-                           std::optional<float> tc_weight, nn::Mlp* twin_target) {
+void DdpgLoss::fill_inputs(const ReplayBatch& batch, const nn::Matrix& target_action) {
   const int n = batch.size();
   critic_input_.topRows(n).leftCols(obs_dim_) = batch.obs();
   critic_input_.topRows(n).rightCols(action_dim_) = batch.continuous;
   critic_input_.middleRows(n, n).leftCols(obs_dim_) = batch.next_obs();
   critic_input_.middleRows(n, n).rightCols(action_dim_) = target_action;
+}
 
+void DdpgLoss::target_values(nn::Mlp& target_critic, int n, nn::Vector& out) {
   const nn::ConstMatrixMap next_input(critic_input_.data() + critic_input_.cols() * n, n, critic_input_.cols());
-  const nn::ConstMatrixMap q_next_target = target_critic.forward(next_input);
-  bootstrap_.head(n) = q_next_target.col(0);
-  if (twin_target) bootstrap_.head(n) = bootstrap_.head(n).cwiseMin(twin_target->forward(next_input).col(0));
+  out.head(n) = target_critic.forward(next_input).col(0);
+}
+
+LossTerms DdpgLoss::critic(nn::Mlp& critic, nn::Mlp& target_critic, const ReplayBatch& batch,
+                           const nn::Matrix& target_action, float gamma, std::optional<float> tc_weight) {
+  fill_inputs(batch, target_action);
+  target_values(target_critic, batch.size(), next_target_);
+  return regress(critic, batch, next_target_, next_target_, gamma, tc_weight);
+}
+
+std::pair<LossTerms, LossTerms> DdpgLoss::twin_critics(nn::Mlp& critic, nn::Mlp& target_critic, nn::Mlp& twin,
+                                                       nn::Mlp& twin_target, const ReplayBatch& batch,
+                                                       const nn::Matrix& target_action, float gamma,
+                                                       std::optional<float> tc_weight) {
+  const int n = batch.size();
+  fill_inputs(batch, target_action);
+  target_values(target_critic, n, next_target_);
+  target_values(twin_target, n, twin_next_target_);
+  bootstrap_.head(n) = next_target_.head(n).cwiseMin(twin_next_target_.head(n));
+  LossTerms first = regress(critic, batch, bootstrap_, next_target_, gamma, tc_weight);
+  return {first, regress(twin, batch, bootstrap_, twin_next_target_, gamma, tc_weight)};
+}
+
+LossTerms DdpgLoss::regress(nn::Mlp& critic, const ReplayBatch& batch, const nn::Vector& bootstrap,
+                            const nn::Vector& own_next_target, float gamma, std::optional<float> tc_weight) {
+  const int n = batch.size();
   const int rows = tc_weight ? 2 * n : n;
   const nn::ConstMatrixMap q = critic.forward(nn::top_rows(critic_input_, rows));
 
   for (int i = 0; i < n; ++i) {
-    const float y = batch.reward[i] + gamma * batch.not_terminal[i] * bootstrap_[i];
+    const float y = batch.reward[i] + gamma * batch.not_terminal[i] * bootstrap[i];
     error_[i] = q(i, 0) - y;
   }
   LossTerms terms;
@@ -41,7 +66,7 @@ LossTerms DdpgLoss::critic(nn::Mlp& critic, nn::Mlp& target_critic, const Replay
   if (tc_weight) {
     double sum_sq = 0.0;
     for (int i = 0; i < n; ++i) {
-      const float diff = q(n + i, 0) - q_next_target(i, 0);
+      const float diff = q(n + i, 0) - own_next_target[i];
       sum_sq += double(diff) * diff;
       d_critic_(n + i, 0) = *tc_weight * diff / n;
     }

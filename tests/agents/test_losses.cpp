@@ -118,36 +118,49 @@ TEST_CASE("the DDPG critic loss gradient matches finite differences", "[agents][
   }
 }
 
-TEST_CASE("clipped double-Q: the DDPG critic's target takes the smaller of two target critics", "[agents]") {
+TEST_CASE("clipped double-Q: the DDPG critics' target takes the smaller of two target critics", "[agents]") {
   nn::Rng rng(37);
   const int n = 8, obs_dim = 3, action_dim = 2;
   nn::Mlp critic(smooth(obs_dim + action_dim, 1), 2 * n, rng);
   nn::Mlp target_critic(smooth(obs_dim + action_dim, 1), n, rng);
+  nn::Mlp twin(smooth(obs_dim + action_dim, 1), 2 * n, rng);
   nn::Mlp twin_target(smooth(obs_dim + action_dim, 1), n, rng);
   const ReplayBatch batch = random_batch(n, obs_dim, 0, action_dim, rng);
   const nn::Matrix target_action = testing::random_matrix(n, action_dim, rng);
   nn::Matrix now_input(n, obs_dim + action_dim), next_input(n, obs_dim + action_dim);
   now_input << batch.obs(), batch.continuous;
   next_input << batch.next_obs(), target_action;
-  const nn::Matrix q = critic.forward(now_input);
   const nn::Matrix q1 = target_critic.forward(next_input), q2 = twin_target.forward(next_input);
-  const nn::Matrix q_next = critic.forward(next_input);
-  double td = 0.0, tc = 0.0;
   int twin_smaller = 0;
-  for (int i = 0; i < n; ++i) {
-    twin_smaller += q2(i, 0) < q1(i, 0);
-    const double y = batch.reward[i] + 0.9 * batch.not_terminal[i] * std::min(q1(i, 0), q2(i, 0));
-    td += std::pow(q(i, 0) - y, 2) / n;
-    tc += 0.5 * std::pow(q_next(i, 0) - q1(i, 0), 2) / n;  // against its own target only
-  }
+  for (int i = 0; i < n; ++i) twin_smaller += q2(i, 0) < q1(i, 0);
   REQUIRE(twin_smaller > 0);
   REQUIRE(twin_smaller < n);  // the minimum picks from both nets in this batch
+  // The TD loss of a critic on the smaller target, and its TC term against its own target only.
+  auto expected = [&](nn::Mlp& net, const nn::Matrix& own_target) {
+    const nn::Matrix q = net.forward(now_input), q_next = net.forward(next_input);
+    double td = 0.0, tc = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double y = batch.reward[i] + 0.9 * batch.not_terminal[i] * std::min(q1(i, 0), q2(i, 0));
+      td += std::pow(q(i, 0) - y, 2) / n;
+      tc += 0.5 * std::pow(q_next(i, 0) - own_target(i, 0), 2) / n;
+    }
+    return std::pair{td, tc};
+  };
+  const auto [td1, tc1] = expected(critic, q1);
+  const auto [td2, tc2] = expected(twin, q2);
   agents::DdpgLoss loss(n, obs_dim, action_dim);
-  const auto terms = loss.critic(critic, target_critic, batch, target_action, 0.9f, 1.0f, &twin_target);
-  CHECK(terms.td == Approx(td).epsilon(1e-5));
-  CHECK(terms.tc == Approx(tc).epsilon(1e-5));
+  const auto [terms, twin_terms] =
+      loss.twin_critics(critic, target_critic, twin, twin_target, batch, target_action, 0.9f, 1.0f);
+  CHECK(terms.td == Approx(td1).epsilon(1e-5));
+  CHECK(terms.tc == Approx(tc1).epsilon(1e-5));
+  CHECK(twin_terms.td == Approx(td2).epsilon(1e-5));
+  CHECK(twin_terms.tc == Approx(tc2).epsilon(1e-5));
   check_all(critic, [&] {
-    const auto t = loss.critic(critic, target_critic, batch, target_action, 0.9f, 0.5f, &twin_target);
+    const auto t = loss.twin_critics(critic, target_critic, twin, twin_target, batch, target_action, 0.9f, 0.5f).first;
+    return double(t.td) + 0.5 * t.tc;
+  });
+  check_all(twin, [&] {
+    const auto t = loss.twin_critics(critic, target_critic, twin, twin_target, batch, target_action, 0.9f, 0.5f).second;
     return double(t.td) + 0.5 * t.tc;
   });
 }
