@@ -192,11 +192,11 @@ def ablate(args):
     the tuned rule of its variant: mean and median return, and wins."""
     with open(args.rules) as f:
         tuned = json.load(f)
-    learned_variants = PLANTS[args.plant]["learned"]
-    if args.variant not in [v[0] for v in learned_variants]:
+    variants = {v[0]: v for v in PLANTS[args.plant]["learned"]}
+    if args.variant not in variants:
         sys.exit(f"--variant {args.variant!r} is not a learned variant of the {args.plant} plant: expected one of "
-                 + ", ".join(repr(v[0]) for v in learned_variants))
-    label, env, algo = next(v for v in learned_variants if v[0] == args.variant)
+                 + ", ".join(map(repr, variants)))
+    label, env, algo = variants[args.variant]
     rule = reference_runs(args.bin, args.plant, "rule", args.seeds, env, tuned["rules"][env]["parameters"])
     seed_list = sorted(rule)
     tries = [t.split() if t else [] for t in args.tries]

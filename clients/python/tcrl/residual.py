@@ -40,6 +40,7 @@ class Residual:
         self._high = np.asarray(action.get("high", []), dtype=np.float64)
         if self._low.shape != self._high.shape or np.any(self._low >= self._high):
             raise ValueError("action's low and high must be of one length, each low below its high")
+        self._plant_obs_dim = obs_dim
         self.obs_dim = obs_dim + (1 if self._n else 0) + len(self._low)
         self.action = {}
         if self._n:
@@ -65,9 +66,9 @@ class Residual:
         0..n-1 and then its bounds, as the C++ clients' ``--residual`` does. For a session
         with ``obs_scaling="range"``."""
         low, high = [float(v) for v in low], [float(v) for v in high]
-        plant_dim = self.obs_dim - (1 if self._n else 0) - len(self._low)
-        if len(low) != plant_dim or len(high) != plant_dim:
-            raise ValueError(f"low and high must have the plant's {plant_dim} values each, got {len(low)} and {len(high)}")
+        if len(low) != self._plant_obs_dim or len(high) != self._plant_obs_dim:
+            raise ValueError(f"low and high must have the plant's {self._plant_obs_dim} values each, "
+                             f"got {len(low)} and {len(high)}")
         extra_low = ([0.0] if self._n else []) + self._low.tolist()
         extra_high = ([float(self._n - 1)] if self._n else []) + self._high.tolist()
         return low + extra_low, high + extra_high
