@@ -15,11 +15,13 @@ seeds and against an oracle that knows each day in advance, on held-out seeds.
            energy and comfort violation per day, how many seeds beat the tuned rule, and the
            median share of the gap between the tuned rule and the oracle it closes;
            with --residual, each learned variant learns a correction to the tuned rule of
-           its variant (tcrl-train --residual --rule) instead of acting alone
+           its variant (tcrl-train --residual --rule) instead of acting alone; with
+           --train-flags, every learned run gets those tcrl-train flags too (--keep-best)
 
     bench/plant_controllers.py [--plant heating] tune [--train-seeds 1-20]
     bench/plant_controllers.py [--plant heating] ablate [--seeds 1-5] --try "" --try "dqn_gamma=0.97 ddpg_gamma=0.97"
     bench/plant_controllers.py [--plant heating] report [--seeds 101-110] [--budgets 20000,50000,105120] [--jobs 2] [--residual]
+        [--train-flags="--keep-best 20"]
 """
 import argparse
 import concurrent.futures
@@ -151,7 +153,8 @@ def report(args):
     oracle_runs = rows[2][2]
     seed_list = sorted(oracle_runs)
     budgets = [int(b) for b in args.budgets.split(",")]
-    flags = {v: rule_flags(args.plant, tuned["rules"][v]["parameters"]) if args.residual else () for v in plant["variants"]}
+    flags = {v: (*(rule_flags(args.plant, tuned["rules"][v]["parameters"]) if args.residual else ()), *args.train_flags.split())
+             for v in plant["variants"]}
     learned = train_all(args.bin, args.jobs, {(label, steps, seed): (env, algo, seed, steps, args.preset, (), flags[env])
                                               for label, env, algo in plant["learned"] for steps in budgets
                                               for seed in seed_list})
@@ -161,7 +164,8 @@ def report(args):
             rows.append((f"{label}{on_rule}, {steps} steps", env, {s: learned[(label, steps, s)] for s in seed_list}))
 
     print(f"held-out seeds {seeds}, {DAYS} greedy days each; learned: --preset {args.preset}"
-          f"{', --residual on the tuned rule of its variant' if args.residual else ''}, no other setting; "
+          f"{', --residual on the tuned rule of its variant' if args.residual else ''}"
+          f"{', tcrl-train ' + args.train_flags if args.train_flags else ''}, no other setting; "
           f"rules tuned on seeds {tuned['train_seeds']}\n")
     print(f"| controller | return/day | cost {plant['currency']}/day | energy kWh/day | violation K.h/day | "
           "beats the tuned rule of its variant | gap closed, tuned rule -> oracle (median) |")
@@ -187,6 +191,19 @@ def report(args):
             json.dump({name: {str(s): v for s, v in by_seed.items()} for name, _, by_seed in rows}, f, indent=1)
 
 
+def split_try(tokens, flags):
+    """A --try's tokens as (settings, flags): key=value tokens are settings (--set); a token
+    starting with -- is a tcrl-train flag, with the tokens up to the next setting or flag as
+    its values."""
+    settings, extra = [], []
+    for token in tokens:
+        if token.startswith("--") or (extra and "=" not in token):
+            extra.append(token)
+        else:
+            settings.append(token)
+    return settings, (*flags, *extra)
+
+
 def ablate(args):
     """Each --try (a set of settings) for one learned variant on the training seeds, against
     the tuned rule of its variant: mean and median return, and wins."""
@@ -201,7 +218,7 @@ def ablate(args):
     seed_list = sorted(rule)
     tries = [t.split() if t else [] for t in args.tries]
     flags = rule_flags(args.plant, tuned["rules"][env]["parameters"]) if args.residual else ()
-    learned = train_all(args.bin, args.jobs, {(i, s): (env, algo, s, args.steps, args.preset, t, flags)
+    learned = train_all(args.bin, args.jobs, {(i, s): (env, algo, s, args.steps, args.preset, *split_try(t, flags))
                                               for i, t in enumerate(tries) for s in seed_list})
     print(f"{label}{', --residual on the tuned rule' if args.residual else ''}, seeds {args.seeds}, "
           f"{args.steps} steps, --preset {args.preset}; tuned rule median "
@@ -232,13 +249,15 @@ def main():
     r.add_argument("--jobs", type=int, default=2)
     r.add_argument("--json", help="write every run to this file")
     r.add_argument("--grid-step", type=float, default=0.1, help="the oracle's grid, K (default 0.1; coarser is faster)")
+    r.add_argument("--train-flags", default="", help='more tcrl-train flags for every learned run, as --train-flags="--keep-best 20"')
     a = sub.add_parser("ablate", help="settings of one learned variant on training seeds")
     a.add_argument("--variant", default="tc-hybrid", help="a learned variant's label (tc-hybrid, hybrid, tc-dqn, ...)")
     a.add_argument("--seeds", default="1-5")
     a.add_argument("--steps", type=int, default=50000)
     a.add_argument("--preset", default="building-15min")
     a.add_argument("--try", dest="tries", action="append", default=[],
-                   help='settings to try, as "dqn_gamma=0.97 ddpg_gamma=0.97" (repeatable; "" is the preset alone)')
+                   help='settings to try, as "dqn_gamma=0.97 ddpg_gamma=0.97", and tcrl-train flags, as '
+                        '--try="--keep-best 20" (repeatable; "" is the preset alone)')
     a.add_argument("--jobs", type=int, default=2)
     for p in (r, a):
         p.add_argument("--residual", action="store_true",

@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <fstream>
+#include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <utility>
 
@@ -52,15 +54,16 @@ class EvaluationTrace {
   bool header_written_ = false;
 };
 
-// Each row of trace is the observation an action was chosen on, the action, and the
+// Greedy episodes of env_name: the first starts from reset(first_seed), the others follow
+// it. Each row of trace is the observation an action was chosen on, the action, and the
 // reward it earned.
-Evaluation evaluate(Controller& controller, const RunOptions& options, EvaluationTrace& trace) {
-  auto env = envs::make_environment(options.env);
+Evaluation evaluate(Controller& controller, const std::string& env_name, std::uint64_t first_seed, int episodes,
+                    EvaluationTrace& trace) {
+  auto env = envs::make_environment(env_name);
   Evaluation evaluation;
   std::vector<double>& returns = evaluation.returns;
-  for (int e = 0; e < options.eval_episodes; ++e) {
-    std::vector<double> obs =
-        env->reset(e == 0 ? std::optional<std::uint64_t>(options.seed + kEvalSeedOffset) : std::nullopt);
+  for (int e = 0; e < episodes; ++e) {
+    std::vector<double> obs = env->reset(e == 0 ? std::optional<std::uint64_t>(first_seed) : std::nullopt);
     double total = 0.0;
     for (int t = 0;; ++t) {
       const envs::EnvAction action = controller.greedy(obs);
@@ -72,11 +75,64 @@ Evaluation evaluate(Controller& controller, const RunOptions& options, Evaluatio
     }
     returns.push_back(total);
     for (const auto& [name, value] : env->episode_totals()) {
-      evaluation.totals[name] = evaluation.totals.value(name, 0.0) + value / options.eval_episodes;
+      evaluation.totals[name] = evaluation.totals.value(name, 0.0) + value / episodes;
     }
   }
   return evaluation;
 }
+
+double mean(const std::vector<double>& values) {
+  return std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
+}
+
+// --keep-best: validates the greedy policy when due and keeps the best one in the controller.
+class BestKeeper {
+ public:
+  BestKeeper(const RunOptions& options, Controller& controller) : options_(options), controller_(controller) {}
+
+  // After training episode number `episode`, at env step `step`: validates when due and
+  // adds the validation's mean return to the episode's line.
+  void after_episode(std::int64_t episode, std::int64_t step, nlohmann::json& line) {
+    if (options_.keep_best_every <= 0 || episode % options_.keep_best_every != 0) return;
+    line["validation_return"] = validate(episode, step);
+  }
+  // After training: the final policy is validated too (unless it just was), then the
+  // controller acts with the best. Returns the summary's "kept_best" (null when off).
+  nlohmann::json finish(std::int64_t episodes, std::int64_t step) {
+    if (options_.keep_best_every <= 0) return nullptr;
+    if (step > 0 && step != last_step_) validate(episodes, step);
+    if (!best_) return nullptr;
+    controller_.act_with_kept();
+    return {{"episode", best_->episode}, {"step", best_->step}, {"validation_return", best_->value},
+            {"validations", validations_}};
+  }
+
+ private:
+  struct Kept {
+    std::int64_t episode, step;
+    double value;
+  };
+
+  double validate(std::int64_t episode, std::int64_t step) {
+    EvaluationTrace no_trace("");
+    const double value = mean(evaluate(controller_, options_.env, options_.seed + envs::kValidationSeedOffset,
+                                       options_.validation_episodes, no_trace)
+                                  .returns);
+    if (!best_ || value > best_->value) {
+      controller_.keep_greedy();
+      best_ = Kept{episode, step, value};
+    }
+    last_step_ = step;
+    ++validations_;
+    return value;
+  }
+
+  const RunOptions& options_;
+  Controller& controller_;
+  std::optional<Kept> best_;
+  std::int64_t last_step_ = -1;
+  int validations_ = 0;
+};
 
 // The plant's incumbent controller: greedy is its action; nothing is learned.
 class BaselineController final : public Controller {
@@ -103,6 +159,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
   auto env = envs::make_environment(options.env);
   EvaluationTrace trace(options.trace);
   RunReport report(options.env, options.algo, options.seed, options.solve_rule);
+  BestKeeper best(options, controller);
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
   auto elapsed_s = [&] { return std::chrono::duration<double>(Clock::now() - t_start).count(); };
@@ -126,6 +183,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
     if (result.terminated || result.truncated) {
       auto line = report.add_episode(episode_return, episode_length, step);
       if (options.step_rewards) line["rewards"] = std::exchange(step_rewards, {});
+      best.after_episode(line["episode"].get<std::int64_t>(), step, line);
       if (on_episode) on_episode(line, step / elapsed_s());
       if (options.until_solved && report.solved()) break;
       action = controller.begin_episode(env->reset());
@@ -135,11 +193,14 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
       action = *next;
     }
   }
+  nlohmann::json kept_best = best.finish(static_cast<std::int64_t>(report.returns().size()), step);
   const double wall_s = elapsed_s();
   nlohmann::json fields = controller.summary_fields();
+  fields["kept_best"] = std::move(kept_best);
 
   const auto t_eval = Clock::now();
-  Evaluation evaluation = evaluate(controller, options, trace);
+  Evaluation evaluation =
+      evaluate(controller, options.env, options.seed + kEvalSeedOffset, options.eval_episodes, trace);
   report.set_eval_returns(evaluation.returns);
   if (!evaluation.totals.empty()) fields["eval_totals"] = evaluation.totals;
   fields["eval_wall_s"] = std::chrono::duration<double>(Clock::now() - t_eval).count();

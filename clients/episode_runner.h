@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -27,13 +28,22 @@ class Controller {
   virtual envs::EnvAction greedy(const std::vector<double>& obs) = 0;
   // Fields the summary adds (updates, target updates, losses, config).
   virtual nlohmann::json summary_fields() = 0;
+  // The best policy kept (--keep-best): keep_greedy() keeps a copy of what greedy() acts
+  // with now; act_with_kept() makes greedy() act with the last copy kept from then on.
+  // A controller that cannot keep one throws std::invalid_argument.
+  virtual void keep_greedy() { throw std::invalid_argument("this controller cannot keep a policy (--keep-best)"); }
+  virtual void act_with_kept() { throw std::invalid_argument("this controller cannot keep a policy (--keep-best)"); }
 };
 
 // Called after each training episode with its JSON line and the current steps/s.
 using EpisodeCallback = std::function<void(const nlohmann::json& episode, double steps_per_s)>;
 
 // Runs options.steps training steps (fewer with until_solved), then options.eval_episodes
-// greedy episodes on fresh seeded starts; returns the summary object.
+// greedy episodes on fresh seeded starts; returns the summary object. With
+// options.keep_best_every, every that many training episodes (and once after the last)
+// the greedy policy runs options.validation_episodes validation episodes (the same ones
+// each time: envs::kValidationSeedOffset), the policy with the best mean is kept, and the
+// evaluation acts with it; episode lines carry "validation_return", the summary "kept_best".
 nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
                             const EpisodeCallback& on_episode);
 

@@ -51,6 +51,8 @@ class ResidualController final : public Controller {
                                       bool truncated) override;
   envs::EnvAction greedy(const std::vector<double>& obs) override;
   nlohmann::json summary_fields() override;
+  void keep_greedy() override { learner_->keep_greedy(); }
+  void act_with_kept() override { learner_->act_with_kept(); }
 
  private:
   std::unique_ptr<Controller> learner_;

@@ -35,6 +35,8 @@ struct RunOptions {
   std::string trace;                        // a CSV file of every greedy evaluation step; empty: none
   bool residual = false;                    // learn a correction to the incumbent (clients/residual.h)
   std::vector<double> rule;                 // the tunable rule's parameters; empty: the simple baseline
+  int keep_best_every = 0;                  // tcrl-train: validate every this many training episodes; 0: never
+  int validation_episodes = 5;              // greedy episodes of each validation
 };
 
 // The plant's incumbent controller of options: the tunable rule with options.rule, or the

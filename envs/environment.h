@@ -18,6 +18,9 @@ namespace tcrl::envs {
 // evaluation starts are drawn from a stream apart from training's, and every controller of
 // a seed (learned, rule or oracle) is evaluated on the same ones.
 constexpr std::uint64_t kEvalSeedOffset = 1'000'003;
+// tcrl-train --keep-best validates on the episodes that follow reset(s + kValidationSeedOffset):
+// the same ones at every validation, none of them an evaluation episode.
+constexpr std::uint64_t kValidationSeedOffset = 2'000'029;
 
 struct EnvSpec {
   std::string name;          // one of environment_names()

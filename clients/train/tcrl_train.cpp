@@ -19,6 +19,15 @@ int main(int argc, char** argv) {
       "tcrl-train"};
   tcrl::clients::RunOptions options;
   tcrl::clients::add_run_flags(app, options, true);
+  app.add_option("--keep-best", options.keep_best_every,
+                 "every N training episodes (and once after the last), run the greedy policy on "
+                 "--validation-episodes validation episodes, the same ones each time and none of the "
+                 "evaluation's; the evaluation then acts with the policy of the best validation mean "
+                 "(the summary's kept_best says which)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--validation-episodes", options.validation_episodes, "greedy episodes of each --keep-best validation")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
     tcrl::clients::finish_run_options(options);

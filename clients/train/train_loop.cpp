@@ -1,5 +1,7 @@
 #include "clients/train/train_loop.h"
 
+#include <stdexcept>
+
 #include "agents/agent_factory.h"
 #include "agents/scaled_feed.h"
 #include "agents/random_streams.h"
@@ -54,7 +56,22 @@ class AgentController final : public Controller {
   }
 
   envs::EnvAction greedy(const std::vector<double>& obs) override {
-    return to_env_action(policy_->act(obs, false, eval_stream_, env_steps_));
+    agents::Policy& acting = acting_kept_ ? *kept_->policy : *policy_;
+    return to_env_action(acting.act(obs, false, eval_stream_, env_steps_));
+  }
+
+  // A copy of the acting nets and of the input scaling they act through.
+  void keep_greedy() override {
+    if (!kept_) {
+      kept_ = std::make_unique<KeptPolicy>(KeptPolicy{feed_.scaler(), agent_->make_policy(0)});
+      kept_->policy->set_input_scaler(&kept_->scaler);
+    }
+    kept_->scaler = feed_.scaler();
+    agent_->publish(*kept_->policy);
+  }
+  void act_with_kept() override {
+    if (!kept_) throw std::logic_error("act_with_kept() before keep_greedy()");
+    acting_kept_ = true;
   }
 
   nlohmann::json summary_fields() override {
@@ -84,6 +101,12 @@ class AgentController final : public Controller {
   std::int64_t env_steps_ = 0;  // transitions so far, held ones included: what the policy acts with
   std::unique_ptr<agents::Policy> policy_;
   std::vector<double> raw_obs_;
+  struct KeptPolicy {
+    agents::InputScaler scaler;
+    std::unique_ptr<agents::Policy> policy;
+  };
+  std::unique_ptr<KeptPolicy> kept_;  // --keep-best: the best validated policy
+  bool acting_kept_ = false;          // greedy() acts with kept_
 };
 
 }  // namespace
