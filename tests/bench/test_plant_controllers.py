@@ -51,10 +51,19 @@ def test_a_tiny_search_and_report(tmp_path, plant):
 def test_residual_runs_learn_on_the_tuned_rule_of_their_variant():
     rules = os.path.join(HERE, "..", "..", "bench", "results", "cooling_rules.json")
     out = driver("ablate", "--residual", "--variant", "tc-ddpg, set-point fixed", "--seeds", "1", "--steps", "300",
-                 "--try", "", "--rules", rules)
+                 "--try", "", "--try=--keep-best 1 --validation-episodes 1 noise_sigma=0.2", "--rules", rules)
     assert out.startswith("tc-ddpg, set-point fixed, --residual on the tuned rule, seeds 1, 300 steps"), out
-    row = [line for line in out.splitlines() if line.startswith("| (preset only)")]
-    assert len(row) == 1 and row[0].rstrip(" |").endswith("/1"), out
+    for label in ("(preset only)", "--keep-best 1 --validation-episodes 1 noise_sigma=0.2"):
+        row = [line for line in out.splitlines() if line.startswith(f"| {label} |")]
+        assert len(row) == 1 and row[0].rstrip(" |").endswith("/1"), out
+
+
+def test_a_try_splits_into_settings_and_tcrl_train_flags():
+    sys.path.insert(0, os.path.dirname(DRIVER))
+    from plant_controllers import split_try
+    assert split_try(["dqn_gamma=0.9", "--keep-best", "20", "twin_critic=true", "--quiet"], ("--residual",)) == \
+        (["dqn_gamma=0.9", "twin_critic=true"], ("--residual", "--keep-best", "20", "--quiet"))
+    assert split_try([], ()) == ([], ())
 
 
 @pytest.mark.parametrize("args, said", [

@@ -1,0 +1,82 @@
+#!/usr/bin/python3
+"""What keeping the best validated policy is worth (tcrl-train --keep-best): each seed
+trains once with --keep-best; the run's own summary gives the kept policy's evaluation, and
+a second run of the same seed without it gives the final policy's (training is the same
+in both: validation learns nothing and draws nothing from training's generators). Both
+evaluate on the same greedy episodes. Prints, per env, how many seeds reach the target and
+the medians, and a paired Wilcoxon test of kept against final.
+
+  bench/keep_best.py                                  # cart-pole and pendulum, seeds 101-130
+  bench/keep_best.py --envs cartpole --seeds 101-110 --every 10 --validation-episodes 5
+"""
+import argparse
+import concurrent.futures
+import json
+import os
+import statistics
+import subprocess
+import sys
+
+import runs
+import stats
+
+# (algo, training steps, evaluation episodes, the evaluation mean that counts as a success)
+SETUPS = {"cartpole": ("tc-dqn", 50000, 10, 475.0), "pendulum": ("tc-ddpg", 20000, 100, -200.0)}
+
+
+def train(bin_dir, env, seed, flags):
+    algo, steps, episodes, _ = SETUPS[env]
+    cmd = [os.path.join(bin_dir, "tcrl-train"), "--env", env, "--algo", algo, "--seed", str(seed), "--steps",
+           str(steps), "--eval-episodes", str(episodes), "--json", "--quiet", *flags]
+    done = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])["summary"]
+
+
+def paired(test):
+    """The paired test's line: p, the rank-biserial r and what it says of "kept is better"."""
+    if test["p"] is None:
+        return f"{test['n_nonzero']} seeds differ: no test"
+    return (f"p {test['p']:.2g}, r {test['r']:+.2f} over {test['n_nonzero']} differing seeds: "
+            f"better {stats.verdict(test, 'higher')}")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--seeds", default="101-130")
+    p.add_argument("--envs", default="cartpole,pendulum")
+    p.add_argument("--every", type=int, default=10, help="--keep-best N: validate every N training episodes")
+    p.add_argument("--validation-episodes", type=int, default=5)
+    p.add_argument("--jobs", type=int, default=os.cpu_count())
+    p.add_argument("--bin", default=runs.BIN_DEFAULT)
+    args = p.parse_args()
+    seeds = runs.seeds_of(args.seeds)
+    envs = args.envs.split(",")
+    keep = ["--keep-best", str(args.every), "--validation-episodes", str(args.validation_episodes)]
+    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+        futures = {(env, seed, kept): pool.submit(train, args.bin, env, seed, keep if kept else [])
+                   for env in envs for seed in seeds for kept in (False, True)}
+        for done, _ in enumerate(concurrent.futures.as_completed(futures.values()), 1):
+            print(f"\r{done}/{len(futures)} training runs", end="", file=sys.stderr, flush=True)
+    print(file=sys.stderr)
+    print(f"seeds {args.seeds}; --keep-best {args.every} --validation-episodes {args.validation_episodes}\n")
+    print("| env | policy | eval median | worst | seeds at the target | kept at episode (median) | paired test |")
+    print("|---|---|---|---|---|---|---|")
+    for env in envs:
+        _, _, _, target = SETUPS[env]
+        final = [futures[(env, s, False)].result() for s in seeds]
+        kept = [futures[(env, s, True)].result() for s in seeds]
+        for r, k in zip(final, kept):
+            if r["returns"] != k["returns"]:
+                sys.exit(f"{env}: validation changed training's returns; the comparison does not hold")
+        test = stats.paired_wilcoxon([r["eval_mean_return"] for r in final], [k["eval_mean_return"] for k in kept])
+        for name, summaries in (("final", final), ("kept best", kept)):
+            evals = sorted(s["eval_mean_return"] for s in summaries)
+            at = statistics.median(s["kept_best"]["episode"] for s in summaries) if name == "kept best" else None
+            print(f"| {env} | {name} | {statistics.median(evals):.1f} | {evals[0]:.1f} | "
+                  f"{sum(e >= target for e in evals)}/{len(evals)} (>= {target:g}) | "
+                  f"{'-' if at is None else f'{at:.0f}'} | "
+                  f"{'-' if name == 'final' else paired(test)} |")
+
+
+if __name__ == "__main__":
+    main()
