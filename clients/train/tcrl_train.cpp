@@ -24,9 +24,9 @@ int main(int argc, char** argv) {
                  "--validation-episodes validation episodes, the same ones each time and none of the "
                  "evaluation's; the evaluation then acts with the policy of the best validation mean "
                  "(the summary's kept_best says which)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1'000'000));
   app.add_option("--validation-episodes", options.validation_episodes, "greedy episodes of each --keep-best validation")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, 100'000))
       ->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -64,6 +64,10 @@ int main(int argc, char** argv) {
                     ? "solved at step " + summary["solved_at_step"].dump()
                     : std::string("not solved"))
             << "; last-10 mean " << std::setprecision(1) << summary["final_mean_return"].get<double>();
+    if (const auto& kept = summary["kept_best"]; kept.is_object()) {
+      closing << "; kept the policy of episode " << kept["episode"] << " (validation mean "
+              << kept["validation_return"].get<double>() << ")";
+    }
     if (!summary["eval_mean_return"].is_null()) {
       closing << "; greedy eval mean " << summary["eval_mean_return"].get<double>();
     }
@@ -73,7 +77,7 @@ int main(int argc, char** argv) {
     } else {
       for (const char* key : {"env", "algo", "seed", "steps", "episodes", "wall_s", "env_steps_per_s",
                               "updates", "solved", "solved_at_step", "gym_solved", "final_mean_return",
-                              "eval_mean_return", "target_updates", "skipped_target_updates"}) {
+                              "eval_mean_return", "target_updates", "skipped_target_updates", "kept_best"}) {
         std::cout << std::setw(24) << std::left << key << summary[key].dump() << '\n';
       }
     }

@@ -179,6 +179,14 @@ def main():
               all(summaries[0].get(k) == summaries[1].get(k) for k in ("returns", "eval_returns")),
               served.stderr + local.stderr)
 
+        kept = subprocess.run([f"{bin_dir}/tcrl-train", "--steps", "3000", "--keep-best", "5", "--eval-episodes", "1",
+                               "--json"], capture_output=True, text=True, timeout=120)
+        kept_best = json.loads(kept.stdout.strip().splitlines()[-1])["summary"]["kept_best"] if kept.returncode == 0 else {}
+        check("tcrl-train --keep-best says which policy it kept, in the summary and the closing line",
+              isinstance(kept_best, dict) and kept_best.get("validations", 0) > 1 and
+              f"kept the policy of episode {kept_best.get('episode')} " in kept.stderr, kept.stderr)
+        zero = subprocess.run([f"{bin_dir}/tcrl-train", "--keep-best", "0"], capture_output=True, text=True)
+        check("tcrl-train --keep-best 0 is refused", zero.returncode == 2 and "--keep-best" in zero.stderr, zero.stderr)
         bad = client("pendulum", "--set", "actor_lr=7", "--steps", "10")
         check("a bad setting is refused by the server with its field named",
               bad.returncode == 2 and "actor_lr" in bad.stderr, bad.stderr)
