@@ -13,7 +13,8 @@
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "Trains TC-DQN, DQN, TC-DDPG or DDPG on cart-pole or pendulum in one process.\n"
+      "Trains TC-DQN, DQN, TC-DDPG, DDPG or a hybrid of both on a bundled env (cart-pole,\n"
+      "pendulum, the cooling and heating plants) in one process.\n"
       "Progress goes to stderr; with --json, one JSON line per episode and a final\n"
       "{\"summary\": {...}} line go to stdout.",
       "tcrl-train"};
