@@ -4,17 +4,15 @@ trains once with --keep-best; the run's own summary gives the kept policy's eval
 a second run of the same seed without it gives the final policy's (training is the same
 in both: validation learns nothing and draws nothing from training's generators). Both
 evaluate on the same greedy episodes. Prints, per env, how many seeds reach the target and
-the medians, and a paired Wilcoxon test of kept against final.
+the medians, and a paired Wilcoxon test of kept against final. Finished runs are kept in
+--runs (default build/keep-best-runs) and skipped on a rerun.
 
   bench/keep_best.py                                  # cart-pole and pendulum, seeds 101-130
   bench/keep_best.py --envs cartpole --seeds 101-110 --every 10 --validation-episodes 5
 """
 import argparse
-import concurrent.futures
-import json
 import os
 import statistics
-import subprocess
 import sys
 
 import runs
@@ -24,12 +22,9 @@ import stats
 SETUPS = {"cartpole": ("tc-dqn", 50000, 10, 475.0), "pendulum": ("tc-ddpg", 20000, 100, -200.0)}
 
 
-def train(bin_dir, env, seed, flags):
+def spec(env, seed, flags):
     algo, steps, episodes, _ = SETUPS[env]
-    cmd = [os.path.join(bin_dir, "tcrl-train"), "--env", env, "--algo", algo, "--seed", str(seed), "--steps",
-           str(steps), "--eval-episodes", str(episodes), "--json", "--quiet", *flags]
-    done = subprocess.run(cmd, capture_output=True, text=True, check=True)
-    return json.loads(done.stdout.strip().splitlines()[-1])["summary"]
+    return runs.RunSpec(env, algo, seed, steps, via="process", eval_episodes=episodes, flags=tuple(flags))
 
 
 def paired(test):
@@ -47,24 +42,24 @@ def main():
     p.add_argument("--every", type=int, default=10, help="--keep-best N: validate every N training episodes")
     p.add_argument("--validation-episodes", type=int, default=5)
     p.add_argument("--jobs", type=int, default=os.cpu_count())
+    p.add_argument("--runs", default=os.path.join(runs.BIN_DEFAULT, "..", "keep-best-runs"),
+                   help="finished runs are kept here and skipped on a rerun")
     p.add_argument("--bin", default=runs.BIN_DEFAULT)
     args = p.parse_args()
     seeds = runs.seeds_of(args.seeds)
     envs = args.envs.split(",")
     keep = ["--keep-best", str(args.every), "--validation-episodes", str(args.validation_episodes)]
-    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
-        futures = {(env, seed, kept): pool.submit(train, args.bin, env, seed, keep if kept else [])
-                   for env in envs for seed in seeds for kept in (False, True)}
-        for done, _ in enumerate(concurrent.futures.as_completed(futures.values()), 1):
-            print(f"\r{done}/{len(futures)} training runs", end="", file=sys.stderr, flush=True)
-    print(file=sys.stderr)
+    specs = {(env, seed, kept): spec(env, seed, keep if kept else [])
+             for env in envs for seed in seeds for kept in (False, True)}
+    records = runs.RunPool(args.runs, args.bin, args.jobs).run(specs.values())
+    summary = {key: record["summary"] for key, record in zip(specs, records)}
     print(f"seeds {args.seeds}; --keep-best {args.every} --validation-episodes {args.validation_episodes}\n")
     print("| env | policy | eval median | worst | seeds at the target | kept at episode (median) | paired test |")
     print("|---|---|---|---|---|---|---|")
     for env in envs:
         _, _, _, target = SETUPS[env]
-        final = [futures[(env, s, False)].result() for s in seeds]
-        kept = [futures[(env, s, True)].result() for s in seeds]
+        final = [summary[(env, s, False)] for s in seeds]
+        kept = [summary[(env, s, True)] for s in seeds]
         for r, k in zip(final, kept):
             if r["returns"] != k["returns"]:
                 sys.exit(f"{env}: validation changed training's returns; the comparison does not hold")

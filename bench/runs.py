@@ -30,12 +30,14 @@ class RunSpec:
     learner: str = "async"       # the server's learner (via server only)
     step_rewards: bool = False   # keep every step's reward in the episode lines
     eval_episodes: int = 10
+    flags: tuple = ()            # more flags of the client or tcrl-train, as ("--keep-best", "10")
 
     def key(self):
         """A file name that differs for every spec."""
         parts = [self.via, self.learner if self.via == "server" else "", self.env, self.algo, self.preset,
                  f"s{self.seed}", f"n{self.steps}", "u" if self.until_solved else "", "r" if self.step_rewards else "",
-                 f"e{self.eval_episodes}"] + [kv.replace("=", "-").replace(",", "_") for kv in self.settings]
+                 f"e{self.eval_episodes}"] + [kv.replace("=", "-").replace(",", "_") for kv in self.settings] + \
+                [flag.lstrip("-") for flag in self.flags]
         return "_".join(p for p in parts if p)
 
     def client_args(self):
@@ -47,7 +49,7 @@ class RunSpec:
             args.append("--step-rewards")
         for kv in self.settings:
             args += ["--set", kv]
-        return args
+        return args + list(self.flags)
 
 
 class RunFailed(RuntimeError):

@@ -74,8 +74,8 @@ add_test(NAME "docker: compose, Prometheus and Grafana files agree with each oth
 set_tests_properties("docker: compose, Prometheus and Grafana files agree with each other and with the server"
                      PROPERTIES ENVIRONMENT "TCRL_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};PYTHONDONTWRITEBYTECODE=1")
 
-# The bench drivers' tests (pytest): statistics, the paper experiment's --quick mode, the plants' controllers.
-foreach(name stats paper plant_controllers)
+# The bench drivers' tests (pytest): statistics, the paper experiment's --quick mode, the plants' controllers, keeping the best.
+foreach(name stats paper plant_controllers keep_best)
   add_test(NAME "bench: test_${name}.py"
            COMMAND ${TCRL_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/bench/test_${name}.py)
   set_tests_properties("bench: test_${name}.py" PROPERTIES
