@@ -112,6 +112,7 @@ struct DdpgConfig {
   float target_noise = 0.0f;           // sigma of target-action noise, in half-ranges
   float target_noise_clip = 0.5f;      // clip of target-action noise, in half-ranges
   bool twin_critic = false;            // clipped double-Q: two critics, the smaller target value
+  int policy_delay = 1;                // gradient steps per actor update (TD3's delayed actor: 2)
   float grad_clip = 0.0f;              // max global gradient L2 norm; 0 turns clipping off
   bool bootstrap_truncated = true;     // false: a time-limit end is stored as terminal
   InputConfig input;

@@ -199,18 +199,23 @@ void DdpgAgent::train_step() {
     return;
   }
 
-  bool actor_applied = std::isfinite(loss_.actor(actor_, critic_, batch_, box_));
-  if (actor_applied) {
-    if (config_.grad_clip > 0.0f) actor_.clip_grad_norm(config_.grad_clip);
-    actor_applied = actor_adam_.step(actor_);
+  // A delayed actor (policy_delay > 1) learns from a critic that has had that many steps
+  // to follow the last change of the policy.
+  const bool actor_due = stats_.gradient_steps % config_.policy_delay == 0;
+  if (actor_due) {
+    bool actor_applied = std::isfinite(loss_.actor(actor_, critic_, batch_, box_));
+    if (actor_applied) {
+      if (config_.grad_clip > 0.0f) actor_.clip_grad_norm(config_.grad_clip);
+      actor_applied = actor_adam_.step(actor_);
+    }
+    if (!actor_applied) ++stats_.nonfinite_steps;
   }
-  if (!actor_applied) ++stats_.nonfinite_steps;
 
   // The gate reads the worse of the twins' TC terms; both targets follow its decision.
   const float tc_loss = twin_ ? std::max(terms.tc, twin_terms.tc) : terms.tc;
   stats_.last_td_loss = twin_ ? 0.5f * (terms.td + twin_terms.td) : terms.td;
   stats_.last_tc_loss = tc_loss;
-  target_actor_.polyak_from(actor_, config_.tau);
+  if (actor_due) target_actor_.polyak_from(actor_, config_.tau);
   if (critic_target_updater_.after_step(true, tc_loss, critic_, target_critic_, stats_) && twin_) {
     critic_target_updater_.update(twin_->critic, twin_->target);
   }

@@ -3,7 +3,8 @@
 // random warm-up, the losses of ddpg_loss.h, Adam, a Polyak actor target, and a Polyak or
 // hard critic target (TC-DDPG: a hard copy gated by tc_eta, refusals counted in stats);
 // with twin_critic a second critic and target (clipped double-Q) that follow the first's
-// target schedule.
+// target schedule; with policy_delay d > 1 the actor and its target learn on every d-th
+// gradient step only (TD3's delayed policy updates).
 // Randomness comes from the streams of random_streams.h.
 #pragma once
 

@@ -161,6 +161,33 @@ TEST_CASE("DDPG acts uniformly at random before learning_starts", "[agents]") {
   CHECK(sum_sq / n == Approx(16.0 / 12).margin(0.1));  // variance of U(-2, 2)
 }
 
+TEST_CASE("a delayed actor learns on every policy_delay-th gradient step only", "[agents]") {
+  for (const int delay : {1, 3}) {
+    INFO("policy_delay " << delay);
+    auto agent = make("tc-ddpg", {{"learning_starts", 20.0}, {"batch", 8.0}, {"policy_delay", double(delay)}});
+    testing::ActingAgent actor(*agent);
+    nn::Rng rng(3);
+    std::uniform_real_distribution<float> u(-1, 1);
+    const std::vector<float> probe = {0.3f, -0.2f, 0.5f};
+    int changes = 0, changes_off_schedule = 0;
+    float before = actor.act(probe, false).continuous[0];
+    for (int t = 0; t < 200; ++t) {
+      const std::vector<float> obs = {u(rng), u(rng), u(rng)}, next = {u(rng), u(rng), u(rng)};
+      actor.learn({obs, actor.act(obs, true), u(rng), next, false, false});
+      const float after = actor.act(probe, false).continuous[0];
+      if (after != before) {
+        ++changes;
+        if (agent->stats().gradient_steps % delay != 0) ++changes_off_schedule;
+      }
+      before = after;
+    }
+    const std::int64_t steps = agent->stats().gradient_steps;
+    CHECK(steps == 181);
+    CHECK(changes == steps / delay);
+    CHECK(changes_off_schedule == 0);
+  }
+}
+
 TEST_CASE("an agent restored from its state goes on exactly as the original", "[agents][checkpoint]") {
   for (const auto& [algo, twin] : {std::pair<std::string, bool>{"tc-dqn", false}, {"ddpg", false}, {"tc-ddpg", true}}) {
     INFO(algo << (twin ? " with twin critics" : ""));
