@@ -16,12 +16,15 @@ seeds and against an oracle that knows each day in advance, on held-out seeds.
            median share of the gap between the tuned rule and the oracle it closes;
            with --residual, each learned variant learns a correction to the tuned rule of
            its variant (tcrl-train --residual --rule) instead of acting alone; with
-           --train-flags, every learned run gets those tcrl-train flags too (--keep-best)
+           --train-flags, every learned run gets those tcrl-train flags too. The
+           building-15min preset keeps the best policy (--keep-best 20), so its runs
+           simulate a quarter more days than their budget: 84 096 steps and their
+           validations are 3 years and a day; --train-flags="--keep-best 0" runs as 0.8 did
 
     bench/plant_controllers.py [--plant heating] tune [--train-seeds 1-20]
     bench/plant_controllers.py [--plant heating] ablate [--seeds 1-5] --try "" --try "dqn_gamma=0.97 ddpg_gamma=0.97"
-    bench/plant_controllers.py [--plant heating] report [--seeds 101-110] [--budgets 20000,50000,105120] [--jobs 2] [--residual]
-        [--train-flags="--keep-best 20"]
+    bench/plant_controllers.py [--plant heating] report [--seeds 101-110] [--budgets 16000,40000,84096] [--jobs 2] [--residual]
+        [--train-flags="--keep-best 0"]
 """
 import argparse
 import concurrent.futures
@@ -244,12 +247,13 @@ def main():
     t.add_argument("--maxiter", type=int, default=60)
     r = sub.add_parser("report", help="every controller on held-out seeds")
     r.add_argument("--seeds", default="101-110")
-    r.add_argument("--budgets", default="20000,50000,105120", help="training env steps (105120: 3 years)")
+    r.add_argument("--budgets", default="16000,40000,84096",
+                   help="training env steps (84096 and the preset's validation days: 3 years; 105120 without them)")
     r.add_argument("--preset", default="building-15min")
     r.add_argument("--jobs", type=int, default=2)
     r.add_argument("--json", help="write every run to this file")
     r.add_argument("--grid-step", type=float, default=0.1, help="the oracle's grid, K (default 0.1; coarser is faster)")
-    r.add_argument("--train-flags", default="", help='more tcrl-train flags for every learned run, as --train-flags="--keep-best 20"')
+    r.add_argument("--train-flags", default="", help='more tcrl-train flags for every learned run, as --train-flags="--keep-best 0"')
     a = sub.add_parser("ablate", help="settings of one learned variant on training seeds")
     a.add_argument("--variant", default="tc-hybrid", help="a learned variant's label (tc-hybrid, hybrid, tc-dqn, ...)")
     a.add_argument("--seeds", default="1-5")

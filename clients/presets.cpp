@@ -12,8 +12,12 @@ const std::vector<std::string>& preset_names() {
 }
 
 Preset preset(const std::string& name, const std::string& env, const std::string& algo) {
-  // The server's preset for raw plant signals: the env's signals as they come, no ranges.
-  if (name == "building-15min") return {agents::session_preset(name, algo), std::nullopt, std::nullopt};
+  // The server's preset for raw plant signals: the env's signals as they come, no ranges;
+  // tcrl-train validates every 20 days and evaluates the best policy it validated.
+  if (name == "building-15min") {
+    constexpr int kValidateEveryEpisodes = 20;
+    return {agents::session_preset(name, algo), std::nullopt, std::nullopt, kValidateEveryEpisodes};
+  }
   if (env.rfind("cooling", 0) == 0) {
     if (name == "paper") throw std::invalid_argument("preset paper has no settings for " + env + ": use tcrl");
     // The plant's signals in their units, scaled by their physical ranges (envs/COOLING.md):

@@ -6,7 +6,8 @@
 // more). On pendulum the paper states only its exploration noise (Ornstein-Uhlenbeck).
 // "building-15min" is the server's preset of that name (agents/session_presets.h): on the
 // cooling plant it replaces the physical ranges tcrl's own preset declares, so the plant's
-// raw signals reach the session as a new user's would.
+// raw signals reach the session as a new user's would. In tcrl-train it also keeps the
+// best policy, validated every 20 training episodes (--keep-best 20; docs/ALGORITHMS.md).
 #pragma once
 
 #include <optional>
@@ -22,6 +23,7 @@ struct Preset {
   agents::Settings settings;                // agent settings, beneath a config file and --set
   std::optional<double> early_fall_reward;  // unless --early-fall-reward is given
   std::optional<SolveRule> solve_rule;      // none: the env's usual rule
+  int keep_best_every = 0;                  // tcrl-train, unless --keep-best is given; 0: never
 };
 
 const std::vector<std::string>& preset_names();

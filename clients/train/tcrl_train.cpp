@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "agents/settings.h"
+#include "clients/presets.h"
 #include "clients/progress_line.h"
 #include "clients/run_options.h"
 #include "clients/train/train_loop.h"
@@ -24,14 +25,18 @@ int main(int argc, char** argv) {
                  "every N training episodes (and once after the last), run the greedy policy on "
                  "--validation-episodes validation episodes, the same ones each time and none of the "
                  "evaluation's; the evaluation then acts with the policy of the best validation mean "
-                 "(the summary's kept_best says which)")
-      ->check(CLI::Range(1, 1'000'000));
+                 "(the summary's kept_best says which); 0: never. Default: the preset's "
+                 "(building-15min: 20, the others: 0)")
+      ->check(CLI::Range(0, 1'000'000));
   app.add_option("--validation-episodes", options.validation_episodes, "greedy episodes of each --keep-best validation")
       ->check(CLI::Range(1, 100'000))
       ->capture_default_str();
   try {
     app.parse(argc, argv);
     tcrl::clients::finish_run_options(options);
+    if (app.count("--keep-best") == 0) {
+      options.keep_best_every = tcrl::clients::preset(options.preset, options.env, options.algo).keep_best_every;
+    }
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {

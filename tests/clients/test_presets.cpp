@@ -83,6 +83,8 @@ TEST_CASE("the --show-config listing shows any algorithm's settings without --en
 TEST_CASE("tcrl-train's building preset is the server's, with the plant's raw signals", "[clients][presets]") {
   const clients::Preset building = clients::preset("building-15min", "cooling", "tc-hybrid");
   CHECK(building.settings == agents::session_preset("building-15min", "tc-hybrid"));
+  CHECK(building.keep_best_every == 20);  // tcrl-train's, unless --keep-best is given
+  CHECK(clients::preset("tcrl", "cooling", "tc-hybrid").keep_best_every == 0);
   CHECK(building.settings.count("obs_low") == 0);  // no declared ranges, unlike tcrl's own on cooling
   CHECK(clients::preset("tcrl", "cooling", "tc-hybrid").settings.count("obs_low") == 1);
 }

@@ -170,7 +170,8 @@ def main():
         residual = ["--residual", "--rule", "23.4795,0.5282,13.4966,13.0394,8.1073,2.6051,13.7208,0.2412,13.2516",
                     "--preset", "building-15min", "--steps", "2000", "--eval-episodes", "1", "--seed", "3", "--json"]
         served = client("cooling", *residual)
-        local = subprocess.run([f"{bin_dir}/tcrl-train", "--env", "cooling", "--quiet", *residual],
+        # the preset's --keep-best is tcrl-train's alone: off here, both evaluate the final policy
+        local = subprocess.run([f"{bin_dir}/tcrl-train", "--env", "cooling", "--quiet", "--keep-best", "0", *residual],
                                capture_output=True, text=True, timeout=120)
         summaries = [json.loads(r.stdout.strip().splitlines()[-1])["summary"] if r.returncode == 0 else {}
                      for r in (served, local)]
@@ -185,8 +186,18 @@ def main():
         check("tcrl-train --keep-best says which policy it kept, in the summary and the closing line",
               isinstance(kept_best, dict) and kept_best.get("validations", 0) > 1 and
               f"kept the policy of episode {kept_best.get('episode')} " in kept.stderr, kept.stderr)
-        zero = subprocess.run([f"{bin_dir}/tcrl-train", "--keep-best", "0"], capture_output=True, text=True)
-        check("tcrl-train --keep-best 0 is refused", zero.returncode == 2 and "--keep-best" in zero.stderr, zero.stderr)
+        building = [f"{bin_dir}/tcrl-train", "--env", "cooling", "--preset", "building-15min", "--steps", "300",
+                    "--eval-episodes", "1", "--json", "--quiet"]
+        kept_by = {flags: subprocess.run(building + list(flags), capture_output=True, text=True, timeout=120)
+                   for flags in ((), ("--keep-best", "0"))}
+        kept_by = {flags: json.loads(r.stdout.strip().splitlines()[-1])["summary"].get("kept_best", "missing")
+                   if r.returncode == 0 else "failed" for flags, r in kept_by.items()}
+        check("tcrl-train's building preset keeps the best policy, and --keep-best 0 turns that off",
+              isinstance(kept_by[()], dict) and kept_by[()].get("validations") == 1 and kept_by[("--keep-best", "0")] is None,
+              str(kept_by))
+        negative = subprocess.run([f"{bin_dir}/tcrl-train", "--keep-best", "-1"], capture_output=True, text=True)
+        check("tcrl-train --keep-best -1 is refused", negative.returncode == 2 and "--keep-best" in negative.stderr,
+              negative.stderr)
         bad = client("pendulum", "--set", "actor_lr=7", "--steps", "10")
         check("a bad setting is refused by the server with its field named",
               bad.returncode == 2 and "actor_lr" in bad.stderr, bad.stderr)
