@@ -36,17 +36,20 @@ Settings session_preset(const std::string& name, const std::string& algo) {
             {"bootstrap_truncated", false}};
   }
   if (name == "building-15min") {
-    // A set-point or stage is valued over about 20 steps (5 hours), valves over about 100
-    // (a day); continuous settings learn from two critics (clipped double-Q):
-    // docs/ALGORITHMS.md, "Tuning for a plant", has the measurements.
-    constexpr double discrete_gamma = 0.95, continuous_gamma = 0.99;
+    // A set-point or stage is valued over about 20 steps (5 hours) and learned at twice the
+    // default rate, valves over about 100 (a day); continuous settings learn from two
+    // critics (clipped double-Q): docs/ALGORITHMS.md, "Tuning for a plant", has the
+    // measurements.
+    constexpr double discrete_gamma = 0.95, continuous_gamma = 0.99, discrete_lr = 3e-3;
     Settings s = {{"obs_scaling", std::string("running")}};
     if (kind == ActionKind::hybrid) {
       s["dqn_gamma"] = discrete_gamma;
+      s["dqn_lr"] = discrete_lr;
       s["ddpg_gamma"] = continuous_gamma;
       s["ddpg_twin_critic"] = true;
     } else if (kind == ActionKind::discrete) {
       s["gamma"] = discrete_gamma;
+      s["lr"] = discrete_lr;
     } else {
       s["gamma"] = continuous_gamma;
       s["twin_critic"] = true;

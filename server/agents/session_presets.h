@@ -5,9 +5,10 @@
 //                   (24-24 nets, a 2 000-transition replay, epsilon x0.999 per step down to
 //                   0.01, a target copy at every episode end, a time-limit end as terminal);
 //                   for DDPG and TC-DDPG the exploration noise it states (Ornstein-Uhlenbeck)
-//   building-15min  building control at 15-minute steps: gamma 0.95 for a discrete choice
-//                   (a horizon of about 20 steps, 5 hours), 0.99 for continuous settings
-//                   (about 100 steps, a day), and running input scaling for raw plant signals
+//   building-15min  building control at 15-minute steps: gamma 0.95 and lr 3e-3 for a
+//                   discrete choice (a horizon of about 20 steps, 5 hours), 0.99 and twin
+//                   critics for continuous settings (about 100 steps, a day), and running
+//                   input scaling for raw plant signals
 #pragma once
 
 #include <string>

@@ -189,6 +189,7 @@ TEST_CASE("create starts from a named preset, with the session's config on top",
                                  {"preset", "building-15min"}});
   const Value building_config = at(stats(client, text(building, "session")), "config");
   CHECK(text(building_config, "dqn_gamma") == "0.95");
+  CHECK(text(building_config, "dqn_lr") == "0.003");
   CHECK(text(building_config, "ddpg_gamma") == "0.99");
   CHECK(text(building_config, "ddpg_twin_critic") == "true");
   CHECK(text(building_config, "dqn_double_dqn") == "false");  // the preset leaves the rest at the defaults
