@@ -13,7 +13,7 @@ const std::vector<std::string>& preset_names() {
 
 Preset preset(const std::string& name, const std::string& env, const std::string& algo) {
   // The server's preset for raw plant signals: the env's signals as they come, no ranges;
-  // tcrl-train validates every 20 days and evaluates the best policy it validated.
+  // tcrl-train validates every 20 episodes (days) and evaluates the best policy it validated.
   if (name == "building-15min") {
     constexpr int kValidateEveryEpisodes = 20;
     return {agents::session_preset(name, algo), std::nullopt, std::nullopt, kValidateEveryEpisodes};

@@ -457,7 +457,7 @@ std::vector<ConfigField> config_fields(DdpgConfig& c) {
       bool_field("twin_critic", c.twin_critic,
                  "clipped double-Q: two critics learn from the smaller of their two target values"),
       int_field("policy_delay", c.policy_delay, 1, 1000,
-                "critic steps per actor step: the actor and its target learn on every policy_delay-th"),
+                "the actor and its target learn on every policy_delay-th gradient step only (TD3: 2)"),
       float_field("grad_clip", c.grad_clip, 0, 1e6, false, "max gradient L2 norm, 0 = off"),
       bootstrap_truncated_field(c.bootstrap_truncated),
   };
