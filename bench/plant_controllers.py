@@ -19,7 +19,7 @@ seeds and against an oracle that knows each day in advance, on held-out seeds.
            --train-flags, every learned run gets those tcrl-train flags too. The
            building-15min preset keeps the best policy (--keep-best 20), so its runs
            simulate a quarter more days than their budget: 84 096 steps and their
-           validations are 3 years and a day; --train-flags="--keep-best 0" runs as 0.8 did
+           validations are 3 years and a day; --train-flags="--keep-best 0" turns it off
 
     bench/plant_controllers.py [--plant heating] tune [--train-seeds 1-20]
     bench/plant_controllers.py [--plant heating] ablate [--seeds 1-5] --try "" --try "dqn_gamma=0.97 ddpg_gamma=0.97"

@@ -34,6 +34,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
     tcrl::clients::finish_run_options(options);
+    // The preset's --keep-best is applied here, not in finish_run_options: the env clients
+    // share that and cannot validate through a server session.
     if (app.count("--keep-best") == 0) {
       options.keep_best_every = tcrl::clients::preset(options.preset, options.env, options.algo).keep_best_every;
     }
