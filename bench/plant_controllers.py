@@ -9,8 +9,8 @@ seeds and against an oracle that knows each day in advance, on held-out seeds.
            variant, and writes them to --rules (bench/results/PLANT_rules.json)
   ablate   one learned variant with each of several settings (--try) on training seeds,
            against the tuned rule: the levers and what they did
-  report   on the held-out seeds: the simple baseline, the tuned rules, the oracle, and
-           each learned variant trained with --preset (default building-15min, nothing
+  report   on the held-out seeds: the simple baseline, the tuned rules, the oracle, the
+           forecast MPC (the exact model and a forecast instead of the day), and each learned variant trained with --preset (default building-15min, nothing
            else set) for each budget of --budgets; prints per controller the median cost,
            energy and comfort violation per day, how many seeds beat the tuned rule, and the
            median share of the gap between the tuned rule and the oracle it closes;
@@ -152,6 +152,8 @@ def report(args):
         ("simple baseline", whole, reference_runs(args.bin, args.plant, "baseline", seeds, whole)),
         ("tuned rule", whole, rule_of[whole]),
         ("oracle", whole, reference_runs(args.bin, args.plant, "oracle", seeds, whole, grid_step=args.grid_step)),
+        ("forecast MPC", whole, reference_runs(args.bin, args.plant, "forecast-mpc", seeds, whole,
+                                               grid_step=args.grid_step)),
     ] + [(f"tuned rule, {v}", v, rule_of[v]) for v in plant["variants"][1:]]
     oracle_runs = rows[2][2]
     seed_list = sorted(oracle_runs)

@@ -15,7 +15,6 @@ constexpr double kUa[CoolingPlant::kSites] = {6.0, 4.0};          // kW/K at a f
 constexpr double kCapacity[CoolingPlant::kSites] = {60.0, 40.0};  // kWh/K of zone thermal mass
 constexpr double kBaseLoad[CoolingPlant::kSites] = {15.0, 10.0};  // kW
 constexpr double kPeakLoad[CoolingPlant::kSites] = {35.0, 25.0};  // kW on top of the base at mid-day
-constexpr double kNoiseDecay = 0.9;            // AR(1) load noise per step
 constexpr double kNoiseSigma = 1.5;            // kW
 constexpr double kPumpPower = 2.0;             // kW per site at a fully open valve (cube law)
 constexpr double kComfortLow = 21.0, kComfortHigh = 24.0;  // °C
@@ -93,7 +92,7 @@ StepResult<CoolingPlant::kObsDim> CoolingPlant::step(const Action& action) {
   last_.violation_kh = violation_k * kDtHours;
   // The next step's load noise, and the clock.
   std::normal_distribution<double> noise(0.0, kNoiseSigma);
-  for (int i = 0; i < kSites; ++i) state_[3 + i] = kNoiseDecay * state_[3 + i] + noise(rng_);
+  for (int i = 0; i < kSites; ++i) state_[3 + i] = kLoadNoiseDecay * state_[3 + i] + noise(rng_);
   state_[2] += 1.0;
   ++steps_;
   StepResult<kObsDim> r;

@@ -26,6 +26,7 @@ class CoolingPlant {
   static constexpr int kStepsPerDay = 96;      // 15-minute steps
   static constexpr int kMaxEpisodeSteps = kStepsPerDay;
   static constexpr int kStateDim = 5;          // T_1, T_2, step of the day, load noise 1 and 2
+  static constexpr double kLoadNoiseDecay = 0.9;  // each site's load noise decays so a step (AR(1))
   using Obs = std::array<double, kObsDim>;
   using State = std::array<double, kStateDim>;
 

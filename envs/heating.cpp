@@ -22,7 +22,7 @@ constexpr double kFanPower = 200.0;        // W with all the heat through the fa
 constexpr double kKelvin = 273.15;
 constexpr double kOccupiedGains = 1500.0, kEmptyGains = 200.0;  // W of people, lights and equipment
 constexpr double kOutdoorSwing = 4.0;      // K around the day's mean, warmest at 15:00
-constexpr double kNoiseDecay = 0.95, kNoiseSigma = 0.3;  // AR(1) outdoor noise per step, K
+constexpr double kNoiseSigma = 0.3;       // K: the AR(1) outdoor noise per step
 
 double hour_of(double step) { return std::fmod(step, HeatingPlant::kStepsPerDay) * kDt; }
 bool occupied_at(double hour) { return hour >= 7.0 && hour < 19.0; }
@@ -40,7 +40,7 @@ std::array<double, 2> HeatingPlant::comfort_band(bool occupied) {
 
 HeatingPlant::Obs HeatingPlant::reset(std::optional<std::uint64_t> seed) {
   if (seed) rng_.seed(*seed);
-  std::uniform_real_distribution<double> day_mean(-6.0, 8.0), solar(0.0, 2000.0), zone(17.0, 20.0);
+  std::uniform_real_distribution<double> day_mean(-6.0, 8.0), solar(0.0, HeatingPlant::kMaxSolarPeak), zone(17.0, 20.0);
   const double mean = day_mean(rng_), sun = solar(rng_), t = zone(rng_);
   set_state({t, t + 1.0, 0.0, mean, 0.0, sun});
   return observation();
@@ -58,7 +58,8 @@ HeatingPlant::Inputs HeatingPlant::inputs() const {
   const double h = hour_of(state_[2]);
   Inputs in;
   in.outdoor = state_[3] + kOutdoorSwing * std::cos(2.0 * std::numbers::pi * (h - 15.0) / 24.0) + state_[4];
-  in.solar_w = state_[5] * std::max(0.0, std::sin(std::numbers::pi * (h - 8.0) / 8.0)) * (h >= 8.0 && h <= 16.0);
+  in.solar_w = state_[5] * std::max(0.0, std::sin(std::numbers::pi * (h - kSunrise) / (kSunset - kSunrise))) *
+                (h >= kSunrise && h <= kSunset);
   in.occupied = occupied_at(h);
   in.internal_w = in.occupied ? kOccupiedGains : kEmptyGains;
   in.price = (h < 6.0 || h >= 22.0) ? 18.0 : (h >= 17.0 && h < 20.0) ? 48.0 : 32.0;
@@ -100,7 +101,7 @@ StepResult<HeatingPlant::kObsDim> HeatingPlant::step(const Action& action) {
   last_.cost = last_.energy_kwh * in.price;
   last_.violation_kh = t.violation_k * kDt;
   std::normal_distribution<double> noise(0.0, kNoiseSigma);
-  state_[4] = kNoiseDecay * state_[4] + noise(rng_);
+  state_[4] = kOutdoorNoiseDecay * state_[4] + noise(rng_);
   state_[2] += 1.0;
   ++steps_;
   StepResult<kObsDim> r;

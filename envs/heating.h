@@ -26,6 +26,11 @@ class HeatingPlant {
   static constexpr int kStateDim = 6;          // zone, slab (°C), step of the day, day mean outdoor (°C), outdoor noise (K), solar peak (W)
   static constexpr double kStepHours = 0.25;
   static constexpr double kComfortPrice = 80.0;  // c per K·h outside the comfort band
+  // What a forecast can know of the weather: the outdoor deviation decays by this factor a
+  // step (AR(1)); a day's solar peak is drawn from 0 to 2 kW, so its mean is 1 kW; the sun
+  // shines from 8:00 to 16:00.
+  static constexpr double kOutdoorNoiseDecay = 0.95;
+  static constexpr double kMaxSolarPeak = 2000.0, kSunrise = 8.0, kSunset = 16.0;
   using Obs = std::array<double, kObsDim>;
   using State = std::array<double, kStateDim>;
 

@@ -72,27 +72,72 @@ Choice best(const ValueTable& next, const DayInputs& day, const OracleGrid& g, i
   return choice;
 }
 
+// tables[k]: the best cost from step first + k to the day's end, for day's inputs k from
+// there on (day.load and day.price start at step first); the last table is 0.
+std::vector<ValueTable> plan(const DayInputs& day, const OracleGrid& grid) {
+  const Axis zones{grid.zone_low, grid.zone_high, grid.zone_step};
+  const int steps = static_cast<int>(day.price.size());
+  std::vector<ValueTable> tables(steps + 1, ValueTable(zones, zones));
+  for (int k = steps - 1; k >= 0; --k) {
+    ValueTable& now = tables[k];
+    for (int i = 0; i < zones.size(); ++i) {
+      for (int j = 0; j < zones.size(); ++j) {
+        now(i, j) = best(tables[k + 1], day, grid, k, zones.at(i), zones.at(j)).value;
+      }
+    }
+  }
+  return tables;
+}
+
+// What a forecast says at the plant's current step about the steps to the day's end: the
+// loads' daily profile with the deviation seen now decaying as the load noise does, and
+// the tariff (envs/COOLING.md, "The forecast MPC").
+DayInputs forecast(const CoolingPlant& plant) {
+  CoolingPlant::State ahead_state = plant.state();
+  DayInputs day;
+  CoolingPlant ahead;
+  for (int t = plant.elapsed_steps(); t < kSteps; ++t) {
+    ahead.set_state(ahead_state);
+    day.load.push_back({ahead.load(0), ahead.load(1)});
+    day.price.push_back(ahead.price());
+    ahead_state[2] += 1.0;
+    ahead_state[3] *= CoolingPlant::kLoadNoiseDecay;
+    ahead_state[4] *= CoolingPlant::kLoadNoiseDecay;
+  }
+  return day;
+}
+
 }  // namespace
 
 OracleDay oracle_day(CoolingPlant& plant, const OracleGrid& grid) {
   const DayInputs day = read_day(plant);
   if (grid.valve_levels < 2) throw std::invalid_argument("the oracle needs 2 or more valve levels");
-  // tables[t]: the best cost from step t to the day's end; tables[kSteps] is 0.
-  const Axis zones{grid.zone_low, grid.zone_high, grid.zone_step};
-  std::vector<ValueTable> tables(kSteps + 1, ValueTable(zones, zones));
-  for (int t = kSteps - 1; t >= 0; --t) {
-    ValueTable& now = tables[t];
-    for (int i = 0; i < zones.size(); ++i) {
-      for (int j = 0; j < zones.size(); ++j) {
-        now(i, j) = best(tables[t + 1], day, grid, t, zones.at(i), zones.at(j)).value;
-      }
-    }
-  }
+  const std::vector<ValueTable> tables = plan(day, grid);
   OracleDay out;
   const auto start = plant.state();
   out.table_cost = tables[0].at(start[0], start[1]);
   out.totals = run_day(plant, kSteps, [&](int t, const CoolingPlant::State& s) {
     return best(tables[t + 1], day, grid, t, s[0], s[1]).action;
+  });
+  return out;
+}
+
+OracleDay forecast_mpc_day(CoolingPlant& plant, const OracleGrid& grid, int replan_every, int steps) {
+  if (grid.valve_levels < 2) throw std::invalid_argument("the forecast MPC needs 2 or more valve levels");
+  if (replan_every < 1) throw std::invalid_argument("the forecast MPC replans every 1 or more steps");
+  if (steps < 0 || steps > kSteps) throw std::invalid_argument("the forecast MPC runs 0 to 96 steps of a day");
+  DayInputs day;
+  std::vector<ValueTable> tables;
+  int planned_at = 0;
+  OracleDay out;
+  out.totals = run_day(plant, steps, [&](int t, const CoolingPlant::State& s) {
+    if (t % replan_every == 0) {
+      day = forecast(plant);
+      tables = plan(day, grid);
+      planned_at = t;
+      if (t == 0) out.table_cost = tables[0].at(s[0], s[1]);
+    }
+    return best(tables[t - planned_at + 1], day, grid, t - planned_at, s[0], s[1]).action;
   });
   return out;
 }

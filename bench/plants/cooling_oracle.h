@@ -30,4 +30,13 @@ struct OracleDay {
 // in advance: a copy of plant is run first to read them (they do not depend on the actions).
 OracleDay oracle_day(envs::CoolingPlant& plant, const OracleGrid& grid);
 
+// A causal reference: model-predictive control with the plant's exact model and a forecast
+// instead of the day itself. Every replan_every steps it plans the rest of the day by the
+// same dynamic programming on what it knows then (the loads' daily profile, the deviation
+// from it seen now decaying as the load noise does, the tariff), and acts by one step of
+// lookahead from the real state, for the first `steps` steps of the day. table_cost is its
+// first plan's.
+OracleDay forecast_mpc_day(envs::CoolingPlant& plant, const OracleGrid& grid, int replan_every,
+                           int steps = envs::CoolingPlant::kStepsPerDay);
+
 }  // namespace tcrl::bench

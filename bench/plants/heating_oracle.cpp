@@ -1,5 +1,6 @@
 #include "bench/plants/heating_oracle.h"
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <vector>
@@ -43,23 +44,68 @@ Choice best(const ValueTable& next, const HeatingPlant::Inputs& in, const Heatin
   return choice;
 }
 
+// tables[k]: the best cost from step first + k to the day's end, for inputs[k] at step
+// first + k; the last table is 0.
+std::vector<ValueTable> plan(const std::vector<HeatingPlant::Inputs>& inputs, const HeatingOracleGrid& grid) {
+  const Axis zones{grid.zone_low, grid.zone_high, grid.zone_step}, slabs{grid.slab_low, grid.slab_high, grid.slab_step};
+  std::vector<ValueTable> tables(inputs.size() + 1, ValueTable(zones, slabs));
+  for (int k = static_cast<int>(inputs.size()) - 1; k >= 0; --k) {
+    ValueTable& now = tables[k];
+    for (int i = 0; i < zones.size(); ++i) {
+      for (int j = 0; j < slabs.size(); ++j) now(i, j) = best(tables[k + 1], inputs[k], grid, zones.at(i), slabs.at(j)).value;
+    }
+  }
+  return tables;
+}
+
+// What a forecast says at the plant's current step about the steps to the day's end: the
+// day's mean outdoor temperature, the outdoor deviation seen now decaying as the weather's
+// AR(1) does, the solar peak once the sun has risen (before: its mean), the schedule and
+// the tariff (envs/HEATING.md, "The forecast MPC").
+std::vector<HeatingPlant::Inputs> forecast(const HeatingPlant& plant) {
+  const HeatingPlant::State now = plant.state();
+  const double hour = std::fmod(now[2], kSteps) * HeatingPlant::kStepHours;
+  const double solar_peak = hour > HeatingPlant::kSunrise ? now[5] : HeatingPlant::kMaxSolarPeak / 2.0;
+  std::vector<HeatingPlant::Inputs> inputs;
+  HeatingPlant ahead;
+  double noise = now[4];
+  for (int t = plant.elapsed_steps(); t < kSteps; ++t, noise *= HeatingPlant::kOutdoorNoiseDecay) {
+    ahead.set_state({now[0], now[1], now[2] + (t - plant.elapsed_steps()), now[3], noise, solar_peak});
+    inputs.push_back(ahead.inputs());
+  }
+  return inputs;
+}
+
 }  // namespace
 
 HeatingOracleDay heating_oracle_day(HeatingPlant& plant, const HeatingOracleGrid& grid) {
   if (grid.split_levels < 2) throw std::invalid_argument("the oracle needs 2 or more split levels");
   const std::vector<HeatingPlant::Inputs> day = read_day(plant);
-  const Axis zones{grid.zone_low, grid.zone_high, grid.zone_step}, slabs{grid.slab_low, grid.slab_high, grid.slab_step};
-  std::vector<ValueTable> tables(kSteps + 1, ValueTable(zones, slabs));
-  for (int t = kSteps - 1; t >= 0; --t) {
-    ValueTable& now = tables[t];
-    for (int i = 0; i < zones.size(); ++i) {
-      for (int j = 0; j < slabs.size(); ++j) now(i, j) = best(tables[t + 1], day[t], grid, zones.at(i), slabs.at(j)).value;
-    }
-  }
+  const std::vector<ValueTable> tables = plan(day, grid);
   HeatingOracleDay out;
   out.table_cost = tables[0].at(plant.state()[0], plant.state()[1]);
   out.totals = run_day(plant, kSteps, [&](int t, const HeatingPlant::State& s) {
     return best(tables[t + 1], day[t], grid, s[0], s[1]).action;
+  });
+  return out;
+}
+
+HeatingOracleDay heating_forecast_mpc_day(HeatingPlant& plant, const HeatingOracleGrid& grid, int replan_every, int steps) {
+  if (grid.split_levels < 2) throw std::invalid_argument("the forecast MPC needs 2 or more split levels");
+  if (replan_every < 1) throw std::invalid_argument("the forecast MPC replans every 1 or more steps");
+  if (steps < 0 || steps > kSteps) throw std::invalid_argument("the forecast MPC runs 0 to 96 steps of a day");
+  std::vector<HeatingPlant::Inputs> inputs;
+  std::vector<ValueTable> tables;
+  int planned_at = 0;
+  HeatingOracleDay out;
+  out.totals = run_day(plant, steps, [&](int t, const HeatingPlant::State& s) {
+    if (t % replan_every == 0) {
+      inputs = forecast(plant);
+      tables = plan(inputs, grid);
+      planned_at = t;
+      if (t == 0) out.table_cost = tables[0].at(s[0], s[1]);
+    }
+    return best(tables[t - planned_at + 1], inputs[t - planned_at], grid, s[0], s[1]).action;
   });
   return out;
 }

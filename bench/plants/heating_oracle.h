@@ -26,4 +26,14 @@ struct HeatingOracleDay {
 // (read from a copy of plant run through the day first).
 HeatingOracleDay heating_oracle_day(envs::HeatingPlant& plant, const HeatingOracleGrid& grid);
 
+// A causal reference: model-predictive control with the plant's exact model and a forecast
+// instead of the day itself. Every replan_every steps it plans the rest of the day by the
+// same dynamic programming on what it knows then (the schedule, the tariff, the day's mean
+// outdoor temperature as a day-ahead forecast gives it, the outdoor deviation seen now
+// decaying as the weather does, the solar peak once the sun is up and its mean before),
+// and acts by one step of lookahead from the real state, for the first `steps` steps of the
+// day. table_cost is its first plan's.
+HeatingOracleDay heating_forecast_mpc_day(envs::HeatingPlant& plant, const HeatingOracleGrid& grid, int replan_every,
+                                          int steps = envs::HeatingPlant::kStepsPerDay);
+
 }  // namespace tcrl::bench

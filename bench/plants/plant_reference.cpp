@@ -123,8 +123,11 @@ int main(int argc, char** argv) {
   double grid_step = 0.1;
   int action_levels = 11;
   app.add_option("--plant", plant, "cooling or heating")->check(CLI::IsMember({"cooling", "heating"}));
-  app.add_option("--controller", controller, "baseline, rule or oracle")
-      ->check(CLI::IsMember({"baseline", "rule", "oracle"}));
+  int replan_every = 4;
+  app.add_option("--controller", controller,
+                 "baseline, rule, oracle (knows the day in advance) or forecast-mpc (the exact model and "
+                 "a forecast, replanning every --replan-every steps)")
+      ->check(CLI::IsMember({"baseline", "rule", "oracle", "forecast-mpc"}));
   app.add_option("--seeds", seeds_text, "seeds, as 101-110 or 1,2,5 (default 101-110)");
   app.add_option("--days", days, "evaluation days per seed (default 5)")->check(CLI::PositiveNumber);
   app.add_option("--variant", variant,
@@ -137,6 +140,8 @@ int main(int argc, char** argv) {
   app.add_option("--action-levels", action_levels,
                  "oracle: openings per valve (cooling) or slab/fan-coil splits (heating), default 11")
       ->check(CLI::Range(2, 101));
+  app.add_option("--replan-every", replan_every, "forecast-mpc: steps between its plans (default 4, an hour)")
+      ->check(CLI::Range(1, 96));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -156,7 +161,8 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-    if (controller == "oracle" && variant != plant) throw std::invalid_argument("the oracle runs the whole plant (" + plant + ")");
+    const bool plans = controller == "oracle" || controller == "forecast-mpc";
+    if (plans && variant != plant) throw std::invalid_argument("the " + controller + " runs the whole plant (" + plant + ")");
     std::optional<std::vector<double>> rule;
     if (controller == "rule") {
       if (rule_text.empty()) throw std::invalid_argument("--controller rule needs --rule");
@@ -166,26 +172,34 @@ int main(int argc, char** argv) {
     for (auto seed : seeds) {
       const auto start = std::chrono::steady_clock::now();
       Totals t;
-      if (controller != "oracle") {
+      const bool oracle = controller == "oracle";
+      if (!plans) {
         t = run_controller(c, variant, seed, days);
       } else if (plant == "cooling") {
         bench::OracleGrid grid;
         grid.zone_step = grid_step;
         grid.valve_levels = action_levels;
         t = run_oracle<envs::CoolingPlant, bench::OracleDay>(
-            [&](envs::CoolingPlant& p) { return bench::oracle_day(p, grid); }, seed, days);
+            [&](envs::CoolingPlant& p) {
+              return oracle ? bench::oracle_day(p, grid) : bench::forecast_mpc_day(p, grid, replan_every);
+            },
+            seed, days);
       } else {
         bench::HeatingOracleGrid grid;
         grid.zone_step = grid_step;
         grid.slab_step = 2.0 * grid_step;
         grid.split_levels = action_levels;
         t = run_oracle<envs::HeatingPlant, bench::HeatingOracleDay>(
-            [&](envs::HeatingPlant& p) { return bench::heating_oracle_day(p, grid); }, seed, days);
+            [&](envs::HeatingPlant& p) {
+              return oracle ? bench::heating_oracle_day(p, grid) : bench::heating_forecast_mpc_day(p, grid, replan_every);
+            },
+            seed, days);
       }
       json line{{"plant", plant}, {"controller", controller}, {"variant", variant}, {"seed", seed}, {"days", days},
                 {"return", t.ret}, {"energy_kwh", t.energy_kwh}, {"cost", t.cost}, {"violation_kh", t.violation_kh},
                 {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
-      if (controller == "oracle") line["table_cost"] = t.table_cost;
+      if (plans) line["table_cost"] = t.table_cost;
+      if (controller == "forecast-mpc") line["replan_every"] = replan_every;
       std::cout << line.dump() << std::endl;
     }
   } catch (const std::exception& e) {

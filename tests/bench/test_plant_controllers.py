@@ -40,12 +40,13 @@ def test_a_tiny_search_and_report(tmp_path, plant):
     report = driver("--plant", plant, "report", "--seeds", "101", "--budgets", "300", "--grid-step", "0.5",
                     "--rules", str(rules), "--json", str(tmp_path / "runs.json"))
     rows = {line.split("|")[1].strip(): line for line in report.splitlines() if line.startswith("| ")}
-    for name in ("simple baseline", "tuned rule", "oracle", "tc-hybrid, 300 steps", "hybrid, 300 steps"):
+    for name in ("simple baseline", "tuned rule", "oracle", "forecast MPC", "tc-hybrid, 300 steps", "hybrid, 300 steps"):
         assert name in rows, report
     assert rows["tuned rule"].split("|")[6].strip() == "-"  # it is the bar, not a contender
     assert rows["oracle"].rstrip(" |").endswith("100 %")  # the oracle closes its own gap
     runs = json.loads((tmp_path / "runs.json").read_text())
     assert runs["oracle"]["101"]["return"] >= runs["tuned rule"]["101"]["return"]
+    assert runs["forecast MPC"]["101"]["return"] >= runs["tuned rule"]["101"]["return"]
 
 
 def test_residual_runs_learn_on_the_tuned_rule_of_their_variant():
@@ -73,6 +74,8 @@ def test_a_try_splits_into_settings_and_tcrl_train_flags():
     (["--controller", "rule", "--rule", "1,2,x,4,5,6,7,8,9"], "is not a number"),
     (["--plant", "heating", "--variant", "cooling"], "is not a heating env"),
     (["--controller", "oracle", "--variant", "cooling-valves"], "the oracle runs the whole plant"),
+    (["--controller", "forecast-mpc", "--variant", "heating-stage", "--plant", "heating"],
+     "the forecast-mpc runs the whole plant"),
 ])
 def test_the_reference_tool_refuses_bad_arguments_with_the_reason(args, said):
     done = subprocess.run([os.path.join(BIN, "tcrl-bench-plant-reference"), *args], capture_output=True, text=True)

@@ -95,3 +95,32 @@ TEST_CASE("the oracle's day costs no more than a rule's on the same day, and its
     CHECK(plant.elapsed_steps() == envs::CoolingPlant::kStepsPerDay);  // it ran the day on the plant
   }
 }
+
+TEST_CASE("the cooling forecast MPC plans on what it can know: its first action is the same whatever the loads to "
+          "come, and its day comes near the oracle's",
+          "[envs][cooling][oracle]") {
+  bench::OracleGrid grid;
+  grid.zone_step = 0.4;  // coarse, for speed; the benchmark runs 0.1
+  grid.valve_levels = 5;
+  constexpr int kReplan = 8;
+  envs::CoolingPlant one, other;
+  one.reset(1);
+  other.reset(2);  // other load noise to come
+  other.set_state(one.state());
+  bench::forecast_mpc_day(one, grid, kReplan, 1);
+  bench::forecast_mpc_day(other, grid, kReplan, 1);
+  CHECK(one.state()[0] == other.state()[0]);  // the same first action on the same present
+  CHECK(one.state()[1] == other.state()[1]);
+  CHECK(one.state()[3] != other.state()[3]);  // while the loads go their own ways
+
+  for (std::uint64_t seed : {3u, 4u}) {
+    envs::CoolingPlant plant, copy;
+    plant.reset(seed);
+    copy.reset(seed);
+    const double oracle = bench::oracle_day(copy, grid).run_cost();
+    const bench::OracleDay day = bench::forecast_mpc_day(plant, grid, kReplan);
+    INFO("seed " << seed << ": oracle " << oracle << ", forecast MPC " << day.run_cost());
+    CHECK(day.run_cost() < oracle * 1.03);
+    CHECK(plant.elapsed_steps() == envs::CoolingPlant::kStepsPerDay);
+  }
+}

@@ -137,3 +137,37 @@ TEST_CASE("the heating oracle's day costs no more than a thermostat's, and its t
     CHECK(plant.elapsed_steps() == HeatingPlant::kStepsPerDay);
   }
 }
+
+TEST_CASE("the heating forecast MPC plans on what a forecast knows: its night is the same whatever the day's sun, "
+          "and its day comes near the oracle's",
+          "[envs][heating][oracle]") {
+  bench::HeatingOracleGrid grid;
+  grid.zone_step = 0.4;  // coarse, for speed; the benchmark runs 0.1
+  grid.slab_step = 0.8;
+  grid.split_levels = 5;
+  constexpr int kReplan = 8, kSunriseStep = 32;  // 8:00
+  HeatingPlant cloudy, sunny;
+  cloudy.reset(4);  // a day whose night an MPC that knew the sun would run otherwise
+  sunny.reset(4);   // the same outdoor noise to come
+  HeatingPlant::State start = cloudy.state();
+  start[5] = 0.0;
+  cloudy.set_state(start);
+  start[5] = HeatingPlant::kMaxSolarPeak;
+  sunny.set_state(start);
+  bench::heating_forecast_mpc_day(cloudy, grid, kReplan, kSunriseStep);
+  bench::heating_forecast_mpc_day(sunny, grid, kReplan, kSunriseStep);
+  for (int i : {0, 1, 4}) CHECK(cloudy.state()[i] == sunny.state()[i]);  // zone, slab, outdoor noise: the same actions until the sun shows
+
+  for (std::uint64_t seed : {5u, 6u}) {
+    HeatingPlant plant, copy;
+    plant.reset(seed);
+    copy.reset(seed);
+    const double oracle = bench::heating_oracle_day(copy, grid).run_cost();
+    const bench::HeatingOracleDay day = bench::heating_forecast_mpc_day(plant, grid, kReplan);
+    INFO("seed " << seed << ": oracle " << oracle << ", forecast MPC " << day.run_cost());
+    CHECK(day.run_cost() < oracle * 1.03);
+    CHECK(plant.elapsed_steps() == HeatingPlant::kStepsPerDay);
+  }
+  HeatingPlant plant;
+  CHECK_THROWS_AS(bench::heating_forecast_mpc_day(plant, grid, 0), std::invalid_argument);
+}
