@@ -124,21 +124,17 @@ OracleDay oracle_day(CoolingPlant& plant, const OracleGrid& grid) {
 
 OracleDay forecast_mpc_day(CoolingPlant& plant, const OracleGrid& grid, int replan_every, int steps) {
   if (grid.valve_levels < 2) throw std::invalid_argument("the forecast MPC needs 2 or more valve levels");
-  if (replan_every < 1) throw std::invalid_argument("the forecast MPC replans every 1 or more steps");
-  if (steps < 0 || steps > kSteps) throw std::invalid_argument("the forecast MPC runs 0 to 96 steps of a day");
   DayInputs day;
   std::vector<ValueTable> tables;
-  int planned_at = 0;
   OracleDay out;
-  out.totals = run_day(plant, steps, [&](int t, const CoolingPlant::State& s) {
-    if (t % replan_every == 0) {
-      day = forecast(plant);
-      tables = plan(day, grid);
-      planned_at = t;
-      if (t == 0) out.table_cost = tables[0].at(s[0], s[1]);
-    }
-    return best(tables[t - planned_at + 1], day, grid, t - planned_at, s[0], s[1]).action;
-  });
+  out.totals = run_day_replanning(
+      plant, steps, kSteps, replan_every,
+      [&](const CoolingPlant::State& s) {
+        day = forecast(plant);
+        tables = plan(day, grid);
+        if (plant.elapsed_steps() == 0) out.table_cost = tables[0].at(s[0], s[1]);
+      },
+      [&](int k, const CoolingPlant::State& s) { return best(tables[k + 1], day, grid, k, s[0], s[1]).action; });
   return out;
 }
 

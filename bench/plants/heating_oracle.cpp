@@ -92,21 +92,17 @@ HeatingOracleDay heating_oracle_day(HeatingPlant& plant, const HeatingOracleGrid
 
 HeatingOracleDay heating_forecast_mpc_day(HeatingPlant& plant, const HeatingOracleGrid& grid, int replan_every, int steps) {
   if (grid.split_levels < 2) throw std::invalid_argument("the forecast MPC needs 2 or more split levels");
-  if (replan_every < 1) throw std::invalid_argument("the forecast MPC replans every 1 or more steps");
-  if (steps < 0 || steps > kSteps) throw std::invalid_argument("the forecast MPC runs 0 to 96 steps of a day");
   std::vector<HeatingPlant::Inputs> inputs;
   std::vector<ValueTable> tables;
-  int planned_at = 0;
   HeatingOracleDay out;
-  out.totals = run_day(plant, steps, [&](int t, const HeatingPlant::State& s) {
-    if (t % replan_every == 0) {
-      inputs = forecast(plant);
-      tables = plan(inputs, grid);
-      planned_at = t;
-      if (t == 0) out.table_cost = tables[0].at(s[0], s[1]);
-    }
-    return best(tables[t - planned_at + 1], inputs[t - planned_at], grid, s[0], s[1]).action;
-  });
+  out.totals = run_day_replanning(
+      plant, steps, kSteps, replan_every,
+      [&](const HeatingPlant::State& s) {
+        inputs = forecast(plant);
+        tables = plan(inputs, grid);
+        if (plant.elapsed_steps() == 0) out.table_cost = tables[0].at(s[0], s[1]);
+      },
+      [&](int k, const HeatingPlant::State& s) { return best(tables[k + 1], inputs[k], grid, s[0], s[1]).action; });
   return out;
 }
 

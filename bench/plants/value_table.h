@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace tcrl::bench {
@@ -66,6 +67,26 @@ typename Plant::StepCost run_day(Plant& plant, int steps, Choose choose) {
     totals.violation_kh += plant.last_cost().violation_kh;
   }
   return totals;
+}
+
+// Runs a day as run_day does, replanning as the forecast MPCs do: plan(state) first at
+// every replan_every-th step (checked: 1 or more, and steps within a day of day_steps),
+// then choose(steps since that plan, the plant's state).
+template <class Plant, class Plan, class Choose>
+typename Plant::StepCost run_day_replanning(Plant& plant, int steps, int day_steps, int replan_every, Plan plan,
+                                            Choose choose) {
+  if (replan_every < 1) throw std::invalid_argument("the forecast MPC replans every 1 or more steps");
+  if (steps < 0 || steps > day_steps) {
+    throw std::invalid_argument("the forecast MPC runs 0 to " + std::to_string(day_steps) + " steps of a day");
+  }
+  int planned_at = 0;
+  return run_day(plant, steps, [&](int t, const typename Plant::State& s) {
+    if (t % replan_every == 0) {
+      plan(s);
+      planned_at = t;
+    }
+    return choose(t - planned_at, s);
+  });
 }
 
 }  // namespace tcrl::bench
