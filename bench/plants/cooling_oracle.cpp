@@ -72,8 +72,8 @@ Choice best(const ValueTable& next, const DayInputs& day, const OracleGrid& g, i
   return choice;
 }
 
-// tables[k]: the best cost from step first + k to the day's end, for day's inputs k from
-// there on (day.load and day.price start at step first); the last table is 0.
+// tables[k]: the best cost from the k-th of day's steps to the day's end (day.load[0] and
+// day.price[0] are the step planned from); the last table is 0.
 std::vector<ValueTable> plan(const DayInputs& day, const OracleGrid& grid) {
   const Axis zones{grid.zone_low, grid.zone_high, grid.zone_step};
   const int steps = static_cast<int>(day.price.size());

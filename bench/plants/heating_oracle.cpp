@@ -44,8 +44,8 @@ Choice best(const ValueTable& next, const HeatingPlant::Inputs& in, const Heatin
   return choice;
 }
 
-// tables[k]: the best cost from step first + k to the day's end, for inputs[k] at step
-// first + k; the last table is 0.
+// tables[k]: the best cost from the k-th of the inputs' steps to the day's end (inputs[0]
+// is the step planned from); the last table is 0.
 std::vector<ValueTable> plan(const std::vector<HeatingPlant::Inputs>& inputs, const HeatingOracleGrid& grid) {
   const Axis zones{grid.zone_low, grid.zone_high, grid.zone_step}, slabs{grid.slab_low, grid.slab_high, grid.slab_step};
   std::vector<ValueTable> tables(inputs.size() + 1, ValueTable(zones, slabs));
