@@ -10,8 +10,9 @@ seeds and against an oracle that knows each day in advance, on held-out seeds.
   ablate   one learned variant with each of several settings (--try) on training seeds,
            against the tuned rule: the levers and what they did
   report   on the held-out seeds: the simple baseline, the tuned rules, the oracle, the
-           forecast MPC (the exact model and a forecast instead of the day), and each learned variant trained with --preset (default building-15min, nothing
-           else set) for each budget of --budgets; prints per controller the median cost,
+           forecast MPC (the exact model and a forecast instead of the day), and each
+           learned variant trained with --preset (default building-15min, nothing else
+           set) for each budget of --budgets; prints per controller the median cost,
            energy and comfort violation per day, how many seeds beat the tuned rule, and the
            median share of the gap between the tuned rule and the oracle it closes;
            with --residual, each learned variant learns a correction to the tuned rule of

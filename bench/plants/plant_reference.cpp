@@ -161,7 +161,7 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-    const bool plans = controller == "oracle" || controller == "forecast-mpc";
+    const bool oracle = controller == "oracle", plans = oracle || controller == "forecast-mpc";
     if (plans && variant != plant) throw std::invalid_argument("the " + controller + " runs the whole plant (" + plant + ")");
     std::optional<std::vector<double>> rule;
     if (controller == "rule") {
@@ -172,7 +172,6 @@ int main(int argc, char** argv) {
     for (auto seed : seeds) {
       const auto start = std::chrono::steady_clock::now();
       Totals t;
-      const bool oracle = controller == "oracle";
       if (!plans) {
         t = run_controller(c, variant, seed, days);
       } else if (plant == "cooling") {
