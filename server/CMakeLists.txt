@@ -37,6 +37,12 @@ add_library(tcrl_service
   service/restorer.cpp
   service/learner.cpp
   service/request_handler.cpp
+  service/access.cpp
+  service/parked_requests.cpp
+  service/wire_views.cpp
+  service/ops/feed_ops.cpp
+  service/ops/session_ops.cpp
+  service/ops/status_ops.cpp
   service/router_loop.cpp
   service/checkpoint_file.cpp
   service/checkpoint.cpp

@@ -16,6 +16,8 @@ struct ActionSpace {
     return {0, std::move(lo), std::move(hi)};
   }
   bool has_discrete() const { return n > 0; }
+  bool has_continuous() const { return !low.empty(); }
+  bool is_hybrid() const { return has_discrete() && has_continuous(); }
   int continuous_dim() const { return static_cast<int>(low.size()); }
 };
 

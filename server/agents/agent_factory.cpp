@@ -98,7 +98,7 @@ const std::vector<Algorithm>& algorithms() {
 }
 
 ActionKind action_kind(const ActionSpace& space) {
-  if (space.has_discrete() && !space.low.empty()) return ActionKind::hybrid;
+  if (space.is_hybrid()) return ActionKind::hybrid;
   return space.has_discrete() ? ActionKind::discrete : ActionKind::box;
 }
 

@@ -1,5 +1,6 @@
 #include "service/policy_export.h"
 
+#include "service/wire_views.h"
 
 namespace tcrl::service {
 namespace {
@@ -68,13 +69,7 @@ Map export_policy(Session& session) {
     inputs = inputs_of(policy.input_scaler(), spec.obs_dim);
     for (const nn::Mlp* net : policy.acting_nets()) nets.push_back(layers_of(*net));
   });
-  const bool hybrid = spec.action.has_discrete() && !spec.action.low.empty();
-  Map action;
-  if (spec.action.has_discrete()) action.emplace_back("n", spec.action.n);
-  if (!spec.action.low.empty()) {
-    action.emplace_back("low", proto::number_array(std::vector<double>(spec.action.low.begin(), spec.action.low.end())));
-    action.emplace_back("high", proto::number_array(std::vector<double>(spec.action.high.begin(), spec.action.high.end())));
-  }
+  const bool hybrid = spec.action.is_hybrid();
   // argmax: the index of the largest Q-value, the first on a tie; box: centre + half_range * u,
   // clipped to [low, high]; hybrid: the argmax of layers, then box_layers' box action given it.
   const std::string output = hybrid ? "hybrid" : spec.action.has_discrete() ? "argmax" : "box";
@@ -84,7 +79,7 @@ Map export_policy(Session& session) {
           {"algo", spec.algo},
           {"obs_dim", spec.obs_dim},
           {"env_steps", session.env_steps()},
-          {"action", std::move(action)},
+          {"action", action_space_value(spec.action)},
           {"inputs", std::move(inputs)},
           {"layers", nets.at(0)},
           {"output", output}};

@@ -1,0 +1,173 @@
+#include "service/ops/feed_ops.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include <spdlog/spdlog.h>
+
+#include "proto/error.h"
+#include "proto/fields.h"
+#include "proto/utf8.h"
+#include "service/wire_views.h"
+
+namespace tcrl::service::ops {
+namespace {
+
+using proto::Array;
+using proto::Map;
+using proto::Value;
+
+// A raw reward may be as large as this; after reward_scale it must be within the core's ±1e6.
+constexpr double kMaxRawReward = 1e30;
+
+OpResult run_step(OpContext& context, Request& request, bool resuming) {
+  const ServerOptions& options = context.options;
+  const Value& body = request.body;
+  const std::shared_ptr<Session>& session = request.session;
+  const std::string& session_id = session->info().id;
+  StepRequest step;
+  step.actor = proto::optional_string(body, "actor", 128).value_or("default");
+  step.obs = proto::signal_array(proto::required(body, "obs"), "obs", session->info().spec.obs_dim, session->max_raw_obs());
+  step.reset = proto::bool_field(body, "reset", false);
+  step.explore = proto::bool_field(body, "explore", true);
+  if (const Value* v = body.find("seq"); v && !v->is_null()) step.seq = proto::integer_field(body, "seq", 0, INT64_MAX);
+  if (const Value* v = body.find("reward"); v && !v->is_null()) {
+    step.reward = proto::signal_field(body, "reward", kMaxRawReward);
+    session->check_reward(*step.reward, "reward");  // refused now if scaling leaves it out of range
+  }
+  step.terminated = proto::bool_field(body, "terminated", false);
+  step.truncated = proto::bool_field(body, "truncated", false);
+  if (!resuming && context.parked.has(session_id)) {  // keep this session's order
+    context.parked.park_step(request, *session);
+    return std::nullopt;
+  }
+
+  ActorStreams& streams = session->streams();
+  const ActorStreams::Plan plan = streams.plan(step);
+  if (plan.repeated) return step_reply(*plan.repeated, true);
+  if (plan.new_stream) {
+    const auto now = Clock::now();
+    const auto idle = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.actor_idle_seconds));
+    for (const std::string& actor : streams.expire_idle(idle, now)) {
+      spdlog::info("session {}: actor stream \"{}\" expired after {} s without a step", session_id,
+                   proto::clip(actor, 128), options.actor_idle_seconds);
+    }
+    if (streams.size() >= options.max_actors_per_session) {
+      throw proto::ProtocolError(proto::code::kLimit,
+                                 "session has " + std::to_string(streams.size()) +
+                                     " actor streams, the --max-actors-per-session limit: end finished streams "
+                                     "with end_stream, or wait for idle ones to expire (--actor-idle-seconds)");
+    }
+    context.check_memory(session.get(), session->actor_stream_bytes(), "a new actor stream");
+  }
+  if (!plan.starts_episode && session->room(options.max_learner_lag, options.sync_learner) == 0) {
+    if (!resuming) context.parked.park_step(request, *session);
+    return std::nullopt;  // answered when the learner has taken a transition
+  }
+  const std::string actor = plan.new_stream ? step.actor : std::string();
+  const int warnings = session->input_warnings();
+  const StepOutcome outcome = streams.step(*session, std::move(step), options.sync_learner, Clock::now());
+  session->mark_active();
+  if (plan.new_stream) {
+    spdlog::info("session {}: actor stream \"{}\" joined ({} streams)", session_id, proto::clip(actor, 128),
+                 streams.size());
+  }
+  if (!plan.starts_episode) context.wake_learner();
+  Map reply = step_reply(outcome, false);
+  // What the session just said of its inputs reaches the client that brought them.
+  if (session->input_warnings() != warnings) reply.emplace_back("input_warning", session->input_warning());
+  return reply;
+}
+
+}  // namespace
+
+OpResult act(OpContext& context, Request& request) {
+  const ServerOptions& options = context.options;
+  const Value& body = request.body;
+  const std::shared_ptr<Session>& session = request.session;
+  const auto& spec = session->info().spec;
+  const proto::Observations obs =
+      proto::observations(proto::required(body, "obs"), "obs", spec.obs_dim, options.max_batch, session->max_raw_obs());
+  const bool explore = proto::bool_field(body, "explore", true);
+  const bool restart_noise = proto::bool_field(body, "reset", false);
+  // Refused before any action is computed: the reply's size follows from the request's.
+  if (const std::size_t bytes = act_reply_bytes(obs.rows, spec.action); bytes > options.max_reply_bytes) {
+    throw proto::ProtocolError(proto::code::kLimit,
+                               "the reply to " + std::to_string(obs.rows) + " observations would take about " +
+                                   std::to_string(bytes) + " bytes, the limit is " +
+                                   std::to_string(options.max_reply_bytes) +
+                                   " (--max-reply-bytes): send fewer observations per request");
+  }
+  if (const std::size_t rows = session->act_streams(); obs.rows > rows) {
+    context.check_memory(session.get(), (obs.rows - rows) * session->act_stream_bytes(),
+                         "exploration streams for " + std::to_string(obs.rows) + " act rows");
+  }
+  // One observation is a batch of one: row 0's act stream.
+  const auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise);
+  session->mark_active();
+  if (!obs.batch) return Map{{"action", action_value(actions.front())}};
+  Array values;
+  for (const auto& a : actions) values.push_back(action_value(a));
+  return Map{{"action", std::move(values)}};
+}
+
+OpResult step(OpContext& context, Request& request) { return run_step(context, request, false); }
+
+OpResult resume_step(OpContext& context, Request& request) { return run_step(context, request, true); }
+
+OpResult observe(OpContext& context, Request& request) {
+  const Value& body = request.body;
+  const std::shared_ptr<Session>& session = request.session;
+  const auto& spec = session->info().spec;
+  const auto* list = proto::required(body, "transitions").get_if<Array>();
+  if (list == nullptr) throw proto::ProtocolError(proto::code::kBadField, "transitions must be an array");
+  if (list->size() > context.options.max_batch) {
+    throw proto::ProtocolError(proto::code::kLimit, "transitions has " + std::to_string(list->size()) +
+                                                        " entries, the limit is " +
+                                                        std::to_string(context.options.max_batch));
+  }
+  // All are validated before any is learned.
+  ParkedRequest parked{request.envelope(), {}, {}, 0, {}};  // validated: no body kept
+  for (std::size_t i = 0; i < list->size(); ++i) {
+    const Value& t = (*list)[i];
+    const std::string at = "transitions[" + std::to_string(i) + "].";
+    if (t.get_if<Map>() == nullptr) throw proto::ProtocolError(proto::code::kBadField, at + " must be a map");
+    RawTransition p;
+    p.obs = proto::signal_array(proto::required(t, "obs"), at + "obs", spec.obs_dim, session->max_raw_obs());
+    p.action = parse_action(proto::required(t, "action"), spec.action, at + "action");
+    p.reward = proto::signal_field(t, "reward", kMaxRawReward);
+    session->check_reward(p.reward, at + "reward");
+    p.next_obs = proto::signal_array(proto::required(t, "next_obs"), at + "next_obs", spec.obs_dim, session->max_raw_obs());
+    p.terminated = proto::bool_field(t, "terminated", false);
+    p.truncated = proto::bool_field(t, "truncated", false);
+    parked.transitions.push_back(std::move(p));
+  }
+  if (!context.parked.has(session->info().id)) {
+    if (auto reply = queue_transitions(context, *session, parked)) return reply;
+  }
+  context.parked.park(std::move(parked), *session);
+  return std::nullopt;
+}
+
+OpResult queue_transitions(OpContext& context, Session& session, ParkedRequest& parked) {
+  const ServerOptions& options = context.options;
+  // Transitions the session holds in its input warm-up take no room in the queue: ask again.
+  std::size_t n = 0;
+  const int warnings = session.input_warnings();
+  for (;;) {
+    const std::size_t remaining = parked.transitions.size() - parked.queued;
+    const std::size_t room = std::min(session.room(options.max_learner_lag, options.sync_learner, remaining), remaining);
+    if (room == 0) break;
+    for (std::size_t k = 0; k < room; ++k) session.learn(parked.transitions[parked.queued++], options.sync_learner);
+    n += room;
+  }
+  if (n > 0) context.wake_learner();
+  if (n > 0) session.mark_active();
+  if (session.input_warnings() != warnings) parked.input_warning = session.input_warning();
+  if (parked.queued < parked.transitions.size()) return std::nullopt;
+  Map reply{{"observed", static_cast<std::int64_t>(parked.transitions.size())}};
+  if (!parked.input_warning.empty()) reply.emplace_back("input_warning", parked.input_warning);
+  return reply;
+}
+
+}  // namespace tcrl::service::ops

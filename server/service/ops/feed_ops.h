@@ -1,0 +1,20 @@
+// The ops that feed a session and take its actions: act, step and observe.
+#pragma once
+
+#include "service/ops/op_context.h"
+
+namespace tcrl::service::ops {
+
+// Actions for one observation or a batch; explores unless told not to.
+OpResult act(OpContext& context, Request& request);
+// One env step of an actor stream: the transition it completes is learned, and the next
+// action is the reply. Parked when the session's learner queue is full.
+OpResult step(OpContext& context, Request& request);
+// A parked step, run again now that there may be room.
+OpResult resume_step(OpContext& context, Request& request);
+// Transitions from elsewhere (another controller, a log): all validated, then learned.
+OpResult observe(OpContext& context, Request& request);
+// Queues as many of a parked observe's transitions as there is room for; the reply once all are.
+OpResult queue_transitions(OpContext& context, Session& session, ParkedRequest& parked);
+
+}  // namespace tcrl::service::ops

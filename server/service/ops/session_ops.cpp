@@ -1,0 +1,131 @@
+#include "service/ops/session_ops.h"
+
+#include <spdlog/spdlog.h>
+
+#include "agents/agent_factory.h"
+#include "agents/session_presets.h"
+#include "agents/settings.h"
+#include "proto/error.h"
+#include "proto/fields.h"
+#include "service/policy_export.h"
+#include "service/wire_views.h"
+
+namespace tcrl::service::ops {
+
+using proto::Array;
+using proto::Map;
+using proto::Value;
+
+OpResult create(OpContext& context, Request& request) {
+  const Value& body = request.body;
+  agents::AgentSpec spec;
+  spec.algo = proto::string_field(body, "algo", 32);
+  spec.obs_dim = static_cast<int>(proto::integer_field(body, "obs_dim", 1, 65536));
+  const proto::ActionSpec action = proto::action_spec(proto::required(body, "action"), 4096);
+  spec.action = {action.n, action.low, action.high};
+  if (const Value* seed = body.find("seed"); seed && !seed->is_null()) {
+    spec.seed = static_cast<std::uint64_t>(proto::integer_field(body, "seed", 0, INT64_MAX));
+  }
+  if (const Value* preset = body.find("preset"); preset && !preset->is_null()) {
+    agents::find_algorithm(spec.algo);  // an unknown algo is named as such, not as a preset's fault
+    spec.settings = agents::session_preset(proto::string_field(body, "preset", 64), spec.algo);
+  }
+  if (const Value* config = body.find("config")) {  // on top of the preset
+    for (auto& [key, value] : proto::config_map(*config)) spec.settings[key] = value;
+  }
+  const std::string name = proto::optional_string(body, "name").value_or("");
+  const auto session = context.registry.create(name, std::move(spec), context.parked.bytes(), request.client);
+  spdlog::info("session {} created: {} {}{}", session->info().id, session->info().spec.algo, name,
+               context.access.curve() ? " for client " + context.access.name_of(request.client) : "");
+  return Map{{"session", session->info().id}};
+}
+
+OpResult list(OpContext& context, Request& request) {
+  const Access& access = context.access;
+  Array sessions;
+  for (const auto& s : context.registry.snapshot()) {
+    if (!access.may_reach(request.client, s->info().owner)) continue;  // with CURVE, a client sees its own
+    Map entry = {{"session", s->info().id}, {"env_steps", s->env_steps()}, {"episodes", s->episodes()}};
+    add_description(entry, *s);
+    if (access.curve()) entry.emplace_back("owner", access.name_of(s->info().owner));
+    sessions.emplace_back(std::move(entry));
+  }
+  // Still being read from their checkpoints: their requests are answered unavailable, with a
+  // retry hint. Shown to the owner their checkpoint names (and to admins).
+  for (const auto& [id, owner] : context.registry.restoring()) {
+    if (access.may_reach(request.client, owner)) sessions.emplace_back(Map{{"session", id}, {"restoring", true}});
+  }
+  return Map{{"sessions", std::move(sessions)}};
+}
+
+OpResult configure(OpContext& context, Request& request) {
+  const Value* settings = request.body.find("settings");
+  if (settings == nullptr) {
+    throw proto::ProtocolError(proto::code::kBadField,
+                               "configure needs settings: a map of live settings, e.g. {\"lr\": 0.0005, \"learning\": false}");
+  }
+  agents::Settings changes;
+  for (auto& [key, value] : proto::config_map(*settings, "settings")) changes[key] = value;
+  const std::shared_ptr<Session> session = request.session;
+  session->check_configure(changes);  // a bad one is told at once, not after the writer's queue
+  auto apply = [session, changes, client = context.access.name_of(request.client)]() {
+    const ConfigChange change = session->configure(changes, client);
+    Map fields = config_change_fields(change);
+    fields.insert(fields.begin(), {"session", session->info().id});
+    fields.emplace_back("learning", session->published_stats().agent.learning);
+    return fields;
+  };
+  if (context.writer == nullptr) {  // no checkpoints: applied here, at once
+    struct WakeLearner {            // it skipped the session meanwhile, whatever the outcome
+      const OpContext& context;
+      ~WakeLearner() { context.wake_learner(); }
+    } wake{context};
+    return apply();
+  }
+  context.writer->change_and_save(session, std::move(apply), request.peer, request.id);  // answered once it is on disk
+  return std::nullopt;
+}
+
+OpResult save(OpContext& context, Request& request) {
+  if (context.writer == nullptr) {
+    throw proto::ProtocolError(proto::code::kUnavailable,
+                               "this server has no --state-dir; start it with one to save sessions");
+  }
+  context.writer->save(request.session, request.peer, request.id);  // answered once the file is on disk
+  return std::nullopt;
+}
+
+OpResult export_policy(OpContext&, Request& request) {
+  return Map{{"policy", service::export_policy(*request.session)}};
+}
+
+OpResult end_stream(OpContext& context, Request& request) {
+  const std::string actor = proto::string_field(request.body, "actor", 128);
+  const std::string& id = request.session->info().id;
+  if (context.parked.has(id)) {  // a waiting step of this stream must not lose its stream
+    throw proto::ProtocolError(proto::code::kLimit,
+                               "session " + id + " has requests waiting for its learner; end the stream once they are answered",
+                               100);
+  }
+  const bool ended = request.session->streams().end(actor);
+  return Map{{"session", id}, {"actor", actor}, {"ended", ended}};
+}
+
+OpResult close(OpContext& context, Request& request) {
+  const bool discard = proto::bool_field(request.body, "discard", false);
+  const std::string id = request.session->info().id;
+  if (context.writer == nullptr) {
+    context.registry.close(id);
+    spdlog::info("session {} closed", id);
+    context.parked.resume();  // the session's parked requests are answered unknown_session
+    return Map{{"session", id}};
+  }
+  // Out of reach meanwhile; answered once its final state is kept aside (or, with discard,
+  // once it is gone), and back as it was if that fails. Its parked requests wait for that.
+  context.registry.begin_close(id);
+  spdlog::info("session {} closing{}", id, discard ? ", its checkpoints to be discarded" : "");
+  context.writer->close(std::move(request.session), discard, request.peer, request.id);
+  return std::nullopt;
+}
+
+}  // namespace tcrl::service::ops

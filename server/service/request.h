@@ -1,0 +1,34 @@
+// A request as the service holds it: who sent it (the connection, and with CURVE the
+// client's key), the id to echo, the op, the decoded body and the bytes it came as.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "proto/value.h"
+#include "service/session.h"
+
+namespace tcrl::service {
+
+struct Request {
+  Request(std::string peer_, std::string client_) : peer(std::move(peer_)), client(std::move(client_)) {}
+
+  // Who asked, the id and the op, without the body: what a deferred reply needs.
+  Request envelope() const {
+    Request kept(peer, client);
+    kept.id = id;
+    kept.op = op;
+    return kept;
+  }
+
+  std::string peer;
+  std::string client;  // the Z85 public key CURVE authenticated; empty without CURVE
+  proto::Value id;
+  std::string op;
+  proto::Value body;
+  std::string_view raw;  // valid while the request is handled, not once it is parked
+  std::shared_ptr<Session> session;  // the open session body.session names, for ops that need one
+};
+
+}  // namespace tcrl::service
