@@ -110,6 +110,7 @@ std::optional<std::string> RequestHandler::handle(std::string peer, std::string_
 }
 
 ops::OpResult RequestHandler::run(const Route& route, Request& request) {
+  access_->check_client(request.client);
   if (route.needs_session) {
     request.session = registry_.find(proto::string_field(request.body, "session"));
     const SessionInfo& info = request.session->info();

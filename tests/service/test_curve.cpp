@@ -221,6 +221,49 @@ TEST_CASE("with CURVE, ownership survives a restart, and reloaded keys admit a n
   fs::remove_all(state);
 }
 
+TEST_CASE("with CURVE, a key removed at a reload loses its open connection, and its sessions stay", "[integration][curve]") {
+  const Keys keys(testing::fresh_state_dir("curve-keys-revoke"));
+  const auto state = testing::fresh_state_dir("curve-revoke");
+  testing::TestServer server(keys.options(state));
+  const auto alice = client_of(server, keys.client("alice"));
+  const auto bob = client_of(server, keys.client("bob"));
+  const std::string session = create_dqn(*alice);
+  const Value trained = train(*alice, session, 20);
+
+  // alice's certificate removed, then the keys re-read (what SIGHUP does), her socket still open.
+  fs::rename(keys.dir / "authorized" / "alice.key", keys.dir / "alice.key");
+  server.server().client_keys()->reload();
+  const std::vector<Map> ops = {
+      {{"op", "hello"}},
+      {{"op", "list"}},
+      {{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 2}, {"action", Map{{"n", 2}}}},
+      {{"op", "stats"}, {"session", session}},
+      {{"op", "step"}, {"session", session}, {"obs", Array{0.0, 0.0}}, {"reward", 1.0}, {"seq", 20}},
+      {{"op", "configure"}, {"session", session}, {"settings", Map{{"learning", false}}}},
+  };
+  for (const Map& op : ops) {
+    const Value reply = alice->call(op);
+    INFO(text(Value(op), "op"));
+    CHECK(error_code(reply) == "unauthorized");
+    CHECK_THAT(text(at(reply, "error"), "message"), Catch::Contains("no longer in the server's --authorized-keys"));
+  }
+  CHECK(integer(at(bob->call({{"op", "hello"}}), "limits"), "max_sessions") > 0);  // other keys are served as before
+
+  // Her session is as she left it: nothing she sent after the reload reached it.
+  const auto root = client_of(server, keys.client("root"));
+  CHECK(listed(*root) == std::vector<std::string>{session});
+  const Value kept = at(root->call({{"op", "stats"}, {"session", session}}), "stats");
+  CHECK(integer(kept, "env_steps") == integer(trained, "env_steps"));
+  CHECK(at(kept, "learning") == Value(true));
+  CHECK(array(kept, "configured").empty());
+
+  // Given back her key, the same connection is served again.
+  fs::rename(keys.dir / "alice.key", keys.dir / "authorized" / "alice.key");
+  server.server().client_keys()->reload();
+  CHECK(listed(*alice) == std::vector<std::string>{session});
+  fs::remove_all(state);
+}
+
 TEST_CASE("a session made without CURVE is reachable by admins only once CURVE is on", "[integration][curve]") {
   const Keys keys(testing::fresh_state_dir("curve-keys-legacy"));
   const auto state = testing::fresh_state_dir("curve-legacy");
