@@ -13,6 +13,8 @@ namespace tcrl::agents {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// The largest exploration noise scale, in half-ranges of the action box (start and end alike).
+constexpr double kMaxNoiseSigma = 1e3;
 
 // The shortest text that reads back as exactly v, so a checkpoint's effective config
 // rebuilds the same agent.
@@ -84,20 +86,22 @@ ConfigField float_field(std::string name, float& field, double lo, double hi, bo
           [&field] { return number_text(field); }};
 }
 
-ConfigField optional_float_field(std::string name, std::optional<float>& field, std::string help) {
-  const std::string range = "\"none\" or a number in [0, inf)";
+// "none", or a number in [0, hi].
+ConfigField optional_float_field(std::string name, std::optional<float>& field, std::string help,
+                                 double hi = kInf) {
+  const std::string range = "\"none\" or a number in " + range_text(0, hi, false);
   return {name, help + "; " + range,
-          [name, &field, range](const SettingValue& v) {
+          [name, &field, hi, range](const SettingValue& v) {
             if (const std::string* s = std::get_if<std::string>(&v); s && *s == "none") {
               field.reset();
               return;
             }
             const double d = to_number(name, v);
-            if (!std::isfinite(d) || d < 0) fail(name, v, "is out of range: expected " + range);
+            if (!std::isfinite(d) || d < 0 || d > hi) fail(name, v, "is out of range: expected " + range);
             field = static_cast<float>(d);
           },
-          [name, &field, range]() -> std::optional<std::string> {
-            if (field && (!std::isfinite(*field) || *field < 0)) {
+          [name, &field, hi, range]() -> std::optional<std::string> {
+            if (field && (!std::isfinite(*field) || *field < 0 || *field > hi)) {
               return name + " = " + number_text(*field) + " is out of range: expected " + range;
             }
             return std::nullopt;
@@ -440,9 +444,10 @@ std::vector<ConfigField> config_fields(DdpgConfig& c) {
       enum_field<NoiseKind>("noise", c.noise,
                             {{"gaussian", NoiseKind::gaussian}, {"ou", NoiseKind::ornstein_uhlenbeck}},
                             "exploration noise"),
-      float_field("noise_sigma", c.noise_sigma, 0, 1e3, false, "exploration noise scale, in half-ranges"),
+      float_field("noise_sigma", c.noise_sigma, 0, kMaxNoiseSigma, false, "exploration noise scale, in half-ranges"),
       optional_float_field("noise_sigma_end", c.noise_sigma_end,
-                           "noise scale reached linearly over noise_decay_steps env steps; none = constant noise_sigma"),
+                           "noise scale reached linearly over noise_decay_steps env steps; none = constant noise_sigma",
+                           kMaxNoiseSigma),
       int_field("noise_decay_steps", c.noise_decay_steps, 0, 1'000'000'000,
                 "env steps of linear noise decay (with noise_sigma_end)"),
       float_field("ou_theta", c.ou_theta, 0, 1e3, false, "Ornstein-Uhlenbeck mean reversion rate"),

@@ -69,6 +69,18 @@ TEST_CASE("an out-of-range setting names the field, the value and the range", "[
   CHECK_THAT(message, Contains("[0, 1]"));
 }
 
+TEST_CASE("noise_sigma_end is bounded like noise_sigma", "[config]") {
+  for (const std::string algo : {"ddpg", "tc-ddpg"}) {
+    auto [field, message] = error_of(algo, {{"noise_sigma_end", 3.4e38}});
+    CHECK(field == "noise_sigma_end");
+    CHECK_THAT(message, Contains("[0, 1000]"));
+    CHECK_NOTHROW(agents::describe_config(algo, {{"noise_sigma_end", 1e3}}));
+    CHECK_NOTHROW(agents::describe_config(algo, {{"noise_sigma_end", std::string("none")}}));
+  }
+  auto [field, message] = error_of("tc-hybrid", {{"ddpg_noise_sigma_end", 1e4}});
+  CHECK(field == "ddpg_noise_sigma_end");
+}
+
 TEST_CASE("wrong types, NaN, fractions and unknown names are refused", "[config]") {
   CHECK(error_of("dqn", {{"lr", std::string("fast")}}).first == "lr");
   CHECK(error_of("dqn", {{"lr", std::nan("")}}).first == "lr");
