@@ -38,6 +38,7 @@ add_library(tcrl_service
   service/learner.cpp
   service/request_handler.cpp
   service/access.cpp
+  service/durability.cpp
   service/parked_requests.cpp
   service/wire_views.cpp
   service/ops/feed_ops.cpp

@@ -27,7 +27,8 @@ RequestHandler::RequestHandler(const ServerOptions& options, SessionRegistry& re
       access_(keys != nullptr ? key_access(*keys) : open_access()),
       parked_(options, registry, mailbox,
               [this](ParkedRequest& parked, const std::shared_ptr<Session>& session) { return rerun(parked, session); }),
-      context_{options, registry, learner, writer, *access_, parked_, {}} {
+      durability_(writer != nullptr ? on_disk(*writer, registry) : in_memory(registry, parked_, learner)),
+      context_{options, registry, learner, *durability_, *access_, parked_, {}} {
   for (const Route& r : routes()) context_.op_names.emplace_back(r.name);
 }
 

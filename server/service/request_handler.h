@@ -5,7 +5,8 @@
 // client may reach it) and the same logging and metrics after.
 //
 // Nothing here waits: steps and observes that find their learner's queue full wait in
-// ParkedRequests, and save, close and configure hand their work to the checkpoint writer.
+// ParkedRequests, and save, close and configure hand their work to the checkpoint writer
+// when there is one (Durability).
 // Deferred replies go out through the mailbox.
 #pragma once
 
@@ -19,6 +20,7 @@
 #include "service/access.h"
 #include "service/checkpoint_writer.h"
 #include "service/client_keys.h"
+#include "service/durability.h"
 #include "service/learner.h"
 #include "service/mailbox.h"
 #include "service/metrics.h"
@@ -77,6 +79,7 @@ class RequestHandler {
   Metrics* metrics_;
   std::unique_ptr<Access> access_;
   ParkedRequests parked_;
+  std::unique_ptr<Durability> durability_;
   ops::OpContext context_;
 };
 

@@ -1,5 +1,5 @@
 // What an op may touch, and nothing more: the server's options and limits, the sessions,
-// the learner, the checkpoint writer, who may reach what, and the requests that wait for a
+// the learner, what checkpoints do, who may reach what, and the requests that wait for a
 // learner. Each op is a free function of (OpContext&, Request&) that returns its reply's
 // fields, or none when the reply comes later through the mailbox; it throws
 // proto::ProtocolError for anything the client must fix.
@@ -11,7 +11,7 @@
 
 #include "proto/value.h"
 #include "service/access.h"
-#include "service/checkpoint_writer.h"
+#include "service/durability.h"
 #include "service/learner.h"
 #include "service/parked_requests.h"
 #include "service/request.h"
@@ -24,7 +24,7 @@ struct OpContext {
   const ServerOptions& options;
   SessionRegistry& registry;
   Learner* learner;          // null with the sync learner
-  CheckpointWriter* writer;  // null without a state dir
+  Durability& durability;
   const Access& access;
   ParkedRequests& parked;
   std::vector<std::string> op_names;  // every op, in the order hello lists them

@@ -75,24 +75,11 @@ OpResult configure(OpContext& context, Request& request) {
     fields.emplace_back("learning", session->published_stats().agent.learning);
     return fields;
   };
-  if (context.writer == nullptr) {  // no checkpoints: applied here, at once
-    struct WakeLearner {            // it skipped the session meanwhile, whatever the outcome
-      const OpContext& context;
-      ~WakeLearner() { context.wake_learner(); }
-    } wake{context};
-    return apply();
-  }
-  context.writer->change_and_save(session, std::move(apply), request.peer, request.id);  // answered once it is on disk
-  return std::nullopt;
+  return context.durability.change(request, std::move(apply));
 }
 
 OpResult save(OpContext& context, Request& request) {
-  if (context.writer == nullptr) {
-    throw proto::ProtocolError(proto::code::kUnavailable,
-                               "this server has no --state-dir; start it with one to save sessions");
-  }
-  context.writer->save(request.session, request.peer, request.id);  // answered once the file is on disk
-  return std::nullopt;
+  return context.durability.save(request);
 }
 
 OpResult export_policy(OpContext&, Request& request) {
@@ -112,20 +99,7 @@ OpResult end_stream(OpContext& context, Request& request) {
 }
 
 OpResult close(OpContext& context, Request& request) {
-  const bool discard = proto::bool_field(request.body, "discard", false);
-  const std::string id = request.session->info().id;
-  if (context.writer == nullptr) {
-    context.registry.close(id);
-    spdlog::info("session {} closed", id);
-    context.parked.resume();  // the session's parked requests are answered unknown_session
-    return Map{{"session", id}};
-  }
-  // Out of reach meanwhile; answered once its final state is kept aside (or, with discard,
-  // once it is gone), and back as it was if that fails. Its parked requests wait for that.
-  context.registry.begin_close(id);
-  spdlog::info("session {} closing{}", id, discard ? ", its checkpoints to be discarded" : "");
-  context.writer->close(std::move(request.session), discard, request.peer, request.id);
-  return std::nullopt;
+  return context.durability.close(request, proto::bool_field(request.body, "discard", false));
 }
 
 }  // namespace tcrl::service::ops

@@ -88,7 +88,7 @@ OpResult stats(OpContext& context, Request& request) {
   if (context.access.curve()) stats.emplace_back("owner", context.access.name_of(session->info().owner));
   stats.emplace_back("inputs", inputs_value(session->input_scaler(), session->held_transitions()));
   if (!session->input_warning().empty()) stats.emplace_back("input_warning", session->input_warning());
-  if (context.writer != nullptr) stats.emplace_back("checkpoint", checkpoint_value(session->checkpoint_status()));
+  if (context.durability.on_disk()) stats.emplace_back("checkpoint", checkpoint_value(session->checkpoint_status()));
   Array configured;
   for (const ConfigChange& change : session->config_changes()) configured.emplace_back(config_change_fields(change));
   stats.emplace_back("configured", std::move(configured));
