@@ -10,7 +10,7 @@ namespace {
 class OpenAccess final : public Access {
  public:
   bool curve() const override { return false; }
-  void check_client(const std::string&) const override {}
+  void check_client(const std::string&, bool) const override {}
   bool may_reach(const std::string&, const std::string&) const override { return true; }
   std::string name_of(const std::string&) const override { return {}; }
   bool admin(const std::string&) const override { return false; }
@@ -20,12 +20,20 @@ class KeyAccess final : public Access {
  public:
   explicit KeyAccess(const ClientKeys& keys) : keys_(keys) {}
   bool curve() const override { return true; }
-  void check_client(const std::string& client) const override {
-    if (keys_.authorized(client)) return;
-    spdlog::warn("refused a request from key {}: it is no longer in --authorized-keys", client);
-    throw proto::ProtocolError(proto::code::kUnauthorized,
-                               "this client's key is no longer in the server's --authorized-keys (it was removed at "
-                               "a reload): its connection may make no more requests");
+  void check_client(const std::string& client, bool chose_routing_id) const override {
+    if (!keys_.authorized(client)) {
+      spdlog::warn("refused a request from key {}: it is no longer in --authorized-keys", client);
+      throw proto::ProtocolError(proto::code::kUnauthorized,
+                                 "this client's key is no longer in the server's --authorized-keys (it was removed at "
+                                 "a reload): its connection may make no more requests");
+    }
+    if (chose_routing_id) {
+      spdlog::debug("refused a request from {}: its connection set its own routing id", keys_.name_of(client));
+      throw proto::ProtocolError(proto::code::kUnauthorized,
+                                 "a CURVE server does not serve connections that set their own routing id "
+                                 "(ZMQ_ROUTING_ID): a reply that comes later could reach another key that connects "
+                                 "with the same id. Leave ZMQ_ROUTING_ID unset");
+    }
   }
   bool may_reach(const std::string& client, const std::string& owner) const override {
     return client == owner || keys_.admin(client);

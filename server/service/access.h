@@ -16,8 +16,12 @@ class Access {
   virtual ~Access() = default;
   // Whether clients are CURVE keys.
   virtual bool curve() const = 0;
-  // Throws proto::ProtocolError (unauthorized) when client's key is no longer authorized.
-  virtual void check_client(const std::string& client) const = 0;
+  // Throws proto::ProtocolError (unauthorized) when client's key is no longer authorized,
+  // or, with CURVE, when its connection chose its own routing id: replies that come later
+  // (a save, a configure, a parked step) are routed by that id, and once the connection
+  // closes another key could connect with the same id and receive them. Ids the server
+  // assigns are never reused and cannot be guessed from outside.
+  virtual void check_client(const std::string& client, bool chose_routing_id) const = 0;
   // Whether client may see and act on a session that owner created.
   virtual bool may_reach(const std::string& client, const std::string& owner) const = 0;
   // Throws unauthorized (and logs who was refused) unless client may reach session_id.

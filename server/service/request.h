@@ -12,11 +12,12 @@
 namespace tcrl::service {
 
 struct Request {
-  Request(std::string peer_, std::string client_) : peer(std::move(peer_)), client(std::move(client_)) {}
+  Request(std::string peer_, std::string client_, bool chose_routing_id_ = false)
+      : peer(std::move(peer_)), client(std::move(client_)), chose_routing_id(chose_routing_id_) {}
 
   // Who asked, the id and the op, without the body: what a deferred reply needs.
   Request envelope() const {
-    Request kept(peer, client);
+    Request kept(peer, client, chose_routing_id);
     kept.id = id;
     kept.op = op;
     return kept;
@@ -24,6 +25,7 @@ struct Request {
 
   std::string peer;
   std::string client;  // the Z85 public key CURVE authenticated; empty without CURVE
+  bool chose_routing_id = false;  // the connection set its own ZMQ_ROUTING_ID (peer is that id)
   proto::Value id;
   std::string op;
   proto::Value body;

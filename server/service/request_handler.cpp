@@ -82,9 +82,10 @@ std::optional<std::string> RequestHandler::answer(const Value& id, const std::fu
   }
 }
 
-std::optional<std::string> RequestHandler::handle(std::string peer, std::string_view body, std::string client) {
+std::optional<std::string> RequestHandler::handle(std::string peer, std::string_view body, std::string client,
+                                                  bool chose_routing_id) {
   const auto started = std::chrono::steady_clock::now();
-  Request request(std::move(peer), std::move(client));
+  Request request(std::move(peer), std::move(client), chose_routing_id);
   const Route* routed = nullptr;
   Outcome outcome;
   // request.id is filled as soon as the envelope is read, so even a failure echoes it.
@@ -111,7 +112,7 @@ std::optional<std::string> RequestHandler::handle(std::string peer, std::string_
 }
 
 ops::OpResult RequestHandler::run(const Route& route, Request& request) {
-  access_->check_client(request.client);
+  access_->check_client(request.client, request.chose_routing_id);
   if (route.needs_session) {
     request.session = registry_.find(proto::string_field(request.body, "session"));
     const SessionInfo& info = request.session->info();

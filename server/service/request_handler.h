@@ -41,8 +41,10 @@ class RequestHandler {
                  Metrics* metrics = nullptr);
 
   // The reply, or none when it will come through the mailbox. client is the sender's
-  // CURVE key (its messages' User-Id), empty without CURVE.
-  std::optional<std::string> handle(std::string peer, std::string_view body, std::string client = {});
+  // CURVE key (its messages' User-Id), empty without CURVE; chose_routing_id tells that
+  // the connection set its own routing id (peer).
+  std::optional<std::string> handle(std::string peer, std::string_view body, std::string client = {},
+                                    bool chose_routing_id = false);
   // Network thread, after a wake-up: answers the parked requests that now fit.
   void resume() { parked_.resume(); }
   // At shutdown: every parked request is answered `unavailable`.

@@ -58,13 +58,21 @@ void RouterLoop::serve_one(std::vector<zmq::message_t>& frames) {
   const std::string peer = frames[0].to_string();
   if (frames.size() == 3 && frames[1].size() == 0) {
     std::string client;
+    bool chose_routing_id = false;
     if (curve_) {
       // Set by the ZAP handler at the handshake; a message without it cannot have passed it.
       const char* user_id = zmq_msg_gets(frames[2].handle(), "User-Id");
       if (user_id == nullptr || *user_id == '\0') return;
       client = user_id;
+      // The routing id the client declared at the handshake (ZMTP's Identity property), if
+      // any; one ROUTER made is five bytes, the first zero.
+      const char* declared = zmq_msg_gets(frames[2].handle(), "Identity");
+      const bool assigned = peer.size() == 5 && peer[0] == '\0';
+      chose_routing_id = (declared != nullptr && *declared != '\0') || !assigned;
     }
-    if (auto reply = handler_.handle(peer, frames[2].to_string_view(), std::move(client))) send(peer, *reply);
+    if (auto reply = handler_.handle(peer, frames[2].to_string_view(), std::move(client), chose_routing_id)) {
+      send(peer, *reply);
+    }
     return;
   }
   std::string fault;

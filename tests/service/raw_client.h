@@ -22,10 +22,11 @@ namespace tcrl::testing {
 class RawClient {
  public:
   RawClient(const std::string& endpoint, zmq::socket_type type = zmq::socket_type::dealer, int timeout_ms = 5000,
-            const std::optional<proto::CurveClientKeys>& curve = std::nullopt)
+            const std::optional<proto::CurveClientKeys>& curve = std::nullopt, const std::string& routing_id = {})
       : socket_(context_, type), type_(type) {
     socket_.set(zmq::sockopt::rcvtimeo, timeout_ms);
     socket_.set(zmq::sockopt::linger, 0);
+    if (!routing_id.empty()) socket_.set(zmq::sockopt::routing_id, routing_id);
     if (curve) proto::use_curve_client(socket_, *curve);
     monitor_ = std::make_unique<clients::HandshakeMonitor>(context_, socket_);
     socket_.connect(endpoint);

@@ -264,6 +264,32 @@ TEST_CASE("with CURVE, a key removed at a reload loses its open connection, and 
   fs::remove_all(state);
 }
 
+TEST_CASE("with CURVE, a connection that chose its own routing id is refused, so no later reply can reach another key", "[integration][curve]") {
+  const Keys keys(testing::fresh_state_dir("curve-keys-routing-id"));
+  const auto state = testing::fresh_state_dir("curve-routing-id");
+  testing::TestServer server(keys.options(state));
+  RawClient chosen(server.endpoint(), zmq::socket_type::dealer, 5000, keys.client("alice"), "plant-7");
+  for (const Map& op : std::vector<Map>{{{"op", "hello"}}, {{"op", "list"}}}) {
+    const Value reply = chosen.call(op);
+    CHECK(error_code(reply) == "unauthorized");
+    CHECK_THAT(text(at(reply, "error"), "message"), Catch::Contains("Leave ZMQ_ROUTING_ID unset"));
+  }
+  const Value refused = chosen.call({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 2}, {"action", Map{{"n", 2}}}});
+  CHECK(error_code(refused) == "unauthorized");
+
+  // The same key without a routing id of its own is served, and sees that nothing was created.
+  const auto alice = client_of(server, keys.client("alice"));
+  CHECK(listed(*alice).empty());
+  CHECK(!create_dqn(*alice).empty());
+  fs::remove_all(state);
+}
+
+TEST_CASE("without CURVE, a client may choose its routing id", "[integration]") {
+  testing::TestServer server(testing::test_options(/*sync_learner=*/true));
+  RawClient chosen(server.endpoint(), zmq::socket_type::dealer, 5000, std::nullopt, "plant-7");
+  CHECK(at(chosen.call({{"op", "hello"}}), "ok") == Value(true));
+}
+
 TEST_CASE("a session made without CURVE is reachable by admins only once CURVE is on", "[integration][curve]") {
   const Keys keys(testing::fresh_state_dir("curve-keys-legacy"));
   const auto state = testing::fresh_state_dir("curve-legacy");
