@@ -10,11 +10,17 @@
 #include <ctime>
 #include <fstream>
 #include <optional>
+#include <sstream>
 
 #include <zmq.h>
 
+#include "proto/key_file.h"
+
 namespace tcrl::proto {
 namespace {
+
+// A ZeroMQ certificate is a few hundred bytes; anything much larger is not one.
+constexpr std::size_t kMaxCertificateBytes = 64 * 1024;
 
 // The text after `key =` on a certificate line, its quotes and blanks stripped.
 std::optional<std::string> value_of(const std::string& line, const std::string& key) {
@@ -83,8 +89,12 @@ CurveCertificate generate_certificate() {
 }
 
 CurveCertificate read_certificate(const std::filesystem::path& file, bool need_secret) {
-  std::ifstream in(file);
-  if (!in) throw CertificateError("cannot read certificate " + file.string() + ": " + std::strerror(errno));
+  std::istringstream in;
+  try {
+    in.str(read_key_file(file, kMaxCertificateBytes));
+  } catch (const KeyFileError& e) {
+    throw CertificateError(std::string("certificate: ") + e.what());
+  }
   CurveCertificate certificate;
   std::string line;
   while (std::getline(in, line)) {

@@ -1,12 +1,19 @@
 #include "service/client_keys.h"
 
-#include <fstream>
+#include <sstream>
 
 #include <spdlog/spdlog.h>
 
 #include "proto/curve_certificate.h"
+#include "proto/key_file.h"
 
 namespace tcrl::service {
+namespace {
+
+// One certificate name or key per line: a megabyte is tens of thousands of admins.
+constexpr std::size_t kMaxAdminFileBytes = 1 << 20;
+
+}  // namespace
 
 ClientKeys::ClientKeys(std::filesystem::path authorized_dir, std::filesystem::path admin_file)
     : authorized_dir_(std::move(authorized_dir)), admin_file_(std::move(admin_file)) {
@@ -21,8 +28,12 @@ void ClientKeys::load() {
   std::set<std::string> admins;
   std::error_code ec;
   if (!admin_file_.empty() && std::filesystem::exists(admin_file_, ec)) {
-    std::ifstream in(admin_file_);
-    if (!in) spdlog::warn("cannot read {}: no client key is admin", admin_file_.string());
+    std::istringstream in;
+    try {
+      in.str(proto::read_key_file(admin_file_, kMaxAdminFileBytes));
+    } catch (const proto::KeyFileError& e) {
+      spdlog::warn("{}: no client key is admin", e.what());
+    }
     std::map<std::string, std::string> by_name;
     for (const auto& [key, name] : names) by_name[name] = key;
     std::string line;

@@ -65,14 +65,18 @@ bool Server::run(const std::atomic<bool>& stop, std::atomic<bool>* reload_keys) 
         session->rates().sample(unix_time, session->env_steps(), session->published_stats().agent.gradient_steps);
       }
     }
-    if (reload_keys != nullptr && reload_keys->exchange(false)) {
-      if (keys_) {
-        keys_->reload();
-      } else {
+    if (reload_keys != nullptr && reload_keys->load()) {
+      if (!keys_) {
+        reload_keys->store(false);
         spdlog::info("SIGHUP: this server has no CURVE keys to reload");
-      }
+      } else if (!reloading_.valid() || reloading_.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+        // Off the network thread: a slow disk delays the new keys, not the clients.
+        reload_keys->store(false);
+        reloading_ = std::async(std::launch::async, [this] { keys_->reload(); });
+      }  // else one is running: this SIGHUP is taken once it is done
     }
   });
+  if (reloading_.valid()) reloading_.wait();
   restorer_.reset();  // after the session it is reading: the others stay on disk as they are
   writer_.reset();   // the saves asked for are written (the learner gives way to each snapshot)
   learner_.reset();  // at its next gradient step: nothing trains while sessions are saved

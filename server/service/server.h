@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <future>
 #include <memory>
 #include <string>
 
@@ -49,7 +50,7 @@ class Server {
   // Serves until stop is set. Then the learner stops at its next gradient step, queued
   // checkpoint jobs finish, and every session is checkpointed (with a state dir). False
   // when a session could not be saved. When reload_keys is set (at SIGHUP), the client
-  // keys are read again and it is cleared.
+  // keys are read again on a thread of their own and it is cleared.
   bool run(const std::atomic<bool>& stop, std::atomic<bool>* reload_keys = nullptr);
 
  private:
@@ -66,6 +67,7 @@ class Server {
   RequestHandler handler_;
   RouterLoop loop_;
   std::unique_ptr<Restorer> restorer_;
+  std::future<void> reloading_;  // the client keys being read again after a SIGHUP
 };
 
 }  // namespace tcrl::service

@@ -4,6 +4,8 @@
 
 #include <fstream>
 
+#include <sys/stat.h>
+
 #include "proto/curve_certificate.h"
 #include "raw_client.h"
 #include "reply_fields.h"
@@ -288,6 +290,35 @@ TEST_CASE("without CURVE, a client may choose its routing id", "[integration]") 
   testing::TestServer server(testing::test_options(/*sync_learner=*/true));
   RawClient chosen(server.endpoint(), zmq::socket_type::dealer, 5000, std::nullopt, "plant-7");
   CHECK(at(chosen.call({{"op", "hello"}}), "ok") == Value(true));
+}
+
+TEST_CASE("with CURVE, a FIFO or an oversized file among the keys is refused, not waited on", "[integration][curve]") {
+  const Keys keys(testing::fresh_state_dir("curve-keys-fifo"));
+  const auto state = testing::fresh_state_dir("curve-fifo");
+  auto options = keys.options(state);
+  fs::remove(state / "admin-keys");
+  REQUIRE(mkfifo((state / "admin-keys").c_str(), 0600) == 0);            // no writer: a blocking read waits forever
+  REQUIRE(mkfifo((keys.dir / "authorized" / "mallory.key").c_str(), 0600) == 0);
+  testing::TestServer server(options);  // reads both at start
+  const auto root = client_of(server, keys.client("root"));
+  const Value hello = root->call({{"op", "hello"}});
+  CHECK(at(at(hello, "client"), "admin") == Value(false));  // the FIFO named no admin
+  CHECK(text(at(hello, "client"), "name") == "root");
+
+  // A reload (what SIGHUP does) returns, with the FIFO still there; then an endless file.
+  server.server().client_keys()->reload();
+  fs::remove(state / "admin-keys");
+  {
+    std::ofstream big(state / "admin-keys");
+    big << "root\n" << std::string(2 << 20, '#') << "\n";
+  }
+  server.server().client_keys()->reload();
+  CHECK(at(at(root->call({{"op", "hello"}}), "client"), "admin") == Value(false));
+  std::ofstream(state / "admin-keys") << "root\n";
+  server.server().client_keys()->reload();
+  CHECK(at(at(root->call({{"op", "hello"}}), "client"), "admin") == Value(true));
+  CHECK(server.server().client_keys()->size() == 3);  // alice, bob, root: not the FIFO
+  fs::remove_all(state);
 }
 
 TEST_CASE("a session made without CURVE is reachable by admins only once CURVE is on", "[integration][curve]") {
