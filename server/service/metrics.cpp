@@ -122,6 +122,13 @@ class SessionCollector : public prometheus::Collectable {
 
 }  // namespace
 
+namespace {
+
+constexpr int kMetricsWorkers = 8;
+constexpr int kMetricsRequestTimeoutMs = 2000;
+
+}  // namespace
+
 Metrics::Metrics(const std::string& bind_address, const SessionRegistry& registry)
     : host_(bind_address.substr(0, bind_address.rfind(':'))),
       requests_(std::make_shared<prometheus::Registry>()),
@@ -135,7 +142,12 @@ Metrics::Metrics(const std::string& bind_address, const SessionRegistry& registr
                            .Register(*requests_)),
       sessions_(std::make_shared<SessionCollector>(registry)) {
   try {
-    exposer_ = std::make_unique<prometheus::Exposer>(bind_address, 1);
+    // Each civetweb worker serves one connection at a time and waits for a slow or idle one
+    // up to request_timeout_ms: several workers and a short wait keep a few such connections
+    // from blinding the endpoint. A scrape takes milliseconds.
+    exposer_ = std::make_unique<prometheus::Exposer>(std::vector<std::string>{
+        "listening_ports", bind_address, "num_threads", std::to_string(kMetricsWorkers), "request_timeout_ms",
+        std::to_string(kMetricsRequestTimeoutMs)});
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot serve metrics on " + bind_address + ": " + e.what());
   }

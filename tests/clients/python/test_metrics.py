@@ -113,6 +113,25 @@ def test_a_scrape_while_clients_train_matches_stats():
         stop_server(server)
 
 
+def test_idle_and_slow_connections_do_not_blind_the_metrics_endpoint():
+    server, _, url = launch()
+    host, port = url.split("//", 1)[1].split("/", 1)[0].rsplit(":", 1)
+    idle = [socket.create_connection((host, int(port))) for _ in range(3)]  # connect, send nothing
+    slow = socket.create_connection((host, int(port)))
+    slow.sendall(b"GET /metr")  # a request that never ends
+    try:
+        # Scraped while those wait (with one worker and civetweb's 30 s wait, this timed out).
+        assert series(scrape(url), "tcrl_sessions") == [0.0]
+        # The slow one is cut after the server's short request timeout, well inside 15 s.
+        slow.settimeout(15)
+        while slow.recv(4096):
+            pass
+    finally:
+        for s in idle + [slow]:
+            s.close()
+        stop_server(server)
+
+
 def test_a_bad_metrics_endpoint_is_a_clear_error():
     taken = subprocess.run([executable("tcrl-server"), "--endpoint", "tcp://127.0.0.1:*", "--metrics-endpoint",
                             "256.1.1.1:80"], capture_output=True, text=True, timeout=20)
