@@ -111,6 +111,25 @@ std::optional<std::string> RequestHandler::handle(std::string peer, std::string_
   return reply;
 }
 
+std::string RequestHandler::refuse(std::string_view body, const std::string& message, std::int64_t retry_after_ms) {
+  Value id;
+  std::string op = "invalid";
+  Outcome outcome;
+  auto reply = answer(
+      id,
+      [&]() -> ops::OpResult {
+        const Value decoded = proto::decode(body, options_.max_message_bytes);
+        const std::string name = proto::parse_envelope(decoded, id).op;
+        for (const Route& r : routes()) {
+          if (name == r.name) op = r.name;
+        }
+        throw proto::ProtocolError(proto::code::kLimit, message, retry_after_ms);
+      },
+      &outcome);
+  if (metrics_ != nullptr) metrics_->count_request(op, outcome.code, 0.0);
+  return *reply;
+}
+
 ops::OpResult RequestHandler::run(const Route& route, Request& request) {
   access_->check_client(request.client, request.chose_routing_id);
   if (route.needs_session) {

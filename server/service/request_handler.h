@@ -45,6 +45,9 @@ class RequestHandler {
   // the connection set its own routing id (peer).
   std::optional<std::string> handle(std::string peer, std::string_view body, std::string client = {},
                                     bool chose_routing_id = false);
+  // The reply to a request refused before it was handled (a connection with too many
+  // requests waiting): a `limit` error with message and the request's id when it has one.
+  std::string refuse(std::string_view body, const std::string& message, std::int64_t retry_after_ms);
   // Network thread, after a wake-up: answers the parked requests that now fit.
   void resume() { parked_.resume(); }
   // At shutdown: every parked request is answered `unavailable`.

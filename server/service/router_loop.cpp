@@ -20,7 +20,11 @@ bool reachable_from_other_hosts(const std::string& endpoint) {
 
 RouterLoop::RouterLoop(zmq::context_t& context, const ServerOptions& options, RequestHandler& handler,
                        Mailbox& mailbox, const std::string& curve_secret_key)
-    : socket_(context, zmq::socket_type::router), handler_(handler), mailbox_(mailbox), curve_(!curve_secret_key.empty()) {
+    : socket_(context, zmq::socket_type::router),
+      handler_(handler),
+      mailbox_(mailbox),
+      curve_(!curve_secret_key.empty()),
+      waiting_(static_cast<std::size_t>(options.max_unread_replies)) {
   // Up to twice the limit a message is read and refused with a `limit` reply by the decoder;
   // beyond that ZeroMQ drops the connection without reading it.
   socket_.set(zmq::sockopt::maxmsgsize, static_cast<std::int64_t>(2 * options.max_message_bytes));
@@ -93,38 +97,76 @@ void RouterLoop::send_mailbox() {
   for (const auto& reply : mailbox_.take()) send(reply.peer, reply.body);
 }
 
+namespace {
+
+// Messages read from the socket before a turn is served: bounds how long a turn waits for
+// a flood to be read, and what is read ahead of the turns.
+constexpr int kReadBudget = 256;
+// What a connection with too many requests waiting is told to wait before sending more.
+constexpr std::int64_t kBusyRetryAfterMs = 50;
+
+}  // namespace
+
+bool RouterLoop::read_waiting() {
+  bool read = false;
+  for (int i = 0; i < kReadBudget; ++i) {
+    std::vector<zmq::message_t> frames;
+    std::optional<std::size_t> n;
+    try {
+      n = zmq::recv_multipart(socket_, std::back_inserter(frames), zmq::recv_flags::dontwait);
+    } catch (const zmq::error_t& e) {
+      if (e.num() == EINTR) break;
+      throw;
+    }
+    if (!n) break;
+    read = true;
+    std::string peer = frames[0].to_string();
+    if (!waiting_.full(peer)) {
+      waiting_.push(peer, std::move(frames));
+      continue;
+    }
+    // The connection sends without waiting for its replies: refused, not queued.
+    if (frames.size() == 3) {
+      send(peer, handler_.refuse(frames[2].to_string_view(),
+                                 "this connection has " + std::to_string(waiting_.waiting(peer)) +
+                                     " requests waiting to be served (the limit is --max-unread-replies): wait for "
+                                     "replies before sending more",
+                                 kBusyRetryAfterMs));
+    }
+  }
+  return read;
+}
+
 void RouterLoop::run(const std::atomic<bool>& stop, const std::function<void()>& periodic) {
-  std::vector<zmq::message_t> frames;
   while (!stop.load()) {
     if (periodic) periodic();
     zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}, {nullptr, mailbox_.fd(), ZMQ_POLLIN, 0}};
     try {
-      zmq::poll(items, 2, std::chrono::milliseconds(100));
+      zmq::poll(items, 2, waiting_.empty() ? std::chrono::milliseconds(100) : std::chrono::milliseconds(0));
     } catch (const zmq::error_t& e) {
       if (e.num() == EINTR) continue;
       throw;
     }
     const bool woken = (items[1].revents & ZMQ_POLLIN) != 0;
-    if (woken || (items[0].revents & ZMQ_POLLIN) == 0) {  // a wake-up, or the periodic check
+    const bool readable = (items[0].revents & ZMQ_POLLIN) != 0;
+    if (woken || (!readable && waiting_.empty())) {  // a wake-up, or the periodic check
       send_mailbox();     // replies first: a wake-up may also have been a posted reply
       handler_.resume();  // a learner's queue may have room
       send_mailbox();
     }
-    if ((items[0].revents & ZMQ_POLLIN) == 0) continue;
-    for (;;) {
-      frames.clear();
-      std::optional<std::size_t> n;
-      try {
-        n = zmq::recv_multipart(socket_, std::back_inserter(frames), zmq::recv_flags::dontwait);
-      } catch (const zmq::error_t& e) {
-        if (e.num() == EINTR) break;
-        throw;
-      }
-      if (!n) break;
-      serve_one(frames);
+    if (readable) read_waiting();
+    // One turn: each connection with a request waiting is served its oldest one.
+    for (std::size_t turn = waiting_.connections(); turn > 0; --turn) {
+      auto next = waiting_.pop();
+      serve_one(next->second);
       // A close answers the session's waiting requests through the mailbox.
       if (mailbox_.has_replies()) send_mailbox();
     }
+  }
+  // Requests already read are answered first.
+  while (auto next = waiting_.pop()) {
+    serve_one(next->second);
+    if (mailbox_.has_replies()) send_mailbox();
   }
   handler_.abandon_parked();
   send_mailbox();

@@ -1,7 +1,10 @@
 // The ZeroMQ side of tcrl-server: a ROUTER socket bound to the endpoint, frames checked,
-// each request handed to the RequestHandler in arrival order, and every reply sent, the
-// ones that come later through the mailbox included. A peer that does not read its replies
-// costs at most --max-unread-replies of them (ZMQ_SNDHWM); the rest are dropped and logged.
+// requests handed to the RequestHandler, and every reply sent, the ones that come later
+// through the mailbox included. Connections take turns (FairQueue): each connection's
+// requests in arrival order, one per connection per turn, so a client that sends bursts or
+// heavy requests delays the others by one request, not by all it sent. A connection may
+// have --max-unread-replies requests waiting (more are refused `limit`) and as many
+// replies unread (ZMQ_SNDHWM; more are dropped and logged).
 // With a CURVE secret key the socket is a CURVE server: only clients the context's ZAP
 // handler admits connect, and each request is handed on with its client's key.
 #pragma once
@@ -13,6 +16,7 @@
 
 #include <zmq.hpp>
 
+#include "service/fair_queue.h"
 #include "service/mailbox.h"
 #include "service/request_handler.h"
 
@@ -40,6 +44,8 @@ class RouterLoop {
   std::size_t dropped_replies() const { return dropped_; }
 
  private:
+  // Reads what the socket holds (up to a budget) into the queue; false when it held nothing.
+  bool read_waiting();
   void serve_one(std::vector<zmq::message_t>& frames);
   void send(const std::string& peer, const std::string& body, bool delimited = true);
   void send_mailbox();
@@ -48,6 +54,7 @@ class RouterLoop {
   RequestHandler& handler_;
   Mailbox& mailbox_;
   const bool curve_;
+  FairQueue<std::vector<zmq::message_t>> waiting_;
   std::size_t dropped_ = 0;
   std::set<std::string> warned_peers_;  // each peer's first dropped reply is logged
 };

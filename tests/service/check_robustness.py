@@ -188,11 +188,16 @@ def unread_replies_cost_bounded_memory(bin_dir, check):
         marker = create(client, "dqn", 1, {"n": 2}, {"hidden": [4], "replay_capacity": 100})
         for _ in range(2000):
             hog.send_multipart([b"", packed])
-        # Each peer's requests are served in order: when the hog's last request, a close,
-        # has taken effect, every act before it has been answered.
-        hog.send_multipart([b"", msgpack.packb({"v": 1, "op": "close", "session": marker})])
+        # Each peer's requests are served in order (those beyond 16 waiting are refused
+        # `limit`): once a close from the hog has taken effect, every act before it has been
+        # answered or refused. It is sent again until one is not refused.
+        close = [b"", msgpack.packb({"v": 1, "op": "close", "session": marker})]
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
+            try:
+                hog.send_multipart(close, flags=zmq.NOBLOCK)
+            except zmq.Again:
+                pass
             reply, seconds = client.request(timeout_s=30, op="list")
             if reply is None or marker not in [s["session"] for s in reply["sessions"]]:
                 break
@@ -200,6 +205,8 @@ def unread_replies_cost_bounded_memory(bin_dir, check):
         print(f"  2000 unread 37 KiB act replies grew the server by {grown_mib:.1f} MiB "
               f"(--max-unread-replies 16); list meanwhile in {1000 * seconds:.1f} ms")
         check("another client is answered while one does not read", reply is not None and reply["ok"])
+        check("the flooding client's close took effect within 60 s",
+              reply is not None and marker not in [s["session"] for s in reply["sessions"]])
         check("a client that never reads grows the server by less than 24 MiB", grown_mib < 24, f"{grown_mib:.1f} MiB")
         hog.close()
         client.close()
