@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 
 #include "proto/error.h"
 #include "proto/utf8.h"
@@ -46,7 +47,20 @@ double signal_value(const Value& v, const std::string& name, double max_magnitud
   return checked_signal(v.number(), name, max_magnitude);
 }
 
-std::vector<double> doubles_from_bin(const Bin& bin, const std::string& field, double max_magnitude) {
+// The name of an array's field, and of its elements: "obs", "obs[3]", "obs[2][3]". Made
+// only for an error message, so a valid request builds no strings.
+struct FieldName {
+  const std::string& base;
+  std::optional<std::size_t> row;  // an element of a batch
+
+  std::string text() const { return row ? base + "[" + std::to_string(*row) + "]" : base; }
+  std::string element(std::size_t i) const { return text() + "[" + std::to_string(i) + "]"; }
+};
+
+bool valid_signal(double d, double max_magnitude) { return std::isfinite(d) && std::abs(d) <= max_magnitude; }
+
+std::vector<double> doubles_from_bin(const Bin& bin, const FieldName& name, double max_magnitude) {
+  const std::string field = name.text();
   if (bin.bytes.size() % sizeof(float) != 0) {
     bad_field(field + " bin has " + std::to_string(bin.bytes.size()) +
               " bytes, expected a multiple of 4 (little-endian float32)");
@@ -55,7 +69,32 @@ std::vector<double> doubles_from_bin(const Bin& bin, const std::string& field, d
   if (!floats.empty()) std::memcpy(floats.data(), bin.bytes.data(), bin.bytes.size());
   std::vector<double> values(floats.begin(), floats.end());
   for (std::size_t i = 0; i < values.size(); ++i) {
-    checked_signal(values[i], field + "[" + std::to_string(i) + "]", max_magnitude);
+    if (!valid_signal(values[i], max_magnitude)) checked_signal(values[i], name.element(i), max_magnitude);
+  }
+  return values;
+}
+
+std::vector<double> signal_values(const Value& v, const FieldName& name, std::optional<std::size_t> expected_size,
+                                  double max_magnitude) {
+  std::vector<double> values;
+  if (const auto* bin = v.get_if<Bin>()) {
+    values = doubles_from_bin(*bin, name, max_magnitude);
+  } else if (const auto* array = v.get_if<Array>()) {
+    values.reserve(array->size());
+    for (std::size_t i = 0; i < array->size(); ++i) {
+      const Value& element = (*array)[i];
+      if (element.is_number() && valid_signal(element.number(), max_magnitude)) {
+        values.push_back(element.number());
+      } else {
+        values.push_back(signal_value(element, name.element(i), max_magnitude));  // throws
+      }
+    }
+  } else {
+    bad_field(name.text() + " must be an array of numbers or float32 bin, got " + describe(v));
+  }
+  if (expected_size && values.size() != *expected_size) {
+    bad_field(name.text() + " has " + std::to_string(values.size()) + " values, expected " +
+              std::to_string(*expected_size));
   }
   return values;
 }
@@ -141,22 +180,7 @@ std::vector<float> float_array(const Value& v, const std::string& field,
 
 std::vector<double> signal_array(const Value& v, const std::string& field, std::optional<std::size_t> expected_size,
                                  double max_magnitude) {
-  std::vector<double> values;
-  if (const auto* bin = v.get_if<Bin>()) {
-    values = doubles_from_bin(*bin, field, max_magnitude);
-  } else if (const auto* array = v.get_if<Array>()) {
-    values.reserve(array->size());
-    for (std::size_t i = 0; i < array->size(); ++i) {
-      values.push_back(signal_value((*array)[i], field + "[" + std::to_string(i) + "]", max_magnitude));
-    }
-  } else {
-    bad_field(field + " must be an array of numbers or float32 bin, got " + describe(v));
-  }
-  if (expected_size && values.size() != *expected_size) {
-    bad_field(field + " has " + std::to_string(values.size()) + " values, expected " +
-              std::to_string(*expected_size));
-  }
-  return values;
+  return signal_values(v, FieldName{field, std::nullopt}, expected_size, max_magnitude);
 }
 
 Observations observations(const Value& v, const std::string& field, std::size_t obs_dim,
@@ -174,7 +198,7 @@ Observations observations(const Value& v, const std::string& field, std::size_t 
     out.rows = array->size();
     out.values.reserve(out.rows * obs_dim);
     for (std::size_t r = 0; r < array->size(); ++r) {
-      const auto row = signal_array((*array)[r], field + "[" + std::to_string(r) + "]", obs_dim, max_magnitude);
+      const auto row = signal_values((*array)[r], FieldName{field, r}, obs_dim, max_magnitude);
       out.values.insert(out.values.end(), row.begin(), row.end());
     }
     return out;
