@@ -1,6 +1,8 @@
 // tcrl-server: the online learning daemon. Environment processes connect over ZeroMQ
 // (DEALER or REQ to this ROUTER), stream observations and rewards, and get actions back
 // while one agent per session learns. proto/PROTOCOL.md is the wire spec.
+#include <malloc.h>
+
 #include <csignal>
 #include <filesystem>
 #include <iostream>
@@ -21,6 +23,15 @@ std::atomic<bool> g_reload_keys{false};
 
 void on_signal(int) { g_stop.store(true); }
 void on_hangup(int) { g_reload_keys.store(true); }
+
+// A large request (a batch act, an observe of many transitions) is decoded into many small
+// allocations and freed at once. With glibc's defaults the heap shrinks back after each and
+// grows again on the next, page-faulting every time: a 790 KB act took 14 ms instead of
+// 3 ms (bench/RESULTS.md, "One connection's flood"). Keep that much freed memory for reuse.
+void keep_freed_memory_for_requests() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // allocations below 32 MiB come from the heap
+  mallopt(M_TRIM_THRESHOLD, 64 << 20);  // and up to 64 MiB freed at its top stays
+}
 
 }  // namespace
 
@@ -115,6 +126,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   options.sync_learner = learner == "sync";
+  keep_freed_memory_for_requests();
   spdlog::set_default_logger(spdlog::stderr_color_mt("tcrl-server"));
   spdlog::set_level(spdlog::level::from_str(log_level));
   use_log_format(log_format);
