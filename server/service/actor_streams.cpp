@@ -1,7 +1,6 @@
 #include "service/actor_streams.h"
 
 #include "proto/error.h"
-#include "service/session.h"
 
 namespace tcrl::service {
 
@@ -36,7 +35,7 @@ ActorStreams::Plan ActorStreams::plan(const StepRequest& step) const {
   return plan;
 }
 
-StepOutcome ActorStreams::step(Session& session, StepRequest step, bool sync, Clock::time_point now) {
+StepOutcome ActorStreams::step(StreamTarget& session, StepRequest step, bool sync, Clock::time_point now) {
   ActorStream& stream = streams_[step.actor];
   size_ = streams_.size();
   stream.last_step = now;

@@ -12,17 +12,37 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "agents/action.h"
 #include "agents/policy.h"
+#include "agents/scaled_feed.h"
 
 namespace tcrl::service {
 
-class Session;
-
 using Clock = std::chrono::steady_clock;
+
+// The end of an episode, recorded with the transition that ends it.
+struct EpisodeEnd {
+  double episode_return = 0.0;
+  std::int64_t length = 0;
+  std::string actor;
+};
+
+// What a stream's step asks of its session. The streams keep the bookkeeping; the session
+// (Session implements this) starts episodes, learns and acts.
+class StreamTarget {
+ public:
+  virtual ~StreamTarget() = default;
+  // An episode starts at obs (raw); the stream's exploration restarts.
+  virtual void begin_episode(std::span<const double> obs, agents::ExplorationState& stream) = 0;
+  // A transition the stream formed (sync: learned inline), with its episode's end if it ends one.
+  virtual void learn(const agents::RawTransition& transition, bool sync, std::optional<EpisodeEnd> episode_end) = 0;
+  // The next action on obs (raw), with the stream's exploration.
+  virtual agents::Action act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) = 0;
+};
 
 // A step request's fields, all read and checked before anything changes.
 struct StepRequest {
@@ -70,9 +90,9 @@ class ActorStreams {
   Plan plan(const StepRequest& step) const;
 
   // Applies a planned step to its stream (made when new): starts an episode, or forms the
-  // transition from the previous step and hands it to session.learn (sync: learned
+  // transition from the previous step and hands it to target.learn (sync: learned
   // inline); then acts on the new observation unless the episode ended.
-  StepOutcome step(Session& session, StepRequest step, bool sync, Clock::time_point now);
+  StepOutcome step(StreamTarget& target, StepRequest step, bool sync, Clock::time_point now);
 
   // Drops the streams whose last step is more than idle before now; returns their names.
   std::vector<std::string> expire_idle(Clock::duration idle, Clock::time_point now);

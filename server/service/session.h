@@ -88,12 +88,6 @@ struct EpisodeRecord {
 };
 
 // What a transition that ends an episode carries besides itself.
-struct EpisodeEnd {
-  double episode_return = 0.0;
-  std::int64_t length = 0;
-  std::string actor;
-};
-
 // Env and gradient steps per second over the last minute, from samples the network
 // thread takes about once a second (network thread only).
 class StepRates {
@@ -137,7 +131,7 @@ struct EpisodeSummary {
   std::optional<double> mean_return_100;  // of the last 100 (or fewer) kept returns
 };
 
-class Session {
+class Session final : public StreamTarget {
  public:
   // Kept episodes (history()); older ones are still counted in episodes().
   static constexpr std::size_t kMaxReturns = 10000;
@@ -205,13 +199,13 @@ class Session {
   std::size_t held_transitions() const { return feed_.held(); }
 
   // Acting from the current snapshot on raw observations (network thread).
-  agents::Action act(std::span<const double> obs, bool explore, agents::ExplorationState& stream);
+  agents::Action act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) override;
   // The act op: row i explores with the session's i-th act stream (DDPG: an OU process of
   // its own that persists across calls); restart_noise restarts those streams first.
   std::vector<agents::Action> act_batch(const std::vector<double>& rows, std::size_t n_rows, bool explore,
                                         bool restart_noise);
   // An episode starts at obs (raw): the running scaling counts it, the stream's noise restarts.
-  void begin_episode(std::span<const double> obs, agents::ExplorationState& stream);
+  void begin_episode(std::span<const double> obs, agents::ExplorationState& stream) override;
   // Calls read with the published policy (its preprocessing and acting nets), which holds
   // still meanwhile; network thread.
   void read_policy(const std::function<void(const agents::Policy&)>& read);
@@ -224,7 +218,8 @@ class Session {
   // and learns it inline (sync) or queues it for the learner (async; the caller checked
   // room()). During the input warm-up it is held, and at its end every held one goes on. A transition that ends an episode carries its return, recorded with it so a
   // snapshot never sees one without the other.
-  void learn(const RawTransition& transition, bool sync, std::optional<EpisodeEnd> episode_end = std::nullopt);
+  void learn(const RawTransition& transition, bool sync, std::optional<EpisodeEnd> episode_end) override;
+  void learn(const RawTransition& transition, bool sync) { learn(transition, sync, std::nullopt); }
   // Called (on the learner's or the writer's thread) when queue space opens for a waiter.
   void set_room_listener(std::function<void()> listener) { room_listener_ = std::move(listener); }
 

@@ -1,10 +1,10 @@
-// Actor streams on their own: forming transitions and episode returns, retries answered
-// once, out-of-order steps refused, and idle expiry on explicit times.
+// Actor streams on their own, against a stand-in for the session: forming transitions and
+// episode returns, retries answered once, out-of-order steps refused, and idle expiry on
+// explicit times.
 #include <catch2/catch.hpp>
 
 #include "proto/error.h"
 #include "service/actor_streams.h"
-#include "service/session.h"
 
 using namespace tcrl;
 using service::ActorStreams;
@@ -13,15 +13,24 @@ using service::StepRequest;
 
 namespace {
 
-service::Session dqn_session() {
-  agents::AgentSpec spec;
-  spec.algo = "dqn";
-  spec.obs_dim = 1;
-  spec.action = agents::ActionSpace::discrete(2);
-  spec.seed = 5;
-  spec.settings["learning_starts"] = 1000.0;
-  return service::Session({"s", "", spec, ""});
-}
+// Records what the streams ask of it; acts 0, 1, 2, ... in turn.
+struct RecordingTarget final : service::StreamTarget {
+  void begin_episode(std::span<const double>, agents::ExplorationState&) override { ++episodes_begun; }
+  void learn(const agents::RawTransition& t, bool, std::optional<service::EpisodeEnd> end) override {
+    transitions.push_back(t);
+    if (end) ends.push_back(*end);
+  }
+  agents::Action act(std::span<const double>, bool, agents::ExplorationState&) override {
+    agents::Action a;
+    a.discrete = actions++;
+    return a;
+  }
+
+  int episodes_begun = 0;
+  int actions = 0;
+  std::vector<agents::RawTransition> transitions;
+  std::vector<service::EpisodeEnd> ends;
+};
 
 StepRequest step(const std::string& actor, double obs, std::optional<double> reward = std::nullopt) {
   StepRequest s;
@@ -34,37 +43,46 @@ StepRequest step(const std::string& actor, double obs, std::optional<double> rew
 }  // namespace
 
 TEST_CASE("a stream forms one transition per step and ends its episode with the summed return", "[streams]") {
-  service::Session session = dqn_session();
+  RecordingTarget session;
   ActorStreams streams;
   const Clock::time_point t0 = Clock::now();
 
   const ActorStreams::Plan first = streams.plan(step("a", 0.0));
   CHECK(first.new_stream);
   CHECK(first.starts_episode);
-  CHECK(streams.step(session, step("a", 0.0), true, t0).action.has_value());
-  CHECK(session.env_steps() == 0);  // starting an episode learns nothing
+  CHECK(streams.step(session, step("a", 0.0), true, t0).action->discrete == 0);
+  CHECK(session.episodes_begun == 1);
+  CHECK(session.transitions.empty());  // starting an episode learns nothing
 
   CHECK_FALSE(streams.plan(step("a", 0.1, 1.5)).starts_episode);
-  CHECK(streams.step(session, step("a", 0.1, 1.5), true, t0).action.has_value());
+  CHECK(streams.step(session, step("a", 0.1, 1.5), true, t0).action->discrete == 1);
   StepRequest last = step("a", 0.2, 2.0);
   last.terminated = true;
   const service::StepOutcome ended = streams.step(session, last, true, t0);
   CHECK_FALSE(ended.action.has_value());
+  CHECK(session.actions == 2);  // no action once the episode ended
   REQUIRE(ended.episode_return.has_value());
   CHECK(*ended.episode_return == 3.5);
   CHECK(ended.episode_length == 2);
-  CHECK(session.env_steps() == 2);
-  REQUIRE(session.history().size() == 1);
-  CHECK(session.history().back().episode_return == 3.5);
-  CHECK(session.history().back().length == 2);
-  CHECK(session.history().back().actor == "a");
-  CHECK(session.history().back().env_steps == session.env_steps());
+  // Each transition joins the previous step's observation and action to this step's reward.
+  REQUIRE(session.transitions.size() == 2);
+  CHECK(session.transitions[0].obs == std::vector<double>{0.0});
+  CHECK(session.transitions[0].action.discrete == 0);
+  CHECK(session.transitions[0].reward == 1.5);
+  CHECK(session.transitions[0].next_obs == std::vector<double>{0.1});
+  CHECK_FALSE(session.transitions[0].terminated);
+  CHECK(session.transitions[1].action.discrete == 1);
+  CHECK(session.transitions[1].terminated);
+  REQUIRE(session.ends.size() == 1);  // recorded with the transition that ends it
+  CHECK(session.ends[0].episode_return == 3.5);
+  CHECK(session.ends[0].length == 2);
+  CHECK(session.ends[0].actor == "a");
   // After the end, the next step starts an episode: no reward is owed.
   CHECK(streams.plan(step("a", 0.0)).starts_episode);
 }
 
 TEST_CASE("a retry of a numbered step is answered again and not learned twice", "[streams]") {
-  service::Session session = dqn_session();
+  RecordingTarget session;
   ActorStreams streams;
   const Clock::time_point t0 = Clock::now();
   StepRequest start = step("a", 0.0);
@@ -73,12 +91,12 @@ TEST_CASE("a retry of a numbered step is answered again and not learned twice", 
   StepRequest next = step("a", 0.5, 1.0);
   next.seq = 2;
   const service::StepOutcome answered = streams.step(session, next, true, t0);
-  REQUIRE(session.env_steps() == 1);
+  REQUIRE(session.transitions.size() == 1);
 
   const ActorStreams::Plan retry = streams.plan(next);
   REQUIRE(retry.repeated != nullptr);
   CHECK(retry.repeated->action->discrete == answered.action->discrete);
-  CHECK(session.env_steps() == 1);
+  CHECK(session.transitions.size() == 1);
 
   // The same seq with another observation is no retry: it is out of order.
   StepRequest other = step("a", 0.7, 1.0);
@@ -91,7 +109,7 @@ TEST_CASE("a retry of a numbered step is answered again and not learned twice", 
 }
 
 TEST_CASE("streams idle for longer than the limit expire and active ones stay", "[streams]") {
-  service::Session session = dqn_session();
+  RecordingTarget session;
   ActorStreams streams;
   const Clock::time_point t0 = Clock::now();
   streams.step(session, step("old", 0.0), true, t0);
