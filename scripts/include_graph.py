@@ -9,47 +9,46 @@ each know the other.
     scripts/include_graph.py [FOLDER ...]    rooms, arrows, cycles, largest rooms
     scripts/include_graph.py --check FOLDER  exit 1 if FOLDER's rooms have a cycle
 
-FOLDERs are paths from the repository's top, e.g. server/service (default: server).
+FOLDERs are paths from the repository's top (--top, default this repository), e.g.
+server/service (default: server).
 """
 import argparse
 import re
 import sys
 from pathlib import Path
 
-TOP = Path(__file__).resolve().parent.parent
-# Where an include "a/b.h" is looked up, in order (the targets' include directories).
-INCLUDE_ROOTS = [TOP / "server", TOP]
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"', re.M)
 
 
-def room_of(path):
+def room_of(path, top):
     """The room a source file belongs to: its path from the top, without the extension."""
-    return str(path.relative_to(TOP).with_suffix(""))
+    return str(path.relative_to(top).with_suffix(""))
 
 
-def resolve(include, including_file):
-    for root in [including_file.parent] + INCLUDE_ROOTS:
+def resolve(include, including_file, top):
+    # Where an include "a/b.h" is looked up, in order (the targets' include directories).
+    for root in [including_file.parent, top / "server", top]:
         candidate = (root / include).resolve()
         if candidate.is_file():
             return candidate
     return None  # a system or generated header
 
 
-def graph(folders):
+def graph(folders, top):
     """{room: set of rooms it includes}, and {room: lines}, for the rooms under folders."""
-    files = [f for folder in folders for f in sorted((TOP / folder).rglob("*")) if f.suffix in (".h", ".cpp")]
+    files = [f for folder in folders for f in sorted((top / folder).rglob("*")) if f.suffix in (".h", ".cpp")]
     arrows, lines = {}, {}
-    inside = {room_of(f) for f in files}
+    inside = {room_of(f, top) for f in files}
     for f in files:
-        room = room_of(f)
+        room = room_of(f, top)
         text = f.read_text()
         lines[room] = lines.get(room, 0) + text.count("\n")
         targets = arrows.setdefault(room, set())
         for include in INCLUDE.findall(text):
-            target = resolve(include, f)
-            if target is None:
+            target = resolve(include, f, top)
+            if target is None or top not in target.parents:
                 continue
-            target_room = room_of(target)
+            target_room = room_of(target, top)
             if target_room != room and target_room in inside:
                 targets.add(target_room)
     return arrows, lines
@@ -94,11 +93,14 @@ def main():
     parser.add_argument("folders", nargs="*", default=["server"])
     parser.add_argument("--check", action="store_true", help="exit 1 when the rooms have a cycle")
     parser.add_argument("--largest", type=int, default=5, help="how many of the largest rooms to list")
+    parser.add_argument("--top", type=Path, default=Path(__file__).resolve().parent.parent,
+                        help="the repository's top folder")
     args = parser.parse_args()
+    top = args.top.resolve()
     for folder in args.folders:
-        if not (TOP / folder).is_dir():
-            parser.error(f"{folder} is not a folder under {TOP}")
-    arrows, lines = graph(args.folders)
+        if not (top / folder).is_dir():
+            parser.error(f"{folder} is not a folder under {top}")
+    arrows, lines = graph(args.folders, top)
     found = cycles(arrows)
     print(f"{len(arrows)} rooms, {sum(len(t) for t in arrows.values())} arrows, {len(found)} cycles")
     for component in found:

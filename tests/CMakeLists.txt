@@ -82,3 +82,11 @@ foreach(name stats paper plant_controllers keep_best)
   set_tests_properties("bench: test_${name}.py" PROPERTIES
                        ENVIRONMENT "TCRL_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+
+# The include graph: the service layer keeps no cycle between its rooms, and the script that
+# measures it finds one when there is one.
+add_test(NAME "the service layer's rooms include each other without a cycle"
+         COMMAND ${TCRL_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/include_graph.py --check server/service)
+add_test(NAME "scripts: test_include_graph.py"
+         COMMAND ${TCRL_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_include_graph.py)
+set_tests_properties("scripts: test_include_graph.py" PROPERTIES ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
