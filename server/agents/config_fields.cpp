@@ -503,7 +503,7 @@ void apply_settings(Config& config, const Settings& settings, const std::string&
     if (!known) {
       std::vector<std::string> names;
       for (const ConfigField& field : fields) names.push_back(field.name);
-      throw ConfigError(name, "unknown config field '" + name + "' for " + algo +
+      throw ConfigError(name, "unknown config field '" + name + "' for " + algo + did_you_mean(name, names) +
                                   "; known: " + join(names, ", "));
     }
   }

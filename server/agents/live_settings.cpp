@@ -99,8 +99,9 @@ void check_live_settings(const std::string& algo, const Settings& changes) {
     }
     const bool known = std::find(fields.begin(), fields.end(), name) != fields.end();
     if (!known) {
-      throw ConfigError(name, "unknown setting '" + name + "' for " + algo + "; a live " + algo +
-                                  " session takes: " + join(live_setting_names(algo), ", "));
+      throw ConfigError(name, "unknown setting '" + name + "' for " + algo + did_you_mean(name, fields) +
+                                  "; a live " +
+                                  algo + " session takes: " + join(live_setting_names(algo), ", "));
     }
     const std::string bare = hybrid ? without_head_prefix(name) : name;
     if (!live_setting(bare)) {

@@ -1,5 +1,6 @@
 #include "agents/settings.h"
 
+#include <algorithm>
 #include <sstream>
 
 namespace tcrl::agents {
@@ -40,6 +41,47 @@ std::string join(const std::vector<std::string>& parts, const std::string& sep) 
     text += parts[i];
   }
   return text;
+}
+
+namespace {
+
+// Edits (insert, delete, replace, swap of neighbours) that turn a into b.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t replace = d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, replace});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  }
+  return d[a.size()][b.size()];
+}
+
+}  // namespace
+
+std::vector<std::string> near_names(const std::string& name, const std::vector<std::string>& known, std::size_t max) {
+  const std::size_t allowed = std::max<std::size_t>(2, name.size() / 3);
+  std::vector<std::pair<std::size_t, std::string>> near;
+  for (const std::string& k : known) {
+    const std::size_t distance = edit_distance(name, k);
+    const bool part = name.size() >= 3 && (k.find(name) != std::string::npos || name.find(k) != std::string::npos);
+    if (distance <= allowed || part) near.emplace_back(part ? std::min(distance, allowed) : distance, k);
+  }
+  std::stable_sort(near.begin(), near.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < near.size() && i < max; ++i) names.push_back(near[i].second);
+  return names;
+}
+
+std::string did_you_mean(const std::string& name, const std::vector<std::string>& known) {
+  std::vector<std::string> near = near_names(name, known);
+  if (near.empty()) return "";
+  const std::string last = near.back();
+  near.pop_back();
+  return " (did you mean " + (near.empty() ? last : join(near, ", ") + " or " + last) + "?)";
 }
 
 }  // namespace tcrl::agents

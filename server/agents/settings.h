@@ -33,4 +33,11 @@ std::string to_text(const SettingValue& value);
 // The parts with sep between them.
 std::string join(const std::vector<std::string>& parts, const std::string& sep);
 
+// The names of known closest to name, for "did you mean": those within a few edits (or
+// containing it, or contained in it), nearest first, at most max of them.
+std::vector<std::string> near_names(const std::string& name, const std::vector<std::string>& known,
+                                    std::size_t max = 3);
+// " (did you mean a or b?)", or "" when no known name is near.
+std::string did_you_mean(const std::string& name, const std::vector<std::string>& known);
+
 }  // namespace tcrl::agents

@@ -171,3 +171,20 @@ TEST_CASE("make_agent refuses unknown algorithms and mismatched spaces", "[confi
   CHECK(field_of({"dqn", 4, agents::ActionSpace::discrete(1), {}, 1}) == "action");
   CHECK(field_of({"dqn", 4, agents::ActionSpace::discrete(2), {{"lr", 0.0}}, 1}) == "lr");
 }
+
+TEST_CASE("a misspelt setting is answered with the names near it", "[config]") {
+  auto [field, message] = error_of("dqn", {{"lrr", 0.1}});
+  CHECK(field == "lrr");
+  CHECK_THAT(message, Contains("(did you mean lr?)"));
+  std::tie(field, message) = error_of("tc-hybrid", {{"dqn_gama", 0.9}});
+  CHECK_THAT(message, Contains("did you mean dqn_gamma"));
+  std::tie(field, message) = error_of("ddpg", {{"xyz", 1.0}});
+  CHECK_THAT(message, !Contains("did you mean") && Contains("known: actor_hidden"));
+
+  const std::vector<std::string> known = {"eps_start", "eps_end", "eps_decay_steps", "gamma", "target_every"};
+  CHECK(agents::near_names("eps_decay", known) == std::vector<std::string>{"eps_decay_steps"});  // a part of it
+  CHECK(agents::near_names("gmama", known) == std::vector<std::string>{"gamma"});                // a swap, a slip
+  CHECK(agents::near_names("eps_strat", known).front() == "eps_start");
+  CHECK(agents::near_names("replay", known).empty());
+  CHECK(agents::did_you_mean("eps_en", known) == " (did you mean eps_end?)");
+}

@@ -203,6 +203,7 @@ TEST_CASE("settings that cannot change live are refused, saying why, and a bad v
   CHECK_THAT(refusal("tc-dqn", {{"gamma", 0.9}}), Catch::Contains("A live session takes: learning, lr, updates_per_step"));
   CHECK_THAT(refusal("ddpg", {{"lr", 0.1}}), Catch::Contains("unknown setting 'lr' for ddpg") &&
                                                  Catch::Contains("actor_lr, critic_lr"));
+  CHECK_THAT(refusal("dqn", {{"updates_per_stp", 2.0}}), Catch::Contains("(did you mean updates_per_step?)"));
   CHECK_THAT(refusal("tc-hybrid", {{"dqn_hidden", std::string("8")}}), Catch::Contains("dqn_hidden cannot change"));
   CHECK_THAT(refusal("dqn", {{"learning", 1.0}}), Catch::Contains("learning must be true or false"));
   CHECK_THAT(refusal("dqn", {}), Catch::Contains("settings is empty"));
