@@ -6,7 +6,8 @@ this backend lives in the source tree and needs nothing: ``pip install ./clients
 then works offline. It builds a pure-Python wheel of the ``tcrl`` folder, and an editable
 wheel (``pip install -e``) that points a .pth file at this checkout. The metadata comes
 from pyproject.toml's [project] table (console scripts from [project.scripts]); the
-version from tcrl/__init__.py.
+version from tcrl/_version.py. It reads nothing outside clients/python, so a copy of that
+folder alone (what a simulator machine gets) installs.
 """
 import base64
 import hashlib
@@ -27,10 +28,8 @@ PACKAGE = "tcrl"
 def _project():
     with open(os.path.join(ROOT, "pyproject.toml"), "rb") as f:
         project = tomllib.load(f)["project"]
-    # The version has one place, the top-level CMakeLists.txt; an installed package carries it
-    # in a generated _version.py.
-    with open(os.path.join(ROOT, "..", "..", "CMakeLists.txt"), encoding="utf-8") as f:
-        project["version"] = re.search(r"project\(tcrl VERSION ([0-9.]+)", f.read()).group(1)
+    with open(os.path.join(ROOT, PACKAGE, "_version.py"), encoding="utf-8") as f:
+        project["version"] = re.search(r'VERSION = "([0-9.]+)"', f.read()).group(1)
     return project
 
 
@@ -78,7 +77,6 @@ def _package_files():
                 path = os.path.join(folder, name)
                 with open(path, "rb") as f:
                     files[os.path.relpath(path, ROOT).replace(os.sep, "/")] = f.read()
-    files[f"{PACKAGE}/_version.py"] = f'VERSION = "{_project()["version"]}"\n'.encode()
     return files
 
 

@@ -17,22 +17,7 @@ from .policy import Policy
 from .residual import Residual
 from .run_loop import RunResult, evaluate, train
 from .session import Session, StepReply
-
-
-def _version():
-    """The project's version: written into an installed package, else read where it is kept."""
-    try:
-        from ._version import VERSION
-        return VERSION
-    except ImportError:  # running from the source tree
-        import os
-        import re
-        cmake = os.path.join(os.path.dirname(__file__), "..", "..", "..", "CMakeLists.txt")
-        with open(cmake, encoding="utf-8") as f:
-            return re.search(r"project\(tcrl VERSION ([0-9.]+)", f.read()).group(1)
-
-
-__version__ = _version()
+from ._version import VERSION as __version__
 
 __all__ = ["Client", "Connection", "Session", "StepReply", "Policy", "Residual", "RunResult", "train", "evaluate", "TcrlError",
            "BadMessage", "BadVersion", "UnknownOp", "BadField", "UnknownSession", "LimitExceeded", "Unavailable",

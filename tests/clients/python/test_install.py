@@ -1,7 +1,9 @@
 """`pip install ./clients/python` works offline: the package's in-tree build backend needs
-nothing from PyPI, and the Debian packages satisfy its dependencies."""
+nothing from PyPI, and the Debian packages satisfy its dependencies. A copy of
+clients/python alone installs too, and the package's version is the project's."""
 import os
 import re
+import shutil
 import subprocess
 import sys
 
@@ -43,3 +45,19 @@ def test_pip_installs_a_wheel_and_an_editable_checkout(tmp_path):
     assert editable.returncode == 0, editable.stdout + editable.stderr
     path, version = imported_from(venv, str(tmp_path))
     assert path == os.path.join(PACKAGE, "tcrl", "__init__.py") and version == project_version()
+
+
+def test_the_package_version_is_the_projects():
+    with open(os.path.join(PACKAGE, "tcrl", "_version.py"), encoding="utf-8") as f:
+        assert re.search(r'VERSION = "([0-9.]+)"', f.read()).group(1) == project_version()
+
+
+def test_a_copy_of_the_package_folder_alone_installs(tmp_path):
+    copy = tmp_path / "python"  # what a simulator machine gets: no CMakeLists.txt above it
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    venv = str(tmp_path / "venv")
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", venv], check=True)
+    installed = pip_install(venv, str(copy))
+    assert installed.returncode == 0, installed.stdout + installed.stderr
+    path, version = imported_from(venv, str(tmp_path))
+    assert path.startswith(venv) and version == project_version()
