@@ -69,6 +69,8 @@ class SessionCollector : public prometheus::Collectable {
     FamilyBuilder skipped("tcrl_target_updates_skipped_total", "Target updates the TC gate refused",
                           MetricType::Counter);
     FamilyBuilder replay("tcrl_replay_size", "Transitions in the session's replay buffer", MetricType::Gauge);
+    FamilyBuilder learning("tcrl_learning", "1 while the session learns, 0 once configure turned learning off",
+                           MetricType::Gauge);
     FamilyBuilder lag("tcrl_learner_lag", "Transitions received that the session's learner has not taken yet",
                       MetricType::Gauge);
     FamilyBuilder checkpoint_age("tcrl_checkpoint_age_seconds", "Seconds since the session's last good checkpoint",
@@ -96,6 +98,7 @@ class SessionCollector : public prometheus::Collectable {
       target_updates.add(static_cast<double>(agent.target_updates), labels);
       skipped.add(static_cast<double>(agent.skipped_target_updates), labels);
       replay.add(static_cast<double>(agent.replay_size), labels);
+      learning.add(agent.learning ? 1.0 : 0.0, labels);
       lag.add(static_cast<double>(session->pending()), labels);
       if (const auto written = session->checkpoint_status().written_at) {
         checkpoint_age.add(std::max(0.0, std::chrono::duration<double>(now - *written).count()), labels);
@@ -109,8 +112,8 @@ class SessionCollector : public prometheus::Collectable {
 
     std::vector<MetricFamily> families;
     for (FamilyBuilder* f : {&sessions, &streams, &env_steps, &gradient_steps, &episodes, &last_return, &mean_return,
-                             &td_loss, &tc_loss, &target_updates, &skipped, &replay, &lag, &checkpoint_age, &resident,
-                             &virtual_memory}) {
+                             &td_loss, &tc_loss, &target_updates, &skipped, &replay, &learning, &lag, &checkpoint_age,
+                             &resident, &virtual_memory}) {
       families.push_back(std::move(f->family));
     }
     return families;

@@ -96,6 +96,7 @@ def test_a_scrape_while_clients_train_matches_stats():
                 assert series(samples, "tcrl_replay_size", **labels) == [stats["replay_size"]]
                 assert series(samples, "tcrl_td_loss", **labels) == [pytest.approx(stats["td_loss"])]
                 assert series(samples, "tcrl_learner_lag", **labels) == [0]
+                assert series(samples, "tcrl_learning", **labels) == [1]
                 assert stats["td_loss"] > 0 and stats["gradient_steps"] > 0
             assert series(samples, "tcrl_sessions") == [2]
             assert series(samples, "tcrl_actor_streams") == [2]
@@ -103,6 +104,10 @@ def test_a_scrape_while_clients_train_matches_stats():
             assert series(samples, "tcrl_requests_total", op="create", code="ok") == [2]
             assert series(samples, "tcrl_request_duration_seconds_bucket", op="step", le="+Inf")[0] >= 700
             assert series(samples, "process_resident_memory_bytes")[0] > 1e6
+
+            b.configure(learning=False)
+            assert series(scrape(url), "tcrl_learning", session=b.id) == [0]
+            assert series(scrape(url), "tcrl_learning", session=a.id) == [1]
 
             with pytest.raises(tcrl.UnknownSession):
                 client.request("stats", session="0000000000000000")
