@@ -30,9 +30,26 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup.sh: all ${#packages[@]} packages already installed"
-  exit 0
+else
+  echo "setup.sh: installing ${missing[*]}"
+  "${as_root[@]}" apt-get update -qq
+  "${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-echo "setup.sh: installing ${missing[*]}"
-"${as_root[@]}" apt-get update -qq
-"${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# onnxruntime-node from npm: a real ONNX runtime (CPU binaries in the package) that the
+# export tests run exported policies through; Debian's onnx has none. Optional: without
+# node and npm, those checks are skipped and say why.
+node_dir=${TCRL_NODE_DIR:-$HOME/.cache/tcrl/node}
+onnxruntime_version=1.31.1
+if [ -f "$node_dir/node_modules/onnxruntime-node/package.json" ] &&
+   grep -q "\"version\": \"$onnxruntime_version\"" "$node_dir/node_modules/onnxruntime-node/package.json"; then
+  echo "setup.sh: onnxruntime-node $onnxruntime_version already in $node_dir"
+elif command -v npm >/dev/null 2>&1; then
+  echo "setup.sh: installing onnxruntime-node $onnxruntime_version into $node_dir"
+  mkdir -p "$node_dir"
+  npm install --ignore-scripts --no-audit --no-fund --loglevel=error --prefix "$node_dir" \
+    "onnxruntime-node@$onnxruntime_version" >/dev/null ||
+    echo "setup.sh: npm could not install onnxruntime-node; the ONNX runtime checks will be skipped" >&2
+else
+  echo "setup.sh: no npm here, so no onnxruntime-node; the ONNX runtime checks will be skipped" >&2
+fi

@@ -1,5 +1,6 @@
 """A session's exported greedy policy, as the portable tcrl-policy file and as ONNX, gives
-the server's greedy actions without the server, for every kind of session."""
+the server's greedy actions without the server, for every kind of session. The ONNX file
+runs through a numpy evaluator of its operators and through onnxruntime, a real runtime."""
 import os
 import subprocess
 import sys
@@ -8,6 +9,7 @@ import numpy as np
 import onnx
 import pytest
 
+import onnx_node
 import tcrl
 from onnx_numpy import run
 
@@ -72,6 +74,10 @@ def test_the_exported_policy_acts_as_the_server_does(client, kind, tmp_path):
     model = onnx.load(onnx_path)
     onnx.checker.check_model(model)
     from_onnx = run(model, {"obs": obs.astype(np.float64)})
+    # With onnxruntime at hand (scripts/setup.sh installs it), the ONNX file is run by it too.
+    runs = [from_onnx]
+    if onnx_node.missing() is None:
+        runs.append(onnx_node.run(onnx_path, {"obs": obs.astype(np.float64)}))
 
     # float32 sums in another order may flip a near-tie of Q-values; nowhere else may they differ.
     if policy.output != "box":
@@ -80,17 +86,17 @@ def test_the_exported_policy_acts_as_the_server_does(client, kind, tmp_path):
     if policy.output == "argmax":
         server = np.asarray(server)
         assert clear.sum() > 900
-        for actions in (loaded.act(obs), from_onnx[0]):
+        for actions in [loaded.act(obs)] + [r[0] for r in runs]:
             assert np.array_equal(actions[clear], server[clear])
     elif policy.output == "box":
-        for actions in (loaded.act(obs), from_onnx[0]):
+        for actions in [loaded.act(obs)] + [r[0] for r in runs]:
             np.testing.assert_allclose(actions, np.asarray(server), rtol=0, atol=1e-5)
     else:
         server_k = np.array([k for k, _ in server])
         server_box = np.stack([a for _, a in server])
         mine = loaded.act(obs)
         assert clear.sum() > 900 and len(set(server_k[clear])) > 1  # the choice varies across observations
-        for k, box in ((np.array([k for k, _ in mine]), np.stack([a for _, a in mine])), tuple(from_onnx)):
+        for k, box in [(np.array([k for k, _ in mine]), np.stack([a for _, a in mine]))] + [tuple(r) for r in runs]:
             assert np.array_equal(k[clear], server_k[clear])
             np.testing.assert_allclose(box[clear], server_box[clear], rtol=0, atol=1e-5)
     # One observation gives what the batch gave for it.
@@ -107,6 +113,17 @@ def _q_values(policy, obs):
         h = h @ weight + bias
         h = np.maximum(h, 0) if activation == "relu" else np.tanh(h) if activation == "tanh" else h
     return h
+
+
+@pytest.mark.skipif(onnx_node.missing() is not None, reason=f"no ONNX runtime: {onnx_node.missing()}")
+def test_onnxruntime_loads_and_runs_an_exported_hybrid_policy(client, tmp_path):
+    session = trained(client, "hybrid")
+    obs = raw_observations("hybrid", 50, np.random.default_rng(3))
+    path = str(tmp_path / "policy.onnx")
+    session.export().to_onnx(path)
+    k, box = onnx_node.run(path, {"obs": obs})
+    assert k.dtype == np.int64 and k.shape == (50,) and box.shape == (50, 2)
+    assert np.isfinite(box).all() and ((box >= [-1.0, 0.0]) & (box <= [1.0, 2.0])).all()
 
 
 def test_a_policy_file_is_refused_when_it_is_not_one(tmp_path):
