@@ -1,12 +1,13 @@
 """The tcrl command (or python3 -m tcrl): look at and manage the sessions of a running
 tcrl-server.
 
-    tcrl [--endpoint E] [--server-key S.key --client-key C.key_secret] hello | list | save SESSION | close SESSION
+    tcrl [--endpoint E] [--server-key S.key --client-key C.key_secret] hello | list [--settings] | save SESSION | close SESSION
     tcrl ... stats SESSION [--history N | --since K | --returns] | export SESSION out.onnx | out.json
     tcrl ... watch [--interval S]   (a live view of every session until Ctrl-C)
     tcrl ... configure SESSION KEY=VALUE ...   (live settings: learning=false, lr=5e-4, ...)
 
-stats prints the session's statistics and summary without the episode returns; --history
+list prints each session without its settings (stats SESSION shows them); --settings adds
+them. stats prints the session's statistics and summary without the episode returns; --history
 N adds its last N episodes (return, length, env step, time, actor), --since K those from
 episode K on, --returns every kept return as before.
 
@@ -43,7 +44,8 @@ def make_parser():
                         help="with --server-key: this client's NAME.key_secret (default: $TCRL_CLIENT_KEY)")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands.add_parser("hello", help="the server's version, algorithms and limits")
-    commands.add_parser("list", help="every session: id, algo, name, obs_dim, env_steps, episodes")
+    listing = commands.add_parser("list", help="every session: id, algo, name, obs_dim, action, env_steps, episodes")
+    listing.add_argument("--settings", action="store_true", help="also each session's every setting")
     stats = commands.add_parser("stats", help="a session's learning statistics and summary")
     stats.add_argument("session", help="session id")
     history = stats.add_mutually_exclusive_group()
@@ -124,6 +126,9 @@ def main(argv=None):
                 reply = client.hello()
             elif args.command == "list":
                 reply = client.list()
+                if not args.settings:
+                    for session in reply:
+                        session.pop("config", None)
             elif args.command == "export":
                 reply = export(client, args.session, args.path)
             elif args.command == "stats":

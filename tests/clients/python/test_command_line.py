@@ -28,6 +28,9 @@ def test_the_command_line_shows_and_manages_sessions(start_server, tmp_path):
     assert hello.returncode == 0 and json.loads(hello.stdout)["server"] == "tcrl"
     listed = json.loads(tcrl_command("--endpoint", endpoint, "list").stdout)
     assert [(s["session"], s["name"]) for s in listed] == [(session.id, "chiller")]
+    assert "config" not in listed[0] and listed[0]["env_steps"] == 1  # one line's worth, not every setting
+    with_settings = json.loads(tcrl_command("--endpoint", endpoint, "list", "--settings").stdout)
+    assert with_settings[0]["config"]["gamma"] == "0.995"  # DQN's default
     stats = json.loads(tcrl_command("--endpoint", endpoint, "stats", session.id).stdout)["stats"]
     assert "returns" not in stats and stats["summary"]["episodes"] == 1 and stats["summary"]["last_return"] == 1.0
     assert stats["algo"] == "dqn" and stats["action"] == {"n": 2} and "gamma" in stats["config"]
