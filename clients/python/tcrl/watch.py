@@ -4,12 +4,17 @@ sparkline of the last 100 returns, the smoothed losses, the learner lag, the act
 the inputs are scaled (grad/s reads "off" for a session whose learning is switched off by
 configure; "warm-up" while a session gathers its input statistics; a "!" after the scaling
 marks a session that said something of its inputs, printed in full under the table).
-Each refresh costs one list and one small stats request per session."""
+The most recently active sessions come first; a session idle for more than IDLE_SECONDS
+shows 0 steps per second (the server's rates are over the last minute). Columns that do
+not fit the terminal's width are left out, the least needed first. Each refresh costs one
+list and one small stats request per session."""
 import math
+import shutil
 import sys
 import time
 
 SPARK = "▁▂▃▄▅▆▇█"
+IDLE_SECONDS = 10
 
 
 def sparkline(values, width=24):
@@ -52,44 +57,59 @@ def _inputs(stats):
     return text + ("!" if stats.get("input_warning") else "")
 
 
-def session_rows(client):
-    """One row of text fields per session the client may reach."""
+HEADER = ["name", "session", "algo", "env steps", "env/s", "grad/s", "mean100", "last 100 returns", "td loss",
+          "tc loss", "lag", "actors / idle", "inputs"]
+# The columns left out first when the table is wider than the terminal, in that order.
+DROPPED_FIRST = ["session", "tc loss", "lag", "inputs", "grad/s", "last 100 returns", "td loss", "actors / idle"]
+
+
+def session_rows(client, now=None):
+    """One row of text fields per session the client may reach, the most recently active first."""
     rows = []
-    now = time.time()
+    now = time.time() if now is None else now
     for entry in client.list():
         if entry.get("restoring"):
-            rows.append([entry["session"], "(restoring)"] + [""] * 11)
+            rows.append((math.inf, [entry["session"], "(restoring)"] + [""] * 11))
             continue
         try:
             stats = client.request("stats", session=entry["session"], last_episodes=100)["stats"]
         except Exception as e:  # closed between list and stats, say: shown, not fatal
-            rows.append([entry["session"], f"({e})"] + [""] * 11)
+            rows.append((math.inf, [entry["session"], f"({e})"] + [""] * 11))
             continue
         summary = stats.get("summary", {})
-        rows.append([stats.get("name") or entry["session"], entry["session"], stats.get("algo", ""),
-                     str(stats.get("env_steps", "")), _number(summary.get("env_steps_per_s"), 0),
-                     _number(summary.get("gradient_steps_per_s"), 0) if stats.get("learning", True) else "off",
-                     _number(summary.get("mean_return_100")),
-                     sparkline(stats.get("returns", [])), _number(summary.get("td_loss"), 4),
-                     _number(summary.get("tc_loss"), 4), str(stats.get("pending_transitions", "")),
-                     f"{stats.get('actors', '')} / {_ago(max(0.0, now - (stats.get('last_active_at') or now)))}",
-                     _inputs(stats)])
+        idle = max(0.0, now - (stats.get("last_active_at") or now))
+        env_rate = 0.0 if idle > IDLE_SECONDS else summary.get("env_steps_per_s")
+        grad_rate = 0.0 if idle > IDLE_SECONDS and not stats.get("pending_transitions") else summary.get(
+            "gradient_steps_per_s")
+        row = [stats.get("name") or entry["session"], entry["session"], stats.get("algo", ""),
+               str(stats.get("env_steps", "")), _number(env_rate, 0),
+               _number(grad_rate, 0) if stats.get("learning", True) else "off",
+               _number(summary.get("mean_return_100")),
+               sparkline(stats.get("returns", []), width=16), _number(summary.get("td_loss"), 4),
+               _number(summary.get("tc_loss"), 4), str(stats.get("pending_transitions", "")),
+               f"{stats.get('actors', '')} / {_ago(idle)}", _inputs(stats)]
         if stats.get("input_warning"):
-            rows[-1].append(stats["input_warning"])  # not a column: printed under the table
-    return rows
+            row.append(stats["input_warning"])  # not a column: printed under the table
+        rows.append((idle, row))
+    rows.sort(key=lambda r: r[0])  # stable: the server's order among equals
+    return [row for _, row in rows]
 
 
-HEADER = ["name", "session", "algo", "env steps", "env/s", "grad/s", "mean100", "last 100 returns", "td loss",
-          "tc loss", "lag", "actors / idle", "inputs"]
-
-
-def render(endpoint, rows):
-    """The screen: a title line and the table, columns padded to their widest cell."""
+def render(endpoint, rows, width=None):
+    """The screen: a title line and the table, columns padded to their widest cell, those
+    that do not fit in width characters (default: the terminal's) left out."""
+    width = shutil.get_terminal_size((100, 24)).columns if width is None else width
     table = [HEADER] + rows
-    widths = [max(len(str(row[i])) for row in table) for i in range(len(HEADER))]
+    widths = {c: max(len(str(row[i])) for row in table) for i, c in enumerate(HEADER)}
+    shown = list(HEADER)
+    for column in DROPPED_FIRST:
+        if sum(widths[c] for c in shown) + 2 * (len(shown) - 1) <= width:
+            break
+        shown.remove(column)
+    index = [HEADER.index(c) for c in shown]
     lines = [f"tcrl watch  {endpoint}  {time.strftime('%H:%M:%S')}  {len(rows)} sessions  (Ctrl-C to stop)", ""]
     for row in table:
-        lines.append("  ".join(str(cell).ljust(width) for cell, width in zip(row, widths)).rstrip())
+        lines.append("  ".join(str(row[i]).ljust(widths[HEADER[i]]) for i in index).rstrip())
     notes = [f"! {row[0]}: {row[len(HEADER)]}" for row in rows if len(row) > len(HEADER)]
     if notes:
         lines += [""] + notes

@@ -89,3 +89,23 @@ def test_watch_shows_how_inputs_are_scaled_and_what_a_session_said_of_them(endpo
         rows = session_rows(client)
         assert rows[0][column] == "running!"
         assert "! heat-pump: observation 0 reached" in render("tcp://x", rows)
+
+
+def test_the_active_session_comes_first_an_idle_one_shows_no_rate_and_rows_fit_80_columns(endpoint):
+    from tcrl.watch import HEADER, IDLE_SECONDS, render, session_rows
+    with tcrl.Client(endpoint) as client:
+        old = client.create_session(algo="dqn", obs_dim=2, action={"n": 2}, name="boiler-with-a-long-name")
+        drive(old, 2)
+        new = client.create_session(algo="tc-hybrid", obs_dim=2, action={"n": 2, "low": [0.0], "high": [1.0]},
+                                    name="chiller")
+        drive(new, 2)
+        rows = session_rows(client)
+        assert [r[0] for r in rows] == ["chiller", "boiler-with-a-long-name"]
+        later = session_rows(client, now=time.time() + IDLE_SECONDS + 5)
+        assert {r[HEADER.index("env/s")] for r in later} == {"0"}
+        screen = render("tcp://127.0.0.1:5555", rows, width=80)
+        table = screen.splitlines()[2:]
+        assert all(len(line) <= 80 for line in table), screen
+        assert table[0].split()[:4] == ["name", "algo", "env", "steps"] and "mean100" in table[0]
+        wide = render("tcp://127.0.0.1:5555", rows, width=250).splitlines()[2]
+        assert all(column in wide for column in HEADER)
