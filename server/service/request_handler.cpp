@@ -133,7 +133,10 @@ std::string RequestHandler::refuse(std::string_view body, const std::string& mes
 ops::OpResult RequestHandler::run(const Route& route, Request& request) {
   access_->check_client(request.client, request.chose_routing_id);
   if (route.needs_session) {
-    request.session = registry_.find(proto::string_field(request.body, "session"));
+    const std::string id = proto::string_field(request.body, "session");
+    // A session being restored answers unavailable, but only to a client that may reach it.
+    if (const auto owner = registry_.restoring_owner(id)) access_->check_owner(request.client, request.op, id, *owner);
+    request.session = registry_.find(id);
     const SessionInfo& info = request.session->info();
     access_->check_owner(request.client, request.op, info.id, info.owner);
   }

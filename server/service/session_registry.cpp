@@ -20,8 +20,7 @@ SessionRegistry::SessionRegistry(const ServerOptions& options, std::function<voi
     : max_sessions_(options.max_sessions),
       max_session_mb_(options.max_session_mb),
       max_total_mb_(options.max_total_mb),
-      room_listener_(std::move(room_listener)),
-      id_rng_(std::random_device{}()) {}
+      room_listener_(std::move(room_listener)) {}
 
 void SessionRegistry::check_count_locked() const {
   if (sessions_.size() + closing_.size() + restoring_.size() >= max_sessions_) {
@@ -66,7 +65,8 @@ std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::Agent
     std::lock_guard lock(mutex_);
     do {
       char text[17];
-      std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(id_rng_()));
+      const std::uint64_t draw = (static_cast<std::uint64_t>(id_source_()) << 32) | id_source_();
+      std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(draw));
       id = text;
     } while (sessions_.count(id) > 0 || restoring_.count(id) > 0);
   }
@@ -105,6 +105,13 @@ std::shared_ptr<Session> SessionRegistry::find(const std::string& id) const {
 void SessionRegistry::expect_restore(const std::map<std::string, std::string>& owners) {
   std::lock_guard lock(mutex_);
   restoring_.insert(owners.begin(), owners.end());
+}
+
+std::optional<std::string> SessionRegistry::restoring_owner(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  const auto found = restoring_.find(id);
+  if (found == restoring_.end()) return std::nullopt;
+  return found->second;
 }
 
 void SessionRegistry::restore_done(const std::string& id) {

@@ -7,11 +7,12 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <random>
 #include <set>
 #include <string>
 #include <vector>
 
-#include "nn/rng.h"
 #include "service/server_options.h"
 #include "service/session.h"
 
@@ -46,6 +47,8 @@ class SessionRegistry {
   void expect_restore(const std::map<std::string, std::string>& owners);
   void restore_done(const std::string& id);
   std::map<std::string, std::string> restoring() const;
+  // The owner of a session being restored; none when id is not being restored.
+  std::optional<std::string> restoring_owner(const std::string& id) const;
   // Null when there is no such session.
   std::shared_ptr<Session> find_if_open(const std::string& id) const;
   // Throws proto::ProtocolError (unknown_session).
@@ -72,7 +75,7 @@ class SessionRegistry {
   std::map<std::string, std::shared_ptr<Session>> sessions_;
   std::map<std::string, std::shared_ptr<Session>> closing_;  // still in memory, still counted
   std::map<std::string, std::string> restoring_;  // id -> owner
-  nn::Rng id_rng_;
+  std::random_device id_source_;  // the kernel's random numbers: one id tells nothing of the next
 };
 
 }  // namespace tcrl::service

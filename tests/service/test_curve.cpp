@@ -9,6 +9,8 @@
 #include "proto/curve_certificate.h"
 #include "raw_client.h"
 #include "reply_fields.h"
+#include "service/client_keys.h"
+#include "service/request_handler.h"
 #include "service/router_loop.h"
 #include "test_server.h"
 
@@ -318,6 +320,29 @@ TEST_CASE("with CURVE, a FIFO or an oversized file among the keys is refused, no
   server.server().client_keys()->reload();
   CHECK(at(at(root->call({{"op", "hello"}}), "client"), "admin") == Value(true));
   CHECK(server.server().client_keys()->size() == 3);  // alice, bob, root: not the FIFO
+  fs::remove_all(state);
+}
+
+TEST_CASE("with CURVE, a session being restored answers unavailable to its owner and admins only", "[curve]") {
+  const Keys keys(testing::fresh_state_dir("curve-keys-restoring"));
+  const auto state = testing::fresh_state_dir("curve-restoring");
+  const service::ServerOptions options = keys.options(state);
+  const service::ClientKeys client_keys(keys.dir / "authorized", state / "admin-keys");
+  service::SessionRegistry registry(options);
+  service::Mailbox mailbox;
+  service::RequestHandler handler(options, registry, nullptr, nullptr, mailbox, &client_keys);
+  auto call = [&](const std::string& who, Map body) {
+    body.insert(body.begin(), {"v", 1});
+    const auto reply = handler.handle("peer", proto::encode(Value(std::move(body))), keys.client(who).client.public_key);
+    REQUIRE(reply.has_value());
+    return text(at(proto::decode(*reply, 1 << 20), "error"), "code");
+  };
+  const std::string id = "0123456789abcdef";
+  registry.expect_restore({{id, keys.client("alice").client.public_key}});
+  CHECK(call("alice", {{"op", "stats"}, {"session", id}}) == "unavailable");
+  CHECK(call("root", {{"op", "stats"}, {"session", id}}) == "unavailable");
+  CHECK(call("bob", {{"op", "stats"}, {"session", id}}) == "unauthorized");
+  CHECK(call("bob", {{"op", "close"}, {"session", id}}) == "unauthorized");
   fs::remove_all(state);
 }
 
