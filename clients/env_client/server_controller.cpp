@@ -2,6 +2,8 @@
 
 #include "clients/residual.h"
 
+#include <iostream>
+
 #include "proto/value_json.h"
 
 namespace tcrl::clients {
@@ -71,6 +73,10 @@ envs::EnvAction ServerController::begin_episode(const std::vector<double>& obs) 
   const Value reply = client_.call(
       {{"op", "step"}, {"session", session_}, {"actor", actor_}, {"obs", obs_value(obs)}, {"reset", true},
        {"seq", next_seq_++}});
+  // The stream was another connection's (a process before a restart, or one that shares the name).
+  if (const Value* warning = reply.find("actor_warning"); warning && warning->get_if<std::string>()) {
+    std::cerr << "warning: " << *warning->get_if<std::string>() << '\n';
+  }
   return to_env_action(field(reply, "action"));
 }
 

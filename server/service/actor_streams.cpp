@@ -4,7 +4,16 @@
 
 namespace tcrl::service {
 
-ActorStreams::Plan ActorStreams::plan(const StepRequest& step) const {
+namespace {
+
+// The step another connection than the stream's sends: the next of the stream's numbering.
+bool continues(const StepRequest& step, const ActorStream& stream) {
+  return !step.reset && step.seq && stream.last_seq && *step.seq == *stream.last_seq + 1;
+}
+
+}  // namespace
+
+ActorStreams::Plan ActorStreams::plan(const StepRequest& step, Clock::time_point now) const {
   Plan plan;
   const auto it = streams_.find(step.actor);
   plan.new_stream = it == streams_.end();
@@ -17,6 +26,21 @@ ActorStreams::Plan ActorStreams::plan(const StepRequest& step) const {
     if (step.seq && stream.last_seq && *step.seq == *stream.last_seq && step.obs == stream.last_obs) {
       plan.repeated = &stream.last_outcome;
       return plan;
+    }
+    if (step.connection != stream.connection && !continues(step, stream)) {
+      if (!step.reset) {
+        const std::string when =
+            stream.taken_over
+                ? " (another connection started an episode on it " +
+                      std::to_string(std::chrono::duration_cast<std::chrono::seconds>(now - *stream.taken_over).count()) +
+                      " s ago)"
+                : "";
+        throw proto::ProtocolError(proto::code::kBadField,
+                                   "actor \"" + step.actor + "\" is being stepped by another connection" + when +
+                                       ": two env processes may be using this actor name. Give each process its own "
+                                       "(--actor NAME, or actor= in Python); a restarted process starts with reset");
+      }
+      plan.takes_over = true;
     }
     plan.starts_episode = step.reset || !stream.prev_obs;
     if (step.seq && stream.last_seq && *step.seq <= *stream.last_seq && !step.reset) {
@@ -40,6 +64,14 @@ StepOutcome ActorStreams::step(StreamTarget& session, StepRequest step, bool syn
   size_ = streams_.size();
   stream.last_step = now;
   StepOutcome outcome;
+  if (!stream.connection.empty() && stream.connection != step.connection && step.reset) {
+    stream.taken_over = now;
+    outcome.actor_warning = "actor \"" + step.actor +
+                            "\" was stepped by another connection until now, and its episode there ends here. If "
+                            "that was another process, give each process its own actor name (--actor NAME, or "
+                            "actor= in Python)";
+  }
+  stream.connection = step.connection;
   if (step.reset || !stream.prev_obs) {
     stream.episode_return = 0.0;
     stream.episode_length = 0;

@@ -3,6 +3,12 @@
 // the episode's return and length, and its last numbered step's outcome, so that a retry
 // is answered again instead of applied twice.
 //
+// A stream belongs to the connection that stepped it last. Another connection may go on
+// with it only by retrying its last step or sending the next one in its numbering (a
+// client that reconnected), or by starting an episode (a restarted client; its reply
+// warns that the stream was someone else's). Any other step from another connection is
+// refused: two processes stepping one actor name would splice their plants' observations.
+//
 // Network thread only, but size(), which any thread may read (for the memory limits).
 // Times are passed in, so expiry can be tested without waiting.
 #pragma once
@@ -46,6 +52,7 @@ class StreamTarget {
 
 // A step request's fields, all read and checked before anything changes.
 struct StepRequest {
+  std::string connection;  // who sent it (the ROUTER routing id)
   std::string actor;
   std::vector<double> obs;  // raw, as sent
   bool reset = false;
@@ -61,6 +68,7 @@ struct StepOutcome {
   std::optional<agents::Action> action;  // none when the step ended the episode
   std::optional<double> episode_return;  // with episode_length, when it ended the episode
   std::int64_t episode_length = 0;
+  std::string actor_warning;  // the step took the stream over from another connection
 };
 
 // One env process's stream: what its next step needs to form a transition.
@@ -75,6 +83,8 @@ struct ActorStream {
   std::vector<double> last_obs;
   StepOutcome last_outcome;
   Clock::time_point last_step;  // for --actor-idle-seconds
+  std::string connection;       // the one that stepped it last
+  std::optional<Clock::time_point> taken_over;  // when another connection last took it with a reset
 };
 
 class ActorStreams {
@@ -84,10 +94,12 @@ class ActorStreams {
     const StepOutcome* repeated = nullptr;  // a retry of the stream's last numbered step: answer this again
     bool new_stream = false;
     bool starts_episode = false;  // then it learns nothing and needs no room in the learner's queue
+    bool takes_over = false;      // from another connection, by starting an episode
   };
   // Throws proto::ProtocolError (bad_field) for a step that does not follow its stream's
-  // last one (seq) or lacks the reward it owes.
-  Plan plan(const StepRequest& step) const;
+  // last one (seq), lacks the reward it owes, or comes from another connection than the
+  // stream's without continuing it (see above).
+  Plan plan(const StepRequest& step, Clock::time_point now) const;
 
   // Applies a planned step to its stream (made when new): starts an episode, or forms the
   // transition from the previous step and hands it to target.learn (sync: learned

@@ -106,6 +106,7 @@ Map step_reply(const StepOutcome& outcome, bool repeated) {
   }
   reply.emplace_back("action", outcome.action ? action_value(*outcome.action) : Value());
   if (repeated) reply.emplace_back("repeated", true);
+  if (!outcome.actor_warning.empty()) reply.emplace_back("actor_warning", outcome.actor_warning);
   return reply;
 }
 

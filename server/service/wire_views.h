@@ -37,7 +37,8 @@ proto::Value episode_value(std::int64_t episode, const EpisodeRecord& record);
 // each setting's old and new value.
 proto::Map config_change_fields(const ConfigChange& change);
 // A step's reply: the next action, or the episode's end (its return and length, and no
-// action); repeated when it answers a retry again.
+// action); repeated when it answers a retry again; actor_warning when it took its stream
+// over from another connection.
 proto::Map step_reply(const StepOutcome& outcome, bool repeated);
 
 // Bytes of an act reply for rows actions, at most.

@@ -47,14 +47,14 @@ TEST_CASE("a stream forms one transition per step and ends its episode with the 
   ActorStreams streams;
   const Clock::time_point t0 = Clock::now();
 
-  const ActorStreams::Plan first = streams.plan(step("a", 0.0));
+  const ActorStreams::Plan first = streams.plan(step("a", 0.0), t0);
   CHECK(first.new_stream);
   CHECK(first.starts_episode);
   CHECK(streams.step(session, step("a", 0.0), true, t0).action->discrete == 0);
   CHECK(session.episodes_begun == 1);
   CHECK(session.transitions.empty());  // starting an episode learns nothing
 
-  CHECK_FALSE(streams.plan(step("a", 0.1, 1.5)).starts_episode);
+  CHECK_FALSE(streams.plan(step("a", 0.1, 1.5), t0).starts_episode);
   CHECK(streams.step(session, step("a", 0.1, 1.5), true, t0).action->discrete == 1);
   StepRequest last = step("a", 0.2, 2.0);
   last.terminated = true;
@@ -78,7 +78,7 @@ TEST_CASE("a stream forms one transition per step and ends its episode with the 
   CHECK(session.ends[0].length == 2);
   CHECK(session.ends[0].actor == "a");
   // After the end, the next step starts an episode: no reward is owed.
-  CHECK(streams.plan(step("a", 0.0)).starts_episode);
+  CHECK(streams.plan(step("a", 0.0), t0).starts_episode);
 }
 
 TEST_CASE("a retry of a numbered step is answered again and not learned twice", "[streams]") {
@@ -93,7 +93,7 @@ TEST_CASE("a retry of a numbered step is answered again and not learned twice", 
   const service::StepOutcome answered = streams.step(session, next, true, t0);
   REQUIRE(session.transitions.size() == 1);
 
-  const ActorStreams::Plan retry = streams.plan(next);
+  const ActorStreams::Plan retry = streams.plan(next, t0);
   REQUIRE(retry.repeated != nullptr);
   CHECK(retry.repeated->action->discrete == answered.action->discrete);
   CHECK(session.transitions.size() == 1);
@@ -101,11 +101,11 @@ TEST_CASE("a retry of a numbered step is answered again and not learned twice", 
   // The same seq with another observation is no retry: it is out of order.
   StepRequest other = step("a", 0.7, 1.0);
   other.seq = 2;
-  CHECK_THROWS_AS(streams.plan(other), proto::ProtocolError);
+  CHECK_THROWS_AS(streams.plan(other, t0), proto::ProtocolError);
   other.seq = 1;
-  CHECK_THROWS_AS(streams.plan(other), proto::ProtocolError);
+  CHECK_THROWS_AS(streams.plan(other, t0), proto::ProtocolError);
   // A step that owes a reward and carries none is refused.
-  CHECK_THROWS_AS(streams.plan(step("a", 0.7)), proto::ProtocolError);
+  CHECK_THROWS_AS(streams.plan(step("a", 0.7), t0), proto::ProtocolError);
 }
 
 TEST_CASE("streams idle for longer than the limit expire and active ones stay", "[streams]") {
@@ -121,10 +121,52 @@ TEST_CASE("streams idle for longer than the limit expire and active ones stay", 
   const auto expired = streams.expire_idle(std::chrono::seconds(60), t0 + std::chrono::seconds(61));
   CHECK(expired == std::vector<std::string>{"old"});
   CHECK(streams.size() == 1);
-  CHECK_FALSE(streams.plan(step("busy", 0.2, 0.0)).new_stream);
-  CHECK(streams.plan(step("old", 0.2)).new_stream);
+  CHECK_FALSE(streams.plan(step("busy", 0.2, 0.0), t0).new_stream);
+  CHECK(streams.plan(step("old", 0.2), t0).new_stream);
 
   CHECK(streams.end("busy"));
   CHECK_FALSE(streams.end("busy"));
   CHECK(streams.size() == 0);
+}
+
+TEST_CASE("a stream belongs to its connection: another may retry or continue it, or take it over with a reset",
+          "[streams]") {
+  RecordingTarget session;
+  ActorStreams streams;
+  const Clock::time_point t0 = Clock::now();
+  auto numbered = [](const std::string& connection, double obs, std::optional<double> reward, std::int64_t seq,
+                     bool reset = false) {
+    StepRequest s = step("plant", obs, reward);
+    s.connection = connection;
+    s.seq = seq;
+    s.reset = reset;
+    return s;
+  };
+  streams.step(session, numbered("A", 0.0, std::nullopt, 0, true), true, t0);
+  streams.step(session, numbered("A", 0.1, 1.0, 1), true, t0);
+
+  // A client that reconnected (a new connection) retries its last step, or sends the next.
+  CHECK(streams.plan(numbered("A2", 0.1, 1.0, 1), t0).repeated != nullptr);
+  const ActorStreams::Plan next = streams.plan(numbered("A2", 0.2, 1.0, 2), t0);
+  CHECK_FALSE(next.takes_over);
+  streams.step(session, numbered("A2", 0.2, 1.0, 2), true, t0);
+  CHECK(session.transitions.size() == 2);
+
+  // A second process with the same actor name: any step but a reset is refused, naming the clash.
+  CHECK_THROWS_WITH(streams.plan(numbered("B", 5.0, 1.0, 7), t0), Catch::Contains("another connection") &&
+                                                                       Catch::Contains("--actor NAME"));
+  const ActorStreams::Plan reset = streams.plan(numbered("B", 5.0, std::nullopt, 0, true), t0);
+  CHECK(reset.takes_over);
+  const auto taken = streams.step(session, numbered("B", 5.0, std::nullopt, 0, true), true, t0 + std::chrono::seconds(3));
+  CHECK_THAT(taken.actor_warning, Catch::Contains("was stepped by another connection"));
+  CHECK(session.transitions.size() == 2);  // nothing spliced: B's episode starts afresh
+
+  // The first process, back with its next step, is told that someone else has the stream.
+  CHECK_THROWS_WITH(streams.plan(numbered("A2", 0.3, 1.0, 3), t0 + std::chrono::seconds(10)),
+                    Catch::Contains("started an episode on it 7 s ago"));
+  // And B goes on as the stream's owner, without warnings.
+  const auto on = streams.step(session, numbered("B", 5.1, 1.0, 1), true, t0 + std::chrono::seconds(4));
+  CHECK(on.actor_warning.empty());
+  REQUIRE(session.transitions.size() == 3);
+  CHECK(session.transitions.back().obs == std::vector<double>{5.0});
 }

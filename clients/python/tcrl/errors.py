@@ -95,6 +95,11 @@ class InputWarning(UserWarning):
     observe reply carries it; ``Session.input_warning`` keeps the newest."""
 
 
+class ActorWarning(UserWarning):
+    """A step took its actor stream over from another connection: if that was another
+    process, the two share an actor name and should not (give each its own ``actor``)."""
+
+
 ERRORS_BY_CODE = {cls.code: cls for cls in (BadMessage, BadVersion, UnknownOp, BadField, UnknownSession,
                                             LimitExceeded, Unavailable, Unauthorized, InternalError)}
 

@@ -10,7 +10,7 @@ from typing import Any, Optional
 import numpy as np
 
 from . import wire
-from .errors import InputWarning, LimitExceeded, TcrlError
+from .errors import ActorWarning, InputWarning, LimitExceeded, TcrlError
 
 log = logging.getLogger("tcrl")
 
@@ -213,6 +213,8 @@ class Session:
             request["truncated"] = True
         reply = self._request("step", **request)
         self._started.add(actor)
+        if isinstance(reply.get("actor_warning"), str):
+            warnings.warn(ActorWarning(f"session {self.id}: {reply['actor_warning']}"), stacklevel=2)
         said = reply.get("input_warning")
         return StepReply(action=_action_from_wire(reply.get("action")), episode_return=reply.get("episode_return"),
                          episode_length=reply.get("episode_length"), repeated=bool(reply.get("repeated", False)),

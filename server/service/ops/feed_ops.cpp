@@ -26,6 +26,7 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
   const std::shared_ptr<Session>& session = request.session;
   const std::string& session_id = session->info().id;
   StepRequest step;
+  step.connection = request.peer;
   step.actor = proto::optional_string(body, "actor", 128).value_or("default");
   step.obs = proto::signal_array(proto::required(body, "obs"), "obs", session->info().spec.obs_dim, session->max_raw_obs());
   step.reset = proto::bool_field(body, "reset", false);
@@ -43,10 +44,10 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
   }
 
   ActorStreams& streams = session->streams();
-  const ActorStreams::Plan plan = streams.plan(step);
+  const auto now = Clock::now();
+  const ActorStreams::Plan plan = streams.plan(step, now);
   if (plan.repeated) return step_reply(*plan.repeated, true);
   if (plan.new_stream) {
-    const auto now = Clock::now();
     const auto idle = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.actor_idle_seconds));
     for (const std::string& actor : streams.expire_idle(idle, now)) {
       spdlog::info("session {}: actor stream \"{}\" expired after {} s without a step", session_id,
@@ -64,13 +65,18 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
     if (!resuming) context.parked.park_step(request, *session);
     return std::nullopt;  // answered when the learner has taken a transition
   }
-  const std::string actor = plan.new_stream ? step.actor : std::string();
+  const std::string actor = plan.new_stream || plan.takes_over ? step.actor : std::string();
   const int warnings = session->input_warnings();
-  const StepOutcome outcome = streams.step(*session, std::move(step), options.sync_learner, Clock::now());
+  const StepOutcome outcome = streams.step(*session, std::move(step), options.sync_learner, now);
   session->mark_active();
   if (plan.new_stream) {
     spdlog::info("session {}: actor stream \"{}\" joined ({} streams)", session_id, proto::clip(actor, 128),
                  streams.size());
+  }
+  if (plan.takes_over) {
+    spdlog::warn("session {}: actor stream \"{}\" was taken over by another connection with a reset; two "
+                 "processes may share the actor name",
+                 session_id, proto::clip(actor, 128));
   }
   if (!plan.starts_episode) context.wake_learner();
   Map reply = step_reply(outcome, false);

@@ -346,3 +346,17 @@ def test_train_prints_what_the_server_said_of_the_inputs(endpoint):
         with pytest.warns(tcrl.InputWarning):
             tcrl.train(session, Watts(), steps=30, stream=out)
         assert "inputs: observation 0 reached" in out.getvalue()
+
+
+def test_two_processes_on_one_actor_name_are_told_and_nothing_is_spliced(endpoint):
+    with tcrl.Client(endpoint, timeout=5) as first, tcrl.Client(endpoint, timeout=5) as second:
+        a = dqn(first)
+        b = second.session(a.id)  # the same session, from another connection (another process)
+        a.step(np.zeros(4), actor="plant")
+        a.step(np.ones(4), reward=1.0, actor="plant")
+        with pytest.warns(tcrl.ActorWarning, match="was stepped by another connection"):
+            b.step(np.full(4, 5.0), actor="plant")  # its first step on the name starts an episode
+        with pytest.raises(tcrl.BadField, match="being stepped by another connection"):
+            a.step(np.full(4, 2.0), reward=1.0, actor="plant")
+        b.step(np.full(4, 6.0), reward=1.0, actor="plant")
+        assert a.stats()["env_steps"] == 2  # one transition each, none made of both plants
