@@ -107,34 +107,45 @@ constexpr std::int64_t kBusyRetryAfterMs = 50;
 
 }  // namespace
 
-bool RouterLoop::read_waiting() {
-  bool read = false;
-  for (int i = 0; i < kReadBudget; ++i) {
-    std::vector<zmq::message_t> frames;
-    std::optional<std::size_t> n;
-    try {
-      n = zmq::recv_multipart(socket_, std::back_inserter(frames), zmq::recv_flags::dontwait);
-    } catch (const zmq::error_t& e) {
-      if (e.num() == EINTR) break;
-      throw;
-    }
-    if (!n) break;
-    read = true;
-    std::string peer = frames[0].to_string();
-    if (!waiting_.full(peer)) {
-      waiting_.push(peer, std::move(frames));
-      continue;
-    }
-    // The connection sends without waiting for its replies: refused, not queued.
-    if (frames.size() == 3) {
-      send(peer, handler_.refuse(frames[2].to_string_view(),
-                                 "this connection has " + std::to_string(waiting_.waiting(peer)) +
-                                     " requests waiting to be served (the limit is --max-unread-replies): wait for "
-                                     "replies before sending more",
-                                 kBusyRetryAfterMs));
-    }
+bool RouterLoop::receive(std::vector<zmq::message_t>& frames) {
+  frames.clear();
+  try {
+    return zmq::recv_multipart(socket_, std::back_inserter(frames), zmq::recv_flags::dontwait).has_value();
+  } catch (const zmq::error_t& e) {
+    if (e.num() == EINTR) return false;
+    throw;
   }
-  return read;
+}
+
+void RouterLoop::enqueue(std::vector<zmq::message_t>&& frames) {
+  std::string peer = frames[0].to_string();
+  if (!waiting_.full(peer)) {
+    waiting_.push(peer, std::move(frames));
+    return;
+  }
+  // The connection sends without waiting for its replies: refused, not queued.
+  if (frames.size() == 3) {
+    send(peer, handler_.refuse(frames[2].to_string_view(),
+                               "this connection has " + std::to_string(waiting_.waiting(peer)) +
+                                   " requests waiting to be served (the limit is --max-unread-replies): wait for "
+                                   "replies before sending more",
+                               kBusyRetryAfterMs));
+  }
+}
+
+void RouterLoop::read_waiting() {
+  if (waiting_.empty()) {
+    if (!receive(first_)) return;
+    if (!receive(second_)) {  // the one request waiting: served at once, no queue needed
+      serve_one(first_);
+      if (mailbox_.has_replies()) send_mailbox();  // a close answers its session's waiting requests
+      return;
+    }
+    enqueue(std::move(first_));
+    enqueue(std::move(second_));
+  }
+  std::vector<zmq::message_t> frames;
+  for (int i = 0; i < kReadBudget && receive(frames); ++i) enqueue(std::move(frames));
 }
 
 void RouterLoop::run(const std::atomic<bool>& stop, const std::function<void()>& periodic) {

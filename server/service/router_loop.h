@@ -44,8 +44,13 @@ class RouterLoop {
   std::size_t dropped_replies() const { return dropped_; }
 
  private:
-  // Reads what the socket holds (up to a budget) into the queue; false when it held nothing.
-  bool read_waiting();
+  // Reads what the socket holds (up to a budget) into the queue; a request that waits
+  // alone is served at once.
+  void read_waiting();
+  // The next message, without waiting; false when there is none.
+  bool receive(std::vector<zmq::message_t>& frames);
+  // Queues a request for its connection's turn, or refuses it when the connection is full.
+  void enqueue(std::vector<zmq::message_t>&& frames);
   void serve_one(std::vector<zmq::message_t>& frames);
   void send(const std::string& peer, const std::string& body, bool delimited = true);
   void send_mailbox();
@@ -55,6 +60,7 @@ class RouterLoop {
   Mailbox& mailbox_;
   const bool curve_;
   FairQueue<std::vector<zmq::message_t>> waiting_;
+  std::vector<zmq::message_t> first_, second_;  // read before it is known whether others wait
   std::size_t dropped_ = 0;
   std::set<std::string> warned_peers_;  // each peer's first dropped reply is logged
 };
