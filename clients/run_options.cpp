@@ -8,7 +8,7 @@
 #include "agents/agent_factory.h"
 #include "envs/environment.h"
 #include "clients/presets.h"
-#include "clients/residual.h"
+#include "clients/residual_space.h"
 
 namespace tcrl::clients {
 namespace {
