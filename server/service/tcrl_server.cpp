@@ -75,7 +75,8 @@ int main(int argc, char** argv) {
                  "largest reply sent; a request whose reply would be larger is refused with limit")
       ->check(CLI::Range(256, 1 << 30))->capture_default_str();
   app.add_option("--max-unread-replies", options.max_unread_replies,
-                 "replies queued for a client that does not read them (ZMQ_SNDHWM); later ones are dropped")
+                 "per connection: replies queued while it does not read them (ZMQ_SNDHWM; later ones are dropped), "
+                 "and requests waiting for their turn (later ones are refused with limit)")
       ->check(CLI::Range(1, 100000))->capture_default_str();
   app.add_option("--max-actors-per-session", options.max_actors_per_session,
                  "actor streams per session, and requests that may wait for one session's learner")
