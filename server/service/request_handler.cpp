@@ -8,10 +8,10 @@
 #include "proto/codec.h"
 #include "proto/error.h"
 #include "proto/fields.h"
+#include "proto/utf8.h"
 #include "service/ops/feed_ops.h"
 #include "service/ops/session_ops.h"
 #include "service/ops/status_ops.h"
-#include "proto/utf8.h"
 #include "service/reply.h"
 
 namespace tcrl::service {
