@@ -60,9 +60,8 @@ struct FieldName {
 bool valid_signal(double d, double max_magnitude) { return std::isfinite(d) && std::abs(d) <= max_magnitude; }
 
 std::vector<double> doubles_from_bin(const Bin& bin, const FieldName& name, double max_magnitude) {
-  const std::string field = name.text();
   if (bin.bytes.size() % sizeof(float) != 0) {
-    bad_field(field + " bin has " + std::to_string(bin.bytes.size()) +
+    bad_field(name.text() + " bin has " + std::to_string(bin.bytes.size()) +
               " bytes, expected a multiple of 4 (little-endian float32)");
   }
   std::vector<float> floats(bin.bytes.size() / sizeof(float));
