@@ -44,10 +44,15 @@ const std::vector<RequestHandler::Route>& RequestHandler::routes() {
   return table;
 }
 
-const RequestHandler::Route& RequestHandler::route(const std::string& op) {
+const RequestHandler::Route* RequestHandler::find_route(const std::string& op) {
   for (const Route& r : routes()) {
-    if (op == r.name) return r;
+    if (op == r.name) return &r;
   }
+  return nullptr;
+}
+
+const RequestHandler::Route& RequestHandler::route(const std::string& op) {
+  if (const Route* found = find_route(op)) return *found;
   std::vector<std::string> names;
   for (const Route& r : routes()) names.emplace_back(r.name);
   const std::string last = names.back();
@@ -119,10 +124,7 @@ std::string RequestHandler::refuse(std::string_view body, const std::string& mes
       id,
       [&]() -> ops::OpResult {
         const Value decoded = proto::decode(body, options_.max_message_bytes);
-        const std::string name = proto::parse_envelope(decoded, id).op;
-        for (const Route& r : routes()) {
-          if (name == r.name) op = r.name;
-        }
+        if (const Route* found = find_route(proto::parse_envelope(decoded, id).op)) op = found->name;
         throw proto::ProtocolError(proto::code::kLimit, message, retry_after_ms);
       },
       &outcome);

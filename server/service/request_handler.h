@@ -63,6 +63,8 @@ class RequestHandler {
   };
   // Every op, in the order hello lists them.
   static const std::vector<Route>& routes();
+  // The row for op, or null when there is none.
+  static const Route* find_route(const std::string& op);
   // The row for op; throws unknown_op naming the ops there are.
   static const Route& route(const std::string& op);
 
