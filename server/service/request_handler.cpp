@@ -136,9 +136,14 @@ ops::OpResult RequestHandler::run(const Route& route, Request& request) {
   access_->check_client(request.client, request.chose_routing_id);
   if (route.needs_session) {
     const std::string id = proto::string_field(request.body, "session");
-    // A session being restored answers unavailable, but only to a client that may reach it.
-    if (const auto owner = registry_.restoring_owner(id)) access_->check_owner(request.client, request.op, id, *owner);
-    request.session = registry_.find(id);
+    try {
+      request.session = registry_.find(id);
+    } catch (const proto::ProtocolError& e) {
+      // A session being restored answers unavailable, but only to a client that may reach it.
+      if (e.code() != proto::code::kUnavailable) throw;
+      if (const auto owner = registry_.restoring_owner(id)) access_->check_owner(request.client, request.op, id, *owner);
+      throw;
+    }
     const SessionInfo& info = request.session->info();
     access_->check_owner(request.client, request.op, info.id, info.owner);
   }
