@@ -77,6 +77,8 @@ void RouterLoop::serve_one(std::vector<zmq::message_t>& frames) {
     if (auto reply = handler_.handle(peer, frames[2].to_string_view(), std::move(client), chose_routing_id)) {
       send(peer, *reply);
     }
+    // A close answers the session's waiting requests through the mailbox.
+    if (mailbox_.has_replies()) send_mailbox();
     return;
   }
   std::string fault;
@@ -138,7 +140,6 @@ void RouterLoop::read_waiting() {
     if (!receive(first_)) return;
     if (!receive(second_)) {  // the one request waiting: served at once, no queue needed
       serve_one(first_);
-      if (mailbox_.has_replies()) send_mailbox();  // a close answers its session's waiting requests
       return;
     }
     enqueue(std::move(first_));
@@ -170,15 +171,10 @@ void RouterLoop::run(const std::atomic<bool>& stop, const std::function<void()>&
     for (std::size_t turn = waiting_.connections(); turn > 0; --turn) {
       auto next = waiting_.pop();
       serve_one(next->second);
-      // A close answers the session's waiting requests through the mailbox.
-      if (mailbox_.has_replies()) send_mailbox();
     }
   }
   // Requests already read are answered first.
-  while (auto next = waiting_.pop()) {
-    serve_one(next->second);
-    if (mailbox_.has_replies()) send_mailbox();
-  }
+  while (auto next = waiting_.pop()) serve_one(next->second);
   handler_.abandon_parked();
   send_mailbox();
 }

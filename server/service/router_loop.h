@@ -51,6 +51,7 @@ class RouterLoop {
   bool receive(std::vector<zmq::message_t>& frames);
   // Queues a request for its connection's turn, or refuses it when the connection is full.
   void enqueue(std::vector<zmq::message_t>&& frames);
+  // Answers one message, then sends what its handling posted to the mailbox.
   void serve_one(std::vector<zmq::message_t>& frames);
   void send(const std::string& peer, const std::string& body, bool delimited = true);
   void send_mailbox();
