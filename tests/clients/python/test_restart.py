@@ -32,11 +32,16 @@ def test_training_survives_a_server_restart(tmp_path):
             while monitor.session(session.id).stats()["env_steps"] < 1000:
                 assert trainer.is_alive() and time.monotonic() < deadline, outcome
         stop_server(server)
+        # Down until the client has had to resend: a restart quicker than its 0.3 s timeout
+        # would be ridden out by ZeroMQ's own reconnect, and test nothing of the retries.
+        deadline = time.monotonic() + 30
+        while client.connection.retries_used == 0:
+            assert trainer.is_alive() and time.monotonic() < deadline, ("no resend while the server was down", outcome)
+            time.sleep(0.05)
         servers.append(launch_server("--state-dir", str(tmp_path), endpoint=endpoint)[0])  # same port and state
         trainer.join(timeout=120)
         assert "error" not in outcome, outcome.get("error")
         assert outcome["result"].steps == STEPS
-        assert client.connection.retries_used > 0
         with tcrl.Client(endpoint, timeout=5) as monitor:
             restored = monitor.session(session.id).stats()
         # Streams are not checkpointed: the step in flight at the restart reaches the new
