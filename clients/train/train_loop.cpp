@@ -3,8 +3,7 @@
 #include <stdexcept>
 
 #include "agents/agent_factory.h"
-#include "agents/scaled_feed.h"
-#include "agents/random_streams.h"
+#include "agents/online_learner.h"
 #include "clients/episode_runner.h"
 #include "clients/residual.h"
 
@@ -20,54 +19,43 @@ envs::EnvAction to_env_action(const agents::Action& a) {
   return {a.discrete, {a.continuous.begin(), a.continuous.end()}};
 }
 
-// An agent in this process, run as a server session runs it: inputs scaled through the
-// same feed (agents/scaled_feed.h), actions from a policy published after each training,
-// so a run here and one through tcrl-server --learner sync take the same actions.
+// An agent in this process, learning through the same core as a server session
+// (agents/online_learner.h), so a run here and one through tcrl-server --learner sync take
+// the same actions.
 class AgentController final : public Controller {
  public:
   AgentController(std::unique_ptr<agents::Agent> agent, const std::string& algo,
                   const agents::Settings& settings, std::uint64_t seed)
-      : agent_(std::move(agent)),
-        algo_(algo),
-        settings_(settings),
-        feed_(agent_->input_config(), agent_->obs_dim(), agent_->learning_starts()),
-        policy_(agent_->make_policy(agents::stream_seed(seed, agents::RandomStream::exploration))) {
-    policy_->set_input_scaler(&feed_.scaler());
-  }
+      : algo_(algo), settings_(settings), core_(std::move(agent), seed) {}
 
   envs::EnvAction begin_episode(const std::vector<double>& obs) override {
     raw_obs_ = obs;
-    feed_.begin_episode(raw_obs_);
-    policy_->begin_episode(stream_);
+    core_.begin_episode(raw_obs_, stream_);
     return choose();
   }
 
   std::optional<envs::EnvAction> step(const std::vector<double>& obs, double reward, bool terminated,
                                       bool truncated) override {
     ++env_steps_;
-    const auto ready = feed_.add({raw_obs_, action_, reward, obs, terminated, truncated});
-    for (const agents::ScaledTransition& t : ready) {
-      agent_->observe({t.obs, t.action, t.reward, t.next_obs, t.terminated, t.truncated});
-    }
-    if (!ready.empty() && agent_->train_due() > 0) agent_->publish(*policy_);
+    core_.learn({raw_obs_, action_, reward, obs, terminated, truncated});
     if (terminated || truncated) return std::nullopt;
     raw_obs_ = obs;
     return choose();
   }
 
   envs::EnvAction greedy(const std::vector<double>& obs) override {
-    agents::Policy& acting = acting_kept_ ? *kept_->policy : *policy_;
+    agents::Policy& acting = acting_kept_ ? *kept_->policy : core_.policy();
     return to_env_action(acting.act(obs, false, eval_stream_, env_steps_));
   }
 
   // A copy of the acting nets and of the input scaling they act through.
   void keep_greedy() override {
     if (!kept_) {
-      kept_ = std::make_unique<KeptPolicy>(KeptPolicy{feed_.scaler(), agent_->make_policy(0)});
+      kept_ = std::make_unique<KeptPolicy>(KeptPolicy{core_.feed().scaler(), core_.agent().make_policy(0)});
       kept_->policy->set_input_scaler(&kept_->scaler);
     }
-    kept_->scaler = feed_.scaler();
-    agent_->publish(*kept_->policy);
+    kept_->scaler = core_.feed().scaler();
+    core_.agent().publish(*kept_->policy);
   }
   void act_with_kept() override {
     if (!kept_) throw std::logic_error("act_with_kept() before keep_greedy()");
@@ -75,7 +63,7 @@ class AgentController final : public Controller {
   }
 
   nlohmann::json summary_fields() override {
-    const agents::AgentStats s = agent_->stats();
+    const agents::AgentStats s = core_.agent().stats();
     nlohmann::json config = nlohmann::json::object();
     for (const auto& field : agents::describe_config(algo_, settings_)) config[field.name] = field.value;
     return {{"updates", s.gradient_steps},
@@ -88,18 +76,16 @@ class AgentController final : public Controller {
 
  private:
   envs::EnvAction choose() {
-    action_ = policy_->act(raw_obs_, true, stream_, env_steps_);
+    action_ = core_.policy().act(raw_obs_, true, stream_, env_steps_);
     return to_env_action(action_);
   }
 
-  std::unique_ptr<agents::Agent> agent_;
   std::string algo_;
   agents::Settings settings_;
+  agents::OnlineLearner core_;
   agents::ExplorationState stream_, eval_stream_;
   agents::Action action_;
-  agents::ScaledFeed feed_;
   std::int64_t env_steps_ = 0;  // transitions so far, held ones included: what the policy acts with
-  std::unique_ptr<agents::Policy> policy_;
   std::vector<double> raw_obs_;
   struct KeptPolicy {
     agents::InputScaler scaler;
