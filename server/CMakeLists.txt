@@ -31,6 +31,9 @@ target_link_libraries(tcrl_agents PUBLIC tcrl_nn)
 # The service: sockets and sessions; no arithmetic on weights.
 add_library(tcrl_service
   service/session.cpp
+  service/session_record.cpp
+  service/session_book.cpp
+  service/session_learning.cpp
   service/sized_state.cpp
   service/actor_streams.cpp
   service/policy_export.cpp

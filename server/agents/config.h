@@ -40,7 +40,7 @@ enum class RewardScaling {
 
 // How a session turns raw plant signals into the inputs of the float32 learning core; the
 // session applies it in double precision before acting and before learning, the same way
-// for both (service/session.h, agents/input_scaler.h).
+// for both (agents/online_learner.h, agents/input_scaler.h).
 struct InputConfig {
   ObsScaling obs_scaling = ObsScaling::automatic;
   std::vector<double> obs_low;   // range: each signal's expected low and high, obs_dim values each

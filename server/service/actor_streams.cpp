@@ -59,7 +59,7 @@ ActorStreams::Plan ActorStreams::plan(const StepRequest& step, Clock::time_point
   return plan;
 }
 
-StepOutcome ActorStreams::step(StreamTarget& session, StepRequest step, bool sync, Clock::time_point now) {
+StepOutcome ActorStreams::step(StreamTarget& session, StepRequest step, Clock::time_point now) {
   ActorStream& stream = streams_[step.actor];
   size_ = streams_.size();
   stream.last_step = now;
@@ -81,8 +81,8 @@ StepOutcome ActorStreams::step(StreamTarget& session, StepRequest step, bool syn
     ++stream.episode_length;
     const bool ends = step.terminated || step.truncated;
     session.learn({*stream.prev_obs, stream.prev_action, *step.reward, step.obs, step.terminated, step.truncated},
-                  sync, ends ? std::optional<EpisodeEnd>(EpisodeEnd{stream.episode_return, stream.episode_length, step.actor})
-                             : std::nullopt);
+                  ends ? std::optional<EpisodeEnd>(EpisodeEnd{stream.episode_return, stream.episode_length, step.actor})
+                       : std::nullopt);
     if (ends) {
       outcome.episode_return = stream.episode_return;
       outcome.episode_length = stream.episode_length;

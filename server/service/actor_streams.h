@@ -44,8 +44,8 @@ class StreamTarget {
   virtual ~StreamTarget() = default;
   // An episode starts at obs (raw); the stream's exploration restarts.
   virtual void begin_episode(std::span<const double> obs, agents::ExplorationState& stream) = 0;
-  // A transition the stream formed (sync: learned inline), with its episode's end if it ends one.
-  virtual void learn(const agents::RawTransition& transition, bool sync, std::optional<EpisodeEnd> episode_end) = 0;
+  // A transition the stream formed, with its episode's end if it ends one.
+  virtual void learn(const agents::RawTransition& transition, std::optional<EpisodeEnd> episode_end) = 0;
   // The next action on obs (raw), with the stream's exploration.
   virtual agents::Action act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) = 0;
 };
@@ -102,9 +102,9 @@ class ActorStreams {
   Plan plan(const StepRequest& step, Clock::time_point now) const;
 
   // Applies a planned step to its stream (made when new): starts an episode, or forms the
-  // transition from the previous step and hands it to target.learn (sync: learned
-  // inline); then acts on the new observation unless the episode ended.
-  StepOutcome step(StreamTarget& target, StepRequest step, bool sync, Clock::time_point now);
+  // transition from the previous step and hands it to target.learn; then acts on the new
+  // observation unless the episode ended.
+  StepOutcome step(StreamTarget& target, StepRequest step, Clock::time_point now);
 
   // Drops the streams whose last step is more than idle before now; returns their names.
   std::vector<std::string> expire_idle(Clock::duration idle, Clock::time_point now);

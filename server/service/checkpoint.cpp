@@ -14,27 +14,8 @@
 namespace tcrl::service {
 namespace {
 
-// kCheckpointFormat (session.h): 3 added the input scaling state; 4 dropped the generator
-// of the agents' own policy copy and writes only the filled part of the replay buffers;
-// 5 added the owner (the CURVE key that created the session) to the metadata; 6 the live
-// settings' state to each agent (agents/learning_state.h) and the configure records to the
-// metadata; 7 the input warm-up (what auto scaling decided, the reward factor and the
-// transitions held until the statistics hold, agents/scaled_feed.h). 2 to 6 are still read:
-// 2 to 4 as sessions without an owner, 2 to 5 as sessions never configured, all as sessions
-// whose warm-up is over.
-constexpr std::uint64_t kFormat = kCheckpointFormat;
-constexpr std::uint64_t kOldestReadFormat = 2;
-
 std::filesystem::path temporary_path(const std::filesystem::path& state_dir, const std::string& session_id) {
   return state_dir / (session_id + ".ckpt.tmp");
-}
-
-agents::SettingValue setting_from_json(const std::string& key, const nlohmann::json& v) {
-  if (v.is_boolean()) return v.get<bool>();
-  if (v.is_number()) return v.get<double>();
-  if (v.is_string()) return v.get<std::string>();
-  if (v.is_array()) return v.get<std::vector<double>>();
-  throw std::runtime_error("checkpoint's config." + key + " has an unsupported type");
 }
 
 void remove_if_there(const std::filesystem::path& file) {
@@ -69,7 +50,7 @@ std::string timestamp() {
 // cannot be read or trusted; std::runtime_error (an unsupported format) or
 // proto::ProtocolError (not admitted) otherwise.
 void restore_one(const std::filesystem::path& file, const std::string& id, SessionRegistry& registry) {
-  auto session = read_checkpoint(file);
+  auto session = read_checkpoint(file, registry.learn_mode());
   if (session->info().id != id) throw CheckpointError(file.string() + " holds session " + session->info().id);
   registry.adopt(session);
   spdlog::info("restored session {} ({}, {} env steps) from {}", session->info().id, session->info().spec.algo,
@@ -96,7 +77,7 @@ std::filesystem::path write_checkpoint(const std::filesystem::path& state_dir, c
   const auto file = checkpoint_path(state_dir, session_id);
   const auto tmp = temporary_path(state_dir, session_id);
   try {
-    write_checkpoint_file(tmp, kFormat, snapshot.metadata_json, snapshot.state);
+    write_checkpoint_file(tmp, kCheckpointFormat, snapshot.metadata_json, snapshot.state);
     if (std::filesystem::exists(file)) rename_or_throw(file, previous_checkpoint_path(state_dir, session_id));
     rename_or_throw(tmp, file);
   } catch (...) {
@@ -116,7 +97,7 @@ std::filesystem::path save_session(const std::filesystem::path& state_dir, Sessi
     return file;
   } catch (const std::exception& e) {
     release_pages(snapshot.state);
-    session.record_checkpoint_failure(e.what());
+    session.book().record_checkpoint_failure(e.what());
     throw;
   }
 }
@@ -142,40 +123,24 @@ std::filesystem::path retire_session(const std::filesystem::path& state_dir, con
   return kept;
 }
 
-std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file) {
+std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file, LearnMode mode) {
   CheckpointFileReader reader(file);
   const std::uint64_t format = reader.format();
-  if (format < kOldestReadFormat || format > kFormat) {
+  if (format < kOldestCheckpointFormat || format > kCheckpointFormat) {
     throw std::runtime_error(file.string() + " has checkpoint format " + std::to_string(format) + ", this server reads " +
-                             std::to_string(kOldestReadFormat) + " to " + std::to_string(kFormat) +
+                             std::to_string(kOldestCheckpointFormat) + " to " + std::to_string(kCheckpointFormat) +
                              (format == 1 ? " (format 1 was written by tcrl 0.1, whose defaults and generators differ)" : ""));
   }
-  const std::string& metadata = reader.metadata();
   try {
-    const auto meta = nlohmann::json::parse(metadata);
-    SessionInfo info;
-    info.id = meta.at("session").get<std::string>();
-    info.name = meta.at("name").get<std::string>();
-    info.owner = meta.value("owner", std::string());  // formats before 5 have none
-    info.spec.algo = meta.at("algo").get<std::string>();
-    info.spec.obs_dim = meta.at("obs_dim").get<int>();
-    info.spec.action.n = meta.at("action").at("n").get<int>();
-    info.spec.action.low = meta.at("action").at("low").get<std::vector<float>>();
-    info.spec.action.high = meta.at("action").at("high").get<std::vector<float>>();
-    info.spec.seed = meta.at("seed").get<std::uint64_t>();
-    // The agent is rebuilt from every setting it had, not from today's defaults.
-    for (const auto& [key, value] : meta.at("effective_config").items()) {
-      info.spec.settings[key] = setting_from_json(key, value);
-    }
-
-    if (info.id.size() != 16 || info.id.find_first_not_of("0123456789abcdef") != std::string::npos) {
-      throw CheckpointError(file.string() + " names session \"" + info.id.substr(0, 64) +
+    const SessionRecord record = parse_record(reader.metadata());
+    const std::string& id = record.info.id;
+    if (id.size() != 16 || id.find_first_not_of("0123456789abcdef") != std::string::npos) {
+      throw CheckpointError(file.string() + " names session \"" + id.substr(0, 64) +
                             "\", which is not a session id (16 hex digits)");
     }
-
-    auto session = std::make_shared<Session>(std::move(info));
+    auto session = std::make_shared<Session>(record.info, mode);
     nn::StateReader state_reader(reader.state(), format);
-    session->load_state(state_reader, metadata);
+    session->load_state(state_reader, record);
     reader.check_state_consumed();
     session->record_restore(modified_at(file), file.string());
     return session;

@@ -38,8 +38,8 @@ std::filesystem::path retire_session(const std::filesystem::path& state_dir, con
 
 // Rebuilds a session from its checkpoint. Throws CheckpointError on a truncated or corrupt
 // file or one whose contents do not fit (every value is checked as if it came from the
-// network), std::runtime_error on an unsupported format.
-std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file);
+// network), std::runtime_error on an unsupported format. The session learns as mode says.
+std::shared_ptr<Session> read_checkpoint(const std::filesystem::path& file, LearnMode mode);
 
 // The sessions state_dir holds checkpoints of (creating the dir if needed), after removing
 // the temporaries of interrupted writes.

@@ -86,7 +86,7 @@ void CheckpointWriter::checkpoint_changed_sessions() {
     try {
       const auto file = save_session(state_dir_, *session);
       spdlog::info("session {} checkpointed to {} at {} env steps", session->info().id, file.string(),
-                   session->checkpoint_status().env_steps);
+                   session->book().checkpoint_status().env_steps);
     } catch (const std::exception& e) {
       spdlog::error("session {}: periodic checkpoint failed, the previous one is kept; retrying in the next period: {}",
                     session->info().id, e.what());
@@ -139,7 +139,7 @@ std::string CheckpointWriter::perform(const Job& job) {
     }
     const auto file = save_session(state_dir_, *job.session);
     if (after_snapshot_) after_snapshot_();
-    const CheckpointStatus status = job.session->checkpoint_status();
+    const CheckpointStatus status = job.session->book().checkpoint_status();
     spdlog::info("session {} saved to {} at {} env steps", job.session_id, file.string(), status.env_steps);
     return ok_reply(job.id, {{"session", job.session_id}, {"path", file.string()}, {"env_steps", status.env_steps}});
   } catch (const std::exception& e) {

@@ -18,6 +18,7 @@
 #include <string>
 #include <thread>
 
+#include "proto/value.h"
 #include "service/mailbox.h"
 #include "service/session.h"
 #include "service/session_registry.h"

@@ -84,23 +84,22 @@ class SessionCollector : public prometheus::Collectable {
     for (const auto& session : open) {
       const SessionInfo& info = session->info();
       const std::vector<ClientMetric::Label> labels = {{"session", info.id}, {"algo", info.spec.algo}, {"name", info.name}};
-      const PublishedStats published = session->published_stats();
-      const EpisodeSummary summary = session->episode_summary();
-      const agents::AgentStats& agent = published.agent;
-      total_streams += static_cast<double>(session->streams().size());
-      env_steps.add(static_cast<double>(session->env_steps()), labels);
+      const SessionStatus status = session->status();
+      const agents::AgentStats& agent = status.learner.agent;
+      total_streams += static_cast<double>(status.actors);
+      env_steps.add(static_cast<double>(status.env_steps), labels);
       gradient_steps.add(static_cast<double>(agent.gradient_steps), labels);
-      episodes.add(static_cast<double>(summary.episodes), labels);
-      if (summary.last_return) last_return.add(*summary.last_return, labels);
-      if (summary.mean_return_100) mean_return.add(*summary.mean_return_100, labels);
-      td_loss.add(published.smoothed_td_loss, labels);
-      tc_loss.add(published.smoothed_tc_loss, labels);
+      episodes.add(static_cast<double>(status.episodes.episodes), labels);
+      if (status.episodes.last_return) last_return.add(*status.episodes.last_return, labels);
+      if (status.episodes.mean_return_100) mean_return.add(*status.episodes.mean_return_100, labels);
+      td_loss.add(status.learner.smoothed_td_loss, labels);
+      tc_loss.add(status.learner.smoothed_tc_loss, labels);
       target_updates.add(static_cast<double>(agent.target_updates), labels);
       skipped.add(static_cast<double>(agent.skipped_target_updates), labels);
       replay.add(static_cast<double>(agent.replay_size), labels);
       learning.add(agent.learning ? 1.0 : 0.0, labels);
-      lag.add(static_cast<double>(session->pending()), labels);
-      if (const auto written = session->checkpoint_status().written_at) {
+      lag.add(static_cast<double>(status.pending), labels);
+      if (const auto written = status.checkpoint.written_at) {
         checkpoint_age.add(std::max(0.0, std::chrono::duration<double>(now - *written).count()), labels);
       }
     }

@@ -60,9 +60,9 @@ bool Server::run(const std::atomic<bool>& stop, std::atomic<bool>* reload_keys) 
   loop_.run(stop, [&] {
     if (const auto now = std::chrono::steady_clock::now(); now >= next_rate_sample) {  // for stats' steps per second
       next_rate_sample = now + std::chrono::seconds(1);
-      const double unix_time = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+      const double unix_time = unix_now();
       for (const auto& session : registry_.snapshot()) {
-        session->rates().sample(unix_time, session->env_steps(), session->published_stats().agent.gradient_steps);
+        session->book().sample_rates(unix_time, session->env_steps(), session->published_stats().agent.gradient_steps);
       }
     }
     if (reload_keys != nullptr && reload_keys->load()) {

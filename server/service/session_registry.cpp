@@ -20,6 +20,7 @@ SessionRegistry::SessionRegistry(const ServerOptions& options, std::function<voi
     : max_sessions_(options.max_sessions),
       max_session_mb_(options.max_session_mb),
       max_total_mb_(options.max_total_mb),
+      learn_mode_(options.sync_learner ? LearnMode::sync : LearnMode::async),
       room_listener_(std::move(room_listener)) {}
 
 void SessionRegistry::check_count_locked() const {
@@ -70,7 +71,8 @@ std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::Agent
       id = text;
     } while (sessions_.count(id) > 0 || restoring_.count(id) > 0);
   }
-  auto session = std::make_shared<Session>(SessionInfo{id, std::move(name), std::move(spec), std::move(owner)});
+  auto session = std::make_shared<Session>(SessionInfo{id, std::move(name), std::move(spec), std::move(owner)},
+                                           learn_mode_);
   session->set_room_listener(room_listener_);
   std::lock_guard lock(mutex_);
   check_count_locked();
@@ -79,6 +81,7 @@ std::shared_ptr<Session> SessionRegistry::create(std::string name, agents::Agent
 }
 
 void SessionRegistry::adopt(std::shared_ptr<Session> session) {
+  if (session->learn_mode() != learn_mode_) throw std::logic_error("a session built for another learner mode");
   check_memory(nullptr, session->memory_bytes(), session->memory_bytes(), "this session (nets and replay buffer)");
   session->set_room_listener(room_listener_);
   std::lock_guard lock(mutex_);

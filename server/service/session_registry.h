@@ -24,13 +24,16 @@ class SessionRegistry {
   // (Session::set_room_listener).
   explicit SessionRegistry(const ServerOptions& options, std::function<void()> room_listener = {});
 
+  // How its sessions learn: sync with --learner sync, else async.
+  LearnMode learn_mode() const { return learn_mode_; }
+
   // Builds the session under a new id. Throws proto::ProtocolError (limit) when the server
   // holds --max-sessions or the session's estimated memory (agents::estimated_memory_bytes)
   // does not fit, with waiting_bytes held outside the sessions; agents::ConfigError on a
   // bad spec. owner is the creating client's CURVE key (empty without CURVE).
   std::shared_ptr<Session> create(std::string name, agents::AgentSpec spec, std::size_t waiting_bytes = 0,
                                   std::string owner = {});
-  // Adds a session restored from a checkpoint under its own id. Throws
+  // Adds a session restored from a checkpoint (built for learn_mode()) under its own id. Throws
   // proto::ProtocolError (limit) when it is not admitted, as for create, or the id is taken.
   void adopt(std::shared_ptr<Session> session);
   // Throws proto::ProtocolError (limit) when session (null: a new one) growing by
@@ -70,6 +73,7 @@ class SessionRegistry {
   std::size_t max_sessions_;
   std::size_t max_session_mb_;
   std::size_t max_total_mb_;
+  LearnMode learn_mode_;
   std::function<void()> room_listener_;
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;

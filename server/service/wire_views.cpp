@@ -149,8 +149,8 @@ void add_description(Map& m, const Session& session) {
   Map config;
   for (const auto& [name, value] : session.effective_config()) config.emplace_back(name, value);
   m.emplace_back("config", std::move(config));
-  m.emplace_back("created_at", session.created_at() > 0 ? Value(session.created_at()) : Value());
-  m.emplace_back("last_active_at", session.last_active_at() > 0 ? Value(session.last_active_at()) : Value());
+  m.emplace_back("created_at", session.book().created_at() > 0 ? Value(session.book().created_at()) : Value());
+  m.emplace_back("last_active_at", session.book().last_active_at() > 0 ? Value(session.book().last_active_at()) : Value());
 }
 
 Value episode_value(std::int64_t episode, const EpisodeRecord& e) {

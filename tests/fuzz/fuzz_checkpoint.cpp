@@ -27,7 +27,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes;
   std::shared_ptr<service::Session> session;
   try {
-    session = service::read_checkpoint(file);
+    session = service::read_checkpoint(file, service::LearnMode::async);
   } catch (const std::exception&) {
     return 0;  // refused: what a bad file should get
   }

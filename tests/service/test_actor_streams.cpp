@@ -16,7 +16,7 @@ namespace {
 // Records what the streams ask of it; acts 0, 1, 2, ... in turn.
 struct RecordingTarget final : service::StreamTarget {
   void begin_episode(std::span<const double>, agents::ExplorationState&) override { ++episodes_begun; }
-  void learn(const agents::RawTransition& t, bool, std::optional<service::EpisodeEnd> end) override {
+  void learn(const agents::RawTransition& t, std::optional<service::EpisodeEnd> end) override {
     transitions.push_back(t);
     if (end) ends.push_back(*end);
   }
@@ -50,15 +50,15 @@ TEST_CASE("a stream forms one transition per step and ends its episode with the 
   const ActorStreams::Plan first = streams.plan(step("a", 0.0), t0);
   CHECK(first.new_stream);
   CHECK(first.starts_episode);
-  CHECK(streams.step(session, step("a", 0.0), true, t0).action->discrete == 0);
+  CHECK(streams.step(session, step("a", 0.0), t0).action->discrete == 0);
   CHECK(session.episodes_begun == 1);
   CHECK(session.transitions.empty());  // starting an episode learns nothing
 
   CHECK_FALSE(streams.plan(step("a", 0.1, 1.5), t0).starts_episode);
-  CHECK(streams.step(session, step("a", 0.1, 1.5), true, t0).action->discrete == 1);
+  CHECK(streams.step(session, step("a", 0.1, 1.5), t0).action->discrete == 1);
   StepRequest last = step("a", 0.2, 2.0);
   last.terminated = true;
-  const service::StepOutcome ended = streams.step(session, last, true, t0);
+  const service::StepOutcome ended = streams.step(session, last, t0);
   CHECK_FALSE(ended.action.has_value());
   CHECK(session.actions == 2);  // no action once the episode ended
   REQUIRE(ended.episode_return.has_value());
@@ -87,10 +87,10 @@ TEST_CASE("a retry of a numbered step is answered again and not learned twice", 
   const Clock::time_point t0 = Clock::now();
   StepRequest start = step("a", 0.0);
   start.seq = 1;
-  streams.step(session, start, true, t0);
+  streams.step(session, start, t0);
   StepRequest next = step("a", 0.5, 1.0);
   next.seq = 2;
-  const service::StepOutcome answered = streams.step(session, next, true, t0);
+  const service::StepOutcome answered = streams.step(session, next, t0);
   REQUIRE(session.transitions.size() == 1);
 
   const ActorStreams::Plan retry = streams.plan(next, t0);
@@ -112,9 +112,9 @@ TEST_CASE("streams idle for longer than the limit expire and active ones stay", 
   RecordingTarget session;
   ActorStreams streams;
   const Clock::time_point t0 = Clock::now();
-  streams.step(session, step("old", 0.0), true, t0);
-  streams.step(session, step("busy", 0.0), true, t0);
-  streams.step(session, step("busy", 0.1, 0.0), true, t0 + std::chrono::seconds(50));
+  streams.step(session, step("old", 0.0), t0);
+  streams.step(session, step("busy", 0.0), t0);
+  streams.step(session, step("busy", 0.1, 0.0), t0 + std::chrono::seconds(50));
   REQUIRE(streams.size() == 2);
 
   CHECK(streams.expire_idle(std::chrono::seconds(60), t0 + std::chrono::seconds(60)).empty());
@@ -142,14 +142,14 @@ TEST_CASE("a stream belongs to its connection: another may retry or continue it,
     s.reset = reset;
     return s;
   };
-  streams.step(session, numbered("A", 0.0, std::nullopt, 0, true), true, t0);
-  streams.step(session, numbered("A", 0.1, 1.0, 1), true, t0);
+  streams.step(session, numbered("A", 0.0, std::nullopt, 0, true), t0);
+  streams.step(session, numbered("A", 0.1, 1.0, 1), t0);
 
   // A client that reconnected (a new connection) retries its last step, or sends the next.
   CHECK(streams.plan(numbered("A2", 0.1, 1.0, 1), t0).repeated != nullptr);
   const ActorStreams::Plan next = streams.plan(numbered("A2", 0.2, 1.0, 2), t0);
   CHECK_FALSE(next.takes_over);
-  streams.step(session, numbered("A2", 0.2, 1.0, 2), true, t0);
+  streams.step(session, numbered("A2", 0.2, 1.0, 2), t0);
   CHECK(session.transitions.size() == 2);
 
   // A second process with the same actor name: any step but a reset is refused, naming the clash.
@@ -157,7 +157,7 @@ TEST_CASE("a stream belongs to its connection: another may retry or continue it,
                                                                        Catch::Contains("--actor NAME"));
   const ActorStreams::Plan reset = streams.plan(numbered("B", 5.0, std::nullopt, 0, true), t0);
   CHECK(reset.takes_over);
-  const auto taken = streams.step(session, numbered("B", 5.0, std::nullopt, 0, true), true, t0 + std::chrono::seconds(3));
+  const auto taken = streams.step(session, numbered("B", 5.0, std::nullopt, 0, true), t0 + std::chrono::seconds(3));
   CHECK_THAT(taken.actor_warning, Catch::Contains("was stepped by another connection"));
   CHECK(session.transitions.size() == 2);  // nothing spliced: B's episode starts afresh
 
@@ -165,7 +165,7 @@ TEST_CASE("a stream belongs to its connection: another may retry or continue it,
   CHECK_THROWS_WITH(streams.plan(numbered("A2", 0.3, 1.0, 3), t0 + std::chrono::seconds(10)),
                     Catch::Contains("started an episode on it 7 s ago"));
   // And B goes on as the stream's owner, without warnings.
-  const auto on = streams.step(session, numbered("B", 5.1, 1.0, 1), true, t0 + std::chrono::seconds(4));
+  const auto on = streams.step(session, numbered("B", 5.1, 1.0, 1), t0 + std::chrono::seconds(4));
   CHECK(on.actor_warning.empty());
   REQUIRE(session.transitions.size() == 3);
   CHECK(session.transitions.back().obs == std::vector<double>{5.0});

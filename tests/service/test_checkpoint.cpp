@@ -106,7 +106,7 @@ TEST_CASE("a restore rebuilds the agent from every setting it had, not from toda
   meta["effective_config"]["gamma"] = "0.9";  // as if the session had been made under another default
   parts.metadata = meta.dump();
   write_parts(file, parts);
-  const auto session = service::read_checkpoint(file);
+  const auto session = service::read_checkpoint(file, service::LearnMode::async);
   CHECK(agents::to_text(session->info().spec.settings.at("gamma")) == "\"0.9\"");
   CHECK(agents::to_text(session->info().spec.settings.at("lr")) == "\"0.002\"");
   std::filesystem::remove_all(dir);
@@ -120,17 +120,19 @@ TEST_CASE("format-3 checkpoints, from before agents dropped their own policy cop
   for (const std::string algo : {"dqn", "tc-hybrid"}) {
     INFO(algo);
     const auto& want = expected.at(algo);
-    const auto session = service::read_checkpoint(data / ("format3-" + algo + ".ckpt"));
+    const auto session = service::read_checkpoint(data / ("format3-" + algo + ".ckpt"), service::LearnMode::async);
     CHECK(session->info().id == want.at("session").get<std::string>());
     CHECK(session->env_steps() == want.at("env_steps").get<std::int64_t>());
-    CHECK(session->episodes() == want.at("episodes").get<std::int64_t>());
+    CHECK(session->book().episode_summary().episodes == want.at("episodes").get<std::int64_t>());
     CHECK(session->published_stats().agent.gradient_steps == want.at("gradient_steps").get<std::int64_t>());
     // Returns only: when each episode ended, and on which actor, was not kept before format 5.
-    REQUIRE_FALSE(session->history().empty());
-    CHECK(session->history().back().env_steps == -1);
-    CHECK(session->history().back().time == 0.0);
-    CHECK(session->created_at() == 0.0);
-    CHECK(session->last_active_at() == 0.0);
+    session->book().read_history([](std::int64_t, const std::deque<service::EpisodeRecord>& history) {
+      REQUIRE_FALSE(history.empty());
+      CHECK(history.back().env_steps == -1);
+      CHECK(history.back().time == 0.0);
+    });
+    CHECK(session->book().created_at() == 0.0);
+    CHECK(session->book().last_active_at() == 0.0);
     std::vector<double> rows;
     for (const auto& probe : want.at("probes")) {
       for (double v : probe) rows.push_back(v);
@@ -162,7 +164,7 @@ TEST_CASE("a format-2 checkpoint, from before input scaling, is still read", "[c
   parts.format = 2;
   const auto file = dir / "format2.ckpt";
   write_parts(file, parts);
-  const auto session = service::read_checkpoint(file);
+  const auto session = service::read_checkpoint(file, service::LearnMode::async);
   CHECK(session->info().spec.algo == "dqn");
   CHECK(session->env_steps() == 60);
   CHECK(session->input_scaler().config().obs_scaling == agents::ObsScaling::none);
@@ -176,7 +178,7 @@ TEST_CASE("a checkpoint of an older format is refused, named, and left in place"
   parts.format = 1;
   write_parts(file, parts);
   std::filesystem::remove(dir / (file.stem().string() + ".ckpt.prev"));  // nothing to fall back on
-  CHECK_THROWS_WITH(service::read_checkpoint(file), Catch::Matchers::Contains("checkpoint format 1") &&
+  CHECK_THROWS_WITH(service::read_checkpoint(file, service::LearnMode::async), Catch::Matchers::Contains("checkpoint format 1") &&
                                                         Catch::Matchers::Contains("tcrl 0.1"));
   testing::TestServer restarted(true, dir.string());
   CHECK(restarted.restored() == 0);
@@ -297,7 +299,7 @@ TEST_CASE("save without a state dir is unavailable; close keeps the last state a
   CHECK_FALSE(std::filesystem::exists(dir / (s + ".ckpt")));
   const auto kept = dir / "closed" / (s + ".ckpt");
   CHECK(*closed.find("kept") == Value(kept.string()));
-  CHECK(service::read_checkpoint(kept)->env_steps() == 4);
+  CHECK(service::read_checkpoint(kept, service::LearnMode::async)->env_steps() == 4);
   {
     // Not restored from there; moved back into the state dir, it is.
     testing::TestServer restarted(true, dir.string());

@@ -41,7 +41,7 @@ void run_steps(RawClient& client, const std::string& session, int n) {
   }
 }
 
-std::int64_t env_steps_in(const std::filesystem::path& file) { return service::read_checkpoint(file)->env_steps(); }
+std::int64_t env_steps_in(const std::filesystem::path& file) { return service::read_checkpoint(file, service::LearnMode::async)->env_steps(); }
 
 bool has_temporary(const std::filesystem::path& dir) {
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {

@@ -61,14 +61,14 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
     }
     context.check_memory(session.get(), session->actor_stream_bytes(), "a new actor stream");
   }
-  if (!plan.starts_episode && session->room(options.max_learner_lag, options.sync_learner) == 0) {
+  if (!plan.starts_episode && session->room(options.max_learner_lag) == 0) {
     if (!resuming) context.parked.park_step(request, *session);
     return std::nullopt;  // answered when the learner has taken a transition
   }
   const std::string actor = plan.new_stream || plan.takes_over ? step.actor : std::string();
   const int warnings = session->input_warnings();
-  const StepOutcome outcome = streams.step(*session, std::move(step), options.sync_learner, now);
-  session->mark_active();
+  const StepOutcome outcome = streams.step(*session, std::move(step), now);
+  session->book().mark_active();
   if (plan.new_stream) {
     spdlog::info("session {}: actor stream \"{}\" joined ({} streams)", session_id, proto::clip(actor, 128),
                  streams.size());
@@ -110,7 +110,7 @@ OpResult act(OpContext& context, Request& request) {
   }
   // One observation is a batch of one: row 0's act stream.
   const auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise);
-  session->mark_active();
+  session->book().mark_active();
   if (!obs.batch) return Map{{"action", action_value(actions.front())}};
   Array values;
   for (const auto& a : actions) values.push_back(action_value(a));
@@ -162,13 +162,13 @@ OpResult queue_transitions(OpContext& context, Session& session, ParkedRequest& 
   const int warnings = session.input_warnings();
   for (;;) {
     const std::size_t remaining = parked.transitions.size() - parked.queued;
-    const std::size_t room = std::min(session.room(options.max_learner_lag, options.sync_learner, remaining), remaining);
+    const std::size_t room = std::min(session.room(options.max_learner_lag, remaining), remaining);
     if (room == 0) break;
-    for (std::size_t k = 0; k < room; ++k) session.learn(parked.transitions[parked.queued++], options.sync_learner);
+    for (std::size_t k = 0; k < room; ++k) session.learn(parked.transitions[parked.queued++]);
     n += room;
   }
   if (n > 0) context.wake_learner();
-  if (n > 0) session.mark_active();
+  if (n > 0) session.book().mark_active();
   if (session.input_warnings() != warnings) parked.input_warning = session.input_warning();
   if (parked.queued < parked.transitions.size()) return std::nullopt;
   Map reply{{"observed", static_cast<std::int64_t>(parked.transitions.size())}};

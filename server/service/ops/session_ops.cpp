@@ -45,7 +45,7 @@ OpResult list(OpContext& context, Request& request) {
   Array sessions;
   for (const auto& s : context.registry.snapshot()) {
     if (!access.may_reach(request.client, s->info().owner)) continue;  // with CURVE, a client sees its own
-    Map entry = {{"session", s->info().id}, {"env_steps", s->env_steps()}, {"episodes", s->episodes()}};
+    Map entry = {{"session", s->info().id}, {"env_steps", s->env_steps()}, {"episodes", s->book().episode_summary().episodes}};
     add_description(entry, *s);
     if (access.curve()) entry.emplace_back("owner", access.name_of(s->info().owner));
     sessions.emplace_back(std::move(entry));

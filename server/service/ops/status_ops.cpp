@@ -52,45 +52,48 @@ OpResult stats(OpContext& context, Request& request) {
   if (last != nullptr && since != nullptr) {
     throw proto::ProtocolError(proto::code::kBadField, "give last_episodes or since_episode, not both");
   }
-  const std::deque<EpisodeRecord>& history = session->history();
-  const std::int64_t first_kept = session->episodes() - static_cast<std::int64_t>(history.size());
-  std::size_t from = 0;  // into history
-  if (last != nullptr) {
-    const auto n = static_cast<std::size_t>(proto::integer_field(body, "last_episodes", 0, INT64_MAX));
-    from = history.size() - std::min(n, history.size());
-  } else if (since != nullptr) {
-    const std::int64_t k = proto::integer_field(body, "since_episode", 0, INT64_MAX);
-    from = static_cast<std::size_t>(std::clamp<std::int64_t>(k - first_kept, 0, static_cast<std::int64_t>(history.size())));
-  }
-  const PublishedStats published = session->published_stats();
-  Map stats = stats_fields(published);
+  const std::int64_t last_n = last != nullptr ? proto::integer_field(body, "last_episodes", 0, INT64_MAX) : 0;
+  const std::int64_t since_k = since != nullptr ? proto::integer_field(body, "since_episode", 0, INT64_MAX) : 0;
+  const SessionStatus status = session->status();
+  Map stats = stats_fields(status.learner);
   Array returns;
   Array entries;
-  for (std::size_t i = from; i < history.size(); ++i) {
-    returns.emplace_back(history[i].episode_return);
-    if (last != nullptr || since != nullptr) entries.push_back(episode_value(first_kept + static_cast<std::int64_t>(i), history[i]));
-  }
-  const EpisodeSummary episodes = session->episode_summary();
-  stats.emplace_back("env_steps", session->env_steps());
-  stats.emplace_back("episodes", session->episodes());
+  std::int64_t episodes = 0;
+  session->book().read_history([&](std::int64_t counted, const std::deque<EpisodeRecord>& history) {
+    episodes = counted;
+    const std::int64_t first_kept = counted - static_cast<std::int64_t>(history.size());
+    std::size_t from = 0;  // into history
+    if (last != nullptr) {
+      from = history.size() - std::min(static_cast<std::size_t>(last_n), history.size());
+    } else if (since != nullptr) {
+      from = static_cast<std::size_t>(std::clamp<std::int64_t>(since_k - first_kept, 0, static_cast<std::int64_t>(history.size())));
+    }
+    for (std::size_t i = from; i < history.size(); ++i) {
+      returns.emplace_back(history[i].episode_return);
+      if (last != nullptr || since != nullptr) entries.push_back(episode_value(first_kept + static_cast<std::int64_t>(i), history[i]));
+    }
+  });
+  const EpisodeSummary& summary = status.episodes;
+  stats.emplace_back("env_steps", status.env_steps);
+  stats.emplace_back("episodes", episodes);
   stats.emplace_back("returns", std::move(returns));
   if (last != nullptr || since != nullptr) stats.emplace_back("history", std::move(entries));
-  stats.emplace_back("summary", Map{{"episodes", episodes.episodes},
-                                    {"last_return", episodes.last_return ? Value(*episodes.last_return) : Value()},
-                                    {"mean_return_100", episodes.mean_return_100 ? Value(*episodes.mean_return_100) : Value()},
-                                    {"td_loss", published.smoothed_td_loss},
-                                    {"tc_loss", published.smoothed_tc_loss},
-                                    {"env_steps_per_s", session->rates().env_steps_per_second()},
-                                    {"gradient_steps_per_s", session->rates().gradient_steps_per_second()}});
-  stats.emplace_back("actors", static_cast<std::int64_t>(session->streams().size()));
-  stats.emplace_back("pending_transitions", static_cast<std::int64_t>(session->pending()));
+  stats.emplace_back("summary", Map{{"episodes", summary.episodes},
+                                    {"last_return", summary.last_return ? Value(*summary.last_return) : Value()},
+                                    {"mean_return_100", summary.mean_return_100 ? Value(*summary.mean_return_100) : Value()},
+                                    {"td_loss", status.learner.smoothed_td_loss},
+                                    {"tc_loss", status.learner.smoothed_tc_loss},
+                                    {"env_steps_per_s", status.env_steps_per_second},
+                                    {"gradient_steps_per_s", status.gradient_steps_per_second}});
+  stats.emplace_back("actors", static_cast<std::int64_t>(status.actors));
+  stats.emplace_back("pending_transitions", static_cast<std::int64_t>(status.pending));
   add_description(stats, *session);
   if (context.access.curve()) stats.emplace_back("owner", context.access.name_of(session->info().owner));
   stats.emplace_back("inputs", inputs_value(session->input_scaler(), session->held_transitions()));
   if (!session->input_warning().empty()) stats.emplace_back("input_warning", session->input_warning());
-  if (context.durability.on_disk()) stats.emplace_back("checkpoint", checkpoint_value(session->checkpoint_status()));
+  if (context.durability.on_disk()) stats.emplace_back("checkpoint", checkpoint_value(status.checkpoint));
   Array configured;
-  for (const ConfigChange& change : session->config_changes()) configured.emplace_back(config_change_fields(change));
+  for (const ConfigChange& change : session->book().config_changes()) configured.emplace_back(config_change_fields(change));
   stats.emplace_back("configured", std::move(configured));
   return Map{{"stats", std::move(stats)}};
 }

@@ -1,0 +1,115 @@
+#include "service/session_book.h"
+
+#include <algorithm>
+
+namespace tcrl::service {
+
+double unix_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+void StepRates::sample(double unix_time, std::int64_t env_steps, std::int64_t gradient_steps) {
+  samples_.push_back({unix_time, env_steps, gradient_steps});
+  while (samples_.size() > 2 && samples_.back().time - samples_[1].time >= kWindowSeconds) samples_.pop_front();
+}
+
+double StepRates::per_second(std::int64_t Sample::*count) const {
+  if (samples_.size() < 2 || samples_.back().time - samples_.front().time < 1.0) return 0.0;
+  return static_cast<double>(samples_.back().*count - samples_.front().*count) /
+         (samples_.back().time - samples_.front().time);
+}
+
+double StepRates::env_steps_per_second() const { return per_second(&Sample::env_steps); }
+
+double StepRates::gradient_steps_per_second() const { return per_second(&Sample::gradient_steps); }
+
+SessionBook::SessionBook() : created_at_(unix_now()), last_active_at_(created_at_.load()) {}
+
+void SessionBook::record_episode(EpisodeRecord record) {
+  std::lock_guard lock(mutex_);
+  ++episodes_;
+  history_.push_back(std::move(record));
+  if (history_.size() > kMaxKeptEpisodes) history_.pop_front();
+}
+
+EpisodeSummary SessionBook::episode_summary() const {
+  std::lock_guard lock(mutex_);
+  EpisodeSummary summary;
+  summary.episodes = episodes_;
+  if (history_.empty()) return summary;
+  summary.last_return = history_.back().episode_return;
+  const std::size_t n = std::min<std::size_t>(100, history_.size());
+  double sum = 0.0;
+  for (auto it = history_.end() - static_cast<std::ptrdiff_t>(n); it != history_.end(); ++it) sum += it->episode_return;
+  summary.mean_return_100 = sum / static_cast<double>(n);
+  return summary;
+}
+
+void SessionBook::read_history(
+    const std::function<void(std::int64_t episodes, const std::deque<EpisodeRecord>& kept)>& read) const {
+  std::lock_guard lock(mutex_);
+  read(episodes_, history_);
+}
+
+void SessionBook::record_config_change(ConfigChange change) {
+  std::lock_guard lock(mutex_);
+  config_changes_.push_back(std::move(change));
+  if (config_changes_.size() > kMaxKeptConfigChanges) config_changes_.pop_front();
+}
+
+std::vector<ConfigChange> SessionBook::config_changes() const {
+  std::lock_guard lock(mutex_);
+  return {config_changes_.begin(), config_changes_.end()};
+}
+
+void SessionBook::sample_rates(double unix_time, std::int64_t env_steps, std::int64_t gradient_steps) {
+  std::lock_guard lock(mutex_);
+  rates_.sample(unix_time, env_steps, gradient_steps);
+}
+
+double SessionBook::env_steps_per_second() const {
+  std::lock_guard lock(mutex_);
+  return rates_.env_steps_per_second();
+}
+
+double SessionBook::gradient_steps_per_second() const {
+  std::lock_guard lock(mutex_);
+  return rates_.gradient_steps_per_second();
+}
+
+void SessionBook::record_checkpoint(std::chrono::system_clock::time_point written_at, std::int64_t env_steps,
+                                    std::int64_t gradient_steps, const std::string& path) {
+  std::lock_guard lock(mutex_);
+  checkpoint_ = {written_at, env_steps, gradient_steps, path, {}, {}};
+}
+
+void SessionBook::record_checkpoint_failure(const std::string& error) {
+  std::lock_guard lock(mutex_);
+  checkpoint_.error = error;
+  checkpoint_.failed_at = std::chrono::system_clock::now();
+}
+
+CheckpointStatus SessionBook::checkpoint_status() const {
+  std::lock_guard lock(mutex_);
+  return checkpoint_;
+}
+
+void SessionBook::fill(SessionRecord& record) const {
+  std::lock_guard lock(mutex_);
+  record.episodes = episodes_;
+  record.history = history_;
+  record.configured = config_changes_;
+  record.created_at = created_at_.load();
+  record.last_active_at = last_active_at_.load();
+}
+
+void SessionBook::restore(const SessionRecord& record) {
+  std::lock_guard lock(mutex_);
+  episodes_ = record.episodes;
+  history_ = record.history;
+  config_changes_ = record.configured;
+  created_at_ = record.created_at;
+  last_active_at_ = record.last_active_at;
+}
+
+}  // namespace tcrl::service

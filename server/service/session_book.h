@@ -1,0 +1,105 @@
+// A session's bookkeeping: its finished episodes, step rates, configure log, checkpoint
+// status and times. Nothing here touches the agent. One lock, taken last: a caller may
+// hold the session's learning locks (service/session_learning.h) while it calls in, never
+// the other way round. Any thread.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "service/session_record.h"
+
+namespace tcrl::service {
+
+// Env and gradient steps per second over the last minute, from samples taken about once a
+// second.
+class StepRates {
+ public:
+  void sample(double unix_time, std::int64_t env_steps, std::int64_t gradient_steps);
+  // Zero until two samples a second or more apart.
+  double env_steps_per_second() const;
+  double gradient_steps_per_second() const;
+
+ private:
+  struct Sample {
+    double time;
+    std::int64_t env_steps;
+    std::int64_t gradient_steps;
+  };
+  double per_second(std::int64_t Sample::*count) const;
+
+  static constexpr double kWindowSeconds = 60.0;
+  std::deque<Sample> samples_;
+};
+
+// What the session's checkpoint writes did, for stats and the periodic checkpoints.
+struct CheckpointStatus {
+  std::optional<std::chrono::system_clock::time_point> written_at;  // the last good checkpoint
+  std::int64_t env_steps = -1;  // what it held
+  std::int64_t gradient_steps = -1;
+  std::string path;
+  std::string error;  // the last attempt's, when it failed; cleared by a good one
+  std::optional<std::chrono::system_clock::time_point> failed_at;
+};
+
+// The episode bookkeeping in brief.
+struct EpisodeSummary {
+  std::int64_t episodes = 0;
+  std::optional<double> last_return;
+  std::optional<double> mean_return_100;  // of the last 100 (or fewer) kept returns
+};
+
+// Unix seconds now.
+double unix_now();
+
+class SessionBook {
+ public:
+  SessionBook();
+
+  void record_episode(EpisodeRecord record);
+  EpisodeSummary episode_summary() const;
+  // Calls read with the episodes counted and the kept ones (the last kMaxKeptEpisodes,
+  // oldest first: the first is episode `episodes - kept.size()`), which hold still meanwhile.
+  void read_history(const std::function<void(std::int64_t episodes, const std::deque<EpisodeRecord>& kept)>& read) const;
+
+  void record_config_change(ConfigChange change);
+  std::vector<ConfigChange> config_changes() const;
+
+  void sample_rates(double unix_time, std::int64_t env_steps, std::int64_t gradient_steps);
+  double env_steps_per_second() const;
+  double gradient_steps_per_second() const;
+
+  void record_checkpoint(std::chrono::system_clock::time_point written_at, std::int64_t env_steps,
+                         std::int64_t gradient_steps, const std::string& path);
+  void record_checkpoint_failure(const std::string& error);
+  CheckpointStatus checkpoint_status() const;
+
+  // Unix seconds the session was created (kept in checkpoints), and last fed or asked for
+  // actions; 0 when not known (restored from a format before 5).
+  double created_at() const { return created_at_.load(); }
+  double last_active_at() const { return last_active_at_.load(); }
+  void mark_active() { last_active_at_ = unix_now(); }
+
+  // The record's bookkeeping half: episodes, history, configure log and times.
+  void fill(SessionRecord& record) const;
+  void restore(const SessionRecord& record);
+
+ private:
+  mutable std::mutex mutex_;
+  std::int64_t episodes_ = 0;
+  std::deque<EpisodeRecord> history_;
+  std::deque<ConfigChange> config_changes_;
+  StepRates rates_;
+  CheckpointStatus checkpoint_;
+  std::atomic<double> created_at_;
+  std::atomic<double> last_active_at_;
+};
+
+}  // namespace tcrl::service

@@ -1,0 +1,231 @@
+#include "service/session_learning.h"
+
+#include <cmath>
+#include <sstream>
+
+#include <spdlog/spdlog.h>
+
+#include "service/sized_state.h"
+
+namespace tcrl::service {
+
+SessionLearning::SessionLearning(const agents::AgentSpec& spec, LearnMode mode, std::string id, SessionBook& book)
+    : mode_(mode), id_(std::move(id)), book_(book), core_(agents::make_agent(spec), spec.seed) {
+  published_.agent = core_.agent().stats();
+}
+
+agents::Action SessionLearning::act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) {
+  std::lock_guard lock(policy_mutex_);
+  return core_.policy().act(obs, explore, stream, env_steps_.load());
+}
+
+std::vector<agents::Action> SessionLearning::act_batch(const std::vector<double>& rows, std::size_t n_rows,
+                                                       bool explore, std::span<agents::ExplorationState> streams) {
+  std::lock_guard lock(policy_mutex_);
+  return core_.policy().act_batch(rows, n_rows, explore, env_steps_.load(), streams);
+}
+
+void SessionLearning::begin_episode(std::span<const double> obs, agents::ExplorationState& stream) {
+  std::lock_guard lock(queue_mutex_);
+  std::lock_guard policy_lock(policy_mutex_);
+  core_.begin_episode(obs, stream);
+  take_input_notice_locked();
+}
+
+void SessionLearning::read_policy(const std::function<void(const agents::Policy&)>& read) {
+  std::lock_guard lock(policy_mutex_);
+  read(core_.policy());
+}
+
+void SessionLearning::take_input_notice_locked() {
+  if (auto notice = core_.feed().take_notice()) {
+    input_warning_ = *notice;
+    ++input_warnings_;
+    spdlog::warn("session {}: {}", id_, input_warning_);
+  }
+}
+
+std::size_t SessionLearning::room(std::size_t max_lag, std::size_t wanted) {
+  if (mode_ == LearnMode::sync) return SIZE_MAX;
+  std::lock_guard lock(queue_mutex_);
+  const std::size_t free = queue_.size() < max_lag ? max_lag - queue_.size() : 0;
+  if (free < wanted) room_wanted_ = true;
+  return free;
+}
+
+void SessionLearning::learn(const agents::RawTransition& raw, std::optional<EpisodeRecord> episode_end) {
+  // One critical section (sync: under learn_mutex_ too, in the lock order), so a snapshot
+  // sees the scaling, the transition and the bookkeeping agree.
+  std::unique_lock learn_lock(learn_mutex_, std::defer_lock);
+  if (mode_ == LearnMode::sync) learn_lock.lock();
+  std::lock_guard lock(queue_mutex_);
+  if (mode_ == LearnMode::sync) {
+    agents::OnlineLearner::Learned learned;
+    {
+      std::lock_guard policy_lock(policy_mutex_);
+      learned = core_.learn(raw);
+    }
+    take_input_notice_locked();
+    if (learned.observed > 0) publish_locked(false);
+  } else {
+    std::vector<agents::ScaledTransition> ready = core_.scale(raw);
+    take_input_notice_locked();
+    for (agents::ScaledTransition& t : ready) queue_.push_back(std::move(t));
+  }
+  ++env_steps_;
+  if (episode_end) {
+    episode_end->env_steps = env_steps_.load();
+    episode_end->time = unix_now();
+    book_.record_episode(std::move(*episode_end));
+  }
+}
+
+SessionLearning::Turn SessionLearning::learn_pending(std::int64_t max_steps, const std::atomic<bool>& stop) {
+  Turn turn;
+  if (pauses_wanted_.load() > 0) return turn;  // a snapshot or a configure: the others first
+  // Another learner thread (or a snapshot) has the session: its holder reports what is left.
+  const std::unique_lock lock(learn_mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) return turn;
+  agents::Agent& agent = core_.agent();
+  const auto interrupted = [&] { return stop.load() || pauses_wanted_.load() > 0; };
+  bool stopped_early = false;
+  for (;;) {
+    // Train what the transitions observed so far owe, then observe the next one: the
+    // update-to-data ratio holds exactly, and the queue is the learner's lag.
+    for (; turn.steps < max_steps && agent.gradient_steps_due() > 0; ++turn.steps) {
+      if (interrupted()) {
+        stopped_early = true;
+        break;
+      }
+      agent.train_step();
+    }
+    if (stopped_early || turn.steps >= max_steps) break;
+    agents::ScaledTransition t;
+    bool wake_waiter = false;
+    {
+      std::lock_guard queue_lock(queue_mutex_);
+      if (queue_.empty()) break;
+      t = std::move(queue_.front());
+      queue_.pop_front();
+      wake_waiter = std::exchange(room_wanted_, false);
+    }
+    if (wake_waiter && room_listener_) room_listener_();
+    core_.observe(t);
+  }
+  publish_locked(turn.steps > 0);
+  std::lock_guard queue_lock(queue_mutex_);
+  turn.more = !queue_.empty() || agent.gradient_steps_due() > 0;
+  return turn;
+}
+
+void SessionLearning::publish_locked(bool policy) {
+  if (policy) {
+    std::lock_guard policy_lock(policy_mutex_);
+    core_.publish();
+  }
+  PublishedStats fresh{core_.agent().stats(), core_.agent().nets_finite()};
+  log_gate_locked(fresh.agent);
+  std::lock_guard stats_lock(stats_mutex_);
+  const std::int64_t new_steps = fresh.agent.gradient_steps - published_.agent.gradient_steps;
+  if (new_steps > 0) {
+    // The last step's losses stand for the new steps; the first sample starts the averages.
+    const bool first = !published_.losses_sampled;
+    fresh.losses_sampled = true;
+    const double keep = first ? 0.0 : std::pow(1.0 - 1.0 / PublishedStats::kLossSmoothingSteps, new_steps);
+    fresh.smoothed_td_loss = keep * published_.smoothed_td_loss + (1.0 - keep) * fresh.agent.last_td_loss;
+    fresh.smoothed_tc_loss = keep * published_.smoothed_tc_loss + (1.0 - keep) * fresh.agent.last_tc_loss;
+  } else {
+    fresh.smoothed_td_loss = published_.smoothed_td_loss;
+    fresh.smoothed_tc_loss = published_.smoothed_tc_loss;
+    fresh.losses_sampled = published_.losses_sampled;
+  }
+  published_ = std::move(fresh);
+}
+
+void SessionLearning::log_gate_locked(const agents::AgentStats& stats) {
+  const std::int64_t new_skips = stats.skipped_target_updates - gate_skips_logged_;
+  if (new_skips <= 0) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (gate_skips_logged_ > 0 && now - gate_logged_at_ < std::chrono::minutes(1)) return;
+  spdlog::info("session {}: the TC gate (tc_eta) refused {} target update{} since {} ({} of {} so far)", id_,
+               new_skips, new_skips == 1 ? "" : "s", gate_skips_logged_ > 0 ? "the last such line" : "the start",
+               stats.skipped_target_updates, stats.skipped_target_updates + stats.target_updates);
+  gate_skips_logged_ = stats.skipped_target_updates;
+  gate_logged_at_ = now;
+}
+
+PublishedStats SessionLearning::published_stats() const {
+  std::lock_guard lock(stats_mutex_);
+  return published_;
+}
+
+std::size_t SessionLearning::pending() const {
+  std::lock_guard lock(queue_mutex_);
+  return queue_.size();
+}
+
+SessionLearning::Pause::Pause(SessionLearning& learning) : learning_(learning) {
+  ++learning_.pauses_wanted_;
+  lock_ = std::unique_lock(learning_.learn_mutex_);
+}
+
+SessionLearning::Pause::~Pause() {
+  lock_.unlock();
+  --learning_.pauses_wanted_;
+}
+
+LearningSnapshot SessionLearning::snapshot(const Pause& /*pause*/, SessionRecord& record) {
+  std::deque<agents::ScaledTransition> queued;
+  std::ostringstream input_state;
+  bool wake_waiter = false;
+  {
+    // Every transition counted in env_steps is either observed already or in this queue.
+    std::lock_guard queue_lock(queue_mutex_);
+    record.env_steps = env_steps_.load();
+    book_.fill(record);
+    nn::StateWriter input_out(input_state);
+    core_.feed().save_state(input_out);
+    queued.swap(queue_);
+    wake_waiter = std::exchange(room_wanted_, false);
+  }
+  if (wake_waiter && room_listener_) room_listener_();
+  for (const auto& t : queued) core_.observe(t);
+  if (!queued.empty()) publish_locked(false);
+
+  const std::string input_bytes = input_state.str();
+  // The acting generators move with every act, and their text form with them: taken once, so
+  // both passes of sized_state write the same bytes.
+  std::ostringstream policy_rng;
+  {
+    nn::StateWriter rng_out(policy_rng);
+    std::lock_guard policy_lock(policy_mutex_);
+    core_.policy().save_rng(rng_out);
+  }
+  const std::string policy_rng_bytes = policy_rng.str();
+  std::string state = sized_state([&](nn::StateWriter& out) {
+    core_.agent().save_state(out);
+    out.raw(policy_rng_bytes);
+    out.bytes(input_bytes);
+  });
+  return {std::move(state), record.env_steps, core_.agent().stats().gradient_steps};
+}
+
+void SessionLearning::load_state(nn::StateReader& in, const SessionRecord& record) {
+  std::lock_guard lock(learn_mutex_);
+  core_.agent().load_state(in);
+  {
+    std::lock_guard policy_lock(policy_mutex_);
+    core_.policy().load_rng(in);
+  }
+  publish_locked(true);
+  std::lock_guard queue_lock(queue_mutex_);
+  if (in.format() >= 3) {  // before, sessions had no input scaling
+    std::istringstream input_state(in.bytes());
+    nn::StateReader input_in(input_state, in.format());
+    core_.feed().load_state(input_in, core_.agent().action_space());
+  }
+  env_steps_ = record.env_steps;
+  book_.restore(record);
+}
+
+}  // namespace tcrl::service

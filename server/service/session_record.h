@@ -1,0 +1,90 @@
+// What a checkpoint's metadata says of a session, as plain data, and its JSON form. The
+// learning state (nets, replay, generators, input statistics) is the checkpoint's bytes
+// (service/checkpoint_file.h); this is everything else: who the session is, its counters,
+// episode history and configure log.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "agents/agent_factory.h"
+#include "agents/learning_state.h"
+
+namespace tcrl::service {
+
+// The checkpoint format this server writes, and the oldest it reads. 3 added the input
+// scaling state; 4 dropped the generator of the agents' own policy copy and writes only
+// the filled part of the replay buffers; 5 added the owner (the CURVE key that created the
+// session), the episode history and the session's times to the metadata; 6 the live
+// settings' state to each agent (agents/learning_state.h) and the configure records to the
+// metadata; 7 the input warm-up (what auto scaling decided, the reward factor and the
+// transitions held until the statistics hold, agents/scaled_feed.h). 2 to 6 are read: 2 to
+// 4 as sessions without an owner or times, 2 to 5 as sessions never configured, all as
+// sessions whose warm-up is over.
+constexpr std::uint64_t kCheckpointFormat = agents::kFormatScalingWarmup;
+constexpr std::uint64_t kOldestCheckpointFormat = 2;
+
+// Kept episodes; older ones are still counted.
+constexpr std::size_t kMaxKeptEpisodes = 10000;
+// Kept configure ops, the latest.
+constexpr std::size_t kMaxKeptConfigChanges = 100;
+
+struct SessionInfo {
+  std::string id;
+  std::string name;
+  agents::AgentSpec spec;  // algo, obs_dim, action space, settings, seed
+  std::string owner;       // the Z85 public key of the CURVE client that created it; empty without CURVE
+};
+
+// One finished episode, as stats' history reports it.
+struct EpisodeRecord {
+  double episode_return = 0.0;
+  std::int64_t length = 0;      // its transitions
+  std::int64_t env_steps = -1;  // the session's env steps when it ended; -1: unknown (restored from format < 5)
+  double time = 0.0;            // Unix seconds when it ended; 0: unknown
+  std::string actor;            // the actor stream it ran on
+};
+
+// One setting a configure changed, as text (the effective config's, before and after).
+struct SettingChange {
+  std::string name;
+  std::string from;
+  std::string to;
+};
+
+// One configure op, as stats and the checkpoint keep it.
+struct ConfigChange {
+  double time = 0.0;           // Unix seconds
+  std::int64_t env_steps = 0;  // the session's env steps then
+  std::string client;          // the name of the CURVE key that asked (its certificate's); empty without CURVE
+  std::vector<SettingChange> changes;
+};
+
+using EffectiveConfig = std::vector<std::pair<std::string, std::string>>;
+
+struct SessionRecord {
+  // Written: the settings it was created with. Read: its effective config (every setting,
+  // defaults included), so the agent is rebuilt as it was even after a release changes a
+  // default.
+  SessionInfo info;
+  EffectiveConfig effective_config;  // written only
+  std::int64_t env_steps = 0;
+  std::int64_t episodes = 0;
+  // Unix seconds it was created and last fed or asked for actions; 0: unknown (format < 5).
+  double created_at = 0.0;
+  double last_active_at = 0.0;
+  std::deque<EpisodeRecord> history;  // the last kMaxKeptEpisodes, oldest first
+  std::deque<ConfigChange> configured;  // the last kMaxKeptConfigChanges, oldest first
+};
+
+// The metadata of format kCheckpointFormat.
+std::string record_json(const SessionRecord& record);
+// Reads the metadata of any format from kOldestCheckpointFormat on, and checks it as if it
+// came from the network: throws std::runtime_error (or nlohmann::json's exceptions, which
+// derive from std::exception) when a field is missing, of the wrong type or impossible.
+SessionRecord parse_record(const std::string& metadata);
+
+}  // namespace tcrl::service

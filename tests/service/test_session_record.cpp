@@ -1,0 +1,148 @@
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include "service/session_book.h"
+#include "service/session_record.h"
+
+using namespace tcrl;
+using service::SessionRecord;
+
+namespace {
+
+SessionRecord sample_record() {
+  SessionRecord r;
+  r.info = {"0123456789abcdef", "plant", {"tc-dqn", 3, agents::ActionSpace::discrete(2), {{"hidden", std::string("16")}}, 7},
+            "owner-key"};
+  r.effective_config = {{"hidden", "16"}, {"gamma", "0.99"}};
+  r.env_steps = 40;
+  r.episodes = 3;
+  r.created_at = 1000.0;
+  r.last_active_at = 1010.5;
+  r.history = {{1.5, 10, 10, 1001.0, "a"}, {-2.0, 30, 40, 1010.0, "b"}};
+  r.configured = {{1005.0, 20, "alice", {{"eps_end", "0.05", "0.01"}}}};
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("a session record reads back what it wrote, rebuilt from its effective config", "[checkpoint]") {
+  const SessionRecord written = sample_record();
+  const SessionRecord read = service::parse_record(service::record_json(written));
+  CHECK(read.info.id == written.info.id);
+  CHECK(read.info.name == "plant");
+  CHECK(read.info.owner == "owner-key");
+  CHECK(read.info.spec.algo == "tc-dqn");
+  CHECK(read.info.spec.obs_dim == 3);
+  CHECK(read.info.spec.action.n == 2);
+  CHECK(read.info.spec.seed == 7);
+  // The agent is rebuilt from every setting it had, not only those it was created with.
+  CHECK(read.info.spec.settings.size() == 2);
+  CHECK(std::get<std::string>(read.info.spec.settings.at("gamma")) == "0.99");
+  CHECK(read.env_steps == 40);
+  CHECK(read.episodes == 3);
+  CHECK(read.created_at == 1000.0);
+  CHECK(read.last_active_at == 1010.5);
+  REQUIRE(read.history.size() == 2);
+  CHECK(read.history[1].episode_return == -2.0);
+  CHECK(read.history[1].actor == "b");
+  REQUIRE(read.configured.size() == 1);
+  CHECK(read.configured[0].client == "alice");
+  CHECK(read.configured[0].changes.at(0).to == "0.01");
+  CHECK(nlohmann::json::parse(service::record_json(written)).at("format") == service::kCheckpointFormat);
+}
+
+TEST_CASE("a session record refuses impossible bookkeeping", "[checkpoint]") {
+  auto edited = [](const std::function<void(nlohmann::json&)>& edit) {
+    auto meta = nlohmann::json::parse(service::record_json(sample_record()));
+    edit(meta);
+    return meta.dump();
+  };
+  // An episode that ended after the session's last env step.
+  CHECK_THROWS_WITH(service::parse_record(edited([](auto& m) { m["history"][1][2] = 41; })),
+                    Catch::Matchers::Contains("impossible entry"));
+  // More kept episodes than were counted.
+  CHECK_THROWS_WITH(service::parse_record(edited([](auto& m) { m["episodes"] = 1; })),
+                    Catch::Matchers::Contains("2 episodes of history for 1 episodes"));
+  CHECK_THROWS_WITH(service::parse_record(edited([](auto& m) {
+                      m["configured"] = nlohmann::json::array();
+                      for (std::size_t i = 0; i <= service::kMaxKeptConfigChanges; ++i) {
+                        m["configured"].push_back({1.0, 0, "", nlohmann::json::array()});
+                      }
+                    })),
+                    Catch::Matchers::Contains("too many configure records"));
+  CHECK_THROWS(service::parse_record(edited([](auto& m) { m["env_steps"] = "forty"; })));
+  CHECK_THROWS(service::parse_record(edited([](auto& m) { m.erase("effective_config"); })));
+}
+
+TEST_CASE("a format 2 to 4 record has returns only and no times", "[checkpoint]") {
+  auto meta = nlohmann::json::parse(service::record_json(sample_record()));
+  meta.erase("history");
+  meta.erase("created_at");
+  meta.erase("last_active_at");
+  meta.erase("configured");
+  meta.erase("owner");
+  meta["returns"] = {4.0, 5.0};
+  const SessionRecord read = service::parse_record(meta.dump());
+  REQUIRE(read.history.size() == 2);
+  CHECK(read.history[0].episode_return == 4.0);
+  CHECK(read.history[0].env_steps == -1);
+  CHECK(read.history[0].time == 0.0);
+  CHECK(read.created_at == 0.0);
+  CHECK(read.info.owner.empty());
+  CHECK(read.configured.empty());
+}
+
+TEST_CASE("the book keeps the last episodes and configure ops, counting every one", "[book]") {
+  service::SessionBook book;
+  CHECK_FALSE(book.episode_summary().last_return);
+  for (std::size_t i = 0; i < service::kMaxKeptEpisodes + 5; ++i) {
+    book.record_episode({static_cast<double>(i), 1, static_cast<std::int64_t>(i + 1), 0.0, "a"});
+  }
+  const service::EpisodeSummary summary = book.episode_summary();
+  CHECK(summary.episodes == static_cast<std::int64_t>(service::kMaxKeptEpisodes + 5));
+  CHECK(*summary.last_return == static_cast<double>(service::kMaxKeptEpisodes + 4));
+  // The mean of the last 100: (n-100 .. n-1).
+  CHECK(*summary.mean_return_100 == Approx(static_cast<double>(service::kMaxKeptEpisodes + 5) - 50.5));
+  book.read_history([](std::int64_t episodes, const std::deque<service::EpisodeRecord>& kept) {
+    CHECK(kept.size() == service::kMaxKeptEpisodes);
+    CHECK(kept.front().episode_return == static_cast<double>(episodes) - static_cast<double>(kept.size()));
+  });
+  for (std::size_t i = 0; i < service::kMaxKeptConfigChanges + 1; ++i) {
+    book.record_config_change({static_cast<double>(i), 0, "", {}});
+  }
+  const auto changes = book.config_changes();
+  CHECK(changes.size() == service::kMaxKeptConfigChanges);
+  CHECK(changes.front().time == 1.0);
+}
+
+TEST_CASE("the book fills a record and restores from one", "[book]") {
+  service::SessionBook book;
+  book.restore(sample_record());
+  book.record_episode({7.0, 5, 45, 1020.0, "a"});
+  SessionRecord out;
+  book.fill(out);
+  CHECK(out.episodes == 4);
+  REQUIRE(out.history.size() == 3);
+  CHECK(out.history.back().episode_return == 7.0);
+  CHECK(out.configured.size() == 1);
+  CHECK(out.created_at == 1000.0);
+  CHECK(out.last_active_at == 1010.5);
+  book.mark_active();
+  CHECK(book.last_active_at() > 1010.5);
+}
+
+TEST_CASE("the book's checkpoint status keeps the last good checkpoint past a failure", "[book]") {
+  service::SessionBook book;
+  CHECK_FALSE(book.checkpoint_status().written_at);
+  const auto t = std::chrono::system_clock::now();
+  book.record_checkpoint(t, 10, 4, "/state/x.ckpt");
+  book.record_checkpoint_failure("disk full");
+  const service::CheckpointStatus status = book.checkpoint_status();
+  CHECK(status.written_at == t);
+  CHECK(status.env_steps == 10);
+  CHECK(status.error == "disk full");
+  CHECK(status.failed_at);
+  book.record_checkpoint(t, 12, 5, "/state/x.ckpt");
+  CHECK(book.checkpoint_status().error.empty());
+}
