@@ -25,6 +25,7 @@ add_library(tcrl_agents
   agents/ddpg_agent.cpp
   agents/agent_factory.cpp
   agents/session_presets.cpp
+  agents/reconfiguration.cpp
   agents/live_settings.cpp)
 target_link_libraries(tcrl_agents PUBLIC tcrl_nn)
 

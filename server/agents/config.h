@@ -5,6 +5,7 @@
 #pragma once
 
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "nn/loss.h"
@@ -147,5 +148,20 @@ struct HybridConfigOf {
 };
 using HybridConfig = HybridConfigOf<DqnConfig, DdpgConfig>;
 using TcHybridConfig = HybridConfigOf<TcDqnConfig, TcDdpgConfig>;  // TC in both heads
+
+// The hybrid's heads as its settings name them: "dqn_lr" is the DQN head's lr.
+struct HybridHead {
+  const char* prefix;
+  const char* label;  // in help texts
+};
+inline constexpr HybridHead kDiscreteHead{"dqn_", "DQN head"};
+inline constexpr HybridHead kContinuousHead{"ddpg_", "DDPG head"};
+
+// The head's own name of a hybrid setting (dqn_lr: lr), or none when name is not the head's.
+inline std::optional<std::string> head_setting(const HybridHead& head, const std::string& name) {
+  const std::string prefix = head.prefix;
+  if (name.rfind(prefix, 0) != 0) return std::nullopt;
+  return name.substr(prefix.size());
+}
 
 }  // namespace tcrl::agents

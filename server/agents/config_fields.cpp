@@ -51,12 +51,12 @@ std::string range_text(double lo, double hi, bool lo_open) {
 ConfigField int_field(std::string name, int& field, int lo, int hi, std::string help) {
   const std::string range = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
   return {name, help + "; " + range,
-          [name, &field, lo, hi, range](const SettingValue& v) {
+          [&field, lo, hi, range](const std::string& name, const SettingValue& v) {
             const double d = to_number(name, v);
             if (d != std::floor(d) || d < lo || d > hi) fail(name, v, "is out of range: expected " + range);
             field = static_cast<int>(d);
           },
-          [name, &field, lo, hi, range]() -> std::optional<std::string> {
+          [&field, lo, hi, range](const std::string& name) -> std::optional<std::string> {
             if (field < lo || field > hi) {
               return name + " = " + std::to_string(field) + " is out of range: expected " + range;
             }
@@ -72,12 +72,12 @@ ConfigField float_field(std::string name, float& field, double lo, double hi, bo
     return std::isfinite(d) && (lo_open ? d > lo : d >= lo) && d <= hi;
   };
   return {name, help + "; " + range,
-          [name, &field, in_range, range](const SettingValue& v) {
+          [&field, in_range, range](const std::string& name, const SettingValue& v) {
             const double d = to_number(name, v);
             if (!in_range(d)) fail(name, v, "is out of range: expected " + range);
             field = static_cast<float>(d);
           },
-          [name, &field, in_range, range]() -> std::optional<std::string> {
+          [&field, in_range, range](const std::string& name) -> std::optional<std::string> {
             if (!in_range(field)) {
               return name + " = " + number_text(field) + " is out of range: expected " + range;
             }
@@ -91,7 +91,7 @@ ConfigField optional_float_field(std::string name, std::optional<float>& field, 
                                  double hi = kInf) {
   const std::string range = "\"none\" or a number in " + range_text(0, hi, false);
   return {name, help + "; " + range,
-          [name, &field, hi, range](const SettingValue& v) {
+          [&field, hi, range](const std::string& name, const SettingValue& v) {
             if (const std::string* s = std::get_if<std::string>(&v); s && *s == "none") {
               field.reset();
               return;
@@ -100,7 +100,7 @@ ConfigField optional_float_field(std::string name, std::optional<float>& field, 
             if (!std::isfinite(d) || d < 0 || d > hi) fail(name, v, "is out of range: expected " + range);
             field = static_cast<float>(d);
           },
-          [name, &field, hi, range]() -> std::optional<std::string> {
+          [&field, hi, range](const std::string& name) -> std::optional<std::string> {
             if (field && (!std::isfinite(*field) || *field < 0 || *field > hi)) {
               return name + " = " + number_text(*field) + " is out of range: expected " + range;
             }
@@ -111,7 +111,7 @@ ConfigField optional_float_field(std::string name, std::optional<float>& field, 
 
 ConfigField bool_field(std::string name, bool& field, std::string help) {
   return {name, help + "; true or false",
-          [name, &field](const SettingValue& v) {
+          [&field](const std::string& name, const SettingValue& v) {
             if (const bool* b = std::get_if<bool>(&v)) {
               field = *b;
             } else if (const std::string* s = std::get_if<std::string>(&v);
@@ -121,7 +121,7 @@ ConfigField bool_field(std::string name, bool& field, std::string help) {
               fail(name, v, "is not a boolean: expected true or false");
             }
           },
-          [] { return std::optional<std::string>(); },
+          [](const std::string&) { return std::optional<std::string>(); },
           [&field] { return std::string(field ? "true" : "false"); }};
 }
 
@@ -132,7 +132,7 @@ ConfigField enum_field(std::string name, E& field, std::vector<std::pair<std::st
   for (const auto& [text, e] : names) texts.push_back(text);
   const std::string choices = join(texts, ", ");
   return {name, help + "; one of " + choices,
-          [name, &field, names, choices](const SettingValue& v) {
+          [&field, names, choices](const std::string& name, const SettingValue& v) {
             if (const std::string* s = std::get_if<std::string>(&v)) {
               for (const auto& [text, e] : names) {
                 if (*s == text) {
@@ -143,7 +143,7 @@ ConfigField enum_field(std::string name, E& field, std::vector<std::pair<std::st
             }
             fail(name, v, "is not one of " + choices);
           },
-          [] { return std::optional<std::string>(); },
+          [](const std::string&) { return std::optional<std::string>(); },
           [&field, names] {
             for (const auto& [text, e] : names) {
               if (e == field) return text;
@@ -151,6 +151,18 @@ ConfigField enum_field(std::string name, E& field, std::vector<std::pair<std::st
             return std::string("?");
           }};
 }
+
+// Why the fixed settings that are not part of the learning rule are fixed.
+const std::string kFixedNets = "the nets, their targets and the optimiser's moments were built with these widths";
+const std::string kFixedReplay = "the replay buffer was allocated for this many transitions and holds the session's data";
+const std::string kFixedBatch = "the mini-batch and loss buffers were allocated for it";
+const std::string kFixedInput =
+    "the replay buffer holds transitions scaled with it, and the nets learned on them: a change would mix two scales";
+const std::string kFixedStart =
+    "it only decides when learning begins; `learning` and updates_per_step control a live session's learning";
+const std::string kFixedNoiseKind =
+    "it is the kind of exploration process the actor streams run; noise_sigma and its schedule (noise_sigma_end, "
+    "noise_decay_steps) set its size and can change";
 
 constexpr int kMaxWidth = 4096;
 constexpr int kMaxLayers = 8;
@@ -171,7 +183,7 @@ ConfigField widths_field(std::string name, std::vector<int>& field, std::string 
     return join(texts, ",");
   };
   return {name, help + "; " + range,
-          [name, &field, bad, range](const SettingValue& v) {
+          [&field, bad, range](const std::string& name, const SettingValue& v) {
             std::vector<int> widths;
             for (double d : to_numbers(name, v)) {
               if (d != std::floor(d) || d < 1 || d > kMaxWidth) fail(name, v, "is out of range: expected " + range);
@@ -180,7 +192,7 @@ ConfigField widths_field(std::string name, std::vector<int>& field, std::string 
             if (bad(widths)) fail(name, v, "is out of range: expected " + range);
             field = widths;
           },
-          [name, &field, bad, range, show]() -> std::optional<std::string> {
+          [&field, bad, range, show](const std::string& name) -> std::optional<std::string> {
             if (bad(field)) return name + " = " + show() + " is out of range: expected " + range;
             return std::nullopt;
           },
@@ -205,12 +217,12 @@ ConfigField numbers_field(std::string name, std::vector<double>& field, std::str
     return join(texts, ",");
   };
   return {name, help + "; " + range,
-          [name, &field, bad, range](const SettingValue& v) {
+          [&field, bad, range](const std::string& name, const SettingValue& v) {
             const std::vector<double> numbers = to_numbers(name, v);
             if (bad(numbers)) fail(name, v, "is out of range: expected " + range);
             field = numbers;
           },
-          [name, &field, bad, range, show]() -> std::optional<std::string> {
+          [&field, bad, range, show](const std::string& name) -> std::optional<std::string> {
             if (bad(field)) return name + " = " + show() + " is out of range: expected " + range;
             return std::nullopt;
           },
@@ -218,6 +230,7 @@ ConfigField numbers_field(std::string name, std::vector<double>& field, std::str
 }
 
 void add_input_fields(std::vector<ConfigField>& fields, InputConfig& input) {
+  const std::size_t first = fields.size();
   fields.push_back(enum_field<ObsScaling>(
       "obs_scaling", input.obs_scaling,
       {{obs_scaling_name(ObsScaling::automatic), ObsScaling::automatic},
@@ -243,6 +256,7 @@ void add_input_fields(std::vector<ConfigField>& fields, InputConfig& input) {
        {reward_scaling_name(RewardScaling::warmup), RewardScaling::warmup}},
       "fixed (rewards times reward_scale), warmup (also divided by the root mean square of those before learning "
       "started) or auto (warmup when one of those was beyond +-100, else fixed)"));
+  for (std::size_t i = first; i < fields.size(); ++i) fields[i].fixed_because = kFixedInput;
 }
 
 // What is wrong with an input config on its own (its sizes against obs_dim are checked by
@@ -271,9 +285,29 @@ std::optional<std::pair<std::string, std::string>> input_error(const InputConfig
 const std::vector<std::pair<std::string, TargetUpdate>> kTargetUpdates = {
     {"hard", TargetUpdate::hard}, {"polyak", TargetUpdate::polyak}, {"episode", TargetUpdate::episode}};
 
-ConfigField bootstrap_truncated_field(bool& field) {
-  return bool_field("bootstrap_truncated", field,
-                    "a time-limit end (truncated) bootstraps from the next state; false stores it as terminal");
+// The rows DQN and DDPG share, written once: the replay buffer and the update schedule
+// (a DDPG session's learning_starts also acts uniformly at random, which its help says)...
+template <class Config>
+void add_replay_fields(std::vector<ConfigField>& fields, Config& c, const std::string& learning_starts_help) {
+  fields.insert(fields.end(), {
+      int_field("batch", c.batch, 1, 4096, "transitions per gradient step").fixed_by(kFixedBatch),
+      float_field("gamma", c.gamma, 0, 1, false, "discount factor"),
+      int_field("replay_capacity", c.replay_capacity, 1, 10'000'000, "transitions the replay buffer keeps")
+          .fixed_by(kFixedReplay),
+      int_field("learning_starts", c.learning_starts, 0, 1'000'000'000, learning_starts_help).fixed_by(kFixedStart),
+      float_field("updates_per_step", c.updates_per_step, 0, 64, true, "gradient steps per env step")
+          .changes_live(LiveSetting::update_ratio),
+  });
+}
+
+// ... and how a gradient step is guarded and what a time limit means.
+template <class Config>
+void add_step_fields(std::vector<ConfigField>& fields, Config& c) {
+  fields.insert(fields.end(), {
+      float_field("grad_clip", c.grad_clip, 0, 1e6, false, "max gradient L2 norm, 0 = off"),
+      bool_field("bootstrap_truncated", c.bootstrap_truncated,
+                 "a time-limit end (truncated) bootstraps from the next state; false stores it as terminal"),
+  });
 }
 
 void add_tc_fields(std::vector<ConfigField>& fields, TcSettings& tc) {
@@ -299,9 +333,9 @@ std::optional<std::pair<std::string, std::string>> consistency_error(const Confi
 // shared input scaling.
 template <class Q, class C>
 std::optional<std::pair<std::string, std::string>> hybrid_consistency_error(const HybridConfigOf<Q, C>& c) {
-  for (auto [prefix, error] : {std::pair{std::string("dqn_"), consistency_error(c.discrete)},
-                               std::pair{std::string("ddpg_"), consistency_error(c.continuous)}}) {
-    if (error) return std::pair{prefix + error->first, error->second};
+  for (auto [head, error] : {std::pair{kDiscreteHead, consistency_error(c.discrete)},
+                             std::pair{kContinuousHead, consistency_error(c.continuous)}}) {
+    if (error) return std::pair{std::string(head.prefix) + error->first, error->second};
   }
   return input_error(c.input);
 }
@@ -333,7 +367,7 @@ std::optional<std::pair<std::string, std::string>> consistency_error(const Confi
 
 // A head's fields under its prefix, without the input fields (the hybrid has them once).
 template <class Head>
-void add_head_fields(std::vector<ConfigField>& fields, Head& head, const std::string& prefix) {
+void add_head_fields(std::vector<ConfigField>& fields, Head& head, const HybridHead& names) {
   InputConfig unused;
   std::vector<ConfigField> input;
   add_input_fields(input, unused);
@@ -341,24 +375,8 @@ void add_head_fields(std::vector<ConfigField>& fields, Head& head, const std::st
     const bool is_input =
         std::any_of(input.begin(), input.end(), [&](const ConfigField& f) { return f.name == field.name; });
     if (is_input) continue;
-    const std::string old_name = field.name;
-    field.name = prefix + old_name;
-    field.help = (prefix == "dqn_" ? "DQN head: " : "DDPG head: ") + field.help;
-    // The head's own messages name the unprefixed field: name the prefixed one instead.
-    field.assign = [assign = field.assign, name = field.name, old_name](const SettingValue& v) {
-      try {
-        assign(v);
-      } catch (const ConfigError& e) {
-        std::string message = e.what();
-        if (message.rfind(old_name, 0) == 0) message = name + message.substr(old_name.size());
-        throw ConfigError(name, message);
-      }
-    };
-    field.check = [check = field.check, name = field.name, old_name]() -> std::optional<std::string> {
-      auto error = check();
-      if (error && error->rfind(old_name, 0) == 0) *error = name + error->substr(old_name.size());
-      return error;
-    };
+    field.name = std::string(names.prefix) + field.name;
+    field.help = std::string(names.label) + ": " + field.help;
     fields.push_back(std::move(field));
   }
 }
@@ -366,13 +384,15 @@ void add_head_fields(std::vector<ConfigField>& fields, Head& head, const std::st
 template <class Q, class C>
 std::vector<ConfigField> hybrid_fields(HybridConfigOf<Q, C>& c) {
   std::vector<ConfigField> fields;
-  add_head_fields(fields, c.discrete, "dqn_");
-  add_head_fields(fields, c.continuous, "ddpg_");
+  add_head_fields(fields, c.discrete, kDiscreteHead);
+  add_head_fields(fields, c.continuous, kContinuousHead);
   fields.push_back(bool_field("condition_on_discrete", c.condition_on_discrete,
-                              "the DDPG head's actor and critic also see the discrete choice, one-hot"));
+                              "the DDPG head's actor and critic also see the discrete choice, one-hot")
+                       .fixed_by("the DDPG head's input width depends on it"));
   fields.push_back(bool_field("relabel_next_choice", c.relabel_next_choice,
                               "conditioned: the DDPG head's targets take the DQN head's greedy choice at s' as it "
-                              "is at each gradient step, not as it was when the transition was stored"));
+                              "is at each gradient step, not as it was when the transition was stored")
+                       .fixed_by("it is part of the learning rule the DDPG head's critic was trained with"));
   add_input_fields(fields, c.input);
   return fields;
 }
@@ -394,20 +414,22 @@ std::vector<double> to_numbers(const std::string& name, const SettingValue& valu
 
 std::vector<ConfigField> config_fields(DqnConfig& c) {
   std::vector<ConfigField> fields = {
-      widths_field("hidden", c.hidden, "hidden layer widths of the Q-network (ReLU)"),
-      float_field("lr", c.lr, 0, 1, true, "Adam learning rate"),
-      int_field("batch", c.batch, 1, 4096, "transitions per gradient step"),
-      float_field("gamma", c.gamma, 0, 1, false, "discount factor"),
-      int_field("replay_capacity", c.replay_capacity, 1, 10'000'000, "transitions the replay buffer keeps"),
-      int_field("learning_starts", c.learning_starts, 0, 1'000'000'000, "env steps before learning starts"),
-      float_field("updates_per_step", c.updates_per_step, 0, 64, true, "gradient steps per env step"),
-      float_field("eps_start", c.eps_start, 0, 1, false, "initial exploration epsilon"),
-      float_field("eps_end", c.eps_end, 0, 1, false, "final exploration epsilon"),
-      int_field("eps_decay_steps", c.eps_decay_steps, 0, 1'000'000'000, "env steps of linear epsilon decay"),
+      widths_field("hidden", c.hidden, "hidden layer widths of the Q-network (ReLU)").fixed_by(kFixedNets),
+      float_field("lr", c.lr, 0, 1, true, "Adam learning rate").changes_live(LiveSetting::learning_rate),
+  };
+  add_replay_fields(fields, c, "env steps before learning starts");
+  fields.insert(fields.end(), {
+      float_field("eps_start", c.eps_start, 0, 1, false, "initial exploration epsilon")
+          .changes_live(LiveSetting::exploration),
+      float_field("eps_end", c.eps_end, 0, 1, false, "final exploration epsilon").changes_live(LiveSetting::exploration),
+      int_field("eps_decay_steps", c.eps_decay_steps, 0, 1'000'000'000, "env steps of linear epsilon decay")
+          .changes_live(LiveSetting::exploration),
       enum_field<EpsilonSchedule>("eps_schedule", c.eps_schedule,
                                   {{"linear", EpsilonSchedule::linear}, {"exponential", EpsilonSchedule::exponential}},
-                                  "epsilon schedule: linear over eps_decay_steps, or multiplied by eps_decay per env step"),
-      float_field("eps_decay", c.eps_decay, 0, 1, true, "epsilon factor per env step (eps_schedule exponential)"),
+                                  "epsilon schedule: linear over eps_decay_steps, or multiplied by eps_decay per env step")
+          .changes_live(LiveSetting::exploration),
+      float_field("eps_decay", c.eps_decay, 0, 1, true, "epsilon factor per env step (eps_schedule exponential)")
+          .changes_live(LiveSetting::exploration),
       enum_field<nn::LossKind>("loss", c.loss, {{"huber", nn::LossKind::huber}, {"mse", nn::LossKind::mse}},
                                "TD loss"),
       float_field("huber_delta", c.huber_delta, 0, 1e6, true, "Huber loss threshold"),
@@ -416,9 +438,8 @@ std::vector<ConfigField> config_fields(DqnConfig& c) {
       int_field("target_every", c.target_every, 1, 1'000'000'000, "gradient steps between hard target copies"),
       float_field("tau", c.tau, 0, 1, true, "Polyak rate of the target network"),
       bool_field("double_dqn", c.double_dqn, "double DQN targets"),
-      float_field("grad_clip", c.grad_clip, 0, 1e6, false, "max gradient L2 norm, 0 = off"),
-      bootstrap_truncated_field(c.bootstrap_truncated),
-  };
+  });
+  add_step_fields(fields, c);
   add_input_fields(fields, c.input);
   return fields;
 }
@@ -431,27 +452,31 @@ std::vector<ConfigField> config_fields(TcDqnConfig& c) {
 
 std::vector<ConfigField> config_fields(DdpgConfig& c) {
   std::vector<ConfigField> fields = {
-      widths_field("actor_hidden", c.actor_hidden, "hidden layer widths of the actor (ReLU)"),
-      widths_field("critic_hidden", c.critic_hidden, "hidden layer widths of the critic (ReLU)"),
-      float_field("actor_lr", c.actor_lr, 0, 1, true, "Adam learning rate of the actor"),
-      float_field("critic_lr", c.critic_lr, 0, 1, true, "Adam learning rate of the critic"),
-      int_field("batch", c.batch, 1, 4096, "transitions per gradient step"),
-      float_field("gamma", c.gamma, 0, 1, false, "discount factor"),
-      int_field("replay_capacity", c.replay_capacity, 1, 10'000'000, "transitions the replay buffer keeps"),
-      int_field("learning_starts", c.learning_starts, 0, 1'000'000'000,
-                "env steps of uniform random actions before learning starts"),
-      float_field("updates_per_step", c.updates_per_step, 0, 64, true, "gradient steps per env step"),
+      widths_field("actor_hidden", c.actor_hidden, "hidden layer widths of the actor (ReLU)").fixed_by(kFixedNets),
+      widths_field("critic_hidden", c.critic_hidden, "hidden layer widths of the critic (ReLU)").fixed_by(kFixedNets),
+      float_field("actor_lr", c.actor_lr, 0, 1, true, "Adam learning rate of the actor")
+          .changes_live(LiveSetting::learning_rate),
+      float_field("critic_lr", c.critic_lr, 0, 1, true, "Adam learning rate of the critic")
+          .changes_live(LiveSetting::learning_rate),
+  };
+  add_replay_fields(fields, c, "env steps of uniform random actions before learning starts");
+  fields.insert(fields.end(), {
       enum_field<NoiseKind>("noise", c.noise,
                             {{"gaussian", NoiseKind::gaussian}, {"ou", NoiseKind::ornstein_uhlenbeck}},
-                            "exploration noise"),
-      float_field("noise_sigma", c.noise_sigma, 0, kMaxNoiseSigma, false, "exploration noise scale, in half-ranges"),
+                            "exploration noise")
+          .fixed_by(kFixedNoiseKind),
+      float_field("noise_sigma", c.noise_sigma, 0, kMaxNoiseSigma, false, "exploration noise scale, in half-ranges")
+          .changes_live(LiveSetting::exploration),
       optional_float_field("noise_sigma_end", c.noise_sigma_end,
                            "noise scale reached linearly over noise_decay_steps env steps; none = constant noise_sigma",
-                           kMaxNoiseSigma),
+                           kMaxNoiseSigma)
+          .changes_live(LiveSetting::exploration),
       int_field("noise_decay_steps", c.noise_decay_steps, 0, 1'000'000'000,
-                "env steps of linear noise decay (with noise_sigma_end)"),
-      float_field("ou_theta", c.ou_theta, 0, 1e3, false, "Ornstein-Uhlenbeck mean reversion rate"),
-      float_field("ou_dt", c.ou_dt, 0, 1e3, true, "Ornstein-Uhlenbeck time step"),
+                "env steps of linear noise decay (with noise_sigma_end)")
+          .changes_live(LiveSetting::exploration),
+      float_field("ou_theta", c.ou_theta, 0, 1e3, false, "Ornstein-Uhlenbeck mean reversion rate")
+          .fixed_by(kFixedNoiseKind),
+      float_field("ou_dt", c.ou_dt, 0, 1e3, true, "Ornstein-Uhlenbeck time step").fixed_by(kFixedNoiseKind),
       float_field("tau", c.tau, 0, 1, true, "Polyak rate of the target networks"),
       enum_field<TargetUpdate>("critic_target", c.critic_target, kTargetUpdates,
                                "critic target update rule (episode: a hard copy after each episode end)"),
@@ -463,9 +488,8 @@ std::vector<ConfigField> config_fields(DdpgConfig& c) {
                  "clipped double-Q: two critics learn from the smaller of their two target values"),
       int_field("policy_delay", c.policy_delay, 1, 1000,
                 "the actor and its target learn on every policy_delay-th gradient step only (TD3: 2)"),
-      float_field("grad_clip", c.grad_clip, 0, 1e6, false, "max gradient L2 norm, 0 = off"),
-      bootstrap_truncated_field(c.bootstrap_truncated),
-  };
+  });
+  add_step_fields(fields, c);
   add_input_fields(fields, c.input);
   return fields;
 }
@@ -483,7 +507,7 @@ template <class Config>
 void validate(const Config& config) {
   Config copy = config;
   for (const ConfigField& field : config_fields(copy)) {
-    if (auto error = field.check()) throw ConfigError(field.name, *error);
+    if (auto error = field.check(field.name)) throw ConfigError(field.name, *error);
   }
   if (auto error = consistency_error(config)) throw ConfigError(error->first, error->second);
 }
@@ -495,7 +519,7 @@ void apply_settings(Config& config, const Settings& settings, const std::string&
     bool known = false;
     for (const ConfigField& field : fields) {
       if (field.name == name) {
-        field.assign(value);
+        field.assign(field.name, value);
         known = true;
         break;
       }
@@ -514,7 +538,9 @@ template <class Config>
 std::vector<FieldDescription> describe(const Config& config) {
   Config copy = config;
   std::vector<FieldDescription> out;
-  for (const ConfigField& field : config_fields(copy)) out.push_back({field.name, field.show(), field.help});
+  for (const ConfigField& field : config_fields(copy)) {
+    out.push_back({field.name, field.show(), field.help, field.live, field.live ? std::string() : field.fixed_because});
+  }
   return out;
 }
 

@@ -12,12 +12,36 @@
 
 namespace tcrl::agents {
 
+// What a live session's configure may change: the kind decides what the change restarts
+// (agents/live_settings.h).
+enum class LiveSetting { learning_rate, update_ratio, exploration };
+
+// Why a setting that is not live is fixed, unless its row says otherwise.
+inline const std::string kFixedByLearningRule =
+    "it is part of the learning rule (the targets, the loss or the target update) the session was created with; "
+    "create a session to try another value";
+
 struct ConfigField {
   std::string name;
-  std::string help;        // meaning, units and accepted range
-  std::function<void(const SettingValue&)> assign;  // parses and stores; throws ConfigError
-  std::function<std::optional<std::string>()> check;  // what is wrong with the value, if anything
-  std::function<std::string()> show;                  // the current value as text
+  std::string help;  // meaning, units and accepted range
+  // Parses and stores; throws ConfigError naming the field as `name` (the name it has in
+  // its table: a hybrid head's fields carry the head's prefix).
+  std::function<void(const std::string& name, const SettingValue&)> assign;
+  // What is wrong with the value, if anything, naming the field as `name`.
+  std::function<std::optional<std::string>(const std::string& name)> check;
+  std::function<std::string()> show;  // the current value as text
+  // Whether configure may change it on a live session, and if not, why.
+  std::optional<LiveSetting> live;
+  std::string fixed_because = kFixedByLearningRule;
+
+  ConfigField&& changes_live(LiveSetting kind) && {
+    live = kind;
+    return std::move(*this);
+  }
+  ConfigField&& fixed_by(std::string reason) && {
+    fixed_because = std::move(reason);
+    return std::move(*this);
+  }
 };
 
 // A list of numbers from a typed list, one number, or text such as "64,64"; throws
@@ -44,6 +68,8 @@ struct FieldDescription {
   std::string name;
   std::string value;  // the current value as text
   std::string help;   // meaning and accepted range
+  std::optional<LiveSetting> live;  // as the field's row says
+  std::string fixed_because;
 };
 
 // Every field, in table order.

@@ -14,7 +14,7 @@
 #include "agents/config.h"
 #include "agents/action_box.h"
 #include "agents/ddpg_loss.h"
-#include "agents/live_settings.h"
+#include "agents/reconfiguration.h"
 #include "agents/replay_buffer.h"
 #include "agents/target_update.h"
 #include "agents/update_schedule.h"

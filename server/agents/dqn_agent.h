@@ -9,7 +9,7 @@
 #include "agents/agent.h"
 #include "agents/config.h"
 #include "agents/dqn_loss.h"
-#include "agents/live_settings.h"
+#include "agents/reconfiguration.h"
 #include "agents/replay_buffer.h"
 #include "agents/target_update.h"
 #include "agents/update_schedule.h"

@@ -137,13 +137,13 @@ std::int64_t HybridAgent::gradient_steps_due() const {
 Settings HybridAgent::reconfigure(const Settings& changes, std::int64_t env_steps) {
   Settings for_discrete, for_continuous;
   for (const auto& [name, value] : changes) {
-    if (name.rfind("dqn_", 0) == 0) {
-      for_discrete[name.substr(4)] = value;
-    } else if (name.rfind("ddpg_", 0) == 0) {
-      for_continuous[name.substr(5)] = value;
+    if (const auto own = head_setting(kDiscreteHead, name)) {
+      for_discrete[*own] = value;
+    } else if (const auto own = head_setting(kContinuousHead, name)) {
+      for_continuous[*own] = value;
     } else {
       throw ConfigError(name, name + " cannot change on a live session: a hybrid session's live settings are its "
-                                     "heads' (dqn_..., ddpg_...)");
+                                     "heads' (" + kDiscreteHead.prefix + "..., " + kContinuousHead.prefix + "...)");
     }
   }
   // Both heads are checked before either changes.
@@ -152,8 +152,8 @@ Settings HybridAgent::reconfigure(const Settings& changes, std::int64_t env_step
   if (!for_discrete.empty()) discrete_->adopt(discrete_plan, env_steps);
   if (!for_continuous.empty()) continuous_->adopt(continuous_plan, env_steps);
   Settings applied;
-  for (const auto& [name, value] : discrete_plan.applied) applied["dqn_" + name] = value;
-  for (const auto& [name, value] : continuous_plan.applied) applied["ddpg_" + name] = value;
+  for (const auto& [name, value] : discrete_plan.applied) applied[kDiscreteHead.prefix + name] = value;
+  for (const auto& [name, value] : continuous_plan.applied) applied[kContinuousHead.prefix + name] = value;
   return applied;
 }
 

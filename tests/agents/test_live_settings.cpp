@@ -4,12 +4,14 @@
 // that everything else is refused without changing anything, and that a checkpoint keeps it.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <sstream>
 
 #include "acting_agent.h"
 #include "agents/agent_factory.h"
 #include "agents/ddpg_agent.h"
 #include "agents/dqn_agent.h"
+#include "agents/config_fields.h"
 #include "agents/live_settings.h"
 #include "agents/update_schedule.h"
 
@@ -281,4 +283,29 @@ TEST_CASE("a state from before format 6 restores as learning, never configured",
   CHECK(restored->stats().gradient_steps == 51);
   CHECK(restored->gradient_steps_due() == 0);
   CHECK(restored->stats().epsilon == original->stats().epsilon);
+}
+
+TEST_CASE("each setting's row says whether it is live, and a fixed one why", "[agents][configure]") {
+  for (const auto& algorithm : agents::algorithms()) {
+    INFO(algorithm.name);
+    std::vector<std::string> live = {"learning"};
+    for (const agents::FieldDescription& field : agents::describe_config(algorithm.name, {})) {
+      INFO(field.name);
+      if (field.live) {
+        live.push_back(field.name);
+        CHECK(field.fixed_because.empty());
+      } else {
+        CHECK_FALSE(field.fixed_because.empty());
+        // configure refuses it with its row's reason.
+        CHECK_THROWS_WITH(agents::check_live_settings(algorithm.name, {{field.name, std::string("1")}}),
+                          Catch::Matchers::Contains(field.fixed_because));
+      }
+    }
+    CHECK(agents::live_setting_names(algorithm.name) == live);
+  }
+  // The hybrid's heads keep their rows' liveness under their prefixes.
+  const auto hybrid = agents::live_setting_names("tc-hybrid");
+  for (const char* name : {"dqn_lr", "dqn_eps_end", "ddpg_actor_lr", "ddpg_noise_sigma", "ddpg_updates_per_step"}) {
+    CHECK(std::find(hybrid.begin(), hybrid.end(), name) != hybrid.end());
+  }
 }
