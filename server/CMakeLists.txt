@@ -10,6 +10,7 @@ endif()
 add_library(tcrl_agents
   agents/action.cpp
   agents/settings.cpp
+  agents/settings_schema.cpp
   agents/config_fields.cpp
   agents/input_scaler.cpp
   agents/scaled_feed.cpp
@@ -25,7 +26,6 @@ add_library(tcrl_agents
   agents/ddpg_agent.cpp
   agents/agent_factory.cpp
   agents/session_presets.cpp
-  agents/reconfiguration.cpp
   agents/live_settings.cpp)
 target_link_libraries(tcrl_agents PUBLIC tcrl_nn)
 

@@ -4,8 +4,13 @@
 // (agents/config_fields.h).
 #pragma once
 
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
+#include <vector>
 
+#include "agents/config_fields.h"
 #include "agents/settings.h"
 
 namespace tcrl::agents {
@@ -21,9 +26,33 @@ struct Reconfiguration {
 
 // Changes applied to a copy of current and validated. When they touch the exploration
 // without start_key (eps_start, noise_sigma), the schedule restarts from current_start, the
-// value it has now. Throws ConfigError naming the first bad or fixed setting.
+// value it has now. Throws ConfigError naming the first bad or fixed setting. A template
+// in the header, so a new algorithm's config needs nothing here.
 template <class Config>
 Reconfiguration<Config> plan_reconfiguration(const Config& current, const Settings& changes, const std::string& algo,
-                                             const std::string& start_key, float current_start);
+                                             const std::string& start_key, float current_start) {
+  Reconfiguration<Config> plan{current, changes, false};
+  const std::vector<FieldDescription> rows = describe(current);
+  for (const auto& [name, value] : changes) {
+    const auto row = std::find_if(rows.begin(), rows.end(), [&](const FieldDescription& f) { return f.name == name; });
+    if (row == rows.end() || !row->live) throw ConfigError(name, name + " cannot change on a live session");
+    plan.exploration = plan.exploration || *row->live == LiveSetting::exploration;
+  }
+  const bool start_filled = plan.exploration && changes.count(start_key) == 0;
+  if (start_filled) {
+    // Six significant digits: the value as stats and the config show it, not float noise.
+    char text[32];
+    std::snprintf(text, sizeof text, "%.6g", static_cast<double>(current_start));
+    plan.applied[start_key] = std::strtod(text, nullptr);
+  }
+  try {
+    apply_settings(plan.config, plan.applied, algo);
+  } catch (const ConfigError& e) {
+    if (!start_filled) throw;
+    throw ConfigError(e.field(), std::string(e.what()) + " (" + start_key + " is the current value, " +
+                                     to_text(plan.applied.at(start_key)) + ", unless configure gives it)");
+  }
+  return plan;
+}
 
 }  // namespace tcrl::agents
