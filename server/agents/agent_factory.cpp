@@ -1,7 +1,6 @@
 #include "agents/agent_factory.h"
 
 #include <algorithm>
-#include <type_traits>
 
 #include "agents/ddpg_agent.h"
 #include "agents/dqn_agent.h"
@@ -18,17 +17,6 @@ Config configured(const std::string& algo, const Settings& settings) {
   return config;
 }
 
-// What an agent's constructor and memory estimate take for the action: DQN the number of
-// actions, the others the whole space.
-template <class AgentT>
-auto action_argument(const ActionSpace& space) {
-  if constexpr (std::is_same_v<AgentT, DqnAgent>) {
-    return space.n;
-  } else {
-    return space;
-  }
-}
-
 // The env steps a session's input warm-up (agents/scaled_feed.h) lasts: learning_starts.
 template <class Config>
 int warmup_steps(const Config& config) {
@@ -43,13 +31,13 @@ template <class AgentT, class Config>
 Algorithm entry(const std::string& name, ActionKind kind) {
   return {name, kind,
           [name](const AgentSpec& spec) {
-            return std::make_unique<AgentT>(configured<Config>(name, spec.settings), spec.obs_dim,
-                                            action_argument<AgentT>(spec.action), spec.seed);
+            return std::make_unique<AgentT>(name, configured<Config>(name, spec.settings), spec.obs_dim, spec.action,
+                                            spec.seed);
           },
           [name](const Settings& settings) { return describe(configured<Config>(name, settings)); },
           [name](const AgentSpec& spec) {
             const Config config = configured<Config>(name, spec.settings);
-            return AgentT::memory_bytes(config, spec.obs_dim, action_argument<AgentT>(spec.action)) +
+            return AgentT::memory_bytes(config, spec.obs_dim, spec.action) +
                    ScaledFeed::memory_bytes(spec.obs_dim, spec.action.continuous_dim(), warmup_steps(config));
           }};
 }

@@ -1,6 +1,10 @@
 // The algorithm registry: every algorithm tcrl offers, by the name flags and the wire use,
 // with the action space it needs, its factory, its config description and its memory
-// estimate. Adding an algorithm is one entry in agent_factory.cpp.
+// estimate; the one place an algorithm's name is written. Adding an off-policy algorithm
+// takes its config (config.h), its table of settings (config_fields), its agent (a head
+// over agents/off_policy_agent.h, constructed as (algo, config, obs_dim, action, seed)) and
+// one entry in agent_factory.cpp; a new kind of exploration or output rule also touches
+// the policies and the export.
 #pragma once
 
 #include <cstdint>

@@ -57,22 +57,19 @@ double DdpgAgent::memory_bytes(const DdpgConfig& config, int obs_dim, const Acti
          sizeof(float) * 2.0 * config.batch * (critic.n_in + obs_dim + 2);  // the mini-batch and the loss buffers
 }
 
-DdpgAgent::DdpgAgent(const DdpgConfig& config, int obs_dim, const ActionSpace& action,
+DdpgAgent::DdpgAgent(std::string algo, const DdpgConfig& config, int obs_dim, const ActionSpace& action,
                      std::uint64_t seed)
-    : DdpgAgent(validated(config, obs_dim, action), std::nullopt, obs_dim, action, seed) {}
+    : DdpgAgent(std::move(algo), validated(config, obs_dim, action), std::nullopt, obs_dim, action, seed) {}
 
-DdpgAgent::DdpgAgent(const TcDdpgConfig& config, int obs_dim, const ActionSpace& action,
+DdpgAgent::DdpgAgent(std::string algo, const TcDdpgConfig& config, int obs_dim, const ActionSpace& action,
                      std::uint64_t seed)
-    : DdpgAgent(validated(config, obs_dim, action), config.tc, obs_dim, action, seed) {}
+    : DdpgAgent(std::move(algo), validated(config, obs_dim, action), config.tc, obs_dim, action, seed) {}
 
-DdpgAgent::DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int obs_dim,
+DdpgAgent::DdpgAgent(std::string algo, const DdpgConfig& config, std::optional<TcSettings> tc, int obs_dim,
                      const ActionSpace& action, std::uint64_t seed)
-    : algo_(tc ? "tc-ddpg" : "ddpg"),
-      config_(config),
+    : OffPolicyAgent(std::move(algo), config, obs_dim, action),
       tc_(tc),
-      obs_dim_(obs_dim),
       action_dim_(action.continuous_dim()),
-      action_space_(action),
       box_(action),
       init_rng_(stream_rng(seed, RandomStream::init)),
       replay_rng_(stream_rng(seed, RandomStream::replay)),
@@ -84,7 +81,6 @@ DdpgAgent::DdpgAgent(const DdpgConfig& config, std::optional<TcSettings> tc, int
       actor_adam_({config.actor_lr}),
       critic_adam_({config.critic_lr}),
       exploration_(config, action),
-      replay_(config.replay_capacity, obs_dim, false, action_dim_),
       target_action_(config.batch, action_dim_),
       loss_(config.batch, obs_dim, action_dim_),
       critic_target_updater_({config.critic_target, config.target_every, config.tau, tc ? tc->eta : std::nullopt}) {
@@ -112,44 +108,26 @@ void DdpgAgent::publish(Policy& policy) const {
   dynamic_cast<DdpgPolicy&>(policy).set_exploration(exploration_);
 }
 
-void DdpgAgent::observe(const Transition& t) {
-  if (static_cast<int>(t.action.continuous.size()) != action_dim_) {
-    throw std::invalid_argument("action has " + std::to_string(t.action.continuous.size()) +
-                                " values, expected " + std::to_string(action_dim_));
+void DdpgAgent::check_action(const Action& action) const {
+  if (static_cast<int>(action.continuous.size()) != action_dim_) {
+    throw std::invalid_argument("action has " + std::to_string(action.continuous.size()) + " values, expected " +
+                                std::to_string(action_dim_));
   }
-  const bool terminal = t.terminated || (t.truncated && !config_.bootstrap_truncated);
-  replay_.add(t.obs, -1, t.action.continuous, t.reward, t.next_obs, terminal, t.truncated);
-  if (t.terminated || t.truncated) critic_target_updater_.episode_ended();
-  ++stats_.env_steps;
 }
 
-std::int64_t DdpgAgent::gradient_steps_due() const {
-  return schedule_.owed(stats_.env_steps, config_.learning_starts, config_.batch, config_.updates_per_step,
-                        stats_.gradient_steps);
+void DdpgAgent::restart_exploration(std::int64_t from_env_steps) {
+  exploration_ = BoxNoise(config_, action_space_, from_env_steps);
 }
 
-Reconfiguration<DdpgConfig> DdpgAgent::plan(const Settings& changes, std::int64_t env_steps) const {
-  return plan_reconfiguration(config_, changes, algo_, "noise_sigma", exploration_.sigma(env_steps));
+void DdpgAgent::adopt_learning_rates(const DdpgConfig& next) {
+  actor_adam_.set_lr(next.actor_lr);
+  critic_adam_.set_lr(next.critic_lr);
+  if (twin_) twin_->adam.set_lr(next.critic_lr);
 }
 
-void DdpgAgent::adopt(const Reconfiguration<DdpgConfig>& plan, std::int64_t env_steps) {
-  actor_adam_.set_lr(plan.config.actor_lr);
-  critic_adam_.set_lr(plan.config.critic_lr);
-  if (twin_) twin_->adam.set_lr(plan.config.critic_lr);
-  if (plan.config.updates_per_step != config_.updates_per_step) {
-    schedule_.restart(stats_.env_steps, stats_.gradient_steps, gradient_steps_due());
-  }
-  config_ = plan.config;
-  if (plan.exploration) exploration_ = BoxNoise(config_, action_space_, env_steps);
+void DdpgAgent::add_exploration_stats(AgentStats& stats) const {
+  stats.noise_scale = exploration_.scale(0, stats_.env_steps);
 }
-
-Settings DdpgAgent::reconfigure(const Settings& changes, std::int64_t env_steps) {
-  auto next = plan(changes, env_steps);
-  adopt(next, env_steps);
-  return next.applied;
-}
-
-void DdpgAgent::set_learning(bool on) { schedule_.set_learning(on, stats_.env_steps, stats_.gradient_steps); }
 
 void DdpgAgent::compute_target_actions() {
   target_action_ = target_actor_.forward(batch_.next_obs());
@@ -226,15 +204,7 @@ bool DdpgAgent::nets_finite() const {
          target_critic_.weights_finite() && (!twin_ || (twin_->critic.weights_finite() && twin_->target.weights_finite()));
 }
 
-AgentStats DdpgAgent::stats() const {
-  AgentStats s = stats_;
-  s.noise_scale = exploration_.scale(0, stats_.env_steps);
-  s.replay_size = replay_.size();
-  s.learning = schedule_.learning();
-  return s;
-}
-
-void DdpgAgent::save_state(nn::StateWriter& out) const {
+void DdpgAgent::save_head(nn::StateWriter& out) const {
   out.mlp(actor_);
   out.mlp(critic_);
   out.mlp(target_actor_);
@@ -249,11 +219,9 @@ void DdpgAgent::save_state(nn::StateWriter& out) const {
   out.rng(replay_rng_);
   out.rng(target_noise_rng_);
   critic_target_updater_.save(out);
-  save_learning_state(out, replay_, stats_);
-  save_live_state(out, schedule_, exploration_.from_env_steps());
 }
 
-void DdpgAgent::load_state(nn::StateReader& in) {
+void DdpgAgent::load_head(nn::StateReader& in) {
   in.mlp(actor_, "actor");
   in.mlp(critic_, "critic");
   in.mlp(target_actor_, "target actor");
@@ -268,8 +236,6 @@ void DdpgAgent::load_state(nn::StateReader& in) {
   in.rng(replay_rng_);
   in.rng(target_noise_rng_);
   critic_target_updater_.load(in);
-  load_learning_state(in, replay_, 0, stats_);
-  exploration_ = BoxNoise(config_, action_space_, load_live_state(in, schedule_));
 }
 
 }  // namespace tcrl::agents

@@ -16,19 +16,20 @@ nn::MlpSpec q_network(const DqnConfig& config, int obs_dim, int n_actions) {
 }
 
 template <class Config>
-const Config& validated(const Config& config, int obs_dim, int n_actions) {
+const Config& validated(const Config& config, int obs_dim, const ActionSpace& action) {
   validate(config);
   if (obs_dim <= 0) throw ConfigError("obs_dim", "obs_dim = " + std::to_string(obs_dim) + " must be >= 1");
-  if (n_actions < 2) {
-    throw ConfigError("action", "DQN needs a discrete action space with n >= 2, got n = " +
-                                    std::to_string(n_actions));
+  if (action.n < 2) {
+    throw ConfigError("action", "DQN needs a discrete action space with n >= 2, got n = " + std::to_string(action.n));
   }
+  if (action.has_continuous()) throw ConfigError("action", "DQN needs a discrete action space and no box part");
   return config;
 }
 
 }  // namespace
 
-double DqnAgent::memory_bytes(const DqnConfig& config, int obs_dim, int n_actions) {
+double DqnAgent::memory_bytes(const DqnConfig& config, int obs_dim, const ActionSpace& action) {
+  const int n_actions = action.n;
   const nn::MlpSpec q = q_network(config, obs_dim, n_actions);
   return nn::Mlp::memory_bytes(q, 2 * config.batch) + nn::Mlp::memory_bytes(q, config.batch) +
          nn::Mlp::memory_bytes(q, Policy::kMaxBatch) +  // the session's published policy
@@ -36,27 +37,25 @@ double DqnAgent::memory_bytes(const DqnConfig& config, int obs_dim, int n_action
          sizeof(float) * 2.0 * config.batch * (obs_dim + n_actions);  // the mini-batch and the loss buffers
 }
 
-DqnAgent::DqnAgent(const DqnConfig& config, int obs_dim, int n_actions, std::uint64_t seed)
-    : DqnAgent(validated(config, obs_dim, n_actions), std::nullopt, obs_dim, n_actions, seed) {}
+DqnAgent::DqnAgent(std::string algo, const DqnConfig& config, int obs_dim, const ActionSpace& action,
+                   std::uint64_t seed)
+    : DqnAgent(std::move(algo), validated(config, obs_dim, action), std::nullopt, obs_dim, action, seed) {}
 
-DqnAgent::DqnAgent(const TcDqnConfig& config, int obs_dim, int n_actions, std::uint64_t seed)
-    : DqnAgent(validated(config, obs_dim, n_actions), config.tc, obs_dim, n_actions, seed) {}
+DqnAgent::DqnAgent(std::string algo, const TcDqnConfig& config, int obs_dim, const ActionSpace& action,
+                   std::uint64_t seed)
+    : DqnAgent(std::move(algo), validated(config, obs_dim, action), config.tc, obs_dim, action, seed) {}
 
-DqnAgent::DqnAgent(const DqnConfig& config, std::optional<TcSettings> tc, int obs_dim,
-                   int n_actions, std::uint64_t seed)
-    : algo_(tc ? "tc-dqn" : "dqn"),
-      config_(config),
+DqnAgent::DqnAgent(std::string algo, const DqnConfig& config, std::optional<TcSettings> tc, int obs_dim,
+                   const ActionSpace& action, std::uint64_t seed)
+    : OffPolicyAgent(std::move(algo), config, obs_dim, action),
       tc_(tc),
-      obs_dim_(obs_dim),
-      action_space_(ActionSpace::discrete(n_actions)),
       init_rng_(stream_rng(seed, RandomStream::init)),
       replay_rng_(stream_rng(seed, RandomStream::replay)),
-      online_(q_network(config, obs_dim, n_actions), 2 * config.batch, init_rng_),
-      target_(q_network(config, obs_dim, n_actions), config.batch, init_rng_),
+      online_(q_network(config, obs_dim, action.n), 2 * config.batch, init_rng_),
+      target_(q_network(config, obs_dim, action.n), config.batch, init_rng_),
       adam_({config.lr}),
-      exploration_(config, n_actions),
-      replay_(config.replay_capacity, obs_dim, true, 0),
-      loss_(config.batch, n_actions),
+      exploration_(config, action.n),
+      loss_(config.batch, action.n),
       loss_settings_{config.gamma, config.loss, config.huber_delta, config.double_dqn,
                      tc ? std::optional<float>(tc->weight) : std::nullopt},
       target_updater_({config.target_update, config.target_every, config.tau, tc ? tc->eta : std::nullopt}) {
@@ -95,43 +94,16 @@ void DqnAgent::publish(Policy& policy) const {
   dynamic_cast<DqnPolicy&>(policy).set_exploration(exploration_);
 }
 
-void DqnAgent::observe(const Transition& t) {
-  if (t.action.discrete < 0 || t.action.discrete >= action_space_.n) {
-    throw std::invalid_argument("action " + std::to_string(t.action.discrete) +
-                                " is out of range: expected 0 to " +
+void DqnAgent::check_action(const Action& action) const {
+  if (action.discrete < 0 || action.discrete >= action_space_.n) {
+    throw std::invalid_argument("action " + std::to_string(action.discrete) + " is out of range: expected 0 to " +
                                 std::to_string(action_space_.n - 1));
   }
-  const bool terminal = t.terminated || (t.truncated && !config_.bootstrap_truncated);
-  replay_.add(t.obs, t.action.discrete, {}, t.reward, t.next_obs, terminal, t.truncated);
-  if (t.terminated || t.truncated) target_updater_.episode_ended();
-  ++stats_.env_steps;
 }
 
-std::int64_t DqnAgent::gradient_steps_due() const {
-  return schedule_.owed(stats_.env_steps, config_.learning_starts, config_.batch, config_.updates_per_step,
-                        stats_.gradient_steps);
+void DqnAgent::restart_exploration(std::int64_t from_env_steps) {
+  exploration_ = EpsilonGreedy(config_, action_space_.n, from_env_steps);
 }
-
-Reconfiguration<DqnConfig> DqnAgent::plan(const Settings& changes, std::int64_t env_steps) const {
-  return plan_reconfiguration(config_, changes, algo_, "eps_start", exploration_.epsilon(env_steps));
-}
-
-void DqnAgent::adopt(const Reconfiguration<DqnConfig>& plan, std::int64_t env_steps) {
-  adam_.set_lr(plan.config.lr);
-  if (plan.config.updates_per_step != config_.updates_per_step) {
-    schedule_.restart(stats_.env_steps, stats_.gradient_steps, gradient_steps_due());
-  }
-  config_ = plan.config;
-  if (plan.exploration) exploration_ = EpsilonGreedy(config_, action_space_.n, env_steps);
-}
-
-Settings DqnAgent::reconfigure(const Settings& changes, std::int64_t env_steps) {
-  auto next = plan(changes, env_steps);
-  adopt(next, env_steps);
-  return next.applied;
-}
-
-void DqnAgent::set_learning(bool on) { schedule_.set_learning(on, stats_.env_steps, stats_.gradient_steps); }
 
 void DqnAgent::train_step() {
   replay_.sample(config_.batch, replay_rng_, batch_);
@@ -154,32 +126,20 @@ void DqnAgent::train_step() {
 
 bool DqnAgent::nets_finite() const { return online_.weights_finite() && target_.weights_finite(); }
 
-AgentStats DqnAgent::stats() const {
-  AgentStats s = stats_;
-  s.epsilon = epsilon();
-  s.replay_size = replay_.size();
-  s.learning = schedule_.learning();
-  return s;
-}
-
-void DqnAgent::save_state(nn::StateWriter& out) const {
+void DqnAgent::save_head(nn::StateWriter& out) const {
   out.mlp(online_);
   out.mlp(target_);
   out.i64(adam_.steps());
   out.rng(replay_rng_);
   target_updater_.save(out);
-  save_learning_state(out, replay_, stats_);
-  save_live_state(out, schedule_, exploration_.from_env_steps());
 }
 
-void DqnAgent::load_state(nn::StateReader& in) {
+void DqnAgent::load_head(nn::StateReader& in) {
   in.mlp(online_, "Q-network");
   in.mlp(target_, "target Q-network");
   adam_.restore_steps(in.i64());
   in.rng(replay_rng_);
   target_updater_.load(in);
-  load_learning_state(in, replay_, action_space_.n, stats_);
-  exploration_ = EpsilonGreedy(config_, action_space_.n, load_live_state(in, schedule_));
 }
 
 }  // namespace tcrl::agents

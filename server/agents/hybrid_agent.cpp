@@ -73,11 +73,13 @@ void check_space(const ActionSpace& action) {
 
 }  // namespace
 
-HybridAgent::HybridAgent(const HybridConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed)
-    : HybridAgent(config, "hybrid", obs_dim, action, seed) {}
+HybridAgent::HybridAgent(std::string algo, const HybridConfig& config, int obs_dim, const ActionSpace& action,
+                         std::uint64_t seed)
+    : HybridAgent(config, std::move(algo), obs_dim, action, seed) {}
 
-HybridAgent::HybridAgent(const TcHybridConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed)
-    : HybridAgent(config, "tc-hybrid", obs_dim, action, seed) {}
+HybridAgent::HybridAgent(std::string algo, const TcHybridConfig& config, int obs_dim, const ActionSpace& action,
+                         std::uint64_t seed)
+    : HybridAgent(config, std::move(algo), obs_dim, action, seed) {}
 
 template <class Config>
 HybridAgent::HybridAgent(const Config& config, std::string algo, int obs_dim, const ActionSpace& action,
@@ -86,8 +88,8 @@ HybridAgent::HybridAgent(const Config& config, std::string algo, int obs_dim, co
       condition_(config.condition_on_discrete) {
   validate(config);
   check_space(action);
-  discrete_ = std::make_unique<DqnAgent>(config.discrete, obs_dim, action.n, seed);
-  continuous_ = std::make_unique<DdpgAgent>(config.continuous, continuous_obs_dim(condition_, obs_dim, action),
+  discrete_ = std::make_unique<DqnAgent>(algo_, config.discrete, obs_dim, ActionSpace::discrete(action.n), seed);
+  continuous_ = std::make_unique<DdpgAgent>(algo_, config.continuous, continuous_obs_dim(condition_, obs_dim, action),
                                             box_of(action), stream_seed(seed, RandomStream::hybrid_box));
   if (condition_ && config.relabel_next_choice) {
     continuous_->set_next_input_hook([this](Eigen::Map<nn::Matrix> next) { relabel(next); });

@@ -18,14 +18,16 @@ namespace tcrl::agents {
 
 class HybridAgent final : public Agent {
  public:
-  // Throws ConfigError on an invalid config or a space without both parts.
-  HybridAgent(const HybridConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed);
-  HybridAgent(const TcHybridConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed);
+  // algo names it (the registry's name; its heads' messages name it too). Throws
+  // ConfigError on an invalid config or a space without both parts.
+  HybridAgent(std::string algo, const HybridConfig& config, int obs_dim, const ActionSpace& action, std::uint64_t seed);
+  HybridAgent(std::string algo, const TcHybridConfig& config, int obs_dim, const ActionSpace& action,
+              std::uint64_t seed);
   HybridAgent(const HybridAgent&) = delete;  // the DDPG head's relabel hook points at this one
   HybridAgent& operator=(const HybridAgent&) = delete;
   template <class Config>
   static double memory_bytes(const Config& config, int obs_dim, const ActionSpace& action) {
-    return DqnAgent::memory_bytes(config.discrete, obs_dim, action.n) +
+    return DqnAgent::memory_bytes(config.discrete, obs_dim, ActionSpace::discrete(action.n)) +
            DdpgAgent::memory_bytes(config.continuous, continuous_obs_dim(config.condition_on_discrete, obs_dim, action),
                                    box_of(action));
   }

@@ -58,9 +58,9 @@ TEST_CASE("a skipped copy leaves the target net unchanged", "[agents][gate]") {
   c.learning_starts = 10;
   c.batch = 8;
   c.tc.eta = 0.0f;
-  agents::DqnAgent gated(c, 3, 3, 5);
+  agents::DqnAgent gated("tc-dqn", c, 3, agents::ActionSpace::discrete(3), 5);
   c.tc.eta.reset();
-  agents::DqnAgent open(c, 3, 3, 5);
+  agents::DqnAgent open("tc-dqn", c, 3, agents::ActionSpace::discrete(3), 5);
   const auto initial = weights(gated.target_net());
   REQUIRE(initial == weights(open.target_net()));  // same seed: same starting nets
   feed(gated, 60, 2);
@@ -100,7 +100,7 @@ TEST_CASE("epsilon decays linearly from eps_start to eps_end", "[agents]") {
   agents::DqnConfig c;
   c.eps_decay_steps = 100;
   c.learning_starts = 1000;
-  agents::DqnAgent agent(c, 3, 2, 1);
+  agents::DqnAgent agent("dqn", c, 3, agents::ActionSpace::discrete(2), 1);
   CHECK(agent.epsilon() == Approx(1.0));
   feed(agent, 50, 1);
   CHECK(agent.epsilon() == Approx(1.0 - 0.5 * 0.95));

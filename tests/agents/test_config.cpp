@@ -136,8 +136,8 @@ TEST_CASE("a config set in code is validated when the agent is built", "[config]
     }
     return std::string("none: the agent was built");
   };
-  CHECK(field_of([&] { agents::DqnAgent(dqn, 4, 2, 1); }) == "gamma");
-  CHECK(field_of([&] { agents::DdpgAgent(ddpg, 3, agents::ActionSpace::box({-1.0f}, {1.0f}), 1); }) == "batch");
+  CHECK(field_of([&] { agents::DqnAgent("dqn", dqn, 4, agents::ActionSpace::discrete(2), 1); }) == "gamma");
+  CHECK(field_of([&] { agents::DdpgAgent("tc-ddpg", ddpg, 3, agents::ActionSpace::box({-1.0f}, {1.0f}), 1); }) == "batch");
 }
 
 TEST_CASE("the memory estimate counts the replay buffer and the nets", "[config]") {

@@ -123,7 +123,7 @@ TEST_CASE("a DQN head's batched greedy choices are its one-row choices, past its
   agents::DqnConfig config;
   config.hidden = {16};
   config.batch = 8;  // nets sized for 16 rows: 40 rows go in three passes
-  agents::DqnAgent dqn(config, 2, 4, 5);
+  agents::DqnAgent dqn("dqn", config, 2, agents::ActionSpace::discrete(4), 5);
   nn::Matrix obs(40, 2);
   for (int i = 0; i < 40; ++i) obs.row(i) << std::sin(0.7f * i), std::cos(1.3f * i);
   std::vector<int> batched;
@@ -143,7 +143,7 @@ TEST_CASE("the DDPG head's next-input hook rewrites the sampled batch before its
   config.actor_hidden = config.critic_hidden = {8};
   config.batch = 4;
   config.learning_starts = 0;
-  agents::DdpgAgent ddpg(config, 2, agents::ActionSpace::box({-1.0f}, {1.0f}), 6);
+  agents::DdpgAgent ddpg("ddpg", config, 2, agents::ActionSpace::box({-1.0f}, {1.0f}), 6);
   int calls = 0;
   ddpg.set_next_input_hook([&](Eigen::Map<nn::Matrix> next) {
     ++calls;

@@ -125,7 +125,7 @@ TEST_CASE("bootstrap_truncated false stores a time-limit end as terminal", "[age
     c.learning_starts = 8;
     c.batch = 8;
     c.bootstrap_truncated = bootstrap;
-    agents::DqnAgent agent(c, 3, 2, 1);
+    agents::DqnAgent agent("dqn", c, 3, agents::ActionSpace::discrete(2), 1);
     const std::vector<float> obs = {0.1f, 0.2f, 0.3f};
     for (int t = 0; t < 8; ++t) agent.observe({obs, agents::Action{0, {}}, 1.0f, obs, false, true});
     agent.train_due();
