@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "agents/config.h"
+#include "agents/state_formats.h"
 #include "nn/state_io.h"
 
 namespace tcrl::agents {
@@ -30,9 +31,6 @@ const char* reward_scaling_name(RewardScaling scaling);
 // The warm-up is the env steps before learning starts, at most this many: enough for the
 // statistics, and what a session holds stays bounded.
 constexpr std::int64_t kMaxWarmupSteps = 10000;
-
-// Checkpoints from this format on hold the warm-up's state (scaling decided, reward factor).
-constexpr std::uint64_t kFormatScalingWarmup = 7;
 
 class InputScaler {
  public:

@@ -4,19 +4,13 @@
 
 #include "agents/agent.h"
 #include "agents/replay_buffer.h"
+#include "agents/state_formats.h"
 #include "agents/update_schedule.h"
 #include "nn/rng.h"
 #include "nn/state_io.h"
 
 namespace tcrl::agents {
 
-// Checkpoints before this format also held, after the replay buffer, the generator of a
-// policy copy agents kept for themselves; a reader skips it.
-constexpr std::uint64_t kFormatWithoutAgentPolicy = 4;
-// From this format on, each agent (each hybrid head) also keeps what a live session's
-// configure changes: the learning switch, the gradient-step schedule's origin, and the env
-// step its exploration schedule started at. Before it, those were always on, 0 and 0.
-constexpr std::uint64_t kFormatWithLiveSettings = 6;
 
 inline void save_live_state(nn::StateWriter& out, const UpdateSchedule& schedule, std::int64_t exploration_from) {
   schedule.save(out);

@@ -4,14 +4,12 @@
 
 #include <span>
 
+#include "agents/state_formats.h"
 #include "nn/matrix.h"
 #include "nn/rng.h"
 #include "nn/state_io.h"
 
 namespace tcrl::agents {
-
-// Checkpoints before this format held every row of a replay buffer, filled or not.
-constexpr std::uint64_t kFormatFilledReplay = 4;
 
 // A sampled mini-batch of n transitions, laid out for stacked forward passes.
 struct ReplayBatch {

@@ -11,14 +11,14 @@
 namespace tcrl::service {
 namespace {
 
-EffectiveConfig described(const std::string& algo, const agents::Settings& settings) {
+EffectiveConfig effective_fields(const std::string& algo, const agents::Settings& settings) {
   EffectiveConfig fields;
   for (const auto& f : agents::describe_config(algo, settings)) fields.emplace_back(f.name, f.value);
   return fields;
 }
 
 // The effective config with changes on top (learning, the session's switch, is not a field).
-agents::Settings with_changes(const EffectiveConfig& effective, const agents::Settings& changes) {
+agents::Settings merged_settings(const EffectiveConfig& effective, const agents::Settings& changes) {
   agents::Settings settings;
   for (const auto& [name, value] : effective) settings[name] = value;
   for (const auto& [name, value] : changes) {
@@ -27,7 +27,7 @@ agents::Settings with_changes(const EffectiveConfig& effective, const agents::Se
   return settings;
 }
 
-std::string text_of(const EffectiveConfig& fields, const std::string& name) {
+std::string value_of(const EffectiveConfig& fields, const std::string& name) {
   for (const auto& [n, value] : fields) {
     if (n == name) return value;
   }
@@ -38,7 +38,7 @@ std::string text_of(const EffectiveConfig& fields, const std::string& name) {
 
 Session::Session(SessionInfo info, LearnMode mode)
     : info_(std::move(info)),
-      effective_config_(described(info_.spec.algo, info_.spec.settings)),
+      effective_config_(effective_fields(info_.spec.algo, info_.spec.settings)),
       memory_bytes_(agents::estimated_memory_bytes(info_.spec)),
       learning_(info_.spec, mode, info_.id, book_) {}
 
@@ -59,12 +59,12 @@ std::size_t Session::actor_stream_bytes() const {
   return 2 * obs + 3 * action * sizeof(float) + sizeof(ActorStream) + 512;
 }
 
-std::size_t Session::act_stream_bytes() const {
+std::size_t Session::act_row_noise_bytes() const {
   return info_.spec.action.low.size() * sizeof(float) + sizeof(agents::ExplorationState);
 }
 
 std::size_t Session::memory_bytes() const {
-  return memory_bytes_ + streams_.size() * actor_stream_bytes() + act_stream_count_.load() * act_stream_bytes();
+  return memory_bytes_ + streams_.size() * actor_stream_bytes() + act_row_noise_count_.load() * act_row_noise_bytes();
 }
 
 agents::Action Session::act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) {
@@ -73,10 +73,10 @@ agents::Action Session::act(std::span<const double> obs, bool explore, agents::E
 
 std::vector<agents::Action> Session::act_batch(const std::vector<double>& rows, std::size_t n_rows,
                                                bool explore, bool restart_noise) {
-  if (restart_noise) act_streams_.clear();
-  if (act_streams_.size() < n_rows) act_streams_.resize(n_rows);  // new streams start at rest
-  act_stream_count_ = act_streams_.size();
-  return learning_.act_batch(rows, n_rows, explore, std::span(act_streams_).first(n_rows));
+  if (restart_noise) act_row_noise_.clear();
+  if (act_row_noise_.size() < n_rows) act_row_noise_.resize(n_rows);  // new rows' noise starts at rest
+  act_row_noise_count_ = act_row_noise_.size();
+  return learning_.act_batch(rows, n_rows, explore, std::span(act_row_noise_).first(n_rows));
 }
 
 void Session::begin_episode(std::span<const double> obs, agents::ExplorationState& stream) {
@@ -110,7 +110,7 @@ EffectiveConfig Session::effective_config() const {
 
 void Session::check_configure(const agents::Settings& changes) const {
   agents::check_live_settings(info_.spec.algo, changes);
-  agents::describe_config(info_.spec.algo, with_changes(effective_config(), changes));
+  agents::describe_config(info_.spec.algo, merged_settings(effective_config(), changes));
 }
 
 ConfigChange Session::configure(const agents::Settings& changes, const std::string& client_name) {
@@ -129,11 +129,11 @@ ConfigChange Session::configure(const agents::Settings& changes, const std::stri
   // The agent checks every value before it changes anything; the rest cannot fail.
   const agents::Settings applied = for_agent.empty() ? agents::Settings{} : agent.reconfigure(for_agent, env_steps);
   if (learning) agent.set_learning(*learning);
-  auto after = described(info_.spec.algo, with_changes(before, applied));
+  auto after = effective_fields(info_.spec.algo, merged_settings(before, applied));
 
   ConfigChange change{unix_now(), env_steps, client_name, {}};
   if (learning) change.changes.push_back({"learning", was_learning ? "true" : "false", *learning ? "true" : "false"});
-  for (const auto& [name, value] : applied) change.changes.push_back({name, text_of(before, name), text_of(after, name)});
+  for (const auto& [name, value] : applied) change.changes.push_back({name, value_of(before, name), value_of(after, name)});
   {
     std::lock_guard lock(config_mutex_);
     effective_config_ = std::move(after);

@@ -94,10 +94,10 @@ class Session final : public StreamTarget {
   // (agents::estimated_memory_bytes) plus the actor streams and the act op's row streams.
   // Any thread (the restorer admits sessions while the network thread serves).
   std::size_t memory_bytes() const;
-  // What one more actor stream, or one more act row stream, adds to memory_bytes().
+  // What one more actor stream, or one more act row's exploration noise, adds to memory_bytes().
   std::size_t actor_stream_bytes() const;
-  std::size_t act_stream_bytes() const;
-  std::size_t act_streams() const { return act_stream_count_.load(); }
+  std::size_t act_row_noise_bytes() const;
+  std::size_t act_row_noises() const { return act_row_noise_count_.load(); }
 
   // Input scaling (agents/input_scaler.h, agents/scaled_feed.h), network thread. The
   // largest raw observation value the session takes; bad_field naming field when a reward
@@ -114,7 +114,7 @@ class Session final : public StreamTarget {
 
   // Acting from the current snapshot on raw observations (network thread).
   agents::Action act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) override;
-  // The act op: row i explores with the session's i-th act stream (DDPG: an OU process of
+  // The act op: row i explores with the session's i-th act row noise (DDPG: an OU process of
   // its own that persists across calls); restart_noise restarts those streams first.
   std::vector<agents::Action> act_batch(const std::vector<double>& rows, std::size_t n_rows, bool explore,
                                         bool restart_noise);
@@ -167,9 +167,9 @@ class Session final : public StreamTarget {
   std::size_t memory_bytes_;
   SessionBook book_;
   SessionLearning learning_;  // records episodes in book_
-  // The act op's, one per batch row: network thread only.
-  std::vector<agents::ExplorationState> act_streams_;
-  std::atomic<std::size_t> act_stream_count_{0};  // act_streams_.size(), for memory_bytes() on any thread
+  // The act op's exploration states, one per batch row: network thread only.
+  std::vector<agents::ExplorationState> act_row_noise_;
+  std::atomic<std::size_t> act_row_noise_count_{0};  // act_row_noise_.size(), for memory_bytes() on any thread
   ActorStreams streams_;
 };
 

@@ -4,9 +4,11 @@
 
 namespace tcrl::service {
 
-double unix_now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+double unix_seconds(std::chrono::system_clock::time_point t) {
+  return std::chrono::duration<double>(t.time_since_epoch()).count();
 }
+
+double unix_now() { return unix_seconds(std::chrono::system_clock::now()); }
 
 void StepRates::sample(double unix_time, std::int64_t env_steps, std::int64_t gradient_steps) {
   samples_.push_back({unix_time, env_steps, gradient_steps});

@@ -56,7 +56,8 @@ struct EpisodeSummary {
   std::optional<double> mean_return_100;  // of the last 100 (or fewer) kept returns
 };
 
-// Unix seconds now.
+// Unix seconds of t, and of now: how the bookkeeping, stats and checkpoints tell time.
+double unix_seconds(std::chrono::system_clock::time_point t);
 double unix_now();
 
 class SessionBook {

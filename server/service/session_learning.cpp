@@ -5,6 +5,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "agents/state_formats.h"
 #include "service/sized_state.h"
 
 namespace tcrl::service {
@@ -183,6 +184,8 @@ LearningSnapshot SessionLearning::snapshot(const Pause& /*pause*/, SessionRecord
     std::lock_guard queue_lock(queue_mutex_);
     record.env_steps = env_steps_.load();
     book_.fill(record);
+    const PublishedStats published = published_stats();
+    if (published.losses_sampled) record.smoothed_losses = std::pair{published.smoothed_td_loss, published.smoothed_tc_loss};
     nn::StateWriter input_out(input_state);
     core_.feed().save_state(input_out);
     queued.swap(queue_);
@@ -218,8 +221,14 @@ void SessionLearning::load_state(nn::StateReader& in, const SessionRecord& recor
     core_.policy().load_rng(in);
   }
   publish_locked(true);
+  if (record.smoothed_losses) {  // the averages go on where they were
+    std::lock_guard stats_lock(stats_mutex_);
+    published_.smoothed_td_loss = record.smoothed_losses->first;
+    published_.smoothed_tc_loss = record.smoothed_losses->second;
+    published_.losses_sampled = true;
+  }
   std::lock_guard queue_lock(queue_mutex_);
-  if (in.format() >= 3) {  // before, sessions had no input scaling
+  if (in.format() >= agents::kFormatInputScaling) {
     std::istringstream input_state(in.bytes());
     nn::StateReader input_in(input_state, in.format());
     core_.feed().load_state(input_in, core_.agent().action_space());

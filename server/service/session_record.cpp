@@ -59,23 +59,24 @@ std::string record_json(const SessionRecord& record) {
   for (const ConfigChange& c : record.configured) configured.push_back(config_change_json(c));
   nlohmann::json history = nlohmann::json::array();
   for (const EpisodeRecord& e : record.history) history.push_back(episode_json(e));
-  return nlohmann::json{{"format", kCheckpointFormat},
-                        {"session", record.info.id},
-                        {"name", record.info.name},
-                        {"owner", record.info.owner},
-                        {"algo", spec.algo},
-                        {"obs_dim", spec.obs_dim},
-                        {"action", {{"n", spec.action.n}, {"low", spec.action.low}, {"high", spec.action.high}}},
-                        {"seed", spec.seed},
-                        {"config", settings},
-                        {"effective_config", effective},
-                        {"env_steps", record.env_steps},
-                        {"episodes", record.episodes},
-                        {"created_at", record.created_at},
-                        {"last_active_at", record.last_active_at},
-                        {"history", history},
-                        {"configured", configured}}
-      .dump();
+  nlohmann::json json{{"format", kCheckpointFormat},
+                      {"session", record.info.id},
+                      {"name", record.info.name},
+                      {"owner", record.info.owner},
+                      {"algo", spec.algo},
+                      {"obs_dim", spec.obs_dim},
+                      {"action", {{"n", spec.action.n}, {"low", spec.action.low}, {"high", spec.action.high}}},
+                      {"seed", spec.seed},
+                      {"config", settings},
+                      {"effective_config", effective},
+                      {"env_steps", record.env_steps},
+                      {"episodes", record.episodes},
+                      {"created_at", record.created_at},
+                      {"last_active_at", record.last_active_at},
+                      {"history", history},
+                      {"configured", configured}};
+  if (record.smoothed_losses) json["smoothed_losses"] = {record.smoothed_losses->first, record.smoothed_losses->second};
+  return json.dump();
 }
 
 SessionRecord parse_record(const std::string& metadata) {
@@ -106,6 +107,13 @@ SessionRecord parse_record(const std::string& metadata) {
   }
   for (const auto& c : meta.value("configured", nlohmann::json::array())) {  // format 6
     record.configured.push_back(config_change_from_json(c));
+  }
+  if (const auto losses = meta.find("smoothed_losses"); losses != meta.end()) {
+    const double td = losses->at(0).get<double>(), tc = losses->at(1).get<double>();
+    if (!std::isfinite(td) || !std::isfinite(tc) || td < 0 || tc < 0) {
+      throw std::runtime_error("the checkpoint's smoothed losses are not finite non-negative numbers");
+    }
+    record.smoothed_losses = std::pair{td, tc};
   }
   if (record.configured.size() > kMaxKeptConfigChanges) {
     throw std::runtime_error("the checkpoint holds too many configure records");

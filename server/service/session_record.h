@@ -6,26 +6,20 @@
 
 #include <cstdint>
 #include <deque>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "agents/agent_factory.h"
-#include "agents/learning_state.h"
+#include "agents/state_formats.h"
 
 namespace tcrl::service {
 
-// The checkpoint format this server writes, and the oldest it reads. 3 added the input
-// scaling state; 4 dropped the generator of the agents' own policy copy and writes only
-// the filled part of the replay buffers; 5 added the owner (the CURVE key that created the
-// session), the episode history and the session's times to the metadata; 6 the live
-// settings' state to each agent (agents/learning_state.h) and the configure records to the
-// metadata; 7 the input warm-up (what auto scaling decided, the reward factor and the
-// transitions held until the statistics hold, agents/scaled_feed.h). 2 to 6 are read: 2 to
-// 4 as sessions without an owner or times, 2 to 5 as sessions never configured, all as
-// sessions whose warm-up is over.
-constexpr std::uint64_t kCheckpointFormat = agents::kFormatScalingWarmup;
-constexpr std::uint64_t kOldestCheckpointFormat = 2;
+// The checkpoint format this server writes, and the oldest it reads (what each added:
+// agents/state_formats.h).
+constexpr std::uint64_t kCheckpointFormat = agents::kFormatNewest;
+constexpr std::uint64_t kOldestCheckpointFormat = agents::kFormatOldestRead;
 
 // Kept episodes; older ones are still counted.
 constexpr std::size_t kMaxKeptEpisodes = 10000;
@@ -78,6 +72,10 @@ struct SessionRecord {
   double last_active_at = 0.0;
   std::deque<EpisodeRecord> history;  // the last kMaxKeptEpisodes, oldest first
   std::deque<ConfigChange> configured;  // the last kMaxKeptConfigChanges, oldest first
+  // The TD and TC losses averaged over the last ~100 gradient steps (stats' summary), so a
+  // restart goes on with them; none before the first gradient step, or in a checkpoint
+  // written before tcrl 1.0.
+  std::optional<std::pair<double, double>> smoothed_losses;
 };
 
 // The metadata of format kCheckpointFormat.

@@ -12,14 +12,6 @@ using proto::Array;
 using proto::Map;
 using proto::Value;
 
-namespace {
-
-double unix_seconds(std::chrono::system_clock::time_point t) {
-  return std::chrono::duration<double>(t.time_since_epoch()).count();
-}
-
-}  // namespace
-
 Value action_value(const agents::Action& a) {
   if (a.continuous.empty()) return Value(a.discrete);
   Array values;

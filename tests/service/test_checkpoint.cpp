@@ -213,6 +213,13 @@ TEST_CASE("a saved session comes back after a restart with its learning state", 
       INFO(key);
       CHECK(*stats_after.find(key) == *stats_before.find(key));
     }
+    // The losses averaged over the last gradient steps go on where they were, not from the
+    // last step's loss alone.
+    for (const char* key : {"td_loss", "tc_loss"}) {
+      INFO(key);
+      REQUIRE(stats_before.find("summary")->find(key)->number() > 0.0);
+      CHECK(*stats_after.find("summary")->find(key) == *stats_before.find("summary")->find(key));
+    }
     CHECK(greedy_actions(client, session, obs_dim) == actions_before);
     // and it goes on learning
     const auto o = options(env, algo, 400);

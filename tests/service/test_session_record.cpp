@@ -50,6 +50,10 @@ TEST_CASE("a session record reads back what it wrote, rebuilt from its effective
   CHECK(read.configured[0].client == "alice");
   CHECK(read.configured[0].changes.at(0).to == "0.01");
   CHECK(nlohmann::json::parse(service::record_json(written)).at("format") == service::kCheckpointFormat);
+  CHECK_FALSE(read.smoothed_losses);  // none before the first gradient step
+  SessionRecord trained = written;
+  trained.smoothed_losses = std::pair{0.25, 0.125};
+  CHECK(service::parse_record(service::record_json(trained)).smoothed_losses == trained.smoothed_losses);
 }
 
 TEST_CASE("a session record refuses impossible bookkeeping", "[checkpoint]") {
@@ -71,6 +75,8 @@ TEST_CASE("a session record refuses impossible bookkeeping", "[checkpoint]") {
                       }
                     })),
                     Catch::Matchers::Contains("too many configure records"));
+  CHECK_THROWS_WITH(service::parse_record(edited([](auto& m) { m["smoothed_losses"] = {-1.0, 0.0}; })),
+                    Catch::Matchers::Contains("smoothed losses"));
   CHECK_THROWS(service::parse_record(edited([](auto& m) { m["env_steps"] = "forty"; })));
   CHECK_THROWS(service::parse_record(edited([](auto& m) { m.erase("effective_config"); })));
 }

@@ -104,11 +104,11 @@ OpResult act(OpContext& context, Request& request) {
                                    std::to_string(options.max_reply_bytes) +
                                    " (--max-reply-bytes): send fewer observations per request");
   }
-  if (const std::size_t rows = session->act_streams(); obs.rows > rows) {
-    context.check_memory(session.get(), (obs.rows - rows) * session->act_stream_bytes(),
+  if (const std::size_t rows = session->act_row_noises(); obs.rows > rows) {
+    context.check_memory(session.get(), (obs.rows - rows) * session->act_row_noise_bytes(),
                          "exploration streams for " + std::to_string(obs.rows) + " act rows");
   }
-  // One observation is a batch of one: row 0's act stream.
+  // One observation is a batch of one: row 0's noise.
   const auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise);
   session->book().mark_active();
   if (!obs.batch) return Map{{"action", action_value(actions.front())}};
