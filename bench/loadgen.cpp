@@ -33,10 +33,10 @@ struct LoadResult {
   double p99_us = 0;
 };
 
-// K closed-loop DEALER clients for `seconds`, client c sending bodies[c % bodies.size()],
-// CURVE clients with curve.
+// K closed-loop DEALER clients for `seconds`, client c sending bodies[c % bodies.size()]
+// (first_bodies[c % ...] first, when given), CURVE clients with curve.
 LoadResult run_load(const std::string& endpoint, int clients, double seconds, const std::vector<std::string>& bodies,
-                    const Curve& curve = std::nullopt) {
+                    const Curve& curve = std::nullopt, const std::vector<std::string>& first_bodies = {}) {
   zmq::context_t context(1);
   std::vector<std::vector<double>> latencies(clients);
   std::vector<std::int64_t> errors(clients, 0);
@@ -51,10 +51,12 @@ LoadResult run_load(const std::string& endpoint, int clients, double seconds, co
       socket.connect(endpoint);
       const std::string& body = bodies[static_cast<std::size_t>(c) % bodies.size()];
       std::array<zmq::const_buffer, 2> frames = {zmq::const_buffer(), zmq::buffer(body)};
+      std::array<zmq::const_buffer, 2> first = frames;
+      if (!first_bodies.empty()) first[1] = zmq::buffer(first_bodies[static_cast<std::size_t>(c) % first_bodies.size()]);
       std::vector<zmq::message_t> reply;
-      while (Clock::now() < end) {
+      for (bool first_request = true; Clock::now() < end; first_request = false) {
         const auto t0 = Clock::now();
-        zmq::send_multipart(socket, frames);
+        zmq::send_multipart(socket, first_request ? first : frames);
         reply.clear();
         if (!zmq::recv_multipart(socket, std::back_inserter(reply))) {
           ++errors[c];
@@ -181,13 +183,18 @@ int main(int argc, char** argv) {
     const Value* session = created.find("session");
     if (session == nullptr) throw std::runtime_error("create failed: " + tcrl::proto::encode(created));
     // step without reset: every request after a stream's first is a transition the session
-    // learns. Each client steps its own actor stream.
-    std::vector<std::string> bodies;
+    // learns. Each client steps its own actor stream; a round's clients connect anew, so
+    // each one's first step starts an episode (reset), which takes its stream over from
+    // the previous round's connection.
+    std::vector<std::string> bodies, first_bodies;
     for (int c = 0; c < (op == "step" ? clients : 1); ++c) {
       Map request = {{"v", 1}, {"op", op}, {"session", *session},
                      {"obs", tcrl::proto::float32_bin({0.01f, 0.02f, -0.03f, 0.04f})}};
       if (op == "step") {
         request.emplace_back("actor", "loadgen-" + std::to_string(c));
+        Map reset = request;
+        reset.emplace_back("reset", true);
+        first_bodies.push_back(tcrl::proto::encode(Value(std::move(reset))));
         request.emplace_back("reward", 1.0);
       }
       bodies.push_back(tcrl::proto::encode(Value(std::move(request))));
@@ -196,7 +203,7 @@ int main(int argc, char** argv) {
     std::vector<LoadResult> server_rounds, echo_rounds;
     std::vector<double> p50_ratios, throughput_ratios;
     for (int r = 0; r < rounds; ++r) {
-      server_rounds.push_back(run_load(endpoint, clients, seconds, bodies, curve));
+      server_rounds.push_back(run_load(endpoint, clients, seconds, bodies, curve, first_bodies));
       echo_rounds.push_back(run_load(echo.endpoint(), clients, seconds, bodies));
       const LoadResult& a = server_rounds.back();
       const LoadResult& b = echo_rounds.back();

@@ -19,7 +19,7 @@ TOP = Path(__file__).resolve().parent.parent
 
 
 def run_once(server, loadgen, args):
-    process = subprocess.Popen([server, "--endpoint", "tcp://127.0.0.1:*", "--log-level", "warn"],
+    process = subprocess.Popen([server, "--endpoint", "tcp://127.0.0.1:*", "--log-level", "error"],
                                stdout=subprocess.PIPE, text=True)
     try:
         endpoint = process.stdout.readline().split()[-1]
@@ -55,14 +55,19 @@ def main():
             results[label].append(r)
             print(f"repeat {repeat + 1}/{args.repeats} {label}: p50 {r['p50_us']:.1f} us, echo {r['echo']['p50_us']:.1f} us,"
                   f" ratio {r['p50_ratio_to_echo']:.3f}, errors {r['errors']}", flush=True)
-    print(f"\n| server | {args.op} p50 us (median) | echo p50 us | p50 / echo per repeat | median p50 / echo |")
-    print("|---|---|---|---|---|")
+    print(f"\n| server | {args.op} p50 us (median) | echo p50 us | p50 / echo per repeat | median p50 / echo | errors |")
+    print("|---|---|---|---|---|---|")
     for label, _ in servers:
         rs = results[label]
         ratios = [r["p50_ratio_to_echo"] for r in rs]
         print(f"| {label} | {statistics.median(r['p50_us'] for r in rs):.1f} | "
               f"{statistics.median(r['echo']['p50_us'] for r in rs):.1f} | "
-              f"{', '.join(f'{x:.2f}' for x in ratios)} | **{statistics.median(ratios):.2f}** |")
+              f"{', '.join(f'{x:.2f}' for x in ratios)} | **{statistics.median(ratios):.2f}** | "
+              f"{sum(r['errors'] for r in rs)} |")
+    failed = [label for label, _ in servers if any(r["errors"] for r in results[label])]
+    if failed:
+        # An error reply is quicker than the op it refuses: its latency is no figure.
+        raise SystemExit(f"error replies from {', '.join(failed)}: those figures do not measure {args.op}")
 
 
 if __name__ == "__main__":
