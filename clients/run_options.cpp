@@ -83,15 +83,6 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
                "print every setting of --algo with its value, meaning and range, then exit");
 }
 
-namespace {
-
-// The TC variant of each action kind, the default --algo.
-std::string default_algo(agents::ActionKind kind) {
-  return kind == agents::ActionKind::discrete ? "tc-dqn" : kind == agents::ActionKind::box ? "tc-ddpg" : "tc-hybrid";
-}
-
-}  // namespace
-
 void finish_run_options(RunOptions& o) {
   if (o.show_config && !o.algo.empty()) {  // any env of the algorithm's kind lists its settings
     const agents::ActionKind kind = agents::find_algorithm(o.algo).action;
@@ -99,8 +90,8 @@ void finish_run_options(RunOptions& o) {
   }
   const envs::EnvSpec spec = envs::make_environment(o.env)->spec();
   const agents::ActionKind env_kind =
-      agents::action_kind({spec.n_actions, {spec.low.begin(), spec.low.end()}, {spec.high.begin(), spec.high.end()}});
-  if (o.algo.empty()) o.algo = default_algo(env_kind);
+      agents::ActionSpace{spec.n_actions, {spec.low.begin(), spec.low.end()}, {spec.high.begin(), spec.high.end()}}.kind();
+  if (o.algo.empty()) o.algo = agents::default_algorithm(env_kind).name;
   const agents::ActionKind algo_kind = agents::find_algorithm(o.algo).action;
   if (o.steps == 0) o.steps = o.env == "cartpole" ? 50000 : 20000;
   const Preset chosen = preset(o.preset, o.env, o.algo);

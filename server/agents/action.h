@@ -6,6 +6,9 @@
 
 namespace tcrl::agents {
 
+// The kind of an action space: {n}, {low, high}, or both (hybrid).
+enum class ActionKind { discrete, box, hybrid };
+
 struct ActionSpace {
   int n = 0;                // number of discrete actions; 0 when there is no discrete part
   std::vector<float> low;   // box bounds of the continuous part; empty when there is none
@@ -19,6 +22,10 @@ struct ActionSpace {
   bool has_continuous() const { return !low.empty(); }
   bool is_hybrid() const { return has_discrete() && has_continuous(); }
   int continuous_dim() const { return static_cast<int>(low.size()); }
+  ActionKind kind() const {
+    if (is_hybrid()) return ActionKind::hybrid;
+    return has_discrete() ? ActionKind::discrete : ActionKind::box;
+  }
 };
 
 struct Action {

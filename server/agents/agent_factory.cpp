@@ -60,7 +60,7 @@ const Algorithm& checked(const AgentSpec& spec) {
   if (!spec.action.has_discrete() && spec.action.low.empty()) {
     throw ConfigError("action", spec.algo + " needs " + kind_text(algorithm.action) + ", got an empty one");
   }
-  if (const ActionKind got = action_kind(spec.action); got != algorithm.action) {
+  if (const ActionKind got = spec.action.kind(); got != algorithm.action) {
     std::vector<std::string> fitting;
     for (const Algorithm& a : algorithms()) {
       if (a.action == got) fitting.push_back(a.name);
@@ -85,9 +85,11 @@ const std::vector<Algorithm>& algorithms() {
   return table;
 }
 
-ActionKind action_kind(const ActionSpace& space) {
-  if (space.is_hybrid()) return ActionKind::hybrid;
-  return space.has_discrete() ? ActionKind::discrete : ActionKind::box;
+const Algorithm& default_algorithm(ActionKind kind) {
+  for (const Algorithm& a : algorithms()) {
+    if (a.action == kind) return a;
+  }
+  throw std::logic_error("no algorithm acts in this kind of action space");
 }
 
 std::vector<std::string> algorithm_names() {

@@ -27,12 +27,9 @@ struct AgentSpec {
   std::uint64_t seed = 0;
 };
 
-// The action space an algorithm acts in: {n}, {low, high}, or both (hybrid).
-enum class ActionKind { discrete, box, hybrid };
-
 struct Algorithm {
   std::string name;
-  ActionKind action;
+  ActionKind action;  // the kind of action space it acts in
   // Builds the agent; throws ConfigError naming the field (obs_dim, action or a config field).
   std::function<std::unique_ptr<Agent>(const AgentSpec&)> make;
   // The effective config (defaults plus settings), field by field; throws ConfigError.
@@ -41,13 +38,13 @@ struct Algorithm {
   std::function<double(const AgentSpec&)> memory_bytes;
 };
 
-// The kind of a space: both parts are hybrid.
-ActionKind action_kind(const ActionSpace& space);
-
 // Every algorithm, in the order hello and --help list them.
 const std::vector<Algorithm>& algorithms();
 // Throws ConfigError (field "algo") naming the known algorithms.
 const Algorithm& find_algorithm(const std::string& name);
+// The default algorithm for a kind of action space: the registry's first of that kind (its
+// TC variant).
+const Algorithm& default_algorithm(ActionKind kind);
 std::vector<std::string> algorithm_names();
 
 // The registry's entry for spec.algo, checked against spec.action's kind. Throws ConfigError
