@@ -39,6 +39,7 @@ struct AgentStats {
   std::int64_t replay_size = 0;             // transitions the replay buffer holds (not checkpointed: it is the buffer's)
   std::optional<float> epsilon;             // DQN: current exploration epsilon
   std::optional<float> noise_scale;         // DDPG: exploration sigma in action units (dim 0)
+  std::vector<float> noise_scales;          // DDPG: the same for each box dimension
   bool learning = true;                     // false: learning is switched off (configure)
 };
 

@@ -127,6 +127,8 @@ void DdpgAgent::adopt_learning_rates(const DdpgConfig& next) {
 
 void DdpgAgent::add_exploration_stats(AgentStats& stats) const {
   stats.noise_scale = exploration_.scale(0, stats_.env_steps);
+  stats.noise_scales.resize(static_cast<std::size_t>(action_dim_));
+  for (int d = 0; d < action_dim_; ++d) stats.noise_scales[static_cast<std::size_t>(d)] = exploration_.scale(d, stats_.env_steps);
 }
 
 void DdpgAgent::compute_target_actions() {

@@ -184,6 +184,7 @@ AgentStats HybridAgent::stats() const {
   s.last_tc_loss = q.last_tc_loss + c.last_tc_loss;
   s.epsilon = q.epsilon;
   s.noise_scale = c.noise_scale;
+  s.noise_scales = c.noise_scales;
   s.replay_size = q.replay_size;  // each head keeps the same transitions
   s.learning = q.learning;        // switched for both together
   return s;

@@ -68,6 +68,11 @@ Map stats_fields(const PublishedStats& published) {
            {"learning", s.learning}};
   if (s.epsilon) m.emplace_back("epsilon", static_cast<double>(*s.epsilon));
   if (s.noise_scale) m.emplace_back("noise_scale", static_cast<double>(*s.noise_scale));
+  if (!s.noise_scales.empty()) {
+    proto::Array scales;
+    for (float v : s.noise_scales) scales.emplace_back(static_cast<double>(v));
+    m.emplace_back("noise_scales", std::move(scales));
+  }
   return m;
 }
 

@@ -142,6 +142,10 @@ TEST_CASE("DDPG actions stay in the box and greedy actions are repeatable", "[ag
     }
     CHECK(actor.act(obs, false).continuous == actor.act(obs, false).continuous);
     CHECK(agent->stats().noise_scale == Approx(5.0 * 2.0));
+    const std::vector<float> scales = agent->stats().noise_scales;  // per dimension: half-ranges 2 and 0.5
+    REQUIRE(scales.size() == 2);
+    CHECK(scales[0] == Approx(5.0 * 2.0));
+    CHECK(scales[1] == Approx(5.0 * 0.5));
   }
 }
 

@@ -111,6 +111,12 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
     CHECK(integer(stats, "env_steps") == 30);
     CHECK(text(stats, "algo") == "ddpg");
     CHECK(at(stats, "noise_scale").is_number());
+    // One σ per box dimension, in action units: the second dimension's range is 2.5 times the first's.
+    const auto* scales = at(stats, "noise_scales").get_if<Array>();
+    REQUIRE(scales != nullptr);
+    REQUIRE(scales->size() == 2);
+    CHECK((*scales)[0].number() == Approx(at(stats, "noise_scale").number()));
+    CHECK((*scales)[1].number() == Approx(2.5 * (*scales)[0].number()));
     CHECK(integer(stats, "pending_transitions") == 0);
     // Sync learner: one gradient step per transition from the 10th on, each followed by
     // DDPG's Polyak target update; plain DDPG never gates one.

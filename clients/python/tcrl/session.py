@@ -254,8 +254,9 @@ class Session:
     def stats(self, last_episodes=None, since_episode=None):
         """Learning statistics: gradient_steps, target_updates, skipped_target_updates,
         nonfinite_steps, last_td_loss, last_tc_loss, td_loss and tc_loss (averaged over about
-        100 gradient steps), replay_size, nets_finite, epsilon (DQN) or noise_scale (DDPG),
-        env_steps, episodes, returns (the last 10 000 episode returns), summary (last and
+        100 gradient steps), replay_size, nets_finite, epsilon (DQN) or noise_scale and
+        noise_scales (DDPG: the exploration σ in action units, of the box's first dimension
+        and of each), env_steps, episodes, returns (the last 10 000 episode returns), summary (last and
         last-100 mean return, smoothed losses, env and gradient steps per second), actors,
         pending_transitions, and how the session was made: algo, name, obs_dim, action,
         seed, config (every setting), created_at and last_active_at (Unix seconds).
