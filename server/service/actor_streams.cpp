@@ -59,39 +59,48 @@ ActorStreams::Plan ActorStreams::plan(const StepRequest& step, Clock::time_point
   return plan;
 }
 
-StepOutcome ActorStreams::step(StreamTarget& session, StepRequest step, Clock::time_point now) {
+StreamStep ActorStreams::advance(const StepRequest& step, Clock::time_point now) {
   ActorStream& stream = streams_[step.actor];
   size_ = streams_.size();
   stream.last_step = now;
-  StepOutcome outcome;
+  StreamStep advanced;
+  advanced.exploration = &stream.exploration;
   if (!stream.connection.empty() && stream.connection != step.connection && step.reset) {
     stream.taken_over = now;
-    outcome.actor_warning = "actor \"" + step.actor +
-                            "\" was stepped by another connection until now, and its episode there ends here. If "
-                            "that was another process, give each process its own actor name (--actor NAME, or "
-                            "actor= in Python)";
+    advanced.actor_warning = "actor \"" + step.actor +
+                             "\" was stepped by another connection until now, and its episode there ends here. If "
+                             "that was another process, give each process its own actor name (--actor NAME, or "
+                             "actor= in Python)";
   }
   stream.connection = step.connection;
   if (step.reset || !stream.prev_obs) {
     stream.episode_return = 0.0;
     stream.episode_length = 0;
-    session.begin_episode(step.obs, stream.exploration);
-  } else {
-    stream.episode_return += *step.reward;
-    ++stream.episode_length;
-    const bool ends = step.terminated || step.truncated;
-    session.learn({*stream.prev_obs, stream.prev_action, *step.reward, step.obs, step.terminated, step.truncated},
-                  ends ? std::optional<EpisodeEnd>(EpisodeEnd{stream.episode_return, stream.episode_length, step.actor})
-                       : std::nullopt);
-    if (ends) {
-      outcome.episode_return = stream.episode_return;
-      outcome.episode_length = stream.episode_length;
-      stream.prev_obs.reset();
-    }
+    advanced.starts_episode = true;
+    return advanced;
   }
-  if (!outcome.episode_return) {
-    stream.prev_action = session.act(step.obs, step.explore, stream.exploration);
-    outcome.action = stream.prev_action;
+  stream.episode_return += *step.reward;
+  ++stream.episode_length;
+  advanced.transition =
+      agents::RawTransition{*stream.prev_obs, stream.prev_action, *step.reward, step.obs, step.terminated, step.truncated};
+  if (step.terminated || step.truncated) {
+    advanced.episode_end = EpisodeEnd{stream.episode_return, stream.episode_length, step.actor};
+    stream.prev_obs.reset();
+  }
+  return advanced;
+}
+
+StepOutcome ActorStreams::finish(StepRequest step, const StreamStep& advanced, std::optional<agents::Action> action) {
+  ActorStream& stream = streams_.at(step.actor);
+  StepOutcome outcome;
+  outcome.actor_warning = advanced.actor_warning;
+  if (advanced.episode_end) {
+    outcome.episode_return = advanced.episode_end->episode_return;
+    outcome.episode_length = advanced.episode_end->length;
+  }
+  if (action) {
+    stream.prev_action = *action;
+    outcome.action = std::move(action);
   }
   if (step.seq) {
     stream.last_seq = step.seq;

@@ -1,7 +1,8 @@
 // The actor streams of one session: one per env process that steps it. A stream turns
 // the steps it is sent into transitions: it keeps the previous observation and action,
 // the episode's return and length, and its last numbered step's outcome, so that a retry
-// is answered again instead of applied twice.
+// is answered again instead of applied twice. Bookkeeping only: it says what a step did,
+// and the session learns and acts (Session::step).
 //
 // A stream belongs to the connection that stepped it last. Another connection may go on
 // with it only by retrying its last step or sending the next one in its numbering (a
@@ -37,19 +38,6 @@ struct EpisodeEnd {
   std::string actor;
 };
 
-// What a stream's step asks of its session. The streams keep the bookkeeping; the session
-// (Session implements this) starts episodes, learns and acts.
-class StreamTarget {
- public:
-  virtual ~StreamTarget() = default;
-  // An episode starts at obs (raw); the stream's exploration restarts.
-  virtual void begin_episode(std::span<const double> obs, agents::ExplorationState& stream) = 0;
-  // A transition the stream formed, with its episode's end if it ends one.
-  virtual void learn(const agents::RawTransition& transition, std::optional<EpisodeEnd> episode_end) = 0;
-  // The next action on obs (raw), with the stream's exploration.
-  virtual agents::Action act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) = 0;
-};
-
 // A step request's fields, all read and checked before anything changes.
 struct StepRequest {
   std::string connection;  // who sent it (the ROUTER routing id)
@@ -61,6 +49,18 @@ struct StepRequest {
   std::optional<double> reward;  // raw; required unless the step starts an episode
   bool terminated = false;
   bool truncated = false;
+};
+
+// What advance() did to a step's stream, for its session to carry out before finish():
+// begin an episode on the step's observation, or learn the transition it formed; then, unless
+// the episode ended, act on the observation with the stream's exploration.
+struct StreamStep {
+  bool starts_episode = false;
+  std::optional<agents::RawTransition> transition;  // when it does not start an episode
+  std::optional<EpisodeEnd> episode_end;            // with the transition that ends one
+  agents::ExplorationState* exploration = nullptr;  // the stream's, valid until finish()
+  std::string actor_warning;                        // the step took the stream over from another connection
+  bool needs_action() const { return !episode_end; }
 };
 
 // What a step answers: the next action, or the end of the episode.
@@ -101,10 +101,12 @@ class ActorStreams {
   // stream's without continuing it (see above).
   Plan plan(const StepRequest& step, Clock::time_point now) const;
 
-  // Applies a planned step to its stream (made when new): starts an episode, or forms the
-  // transition from the previous step and hands it to target.learn; then acts on the new
-  // observation unless the episode ended.
-  StepOutcome step(StreamTarget& target, StepRequest step, Clock::time_point now);
+  // A planned step, in two halves around the session's learning and acting (Session::step).
+  // advance() applies it to its stream (made when new): starts an episode, or forms the
+  // transition from the previous step and adds the reward to the episode's. finish() keeps
+  // the action the session chose (none when the episode ended) and returns the answer.
+  StreamStep advance(const StepRequest& step, Clock::time_point now);
+  StepOutcome finish(StepRequest step, const StreamStep& advanced, std::optional<agents::Action> action);
 
   // Drops the streams whose last step is more than idle before now; returns their names.
   std::vector<std::string> expire_idle(Clock::duration idle, Clock::time_point now);

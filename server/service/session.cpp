@@ -67,8 +67,16 @@ std::size_t Session::memory_bytes() const {
   return memory_bytes_ + streams_.size() * actor_stream_bytes() + act_row_noise_count_.load() * act_row_noise_bytes();
 }
 
-agents::Action Session::act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) {
-  return learning_.act(obs, explore, stream);
+StepOutcome Session::step(StepRequest step, Clock::time_point now) {
+  StreamStep advanced = streams_.advance(step, now);
+  if (advanced.starts_episode) {
+    learning_.begin_episode(step.obs, *advanced.exploration);
+  } else {
+    learn(*advanced.transition, advanced.episode_end);
+  }
+  std::optional<agents::Action> action;
+  if (advanced.needs_action()) action = learning_.act(step.obs, step.explore, *advanced.exploration);
+  return streams_.finish(std::move(step), advanced, std::move(action));
 }
 
 std::vector<agents::Action> Session::act_batch(const std::vector<double>& rows, std::size_t n_rows,
@@ -77,10 +85,6 @@ std::vector<agents::Action> Session::act_batch(const std::vector<double>& rows, 
   if (act_row_noise_.size() < n_rows) act_row_noise_.resize(n_rows);  // new rows' noise starts at rest
   act_row_noise_count_ = act_row_noise_.size();
   return learning_.act_batch(rows, n_rows, explore, std::span(act_row_noise_).first(n_rows));
-}
-
-void Session::begin_episode(std::span<const double> obs, agents::ExplorationState& stream) {
-  learning_.begin_episode(obs, stream);
 }
 
 void Session::learn(const RawTransition& raw, std::optional<EpisodeEnd> episode_end) {

@@ -52,7 +52,7 @@ struct SessionStatus {
   CheckpointStatus checkpoint;
 };
 
-class Session final : public StreamTarget {
+class Session {
  public:
   // Throws agents::ConfigError on a bad spec.
   Session(SessionInfo info, LearnMode mode);
@@ -112,14 +112,15 @@ class Session final : public StreamTarget {
   // Transitions of the warm-up held until the input statistics hold.
   std::size_t held_transitions() const { return learning_.held_transitions(); }
 
-  // Acting from the current snapshot on raw observations (network thread).
-  agents::Action act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) override;
+  // The step op, once ActorStreams::plan() passed it (network thread): the stream's
+  // bookkeeping (ActorStreams::advance), then an episode begun or the transition learned
+  // (async: queued; the caller checked room()), then, unless the episode ended, the next
+  // action from the current snapshot with the stream's exploration.
+  StepOutcome step(StepRequest step, Clock::time_point now);
   // The act op: row i explores with the session's i-th act row noise (DDPG: an OU process of
   // its own that persists across calls); restart_noise restarts those streams first.
   std::vector<agents::Action> act_batch(const std::vector<double>& rows, std::size_t n_rows, bool explore,
                                         bool restart_noise);
-  // An episode starts at obs (raw): the running scaling counts it, the stream's noise restarts.
-  void begin_episode(std::span<const double> obs, agents::ExplorationState& stream) override;
   // Calls read with the published policy (its preprocessing and acting nets), which holds
   // still meanwhile; network thread.
   void read_policy(const std::function<void(const agents::Policy&)>& read) { learning_.read_policy(read); }
@@ -133,7 +134,7 @@ class Session final : public StreamTarget {
   // room()). During the input warm-up it is held, and at its end every held one goes on. A
   // transition that ends an episode carries its return, recorded with it so a snapshot
   // never sees one without the other.
-  void learn(const RawTransition& transition, std::optional<EpisodeEnd> episode_end) override;
+  void learn(const RawTransition& transition, std::optional<EpisodeEnd> episode_end);
   void learn(const RawTransition& transition) { learn(transition, std::nullopt); }
   // Called (on the learner's or the writer's thread) when queue space opens for a waiter.
   void set_room_listener(std::function<void()> listener) { learning_.set_room_listener(std::move(listener)); }

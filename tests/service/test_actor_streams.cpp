@@ -1,4 +1,4 @@
-// Actor streams on their own, against a stand-in for the session: forming transitions and
+// Actor streams on their own, with a stand-in for the session: forming transitions and
 // episode returns, retries answered once, out-of-order steps refused, and idle expiry on
 // explicit times.
 #include <catch2/catch.hpp>
@@ -13,17 +13,26 @@ using service::StepRequest;
 
 namespace {
 
-// Records what the streams ask of it; acts 0, 1, 2, ... in turn.
-struct RecordingTarget final : service::StreamTarget {
-  void begin_episode(std::span<const double>, agents::ExplorationState&) override { ++episodes_begun; }
-  void learn(const agents::RawTransition& t, std::optional<service::EpisodeEnd> end) override {
-    transitions.push_back(t);
-    if (end) ends.push_back(*end);
-  }
-  agents::Action act(std::span<const double>, bool, agents::ExplorationState&) override {
-    agents::Action a;
-    a.discrete = actions++;
-    return a;
+// A stand-in for the session: carries out what the streams say a step did, as
+// Session::step does, recording it; acts 0, 1, 2, ... in turn.
+struct RecordingSession {
+  service::StepOutcome step(ActorStreams& streams, StepRequest request, Clock::time_point now) {
+    const service::StreamStep advanced = streams.advance(request, now);
+    REQUIRE(advanced.exploration != nullptr);
+    if (advanced.starts_episode) {
+      CHECK_FALSE(advanced.transition);
+      ++episodes_begun;
+    } else {
+      REQUIRE(advanced.transition);
+      transitions.push_back(*advanced.transition);
+      if (advanced.episode_end) ends.push_back(*advanced.episode_end);
+    }
+    std::optional<agents::Action> action;
+    if (advanced.needs_action()) {
+      action = agents::Action{};
+      action->discrete = actions++;
+    }
+    return streams.finish(std::move(request), advanced, std::move(action));
   }
 
   int episodes_begun = 0;
@@ -43,22 +52,22 @@ StepRequest step(const std::string& actor, double obs, std::optional<double> rew
 }  // namespace
 
 TEST_CASE("a stream forms one transition per step and ends its episode with the summed return", "[streams]") {
-  RecordingTarget session;
+  RecordingSession session;
   ActorStreams streams;
   const Clock::time_point t0 = Clock::now();
 
   const ActorStreams::Plan first = streams.plan(step("a", 0.0), t0);
   CHECK(first.new_stream);
   CHECK(first.starts_episode);
-  CHECK(streams.step(session, step("a", 0.0), t0).action->discrete == 0);
+  CHECK(session.step(streams, step("a", 0.0), t0).action->discrete == 0);
   CHECK(session.episodes_begun == 1);
   CHECK(session.transitions.empty());  // starting an episode learns nothing
 
   CHECK_FALSE(streams.plan(step("a", 0.1, 1.5), t0).starts_episode);
-  CHECK(streams.step(session, step("a", 0.1, 1.5), t0).action->discrete == 1);
+  CHECK(session.step(streams, step("a", 0.1, 1.5), t0).action->discrete == 1);
   StepRequest last = step("a", 0.2, 2.0);
   last.terminated = true;
-  const service::StepOutcome ended = streams.step(session, last, t0);
+  const service::StepOutcome ended = session.step(streams, last, t0);
   CHECK_FALSE(ended.action.has_value());
   CHECK(session.actions == 2);  // no action once the episode ended
   REQUIRE(ended.episode_return.has_value());
@@ -82,15 +91,15 @@ TEST_CASE("a stream forms one transition per step and ends its episode with the 
 }
 
 TEST_CASE("a retry of a numbered step is answered again and not learned twice", "[streams]") {
-  RecordingTarget session;
+  RecordingSession session;
   ActorStreams streams;
   const Clock::time_point t0 = Clock::now();
   StepRequest start = step("a", 0.0);
   start.seq = 1;
-  streams.step(session, start, t0);
+  session.step(streams, start, t0);
   StepRequest next = step("a", 0.5, 1.0);
   next.seq = 2;
-  const service::StepOutcome answered = streams.step(session, next, t0);
+  const service::StepOutcome answered = session.step(streams, next, t0);
   REQUIRE(session.transitions.size() == 1);
 
   const ActorStreams::Plan retry = streams.plan(next, t0);
@@ -109,12 +118,12 @@ TEST_CASE("a retry of a numbered step is answered again and not learned twice", 
 }
 
 TEST_CASE("streams idle for longer than the limit expire and active ones stay", "[streams]") {
-  RecordingTarget session;
+  RecordingSession session;
   ActorStreams streams;
   const Clock::time_point t0 = Clock::now();
-  streams.step(session, step("old", 0.0), t0);
-  streams.step(session, step("busy", 0.0), t0);
-  streams.step(session, step("busy", 0.1, 0.0), t0 + std::chrono::seconds(50));
+  session.step(streams, step("old", 0.0), t0);
+  session.step(streams, step("busy", 0.0), t0);
+  session.step(streams, step("busy", 0.1, 0.0), t0 + std::chrono::seconds(50));
   REQUIRE(streams.size() == 2);
 
   CHECK(streams.expire_idle(std::chrono::seconds(60), t0 + std::chrono::seconds(60)).empty());
@@ -131,7 +140,7 @@ TEST_CASE("streams idle for longer than the limit expire and active ones stay", 
 
 TEST_CASE("a stream belongs to its connection: another may retry or continue it, or take it over with a reset",
           "[streams]") {
-  RecordingTarget session;
+  RecordingSession session;
   ActorStreams streams;
   const Clock::time_point t0 = Clock::now();
   auto numbered = [](const std::string& connection, double obs, std::optional<double> reward, std::int64_t seq,
@@ -142,14 +151,14 @@ TEST_CASE("a stream belongs to its connection: another may retry or continue it,
     s.reset = reset;
     return s;
   };
-  streams.step(session, numbered("A", 0.0, std::nullopt, 0, true), t0);
-  streams.step(session, numbered("A", 0.1, 1.0, 1), t0);
+  session.step(streams, numbered("A", 0.0, std::nullopt, 0, true), t0);
+  session.step(streams, numbered("A", 0.1, 1.0, 1), t0);
 
   // A client that reconnected (a new connection) retries its last step, or sends the next.
   CHECK(streams.plan(numbered("A2", 0.1, 1.0, 1), t0).repeated != nullptr);
   const ActorStreams::Plan next = streams.plan(numbered("A2", 0.2, 1.0, 2), t0);
   CHECK_FALSE(next.takes_over);
-  streams.step(session, numbered("A2", 0.2, 1.0, 2), t0);
+  session.step(streams, numbered("A2", 0.2, 1.0, 2), t0);
   CHECK(session.transitions.size() == 2);
 
   // A second process with the same actor name: any step but a reset is refused, naming the clash.
@@ -157,7 +166,7 @@ TEST_CASE("a stream belongs to its connection: another may retry or continue it,
                                                                        Catch::Contains("--actor NAME"));
   const ActorStreams::Plan reset = streams.plan(numbered("B", 5.0, std::nullopt, 0, true), t0);
   CHECK(reset.takes_over);
-  const auto taken = streams.step(session, numbered("B", 5.0, std::nullopt, 0, true), t0 + std::chrono::seconds(3));
+  const auto taken = session.step(streams, numbered("B", 5.0, std::nullopt, 0, true), t0 + std::chrono::seconds(3));
   CHECK_THAT(taken.actor_warning, Catch::Contains("was stepped by another connection"));
   CHECK(session.transitions.size() == 2);  // nothing spliced: B's episode starts afresh
 
@@ -165,7 +174,7 @@ TEST_CASE("a stream belongs to its connection: another may retry or continue it,
   CHECK_THROWS_WITH(streams.plan(numbered("A2", 0.3, 1.0, 3), t0 + std::chrono::seconds(10)),
                     Catch::Contains("started an episode on it 7 s ago"));
   // And B goes on as the stream's owner, without warnings.
-  const auto on = streams.step(session, numbered("B", 5.1, 1.0, 1), t0 + std::chrono::seconds(4));
+  const auto on = session.step(streams, numbered("B", 5.1, 1.0, 1), t0 + std::chrono::seconds(4));
   CHECK(on.actor_warning.empty());
   REQUIRE(session.transitions.size() == 3);
   CHECK(session.transitions.back().obs == std::vector<double>{5.0});

@@ -67,7 +67,7 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
   }
   const std::string actor = plan.new_stream || plan.takes_over ? step.actor : std::string();
   const int warnings = session->input_warnings();
-  const StepOutcome outcome = streams.step(*session, std::move(step), now);
+  const StepOutcome outcome = session->step(std::move(step), now);
   session->book().mark_active();
   if (plan.new_stream) {
     spdlog::info("session {}: actor stream \"{}\" joined ({} streams)", session_id, proto::clip(actor, 128),
