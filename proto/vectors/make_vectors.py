@@ -41,9 +41,17 @@ def to_json(v):
 
 VECTORS = {
     "hello_request": {"v": 1, "op": "hello", "id": 1},
-    "hello_reply": {"v": 1, "id": 1, "ok": True, "server": "tcrl", "version": "0.2.0", "protocol": 1,
+    # A default tcrl-server's hello (tests/service/test_robustness.cpp holds its fields, ops
+    # and algos to a live server's).
+    "hello_reply": {"v": 1, "id": 1, "ok": True, "server": "tcrl", "version": "0.9.0", "protocol": 1,
                     "algos": ["tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid"],
-                    "ops": ["hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream", "export"]},
+                    "ops": ["hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream",
+                            "export", "configure"],
+                    "learner": "async", "learner_threads": 1, "curve": False, "client": None,
+                    "limits": {"max_message_bytes": 1048576, "max_reply_bytes": 4194304, "max_unread_replies": 64,
+                               "max_sessions": 64, "max_actors_per_session": 256, "max_batch": 4096,
+                               "max_learner_lag": 64, "max_session_mb": 2048, "max_total_mb": 16384,
+                               "max_abs_value": 1000000.0}},
     "create_discrete": {"v": 1, "op": "create", "id": 2, "algo": "tc-dqn", "obs_dim": 4, "action": {"n": 2},
                         "seed": 1, "config": {"lr": 0.001, "hidden": [64, 64], "loss": "mse", "double_dqn": False},
                         "name": "cooling-setpoints"},

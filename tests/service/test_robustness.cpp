@@ -3,6 +3,7 @@
 // or take memory past the limits through actor and act streams.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 
@@ -282,6 +283,25 @@ TEST_CASE("the version vectors get the replies PROTOCOL.md gives", "[robustness]
   const Value reply = client.receive();
   CHECK(integer(reply, "id") == 15);
   CHECK(error_code(reply) == "bad_version");
+}
+
+TEST_CASE("the hello vector has the fields, ops and algorithms a server's hello has", "[robustness][vectors]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  RawClient client(server.endpoint());
+  std::ifstream in(std::string(TCRL_VECTOR_DIR) + "/hello_reply.msgpack", std::ios::binary);
+  const Value vector = proto::decode(std::string{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()},
+                                     1 << 20);
+  const Value live = client.call({{"op", "hello"}, {"id", 1}});
+  const auto keys = [](const Value& v) {
+    std::vector<std::string> names;
+    for (const auto& [name, field] : *v.get_if<Map>()) names.push_back(name);
+    std::sort(names.begin(), names.end());
+    return names;
+  };
+  CHECK(keys(vector) == keys(live));
+  CHECK(keys(at(vector, "limits")) == keys(at(live, "limits")));
+  CHECK(at(vector, "ops") == at(live, "ops"));
+  CHECK(at(vector, "algos") == at(live, "algos"));
 }
 
 // [heavy]: its 64 gradient steps per transition on 65 536 inputs outlast the reply timeout
