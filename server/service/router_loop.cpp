@@ -138,15 +138,18 @@ void RouterLoop::enqueue(std::vector<zmq::message_t>&& frames) {
 void RouterLoop::read_waiting() {
   if (waiting_.empty()) {
     if (!receive(first_)) return;
-    if (!receive(second_)) {  // the one request waiting: served at once, no queue needed
+    if (backlog_) {
+      enqueue(std::move(first_));
+    } else {
+      // Quiet (the last read found none behind its first): served at once, so a lone
+      // request's reply does not wait for a read that finds nothing, nor for the queue.
       serve_one(first_);
-      return;
     }
-    enqueue(std::move(first_));
-    enqueue(std::move(second_));
   }
   std::vector<zmq::message_t> frames;
-  for (int i = 0; i < kReadBudget && receive(frames); ++i) enqueue(std::move(frames));
+  int read = 0;
+  for (; read < kReadBudget && receive(frames); ++read) enqueue(std::move(frames));
+  backlog_ = read > 0;
 }
 
 void RouterLoop::run(const std::atomic<bool>& stop, const std::function<void()>& periodic) {

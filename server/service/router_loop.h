@@ -61,7 +61,8 @@ class RouterLoop {
   Mailbox& mailbox_;
   const bool curve_;
   FairQueue<std::vector<zmq::message_t>> waiting_;
-  std::vector<zmq::message_t> first_, second_;  // read before it is known whether others wait
+  std::vector<zmq::message_t> first_;  // the one read when none waits
+  bool backlog_ = false;  // the last read found requests behind its first: they all take turns
   std::size_t dropped_ = 0;
   std::set<std::string> warned_peers_;  // each peer's first dropped reply is logged
 };
