@@ -42,4 +42,12 @@ struct FieldDescription {
 template <class Config>
 std::vector<FieldDescription> describe(const Config& config);
 
+// The field of that name, or null.
+inline const FieldDescription* find_field(const std::vector<FieldDescription>& fields, const std::string& name) {
+  for (const FieldDescription& field : fields) {
+    if (field.name == name) return &field;
+  }
+  return nullptr;
+}
+
 }  // namespace tcrl::agents

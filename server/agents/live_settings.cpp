@@ -1,7 +1,5 @@
 #include "agents/live_settings.h"
 
-#include <algorithm>
-
 #include "agents/agent_factory.h"
 #include "agents/config_fields.h"
 
@@ -29,8 +27,8 @@ void check_live_settings(const std::string& algo, const Settings& changes) {
       }
       continue;
     }
-    const auto row = std::find_if(rows.begin(), rows.end(), [&](const FieldDescription& f) { return f.name == name; });
-    if (row == rows.end()) {
+    const FieldDescription* row = find_field(rows, name);
+    if (row == nullptr) {
       throw ConfigError(name, "unknown setting '" + name + "' for " + algo + did_you_mean(name, fields) +
                                   "; a live " + algo + " session takes: " + join(live_setting_names(algo), ", "));
     }

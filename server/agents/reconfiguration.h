@@ -4,7 +4,6 @@
 // (agents/config_fields.h).
 #pragma once
 
-#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -34,8 +33,8 @@ Reconfiguration<Config> plan_reconfiguration(const Config& current, const Settin
   Reconfiguration<Config> plan{current, changes, false};
   const std::vector<FieldDescription> rows = describe(current);
   for (const auto& [name, value] : changes) {
-    const auto row = std::find_if(rows.begin(), rows.end(), [&](const FieldDescription& f) { return f.name == name; });
-    if (row == rows.end() || !row->live) throw ConfigError(name, name + " cannot change on a live session");
+    const FieldDescription* row = find_field(rows, name);
+    if (row == nullptr || !row->live) throw ConfigError(name, name + " cannot change on a live session");
     plan.exploration = plan.exploration || *row->live == LiveSetting::exploration;
   }
   const bool start_filled = plan.exploration && changes.count(start_key) == 0;
