@@ -6,14 +6,11 @@
 #include <stdexcept>
 
 #include "agents/settings.h"
+#include "agents/signal_bounds.h"
 
 namespace tcrl::agents {
 namespace {
 
-// The float32 core's own limit on a raw signal (proto::kMaxMagnitude) and what scaled
-// sessions take instead.
-constexpr double kCoreMagnitude = 1e6;
-constexpr double kRawMagnitude = 1e30;
 // Beyond these an observation or a (scaled) reward is far from order 1: the nets learn
 // poorly from observations of tens (their first layer saturates) and Q values of rewards
 // in the hundreds.
@@ -78,7 +75,7 @@ ObsScaling InputScaler::mode() const {
 double InputScaler::max_raw_obs() const {
   const bool may_scale = config_.obs_scaling != ObsScaling::none &&
                          !(config_.obs_scaling == ObsScaling::automatic && !warming_up() && !auto_running_);
-  return may_scale ? kRawMagnitude : kCoreMagnitude;
+  return may_scale ? kMaxRawSignal : kMaxCoreSignal;
 }
 
 bool InputScaler::frozen() const {
@@ -176,7 +173,7 @@ void InputScaler::scale_into(std::span<const double> raw, std::span<float> out) 
   // Unscaled, values reach the core as sent, within its own limit: an auto session that has
   // not (yet) seen a large observation takes raw ones up to 1e30 (to see them), but acts
   // on at most the core's.
-  const double clip = mode() != ObsScaling::none ? static_cast<double>(config_.obs_clip) : kCoreMagnitude;
+  const double clip = mode() != ObsScaling::none ? static_cast<double>(config_.obs_clip) : kMaxCoreSignal;
   for (std::size_t i = 0; i < mean_.size(); ++i) {
     out[i] = static_cast<float>(std::clamp(scaled(i, raw[i]), -clip, clip));
   }

@@ -4,6 +4,8 @@
 #include <limits>
 #include <sstream>
 
+#include "agents/signal_bounds.h"
+
 namespace tcrl::agents {
 namespace {
 
@@ -145,15 +147,14 @@ ConfigField widths_field(std::string name, std::vector<int>& field, std::string 
           show};
 }
 
-// The largest raw signal bound accepted: scaled sessions take plant values (watts, pascals)
-// far beyond what the float32 core could, and compute in double.
-constexpr double kMaxRawBound = 1e30;
+// Raw signal bounds: scaled sessions take plant values far beyond what the float32 core
+// could, up to kMaxRawSignal, and compute in double.
 
 ConfigField numbers_field(std::string name, std::vector<double>& field, std::string help) {
   const std::string range = "a list of finite numbers within ±1e30, as \"0,1e5\" or a list; empty = unset";
   auto bad = [](const std::vector<double>& values) {
     for (double d : values) {
-      if (!std::isfinite(d) || std::abs(d) > kMaxRawBound) return true;
+      if (!std::isfinite(d) || std::abs(d) > kMaxRawSignal) return true;
     }
     return values.size() > 65536;
   };

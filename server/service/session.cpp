@@ -97,9 +97,10 @@ void Session::learn(const RawTransition& raw, std::optional<EpisodeEnd> episode_
 SessionStatus Session::status() const {
   SessionStatus status;
   status.learner = learning_.published_stats();
-  status.env_steps = learning_.env_steps();
-  status.pending = learning_.pending();
-  status.episodes = book_.episode_summary();
+  SessionLearning::Counts counts = learning_.counts();
+  status.env_steps = counts.env_steps;
+  status.pending = counts.pending;
+  status.episodes = counts.episodes;
   status.env_steps_per_second = book_.env_steps_per_second();
   status.gradient_steps_per_second = book_.gradient_steps_per_second();
   status.checkpoint = book_.checkpoint_status();

@@ -40,7 +40,8 @@ struct SessionSnapshot {
   std::int64_t gradient_steps = 0;
 };
 
-// What stats and /metrics show of a session, read at one instant.
+// What stats and /metrics show of a session: its counters and episodes read together, the
+// learner's last published statistics, the rates and the checkpoint status.
 struct SessionStatus {
   std::int64_t env_steps = 0;
   PublishedStats learner;
@@ -114,7 +115,7 @@ class Session {
 
   // The step op, once ActorStreams::plan() passed it (network thread): the stream's
   // bookkeeping (ActorStreams::advance), then an episode begun or the transition learned
-  // (async: queued; the caller checked room()), then, unless the episode ended, the next
+  // (async: queued; the caller checked queue_room()), then, unless the episode ended, the next
   // action from the current snapshot with the stream's exploration.
   StepOutcome step(StepRequest step, Clock::time_point now);
   // The act op: row i explores with the session's i-th act row noise (DDPG: an OU process of
@@ -128,10 +129,10 @@ class Session {
   // Async: how many more transitions the learner's queue takes before it holds max_lag.
   // When that is fewer than wanted, the session remembers that someone waits and calls the
   // room listener as soon as the learner takes one. Sync: unlimited.
-  std::size_t room(std::size_t max_lag, std::size_t wanted = 1) { return learning_.room(max_lag, wanted); }
+  std::size_t queue_room(std::size_t max_lag, std::size_t wanted = 1) { return learning_.queue_room(max_lag, wanted); }
   // Hands a transition to learning: counts its next_obs into the running scaling, scales it,
   // and learns it inline (sync) or queues it for the learner (async; the caller checked
-  // room()). During the input warm-up it is held, and at its end every held one goes on. A
+  // queue_room()). During the input warm-up it is held, and at its end every held one goes on. A
   // transition that ends an episode carries its return, recorded with it so a snapshot
   // never sees one without the other.
   void learn(const RawTransition& transition, std::optional<EpisodeEnd> episode_end);

@@ -46,7 +46,7 @@ void SessionLearning::take_input_notice_locked() {
   }
 }
 
-std::size_t SessionLearning::room(std::size_t max_lag, std::size_t wanted) {
+std::size_t SessionLearning::queue_room(std::size_t max_lag, std::size_t wanted) {
   if (mode_ == LearnMode::sync) return SIZE_MAX;
   std::lock_guard lock(queue_mutex_);
   const std::size_t free = queue_.size() < max_lag ? max_lag - queue_.size() : 0;
@@ -163,6 +163,11 @@ PublishedStats SessionLearning::published_stats() const {
 std::size_t SessionLearning::pending() const {
   std::lock_guard lock(queue_mutex_);
   return queue_.size();
+}
+
+SessionLearning::Counts SessionLearning::counts() const {
+  std::lock_guard lock(queue_mutex_);
+  return {env_steps_.load(), queue_.size(), book_.episode_summary()};
 }
 
 SessionLearning::Pause::Pause(SessionLearning& learning) : learning_(learning) {

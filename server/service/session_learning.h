@@ -83,11 +83,11 @@ class SessionLearning {
   // Async: how many more transitions the queue takes before it holds max_lag. When that is
   // fewer than wanted, remembers that someone waits and calls the room listener as soon as
   // the learner takes one. Sync: unlimited.
-  std::size_t room(std::size_t max_lag, std::size_t wanted);
+  std::size_t queue_room(std::size_t max_lag, std::size_t wanted);
   // Called (on the learner's or the writer's thread) when queue space opens for a waiter.
   void set_room_listener(std::function<void()> listener) { room_listener_ = std::move(listener); }
   // Counts a transition into the scaling and scales it; sync: learns it at once, async:
-  // queues it (the caller checked room()). An episode's end is recorded in the book with it,
+  // queues it (the caller checked queue_room()). An episode's end is recorded in the book with it,
   // at the env steps and time it ends.
   void learn(const agents::RawTransition& transition, std::optional<EpisodeRecord> episode_end);
 
@@ -101,6 +101,14 @@ class SessionLearning {
   PublishedStats published_stats() const;
   std::int64_t env_steps() const { return env_steps_.load(); }
   std::size_t pending() const;
+  // The env steps, the queue's length and the book's episode summary, read together (under
+  // the queue's lock, as episodes are recorded), so they agree.
+  struct Counts {
+    std::int64_t env_steps = 0;
+    std::size_t pending = 0;
+    EpisodeSummary episodes;
+  };
+  Counts counts() const;
 
   // Holds learn_mutex_: the learner leaves its turn at the next gradient step and skips
   // this session until the pause ends. For a configure, or a snapshot.

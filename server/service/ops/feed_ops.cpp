@@ -5,6 +5,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "agents/signal_bounds.h"
 #include "proto/error.h"
 #include "proto/fields.h"
 #include "proto/utf8.h"
@@ -17,8 +18,9 @@ using proto::Array;
 using proto::Map;
 using proto::Value;
 
-// A raw reward may be as large as this; after reward_scale it must be within the core's ±1e6.
-constexpr double kMaxRawReward = 1e30;
+// A raw reward may be as large as a raw signal; after reward_scale it must be within the core's bound.
+constexpr double kMaxRawReward = agents::kMaxRawSignal;
+static_assert(agents::kMaxCoreSignal == proto::kMaxMagnitude, "the wire's bound on learning signals is the core's");
 
 OpResult run_step(OpContext& context, Request& request, bool resuming) {
   const ServerOptions& options = context.options;
@@ -61,7 +63,7 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
     }
     context.check_memory(session.get(), session->actor_stream_bytes(), "a new actor stream");
   }
-  if (!plan.starts_episode && session->room(options.max_learner_lag) == 0) {
+  if (!plan.starts_episode && session->queue_room(options.max_learner_lag) == 0) {
     if (!resuming) context.parked.park_step(request, *session);
     return std::nullopt;  // answered when the learner has taken a transition
   }
@@ -162,7 +164,7 @@ OpResult queue_transitions(OpContext& context, Session& session, ParkedRequest& 
   const int warnings = session.input_warnings();
   for (;;) {
     const std::size_t remaining = parked.transitions.size() - parked.queued;
-    const std::size_t room = std::min(session.room(options.max_learner_lag, remaining), remaining);
+    const std::size_t room = std::min(session.queue_room(options.max_learner_lag, remaining), remaining);
     if (room == 0) break;
     for (std::size_t k = 0; k < room; ++k) session.learn(parked.transitions[parked.queued++]);
     n += room;
