@@ -27,16 +27,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes;
   std::shared_ptr<service::Session> session;
   try {
-    session = service::read_checkpoint(file, service::LearnMode::async);
+    session = service::read_checkpoint(file, service::LearnMode::sync);
   } catch (const std::exception&) {
     return 0;  // refused: what a bad file should get
   }
   const agents::AgentSpec& spec = session->info().spec;
   const std::vector<double> obs(static_cast<std::size_t>(spec.obs_dim), 0.1);
-  agents::ExplorationState stream;
-  const agents::Action action = session->act(obs, true, stream);
-  // One transition, learned inline: the owed gradient steps sample the restored replay.
-  session->learn({obs, action, 0.5, obs, false, false}, /*sync=*/true);
-  session->act(obs, false, stream);
+  const agents::Action action = session->act_batch(obs, 1, true, false).front();
+  // One transition, learned inline (a sync session): the owed gradient steps sample the
+  // restored replay.
+  session->learn({obs, action, 0.5, obs, false, false});
+  session->act_batch(obs, 1, false, false);
   return 0;
 }
