@@ -152,7 +152,6 @@ class Session {
 
   PublishedStats published_stats() const { return learning_.published_stats(); }
   std::int64_t env_steps() const { return learning_.env_steps(); }
-  std::size_t pending() const { return learning_.pending(); }
   // What stats and /metrics show. Any thread.
   SessionStatus status() const;
 

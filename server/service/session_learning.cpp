@@ -160,11 +160,6 @@ PublishedStats SessionLearning::published_stats() const {
   return published_;
 }
 
-std::size_t SessionLearning::pending() const {
-  std::lock_guard lock(queue_mutex_);
-  return queue_.size();
-}
-
 SessionLearning::Counts SessionLearning::counts() const {
   std::lock_guard lock(queue_mutex_);
   return {env_steps_.load(), queue_.size(), book_.episode_summary()};

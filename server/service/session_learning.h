@@ -100,7 +100,6 @@ class SessionLearning {
 
   PublishedStats published_stats() const;
   std::int64_t env_steps() const { return env_steps_.load(); }
-  std::size_t pending() const;
   // The env steps, the queue's length and the book's episode summary, read together (under
   // the queue's lock, as episodes are recorded), so they agree.
   struct Counts {
@@ -138,8 +137,6 @@ class SessionLearning {
  private:
   // queue_mutex_ held: the feed's notice, if it has one, becomes the input warning (logged).
   void take_input_notice_locked();
-  // queue_mutex_ held: takes the queue, waking a waiter for room.
-  std::deque<agents::ScaledTransition> take_queue_locked(bool& wake_waiter);
   // learn_mutex_ held: the stats, and the acting weights when policy is set.
   void publish_locked(bool policy);
   // learn_mutex_ held: logs the target updates the TC gate refused, at most once a minute.
