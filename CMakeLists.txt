@@ -53,6 +53,13 @@ find_package(cppzmq REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)
+# tcrl-fmu: FMU archives, their XML, map files and reward formulas. Debian's libzip CMake
+# package also wants libzip's command-line tools; pkg-config needs only the library.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET GLOBAL libzip)
+find_package(pugixml REQUIRED)
+find_package(muparser REQUIRED)
+find_package(tomlplusplus REQUIRED)
 if(TCRL_LIBXSMM)
   # Debian ships libxsmm as static archives; libxsmm.a refers to BLAS symbols for the large
   # products tcrl never hands it, which libxsmmnoblas.a stubs out: it must come after.

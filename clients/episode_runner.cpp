@@ -54,12 +54,12 @@ class EvaluationTrace {
   bool header_written_ = false;
 };
 
-// Greedy episodes of env_name: the first starts from reset(first_seed), the others follow
+// Greedy episodes of the run's env: the first starts from reset(first_seed), the others follow
 // it. Each row of trace is the observation an action was chosen on, the action, and the
 // reward it earned.
-Evaluation evaluate(Controller& controller, const std::string& env_name, std::uint64_t first_seed, int episodes,
+Evaluation evaluate(Controller& controller, const RunOptions& options, std::uint64_t first_seed, int episodes,
                     EvaluationTrace& trace) {
-  auto env = envs::make_environment(env_name);
+  auto env = make_environment(options);
   Evaluation evaluation;
   std::vector<double>& returns = evaluation.returns;
   for (int e = 0; e < episodes; ++e) {
@@ -115,7 +115,7 @@ class BestKeeper {
 
   double validate(std::int64_t episode, std::int64_t step) {
     EvaluationTrace no_trace("");
-    const double value = mean(evaluate(controller_, options_.env, options_.seed + envs::kValidationSeedOffset,
+    const double value = mean(evaluate(controller_, options_, options_.seed + envs::kValidationSeedOffset,
                                        options_.validation_episodes, no_trace)
                                   .returns);
     if (!best_ || value > best_->value) {
@@ -156,7 +156,7 @@ class BaselineController final : public Controller {
 
 nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
                             const EpisodeCallback& on_episode) {
-  auto env = envs::make_environment(options.env);
+  auto env = make_environment(options);
   EvaluationTrace trace(options.trace);
   RunReport report(options.env, options.algo, options.seed, options.solve_rule);
   BestKeeper best(options, controller);
@@ -200,7 +200,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
 
   const auto t_eval = Clock::now();
   Evaluation evaluation =
-      evaluate(controller, options.env, options.seed + kEvalSeedOffset, options.eval_episodes, trace);
+      evaluate(controller, options, options.seed + kEvalSeedOffset, options.eval_episodes, trace);
   report.set_eval_returns(evaluation.returns);
   if (!evaluation.totals.empty()) fields["eval_totals"] = evaluation.totals;
   fields["eval_wall_s"] = std::chrono::duration<double>(Clock::now() - t_eval).count();

@@ -35,14 +35,14 @@ nlohmann::json ResidualController::summary_fields() {
 }
 
 envs::EnvSpec learner_spec(const RunOptions& options) {
-  const envs::EnvSpec env = envs::make_environment(options.env)->spec();
+  const envs::EnvSpec env = make_environment(options)->spec();
   return options.residual ? ResidualSpace(env).agent_spec() : env;
 }
 
 std::unique_ptr<Controller> with_residual(const RunOptions& options, std::unique_ptr<Controller> learner) {
   if (!options.residual) return learner;
   return std::make_unique<ResidualController>(std::move(learner), incumbent_of(options), incumbent_name(options),
-                                              ResidualSpace(envs::make_environment(options.env)->spec()));
+                                              ResidualSpace(make_environment(options)->spec()));
 }
 
 }  // namespace tcrl::clients

@@ -88,7 +88,7 @@ void finish_run_options(RunOptions& o) {
     const agents::ActionKind kind = agents::find_algorithm(o.algo).action;
     o.env = kind == agents::ActionKind::discrete ? "cartpole" : kind == agents::ActionKind::box ? "pendulum" : "cooling";
   }
-  const envs::EnvSpec spec = envs::make_environment(o.env)->spec();
+  const envs::EnvSpec spec = make_environment(o)->spec();
   const agents::ActionKind env_kind =
       agents::ActionSpace{spec.n_actions, {spec.low.begin(), spec.low.end()}, {spec.high.begin(), spec.high.end()}}.kind();
   if (o.algo.empty()) o.algo = agents::default_algorithm(env_kind).name;
@@ -96,7 +96,7 @@ void finish_run_options(RunOptions& o) {
   if (o.steps == 0) o.steps = o.env == "cartpole" ? 50000 : 20000;
   const Preset chosen = preset(o.preset, o.env, o.algo);
   if (!o.early_fall_reward) o.early_fall_reward = chosen.early_fall_reward;
-  o.solve_rule = chosen.solve_rule;
+  if (chosen.solve_rule) o.solve_rule = chosen.solve_rule;  // else a client's own (tcrl-fmu's map), or the env's
   if (algo_kind != env_kind) {
     std::vector<std::string> fitting;
     for (const auto& a : agents::algorithms()) {
@@ -121,6 +121,10 @@ void finish_run_options(RunOptions& o) {
   }
 }
 
+std::unique_ptr<envs::Environment> make_environment(const RunOptions& o) {
+  return o.custom_environment ? o.custom_environment() : envs::make_environment(o.env);
+}
+
 envs::Incumbent incumbent_of(const RunOptions& o) {
   return envs::make_incumbent(o.env, o.rule.empty() ? std::nullopt : std::optional<std::vector<double>>(o.rule));
 }
@@ -138,6 +142,7 @@ std::string config_listing(const RunOptions& o, const agents::Settings& settings
 
 agents::Settings load_settings(const RunOptions& o) {
   agents::Settings settings = preset(o.preset, o.env, o.algo).settings;
+  for (const auto& [key, value] : o.environment_settings) settings[key] = value;
   if (!o.config_file.empty()) {
     std::ifstream in(o.config_file);
     if (!in) throw std::runtime_error("cannot read config file " + o.config_file);
@@ -156,7 +161,7 @@ agents::Settings load_settings(const RunOptions& o) {
     auto [key, value] = agents::parse_setting(kv);
     settings[key] = value;
   }
-  if (o.residual) return ResidualSpace(envs::make_environment(o.env)->spec()).with_incumbent_ranges(std::move(settings));
+  if (o.residual) return ResidualSpace(make_environment(o)->spec()).with_incumbent_ranges(std::move(settings));
   return settings;
 }
 

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -11,6 +13,7 @@
 
 #include "agents/settings.h"
 #include "clients/run_report.h"
+#include "envs/environment.h"
 #include "envs/incumbent.h"
 
 namespace tcrl::clients {
@@ -37,7 +40,15 @@ struct RunOptions {
   std::vector<double> rule;                 // the tunable rule's parameters; empty: the simple baseline
   int keep_best_every = 0;                  // tcrl-train: validate every this many training episodes; 0: never
   int validation_episodes = 5;              // greedy episodes of each validation
+  // A client's own environment (tcrl-fmu's FMU), made afresh for each use; empty: the
+  // bundled env named by env. Its settings (the map's ranges) lie beneath the config file.
+  std::function<std::unique_ptr<envs::Environment>()> custom_environment;
+  agents::Settings environment_settings;
 };
+
+// A new environment of the run: options.custom_environment's, or the bundled env named
+// options.env.
+std::unique_ptr<envs::Environment> make_environment(const RunOptions& options);
 
 // The plant's incumbent controller of options: the tunable rule with options.rule, or the
 // env's simple baseline. Throws std::invalid_argument for an env without one.

@@ -17,8 +17,9 @@ std::string SolveRule::text() const {
 SolveRule default_rule(const std::string& env) {
   if (env == "cartpole") return {10, 490.0, true};
   if (env == "pendulum") return {10, -200.0, false};
-  // The building plants have no solved state: runs go on for their step budget.
-  if (env.rfind("cooling", 0) == 0 || env.rfind("heating", 0) == 0) {
+  // The building plants, and FMUs whose map gives no solved_mean_return, have no solved
+  // state: runs go on for their step budget.
+  if (env.rfind("cooling", 0) == 0 || env.rfind("heating", 0) == 0 || env.rfind("fmu", 0) == 0) {
     return {10, std::numeric_limits<double>::infinity(), false};
   }
   throw std::invalid_argument("no solve rule for environment \"" + env + "\"");

@@ -7,6 +7,7 @@ packages=(
   build-essential cmake pkg-config clang libclang-rt-14-dev tmux
   libeigen3-dev catch2 libcli11-dev nlohmann-json3-dev
   libzmq3-dev cppzmq-dev libmsgpack-cxx-dev libspdlog-dev zlib1g-dev prometheus-cpp-dev prometheus
+  libzip-dev libpugixml-dev libmuparser-dev libtomlplusplus-dev
   python3 python3-zmq python3-msgpack python3-yaml python3-numpy python3-scipy python3-pytest python3-matplotlib python3-onnx python3-pip python3-venv
 )
 # libxsmm (the nets' matrix products, CMake option TCRL_LIBXSMM) is packaged for amd64 only.

@@ -90,3 +90,29 @@ add_test(NAME "the service layer's rooms include each other without a cycle"
 add_test(NAME "scripts: test_include_graph.py"
          COMMAND ${TCRL_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_include_graph.py)
 set_tests_properties("scripts: test_include_graph.py" PROPERTIES ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+
+# tcrl-fmu's importer, against the in-tree cooling FMU and FMUs that fail on purpose.
+add_library(faulty_fmu MODULE fmu/faulty_fmu.cpp)
+add_library(faulty_fmu_null_instance MODULE fmu/faulty_fmu.cpp)
+target_compile_definitions(faulty_fmu_null_instance PRIVATE TCRL_FAULTY_NULL_INSTANCE)
+add_library(faulty_fmu_no_do_step MODULE fmu/faulty_fmu.cpp)
+target_compile_definitions(faulty_fmu_no_do_step PRIVATE TCRL_FAULTY_NO_DO_STEP)
+foreach(module faulty_fmu faulty_fmu_null_instance faulty_fmu_no_do_step)
+  target_include_directories(${module} PRIVATE ${PROJECT_SOURCE_DIR})
+  set_target_properties(${module} PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden)
+endforeach()
+add_executable(tests_fmu fmu/test_fmu_files.cpp fmu/test_fmu_loading.cpp fmu/test_fmu_map.cpp fmu/test_fmu_environment.cpp)
+target_link_libraries(tests_fmu PRIVATE tcrl_catch_main tcrl_fmu tcrl_envs PkgConfig::LIBZIP)
+add_dependencies(tests_fmu cooling_plant_fmu_package faulty_fmu faulty_fmu_null_instance faulty_fmu_no_do_step)
+target_compile_definitions(tests_fmu PRIVATE
+  TCRL_COOLING_FMU="${CMAKE_BINARY_DIR}/fmu/cooling_plant.fmu"
+  TCRL_COOLING_MAP="${PROJECT_SOURCE_DIR}/envs/fmu/cooling_plant.toml"
+  TCRL_FAULTY_FMU="$<TARGET_FILE:faulty_fmu>"
+  TCRL_FAULTY_NULL_INSTANCE_FMU="$<TARGET_FILE:faulty_fmu_null_instance>"
+  TCRL_FAULTY_NO_DO_STEP_FMU="$<TARGET_FILE:faulty_fmu_no_do_step>")
+catch_discover_tests(tests_fmu)
+
+add_test(NAME "tcrl-fmu learns through tcrl-server, and an FMU that crashes harms no session"
+         COMMAND ${TCRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/fmu/check_fmu_client.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+                 ${CMAKE_BINARY_DIR}/fmu/cooling_plant.fmu ${PROJECT_SOURCE_DIR}/envs/fmu/cooling_plant.toml
+                 $<TARGET_FILE:faulty_fmu>)

@@ -12,13 +12,18 @@
 
 namespace tcrl::clients {
 
-int env_client_main(int argc, char** argv, const std::string& env, const std::vector<std::string>& variants) {
+int env_client_main(int argc, char** argv, const EnvClient& client_spec) {
+  const std::string& env = client_spec.env;
+  const std::vector<std::string>& variants = client_spec.variants;
   const std::string name = "tcrl-" + env;
-  CLI::App app{"Runs " + env + " as an environment process of tcrl-server: each step sends the\n"
-               "observation and reward and gets the next action while the server learns.\n"
-               "Progress goes to stderr; with --json, one line per episode and a summary line\n"
-               "go to stdout.",
+  CLI::App app{client_spec.about.empty()
+                   ? "Runs " + env + " as an environment process of tcrl-server: each step sends the\n"
+                     "observation and reward and gets the next action while the server learns.\n"
+                     "Progress goes to stderr; with --json, one line per episode and a summary line\n"
+                     "go to stdout."
+                   : client_spec.about,
                name};
+  if (!client_spec.footer.empty()) app.footer(client_spec.footer);
   RunOptions options;
   options.env = env;
   std::string endpoint = "tcp://127.0.0.1:5555";
@@ -48,15 +53,19 @@ int env_client_main(int argc, char** argv, const std::string& env, const std::ve
   app.add_option("--actor", actor, "actor stream name (default: a name unique to this process)");
   app.add_option("--timeout-ms", timeout_ms, "reply timeout per attempt")->check(CLI::Range(1, 3600000))->capture_default_str();
   app.add_option("--retries", retries, "reconnects before giving up on a request")->check(CLI::Range(0, 1000000))->capture_default_str();
+  if (client_spec.add_flags) client_spec.add_flags(app);
   try {
     app.parse(argc, argv);
+    if (client_spec.prepare) {
+      if (const std::optional<int> done = client_spec.prepare(options)) return *done;
+    }
     finish_run_options(options);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << name << ": " << e.what() << " (see --help)\n";
     return 2;
-  } catch (const std::invalid_argument& e) {
+  } catch (const std::exception& e) {
     std::cerr << name << ": " << e.what() << '\n';
     return 2;
   }
@@ -80,6 +89,7 @@ int env_client_main(int argc, char** argv, const std::string& env, const std::ve
     if (!server_key.empty()) curve = proto::read_client_keys(server_key, client_key);
     LazyPirateClient client(endpoint, timeout_ms, retries, std::move(curve));
     if (session.empty()) session = create_session(client, options, settings);
+    if (client_spec.on_session) client_spec.on_session(session);
     if (create_only) {
       std::cout << session << std::endl;
       return 0;

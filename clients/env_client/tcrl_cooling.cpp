@@ -5,5 +5,5 @@
 #include "clients/env_client/env_client_main.h"
 
 int main(int argc, char** argv) {
-  return tcrl::clients::env_client_main(argc, argv, "cooling", {"cooling", "cooling-setpoint", "cooling-valves"});
+  return tcrl::clients::env_client_main(argc, argv, tcrl::clients::EnvClient("cooling", {"cooling", "cooling-setpoint", "cooling-valves"}));
 }

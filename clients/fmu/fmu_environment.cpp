@@ -1,0 +1,159 @@
+#include "clients/fmu/fmu_environment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace tcrl::fmu {
+namespace {
+
+// The place of v in list, added at the end when it is not there yet.
+std::size_t slot_of(std::vector<const ScalarVariable*>& list, const ScalarVariable* v) {
+  const auto at = std::find(list.begin(), list.end(), v);
+  if (at != list.end()) return static_cast<std::size_t>(at - list.begin());
+  list.push_back(v);
+  return list.size() - 1;
+}
+
+constexpr std::uint64_t kMaxFmiInteger = 2147483647;  // an episode seed is an fmi2Integer
+
+}  // namespace
+
+FmuEnvironment::FmuEnvironment(std::shared_ptr<FmuPackage> package, std::shared_ptr<const FmuMap> map,
+                               std::string name, FmuLogSink sink)
+    : package_(std::move(package)),
+      map_(std::move(map)),
+      reward_(map_->reward.text(), map_->where + ": reward", package_->description()),
+      sink_(std::move(sink)) {
+  if (map_->terminate) terminate_.emplace(map_->terminate->text(), map_->where + ": terminate", package_->description());
+  spec_.name = std::move(name);
+  spec_.obs_dim = static_cast<int>(map_->observation.size());
+  spec_.n_actions = map_->discrete ? static_cast<int>(map_->discrete->values.size()) : 0;
+  for (const auto& input : map_->continuous) {
+    spec_.low.push_back(input.low);
+    spec_.high.push_back(input.high);
+  }
+  spec_.max_episode_steps = map_->episode_steps;
+  spec_.state_dim = 0;
+  for (const auto& o : map_->observation) read_.push_back(o.variable);
+  for (const auto* v : reward_.variables()) reward_at_.push_back(slot_of(read_, v));
+  if (terminate_) {
+    for (const auto* v : terminate_->variables()) terminate_at_.push_back(slot_of(read_, v));
+  }
+  for (const auto* v : map_->summed) summed_at_.push_back(slot_of(read_, v));
+  reward_values_.resize(reward_at_.size());
+  terminate_values_.resize(terminate_at_.size());
+  totals_.assign(map_->summed.size(), 0.0);
+}
+
+FmuEnvironment::~FmuEnvironment() = default;
+
+void FmuEnvironment::start_instance() {
+  if (instance_ && !broken_) {
+    try {
+      instance_->reset();
+    } catch (const FmuCallError&) {
+      instance_.reset();  // an FMU that cannot reset gets a new instance
+    }
+  } else {
+    instance_.reset();
+  }
+  if (!instance_) instance_ = package_->instantiate(sink_);
+  broken_ = false;
+  for (const StartValue& start : map_->start_values) {
+    double value = start.value;
+    if (start.kind == StartValue::Kind::uniform) {
+      value = start.low + (start.high - start.low) * std::uniform_real_distribution<double>(0.0, 1.0)(rng_);
+    } else if (start.kind == StartValue::Kind::episode_seed) {
+      value = static_cast<double>(episode_seed_);
+    }
+    instance_->set(*start.variable, value);
+  }
+  time_ = map_->start_time;
+  instance_->setup_experiment(time_, time_ + map_->step * map_->episode_steps);
+  instance_->enter_initialization_mode();
+  instance_->exit_initialization_mode();
+}
+
+void FmuEnvironment::read_signals() {
+  instance_->get(read_, values_);
+  obs_.assign(values_.begin(), values_.begin() + spec_.obs_dim);
+}
+
+std::vector<double> FmuEnvironment::reset(std::optional<std::uint64_t> seed) {
+  if (seed) {
+    rng_.seed(*seed);
+    episode_seed_ = *seed % kMaxFmiInteger;
+  } else {
+    episode_seed_ = rng_() % kMaxFmiInteger;
+  }
+  start_instance();
+  steps_ = 0;
+  std::fill(totals_.begin(), totals_.end(), 0.0);
+  read_signals();
+  return obs_;
+}
+
+std::vector<double> FmuEnvironment::set_state(const std::vector<double>&) {
+  throw std::invalid_argument(spec_.name + ": an FMU keeps its own state; set its start values in the map's [parameters]");
+}
+
+envs::EnvStep FmuEnvironment::step(const envs::EnvAction& action) {
+  if (!instance_) throw std::logic_error(spec_.name + ": step before reset");
+  if (broken_) throw std::logic_error(spec_.name + ": step after a failed step; reset first");
+  const FmuMap& m = *map_;
+  if (m.discrete && (action.discrete < 0 || action.discrete >= spec_.n_actions)) {
+    throw std::invalid_argument(spec_.name + " takes a discrete action 0 to " + std::to_string(spec_.n_actions - 1) +
+                                ", got " + std::to_string(action.discrete));
+  }
+  if (action.continuous.size() != m.continuous.size()) {
+    throw std::invalid_argument(spec_.name + " takes " + std::to_string(m.continuous.size()) +
+                                " continuous action values, got " + std::to_string(action.continuous.size()));
+  }
+  try {
+    if (m.discrete) instance_->set(*m.discrete->variable, m.discrete->values[static_cast<std::size_t>(action.discrete)]);
+    for (std::size_t i = 0; i < m.continuous.size(); ++i) {
+      const double value = action.continuous[i];
+      if (!std::isfinite(value)) throw std::invalid_argument(spec_.name + ": continuous action value is not finite");
+      instance_->set(*m.continuous[i].variable, std::clamp(value, m.continuous[i].low, m.continuous[i].high));
+    }
+    const fmi2Status status = instance_->do_step(time_, m.step);
+    const bool model_ended = status == fmi2Discard && instance_->model_terminated();
+    if (status == fmi2OK || status == fmi2Warning || model_ended) {
+      time_ += m.step;
+      ++steps_;
+      read_signals();
+      for (std::size_t i = 0; i < reward_at_.size(); ++i) reward_values_[i] = values_[reward_at_[i]];
+      envs::EnvStep result{obs_, reward_.evaluate(reward_values_), false, false};
+      if (terminate_) {
+        for (std::size_t i = 0; i < terminate_at_.size(); ++i) terminate_values_[i] = values_[terminate_at_[i]];
+        result.terminated = terminate_->evaluate(terminate_values_) != 0.0;
+      }
+      if (model_ended) {  // the model ended its simulation: the episode ends there, and a new instance starts the next
+        result.terminated = true;
+        broken_ = true;
+      }
+      for (std::size_t i = 0; i < summed_at_.size(); ++i) totals_[i] += values_[summed_at_[i]];
+      result.truncated = !result.terminated && steps_ >= m.episode_steps;
+      return result;
+    }
+    if (sink_) {
+      sink_(status, "tcrl-fmu", "fmi2DoStep at t = " + std::to_string(time_) + " returned " + status_name(status) +
+                                    ": the episode ends truncated and the next starts on a new instance");
+    }
+  } catch (const FmuCallError& e) {
+    if (sink_) sink_(fmi2Error, "tcrl-fmu", std::string(e.what()) + ": the episode ends truncated");
+  }
+  ++faults_;
+  broken_ = true;
+  ++steps_;
+  return {obs_, 0.0, false, true};
+}
+
+std::vector<std::pair<std::string, double>> FmuEnvironment::episode_totals() const {
+  std::vector<std::pair<std::string, double>> totals;
+  for (std::size_t i = 0; i < map_->summed.size(); ++i) totals.emplace_back(map_->summed[i]->name, totals_[i]);
+  return totals;
+}
+
+}  // namespace tcrl::fmu

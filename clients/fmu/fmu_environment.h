@@ -1,0 +1,75 @@
+// An FMI 2.0 co-simulation FMU as an envs::Environment, through a map (fmu_map.h): reset
+// makes or resets an instance, sets the episode's parameters and start values and
+// initialises it; step sets the action's inputs, calls fmi2DoStep over one communication
+// step and reads the observation, the reward formula and the end condition. A step the FMU
+// answers with fmi2Discard or fmi2Error (or fmi2Fatal) ends the episode as truncated, with
+// reward 0, and the next reset starts over on a new instance; faults() counts them. An
+// fmi2Discard with fmi2Terminated is the model ending its own simulation: the episode ends
+// terminated, with that step's observation and reward.
+//
+// Seeds: reset(s) gives the episode seed s itself (what a map's "episode-seed" parameter
+// receives), so an FMU that seeds its own noise from it repeats tcrl-cooling's first
+// episode of seed s; each later reset() draws the next episode's seed and uniform values
+// from a generator seeded with s.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <random>
+
+#include "clients/fmu/fmu_map.h"
+#include "clients/fmu/fmu_package.h"
+#include "envs/environment.h"
+
+namespace tcrl::fmu {
+
+class FmuEnvironment final : public envs::Environment {
+ public:
+  // name is the env's name in reports; sink receives the FMU's log messages.
+  FmuEnvironment(std::shared_ptr<FmuPackage> package, std::shared_ptr<const FmuMap> map, std::string name, FmuLogSink sink);
+  ~FmuEnvironment() override;
+
+  const envs::EnvSpec& spec() const override { return spec_; }
+  std::vector<double> reset(std::optional<std::uint64_t> seed = std::nullopt) override;
+  // An FMU's state is its own: throws std::invalid_argument.
+  std::vector<double> set_state(const std::vector<double>& state) override;
+  envs::EnvStep step(const envs::EnvAction& action) override;
+  // The last observation (an FMU exposes no exact state).
+  std::vector<double> state() const override { return obs_; }
+  int elapsed_steps() const override { return steps_; }
+  // The episode's sums of the map's [log] sum variables.
+  std::vector<std::pair<std::string, double>> episode_totals() const override;
+
+  // Steps the FMU failed (fmi2Discard, fmi2Error, fmi2Fatal), since construction.
+  int faults() const { return faults_; }
+  // The FMU time at the current step (s).
+  double time() const { return time_; }
+  // The seed the current episode's instance received.
+  std::uint64_t episode_seed() const { return episode_seed_; }
+
+ private:
+  void start_instance();
+  void read_signals();
+
+  std::shared_ptr<FmuPackage> package_;
+  std::shared_ptr<const FmuMap> map_;
+  SignalExpression reward_;                    // this env's own copies of the map's formulas
+  std::optional<SignalExpression> terminate_;
+  FmuLogSink sink_;
+  envs::EnvSpec spec_;
+  std::unique_ptr<FmuInstance> instance_;
+  bool broken_ = false;  // the last step failed: the next episode makes a new instance
+  std::vector<const ScalarVariable*> read_;  // observation, reward, end condition, sums: read each step
+  std::vector<double> values_;
+  std::vector<double> reward_values_, terminate_values_;
+  std::vector<std::size_t> reward_at_, terminate_at_, summed_at_;
+  std::vector<double> obs_;
+  std::vector<double> totals_;
+  std::mt19937_64 rng_{0};
+  std::uint64_t episode_seed_ = 0;
+  double time_ = 0;
+  int steps_ = 0;
+  int faults_ = 0;
+};
+
+}  // namespace tcrl::fmu

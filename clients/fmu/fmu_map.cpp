@@ -1,0 +1,283 @@
+#include "clients/fmu/fmu_map.h"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "agents/settings.h"
+
+namespace tcrl::fmu {
+namespace {
+
+// Reads one map: each fault names the file, the line and what is wrong.
+class MapReader {
+ public:
+  MapReader(std::string where, const ModelDescription& description) : where_(std::move(where)), d_(description) {}
+
+  [[noreturn]] void fail(const toml::node* node, const std::string& message) const {
+    std::string at = where_;
+    if (node != nullptr && node->source().begin.line > 0) at += ":" + std::to_string(node->source().begin.line);
+    throw MapError(at + ": " + message);
+  }
+
+  void only_keys(const toml::table& table, const std::set<std::string>& known, const std::string& what) const {
+    for (const auto& [key, node] : table) {
+      if (known.count(std::string(key.str())) == 0) {
+        std::vector<std::string> names(known.begin(), known.end());
+        fail(&node, what + " has no key \"" + std::string(key.str()) + "\" (it takes " + agents::join(names, ", ") + ")");
+      }
+    }
+  }
+
+  double number(const toml::node& node, const std::string& what) const {
+    const std::optional<double> value = node.value<double>();
+    if (!value || (!node.is_floating_point() && !node.is_integer())) fail(&node, what + " must be a number");
+    if (!std::isfinite(*value)) fail(&node, what + " must be finite");
+    return *value;
+  }
+
+  std::vector<double> numbers(const toml::node& node, const std::string& what) const {
+    const toml::array* array = node.as_array();
+    if (array == nullptr) fail(&node, what + " must be a list of numbers");
+    std::vector<double> values;
+    for (const toml::node& element : *array) values.push_back(number(element, what));
+    return values;
+  }
+
+  // A variable the map names, with the checks its role needs.
+  const ScalarVariable& variable(const toml::node& node, const std::string& role) const {
+    const std::optional<std::string> name = node.value<std::string>();
+    if (!name || !node.is_string()) fail(&node, role + ": the variable's name must be a string");
+    const ScalarVariable* v = d_.find(*name);
+    if (v == nullptr) {
+      fail(&node, role + ": the FMU has no variable \"" + *name + "\" (near: " + agents::join(d_.near_names(*name), ", ") +
+                      "; tcrl-fmu --describe lists them all)");
+    }
+    if (!v->numeric()) fail(&node, role + ": " + *name + " is a String; tcrl-fmu exchanges numbers only");
+    return *v;
+  }
+
+  void require_causality(const toml::node& node, const ScalarVariable& v, const std::set<std::string>& allowed,
+                         const std::string& role) const {
+    if (allowed.count(v.causality) == 0) {
+      std::vector<std::string> names(allowed.begin(), allowed.end());
+      fail(&node, role + ": " + v.name + " has causality " + v.causality + "; " + role + " takes " +
+                      agents::join(names, " or ") + " variables");
+    }
+  }
+
+  std::pair<double, double> range(const toml::table& entry, const std::string& role) const {
+    const toml::node* node = entry.get("range");
+    if (node == nullptr) fail(&entry, role + " needs range = [low, high]");
+    const std::vector<double> values = numbers(*node, role + " range");
+    if (values.size() != 2) {
+      fail(node, role + " range has " + std::to_string(values.size()) + " values; it takes two, [low, high]");
+    }
+    if (!(values[0] < values[1])) fail(node, role + " range [" + std::to_string(values[0]) + ", " +
+                                                 std::to_string(values[1]) + "] must have low < high");
+    return {values[0], values[1]};
+  }
+
+  const toml::table& table_entry(const toml::node& node, const std::string& role) const {
+    const toml::table* table = node.as_table();
+    if (table == nullptr) fail(&node, role + " must be a table, as { name = \"...\", range = [low, high] }");
+    return *table;
+  }
+
+  std::vector<RangedVariable> ranged_list(const toml::node& node, const std::set<std::string>& causalities,
+                                          bool real_only, const std::string& role) const {
+    const toml::array* array = node.as_array();
+    if (array == nullptr || array->empty()) fail(&node, role + " must be a non-empty list of { name, range } tables");
+    std::vector<RangedVariable> list;
+    for (const toml::node& element : *array) {
+      const toml::table& entry = table_entry(element, role);
+      only_keys(entry, {"name", "range"}, role + " entry");
+      const toml::node* name = entry.get("name");
+      if (name == nullptr) fail(&entry, role + " entry needs a name");
+      const ScalarVariable& v = variable(*name, role);
+      require_causality(*name, v, causalities, role);
+      if (real_only && v.type != VariableType::real) {
+        fail(name, role + ": " + v.name + " is " + type_name(v.type) + "; a continuous action sets a Real input "
+                                                                    "(a discrete input takes action.discrete)");
+      }
+      const auto [low, high] = range(entry, role + " " + v.name);
+      list.push_back({&v, low, high});
+    }
+    return list;
+  }
+
+  DiscreteInput discrete(const toml::node& node) const {
+    const toml::table& entry = table_entry(node, "action.discrete");
+    only_keys(entry, {"name", "values"}, "action.discrete");
+    const toml::node* name = entry.get("name");
+    const toml::node* values = entry.get("values");
+    if (name == nullptr || values == nullptr) fail(&entry, "action.discrete needs a name and values = [...]");
+    const ScalarVariable& v = variable(*name, "action.discrete");
+    require_causality(*name, v, {"input"}, "action.discrete");
+    DiscreteInput input{&v, numbers(*values, "action.discrete values")};
+    if (input.values.size() < 2) fail(values, "action.discrete values must list at least two choices");
+    if (v.type != VariableType::real) {
+      for (double x : input.values) {
+        if (x != std::round(x)) fail(values, v.name + " is " + type_name(v.type) + ", so its values must be whole numbers");
+      }
+    }
+    return input;
+  }
+
+  std::vector<StartValue> start_values(const toml::table& table) const {
+    std::vector<StartValue> values;
+    for (const auto& [key, node] : table) {
+      const std::string name(key.str());
+      const ScalarVariable* v = d_.find(name);
+      if (v == nullptr) {
+        fail(&node, "parameters: the FMU has no variable \"" + name + "\" (near: " + agents::join(d_.near_names(name), ", ") + ")");
+      }
+      if (!v->numeric()) fail(&node, "parameters: " + name + " is a String; tcrl-fmu sets numbers only");
+      const bool settable = v->variability != "constant" &&
+                            (v->causality == "parameter" || v->causality == "input" ||
+                             v->initial == "exact" || v->initial == "approx");
+      if (!settable) {
+        fail(&node, "parameters: " + name + " (causality " + v->causality + ", variability " + v->variability +
+                        ") cannot be set before initialisation; set parameters, inputs or variables with a start value");
+      }
+      StartValue value;
+      value.variable = v;
+      if (node.is_string()) {
+        if (node.value<std::string>() != "episode-seed") {
+          fail(&node, "parameters: " + name + " = \"" + *node.value<std::string>() +
+                          "\": a string value must be \"episode-seed\" (the episode's seed)");
+        }
+        if (v->type != VariableType::integer) fail(&node, "parameters: episode-seed goes to an Integer, and " + name + " is " + type_name(v->type));
+        value.kind = StartValue::Kind::episode_seed;
+      } else if (const toml::table* drawn = node.as_table()) {
+        only_keys(*drawn, {"uniform"}, "parameters." + name);
+        const toml::node* uniform = drawn->get("uniform");
+        if (uniform == nullptr) fail(&node, "parameters." + name + " needs uniform = [low, high]");
+        const std::vector<double> bounds = numbers(*uniform, "parameters." + name + " uniform");
+        if (bounds.size() != 2 || !(bounds[0] <= bounds[1])) {
+          fail(uniform, "parameters." + name + " uniform takes two numbers [low, high] with low <= high");
+        }
+        value.kind = StartValue::Kind::uniform;
+        value.low = bounds[0];
+        value.high = bounds[1];
+      } else if (node.is_boolean()) {
+        value.value = *node.value<bool>() ? 1.0 : 0.0;
+      } else {
+        value.value = number(node, "parameters." + name);
+      }
+      values.push_back(value);
+    }
+    return values;
+  }
+
+  FmuMap read(const toml::table& root) const {
+    only_keys(root, {"step", "episode_steps", "start_time", "reward", "terminate", "observation", "action",
+                     "parameters", "log", "solved_mean_return"},
+              "the map");
+    const double start_time = root.get("start_time") ? number(*root.get("start_time"), "start_time")
+                                                     : d_.start_time.value_or(0.0);
+    double step = 0;
+    if (const toml::node* node = root.get("step")) {
+      step = number(*node, "step");
+      if (!(step > 0)) fail(node, "step must be positive (the communication step, in seconds)");
+    } else if (d_.step_size && *d_.step_size > 0) {
+      step = *d_.step_size;
+    } else {
+      fail(nullptr, "no step: the FMU's DefaultExperiment gives no stepSize, so the map must (step = seconds)");
+    }
+    int episode_steps = 0;
+    if (const toml::node* node = root.get("episode_steps")) {
+      const std::optional<std::int64_t> n = node->value<std::int64_t>();
+      if (!n || !node->is_integer() || *n < 1 || *n > 100'000'000) fail(node, "episode_steps must be a whole number >= 1");
+      episode_steps = static_cast<int>(*n);
+    } else if (d_.stop_time && *d_.stop_time > start_time) {
+      episode_steps = std::max(1, static_cast<int>(std::lround((*d_.stop_time - start_time) / step)));
+    } else {
+      fail(nullptr, "no episode_steps: the FMU's DefaultExperiment gives no stopTime, so the map must");
+    }
+
+    const toml::node* observation = root.get("observation");
+    if (observation == nullptr) fail(nullptr, "no observation: list the variables the agent sees, with their ranges");
+    auto observed = ranged_list(*observation, {"output", "input", "local", "calculatedParameter"}, false, "observation");
+
+    const toml::node* action_node = root.get("action");
+    if (action_node == nullptr || !action_node->is_table()) {
+      fail(action_node, "no [action] table: give action.discrete, action.continuous or both");
+    }
+    const toml::table& action = *action_node->as_table();
+    only_keys(action, {"discrete", "continuous"}, "[action]");
+    std::optional<DiscreteInput> chosen;
+    if (const toml::node* node = action.get("discrete")) chosen = discrete(*node);
+    std::vector<RangedVariable> continuous;
+    if (const toml::node* node = action.get("continuous")) continuous = ranged_list(*node, {"input"}, true, "action.continuous");
+    if (!chosen && continuous.empty()) fail(action_node, "[action] needs discrete, continuous or both");
+
+    const toml::node* reward_node = root.get("reward");
+    if (reward_node == nullptr || !reward_node->is_string()) {
+      fail(reward_node, "reward must be a string: an output's name or a formula over the FMU's variables");
+    }
+    SignalExpression reward = expression(*reward_node, "reward");
+    std::optional<SignalExpression> terminate;
+    if (const toml::node* node = root.get("terminate")) {
+      if (!node->is_string()) fail(node, "terminate must be a string: a condition such as \"T_zone > 40\"");
+      terminate = expression(*node, "terminate");
+    }
+    std::vector<StartValue> starts;
+    if (const toml::node* node = root.get("parameters")) {
+      if (!node->is_table()) fail(node, "parameters must be a table: name = value, { uniform = [low, high] } or \"episode-seed\"");
+      starts = start_values(*node->as_table());
+    }
+    std::vector<const ScalarVariable*> summed;
+    if (const toml::node* node = root.get("log")) {
+      if (!node->is_table()) fail(node, "log must be a table: sum = [names]");
+      only_keys(*node->as_table(), {"sum"}, "[log]");
+      if (const toml::node* sum = node->as_table()->get("sum")) {
+        const toml::array* names = sum->as_array();
+        if (names == nullptr) fail(sum, "log.sum must be a list of variable names");
+        for (const toml::node& name : *names) summed.push_back(&variable(name, "log.sum"));
+      }
+    }
+    std::optional<double> solved;
+    if (const toml::node* node = root.get("solved_mean_return")) solved = number(*node, "solved_mean_return");
+    return FmuMap{where_, start_time, step, episode_steps, std::move(observed), std::move(chosen),
+                  std::move(continuous), std::move(reward), std::move(terminate), std::move(starts), std::move(summed),
+                  solved};
+  }
+
+ private:
+  SignalExpression expression(const toml::node& node, const std::string& what) const {
+    try {
+      return SignalExpression(*node.value<std::string>(), what, d_);
+    } catch (const std::invalid_argument& e) {
+      fail(&node, e.what());
+    }
+  }
+
+  std::string where_;
+  const ModelDescription& d_;
+};
+
+}  // namespace
+
+FmuMap parse_fmu_map(const std::string& text, const std::string& where, const ModelDescription& description) {
+  toml::table root;
+  try {
+    root = toml::parse(text, where);
+  } catch (const toml::parse_error& e) {
+    throw MapError(where + ":" + std::to_string(e.source().begin.line) + ": not valid TOML: " + std::string(e.description()));
+  }
+  return MapReader(where, description).read(root);
+}
+
+FmuMap read_fmu_map(const std::filesystem::path& path, const ModelDescription& description) {
+  std::ifstream in(path);
+  if (!in) throw MapError(path.string() + ": cannot read the map file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_fmu_map(text.str(), path.string(), description);
+}
+
+}  // namespace tcrl::fmu

@@ -1,0 +1,35 @@
+// An FMU opened for running: its archive unpacked, its modelDescription.xml parsed, its
+// co-simulation binary loaded. Instances made from it share the one loaded library.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "clients/fmu/fmu_archive.h"
+#include "clients/fmu/fmu_instance.h"
+#include "clients/fmu/fmu_library.h"
+#include "clients/fmu/model_description.h"
+
+namespace tcrl::fmu {
+
+class FmuPackage {
+ public:
+  // Throws std::runtime_error with the file's name and the fault (fmu_archive.h,
+  // model_description.h, fmu_library.h).
+  explicit FmuPackage(const std::filesystem::path& path);
+
+  const std::string& where() const { return where_; }
+  const ModelDescription& description() const { return description_; }
+  // The binary is loaded on first use, so --describe reads an FMU without running its code.
+  const FmuLibrary& library();
+  std::unique_ptr<FmuInstance> instantiate(FmuLogSink sink);
+
+ private:
+  std::string where_;
+  FmuArchive archive_;
+  ModelDescription description_;
+  std::unique_ptr<FmuLibrary> library_;
+};
+
+}  // namespace tcrl::fmu

@@ -1,0 +1,254 @@
+// The cooling plant of envs/cooling.h as an FMI 2.0 co-simulation FMU (cooling_plant.fmu,
+// packed at build time with envs/fmu/modelDescription.xml): the test FMU tcrl-fmu is checked
+// against tcrl-cooling with, and the demo's FMU. One communication step is the plant's
+// 15 minutes (900 s); the seed parameter seeds the plant as CoolingPlant::reset(seed) does.
+// The set-point input takes the paper's factors (0.95 ... 1.05) and refuses other values
+// with fmi2Error and a logged message, as an FMU refuses a bad input.
+#include <cmath>
+#include <cstring>
+#include <new>
+#include <string>
+
+#include "clients/fmu/fmi2.h"
+#include "envs/cooling.h"
+
+#define FMI2_EXPORT extern "C" __attribute__((visibility("default")))
+
+namespace {
+
+using tcrl::envs::CoolingPlant;
+
+constexpr const char* kGuid = "{6f1c2a3e-5b7d-4e29-9a61-2c0d8e4b7f10}";
+constexpr double kStepSeconds = CoolingPlant::kStepHours * 3600.0;
+
+enum Ref : fmi2ValueReference {
+  kSeed = 1,
+  kSetpointFactor = 10, kValve1 = 11, kValve2 = 12,
+  kZone1 = 20, kZone2 = 21, kLoad1 = 22, kLoad2 = 23, kPrice = 24, kHourSin = 25, kHourCos = 26,
+  kElectric = 27, kEnergy = 28, kCost = 29, kViolation = 30, kReward = 31,
+};
+
+enum class Phase { instantiated, initialising, stepping };
+
+struct Component {
+  fmi2CallbackFunctions callbacks;
+  std::string name;
+  Phase phase = Phase::instantiated;
+  int seed = 0;
+  double setpoint_factor = 1.0, valve[2] = {0.0, 0.0};
+  double time = 0;
+  CoolingPlant plant;
+  double reward = 0;
+};
+
+Component* as_component(fmi2Component c) { return static_cast<Component*>(c); }
+
+fmi2Status fail(Component* c, const std::string& message) {
+  if (c->callbacks.logger) {
+    c->callbacks.logger(c->callbacks.componentEnvironment, c->name.c_str(), fmi2Error, "logStatusError", "%s",
+                        message.c_str());
+  }
+  return fmi2Error;
+}
+
+int setpoint_index(double factor) {
+  for (int k = 0; k < CoolingPlant::kSetpoints; ++k) {
+    if (std::fabs(factor - CoolingPlant::kSetpointFactors[k]) < 1e-9) return k;
+  }
+  return -1;
+}
+
+bool read_real(Component* c, fmi2ValueReference vr, double& out) {
+  const auto obs = c->plant.observation();
+  const auto& cost = c->plant.last_cost();
+  switch (vr) {
+    case kSetpointFactor: out = c->setpoint_factor; return true;
+    case kValve1: out = c->valve[0]; return true;
+    case kValve2: out = c->valve[1]; return true;
+    case kZone1: case kZone2: case kLoad1: case kLoad2: case kPrice: case kHourSin: case kHourCos:
+      out = obs[vr - kZone1];
+      return true;
+    case kElectric: out = cost.energy_kwh / CoolingPlant::kStepHours; return true;
+    case kEnergy: out = cost.energy_kwh; return true;
+    case kCost: out = cost.cost; return true;
+    case kViolation: out = cost.violation_kh; return true;
+    case kReward: out = c->reward; return true;
+    default: return false;
+  }
+}
+
+}  // namespace
+
+FMI2_EXPORT const char* fmi2GetTypesPlatform() { return "default"; }
+FMI2_EXPORT const char* fmi2GetVersion() { return "2.0"; }
+
+FMI2_EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component, fmi2Boolean, std::size_t, const fmi2String[]) { return fmi2OK; }
+
+FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String,
+                                          const fmi2CallbackFunctions* callbacks, fmi2Boolean, fmi2Boolean) {
+  if (callbacks == nullptr) return nullptr;
+  auto log = [&](const char* message) {
+    if (callbacks->logger) callbacks->logger(callbacks->componentEnvironment, name, fmi2Error, "logStatusError", "%s", message);
+  };
+  if (type != fmi2CoSimulation) {
+    log("cooling_plant is a co-simulation FMU only");
+    return nullptr;
+  }
+  if (guid == nullptr || std::strcmp(guid, kGuid) != 0) {
+    log("the GUID does not match this binary's modelDescription.xml");
+    return nullptr;
+  }
+  auto* c = new (std::nothrow) Component{};
+  if (c == nullptr) return nullptr;
+  c->callbacks = *callbacks;
+  c->name = name ? name : "cooling_plant";
+  return c;
+}
+
+FMI2_EXPORT void fmi2FreeInstance(fmi2Component c) { delete as_component(c); }
+
+FMI2_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean, fmi2Real, fmi2Real start, fmi2Boolean, fmi2Real) {
+  as_component(c)->time = start;
+  return fmi2OK;
+}
+
+FMI2_EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+  as_component(c)->phase = Phase::initialising;
+  return fmi2OK;
+}
+
+FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+  Component* comp = as_component(c);
+  comp->plant.reset(static_cast<std::uint64_t>(comp->seed));
+  comp->reward = 0;
+  comp->phase = Phase::stepping;
+  return fmi2OK;
+}
+
+FMI2_EXPORT fmi2Status fmi2Terminate(fmi2Component) { return fmi2OK; }
+
+FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
+  Component* comp = as_component(c);
+  const fmi2CallbackFunctions callbacks = comp->callbacks;
+  const std::string name = comp->name;
+  *comp = Component{};
+  comp->callbacks = callbacks;
+  comp->name = name;
+  return fmi2OK;
+}
+
+FMI2_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], std::size_t n, fmi2Real value[]) {
+  Component* comp = as_component(c);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!read_real(comp, vr[i], value[i])) return fail(comp, "no Real variable has value reference " + std::to_string(vr[i]));
+  }
+  return fmi2OK;
+}
+
+FMI2_EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], std::size_t n, fmi2Integer value[]) {
+  Component* comp = as_component(c);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (vr[i] != kSeed) return fail(comp, "no Integer variable has value reference " + std::to_string(vr[i]));
+    value[i] = comp->seed;
+  }
+  return fmi2OK;
+}
+
+FMI2_EXPORT fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference[], std::size_t n, fmi2Boolean[]) {
+  return n == 0 ? fmi2OK : fail(as_component(c), "cooling_plant has no Boolean variables");
+}
+
+FMI2_EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], std::size_t n, const fmi2Real value[]) {
+  Component* comp = as_component(c);
+  for (std::size_t i = 0; i < n; ++i) {
+    switch (vr[i]) {
+      case kSetpointFactor: comp->setpoint_factor = value[i]; break;
+      case kValve1: comp->valve[0] = value[i]; break;
+      case kValve2: comp->valve[1] = value[i]; break;
+      default: return fail(comp, "value reference " + std::to_string(vr[i]) + " is not a Real input");
+    }
+  }
+  return fmi2OK;
+}
+
+FMI2_EXPORT fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], std::size_t n, const fmi2Integer value[]) {
+  Component* comp = as_component(c);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (vr[i] != kSeed) return fail(comp, "value reference " + std::to_string(vr[i]) + " is not an Integer parameter");
+    if (comp->phase == Phase::stepping) return fail(comp, "seed is a fixed parameter: set it before initialisation");
+    comp->seed = value[i];
+  }
+  return fmi2OK;
+}
+
+FMI2_EXPORT fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference[], std::size_t n, const fmi2Boolean[]) {
+  return n == 0 ? fmi2OK : fail(as_component(c), "cooling_plant has no Boolean variables");
+}
+
+FMI2_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real time, fmi2Real step, fmi2Boolean) {
+  Component* comp = as_component(c);
+  if (comp->phase != Phase::stepping) return fail(comp, "fmi2DoStep before initialisation");
+  if (std::fabs(step - kStepSeconds) > 1e-6) {
+    return fail(comp, "cooling_plant steps 900 s at a time, not " + std::to_string(step) + " s");
+  }
+  const int k = setpoint_index(comp->setpoint_factor);
+  if (k < 0) {
+    return fail(comp, "setpoint_factor " + std::to_string(comp->setpoint_factor) +
+                          " is none of 0.95, 0.975, 1.0, 1.025, 1.05");
+  }
+  CoolingPlant::Action action;
+  action.setpoint = k;
+  action.valve = {comp->valve[0], comp->valve[1]};
+  comp->reward = comp->plant.step(action).reward;
+  comp->time = time + step;
+  return fmi2OK;
+}
+
+// The rest of the standard's co-simulation interface, which this plant does not support.
+FMI2_EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference[], std::size_t n, fmi2String[]) {
+  return n == 0 ? fmi2OK : fail(as_component(c), "cooling_plant has no String variables");
+}
+FMI2_EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference[], std::size_t n, const fmi2String[]) {
+  return n == 0 ? fmi2OK : fail(as_component(c), "cooling_plant has no String variables");
+}
+FMI2_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate*) { return fail(as_component(c), "no FMU state"); }
+FMI2_EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate) { return fail(as_component(c), "no FMU state"); }
+FMI2_EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate*) { return fail(as_component(c), "no FMU state"); }
+FMI2_EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate, std::size_t*) {
+  return fail(as_component(c), "no FMU state");
+}
+FMI2_EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate, fmi2Byte[], std::size_t) {
+  return fail(as_component(c), "no FMU state");
+}
+FMI2_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte[], std::size_t, fmi2FMUstate*) {
+  return fail(as_component(c), "no FMU state");
+}
+FMI2_EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference[], std::size_t,
+                                                    const fmi2ValueReference[], std::size_t, const fmi2Real[], fmi2Real[]) {
+  return fail(as_component(c), "no directional derivatives");
+}
+FMI2_EXPORT fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference[], std::size_t,
+                                                   const fmi2Integer[], const fmi2Real[]) {
+  return fail(as_component(c), "no input derivatives");
+}
+FMI2_EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference[], std::size_t,
+                                                    const fmi2Integer[], fmi2Real[]) {
+  return fail(as_component(c), "no output derivatives");
+}
+FMI2_EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { return fail(as_component(c), "steps are not asynchronous"); }
+FMI2_EXPORT fmi2Status fmi2GetStatus(fmi2Component c, fmi2StatusKind, fmi2Status*) {
+  return fail(as_component(c), "steps are not asynchronous");
+}
+FMI2_EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, fmi2StatusKind, fmi2Real*) {
+  return fail(as_component(c), "steps are not asynchronous");
+}
+FMI2_EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, fmi2StatusKind, fmi2Integer*) {
+  return fail(as_component(c), "steps are not asynchronous");
+}
+FMI2_EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component, fmi2StatusKind, fmi2Boolean* value) {
+  *value = fmi2False;  // never terminates by itself
+  return fmi2OK;
+}
+FMI2_EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, fmi2StatusKind, fmi2String*) {
+  return fail(as_component(c), "steps are not asynchronous");
+}

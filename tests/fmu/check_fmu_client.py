@@ -1,0 +1,147 @@
+#!/usr/bin/python3
+"""End-to-end check of tcrl-fmu: --describe and --simulate without a server; bad flags,
+FMUs and maps refused with exit status 2 and the file named; the cooling FMU learning
+through tcrl-server; an FMU that crashes the process ends the client with exit status 3
+and a message, while the server keeps serving and the session resumes with --session.
+
+Usage: check_fmu_client.py BIN_DIR COOLING_FMU COOLING_MAP FAULTY_SO
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import zipfile
+
+FAULTY_DESCRIPTION = """<?xml version="1.0"?>
+<fmiModelDescription fmiVersion="2.0" modelName="faulty" guid="{faulty}">
+  <CoSimulation modelIdentifier="faulty"/>
+  <DefaultExperiment startTime="0" stopTime="10" stepSize="1"/>
+  <ModelVariables>
+    <ScalarVariable name="fault" valueReference="1" causality="parameter" variability="fixed"><Integer start="0"/></ScalarVariable>
+    <ScalarVariable name="fault_step" valueReference="2" causality="parameter" variability="fixed"><Integer start="5"/></ScalarVariable>
+    <ScalarVariable name="u" valueReference="3" causality="input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="y" valueReference="4" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="steps" valueReference="5" causality="output" variability="discrete"><Integer/></ScalarVariable>
+  </ModelVariables>
+</fmiModelDescription>
+"""
+
+
+def faulty_map(fault, fault_step):
+    return f"""step = 1.0
+episode_steps = 50
+reward = "-y*y"
+observation = [ {{ name = "y", range = [-10, 10] }} ]
+[action]
+discrete = {{ name = "u", values = [-1.0, 0.0, 1.0] }}
+[parameters]
+fault = {fault}
+fault_step = {fault_step}
+"""
+
+
+def session_env_steps(bin_dir, endpoint, session):
+    script = ("import sys, tcrl; c = tcrl.Client(sys.argv[1]); "
+              "print(c.session(sys.argv[2]).stats()['env_steps'])")
+    python_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "clients", "python")
+    done = subprocess.run([sys.executable, "-c", script, endpoint, session], capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": python_dir}, timeout=30)
+    return int(done.stdout.strip()) if done.returncode == 0 else None
+
+
+def main():
+    bin_dir, cooling_fmu, cooling_map, faulty_so = sys.argv[1:5]
+    fmu = f"{bin_dir}/tcrl-fmu"
+    failures = []
+
+    def check(what, ok, detail=""):
+        print(("ok   " if ok else "FAIL ") + what + ("" if ok else f"\n     {detail}"))
+        if not ok:
+            failures.append(what)
+
+    def run(*args, timeout=120):
+        return subprocess.run([fmu, *args], capture_output=True, text=True, timeout=timeout)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        described = run("--fmu", cooling_fmu, "--describe")
+        check("--describe lists the variables and prints a starter map",
+              described.returncode == 0 and "setpoint_factor" in described.stdout and "observation = [" in described.stdout,
+              described.stderr)
+        starter = os.path.join(tmp, "starter.toml")
+        with open(starter, "w") as f:
+            f.write(described.stdout[described.stdout.index("# A starter map"):])
+        shown = run("--fmu", cooling_fmu, "--map", starter, "--show-config")
+        check("the starter map is a map tcrl-fmu runs with", shown.returncode == 0 and "settings of tc-ddpg" in shown.stdout,
+              shown.stderr)
+
+        out_csv = os.path.join(tmp, "out.csv")
+        simulated = run("--fmu", cooling_fmu, "--simulate", "--stop-time", "7200", "--output", out_csv)
+        with open(out_csv) as f:
+            rows = f.read().splitlines()
+        check("--simulate writes a row per step after the header and t = 0",
+              simulated.returncode == 0 and len(rows) == 10 and rows[0].startswith("time,T_zone_1"), simulated.stderr)
+
+        not_zip = os.path.join(tmp, "plant.fmu")
+        with open(not_zip, "w") as f:
+            f.write("text")
+        refused = run("--fmu", not_zip, "--map", cooling_map)
+        check("a file that is not an FMU: exit 2, the file named",
+              refused.returncode == 2 and not_zip in refused.stderr and "zip" in refused.stderr, refused.stderr)
+        bad_map = os.path.join(tmp, "bad.toml")
+        with open(bad_map, "w") as f:
+            f.write(open(cooling_map).read().replace('"load_1"', '"load1"'))
+        refused = run("--fmu", cooling_fmu, "--map", bad_map)
+        check("a map naming a missing variable: exit 2, the line and the near names",
+              refused.returncode == 2 and "bad.toml:" in refused.stderr and "load_1" in refused.stderr, refused.stderr)
+        refused = run("--fmu", cooling_fmu)
+        check("learning without --map: exit 2 and says so", refused.returncode == 2 and "--map" in refused.stderr,
+              refused.stderr)
+
+        faulty = os.path.join(tmp, "faulty.fmu")
+        with zipfile.ZipFile(faulty, "w") as z:
+            z.writestr("modelDescription.xml", FAULTY_DESCRIPTION)
+            z.write(faulty_so, "binaries/linux64/faulty.so")
+        crashing_map, healthy_map = os.path.join(tmp, "crash.toml"), os.path.join(tmp, "healthy.toml")
+        with open(crashing_map, "w") as f:
+            f.write(faulty_map(3, 30))
+        with open(healthy_map, "w") as f:
+            f.write(faulty_map(0, 0))
+
+        with tempfile.TemporaryDirectory() as state_dir:
+            server = subprocess.Popen([f"{bin_dir}/tcrl-server", "--endpoint", "tcp://127.0.0.1:*", "--state-dir",
+                                       state_dir, "--log-level", "warn"], stdout=subprocess.PIPE, text=True)
+            endpoint = server.stdout.readline().strip().rsplit(" ", 1)[-1]
+            try:
+                learned = run("--fmu", cooling_fmu, "--map", cooling_map, "--endpoint", endpoint, "--steps", "1536",
+                              "--eval-episodes", "1", "--seed", "4", "--json", "--quiet")
+                summary = json.loads(learned.stdout.strip().splitlines()[-1])["summary"] if learned.returncode == 0 else {}
+                check("the cooling FMU trains a tc-hybrid session through the server",
+                      summary.get("algo") == "tc-hybrid" and summary.get("session_env_steps") == 1536
+                      and summary.get("updates", 0) > 0 and set(summary.get("eval_totals", {})) == {"energy", "cost", "violation"},
+                      learned.stderr[-800:])
+
+                crashed = run("--fmu", faulty, "--map", crashing_map, "--endpoint", endpoint, "--steps", "500",
+                              "--eval-episodes", "0", "--quiet")
+                session = crashed.stderr.split("--session ")[-1].split()[0] if "--session " in crashed.stderr else ""
+                check("an FMU that crashes ends the client with exit status 3 and says how to resume",
+                      crashed.returncode == 3 and "crashed this process" in crashed.stderr and session, crashed.stderr[-800:])
+                check("the server outlives the crash and keeps the session's steps",
+                      server.poll() is None and session_env_steps(bin_dir, endpoint, session) == 29,
+                      str(session_env_steps(bin_dir, endpoint, session)))
+                resumed = run("--fmu", faulty, "--map", healthy_map, "--endpoint", endpoint, "--session", session,
+                              "--steps", "100", "--eval-episodes", "0", "--quiet", "--json")
+                check("a restarted client resumes the session", resumed.returncode == 0 and
+                      session_env_steps(bin_dir, endpoint, session) == 129, resumed.stderr[-800:])
+            finally:
+                server.send_signal(signal.SIGTERM)
+                server.wait(timeout=20)
+    if failures:
+        print(f"{len(failures)} check(s) failed")
+        sys.exit(1)
+    print("all checks passed")
+
+
+if __name__ == "__main__":
+    main()
