@@ -37,9 +37,7 @@ std::string range_of(const ScalarVariable& v, bool& guessed) {
   return text;
 }
 
-}  // namespace
-
-std::string describe_variables(const ModelDescription& d) {
+std::string variable_table(const ModelDescription& d) {
   std::size_t width = 4;
   for (const auto& v : d.variables) width = std::max(width, v.name.size());
   std::ostringstream out;
@@ -57,6 +55,15 @@ std::string describe_variables(const ModelDescription& d) {
         << std::setw(10) << v.start.value_or("-") << v.description << "\n";
   }
   return out.str();
+}
+
+}  // namespace
+
+std::string describe_variables(const ModelDescription& d) {
+  std::string text = variable_table(d), commented;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) commented += (line.empty() ? "#" : "# " + line) + "\n";
+  return commented;
 }
 
 std::string starter_map(const ModelDescription& d, const std::string& fmu_name) {

@@ -1,7 +1,8 @@
 // tcrl-fmu --describe: an FMU's variables as a table (name, causality, variability, type,
 // unit, start, description) and a starter map file (fmu_map.h) to edit: its outputs as
 // the observation, its inputs as the action, ranges from the declared min and max where
-// there are some (to be checked where there are none), and its default experiment.
+// there are some (to be checked where there are none), and its default experiment. The
+// table comes as TOML comments, so the whole of --describe's output is a map to edit.
 #pragma once
 
 #include <string>

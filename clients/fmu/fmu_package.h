@@ -21,6 +21,8 @@ class FmuPackage {
 
   const std::string& where() const { return where_; }
   const ModelDescription& description() const { return description_; }
+  // Where the archive is unpacked (removed with the package).
+  const std::filesystem::path& unpacked_dir() const { return archive_.dir(); }
   // The binary is loaded on first use, so --describe reads an FMU without running its code.
   const FmuLibrary& library();
   std::unique_ptr<FmuInstance> instantiate(FmuLogSink sink);

@@ -3,11 +3,14 @@
 // variables and prints a starter map; --simulate runs it with no server. An FMU that
 // crashes the process ends it with exit status 3 and a message on stderr; the server and
 // its sessions are not touched, and --session ID resumes the session.
+#include <algorithm>
 #include <csignal>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <unistd.h>
+#include <vector>
 
 #include "clients/env_client/env_client_main.h"
 #include "clients/fmu/fmu_describe.h"
@@ -34,9 +37,32 @@ void set_crash_message(const std::string& fmu, const std::string& session) {
   std::strncpy(crash_message, text.c_str(), sizeof crash_message - 1);
 }
 
+// The unpacked FMU's files, then its directories, deepest first, for the crash handler to
+// remove with unlink() and rmdir() (safe in a signal handler) where no destructor will run.
+std::vector<std::string>* unpacked_paths = nullptr;
+std::vector<const char*>* unpacked_c_paths = nullptr;
+
+void list_unpacked(const std::filesystem::path& dir) {
+  unpacked_paths = new std::vector<std::string>();  // lives to the end of the process, as the handler may need it
+  std::vector<std::string> dirs;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
+    (entry.is_directory() ? dirs : *unpacked_paths).push_back(entry.path().string());
+  }
+  std::sort(dirs.begin(), dirs.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  dirs.push_back(dir.string());
+  unpacked_paths->insert(unpacked_paths->end(), dirs.begin(), dirs.end());
+  unpacked_c_paths = new std::vector<const char*>();
+  for (const auto& path : *unpacked_paths) unpacked_c_paths->push_back(path.c_str());
+}
+
 extern "C" void on_fatal_signal(int) {
   const ssize_t ignored = ::write(STDERR_FILENO, crash_message, std::strlen(crash_message));
   (void)ignored;
+  if (unpacked_c_paths != nullptr) {
+    for (const char* path : *unpacked_c_paths) {
+      if (::unlink(path) != 0) ::rmdir(path);
+    }
+  }
   ::_exit(kExitFmuCrashed);
 }
 
@@ -116,6 +142,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     const fmu::FmuLogSink sink = stderr_sink(fmu_log == "all");
+    list_unpacked(package->unpacked_dir());
     catch_fmu_crashes();
     set_crash_message(fmu_path, "");
     if (run_simulation) {

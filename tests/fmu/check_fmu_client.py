@@ -61,8 +61,8 @@ def main():
         if not ok:
             failures.append(what)
 
-    def run(*args, timeout=120):
-        return subprocess.run([fmu, *args], capture_output=True, text=True, timeout=timeout)
+    def run(*args, timeout=120, env=None):
+        return subprocess.run([fmu, *args], capture_output=True, text=True, timeout=timeout, env=env)
 
     with tempfile.TemporaryDirectory() as tmp:
         described = run("--fmu", cooling_fmu, "--describe")
@@ -71,7 +71,7 @@ def main():
               described.stderr)
         starter = os.path.join(tmp, "starter.toml")
         with open(starter, "w") as f:
-            f.write(described.stdout[described.stdout.index("# A starter map"):])
+            f.write(described.stdout)  # the table comes as comments: the whole output is a map
         shown = run("--fmu", cooling_fmu, "--map", starter, "--show-config")
         check("the starter map is a map tcrl-fmu runs with", shown.returncode == 0 and "settings of tc-ddpg" in shown.stdout,
               shown.stderr)
@@ -122,11 +122,15 @@ def main():
                       and summary.get("updates", 0) > 0 and set(summary.get("eval_totals", {})) == {"energy", "cost", "violation"},
                       learned.stderr[-800:])
 
+                unpack_dir = os.path.join(tmp, "unpacked")
+                os.mkdir(unpack_dir)
                 crashed = run("--fmu", faulty, "--map", crashing_map, "--endpoint", endpoint, "--steps", "500",
-                              "--eval-episodes", "0", "--quiet")
+                              "--eval-episodes", "0", "--quiet", env={**os.environ, "TMPDIR": unpack_dir})
                 session = crashed.stderr.split("--session ")[-1].split()[0] if "--session " in crashed.stderr else ""
                 check("an FMU that crashes ends the client with exit status 3 and says how to resume",
                       crashed.returncode == 3 and "crashed this process" in crashed.stderr and session, crashed.stderr[-800:])
+                check("the crashed client leaves no unpacked FMU behind", os.listdir(unpack_dir) == [],
+                      str(os.listdir(unpack_dir)))
                 check("the server outlives the crash and keeps the session's steps",
                       server.poll() is None and session_env_steps(bin_dir, endpoint, session) == 29,
                       str(session_env_steps(bin_dir, endpoint, session)))

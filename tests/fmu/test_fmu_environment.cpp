@@ -128,7 +128,7 @@ TEST_CASE("an FMU that ends its own simulation ends the episode as terminated", 
   CHECK(env->faults() == 0);
 }
 
-TEST_CASE("--simulate writes the outputs the FMU gives for the inputs of a CSV", "[fmu]") {
+TEST_CASE("a simulation writes the outputs the FMU gives for the inputs of a CSV", "[fmu]") {
   ScratchDir dir;
   const auto inputs = dir.path() / "in.csv", output = dir.path() / "out.csv";
   std::ofstream(inputs) << "time,setpoint_factor,valve_1,valve_2\n0,1.05,-1,1\n1800,0.95,1,1\n";

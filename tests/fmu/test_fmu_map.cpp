@@ -100,7 +100,7 @@ TEST_CASE("a map that is not TOML, misspells a key or lacks a part is refused", 
   CHECK_THAT(map_error(with("values = [0.95, 1.0, 1.05]", "values = [0.95]")), Contains("at least two choices"));
 }
 
-TEST_CASE("--describe's starter map is a map tcrl-fmu reads", "[fmu]") {
+TEST_CASE("the starter map of tcrl-fmu --describe is a map tcrl-fmu reads", "[fmu]") {
   const std::string text = starter_map(cooling(), "cooling_plant.fmu");
   const FmuMap map = parse_fmu_map(text, "starter.toml", cooling());
   CHECK(map.observation.size() == 11);  // every numeric output but the reward
