@@ -8,3 +8,6 @@ add_library(tcrl_plant_oracles plants/cooling_oracle.cpp plants/heating_oracle.c
 target_link_libraries(tcrl_plant_oracles PUBLIC tcrl_envs)
 add_executable(tcrl-bench-plant-reference plants/plant_reference.cpp)
 target_link_libraries(tcrl-bench-plant-reference PRIVATE tcrl_plant_oracles CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+add_executable(tcrl-bench-fmu-step fmu_step.cpp)
+target_link_libraries(tcrl-bench-fmu-step PRIVATE tcrl_fmu CLI11::CLI11 nlohmann_json::nlohmann_json)

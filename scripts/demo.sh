@@ -5,7 +5,9 @@
 # TC-DQN on a pure-Python cart-pole driven by the tcrl Python package, whose learning
 # curve is saved to build/demo/python-cartpole.png, and TC-hybrid on the cooling plant
 # (a chiller set-point and two valves, raw °C/kW/€ signals) beside the plant's simple
-# baseline, its tuned rule (bench/results/cooling_rules.json) and its oracle on the same days.
+# baseline, its tuned rule (bench/results/cooling_rules.json) and its oracle on the same days,
+# and the same plant as an FMU (build/fmu/cooling_plant.fmu) learning through tcrl-fmu and
+# its map, its greedy policy exported to build/demo/cooling-fmu.onnx.
 # Progress goes to stderr; a summary of every run is printed at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -38,16 +40,22 @@ rule=$(/usr/bin/python3 -c 'import json,sys; print(",".join(str(v) for v in json
 "$B/tcrl-bench-plant-reference" --controller rule --rule "$rule" --seeds 1 > "$out/cooling-rule.jsonl"
 "$B/tcrl-bench-plant-reference" --controller oracle --seeds 1 > "$out/cooling-oracle.jsonl"
 
+echo "== TC-hybrid on the cooling plant as an FMI 2.0 FMU, through tcrl-fmu and its map file: the same 20 000 steps"
+"$B/tcrl-fmu" --fmu build/fmu/cooling_plant.fmu --map envs/fmu/cooling_plant.toml --endpoint "$endpoint" \
+  --seed 1 --steps 20000 --eval-episodes 5 --json > "$out/cooling-fmu.jsonl"
+fmu_session=$(/usr/bin/python3 -c 'import json,sys; print(json.loads(open(sys.argv[1]).read().splitlines()[-1])["summary"]["session"])' "$out/cooling-fmu.jsonl")
+mkdir -p build/demo
+PYTHONPATH=clients/python /usr/bin/python3 -m tcrl --endpoint "$endpoint" export "$fmu_session" build/demo/cooling-fmu.onnx > /dev/null
+
 echo "== TC-DQN on a pure-Python cart-pole, driven by the tcrl Python package, until solved"
 export PYTHONPATH=clients/python
 /usr/bin/python3 clients/python/examples/cartpole.py --endpoint "$endpoint" --seed 1 > "$out/python-cartpole.txt" || true
 python_session=$(awk '/^session /{sub(":", "", $2); print $2}' "$out/python-cartpole.txt")
-mkdir -p build/demo
 /usr/bin/python3 clients/python/examples/plot_learning_curve.py "$python_session" build/demo/python-cartpole.png \
   --endpoint "$endpoint" > /dev/null
 
 /usr/bin/python3 - "$out"/cartpole.jsonl "$out"/pendulum-a.jsonl "$out"/pendulum-b.jsonl "$out"/cooling.jsonl \
-    "$out"/cooling-baseline.jsonl "$out"/cooling-rule.jsonl "$out"/cooling-oracle.jsonl <<'PY'
+    "$out"/cooling-fmu.jsonl "$out"/cooling-baseline.jsonl "$out"/cooling-rule.jsonl "$out"/cooling-oracle.jsonl <<'PY'
 import json, sys
 print("\n== summary")
 for path in sys.argv[1:]:
@@ -63,6 +71,12 @@ for path in sys.argv[1:]:
         who = "simple baseline" if s.get("controller") == "baseline" else f"{s['algo']} after {s['steps']} steps"
         print(f"cooling   {who}: greedy day {s['eval_mean_return']:.1f} (cost {t['cost']:.1f} EUR, "
               f"{t['energy_kwh']:.0f} kWh, comfort violation {t['violation_kh']:.2f} K.h per day)")
+        continue
+    if s["env"] == "fmu-cooling_plant":
+        t = s["eval_totals"]
+        print(f"cooling   {s['algo']} through tcrl-fmu and cooling_plant.fmu after {s['steps']} steps: greedy day "
+              f"{s['eval_mean_return']:.1f} (cost {t['cost']:.1f} EUR, {t['energy']:.0f} kWh, comfort violation "
+              f"{t['violation']:.2f} K.h per day); policy exported to build/demo/cooling-fmu.onnx")
         continue
     if s["env"] == "cartpole":
         solved = f"solved at step {s['solved_at_step']}" if s["solved"] else "not solved"

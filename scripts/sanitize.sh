@@ -2,7 +2,8 @@
 # Builds tcrl with sanitizers (at -O1, as they recommend) and runs tests under them. Any
 # sanitizer report fails.
 #   scripts/sanitize.sh address   ASan + UBSan build in build-asan/: the codec, nets, agents
-#                                 and service suites (everything a network input reaches),
+#                                 and service suites (everything a network input reaches)
+#                                 and the FMU importer's (every file a user hands tcrl-fmu),
 #                                 but the long learning runs and the heavy-load test, whose
 #                                 code paths the short tests cover
 #   scripts/sanitize.sh thread    TSan build in build-tsan/: the racing-clients, robustness
@@ -14,10 +15,10 @@ kind=${1:-}
 case "$kind" in
   address)
     cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 -DTCRL_SANITIZE=address,undefined >/dev/null
-    cmake --build build-asan -j "$(nproc)" --target tests_proto tests_nn tests_agents tests_service
+    cmake --build build-asan -j "$(nproc)" --target tests_proto tests_nn tests_agents tests_service tests_fmu
     export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1
     export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-    for suite in tests_proto tests_nn tests_agents tests_service; do
+    for suite in tests_proto tests_nn tests_agents tests_service tests_fmu; do
       echo "== $suite under ASan + UBSan"
       build-asan/bin/$suite "~[learning]~[heavy]"
     done

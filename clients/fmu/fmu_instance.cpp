@@ -115,22 +115,20 @@ double FmuInstance::get(const ScalarVariable& v) {
 
 void FmuInstance::get(const std::vector<const ScalarVariable*>& variables, std::vector<double>& values) {
   values.resize(variables.size());
-  std::vector<fmi2ValueReference> refs;
-  std::vector<std::size_t> where;
-  std::vector<fmi2Real> reals;
-  refs.reserve(variables.size());
+  refs_.clear();
+  real_at_.clear();
   for (std::size_t i = 0; i < variables.size(); ++i) {
     if (variables[i]->type != VariableType::real) {
       values[i] = get(*variables[i]);
       continue;
     }
-    refs.push_back(variables[i]->value_reference);
-    where.push_back(i);
+    refs_.push_back(variables[i]->value_reference);
+    real_at_.push_back(i);
   }
-  if (refs.empty()) return;
-  reals.resize(refs.size());
-  check(f_.get_real(component_, refs.data(), refs.size(), reals.data()), "fmi2GetReal");
-  for (std::size_t k = 0; k < refs.size(); ++k) values[where[k]] = reals[k];
+  if (refs_.empty()) return;
+  reals_.resize(refs_.size());
+  check(f_.get_real(component_, refs_.data(), refs_.size(), reals_.data()), "fmi2GetReal");
+  for (std::size_t k = 0; k < refs_.size(); ++k) values[real_at_[k]] = reals_[k];
 }
 
 void FmuInstance::set(const ScalarVariable& v, double value) {

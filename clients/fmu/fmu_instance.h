@@ -71,6 +71,9 @@ class FmuInstance {
   fmi2Component component_ = nullptr;
   bool fatal_ = false;
   std::deque<std::string> recent_;
+  std::vector<fmi2ValueReference> refs_;  // get()'s batch of Reals, kept to spare allocations
+  std::vector<std::size_t> real_at_;
+  std::vector<fmi2Real> reals_;
 };
 
 }  // namespace tcrl::fmu
