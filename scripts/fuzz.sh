@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang, ASan and UBSan in build-fuzz/ and runs each for
 # SECONDS (default 60): fuzz_request (the decoder and the request handler, seeded with
-# proto/vectors) and fuzz_checkpoint (checkpoint restore, seeded with tests/service/data).
+# proto/vectors), fuzz_checkpoint (checkpoint restore, seeded with tests/service/data) and
+# fuzz_fmu_files (an FMU's modelDescription.xml and a map file, seeded with envs/fmu's).
 # A crash, leak or sanitizer report fails. Prints each target's executions and rate.
 # Run scripts/setup.sh first on a fresh machine (scripts/test.sh does).
 set -euo pipefail
@@ -9,15 +10,17 @@ cd "$(dirname "$0")/.."
 seconds=${1:-60}
 cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug \
       -DCMAKE_CXX_FLAGS=-O1 -DTCRL_SANITIZE=address,undefined -DTCRL_FUZZ=ON -DTCRL_BUILD_TESTS=OFF >/dev/null
-cmake --build build-fuzz -j "$(nproc)" --target fuzz_request fuzz_checkpoint
+cmake --build build-fuzz -j "$(nproc)" --target fuzz_request fuzz_checkpoint fuzz_fmu_files
 export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-mkdir -p "$work/request" "$work/checkpoint"
+export TMPDIR="$work"  # the files a target writes go with the rest
+mkdir -p "$work/request" "$work/checkpoint" "$work/fmu_files"
 cp proto/vectors/*.msgpack "$work/request/"
 cp tests/service/data/*.ckpt "$work/checkpoint/"
-for target in request checkpoint; do
+{ cat envs/fmu/modelDescription.xml; printf '\n%%%%MAP%%%%\n'; cat envs/fmu/cooling_plant.toml; } > "$work/fmu_files/cooling"
+for target in request checkpoint fmu_files; do
   echo "== fuzz_$target for $seconds s"
   max_len=65536
   [ "$target" = checkpoint ] && max_len=262144  # the seed checkpoints are 25-60 KB

@@ -1,6 +1,7 @@
 """The docker/ files, checked without a Docker engine: compose.yaml, the Prometheus config
-and the Grafana provisioning parse and agree with each other, and every series the
-dashboard queries is one a live tcrl-server exports.
+and the Grafana provisioning parse and agree with each other, every series the dashboard
+queries is one a live tcrl-server exports, and the Dockerfile's runtime stage installs a
+package for every shared library the executables load.
 
 TCRL_BIN_DIR names the folder of the executables (ctest sets it; default build/bin)."""
 import json
@@ -120,3 +121,60 @@ def test_every_series_the_dashboard_queries_is_exported():
     queried |= set(re.findall(r"\b(tcrl_[a-z0-9_]+)\b", json.dumps(dashboard_json()["templating"])))
     exported = exported_names()
     assert queried and queried <= exported, sorted(queried - exported)
+
+
+def runtime_packages():
+    """The packages the Dockerfile's runtime stage installs with apt-get."""
+    with open(os.path.join(DOCKER, "Dockerfile"), encoding="utf-8") as f:
+        text = f.read()
+    runtime = text[text.rindex("FROM "):]
+    install = re.search(r"apt-get install ([^&]*)&&", runtime, re.S).group(1)
+    return {word for word in install.replace("\\", " ").split() if not word.startswith("-")}
+
+
+def closure(packages):
+    """The packages and everything they depend on (apt's view of this machine's archive)."""
+    listed = subprocess.run(["apt-cache", "depends", "--recurse", "--no-recommends", "--no-suggests",
+                             "--no-conflicts", "--no-breaks", "--no-replaces", "--no-enhances", *sorted(packages)],
+                            capture_output=True, text=True, check=True).stdout
+    names = set(packages)
+    for line in listed.splitlines():
+        word = line.strip().split()[-1] if line.strip() else ""
+        if word and not word.startswith("<"):
+            names.add(word.split(":")[0])
+    return names
+
+
+@pytest.mark.skipif(shutil.which("ldd") is None or shutil.which("apt-cache") is None or shutil.which("dpkg") is None,
+                    reason="needs ldd, dpkg and apt-cache")
+def test_the_runtime_image_has_every_shared_library_the_executables_and_the_fmu_load():
+    """No engine runs the image here, so this checks what it can: every shared library an
+    executable in build/bin (and the cooling FMU's binary) loads comes from a package the
+    runtime stage installs, one of their dependencies, or a package every Debian image has."""
+    have = closure(runtime_packages())
+    binaries = [os.path.join(BIN_DIR, name) for name in os.listdir(BIN_DIR)
+                if name.startswith("tcrl") and not name.startswith("tcrl-bench")]
+    fmu_binary = os.path.join(os.path.dirname(BIN_DIR), "fmu", "cooling_plant", "binaries", "linux64", "cooling_plant.so")
+    if os.path.exists(fmu_binary):
+        binaries.append(fmu_binary)
+    needed = {}  # library path -> the binaries that load it
+    for binary in binaries:
+        linked = subprocess.run(["ldd", binary], capture_output=True, text=True).stdout
+        for path in re.findall(r"=> (/\S+)", linked):
+            needed.setdefault(os.path.realpath(path), set()).add(os.path.basename(binary))
+    owners = {}  # library path -> package
+    searched = subprocess.run(["dpkg", "-S", *sorted(needed)], capture_output=True, text=True).stdout
+    for line in searched.splitlines():
+        package, _, path = line.partition(": ")
+        owners[path.strip()] = package.split(":")[0]
+    priorities = dict(line.split(" ", 1) for line in subprocess.run(
+        ["dpkg-query", "-W", "-f=${Package} ${Priority}\n", *sorted(set(owners.values()))],
+        capture_output=True, text=True).stdout.splitlines() if " " in line)
+    missing = {}
+    for path, users in needed.items():
+        package = owners.get(path)
+        if package is None:
+            continue  # not from a package (/usr/lib/x86_64-linux-gnu symlinks are resolved above)
+        if package not in have and priorities.get(package) != "required":
+            missing.setdefault(package, set()).update(users)
+    assert not missing, f"the runtime stage lacks packages the executables need: {missing}"
