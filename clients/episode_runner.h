@@ -31,6 +31,12 @@ class Controller {
   // The best policy kept (--keep-best): keep_greedy() keeps a copy of what greedy() acts
   // with now; act_with_kept() makes greedy() act with the last copy kept from then on.
   // A controller that cannot keep one throws std::invalid_argument.
+  // Shadow mode: the plant receives action instead of the one this controller returned
+  // last, and the next step() learns with it. A controller that cannot throws
+  // std::invalid_argument.
+  virtual void apply_instead(const envs::EnvAction&) {
+    throw std::invalid_argument("this controller cannot learn from another controller's actions (--shadow)");
+  }
   virtual void keep_greedy() { throw std::invalid_argument("this controller cannot keep a policy (--keep-best)"); }
   virtual void act_with_kept() { throw std::invalid_argument("this controller cannot keep a policy (--keep-best)"); }
 };

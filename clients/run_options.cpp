@@ -72,7 +72,7 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
                "docs/ALGORITHMS.md, \"Residual learning\")");
   app.add_option("--rule", o.rule,
                  "the plant's tunable rule, its nine parameters comma-separated in the order of "
-                 "envs/cooling_rule.h or envs/heating_rule.h: the incumbent of --residual and --baseline")
+                 "envs/cooling_rule.h or envs/heating_rule.h: the incumbent of --residual, --baseline and --shadow")
       ->delimiter(',');
   app.add_flag("--step-rewards", o.step_rewards, "with --json, each episode line lists its step rewards");
   app.add_option("--trace", o.trace,
@@ -108,14 +108,17 @@ void finish_run_options(RunOptions& o) {
   if (o.early_fall_reward && o.env != "cartpole") {
     throw std::invalid_argument("--early-fall-reward applies to cartpole only");
   }
+  if (o.shadow && (o.residual || o.baseline)) {
+    throw std::invalid_argument("--shadow learns from the incumbent's actions; it goes with neither --residual nor --baseline");
+  }
   if (o.residual && o.baseline) {
     throw std::invalid_argument("--residual learns on top of the incumbent and --baseline runs it alone: choose one");
   }
-  if (!o.rule.empty() && !o.residual && !o.baseline) {
-    throw std::invalid_argument("--rule sets the incumbent of --residual or --baseline, and neither is given");
+  if (!o.rule.empty() && !o.residual && !o.baseline && !o.shadow) {
+    throw std::invalid_argument("--rule sets the incumbent of --residual, --baseline or --shadow, and none is given");
   }
   // an env without an incumbent, or a bad rule, is named here (--show-config lists settings only)
-  if ((o.residual || o.baseline) && !o.show_config) incumbent_of(o);
+  if ((o.residual || o.baseline || o.shadow) && !o.show_config) incumbent_of(o);
   if (!o.trace.empty() && o.eval_episodes == 0) {
     throw std::invalid_argument("--trace records the greedy evaluation episodes, and --eval-episodes is 0");
   }

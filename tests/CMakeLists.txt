@@ -29,7 +29,7 @@ foreach(env cartpole pendulum)
 endforeach()
 
 add_executable(tests_clients clients/test_run_report.cpp clients/test_train_loop.cpp clients/test_presets.cpp
-               clients/test_lazy_pirate.cpp clients/test_residual.cpp clients/test_keep_best.cpp)
+               clients/test_lazy_pirate.cpp clients/test_residual.cpp clients/test_keep_best.cpp clients/test_shadow.cpp)
 target_link_libraries(tests_clients PRIVATE tcrl_catch_main tcrl_train_loop tcrl_env_client)
 catch_discover_tests(tests_clients)
 

@@ -9,6 +9,7 @@
 #include "clients/env_client/server_controller.h"
 #include "clients/progress_line.h"
 #include "clients/residual.h"
+#include "clients/shadow.h"
 
 namespace tcrl::clients {
 
@@ -50,6 +51,10 @@ int env_client_main(int argc, char** argv, const EnvClient& client_spec) {
   add_run_flags(app, options, false);
   app.add_option("--session", session, "join this existing session as one more actor stream");
   app.add_flag("--create-only", create_only, "create a session, print its id and exit");
+  app.add_flag("--shadow", options.shadow,
+               "shadow mode: the plant's incumbent controller (the rule of --rule, else the env's simple baseline) "
+               "drives the plant, and the session learns from its actions (sent as applied_action); the greedy "
+               "evaluation acts with what the session learned (cooling and heating envs)");
   app.add_option("--actor", actor, "actor stream name (default: a name unique to this process)");
   app.add_option("--timeout-ms", timeout_ms, "reply timeout per attempt")->check(CLI::Range(1, 3600000))->capture_default_str();
   app.add_option("--retries", retries, "reconnects before giving up on a request")->check(CLI::Range(0, 1000000))->capture_default_str();
@@ -94,7 +99,8 @@ int env_client_main(int argc, char** argv, const EnvClient& client_spec) {
       std::cout << session << std::endl;
       return 0;
     }
-    const auto controller = with_residual(options, std::make_unique<ServerController>(client, session, actor));
+    const auto controller =
+        with_shadow(options, with_residual(options, std::make_unique<ServerController>(client, session, actor)));
     ProgressLine progress(std::cerr, !options.quiet);
     const auto summary = run_episodes(options, *controller, [&](const nlohmann::json& episode, double steps_per_s) {
       if (options.json) std::cout << episode.dump() << '\n';

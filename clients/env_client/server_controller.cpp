@@ -3,6 +3,7 @@
 #include "clients/residual.h"
 
 #include <iostream>
+#include <utility>
 
 #include "proto/value_json.h"
 
@@ -44,6 +45,17 @@ envs::EnvAction to_env_action(const Value& v) {
   throw std::runtime_error("server sent an action of type " + proto::type_name(v));
 }
 
+// An action as the protocol writes it: an integer, an array, or {"discrete", "continuous"}.
+Value action_value(const envs::EnvAction& action) {
+  Array continuous;
+  for (double v : action.continuous) continuous.emplace_back(v);
+  if (action.discrete >= 0 && !action.continuous.empty()) {
+    return Value(Map{{"discrete", static_cast<std::int64_t>(action.discrete)}, {"continuous", std::move(continuous)}});
+  }
+  if (action.discrete >= 0) return Value(static_cast<std::int64_t>(action.discrete));
+  return Value(std::move(continuous));
+}
+
 const Value& field(const Value& reply, const std::string& key) {
   const Value* v = reply.find(key);
   if (v == nullptr) throw std::runtime_error("server reply has no " + key);
@@ -82,14 +94,11 @@ envs::EnvAction ServerController::begin_episode(const std::vector<double>& obs) 
 
 std::optional<envs::EnvAction> ServerController::step(const std::vector<double>& obs, double reward,
                                                       bool terminated, bool truncated) {
-  const Value reply = client_.call({{"op", "step"},
-                                    {"session", session_},
-                                    {"actor", actor_},
-                                    {"obs", obs_value(obs)},
-                                    {"reward", reward},
-                                    {"terminated", terminated},
-                                    {"truncated", truncated},
-                                    {"seq", next_seq_++}});
+  Map request{{"op", "step"},      {"session", session_},       {"actor", actor_},
+              {"obs", obs_value(obs)}, {"reward", reward},          {"terminated", terminated},
+              {"truncated", truncated}, {"seq", next_seq_++}};
+  if (applied_) request.emplace_back("applied_action", action_value(*std::exchange(applied_, std::nullopt)));
+  const Value reply = client_.call(std::move(request));
   const Value& action = field(reply, "action");
   if (action.is_null()) return std::nullopt;
   return to_env_action(action);
@@ -112,6 +121,7 @@ nlohmann::json ServerController::summary_fields() {
           {"last_tc_loss", stats["last_tc_loss"]},
           {"session_env_steps", stats["env_steps"]},
           {"session_episodes", stats["episodes"]},
+          {"applied_actions", stats["applied_actions"]},
           {"retries", client_.retries_used()}};
 }
 

@@ -1,6 +1,7 @@
 // A Controller backed by a tcrl-server session: each env step is one step request whose
 // reply carries the next action; evaluation uses act with explore off. Steps carry a
-// sequence number, so a step the client retries is not applied twice.
+// sequence number, so a step the client retries is not applied twice. In shadow mode the
+// action the plant received goes with the next step as its applied_action.
 #pragma once
 
 #include <string>
@@ -19,12 +20,15 @@ class ServerController final : public Controller {
                                       bool truncated) override;
   envs::EnvAction greedy(const std::vector<double>& obs) override;
   nlohmann::json summary_fields() override;
+  // Sent as the next step's applied_action.
+  void apply_instead(const envs::EnvAction& action) override { applied_ = action; }
 
  private:
   LazyPirateClient& client_;
   std::string session_;
   std::string actor_;
   std::int64_t next_seq_ = 1;
+  std::optional<envs::EnvAction> applied_;
 };
 
 // Creates a session for the env (algo, obs_dim, action space, seed, settings as config;

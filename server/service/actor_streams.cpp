@@ -51,6 +51,11 @@ ActorStreams::Plan ActorStreams::plan(const StepRequest& step, Clock::time_point
                                      "with reset");
     }
   }
+  if (plan.starts_episode && step.applied_action) {
+    throw proto::ProtocolError(proto::code::kBadField,
+                               "applied_action is the action the plant received after the previous step, and an "
+                               "episode's first step has none before it: send it with the next step");
+  }
   if (!plan.starts_episode && !step.reward) {
     throw proto::ProtocolError(proto::code::kBadField,
                                "reward is missing: a step that does not start an episode carries the previous "
@@ -81,8 +86,9 @@ StreamStep ActorStreams::advance(const StepRequest& step, Clock::time_point now)
   }
   stream.episode_return += *step.reward;
   ++stream.episode_length;
-  advanced.transition =
-      agents::RawTransition{*stream.prev_obs, stream.prev_action, *step.reward, step.obs, step.terminated, step.truncated};
+  if (step.applied_action) advanced.proposed = stream.prev_action;
+  advanced.transition = agents::RawTransition{*stream.prev_obs, step.applied_action.value_or(stream.prev_action),
+                                              *step.reward, step.obs, step.terminated, step.truncated};
   if (step.terminated || step.truncated) {
     advanced.episode_end = EpisodeEnd{stream.episode_return, stream.episode_length, step.actor};
     stream.prev_obs.reset();

@@ -49,6 +49,10 @@ struct StepRequest {
   std::optional<double> reward;  // raw; required unless the step starts an episode
   bool terminated = false;
   bool truncated = false;
+  // The action the plant received after the previous step, when it was not the session's
+  // own proposal (shadow mode: the incumbent's; a guard's or an operator's): the
+  // transition is learned with it.
+  std::optional<agents::Action> applied_action;
 };
 
 // What advance() did to a step's stream, for its session to carry out before finish():
@@ -60,6 +64,7 @@ struct StreamStep {
   std::optional<EpisodeEnd> episode_end;            // with the transition that ends one
   agents::ExplorationState* exploration = nullptr;  // the stream's, valid until finish()
   std::string actor_warning;                        // the step took the stream over from another connection
+  std::optional<agents::Action> proposed;           // with an applied action: what the session had proposed
   bool needs_action() const { return !episode_end; }
 };
 
@@ -97,8 +102,9 @@ class ActorStreams {
     bool takes_over = false;      // from another connection, by starting an episode
   };
   // Throws proto::ProtocolError (bad_field) for a step that does not follow its stream's
-  // last one (seq), lacks the reward it owes, or comes from another connection than the
-  // stream's without continuing it (see above).
+  // last one (seq), lacks the reward it owes, carries an applied action on an episode's
+  // first step (there was no action before it), or comes from another connection than
+  // the stream's without continuing it (see above).
   Plan plan(const StepRequest& step, Clock::time_point now) const;
 
   // A planned step, in two halves around the session's learning and acting (Session::step).

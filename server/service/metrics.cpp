@@ -55,6 +55,11 @@ class SessionCollector : public prometheus::Collectable {
     FamilyBuilder env_steps("tcrl_env_steps_total", "Transitions the session learned from", MetricType::Counter);
     FamilyBuilder gradient_steps("tcrl_gradient_steps_total", "Gradient steps the session's learner took",
                                  MetricType::Counter);
+    FamilyBuilder applied("tcrl_applied_action_steps_total",
+                          "Transitions learned with the action the plant received (a step's applied_action)",
+                          MetricType::Counter);
+    FamilyBuilder agreed("tcrl_applied_action_agreed_total",
+                         "Of those, the ones the session's own proposal agreed with", MetricType::Counter);
     FamilyBuilder episodes("tcrl_episodes_total", "Episodes the session's actors finished", MetricType::Counter);
     FamilyBuilder last_return("tcrl_episode_return", "Return of the session's last finished episode",
                               MetricType::Gauge);
@@ -90,6 +95,8 @@ class SessionCollector : public prometheus::Collectable {
       env_steps.add(static_cast<double>(status.env_steps), labels);
       gradient_steps.add(static_cast<double>(agent.gradient_steps), labels);
       episodes.add(static_cast<double>(status.episodes.episodes), labels);
+      applied.add(static_cast<double>(status.applied_actions.steps), labels);
+      agreed.add(static_cast<double>(status.applied_actions.agreed), labels);
       if (status.episodes.last_return) last_return.add(*status.episodes.last_return, labels);
       if (status.episodes.mean_return_100) mean_return.add(*status.episodes.mean_return_100, labels);
       td_loss.add(status.learner.smoothed_td_loss, labels);
@@ -110,7 +117,7 @@ class SessionCollector : public prometheus::Collectable {
     virtual_memory.add(virtual_bytes);
 
     std::vector<MetricFamily> families;
-    for (FamilyBuilder* f : {&sessions, &streams, &env_steps, &gradient_steps, &episodes, &last_return, &mean_return,
+    for (FamilyBuilder* f : {&sessions, &streams, &env_steps, &gradient_steps, &episodes, &applied, &agreed, &last_return, &mean_return,
                              &td_loss, &tc_loss, &target_updates, &skipped, &replay, &learning, &lag, &checkpoint_age,
                              &resident, &virtual_memory}) {
       families.push_back(std::move(f->family));

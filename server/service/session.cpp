@@ -27,6 +27,21 @@ agents::Settings merged_settings(const EffectiveConfig& effective, const agents:
   return settings;
 }
 
+// Whether the session's proposal agreed with the action the plant received: the same
+// discrete choice, and each continuous value within 5 % of its dimension's range.
+bool agrees(const agents::Action& proposed, const agents::Action& applied, const agents::ActionSpace& space) {
+  constexpr double kAgreement = 0.05;
+  if (proposed.discrete != applied.discrete || proposed.continuous.size() != applied.continuous.size()) return false;
+  for (std::size_t j = 0; j < applied.continuous.size(); ++j) {
+    const double range = static_cast<double>(space.high[j]) - static_cast<double>(space.low[j]);
+    if (std::abs(static_cast<double>(proposed.continuous[j]) - static_cast<double>(applied.continuous[j])) >
+        kAgreement * range) {
+      return false;
+    }
+  }
+  return true;
+}
+
 std::string value_of(const EffectiveConfig& fields, const std::string& name) {
   for (const auto& [n, value] : fields) {
     if (n == name) return value;
@@ -73,6 +88,9 @@ StepOutcome Session::step(StepRequest step, Clock::time_point now) {
     learning_.begin_episode(step.obs, *advanced.exploration);
   } else {
     learn(*advanced.transition, advanced.episode_end);
+    if (advanced.proposed) {
+      book_.count_applied_action(agrees(*advanced.proposed, advanced.transition->action, info_.spec.action));
+    }
   }
   std::optional<agents::Action> action;
   if (advanced.needs_action()) action = learning_.act(step.obs, step.explore, *advanced.exploration);
@@ -105,6 +123,7 @@ SessionStatus Session::status() const {
   status.gradient_steps_per_second = book_.gradient_steps_per_second();
   status.checkpoint = book_.checkpoint_status();
   status.actors = streams_.size();
+  status.applied_actions = book_.applied_actions();
   return status;
 }
 

@@ -96,9 +96,21 @@ CheckpointStatus SessionBook::checkpoint_status() const {
   return checkpoint_;
 }
 
+void SessionBook::count_applied_action(bool agreed) {
+  std::lock_guard lock(mutex_);
+  ++applied_actions_.steps;
+  if (agreed) ++applied_actions_.agreed;
+}
+
+AppliedActions SessionBook::applied_actions() const {
+  std::lock_guard lock(mutex_);
+  return applied_actions_;
+}
+
 void SessionBook::fill(SessionRecord& record) const {
   std::lock_guard lock(mutex_);
   record.episodes = episodes_;
+  record.applied_actions = applied_actions_;
   record.history = history_;
   record.configured = config_changes_;
   record.created_at = created_at_.load();
@@ -110,6 +122,7 @@ void SessionBook::restore(const SessionRecord& record) {
   episodes_ = record.episodes;
   history_ = record.history;
   config_changes_ = record.configured;
+  applied_actions_ = record.applied_actions;
   created_at_ = record.created_at;
   last_active_at_ = record.last_active_at;
 }

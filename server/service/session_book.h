@@ -70,6 +70,10 @@ class SessionBook {
   // oldest first: the first is episode `episodes - kept.size()`), which hold still meanwhile.
   void read_history(const std::function<void(std::int64_t episodes, const std::deque<EpisodeRecord>& kept)>& read) const;
 
+  // A transition learned with the plant's applied action; agreed: the session had proposed it.
+  void count_applied_action(bool agreed);
+  AppliedActions applied_actions() const;
+
   void record_config_change(ConfigChange change);
   std::vector<ConfigChange> config_changes() const;
 
@@ -88,7 +92,7 @@ class SessionBook {
   double last_active_at() const { return last_active_at_.load(); }
   void mark_active() { last_active_at_ = unix_now(); }
 
-  // The record's bookkeeping half: episodes, history, configure log and times.
+  // The record's bookkeeping half: episodes, history, configure log, applied actions and times.
   void fill(SessionRecord& record) const;
   void restore(const SessionRecord& record);
 
@@ -97,6 +101,7 @@ class SessionBook {
   std::int64_t episodes_ = 0;
   std::deque<EpisodeRecord> history_;
   std::deque<ConfigChange> config_changes_;
+  AppliedActions applied_actions_;
   StepRates rates_;
   CheckpointStatus checkpoint_;
   std::atomic<double> created_at_;

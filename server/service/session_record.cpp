@@ -76,6 +76,9 @@ std::string record_json(const SessionRecord& record) {
                       {"history", history},
                       {"configured", configured}};
   if (record.smoothed_losses) json["smoothed_losses"] = {record.smoothed_losses->first, record.smoothed_losses->second};
+  if (record.applied_actions.steps > 0) {
+    json["applied_actions"] = {{"steps", record.applied_actions.steps}, {"agreed", record.applied_actions.agreed}};
+  }
   return json.dump();
 }
 
@@ -114,6 +117,13 @@ SessionRecord parse_record(const std::string& metadata) {
       throw std::runtime_error("the checkpoint's smoothed losses are not finite non-negative numbers");
     }
     record.smoothed_losses = std::pair{td, tc};
+  }
+  if (const auto applied = meta.find("applied_actions"); applied != meta.end()) {
+    record.applied_actions = {applied->at("steps").get<std::int64_t>(), applied->at("agreed").get<std::int64_t>()};
+    const AppliedActions& a = record.applied_actions;
+    if (a.steps < 0 || a.agreed < 0 || a.agreed > a.steps || a.steps > record.env_steps) {
+      throw std::runtime_error("the checkpoint's applied-action counts are impossible");
+    }
   }
   if (record.configured.size() > kMaxKeptConfigChanges) {
     throw std::runtime_error("the checkpoint holds too many configure records");

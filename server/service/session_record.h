@@ -59,6 +59,15 @@ struct ConfigChange {
 
 using EffectiveConfig = std::vector<std::pair<std::string, std::string>>;
 
+// Steps whose transition was learned with the action the plant received (a step's
+// applied_action: shadow mode, a guard, an operator), and of those, how many the session's
+// own proposal agreed with (the same discrete choice, each continuous value within 5 % of
+// its range).
+struct AppliedActions {
+  std::int64_t steps = 0;
+  std::int64_t agreed = 0;
+};
+
 struct SessionRecord {
   // Written: the settings it was created with. Read: its effective config (every setting,
   // defaults included), so the agent is rebuilt as it was even after a release changes a
@@ -76,6 +85,7 @@ struct SessionRecord {
   // restart goes on with them; none before the first gradient step, or in a checkpoint
   // written before tcrl 1.0.
   std::optional<std::pair<double, double>> smoothed_losses;
+  AppliedActions applied_actions;  // zeros in a checkpoint written before tcrl 1.0
 };
 
 // The metadata of format kCheckpointFormat.

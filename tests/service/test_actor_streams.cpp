@@ -179,3 +179,33 @@ TEST_CASE("a stream belongs to its connection: another may retry or continue it,
   REQUIRE(session.transitions.size() == 3);
   CHECK(session.transitions.back().obs == std::vector<double>{5.0});
 }
+
+TEST_CASE("an applied action replaces the proposal in the transition and is refused on an episode's first step",
+          "[streams]") {
+  RecordingSession session;
+  ActorStreams streams;
+  const Clock::time_point t0 = Clock::now();
+  agents::Action incumbent;
+  incumbent.discrete = 7;
+
+  StepRequest first = step("a", 0.0);
+  first.applied_action = incumbent;
+  CHECK_THROWS_AS(streams.plan(first, t0), proto::ProtocolError);  // nothing was applied before a first step
+  session.step(streams, step("a", 0.0), t0);  // proposes 0
+
+  StepRequest shadowed = step("a", 0.1, 1.0);
+  shadowed.applied_action = incumbent;
+  streams.plan(shadowed, t0);
+  const service::StreamStep advanced = streams.advance(shadowed, t0);
+  REQUIRE(advanced.transition);
+  CHECK(advanced.transition->action.discrete == 7);  // learned with what the plant received
+  REQUIRE(advanced.proposed);
+  CHECK(advanced.proposed->discrete == 0);  // and what the session had proposed, to compare
+  agents::Action next;
+  next.discrete = 1;
+  streams.finish(shadowed, advanced, next);
+
+  const service::StreamStep own = streams.advance(step("a", 0.2, 1.0), t0);  // no applied action: its own
+  CHECK(own.transition->action.discrete == 1);
+  CHECK_FALSE(own.proposed);
+}

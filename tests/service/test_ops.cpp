@@ -289,3 +289,46 @@ TEST_CASE("a hybrid session speaks {discrete, continuous} actions in step, act a
   CHECK(at(exported, "condition_on_discrete") == Value(true));
   CHECK(integer(array(exported, "box_layers").front(), "n_in") == 2 + 5);  // obs, then the choice one-hot
 }
+
+TEST_CASE("a step's applied action is learned, counted with its agreement, and a bad one refused",
+          "[integration][ops][shadow]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  RawClient client(server.endpoint(), zmq::socket_type::dealer);
+  const std::string s = text(client.call({{"op", "create"}, {"algo", "tc-dqn"}, {"obs_dim", 2},
+                                          {"action", Map{{"n", 3}}}}),
+                             "session");
+  auto step = [&](Map fields) {
+    Map request{{"op", "step"}, {"session", s}, {"actor", "plant"}, {"obs", Array{0.1, -0.2}}};
+    for (auto& field : fields) request.push_back(std::move(field));
+    return client.call(std::move(request));
+  };
+  auto code = [](const Value& reply) { return text(at(reply, "error"), "code"); };
+  CHECK(code(step({{"reset", true}, {"applied_action", 1}})) == "bad_field");  // nothing applied before a first step
+  std::int64_t proposed = integer(step({{"reset", true}}), "action");
+  int agreeing = 0;
+  for (int t = 0; t < 6; ++t) {
+    const std::int64_t applied = t % 2 == 0 ? proposed : (proposed + 1) % 3;  // agree on every other step
+    agreeing += applied == proposed;
+    const Value reply = step({{"reward", 1.0}, {"applied_action", applied}});
+    proposed = integer(reply, "action");  // the reply still carries the session's own proposal
+  }
+  for (const Value& bad : {Value(3), Value(-1), Value("one"), Value(Array{1.0})}) {
+    const Value refused = step({{"reward", 1.0}, {"applied_action", bad}});
+    CHECK(code(refused) == "bad_field");
+    CHECK_THAT(text(at(refused, "error"), "message"), Catch::Matchers::Contains("applied_action"));
+  }
+  step({{"reward", 1.0}});  // the stream goes on after the refusals; no applied action: not counted
+  const Value stats = at(client.call({{"op", "stats"}, {"session", s}}), "stats");
+  CHECK(integer(stats, "env_steps") == 7);
+  CHECK(integer(at(stats, "applied_actions"), "steps") == 6);
+  CHECK(integer(at(stats, "applied_actions"), "agreed") == agreeing);
+
+  const std::string box = text(client.call({{"op", "create"}, {"algo", "ddpg"}, {"obs_dim", 1},
+                                            {"action", Map{{"low", Array{-2.0}}, {"high", Array{2.0}}}}}),
+                               "session");
+  client.call({{"op", "step"}, {"session", box}, {"obs", Array{0.0}}, {"reset", true}});
+  for (const Value& bad : {Value(Array{std::nan("")}), Value(Array{2.5}), Value(Array{0.0, 0.0})}) {
+    CHECK(code(client.call({{"op", "step"}, {"session", box}, {"obs", Array{0.0}}, {"reward", 0.0},
+                            {"applied_action", bad}})) == "bad_field");
+  }
+}

@@ -54,6 +54,12 @@ TEST_CASE("a session record reads back what it wrote, rebuilt from its effective
   SessionRecord trained = written;
   trained.smoothed_losses = std::pair{0.25, 0.125};
   CHECK(service::parse_record(service::record_json(trained)).smoothed_losses == trained.smoothed_losses);
+  CHECK(read.applied_actions.steps == 0);  // none applied: the key is not written
+  CHECK_FALSE(nlohmann::json::parse(service::record_json(written)).contains("applied_actions"));
+  trained.applied_actions = {30, 12};
+  const SessionRecord shadowed = service::parse_record(service::record_json(trained));
+  CHECK(shadowed.applied_actions.steps == 30);
+  CHECK(shadowed.applied_actions.agreed == 12);
 }
 
 TEST_CASE("a session record refuses impossible bookkeeping", "[checkpoint]") {
@@ -77,6 +83,10 @@ TEST_CASE("a session record refuses impossible bookkeeping", "[checkpoint]") {
                     Catch::Matchers::Contains("too many configure records"));
   CHECK_THROWS_WITH(service::parse_record(edited([](auto& m) { m["smoothed_losses"] = {-1.0, 0.0}; })),
                     Catch::Matchers::Contains("smoothed losses"));
+  CHECK_THROWS_WITH(service::parse_record(edited([](auto& m) { m["applied_actions"] = {{"steps", 5}, {"agreed", 6}}; })),
+                    Catch::Matchers::Contains("applied-action counts are impossible"));
+  CHECK_THROWS_WITH(service::parse_record(edited([](auto& m) { m["applied_actions"] = {{"steps", 999}, {"agreed", 0}}; })),
+                    Catch::Matchers::Contains("applied-action counts are impossible"));
   CHECK_THROWS(service::parse_record(edited([](auto& m) { m["env_steps"] = "forty"; })));
   CHECK_THROWS(service::parse_record(edited([](auto& m) { m.erase("effective_config"); })));
 }
@@ -134,6 +144,12 @@ TEST_CASE("the book fills a record and restores from one", "[book]") {
   CHECK(out.configured.size() == 1);
   CHECK(out.created_at == 1000.0);
   CHECK(out.last_active_at == 1010.5);
+  CHECK(out.applied_actions.steps == 0);
+  book.count_applied_action(true);
+  book.count_applied_action(false);
+  book.fill(out);
+  CHECK(out.applied_actions.steps == 2);
+  CHECK(out.applied_actions.agreed == 1);
   book.mark_active();
   CHECK(book.last_active_at() > 1010.5);
 }

@@ -44,7 +44,8 @@ def _env_step(env, action):
     return obs, float(reward), bool(terminated), bool(truncated)
 
 
-def train(session, env, steps, seed=None, actor=None, explore=True, until=None, progress=True, stream=None):
+def train(session, env, steps, seed=None, actor=None, explore=True, until=None, progress=True, stream=None,
+          shadow=None):
     """Trains ``session`` on ``env`` for ``steps`` env steps through the server's ``step``
     op: every step sends the observation and reward, and the reply's action drives the
     next one. Returns a RunResult with every finished episode's return.
@@ -54,21 +55,28 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
     (for example ``lambda r: r.mean_last(10) > 490``). ``progress`` prints the progress
     line to ``stream`` (default stderr) and a closing line. A run stopped by its budget
     mid-episode does not count that episode.
+
+    ``shadow(obs) -> action`` is shadow mode: that controller (the plant's incumbent)
+    drives ``env``, and each step sends its action as the next step's ``applied_action``,
+    so the session learns from what the incumbent did while its own proposals are only
+    compared (``session.stats()["applied_actions"]``).
     """
     if not (isinstance(steps, int) and steps >= 1):
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
     line = ProgressLine(stream, enabled=progress)
     result = RunResult()
     start = time.monotonic()
-    reply = session.step(_reset(env, seed), reset=True, explore=explore, actor=actor)
+    obs = _reset(env, seed)
+    reply = session.step(obs, reset=True, explore=explore, actor=actor)
     episode_return, episode_length = 0.0, 0
     while result.steps < steps:
-        obs, reward, terminated, truncated = _env_step(env, reply.action)
+        applied = shadow(obs) if shadow is not None else None
+        obs, reward, terminated, truncated = _env_step(env, reply.action if applied is None else applied)
         result.steps += 1
         episode_return += reward
         episode_length += 1
         reply = session.step(obs, reward=reward, terminated=terminated, truncated=truncated, explore=explore,
-                             actor=actor)
+                             actor=actor, applied_action=applied)
         if reply.input_warning:
             line.note(f"inputs: {reply.input_warning}")
         if not (terminated or truncated):
@@ -83,7 +91,8 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
             break
         episode_return, episode_length = 0.0, 0
         if result.steps < steps:
-            reply = session.step(_reset(env, None), reset=True, explore=explore, actor=actor)
+            obs = _reset(env, None)
+            reply = session.step(obs, reset=True, explore=explore, actor=actor)
     result.wall_s = time.monotonic() - start
     line.finish(f"{result.steps} steps, {result.episodes} episodes in {result.wall_s:.1f} s, "
                 f"last-10 mean {result.mean_last(10):.1f}" + (", stopped by until" if result.stopped_early else ""))

@@ -189,7 +189,8 @@ class Session:
             actions.extend(wire.reply_field(reply, "act", "action", list))
         return _batch_from_wire(actions)
 
-    def step(self, obs, reward=None, terminated=False, truncated=False, reset=False, explore=True, actor=None):
+    def step(self, obs, reward=None, terminated=False, truncated=False, reset=False, explore=True, actor=None,
+             applied_action=None):
         """One environment step of an actor stream: learns from the transition it completes
         and returns a StepReply with the next action.
 
@@ -198,7 +199,9 @@ class Session:
         ``truncated`` a time limit; either ends the episode, and the reply's action is None.
         ``actor`` names the stream (default: one name per process, see default_actor); the
         first step this object sends on a stream starts an episode. Steps are numbered, so
-        a step the connection retried is applied once.
+        a step the connection retried is applied once. ``applied_action`` is the action the
+        plant received after the previous step when it was not the reply's (shadow mode: the
+        incumbent's; a guard's or an operator's): the transition is learned with it.
         """
         actor = self._default_actor if actor is None else actor
         seq = self._next_seq.get(actor, 0)
@@ -211,6 +214,8 @@ class Session:
             request["terminated"] = True
         if truncated:
             request["truncated"] = True
+        if applied_action is not None:
+            request["applied_action"] = action_to_wire(applied_action)
         reply = self._request("step", **request)
         self._started.add(actor)
         if isinstance(reply.get("actor_warning"), str):

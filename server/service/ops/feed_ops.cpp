@@ -40,6 +40,9 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
   }
   step.terminated = proto::bool_field(body, "terminated", false);
   step.truncated = proto::bool_field(body, "truncated", false);
+  if (const Value* v = body.find("applied_action"); v && !v->is_null()) {
+    step.applied_action = parse_action(*v, session->info().spec.action, "applied_action");
+  }
   if (!resuming && context.parked.has(session_id)) {  // keep this session's order
     context.parked.park_step(request, *session);
     return std::nullopt;

@@ -86,6 +86,8 @@ OpResult stats(OpContext& context, Request& request) {
                                     {"env_steps_per_s", status.env_steps_per_second},
                                     {"gradient_steps_per_s", status.gradient_steps_per_second}});
   stats.emplace_back("actors", static_cast<std::int64_t>(status.actors));
+  stats.emplace_back("applied_actions", Map{{"steps", status.applied_actions.steps},
+                                            {"agreed", status.applied_actions.agreed}});
   stats.emplace_back("pending_transitions", static_cast<std::int64_t>(status.pending));
   add_description(stats, *session);
   if (context.access.curve()) stats.emplace_back("owner", context.access.name_of(session->info().owner));

@@ -108,3 +108,15 @@ def test_an_env_without_gymnasiums_signature_is_a_clear_error(client):
         tcrl.train(session, OldGym(3), steps=5, progress=False)
     with pytest.raises(ValueError, match="steps"):
         tcrl.train(session, Corridor(3), steps=0)
+
+
+def test_shadow_drives_the_env_with_the_incumbent_and_the_session_learns_its_actions(client):
+    session = client.create_session("tc-dqn", obs_dim=2, action={"n": 3}, seed=5)
+    env = Corridor(4)
+    incumbent = lambda obs: 2  # noqa: E731: always the third choice
+    result = tcrl.train(session, env, steps=12, progress=False, shadow=incumbent)
+    assert env.actions == [2] * 12  # the plant only ever received the incumbent's action
+    assert result.episodes == 3
+    applied = session.stats()["applied_actions"]
+    assert applied["steps"] == 12  # every transition was learned with the applied action
+    assert 0 <= applied["agreed"] <= 12
