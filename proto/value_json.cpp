@@ -25,4 +25,20 @@ nlohmann::json to_json(const Value& v) {
   return out;
 }
 
+Value from_json(const nlohmann::json& json) {
+  if (json.is_null()) return Value();
+  if (json.is_boolean()) return Value(json.get<bool>());
+  if (json.is_number_integer()) return Value(json.get<std::int64_t>());
+  if (json.is_number()) return Value(json.get<double>());
+  if (json.is_string()) return Value(json.get<std::string>());
+  if (json.is_array()) {
+    Array out;
+    for (const auto& x : json) out.push_back(from_json(x));
+    return Value(std::move(out));
+  }
+  Map out;
+  for (const auto& [k, x] : json.items()) out.emplace_back(k, from_json(x));
+  return Value(std::move(out));
+}
+
 }  // namespace tcrl::proto

@@ -10,5 +10,7 @@
 namespace tcrl::proto {
 
 nlohmann::json to_json(const Value& v);
+// Plain JSON (no bins) as a Value, for replies that carry JSON the server keeps.
+Value from_json(const nlohmann::json& json);
 
 }  // namespace tcrl::proto

@@ -34,6 +34,7 @@ add_library(tcrl_service
   service/session.cpp
   service/session_record.cpp
   service/session_book.cpp
+  service/guards.cpp
   service/session_learning.cpp
   service/sized_state.cpp
   service/actor_streams.cpp

@@ -56,6 +56,11 @@ ActorStreams::Plan ActorStreams::plan(const StepRequest& step, Clock::time_point
                                "applied_action is the action the plant received after the previous step, and an "
                                "episode's first step has none before it: send it with the next step");
   }
+  if (!plan.starts_episode && !step.applied_action && it != streams_.end() && it->second.fallback_pending) {
+    throw proto::ProtocolError(proto::code::kBadField,
+                               "applied_action is missing: the previous reply was a fallback, so the plant's own "
+                               "controller acted, and this step must say what it applied");
+  }
   if (!plan.starts_episode && !step.reward) {
     throw proto::ProtocolError(proto::code::kBadField,
                                "reward is missing: a step that does not start an episode carries the previous "
@@ -70,6 +75,7 @@ StreamStep ActorStreams::advance(const StepRequest& step, Clock::time_point now)
   stream.last_step = now;
   StreamStep advanced;
   advanced.exploration = &stream.exploration;
+  advanced.guard = &stream.guard;
   if (!stream.connection.empty() && stream.connection != step.connection && step.reset) {
     stream.taken_over = now;
     advanced.actor_warning = "actor \"" + step.actor +
@@ -78,10 +84,12 @@ StreamStep ActorStreams::advance(const StepRequest& step, Clock::time_point now)
                              "actor= in Python)";
   }
   stream.connection = step.connection;
+  stream.fallback_pending = false;
   if (step.reset || !stream.prev_obs) {
     stream.episode_return = 0.0;
     stream.episode_length = 0;
     advanced.starts_episode = true;
+    start_episode(stream.guard);
     return advanced;
   }
   stream.episode_return += *step.reward;
@@ -89,6 +97,7 @@ StreamStep ActorStreams::advance(const StepRequest& step, Clock::time_point now)
   if (step.applied_action) advanced.proposed = stream.prev_action;
   advanced.transition = agents::RawTransition{*stream.prev_obs, step.applied_action.value_or(stream.prev_action),
                                               *step.reward, step.obs, step.terminated, step.truncated};
+  note_applied(stream.guard, advanced.transition->action);
   if (step.terminated || step.truncated) {
     advanced.episode_end = EpisodeEnd{stream.episode_return, stream.episode_length, step.actor};
     stream.prev_obs.reset();
@@ -96,10 +105,14 @@ StreamStep ActorStreams::advance(const StepRequest& step, Clock::time_point now)
   return advanced;
 }
 
-StepOutcome ActorStreams::finish(StepRequest step, const StreamStep& advanced, std::optional<agents::Action> action) {
+StepOutcome ActorStreams::finish(StepRequest step, const StreamStep& advanced, std::optional<agents::Action> action,
+                                 StepOutcome outcome_flags) {
   ActorStream& stream = streams_.at(step.actor);
   StepOutcome outcome;
   outcome.actor_warning = advanced.actor_warning;
+  outcome.fallback = outcome_flags.fallback && action.has_value();
+  outcome.guarded = outcome_flags.guarded && action.has_value();
+  stream.fallback_pending = outcome.fallback;
   if (advanced.episode_end) {
     outcome.episode_return = advanced.episode_end->episode_return;
     outcome.episode_length = advanced.episode_end->length;

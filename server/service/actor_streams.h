@@ -26,6 +26,7 @@
 #include "agents/action.h"
 #include "agents/policy.h"
 #include "agents/scaled_feed.h"
+#include "service/guards.h"
 
 namespace tcrl::service {
 
@@ -63,6 +64,7 @@ struct StreamStep {
   std::optional<agents::RawTransition> transition;  // when it does not start an episode
   std::optional<EpisodeEnd> episode_end;            // with the transition that ends one
   agents::ExplorationState* exploration = nullptr;  // the stream's, valid until finish()
+  GuardState* guard = nullptr;                      // the stream's guard-rail state, valid until finish()
   std::string actor_warning;                        // the step took the stream over from another connection
   std::optional<agents::Action> proposed;           // with an applied action: what the session had proposed
   bool needs_action() const { return !episode_end; }
@@ -74,6 +76,8 @@ struct StepOutcome {
   std::optional<double> episode_return;  // with episode_length, when it ended the episode
   std::int64_t episode_length = 0;
   std::string actor_warning;  // the step took the stream over from another connection
+  bool fallback = false;      // the plant's own controller acts: the next step says what it applied
+  bool guarded = false;       // the action was brought inside the session's limits
 };
 
 // One env process's stream: what its next step needs to form a transition.
@@ -81,6 +85,8 @@ struct ActorStream {
   std::optional<std::vector<double>> prev_obs;  // raw; none between episodes
   agents::Action prev_action;
   agents::ExplorationState exploration;
+  GuardState guard;
+  bool fallback_pending = false;  // the last reply was a fallback: the next step must carry applied_action
   double episode_return = 0.0;
   std::int64_t episode_length = 0;
   // The last step that carried a seq, and what it answered.
@@ -103,8 +109,8 @@ class ActorStreams {
   };
   // Throws proto::ProtocolError (bad_field) for a step that does not follow its stream's
   // last one (seq), lacks the reward it owes, carries an applied action on an episode's
-  // first step (there was no action before it), or comes from another connection than
-  // the stream's without continuing it (see above).
+  // first step (there was no action before it) or lacks the one a fallback asked for, or
+  // comes from another connection than the stream's without continuing it (see above).
   Plan plan(const StepRequest& step, Clock::time_point now) const;
 
   // A planned step, in two halves around the session's learning and acting (Session::step).
@@ -112,7 +118,9 @@ class ActorStreams {
   // transition from the previous step and adds the reward to the episode's. finish() keeps
   // the action the session chose (none when the episode ended) and returns the answer.
   StreamStep advance(const StepRequest& step, Clock::time_point now);
-  StepOutcome finish(StepRequest step, const StreamStep& advanced, std::optional<agents::Action> action);
+  // outcome_flags carries the guards' verdict (fallback, guarded) into the answer.
+  StepOutcome finish(StepRequest step, const StreamStep& advanced, std::optional<agents::Action> action,
+                     StepOutcome outcome_flags = {});
 
   // Drops the streams whose last step is more than idle before now; returns their names.
   std::vector<std::string> expire_idle(Clock::duration idle, Clock::time_point now);

@@ -60,6 +60,12 @@ class SessionCollector : public prometheus::Collectable {
                           MetricType::Counter);
     FamilyBuilder agreed("tcrl_applied_action_agreed_total",
                          "Of those, the ones the session's own proposal agreed with", MetricType::Counter);
+    FamilyBuilder clipped("tcrl_guard_clipped_total", "Steps whose continuous action the guard rails brought inside a limit",
+                          MetricType::Counter);
+    FamilyBuilder held("tcrl_guard_held_total", "Discrete changes the guard rails held back or limited",
+                       MetricType::Counter);
+    FamilyBuilder fallback_steps("tcrl_fallback_steps_total",
+                                 "Steps answered fallback: the plant's own controller acted", MetricType::Counter);
     FamilyBuilder episodes("tcrl_episodes_total", "Episodes the session's actors finished", MetricType::Counter);
     FamilyBuilder last_return("tcrl_episode_return", "Return of the session's last finished episode",
                               MetricType::Gauge);
@@ -97,6 +103,9 @@ class SessionCollector : public prometheus::Collectable {
       episodes.add(static_cast<double>(status.episodes.episodes), labels);
       applied.add(static_cast<double>(status.applied_actions.steps), labels);
       agreed.add(static_cast<double>(status.applied_actions.agreed), labels);
+      clipped.add(static_cast<double>(status.guard_counts.clipped), labels);
+      held.add(static_cast<double>(status.guard_counts.held), labels);
+      fallback_steps.add(static_cast<double>(status.guard_counts.fallback_steps), labels);
       if (status.episodes.last_return) last_return.add(*status.episodes.last_return, labels);
       if (status.episodes.mean_return_100) mean_return.add(*status.episodes.mean_return_100, labels);
       td_loss.add(status.learner.smoothed_td_loss, labels);
@@ -117,7 +126,7 @@ class SessionCollector : public prometheus::Collectable {
     virtual_memory.add(virtual_bytes);
 
     std::vector<MetricFamily> families;
-    for (FamilyBuilder* f : {&sessions, &streams, &env_steps, &gradient_steps, &episodes, &applied, &agreed, &last_return, &mean_return,
+    for (FamilyBuilder* f : {&sessions, &streams, &env_steps, &gradient_steps, &episodes, &applied, &agreed, &clipped, &held, &fallback_steps, &last_return, &mean_return,
                              &td_loss, &tc_loss, &target_updates, &skipped, &replay, &learning, &lag, &checkpoint_age,
                              &resident, &virtual_memory}) {
       families.push_back(std::move(f->family));

@@ -7,6 +7,7 @@
 #include "agents/live_settings.h"
 #include "proto/error.h"
 #include "proto/fields.h"
+#include "proto/utf8.h"
 
 namespace tcrl::service {
 namespace {
@@ -84,6 +85,7 @@ std::size_t Session::memory_bytes() const {
 
 StepOutcome Session::step(StepRequest step, Clock::time_point now) {
   StreamStep advanced = streams_.advance(step, now);
+  GuardState& guard_state = *advanced.guard;
   if (advanced.starts_episode) {
     learning_.begin_episode(step.obs, *advanced.exploration);
   } else {
@@ -93,8 +95,53 @@ StepOutcome Session::step(StepRequest step, Clock::time_point now) {
     }
   }
   std::optional<agents::Action> action;
-  if (advanced.needs_action()) action = learning_.act(step.obs, step.explore, *advanced.exploration);
-  return streams_.finish(std::move(step), advanced, std::move(action));
+  StepOutcome verdict;
+  if (advanced.needs_action()) {
+    const GuardConfig limits = guards();
+    action = learning_.act(step.obs, step.explore, *advanced.exploration);
+    if (!limits.empty()) {
+      GuardDecision decision = guard(limits, guard_state, step.obs, std::move(*action));
+      book_.count_guard(decision);
+      if (decision.entered_fallback) log_fallback(step.actor, decision.why, now);
+      verdict.fallback = decision.fallback;
+      verdict.guarded = decision.clipped || decision.held || decision.limited;
+      action = std::move(decision.action);
+    }
+  }
+  return streams_.finish(std::move(step), advanced, std::move(action), verdict);
+}
+
+void Session::log_fallback(const std::string& actor, const std::string& why, Clock::time_point now) {
+  constexpr auto kLogEvery = std::chrono::seconds(10);
+  if (now - last_guard_log_ < kLogEvery) {
+    ++unlogged_fallbacks_;
+    return;
+  }
+  spdlog::warn("session {}: actor \"{}\": {}: the plant's own controller takes over (fallback){}", info_.id,
+               proto::clip(actor, 128), why,
+               unlogged_fallbacks_ > 0 ? " (" + std::to_string(unlogged_fallbacks_) + " more fallbacks since the last line)" : "");
+  last_guard_log_ = now;
+  unlogged_fallbacks_ = 0;
+}
+
+GuardConfig Session::guards() const {
+  std::lock_guard lock(config_mutex_);
+  return guards_;
+}
+
+void Session::set_guards(GuardConfig guards) {
+  std::lock_guard lock(config_mutex_);
+  guards_ = std::move(guards);
+}
+
+ConfigChange Session::configure_guards(GuardConfig guards, const std::string& client_name) {
+  const std::string before = guards_json(this->guards()).dump(), after = guards_json(guards).dump();
+  set_guards(std::move(guards));
+  ConfigChange change{unix_now(), learning_.env_steps(), client_name, {{"guards", before, after}}};
+  book_.record_config_change(change);
+  spdlog::info("session {} guard rails set at {} env steps{}: {} -> {}", info_.id, change.env_steps,
+               client_name.empty() ? "" : " by " + client_name, before, after);
+  return change;
 }
 
 std::vector<agents::Action> Session::act_batch(const std::vector<double>& rows, std::size_t n_rows,
@@ -124,6 +171,7 @@ SessionStatus Session::status() const {
   status.checkpoint = book_.checkpoint_status();
   status.actors = streams_.size();
   status.applied_actions = book_.applied_actions();
+  status.guard_counts = book_.guard_counts();
   return status;
 }
 
@@ -178,11 +226,15 @@ SessionSnapshot Session::snapshot() {
   SessionRecord record;
   record.info = info_;
   record.effective_config = effective_config();
+  record.guards = guards_json(guards());
   LearningSnapshot learned = learning_.snapshot(pause, record);
   return {record_json(record), std::move(learned.state), learned.env_steps, learned.gradient_steps};
 }
 
-void Session::load_state(nn::StateReader& in, const SessionRecord& record) { learning_.load_state(in, record); }
+void Session::load_state(nn::StateReader& in, const SessionRecord& record) {
+  learning_.load_state(in, record);
+  set_guards(parse_guards(record.guards, info_.spec.obs_dim, info_.spec.action));
+}
 
 void Session::record_checkpoint(const SessionSnapshot& snapshot, const std::string& path) {
   book_.record_checkpoint(std::chrono::system_clock::now(), snapshot.env_steps, snapshot.gradient_steps, path);

@@ -52,6 +52,7 @@ struct SessionStatus {
   std::size_t pending = 0;  // transitions the learner has not taken yet
   CheckpointStatus checkpoint;
   AppliedActions applied_actions;
+  GuardCounts guard_counts;
 };
 
 class Session {
@@ -81,6 +82,11 @@ class Session {
   // exploration at once; the change is logged and kept (the book's config_changes(),
   // checkpoints).
   ConfigChange configure(const agents::Settings& changes, const std::string& client_name);
+  // The guard rails (service/guards.h): set at create; replaced by configure, which logs
+  // and keeps the change like a setting's (name "guards", the old and new as JSON).
+  GuardConfig guards() const;
+  void set_guards(GuardConfig guards);
+  ConfigChange configure_guards(GuardConfig guards, const std::string& client_name);
   // What configure checks first, changing nothing: the names (agents::check_live_settings)
   // and the values on top of the current config. Throws agents::ConfigError. Any thread.
   void check_configure(const agents::Settings& changes) const;
@@ -164,8 +170,12 @@ class Session {
 
  private:
   SessionInfo info_;
-  mutable std::mutex config_mutex_;  // effective_config_
+  mutable std::mutex config_mutex_;  // effective_config_, guards_
   EffectiveConfig effective_config_;
+  GuardConfig guards_;
+  void log_fallback(const std::string& actor, const std::string& why, Clock::time_point now);
+  Clock::time_point last_guard_log_{};  // network thread: the fallback's log lines are rate-limited
+  int unlogged_fallbacks_ = 0;
   std::size_t memory_bytes_;
   SessionBook book_;
   SessionLearning learning_;  // records episodes in book_

@@ -107,10 +107,24 @@ AppliedActions SessionBook::applied_actions() const {
   return applied_actions_;
 }
 
+void SessionBook::count_guard(const GuardDecision& d) {
+  std::lock_guard lock(mutex_);
+  if (d.clipped) ++guard_counts_.clipped;
+  if (d.held || d.limited) ++guard_counts_.held;
+  if (d.fallback) ++guard_counts_.fallback_steps;
+  if (d.entered_fallback) ++guard_counts_.fallbacks;
+}
+
+GuardCounts SessionBook::guard_counts() const {
+  std::lock_guard lock(mutex_);
+  return guard_counts_;
+}
+
 void SessionBook::fill(SessionRecord& record) const {
   std::lock_guard lock(mutex_);
   record.episodes = episodes_;
   record.applied_actions = applied_actions_;
+  record.guard_counts = guard_counts_;
   record.history = history_;
   record.configured = config_changes_;
   record.created_at = created_at_.load();
@@ -123,6 +137,7 @@ void SessionBook::restore(const SessionRecord& record) {
   history_ = record.history;
   config_changes_ = record.configured;
   applied_actions_ = record.applied_actions;
+  guard_counts_ = record.guard_counts;
   created_at_ = record.created_at;
   last_active_at_ = record.last_active_at;
 }

@@ -73,6 +73,9 @@ class SessionBook {
   // A transition learned with the plant's applied action; agreed: the session had proposed it.
   void count_applied_action(bool agreed);
   AppliedActions applied_actions() const;
+  // What the guard rails did on a step.
+  void count_guard(const GuardDecision& decision);
+  GuardCounts guard_counts() const;
 
   void record_config_change(ConfigChange change);
   std::vector<ConfigChange> config_changes() const;
@@ -102,6 +105,7 @@ class SessionBook {
   std::deque<EpisodeRecord> history_;
   std::deque<ConfigChange> config_changes_;
   AppliedActions applied_actions_;
+  GuardCounts guard_counts_;
   StepRates rates_;
   CheckpointStatus checkpoint_;
   std::atomic<double> created_at_;

@@ -76,6 +76,12 @@ std::string record_json(const SessionRecord& record) {
                       {"history", history},
                       {"configured", configured}};
   if (record.smoothed_losses) json["smoothed_losses"] = {record.smoothed_losses->first, record.smoothed_losses->second};
+  if (!record.guards.empty()) json["guards"] = record.guards;
+  const GuardCounts& g = record.guard_counts;
+  if (g.clipped > 0 || g.held > 0 || g.fallback_steps > 0) {
+    json["guard_counts"] = {{"clipped", g.clipped}, {"held", g.held}, {"fallback_steps", g.fallback_steps},
+                            {"fallbacks", g.fallbacks}};
+  }
   if (record.applied_actions.steps > 0) {
     json["applied_actions"] = {{"steps", record.applied_actions.steps}, {"agreed", record.applied_actions.agreed}};
   }
@@ -123,6 +129,22 @@ SessionRecord parse_record(const std::string& metadata) {
     const AppliedActions& a = record.applied_actions;
     if (a.steps < 0 || a.agreed < 0 || a.agreed > a.steps || a.steps > record.env_steps) {
       throw std::runtime_error("the checkpoint's applied-action counts are impossible");
+    }
+  }
+  if (const auto guards = meta.find("guards"); guards != meta.end()) {
+    try {
+      parse_guards(*guards, info.spec.obs_dim, info.spec.action);  // checked here; the session reads them again
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string("the checkpoint's guard rails do not fit the session: ") + e.what());
+    }
+    record.guards = *guards;
+  }
+  if (const auto counts = meta.find("guard_counts"); counts != meta.end()) {
+    GuardCounts& g = record.guard_counts;
+    g = {counts->at("clipped").get<std::int64_t>(), counts->at("held").get<std::int64_t>(),
+         counts->at("fallback_steps").get<std::int64_t>(), counts->at("fallbacks").get<std::int64_t>()};
+    if (g.clipped < 0 || g.held < 0 || g.fallback_steps < 0 || g.fallbacks < 0 || g.fallbacks > g.fallback_steps) {
+      throw std::runtime_error("the checkpoint's guard counts are impossible");
     }
   }
   if (record.configured.size() > kMaxKeptConfigChanges) {

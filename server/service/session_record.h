@@ -11,7 +11,10 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "agents/agent_factory.h"
+#include "service/guards.h"
 #include "agents/state_formats.h"
 
 namespace tcrl::service {
@@ -86,6 +89,8 @@ struct SessionRecord {
   // written before tcrl 1.0.
   std::optional<std::pair<double, double>> smoothed_losses;
   AppliedActions applied_actions;  // zeros in a checkpoint written before tcrl 1.0
+  nlohmann::json guards = nlohmann::json::object();  // the guard rails (service/guards.h); none before 1.0
+  GuardCounts guard_counts;
 };
 
 // The metadata of format kCheckpointFormat.

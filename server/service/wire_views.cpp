@@ -102,6 +102,8 @@ Map step_reply(const StepOutcome& outcome, bool repeated) {
     reply.emplace_back("episode_length", outcome.episode_length);
   }
   reply.emplace_back("action", outcome.action ? action_value(*outcome.action) : Value());
+  if (outcome.fallback) reply.emplace_back("fallback", true);
+  if (outcome.guarded) reply.emplace_back("guarded", true);
   if (repeated) reply.emplace_back("repeated", true);
   if (!outcome.actor_warning.empty()) reply.emplace_back("actor_warning", outcome.actor_warning);
   return reply;

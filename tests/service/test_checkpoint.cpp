@@ -322,3 +322,29 @@ TEST_CASE("save without a state dir is unavailable; close keeps the last state a
   CHECK_FALSE(std::filesystem::exists(kept));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("guard rails and what they did come back after a restart", "[checkpoint][integration][guards]") {
+  const auto dir = testing::fresh_state_dir("guards");
+  std::string session;
+  Value guards_before;
+  {
+    testing::TestServer server(true, dir.string());
+    clients::LazyPirateClient client(server.endpoint(), 5000, 0);
+    const proto::Map guards{{"action_low", Array{-0.5}}, {"max_change", Array{0.25}},
+                            {"safe_ranges", Array{proto::Map{{"obs", 0}, {"low", -1.0}, {"high", 1.0}}}}};
+    const Value created = client.call({{"op", "create"}, {"algo", "ddpg"}, {"obs_dim", 3},
+                                       {"action", proto::Map{{"low", Array{-2.0}}, {"high", Array{2.0}}}},
+                                       {"guards", guards}});
+    session = *created.find("session")->get_if<std::string>();
+    client.call({{"op", "step"}, {"session", session}, {"obs", Array{0.0, 0.0, 0.0}}, {"reset", true}});
+    client.call({{"op", "step"}, {"session", session}, {"obs", Array{5.0, 0.0, 0.0}}, {"reward", 0.0}});  // a fallback
+    client.call({{"op", "save"}, {"session", session}});
+    guards_before = *client.call({{"op", "stats"}, {"session", session}}).find("stats")->find("guards");
+    CHECK(*guards_before.find("fallbacks") == Value(std::int64_t{1}));
+  }
+  testing::TestServer restarted(true, dir.string());
+  REQUIRE(restarted.restored() == 1);
+  clients::LazyPirateClient client(restarted.endpoint(), 5000, 0);
+  CHECK(*client.call({{"op", "stats"}, {"session", session}}).find("stats")->find("guards") == guards_before);
+  std::filesystem::remove_all(dir);
+}

@@ -332,3 +332,56 @@ TEST_CASE("a step's applied action is learned, counted with its agreement, and a
                             {"applied_action", bad}})) == "bad_field");
   }
 }
+
+TEST_CASE("guard rails clip, hold and fall back through step, and configure replaces them",
+          "[integration][ops][guards]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  RawClient client(server.endpoint(), zmq::socket_type::dealer);
+  auto code = [](const Value& reply) { return text(at(reply, "error"), "code"); };
+  const Map action{{"n", 3}, {"low", Array{-1.0}}, {"high", Array{1.0}}};
+  CHECK(code(client.call({{"op", "create"}, {"algo", "tc-hybrid"}, {"obs_dim", 2}, {"action", action},
+                          {"guards", Map{{"action_low", Array{-2.0}}}}})) == "bad_field");
+  const std::string s = text(client.call({{"op", "create"}, {"algo", "tc-hybrid"}, {"obs_dim", 2}, {"action", action},
+                                          {"guards", Map{{"action_low", Array{-0.1}}, {"action_high", Array{0.1}},
+                                                         {"safe_ranges", Array{Map{{"obs", 0}, {"low", 0.0}, {"high", 30.0}}}},
+                                                         {"fallback_hold_steps", 1}}}}),
+                             "session");
+  auto step = [&](double temperature, Map fields) {
+    Map request{{"op", "step"}, {"session", s}, {"actor", "plant"}, {"obs", Array{temperature, 0.5}}};
+    for (auto& field : fields) request.push_back(std::move(field));
+    return client.call(std::move(request));
+  };
+  const Value first = step(22.0, {{"reset", true}});
+  CHECK(std::abs(array(at(first, "action"), "continuous")[0].number()) <= 0.1 + 1e-6);  // inside the tighter limits
+  int guarded = first.find("guarded") != nullptr;
+  for (int t = 0; t < 8; ++t) guarded += step(22.0, {{"reward", 0.0}}).find("guarded") != nullptr;
+  CHECK(guarded > 0);  // an exploring agent proposes outside ±0.1 now and then
+
+  const Value hot = step(31.0, {{"reward", 0.0}});
+  CHECK(at(hot, "fallback") == Value(true));
+  const Value missing = step(25.0, {{"reward", 0.0}});
+  CHECK(code(missing) == "bad_field");
+  CHECK_THAT(text(at(missing, "error"), "message"), Catch::Matchers::Contains("fallback"));
+  const Map incumbent{{"discrete", 2}, {"continuous", Array{-1.0}}};  // the plant's own controller, outside the guards
+  const Value hold = step(25.0, {{"reward", 0.0}, {"applied_action", incumbent}});
+  CHECK(at(hold, "fallback") == Value(true));  // back in range, and held one more step
+  const Value back = step(25.0, {{"reward", 0.0}, {"applied_action", incumbent}});
+  CHECK(back.find("fallback") == nullptr);
+  guarded += back.find("guarded") != nullptr;
+
+  const Value stats = at(client.call({{"op", "stats"}, {"session", s}}), "stats");
+  const Value& guards = at(stats, "guards");
+  CHECK(integer(guards, "fallback_steps") == 2);
+  CHECK(integer(guards, "fallbacks") == 1);
+  CHECK(integer(guards, "clipped") == guarded);
+  CHECK(array(at(guards, "config"), "action_low").size() == 1);
+  CHECK(integer(at(stats, "applied_actions"), "steps") == 2);
+
+  const Value configured = client.call({{"op", "configure"}, {"session", s}, {"guards", Map{{"max_change", Array{0.5}}}}});
+  REQUIRE(configured.find("error") == nullptr);
+  const Value after = at(client.call({{"op", "stats"}, {"session", s}}), "stats");
+  CHECK(at(at(after, "guards"), "config").find("action_low") == nullptr);  // replaced whole
+  CHECK(text(array(array(after, "configured").back(), "changes")[0], "name") == "guards");
+  CHECK(code(client.call({{"op", "configure"}, {"session", s}, {"guards", Map{{"max_change", Array{0.0}}}}})) == "bad_field");
+  CHECK(code(client.call({{"op", "configure"}, {"session", s}, {"guards", Map{}}, {"settings", Map{}}})) == "bad_field");
+}

@@ -7,6 +7,7 @@
 #include "agents/settings.h"
 #include "proto/error.h"
 #include "proto/fields.h"
+#include "proto/value_json.h"
 #include "service/policy_export.h"
 #include "service/wire_views.h"
 
@@ -15,6 +16,20 @@ namespace tcrl::service::ops {
 using proto::Array;
 using proto::Map;
 using proto::Value;
+
+namespace {
+
+// A request's guards map, read and checked against the session's shapes.
+GuardConfig guards_field(const Value& v, const agents::AgentSpec& spec) {
+  if (v.get_if<Map>() == nullptr) throw proto::ProtocolError(proto::code::kBadField, "guards must be a map");
+  try {
+    return parse_guards(proto::to_json(v), spec.obs_dim, spec.action);
+  } catch (const std::invalid_argument& e) {
+    throw proto::ProtocolError(proto::code::kBadField, e.what());
+  }
+}
+
+}  // namespace
 
 OpResult create(OpContext& context, Request& request) {
   const Value& body = request.body;
@@ -34,7 +49,13 @@ OpResult create(OpContext& context, Request& request) {
     for (auto& [key, value] : proto::config_map(*config)) spec.settings[key] = value;
   }
   const std::string name = proto::optional_string(body, "name").value_or("");
+  std::optional<GuardConfig> guards;
+  if (const Value* g = body.find("guards"); g && !g->is_null()) {
+    agents::validate(spec.action);  // the guards are checked against a valid space
+    guards = guards_field(*g, spec);
+  }
   const auto session = context.registry.create(name, std::move(spec), context.parked.bytes(), request.client);
+  if (guards) session->set_guards(std::move(*guards));
   spdlog::info("session {} created: {} {}{}", session->info().id, session->info().spec.algo, name,
                context.access.curve() ? " for client " + context.access.name_of(request.client) : "");
   return Map{{"session", session->info().id}};
@@ -60,13 +81,25 @@ OpResult list(OpContext& context, Request& request) {
 
 OpResult configure(OpContext& context, Request& request) {
   const Value* settings = request.body.find("settings");
-  if (settings == nullptr) {
+  const Value* guards_value = request.body.find("guards");
+  const std::shared_ptr<Session> session = request.session;
+  if (guards_value != nullptr && settings == nullptr) {  // guard rails alone
+    GuardConfig guards = guards_field(*guards_value, session->info().spec);
+    auto apply = [session, guards, client = context.access.name_of(request.client)]() {
+      Map fields = config_change_fields(session->configure_guards(guards, client));
+      fields.insert(fields.begin(), {"session", session->info().id});
+      fields.emplace_back("learning", session->published_stats().agent.learning);
+      return fields;
+    };
+    return context.durability.change(request, std::move(apply));
+  }
+  if (settings == nullptr || guards_value != nullptr) {
     throw proto::ProtocolError(proto::code::kBadField,
-                               "configure needs settings: a map of live settings, e.g. {\"lr\": 0.0005, \"learning\": false}");
+                               "configure needs settings (a map of live settings, e.g. {\"lr\": 0.0005, \"learning\": "
+                               "false}) or guards (the guard rails), one per request");
   }
   agents::Settings changes;
   for (auto& [key, value] : proto::config_map(*settings, "settings")) changes[key] = value;
-  const std::shared_ptr<Session> session = request.session;
   session->check_configure(changes);  // a bad one is told at once, not after the writer's queue
   auto apply = [session, changes, client = context.access.name_of(request.client)]() {
     const ConfigChange change = session->configure(changes, client);

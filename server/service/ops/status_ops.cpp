@@ -5,6 +5,7 @@
 #include "agents/agent_factory.h"
 #include "proto/error.h"
 #include "proto/fields.h"
+#include "proto/value_json.h"
 #include "service/wire_views.h"
 
 namespace tcrl::service::ops {
@@ -88,6 +89,12 @@ OpResult stats(OpContext& context, Request& request) {
   stats.emplace_back("actors", static_cast<std::int64_t>(status.actors));
   stats.emplace_back("applied_actions", Map{{"steps", status.applied_actions.steps},
                                             {"agreed", status.applied_actions.agreed}});
+  const GuardCounts& guarded = status.guard_counts;
+  stats.emplace_back("guards", Map{{"config", proto::from_json(guards_json(session->guards()))},
+                                   {"clipped", guarded.clipped},
+                                   {"held", guarded.held},
+                                   {"fallback_steps", guarded.fallback_steps},
+                                   {"fallbacks", guarded.fallbacks}});
   stats.emplace_back("pending_transitions", static_cast<std::int64_t>(status.pending));
   add_description(stats, *session);
   if (context.access.curve()) stats.emplace_back("owner", context.access.name_of(session->info().owner));
