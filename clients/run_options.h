@@ -37,6 +37,7 @@ struct RunOptions {
   bool baseline = false;                    // run the env's rule-based controller, no learning
   std::string trace;                        // a CSV file of every greedy evaluation step; empty: none
   bool residual = false;                    // learn a correction to the incumbent (clients/residual.h)
+  std::string guards_file;                  // env clients: a JSON file of guard rails sent at create (PROTOCOL.md)
   bool shadow = false;                      // the incumbent drives the plant; the session learns from it (clients/shadow.h)
   std::vector<double> rule;                 // the tunable rule's parameters; empty: the simple baseline
   int keep_best_every = 0;                  // tcrl-train: validate every this many training episodes; 0: never

@@ -51,6 +51,10 @@ int env_client_main(int argc, char** argv, const EnvClient& client_spec) {
   add_run_flags(app, options, false);
   app.add_option("--session", session, "join this existing session as one more actor stream");
   app.add_flag("--create-only", create_only, "create a session, print its id and exit");
+  app.add_option("--guards", options.guards_file,
+                 "a JSON file of guard rails for the new session (action limits, safe observation ranges; "
+                 "proto/PROTOCOL.md): on a fallback the client applies the plant's incumbent controller")
+      ->check(CLI::ExistingFile);
   app.add_flag("--shadow", options.shadow,
                "shadow mode: the plant's incumbent controller (the rule of --rule, else the env's simple baseline) "
                "drives the plant, and the session learns from its actions (sent as applied_action); the greedy "
@@ -99,8 +103,15 @@ int env_client_main(int argc, char** argv, const EnvClient& client_spec) {
       std::cout << session << std::endl;
       return 0;
     }
-    const auto controller =
-        with_shadow(options, with_residual(options, std::make_unique<ServerController>(client, session, actor)));
+    std::optional<envs::Incumbent> fallback;  // the plant's incumbent, for a guard rail's fallback
+    if (!options.residual) {
+      try {
+        fallback = incumbent_of(options);
+      } catch (const std::invalid_argument&) {  // an env without one: a fallback reply stops the run
+      }
+    }
+    const auto controller = with_shadow(
+        options, with_residual(options, std::make_unique<ServerController>(client, session, actor, std::move(fallback))));
     ProgressLine progress(std::cerr, !options.quiet);
     const auto summary = run_episodes(options, *controller, [&](const nlohmann::json& episode, double steps_per_s) {
       if (options.json) std::cout << episode.dump() << '\n';

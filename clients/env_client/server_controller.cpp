@@ -2,6 +2,7 @@
 
 #include "clients/residual.h"
 
+#include <fstream>
 #include <iostream>
 #include <utility>
 
@@ -78,8 +79,23 @@ Value setting_value(const agents::SettingValue& s) {
 
 }  // namespace
 
-ServerController::ServerController(LazyPirateClient& client, std::string session, std::string actor)
-    : client_(client), session_(std::move(session)), actor_(std::move(actor)) {}
+ServerController::ServerController(LazyPirateClient& client, std::string session, std::string actor,
+                                   std::optional<envs::Incumbent> fallback)
+    : client_(client), session_(std::move(session)), actor_(std::move(actor)), fallback_(std::move(fallback)) {}
+
+envs::EnvAction ServerController::answer(const Value& reply, const std::vector<double>& obs) {
+  envs::EnvAction action = to_env_action(field(reply, "action"));
+  const Value* fallback = reply.find("fallback");
+  if (fallback == nullptr || fallback->get_if<bool>() == nullptr || !*fallback->get_if<bool>()) return action;
+  if (!fallback_) {
+    throw std::runtime_error("session " + session_ + " answered fallback (an observation left its guard rails' safe "
+                             "range), and this client has no incumbent controller to apply");
+  }
+  ++fallback_steps_;
+  envs::EnvAction incumbent = (*fallback_)(obs);
+  applied_ = incumbent;  // the next step tells the session what the plant received
+  return incumbent;
+}
 
 envs::EnvAction ServerController::begin_episode(const std::vector<double>& obs) {
   const Value reply = client_.call(
@@ -89,7 +105,7 @@ envs::EnvAction ServerController::begin_episode(const std::vector<double>& obs) 
   if (const Value* warning = reply.find("actor_warning"); warning && warning->get_if<std::string>()) {
     std::cerr << "warning: " << *warning->get_if<std::string>() << '\n';
   }
-  return to_env_action(field(reply, "action"));
+  return answer(reply, obs);
 }
 
 std::optional<envs::EnvAction> ServerController::step(const std::vector<double>& obs, double reward,
@@ -99,9 +115,8 @@ std::optional<envs::EnvAction> ServerController::step(const std::vector<double>&
               {"truncated", truncated}, {"seq", next_seq_++}};
   if (applied_) request.emplace_back("applied_action", action_value(*std::exchange(applied_, std::nullopt)));
   const Value reply = client_.call(std::move(request));
-  const Value& action = field(reply, "action");
-  if (action.is_null()) return std::nullopt;
-  return to_env_action(action);
+  if (field(reply, "action").is_null()) return std::nullopt;
+  return answer(reply, obs);
 }
 
 envs::EnvAction ServerController::greedy(const std::vector<double>& obs) {
@@ -122,6 +137,8 @@ nlohmann::json ServerController::summary_fields() {
           {"session_env_steps", stats["env_steps"]},
           {"session_episodes", stats["episodes"]},
           {"applied_actions", stats["applied_actions"]},
+          {"guards", stats["guards"]},
+          {"fallback_steps", fallback_steps_},
           {"retries", client_.retries_used()}};
 }
 
@@ -139,13 +156,24 @@ std::string create_session(LazyPirateClient& client, const RunOptions& options,
   }
   Map config;
   for (const auto& [key, value] : settings) config.emplace_back(key, setting_value(value));
+  std::optional<Value> guards;
+  if (!options.guards_file.empty()) {
+    std::ifstream in(options.guards_file);
+    if (!in) throw std::runtime_error("cannot read the guards file " + options.guards_file);
+    try {
+      guards = proto::from_json(nlohmann::json::parse(in));
+    } catch (const nlohmann::json::exception& e) {
+      throw std::runtime_error("the guards file " + options.guards_file + " is not valid JSON: " + e.what());
+    }
+  }
   const Value reply = client.call({{"op", "create"},
                                    {"algo", options.algo},
                                    {"obs_dim", spec.obs_dim},
                                    {"action", std::move(action)},
                                    {"seed", static_cast<std::int64_t>(options.seed)},
                                    {"config", std::move(config)},
-                                   {"name", options.env + "-" + options.algo + "-seed" + std::to_string(options.seed)}});
+                                   {"name", options.env + "-" + options.algo + "-seed" + std::to_string(options.seed)},
+                                   {"guards", guards ? std::move(*guards) : Value()}});
   const auto* id = field(reply, "session").get_if<std::string>();
   if (id == nullptr) throw std::runtime_error("server reply's session is not a string");
   return *id;

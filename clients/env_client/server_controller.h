@@ -8,12 +8,16 @@
 
 #include "clients/episode_runner.h"
 #include "clients/net/lazy_pirate_client.h"
+#include "envs/incumbent.h"
 
 namespace tcrl::clients {
 
 class ServerController final : public Controller {
  public:
-  ServerController(LazyPirateClient& client, std::string session, std::string actor);
+  // fallback is the plant's incumbent, applied when a step's reply says "fallback" (the
+  // session's guard rails); without one such a reply stops the run with an error.
+  ServerController(LazyPirateClient& client, std::string session, std::string actor,
+                   std::optional<envs::Incumbent> fallback = std::nullopt);
 
   envs::EnvAction begin_episode(const std::vector<double>& obs) override;
   std::optional<envs::EnvAction> step(const std::vector<double>& obs, double reward, bool terminated,
@@ -24,15 +28,20 @@ class ServerController final : public Controller {
   void apply_instead(const envs::EnvAction& action) override { applied_ = action; }
 
  private:
+  // A reply's action, or on a fallback the incumbent's (then sent as the next applied_action).
+  envs::EnvAction answer(const proto::Value& reply, const std::vector<double>& obs);
+
   LazyPirateClient& client_;
   std::string session_;
   std::string actor_;
   std::int64_t next_seq_ = 1;
   std::optional<envs::EnvAction> applied_;
+  std::optional<envs::Incumbent> fallback_;
+  std::int64_t fallback_steps_ = 0;
 };
 
-// Creates a session for the env (algo, obs_dim, action space, seed, settings as config;
-// with --residual, the residual space: clients/residual.h)
+// Creates a session for the env (algo, obs_dim, action space, seed, settings as config,
+// the --guards file's guard rails; with --residual, the residual space: clients/residual.h)
 // and returns its id. Throws ServerError / ServerUnavailable.
 std::string create_session(LazyPirateClient& client, const RunOptions& options,
                            const agents::Settings& settings);

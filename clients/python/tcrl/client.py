@@ -83,7 +83,7 @@ class Client:
             self.hello()
         return self._limits
 
-    def create_session(self, algo, obs_dim, action, config=None, seed=None, name=None, preset=None):
+    def create_session(self, algo, obs_dim, action, config=None, seed=None, name=None, preset=None, guards=None):
         """Creates a learning session and returns its Session.
 
         ``algo`` is ``tc-dqn``, ``dqn``, ``tc-ddpg`` or ``ddpg``; ``obs_dim`` the observation
@@ -93,7 +93,11 @@ class Client:
         agent (default 0); ``name`` labels it in ``list``; ``preset`` names settings to start
         from, beneath ``config``: ``tcrl`` (the defaults), ``paper`` or ``building-15min``
         (15-minute control steps: gamma 0.95 for a discrete choice, 0.99 and twin critics for
-        continuous settings, running input scaling). Raises tcrl.BadField for an
+        continuous settings, running input scaling). ``guards`` are guard rails for a live
+        plant (proto/PROTOCOL.md, "Guard rails and the fallback"): ``action_low``,
+        ``action_high``, ``max_change``, ``discrete_low``, ``discrete_high``,
+        ``min_steps_between_changes``, ``safe_ranges`` (a list of ``{"obs": i, "low": a,
+        "high": b}``) and ``fallback_hold_steps``. Raises tcrl.BadField for an
         invalid field or setting (the message names it) and tcrl.LimitExceeded when the
         server is full. A ``create`` retried after a timeout may leave an unused session.
         """
@@ -106,6 +110,8 @@ class Client:
             request["name"] = name
         if preset is not None:
             request["preset"] = preset
+        if guards is not None:
+            request["guards"] = dict(guards)
         session_id = wire.reply_field(self.request("create", **request), "create", "session", str)
         return Session(self, session_id, algo=algo, obs_dim=obs_dim, name=name, owned=True)
 

@@ -45,7 +45,7 @@ def _env_step(env, action):
 
 
 def train(session, env, steps, seed=None, actor=None, explore=True, until=None, progress=True, stream=None,
-          shadow=None):
+          shadow=None, fallback=None):
     """Trains ``session`` on ``env`` for ``steps`` env steps through the server's ``step``
     op: every step sends the observation and reward, and the reply's action drives the
     next one. Returns a RunResult with every finished episode's return.
@@ -59,7 +59,10 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
     ``shadow(obs) -> action`` is shadow mode: that controller (the plant's incumbent)
     drives ``env``, and each step sends its action as the next step's ``applied_action``,
     so the session learns from what the incumbent did while its own proposals are only
-    compared (``session.stats()["applied_actions"]``).
+    compared (``session.stats()["applied_actions"]``). ``fallback(obs) -> action`` is the
+    plant's own controller for the session's guard rails: on a step the server answers
+    "fallback" it drives ``env`` instead, and the session is told what it applied. A
+    fallback reply without ``fallback`` (or ``shadow``) raises RuntimeError.
     """
     if not (isinstance(steps, int) and steps >= 1):
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
@@ -71,6 +74,11 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
     episode_return, episode_length = 0.0, 0
     while result.steps < steps:
         applied = shadow(obs) if shadow is not None else None
+        if applied is None and reply.fallback:
+            if fallback is None:
+                raise RuntimeError(f"session {session.id} answered fallback (an observation left its safe range) "
+                                   "and train() was given no fallback controller")
+            applied = fallback(obs)
         obs, reward, terminated, truncated = _env_step(env, reply.action if applied is None else applied)
         result.steps += 1
         episode_return += reward

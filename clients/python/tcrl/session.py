@@ -29,13 +29,18 @@ class StepReply:
     stream's sum of rewards and its step count. ``repeated`` is true when the server had
     already applied this step (a retry) and answered it again without learning twice.
     ``input_warning`` is what the server said of the inputs on this step, if anything
-    (also raised as an InputWarning).
+    (also raised as an InputWarning). ``fallback`` is true when the session's guard rails
+    hand this step to the plant's own controller (an observation is outside its safe
+    range): apply the incumbent's action and send it as the next step's
+    ``applied_action``. ``guarded`` is true when the guard rails changed the action.
     """
     action: Any
     episode_return: Optional[float] = None
     episode_length: Optional[int] = None
     repeated: bool = False
     input_warning: Optional[str] = None
+    fallback: bool = False
+    guarded: bool = False
 
     @property
     def episode_ended(self):
@@ -223,7 +228,8 @@ class Session:
         said = reply.get("input_warning")
         return StepReply(action=_action_from_wire(reply.get("action")), episode_return=reply.get("episode_return"),
                          episode_length=reply.get("episode_length"), repeated=bool(reply.get("repeated", False)),
-                         input_warning=said if isinstance(said, str) else None)
+                         input_warning=said if isinstance(said, str) else None,
+                         fallback=reply.get("fallback") is True, guarded=reply.get("guarded") is True)
 
     def observe(self, transitions):
         """Learns explicit transitions, as if stepped. ``transitions`` is one map or a list
@@ -284,6 +290,11 @@ class Session:
         rule. ``.save(path)`` writes the portable file, ``.to_onnx(path)`` an ONNX model."""
         from .policy import Policy
         return Policy(wire.reply_field(self._request("export"), "export", "policy", dict))
+
+    def set_guards(self, **guards):
+        """Replaces the session's guard rails (the fields of Client.create_session's
+        ``guards``; none given: no guard rails) and returns what changed, as configure does."""
+        return self._request("configure", guards=guards)
 
     def configure(self, **settings):
         """Changes settings of the live session and returns what changed: ``changes`` (each

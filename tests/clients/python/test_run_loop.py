@@ -120,3 +120,44 @@ def test_shadow_drives_the_env_with_the_incumbent_and_the_session_learns_its_act
     applied = session.stats()["applied_actions"]
     assert applied["steps"] == 12  # every transition was learned with the applied action
     assert 0 <= applied["agreed"] <= 12
+
+
+class Thermostat:
+    """obs[0] is a temperature that the action raises (1) or lowers (0) by 1 each step."""
+
+    def __init__(self):
+        self.temperature = 20.0
+        self.actions = []
+
+    def reset(self, seed=None):
+        self.temperature = 20.0
+        return np.array([self.temperature]), {}
+
+    def step(self, action):
+        self.actions.append(int(action))
+        self.temperature += 1.0 if action == 1 else -1.0
+        return np.array([self.temperature]), -abs(self.temperature - 20.0), False, len(self.actions) % 20 == 0, {}
+
+
+def test_guard_rails_hand_steps_outside_the_safe_range_to_the_fallback(client):
+    guards = {"safe_ranges": [{"obs": 0, "low": 17.5, "high": 22.5}], "fallback_hold_steps": 1}
+    session = client.create_session("dqn", obs_dim=1, action={"n": 2}, seed=3, guards=guards)
+    env = Thermostat()
+    seen = []
+
+    def back_to_20(obs):
+        seen.append(float(obs[0]))
+        return 0 if obs[0] > 20.0 else 1
+
+    tcrl.train(session, env, steps=200, progress=False, fallback=back_to_20)
+    assert seen and all(not (17.5 <= t <= 22.5) or t in (18.0, 22.0) for t in seen)  # out, or the one hold step back in
+    stats = session.stats()
+    assert stats["guards"]["fallback_steps"] == len(seen)
+    assert stats["applied_actions"]["steps"] == len(seen)  # each one told the session what was applied
+    assert stats["guards"]["config"] == guards
+    with pytest.raises(RuntimeError, match="fallback"):
+        tcrl.train(client.create_session("dqn", obs_dim=1, action={"n": 2}, seed=3, guards=guards), Thermostat(),
+                   steps=500, progress=False)
+    changed = session.set_guards(min_steps_between_changes=2)
+    assert changed["changes"][0]["name"] == "guards"
+    assert session.stats()["guards"]["config"] == {"min_steps_between_changes": 2}
