@@ -57,10 +57,23 @@ def _inputs(stats):
     return text + ("!" if stats.get("input_warning") else "")
 
 
+def _guards(stats):
+    """What the guard rails did (clipped, held, fallback steps) and how much was learned
+    from applied actions (shadow mode, fallbacks), with how often the agent agreed."""
+    guards, applied = stats.get("guards", {}), stats.get("applied_actions", {})
+    parts = []
+    if guards.get("config") or guards.get("fallback_steps"):
+        parts.append(f"clip {guards.get('clipped', 0)} hold {guards.get('held', 0)} fallback {guards.get('fallback_steps', 0)}")
+    if applied.get("steps"):
+        parts.append(f"applied {applied['steps']} ({applied.get('agreed', 0) / applied['steps']:.0%} agreed)")
+    return "; ".join(parts)
+
+
 HEADER = ["name", "session", "algo", "env steps", "env/s", "grad/s", "mean100", "last 100 returns", "td loss",
-          "tc loss", "lag", "actors / idle", "inputs"]
+          "tc loss", "lag", "actors / idle", "inputs", "guards / applied"]
 # The columns left out first when the table is wider than the terminal, in that order.
-DROPPED_FIRST = ["session", "tc loss", "lag", "inputs", "grad/s", "last 100 returns", "td loss", "actors / idle"]
+DROPPED_FIRST = ["session", "tc loss", "lag", "inputs", "grad/s", "last 100 returns", "td loss", "actors / idle",
+                 "guards / applied"]
 
 
 def session_rows(client, now=None):
@@ -69,12 +82,12 @@ def session_rows(client, now=None):
     now = time.time() if now is None else now
     for entry in client.list():
         if entry.get("restoring"):
-            rows.append((math.inf, [entry["session"], "(restoring)"] + [""] * 11))
+            rows.append((math.inf, [entry["session"], "(restoring)"] + [""] * (len(HEADER) - 2)))
             continue
         try:
             stats = client.request("stats", session=entry["session"], last_episodes=100)["stats"]
         except Exception as e:  # closed between list and stats, say: shown, not fatal
-            rows.append((math.inf, [entry["session"], f"({e})"] + [""] * 11))
+            rows.append((math.inf, [entry["session"], f"({e})"] + [""] * (len(HEADER) - 2)))
             continue
         summary = stats.get("summary", {})
         idle = max(0.0, now - (stats.get("last_active_at") or now))
@@ -87,7 +100,7 @@ def session_rows(client, now=None):
                _number(summary.get("mean_return_100")),
                sparkline(stats.get("returns", []), width=16), _number(summary.get("td_loss"), 4),
                _number(summary.get("tc_loss"), 4), str(stats.get("pending_transitions", "")),
-               f"{stats.get('actors', '')} / {_ago(idle)}", _inputs(stats)]
+               f"{stats.get('actors', '')} / {_ago(idle)}", _inputs(stats), _guards(stats)]
         if stats.get("input_warning"):
             row.append(stats["input_warning"])  # not a column: printed under the table
         rows.append((idle, row))

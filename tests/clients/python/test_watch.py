@@ -109,3 +109,18 @@ def test_the_active_session_comes_first_an_idle_one_shows_no_rate_and_rows_fit_8
         assert table[0].split()[:4] == ["name", "algo", "env", "steps"] and "mean100" in table[0]
         wide = render("tcp://127.0.0.1:5555", rows, width=250).splitlines()[2]
         assert all(column in wide for column in HEADER)
+
+
+def test_watch_shows_what_the_guard_rails_did_and_the_applied_actions(endpoint):
+    from tcrl.watch import HEADER, session_rows
+    with tcrl.Client(endpoint) as client:
+        guarded = client.create_session(algo="dqn", obs_dim=2, action={"n": 2}, name="guarded",
+                                        guards={"safe_ranges": [{"obs": 0, "low": -1.0, "high": 1.0}]})
+        guarded.step([0.0, 0.0], reset=True)
+        assert guarded.step([5.0, 0.0], reward=0.0).fallback  # outside: the plant's controller acts
+        guarded.step([0.0, 0.0], reward=0.0, applied_action=1)
+        plain = client.create_session(algo="dqn", obs_dim=2, action={"n": 2}, name="plain")
+        drive(plain, 1)
+        cells = {row[0]: row[HEADER.index("guards / applied")] for row in session_rows(client)}
+        assert cells["guarded"].startswith("clip 0 hold 0 fallback 1; applied 1 (")
+        assert cells["plain"] == ""
