@@ -129,6 +129,11 @@ std::unique_ptr<envs::Environment> make_environment(const RunOptions& o) {
 }
 
 envs::Incumbent incumbent_of(const RunOptions& o) {
+  if (o.custom_environment) {
+    if (!o.custom_incumbent) throw std::invalid_argument(o.env + " has no incumbent controller: give one in its map ([incumbent])");
+    if (!o.rule.empty()) throw std::invalid_argument("--rule sets a bundled plant's tuned rule; " + o.env + "'s incumbent is its map's");
+    return *o.custom_incumbent;
+  }
   return envs::make_incumbent(o.env, o.rule.empty() ? std::nullopt : std::optional<std::vector<double>>(o.rule));
 }
 

@@ -46,6 +46,8 @@ struct RunOptions {
   // bundled env named by env. Its settings (the map's ranges) lie beneath the config file.
   std::function<std::unique_ptr<envs::Environment>()> custom_environment;
   agents::Settings environment_settings;
+  // The custom environment's incumbent controller, when it has one (tcrl-fmu's map).
+  std::optional<envs::Incumbent> custom_incumbent;
 };
 
 // A new environment of the run: options.custom_environment's, or the bundled env named

@@ -20,11 +20,12 @@ constexpr std::uint64_t kMaxFmiInteger = 2147483647;  // an episode seed is an f
 }  // namespace
 
 FmuEnvironment::FmuEnvironment(std::shared_ptr<FmuPackage> package, std::shared_ptr<const FmuMap> map,
-                               std::string name, FmuLogSink sink)
+                               std::string name, FmuLogSink sink, LatestReset latest)
     : package_(std::move(package)),
       map_(std::move(map)),
       reward_(map_->reward.text(), map_->where + ": reward", package_->description()),
-      sink_(std::move(sink)) {
+      sink_(std::move(sink)),
+      latest_(std::move(latest)) {
   if (map_->terminate) terminate_.emplace(map_->terminate->text(), map_->where + ": terminate", package_->description());
   spec_.name = std::move(name);
   spec_.obs_dim = static_cast<int>(map_->observation.size());
@@ -41,12 +42,26 @@ FmuEnvironment::FmuEnvironment(std::shared_ptr<FmuPackage> package, std::shared_
     for (const auto* v : terminate_->variables()) terminate_at_.push_back(slot_of(read_, v));
   }
   for (const auto* v : map_->summed) summed_at_.push_back(slot_of(read_, v));
+  if (map_->incumbent) {
+    const std::string where = map_->where + ": incumbent";
+    if (map_->incumbent->discrete) incumbent_discrete_.emplace(map_->incumbent->discrete->text(), where, package_->description());
+    for (const auto& f : map_->incumbent->continuous) incumbent_continuous_.emplace_back(f.text(), where, package_->description());
+    auto slots = [&](const SignalExpression& f) {
+      std::vector<std::size_t> at;
+      for (const auto* v : f.variables()) at.push_back(slot_of(read_, v));
+      return at;
+    };
+    if (incumbent_discrete_) incumbent_at_.push_back(slots(*incumbent_discrete_));
+    for (const auto& f : incumbent_continuous_) incumbent_at_.push_back(slots(f));
+  }
   reward_values_.resize(reward_at_.size());
   terminate_values_.resize(terminate_at_.size());
   totals_.assign(map_->summed.size(), 0.0);
 }
 
-FmuEnvironment::~FmuEnvironment() = default;
+FmuEnvironment::~FmuEnvironment() {
+  if (latest_ && *latest_ == this) *latest_ = nullptr;
+}
 
 void FmuEnvironment::start_instance() {
   if (instance_ && !broken_) {
@@ -78,6 +93,39 @@ void FmuEnvironment::start_instance() {
 void FmuEnvironment::read_signals() {
   instance_->get(read_, values_);
   obs_.assign(values_.begin(), values_.begin() + spec_.obs_dim);
+  if (map_->incumbent) evaluate_incumbent();
+}
+
+void FmuEnvironment::evaluate_incumbent() {
+  std::vector<double> inputs;
+  auto value = [&](SignalExpression& f, const std::vector<std::size_t>& at) {
+    inputs.clear();
+    for (std::size_t slot : at) inputs.push_back(values_[slot]);
+    return f.evaluate(inputs);
+  };
+  std::size_t formula = 0;
+  incumbent_ = {};
+  if (incumbent_discrete_) {
+    const double x = value(*incumbent_discrete_, incumbent_at_[formula++]);
+    const std::vector<double>& choices = map_->discrete->values;
+    std::size_t nearest = 0;
+    for (std::size_t k = 1; k < choices.size(); ++k) {
+      if (std::abs(choices[k] - x) < std::abs(choices[nearest] - x)) nearest = k;
+    }
+    incumbent_.discrete = static_cast<int>(nearest);
+  }
+  for (std::size_t i = 0; i < incumbent_continuous_.size(); ++i) {
+    const double x = value(incumbent_continuous_[i], incumbent_at_[formula++]);
+    incumbent_.continuous.push_back(std::clamp(x, map_->continuous[i].low, map_->continuous[i].high));
+  }
+}
+
+envs::EnvAction FmuEnvironment::incumbent_action() const {
+  if (!map_->incumbent) {
+    throw std::invalid_argument(map_->where + " has no [incumbent] section: give the plant's controller as formulas "
+                                "(docs/FMU.md) for --baseline, --shadow and a guard rail's fallback");
+  }
+  return incumbent_;
 }
 
 std::vector<double> FmuEnvironment::reset(std::optional<std::uint64_t> seed) {
@@ -87,6 +135,7 @@ std::vector<double> FmuEnvironment::reset(std::optional<std::uint64_t> seed) {
   } else {
     episode_seed_ = rng_() % kMaxFmiInteger;
   }
+  if (latest_) *latest_ = this;
   start_instance();
   steps_ = 0;
   std::fill(totals_.begin(), totals_.end(), 0.0);

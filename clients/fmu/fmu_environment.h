@@ -23,10 +23,17 @@
 
 namespace tcrl::fmu {
 
+class FmuEnvironment;
+// Where the environment reset last is named, so an incumbent controller, which sees only
+// the observation, can read the map's [incumbent] formulas from the FMU being run.
+using LatestReset = std::shared_ptr<const FmuEnvironment*>;
+
 class FmuEnvironment final : public envs::Environment {
  public:
-  // name is the env's name in reports; sink receives the FMU's log messages.
-  FmuEnvironment(std::shared_ptr<FmuPackage> package, std::shared_ptr<const FmuMap> map, std::string name, FmuLogSink sink);
+  // name is the env's name in reports; sink receives the FMU's log messages; latest, when
+  // given, is pointed at this env at each reset (and cleared when it goes).
+  FmuEnvironment(std::shared_ptr<FmuPackage> package, std::shared_ptr<const FmuMap> map, std::string name,
+                 FmuLogSink sink, LatestReset latest = nullptr);
   ~FmuEnvironment() override;
 
   const envs::EnvSpec& spec() const override { return spec_; }
@@ -46,16 +53,25 @@ class FmuEnvironment final : public envs::Environment {
   double time() const { return time_; }
   // The seed the current episode's instance received.
   std::uint64_t episode_seed() const { return episode_seed_; }
+  // The map's incumbent controller's action for the FMU's state after the last reset or
+  // step (its [incumbent] formulas). Throws std::invalid_argument when the map has none.
+  envs::EnvAction incumbent_action() const;
 
  private:
   void start_instance();
   void read_signals();
+  void evaluate_incumbent();
 
   std::shared_ptr<FmuPackage> package_;
   std::shared_ptr<const FmuMap> map_;
   SignalExpression reward_;                    // this env's own copies of the map's formulas
   std::optional<SignalExpression> terminate_;
+  std::optional<SignalExpression> incumbent_discrete_;
+  std::vector<SignalExpression> incumbent_continuous_;
+  std::vector<std::vector<std::size_t>> incumbent_at_;  // each incumbent formula's variables in read_
+  envs::EnvAction incumbent_;
   FmuLogSink sink_;
+  LatestReset latest_;
   envs::EnvSpec spec_;
   std::unique_ptr<FmuInstance> instance_;
   bool broken_ = false;  // the last step failed: the next episode makes a new instance

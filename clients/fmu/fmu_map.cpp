@@ -175,7 +175,7 @@ class MapReader {
 
   FmuMap read(const toml::table& root) const {
     only_keys(root, {"step", "episode_steps", "start_time", "reward", "terminate", "observation", "action",
-                     "parameters", "log", "solved_mean_return"},
+                     "parameters", "log", "solved_mean_return", "incumbent"},
               "the map");
     const double start_time = root.get("start_time") ? number(*root.get("start_time"), "start_time")
                                                      : d_.start_time.value_or(0.0);
@@ -242,9 +242,40 @@ class MapReader {
     }
     std::optional<double> solved;
     if (const toml::node* node = root.get("solved_mean_return")) solved = number(*node, "solved_mean_return");
+    std::optional<IncumbentFormulas> incumbent;
+    if (const toml::node* node = root.get("incumbent")) incumbent = incumbent_formulas(*node, chosen.has_value(), continuous.size());
     return FmuMap{where_, start_time, step, episode_steps, std::move(observed), std::move(chosen),
                   std::move(continuous), std::move(reward), std::move(terminate), std::move(starts), std::move(summed),
-                  solved};
+                  solved, std::move(incumbent)};
+  }
+
+  IncumbentFormulas incumbent_formulas(const toml::node& node, bool discrete, std::size_t continuous) const {
+    const toml::table* table = node.as_table();
+    if (table == nullptr) fail(&node, "[incumbent] must be a table: discrete = \"formula\", continuous = [\"formula\", ...]");
+    only_keys(*table, {"discrete", "continuous"}, "[incumbent]");
+    IncumbentFormulas formulas;
+    const toml::node* k = table->get("discrete");
+    if (discrete != (k != nullptr)) {
+      fail(&node, discrete ? "[incumbent] needs discrete: the action has a discrete input"
+                           : "[incumbent] has discrete, and the action has no discrete input");
+    }
+    if (k != nullptr) {
+      if (!k->is_string()) fail(k, "incumbent.discrete must be a formula (a string)");
+      formulas.discrete = expression(*k, "incumbent.discrete");
+    }
+    const toml::node* c = table->get("continuous");
+    const toml::array* list = c ? c->as_array() : nullptr;
+    if ((c != nullptr && list == nullptr) || (list ? list->size() : 0) != continuous) {
+      fail(c ? c : &node, "incumbent.continuous must list " + std::to_string(continuous) +
+                              " formulas, one per action.continuous input");
+    }
+    if (list != nullptr) {
+      for (const toml::node& f : *list) {
+        if (!f.is_string()) fail(&f, "incumbent.continuous holds formulas (strings)");
+        formulas.continuous.push_back(expression(f, "incumbent.continuous"));
+      }
+    }
+    return formulas;
   }
 
  private:

@@ -4,7 +4,7 @@
 // inputs with their ranges, or both: a hybrid session), the reward formula, an optional
 // end condition, the communication step, the episode length, parameters and start values
 // (fixed, or drawn per episode from the run's seed) and the variables whose episode sums
-// are reported. docs/FMU.md documents the format. read_fmu_map checks every name, causality,
+// are reported, and the plant's incumbent controller. docs/FMU.md documents the format. read_fmu_map checks every name, causality,
 // type and range against the FMU and throws MapError naming the file, the line and the fault.
 #pragma once
 
@@ -43,6 +43,13 @@ struct StartValue {
   double low = 0, high = 0;  // uniform: drawn per episode
 };
 
+// The plant's incumbent controller as formulas over the FMU's variables (its own outputs,
+// when the model holds its controller): for --baseline, --shadow and a guard rail's fallback.
+struct IncumbentFormulas {
+  std::optional<SignalExpression> discrete;  // the discrete input's value; the nearest listed value is chosen
+  std::vector<SignalExpression> continuous;  // one per continuous input, clamped to its range
+};
+
 struct FmuMap {
   std::string where;  // the map file's path
   double start_time = 0;
@@ -56,6 +63,7 @@ struct FmuMap {
   std::vector<StartValue> start_values;
   std::vector<const ScalarVariable*> summed;  // [log] sum: reported per episode
   std::optional<double> solved_mean_return;   // --until-solved stops at this last-10 mean
+  std::optional<IncumbentFormulas> incumbent;  // [incumbent]
 };
 
 FmuMap read_fmu_map(const std::filesystem::path& path, const ModelDescription& description);

@@ -164,9 +164,16 @@ int main(int argc, char** argv) {
     options.env = "fmu-" + package->description().model_identifier;
     options.environment_settings = map_settings(*map);
     if (map->solved_mean_return) options.solve_rule = clients::SolveRule{10, *map->solved_mean_return, false};
-    options.custom_environment = [package, map, sink, name = options.env] {
-      return std::make_unique<fmu::FmuEnvironment>(package, map, name, sink);
+    auto latest = std::make_shared<const fmu::FmuEnvironment*>(nullptr);
+    options.custom_environment = [package, map, sink, latest, name = options.env] {
+      return std::make_unique<fmu::FmuEnvironment>(package, map, name, sink, latest);
     };
+    if (map->incumbent) {  // the map's formulas, on the FMU being run
+      options.custom_incumbent = [latest](const std::vector<double>&) {
+        if (*latest == nullptr) throw std::logic_error("the incumbent was asked before the FMU was reset");
+        return (*latest)->incumbent_action();
+      };
+    }
     options.custom_environment()->reset(options.seed);  // a map the FMU cannot start with fails here, not mid-run
     return std::nullopt;
   };

@@ -124,6 +124,27 @@ def main():
 
                 unpack_dir = os.path.join(tmp, "unpacked")
                 os.mkdir(unpack_dir)
+                baseline = run("--fmu", cooling_fmu, "--map", cooling_map, "--baseline", "--seed", "4",
+                               "--eval-episodes", "1", "--json", "--quiet")
+                plant = subprocess.run([f"{bin_dir}/tcrl-cooling", "--baseline", "--seed", "4", "--eval-episodes", "1",
+                                        "--json", "--quiet"], capture_output=True, text=True)
+                day = [json.loads(out.stdout.strip().splitlines()[-1])["summary"]["eval_returns"][0]
+                       if out.returncode == 0 else None for out in (baseline, plant)]
+                check("--baseline runs the map's [incumbent], the cooling plant's simple baseline, to the same day",
+                      day[0] is not None and day[0] == day[1], str(day) + baseline.stderr[-300:])
+                guards = os.path.join(tmp, "guards.json")
+                with open(guards, "w") as f:
+                    json.dump({"safe_ranges": [{"obs": 0, "low": 19.0, "high": 23.0}], "fallback_hold_steps": 1}, f)
+                guarded = run("--fmu", cooling_fmu, "--map", cooling_map, "--endpoint", endpoint, "--steps", "960",
+                              "--guards", guards, "--shadow", "--eval-episodes", "0", "--json", "--quiet")
+                s = json.loads(guarded.stdout.strip().splitlines()[-1])["summary"] if guarded.returncode == 0 else {}
+                check("--shadow and --guards through tcrl-fmu: every step learned from the map's incumbent",
+                      s.get("shadow") == "baseline" and s.get("applied_actions", {}).get("steps") == 960
+                      and s.get("guards", {}).get("config", {}).get("fallback_hold_steps") == 1, guarded.stderr[-500:])
+                no_incumbent = run("--fmu", faulty, "--map", healthy_map, "--endpoint", endpoint, "--shadow")
+                check("--shadow on a map without [incumbent]: exit 2, says what to add",
+                      no_incumbent.returncode == 2 and "[incumbent]" in no_incumbent.stderr, no_incumbent.stderr)
+
                 crashed = run("--fmu", faulty, "--map", crashing_map, "--endpoint", endpoint, "--steps", "500",
                               "--eval-episodes", "0", "--quiet", env={**os.environ, "TMPDIR": unpack_dir})
                 session = crashed.stderr.split("--session ")[-1].split()[0] if "--session " in crashed.stderr else ""

@@ -76,6 +76,27 @@ TEST_CASE("the cooling FMU through its map repeats tcrl-cooling's trajectory to 
   }
 }
 
+TEST_CASE("the map's incumbent formulas act as the cooling plant's simple baseline", "[fmu]") {
+  auto fmu = cooling_fmu_env();
+  std::vector<double> obs = fmu->reset(3);
+  std::mt19937_64 actions(3);
+  int checked = 0;
+  for (int t = 0; t < 96; ++t) {
+    const envs::EnvAction incumbent = fmu->incumbent_action();
+    const envs::EnvAction expected = envs::variant_action("cooling", envs::cooling_baseline(obs));
+    REQUIRE(incumbent.discrete == expected.discrete);
+    REQUIRE(incumbent.continuous.size() == 2);
+    CHECK(incumbent.continuous[0] == Approx(expected.continuous[0]).margin(1e-12));
+    CHECK(incumbent.continuous[1] == Approx(expected.continuous[1]).margin(1e-12));
+    ++checked;
+    envs::EnvAction random;  // not the incumbent's: the plant wanders where the rule's branches differ
+    random.discrete = static_cast<int>(actions() % 5);
+    random.continuous = {std::uniform_real_distribution<double>(-1, 1)(actions), 0.5};
+    obs = fmu->step(random).obs;
+  }
+  CHECK(checked == 96);
+}
+
 TEST_CASE("later episodes draw their seeds from the run's seed, reproducibly", "[fmu]") {
   auto one = cooling_fmu_env(), two = cooling_fmu_env();
   one->reset(5);

@@ -92,6 +92,16 @@ TEST_CASE("a reward that does not parse or names an unknown variable is refused"
   CHECK_THAT(map_error(with("reward = \"-(cost + 4*violation)\"", "reward = 3")), Contains("reward must be a string"));
 }
 
+TEST_CASE("an incumbent that does not match the action is refused", "[fmu]") {
+  CHECK_THAT(map_error(std::string(kGoodMap) + "[incumbent]\ncontinuous = [\"0\"]\n"),
+             Contains("[incumbent] needs discrete"));
+  CHECK_THAT(map_error(std::string(kGoodMap) + "[incumbent]\ndiscrete = \"1\"\ncontinuous = [\"0\"]\n"),
+             Contains("must list 0 formulas"));
+  CHECK_THAT(map_error(std::string(kGoodMap) + "[incumbent]\ndiscrete = \"T_zone > 3\"\n"),
+             Contains("uses T_zone, which the FMU does not have"));
+  CHECK(map_error(std::string(kGoodMap) + "[incumbent]\ndiscrete = \"T_zone_1 > 23 ? 0.95 : 1.0\"\n").empty());
+}
+
 TEST_CASE("a map that is not TOML, misspells a key or lacks a part is refused", "[fmu]") {
   CHECK_THAT(map_error("step = = 3\n"), Contains("bad.toml:1") && Contains("not valid TOML"));
   CHECK_THAT(map_error(with("episode_steps", "episode_step")), Contains("no key \"episode_step\""));
