@@ -83,6 +83,18 @@ ServerController::ServerController(LazyPirateClient& client, std::string session
                                    std::optional<envs::Incumbent> fallback)
     : client_(client), session_(std::move(session)), actor_(std::move(actor)), fallback_(std::move(fallback)) {}
 
+void ServerController::check_restored(const Value& reply) {
+  const Value* held = reply.find("stream_env_steps");
+  if (held == nullptr || held->get_if<std::int64_t>() == nullptr) return;
+  const std::int64_t lost = sent_transitions_ - *held->get_if<std::int64_t>();
+  sent_transitions_ = *held->get_if<std::int64_t>();
+  if (lost <= 0) return;
+  lost_transitions_ += lost;
+  std::cerr << "\nWARNING: tcrl-server restored session " << session_ << " from a checkpoint older than this "
+            << "client's steps: " << lost << " env steps of actor \"" << actor_ << "\" were lost (a server killed "
+            << "between checkpoints). The session went back by them and learns on from its checkpoint.\n";
+}
+
 envs::EnvAction ServerController::answer(const Value& reply, const std::vector<double>& obs) {
   envs::EnvAction action = to_env_action(field(reply, "action"));
   const Value* fallback = reply.find("fallback");
@@ -105,6 +117,7 @@ envs::EnvAction ServerController::begin_episode(const std::vector<double>& obs) 
   if (const Value* warning = reply.find("actor_warning"); warning && warning->get_if<std::string>()) {
     std::cerr << "warning: " << *warning->get_if<std::string>() << '\n';
   }
+  check_restored(reply);
   return answer(reply, obs);
 }
 
@@ -115,6 +128,8 @@ std::optional<envs::EnvAction> ServerController::step(const std::vector<double>&
               {"truncated", truncated}, {"seq", next_seq_++}};
   if (applied_) request.emplace_back("applied_action", action_value(*std::exchange(applied_, std::nullopt)));
   const Value reply = client_.call(std::move(request));
+  ++sent_transitions_;
+  check_restored(reply);  // a restored server took this step as its stream's first: it is lost too
   if (field(reply, "action").is_null()) return std::nullopt;
   return answer(reply, obs);
 }
@@ -139,6 +154,7 @@ nlohmann::json ServerController::summary_fields() {
           {"applied_actions", stats["applied_actions"]},
           {"guards", stats["guards"]},
           {"fallback_steps", fallback_steps_},
+          {"lost_env_steps", lost_transitions_},
           {"retries", client_.retries_used()}};
 }
 

@@ -30,6 +30,9 @@ class ServerController final : public Controller {
  private:
   // A reply's action, or on a fallback the incumbent's (then sent as the next applied_action).
   envs::EnvAction answer(const proto::Value& reply, const std::vector<double>& obs);
+  // After a server restart: compares the transitions the session holds from this stream with
+  // those sent, and says loudly how many were lost.
+  void check_restored(const proto::Value& reply);
 
   LazyPirateClient& client_;
   std::string session_;
@@ -38,6 +41,8 @@ class ServerController final : public Controller {
   std::optional<envs::EnvAction> applied_;
   std::optional<envs::Incumbent> fallback_;
   std::int64_t fallback_steps_ = 0;
+  std::int64_t sent_transitions_ = 0;  // the steps that carried a reward, as the session should hold them
+  std::int64_t lost_transitions_ = 0;  // lost in server restarts from older checkpoints
 };
 
 // Creates a session for the env (algo, obs_dim, action space, seed, settings as config,

@@ -89,7 +89,7 @@ StepOutcome Session::step(StepRequest step, Clock::time_point now) {
   if (advanced.starts_episode) {
     learning_.begin_episode(step.obs, *advanced.exploration);
   } else {
-    learn(*advanced.transition, advanced.episode_end);
+    learn(*advanced.transition, advanced.episode_end, step.actor);
     if (advanced.proposed) {
       book_.count_applied_action(agrees(*advanced.proposed, advanced.transition->action, info_.spec.action));
     }
@@ -152,11 +152,11 @@ std::vector<agents::Action> Session::act_batch(const std::vector<double>& rows, 
   return learning_.act_batch(rows, n_rows, explore, std::span(act_row_noise_).first(n_rows));
 }
 
-void Session::learn(const RawTransition& raw, std::optional<EpisodeEnd> episode_end) {
+void Session::learn(const RawTransition& raw, std::optional<EpisodeEnd> episode_end, const std::string& actor) {
   std::optional<EpisodeRecord> record;
   if (episode_end) record = EpisodeRecord{episode_end->episode_return, episode_end->length, -1, 0.0,
                                           std::move(episode_end->actor)};
-  learning_.learn(raw, std::move(record));
+  learning_.learn(raw, std::move(record), actor);
 }
 
 SessionStatus Session::status() const {

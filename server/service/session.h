@@ -142,7 +142,7 @@ class Session {
   // queue_room()). During the input warm-up it is held, and at its end every held one goes on. A
   // transition that ends an episode carries its return, recorded with it so a snapshot
   // never sees one without the other.
-  void learn(const RawTransition& transition, std::optional<EpisodeEnd> episode_end);
+  void learn(const RawTransition& transition, std::optional<EpisodeEnd> episode_end, const std::string& actor = {});
   void learn(const RawTransition& transition) { learn(transition, std::nullopt); }
   // Called (on the learner's or the writer's thread) when queue space opens for a waiter.
   void set_room_listener(std::function<void()> listener) { learning_.set_room_listener(std::move(listener)); }

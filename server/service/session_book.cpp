@@ -115,6 +115,27 @@ void SessionBook::count_guard(const GuardDecision& d) {
   if (d.entered_fallback) ++guard_counts_.fallbacks;
 }
 
+void SessionBook::count_stream_step(const std::string& actor) {
+  std::lock_guard lock(mutex_);
+  StreamCount& count = stream_steps_[actor];
+  ++count.steps;
+  count.last = ++stream_counts_;
+  if (stream_steps_.size() > kMaxKeptStreamCounts) {
+    auto oldest = stream_steps_.begin();
+    for (auto it = stream_steps_.begin(); it != stream_steps_.end(); ++it) {
+      if (it->second.last < oldest->second.last) oldest = it;
+    }
+    stream_steps_.erase(oldest);
+  }
+}
+
+std::optional<std::int64_t> SessionBook::stream_steps(const std::string& actor) const {
+  std::lock_guard lock(mutex_);
+  const auto it = stream_steps_.find(actor);
+  if (it == stream_steps_.end()) return std::nullopt;
+  return it->second.steps;
+}
+
 GuardCounts SessionBook::guard_counts() const {
   std::lock_guard lock(mutex_);
   return guard_counts_;
@@ -125,6 +146,8 @@ void SessionBook::fill(SessionRecord& record) const {
   record.episodes = episodes_;
   record.applied_actions = applied_actions_;
   record.guard_counts = guard_counts_;
+  record.stream_steps.clear();
+  for (const auto& [actor, count] : stream_steps_) record.stream_steps[actor] = count.steps;
   record.history = history_;
   record.configured = config_changes_;
   record.created_at = created_at_.load();
@@ -138,6 +161,9 @@ void SessionBook::restore(const SessionRecord& record) {
   config_changes_ = record.configured;
   applied_actions_ = record.applied_actions;
   guard_counts_ = record.guard_counts;
+  stream_steps_.clear();
+  stream_counts_ = 0;
+  for (const auto& [actor, steps] : record.stream_steps) stream_steps_[actor] = {steps, ++stream_counts_};
   created_at_ = record.created_at;
   last_active_at_ = record.last_active_at;
 }

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -73,6 +74,11 @@ class SessionBook {
   // A transition learned with the plant's applied action; agreed: the session had proposed it.
   void count_applied_action(bool agreed);
   AppliedActions applied_actions() const;
+  // A transition from an actor stream (kept for kMaxKeptStreamCounts streams), and how many
+  // the session holds from one: none for a stream it never learned from.
+  void count_stream_step(const std::string& actor);
+  std::optional<std::int64_t> stream_steps(const std::string& actor) const;
+
   // What the guard rails did on a step.
   void count_guard(const GuardDecision& decision);
   GuardCounts guard_counts() const;
@@ -106,6 +112,12 @@ class SessionBook {
   std::deque<ConfigChange> config_changes_;
   AppliedActions applied_actions_;
   GuardCounts guard_counts_;
+  struct StreamCount {
+    std::int64_t steps = 0;
+    std::uint64_t last = 0;  // when it last counted, in counts: the oldest is forgotten first
+  };
+  std::map<std::string, StreamCount> stream_steps_;
+  std::uint64_t stream_counts_ = 0;
   StepRates rates_;
   CheckpointStatus checkpoint_;
   std::atomic<double> created_at_;

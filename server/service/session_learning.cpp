@@ -54,7 +54,8 @@ std::size_t SessionLearning::queue_room(std::size_t max_lag, std::size_t wanted)
   return free;
 }
 
-void SessionLearning::learn(const agents::RawTransition& raw, std::optional<EpisodeRecord> episode_end) {
+void SessionLearning::learn(const agents::RawTransition& raw, std::optional<EpisodeRecord> episode_end,
+                            const std::string& actor) {
   // One critical section (sync: under learn_mutex_ too, in the lock order), so a snapshot
   // sees the scaling, the transition and the bookkeeping agree.
   std::unique_lock learn_lock(learn_mutex_, std::defer_lock);
@@ -74,6 +75,7 @@ void SessionLearning::learn(const agents::RawTransition& raw, std::optional<Epis
     for (agents::ScaledTransition& t : ready) queue_.push_back(std::move(t));
   }
   ++env_steps_;
+  if (!actor.empty()) book_.count_stream_step(actor);
   if (episode_end) {
     episode_end->env_steps = env_steps_.load();
     episode_end->time = unix_now();

@@ -88,8 +88,10 @@ class SessionLearning {
   void set_room_listener(std::function<void()> listener) { room_listener_ = std::move(listener); }
   // Counts a transition into the scaling and scales it; sync: learns it at once, async:
   // queues it (the caller checked queue_room()). An episode's end is recorded in the book with it,
-  // at the env steps and time it ends.
-  void learn(const agents::RawTransition& transition, std::optional<EpisodeRecord> episode_end);
+  // at the env steps and time it ends, and so is the transition in its actor stream's count
+  // (none for observe's).
+  void learn(const agents::RawTransition& transition, std::optional<EpisodeRecord> episode_end,
+             const std::string& actor = {});
 
   // Learner thread: see Session::learn_pending.
   struct Turn {

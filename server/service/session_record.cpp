@@ -77,6 +77,7 @@ std::string record_json(const SessionRecord& record) {
                       {"configured", configured}};
   if (record.smoothed_losses) json["smoothed_losses"] = {record.smoothed_losses->first, record.smoothed_losses->second};
   if (!record.guards.empty()) json["guards"] = record.guards;
+  if (!record.stream_steps.empty()) json["stream_steps"] = record.stream_steps;
   const GuardCounts& g = record.guard_counts;
   if (g.clipped > 0 || g.held > 0 || g.fallback_steps > 0) {
     json["guard_counts"] = {{"clipped", g.clipped}, {"held", g.held}, {"fallback_steps", g.fallback_steps},
@@ -138,6 +139,17 @@ SessionRecord parse_record(const std::string& metadata) {
       throw std::runtime_error(std::string("the checkpoint's guard rails do not fit the session: ") + e.what());
     }
     record.guards = *guards;
+  }
+  if (const auto streams = meta.find("stream_steps"); streams != meta.end()) {
+    record.stream_steps = streams->get<std::map<std::string, std::int64_t>>();
+    std::int64_t total = 0;
+    for (const auto& [actor, n] : record.stream_steps) {
+      if (n < 0 || actor.size() > 128) throw std::runtime_error("the checkpoint's stream counts are impossible");
+      total += n;
+    }
+    if (record.stream_steps.size() > kMaxKeptStreamCounts || total > record.env_steps) {
+      throw std::runtime_error("the checkpoint's stream counts are impossible");
+    }
   }
   if (const auto counts = meta.find("guard_counts"); counts != meta.end()) {
     GuardCounts& g = record.guard_counts;

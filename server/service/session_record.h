@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -28,6 +29,9 @@ constexpr std::uint64_t kOldestCheckpointFormat = agents::kFormatOldestRead;
 constexpr std::size_t kMaxKeptEpisodes = 10000;
 // Kept configure ops, the latest.
 constexpr std::size_t kMaxKeptConfigChanges = 100;
+
+// Actor streams whose transition counts are kept; the longest idle are forgotten first.
+constexpr std::size_t kMaxKeptStreamCounts = 256;
 
 struct SessionInfo {
   std::string id;
@@ -91,6 +95,9 @@ struct SessionRecord {
   AppliedActions applied_actions;  // zeros in a checkpoint written before tcrl 1.0
   nlohmann::json guards = nlohmann::json::object();  // the guard rails (service/guards.h); none before 1.0
   GuardCounts guard_counts;
+  // The transitions each actor stream sent (the last kMaxKeptStreamCounts streams to step),
+  // so that after a restart a client can be told how many of its steps were lost.
+  std::map<std::string, std::int64_t> stream_steps;
 };
 
 // The metadata of format kCheckpointFormat.

@@ -50,6 +50,52 @@ def restart_pauses_the_client(bin_dir, check):
             server.wait(timeout=10)
 
 
+def a_kill_between_checkpoints_is_told(bin_dir, check):
+    """A server killed (kill -9) after a save, restarted from that older checkpoint: the
+    client's next reply says how many of its steps the session holds, and the client says
+    loudly how many were lost."""
+    with tempfile.TemporaryDirectory() as state_dir:
+        server, endpoint = start_server(bin_dir, "tcp://127.0.0.1:*", state_dir)
+        client = subprocess.Popen([f"{bin_dir}/tcrl-cartpole", "--endpoint", endpoint, "--steps", "60000", "--json",
+                                   "--quiet", "--eval-episodes", "0", "--timeout-ms", "300", "--retries", "200",
+                                   "--actor", "plant"],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        saved_at = None
+        for _ in range(400):
+            listed = subprocess.run([sys.executable, "-c", LIST_SCRIPT, endpoint], capture_output=True, text=True)
+            steps = int(listed.stdout.strip() or 0)
+            if steps >= 2000 and saved_at is None:
+                session = subprocess.run([sys.executable, "-c", SAVE_SCRIPT, endpoint], capture_output=True, text=True)
+                saved_at = int(session.stdout.strip() or -1)
+            if saved_at is not None and steps >= saved_at + 3000:
+                break
+        server.send_signal(signal.SIGKILL)
+        server.wait(timeout=10)
+        server, _ = start_server(bin_dir, endpoint, state_dir)
+        try:
+            out, err = client.communicate(timeout=120)
+            summary = json.loads(out.strip().splitlines()[-1])["summary"] if client.returncode == 0 else {}
+            lost = summary.get("lost_env_steps", 0)
+            check("after a kill -9 the client says loudly how many steps the session went back",
+                  "WARNING: tcrl-server restored session" in err and lost >= 3000, f"lost {lost}: {err[-600:]}")
+            check("and the restored session holds the rest",
+                  summary.get("session_env_steps") == 60000 - lost, f"{summary.get('session_env_steps')} + {lost}")
+        finally:
+            server.send_signal(signal.SIGTERM)
+            server.wait(timeout=10)
+
+
+# Saves the first session on the server; prints the env steps the checkpoint holds.
+SAVE_SCRIPT = """
+import sys
+sys.path.insert(0, %r)
+import tcrl
+with tcrl.Client(sys.argv[1]) as c:
+    s = c.list()[0]["session"]
+    print(c.session(s).save()["env_steps"])
+""" % os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "clients", "python")
+
+
 # Prints the env steps of the first session on the server (0 when none).
 def curve_clients(bin_dir, check):
     """Keys from tcrl-keygen: the bundled client with an authorized key trains through a
@@ -222,6 +268,7 @@ def main():
         code = server.wait(timeout=10)
     check("SIGTERM stops the server cleanly", code == 0, str(code))
     restart_pauses_the_client(bin_dir, check)
+    a_kill_between_checkpoints_is_told(bin_dir, check)
     curve_clients(bin_dir, check)
     config_file_and_json_logs(bin_dir, check)
     failed = sum(1 for _, ok in checks if not ok)

@@ -154,6 +154,30 @@ TEST_CASE("the book fills a record and restores from one", "[book]") {
   CHECK(book.last_active_at() > 1010.5);
 }
 
+TEST_CASE("the book counts each actor stream's transitions, keeps them in the record and forgets the idlest",
+          "[book]") {
+  service::SessionBook book;
+  CHECK_FALSE(book.stream_steps("plant"));
+  for (int i = 0; i < 3; ++i) book.count_stream_step("plant");
+  book.count_stream_step("other");
+  CHECK(book.stream_steps("plant") == 3);
+  SessionRecord record = sample_record();
+  book.fill(record);
+  CHECK(record.stream_steps == std::map<std::string, std::int64_t>{{"plant", 3}, {"other", 1}});
+  const SessionRecord read = service::parse_record(service::record_json(record));
+  CHECK(read.stream_steps == record.stream_steps);
+  service::SessionBook restored;
+  restored.restore(read);
+  CHECK(restored.stream_steps("other") == 1);
+  for (std::size_t i = 0; i < service::kMaxKeptStreamCounts; ++i) restored.count_stream_step("a" + std::to_string(i));
+  CHECK_FALSE(restored.stream_steps("plant"));  // the two idlest went first
+  CHECK_FALSE(restored.stream_steps("other"));
+  CHECK(restored.stream_steps("a0") == 1);
+  auto meta = nlohmann::json::parse(service::record_json(record));
+  meta["stream_steps"]["plant"] = 1000;  // more than the session's env steps
+  CHECK_THROWS_WITH(service::parse_record(meta.dump()), Catch::Matchers::Contains("stream counts are impossible"));
+}
+
 TEST_CASE("the book's checkpoint status keeps the last good checkpoint past a failure", "[book]") {
   service::SessionBook book;
   CHECK_FALSE(book.checkpoint_status().written_at);

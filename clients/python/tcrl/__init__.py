@@ -12,7 +12,7 @@ proto/PROTOCOL.md in the tcrl repository.
 from .client import Client
 from .connection import Connection
 from .errors import (ActorWarning, BadField, BadMessage, BadReply, BadVersion, InputWarning, InternalError, LimitExceeded, Refused,
-                     TcrlError, Timeout, Unauthorized, Unavailable, UnknownOp, UnknownSession)
+                     RestartWarning, TcrlError, Timeout, Unauthorized, Unavailable, UnknownOp, UnknownSession)
 from .policy import Policy
 from .residual import Residual
 from .run_loop import RunResult, evaluate, train
@@ -21,4 +21,4 @@ from ._version import VERSION as __version__
 
 __all__ = ["Client", "Connection", "Session", "StepReply", "Policy", "Residual", "RunResult", "train", "evaluate", "TcrlError",
            "BadMessage", "BadVersion", "UnknownOp", "BadField", "UnknownSession", "LimitExceeded", "Unavailable",
-           "Unauthorized", "InternalError", "BadReply", "Timeout", "Refused", "InputWarning", "ActorWarning"]
+           "Unauthorized", "InternalError", "BadReply", "Timeout", "Refused", "InputWarning", "ActorWarning", "RestartWarning"]

@@ -95,6 +95,16 @@ class InputWarning(UserWarning):
     observe reply carries it; ``Session.input_warning`` keeps the newest."""
 
 
+class RestartWarning(UserWarning):
+    """The server was restored from a checkpoint older than this stream's steps (killed
+    between checkpoints): the session went back, and ``lost`` of the steps this object sent
+    on the stream are not in it. Raised with ``warnings.warn`` and logged at warning."""
+
+    def __init__(self, message, lost=0):
+        super().__init__(message)
+        self.lost = lost
+
+
 class ActorWarning(UserWarning):
     """A step took its actor stream over from another connection: if that was another
     process, the two share an actor name and should not (give each its own ``actor``)."""

@@ -45,7 +45,7 @@ def _env_step(env, action):
 
 
 def train(session, env, steps, seed=None, actor=None, explore=True, until=None, progress=True, stream=None,
-          shadow=None, fallback=None):
+          shadow=None, fallback=None, save=False):
     """Trains ``session`` on ``env`` for ``steps`` env steps through the server's ``step``
     op: every step sends the observation and reward, and the reply's action drives the
     next one. Returns a RunResult with every finished episode's return.
@@ -62,7 +62,8 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
     compared (``session.stats()["applied_actions"]``). ``fallback(obs) -> action`` is the
     plant's own controller for the session's guard rails: on a step the server answers
     "fallback" it drives ``env`` instead, and the session is told what it applied. A
-    fallback reply without ``fallback`` (or ``shadow``) raises RuntimeError.
+    fallback reply without ``fallback`` (or ``shadow``) raises RuntimeError. ``save``
+    checkpoints the session at the end (the server needs --state-dir).
     """
     if not (isinstance(steps, int) and steps >= 1):
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
@@ -102,6 +103,8 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
             obs = _reset(env, None)
             reply = session.step(obs, reset=True, explore=explore, actor=actor)
     result.wall_s = time.monotonic() - start
+    if save:
+        session.save()
     line.finish(f"{result.steps} steps, {result.episodes} episodes in {result.wall_s:.1f} s, "
                 f"last-10 mean {result.mean_last(10):.1f}" + (", stopped by until" if result.stopped_early else ""))
     return result

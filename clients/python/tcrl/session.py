@@ -10,7 +10,7 @@ from typing import Any, Optional
 import numpy as np
 
 from . import wire
-from .errors import ActorWarning, InputWarning, LimitExceeded, TcrlError
+from .errors import ActorWarning, InputWarning, LimitExceeded, RestartWarning, TcrlError
 
 log = logging.getLogger("tcrl")
 
@@ -149,6 +149,8 @@ class Session:
         self._default_actor = default_actor()
         self._next_seq = {}  # actor -> the seq of its next step
         self._started = set()  # actors whose first step from this object arrived
+        self._sent = {}  # actor -> the transitions (steps with a reward) the session should hold from it
+        self.lost_env_steps = 0  # steps lost in server restarts from older checkpoints (RestartWarning)
         self.input_warning = None  # the newest thing the server said of this session's inputs
         # At garbage collection the streams this object started are ended (best effort).
         self._finalizer = weakref.finalize(self, _end_streams_at_collection, client, session_id, self._started)
@@ -222,6 +224,18 @@ class Session:
         if applied_action is not None:
             request["applied_action"] = action_to_wire(applied_action)
         reply = self._request("step", **request)
+        if not request["reset"]:
+            self._sent[actor] = self._sent.get(actor, 0) + 1
+        held = reply.get("stream_env_steps")
+        if isinstance(held, int):  # a restored server: this step started the stream anew, and is lost too
+            lost = self._sent.get(actor, 0) - held
+            self._sent[actor] = held
+            if lost > 0:
+                self.lost_env_steps += lost
+                message = (f"session {self.id}: the server was restored from a checkpoint older than actor {actor}'s "
+                           f"steps: {lost} env steps were lost, and the session learns on from its checkpoint")
+                log.warning(message)
+                warnings.warn(RestartWarning(message, lost), stacklevel=2)
         self._started.add(actor)
         if isinstance(reply.get("actor_warning"), str):
             warnings.warn(ActorWarning(f"session {self.id}: {reply['actor_warning']}"), stacklevel=2)

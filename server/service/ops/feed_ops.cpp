@@ -85,6 +85,11 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
   }
   if (!plan.starts_episode) context.wake_learner();
   Map reply = step_reply(outcome, false);
+  // A stream the server does not have but the session learned from: it was restored from a
+  // checkpoint (or expired). The client compares with what it sent and says what was lost.
+  if (plan.new_stream) {
+    if (const auto held = session->book().stream_steps(actor)) reply.emplace_back("stream_env_steps", *held);
+  }
   // What the session just said of its inputs reaches the client that brought them.
   if (session->input_warnings() != warnings) reply.emplace_back("input_warning", session->input_warning());
   return reply;

@@ -48,8 +48,53 @@ def test_training_survives_a_server_restart(tmp_path):
         # server as the start of a new stream, so its transition is lost unless the old
         # server had applied it before saving.
         assert STEPS - 1 <= restored["env_steps"] <= STEPS
+        assert session.lost_env_steps == STEPS - restored["env_steps"]  # and the session object says so
     finally:
         for server in servers:
             stop_server(server)  # the trainer, if still retrying, then times out and ends
+        trainer.join(timeout=120)
+        client.close()
+
+
+def test_a_kill_between_checkpoints_is_told_with_the_steps_lost(tmp_path):
+    """kill -9 after a save: the restarted server holds the checkpoint's steps, and the
+    session object says (RestartWarning, lost_env_steps) how many of its steps are gone."""
+    import signal
+    server, endpoint = launch_server("--state-dir", str(tmp_path))
+    servers = [server]
+    client = tcrl.Client(endpoint, timeout=0.3, retries=200)
+    session = client.create_session(algo="dqn", obs_dim=4, action={"n": 2}, seed=3)
+    outcome = {}
+
+    def run():
+        try:
+            outcome["result"] = tcrl.train(session, CartPole(), steps=STEPS, seed=3, progress=False)
+        except Exception as e:
+            outcome["error"] = e
+
+    trainer = threading.Thread(target=run)
+    trainer.start()
+    try:
+        with tcrl.Client(endpoint, timeout=5) as monitor:
+            watched = monitor.session(session.id)
+            deadline = time.monotonic() + 60
+            while watched.stats()["env_steps"] < 1000:
+                assert trainer.is_alive() and time.monotonic() < deadline, outcome
+            saved = watched.save()["env_steps"]
+            while watched.stats()["env_steps"] < saved + 1000:
+                assert trainer.is_alive() and time.monotonic() < deadline, outcome
+        server.send_signal(signal.SIGKILL)
+        server.wait(timeout=10)
+        servers.append(launch_server("--state-dir", str(tmp_path), endpoint=endpoint)[0])
+        trainer.join(timeout=120)
+        assert "error" not in outcome, outcome.get("error")
+        with tcrl.Client(endpoint, timeout=5) as monitor:
+            restored = monitor.session(session.id).stats()["env_steps"]
+        assert session.lost_env_steps >= 1000
+        assert restored + session.lost_env_steps == STEPS
+    finally:
+        for s in servers:
+            if s.poll() is None:
+                stop_server(s)
         trainer.join(timeout=120)
         client.close()
