@@ -11,21 +11,28 @@ from conftest import launch_server, stop_server
 STEPS = 4000
 
 
-def test_training_survives_a_server_restart(tmp_path):
-    server, endpoint = launch_server("--state-dir", str(tmp_path))
-    servers = [server]
-    client = tcrl.Client(endpoint, timeout=0.3, retries=200)
-    session = client.create_session(algo="tc-dqn", obs_dim=4, action={"n": 2}, seed=3)
+def train_in_background(session):
+    """tcrl.train on cart-pole in a thread; returns the thread and where its result (or
+    error) goes."""
     outcome = {}
 
     def run():
         try:
             outcome["result"] = tcrl.train(session, CartPole(), steps=STEPS, seed=3, progress=False)
-        except Exception as e:  # reported by the assertion below
+        except Exception as e:  # reported by the assertions
             outcome["error"] = e
 
     trainer = threading.Thread(target=run)
     trainer.start()
+    return trainer, outcome
+
+
+def test_training_survives_a_server_restart(tmp_path):
+    server, endpoint = launch_server("--state-dir", str(tmp_path))
+    servers = [server]
+    client = tcrl.Client(endpoint, timeout=0.3, retries=200)
+    session = client.create_session(algo="tc-dqn", obs_dim=4, action={"n": 2}, seed=3)
+    trainer, outcome = train_in_background(session)
     try:
         with tcrl.Client(endpoint, timeout=5) as monitor:
             deadline = time.monotonic() + 60
@@ -64,16 +71,7 @@ def test_a_kill_between_checkpoints_is_told_with_the_steps_lost(tmp_path):
     servers = [server]
     client = tcrl.Client(endpoint, timeout=0.3, retries=200)
     session = client.create_session(algo="dqn", obs_dim=4, action={"n": 2}, seed=3)
-    outcome = {}
-
-    def run():
-        try:
-            outcome["result"] = tcrl.train(session, CartPole(), steps=STEPS, seed=3, progress=False)
-        except Exception as e:
-            outcome["error"] = e
-
-    trainer = threading.Thread(target=run)
-    trainer.start()
+    trainer, outcome = train_in_background(session)
     try:
         with tcrl.Client(endpoint, timeout=5) as monitor:
             watched = monitor.session(session.id)
