@@ -90,9 +90,10 @@ void ServerController::check_restored(const Value& reply) {
   sent_transitions_ = *held->get_if<std::int64_t>();
   if (lost <= 0) return;
   lost_transitions_ += lost;
-  std::cerr << "\nWARNING: tcrl-server restored session " << session_ << " from a checkpoint older than this "
-            << "client's steps: " << lost << " env steps of actor \"" << actor_ << "\" were lost (a server killed "
-            << "between checkpoints). The session went back by them and learns on from its checkpoint.\n";
+  std::cerr << "\nWARNING: session " << session_ << " holds " << lost << " fewer env steps of actor \"" << actor_
+            << "\" than this client sent: tcrl-server restored it from an older checkpoint (a server killed between "
+            << "checkpoints), or the stream expired (--actor-idle-seconds). The session went back by them and learns on "
+            << "from where it is.\n";
 }
 
 envs::EnvAction ServerController::answer(const Value& reply, const std::vector<double>& obs) {

@@ -77,7 +77,7 @@ def a_kill_between_checkpoints_is_told(bin_dir, check):
             summary = json.loads(out.strip().splitlines()[-1])["summary"] if client.returncode == 0 else {}
             lost = summary.get("lost_env_steps", 0)
             check("after a kill -9 the client says loudly how many steps the session went back",
-                  "WARNING: tcrl-server restored session" in err and lost >= 3000, f"lost {lost}: {err[-600:]}")
+                  "WARNING: session" in err and "restored it from an older checkpoint" in err and lost >= 3000, f"lost {lost}: {err[-600:]}")
             check("and the restored session holds the rest",
                   summary.get("session_env_steps") == 60000 - lost, f"{summary.get('session_env_steps')} + {lost}")
         finally:

@@ -232,8 +232,9 @@ class Session:
             self._sent[actor] = held
             if lost > 0:
                 self.lost_env_steps += lost
-                message = (f"session {self.id}: the server was restored from a checkpoint older than actor {actor}'s "
-                           f"steps: {lost} env steps were lost, and the session learns on from its checkpoint")
+                message = (f"session {self.id} holds {lost} fewer env steps of actor {actor} than were sent: the server "
+                           "restored it from an older checkpoint (a server killed between checkpoints), or the stream "
+                           "expired (--actor-idle-seconds); it learns on from where it is")
                 log.warning(message)
                 warnings.warn(RestartWarning(message, lost), stacklevel=2)
         self._started.add(actor)
