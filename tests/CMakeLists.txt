@@ -63,7 +63,7 @@ set_tests_properties("a heavy session, an unread client and an oversize reply st
                      PROPERTIES RUN_SERIAL TRUE)
 
 # The Python package's tests (pytest), against the executables of this build.
-foreach(name ops errors vectors run_loop residual cartpole mixed_clients examples command_line restart install export curve metrics watch)
+foreach(name ops errors vectors run_loop residual cartpole mixed_clients examples command_line restart install export curve metrics watch history)
   add_test(NAME "python package: test_${name}.py"
            COMMAND ${TCRL_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/clients/python/test_${name}.py)
   set_tests_properties("python package: test_${name}.py" PROPERTIES

@@ -5,6 +5,7 @@ tcrl-server.
     tcrl ... stats SESSION [--history N | --since K | --returns] | export SESSION out.onnx | out.json
     tcrl ... watch [--interval S]   (a live view of every session until Ctrl-C)
     tcrl ... configure SESSION KEY=VALUE ...   (live settings: learning=false, lr=5e-4, ...)
+    tcrl ... import SESSION trend.csv --map map.toml [--batch N] [--restart]   (a plant's history, tcrl/history.py)
 
 list prints each session without its settings (stats SESSION shows them); --settings adds
 them. stats prints the session's statistics and summary without the episode returns; --history
@@ -21,8 +22,10 @@ when the server refuses, 2 on a usage error.
 """
 import argparse
 import json
+import time
 import sys
 
+from . import history
 from .client import DEFAULT_RETRIES, DEFAULT_TIMEOUT, Client
 from . import watch as watch_view
 from .errors import TcrlError
@@ -66,7 +69,31 @@ def make_parser():
                                  "PATH.onnx as ONNX, any other PATH as the portable tcrl-policy file (JSON)")
     export.add_argument("session", help="session id")
     export.add_argument("path", help="the file to write (.onnx for ONNX)")
+    imported = commands.add_parser("import", help="learn a plant's history: a trend log (CSV) and a map (TOML) "
+                                   "naming its observation, action and reward columns become transitions "
+                                   "(tcrl/history.py); every row is checked before any is sent; resumable")
+    imported.add_argument("session", help="session id")
+    imported.add_argument("log", help="the trend log, a CSV file with a header row")
+    imported.add_argument("--map", required=True, help="the map file (TOML)")
+    imported.add_argument("--batch", type=int, default=1000, help="transitions per observe (default 1000)")
+    imported.add_argument("--restart", action="store_true", help="start over instead of going on from the last run")
     return parser
+
+
+def import_log(client, args):
+    """tcrl import: the log's transitions into the session, with a progress line on stderr."""
+    if args.batch < 1:
+        raise ValueError("--batch must be at least 1")
+    started = time.monotonic()
+
+    def progress(done, total):
+        rate = done / max(time.monotonic() - started, 1e-9)
+        print(f"\rimported {done}/{total} transitions ({rate:.0f}/s)", end="", file=sys.stderr, flush=True)
+
+    result = history.import_history(client.session(args.session), args.log, args.map, batch=args.batch,
+                                    progress=progress, restart=args.restart)
+    print(file=sys.stderr)
+    return {"session": args.session, **result}
 
 
 def export(client, session_id, path):
@@ -135,6 +162,8 @@ def main(argv=None):
                 reply = stats(client, args)
             elif args.command == "configure":
                 reply = client.session(args.session).configure(**parse_settings(args.settings))
+            elif args.command == "import":
+                reply = import_log(client, args)
             elif args.command == "watch":
                 return watch_view.watch(client, interval=args.interval)
             else:
