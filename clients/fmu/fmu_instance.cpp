@@ -56,7 +56,12 @@ FmuInstance::~FmuInstance() {
 }
 
 void FmuInstance::log(fmi2Status status, const std::string& category, const std::string& message) {
-  recent_.push_back("[" + std::string(status_name(status)) + (category.empty() ? "" : " " + category) + "] " + message);
+  std::string line = "[";  // appended piece by piece: GCC 12 warns falsely (-Wrestrict) on a + chain here
+  line += status_name(status);
+  if (!category.empty()) line += " " + category;
+  line += "] ";
+  line += message;
+  recent_.push_back(std::move(line));
   if (recent_.size() > kRecentMessages) recent_.pop_front();
   if (sink_) sink_(status, category, message);
 }
