@@ -60,6 +60,9 @@ using fmi2SetBooleanTYPE = fmi2Status (*)(fmi2Component, const fmi2ValueReferenc
 using fmi2DoStepTYPE = fmi2Status (*)(fmi2Component, fmi2Real current_communication_point,
                                       fmi2Real communication_step_size,
                                       fmi2Boolean no_set_fmu_state_prior_to_current_point);
+using fmi2GetFMUstateTYPE = fmi2Status (*)(fmi2Component, fmi2FMUstate*);
+using fmi2SetFMUstateTYPE = fmi2Status (*)(fmi2Component, fmi2FMUstate);
+using fmi2FreeFMUstateTYPE = fmi2Status (*)(fmi2Component, fmi2FMUstate*);
 using fmi2GetBooleanStatusTYPE = fmi2Status (*)(fmi2Component, fmi2StatusKind, fmi2Boolean*);
 
 }  // extern "C"

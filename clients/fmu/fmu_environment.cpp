@@ -64,6 +64,20 @@ FmuEnvironment::~FmuEnvironment() {
 }
 
 void FmuEnvironment::start_instance() {
+  // Every episode starts the same (no value drawn per episode): an FMU that can keep its
+  // state goes back to the one after its first initialisation, which can cost far more
+  // than a step (a Modelica model's initial equations, an EnergyPlus warm-up).
+  const bool same_start = std::none_of(map_->start_values.begin(), map_->start_values.end(),
+                                       [](const StartValue& v) { return v.kind != StartValue::Kind::fixed; });
+  if (instance_ && !broken_ && same_start && instance_->has_kept_state()) {
+    try {
+      instance_->restore_kept_state();
+      time_ = map_->start_time;
+      return;
+    } catch (const FmuCallError&) {
+      instance_.reset();  // a state it cannot go back to: a new instance
+    }
+  }
   if (instance_ && !broken_) {
     try {
       instance_->reset();
@@ -88,6 +102,7 @@ void FmuEnvironment::start_instance() {
   instance_->setup_experiment(time_, time_ + map_->step * map_->episode_steps);
   instance_->enter_initialization_mode();
   instance_->exit_initialization_mode();
+  if (same_start && package_->description().can_get_and_set_state) instance_->keep_state();
 }
 
 void FmuEnvironment::read_signals() {

@@ -1,6 +1,7 @@
 // An FMI 2.0 co-simulation FMU as an envs::Environment, through a map (fmu_map.h): reset
 // makes or resets an instance, sets the episode's parameters and start values and
-// initialises it; step sets the action's inputs, calls fmi2DoStep over one communication
+// initialises it (or, when every episode starts the same and the FMU can get and set its
+// state, goes back to the state after its first initialisation); step sets the action's inputs, calls fmi2DoStep over one communication
 // step and reads the observation, the reward formula and the end condition. A step the FMU
 // answers with fmi2Discard or fmi2Error (or fmi2Fatal) ends the episode as truncated, with
 // reward 0, and the next reset starts over on a new instance; faults() counts them. An

@@ -52,8 +52,21 @@ FmuInstance::FmuInstance(const FmuLibrary& library, const ModelDescription& desc
 }
 
 FmuInstance::~FmuInstance() {
-  if (component_ != nullptr && !fatal_) f_.free_instance(component_);
+  if (component_ == nullptr || fatal_) return;
+  if (kept_state_ != nullptr) f_.free_fmu_state(component_, &kept_state_);
+  f_.free_instance(component_);
 }
+
+bool FmuInstance::keep_state() {
+  if (f_.get_fmu_state == nullptr || f_.set_fmu_state == nullptr || f_.free_fmu_state == nullptr) return false;
+  fmi2FMUstate state = nullptr;
+  if (f_.get_fmu_state(component_, &state) != fmi2OK || state == nullptr) return false;
+  if (kept_state_ != nullptr) f_.free_fmu_state(component_, &kept_state_);
+  kept_state_ = state;
+  return true;
+}
+
+void FmuInstance::restore_kept_state() { check(f_.set_fmu_state(component_, kept_state_), "fmi2SetFMUstate"); }
 
 void FmuInstance::log(fmi2Status status, const std::string& category, const std::string& message) {
   std::string line = "[";  // appended piece by piece: GCC 12 warns falsely (-Wrestrict) on a + chain here

@@ -55,6 +55,12 @@ class FmuInstance {
   // (fmi2GetBooleanStatus(fmi2Terminated)), rather than failing the step.
   bool model_terminated();
 
+  // The FMU's state as it is now, kept to start later episodes from (fmi2GetFMUstate),
+  // and going back to it (fmi2SetFMUstate). keep_state() is false when the FMU cannot.
+  bool keep_state();
+  bool has_kept_state() const { return kept_state_ != nullptr; }
+  void restore_kept_state();
+
   // The latest messages the FMU logged, oldest first, each "[status category] text".
   std::string recent_messages() const;
 
@@ -70,6 +76,7 @@ class FmuInstance {
   fmi2CallbackFunctions callbacks_{};
   fmi2Component component_ = nullptr;
   bool fatal_ = false;
+  fmi2FMUstate kept_state_ = nullptr;
   std::deque<std::string> recent_;
   std::vector<fmi2ValueReference> refs_;  // get()'s batch of Reals, kept to spare allocations
   std::vector<std::size_t> real_at_;

@@ -61,6 +61,9 @@ FmuLibrary::FmuLibrary(const fs::path& dir, const std::string& model_identifier,
   bind(f.set_boolean, "fmi2SetBoolean", true);
   bind(f.do_step, "fmi2DoStep", true);
   bind(f.get_boolean_status, "fmi2GetBooleanStatus", false);
+  bind(f.get_fmu_state, "fmi2GetFMUstate", false);
+  bind(f.set_fmu_state, "fmi2SetFMUstate", false);
+  bind(f.free_fmu_state, "fmi2FreeFMUstate", false);
   const char* version = f.get_version();
   if (version == nullptr || std::string_view(version).substr(0, 2) != "2.") {
     const std::string said = version ? version : "(null)";

@@ -26,6 +26,9 @@ struct Fmi2Functions {
   fmi2SetBooleanTYPE set_boolean = nullptr;
   fmi2DoStepTYPE do_step = nullptr;
   fmi2GetBooleanStatusTYPE get_boolean_status = nullptr;  // optional: whether the model ended the simulation
+  fmi2GetFMUstateTYPE get_fmu_state = nullptr;             // optional, with canGetAndSetFMUstate
+  fmi2SetFMUstateTYPE set_fmu_state = nullptr;
+  fmi2FreeFMUstateTYPE free_fmu_state = nullptr;
 };
 
 class FmuLibrary {

@@ -1,7 +1,8 @@
 // A small FMI 2.0 co-simulation FMU for tcrl-fmu's tests, which fails on request: y
 // integrates the input u (dy/dt = u); the parameter fault chooses what step fault_step
 // does (0 nothing, 1 fmi2Discard, 2 fmi2Error, 3 crash the process, 4 end the simulation:
-// fmi2Discard with fmi2Terminated), each announced through the logger first. Built three
+// fmi2Discard with fmi2Terminated), each announced through the logger first. It can get and
+// set its state, and the output inits counts the initialisations of the process. Built three
 // ways: as is; with TCRL_FAULTY_NULL_INSTANCE (fmi2Instantiate returns null); with
 // TCRL_FAULTY_NO_DO_STEP (no fmi2DoStep symbol).
 #include <csignal>
@@ -15,7 +16,9 @@
 
 namespace {
 
-enum Ref : fmi2ValueReference { kFault = 1, kFaultStep = 2, kInput = 3, kOutput = 4, kSteps = 5 };
+enum Ref : fmi2ValueReference { kFault = 1, kFaultStep = 2, kInput = 3, kOutput = 4, kSteps = 5, kInits = 6 };
+
+int initializations = 0;  // in the process, so a restored state does not reset it
 
 struct Component {
   fmi2CallbackFunctions callbacks;
@@ -59,7 +62,10 @@ FMI2_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component, fmi2Boolean, fmi2Real,
   return fmi2OK;
 }
 FMI2_EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component) { return fmi2OK; }
-FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component) { return fmi2OK; }
+FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component) {
+  ++initializations;
+  return fmi2OK;
+}
 FMI2_EXPORT fmi2Status fmi2Terminate(fmi2Component) { return fmi2OK; }
 FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
   Component* comp = as_component(c);
@@ -83,6 +89,7 @@ FMI2_EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference 
     if (vr[i] == kFault) value[i] = comp->fault;
     else if (vr[i] == kFaultStep) value[i] = comp->fault_step;
     else if (vr[i] == kSteps) value[i] = comp->steps;
+    else if (vr[i] == kInits) value[i] = initializations;
     else return unsupported(c);
   }
   return fmi2OK;
@@ -139,9 +146,19 @@ FMI2_EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, fmi2StatusKind kind
   *value = as_component(c)->terminated ? fmi2True : fmi2False;
   return fmi2OK;
 }
-FMI2_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate*) { return unsupported(c); }
-FMI2_EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate) { return unsupported(c); }
-FMI2_EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate*) { return unsupported(c); }
+FMI2_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* state) {
+  *state = new (std::nothrow) Component(*as_component(c));
+  return *state != nullptr ? fmi2OK : fmi2Error;
+}
+FMI2_EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+  *as_component(c) = *static_cast<Component*>(state);
+  return fmi2OK;
+}
+FMI2_EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component, fmi2FMUstate* state) {
+  delete static_cast<Component*>(*state);
+  *state = nullptr;
+  return fmi2OK;
+}
 FMI2_EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { return unsupported(c); }
 FMI2_EXPORT fmi2Status fmi2GetStatus(fmi2Component c, fmi2StatusKind, fmi2Status*) { return unsupported(c); }
 FMI2_EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, fmi2StatusKind, fmi2Real*) { return unsupported(c); }

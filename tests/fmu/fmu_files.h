@@ -32,6 +32,7 @@ struct FaultyDescription {
   std::string fmi_version = "2.0";
   bool co_simulation = true;
   std::string model_identifier = "faulty";
+  bool can_get_and_set_state = false;
 };
 std::string faulty_model_description(const FaultyDescription& d = {});
 

@@ -32,10 +32,13 @@ struct Logged {
 };
 
 // The faulty FMU (tests/fmu/faulty_fmu.cpp), packed in dir, failing as fault says at fault_step.
-std::unique_ptr<FmuEnvironment> faulty_env(const ScratchDir& dir, int fault, int fault_step, Logged& logged) {
-  auto package = std::make_shared<FmuPackage>(faulty_fmu(dir.path(), TCRL_FAULTY_FMU));
+std::unique_ptr<FmuEnvironment> faulty_env(const ScratchDir& dir, int fault, int fault_step, Logged& logged,
+                                           bool can_get_and_set_state = false) {
+  auto package = std::make_shared<FmuPackage>(
+      faulty_fmu(dir.path(), TCRL_FAULTY_FMU, {.can_get_and_set_state = can_get_and_set_state}));
   const std::string text = "step = 1.0\nepisode_steps = 10\nreward = \"-y*y\"\n"
-                           "observation = [ { name = \"y\", range = [-10, 10] }, { name = \"steps\", range = [0, 10] } ]\n"
+                           "observation = [ { name = \"y\", range = [-10, 10] }, { name = \"steps\", range = [0, 10] },\n"
+                           "  { name = \"inits\", range = [0, 100] } ]\n"
                            "[action]\ncontinuous = [ { name = \"u\", range = [-1, 1] } ]\n"
                            "[parameters]\nfault = " + std::to_string(fault) + "\nfault_step = " + std::to_string(fault_step) + "\n";
   auto map = std::make_shared<FmuMap>(parse_fmu_map(text, "faulty.toml", package->description()));
@@ -129,8 +132,10 @@ TEST_CASE("a step the FMU discards or fails ends the episode as truncated and th
     CHECK(std::any_of(logged.messages.begin(), logged.messages.end(),
                       [&](const std::string& m) { return m.find(said) != std::string::npos; }));
     // a new instance: y starts from 0 again, and the new episode's step 3 fails the same way
-    CHECK(env->reset() == std::vector<double>{0.0, 0.0});
-    CHECK(env->step(push).obs == std::vector<double>{0.5, 1.0});
+    const std::vector<double> start = env->reset();
+    CHECK((start[0] == 0.0 && start[1] == 0.0));
+    const std::vector<double> after = env->step(push).obs;
+    CHECK((after[0] == 0.5 && after[1] == 1.0));
   }
 }
 
@@ -144,9 +149,27 @@ TEST_CASE("an FMU that ends its own simulation ends the episode as terminated", 
   env->step(push);
   const envs::EnvStep last = env->step(push);
   CHECK(last.terminated);
-  CHECK(last.obs == std::vector<double>{2.0, 2.0});
+  CHECK(std::vector<double>(last.obs.begin(), last.obs.begin() + 2) == std::vector<double>{2.0, 2.0});
   CHECK(last.reward == -4.0);
   CHECK(env->faults() == 0);
+}
+
+TEST_CASE("an FMU that can keep its state starts each episode from it instead of initialising again", "[fmu]") {
+  for (const bool can : {false, true}) {
+    Logged logged;
+    ScratchDir dir;
+    auto env = faulty_env(dir, 0, 0, logged, can);
+    envs::EnvAction push;
+    push.continuous = {1.0};
+    const double inits_before = env->reset(1)[2];
+    for (int episode = 0; episode < 3; ++episode) {
+      for (int t = 0; t < 4; ++t) env->step(push);
+      const std::vector<double> start = env->reset();
+      CHECK(start[0] == 0.0);  // y back at its start either way
+      CHECK(start[1] == 0.0);
+      CHECK(start[2] - inits_before == (can ? 0.0 : episode + 1.0));  // initialised again only without the state
+    }
+  }
 }
 
 TEST_CASE("a simulation writes the outputs the FMU gives for the inputs of a CSV", "[fmu]") {

@@ -44,8 +44,9 @@ std::string file_bytes(const fs::path& path) {
 }
 
 std::string faulty_model_description(const FaultyDescription& d) {
+  const std::string state = d.can_get_and_set_state ? " canGetAndSetFMUstate=\"true\"" : "";
   const std::string interface = d.co_simulation
-                                    ? "<CoSimulation modelIdentifier=\"" + d.model_identifier + "\"/>"
+                                    ? "<CoSimulation modelIdentifier=\"" + d.model_identifier + "\"" + state + "/>"
                                     : "<ModelExchange modelIdentifier=\"" + d.model_identifier + "\"/>";
   return "<?xml version=\"1.0\"?>\n<fmiModelDescription fmiVersion=\"" + d.fmi_version +
          "\" modelName=\"faulty\" guid=\"{faulty}\">\n  " + interface +
@@ -56,6 +57,7 @@ std::string faulty_model_description(const FaultyDescription& d) {
          "    <ScalarVariable name=\"u\" valueReference=\"3\" causality=\"input\"><Real start=\"0\" min=\"-1\" max=\"1\"/></ScalarVariable>\n"
          "    <ScalarVariable name=\"y\" valueReference=\"4\" causality=\"output\"><Real unit=\"m\"/></ScalarVariable>\n"
          "    <ScalarVariable name=\"steps\" valueReference=\"5\" causality=\"output\" variability=\"discrete\"><Integer/></ScalarVariable>\n"
+         "    <ScalarVariable name=\"inits\" valueReference=\"6\" causality=\"output\" variability=\"discrete\"><Integer/></ScalarVariable>\n"
          "  </ModelVariables>\n</fmiModelDescription>\n";
 }
 
