@@ -35,7 +35,7 @@ struct ConfigField {
   std::function<std::optional<std::string>(const std::string& name)> check;
   std::function<std::string()> show;  // the current value as text
   // Whether configure may change it on a live session, and if not, why.
-  std::optional<LiveSetting> live;
+  std::optional<LiveSetting> live = std::nullopt;
   std::string fixed_because = kFixedByLearningRule;
 
   ConfigField&& changes_live(LiveSetting kind) && {
