@@ -38,7 +38,7 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
         ->check(CLI::IsMember(envs::environment_names()))
         ->capture_default_str();
   }
-  app.add_option("--algo", o.algo, "algorithm (default: tc-dqn on cartpole, tc-ddpg on pendulum)")
+  app.add_option("--algo", o.algo, "algorithm (default: the one for the env's action: tc-dqn for a discrete choice, tc-ddpg for continuous settings, tc-hybrid for both)")
       ->check(CLI::IsMember(agents::algorithm_names()));
   app.add_option("--seed", o.seed, "seed of the agent and the environment")->capture_default_str();
   app.add_option("--steps", o.steps, "env step budget (default: 50000 cartpole, 20000 pendulum)")
