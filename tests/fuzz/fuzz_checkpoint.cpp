@@ -4,6 +4,7 @@
 // bounds or leaking.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +13,7 @@
 #include <spdlog/spdlog.h>
 #include <zlib.h>
 
+#include "agents/agent_factory.h"
 #include "service/checkpoint.h"
 
 using namespace tcrl;
@@ -32,6 +34,21 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;  // refused: what a bad file should get
   }
   const agents::AgentSpec& spec = session->info().spec;
+  // A mutated file may hold counters that owe millions of gradient steps, or nets near the
+  // settings' largest: learning them would take minutes an input does not have (libFuzzer
+  // then reports a timeout). Such a session acts and stores its transition without learning.
+  constexpr double kMaxOwedSteps = 2000, kMaxBatch = 1024;
+  constexpr std::size_t kMaxLearningBytes = std::size_t{16} << 20;
+  double updates_per_step = 0, batch = 0;  // the largest of a hybrid's heads
+  for (const auto& [name, value] : session->effective_config()) {
+    if (name.ends_with("updates_per_step")) updates_per_step = std::max(updates_per_step, std::stod(value));
+    if (name.ends_with("batch")) batch = std::max(batch, std::stod(value));
+  }
+  const agents::AgentStats restored = session->published_stats().agent;
+  const double owed = static_cast<double>(restored.env_steps + 1) * updates_per_step - static_cast<double>(restored.gradient_steps);
+  if (owed > kMaxOwedSteps || batch > kMaxBatch || agents::estimated_memory_bytes(spec) > kMaxLearningBytes) {
+    session->configure({{"learning", false}}, "fuzz");
+  }
   const std::vector<double> obs(static_cast<std::size_t>(spec.obs_dim), 0.1);
   const agents::Action action = session->act_batch(obs, 1, true, false).front();
   // One transition, learned inline (a sync session): the owed gradient steps sample the
