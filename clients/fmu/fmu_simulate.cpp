@@ -1,5 +1,6 @@
 #include "clients/fmu/fmu_simulate.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -49,8 +50,9 @@ struct InputTable {
   // The value of input k at time t: linear between rows for a continuous Real, else the
   // last row at or before t (the later of rows with the same time).
   double value(std::size_t k, double t) const {
-    std::size_t after = 0;
-    while (after < times.size() && times[after] <= t + 1e-12) ++after;
+    // times go forward (read_inputs checks): the first row after t, found by bisection
+    const std::size_t after =
+        static_cast<std::size_t>(std::upper_bound(times.begin(), times.end(), t + 1e-12) - times.begin());
     if (after == 0) return rows.front()[k];
     const std::size_t at = after - 1;
     const ScalarVariable& v = *variables[k];
