@@ -14,6 +14,7 @@ add_library(tcrl_agents
   agents/config_fields.cpp
   agents/input_scaler.cpp
   agents/scaled_feed.cpp
+  agents/frozen_policy.cpp
   agents/online_learner.cpp
   agents/replay_buffer.cpp
   agents/action_box.cpp

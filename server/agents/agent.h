@@ -63,6 +63,10 @@ class Agent {
   // Copies the current acting weights into a policy made by make_policy(): after a
   // gradient step, the policy acts on what the agent has learned.
   virtual void publish(Policy& policy) const = 0;
+  // The reverse, for a rollback to a kept policy: the agent's acting nets and their targets
+  // take the weights of policy (one made by make_policy, or a copy of one); the other nets
+  // (a DDPG critic) and the Adam moments stay as they are.
+  virtual void adopt_acting_nets(const Policy& policy) = 0;
 
   // Stores a transition and counts one env step. Throws std::invalid_argument on wrong sizes.
   virtual void observe(const Transition& transition) = 0;

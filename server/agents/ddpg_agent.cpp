@@ -108,6 +108,11 @@ void DdpgAgent::publish(Policy& policy) const {
   dynamic_cast<DdpgPolicy&>(policy).set_exploration(exploration_);
 }
 
+void DdpgAgent::adopt_acting_nets(const Policy& policy) {
+  actor_.copy_weights_from(*policy.acting_nets().at(0));
+  target_actor_.copy_weights_from(actor_);
+}
+
 void DdpgAgent::check_action(const Action& action) const {
   if (static_cast<int>(action.continuous.size()) != action_dim_) {
     throw std::invalid_argument("action has " + std::to_string(action.continuous.size()) + " values, expected " +

@@ -94,6 +94,11 @@ void DqnAgent::publish(Policy& policy) const {
   dynamic_cast<DqnPolicy&>(policy).set_exploration(exploration_);
 }
 
+void DqnAgent::adopt_acting_nets(const Policy& policy) {
+  online_.copy_weights_from(*policy.acting_nets().at(0));
+  target_.copy_weights_from(online_);
+}
+
 void DqnAgent::check_action(const Action& action) const {
   if (action.discrete < 0 || action.discrete >= action_space_.n) {
     throw std::invalid_argument("action " + std::to_string(action.discrete) + " is out of range: expected 0 to " +

@@ -29,6 +29,7 @@ class DqnAgent final : public OffPolicyAgent<DqnConfig> {
 
   std::unique_ptr<Policy> make_policy(std::uint64_t seed) const override;
   void publish(Policy& policy) const override;
+  void adopt_acting_nets(const Policy& policy) override;
   void train_step() override;
   bool nets_finite() const override;
 

@@ -29,6 +29,19 @@ class HybridPolicy final : public Policy {
         n_(n) {}
 
   void begin_episode(ExplorationState& stream) const override { continuous_->begin_episode(stream); }
+  std::unique_ptr<Policy> clone() const override {
+    auto copy = std::make_unique<HybridPolicy>(discrete_->clone(), continuous_->clone(), condition_, n_);
+    copy->set_input_scaler(input_scaler());
+    return copy;
+  }
+  void save_nets(nn::StateWriter& out) const override {
+    discrete_->save_nets(out);
+    continuous_->save_nets(out);
+  }
+  void load_nets(nn::StateReader& in) override {
+    discrete_->load_nets(in);
+    continuous_->load_nets(in);
+  }
   void save_rng(nn::StateWriter& out) const override {
     discrete_->save_rng(out);
     continuous_->save_rng(out);
@@ -43,6 +56,8 @@ class HybridPolicy final : public Policy {
   }
   Policy& discrete() { return *discrete_; }
   Policy& continuous() { return *continuous_; }
+  const Policy& discrete() const { return *discrete_; }
+  const Policy& continuous() const { return *continuous_; }
 
  private:
   void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
@@ -116,6 +131,12 @@ void HybridAgent::publish(Policy& policy) const {
   auto& hybrid = dynamic_cast<HybridPolicy&>(policy);
   discrete_->publish(hybrid.discrete());
   continuous_->publish(hybrid.continuous());
+}
+
+void HybridAgent::adopt_acting_nets(const Policy& policy) {
+  const auto& hybrid = dynamic_cast<const HybridPolicy&>(policy);
+  discrete_->adopt_acting_nets(hybrid.discrete());
+  continuous_->adopt_acting_nets(hybrid.continuous());
 }
 
 void HybridAgent::observe(const Transition& t) {

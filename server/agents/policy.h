@@ -53,6 +53,14 @@ class Policy {
   // Resets the stream's exploration process at an episode start.
   virtual void begin_episode(ExplorationState& stream) const = 0;
 
+  // A copy that acts as this one does now (nets, exploration, generators) and keeps its
+  // input scaler pointer: agents/frozen_policy.h points it at a frozen copy of the scaling.
+  virtual std::unique_ptr<Policy> clone() const = 0;
+  // The acting nets' weights (the kept best policy in a checkpoint); load_nets throws
+  // std::runtime_error when the state holds other shapes.
+  virtual void save_nets(nn::StateWriter& out) const { out.mlp(net_); }
+  virtual void load_nets(nn::StateReader& in) { in.mlp(net_, "kept policy net"); }
+
   // The generators' state, for checkpoints (the nets are republished from the agent).
   virtual void save_rng(nn::StateWriter& out) const { out.rng(rng_); }
   virtual void load_rng(nn::StateReader& in) { in.rng(rng_); }
@@ -82,6 +90,7 @@ class DqnPolicy final : public Policy {
  public:
   DqnPolicy(const nn::MlpSpec& q_net, const EpsilonGreedy& exploration, std::uint64_t seed);
   void begin_episode(ExplorationState&) const override {}
+  std::unique_ptr<Policy> clone() const override { return std::make_unique<DqnPolicy>(*this); }
   // The agent publishes its exploration settings with its weights (they change on configure).
   void set_exploration(const EpsilonGreedy& exploration) { exploration_ = exploration; }
 
@@ -96,6 +105,7 @@ class DdpgPolicy final : public Policy {
  public:
   DdpgPolicy(const nn::MlpSpec& actor, const BoxNoise& exploration, const ActionSpace& space, std::uint64_t seed);
   void begin_episode(ExplorationState& stream) const override { exploration_.begin_episode(stream); }
+  std::unique_ptr<Policy> clone() const override { return std::make_unique<DdpgPolicy>(*this); }
   void set_exploration(const BoxNoise& exploration) { exploration_ = exploration; }
 
  private:

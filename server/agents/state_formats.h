@@ -25,7 +25,10 @@ constexpr std::uint64_t kFormatWithLiveSettings = 6;
 // The input warm-up: what auto scaling decided, the reward factor, the transitions held
 // until the statistics hold. Before: the warm-up is over.
 constexpr std::uint64_t kFormatScalingWarmup = 7;
+// The kept best policy (its nets and input scaling, after the input state; empty when none)
+// and, in the metadata, the evaluation rounds. Before: none kept.
+constexpr std::uint64_t kFormatKeptPolicy = 8;
 // What this build writes.
-constexpr std::uint64_t kFormatNewest = kFormatScalingWarmup;
+constexpr std::uint64_t kFormatNewest = kFormatKeptPolicy;
 
 }  // namespace tcrl::agents

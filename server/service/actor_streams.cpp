@@ -11,6 +11,25 @@ bool continues(const StepRequest& step, const ActorStream& stream) {
   return !step.reset && step.seq && stream.last_seq && *step.seq == *stream.last_seq + 1;
 }
 
+// An episode begins on stream: an evaluation one goes on with the stream's round, or begins
+// a new round when there is none open of that size; a training one abandons an open round.
+void start_evaluation(ActorStream& stream, std::optional<int> episodes, StreamStep& advanced) {
+  const bool open = stream.round && stream.round->done < stream.round->episodes;
+  stream.evaluating = episodes.has_value();
+  if (!episodes) {
+    advanced.round_abandoned = open;
+    stream.round.reset();
+    return;
+  }
+  if (!open || stream.round->episodes != *episodes) {
+    advanced.round_abandoned = open;
+    stream.round.emplace();
+    stream.round->episodes = *episodes;
+    advanced.round_starts = true;
+  }
+  advanced.evaluation = &*stream.round;
+}
+
 }  // namespace
 
 ActorStreams::Plan ActorStreams::plan(const StepRequest& step, Clock::time_point now) const {
@@ -90,8 +109,10 @@ StreamStep ActorStreams::advance(const StepRequest& step, Clock::time_point now)
     stream.episode_length = 0;
     advanced.starts_episode = true;
     start_episode(stream.guard);
+    start_evaluation(stream, step.evaluation, advanced);
     return advanced;
   }
+  if (stream.evaluating) advanced.evaluation = &*stream.round;
   stream.episode_return += *step.reward;
   ++stream.episode_length;
   if (step.applied_action) advanced.proposed = stream.prev_action;
@@ -101,6 +122,12 @@ StreamStep ActorStreams::advance(const StepRequest& step, Clock::time_point now)
   if (step.terminated || step.truncated) {
     advanced.episode_end = EpisodeEnd{stream.episode_return, stream.episode_length, step.actor};
     stream.prev_obs.reset();
+    if (advanced.evaluation) {
+      StreamEvaluation& round = *advanced.evaluation;
+      ++round.done;
+      round.return_sum += stream.episode_return;
+      advanced.round_ends = round.done == round.episodes;
+    }
   }
   return advanced;
 }
@@ -113,6 +140,7 @@ StepOutcome ActorStreams::finish(StepRequest step, const StreamStep& advanced, s
   outcome.fallback = outcome_flags.fallback && action.has_value();
   outcome.guarded = outcome_flags.guarded && action.has_value();
   stream.fallback_pending = outcome.fallback;
+  outcome.evaluation = outcome_flags.evaluation;
   if (advanced.episode_end) {
     outcome.episode_return = advanced.episode_end->episode_return;
     outcome.episode_length = advanced.episode_end->length;

@@ -18,15 +18,19 @@
 #include <chrono>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "agents/action.h"
+#include "agents/frozen_policy.h"
 #include "agents/policy.h"
 #include "agents/scaled_feed.h"
 #include "service/guards.h"
+#include "service/session_record.h"
 
 namespace tcrl::service {
 
@@ -54,6 +58,62 @@ struct StepRequest {
   // own proposal (shadow mode: the incumbent's; a guard's or an operator's): the
   // transition is learned with it.
   std::optional<agents::Action> applied_action;
+  // On an episode's first step: the episode is an evaluation one, of a round of this many
+  // (greedy with the round's frozen policy, not learned from). Later steps' value is ignored.
+  std::optional<int> evaluation;
+};
+
+// A frozen policy an evaluation round holds, counted while it lives (ActorStreams::policies_held).
+class HeldPolicy {
+ public:
+  HeldPolicy() = default;
+  HeldPolicy(std::unique_ptr<agents::FrozenPolicy> policy, std::atomic<std::size_t>& count)
+      : policy_(std::move(policy)), count_(&count) {
+    ++*count_;
+  }
+  HeldPolicy(HeldPolicy&& other) noexcept
+      : policy_(std::move(other.policy_)), count_(std::exchange(other.count_, nullptr)) {}
+  HeldPolicy& operator=(HeldPolicy&& other) noexcept {
+    if (this != &other) {
+      drop();
+      policy_ = std::move(other.policy_);
+      count_ = std::exchange(other.count_, nullptr);
+    }
+    return *this;
+  }
+  ~HeldPolicy() { drop(); }
+  agents::FrozenPolicy* operator->() const { return policy_.get(); }
+  std::unique_ptr<agents::FrozenPolicy> release() {
+    drop();
+    return std::move(policy_);
+  }
+
+ private:
+  void drop() {
+    if (count_ != nullptr) --*count_;
+    count_ = nullptr;
+  }
+  std::unique_ptr<agents::FrozenPolicy> policy_;
+  std::atomic<std::size_t>* count_ = nullptr;
+};
+
+// A stream's evaluation round: its consecutive evaluation episodes, acting with one frozen
+// policy taken when the round began (the session sets it). Bookkeeping here; the session
+// scores a round that ended and offers its policy as the best.
+struct StreamEvaluation {
+  int episodes = 0;  // in the round
+  int done = 0;      // ended so far
+  double return_sum = 0.0;
+  HeldPolicy policy;
+  EvaluationRound round;  // its age (env and gradient steps) when it began
+};
+
+// What a step's evaluation episode says in the reply when it ends.
+struct EvaluationOutcome {
+  int episode = 0;   // of the round, from 1
+  int episodes = 0;  // in the round
+  std::optional<double> mean_return;  // when the round ended with this episode
+  bool kept = false;                  // and its policy is now the kept best
 };
 
 // What advance() did to a step's stream, for its session to carry out before finish():
@@ -67,6 +127,10 @@ struct StreamStep {
   GuardState* guard = nullptr;                      // the stream's guard-rail state, valid until finish()
   std::string actor_warning;                        // the step took the stream over from another connection
   std::optional<agents::Action> proposed;           // with an applied action: what the session had proposed
+  StreamEvaluation* evaluation = nullptr;  // the stream's round, when this is an evaluation episode's step
+  bool round_starts = false;               // this step begins that round: it needs its policy
+  bool round_ends = false;                 // this step ends the round's last episode
+  bool round_abandoned = false;            // a training episode begins before the stream's round ended
   bool needs_action() const { return !episode_end; }
 };
 
@@ -78,6 +142,7 @@ struct StepOutcome {
   std::string actor_warning;  // the step took the stream over from another connection
   bool fallback = false;      // the plant's own controller acts: the next step says what it applied
   bool guarded = false;       // the action was brought inside the session's limits
+  std::optional<EvaluationOutcome> evaluation;  // the step ended an evaluation episode
 };
 
 // One env process's stream: what its next step needs to form a transition.
@@ -87,6 +152,8 @@ struct ActorStream {
   agents::ExplorationState exploration;
   GuardState guard;
   bool fallback_pending = false;  // the last reply was a fallback: the next step must carry applied_action
+  std::optional<StreamEvaluation> round;  // the last evaluation round, until a training episode begins
+  bool evaluating = false;                // the current episode is one of round's
   double episode_return = 0.0;
   std::int64_t episode_length = 0;
   // The last step that carried a seq, and what it answered.
@@ -127,8 +194,12 @@ class ActorStreams {
   // Drops a stream; false when there was none of that name.
   bool end(const std::string& actor);
   std::size_t size() const { return size_.load(); }
+  // An evaluation round's policy, counted while a stream holds it; how many are held. Any thread.
+  HeldPolicy hold(std::unique_ptr<agents::FrozenPolicy> policy) { return {std::move(policy), policies_held_}; }
+  std::size_t policies_held() const { return policies_held_.load(); }
 
  private:
+  std::atomic<std::size_t> policies_held_{0};  // before streams_, whose rounds count in it
   std::map<std::string, ActorStream> streams_;
   std::atomic<std::size_t> size_{0};  // streams_.size(), kept for readers on other threads
 };

@@ -66,6 +66,12 @@ class SessionCollector : public prometheus::Collectable {
                        MetricType::Counter);
     FamilyBuilder fallback_steps("tcrl_fallback_steps_total",
                                  "Steps answered fallback: the plant's own controller acted", MetricType::Counter);
+    FamilyBuilder evaluation_rounds("tcrl_evaluation_rounds_total", "Evaluation rounds the session's actors ended",
+                                    MetricType::Counter);
+    FamilyBuilder evaluation_last("tcrl_evaluation_return_mean", "Mean return of the session's last evaluation round",
+                                  MetricType::Gauge);
+    FamilyBuilder kept_best("tcrl_kept_best_return_mean", "Evaluation mean return of the session's kept best policy",
+                            MetricType::Gauge);
     FamilyBuilder episodes("tcrl_episodes_total", "Episodes the session's actors finished", MetricType::Counter);
     FamilyBuilder last_return("tcrl_episode_return", "Return of the session's last finished episode",
                               MetricType::Gauge);
@@ -106,6 +112,9 @@ class SessionCollector : public prometheus::Collectable {
       clipped.add(static_cast<double>(status.guard_counts.clipped), labels);
       held.add(static_cast<double>(status.guard_counts.held), labels);
       fallback_steps.add(static_cast<double>(status.guard_counts.fallback_steps), labels);
+      evaluation_rounds.add(static_cast<double>(status.evaluation.rounds), labels);
+      if (status.evaluation.last) evaluation_last.add(status.evaluation.last->mean_return, labels);
+      if (status.kept_best.round) kept_best.add(status.kept_best.round->mean_return, labels);
       if (status.episodes.last_return) last_return.add(*status.episodes.last_return, labels);
       if (status.episodes.mean_return_100) mean_return.add(*status.episodes.mean_return_100, labels);
       td_loss.add(status.learner.smoothed_td_loss, labels);
@@ -126,7 +135,8 @@ class SessionCollector : public prometheus::Collectable {
     virtual_memory.add(virtual_bytes);
 
     std::vector<MetricFamily> families;
-    for (FamilyBuilder* f : {&sessions, &streams, &env_steps, &gradient_steps, &episodes, &applied, &agreed, &clipped, &held, &fallback_steps, &last_return, &mean_return,
+    for (FamilyBuilder* f : {&sessions, &streams, &env_steps, &gradient_steps, &episodes, &applied, &agreed, &clipped, &held, &fallback_steps,
+                             &evaluation_rounds, &evaluation_last, &kept_best, &last_return, &mean_return,
                              &td_loss, &tc_loss, &target_updates, &skipped, &replay, &learning, &lag, &checkpoint_age,
                              &resident, &virtual_memory}) {
       families.push_back(std::move(f->family));

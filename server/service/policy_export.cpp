@@ -1,5 +1,6 @@
 #include "service/policy_export.h"
 
+#include "proto/error.h"
 #include "service/wire_views.h"
 
 namespace tcrl::service {
@@ -61,14 +62,27 @@ Array layers_of(const nn::Mlp& net) {
 
 }  // namespace
 
-Map export_policy(Session& session) {
+Map export_policy(Session& session, bool best) {
   const agents::AgentSpec& spec = session.info().spec;
   std::vector<Array> nets;
   Map inputs;
-  session.read_policy([&](const agents::Policy& policy) {
+  const auto read = [&](const agents::Policy& policy) {
     inputs = inputs_of(policy.input_scaler(), spec.obs_dim);
     for (const nn::Mlp* net : policy.acting_nets()) nets.push_back(layers_of(*net));
-  });
+  };
+  const KeptBest kept = session.kept_best();
+  std::int64_t env_steps = session.env_steps();
+  if (best) {
+    if (!kept.round || !session.read_best_policy(read)) {
+      throw proto::ProtocolError(proto::code::kBadField,
+                                 "no best policy is kept yet: it is kept from evaluation episodes (a step's "
+                                 "evaluation field; the clients' --keep-best)");
+    }
+    env_steps = kept.round->env_steps;
+  } else {
+    session.read_policy(read);
+    if (kept.acting && kept.round) env_steps = kept.round->env_steps;  // the kept best acts
+  }
   const bool hybrid = spec.action.is_hybrid();
   // argmax: the index of the largest Q-value, the first on a tie; box: centre + half_range * u,
   // clipped to [low, high]; hybrid: the argmax of layers, then box_layers' box action given it.
@@ -78,7 +92,7 @@ Map export_policy(Session& session) {
           {"session", session.info().id},
           {"algo", spec.algo},
           {"obs_dim", spec.obs_dim},
-          {"env_steps", session.env_steps()},
+          {"env_steps", env_steps},
           {"action", action_space_value(spec.action)},
           {"inputs", std::move(inputs)},
           {"layers", nets.at(0)},
@@ -88,6 +102,9 @@ Map export_policy(Session& session) {
     const bool conditioned = nets.at(1).front().find("n_in")->number() > spec.obs_dim;
     out.emplace_back("box_layers", nets.at(1));
     out.emplace_back("condition_on_discrete", conditioned);
+  }
+  if (best || kept.acting) {
+    out.emplace_back("evaluation", Map{{"mean_return", kept.round->mean_return}, {"episodes", kept.round->episodes}});
   }
   return out;
 }

@@ -10,7 +10,9 @@
 namespace tcrl::service {
 
 // {"format": "tcrl-policy", "version": 1, "algo", "obs_dim", "action", "inputs", "layers",
-// "output"}; weights and biases as bins of little-endian float32.
-proto::Map export_policy(Session& session);
+// "output"}; weights and biases as bins of little-endian float32. The acting policy, or with
+// best the kept best one (then with "evaluation": its round); throws proto::ProtocolError
+// (bad_field) when none is kept.
+proto::Map export_policy(Session& session, bool best = false);
 
 }  // namespace tcrl::service

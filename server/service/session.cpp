@@ -50,13 +50,29 @@ std::string value_of(const EffectiveConfig& fields, const std::string& name) {
   return {};
 }
 
+// What a copy of a policy holds (an evaluation round's, the kept best): each net's weights
+// and biases with their gradients and Adam moments, and its per-row buffers.
+std::size_t copy_bytes_of(const agents::Policy& policy) {
+  std::size_t bytes = 0;
+  for (const nn::Mlp* net : policy.acting_nets()) {
+    for (const nn::DenseLayer& layer : net->layers()) {
+      const std::size_t params = static_cast<std::size_t>(layer.n_in() + 1) * layer.n_out();
+      const std::size_t rows = static_cast<std::size_t>(layer.max_batch()) * (layer.n_in() + 2 * layer.n_out());
+      bytes += (4 * params + 2 * rows) * sizeof(float);
+    }
+  }
+  return bytes;
+}
+
 }  // namespace
 
 Session::Session(SessionInfo info, LearnMode mode)
     : info_(std::move(info)),
       effective_config_(effective_fields(info_.spec.algo, info_.spec.settings)),
       memory_bytes_(agents::estimated_memory_bytes(info_.spec)),
-      learning_(info_.spec, mode, info_.id, book_) {}
+      learning_(info_.spec, mode, info_.id, book_) {
+  learning_.read_policy([&](const agents::Policy& policy) { policy_copy_bytes_ = copy_bytes_of(policy); });
+}
 
 void Session::check_reward(double raw, const std::string& field) const {
   const double scaled = learning_.input_scaler().scale_reward(raw);
@@ -80,13 +96,20 @@ std::size_t Session::act_row_noise_bytes() const {
 }
 
 std::size_t Session::memory_bytes() const {
-  return memory_bytes_ + streams_.size() * actor_stream_bytes() + act_row_noise_count_.load() * act_row_noise_bytes();
+  const std::size_t policy_copies = streams_.policies_held() + (kept_best_held_.load() ? 1 : 0);
+  return memory_bytes_ + streams_.size() * actor_stream_bytes() + act_row_noise_count_.load() * act_row_noise_bytes() +
+         policy_copies * policy_copy_bytes_;
 }
 
 StepOutcome Session::step(StepRequest step, Clock::time_point now) {
   StreamStep advanced = streams_.advance(step, now);
   GuardState& guard_state = *advanced.guard;
-  if (advanced.starts_episode) {
+  StreamEvaluation* evaluation = advanced.evaluation;
+  StepOutcome verdict;
+  if (advanced.round_abandoned) book_.count_abandoned_round();
+  if (evaluation) {
+    evaluate_step(step, advanced, verdict);
+  } else if (advanced.starts_episode) {
     learning_.begin_episode(step.obs, *advanced.exploration);
   } else {
     learn(*advanced.transition, advanced.episode_end, step.actor);
@@ -95,10 +118,11 @@ StepOutcome Session::step(StepRequest step, Clock::time_point now) {
     }
   }
   std::optional<agents::Action> action;
-  StepOutcome verdict;
   if (advanced.needs_action()) {
     const GuardConfig limits = guards();
-    action = learning_.act(step.obs, step.explore, *advanced.exploration);
+    // An evaluation episode acts greedily with its round's policy, frozen when the round began.
+    action = evaluation ? evaluation->policy->policy().act(step.obs, false, *advanced.exploration, 0)
+                        : learning_.act(step.obs, step.explore, *advanced.exploration);
     if (!limits.empty()) {
       GuardDecision decision = guard(limits, guard_state, step.obs, std::move(*action));
       book_.count_guard(decision);
@@ -109,6 +133,36 @@ StepOutcome Session::step(StepRequest step, Clock::time_point now) {
     }
   }
   return streams_.finish(std::move(step), advanced, std::move(action), verdict);
+}
+
+void Session::evaluate_step(const StepRequest& step, StreamStep& advanced, StepOutcome& verdict) {
+  StreamEvaluation& evaluation = *advanced.evaluation;
+  if (advanced.round_starts) {
+    evaluation.policy = streams_.hold(learning_.freeze_policy());
+    evaluation.round.env_steps = learning_.env_steps();
+    evaluation.round.gradient_steps = learning_.published_stats().agent.gradient_steps;
+    evaluation.round.actor = step.actor;
+  }
+  if (advanced.starts_episode) return;
+  book_.count_evaluation_step();
+  if (!advanced.episode_end) return;
+  book_.count_evaluation_episode();
+  EvaluationOutcome outcome{evaluation.done, evaluation.episodes, std::nullopt, false};
+  if (advanced.round_ends) {
+    EvaluationRound round = evaluation.round;
+    round.mean_return = evaluation.return_sum / evaluation.episodes;
+    round.episodes = evaluation.episodes;
+    round.time = unix_now();
+    outcome.mean_return = round.mean_return;
+    book_.record_evaluation_round(round);
+    outcome.kept = learning_.offer_best(evaluation.policy.release(), round);
+    if (outcome.kept) kept_best_held_ = true;
+    if (outcome.kept) {
+      spdlog::info("session {}: best policy kept: evaluation mean {:.6g} over {} episode{} (the policy of env step {})",
+                   info_.id, round.mean_return, round.episodes, round.episodes == 1 ? "" : "s", round.env_steps);
+    }
+  }
+  verdict.evaluation = outcome;
 }
 
 void Session::log_fallback(const std::string& actor, const std::string& why, Clock::time_point now) {
@@ -144,6 +198,41 @@ ConfigChange Session::configure_guards(GuardConfig guards, const std::string& cl
   return change;
 }
 
+void Session::check_rollback(const std::string& to) const {
+  if (to != "acting" && to != "learning" && to != "off") {
+    throw agents::ConfigError("rollback", "rollback is \"acting\" (act with the kept best policy, learning goes on from "
+                                          "the current nets), \"learning\" (the learner takes the kept best's nets) or "
+                                          "\"off\" (act with what is learned), not \"" + proto::clip(to, 64) + "\"");
+  }
+  if (to != "off" && !learning_.kept_best().round) {
+    throw agents::ConfigError("rollback", "no best policy is kept yet: it is kept from evaluation episodes (a step's "
+                                          "evaluation field; the clients' --keep-best)");
+  }
+}
+
+ConfigChange Session::rollback(const std::string& to, const std::string& client_name) {
+  check_rollback(to);
+  const KeptBest before = learning_.kept_best();
+  const std::string from = before.acting ? "acting" : "off";
+  if (to == "learning") {
+    SessionLearning::Pause pause(learning_);
+    pause.restore_best();
+    pause.publish();
+  } else {
+    learning_.act_with_best(to == "acting");
+  }
+  std::string detail = to;
+  if (before.round && to != "off") {
+    detail += " (the policy of env step " + std::to_string(before.round->env_steps) + ", evaluation mean " +
+              std::to_string(before.round->mean_return) + ")";
+  }
+  ConfigChange change{unix_now(), learning_.env_steps(), client_name, {{"rollback", from, detail}}};
+  book_.record_config_change(change);
+  spdlog::info("session {} rollback at {} env steps{}: {} -> {}", info_.id, change.env_steps,
+               client_name.empty() ? "" : " by " + client_name, from, detail);
+  return change;
+}
+
 std::vector<agents::Action> Session::act_batch(const std::vector<double>& rows, std::size_t n_rows,
                                                bool explore, bool restart_noise) {
   if (restart_noise) act_row_noise_.clear();
@@ -172,6 +261,8 @@ SessionStatus Session::status() const {
   status.actors = streams_.size();
   status.applied_actions = book_.applied_actions();
   status.guard_counts = book_.guard_counts();
+  status.evaluation = book_.evaluation();
+  status.kept_best = learning_.kept_best();
   return status;
 }
 
@@ -233,6 +324,7 @@ SessionSnapshot Session::snapshot() {
 
 void Session::load_state(nn::StateReader& in, const SessionRecord& record) {
   learning_.load_state(in, record);
+  kept_best_held_ = record.kept_best.round.has_value();
   set_guards(parse_guards(record.guards, info_.spec.obs_dim, info_.spec.action));
 }
 

@@ -53,6 +53,8 @@ struct SessionStatus {
   CheckpointStatus checkpoint;
   AppliedActions applied_actions;
   GuardCounts guard_counts;
+  EvaluationCounts evaluation;
+  KeptBest kept_best;
 };
 
 class Session {
@@ -87,6 +89,18 @@ class Session {
   GuardConfig guards() const;
   void set_guards(GuardConfig guards);
   ConfigChange configure_guards(GuardConfig guards, const std::string& client_name);
+  // Evaluation rounds (a step's evaluation field) keep the best policy (service/session_learning.h).
+  KeptBest kept_best() const { return learning_.kept_best(); }
+  // Calls read with the kept best policy; false when none is kept. Network thread.
+  bool read_best_policy(const std::function<void(const agents::Policy&)>& read) { return learning_.read_best(read); }
+  // configure's rollback to the kept best: "acting" (the session acts with it while learning
+  // goes on from its own nets), "learning" (the learner's acting nets take its weights, and
+  // acting follows learning) or "off" (acting follows learning again). Logged and kept like a
+  // setting's change (name "rollback"). Throws agents::ConfigError (field rollback) for another
+  // value, or when no best policy is kept. Waits for the learner's gradient step, like configure.
+  ConfigChange rollback(const std::string& to, const std::string& client_name);
+  // What rollback checks first, changing nothing. Any thread.
+  void check_rollback(const std::string& to) const;
   // What configure checks first, changing nothing: the names (agents::check_live_settings)
   // and the values on top of the current config. Throws agents::ConfigError. Any thread.
   void check_configure(const agents::Settings& changes) const;
@@ -99,13 +113,17 @@ class Session {
   // checkpoint, or has none.
   bool changed_since_checkpoint() const;
   // The estimated allocation, for the server's memory limits: the agent's
-  // (agents::estimated_memory_bytes) plus the actor streams and the act op's row streams.
+  // (agents::estimated_memory_bytes) plus the actor streams, the act op's row streams and the
+  // policy copies (the kept best, the evaluation rounds').
   // Any thread (the restorer admits sessions while the network thread serves).
   std::size_t memory_bytes() const;
   // What one more actor stream, or one more act row's exploration noise, adds to memory_bytes().
   std::size_t actor_stream_bytes() const;
   std::size_t act_row_noise_bytes() const;
   std::size_t act_row_noises() const { return act_row_noise_count_.load(); }
+  // What a copy of the acting policy adds to memory_bytes(): the kept best, or an evaluation
+  // round's frozen policy.
+  std::size_t policy_copy_bytes() const { return policy_copy_bytes_; }
 
   // Input scaling (agents/input_scaler.h, agents/scaled_feed.h), network thread. The
   // largest raw observation value the session takes; bad_field naming field when a reward
@@ -174,8 +192,13 @@ class Session {
   EffectiveConfig effective_config_;
   GuardConfig guards_;
   void log_fallback(const std::string& actor, const std::string& why, Clock::time_point now);
+  // An evaluation episode's step: its round's policy when it begins, its counts, and the
+  // round's score and the best offered when it ends. Nothing is learned.
+  void evaluate_step(const StepRequest& step, StreamStep& advanced, StepOutcome& verdict);
   Clock::time_point last_guard_log_{};  // network thread: the fallback's log lines are rate-limited
   int unlogged_fallbacks_ = 0;
+  std::size_t policy_copy_bytes_ = 0;  // a copy of the acting policy: the kept best's, a round's
+  std::atomic<bool> kept_best_held_{false};
   std::size_t memory_bytes_;
   SessionBook book_;
   SessionLearning learning_;  // records episodes in book_

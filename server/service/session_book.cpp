@@ -136,6 +136,32 @@ std::optional<std::int64_t> SessionBook::stream_steps(const std::string& actor) 
   return it->second.steps;
 }
 
+void SessionBook::count_evaluation_step() {
+  std::lock_guard lock(mutex_);
+  ++evaluation_.env_steps;
+}
+
+void SessionBook::count_evaluation_episode() {
+  std::lock_guard lock(mutex_);
+  ++evaluation_.episodes;
+}
+
+void SessionBook::record_evaluation_round(EvaluationRound round) {
+  std::lock_guard lock(mutex_);
+  ++evaluation_.rounds;
+  evaluation_.last = std::move(round);
+}
+
+void SessionBook::count_abandoned_round() {
+  std::lock_guard lock(mutex_);
+  ++evaluation_.abandoned_rounds;
+}
+
+EvaluationCounts SessionBook::evaluation() const {
+  std::lock_guard lock(mutex_);
+  return evaluation_;
+}
+
 GuardCounts SessionBook::guard_counts() const {
   std::lock_guard lock(mutex_);
   return guard_counts_;
@@ -146,6 +172,7 @@ void SessionBook::fill(SessionRecord& record) const {
   record.episodes = episodes_;
   record.applied_actions = applied_actions_;
   record.guard_counts = guard_counts_;
+  record.evaluation = evaluation_;
   record.stream_steps.clear();
   for (const auto& [actor, count] : stream_steps_) record.stream_steps[actor] = count.steps;
   record.history = history_;
@@ -161,6 +188,7 @@ void SessionBook::restore(const SessionRecord& record) {
   config_changes_ = record.configured;
   applied_actions_ = record.applied_actions;
   guard_counts_ = record.guard_counts;
+  evaluation_ = record.evaluation;
   stream_steps_.clear();
   stream_counts_ = 0;
   for (const auto& [actor, steps] : record.stream_steps) stream_steps_[actor] = {steps, ++stream_counts_};

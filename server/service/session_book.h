@@ -83,6 +83,14 @@ class SessionBook {
   void count_guard(const GuardDecision& decision);
   GuardCounts guard_counts() const;
 
+  // Evaluation episodes (Session::step): a step of one, an episode's end, a round ended, a
+  // round abandoned.
+  void count_evaluation_step();
+  void count_evaluation_episode();
+  void record_evaluation_round(EvaluationRound round);
+  void count_abandoned_round();
+  EvaluationCounts evaluation() const;
+
   void record_config_change(ConfigChange change);
   std::vector<ConfigChange> config_changes() const;
 
@@ -112,6 +120,7 @@ class SessionBook {
   std::deque<ConfigChange> config_changes_;
   AppliedActions applied_actions_;
   GuardCounts guard_counts_;
+  EvaluationCounts evaluation_;
   struct StreamCount {
     std::int64_t steps = 0;
     std::uint64_t last = 0;  // when it last counted, in counts: the oldest is forgotten first

@@ -17,13 +17,15 @@ SessionLearning::SessionLearning(const agents::AgentSpec& spec, LearnMode mode, 
 
 agents::Action SessionLearning::act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) {
   std::lock_guard lock(policy_mutex_);
-  return core_.policy().act(obs, explore, stream, env_steps_.load());
+  agents::Policy& acting = best_record_.acting ? best_->policy() : core_.policy();
+  return acting.act(obs, explore, stream, env_steps_.load());
 }
 
 std::vector<agents::Action> SessionLearning::act_batch(const std::vector<double>& rows, std::size_t n_rows,
                                                        bool explore, std::span<agents::ExplorationState> streams) {
   std::lock_guard lock(policy_mutex_);
-  return core_.policy().act_batch(rows, n_rows, explore, env_steps_.load(), streams);
+  agents::Policy& acting = best_record_.acting ? best_->policy() : core_.policy();
+  return acting.act_batch(rows, n_rows, explore, env_steps_.load(), streams);
 }
 
 void SessionLearning::begin_episode(std::span<const double> obs, agents::ExplorationState& stream) {
@@ -35,7 +37,46 @@ void SessionLearning::begin_episode(std::span<const double> obs, agents::Explora
 
 void SessionLearning::read_policy(const std::function<void(const agents::Policy&)>& read) {
   std::lock_guard lock(policy_mutex_);
-  read(core_.policy());
+  read(best_record_.acting ? best_->policy() : core_.policy());
+}
+
+std::unique_ptr<agents::FrozenPolicy> SessionLearning::freeze_policy() {
+  std::lock_guard lock(policy_mutex_);  // the scaler changes only on this thread
+  return std::make_unique<agents::FrozenPolicy>(core_.policy(), core_.feed().scaler());
+}
+
+bool SessionLearning::offer_best(std::unique_ptr<agents::FrozenPolicy> policy, const EvaluationRound& round) {
+  std::lock_guard lock(policy_mutex_);
+  if (best_record_.round && round.mean_return <= best_record_.round->mean_return) return false;
+  best_ = std::move(policy);
+  best_record_.round = round;
+  return true;
+}
+
+KeptBest SessionLearning::kept_best() const {
+  std::lock_guard lock(policy_mutex_);
+  return best_record_;
+}
+
+bool SessionLearning::read_best(const std::function<void(const agents::Policy&)>& read) {
+  std::lock_guard lock(policy_mutex_);
+  if (!best_) return false;
+  read(best_->policy());
+  return true;
+}
+
+void SessionLearning::act_with_best(bool on) {
+  std::lock_guard lock(policy_mutex_);
+  if (on && !best_) throw std::logic_error("no best policy is kept");
+  best_record_.acting = on;
+}
+
+void SessionLearning::restore_best_locked() {
+  std::lock_guard lock(policy_mutex_);
+  if (!best_) throw std::logic_error("no best policy is kept");
+  core_.agent().adopt_acting_nets(best_->policy());
+  core_.publish();
+  best_record_.acting = false;
 }
 
 void SessionLearning::take_input_notice_locked() {
@@ -200,17 +241,21 @@ LearningSnapshot SessionLearning::snapshot(const Pause& /*pause*/, SessionRecord
   const std::string input_bytes = input_state.str();
   // The acting generators move with every act, and their text form with them: taken once, so
   // both passes of sized_state write the same bytes.
-  std::ostringstream policy_rng;
+  std::ostringstream policy_rng, kept;
   {
-    nn::StateWriter rng_out(policy_rng);
+    nn::StateWriter rng_out(policy_rng), kept_out(kept);
     std::lock_guard policy_lock(policy_mutex_);
     core_.policy().save_rng(rng_out);
+    if (best_) best_->save_state(kept_out);
+    record.kept_best = best_record_;
   }
   const std::string policy_rng_bytes = policy_rng.str();
+  const std::string kept_bytes = kept.str();
   std::string state = sized_state([&](nn::StateWriter& out) {
     core_.agent().save_state(out);
     out.raw(policy_rng_bytes);
     out.bytes(input_bytes);
+    out.bytes(kept_bytes);
   });
   return {std::move(state), record.env_steps, core_.agent().stats().gradient_steps};
 }
@@ -234,6 +279,22 @@ void SessionLearning::load_state(nn::StateReader& in, const SessionRecord& recor
     std::istringstream input_state(in.bytes());
     nn::StateReader input_in(input_state, in.format());
     core_.feed().load_state(input_in, core_.agent().action_space());
+  }
+  std::lock_guard policy_lock(policy_mutex_);
+  best_.reset();
+  best_record_ = record.kept_best;
+  if (in.format() >= agents::kFormatKeptPolicy) {
+    const std::string kept_bytes = in.bytes();
+    if (!kept_bytes.empty()) {
+      std::istringstream kept_state(kept_bytes);
+      nn::StateReader kept_in(kept_state, in.format());
+      best_ = std::make_unique<agents::FrozenPolicy>(core_.policy(), core_.feed().scaler());
+      best_->load_state(kept_in);
+      if (kept_state.peek() != std::char_traits<char>::eof()) throw std::runtime_error("the checkpoint's kept best policy is too long");
+    }
+  }
+  if (best_record_.round.has_value() != (best_ != nullptr)) {
+    throw std::runtime_error("the checkpoint's kept best policy and its record do not agree");
   }
   env_steps_ = record.env_steps;
   book_.restore(record);

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "agents/agent_factory.h"
+#include "agents/frozen_policy.h"
 #include "agents/online_learner.h"
 #include "service/session_book.h"
 
@@ -71,8 +72,23 @@ class SessionLearning {
                                         std::span<agents::ExplorationState> streams);
   // An episode starts at obs (raw): the running scaling counts it, the stream's noise restarts.
   void begin_episode(std::span<const double> obs, agents::ExplorationState& stream);
-  // Calls read with the published policy, which holds still meanwhile.
+  // Calls read with the acting policy (the kept best while it acts), which holds still meanwhile.
   void read_policy(const std::function<void(const agents::Policy&)>& read);
+
+  // Evaluation rounds and the kept best policy; network thread. freeze_policy() copies the
+  // learned policy as it acts now (agents/frozen_policy.h), for a round to act with.
+  std::unique_ptr<agents::FrozenPolicy> freeze_policy();
+  // A round that policy acted in ended: it is kept when its mean return beats the kept
+  // best's, or none is kept. Returns whether it was.
+  bool offer_best(std::unique_ptr<agents::FrozenPolicy> policy, const EvaluationRound& round);
+  KeptBest kept_best() const;
+  // Calls read with the kept best policy; false, without calling it, when none is kept.
+  bool read_best(const std::function<void(const agents::Policy&)>& read);
+  // configure's rollback. act_with_best: the session acts with the kept best (on) or with
+  // what it learns (off), while learning goes on from its own nets. With learning paused,
+  // restore_best: the learner's acting nets and their targets take the kept best's weights
+  // (the rest, a critic, stays), and acting follows learning again. Both need a kept best.
+  void act_with_best(bool on);
 
   // Input scaling, network thread (see Session).
   const agents::InputScaler& input_scaler() const { return core_.feed().scaler(); }
@@ -122,6 +138,7 @@ class SessionLearning {
     agents::Agent& agent() { return learning_.core_.agent(); }
     // Publishes the acting nets (with their exploration) and the statistics.
     void publish() { learning_.publish_locked(true); }
+    void restore_best() { learning_.restore_best_locked(); }
 
    private:
     SessionLearning& learning_;
@@ -141,6 +158,8 @@ class SessionLearning {
   void take_input_notice_locked();
   // learn_mutex_ held: the stats, and the acting weights when policy is set.
   void publish_locked(bool policy);
+  // learn_mutex_ held: see restore_best.
+  void restore_best_locked();
   // learn_mutex_ held: logs the target updates the TC gate refused, at most once a minute.
   void log_gate_locked(const agents::AgentStats& stats);
 
@@ -157,7 +176,9 @@ class SessionLearning {
   std::atomic<std::int64_t> env_steps_{0};  // written under queue_mutex_
   std::string input_warning_;               // under queue_mutex_; the network thread reads it without
   int input_warnings_ = 0;
-  mutable std::mutex policy_mutex_;
+  mutable std::mutex policy_mutex_;    // also the kept best:
+  std::unique_ptr<agents::FrozenPolicy> best_;
+  KeptBest best_record_;
   mutable std::mutex stats_mutex_;
   PublishedStats published_;
   std::int64_t gate_skips_logged_ = 0;  // under learn_mutex_, as is the time of that log line

@@ -75,6 +75,36 @@ struct AppliedActions {
   std::int64_t agreed = 0;
 };
 
+// One evaluation round (a step's `evaluation` field): consecutive greedy episodes of one
+// actor stream, all acting with the policy as it was when the round began, and not learned
+// from. Its score is the mean of their returns.
+struct EvaluationRound {
+  double mean_return = 0.0;
+  int episodes = 0;
+  std::int64_t env_steps = 0;       // the session's env steps when the round began: the policy's age
+  std::int64_t gradient_steps = 0;  // and its gradient steps then
+  double time = 0.0;                // Unix seconds the round ended
+  std::string actor;
+};
+
+// What the evaluation episodes did: rounds ended and abandoned (a training episode began on
+// the stream before the round's last episode), their episodes and env steps (counted apart
+// from the session's learned env steps), and the last round.
+struct EvaluationCounts {
+  std::int64_t rounds = 0;
+  std::int64_t abandoned_rounds = 0;
+  std::int64_t episodes = 0;
+  std::int64_t env_steps = 0;
+  std::optional<EvaluationRound> last;
+};
+
+// The kept best policy's round, and whether the session acts with it (configure's
+// rollback "acting") instead of with what it learns.
+struct KeptBest {
+  std::optional<EvaluationRound> round;
+  bool acting = false;
+};
+
 struct SessionRecord {
   // Written: the settings it was created with. Read: its effective config (every setting,
   // defaults included), so the agent is rebuilt as it was even after a release changes a
@@ -98,6 +128,8 @@ struct SessionRecord {
   // The transitions each actor stream sent (the last kMaxKeptStreamCounts streams to step),
   // so that after a restart a client can be told how many of its steps were lost.
   std::map<std::string, std::int64_t> stream_steps;
+  EvaluationCounts evaluation;  // none before format 8
+  KeptBest kept_best;           // the policy itself is in the learning state
 };
 
 // The metadata of format kCheckpointFormat.

@@ -104,9 +104,38 @@ Map step_reply(const StepOutcome& outcome, bool repeated) {
   reply.emplace_back("action", outcome.action ? action_value(*outcome.action) : Value());
   if (outcome.fallback) reply.emplace_back("fallback", true);
   if (outcome.guarded) reply.emplace_back("guarded", true);
+  if (const auto& e = outcome.evaluation) {
+    Map evaluation{{"episode", e->episode}, {"episodes", e->episodes}};
+    if (e->mean_return) {
+      evaluation.emplace_back("mean_return", *e->mean_return);
+      evaluation.emplace_back("kept", e->kept);
+    }
+    reply.emplace_back("evaluation", std::move(evaluation));
+  }
   if (repeated) reply.emplace_back("repeated", true);
   if (!outcome.actor_warning.empty()) reply.emplace_back("actor_warning", outcome.actor_warning);
   return reply;
+}
+
+namespace {
+
+Value round_value(const std::optional<EvaluationRound>& round) {
+  if (!round) return Value();
+  return Map{{"mean_return", round->mean_return}, {"episodes", round->episodes},
+             {"env_steps", round->env_steps},     {"gradient_steps", round->gradient_steps},
+             {"time", round->time},               {"actor", round->actor}};
+}
+
+}  // namespace
+
+Value evaluation_value(const EvaluationCounts& counts, const KeptBest& kept) {
+  return Map{{"rounds", counts.rounds},
+             {"abandoned_rounds", counts.abandoned_rounds},
+             {"episodes", counts.episodes},
+             {"env_steps", counts.env_steps},
+             {"last", round_value(counts.last)},
+             {"best", round_value(kept.round)},
+             {"acting", kept.acting ? "best" : "learned"}};
 }
 
 Value checkpoint_value(const CheckpointStatus& status) {

@@ -40,6 +40,10 @@ proto::Map config_change_fields(const ConfigChange& change);
 // action); repeated when it answers a retry again; actor_warning when it took its stream
 // over from another connection.
 proto::Map step_reply(const StepOutcome& outcome, bool repeated);
+// stats' evaluation: {"rounds", "abandoned_rounds", "episodes", "env_steps", "last", "best",
+// "acting"}; a round is {"mean_return", "episodes", "env_steps", "gradient_steps", "time",
+// "actor"}, and last and best are nil before the first.
+proto::Value evaluation_value(const EvaluationCounts& counts, const KeptBest& kept);
 
 // Bytes of an act reply for rows actions, at most.
 std::size_t act_reply_bytes(std::size_t rows, const agents::ActionSpace& space);

@@ -20,6 +20,8 @@ using proto::Value;
 
 // A raw reward may be as large as a raw signal; after reward_scale it must be within the core's bound.
 constexpr double kMaxRawReward = agents::kMaxRawSignal;
+// The most episodes an evaluation round may have.
+constexpr std::int64_t kMaxEvaluationRound = 1000;
 static_assert(agents::kMaxCoreSignal == proto::kMaxMagnitude, "the wire's bound on learning signals is the core's");
 
 OpResult run_step(OpContext& context, Request& request, bool resuming) {
@@ -43,6 +45,13 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
   if (const Value* v = body.find("applied_action"); v && !v->is_null()) {
     step.applied_action = parse_action(*v, session->info().spec.action, "applied_action");
   }
+  if (const Value* v = body.find("evaluation"); v && !v->is_null()) {
+    if (const bool* flag = v->get_if<bool>()) {
+      if (*flag) step.evaluation = 1;
+    } else {
+      step.evaluation = static_cast<int>(proto::integer_field(body, "evaluation", 1, kMaxEvaluationRound));
+    }
+  }
   if (!resuming && context.parked.has(session_id)) {  // keep this session's order
     context.parked.park_step(request, *session);
     return std::nullopt;
@@ -65,6 +74,9 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
                                      "with end_stream, or wait for idle ones to expire (--actor-idle-seconds)");
     }
     context.check_memory(session.get(), session->actor_stream_bytes(), "a new actor stream");
+  }
+  if (plan.starts_episode && step.evaluation) {  // a round may begin: it holds a copy of the policy
+    context.check_memory(session.get(), session->policy_copy_bytes(), "an evaluation round's frozen policy");
   }
   if (!plan.starts_episode && session->queue_room(options.max_learner_lag) == 0) {
     if (!resuming) context.parked.park_step(request, *session);

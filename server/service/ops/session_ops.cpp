@@ -93,10 +93,22 @@ OpResult configure(OpContext& context, Request& request) {
     };
     return context.durability.change(request, std::move(apply));
   }
-  if (settings == nullptr || guards_value != nullptr) {
+  const Value* rollback = request.body.find("rollback");
+  if (rollback != nullptr && settings == nullptr && guards_value == nullptr) {
+    const std::string to = proto::string_field(request.body, "rollback", 16);
+    session->check_rollback(to);  // told at once, not after the writer's queue
+    auto apply = [session, to, client = context.access.name_of(request.client)]() {
+      Map fields = config_change_fields(session->rollback(to, client));
+      fields.insert(fields.begin(), {"session", session->info().id});
+      fields.emplace_back("learning", session->published_stats().agent.learning);
+      return fields;
+    };
+    return context.durability.change(request, std::move(apply));
+  }
+  if (settings == nullptr || guards_value != nullptr || rollback != nullptr) {
     throw proto::ProtocolError(proto::code::kBadField,
                                "configure needs settings (a map of live settings, e.g. {\"lr\": 0.0005, \"learning\": "
-                               "false}) or guards (the guard rails), one per request");
+                               "false}), guards (the guard rails) or rollback (to the kept best policy), one per request");
   }
   agents::Settings changes;
   for (auto& [key, value] : proto::config_map(*settings, "settings")) changes[key] = value;
@@ -116,7 +128,11 @@ OpResult save(OpContext& context, Request& request) {
 }
 
 OpResult export_policy(OpContext&, Request& request) {
-  return Map{{"policy", service::export_policy(*request.session)}};
+  const std::optional<std::string> which = proto::optional_string(request.body, "policy", 16);
+  if (which && *which != "acting" && *which != "best") {
+    throw proto::ProtocolError(proto::code::kBadField, "policy is \"acting\" (the default) or \"best\" (the kept best)");
+  }
+  return Map{{"policy", service::export_policy(*request.session, which == "best")}};
 }
 
 OpResult end_stream(OpContext& context, Request& request) {

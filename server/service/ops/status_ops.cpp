@@ -95,6 +95,7 @@ OpResult stats(OpContext& context, Request& request) {
                                    {"held", guarded.held},
                                    {"fallback_steps", guarded.fallback_steps},
                                    {"fallbacks", guarded.fallbacks}});
+  stats.emplace_back("evaluation", evaluation_value(status.evaluation, status.kept_best));
   stats.emplace_back("pending_transitions", static_cast<std::int64_t>(status.pending));
   add_description(stats, *session);
   if (context.access.curve()) stats.emplace_back("owner", context.access.name_of(session->info().owner));
