@@ -81,6 +81,32 @@ Evaluation evaluate(Controller& controller, const RunOptions& options, std::uint
   return evaluation;
 }
 
+// Validation episodes through a controller that keeps the best itself: each is begun and
+// stepped as a training one, in the controller's validation mode, with the env's rewards.
+std::vector<double> validate_in_episodes(Controller& controller, const RunOptions& options, std::uint64_t first_seed,
+                                         int episodes) {
+  auto env = make_environment(options);
+  std::vector<double> returns;
+  controller.set_validation(episodes);
+  for (int e = 0; e < episodes; ++e) {
+    const std::vector<double> first =
+        env->reset(e == 0 ? std::optional<std::uint64_t>(first_seed) : std::nullopt);
+    envs::EnvAction action = controller.begin_episode(first);
+    double total = 0.0;
+    for (;;) {
+      const envs::EnvStep step = env->step(action);
+      total += step.reward;
+      const auto next = controller.step(step.obs, step.reward, step.terminated, step.truncated);
+      if (step.terminated || step.truncated) break;
+      if (!next) throw std::runtime_error("the controller ended a validation episode the env had not ended");
+      action = *next;
+    }
+    returns.push_back(total);
+  }
+  controller.set_validation(std::nullopt);
+  return returns;
+}
+
 double mean(const std::vector<double>& values) {
   return std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
 }
@@ -114,12 +140,15 @@ class BestKeeper {
   };
 
   double validate(std::int64_t episode, std::int64_t step) {
+    const std::uint64_t first_seed = options_.seed + envs::kValidationSeedOffset;
     EvaluationTrace no_trace("");
-    const double value = mean(evaluate(controller_, options_, options_.seed + envs::kValidationSeedOffset,
-                                       options_.validation_episodes, no_trace)
-                                  .returns);
+    const double value =
+        controller_.validates_itself()
+            ? mean(validate_in_episodes(controller_, options_, first_seed, options_.validation_episodes))
+            : mean(evaluate(controller_, options_, first_seed, options_.validation_episodes, no_trace).returns);
+    // A controller that validates itself keeps by the same rule: a better mean than the kept one's.
     if (!best_ || value > best_->value) {
-      controller_.keep_greedy();
+      if (!controller_.validates_itself()) controller_.keep_greedy();
       best_ = Kept{episode, step, value};
     }
     last_step_ = step;

@@ -39,6 +39,14 @@ class Controller {
   }
   virtual void keep_greedy() { throw std::invalid_argument("this controller cannot keep a policy (--keep-best)"); }
   virtual void act_with_kept() { throw std::invalid_argument("this controller cannot keep a policy (--keep-best)"); }
+  // A controller that keeps the best policy itself (a server session does, from its
+  // evaluation rounds) validates in episodes: while set_validation(round) is set, the
+  // episodes begun are greedy validation episodes, of rounds of `round`, learned from by
+  // nobody, and step() rewards are the env's own; keep_greedy() is not called, and
+  // act_with_kept() switches to the best it kept. Otherwise (the default) the runner
+  // validates with greedy() and keeps with keep_greedy().
+  virtual bool validates_itself() const { return false; }
+  virtual void set_validation(std::optional<int> /*round*/) {}
 };
 
 // Called after each training episode with its JSON line and the current steps/s.

@@ -25,6 +25,8 @@ class ResidualController final : public Controller {
   nlohmann::json summary_fields() override;
   void keep_greedy() override { learner_->keep_greedy(); }
   void act_with_kept() override { learner_->act_with_kept(); }
+  bool validates_itself() const override { return learner_->validates_itself(); }
+  void set_validation(std::optional<int> round) override { learner_->set_validation(round); }
 
  private:
   std::unique_ptr<Controller> learner_;

@@ -48,6 +48,17 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
   app.add_option("--eval-episodes", o.eval_episodes, "greedy episodes after training")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  app.add_option("--keep-best", o.keep_best_every,
+                 "every N training episodes (and once after the last), run the greedy policy on "
+                 "--validation-episodes validation episodes, the same ones each time and none of the "
+                 "evaluation's; the evaluation then acts with the policy of the best validation mean "
+                 "(the summary's kept_best says which); through a server, the session keeps it from "
+                 "these evaluation rounds (stats, export --best, configure rollback); 0: never. Default: "
+                 "tcrl-train takes the preset's (building-15min: 20, the others: 0), the env clients 0")
+      ->check(CLI::Range(0, 1'000'000));
+  app.add_option("--validation-episodes", o.validation_episodes, "greedy episodes of each --keep-best validation")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
   app.add_option("--set", o.set, "agent setting key=value (repeatable; --show-config lists the keys)");
   app.add_option("--config", o.config_file, "JSON file of agent settings ({\"lr\": 0.001, ...})")
       ->check(CLI::ExistingFile);

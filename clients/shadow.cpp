@@ -13,13 +13,14 @@ envs::EnvAction ShadowController::applied(const std::vector<double>& obs) {
 }
 
 envs::EnvAction ShadowController::begin_episode(const std::vector<double>& obs) {
-  learner_->begin_episode(obs);  // the session's proposal, which the plant does not receive
-  return applied(obs);
+  envs::EnvAction proposal = learner_->begin_episode(obs);  // the plant does not receive it, but in validation
+  return validating_ ? proposal : applied(obs);
 }
 
 std::optional<envs::EnvAction> ShadowController::step(const std::vector<double>& obs, double reward, bool terminated,
                                                       bool truncated) {
-  if (!learner_->step(obs, reward, terminated, truncated)) return std::nullopt;
+  std::optional<envs::EnvAction> proposal = learner_->step(obs, reward, terminated, truncated);
+  if (!proposal || validating_) return proposal;
   return applied(obs);
 }
 

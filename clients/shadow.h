@@ -23,6 +23,14 @@ class ShadowController final : public Controller {
                                       bool truncated) override;
   envs::EnvAction greedy(const std::vector<double>& obs) override { return learner_->greedy(obs); }
   nlohmann::json summary_fields() override;
+  // Validation episodes act with what the session learned, as the evaluation does.
+  void keep_greedy() override { learner_->keep_greedy(); }
+  void act_with_kept() override { learner_->act_with_kept(); }
+  bool validates_itself() const override { return learner_->validates_itself(); }
+  void set_validation(std::optional<int> round) override {
+    validating_ = round.has_value();
+    learner_->set_validation(round);
+  }
 
  private:
   envs::EnvAction applied(const std::vector<double>& obs);
@@ -30,6 +38,7 @@ class ShadowController final : public Controller {
   std::unique_ptr<Controller> learner_;
   envs::Incumbent incumbent_;
   std::string incumbent_name_;
+  bool validating_ = false;
 };
 
 // Wraps learner in a ShadowController when options.shadow is set (the incumbent is

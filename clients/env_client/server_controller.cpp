@@ -111,9 +111,10 @@ envs::EnvAction ServerController::answer(const Value& reply, const std::vector<d
 }
 
 envs::EnvAction ServerController::begin_episode(const std::vector<double>& obs) {
+  evaluating_ = validation_round_.has_value();
   const Value reply = client_.call(
       {{"op", "step"}, {"session", session_}, {"actor", actor_}, {"obs", obs_value(obs)}, {"reset", true},
-       {"seq", next_seq_++}});
+       {"seq", next_seq_++}, {"evaluation", evaluating_ ? Value(*validation_round_) : Value()}});
   // The stream was another connection's (a process before a restart, or one that shares the name).
   if (const Value* warning = reply.find("actor_warning"); warning && warning->get_if<std::string>()) {
     std::cerr << "warning: " << *warning->get_if<std::string>() << '\n';
@@ -129,7 +130,7 @@ std::optional<envs::EnvAction> ServerController::step(const std::vector<double>&
               {"truncated", truncated}, {"seq", next_seq_++}};
   if (applied_) request.emplace_back("applied_action", action_value(*std::exchange(applied_, std::nullopt)));
   const Value reply = client_.call(std::move(request));
-  ++sent_transitions_;
+  if (!evaluating_) ++sent_transitions_;  // evaluation steps are not learned
   check_restored(reply);  // a restored server took this step as its stream's first: it is lost too
   if (field(reply, "action").is_null()) return std::nullopt;
   return answer(reply, obs);
@@ -139,6 +140,10 @@ envs::EnvAction ServerController::greedy(const std::vector<double>& obs) {
   const Value reply =
       client_.call({{"op", "act"}, {"session", session_}, {"obs", obs_value(obs)}, {"explore", false}});
   return to_env_action(field(reply, "action"));
+}
+
+void ServerController::act_with_kept() {
+  field(client_.call({{"op", "configure"}, {"session", session_}, {"rollback", "acting"}}), "changes");
 }
 
 nlohmann::json ServerController::summary_fields() {

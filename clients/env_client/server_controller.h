@@ -26,6 +26,12 @@ class ServerController final : public Controller {
   nlohmann::json summary_fields() override;
   // Sent as the next step's applied_action.
   void apply_instead(const envs::EnvAction& action) override { applied_ = action; }
+  // --keep-best through the session: validation episodes are its evaluation rounds, and
+  // the session keeps the best; act_with_kept() rolls its acting policy back to it.
+  bool validates_itself() const override { return true; }
+  void set_validation(std::optional<int> round) override { validation_round_ = round; }
+  void keep_greedy() override {}
+  void act_with_kept() override;
 
  private:
   // A reply's action, or on a fallback the incumbent's (then sent as the next applied_action).
@@ -39,6 +45,8 @@ class ServerController final : public Controller {
   std::string actor_;
   std::int64_t next_seq_ = 1;
   std::optional<envs::EnvAction> applied_;
+  std::optional<int> validation_round_;  // episodes begun now are evaluation ones, of rounds of this many
+  bool evaluating_ = false;              // the current episode is one
   std::optional<envs::Incumbent> fallback_;
   std::int64_t fallback_steps_ = 0;
   std::int64_t sent_transitions_ = 0;  // the steps that carried a reward, as the session should hold them

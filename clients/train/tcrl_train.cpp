@@ -21,21 +21,11 @@ int main(int argc, char** argv) {
       "tcrl-train"};
   tcrl::clients::RunOptions options;
   tcrl::clients::add_run_flags(app, options, true);
-  app.add_option("--keep-best", options.keep_best_every,
-                 "every N training episodes (and once after the last), run the greedy policy on "
-                 "--validation-episodes validation episodes, the same ones each time and none of the "
-                 "evaluation's; the evaluation then acts with the policy of the best validation mean "
-                 "(the summary's kept_best says which); 0: never. Default: the preset's "
-                 "(building-15min: 20, the others: 0)")
-      ->check(CLI::Range(0, 1'000'000));
-  app.add_option("--validation-episodes", options.validation_episodes, "greedy episodes of each --keep-best validation")
-      ->check(CLI::Range(1, 100'000))
-      ->capture_default_str();
   try {
     app.parse(argc, argv);
     tcrl::clients::finish_run_options(options);
     // The preset's --keep-best is applied here, not in finish_run_options: the env clients
-    // share that and cannot validate through a server session.
+    // share that, and validate through a server only when asked.
     if (app.count("--keep-best") == 0) {
       options.keep_best_every = tcrl::clients::preset(options.preset, options.env, options.algo).keep_best_every;
     }

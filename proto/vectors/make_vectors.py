@@ -43,7 +43,7 @@ VECTORS = {
     "hello_request": {"v": 1, "op": "hello", "id": 1},
     # A default tcrl-server's hello (tests/service/test_robustness.cpp holds its fields, ops
     # and algos to a live server's).
-    "hello_reply": {"v": 1, "id": 1, "ok": True, "server": "tcrl", "version": "0.10.0", "protocol": 1,
+    "hello_reply": {"v": 1, "id": 1, "ok": True, "server": "tcrl", "version": "0.11.0", "protocol": 1,
                     "algos": ["tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid"],
                     "ops": ["hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream",
                             "export", "configure"],
@@ -126,6 +126,14 @@ VECTORS = {
                                   "safe_ranges": [{"obs": 0, "low": 19.0, "high": 26.0}], "fallback_hold_steps": 2}},
     "configure_guards": {"v": 1, "op": "configure", "id": 26, "session": "9f2c4e01a7b3d655",
                          "guards": {"max_change": [0.25, 0.25]}},
+    # Evaluation rounds and the kept best policy.
+    "step_evaluation": {"v": 1, "op": "step", "id": 27, "session": "9f2c4e01a7b3d655", "actor": "cartpole-311",
+                        "obs": [0.01, -0.02, 0.03, 0.0], "reset": True, "seq": 90, "evaluation": 5},
+    "step_reply_evaluation": {"v": 1, "id": 28, "ok": True, "action": None, "episode_return": 500.0,
+                              "episode_length": 500,
+                              "evaluation": {"episode": 5, "episodes": 5, "mean_return": 487.4, "kept": True}},
+    "configure_rollback": {"v": 1, "op": "configure", "id": 29, "session": "9f2c4e01a7b3d655", "rollback": "acting"},
+    "export_best": {"v": 1, "op": "export", "id": 30, "session": "9f2c4e01a7b3d655", "policy": "best"},
     "save_request": {"v": 1, "op": "save", "id": 17, "session": "9f2c4e01a7b3d655"},
     "save_reply": {"v": 1, "id": 17, "ok": True, "session": "9f2c4e01a7b3d655",
                    "path": "/var/lib/tcrl/9f2c4e01a7b3d655.ckpt", "env_steps": 1900},

@@ -84,6 +84,56 @@ TEST_CASE("keep-best validates every N training episodes and evaluates with the 
   CHECK(sparse["eval_returns"] == final_policy["eval_returns"]);  // episode 5 was never validated
 }
 
+namespace {
+
+// Keeps the best itself, as a server session does: records the validation episodes it is
+// given (their rounds and the rewards stepped), and never learns from them.
+class SelfValidating final : public clients::Controller {
+ public:
+  envs::EnvAction begin_episode(const std::vector<double>&) override {
+    if (round_) rounds.push_back(*round_);
+    return {0, {}};
+  }
+  std::optional<envs::EnvAction> step(const std::vector<double>&, double reward, bool terminated, bool truncated) override {
+    if (round_) validation_reward += reward;
+    else ++training_steps;
+    if (terminated || truncated) return std::nullopt;
+    return envs::EnvAction{0, {}};
+  }
+  envs::EnvAction greedy(const std::vector<double>&) override { return {0, {}}; }
+  nlohmann::json summary_fields() override { return nlohmann::json::object(); }
+  bool validates_itself() const override { return true; }
+  void set_validation(std::optional<int> round) override { round_ = round; }
+  void keep_greedy() override { FAIL("a controller that validates itself keeps by itself"); }
+  void act_with_kept() override { acting_kept = true; }
+
+  std::vector<int> rounds;
+  double validation_reward = 0.0;
+  std::int64_t training_steps = 0;
+  bool acting_kept = false;
+
+ private:
+  std::optional<int> round_;
+};
+
+}  // namespace
+
+TEST_CASE("a controller that keeps the best itself validates in episodes of its rounds", "[train][keep-best]") {
+  SelfValidating controller;
+  std::vector<nlohmann::json> lines;
+  const auto summary = clients::run_episodes(cartpole(200, 4), controller,
+                                             [&](const nlohmann::json& line, double) { lines.push_back(line); });
+  const std::size_t validations = lines.size() / 4 + 1;  // every 4th episode, and the final policy
+  CHECK(controller.rounds == std::vector<int>(2 * validations, 2));
+  CHECK(controller.training_steps == 200);
+  double reported = 0.0;  // the rounds on the episode lines; the final one is on none
+  for (const auto& line : lines) reported += line.value("validation_return", 0.0) * 2;
+  CHECK(summary["kept_best"]["validations"] == static_cast<int>(validations));
+  CHECK(controller.validation_reward > reported);  // the env's rewards, summed as reported, and the final round's
+  CHECK(controller.acting_kept);
+  CHECK(summary["kept_best"].is_object());
+}
+
 TEST_CASE("the kept policy acts exactly as the run stopped where it was kept", "[train][keep-best]") {
   // Through an in-process agent, running input scaling and a residual learner too: the
   // evaluation with the kept copy equals that of a run whose budget ends at the kept step.

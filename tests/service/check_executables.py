@@ -232,6 +232,13 @@ def main():
         check("tcrl-train --keep-best says which policy it kept, in the summary and the closing line",
               isinstance(kept_best, dict) and kept_best.get("validations", 0) > 1 and
               f"kept the policy of episode {kept_best.get('episode')} " in kept.stderr, kept.stderr)
+        served_kept = client("cartpole", "--steps", "3000", "--keep-best", "5", "--validation-episodes", "2",
+                             "--eval-episodes", "1", "--json")
+        served_summary = json.loads(served_kept.stdout.strip().splitlines()[-1])["summary"] if served_kept.returncode == 0 else {}
+        served_best = served_summary.get("kept_best") or {}
+        check("an env client's --keep-best validates in the session's evaluation rounds, which keep the best",
+              served_best.get("validations", 0) > 1 and served_summary.get("session_env_steps") == 3000,
+              served_kept.stderr)
         building = [f"{bin_dir}/tcrl-train", "--env", "cooling", "--preset", "building-15min", "--steps", "300",
                     "--eval-episodes", "1", "--json", "--quiet"]
         kept_by = {flags: subprocess.run(building + list(flags), capture_output=True, text=True, timeout=120)

@@ -15,10 +15,10 @@ from .errors import (ActorWarning, BadField, BadMessage, BadReply, BadVersion, I
                      RestartWarning, TcrlError, Timeout, Unauthorized, Unavailable, UnknownOp, UnknownSession)
 from .policy import Policy
 from .residual import Residual
-from .run_loop import RunResult, evaluate, train
+from .run_loop import RunResult, evaluate, train, validate
 from .session import Session, StepReply
 from ._version import VERSION as __version__
 
-__all__ = ["Client", "Connection", "Session", "StepReply", "Policy", "Residual", "RunResult", "train", "evaluate", "TcrlError",
+__all__ = ["Client", "Connection", "Session", "StepReply", "Policy", "Residual", "RunResult", "train", "evaluate", "validate", "TcrlError",
            "BadMessage", "BadVersion", "UnknownOp", "BadField", "UnknownSession", "LimitExceeded", "Unavailable",
            "Unauthorized", "InternalError", "BadReply", "Timeout", "Refused", "InputWarning", "ActorWarning", "RestartWarning"]

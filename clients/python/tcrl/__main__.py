@@ -2,7 +2,8 @@
 tcrl-server.
 
     tcrl [--endpoint E] [--server-key S.key --client-key C.key_secret] hello | list [--settings] | save SESSION | close SESSION
-    tcrl ... stats SESSION [--history N | --since K | --returns] | export SESSION out.onnx | out.json
+    tcrl ... stats SESSION [--history N | --since K | --returns] | export SESSION out.onnx | out.json [--best]
+    tcrl ... rollback SESSION acting | learning | off   (to the kept best policy of the evaluation rounds)
     tcrl ... watch [--interval S]   (a live view of every session until Ctrl-C)
     tcrl ... configure SESSION KEY=VALUE ...   (live settings: learning=false, lr=5e-4, ...)
     tcrl ... import SESSION trend.csv --map map.toml [--batch N] [--restart]   (a plant's history, tcrl/history.py)
@@ -69,6 +70,13 @@ def make_parser():
                                  "PATH.onnx as ONNX, any other PATH as the portable tcrl-policy file (JSON)")
     export.add_argument("session", help="session id")
     export.add_argument("path", help="the file to write (.onnx for ONNX)")
+    export.add_argument("--best", action="store_true",
+                        help="the session's kept best policy (of its best evaluation round) instead of the acting one")
+    rollback = commands.add_parser("rollback", help="roll a session back to its kept best policy: acting (it acts "
+                                   "with the kept best, learning goes on from the current nets), learning (the "
+                                   "learner takes the kept best's nets) or off (act with what is learned)")
+    rollback.add_argument("session", help="session id")
+    rollback.add_argument("to", choices=["acting", "learning", "off"], help="what rolls back")
     imported = commands.add_parser("import", help="learn a plant's history: a trend log (CSV) and a map (TOML) "
                                    "naming its observation, action and reward columns become transitions "
                                    "(tcrl/history.py); every row is checked before any is sent; resumable")
@@ -96,9 +104,10 @@ def import_log(client, args):
     return {"session": args.session, **result}
 
 
-def export(client, session_id, path):
-    """Writes the session's policy to path (ONNX for .onnx); returns what was written."""
-    policy = client.session(session_id).export()
+def export(client, session_id, path, best=False):
+    """Writes the session's policy (with best, its kept best) to path (ONNX for .onnx);
+    returns what was written."""
+    policy = client.session(session_id).export(best=best)
     if path.endswith(".onnx"):
         policy.to_onnx(path)
         written = "onnx"
@@ -157,7 +166,9 @@ def main(argv=None):
                     for session in reply:
                         session.pop("config", None)
             elif args.command == "export":
-                reply = export(client, args.session, args.path)
+                reply = export(client, args.session, args.path, best=args.best)
+            elif args.command == "rollback":
+                reply = client.session(args.session).rollback(args.to)
             elif args.command == "stats":
                 reply = stats(client, args)
             elif args.command == "configure":

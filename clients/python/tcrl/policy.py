@@ -33,6 +33,8 @@ class Policy:
         self.obs_dim = int(description["obs_dim"])
         self.session = description.get("session")
         self.env_steps = description.get("env_steps")
+        # the kept best policy's evaluation round: its mean_return and episodes; None otherwise
+        self.evaluation = description.get("evaluation")
         self.action = dict(description["action"])
         self.output = description["output"]
         inputs = description["inputs"]
@@ -67,6 +69,8 @@ class Policy:
                        "inputs": {"obs_scaling": self.obs_scaling, "offset": self.offset.tolist(),
                                   "scale": self.scale.tolist(), "clip": self.clip},
                        "layers": _layers_to_json(self.layers), "output": self.output}
+        if self.evaluation is not None:
+            description["evaluation"] = self.evaluation
         if self.output == "hybrid":
             description["box_layers"] = _layers_to_json(self.box_layers)
             description["condition_on_discrete"] = self.condition_on_discrete

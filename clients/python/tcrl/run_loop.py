@@ -1,9 +1,10 @@
 """Run loops that train or evaluate a session on any environment object with Gymnasium's
 signature: ``reset(seed=None) -> (obs, info)`` and ``step(action) -> (obs, reward,
 terminated, truncated, info)``. Gymnasium itself is not needed."""
+import copy
 import time
 from dataclasses import dataclass, field
-from typing import List
+from typing import List, Optional
 
 from .progress import ProgressLine
 
@@ -17,6 +18,8 @@ class RunResult:
     steps: int = 0
     wall_s: float = 0.0
     stopped_early: bool = False
+    validations: List[tuple] = field(default_factory=list)  # (training episodes so far, validation mean)
+    kept_best: Optional[dict] = None  # the session's kept best round (stats()["evaluation"]["best"])
 
     @property
     def episodes(self):
@@ -44,8 +47,33 @@ def _env_step(env, action):
     return obs, float(reward), bool(terminated), bool(truncated)
 
 
+# The validation episodes' first seed is the run's seed plus this (the C++ clients' offset).
+VALIDATION_SEED_OFFSET = 1_000_003
+
+
+def validate(session, env, episodes, seed=None, actor=None, max_steps=100_000):
+    """One evaluation round of ``episodes`` greedy episodes through the session's ``step``
+    op (``evaluation=episodes``): the session acts with its policy as it was when the round
+    began, learns nothing, and keeps the policy of its best round. ``seed`` seeds the first
+    reset. Returns the episodes' returns (the env's rewards)."""
+    returns = []
+    for i in range(episodes):
+        obs = _reset(env, seed if i == 0 else None)
+        reply = session.step(obs, reset=True, actor=actor, evaluation=episodes)
+        total = 0.0
+        for t in range(max_steps):
+            obs, reward, terminated, truncated = _env_step(env, reply.action)
+            total += reward
+            truncated = truncated or t == max_steps - 1
+            reply = session.step(obs, reward=reward, terminated=terminated, truncated=truncated, actor=actor)
+            if terminated or truncated:
+                break
+        returns.append(total)
+    return returns
+
+
 def train(session, env, steps, seed=None, actor=None, explore=True, until=None, progress=True, stream=None,
-          shadow=None, fallback=None, save=False):
+          shadow=None, fallback=None, save=False, keep_best=None, validation_episodes=5, validation_env=None):
     """Trains ``session`` on ``env`` for ``steps`` env steps through the server's ``step``
     op: every step sends the observation and reward, and the reply's action drives the
     next one. Returns a RunResult with every finished episode's return.
@@ -64,9 +92,29 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
     "fallback" it drives ``env`` instead, and the session is told what it applied. A
     fallback reply without ``fallback`` (or ``shadow``) raises RuntimeError. ``save``
     checkpoints the session at the end (the server needs --state-dir).
+
+    ``keep_best=N`` keeps the best policy: every N training episodes, and once at the end,
+    an evaluation round of ``validation_episodes`` greedy episodes (the same starts each
+    time: ``validate`` on ``validation_env``, by default a copy of ``env``, seeded with
+    ``seed + VALIDATION_SEED_OFFSET``) scores the current policy; the session keeps the
+    policy of the best round, and at the end acts with it (``session.rollback("acting")``).
+    ``result.validations`` lists the rounds, ``result.kept_best`` the kept one.
     """
     if not (isinstance(steps, int) and steps >= 1):
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
+    if keep_best is not None and not (isinstance(keep_best, int) and keep_best >= 1):
+        raise ValueError(f"keep_best is every how many training episodes to validate (1 or more), got {keep_best!r}")
+    if keep_best is not None and validation_env is None:
+        try:
+            validation_env = copy.deepcopy(env)
+        except Exception as e:
+            raise ValueError(f"keep_best needs a validation_env (a second env like env): env cannot be copied ({e})")
+    validation_seed = (seed or 0) + VALIDATION_SEED_OFFSET
+
+    def run_validation():
+        returns = validate(session, validation_env, validation_episodes, seed=validation_seed, actor=actor)
+        result.validations.append((result.episodes, sum(returns) / len(returns)))
+
     line = ProgressLine(stream, enabled=progress)
     result = RunResult()
     start = time.monotonic()
@@ -96,17 +144,26 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
         result.stopped_early = until is not None and bool(until(result))
         line.episode(result.episodes, episode_return, result.mean_last(10), result.steps,
                      result.steps / max(elapsed, 1e-9), force=result.episodes == 1 or result.stopped_early)
+        if keep_best is not None and result.episodes % keep_best == 0:
+            run_validation()
         if result.stopped_early:
             break
         episode_return, episode_length = 0.0, 0
         if result.steps < steps:
             obs = _reset(env, None)
             reply = session.step(obs, reset=True, explore=explore, actor=actor)
+    if keep_best is not None:
+        if not result.validations or result.validations[-1][0] != result.episodes:
+            run_validation()  # the final policy too
+        result.kept_best = session.stats()["evaluation"]["best"]
+        session.rollback("acting")
     result.wall_s = time.monotonic() - start
     if save:
         session.save()
     line.finish(f"{result.steps} steps, {result.episodes} episodes in {result.wall_s:.1f} s, "
-                f"last-10 mean {result.mean_last(10):.1f}" + (", stopped by until" if result.stopped_early else ""))
+                f"last-10 mean {result.mean_last(10):.1f}" + (", stopped by until" if result.stopped_early else "")
+                + (f", kept the best policy (validation mean {result.kept_best['mean_return']:.1f})"
+                   if result.kept_best else ""))
     return result
 
 

@@ -33,6 +33,9 @@ class StepReply:
     hand this step to the plant's own controller (an observation is outside its safe
     range): apply the incumbent's action and send it as the next step's
     ``applied_action``. ``guarded`` is true when the guard rails changed the action.
+    ``evaluation``, on the step that ends an evaluation episode, is a dict: ``episode``
+    and ``episodes`` of its round, and when the round ended with it ``mean_return`` and
+    ``kept`` (its policy is now the session's kept best).
     """
     action: Any
     episode_return: Optional[float] = None
@@ -41,6 +44,7 @@ class StepReply:
     input_warning: Optional[str] = None
     fallback: bool = False
     guarded: bool = False
+    evaluation: Optional[dict] = None
 
     @property
     def episode_ended(self):
@@ -150,6 +154,7 @@ class Session:
         self._next_seq = {}  # actor -> the seq of its next step
         self._started = set()  # actors whose first step from this object arrived
         self._sent = {}  # actor -> the transitions (steps with a reward) the session should hold from it
+        self._evaluating = set()  # actors whose current episode is an evaluation one
         self.lost_env_steps = 0  # steps lost in server restarts from older checkpoints (RestartWarning)
         self.input_warning = None  # the newest thing the server said of this session's inputs
         # At garbage collection the streams this object started are ended (best effort).
@@ -197,7 +202,7 @@ class Session:
         return _batch_from_wire(actions)
 
     def step(self, obs, reward=None, terminated=False, truncated=False, reset=False, explore=True, actor=None,
-             applied_action=None):
+             applied_action=None, evaluation=None):
         """One environment step of an actor stream: learns from the transition it completes
         and returns a StepReply with the next action.
 
@@ -209,6 +214,10 @@ class Session:
         a step the connection retried is applied once. ``applied_action`` is the action the
         plant received after the previous step when it was not the reply's (shadow mode: the
         incumbent's; a guard's or an operator's): the transition is learned with it.
+        ``evaluation=N`` on an episode's first step makes it an evaluation episode of a round
+        of N: greedy with the policy as it was when the round began, learned from by nobody;
+        the session keeps the policy of its best round (``stats()["evaluation"]``,
+        ``export(best=True)``, ``rollback``). Later steps of the episode need not repeat it.
         """
         actor = self._default_actor if actor is None else actor
         seq = self._next_seq.get(actor, 0)
@@ -223,8 +232,17 @@ class Session:
             request["truncated"] = True
         if applied_action is not None:
             request["applied_action"] = action_to_wire(applied_action)
+        if request["reset"]:
+            if evaluation is not None and (isinstance(evaluation, bool) or not isinstance(evaluation, int)
+                                           or evaluation < 1):
+                raise ValueError(f"evaluation is the number of episodes in the round (1 or more), not {evaluation!r}")
+            if evaluation is not None:
+                request["evaluation"] = evaluation
+                self._evaluating.add(actor)
+            else:
+                self._evaluating.discard(actor)
         reply = self._request("step", **request)
-        if not request["reset"]:
+        if not request["reset"] and actor not in self._evaluating:  # evaluation steps are not learned
             self._sent[actor] = self._sent.get(actor, 0) + 1
         held = reply.get("stream_env_steps")
         if isinstance(held, int):  # a restored server: this step started the stream anew, and is lost too
@@ -244,7 +262,8 @@ class Session:
         return StepReply(action=_action_from_wire(reply.get("action")), episode_return=reply.get("episode_return"),
                          episode_length=reply.get("episode_length"), repeated=bool(reply.get("repeated", False)),
                          input_warning=said if isinstance(said, str) else None,
-                         fallback=reply.get("fallback") is True, guarded=reply.get("guarded") is True)
+                         fallback=reply.get("fallback") is True, guarded=reply.get("guarded") is True,
+                         evaluation=reply.get("evaluation") if isinstance(reply.get("evaluation"), dict) else None)
 
     def observe(self, transitions):
         """Learns explicit transitions, as if stepped. ``transitions`` is one map or a list
@@ -299,12 +318,24 @@ class Session:
             fields["since_episode"] = since_episode
         return wire.reply_field(self._request("stats", **fields), "stats", "stats", dict)
 
-    def export(self):
+    def export(self, best=False):
         """The session's greedy policy as a tcrl.Policy, which runs without the server: its
         input scaling as it is now (running statistics frozen), the acting net, the output
-        rule. ``.save(path)`` writes the portable file, ``.to_onnx(path)`` an ONNX model."""
+        rule. ``.save(path)`` writes the portable file, ``.to_onnx(path)`` an ONNX model.
+        With ``best=True``, the kept best policy (of the best evaluation round); raises
+        tcrl.BadField when none is kept."""
         from .policy import Policy
-        return Policy(wire.reply_field(self._request("export"), "export", "policy", dict))
+        fields = {"policy": "best"} if best else {}
+        return Policy(wire.reply_field(self._request("export", **fields), "export", "policy", dict))
+
+    def rollback(self, to="acting"):
+        """Rolls the session back to its kept best policy and returns what changed, as
+        configure does. ``"acting"``: the session acts with the kept best while learning goes
+        on from its current nets; ``"learning"``: the learner's acting nets take the kept
+        best's weights (a DDPG critic stays as it is), and acting follows learning;
+        ``"off"``: acting follows learning again. Raises tcrl.BadField when no best policy
+        is kept."""
+        return self._request("configure", rollback=to)
 
     def set_guards(self, **guards):
         """Replaces the session's guard rails (the fields of Client.create_session's

@@ -161,3 +161,39 @@ def test_guard_rails_hand_steps_outside_the_safe_range_to_the_fallback(client):
     changed = session.set_guards(min_steps_between_changes=2)
     assert changed["changes"][0]["name"] == "guards"
     assert session.stats()["guards"]["config"] == {"min_steps_between_changes": 2}
+
+
+def test_keep_best_validates_in_evaluation_rounds_and_acts_with_the_kept_policy(client):
+    session = client.create_session(algo="dqn", obs_dim=2, action={"n": 3}, seed=5)
+    env, validation_env = Corridor(length=4), Corridor(length=3)
+    result = tcrl.train(session, env, steps=20, seed=9, progress=False, keep_best=2, validation_episodes=2,
+                        validation_env=validation_env)
+    # 5 training episodes: rounds after the 2nd and 4th, and one for the final policy
+    assert [episodes for episodes, _ in result.validations] == [2, 4, 5]
+    assert all(mean == 6.0 for _, mean in result.validations)  # 1 + 2 + 3, whatever the actions
+    assert validation_env.seeds == [9 + tcrl.run_loop.VALIDATION_SEED_OFFSET, None] * 3
+    stats = session.stats()
+    assert stats["env_steps"] == 20 and stats["episodes"] == 5  # the validation steps are not learned
+    evaluation = stats["evaluation"]
+    assert (evaluation["rounds"], evaluation["episodes"], evaluation["env_steps"]) == (3, 6, 18)
+    assert evaluation["acting"] == "best" and evaluation["best"]["mean_return"] == 6.0
+    assert result.kept_best == evaluation["best"]
+    assert evaluation["best"]["env_steps"] == 8  # ties keep the first round's policy
+    best = session.export(best=True)
+    assert best.evaluation == {"mean_return": 6.0, "episodes": 2} and best.env_steps == 8
+    assert session.rollback("off")["changes"][0]["name"] == "rollback"
+    assert session.stats()["evaluation"]["acting"] == "learned"
+
+
+def test_a_step_reply_reports_its_evaluation_round_and_bad_rounds_are_refused(client):
+    session = client.create_session(algo="dqn", obs_dim=2, action={"n": 3}, seed=5)
+    with pytest.raises(ValueError, match="evaluation"):
+        session.step([0.0, 0.0], reset=True, evaluation=0)
+    with pytest.raises(tcrl.BadField, match="no best policy"):
+        session.export(best=True)
+    with pytest.raises(tcrl.BadField, match="no best policy"):
+        session.rollback("acting")
+    session.step([0.0, 0.0], reset=True, evaluation=1)
+    reply = session.step([0.1, 0.0], reward=2.5, terminated=True)
+    assert reply.evaluation == {"episode": 1, "episodes": 1, "mean_return": 2.5, "kept": True}
+    assert session.stats()["env_steps"] == 0
