@@ -36,7 +36,7 @@ catch_discover_tests(tests_clients)
 add_executable(tests_service service/test_integration.cpp service/test_checkpoint.cpp service/test_sized_state.cpp
                service/test_hostile_requests.cpp service/test_input_scaling.cpp service/test_ops.cpp service/test_robustness.cpp
                service/test_step_model.cpp service/test_races.cpp service/test_actor_streams.cpp service/test_session_record.cpp
-               service/test_fair_queue.cpp service/test_guards.cpp service/test_evaluation.cpp
+               service/test_fair_queue.cpp service/test_guards.cpp service/test_evaluation.cpp service/test_offline.cpp
                service/test_durability.cpp service/test_curve.cpp service/test_introspection.cpp
                service/test_configure.cpp service/test_learner_pool.cpp)
 target_link_libraries(tests_service PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop

@@ -31,6 +31,7 @@ struct Transition {
 struct AgentStats {
   std::int64_t env_steps = 0;               // transitions observed
   std::int64_t gradient_steps = 0;
+  std::int64_t gradient_steps_owed = 0;     // due now (the update ratio's and offline passes' not yet run)
   std::int64_t target_updates = 0;          // target updates performed
   std::int64_t skipped_target_updates = 0;  // target updates the TC gate refused
   std::int64_t nonfinite_steps = 0;         // gradient steps dropped: the loss or a gradient overflowed to inf/NaN
@@ -85,6 +86,11 @@ class Agent {
   // Off: transitions are still stored and counted, but no gradient steps are owed. Back on:
   // the update ratio counts from then, owing nothing for the time off.
   virtual void set_learning(bool on) = 0;
+
+  // Offline passes over the replay buffer: steps more gradient steps owed now (each hybrid
+  // head's), on top of the update-to-data ratio's; train_due() or a learner runs them.
+  // Nothing while learning is off.
+  virtual void owe_gradient_steps(std::int64_t steps) = 0;
 
   // One gradient step (and the target update it triggers). Throws std::logic_error
   // when the replay buffer is empty.

@@ -180,6 +180,11 @@ Settings HybridAgent::reconfigure(const Settings& changes, std::int64_t env_step
   return applied;
 }
 
+void HybridAgent::owe_gradient_steps(std::int64_t steps) {
+  discrete_->owe_gradient_steps(steps);
+  continuous_->owe_gradient_steps(steps);
+}
+
 void HybridAgent::set_learning(bool on) {
   discrete_->set_learning(on);
   continuous_->set_learning(on);
@@ -198,6 +203,7 @@ AgentStats HybridAgent::stats() const {
   AgentStats s;
   s.env_steps = q.env_steps;
   s.gradient_steps = q.gradient_steps + c.gradient_steps;
+  s.gradient_steps_owed = q.gradient_steps_owed + c.gradient_steps_owed;
   s.target_updates = q.target_updates + c.target_updates;
   s.skipped_target_updates = q.skipped_target_updates + c.skipped_target_updates;
   s.nonfinite_steps = q.nonfinite_steps + c.nonfinite_steps;

@@ -40,6 +40,7 @@ class HybridAgent final : public Agent {
   std::unique_ptr<Policy> make_policy(std::uint64_t seed) const override;
   void publish(Policy& policy) const override;
   void adopt_acting_nets(const Policy& policy) override;
+  void owe_gradient_steps(std::int64_t steps) override;
   void observe(const Transition& transition) override;
   std::int64_t gradient_steps_due() const override;
   // Settings go to the head their prefix names (dqn_, ddpg_); learning switches both.

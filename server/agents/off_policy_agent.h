@@ -48,6 +48,7 @@ class OffPolicyAgent : public Agent {
   }
 
   void set_learning(bool on) final { schedule_.set_learning(on, stats_.env_steps, stats_.gradient_steps); }
+  void owe_gradient_steps(std::int64_t steps) final { schedule_.credit(steps); }
 
   Settings reconfigure(const Settings& changes, std::int64_t env_steps) final {
     auto next = plan(changes, env_steps);
@@ -73,6 +74,7 @@ class OffPolicyAgent : public Agent {
     add_exploration_stats(s);
     s.replay_size = replay_.size();
     s.learning = schedule_.learning();
+    s.gradient_steps_owed = gradient_steps_due();
     return s;
   }
 

@@ -35,6 +35,12 @@ class UpdateSchedule {
     credited_ = gradient_steps + kept_owed;
   }
 
+  // Offline passes (the train_offline op): steps more gradient steps owed at once, with no
+  // env steps; nothing while learning is off.
+  void credit(std::int64_t steps) {
+    if (learning_) credited_ += steps;
+  }
+
   bool learning() const { return learning_; }
   // Off: nothing is owed. Back on: counting restarts at env_steps with nothing owed.
   void set_learning(bool on, std::int64_t env_steps, std::int64_t gradient_steps) {

@@ -40,6 +40,7 @@ const std::vector<RequestHandler::Route>& RequestHandler::routes() {
       {"save", &ops::save, true},        {"list", &ops::list, false},
       {"close", &ops::close, true},      {"end_stream", &ops::end_stream, true},
       {"export", &ops::export_policy, true}, {"configure", &ops::configure, true},
+      {"train_offline", &ops::train_offline, true},
   };
   return table;
 }

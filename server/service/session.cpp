@@ -233,6 +233,47 @@ ConfigChange Session::rollback(const std::string& to, const std::string& client_
   return change;
 }
 
+void Session::check_train_offline() const {
+  const PublishedStats stats = learning_.published_stats();
+  if (!stats.agent.learning) {
+    throw agents::ConfigError("gradient_steps", "learning is off: switch it on (configure learning=true) first");
+  }
+  if (learning_.env_steps() == 0) {
+    throw agents::ConfigError("gradient_steps", "the session has no transitions to learn from: send the plant's "
+                                                "history first (observe; tcrl import)");
+  }
+  if (stats.agent.replay_size == 0 && held_transitions() > 0) {
+    throw agents::ConfigError("gradient_steps", "the session's " + std::to_string(held_transitions()) +
+                                                    " transitions wait for the input warm-up, which ends after " +
+                                                    std::to_string(input_scaler().warmup_steps()) +
+                                                    " env steps (learning_starts): send more history first");
+  }
+}
+
+ConfigChange Session::train_offline(std::int64_t steps, const std::string& client_name) {
+  check_train_offline();
+  std::int64_t owed = 0;
+  {
+    SessionLearning::Pause pause(learning_);
+    agents::Agent& agent = pause.agent();
+    if (agent.stats().replay_size == 0) {
+      throw agents::ConfigError("gradient_steps", "the replay buffer is still empty (its transitions are queued for "
+                                                  "the learner or held by the input warm-up): ask again in a moment");
+    }
+    agent.owe_gradient_steps(steps);
+    if (learning_.mode() == LearnMode::sync) agent.train_due();
+    owed = agent.gradient_steps_due();
+    pause.publish();
+  }
+  ConfigChange change{unix_now(), learning_.env_steps(), client_name,
+                      {{"train_offline", "0", std::to_string(steps) + " gradient steps (owed now: " +
+                                                  std::to_string(owed) + ")"}}};
+  book_.record_config_change(change);
+  spdlog::info("session {}: {} offline gradient steps asked at {} env steps{}", info_.id, steps, change.env_steps,
+               client_name.empty() ? "" : " by " + client_name);
+  return change;
+}
+
 std::vector<agents::Action> Session::act_batch(const std::vector<double>& rows, std::size_t n_rows,
                                                bool explore, bool restart_noise) {
   if (restart_noise) act_row_noise_.clear();

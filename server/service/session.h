@@ -101,6 +101,13 @@ class Session {
   ConfigChange rollback(const std::string& to, const std::string& client_name);
   // What rollback checks first, changing nothing. Any thread.
   void check_rollback(const std::string& to) const;
+  // The train_offline op: the session owes `steps` more gradient steps (each hybrid head),
+  // trained from its replay buffer with no env steps: async, by the learner threads (the
+  // caller wakes them); sync, here and now, on the caller's thread. Logged and kept like a
+  // configure (name "train_offline"). Throws agents::ConfigError (field gradient_steps) while
+  // learning is off or the replay buffer is empty. Waits for the learner's gradient step.
+  ConfigChange train_offline(std::int64_t steps, const std::string& client_name);
+  void check_train_offline() const;  // network thread
   // What configure checks first, changing nothing: the names (agents::check_live_settings)
   // and the values on top of the current config. Throws agents::ConfigError. Any thread.
   void check_configure(const agents::Settings& changes) const;

@@ -56,6 +56,7 @@ agents::Action parse_action(const Value& v, const agents::ActionSpace& space, co
 Map stats_fields(const PublishedStats& published) {
   const agents::AgentStats& s = published.agent;
   Map m = {{"gradient_steps", s.gradient_steps},
+           {"gradient_steps_owed", s.gradient_steps_owed},
            {"target_updates", s.target_updates},
            {"skipped_target_updates", s.skipped_target_updates},
            {"nonfinite_steps", s.nonfinite_steps},

@@ -7,6 +7,7 @@ tcrl-server.
     tcrl ... watch [--interval S]   (a live view of every session until Ctrl-C)
     tcrl ... configure SESSION KEY=VALUE ...   (live settings: learning=false, lr=5e-4, ...)
     tcrl ... import SESSION trend.csv --map map.toml [--batch N] [--restart]   (a plant's history, tcrl/history.py)
+    tcrl ... train-offline SESSION N [--no-wait]   (N gradient steps on what the session holds)
 
 list prints each session without its settings (stats SESSION shows them); --settings adds
 them. stats prints the session's statistics and summary without the episode returns; --history
@@ -85,6 +86,12 @@ def make_parser():
     imported.add_argument("--map", required=True, help="the map file (TOML)")
     imported.add_argument("--batch", type=int, default=1000, help="transitions per observe (default 1000)")
     imported.add_argument("--restart", action="store_true", help="start over instead of going on from the last run")
+    offline = commands.add_parser("train-offline", help="offline passes: N gradient steps on what the session holds "
+                                  "(its imported history) with no env steps, before it goes live; waits for them "
+                                  "with a progress line")
+    offline.add_argument("session", help="session id")
+    offline.add_argument("gradient_steps", type=int, help="how many gradient steps (a hybrid's heads each)")
+    offline.add_argument("--no-wait", action="store_true", help="return once asked, not when done")
     return parser
 
 
@@ -102,6 +109,22 @@ def import_log(client, args):
                                     progress=progress, restart=args.restart)
     print(file=sys.stderr)
     return {"session": args.session, **result}
+
+
+def train_offline(client, args):
+    """tcrl train-offline: asks for the gradient steps and, unless --no-wait, waits for them
+    with a progress line on stderr."""
+    started = time.monotonic()
+
+    def progress(done, total):
+        rate = done / max(time.monotonic() - started, 1e-9)
+        print(f"\rgradient steps {done}/{total} ({rate:.0f}/s)", end="", file=sys.stderr, flush=True)
+
+    reply = client.session(args.session).train_offline(args.gradient_steps, wait=not args.no_wait,
+                                                       progress=None if args.no_wait else progress)
+    if not args.no_wait:
+        print(file=sys.stderr)
+    return reply
 
 
 def export(client, session_id, path, best=False):
@@ -175,6 +198,8 @@ def main(argv=None):
                 reply = client.session(args.session).configure(**parse_settings(args.settings))
             elif args.command == "import":
                 reply = import_log(client, args)
+            elif args.command == "train-offline":
+                reply = train_offline(client, args)
             elif args.command == "watch":
                 return watch_view.watch(client, interval=args.interval)
             else:

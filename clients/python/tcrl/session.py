@@ -2,6 +2,7 @@
 import logging
 import os
 import socket
+import time
 import warnings
 import weakref
 from dataclasses import dataclass
@@ -360,6 +361,26 @@ class Session:
         if not settings:
             raise ValueError("configure needs at least one setting, e.g. configure(learning=False)")
         return self._request("configure", settings=settings)
+
+    def train_offline(self, gradient_steps, wait=True, progress=None, poll_s=0.5):
+        """Offline passes over what the session holds (its replay buffer: a plant's history
+        sent with observe or ``tcrl import``): asks for ``gradient_steps`` more gradient steps
+        (a hybrid's heads each that many) with no env steps, and returns the reply (what
+        changed, ``gradient_steps_owed``). With ``wait``, returns once the learner has run
+        them, calling ``progress(done, total)`` as they go. Raises tcrl.BadField while
+        learning is off or before the replay buffer holds anything."""
+        if isinstance(gradient_steps, bool) or not isinstance(gradient_steps, int) or gradient_steps < 1:
+            raise ValueError(f"gradient_steps must be an integer >= 1, got {gradient_steps!r}")
+        reply = self._request("train_offline", gradient_steps=gradient_steps)
+        owed = reply.get("gradient_steps_owed", 0)
+        while wait and owed > 0:
+            if progress is not None:
+                progress(max(0, gradient_steps - owed), gradient_steps)
+            time.sleep(poll_s)
+            owed = self.stats(last_episodes=0)["gradient_steps_owed"]
+        if wait and progress is not None:
+            progress(gradient_steps, gradient_steps)
+        return reply
 
     def save(self):
         """Writes the session's checkpoint and returns ``path`` and ``env_steps``. Raises

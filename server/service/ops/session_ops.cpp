@@ -19,6 +19,9 @@ using proto::Value;
 
 namespace {
 
+// The most gradient steps one train_offline asks for.
+constexpr std::int64_t kMaxOfflineGradientSteps = 100'000'000;
+
 // A request's guards map, read and checked against the session's shapes.
 GuardConfig guards_field(const Value& v, const agents::AgentSpec& spec) {
   if (v.get_if<Map>() == nullptr) throw proto::ProtocolError(proto::code::kBadField, "guards must be a map");
@@ -118,6 +121,20 @@ OpResult configure(OpContext& context, Request& request) {
     Map fields = config_change_fields(change);
     fields.insert(fields.begin(), {"session", session->info().id});
     fields.emplace_back("learning", session->published_stats().agent.learning);
+    return fields;
+  };
+  return context.durability.change(request, std::move(apply));
+}
+
+OpResult train_offline(OpContext& context, Request& request) {
+  const std::shared_ptr<Session> session = request.session;
+  const std::int64_t steps = proto::integer_field(request.body, "gradient_steps", 1, kMaxOfflineGradientSteps);
+  session->check_train_offline();  // told at once, not after the writer's queue
+  auto apply = [session, steps, learner = context.learner, client = context.access.name_of(request.client)]() {
+    Map fields = config_change_fields(session->train_offline(steps, client));
+    if (learner != nullptr) learner->notify();
+    fields.insert(fields.begin(), {"session", session->info().id});
+    fields.emplace_back("gradient_steps_owed", session->published_stats().agent.gradient_steps_owed);
     return fields;
   };
   return context.durability.change(request, std::move(apply));

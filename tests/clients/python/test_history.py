@@ -112,3 +112,21 @@ def test_the_command_line_imports_with_a_progress_line(endpoint, tmp_path):
         bad = subprocess.run([sys.executable, "-m", "tcrl", "--endpoint", endpoint, "import", session.id, log,
                               "--map", log], capture_output=True, text=True, env=env)
         assert bad.returncode == 1 and "not valid TOML" in bad.stderr
+
+
+def test_train_offline_runs_gradient_steps_on_the_imported_history(client, tmp_path):
+    session = client.create_session(algo="dqn", obs_dim=2, action={"n": 3}, config={"learning_starts": 50})
+    session.observe([{"obs": [i / 100, 0.0], "action": i % 3, "reward": 1.0, "next_obs": [(i + 1) / 100, 0.0]}
+                     for i in range(100)])
+    online = session.stats()["gradient_steps"]
+    seen = []
+    reply = session.train_offline(250, progress=lambda done, total: seen.append((done, total)))
+    assert reply["changes"][0]["name"] == "train_offline"
+    stats = session.stats()
+    assert stats["gradient_steps"] == online + 250 and stats["gradient_steps_owed"] == 0 and stats["env_steps"] == 100
+    assert seen[-1] == (250, 250)
+    with pytest.raises(ValueError):
+        session.train_offline(0)
+    session.configure(learning=False)
+    with pytest.raises(tcrl.BadField, match="learning is off"):
+        session.train_offline(10)

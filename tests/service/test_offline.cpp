@@ -1,0 +1,113 @@
+// train_offline through a live server: the gradient steps it asks for run on the replay
+// buffer with no env steps (sync at once, async by the learner threads while the server
+// serves), and a request it cannot honour is refused.
+#include <catch2/catch.hpp>
+
+#include <chrono>
+
+#include "proto/codec.h"
+#include "raw_client.h"
+#include "reply_fields.h"
+#include "test_server.h"
+
+using namespace tcrl;
+using proto::Array;
+using proto::Map;
+using proto::Value;
+using testing::array;
+using testing::at;
+using testing::integer;
+using testing::RawClient;
+using testing::text;
+
+namespace {
+
+auto code(const Value& reply) { return text(at(reply, "error"), "code"); }
+
+std::string create_dqn(RawClient& client) {
+  return text(client.call({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 2}, {"action", Map{{"n", 3}}},
+                           {"config", Map{{"learning_starts", 150}, {"batch", 16}}}}),
+              "session");
+}
+
+// n transitions of a made-up history, sent with observe.
+void import_history(RawClient& client, const std::string& session, int n) {
+  Array transitions;
+  for (int i = 0; i < n; ++i) {
+    const double x = i / static_cast<double>(n);
+    transitions.emplace_back(Map{{"obs", Array{x, -x}}, {"action", i % 3}, {"reward", x},
+                                 {"next_obs", Array{x + 0.01, -x}}, {"terminated", false}, {"truncated", false}});
+  }
+  REQUIRE(integer(client.call({{"op", "observe"}, {"session", session}, {"transitions", std::move(transitions)}}),
+                  "observed") == n);
+}
+
+Value stats_of(RawClient& client, const std::string& session) {
+  return at(client.call({{"op", "stats"}, {"session", session}}), "stats");
+}
+
+}  // namespace
+
+TEST_CASE("a sync session runs its offline gradient steps before the reply, with no env steps",
+          "[integration][offline]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  RawClient client(server.endpoint(), zmq::socket_type::dealer);
+  const std::string s = create_dqn(client);
+  CHECK(code(client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 10}})) == "bad_field");  // nothing held
+  import_history(client, s, 100);
+  const Value warming = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 10}});
+  CHECK(code(warming) == "bad_field");  // its transitions wait for the input warm-up
+  CHECK_THAT(text(at(warming, "error"), "message"), Catch::Matchers::Contains("warm-up"));
+  import_history(client, s, 100);
+  const std::int64_t online = integer(stats_of(client, s), "gradient_steps");  // what the update ratio owed
+  const Value reply = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 300}});
+  REQUIRE(reply.find("error") == nullptr);
+  CHECK(integer(reply, "gradient_steps_owed") == 0);
+  CHECK(text(array(reply, "changes")[0], "name") == "train_offline");
+  const Value stats = stats_of(client, s);
+  CHECK(integer(stats, "gradient_steps") == online + 300);
+  CHECK(integer(stats, "env_steps") == 200);
+  CHECK(text(array(array(stats, "configured").back(), "changes")[0], "name") == "train_offline");
+
+  for (const Value& bad : {Value(0), Value(-5), Value(100'000'001), Value("many"), Value(2.5)}) {
+    const Value refused = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", bad}});
+    CHECK(code(refused) == "bad_field");
+    CHECK_THAT(text(at(refused, "error"), "message"), Catch::Matchers::Contains("gradient_steps"));
+  }
+  REQUIRE(client.call({{"op", "configure"}, {"session", s}, {"settings", Map{{"learning", false}}}}).find("error") ==
+          nullptr);
+  const Value off = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 10}});
+  CHECK(code(off) == "bad_field");
+  CHECK_THAT(text(at(off, "error"), "message"), Catch::Matchers::Contains("learning is off"));
+  CHECK(integer(stats_of(client, s), "gradient_steps") == online + 300);
+}
+
+TEST_CASE("an async session's learner runs the offline steps while the server serves", "[integration][offline]") {
+  testing::TestServer server(/*sync_learner=*/false);
+  RawClient client(server.endpoint(), zmq::socket_type::dealer);
+  const std::string s = create_dqn(client);
+  import_history(client, s, 200);
+  // The observed transitions reach the replay buffer through the learner's queue, which
+  // also runs what the update ratio owes them.
+  std::int64_t online = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  Value reply;
+  while (std::chrono::steady_clock::now() < deadline) {
+    const Value before = stats_of(client, s);
+    if (integer(before, "pending_transitions") > 0 || integer(before, "gradient_steps_owed") > 0) continue;
+    online = integer(before, "gradient_steps");
+    reply = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 2000}});
+    break;
+  }
+  REQUIRE(reply.find("error") == nullptr);
+  // It answers at once; a step meanwhile is served.
+  CHECK(client.call({{"op", "step"}, {"session", s}, {"obs", Array{0.0, 0.0}}, {"reset", true}}).find("action") !=
+        nullptr);
+  Value stats;
+  do {
+    stats = stats_of(client, s);
+  } while (integer(stats, "gradient_steps_owed") > 0 && std::chrono::steady_clock::now() < deadline);
+  CHECK(integer(stats, "gradient_steps_owed") == 0);
+  CHECK(integer(stats, "gradient_steps") == online + 2000);
+  CHECK(integer(stats, "env_steps") == 200);
+}
