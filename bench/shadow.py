@@ -5,6 +5,7 @@ actions (tcrl-cooling --shadow: the simple rule-based baseline, or the tuned rul
 evaluation days.
 
   bench/shadow.py --seeds 101-110 --steps 20000 --eval-episodes 10 [--rule P1,...,P9] [--algo tc-hybrid]
+  bench/shadow.py --seeds 1-5 --set dqn_bc_weight=1 --set ddpg_bc_weight=0.4   # with behaviour cloning
 
 Prints the distribution of the greedy day return of the shadow-trained policy and of the
 incumbent, per seed and in all, and on how many seeds the policy did at least as well.
@@ -37,6 +38,8 @@ def main():
     p.add_argument("--eval-episodes", type=int, default=10)
     p.add_argument("--algo", default="tc-hybrid")
     p.add_argument("--rule", default=None, help="the tuned rule's parameters (default: the simple baseline)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a setting of the learning session (repeatable), e.g. dqn_bc_weight=1")
     args = p.parse_args()
     server = subprocess.Popen([f"{args.bin_dir}/tcrl-server", "--endpoint", "tcp://127.0.0.1:*", "--log-level", "error"],
                               stdout=subprocess.PIPE, text=True)
@@ -46,8 +49,9 @@ def main():
     try:
         for seed in seeds_of(args.seeds):
             common = ["--seed", str(seed), "--eval-episodes", str(args.eval_episodes), "--json", "--quiet", *rule]
+            settings = [flag for kv in args.set for flag in ("--set", kv)]
             learned = summary([f"{args.bin_dir}/tcrl-cooling", "--endpoint", endpoint, "--algo", args.algo, "--shadow",
-                               "--steps", str(args.steps), *common])
+                               "--steps", str(args.steps), *settings, *common])
             incumbent = summary([f"{args.bin_dir}/tcrl-cooling", "--baseline", *common])
             applied = learned["applied_actions"]
             rows.append((seed, learned["eval_mean_return"], incumbent["eval_mean_return"],
@@ -59,7 +63,7 @@ def main():
         server.wait(timeout=30)
     who = "the tuned rule" if args.rule else "the simple baseline"
     print(f"{args.algo} trained {args.steps} env steps in shadow of {who}, greedy eval over {args.eval_episodes} days, "
-          f"seeds {args.seeds}\n")
+          f"seeds {args.seeds}{', ' + ' '.join(args.set) if args.set else ''}\n")
     print("| seed | shadow-trained greedy day | incumbent greedy day | proposals that agreed while learning |")
     print("|---|---|---|---|")
     for seed, learned, incumbent, agreed in rows:

@@ -159,8 +159,20 @@ std::string config_listing(const RunOptions& o, const agents::Settings& settings
   return text;
 }
 
+// The behaviour-cloning weight --shadow gives a session unless the settings say otherwise:
+// chosen on the cooling plant's training seeds, where it made the shadow-trained policy
+// reproduce the incumbent (bench/RESULTS.md, "Shadow mode").
+constexpr double kShadowCloningWeight = 100.0;
+
 agents::Settings load_settings(const RunOptions& o) {
   agents::Settings settings = preset(o.preset, o.env, o.algo).settings;
+  if (o.shadow) {  // learning from the incumbent's actions alone: clone them (bench/RESULTS.md, "Shadow mode")
+    const bool hybrid = o.algo == "tc-hybrid" || o.algo == "hybrid";
+    for (const char* key : hybrid ? std::vector<const char*>{"dqn_bc_weight", "ddpg_bc_weight"}
+                                  : std::vector<const char*>{"bc_weight"}) {
+      settings[key] = kShadowCloningWeight;
+    }
+  }
   for (const auto& [key, value] : o.environment_settings) settings[key] = value;
   if (!o.config_file.empty()) {
     std::ifstream in(o.config_file);

@@ -57,8 +57,10 @@ int env_client_main(int argc, char** argv, const EnvClient& client_spec) {
       ->check(CLI::ExistingFile);
   app.add_flag("--shadow", options.shadow,
                "shadow mode: the plant's incumbent controller (the rule of --rule, else the env's simple baseline) "
-               "drives the plant, and the session learns from its actions (sent as applied_action); the greedy "
-               "evaluation acts with what the session learned (cooling and heating envs)");
+               "drives the plant, and the session learns from its actions (sent as applied_action) with behaviour "
+               "cloning (a new session gets bc_weight 100, a hybrid dqn_bc_weight and ddpg_bc_weight 100, unless "
+               "--set says otherwise; configure them to 0 once the session acts); the greedy evaluation acts with "
+               "what the session learned (cooling and heating envs)");
   app.add_option("--actor", actor, "actor stream name (default: a name unique to this process)");
   app.add_option("--timeout-ms", timeout_ms, "reply timeout per attempt")->check(CLI::Range(1, 3600000))->capture_default_str();
   app.add_option("--retries", retries, "reconnects before giving up on a request")->check(CLI::Range(0, 1000000))->capture_default_str();

@@ -78,6 +78,8 @@ struct DqnConfig {
   int target_every = 100;              // gradient steps between hard copies
   float tau = 0.005f;                  // Polyak rate when target_update is polyak
   bool double_dqn = false;             // a' chosen by the online net, valued by the target
+  float bc_weight = 0.0f;              // behaviour cloning (DQfD's large margin) toward the replay's actions; 0: off
+  float bc_margin = 0.8f;              //   the margin by which the replay's action must lead the others
   float grad_clip = 10.0f;             // max global gradient L2 norm; 0 turns clipping off
   bool bootstrap_truncated = true;     // false: a time-limit end is stored as terminal
   InputConfig input;
@@ -114,6 +116,7 @@ struct DdpgConfig {
   float target_noise_clip = 0.5f;      // clip of target-action noise, in half-ranges
   bool twin_critic = false;            // clipped double-Q: two critics, the smaller target value
   int policy_delay = 1;                // gradient steps per actor update (TD3's delayed actor: 2)
+  float bc_weight = 0.0f;              // behaviour cloning (TD3+BC) toward the replay's actions; 0: off
   float grad_clip = 0.0f;              // max global gradient L2 norm; 0 turns clipping off
   bool bootstrap_truncated = true;     // false: a time-limit end is stored as terminal
   InputConfig input;

@@ -222,6 +222,13 @@ std::vector<ConfigField> config_fields(DqnConfig& c) {
       int_field("target_every", c.target_every, 1, 1'000'000'000, "gradient steps between hard target copies"),
       float_field("tau", c.tau, 0, 1, true, "Polyak rate of the target network"),
       bool_field("double_dqn", c.double_dqn, "double DQN targets"),
+      float_field("bc_weight", c.bc_weight, 0, 1e3, false,
+                  "behaviour cloning: weight of a large-margin term that keeps the replay's actions ahead of "
+                  "the others by bc_margin (DQfD); for learning from an incumbent's actions (shadow mode, "
+                  "imported history); 0 = off")
+          .changes_live(LiveSetting::learning_rate),
+      float_field("bc_margin", c.bc_margin, 0, 1e6, false, "the large margin of bc_weight, in Q-value units")
+          .changes_live(LiveSetting::learning_rate),
   });
   add_step_fields(fields, c);
   add_input_fields(fields, c.input);
@@ -272,6 +279,11 @@ std::vector<ConfigField> config_fields(DdpgConfig& c) {
                  "clipped double-Q: two critics learn from the smaller of their two target values"),
       int_field("policy_delay", c.policy_delay, 1, 1000,
                 "the actor and its target learn on every policy_delay-th gradient step only (TD3: 2)"),
+      float_field("bc_weight", c.bc_weight, 0, 1e3, false,
+                  "behaviour cloning (TD3+BC): the actor also minimises bc_weight times the squared distance, "
+                  "in half-ranges, of its action to the replay's, against the critic's value over its mean "
+                  "magnitude; for learning from an incumbent's actions (shadow mode, imported history); 0 = off")
+          .changes_live(LiveSetting::learning_rate),
   });
   add_step_fields(fields, c);
   add_input_fields(fields, c.input);

@@ -188,7 +188,7 @@ void DdpgAgent::train_step() {
   // to follow the last change of the policy.
   const bool actor_due = stats_.gradient_steps % config_.policy_delay == 0;
   if (actor_due) {
-    bool actor_applied = std::isfinite(loss_.actor(actor_, critic_, batch_, box_));
+    bool actor_applied = std::isfinite(loss_.actor(actor_, critic_, batch_, box_, config_.bc_weight));
     if (actor_applied) {
       if (config_.grad_clip > 0.0f) actor_.clip_grad_norm(config_.grad_clip);
       actor_applied = actor_adam_.step(actor_);

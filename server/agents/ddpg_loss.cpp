@@ -1,5 +1,7 @@
 #include "agents/ddpg_loss.h"
 
+#include <algorithm>
+
 #include "nn/loss.h"
 
 namespace tcrl::agents {
@@ -77,19 +79,32 @@ LossTerms DdpgLoss::regress(nn::Mlp& critic, const ReplayBatch& batch, const nn:
 }
 
 float DdpgLoss::actor(nn::Mlp& actor, nn::Mlp& critic, const ReplayBatch& batch,
-                      const ActionBox& box) {
+                      const ActionBox& box, float bc_weight) {
   const int n = batch.size();
   policy_action_ = actor.forward(batch.obs());
+  if (bc_weight > 0.0f) unit_action_ = policy_action_;
   box.to_action_units(policy_action_);
   critic_input_.topRows(n).leftCols(obs_dim_) = batch.obs();
   critic_input_.topRows(n).rightCols(action_dim_) = policy_action_;
-  const float objective = critic.forward(nn::top_rows(critic_input_, n)).mean();
-  d_critic_.topRows(n).setConstant(-1.0f / n);
+  const nn::ConstMatrixMap q = critic.forward(nn::top_rows(critic_input_, n));
+  const float objective = q.mean();
+  // With behaviour cloning the value term is scale-free (TD3+BC), so w_BC means the same
+  // whatever the rewards' size.
+  const float value_scale = bc_weight > 0.0f ? 1.0f / std::max(q.array().abs().mean(), 1e-6f) : 1.0f;
+  d_critic_.topRows(n).setConstant(-value_scale / n);
   const nn::ConstMatrixMap d_input = critic.backward(nn::top_rows(d_critic_, n), nn::Gradients::input);
   d_actor_ = d_input.rightCols(action_dim_);
   d_actor_.array().rowwise() *= box.half_range.array();
+  float cloning = 0.0f;
+  if (bc_weight > 0.0f) {
+    // the gap to the replay's actions, both in half-ranges; its gradient in the actor's units
+    unit_action_.array() -= (batch.continuous.topRows(n).rowwise() - box.center).array().rowwise() /
+                            box.half_range.array();
+    cloning = unit_action_.squaredNorm() / n;
+    d_actor_ += (2.0f * bc_weight / n) * unit_action_;
+  }
   actor.backward(d_actor_);
-  return -objective;
+  return -objective * value_scale + bc_weight * cloning;
 }
 
 }  // namespace tcrl::agents

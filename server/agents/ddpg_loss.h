@@ -5,7 +5,11 @@
 //   L_Q  = mean_i (Q(s_i, a_i) - y_i)^2
 //   L_TC = 1/2 mean_i (Q(s'_i, a~'_i) - Q^-(s'_i, a~'_i))^2,   L = L_Q + lambda L_TC
 // with one stacked critic pass over [s, a; s', a~'] when TC is on.
-// Actor: L_mu = -mean_i Q(s_i, mu(s_i)), chained through the critic's input.
+// Actor: L_mu = -mean_i Q(s_i, mu(s_i)), chained through the critic's input; with behaviour
+// cloning (TD3+BC) L_mu = -mean_i Q(s_i, mu(s_i)) / mean_i |Q(s_i, mu(s_i))|
+//                       + w_BC mean_i |u(s_i) - u_i|^2,
+// u the actor's output in half-ranges ([-1, 1]) and u_i the replay's action in the same units,
+// the normaliser held constant.
 #pragma once
 
 #include <optional>
@@ -34,8 +38,8 @@ class DdpgLoss {
                                                std::optional<float> tc_weight);
 
   // Leaves dL_mu/dphi in actor's gradients; critic's parameter gradients are untouched.
-  // Returns L_mu.
-  float actor(nn::Mlp& actor, nn::Mlp& critic, const ReplayBatch& batch, const ActionBox& box);
+  // Returns L_mu. bc_weight is w_BC (0: no behaviour cloning).
+  float actor(nn::Mlp& actor, nn::Mlp& critic, const ReplayBatch& batch, const ActionBox& box, float bc_weight = 0.0f);
 
  private:
   // [s, a; s', a~'] into critic_input_
@@ -52,6 +56,7 @@ class DdpgLoss {
   nn::Matrix policy_action_;  // n x action_dim
   nn::Matrix d_critic_;       // 2n x 1
   nn::Matrix d_actor_;        // n x action_dim
+  nn::Matrix unit_action_;    // n x action_dim: the actor's output, in half-ranges
   nn::Vector next_target_;       // n: Q^-(s', a~')
   nn::Vector twin_next_target_;  // n: the twin target's
   nn::Vector bootstrap_;         // n: the smaller of the two

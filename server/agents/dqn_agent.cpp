@@ -112,6 +112,8 @@ void DqnAgent::restart_exploration(std::int64_t from_env_steps) {
 
 void DqnAgent::train_step() {
   replay_.sample(config_.batch, replay_rng_, batch_);
+  loss_settings_.bc_weight = config_.bc_weight;  // live settings: configure may change them
+  loss_settings_.bc_margin = config_.bc_margin;
   const LossTerms terms = loss_.compute(online_, target_, batch_, loss_settings_);
   ++stats_.gradient_steps;
   // An overflow must not reach the weights: Adam also refuses gradients it cannot square.

@@ -44,6 +44,27 @@ LossTerms DqnLoss::compute(nn::Mlp& online, nn::Mlp& target, const ReplayBatch& 
     }
     terms.tc = static_cast<float>(0.5 * sum_sq / n);
   }
+  if (settings.bc_weight > 0.0f) {
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const int shown = batch.discrete[i];
+      int lead = shown;
+      float lead_value = q(i, shown);
+      for (int a = 0; a < q.cols(); ++a) {
+        const float value = q(i, a) + (a == shown ? 0.0f : settings.bc_margin);
+        if (value > lead_value) {
+          lead = a;
+          lead_value = value;
+        }
+      }
+      sum += lead_value - q(i, shown);
+      if (lead != shown) {
+        d_q(i, lead) += settings.bc_weight / n;
+        d_q(i, shown) -= settings.bc_weight / n;
+      }
+    }
+    terms.bc = static_cast<float>(sum / n);
+  }
   // Double DQN without TC only reads the s' rows: their gradient is zero, so backward skips them.
   online.backward(nn::top_rows(d_q_, settings.tc_weight ? rows : n));
   return terms;

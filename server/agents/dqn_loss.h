@@ -2,7 +2,8 @@
 //   y_i  = r_i + gamma (1 - term_i) Q^-(s'_i, a'_i),  a' = argmax Q^- (or argmax Q: double DQN)
 //   L_TD = mean_i l(Q(s_i, a_i) - y_i)
 //   L_TC = 1/2 mean_i (Q(s'_i, a*_i) - Q^-(s'_i, a*_i))^2,  a* = argmax Q^-(s'_i, .)
-//   L    = L_TD + lambda L_TC
+//   L_BC = mean_i [max_a (Q(s_i, a) + m [a != a_i]) - Q(s_i, a_i)]   (DQfD's large margin m)
+//   L    = L_TD + lambda L_TC + w_BC L_BC
 // With TC or double DQN one forward/backward pass of the online net covers [s; s'].
 #pragma once
 
@@ -21,6 +22,8 @@ struct DqnLossSettings {
   float huber_delta = 1.0f;
   bool double_dqn = false;
   std::optional<float> tc_weight;  // lambda; none for plain DQN
+  float bc_weight = 0.0f;          // w_BC; 0: no behaviour cloning
+  float bc_margin = 0.8f;          // m
 };
 
 class DqnLoss {

@@ -50,7 +50,7 @@ void check_dqn(agents::DqnLossSettings settings) {
   const float lambda = settings.tc_weight.value_or(0.0f);
   check_all(online, [&] {
     const auto terms = loss.compute(online, target, batch, settings);
-    return double(terms.td) + lambda * terms.tc;
+    return double(terms.td) + lambda * terms.tc + double(settings.bc_weight) * terms.bc;
   });
 }
 
@@ -66,6 +66,43 @@ TEST_CASE("the DQN MSE TD loss with double DQN matches finite differences", "[ag
 
 TEST_CASE("the TC-DQN loss L_TD + lambda L_TC matches finite differences", "[agents][gradient]") {
   check_dqn({0.9f, nn::LossKind::huber, 1.0f, false, 0.7f});
+}
+
+TEST_CASE("DQfD's large-margin behaviour-cloning term matches finite differences", "[agents][gradient]") {
+  agents::DqnLossSettings settings{0.9f, nn::LossKind::huber, 1.0f, false, 0.7f};
+  settings.bc_weight = 0.6f;
+  settings.bc_margin = 0.3f;
+  check_dqn(settings);
+}
+
+TEST_CASE("the large margin is zero when the replay's action leads by the margin, and positive otherwise",
+          "[agents]") {
+  nn::Rng rng(5);
+  const int n = 4, obs_dim = 2, n_actions = 3;
+  nn::Mlp online(smooth(obs_dim, n_actions), 2 * n, rng);
+  nn::Mlp target(smooth(obs_dim, n_actions), n, rng);
+  ReplayBatch batch = random_batch(n, obs_dim, n_actions, 0, rng);
+  agents::DqnLoss loss(n, n_actions);
+  agents::DqnLossSettings settings{0.9f, nn::LossKind::mse, 1.0f, false, std::nullopt};
+  settings.bc_weight = 1.0f;
+  settings.bc_margin = 0.25f;
+  const nn::Matrix q = online.forward(batch.obs());
+  double expected = 0.0;
+  for (int i = 0; i < n; ++i) {
+    double lead = q(i, batch.discrete[i]);
+    for (int a = 0; a < n_actions; ++a) {
+      if (a != batch.discrete[i]) lead = std::max(lead, double(q(i, a)) + 0.25);
+    }
+    expected += lead - q(i, batch.discrete[i]);
+  }
+  CHECK(loss.compute(online, target, batch, settings).bc == Approx(expected / n));
+  for (int i = 0; i < n; ++i) {  // each row's own best action, shown: it may still trail by less than the margin
+    Eigen::Index best = 0;
+    q.row(i).maxCoeff(&best);
+    batch.discrete[i] = static_cast<int>(best);
+  }
+  settings.bc_margin = 0.0f;
+  CHECK(loss.compute(online, target, batch, settings).bc == Approx(0.0).margin(1e-7));
 }
 
 TEST_CASE("the TC-DQN loss is L_TD plus lambda times L_TC as docs/ALGORITHMS.md defines them",
@@ -177,4 +214,25 @@ TEST_CASE("the DDPG actor gradient matches finite differences of -mean Q(s, mu(s
   for (auto* p : critic.parameters()) p->grad.setConstant(3.0f);
   check_all(actor, [&] { return double(loss.actor(actor, critic, batch, box)); });
   for (auto* p : critic.parameters()) CHECK((p->grad.array() == 3.0f).all());
+}
+
+TEST_CASE("TD3+BC's cloning term matches finite differences, and pulls the actor to the replay's actions",
+          "[agents][gradient]") {
+  nn::Rng rng(43);
+  const int n = 6, obs_dim = 3, action_dim = 2;
+  nn::Mlp actor(smooth(obs_dim, action_dim, nn::Activation::tanh), n, rng);
+  nn::Mlp critic(smooth(obs_dim + action_dim, 1), 2 * n, rng);
+  const ReplayBatch batch = random_batch(n, obs_dim, 0, action_dim, rng);
+  const agents::ActionBox box(agents::ActionSpace::box({-2.0f, 0.0f}, {2.0f, 1.0f}));
+  agents::DdpgLoss loss(n, obs_dim, action_dim);
+  // A critic that values every action at 1: its normaliser holds still, and only the
+  // cloning term moves the actor.
+  for (auto* p : critic.parameters()) p->value.setZero();
+  critic.parameters().back()->value.setConstant(1.0f);
+  check_all(actor, [&] { return double(loss.actor(actor, critic, batch, box, 0.8f)) + 1.0; });
+  nn::Matrix unit = batch.continuous;  // the replay's actions in half-ranges
+  unit.rowwise() -= box.center;
+  unit.array().rowwise() /= box.half_range.array();
+  const nn::Matrix u = actor.forward(batch.obs());
+  CHECK(double(loss.actor(actor, critic, batch, box, 0.8f)) == Approx(-1.0 + 0.8 * (u - unit).squaredNorm() / n));
 }

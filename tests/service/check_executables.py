@@ -232,6 +232,16 @@ def main():
         check("tcrl-train --keep-best says which policy it kept, in the summary and the closing line",
               isinstance(kept_best, dict) and kept_best.get("validations", 0) > 1 and
               f"kept the policy of episode {kept_best.get('episode')} " in kept.stderr, kept.stderr)
+        # Shadow mode clones the incumbent: seed 101, 20 000 steps in the simple baseline's shadow
+        # (bench/RESULTS.md, "Shadow mode": within 0.1 % of it on 9 of 10 held-out seeds).
+        shadow_args = ["--seed", "101", "--eval-episodes", "3", "--json"]
+        shadowed = client("cooling", "--shadow", "--steps", "20000", *shadow_args)
+        baseline = subprocess.run([f"{bin_dir}/tcrl-cooling", "--baseline", "--quiet", *shadow_args],
+                                  capture_output=True, text=True, timeout=120)
+        means = [json.loads(r.stdout.strip().splitlines()[-1])["summary"]["eval_mean_return"] if r.returncode == 0
+                 else None for r in (shadowed, baseline)]
+        check("a session trained in shadow mode (with its behaviour cloning) runs about as well as the incumbent",
+              None not in means and means[0] >= means[1] * 1.01, f"{means} {shadowed.stderr[-300:]}")
         served_kept = client("cartpole", "--steps", "3000", "--keep-best", "5", "--validation-episodes", "2",
                              "--eval-episodes", "1", "--json")
         served_summary = json.loads(served_kept.stdout.strip().splitlines()[-1])["summary"] if served_kept.returncode == 0 else {}

@@ -87,7 +87,10 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
     ``shadow(obs) -> action`` is shadow mode: that controller (the plant's incumbent)
     drives ``env``, and each step sends its action as the next step's ``applied_action``,
     so the session learns from what the incumbent did while its own proposals are only
-    compared (``session.stats()["applied_actions"]``). ``fallback(obs) -> action`` is the
+    compared (``session.stats()["applied_actions"]``). Create such a session with behaviour
+    cloning (``config={"bc_weight": 100}``; a hybrid's ``dqn_bc_weight`` and
+    ``ddpg_bc_weight``), or its greedy policy extrapolates to actions the incumbent never
+    took (docs/ALGORITHMS.md). ``fallback(obs) -> action`` is the
     plant's own controller for the session's guard rails: on a step the server answers
     "fallback" it drives ``env`` instead, and the session is told what it applied. A
     fallback reply without ``fallback`` (or ``shadow``) raises RuntimeError. ``save``
