@@ -69,11 +69,20 @@ def _guards(stats):
     return "; ".join(parts)
 
 
-HEADER = ["name", "session", "algo", "env steps", "env/s", "grad/s", "mean100", "last 100 returns", "td loss",
-          "tc loss", "lag", "actors / idle", "inputs", "guards / applied"]
+def _best(stats):
+    """The kept best policy's evaluation mean (its rounds'), starred while it acts."""
+    evaluation = stats.get("evaluation") or {}
+    best = evaluation.get("best")
+    if not best:
+        return ""
+    return _number(best.get("mean_return")) + (" *" if evaluation.get("acting") == "best" else "")
+
+
+HEADER = ["name", "session", "algo", "env steps", "env/s", "grad/s", "mean100", "best eval", "last 100 returns",
+          "td loss", "tc loss", "lag", "actors / idle", "inputs", "guards / applied"]
 # The columns left out first when the table is wider than the terminal, in that order.
-DROPPED_FIRST = ["session", "tc loss", "lag", "inputs", "grad/s", "last 100 returns", "td loss", "actors / idle",
-                 "guards / applied"]
+DROPPED_FIRST = ["session", "tc loss", "lag", "inputs", "grad/s", "best eval", "last 100 returns", "td loss",
+                 "actors / idle", "guards / applied"]
 
 
 def session_rows(client, now=None):
@@ -97,7 +106,7 @@ def session_rows(client, now=None):
         row = [stats.get("name") or entry["session"], entry["session"], stats.get("algo", ""),
                str(stats.get("env_steps", "")), _number(env_rate, 0),
                _number(grad_rate, 0) if stats.get("learning", True) else "off",
-               _number(summary.get("mean_return_100")),
+               _number(summary.get("mean_return_100")), _best(stats),
                sparkline(stats.get("returns", []), width=16), _number(summary.get("td_loss"), 4),
                _number(summary.get("tc_loss"), 4), str(stats.get("pending_transitions", "")),
                f"{stats.get('actors', '')} / {_ago(idle)}", _inputs(stats), _guards(stats)]

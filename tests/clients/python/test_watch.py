@@ -124,3 +124,16 @@ def test_watch_shows_what_the_guard_rails_did_and_the_applied_actions(endpoint):
         cells = {row[0]: row[HEADER.index("guards / applied")] for row in session_rows(client)}
         assert cells["guarded"].startswith("clip 0 hold 0 fallback 1; applied 1 (")
         assert cells["plain"] == ""
+
+
+def test_watch_shows_the_kept_best_policy_starred_while_it_acts(endpoint):
+    from tcrl.watch import HEADER, session_rows
+    with tcrl.Client(endpoint) as client:
+        session = client.create_session(algo="dqn", obs_dim=2, action={"n": 2}, name="kept")
+        best = lambda: {row[0]: row[HEADER.index("best eval")] for row in session_rows(client)}["kept"]
+        assert best() == ""
+        session.step([0.0, 0.0], reset=True, evaluation=1)
+        session.step([0.0, 0.0], reward=4.3, terminated=True)
+        assert best() == "4.3"
+        session.rollback("acting")
+        assert best() == "4.3 *"
