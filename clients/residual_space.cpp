@@ -34,6 +34,13 @@ envs::EnvAction ResidualSpace::plant_action(const envs::EnvAction& incumbent, co
   return a;
 }
 
+envs::EnvAction ResidualSpace::no_correction() const {
+  envs::EnvAction none;
+  if (env_.n_actions > 0) none.discrete = kMaxDiscreteOffset;
+  none.continuous.assign(env_.low.size(), 0.0);
+  return none;
+}
+
 agents::Settings ResidualSpace::with_incumbent_ranges(agents::Settings settings) const {
   const auto low = settings.find("obs_low"), high = settings.find("obs_high");
   if (low == settings.end() || high == settings.end()) return settings;

@@ -28,6 +28,9 @@ class ResidualSpace {
   std::vector<double> agent_obs(const std::vector<double>& obs, const envs::EnvAction& incumbent) const;
   // The plant's action: the incumbent's moved by the residual, inside the env's bounds.
   envs::EnvAction plant_action(const envs::EnvAction& incumbent, const envs::EnvAction& residual) const;
+  // The residual that moves nothing: the plant receives the incumbent's action as it is (a
+  // guard rail's fallback in the residual space).
+  envs::EnvAction no_correction() const;
   // Settings whose declared observation ranges (obs_low, obs_high) cover the env's
   // observation get the incumbent's action's ranges appended (its choices 0..n-1, its
   // bounds), so they cover the agent's; other settings come back unchanged.

@@ -48,7 +48,7 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
   app.add_option("--eval-episodes", o.eval_episodes, "greedy episodes after training")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  app.add_option("--keep-best", o.keep_best_every,
+  app.add_option("--keep-best,--eval-every", o.keep_best_every,
                  "every N training episodes (and once after the last), run the greedy policy on "
                  "--validation-episodes validation episodes, the same ones each time and none of the "
                  "evaluation's; the evaluation then acts with the policy of the best validation mean "

@@ -106,7 +106,11 @@ int env_client_main(int argc, char** argv, const EnvClient& client_spec) {
       return 0;
     }
     std::optional<envs::Incumbent> fallback;  // the plant's incumbent, for a guard rail's fallback
-    if (!options.residual) {
+    if (options.residual) {  // the incumbent alone is the residual that corrects nothing
+      fallback = [space = ResidualSpace(make_environment(options)->spec())](const std::vector<double>&) {
+        return space.no_correction();
+      };
+    } else {
       try {
         fallback = incumbent_of(options);
       } catch (const std::invalid_argument&) {  // an env without one: a fallback reply stops the run

@@ -226,6 +226,18 @@ def main():
               all(summaries[0].get(k) == summaries[1].get(k) for k in ("returns", "eval_returns")),
               served.stderr + local.stderr)
 
+        # A guard rail's fallback in a residual session: the client applies the residual that
+        # corrects nothing, so the plant gets the incumbent's action, and tells the session.
+        with tempfile.TemporaryDirectory() as tmp:
+            guards = os.path.join(tmp, "guards.json")
+            with open(guards, "w") as f:
+                json.dump({"safe_ranges": [{"obs": 0, "low": 19.0, "high": 23.0}], "fallback_hold_steps": 1}, f)
+            fell_back = client("cooling", "--residual", "--guards", guards, "--steps", "960", "--eval-episodes", "0",
+                               "--json")
+            fb = json.loads(fell_back.stdout.strip().splitlines()[-1])["summary"] if fell_back.returncode == 0 else {}
+            check("a residual session's fallback applies the incumbent (no correction) and says so",
+                  0 < fb.get("applied_actions", {}).get("steps", 0) <= fb.get("fallback_steps", 0),
+                  fell_back.stderr[-500:])
         kept = subprocess.run([f"{bin_dir}/tcrl-train", "--steps", "3000", "--keep-best", "5", "--eval-episodes", "1",
                                "--json"], capture_output=True, text=True, timeout=120)
         kept_best = json.loads(kept.stdout.strip().splitlines()[-1])["summary"]["kept_best"] if kept.returncode == 0 else {}

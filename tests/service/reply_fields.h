@@ -26,5 +26,8 @@ const T& typed(const proto::Value& v, const std::string& key) {
 inline std::int64_t integer(const proto::Value& v, const std::string& key) { return typed<std::int64_t>(v, key); }
 inline const std::string& text(const proto::Value& v, const std::string& key) { return typed<std::string>(v, key); }
 inline const proto::Array& array(const proto::Value& v, const std::string& key) { return typed<proto::Array>(v, key); }
+// An error reply's code and message.
+inline const std::string& error_code(const proto::Value& reply) { return text(at(reply, "error"), "code"); }
+inline const std::string& error_message(const proto::Value& reply) { return text(at(reply, "error"), "message"); }
 
 }  // namespace tcrl::testing

@@ -52,8 +52,8 @@ Value configure(RawClient& client, const std::string& session, Map settings) {
   return client.call({{"op", "configure"}, {"session", session}, {"settings", std::move(settings)}});
 }
 
-std::string error_code(const Value& reply) { return text(at(reply, "error"), "code"); }
-std::string error_message(const Value& reply) { return text(at(reply, "error"), "message"); }
+using testing::error_code;
+using testing::error_message;
 
 // The change's entry for name: {from, to}.
 std::pair<std::string, std::string> change_of(const Value& reply, const std::string& name) {

@@ -15,14 +15,14 @@ using proto::Array;
 using proto::Map;
 using proto::Value;
 using testing::array;
+using testing::error_code;
+using testing::error_message;
 using testing::at;
 using testing::integer;
 using testing::RawClient;
 using testing::text;
 
 namespace {
-
-auto code(const Value& reply) { return text(at(reply, "error"), "code"); }
 
 // A DDPG session that learns from its 10th step on, so its greedy action moves at once.
 std::string create_ddpg(RawClient& client) {
@@ -120,8 +120,8 @@ TEST_CASE("the kept best policy is exported, rolled back to, and kept across a r
     RawClient client(server.endpoint(), zmq::socket_type::dealer);
     Stepper s{client, create_ddpg(client)};
     session = s.session;
-    CHECK(code(client.call({{"op", "export"}, {"session", session}, {"policy", "best"}})) == "bad_field");
-    CHECK(code(client.call({{"op", "configure"}, {"session", session}, {"rollback", "acting"}})) == "bad_field");
+    CHECK(error_code(client.call({{"op", "export"}, {"session", session}, {"policy", "best"}})) == "bad_field");
+    CHECK(error_code(client.call({{"op", "configure"}, {"session", session}, {"rollback", "acting"}})) == "bad_field");
     s.train(30);
     s.evaluation_episode(1, 4, 1.0, &kept_action);
     s.train(40);
@@ -168,14 +168,14 @@ TEST_CASE("bad evaluation and rollback requests are refused, and the stream goes
   Stepper s{client, create_ddpg(client)};
   for (const Value& bad : {Value(0), Value(-1), Value(1001), Value("yes"), Value(1.5)}) {
     const Value refused = s.step("eval", 0.5, {{"reset", true}, {"evaluation", bad}});
-    CHECK(code(refused) == "bad_field");
-    CHECK_THAT(text(at(refused, "error"), "message"), Catch::Matchers::Contains("evaluation"));
+    CHECK(error_code(refused) == "bad_field");
+    CHECK_THAT(error_message(refused), Catch::Matchers::Contains("evaluation"));
   }
-  CHECK(code(client.call({{"op", "configure"}, {"session", s.session}, {"rollback", "sideways"}})) == "bad_field");
-  CHECK(code(client.call({{"op", "configure"}, {"session", s.session}, {"rollback", 1}})) == "bad_field");
-  CHECK(code(client.call({{"op", "configure"}, {"session", s.session}, {"rollback", "off"}, {"settings", Map{}}})) ==
+  CHECK(error_code(client.call({{"op", "configure"}, {"session", s.session}, {"rollback", "sideways"}})) == "bad_field");
+  CHECK(error_code(client.call({{"op", "configure"}, {"session", s.session}, {"rollback", 1}})) == "bad_field");
+  CHECK(error_code(client.call({{"op", "configure"}, {"session", s.session}, {"rollback", "off"}, {"settings", Map{}}})) ==
         "bad_field");
-  CHECK(code(client.call({{"op", "export"}, {"session", s.session}, {"policy", "newest"}})) == "bad_field");
+  CHECK(error_code(client.call({{"op", "export"}, {"session", s.session}, {"policy", "newest"}})) == "bad_field");
   CHECK(s.step("eval", 0.5, {{"reset", true}, {"evaluation", true}}).find("error") == nullptr);
   const Value end = s.step("eval", 0.5, {{"reward", 2.0}, {"truncated", true}});
   CHECK(at(at(end, "evaluation"), "kept") == Value(true));

@@ -15,14 +15,14 @@ using proto::Array;
 using proto::Map;
 using proto::Value;
 using testing::array;
+using testing::error_code;
+using testing::error_message;
 using testing::at;
 using testing::integer;
 using testing::RawClient;
 using testing::text;
 
 namespace {
-
-auto code(const Value& reply) { return text(at(reply, "error"), "code"); }
 
 std::string create_dqn(RawClient& client) {
   return text(client.call({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 2}, {"action", Map{{"n", 3}}},
@@ -53,11 +53,11 @@ TEST_CASE("a sync session runs its offline gradient steps before the reply, with
   testing::TestServer server(/*sync_learner=*/true);
   RawClient client(server.endpoint(), zmq::socket_type::dealer);
   const std::string s = create_dqn(client);
-  CHECK(code(client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 10}})) == "bad_field");  // nothing held
+  CHECK(error_code(client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 10}})) == "bad_field");  // nothing held
   import_history(client, s, 100);
   const Value warming = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 10}});
-  CHECK(code(warming) == "bad_field");  // its transitions wait for the input warm-up
-  CHECK_THAT(text(at(warming, "error"), "message"), Catch::Matchers::Contains("warm-up"));
+  CHECK(error_code(warming) == "bad_field");  // its transitions wait for the input warm-up
+  CHECK_THAT(error_message(warming), Catch::Matchers::Contains("warm-up"));
   import_history(client, s, 100);
   const std::int64_t online = integer(stats_of(client, s), "gradient_steps");  // what the update ratio owed
   const Value reply = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 300}});
@@ -71,14 +71,14 @@ TEST_CASE("a sync session runs its offline gradient steps before the reply, with
 
   for (const Value& bad : {Value(0), Value(-5), Value(100'000'001), Value("many"), Value(2.5)}) {
     const Value refused = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", bad}});
-    CHECK(code(refused) == "bad_field");
-    CHECK_THAT(text(at(refused, "error"), "message"), Catch::Matchers::Contains("gradient_steps"));
+    CHECK(error_code(refused) == "bad_field");
+    CHECK_THAT(error_message(refused), Catch::Matchers::Contains("gradient_steps"));
   }
   REQUIRE(client.call({{"op", "configure"}, {"session", s}, {"settings", Map{{"learning", false}}}}).find("error") ==
           nullptr);
   const Value off = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 10}});
-  CHECK(code(off) == "bad_field");
-  CHECK_THAT(text(at(off, "error"), "message"), Catch::Matchers::Contains("learning is off"));
+  CHECK(error_code(off) == "bad_field");
+  CHECK_THAT(error_message(off), Catch::Matchers::Contains("learning is off"));
   CHECK(integer(stats_of(client, s), "gradient_steps") == online + 300);
 }
 
