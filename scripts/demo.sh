@@ -23,8 +23,8 @@ read -r line <&"${SERVER[0]}"
 endpoint=${line##* }
 echo "== $line"
 
-echo "== TC-DQN on CartPole-v1 through the server, until solved (mean of last 10 returns > 490)"
-"$B/tcrl-cartpole" --endpoint "$endpoint" --algo tc-dqn --seed 1 --until-solved --json > "$out/cartpole.jsonl"
+echo "== TC-DQN on CartPole-v1 through the server, until solved (mean of last 10 returns > 490), keeping the best policy"
+"$B/tcrl-cartpole" --endpoint "$endpoint" --algo tc-dqn --seed 1 --until-solved --keep-best 10 --json > "$out/cartpole.jsonl"
 
 echo "== TC-DDPG on Pendulum-v1 through the server: two env processes feed one session, 10 000 steps each"
 session=$("$B/tcrl-pendulum" --endpoint "$endpoint" --algo tc-ddpg --seed 1 --create-only)
@@ -80,6 +80,9 @@ for path in sys.argv[1:]:
         continue
     if s["env"] == "cartpole":
         solved = f"solved at step {s['solved_at_step']}" if s["solved"] else "not solved"
+        if s.get("kept_best"):
+            solved += (f", kept the best policy (validation mean {s['kept_best']['validation_return']:.1f} at "
+                       f"episode {s['kept_best']['episode']})")
     else:
         solved = (f"last-10 mean reached -200 at step {s['solved_at_step']}" if s["solved"]
                   else "last-10 mean never reached -200")

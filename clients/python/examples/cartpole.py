@@ -5,7 +5,8 @@ CartPole is the classic cart-pole of Barto, Sutton and Anderson (1983) with the 
 Euler integration, limits and 500-step time limit of Gymnasium's CartPole-v1, in the
 reset()/step() signature tcrl.train expects. Running this file creates a TC-DQN session,
 trains it until the paper's rule (mean of the last 10 returns above 490) or the step
-budget, evaluates it greedily and prints the session id, which the server keeps:
+budget, keeping the best policy of its evaluation rounds (every --keep-best episodes),
+evaluates that greedily and prints the session id, which the server keeps:
 
     build/bin/tcrl-server &
     PYTHONPATH=clients/python clients/python/examples/cartpole.py --seed 1
@@ -69,18 +70,22 @@ def main():
     parser.add_argument("--seed", type=int, default=1, help="seed of the agent and the environment")
     parser.add_argument("--steps", type=int, default=100_000, help="env step budget")
     parser.add_argument("--eval-episodes", type=int, default=5, help="greedy episodes after training")
+    parser.add_argument("--keep-best", type=int, default=10,
+                        help="an evaluation round every this many episodes; the evaluation acts with the best")
     args = parser.parse_args()
     try:
         with tcrl.Client(args.endpoint) as client:
             session = client.create_session(algo=args.algo, obs_dim=4, action={"n": 2}, seed=args.seed,
                                             name=f"python-cartpole-seed{args.seed}")
-            result = tcrl.train(session, CartPole(), steps=args.steps, seed=args.seed, until=solved)
+            result = tcrl.train(session, CartPole(), steps=args.steps, seed=args.seed, until=solved,
+                                keep_best=args.keep_best, validation_env=CartPole())
             eval_returns = tcrl.evaluate(session, CartPole(), args.eval_episodes, seed=args.seed + 1000)
     except tcrl.TcrlError as e:
         print(f"cartpole.py: {e}", file=sys.stderr)
         return 2
     print(f"session {session.id}: {'solved' if result.stopped_early else 'not solved'} after {result.steps} steps"
-          f" ({result.episodes} episodes, {result.wall_s:.1f} s); greedy returns {eval_returns}")
+          f" ({result.episodes} episodes, {result.wall_s:.1f} s); kept the best policy (evaluation mean "
+          f"{result.kept_best['mean_return']:.1f}); greedy returns {eval_returns}")
     return 0 if result.stopped_early else 1
 
 
