@@ -24,7 +24,7 @@ endpoint=${line##* }
 echo "== $line"
 
 echo "== TC-DQN on CartPole-v1 through the server, until solved (mean of last 10 returns > 490), keeping the best policy"
-"$B/tcrl-cartpole" --endpoint "$endpoint" --algo tc-dqn --seed 1 --until-solved --keep-best 10 --json > "$out/cartpole.jsonl"
+"$B/tcrl-cartpole" --endpoint "$endpoint" --algo tc-dqn --seed 1 --until-solved --keep-best 10 --validation-episodes 10 --json > "$out/cartpole.jsonl"
 
 echo "== TC-DDPG on Pendulum-v1 through the server: two env processes feed one session, 10 000 steps each"
 session=$("$B/tcrl-pendulum" --endpoint "$endpoint" --algo tc-ddpg --seed 1 --create-only)

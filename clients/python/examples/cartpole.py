@@ -78,7 +78,7 @@ def main():
             session = client.create_session(algo=args.algo, obs_dim=4, action={"n": 2}, seed=args.seed,
                                             name=f"python-cartpole-seed{args.seed}")
             result = tcrl.train(session, CartPole(), steps=args.steps, seed=args.seed, until=solved,
-                                keep_best=args.keep_best, validation_env=CartPole())
+                                keep_best=args.keep_best, validation_episodes=10, validation_env=CartPole())
             eval_returns = tcrl.evaluate(session, CartPole(), args.eval_episodes, seed=args.seed + 1000)
     except tcrl.TcrlError as e:
         print(f"cartpole.py: {e}", file=sys.stderr)
