@@ -64,11 +64,13 @@ def a_kill_between_checkpoints_is_told(bin_dir, check):
         for _ in range(400):
             listed = subprocess.run([sys.executable, "-c", LIST_SCRIPT, endpoint], capture_output=True, text=True)
             steps = int(listed.stdout.strip() or 0)
-            if steps >= 2000 and saved_at is None:
-                session = subprocess.run([sys.executable, "-c", SAVE_SCRIPT, endpoint], capture_output=True, text=True)
-                saved_at = int(session.stdout.strip() or -1)
+            if steps >= 2000 and saved_at is None:  # a save that failed (a busy machine) is tried again
+                saved = subprocess.run([sys.executable, "-c", SAVE_SCRIPT, endpoint], capture_output=True, text=True)
+                if saved.stdout.strip().isdigit():
+                    saved_at = int(saved.stdout.strip())
             if saved_at is not None and steps >= saved_at + 3000:
                 break
+        check("the session was saved before the kill", saved_at is not None, "no save succeeded")
         server.send_signal(signal.SIGKILL)
         server.wait(timeout=10)
         server, _ = start_server(bin_dir, endpoint, state_dir)
