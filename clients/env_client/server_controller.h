@@ -30,7 +30,6 @@ class ServerController final : public Controller {
   // the session keeps the best; act_with_kept() rolls its acting policy back to it.
   bool validates_itself() const override { return true; }
   void set_validation(std::optional<int> round) override { validation_round_ = round; }
-  void keep_greedy() override {}
   void act_with_kept() override;
 
  private:

@@ -26,17 +26,32 @@ Mlp::Mlp(const MlpSpec& spec, int max_batch, Rng& rng)
   }
 }
 
+namespace {
+
+// One layer's weights and biases (value, gradient, two Adam moments), and its output, d_pre
+// and d_input per row.
+double layer_bytes(int n_in, int n_out, int max_batch) {
+  const double params = double(n_in) * n_out + n_out;
+  return sizeof(float) * (4 * params + double(max_batch) * (n_in + 2.0 * n_out));
+}
+
+}  // namespace
+
 double Mlp::memory_bytes(const MlpSpec& spec, int max_batch) {
   double bytes = sizeof(float) * double(max_batch) * spec.n_in;  // the kept input
   int n_in = spec.n_in;
   std::vector<int> widths = spec.hidden;
   widths.push_back(spec.n_out);
   for (int n_out : widths) {
-    const double params = double(n_in) * n_out + n_out;
-    // value, gradient and two Adam moments; output, d_pre and d_input per row
-    bytes += sizeof(float) * (4 * params + double(max_batch) * (n_in + 2.0 * n_out));
+    bytes += layer_bytes(n_in, n_out, max_batch);
     n_in = n_out;
   }
+  return bytes;
+}
+
+double Mlp::memory_bytes() const {
+  double bytes = sizeof(float) * double(max_batch()) * n_in();
+  for (const DenseLayer& layer : layers_) bytes += layer_bytes(layer.n_in(), layer.n_out(), layer.max_batch());
   return bytes;
 }
 

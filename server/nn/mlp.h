@@ -73,6 +73,8 @@ class Mlp {
   // What Mlp(spec, max_batch, rng) allocates: weights and biases with their gradients and
   // Adam moments, the kept input and each layer's per-row forward and backward buffers.
   static double memory_bytes(const MlpSpec& spec, int max_batch);
+  // The same for this net (a copy of it allocates as much).
+  double memory_bytes() const;
 
  private:
   void check_same_shape(const Mlp& other) const;

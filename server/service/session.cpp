@@ -50,18 +50,11 @@ std::string value_of(const EffectiveConfig& fields, const std::string& name) {
   return {};
 }
 
-// What a copy of a policy holds (an evaluation round's, the kept best): each net's weights
-// and biases with their gradients and Adam moments, and its per-row buffers.
+// What a copy of a policy holds (an evaluation round's, the kept best): its acting nets.
 std::size_t copy_bytes_of(const agents::Policy& policy) {
-  std::size_t bytes = 0;
-  for (const nn::Mlp* net : policy.acting_nets()) {
-    for (const nn::DenseLayer& layer : net->layers()) {
-      const std::size_t params = static_cast<std::size_t>(layer.n_in() + 1) * layer.n_out();
-      const std::size_t rows = static_cast<std::size_t>(layer.max_batch()) * (layer.n_in() + 2 * layer.n_out());
-      bytes += (4 * params + 2 * rows) * sizeof(float);
-    }
-  }
-  return bytes;
+  double bytes = 0.0;
+  for (const nn::Mlp* net : policy.acting_nets()) bytes += net->memory_bytes();
+  return static_cast<std::size_t>(bytes);
 }
 
 }  // namespace
@@ -156,8 +149,8 @@ void Session::evaluate_step(const StepRequest& step, StreamStep& advanced, StepO
     outcome.mean_return = round.mean_return;
     book_.record_evaluation_round(round);
     outcome.kept = learning_.offer_best(evaluation.policy.release(), round);
-    if (outcome.kept) kept_best_held_ = true;
     if (outcome.kept) {
+      kept_best_held_ = true;
       spdlog::info("session {}: best policy kept: evaluation mean {:.6g} over {} episode{} (the policy of env step {})",
                    info_.id, round.mean_return, round.episodes, round.episodes == 1 ? "" : "s", round.env_steps);
     }
@@ -251,11 +244,15 @@ void Session::check_train_offline() const {
 }
 
 ConfigChange Session::train_offline(std::int64_t steps, const std::string& client_name) {
-  check_train_offline();
   std::int64_t owed = 0;
   {
+    // Checked again here, on the agent itself: check_train_offline() reads what only the
+    // network thread may, and the writer may run this later.
     SessionLearning::Pause pause(learning_);
     agents::Agent& agent = pause.agent();
+    if (!agent.stats().learning) {
+      throw agents::ConfigError("gradient_steps", "learning is off: switch it on (configure learning=true) first");
+    }
     if (agent.stats().replay_size == 0) {
       throw agents::ConfigError("gradient_steps", "the replay buffer is still empty (its transitions are queued for "
                                                   "the learner or held by the input warm-up): ask again in a moment");

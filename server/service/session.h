@@ -107,7 +107,9 @@ class Session {
   // configure (name "train_offline"). Throws agents::ConfigError (field gradient_steps) while
   // learning is off or the replay buffer is empty. Waits for the learner's gradient step.
   ConfigChange train_offline(std::int64_t steps, const std::string& client_name);
-  void check_train_offline() const;  // network thread
+  // What train_offline checks first, with the reason a user can act on (the input warm-up
+  // still holding the transitions). Network thread.
+  void check_train_offline() const;
   // What configure checks first, changing nothing: the names (agents::check_live_settings)
   // and the values on top of the current config. Throws agents::ConfigError. Any thread.
   void check_configure(const agents::Settings& changes) const;

@@ -32,6 +32,15 @@ GuardConfig guards_field(const Value& v, const agents::AgentSpec& spec) {
   }
 }
 
+// The reply of a configure-like change: the session, what changed (config_change_fields)
+// and whether it learns.
+Map change_reply(const Session& session, const ConfigChange& change) {
+  Map fields = config_change_fields(change);
+  fields.insert(fields.begin(), {"session", session.info().id});
+  fields.emplace_back("learning", session.published_stats().agent.learning);
+  return fields;
+}
+
 }  // namespace
 
 OpResult create(OpContext& context, Request& request) {
@@ -85,45 +94,30 @@ OpResult list(OpContext& context, Request& request) {
 OpResult configure(OpContext& context, Request& request) {
   const Value* settings = request.body.find("settings");
   const Value* guards_value = request.body.find("guards");
-  const std::shared_ptr<Session> session = request.session;
-  if (guards_value != nullptr && settings == nullptr) {  // guard rails alone
-    GuardConfig guards = guards_field(*guards_value, session->info().spec);
-    auto apply = [session, guards, client = context.access.name_of(request.client)]() {
-      Map fields = config_change_fields(session->configure_guards(guards, client));
-      fields.insert(fields.begin(), {"session", session->info().id});
-      fields.emplace_back("learning", session->published_stats().agent.learning);
-      return fields;
-    };
-    return context.durability.change(request, std::move(apply));
-  }
   const Value* rollback = request.body.find("rollback");
-  if (rollback != nullptr && settings == nullptr && guards_value == nullptr) {
-    const std::string to = proto::string_field(request.body, "rollback", 16);
-    session->check_rollback(to);  // told at once, not after the writer's queue
-    auto apply = [session, to, client = context.access.name_of(request.client)]() {
-      Map fields = config_change_fields(session->rollback(to, client));
-      fields.insert(fields.begin(), {"session", session->info().id});
-      fields.emplace_back("learning", session->published_stats().agent.learning);
-      return fields;
-    };
-    return context.durability.change(request, std::move(apply));
-  }
-  if (settings == nullptr || guards_value != nullptr || rollback != nullptr) {
+  if ((settings != nullptr) + (guards_value != nullptr) + (rollback != nullptr) != 1) {
     throw proto::ProtocolError(proto::code::kBadField,
                                "configure needs settings (a map of live settings, e.g. {\"lr\": 0.0005, \"learning\": "
                                "false}), guards (the guard rails) or rollback (to the kept best policy), one per request");
   }
+  const std::shared_ptr<Session> session = request.session;
+  const std::string client = context.access.name_of(request.client);
+  if (guards_value != nullptr) {
+    GuardConfig guards = guards_field(*guards_value, session->info().spec);
+    return context.durability.change(
+        request, [session, guards, client]() { return change_reply(*session, session->configure_guards(guards, client)); });
+  }
+  if (rollback != nullptr) {
+    const std::string to = proto::string_field(request.body, "rollback", 16);
+    session->check_rollback(to);  // told at once, not after the writer's queue
+    return context.durability.change(
+        request, [session, to, client]() { return change_reply(*session, session->rollback(to, client)); });
+  }
   agents::Settings changes;
   for (auto& [key, value] : proto::config_map(*settings, "settings")) changes[key] = value;
   session->check_configure(changes);  // a bad one is told at once, not after the writer's queue
-  auto apply = [session, changes, client = context.access.name_of(request.client)]() {
-    const ConfigChange change = session->configure(changes, client);
-    Map fields = config_change_fields(change);
-    fields.insert(fields.begin(), {"session", session->info().id});
-    fields.emplace_back("learning", session->published_stats().agent.learning);
-    return fields;
-  };
-  return context.durability.change(request, std::move(apply));
+  return context.durability.change(
+      request, [session, changes, client]() { return change_reply(*session, session->configure(changes, client)); });
 }
 
 OpResult train_offline(OpContext& context, Request& request) {
@@ -131,9 +125,8 @@ OpResult train_offline(OpContext& context, Request& request) {
   const std::int64_t steps = proto::integer_field(request.body, "gradient_steps", 1, kMaxOfflineGradientSteps);
   session->check_train_offline();  // told at once, not after the writer's queue
   auto apply = [session, steps, learner = context.learner, client = context.access.name_of(request.client)]() {
-    Map fields = config_change_fields(session->train_offline(steps, client));
+    Map fields = change_reply(*session, session->train_offline(steps, client));
     if (learner != nullptr) learner->notify();
-    fields.insert(fields.begin(), {"session", session->info().id});
     fields.emplace_back("gradient_steps_owed", session->published_stats().agent.gradient_steps_owed);
     return fields;
   };
