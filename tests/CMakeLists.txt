@@ -38,7 +38,8 @@ add_executable(tests_service service/test_integration.cpp service/test_checkpoin
                service/test_step_model.cpp service/test_races.cpp service/test_actor_streams.cpp service/test_session_record.cpp
                service/test_fair_queue.cpp service/test_guards.cpp service/test_evaluation.cpp service/test_offline.cpp
                service/test_durability.cpp service/test_curve.cpp service/test_introspection.cpp
-               service/test_configure.cpp service/test_learner_pool.cpp)
+               service/test_configure.cpp service/test_learner_pool.cpp
+               service/test_connection_identity.cpp)
 target_link_libraries(tests_service PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop
                       nlohmann_json::nlohmann_json ZLIB::ZLIB)
 target_compile_definitions(tests_service PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors"
@@ -55,6 +56,9 @@ add_test(NAME "executables work end to end through tcrl-server"
 
 add_test(NAME "kill -9 while training or checkpointing loses at most the checkpoint interval"
          COMMAND ${TCRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service/check_durability.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+
+add_test(NAME "no client can crash the server or get another's replies by claiming routing ids"
+         COMMAND ${TCRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service/check_routing_ids.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
 
 add_test(NAME "a heavy session, an unread client and an oversize reply stall or flood nothing"
          COMMAND ${TCRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service/check_robustness.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})

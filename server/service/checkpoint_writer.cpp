@@ -27,21 +27,21 @@ CheckpointWriter::~CheckpointWriter() {
   thread_.join();
 }
 
-void CheckpointWriter::save(std::shared_ptr<Session> session, std::string peer, proto::Value id) {
+void CheckpointWriter::save(std::shared_ptr<Session> session, ReplyAddress to, proto::Value id) {
   std::string session_id = session->info().id;
-  enqueue({Kind::save, std::move(session), std::move(session_id), std::move(peer), std::move(id), {}});
+  enqueue({Kind::save, std::move(session), std::move(session_id), std::move(to), std::move(id), {}});
 }
 
-void CheckpointWriter::close(std::shared_ptr<Session> session, bool discard, std::string peer, proto::Value id) {
+void CheckpointWriter::close(std::shared_ptr<Session> session, bool discard, ReplyAddress to, proto::Value id) {
   std::string session_id = session->info().id;
-  enqueue({discard ? Kind::discard : Kind::keep_closed, std::move(session), std::move(session_id), std::move(peer),
+  enqueue({discard ? Kind::discard : Kind::keep_closed, std::move(session), std::move(session_id), std::move(to),
            std::move(id), {}});
 }
 
 void CheckpointWriter::change_and_save(std::shared_ptr<Session> session, std::function<proto::Map()> change,
-                                       std::string peer, proto::Value id) {
+                                       ReplyAddress to, proto::Value id) {
   std::string session_id = session->info().id;
-  enqueue({Kind::change_and_save, std::move(session), std::move(session_id), std::move(peer), std::move(id),
+  enqueue({Kind::change_and_save, std::move(session), std::move(session_id), std::move(to), std::move(id),
            std::move(change)});
 }
 
@@ -76,7 +76,7 @@ void CheckpointWriter::run() {
       job = std::move(jobs_.front());
       jobs_.pop_front();
     }
-    mailbox_.post(job.peer, perform(job));
+    mailbox_.post(job.to, perform(job));
   }
 }
 

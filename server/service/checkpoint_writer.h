@@ -36,21 +36,21 @@ class CheckpointWriter {
   CheckpointWriter(const CheckpointWriter&) = delete;
   CheckpointWriter& operator=(const CheckpointWriter&) = delete;
 
-  // The save op: replies {session, path, env_steps} to peer, or `unavailable` naming what
+  // The save op: replies {session, path, env_steps} to `to`, or `unavailable` naming what
   // failed (the previous checkpoints are intact).
-  void save(std::shared_ptr<Session> session, std::string peer, proto::Value id);
+  void save(std::shared_ptr<Session> session, ReplyAddress to, proto::Value id);
   // The close op's disk part, for a session the registry is closing (begin_close): its
   // final state is kept in closed_dir() (checkpoint.h) and its live checkpoints removed,
   // then the registry forgets it and the reply is {session, kept: path}; with discard all
   // are deleted and the reply is {session}. When that fails, the registry gets the session
   // back as it was and the reply is `unavailable`.
-  void close(std::shared_ptr<Session> session, bool discard, std::string peer, proto::Value id);
+  void close(std::shared_ptr<Session> session, bool discard, ReplyAddress to, proto::Value id);
   // A change that reaches the session's checkpoint before its client hears of it (the
   // configure op): runs change on this thread (so the network thread never waits for the
   // learner), saves the session, and replies change's fields plus `saved` (the path) or,
   // when the write failed, `save_error` (the change stays made). A ConfigError from change
   // is replied bad_field, and nothing is saved.
-  void change_and_save(std::shared_ptr<Session> session, std::function<proto::Map()> change, std::string peer,
+  void change_and_save(std::shared_ptr<Session> session, std::function<proto::Map()> change, ReplyAddress to,
                        proto::Value id);
 
  private:
@@ -59,7 +59,7 @@ class CheckpointWriter {
     Kind kind;
     std::shared_ptr<Session> session;
     std::string session_id;
-    std::string peer;
+    ReplyAddress to;
     proto::Value id;
     std::function<proto::Map()> change;  // change_and_save
   };

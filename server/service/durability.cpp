@@ -14,7 +14,7 @@ class OnDisk final : public Durability {
   bool on_disk() const override { return true; }
 
   std::optional<proto::Map> save(const Request& request) override {
-    writer_.save(request.session, request.peer, request.id);  // answered once the file is on disk
+    writer_.save(request.session, request.reply_address(), request.id);  // answered once the file is on disk
     return std::nullopt;
   }
 
@@ -24,12 +24,12 @@ class OnDisk final : public Durability {
     const std::string id = request.session->info().id;
     registry_.begin_close(id);
     spdlog::info("session {} closing{}", id, discard ? ", its checkpoints to be discarded" : "");
-    writer_.close(std::move(request.session), discard, request.peer, request.id);
+    writer_.close(std::move(request.session), discard, request.reply_address(), request.id);
     return std::nullopt;
   }
 
   std::optional<proto::Map> change(const Request& request, std::function<proto::Map()> change) override {
-    writer_.change_and_save(request.session, std::move(change), request.peer, request.id);  // answered once on disk
+    writer_.change_and_save(request.session, std::move(change), request.reply_address(), request.id);  // answered once on disk
     return std::nullopt;
   }
 

@@ -16,10 +16,10 @@ Mailbox::Mailbox() : fd_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {
 
 Mailbox::~Mailbox() { ::close(fd_); }
 
-void Mailbox::post(std::string peer, std::string body) {
+void Mailbox::post(ReplyAddress to, std::string body) {
   {
     std::lock_guard lock(mutex_);
-    replies_.push_back({std::move(peer), std::move(body)});
+    replies_.push_back({std::move(to), std::move(body)});
     has_replies_ = true;
   }
   wake();

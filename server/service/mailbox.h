@@ -8,10 +8,12 @@
 #include <string>
 #include <vector>
 
+#include "service/connection_identity.h"
+
 namespace tcrl::service {
 
 struct OutgoingReply {
-  std::string peer;  // the ROUTER routing id
+  ReplyAddress to;  // the routing id, and the connection the request came on
   std::string body;
 };
 
@@ -23,7 +25,7 @@ class Mailbox {
   Mailbox& operator=(const Mailbox&) = delete;
 
   // Any thread; never blocks.
-  void post(std::string peer, std::string body);
+  void post(ReplyAddress to, std::string body);
   void wake();
 
   // Network thread: readable after a post() or wake(); take() clears it and returns the

@@ -168,6 +168,16 @@ Metrics::Metrics(const std::string& bind_address, const SessionRegistry& registr
                            .Name("tcrl_request_duration_seconds")
                            .Help("Time the network thread took to handle a request, by op")
                            .Register(*requests_)),
+      unanswered_total_(prometheus::BuildCounter()
+                            .Name("tcrl_unanswered_requests_total")
+                            .Help("Requests answered with nothing, by reason (reserved_routing_id: the connection "
+                                  "declared a routing id of libzmq's own form)")
+                            .Register(*requests_)),
+      dropped_replies_total_(prometheus::BuildCounter()
+                                 .Name("tcrl_dropped_replies_total")
+                                 .Help("Replies not sent, by reason (unread: the client was not reading, or gone; "
+                                       "connection_changed: the routing id had passed to another connection)")
+                                 .Register(*requests_)),
       sessions_(std::make_shared<SessionCollector>(registry)) {
   try {
     // Each civetweb worker serves one connection at a time and waits for a slow or idle one
@@ -201,6 +211,12 @@ void Metrics::count_request(const std::string& op, const std::string& code, doub
     histogram = histograms_.emplace(op, &request_seconds_.Add({{"op", op}}, kRequestBuckets)).first;
   }
   histogram->second->Observe(seconds);
+}
+
+void Metrics::count_unanswered(const std::string& reason) { unanswered_total_.Add({{"reason", reason}}).Increment(); }
+
+void Metrics::count_dropped_reply(const std::string& reason) {
+  dropped_replies_total_.Add({{"reason", reason}}).Increment();
 }
 
 }  // namespace tcrl::service

@@ -36,12 +36,20 @@ class Metrics {
   // "deferred" (its reply comes later through the mailbox: a step waiting for the learner,
   // a save or close being written).
   void count_request(const std::string& op, const std::string& code, double seconds);
+  // Network thread: a request answered with nothing (reason "reserved_routing_id": its
+  // connection declared a routing id of libzmq's own form), and a reply not sent (reason
+  // "unread": its peer had --max-unread-replies unread, or was gone; "connection_changed":
+  // a reply that came later found its routing id on another connection than its request's).
+  void count_unanswered(const std::string& reason);
+  void count_dropped_reply(const std::string& reason);
 
  private:
   std::string host_;
   std::shared_ptr<prometheus::Registry> requests_;
   prometheus::Family<prometheus::Counter>& requests_total_;
   prometheus::Family<prometheus::Histogram>& request_seconds_;
+  prometheus::Family<prometheus::Counter>& unanswered_total_;
+  prometheus::Family<prometheus::Counter>& dropped_replies_total_;
   std::map<std::pair<std::string, std::string>, prometheus::Counter*> counters_;
   std::map<std::string, prometheus::Histogram*> histograms_;
   std::shared_ptr<prometheus::Collectable> sessions_;

@@ -74,7 +74,7 @@ void ParkedRequests::resume() {
         reply = error_reply(front.request.id, proto::code::kUnknownSession, "session " + it->first + " was closed");
       }
       if (!reply) break;  // still no room: the ones behind it wait too
-      mailbox_.post(front.request.peer, *reply);
+      mailbox_.post(front.request.reply_address(), *reply);
       waiting.pop_front();
     }
     it = waiting.empty() ? waiting_.erase(it) : std::next(it);
@@ -94,7 +94,7 @@ void ParkedRequests::abandon() {
         message += ": " + std::to_string(p.queued) + " of this observe's " + std::to_string(p.transitions.size()) +
                    " transitions were kept, the rest were not";
       }
-      mailbox_.post(p.request.peer, error_reply(p.request.id, proto::code::kUnavailable, message, std::move(extra)));
+      mailbox_.post(p.request.reply_address(), error_reply(p.request.id, proto::code::kUnavailable, message, std::move(extra)));
     }
   }
   waiting_.clear();

@@ -89,9 +89,9 @@ std::optional<std::string> RequestHandler::answer(const Value& id, const std::fu
 }
 
 std::optional<std::string> RequestHandler::handle(std::string peer, std::string_view body, std::string client,
-                                                  bool chose_routing_id) {
+                                                  bool chose_routing_id, Connection connection) {
   const auto started = std::chrono::steady_clock::now();
-  Request request(std::move(peer), std::move(client), chose_routing_id);
+  Request request(std::move(peer), std::move(client), chose_routing_id, connection);
   const Route* routed = nullptr;
   Outcome outcome;
   // request.id is filled as soon as the envelope is read, so even a failure echoes it.

@@ -42,9 +42,10 @@ class RequestHandler {
 
   // The reply, or none when it will come through the mailbox. client is the sender's
   // CURVE key (its messages' User-Id), empty without CURVE; chose_routing_id tells that
-  // the connection set its own routing id (peer).
+  // the connection set its own routing id (peer); a reply that comes later goes only to
+  // connection, the socket the request came on.
   std::optional<std::string> handle(std::string peer, std::string_view body, std::string client = {},
-                                    bool chose_routing_id = false);
+                                    bool chose_routing_id = false, Connection connection = {});
   // The reply to a request refused before it was handled (a connection with too many
   // requests waiting): a `limit` error with message and the request's id when it has one.
   std::string refuse(std::string_view body, const std::string& message, std::int64_t retry_after_ms);

@@ -6,9 +6,19 @@
 #include <zmq_addon.hpp>
 
 #include "proto/error.h"
+#include "service/connection_identity.h"
 #include "service/reply.h"
 
 namespace tcrl::service {
+namespace {
+
+// The address a message's connection came from, for log lines; "an unknown address" for inproc.
+std::string peer_address(const zmq::message_t& frame) {
+  const char* address = zmq_msg_gets(frame.handle(), "Peer-Address");
+  return address != nullptr ? address : "an unknown address";
+}
+
+}  // namespace
 
 bool reachable_from_other_hosts(const std::string& endpoint) {
   const std::string tcp = "tcp://";
@@ -19,10 +29,11 @@ bool reachable_from_other_hosts(const std::string& endpoint) {
 }
 
 RouterLoop::RouterLoop(zmq::context_t& context, const ServerOptions& options, RequestHandler& handler,
-                       Mailbox& mailbox, const std::string& curve_secret_key)
+                       Mailbox& mailbox, const std::string& curve_secret_key, Metrics* metrics)
     : socket_(context, zmq::socket_type::router),
       handler_(handler),
       mailbox_(mailbox),
+      metrics_(metrics),
       curve_(!curve_secret_key.empty()),
       waiting_(static_cast<std::size_t>(options.max_unread_replies)) {
   // Up to twice the limit a message is read and refused with a `limit` reply by the decoder;
@@ -51,10 +62,15 @@ void RouterLoop::send(const std::string& peer, const std::string& body, bool del
   } catch (const zmq::error_t& e) {
     if (e.num() != EHOSTUNREACH && e.num() != EAGAIN) throw;
   }
-  ++dropped_;
+  count_dropped("unread");
   if (warned_peers_.insert(peer).second) {
-    spdlog::warn("a client is not reading its replies (or is gone): reply dropped; {} dropped so far", dropped_);
+    spdlog::warn("a client is not reading its replies (or is gone): reply dropped; {} dropped so far", dropped_.load());
   }
+}
+
+void RouterLoop::count_dropped(const std::string& reason) {
+  ++dropped_;
+  if (metrics_ != nullptr) metrics_->count_dropped_reply(reason);
 }
 
 void RouterLoop::serve_one(std::vector<zmq::message_t>& frames) {
@@ -68,13 +84,10 @@ void RouterLoop::serve_one(std::vector<zmq::message_t>& frames) {
       const char* user_id = zmq_msg_gets(frames[2].handle(), "User-Id");
       if (user_id == nullptr || *user_id == '\0') return;
       client = user_id;
-      // The routing id the client declared at the handshake (ZMTP's Identity property), if
-      // any; one ROUTER made is five bytes, the first zero.
-      const char* declared = zmq_msg_gets(frames[2].handle(), "Identity");
-      const bool assigned = peer.size() == 5 && peer[0] == '\0';
-      chose_routing_id = (declared != nullptr && *declared != '\0') || !assigned;
+      chose_routing_id = routing_id_origin(peer, frames[2]) == RoutingIdOrigin::declared;
     }
-    if (auto reply = handler_.handle(peer, frames[2].to_string_view(), std::move(client), chose_routing_id)) {
+    if (auto reply = handler_.handle(peer, frames[2].to_string_view(), std::move(client), chose_routing_id,
+                                     connection_of(frames[2]))) {
       send(peer, *reply);
     }
     // A close answers the session's waiting requests through the mailbox.
@@ -96,7 +109,15 @@ void RouterLoop::serve_one(std::vector<zmq::message_t>& frames) {
 }
 
 void RouterLoop::send_mailbox() {
-  for (const auto& reply : mailbox_.take()) send(reply.peer, reply.body);
+  for (const auto& reply : mailbox_.take()) {
+    // The request's connection is gone: its routing id may be another connection's now.
+    if (!still_open(reply.to.connection)) {
+      count_dropped("connection_changed");
+      spdlog::debug("a reply that came later was dropped: the connection its request came on has closed");
+      continue;
+    }
+    send(reply.to.peer, reply.body);
+  }
 }
 
 namespace {
@@ -110,12 +131,27 @@ constexpr std::int64_t kBusyRetryAfterMs = 50;
 }  // namespace
 
 bool RouterLoop::receive(std::vector<zmq::message_t>& frames) {
-  frames.clear();
-  try {
-    return zmq::recv_multipart(socket_, std::back_inserter(frames), zmq::recv_flags::dontwait).has_value();
-  } catch (const zmq::error_t& e) {
-    if (e.num() == EINTR) return false;
-    throw;
+  for (;;) {
+    frames.clear();
+    try {
+      if (!zmq::recv_multipart(socket_, std::back_inserter(frames), zmq::recv_flags::dontwait)) return false;
+    } catch (const zmq::error_t& e) {
+      if (e.num() == EINTR) return false;
+      throw;
+    }
+    // frames[0] is the routing id ROUTER adds; the peer sent at least one frame after it.
+    if (routing_id_origin(frames[0].to_string_view(), frames.back()) != RoutingIdOrigin::reserved) return true;
+    // A claim on the ids libzmq numbers connections with: no reply of any kind, so it learns
+    // nothing, not even whether the id it claimed was taken.
+    ++unanswered_reserved_;
+    if (metrics_ != nullptr) metrics_->count_unanswered("reserved_routing_id");
+    const auto now = std::chrono::steady_clock::now();
+    if (unanswered_reserved_ == 1 || now - reserved_logged_at_ >= std::chrono::minutes(1)) {
+      reserved_logged_at_ = now;
+      spdlog::warn("a client from {} declared a routing id that starts with a zero byte, the form libzmq numbers "
+                   "connections with: its requests get no reply ({} so far; docs/OPERATIONS.md, \"Routing ids\")",
+                   peer_address(frames.back()), unanswered_reserved_.load());
+    }
   }
 }
 

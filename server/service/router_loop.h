@@ -7,9 +7,13 @@
 // replies unread (ZMQ_SNDHWM; more are dropped and logged).
 // With a CURVE secret key the socket is a CURVE server: only clients the context's ZAP
 // handler admits connect, and each request is handed on with its client's key.
+// A connection that declared a routing id of libzmq's own form gets no reply at all, and a
+// reply that comes later reaches only the connection its request came on
+// (service/connection_identity.h).
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <set>
 #include <string>
@@ -18,6 +22,7 @@
 
 #include "service/fair_queue.h"
 #include "service/mailbox.h"
+#include "service/metrics.h"
 #include "service/request_handler.h"
 
 namespace tcrl::service {
@@ -29,9 +34,9 @@ bool reachable_from_other_hosts(const std::string& endpoint);
 class RouterLoop {
  public:
   // Binds now; throws zmq::error_t when the endpoint cannot be bound. curve_secret_key
-  // (Z85) makes it a CURVE server; empty: plaintext.
+  // (Z85) makes it a CURVE server; empty: plaintext. metrics may be null.
   RouterLoop(zmq::context_t& context, const ServerOptions& options, RequestHandler& handler, Mailbox& mailbox,
-             const std::string& curve_secret_key = {});
+             const std::string& curve_secret_key = {}, Metrics* metrics = nullptr);
 
   // The endpoint actually bound (a wildcard port resolved).
   std::string endpoint() const;
@@ -40,14 +45,19 @@ class RouterLoop {
   // requests already received are answered first, parked ones answered `unavailable`.
   void run(const std::atomic<bool>& stop, const std::function<void()>& periodic = {});
 
-  // Replies dropped so far because their peer had --max-unread-replies unread, or was gone.
-  std::size_t dropped_replies() const { return dropped_; }
+  // Replies dropped so far because their peer had --max-unread-replies unread, or was gone,
+  // or (a reply that came later) its routing id was on another connection by then.
+  std::size_t dropped_replies() const { return dropped_.load(); }
+  // Requests answered with nothing because their connection declared a routing id of
+  // libzmq's own form.
+  std::size_t unanswered_reserved_ids() const { return unanswered_reserved_.load(); }
 
  private:
   // Reads what the socket holds (up to a budget) into the queue; a request that waits
   // alone is served at once.
   void read_waiting();
-  // The next message, without waiting; false when there is none.
+  // The next message worth an answer, without waiting; false when there is none. A message
+  // from a connection that declared a reserved routing id is counted and passed over.
   bool receive(std::vector<zmq::message_t>& frames);
   // Queues a request for its connection's turn, or refuses it when the connection is full.
   void enqueue(std::vector<zmq::message_t>&& frames);
@@ -55,16 +65,20 @@ class RouterLoop {
   void serve_one(std::vector<zmq::message_t>& frames);
   void send(const std::string& peer, const std::string& body, bool delimited = true);
   void send_mailbox();
+  void count_dropped(const std::string& reason);
 
   zmq::socket_t socket_;
   RequestHandler& handler_;
   Mailbox& mailbox_;
+  Metrics* metrics_;
   const bool curve_;
   FairQueue<std::vector<zmq::message_t>> waiting_;
   std::vector<zmq::message_t> first_;  // the one read when none waits
   bool backlog_ = false;  // the last read found requests behind its first: they all take turns
-  std::size_t dropped_ = 0;
+  std::atomic<std::size_t> dropped_{0};  // read by any thread
   std::set<std::string> warned_peers_;  // each peer's first dropped reply is logged
+  std::atomic<std::size_t> unanswered_reserved_{0};
+  std::chrono::steady_clock::time_point reserved_logged_at_{};  // logged at most once a minute
 };
 
 }  // namespace tcrl::service

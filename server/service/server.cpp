@@ -42,7 +42,7 @@ Server::Server(ServerOptions options)
                         },
                         options_.checkpoint_every_seconds)),
       handler_(options_, registry_, learner_.get(), writer_.get(), mailbox_, keys_.get(), metrics_.get()),
-      loop_(context_, options_, handler_, mailbox_, certificate_.secret_key),
+      loop_(context_, options_, handler_, mailbox_, certificate_.secret_key, metrics_.get()),
       restorer_(options_.state_dir.empty() ? nullptr : std::make_unique<Restorer>(options_.state_dir, registry_)) {
   if (!keys_ && reachable_from_other_hosts(endpoint())) {
     spdlog::warn("{} is reachable from other machines without CURVE: anyone who reaches it can create, read and close "

@@ -16,6 +16,7 @@
 #include "proto/curve_certificate.h"
 #include "service/checkpoint_writer.h"
 #include "service/client_keys.h"
+#include "service/connection_identity.h"
 #include "service/learner.h"
 #include "service/mailbox.h"
 #include "service/metrics.h"
@@ -36,6 +37,10 @@ class Server {
   explicit Server(ServerOptions options);
 
   std::string endpoint() const { return loop_.endpoint(); }
+  // Replies not sent (RouterLoop::dropped_replies) and requests answered with nothing
+  // (RouterLoop::unanswered_reserved_ids) so far. Any thread.
+  std::size_t dropped_replies() const { return loop_.dropped_replies(); }
+  std::size_t unanswered_reserved_ids() const { return loop_.unanswered_reserved_ids(); }
   // The server's CURVE public key (Z85), empty without CURVE.
   const std::string& public_key() const { return certificate_.public_key; }
   // Null without CURVE.
@@ -54,6 +59,9 @@ class Server {
   bool run(const std::atomic<bool>& stop, std::atomic<bool>* reload_keys = nullptr);
 
  private:
+  // First: libzmq draws its sockets' first routing ids from rand(), seeded here before any
+  // socket exists (service/connection_identity.h).
+  RoutingIdSeed routing_id_seed_;
   ServerOptions options_;
   proto::CurveCertificate certificate_;  // the server's own, with CURVE
   zmq::context_t context_{1};

@@ -87,18 +87,18 @@ def a_kill_between_checkpoints_is_told(bin_dir, check):
             server.wait(timeout=10)
 
 
-# Saves the first session on the server; prints the env steps the checkpoint holds.
+# Saves the session that learned most (a create the client retried after a timeout may
+# have left an empty one beside it); prints the env steps the checkpoint holds.
 SAVE_SCRIPT = """
 import sys
 sys.path.insert(0, %r)
 import tcrl
 with tcrl.Client(sys.argv[1]) as c:
-    s = c.list()[0]["session"]
+    s = max(c.list(), key=lambda listed: listed["env_steps"])["session"]
     print(c.session(s).save()["env_steps"])
 """ % os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "clients", "python")
 
 
-# Prints the env steps of the first session on the server (0 when none).
 def curve_clients(bin_dir, check):
     """Keys from tcrl-keygen: the bundled client with an authorized key trains through a
     CURVE server on a wildcard address; one with an unknown key is told so at once."""
@@ -169,12 +169,13 @@ def config_file_and_json_logs(bin_dir, check):
               misspelt.stderr, misspelt.stderr)
 
 
+# Prints the env steps of the session that learned most, 0 below 1000 or without one.
 LIST_SCRIPT = """
 import sys, zmq, msgpack
 s = zmq.Context().socket(zmq.DEALER); s.setsockopt(zmq.LINGER, 0); s.RCVTIMEO = 1000; s.connect(sys.argv[1])
 s.send_multipart([b"", msgpack.packb({"v": 1, "op": "list"})])
-sessions = msgpack.unpackb(s.recv_multipart()[-1])["sessions"]
-print(sessions[0]["env_steps"] if sessions and sessions[0]["env_steps"] > 1000 else 0)
+steps = max((listed["env_steps"] for listed in msgpack.unpackb(s.recv_multipart()[-1])["sessions"]), default=0)
+print(steps if steps > 1000 else 0)
 """
 
 

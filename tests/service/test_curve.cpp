@@ -2,7 +2,9 @@
 // session belongs to the key that created it (admins apart), and that survives a restart.
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <fstream>
+#include <thread>
 
 #include <sys/stat.h>
 
@@ -285,6 +287,25 @@ TEST_CASE("with CURVE, a connection that chose its own routing id is refused, so
   const auto alice = client_of(server, keys.client("alice"));
   CHECK(listed(*alice).empty());
   CHECK(!create_dqn(*alice).empty());
+  fs::remove_all(state);
+}
+
+TEST_CASE("with CURVE, a routing id of libzmq's own form (a zero byte, then 4) gets no reply at all", "[integration][curve]") {
+  const Keys keys(testing::fresh_state_dir("curve-keys-reserved-id"));
+  const auto state = testing::fresh_state_dir("curve-reserved-id");
+  testing::TestServer server(keys.options(state));
+  // Its leading zero byte once hid the declared id, and such a connection was served.
+  RawClient claimant(server.endpoint(), zmq::socket_type::dealer, 5000, keys.client("alice"), std::string("\0abcd", 5));
+  claimant.send({{"op", "hello"}, {"id", 1}});
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (server.server().unanswered_reserved_ids() == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  CHECK(server.server().unanswered_reserved_ids() == 1);
+  // Counted, not answered: by the time a later client is served, nothing has come back.
+  const auto alice = client_of(server, keys.client("alice"));
+  CHECK(at(alice->call({{"op", "hello"}}), "ok") == Value(true));
+  CHECK_FALSE(claimant.has_message());
   fs::remove_all(state);
 }
 
