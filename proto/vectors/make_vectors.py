@@ -47,7 +47,7 @@ VECTORS = {
                     "algos": ["tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid"],
                     "ops": ["hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream",
                             "export", "configure", "train_offline"],
-                    "learner": "async", "learner_threads": 1, "curve": False, "client": None,
+                    "learner": "async", "learner_threads": 1, "long_step_threads": 1, "curve": False, "client": None,
                     "limits": {"max_message_bytes": 1048576, "max_reply_bytes": 4194304, "max_unread_replies": 64,
                                "max_sessions": 64, "max_actors_per_session": 256, "max_batch": 4096,
                                "max_learner_lag": 64, "max_session_mb": 2048, "max_total_mb": 16384,

@@ -39,6 +39,9 @@ Algorithm entry(const std::string& name, ActionKind kind) {
             const Config config = configured<Config>(name, spec.settings);
             return AgentT::memory_bytes(config, spec.obs_dim, spec.action) +
                    ScaledFeed::memory_bytes(spec.obs_dim, spec.action.continuous_dim(), warmup_steps(config));
+          },
+          [name](const AgentSpec& spec) {
+            return AgentT::step_flops(configured<Config>(name, spec.settings), spec.obs_dim, spec.action);
           }};
 }
 
@@ -110,6 +113,8 @@ std::unique_ptr<Agent> make_agent(const AgentSpec& spec) { return checked(spec).
 std::size_t estimated_memory_bytes(const AgentSpec& spec) {
   return static_cast<std::size_t>(checked(spec).memory_bytes(spec));
 }
+
+double estimated_step_flops(const AgentSpec& spec) { return checked(spec).step_flops(spec); }
 
 std::vector<FieldDescription> describe_config(const std::string& algo, const Settings& settings) {
   return find_algorithm(algo).describe(settings);

@@ -36,6 +36,8 @@ struct Algorithm {
   std::function<std::vector<FieldDescription>(const Settings&)> describe;
   // About how many bytes make(spec) allocates; throws ConfigError like make.
   std::function<double(const AgentSpec&)> memory_bytes;
+  // About how many FLOPs one gradient step of make(spec) takes; throws ConfigError like make.
+  std::function<double(const AgentSpec&)> step_flops;
 };
 
 // Every algorithm, in the order hello and --help list them.
@@ -55,6 +57,10 @@ std::unique_ptr<Agent> make_agent(const AgentSpec& spec);
 // batch buffers, two policy copies, the full replay buffer), so a server can refuse a
 // session before building it. Throws ConfigError like make_agent.
 std::size_t estimated_memory_bytes(const AgentSpec& spec);
+// About how many FLOPs one gradient step of make_agent(spec) takes (the matrix products of its
+// passes; a rough figure, for telling a wide net's steps from a small one's before any runs).
+// Throws ConfigError like make_agent.
+double estimated_step_flops(const AgentSpec& spec);
 
 // The algorithm's effective config (defaults plus settings), field by field.
 // Throws ConfigError like make_agent.

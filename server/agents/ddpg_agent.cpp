@@ -57,6 +57,16 @@ double DdpgAgent::memory_bytes(const DdpgConfig& config, int obs_dim, const Acti
          sizeof(float) * 2.0 * config.batch * (critic.n_in + obs_dim + 2);  // the mini-batch and the loss buffers
 }
 
+double DdpgAgent::step_flops(const DdpgConfig& config, int obs_dim, const ActionSpace& action) {
+  const int a = action.continuous_dim();
+  const double b = config.batch, critics = config.twin_critic ? 2 : 1;
+  const double actor = nn::Mlp::row_multiply_adds(actor_spec(config, obs_dim, a));
+  const double critic = nn::Mlp::row_multiply_adds(critic_spec(config, obs_dim, a));
+  // Target actor and critics on s'; each critic forward and backward on up to 2b rows (the
+  // TC loss's); Q(s, mu(s)) forward and back to the action; the actor forward and backward.
+  return 2 * (actor * (b + 3 * b) + critics * critic * (b + 3 * 2 * b) + critic * 2 * b);
+}
+
 DdpgAgent::DdpgAgent(std::string algo, const DdpgConfig& config, int obs_dim, const ActionSpace& action,
                      std::uint64_t seed)
     : DdpgAgent(std::move(algo), validated(config, obs_dim, action), std::nullopt, obs_dim, action, seed) {}

@@ -37,6 +37,13 @@ double DqnAgent::memory_bytes(const DqnConfig& config, int obs_dim, const Action
          sizeof(float) * 2.0 * config.batch * (obs_dim + n_actions);  // the mini-batch and the loss buffers
 }
 
+double DqnAgent::step_flops(const DqnConfig& config, int obs_dim, const ActionSpace& action) {
+  // The target on s', then the online net forward and backward on s (and s' for double DQN
+  // or the TC loss: counted for both, as the TC variant's config is this one's).
+  const double b = config.batch, macs = nn::Mlp::row_multiply_adds(q_network(config, obs_dim, action.n));
+  return 2 * macs * (b + 3 * 2 * b);
+}
+
 DqnAgent::DqnAgent(std::string algo, const DqnConfig& config, int obs_dim, const ActionSpace& action,
                    std::uint64_t seed)
     : DqnAgent(std::move(algo), validated(config, obs_dim, action), std::nullopt, obs_dim, action, seed) {}

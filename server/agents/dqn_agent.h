@@ -26,6 +26,8 @@ class DqnAgent final : public OffPolicyAgent<DqnConfig> {
   // What such an agent allocates, and the policy a session acts from, from the net specs
   // the constructor builds.
   static double memory_bytes(const DqnConfig& config, int obs_dim, const ActionSpace& action);
+  // About how many FLOPs one gradient step takes: the matrix products of its passes.
+  static double step_flops(const DqnConfig& config, int obs_dim, const ActionSpace& action);
 
   std::unique_ptr<Policy> make_policy(std::uint64_t seed) const override;
   void publish(Policy& policy) const override;

@@ -31,6 +31,13 @@ class HybridAgent final : public Agent {
            DdpgAgent::memory_bytes(config.continuous, continuous_obs_dim(config.condition_on_discrete, obs_dim, action),
                                    box_of(action));
   }
+  // A gradient step trains both heads.
+  template <class Config>
+  static double step_flops(const Config& config, int obs_dim, const ActionSpace& action) {
+    return DqnAgent::step_flops(config.discrete, obs_dim, ActionSpace::discrete(action.n)) +
+           DdpgAgent::step_flops(config.continuous, continuous_obs_dim(config.condition_on_discrete, obs_dim, action),
+                                 box_of(action));
+  }
 
   const std::string& algo() const override { return algo_; }
   int obs_dim() const override { return obs_dim_; }

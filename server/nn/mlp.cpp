@@ -37,6 +37,16 @@ double layer_bytes(int n_in, int n_out, int max_batch) {
 
 }  // namespace
 
+double Mlp::row_multiply_adds(const MlpSpec& spec) {
+  double macs = 0;
+  int n_in = spec.n_in;
+  for (const int width : spec.hidden) {
+    macs += double(n_in) * width;
+    n_in = width;
+  }
+  return macs + double(n_in) * spec.n_out;
+}
+
 double Mlp::memory_bytes(const MlpSpec& spec, int max_batch) {
   double bytes = sizeof(float) * double(max_batch) * spec.n_in;  // the kept input
   int n_in = spec.n_in;

@@ -73,6 +73,9 @@ class Mlp {
   // What Mlp(spec, max_batch, rng) allocates: weights and biases with their gradients and
   // Adam moments, the kept input and each layer's per-row forward and backward buffers.
   static double memory_bytes(const MlpSpec& spec, int max_batch);
+  // Multiply-adds of one row through the layers: a forward pass of n rows costs 2n times
+  // this in FLOPs, a backward pass about twice that.
+  static double row_multiply_adds(const MlpSpec& spec);
   // The same for this net (a copy of it allocates as much).
   double memory_bytes() const;
 

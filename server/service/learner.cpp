@@ -1,19 +1,37 @@
 #include "service/learner.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 
 #include <spdlog/spdlog.h>
 
 namespace tcrl::service {
+namespace {
+
+// The long-step lane's threads run at this nice value, so the network thread and the
+// short-step threads get a core first when there are fewer cores than busy threads.
+constexpr int kLongStepNice = 10;
+
+}  // namespace
 
 int Learner::default_threads() {
   const int cores = static_cast<int>(std::thread::hardware_concurrency());
   return std::max(1, cores - 1);
 }
 
-Learner::Learner(SessionRegistry& registry, int threads) : registry_(registry) {
-  threads_.reserve(static_cast<std::size_t>(std::max(1, threads)));
-  for (int i = 0; i < std::max(1, threads); ++i) threads_.emplace_back([this] { run(); });
+int Learner::default_long_step_threads(int threads) { return std::max(1, threads / 2); }
+
+Learner::Learner(SessionRegistry& registry, int threads, int long_step_threads) : registry_(registry) {
+  quick_.threads = std::max(1, threads);
+  long_.threads = std::max(1, long_step_threads);
+  long_.long_steps = true;
+  threads_.reserve(static_cast<std::size_t>(quick_.threads + long_.threads));
+  for (int i = 0; i < quick_.threads; ++i) threads_.emplace_back([this] { run(quick_); });
+  for (int i = 0; i < long_.threads; ++i) threads_.emplace_back([this] { run(long_); });
 }
 
 Learner::~Learner() {
@@ -21,33 +39,43 @@ Learner::~Learner() {
     std::lock_guard lock(mutex_);
     stop_ = true;  // also read by learn_pending at every gradient step
   }
-  wake_.notify_all();
+  quick_.wake.notify_all();
+  long_.wake.notify_all();
   for (std::thread& thread : threads_) thread.join();
 }
 
-void Learner::notify() {
-  {
-    std::lock_guard lock(mutex_);
-    work_ = std::min(work_ + 1, threads());
-  }
-  wake_.notify_one();
+void Learner::wake_one_locked(Lane& lane) {
+  if (lane.work < lane.threads) ++lane.work;
+  lane.wake.notify_one();
 }
 
-bool Learner::pass() {
+void Learner::notify() {
+  std::lock_guard lock(mutex_);
+  wake_one_locked(quick_);
+  wake_one_locked(long_);
+}
+
+bool Learner::pass(Lane& lane) {
   bool more = false;
   for (const auto& session : registry_.snapshot()) {
     if (stop_) return false;
+    if (session->long_steps() != lane.long_steps) continue;
     try {
-      const Session::Turn turn = session->learn_pending(kStepsPerTurn, stop_);
-      more = turn.more || more;
+      const Session::Turn turn =
+          session->learn_pending(lane.long_steps ? std::chrono::microseconds(0) : kTurn, stop_);
+      if (!turn.more) continue;
+      Lane& now = session->long_steps() ? long_ : quick_;
+      if (&now != &lane) {  // its steps turned out long (or short): the other lane takes it on
+        std::lock_guard lock(mutex_);
+        wake_one_locked(now);
+        continue;
+      }
+      more = true;
       // A session that keeps this thread busy may leave others for an idle thread: wake one
       // to look (it goes back to sleep when every session with work is taken).
-      if (turn.more && threads() > 1) {
+      if (lane.threads > 1) {
         std::lock_guard lock(mutex_);
-        if (sleeping_ > 0 && work_ == 0) {
-          work_ = 1;
-          wake_.notify_one();
-        }
+        if (lane.sleeping > 0 && lane.work == 0) wake_one_locked(lane);
       }
     } catch (const std::exception& e) {
       spdlog::error("learner: session {}: {}", session->info().id, e.what());
@@ -56,17 +84,20 @@ bool Learner::pass() {
   return more;
 }
 
-void Learner::run() {
+void Learner::run(Lane& lane) {
+  if (lane.long_steps && ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), kLongStepNice) != 0) {
+    spdlog::debug("learner: the long-step lane keeps the normal CPU priority: {}", std::strerror(errno));
+  }
   for (;;) {
     {
       std::unique_lock lock(mutex_);
-      ++sleeping_;
-      wake_.wait(lock, [this] { return stop_ || work_ > 0; });
-      --sleeping_;
+      ++lane.sleeping;
+      lane.wake.wait(lock, [&] { return stop_ || lane.work > 0; });
+      --lane.sleeping;
       if (stop_) return;
-      --work_;
+      --lane.work;
     }
-    while (pass()) {
+    while (pass(lane)) {
     }
     if (stop_) return;
   }

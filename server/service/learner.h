@@ -1,12 +1,20 @@
-// The asynchronous learner: a pool of threads that train the sessions' owed gradient steps
+// The asynchronous learner: pools of threads that train the sessions' owed gradient steps
 // while the network thread answers, publishing each session's policy after its steps.
 // Sessions train in parallel, each on at most one thread at a time (a turn holds the
 // session's learn lock; a thread that finds it taken moves on), so each keeps its own
-// update-to-data ratio exactly. Stopping the pool (the destructor) takes at most one
-// gradient step of each thread's session.
+// update-to-data ratio exactly.
+//
+// A turn lasts at most kTurn (and at least one gradient step). One gradient step of a wide
+// net can last seconds, longer than a plant's control period, so sessions whose steps are
+// long (SessionLearning::long_steps) train in a lane of their own: --long-step-threads
+// threads at a lower CPU priority, one gradient step a turn. The other threads never wait
+// behind such a step, so a small plant session keeps its pace while a wide one trains,
+// online or offline. Stopping the pools (the destructor) takes at most one gradient step
+// of each thread's session.
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
@@ -18,31 +26,43 @@ namespace tcrl::service {
 
 class Learner {
  public:
-  // Gradient steps one session gets before its thread moves to the next.
-  static constexpr std::int64_t kStepsPerTurn = 16;
+  // The longest a turn on a session with short steps goes on before its thread moves to
+  // the next session (a turn always takes at least one gradient step).
+  static constexpr std::chrono::microseconds kTurn{2000};
   // The default pool: every core but the network thread's, at least one.
   static int default_threads();
+  // The default long-step lane: half the pool, at least one thread.
+  static int default_long_step_threads(int threads);
 
-  Learner(SessionRegistry& registry, int threads);
+  Learner(SessionRegistry& registry, int threads, int long_step_threads);
   ~Learner();  // stops and joins the threads
   Learner(const Learner&) = delete;
   Learner& operator=(const Learner&) = delete;
 
-  int threads() const { return static_cast<int>(threads_.size()); }
+  int threads() const { return quick_.threads; }
+  int long_step_threads() const { return long_.threads; }
   // Wakes a thread: a transition was queued, or a snapshot or change let go of a session.
   void notify();
 
  private:
-  void run();
-  // One pass over every session; true when any still has work.
-  bool pass();
+  // The threads of one kind of session, and their wake-ups.
+  struct Lane {
+    bool long_steps = false;  // trains the sessions whose steps are long, one step a turn
+    int threads = 0;
+    std::condition_variable wake;
+    int work = 0;      // notifications not yet taken by a thread (under mutex_)
+    int sleeping = 0;  // threads waiting for work (under mutex_)
+  };
+  void run(Lane& lane);
+  // One pass over the lane's sessions; true when any still has work.
+  bool pass(Lane& lane);
+  // Under mutex_: wakes one of lane's threads if one sleeps and none is already woken.
+  void wake_one_locked(Lane& lane);
 
   SessionRegistry& registry_;
   std::mutex mutex_;
-  std::condition_variable wake_;
   std::atomic<bool> stop_{false};
-  int work_ = 0;      // notifications not yet taken by a thread (under mutex_)
-  int sleeping_ = 0;  // threads waiting for work (under mutex_)
+  Lane quick_, long_;
   std::vector<std::thread> threads_;
 };
 

@@ -188,12 +188,12 @@ void RouterLoop::read_waiting() {
   backlog_ = read > 0;
 }
 
-void RouterLoop::run(const std::atomic<bool>& stop, const std::function<void()>& periodic) {
+void RouterLoop::run(const std::atomic<bool>& stop, const std::function<bool()>& periodic) {
   while (!stop.load()) {
-    if (periodic) periodic();
+    const bool busy = periodic && periodic();
     zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}, {nullptr, mailbox_.fd(), ZMQ_POLLIN, 0}};
     try {
-      zmq::poll(items, 2, waiting_.empty() ? std::chrono::milliseconds(100) : std::chrono::milliseconds(0));
+      zmq::poll(items, 2, waiting_.empty() && !busy ? std::chrono::milliseconds(100) : std::chrono::milliseconds(0));
     } catch (const zmq::error_t& e) {
       if (e.num() == EINTR) continue;
       throw;

@@ -41,9 +41,10 @@ class RouterLoop {
   // The endpoint actually bound (a wildcard port resolved).
   std::string endpoint() const;
 
-  // Serves until stop becomes true (checked, and periodic called, at least every 100 ms);
-  // requests already received are answered first, parked ones answered `unavailable`.
-  void run(const std::atomic<bool>& stop, const std::function<void()>& periodic = {});
+  // Serves until stop becomes true (checked, and periodic called, at least every 100 ms, and
+  // between requests while periodic returns true: work of its own waits); requests already
+  // received are answered first, parked ones answered `unavailable`.
+  void run(const std::atomic<bool>& stop, const std::function<bool()>& periodic = {});
 
   // Replies dropped so far because their peer had --max-unread-replies unread, or was gone,
   // or (a reply that came later) its routing id was on another connection by then.

@@ -32,7 +32,12 @@ Server::Server(ServerOptions options)
       registry_(options_, [this] { mailbox_.wake(); }),
       metrics_(options_.metrics_endpoint.empty() ? nullptr
                                                  : std::make_unique<Metrics>(options_.metrics_endpoint, registry_)),
-      learner_(options_.sync_learner ? nullptr : std::make_unique<Learner>(registry_, options_.learner_threads)),
+      learner_(options_.sync_learner
+                   ? nullptr
+                   : std::make_unique<Learner>(registry_, options_.learner_threads,
+                                               options_.long_step_threads > 0
+                                                   ? options_.long_step_threads
+                                                   : Learner::default_long_step_threads(options_.learner_threads))),
       writer_(options_.state_dir.empty()
                   ? nullptr
                   : std::make_unique<CheckpointWriter>(
@@ -55,6 +60,20 @@ std::size_t Server::restored() { return restorer_ ? restorer_->wait() : 0; }
 
 std::size_t Server::to_restore() const { return restorer_ ? restorer_->to_restore() : 0; }
 
+bool Server::pay_offline_steps(const std::atomic<bool>& stop) {
+  if (!options_.sync_learner) return false;
+  const auto deadline = std::chrono::steady_clock::now() + kOfflineSlice;
+  bool more = false;
+  for (const auto& session : registry_.snapshot()) {
+    if (!session->owes_offline_steps()) continue;
+    const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0 || stop) return true;
+    session->learn_pending(left, stop);
+    more = more || session->owes_offline_steps();
+  }
+  return more;
+}
+
 bool Server::run(const std::atomic<bool>& stop, std::atomic<bool>* reload_keys) {
   auto next_rate_sample = std::chrono::steady_clock::now();
   loop_.run(stop, [&] {
@@ -75,6 +94,7 @@ bool Server::run(const std::atomic<bool>& stop, std::atomic<bool>* reload_keys) 
         reloading_ = std::async(std::launch::async, [this] { keys_->reload(); });
       }  // else one is running: this SIGHUP is taken once it is done
     }
+    return pay_offline_steps(stop);
   });
   if (reloading_.valid()) reloading_.wait();
   restorer_.reset();  // after the session it is reading: the others stay on disk as they are

@@ -62,6 +62,11 @@ class Server {
   // First: libzmq draws its sockets' first routing ids from rand(), seeded here before any
   // socket exists (service/connection_identity.h).
   RoutingIdSeed routing_id_seed_;
+  // Sync: the offline gradient steps sessions owe (train_offline), a slice of about
+  // kOfflineSlice (at least one step) between requests; true while any are owed.
+  bool pay_offline_steps(const std::atomic<bool>& stop);
+  static constexpr std::chrono::milliseconds kOfflineSlice{5};
+
   ServerOptions options_;
   proto::CurveCertificate certificate_;  // the server's own, with CURVE
   zmq::context_t context_{1};

@@ -19,6 +19,7 @@ struct ServerOptions {
   std::size_t max_total_mb = 16384;         // memory all sessions together may take
   bool sync_learner = false;                // train inline, exactly repeatable
   int learner_threads = 1;                  // async: threads that train sessions in parallel
+  int long_step_threads = 0;                // async: threads for sessions whose steps are long; 0 = half the above
   std::size_t max_learner_lag = 64;         // async: transitions a session's learner queue holds; steps beyond wait
   std::string state_dir;                    // checkpoints; empty = sessions live in memory only
   double checkpoint_every_seconds = 300;    // with a state dir: changed sessions are checkpointed this often; 0 = never

@@ -249,17 +249,7 @@ ConfigChange Session::train_offline(std::int64_t steps, const std::string& clien
     // Checked again here, on the agent itself: check_train_offline() reads what only the
     // network thread may, and the writer may run this later.
     SessionLearning::Pause pause(learning_);
-    agents::Agent& agent = pause.agent();
-    if (!agent.stats().learning) {
-      throw agents::ConfigError("gradient_steps", "learning is off: switch it on (configure learning=true) first");
-    }
-    if (agent.stats().replay_size == 0) {
-      throw agents::ConfigError("gradient_steps", "the replay buffer is still empty (its transitions are queued for "
-                                                  "the learner or held by the input warm-up): ask again in a moment");
-    }
-    agent.owe_gradient_steps(steps);
-    if (learning_.mode() == LearnMode::sync) agent.train_due();
-    owed = agent.gradient_steps_due();
+    owed = learning_.owe_offline_steps(pause, steps);
     pause.publish();
   }
   ConfigChange change{unix_now(), learning_.env_steps(), client_name,

@@ -103,9 +103,11 @@ class Session {
   void check_rollback(const std::string& to) const;
   // The train_offline op: the session owes `steps` more gradient steps (each hybrid head),
   // trained from its replay buffer with no env steps: async, by the learner threads (the
-  // caller wakes them); sync, here and now, on the caller's thread. Logged and kept like a
-  // configure (name "train_offline"). Throws agents::ConfigError (field gradient_steps) while
-  // learning is off or the replay buffer is empty. Waits for the learner's gradient step.
+  // caller wakes them); sync, by the network thread in slices between requests, while the
+  // session's own steps and observes wait. Logged and kept like a configure (name
+  // "train_offline"). Throws agents::ConfigError (field gradient_steps) while learning is
+  // off, the replay buffer is empty, or more than SessionLearning::kMaxOwedGradientSteps
+  // would be owed. Waits for the learner's gradient step.
   ConfigChange train_offline(std::int64_t steps, const std::string& client_name);
   // What train_offline checks first, with the reason a user can act on (the input warm-up
   // still holding the transitions). Network thread.
@@ -174,15 +176,20 @@ class Session {
   // Called (on the learner's or the writer's thread) when queue space opens for a waiter.
   void set_room_listener(std::function<void()> listener) { learning_.set_room_listener(std::move(listener)); }
 
-  // Learner thread: runs the gradient steps owed, observing queued transitions one at a
-  // time as the steps they owe are done, up to max_steps, and stops early at the next step
-  // boundary when stop is set or a snapshot is wanted. Publishes the policy and the stats.
-  // Returns at once, with nothing done and more false, while another learner thread or a
-  // snapshot holds the session: that holder reports what is left.
+  // Learner thread (sync: the network thread, for offline steps): runs the gradient steps
+  // owed, observing queued transitions one at a time as the steps they owe are done, for
+  // about budget (at least one step), and stops early at the next step boundary when stop
+  // is set or a snapshot is wanted. Publishes the policy and the stats. Returns at once,
+  // with nothing done and more false, while another learner thread or a snapshot holds the
+  // session: that holder reports what is left.
   using Turn = SessionLearning::Turn;
-  Turn learn_pending(std::int64_t max_steps, const std::atomic<bool>& stop) {
-    return learning_.learn_pending(max_steps, stop);
+  Turn learn_pending(std::chrono::microseconds budget, const std::atomic<bool>& stop) {
+    return learning_.learn_pending(budget, stop);
   }
+  // Whether its gradient steps are long (SessionLearning::long_steps): the learner's lane.
+  bool long_steps() const { return learning_.long_steps(); }
+  // Sync: offline gradient steps are owed, to be paid between requests (learn_pending).
+  bool owes_offline_steps() const { return learning_.owes_offline_steps(); }
 
   PublishedStats published_stats() const { return learning_.published_stats(); }
   std::int64_t env_steps() const { return learning_.env_steps(); }

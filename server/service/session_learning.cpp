@@ -10,9 +10,29 @@
 
 namespace tcrl::service {
 
+namespace {
+
+// A step of more FLOPs than this is guessed long before any has run: about 1 ms at 200
+// GFLOP/s, 10 ms at 20. Measured times decide from the first step on.
+constexpr double kLongStepFlops = 2e8;
+// Once long, a session's steps count as short again below this (so a step near the bound
+// does not move it from lane to lane).
+constexpr std::chrono::milliseconds kShortStep{2};
+// Weight of the newest step's time in the moving average.
+constexpr double kStepTimeWeight = 0.2;
+
+}  // namespace
+
 SessionLearning::SessionLearning(const agents::AgentSpec& spec, LearnMode mode, std::string id, SessionBook& book)
     : mode_(mode), id_(std::move(id)), book_(book), core_(agents::make_agent(spec), spec.seed) {
+  long_steps_ = agents::estimated_step_flops(spec) > kLongStepFlops;
   published_.agent = core_.agent().stats();
+  published_.lane = lane_name();
+}
+
+const char* SessionLearning::lane_name() const {
+  if (mode_ == LearnMode::sync) return "sync";
+  return long_steps_ ? "long-step" : "short-step";
 }
 
 agents::Action SessionLearning::act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) {
@@ -88,8 +108,12 @@ void SessionLearning::take_input_notice_locked() {
 }
 
 std::size_t SessionLearning::queue_room(std::size_t max_lag, std::size_t wanted) {
-  if (mode_ == LearnMode::sync) return SIZE_MAX;
   std::lock_guard lock(queue_mutex_);
+  if (mode_ == LearnMode::sync) {
+    if (!owes_offline_.load()) return SIZE_MAX;
+    room_wanted_ = true;
+    return 0;
+  }
   const std::size_t free = queue_.size() < max_lag ? max_lag - queue_.size() : 0;
   if (free < wanted) room_wanted_ = true;
   return free;
@@ -124,7 +148,7 @@ void SessionLearning::learn(const agents::RawTransition& raw, std::optional<Epis
   }
 }
 
-SessionLearning::Turn SessionLearning::learn_pending(std::int64_t max_steps, const std::atomic<bool>& stop) {
+SessionLearning::Turn SessionLearning::learn_pending(std::chrono::microseconds budget, const std::atomic<bool>& stop) {
   Turn turn;
   if (pauses_wanted_.load() > 0) return turn;  // a snapshot or a configure: the others first
   // Another learner thread (or a snapshot) has the session: its holder reports what is left.
@@ -132,18 +156,24 @@ SessionLearning::Turn SessionLearning::learn_pending(std::int64_t max_steps, con
   if (!lock.owns_lock()) return turn;
   agents::Agent& agent = core_.agent();
   const auto interrupted = [&] { return stop.load() || pauses_wanted_.load() > 0; };
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point deadline = Clock::now() + budget;
   bool stopped_early = false;
   for (;;) {
     // Train what the transitions observed so far owe, then observe the next one: the
-    // update-to-data ratio holds exactly, and the queue is the learner's lag.
-    for (; turn.steps < max_steps && agent.gradient_steps_due() > 0; ++turn.steps) {
-      if (interrupted()) {
+    // update-to-data ratio holds exactly, and the queue is the learner's lag. The turn ends
+    // at its deadline, after at least one step.
+    while (agent.gradient_steps_due() > 0) {
+      if (interrupted() || (turn.steps > 0 && Clock::now() >= deadline)) {
         stopped_early = true;
         break;
       }
+      const Clock::time_point started = Clock::now();
       agent.train_step();
+      ++turn.steps;
+      time_step(std::chrono::duration<double>(Clock::now() - started).count());
     }
-    if (stopped_early || turn.steps >= max_steps) break;
+    if (stopped_early || (turn.steps > 0 && Clock::now() >= deadline)) break;
     agents::ScaledTransition t;
     bool wake_waiter = false;
     {
@@ -157,9 +187,50 @@ SessionLearning::Turn SessionLearning::learn_pending(std::int64_t max_steps, con
     core_.observe(t);
   }
   publish_locked(turn.steps > 0);
-  std::lock_guard queue_lock(queue_mutex_);
-  turn.more = !queue_.empty() || agent.gradient_steps_due() > 0;
+  bool wake_waiter = false;
+  {
+    std::lock_guard queue_lock(queue_mutex_);
+    const bool owes = agent.gradient_steps_due() > 0;
+    turn.more = !queue_.empty() || owes;
+    if (mode_ == LearnMode::sync && !owes && owes_offline_.exchange(false)) wake_waiter = std::exchange(room_wanted_, false);
+  }
+  if (wake_waiter && room_listener_) room_listener_();  // a sync session's waiting steps go on
   return turn;
+}
+
+void SessionLearning::time_step(double seconds) {
+  step_seconds_ = step_seconds_ == 0.0 ? seconds : (1 - kStepTimeWeight) * step_seconds_ + kStepTimeWeight * seconds;
+  const double bound = std::chrono::duration<double>(long_steps_ ? kShortStep : kLongStep).count();
+  if (long_steps_ ? step_seconds_ < bound : step_seconds_ > bound) {
+    long_steps_ = !long_steps_;
+    spdlog::info("session {}: its gradient steps take {:.1f} ms: it learns in the learner's {} lane", id_,
+                 1e3 * step_seconds_, long_steps_ ? "long-step" : "short-step");
+  }
+}
+
+std::int64_t SessionLearning::owe_offline_steps(const Pause& /*pause*/, std::int64_t steps) {
+  agents::Agent& agent = core_.agent();
+  if (!agent.stats().learning) {
+    throw agents::ConfigError("gradient_steps", "learning is off: switch it on (configure learning=true) first");
+  }
+  if (agent.stats().replay_size == 0) {
+    throw agents::ConfigError("gradient_steps", "the replay buffer is still empty (its transitions are queued for "
+                                                "the learner or held by the input warm-up): ask again in a moment");
+  }
+  const std::int64_t owed = agent.gradient_steps_due();
+  if (steps > kMaxOwedGradientSteps - owed) {
+    throw agents::ConfigError("gradient_steps", "the session owes " + std::to_string(owed) +
+                                                    " gradient steps already, and at most " +
+                                                    std::to_string(kMaxOwedGradientSteps) +
+                                                    " may be owed at once: ask for at most " +
+                                                    std::to_string(kMaxOwedGradientSteps - owed) +
+                                                    ", wait for them (stats: gradient_steps_owed), or cancel them "
+                                                    "(configure learning=false, then learning=true)");
+  }
+  agent.owe_gradient_steps(steps);
+  const std::int64_t now_owed = agent.gradient_steps_due();
+  if (mode_ == LearnMode::sync && now_owed > 0) owes_offline_ = true;
+  return now_owed;
 }
 
 void SessionLearning::publish_locked(bool policy) {
@@ -168,6 +239,8 @@ void SessionLearning::publish_locked(bool policy) {
     core_.publish();
   }
   PublishedStats fresh{core_.agent().stats(), core_.agent().nets_finite()};
+  fresh.gradient_step_seconds = step_seconds_;
+  fresh.lane = lane_name();
   log_gate_locked(fresh.agent);
   std::lock_guard stats_lock(stats_mutex_);
   const std::int64_t new_steps = fresh.agent.gradient_steps - published_.agent.gradient_steps;

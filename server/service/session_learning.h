@@ -48,6 +48,8 @@ struct PublishedStats {
   double smoothed_tc_loss = 0.0;
   bool losses_sampled = false;  // since this server started the session
   static constexpr double kLossSmoothingSteps = 100.0;
+  double gradient_step_seconds = 0.0;  // a moving average of its steps' times; 0 before the first here
+  const char* lane = "short-step";     // who trains it: the learner's "short-step" or "long-step" lane, or "sync"
 };
 
 // The learning state of a snapshot: the agent, the policy's generators and the input
@@ -98,7 +100,8 @@ class SessionLearning {
 
   // Async: how many more transitions the queue takes before it holds max_lag. When that is
   // fewer than wanted, remembers that someone waits and calls the room listener as soon as
-  // the learner takes one. Sync: unlimited.
+  // the learner takes one. Sync: unlimited, but none while offline steps are owed (then the
+  // listener is called once they are paid).
   std::size_t queue_room(std::size_t max_lag, std::size_t wanted);
   // Called (on the learner's or the writer's thread) when queue space opens for a waiter.
   void set_room_listener(std::function<void()> listener) { room_listener_ = std::move(listener); }
@@ -109,12 +112,27 @@ class SessionLearning {
   void learn(const agents::RawTransition& transition, std::optional<EpisodeRecord> episode_end,
              const std::string& actor = {});
 
-  // Learner thread: see Session::learn_pending.
+  // Learner thread (sync: the network thread, between requests): see Session::learn_pending.
   struct Turn {
     std::int64_t steps = 0;
     bool more = false;  // transitions queued or gradient steps owed
   };
-  Turn learn_pending(std::int64_t max_steps, const std::atomic<bool>& stop);
+  Turn learn_pending(std::chrono::microseconds budget, const std::atomic<bool>& stop);
+  // Whether one gradient step is long (over kLongStep, measured; before the first, guessed
+  // from the nets' size): such a session trains in the learner's long-step lane.
+  static constexpr std::chrono::milliseconds kLongStep{5};
+  bool long_steps() const { return long_steps_.load(); }
+  // Sync: gradient steps owed that no transition brought (train_offline's), paid between
+  // requests by learn_pending; the session's steps and observes wait for them.
+  bool owes_offline_steps() const { return owes_offline_.load(); }
+  // train_offline: steps more gradient steps owed, in all at most kMaxOwedGradientSteps.
+  // Async, the learner threads run them; sync, the network thread between requests. With
+  // learning paused (pause is this session's). Throws agents::ConfigError (field
+  // gradient_steps) when learning is off, the replay buffer is empty or the total would pass
+  // the bound. Returns the steps owed now.
+  static constexpr std::int64_t kMaxOwedGradientSteps = 100'000'000;
+  class Pause;
+  std::int64_t owe_offline_steps(const Pause& pause, std::int64_t steps);
 
   PublishedStats published_stats() const;
   std::int64_t env_steps() const { return env_steps_.load(); }
@@ -160,6 +178,9 @@ class SessionLearning {
   void publish_locked(bool policy);
   // learn_mutex_ held: see restore_best.
   void restore_best_locked();
+  const char* lane_name() const;
+  // learn_mutex_ held: one gradient step took seconds; moves the session between the lanes.
+  void time_step(double seconds);
   // learn_mutex_ held: logs the target updates the TC gate refused, at most once a minute.
   void log_gate_locked(const agents::AgentStats& stats);
 
@@ -171,7 +192,10 @@ class SessionLearning {
   mutable std::mutex queue_mutex_;
   agents::OnlineLearner core_;  // its agent under learn_mutex_, feed under queue_mutex_, policy under policy_mutex_
   std::deque<agents::ScaledTransition> queue_;
-  bool room_wanted_ = false;
+  bool room_wanted_ = false;  // under queue_mutex_
+  std::atomic<bool> long_steps_{false};
+  double step_seconds_ = 0.0;  // under learn_mutex_: a moving average of the gradient steps' times
+  std::atomic<bool> owes_offline_{false};  // sync only
   std::function<void()> room_listener_;
   std::atomic<std::int64_t> env_steps_{0};  // written under queue_mutex_
   std::string input_warning_;               // under queue_mutex_; the network thread reads it without

@@ -101,6 +101,11 @@ int main(int argc, char** argv) {
                  "async: threads that train sessions in parallel, each session on one thread at a time (default: "
                  "the cores less one for the network thread, at least 1); more threads than busy sessions idle")
       ->check(CLI::Range(1, 1024))->capture_default_str();
+  app.add_option("--long-step-threads", options.long_step_threads,
+                 "async: threads that train the sessions whose one gradient step takes over 5 ms (wide nets, big "
+                 "batches), one step a turn at a lower CPU priority, so they never hold up the other sessions' "
+                 "learning (default 0: half of --learner-threads, at least 1)")
+      ->check(CLI::Range(0, 1024))->capture_default_str();
   app.add_option("--max-learner-lag", options.max_learner_lag,
                  "async: transitions a session's learner queue holds; a step or observe beyond it is answered "
                  "when the learner has taken one, so the update-to-data ratio holds and the policy stays fresh")

@@ -66,7 +66,9 @@ Map stats_fields(const PublishedStats& published) {
            {"tc_loss", published.smoothed_tc_loss},
            {"replay_size", s.replay_size},
            {"nets_finite", published.nets_finite},
-           {"learning", s.learning}};
+           {"learning", s.learning},
+           {"gradient_step_ms", 1e3 * published.gradient_step_seconds},
+           {"learner_lane", published.lane}};
   if (s.epsilon) m.emplace_back("epsilon", static_cast<double>(*s.epsilon));
   if (s.noise_scale) m.emplace_back("noise_scale", static_cast<double>(*s.noise_scale));
   if (!s.noise_scales.empty()) {

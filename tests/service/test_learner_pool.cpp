@@ -111,3 +111,31 @@ TEST_CASE("a frozen session leaves the pool to the others", "[integration][pool]
   CHECK(integer(still, "env_steps") == 100);
   CHECK(integer(still, "gradient_steps") == 0);
 }
+
+TEST_CASE("a session whose gradient steps are long learns in a lane of its own, and holds no other session up",
+          "[integration][pool][offline]") {
+  auto options = testing::test_options(/*sync_learner=*/false);
+  options.learner_threads = 1;  // one thread for the short steps, one (the default) for the long
+  testing::TestServer server(options);
+  RawClient client(server.endpoint());
+  CHECK(integer(client.call({{"op", "hello"}}), "long_step_threads") == 1);
+  // 512-wide nets and batches: a gradient step of about 2 GFLOP, tens of ms.
+  const std::string heavy = text(client.call({{"op", "create"}, {"algo", "tc-dqn"}, {"obs_dim", 2}, {"action", Map{{"n", 2}}},
+                                              {"config", Map{{"hidden", Array{512.0, 512.0}}, {"batch", 512.0},
+                                                             {"learning_starts", 512.0}}}}),
+                                 "session");
+  CHECK(observe(server.endpoint(), heavy, false, 600) == 600);
+  settled(client, heavy, 89);  // what the update ratio owes the 600 transitions
+  REQUIRE(at(client.call({{"op", "train_offline"}, {"session", heavy}, {"gradient_steps", 1'000'000}}), "ok") ==
+          Value(true));
+  // A small session is fed and trained in full while the heavy one still owes hours of steps.
+  const std::string light = create(client, "tc-dqn", 1.0);
+  CHECK(observe(server.endpoint(), light, false, 200) == 200);
+  const Value stats = settled(client, light, 193);
+  CHECK(integer(stats, "gradient_steps") == 193);
+  CHECK(text(stats, "learner_lane") == "short-step");
+  const Value heavy_stats = at(client.call({{"op", "stats"}, {"session", heavy}, {"last_episodes", 0}}), "stats");
+  CHECK(integer(heavy_stats, "gradient_steps_owed") > 900'000);
+  CHECK(text(heavy_stats, "learner_lane") == "long-step");
+  CHECK(at(heavy_stats, "gradient_step_ms").get_if<double>() != nullptr);
+}

@@ -1,9 +1,11 @@
 // train_offline through a live server: the gradient steps it asks for run on the replay
-// buffer with no env steps (sync at once, async by the learner threads while the server
-// serves), and a request it cannot honour is refused.
+// buffer with no env steps (sync between requests, async by the learner threads, while the
+// server serves), and a request it cannot honour is refused.
 #include <catch2/catch.hpp>
 
 #include <chrono>
+#include <filesystem>
+#include <optional>
 
 #include "proto/codec.h"
 #include "raw_client.h"
@@ -48,7 +50,7 @@ Value stats_of(RawClient& client, const std::string& session) {
 
 }  // namespace
 
-TEST_CASE("a sync session runs its offline gradient steps before the reply, with no env steps",
+TEST_CASE("a sync session runs its offline gradient steps between requests, its own steps waiting for them",
           "[integration][offline]") {
   testing::TestServer server(/*sync_learner=*/true);
   RawClient client(server.endpoint(), zmq::socket_type::dealer);
@@ -62,11 +64,16 @@ TEST_CASE("a sync session runs its offline gradient steps before the reply, with
   const std::int64_t online = integer(stats_of(client, s), "gradient_steps");  // what the update ratio owed
   const Value reply = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 300}});
   REQUIRE(reply.find("error") == nullptr);
-  CHECK(integer(reply, "gradient_steps_owed") == 0);
+  CHECK(integer(reply, "gradient_steps_owed") == 300);  // owed, not run: the reply does not wait
   CHECK(text(array(reply, "changes")[0], "name") == "train_offline");
+  // A step of the session waits for them, so it learns as it would have after them.
+  const Value stepped = client.call({{"op", "step"}, {"session", s}, {"obs", Array{0.0, 0.0}}, {"reset", true}});
+  REQUIRE(stepped.find("action") != nullptr);
+  client.call({{"op", "step"}, {"session", s}, {"obs", Array{0.1, 0.0}}, {"reward", 1.0}});
   const Value stats = stats_of(client, s);
-  CHECK(integer(stats, "gradient_steps") == online + 300);
-  CHECK(integer(stats, "env_steps") == 200);
+  CHECK(integer(stats, "gradient_steps_owed") == 0);
+  CHECK(integer(stats, "env_steps") == 201);
+  CHECK(integer(stats, "gradient_steps") == online + 300 + 1);  // and the step's own
   CHECK(text(array(array(stats, "configured").back(), "changes")[0], "name") == "train_offline");
 
   for (const Value& bad : {Value(0), Value(-5), Value(100'000'001), Value("many"), Value(2.5)}) {
@@ -79,7 +86,42 @@ TEST_CASE("a sync session runs its offline gradient steps before the reply, with
   const Value off = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 10}});
   CHECK(error_code(off) == "bad_field");
   CHECK_THAT(error_message(off), Catch::Matchers::Contains("learning is off"));
-  CHECK(integer(stats_of(client, s), "gradient_steps") == online + 300);
+  CHECK(integer(stats_of(client, s), "gradient_steps") == online + 301);
+}
+
+TEST_CASE("a sync server with 10^8 offline steps owed serves every other request, saves, and stops at once",
+          "[integration][offline][durability]") {
+  const auto state = testing::fresh_state_dir("offline-sync-debt");
+  std::optional<testing::TestServer> server(std::in_place, /*sync_learner=*/true, state.string());
+  RawClient client(server->endpoint(), zmq::socket_type::dealer);
+  const std::string s = create_dqn(client);
+  import_history(client, s, 200);
+  const std::string other = create_dqn(client);
+  const Value reply = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 100'000'000}});
+  REQUIRE(reply.find("error") == nullptr);
+  // The debt has no room for more.
+  const Value more = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 10'000'000}});
+  CHECK(error_code(more) == "bad_field");
+  CHECK_THAT(error_message(more), Catch::Matchers::Contains("at most 100000000 may be owed"));
+  // Everything else is answered meanwhile: another session's steps, stats, a save.
+  CHECK(client.call({{"op", "step"}, {"session", other}, {"obs", Array{0.0, 0.0}}, {"reset", true}}).find("action") !=
+        nullptr);
+  CHECK(integer(stats_of(client, s), "gradient_steps_owed") > 0);
+  const Value saved = client.call({{"op", "save"}, {"session", s}});
+  CHECK(saved.find("error") == nullptr);
+  // Stopping (what SIGTERM does) ends the slices: the debt stays owed, kept in the checkpoint.
+  server->stop();
+  server.reset();
+  testing::TestServer restarted(/*sync_learner=*/true, state.string());
+  RawClient again(restarted.endpoint(), zmq::socket_type::dealer);
+  const std::int64_t owed = integer(stats_of(again, s), "gradient_steps_owed");
+  CHECK(owed > 99'000'000);
+  // Learning off then on forgives the debt, and the session's steps are served again.
+  REQUIRE(again.call({{"op", "configure"}, {"session", s}, {"settings", Map{{"learning", false}}}}).find("error") == nullptr);
+  REQUIRE(again.call({{"op", "configure"}, {"session", s}, {"settings", Map{{"learning", true}}}}).find("error") == nullptr);
+  CHECK(integer(stats_of(again, s), "gradient_steps_owed") == 0);
+  CHECK(again.call({{"op", "step"}, {"session", s}, {"obs", Array{0.0, 0.0}}, {"reset", true}}).find("action") != nullptr);
+  std::filesystem::remove_all(state);
 }
 
 TEST_CASE("an async session's learner runs the offline steps while the server serves", "[integration][offline]") {

@@ -28,6 +28,8 @@ OpResult hello(OpContext& context, Request& request) {
              {"ops", std::move(names)},
              {"learner", options.sync_learner ? "sync" : "async"},
              {"learner_threads", static_cast<std::int64_t>(context.learner != nullptr ? context.learner->threads() : 0)},
+             {"long_step_threads",
+              static_cast<std::int64_t>(context.learner != nullptr ? context.learner->long_step_threads() : 0)},
              {"curve", access.curve()},
              {"client", !access.curve() ? Value()
                                         : Value(Map{{"key", request.client},
