@@ -169,28 +169,49 @@ GuardDecision guard(const GuardConfig& g, GuardState& state, const std::vector<d
     return d;
   }
   agents::Action a = std::move(proposal);
+  // The rate limits first, then the bounds: when what the plant last received lies outside
+  // the bounds (an incumbent's action, a wider action space), the bounds win.
   for (std::size_t j = 0; j < a.continuous.size(); ++j) {
     float value = a.continuous[j];
-    if (!g.action_low.empty()) value = std::max(value, g.action_low[j]);
-    if (!g.action_high.empty()) value = std::min(value, g.action_high[j]);
     if (!g.max_change.empty() && state.last_applied && j < state.last_applied->continuous.size()) {
       const float last = state.last_applied->continuous[j];
       value = std::clamp(value, last - g.max_change[j], last + g.max_change[j]);
     }
+    if (!g.action_low.empty()) value = std::max(value, g.action_low[j]);
+    if (!g.action_high.empty()) value = std::min(value, g.action_high[j]);
     if (value != a.continuous[j]) d.clipped = true;
     a.continuous[j] = value;
   }
   if (a.discrete >= 0) {
+    const auto allowed = [&](int choice) {
+      return choice >= g.discrete_low.value_or(choice) && choice <= g.discrete_high.value_or(choice);
+    };
     const int limited = std::clamp(a.discrete, g.discrete_low.value_or(a.discrete), g.discrete_high.value_or(a.discrete));
     d.limited = limited != a.discrete;
     a.discrete = limited;
     if (state.last_applied && state.last_applied->discrete >= 0 && a.discrete != state.last_applied->discrete &&
-        state.steps_since_discrete_change < g.min_steps_between_changes) {
+        state.steps_since_discrete_change < g.min_steps_between_changes && allowed(state.last_applied->discrete)) {
       a.discrete = state.last_applied->discrete;
       d.held = true;
     }
   }
   d.action = std::move(a);
+  return d;
+}
+
+GuardDecision guard_without_stream(const GuardConfig& g, const std::vector<double>& raw_obs, agents::Action proposal) {
+  GuardState no_stream;
+  GuardDecision d = guard(g, no_stream, raw_obs, std::move(proposal));
+  if (d.fallback) {  // inside the bounds all the same, for a client that reads only the action
+    GuardConfig bounds = g;
+    bounds.safe_ranges.clear();
+    bounds.fallback_hold_steps = 0;
+    GuardState fresh;
+    const GuardDecision bounded = guard(bounds, fresh, raw_obs, std::move(d.action));
+    d.action = bounded.action;
+    d.clipped = bounded.clipped;
+    d.limited = bounded.limited;
+  }
   return d;
 }
 

@@ -4,6 +4,7 @@
 //
 //   action_low, action_high    per continuous dimension: a proposal outside is clamped in
 //   max_change                 per continuous dimension: the most a value may move in a step
+//                              (inside the bounds, which win when the last value was outside)
 //   discrete_low, discrete_high  the discrete choices allowed (indices, inclusive)
 //   min_steps_between_changes  a discrete choice is held at least this many steps
 //   safe_ranges                [{"obs": i, "low": a, "high": b}]: raw observation values
@@ -68,6 +69,11 @@ struct GuardDecision {
 
 GuardDecision guard(const GuardConfig& guards, GuardState& state, const std::vector<double>& raw_obs,
                     agents::Action proposal);
+// The same for an action with no stream behind it (the act op): the bounds and the safe
+// ranges; the rate limits and the fallback's hold need a stream's last step, so none apply.
+// On a fallback the action is inside the bounds too.
+GuardDecision guard_without_stream(const GuardConfig& guards, const std::vector<double>& raw_obs,
+                                   agents::Action proposal);
 // What the plant received on the previous step (the guarded action, or the step's
 // applied_action): noted once per step, before guard() decides the next.
 void note_applied(GuardState& state, const agents::Action& applied);

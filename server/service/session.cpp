@@ -149,6 +149,7 @@ void Session::evaluate_step(const StepRequest& step, StreamStep& advanced, StepO
     outcome.mean_return = round.mean_return;
     book_.record_evaluation_round(round);
     outcome.kept = learning_.offer_best(evaluation.policy.release(), round);
+    if (outcome.kept) book_.mark_changed();  // after it is kept: a checkpoint that counts it holds it
     if (outcome.kept) {
       kept_best_held_ = true;
       spdlog::info("session {}: best policy kept: evaluation mean {:.6g} over {} episode{} (the policy of env step {})",
@@ -342,12 +343,14 @@ SessionSnapshot Session::snapshot() {
   // The learner leaves its turn at the next gradient step and skips this session until
   // the copy is taken, training the others meanwhile; a configure waits.
   const SessionLearning::Pause pause(learning_);
+  // Read first: a change made while the copy is taken may be in it or not, and is saved again.
+  const std::uint64_t revision = book_.revision();
   SessionRecord record;
   record.info = info_;
   record.effective_config = effective_config();
   record.guards = guards_json(guards());
   LearningSnapshot learned = learning_.snapshot(pause, record);
-  return {record_json(record), std::move(learned.state), learned.env_steps, learned.gradient_steps};
+  return {record_json(record), std::move(learned.state), learned.env_steps, learned.gradient_steps, revision};
 }
 
 void Session::load_state(nn::StateReader& in, const SessionRecord& record) {
@@ -357,17 +360,20 @@ void Session::load_state(nn::StateReader& in, const SessionRecord& record) {
 }
 
 void Session::record_checkpoint(const SessionSnapshot& snapshot, const std::string& path) {
-  book_.record_checkpoint(std::chrono::system_clock::now(), snapshot.env_steps, snapshot.gradient_steps, path);
+  book_.record_checkpoint(std::chrono::system_clock::now(), snapshot.env_steps, snapshot.gradient_steps,
+                          snapshot.revision, path);
 }
 
 void Session::record_restore(std::chrono::system_clock::time_point written_at, const std::string& path) {
-  book_.record_checkpoint(written_at, learning_.env_steps(), learning_.published_stats().agent.gradient_steps, path);
+  book_.record_checkpoint(written_at, learning_.env_steps(), learning_.published_stats().agent.gradient_steps,
+                          book_.revision(), path);
 }
 
 bool Session::changed_since_checkpoint() const {
   const CheckpointStatus status = book_.checkpoint_status();
   return !status.written_at || learning_.env_steps() != status.env_steps ||
-         learning_.published_stats().agent.gradient_steps != status.gradient_steps;
+         learning_.published_stats().agent.gradient_steps != status.gradient_steps ||
+         book_.revision() != status.revision;
 }
 
 }  // namespace tcrl::service

@@ -38,6 +38,7 @@ struct SessionSnapshot {
   std::string state;
   std::int64_t env_steps = 0;
   std::int64_t gradient_steps = 0;
+  std::uint64_t revision = 0;  // the book's revision() when it was taken
 };
 
 // What stats and /metrics show of a session: its counters and episodes read together, the
@@ -120,8 +121,9 @@ class Session {
   // thread.
   void record_checkpoint(const SessionSnapshot& snapshot, const std::string& path);
   void record_restore(std::chrono::system_clock::time_point written_at, const std::string& path);
-  // True when it learned anything (a transition, a gradient step) since its last good
-  // checkpoint, or has none.
+  // True when it learned anything (a transition, a gradient step) or changed otherwise (a
+  // configure, an evaluation round, a new kept best: SessionBook::revision) since its last
+  // good checkpoint, or has none.
   bool changed_since_checkpoint() const;
   // The estimated allocation, for the server's memory limits: the agent's
   // (agents::estimated_memory_bytes) plus the actor streams, the act op's row streams and the

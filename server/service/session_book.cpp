@@ -55,6 +55,7 @@ void SessionBook::read_history(
 
 void SessionBook::record_config_change(ConfigChange change) {
   std::lock_guard lock(mutex_);
+  ++revision_;
   config_changes_.push_back(std::move(change));
   if (config_changes_.size() > kMaxKeptConfigChanges) config_changes_.pop_front();
 }
@@ -80,9 +81,19 @@ double SessionBook::gradient_steps_per_second() const {
 }
 
 void SessionBook::record_checkpoint(std::chrono::system_clock::time_point written_at, std::int64_t env_steps,
-                                    std::int64_t gradient_steps, const std::string& path) {
+                                    std::int64_t gradient_steps, std::uint64_t revision, const std::string& path) {
   std::lock_guard lock(mutex_);
-  checkpoint_ = {written_at, env_steps, gradient_steps, path, {}, {}};
+  checkpoint_ = {written_at, env_steps, gradient_steps, revision, path, {}, {}};
+}
+
+std::uint64_t SessionBook::revision() const {
+  std::lock_guard lock(mutex_);
+  return revision_;
+}
+
+void SessionBook::mark_changed() {
+  std::lock_guard lock(mutex_);
+  ++revision_;
 }
 
 void SessionBook::record_checkpoint_failure(const std::string& error) {
@@ -143,17 +154,20 @@ void SessionBook::count_evaluation_step() {
 
 void SessionBook::count_evaluation_episode() {
   std::lock_guard lock(mutex_);
+  ++revision_;
   ++evaluation_.episodes;
 }
 
 void SessionBook::record_evaluation_round(EvaluationRound round) {
   std::lock_guard lock(mutex_);
+  ++revision_;
   ++evaluation_.rounds;
   evaluation_.last = std::move(round);
 }
 
 void SessionBook::count_abandoned_round() {
   std::lock_guard lock(mutex_);
+  ++revision_;
   ++evaluation_.abandoned_rounds;
 }
 

@@ -45,6 +45,7 @@ struct CheckpointStatus {
   std::optional<std::chrono::system_clock::time_point> written_at;  // the last good checkpoint
   std::int64_t env_steps = -1;  // what it held
   std::int64_t gradient_steps = -1;
+  std::uint64_t revision = 0;  // the book's revision() it holds
   std::string path;
   std::string error;  // the last attempt's, when it failed; cleared by a good one
   std::optional<std::chrono::system_clock::time_point> failed_at;
@@ -99,7 +100,12 @@ class SessionBook {
   double gradient_steps_per_second() const;
 
   void record_checkpoint(std::chrono::system_clock::time_point written_at, std::int64_t env_steps,
-                         std::int64_t gradient_steps, const std::string& path);
+                         std::int64_t gradient_steps, std::uint64_t revision, const std::string& path);
+  // Counts every change a checkpoint keeps that env and gradient steps do not count: a
+  // configure, an evaluation's episode or round, a new kept best (mark_changed), so the
+  // periodic checkpoint pass sees it.
+  std::uint64_t revision() const;
+  void mark_changed();
   void record_checkpoint_failure(const std::string& error);
   CheckpointStatus checkpoint_status() const;
 
@@ -129,6 +135,7 @@ class SessionBook {
   std::uint64_t stream_counts_ = 0;
   StepRates rates_;
   CheckpointStatus checkpoint_;
+  std::uint64_t revision_ = 0;
   std::atomic<double> created_at_;
   std::atomic<double> last_active_at_;
 };

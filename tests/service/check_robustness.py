@@ -7,7 +7,9 @@
 - SIGTERM during that load exits within 10 s and checkpoints the heavy session;
 - a client that sends requests and never reads the replies costs bounded server memory,
   and other clients are still served;
-- an act request whose reply would pass --max-reply-bytes is refused with `limit`.
+- an act request whose reply would pass --max-reply-bytes is refused with `limit`;
+- a --learner sync server whose session owes 10^8 offline gradient steps still answers
+  other clients, saves, and stops at SIGTERM.
 
 Usage: check_robustness.py BIN_DIR. Prints the latency figures it measured.
 """
@@ -162,6 +164,42 @@ def heavy_session_does_not_stall_others(bin_dir, check):
     check("SIGTERM checkpoints both sessions", len(m["saved"]) == 2, str(m["saved"]))
 
 
+def sync_offline_debt_blocks_nothing(bin_dir, check):
+    """A --learner sync server whose session owes 10^8 offline gradient steps: other
+    clients, a save and SIGTERM are served (the steps run in slices between requests)."""
+    context = zmq.Context()
+    with tempfile.TemporaryDirectory() as state_dir:
+        server, endpoint = start_server(f"{bin_dir}/tcrl-server", "--learner", "sync", "--state-dir", state_dir)
+        owner, other = Client(context, endpoint), Client(context, endpoint)
+        session = create(owner, "tc-dqn", 4, {"n": 2}, {"learning_starts": 100})
+        for start in range(0, 300, 100):
+            reply, _ = owner.request(op="observe", session=session, transitions=transitions(100, start))
+            assert reply and reply["ok"], reply
+        reply, _ = owner.request(op="train_offline", session=session, gradient_steps=100_000_000)
+        check("a sync server takes 10^8 offline gradient steps and answers at once", bool(reply and reply["ok"]),
+              str(reply))
+        answered = 0
+        for op, fields in [("hello", {}), ("stats", {"session": session})] * 10:
+            reply, _ = other.request(timeout_s=2.0, op=op, **fields)
+            answered += bool(reply and reply["ok"])
+        check("meanwhile other requests are answered within 2 s", answered == 20, f"{answered} of 20")
+        saved, _ = other.request(timeout_s=10.0, op="save", session=session)
+        check("and a save is written", bool(saved and saved["ok"]), str(saved))
+        start = time.monotonic()
+        server.send_signal(signal.SIGTERM)
+        try:
+            server.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.wait()
+        exit_s = time.monotonic() - start
+        check("SIGTERM stops it within 10 s, cleanly", exit_s < 10 and server.returncode == 0,
+              f"{exit_s:.1f} s, rc {server.returncode}")
+        owner.close()
+        other.close()
+    context.term()
+
+
 def rss_kib(pid):
     with open(f"/proc/{pid}/status") as status:
         return next(int(line.split()[1]) for line in status if line.startswith("VmRSS:"))
@@ -251,6 +289,7 @@ def main():
     heavy_session_does_not_stall_others(bin_dir, check)
     unread_replies_cost_bounded_memory(bin_dir, check)
     oversize_reply_is_refused(bin_dir, check)
+    sync_offline_debt_blocks_nothing(bin_dir, check)
     print(f"{len(failed)} failed" if failed else "all passed")
     sys.exit(1 if failed else 0)
 

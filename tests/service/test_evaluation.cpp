@@ -3,7 +3,10 @@
 // exported, rolled back to, and survives a restart; bad requests are refused.
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <thread>
 
 #include "proto/codec.h"
 #include "raw_client.h"
@@ -160,6 +163,49 @@ TEST_CASE("the kept best policy is exported, rolled back to, and kept across a r
   CHECK(s.greedy(0.5) == Approx(kept_action));
   CHECK(text(at(s.stats(), "evaluation"), "acting") == "learned");
   std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a new kept best reaches the periodic checkpoint, with no env step since the last one",
+          "[integration][evaluation][durability]") {
+  const auto dir = testing::fresh_state_dir("evaluation-periodic");
+  const auto copy = testing::fresh_state_dir("evaluation-periodic-copy");
+  auto options = testing::test_options(/*sync_learner=*/true, dir.string());
+  options.checkpoint_every_seconds = 0.05;
+  std::string session;
+  {
+    testing::TestServer server(options);
+    RawClient client(server.endpoint(), zmq::socket_type::dealer);
+    Stepper s{client, create_ddpg(client)};
+    session = s.session;
+    s.train(30);
+    // Once the periodic pass has the trained session on disk, a round keeps a best, which
+    // changes neither its env nor its gradient steps.
+    const auto written = [&] {
+      const Value stats = s.stats();
+      const Value* checkpoint = stats.find("checkpoint");
+      const Value* at_time = checkpoint != nullptr ? checkpoint->find("written_at") : nullptr;
+      return at_time != nullptr && !at_time->is_null() ? at_time->number() : 0.0;
+    };
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    const auto wait_a_little = [&] {
+      REQUIRE(std::chrono::steady_clock::now() < deadline);
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    };
+    while (written() == 0.0) wait_a_little();
+    const double before = written();
+    REQUIRE(at(at(s.evaluation_episode(1, 4, 1.0), "evaluation"), "kept") == Value(true));
+    while (written() == before) wait_a_little();
+    // What a kill -9 leaves: the state dir as the periodic pass wrote it.
+    std::filesystem::copy(dir, copy, std::filesystem::copy_options::recursive);
+  }
+  options.state_dir = copy.string();
+  testing::TestServer restarted(options);
+  RawClient client(restarted.endpoint(), zmq::socket_type::dealer);
+  const Value evaluation = at(Stepper{client, session}.stats(), "evaluation");
+  CHECK(integer(evaluation, "rounds") == 1);
+  CHECK(at(at(evaluation, "best"), "mean_return").number() == Approx(4.0));
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(copy);
 }
 
 TEST_CASE("bad evaluation and rollback requests are refused, and the stream goes on", "[integration][evaluation]") {

@@ -83,6 +83,23 @@ TEST_CASE("a discrete choice is held for at least min_steps_between_changes step
   CHECK(held == std::vector<bool>{false, true, true, false, true, true, false, false});
 }
 
+TEST_CASE("the bounds win over max_change when what the plant last received lies outside them", "[guards]") {
+  const GuardConfig g = parsed({{"action_low", {-0.2, 0.0}}, {"action_high", {0.2, 10.0}}, {"max_change", {0.1, 10.0}},
+                                {"discrete_low", 1}, {"discrete_high", 2}, {"min_steps_between_changes", 5}});
+  GuardState state;
+  // The incumbent applied 0.95 and choice 4 (a fallback, or a wider action space).
+  service::note_applied(state, action(4, {0.95f, 5.0f}));
+  for (float proposed : {0.95f, 1.0f, 0.0f, -1.0f}) {
+    const auto d = step(g, state, {0, 0, 0}, action(4, {proposed, 5.0f}));
+    INFO("proposed " << proposed);
+    CHECK(d.action.continuous[0] >= -0.2f);
+    CHECK(d.action.continuous[0] <= 0.2f);
+    CHECK(d.action.discrete >= 1);  // not held at 4: outside discrete_high
+    CHECK(d.action.discrete <= 2);
+    state.last_applied = action(4, {0.95f, 5.0f});  // the incumbent again
+  }
+}
+
 TEST_CASE("an observation outside its safe range answers fallback while out and for the hold after", "[guards]") {
   const GuardConfig g = parsed({{"safe_ranges", {{{"obs", 1}, {"low", 20.0}, {"high", 26.0}}}}, {"fallback_hold_steps", 2}});
   GuardState state;

@@ -2,6 +2,8 @@
 // gives it, over a DEALER and over a REQ socket.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
 #include <chrono>
 #include <set>
 #include <thread>
@@ -384,4 +386,43 @@ TEST_CASE("guard rails clip, hold and fall back through step, and configure repl
   CHECK(text(array(array(after, "configured").back(), "changes")[0], "name") == "guards");
   CHECK(code(client.call({{"op", "configure"}, {"session", s}, {"guards", Map{{"max_change", Array{0.0}}}}})) == "bad_field");
   CHECK(code(client.call({{"op", "configure"}, {"session", s}, {"guards", Map{}}, {"settings", Map{}}})) == "bad_field");
+}
+
+TEST_CASE("act answers inside a guarded session's bounds, says fallback out of its safe ranges, and unguarded skips both",
+          "[integration][ops][guards]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  RawClient client(server.endpoint(), zmq::socket_type::dealer);
+  const Map action{{"n", 3}, {"low", Array{-1.0}}, {"high", Array{1.0}}};
+  const std::string s = text(client.call({{"op", "create"}, {"algo", "tc-hybrid"}, {"obs_dim", 2}, {"action", action},
+                                          {"guards", Map{{"action_low", Array{-0.1}}, {"action_high", Array{0.1}},
+                                                         {"discrete_high", 1},
+                                                         {"safe_ranges", Array{Map{{"obs", 0}, {"low", 0.0}, {"high", 30.0}}}}}}}),
+                             "session");
+  // Exploring, the policy proposes all over the box; 200 rows in range, then one out of it.
+  Array rows;
+  for (int i = 0; i < 200; ++i) rows.emplace_back(Array{20.0, 0.01 * i});
+  rows.emplace_back(Array{35.0, 0.5});
+  const Value guarded = client.call({{"op", "act"}, {"session", s}, {"obs", rows}});
+  const Array& actions = array(guarded, "action");
+  REQUIRE(actions.size() == 201);
+  for (const Value& a : actions) {
+    CHECK(std::abs(array(a, "continuous")[0].number()) <= 0.1 + 1e-6);
+    CHECK(integer(a, "discrete") <= 1);
+  }
+  const Array& fallback = array(guarded, "fallback");
+  REQUIRE(fallback.size() == 201);
+  CHECK(fallback.back() == Value(true));
+  CHECK(std::count(fallback.begin(), fallback.end(), Value(true)) == 1);
+  CHECK(array(guarded, "guarded").size() == 201);
+  // One observation out of range: the flag is a bool.
+  const Value hot = client.call({{"op", "act"}, {"session", s}, {"obs", Array{35.0, 0.5}}});
+  CHECK(at(hot, "fallback") == Value(true));
+  // unguarded: the policy's own proposals, which leave the bounds now and then.
+  const Value raw = client.call({{"op", "act"}, {"session", s}, {"obs", rows}, {"unguarded", true}});
+  CHECK(raw.find("fallback") == nullptr);
+  int outside = 0;
+  for (const Value& a : array(raw, "action")) outside += std::abs(array(a, "continuous")[0].number()) > 0.1 + 1e-6;
+  CHECK(outside > 0);
+  // act is not a step: the guard counts stay with the steps.
+  CHECK(integer(at(at(client.call({{"op", "stats"}, {"session", s}}), "stats"), "guards"), "clipped") == 0);
 }

@@ -182,13 +182,26 @@ TEST_CASE("the book's checkpoint status keeps the last good checkpoint past a fa
   service::SessionBook book;
   CHECK_FALSE(book.checkpoint_status().written_at);
   const auto t = std::chrono::system_clock::now();
-  book.record_checkpoint(t, 10, 4, "/state/x.ckpt");
+  book.record_checkpoint(t, 10, 4, book.revision(), "/state/x.ckpt");
   book.record_checkpoint_failure("disk full");
   const service::CheckpointStatus status = book.checkpoint_status();
   CHECK(status.written_at == t);
   CHECK(status.env_steps == 10);
   CHECK(status.error == "disk full");
   CHECK(status.failed_at);
-  book.record_checkpoint(t, 12, 5, "/state/x.ckpt");
+  book.record_checkpoint(t, 12, 5, book.revision(), "/state/x.ckpt");
   CHECK(book.checkpoint_status().error.empty());
+}
+
+TEST_CASE("the book's revision counts what a checkpoint keeps and env steps do not", "[book]") {
+  service::SessionBook book;
+  const std::uint64_t start = book.revision();
+  book.count_evaluation_step();  // counted with the episode's end
+  CHECK(book.revision() == start);
+  book.count_evaluation_episode();
+  book.record_evaluation_round(service::EvaluationRound{});
+  book.count_abandoned_round();
+  book.record_config_change(service::ConfigChange{});
+  book.mark_changed();  // a new kept best
+  CHECK(book.revision() == start + 5);
 }

@@ -169,7 +169,7 @@ class Session:
             warnings.warn(InputWarning(f"session {self.id}: {said}"), stacklevel=3)
         return reply
 
-    def act(self, obs, explore=True, reset=False):
+    def act(self, obs, explore=True, reset=False, unguarded=False, with_fallback=False):
         """Actions for one observation or a batch, without learning.
 
         ``obs`` is one observation (a 1-D numpy array or a list of numbers), or a batch (a
@@ -182,25 +182,35 @@ class Session:
         over the server's ``max_batch`` or ``max_message_bytes`` is sent in several
         requests (and so is one whose reply would pass ``max_reply_bytes``), and each
         request's rows are numbered from 0.
+
+        On a session with guard rails the actions are inside its bounds, unless
+        ``unguarded`` asks for the policy's own. ``with_fallback`` returns ``(actions,
+        fallback)``: fallback is True (a bool array for a batch) where an observation is
+        outside a safe range, so the plant's own controller should act.
         """
         if not _is_batch(obs):
-            reply = self._request("act", obs=wire.float_array(obs), explore=explore, reset=bool(reset))
-            return _action_from_wire(wire.reply_field(reply, "act", "action", (int, list, dict)))
-        actions = []
+            reply = self._request("act", obs=wire.float_array(obs), explore=explore, reset=bool(reset),
+                                  unguarded=bool(unguarded))
+            action = _action_from_wire(wire.reply_field(reply, "act", "action", (int, list, dict)))
+            return (action, reply.get("fallback") is True) if with_fallback else action
+        actions, fallback = [], []
         size = self._items_per_request(wire.float_array(obs[0]))
         while len(actions) < len(obs):
             rows = obs[len(actions):len(actions) + size]
             try:
                 reply = self._request("act", obs=wire.float_arrays(rows), explore=explore,
-                                      reset=bool(reset) and not actions)
+                                      reset=bool(reset) and not actions, unguarded=bool(unguarded))
             except LimitExceeded as e:
                 # Its reply would pass max_reply_bytes (refused before acting): fewer rows.
                 if size == 1 or "max-reply-bytes" not in e.message:
                     raise
                 size = max(1, size // 2)
                 continue
-            actions.extend(wire.reply_field(reply, "act", "action", list))
-        return _batch_from_wire(actions)
+            got = wire.reply_field(reply, "act", "action", list)
+            actions.extend(got)
+            fallback.extend(reply.get("fallback") or [False] * len(got))
+        batch = _batch_from_wire(actions)
+        return (batch, np.array(fallback, dtype=bool)) if with_fallback else batch
 
     def step(self, obs, reward=None, terminated=False, truncated=False, reset=False, explore=True, actor=None,
              applied_action=None, evaluation=None):

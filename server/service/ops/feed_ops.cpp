@@ -130,13 +130,43 @@ OpResult act(OpContext& context, Request& request) {
     context.check_memory(session.get(), (obs.rows - rows) * session->act_row_noise_bytes(),
                          "exploration streams for " + std::to_string(obs.rows) + " act rows");
   }
+  const bool unguarded = proto::bool_field(body, "unguarded", false);
   // One observation is a batch of one: row 0's noise.
-  const auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise);
+  auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise);
   session->book().mark_active();
-  if (!obs.batch) return Map{{"action", action_value(actions.front())}};
+  // The guard rails that need no stream: the bounds, and the safe ranges' fallback.
+  std::vector<bool> fallback(actions.size(), false), guarded(actions.size(), false);
+  const GuardConfig guards = unguarded ? GuardConfig{} : session->guards();
+  if (!guards.empty()) {
+    const auto dim = static_cast<std::size_t>(spec.obs_dim);
+    for (std::size_t i = 0; i < actions.size(); ++i) {
+      const std::vector<double> row(obs.values.begin() + static_cast<std::ptrdiff_t>(i * dim),
+                                    obs.values.begin() + static_cast<std::ptrdiff_t>((i + 1) * dim));
+      GuardDecision decision = guard_without_stream(guards, row, std::move(actions[i]));
+      fallback[i] = decision.fallback;
+      guarded[i] = decision.clipped || decision.limited;
+      actions[i] = std::move(decision.action);
+    }
+  }
+  const bool any_fallback = std::find(fallback.begin(), fallback.end(), true) != fallback.end();
+  const bool any_guarded = std::find(guarded.begin(), guarded.end(), true) != guarded.end();
+  if (!obs.batch) {
+    Map reply{{"action", action_value(actions.front())}};
+    if (any_fallback) reply.emplace_back("fallback", true);
+    if (any_guarded) reply.emplace_back("guarded", true);
+    return reply;
+  }
   Array values;
   for (const auto& a : actions) values.push_back(action_value(a));
-  return Map{{"action", std::move(values)}};
+  Map reply{{"action", std::move(values)}};
+  const auto flags = [](const std::vector<bool>& v) {
+    Array out;
+    for (bool b : v) out.emplace_back(b);
+    return out;
+  };
+  if (any_fallback) reply.emplace_back("fallback", flags(fallback));
+  if (any_guarded) reply.emplace_back("guarded", flags(guarded));
+  return reply;
 }
 
 OpResult step(OpContext& context, Request& request) { return run_step(context, request, false); }

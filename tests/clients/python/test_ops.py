@@ -98,6 +98,19 @@ def test_act_on_a_box_returns_float32_actions_inside_it(client):
     assert np.all(batch >= [-2.0, 0.0]) and np.all(batch <= [2.0, 1.0])
 
 
+def test_act_on_a_guarded_session_keeps_its_bounds_and_says_fallback(client):
+    guards = {"action_low": [-0.1], "action_high": [0.1],
+              "safe_ranges": [{"obs": 0, "low": 0.0, "high": 30.0}]}
+    session = client.create_session("tc-ddpg", obs_dim=2, action={"low": [-1.0], "high": [1.0]}, seed=3, guards=guards)
+    rows = np.array([[20.0, 0.01 * i] for i in range(100)] + [[35.0, 0.5]])
+    actions, fallback = session.act(rows, with_fallback=True)
+    assert actions.shape == (101, 1) and np.all(np.abs(actions) <= 0.1 + 1e-6)
+    assert fallback.dtype == bool and fallback.tolist() == [False] * 100 + [True]
+    action, out = session.act([35.0, 0.5], with_fallback=True)
+    assert out is True and abs(action[0]) <= 0.1 + 1e-6
+    assert np.any(np.abs(session.act(rows, unguarded=True)) > 0.1 + 1e-6)  # the policy's own, exploring
+
+
 def test_a_batch_over_max_batch_is_split_into_several_requests(start_server):
     with tcrl.Client(start_server("--learner", "sync", "--max-batch", "8")) as client:
         session = dqn(client)
