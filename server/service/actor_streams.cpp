@@ -1,10 +1,16 @@
 #include "service/actor_streams.h"
 
+#include <algorithm>
+
 #include "proto/error.h"
 
 namespace tcrl::service {
 
 namespace {
+
+// Connections a stream remembers having stepped it (for telling each of them, once, how many
+// of the stream's steps the session holds).
+constexpr std::size_t kConnectionsSeen = 8;
 
 // The step another connection than the stream's sends: the next of the stream's numbering.
 bool continues(const StepRequest& step, const ActorStream& stream) {
@@ -103,6 +109,12 @@ StreamStep ActorStreams::advance(const StepRequest& step, Clock::time_point now)
                              "actor= in Python)";
   }
   stream.connection = step.connection;
+  auto& seen = stream.connections_seen;
+  if (std::find(seen.begin(), seen.end(), step.connection) == seen.end()) {
+    advanced.first_from_connection = true;
+    seen.push_back(step.connection);
+    if (seen.size() > kConnectionsSeen) seen.erase(seen.begin());
+  }
   stream.fallback_pending = false;
   if (step.reset || !stream.prev_obs) {
     stream.episode_return = 0.0;
@@ -137,6 +149,7 @@ StepOutcome ActorStreams::finish(StepRequest step, const StreamStep& advanced, s
   ActorStream& stream = streams_.at(step.actor);
   StepOutcome outcome;
   outcome.actor_warning = advanced.actor_warning;
+  outcome.first_from_connection = advanced.first_from_connection;
   outcome.fallback = outcome_flags.fallback && action.has_value();
   outcome.guarded = outcome_flags.guarded && action.has_value();
   stream.fallback_pending = outcome.fallback;

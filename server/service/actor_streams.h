@@ -126,6 +126,7 @@ struct StreamStep {
   agents::ExplorationState* exploration = nullptr;  // the stream's, valid until finish()
   GuardState* guard = nullptr;                      // the stream's guard-rail state, valid until finish()
   std::string actor_warning;                        // the step took the stream over from another connection
+  bool first_from_connection = false;               // no earlier step of the stream came from this connection
   std::optional<agents::Action> proposed;           // with an applied action: what the session had proposed
   StreamEvaluation* evaluation = nullptr;  // the stream's round, when this is an evaluation episode's step
   bool round_starts = false;               // this step begins that round: it needs its policy
@@ -140,6 +141,7 @@ struct StepOutcome {
   std::optional<double> episode_return;  // with episode_length, when it ended the episode
   std::int64_t episode_length = 0;
   std::string actor_warning;  // the step took the stream over from another connection
+  bool first_from_connection = false;  // the stream's first step from this connection (a restart's loss is told then)
   bool fallback = false;      // the plant's own controller acts: the next step says what it applied
   bool guarded = false;       // the action was brought inside the session's limits
   std::optional<EvaluationOutcome> evaluation;  // the step ended an evaluation episode
@@ -163,6 +165,7 @@ struct ActorStream {
   Clock::time_point last_step;  // for --actor-idle-seconds
   std::string connection;       // the one that stepped it last
   std::optional<Clock::time_point> taken_over;  // when another connection last took it with a reset
+  std::vector<std::string> connections_seen;    // the last few that stepped it, newest last
 };
 
 class ActorStreams {

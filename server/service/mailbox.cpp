@@ -31,9 +31,12 @@ void Mailbox::wake() {
   [[maybe_unused]] const auto n = ::write(fd_, &one, sizeof one);
 }
 
-std::vector<OutgoingReply> Mailbox::take() {
+void Mailbox::clear() {
   std::uint64_t count = 0;
   [[maybe_unused]] const auto n = ::read(fd_, &count, sizeof count);  // EAGAIN when nothing came
+}
+
+std::vector<OutgoingReply> Mailbox::take() {
   std::lock_guard lock(mutex_);
   has_replies_ = false;
   return std::exchange(replies_, {});

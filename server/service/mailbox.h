@@ -28,9 +28,11 @@ class Mailbox {
   void post(ReplyAddress to, std::string body);
   void wake();
 
-  // Network thread: readable after a post() or wake(); take() clears it and returns the
-  // replies posted so far, oldest first.
+  // Network thread: readable after a post() or wake() until clear(), which the network
+  // thread calls before it acts on a wake-up (so one that comes meanwhile makes it readable
+  // again and is not lost); take() returns the replies posted so far, oldest first.
   int fd() const { return fd_; }
+  void clear();
   std::vector<OutgoingReply> take();
   // Cheap check between requests: replies were posted since the last take().
   bool has_replies() const { return has_replies_.load(); }

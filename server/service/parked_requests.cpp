@@ -54,7 +54,7 @@ void ParkedRequests::park(ParkedRequest parked, const Session& session) {
 }
 
 void ParkedRequests::park_step(const Request& request, const Session& session) {
-  park(ParkedRequest{request.envelope(), std::string(request.raw), {}, 0, {}}, session);
+  park(ParkedRequest{request.envelope(), std::string(request.raw), {}, 0, {}, {}}, session);
 }
 
 void ParkedRequests::resume() {

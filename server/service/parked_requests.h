@@ -21,6 +21,16 @@
 
 namespace tcrl::service {
 
+// An import's batch (observe's source field): rows [first, first + n) of a source.
+struct SourceBatch {
+  std::string name;
+  std::int64_t first = 0;
+  std::string digest;       // the importer's, of the source's rows up to this batch's end
+  std::string import_id;    // the import run that sends it
+  bool take_over = false;   // from another import run of the source that may still be running
+  bool checked = false;     // against what the session holds, when its first row was queued
+};
+
 // A parked step (kept as its bytes, decoded and re-run when there is room) or observe (its
 // validated transitions queued as room opens, answered when the last one is).
 struct ParkedRequest {
@@ -29,6 +39,7 @@ struct ParkedRequest {
   std::vector<RawTransition> transitions;
   std::size_t queued = 0;
   std::string input_warning;  // what the session said of the inputs queued so far
+  std::optional<SourceBatch> source;
   // What it holds, counted against the memory limits while it waits.
   std::size_t bytes(const agents::AgentSpec& spec) const;
 };

@@ -200,7 +200,11 @@ void RouterLoop::run(const std::atomic<bool>& stop, const std::function<bool()>&
     }
     const bool woken = (items[1].revents & ZMQ_POLLIN) != 0;
     const bool readable = (items[0].revents & ZMQ_POLLIN) != 0;
-    if (woken || (!readable && waiting_.empty())) {  // a wake-up, or the periodic check
+    const auto now = std::chrono::steady_clock::now();
+    // A wake-up, or the periodic check (at least every 100 ms, even while requests keep coming).
+    if (woken || (!readable && waiting_.empty()) || now >= next_resume_) {
+      next_resume_ = now + std::chrono::milliseconds(100);
+      mailbox_.clear();   // first: a wake-up that comes from here on is seen at the next poll
       send_mailbox();     // replies first: a wake-up may also have been a posted reply
       handler_.resume();  // a learner's queue may have room
       send_mailbox();

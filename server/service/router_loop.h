@@ -76,6 +76,7 @@ class RouterLoop {
   FairQueue<std::vector<zmq::message_t>> waiting_;
   std::vector<zmq::message_t> first_;  // the one read when none waits
   bool backlog_ = false;  // the last read found requests behind its first: they all take turns
+  std::chrono::steady_clock::time_point next_resume_{};  // when the periodic check of parked requests is due
   std::atomic<std::size_t> dropped_{0};  // read by any thread
   std::set<std::string> warned_peers_;  // each peer's first dropped reply is logged
   std::atomic<std::size_t> unanswered_reserved_{0};

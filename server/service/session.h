@@ -175,6 +175,12 @@ class Session {
   // never sees one without the other.
   void learn(const RawTransition& transition, std::optional<EpisodeEnd> episode_end, const std::string& actor = {});
   void learn(const RawTransition& transition) { learn(transition, std::nullopt); }
+  // An imported row of source (observe's source field), sent by import run import_id: counted
+  // in the book's import_source with it, so a checkpoint holds both or neither.
+  void learn_imported(const RawTransition& transition, const std::string& source, const std::string& import_id) {
+    const SessionLearning::ImportTag tag{source, import_id};
+    learning_.learn(transition, std::nullopt, {}, &tag);
+  }
   // Called (on the learner's or the writer's thread) when queue space opens for a waiter.
   void set_room_listener(std::function<void()> listener) { learning_.set_room_listener(std::move(listener)); }
 

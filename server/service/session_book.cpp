@@ -140,6 +140,34 @@ void SessionBook::count_stream_step(const std::string& actor) {
   }
 }
 
+void SessionBook::count_source_row(const std::string& name, const std::string& import_id) {
+  std::lock_guard lock(mutex_);
+  ImportSource& source = import_sources_[name];
+  ++source.rows;
+  source.import_id = import_id;
+  source.last_at = unix_now();
+}
+
+void SessionBook::verify_source(const std::string& name, std::int64_t rows, const std::string& digest) {
+  std::lock_guard lock(mutex_);
+  ImportSource& source = import_sources_[name];
+  source.verified_rows = rows;
+  source.digest = digest;
+  source.last_at = unix_now();
+}
+
+std::optional<ImportSource> SessionBook::import_source(const std::string& name) const {
+  std::lock_guard lock(mutex_);
+  const auto it = import_sources_.find(name);
+  if (it == import_sources_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::map<std::string, ImportSource> SessionBook::import_sources() const {
+  std::lock_guard lock(mutex_);
+  return import_sources_;
+}
+
 std::optional<std::int64_t> SessionBook::stream_steps(const std::string& actor) const {
   std::lock_guard lock(mutex_);
   const auto it = stream_steps_.find(actor);
@@ -189,6 +217,7 @@ void SessionBook::fill(SessionRecord& record) const {
   record.evaluation = evaluation_;
   record.stream_steps.clear();
   for (const auto& [actor, count] : stream_steps_) record.stream_steps[actor] = count.steps;
+  record.import_sources = import_sources_;
   record.history = history_;
   record.configured = config_changes_;
   record.created_at = created_at_.load();
@@ -206,6 +235,7 @@ void SessionBook::restore(const SessionRecord& record) {
   stream_steps_.clear();
   stream_counts_ = 0;
   for (const auto& [actor, steps] : record.stream_steps) stream_steps_[actor] = {steps, ++stream_counts_};
+  import_sources_ = record.import_sources;
   created_at_ = record.created_at;
   last_active_at_ = record.last_active_at;
 }

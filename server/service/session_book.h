@@ -80,6 +80,14 @@ class SessionBook {
   void count_stream_step(const std::string& actor);
   std::optional<std::int64_t> stream_steps(const std::string& actor) const;
 
+  // Imports (observe with a source): a row of source name learned, sent by import run
+  // import_id; a batch ended at rows with the importer's digest; what the session holds
+  // of one source (none it never learned from), and of all.
+  void count_source_row(const std::string& name, const std::string& import_id);
+  void verify_source(const std::string& name, std::int64_t rows, const std::string& digest);
+  std::optional<ImportSource> import_source(const std::string& name) const;
+  std::map<std::string, ImportSource> import_sources() const;
+
   // What the guard rails did on a step.
   void count_guard(const GuardDecision& decision);
   GuardCounts guard_counts() const;
@@ -132,6 +140,7 @@ class SessionBook {
     std::uint64_t last = 0;  // when it last counted, in counts: the oldest is forgotten first
   };
   std::map<std::string, StreamCount> stream_steps_;
+  std::map<std::string, ImportSource> import_sources_;
   std::uint64_t stream_counts_ = 0;
   StepRates rates_;
   CheckpointStatus checkpoint_;

@@ -120,7 +120,7 @@ std::size_t SessionLearning::queue_room(std::size_t max_lag, std::size_t wanted)
 }
 
 void SessionLearning::learn(const agents::RawTransition& raw, std::optional<EpisodeRecord> episode_end,
-                            const std::string& actor) {
+                            const std::string& actor, const ImportTag* imported) {
   // One critical section (sync: under learn_mutex_ too, in the lock order), so a snapshot
   // sees the scaling, the transition and the bookkeeping agree.
   std::unique_lock learn_lock(learn_mutex_, std::defer_lock);
@@ -141,6 +141,7 @@ void SessionLearning::learn(const agents::RawTransition& raw, std::optional<Epis
   }
   ++env_steps_;
   if (!actor.empty()) book_.count_stream_step(actor);
+  if (imported != nullptr) book_.count_source_row(imported->source, imported->import_id);
   if (episode_end) {
     episode_end->env_steps = env_steps_.load();
     episode_end->time = unix_now();

@@ -108,9 +108,13 @@ class SessionLearning {
   // Counts a transition into the scaling and scales it; sync: learns it at once, async:
   // queues it (the caller checked queue_room()). An episode's end is recorded in the book with it,
   // at the env steps and time it ends, and so is the transition in its actor stream's count
-  // (none for observe's).
+  // (none for observe's), or in its import source's (an imported row).
+  struct ImportTag {
+    const std::string& source;
+    const std::string& import_id;
+  };
   void learn(const agents::RawTransition& transition, std::optional<EpisodeRecord> episode_end,
-             const std::string& actor = {});
+             const std::string& actor = {}, const ImportTag* imported = nullptr);
 
   // Learner thread (sync: the network thread, between requests): see Session::learn_pending.
   struct Turn {

@@ -93,6 +93,11 @@ std::string record_json(const SessionRecord& record) {
   if (record.smoothed_losses) json["smoothed_losses"] = {record.smoothed_losses->first, record.smoothed_losses->second};
   if (!record.guards.empty()) json["guards"] = record.guards;
   if (!record.stream_steps.empty()) json["stream_steps"] = record.stream_steps;
+  for (const auto& [name, source] : record.import_sources) {
+    json["import_sources"][name] = {{"rows", source.rows}, {"verified_rows", source.verified_rows},
+                                    {"digest", source.digest}, {"import", source.import_id},
+                                    {"last_at", source.last_at}};
+  }
   const GuardCounts& g = record.guard_counts;
   if (g.clipped > 0 || g.held > 0 || g.fallback_steps > 0) {
     json["guard_counts"] = {{"clipped", g.clipped}, {"held", g.held}, {"fallback_steps", g.fallback_steps},
@@ -173,6 +178,23 @@ SessionRecord parse_record(const std::string& metadata) {
     }
     if (record.stream_steps.size() > kMaxKeptStreamCounts || total > record.env_steps) {
       throw std::runtime_error("the checkpoint's stream counts are impossible");
+    }
+  }
+  if (const auto sources = meta.find("import_sources"); sources != meta.end()) {
+    std::int64_t total = 0;
+    for (const auto& [name, s] : sources->items()) {
+      ImportSource source{s.at("rows").get<std::int64_t>(), s.at("verified_rows").get<std::int64_t>(),
+                          s.at("digest").get<std::string>(), s.at("import").get<std::string>(),
+                          s.at("last_at").get<double>()};
+      if (name.empty() || name.size() > 256 || source.verified_rows < 0 || source.verified_rows > source.rows ||
+          source.digest.size() > 128 || source.import_id.size() > 64 || !std::isfinite(source.last_at)) {
+        throw std::runtime_error("the checkpoint's import sources are impossible");
+      }
+      total += source.rows;
+      record.import_sources[name] = std::move(source);
+    }
+    if (record.import_sources.size() > kMaxImportSources || total > record.env_steps) {
+      throw std::runtime_error("the checkpoint's import sources are impossible");
     }
   }
   if (const auto counts = meta.find("guard_counts"); counts != meta.end()) {

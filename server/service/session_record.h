@@ -33,6 +33,20 @@ constexpr std::size_t kMaxKeptConfigChanges = 100;
 // Actor streams whose transition counts are kept; the longest idle are forgotten first.
 constexpr std::size_t kMaxKeptStreamCounts = 256;
 
+// What imports of a plant's history (observe with a source: tcrl import) brought from one
+// source, so that a rerun, a retry or a restart goes on from what the session holds and
+// sends nothing twice. The importer's digest covers the source's first verified_rows rows
+// (a whole batch's end); rows past them came from a batch a checkpoint caught part way.
+struct ImportSource {
+  std::int64_t rows = 0;           // the source's first rows the session holds
+  std::int64_t verified_rows = 0;  // of those, the ones digest covers
+  std::string digest;              // the importer's, of rows [0, verified_rows); empty for none
+  std::string import_id;           // the import run that sent its last batch
+  double last_at = 0.0;            // Unix seconds of that batch
+};
+// Sources a session keeps; a new one beyond is refused.
+constexpr std::size_t kMaxImportSources = 256;
+
 struct SessionInfo {
   std::string id;
   std::string name;
@@ -128,6 +142,7 @@ struct SessionRecord {
   // The transitions each actor stream sent (the last kMaxKeptStreamCounts streams to step),
   // so that after a restart a client can be told how many of its steps were lost.
   std::map<std::string, std::int64_t> stream_steps;
+  std::map<std::string, ImportSource> import_sources;  // by source name; none before 0.12
   EvaluationCounts evaluation;  // none before format 8
   KeptBest kept_best;           // the policy itself is in the learning state
 };

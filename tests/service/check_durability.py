@@ -9,10 +9,13 @@
   the file is still there after the kill): each restart brings the session back from a
   good checkpoint, no temporary file survives the restart, and the env steps never go
   backwards;
-- SIGTERM when a session cannot be saved exits non-zero.
+- SIGTERM when a session cannot be saved exits non-zero;
+- killed in the middle of a `tcrl import` of a plant's history: the importer goes on from
+  what the restarted session holds, and the session ends with every row once.
 
 Usage: check_durability.py BIN_DIR.
 """
+import json
 import os
 import random
 import signal
@@ -28,8 +31,8 @@ import zmq
 SERVERS = []  # every server started, killed at the end whatever happened
 
 
-def start_server(server_path, state_dir, *flags):
-    server = subprocess.Popen([server_path, "--endpoint", "tcp://127.0.0.1:*", "--log-level", "warn",
+def start_server(server_path, state_dir, *flags, endpoint="tcp://127.0.0.1:*"):
+    server = subprocess.Popen([server_path, "--endpoint", endpoint, "--log-level", "warn",
                                "--state-dir", state_dir, *flags], stdout=subprocess.PIPE, text=True)
     SERVERS.append(server)
     return server, server.stdout.readline().strip().rsplit(" ", 1)[-1]
@@ -91,6 +94,66 @@ def train(client, session, steps, rng, obs_dim, until=None):
 def kill(server):
     server.send_signal(signal.SIGKILL)
     server.wait(timeout=10)
+
+
+HISTORY_MAP = """time = "time"
+step = 900
+observation = ["T_zone", "price"]
+reward = "-(cost + 4*max(0, T_zone - 24))"
+[action]
+discrete = { column = "setpoint", values = [0.95, 1.0, 1.05] }
+"""
+
+
+def import_killed_midway(server_path, check, context, rows=100000):
+    """A server killed with SIGKILL while `tcrl import` sends it a plant's history: the
+    importer retries, is told where the restarted session stands, and goes on from there."""
+    python_package = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "clients", "python")
+    with tempfile.TemporaryDirectory() as work:
+        state_dir = os.path.join(work, "state")
+        log, plan = os.path.join(work, "trend.csv"), os.path.join(work, "map.toml")
+        with open(log, "w") as f:
+            f.write("time,T_zone,price,setpoint,cost\n")
+            for t in range(rows):
+                f.write(f"{900 * t},{22 + (t % 40) * 0.1:.1f},0.2,{[0.95, 1.0, 1.05][t % 3]},{0.3 + (t % 7) * 0.01:.2f}\n")
+        with open(plan, "w") as f:
+            f.write(HISTORY_MAP)
+        server, endpoint = start_server(server_path, state_dir, "--checkpoint-every", "0.5")
+        client = Client(context, endpoint)
+        session = client.call(op="create", algo="dqn", obs_dim=2, action={"n": 3}, seed=6,
+                              config={"learning_starts": 1000000})["session"]
+        importer = subprocess.Popen([sys.executable, "-m", "tcrl", "--endpoint", endpoint, "--timeout", "1",
+                                     "--retries", "120", "import", session, log, "--map", plan, "--batch", "200"],
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                    env={**os.environ, "PYTHONPATH": python_package})
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and stats(client, session)["checkpoint"].get("env_steps", 0) <= 0:
+            time.sleep(0.01)
+        checkpointed = stats(client, session)["checkpoint"]["env_steps"]
+        while time.monotonic() < deadline and stats(client, session)["env_steps"] < checkpointed + 2000:
+            time.sleep(0.01)
+        sent = stats(client, session)["env_steps"]
+        kill(server)  # the rows sent since the periodic checkpoint, 2000 and more, are lost with it
+        check("the server was killed in the middle of the import, past its checkpoint",
+              checkpointed + 2000 <= sent < rows - 1, f"checkpoint at {checkpointed}, {sent} of {rows - 1} sent")
+        client.close()
+        server, _ = start_server(server_path, state_dir, "--checkpoint-every", "0.5", endpoint=endpoint)
+        try:
+            out, err = importer.communicate(timeout=180)
+        except subprocess.TimeoutExpired:
+            importer.kill()
+            out, err = importer.communicate()
+        client = Client(context, endpoint)
+        back = stats(client, session)
+        held = {s["name"]: s["rows"] for s in back.get("import_sources", [])}
+        result = json.loads(out) if importer.returncode == 0 else {}
+        check("an import whose server was killed midway finishes, says the session holds every row, and how many "
+              "it sent again", f"holds all {rows - 1} rows" in err and result.get("lost", 0) > 0 and
+              "sent again" in err, err[-600:])
+        check("the session holds each of the log's rows once", back["env_steps"] == rows - 1 and
+              held.get("trend.csv") == rows - 1, f"{back['env_steps']} env steps, sources {held}")
+        kill(server)
+        client.close()
 
 
 def main():
@@ -184,6 +247,8 @@ def main():
         code = server.wait(timeout=30)
         check("SIGTERM exits non-zero when a session could not be saved", code != 0, str(code))
         client.close()
+    # 5. Killed in the middle of an import.
+    import_killed_midway(server_path, check, context)
     context.term()
     failed = sum(1 for _, ok in checks if not ok)
     print(f"{len(checks) - failed} passed, {failed} failed")

@@ -227,3 +227,39 @@ TEST_CASE("a session still being restored is listed and answered unavailable wit
   CHECK(text(at(call({{"op", "stats"}, {"session", id}}), "error"), "code") == "unknown_session");
   CHECK(at(call({{"op", "list"}}), "sessions").get_if<Array>()->empty());
 }
+
+TEST_CASE("after a restart from an older checkpoint, the stream's own client hears what was lost though another stepped it first",
+          "[durability]") {
+  const auto dir = fresh_state_dir("durability-restart-report");
+  const auto older = fresh_state_dir("durability-restart-report-older");
+  std::string session;
+  {
+    TestServer server(/*sync_learner=*/true, dir.string());
+    RawClient plant(server.endpoint());
+    session = new_session(plant);
+    auto step = [&](std::int64_t seq, Map fields) {
+      Map body{{"op", "step"}, {"session", session}, {"actor", "plant"}, {"obs", Array{0.1, 0.2, 0.3, 0.4}}, {"seq", seq}};
+      for (auto& f : fields) body.push_back(std::move(f));
+      REQUIRE(at(plant.call(std::move(body)), "ok") == Value(true));
+    };
+    step(0, {{"reset", true}});
+    for (std::int64_t seq = 1; seq <= 100; ++seq) step(seq, {{"reward", 1.0}});
+    REQUIRE(at(plant.call({{"op", "save"}, {"session", session}}), "ok") == Value(true));
+    std::filesystem::copy(dir, older, std::filesystem::copy_options::recursive);  // what a kill -9 leaves
+    for (std::int64_t seq = 101; seq <= 150; ++seq) step(seq, {{"reward", 1.0}});
+  }
+  TestServer restarted(/*sync_learner=*/true, older.string());
+  const auto first_step = [&](RawClient& client) {
+    return client.call({{"op", "step"}, {"session", session}, {"actor", "plant"}, {"obs", Array{0.1, 0.2, 0.3, 0.4}},
+                        {"reset", true}});
+  };
+  RawClient other(restarted.endpoint()), plant(restarted.endpoint());
+  CHECK(integer(first_step(other), "stream_env_steps") == 100);  // another connection got there first
+  const Value told = first_step(plant);                           // the plant, reconnected, takes its stream back
+  CHECK(integer(told, "stream_env_steps") == 100);
+  CHECK(told.find("actor_warning") != nullptr);
+  // Each connection is told once.
+  CHECK(first_step(plant).find("stream_env_steps") == nullptr);
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(older);
+}

@@ -107,3 +107,42 @@ TEST_CASE("eight clients racing act, step, observe, stats, save, configure and c
   CHECK(testing::integer(at(admin.call({{"op", "stats"}, {"session", fresh}}), "stats"), "env_steps") == 39);
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("observes larger than the learner's queue go on through periodic checkpoints while another client polls",
+          "[races]") {
+  // A reply sent between a learner's room wake-up and the network thread's poll once
+  // swallowed the wake-up; with requests arriving all the time the periodic check never came,
+  // and an observe that waited for room waited for ever.
+  const auto dir = testing::fresh_state_dir("races-observe-wakeups");
+  auto options = testing::test_options(/*sync_learner=*/false, dir.string());
+  options.max_learner_lag = 64;
+  options.max_batch = 500;
+  options.checkpoint_every_seconds = 0.02;
+  testing::TestServer server(options);
+  RawClient feeder(server.endpoint(), zmq::socket_type::dealer, 20000);
+  const std::string session = text(feeder.call({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 2}, {"action", Map{{"n", 3}}},
+                                                {"config", Map{{"learning_starts", 1e6}}}}),
+                                   "session");
+  std::atomic<bool> done{false};
+  std::thread poller([&] {
+    zmq::context_t context(1);
+    zmq::socket_t socket(context, zmq::socket_type::dealer);
+    socket.set(zmq::sockopt::rcvtimeo, 20000);
+    socket.set(zmq::sockopt::linger, 0);
+    socket.connect(server.endpoint());
+    while (!done) testing::call_quietly(socket, {{"op", "stats"}, {"session", session}, {"last_episodes", 0}});
+  });
+  Array transitions;
+  for (int i = 0; i < 500; ++i) {
+    transitions.emplace_back(Map{{"obs", Array{0.001 * i, 0.0}}, {"action", i % 3}, {"reward", 0.1}, {"next_obs", Array{0.0, 0.0}}});
+  }
+  int observed = 0;
+  for (int batch = 0; batch < 60; ++batch) {
+    const Value reply = feeder.call({{"op", "observe"}, {"session", session}, {"transitions", transitions}});  // fails after 20 s
+    observed += static_cast<int>(testing::integer(reply, "observed"));
+  }
+  done = true;
+  poller.join();
+  CHECK(observed == 60 * 500);
+  std::filesystem::remove_all(dir);
+}

@@ -6,7 +6,7 @@ tcrl-server.
     tcrl ... rollback SESSION acting | learning | off   (to the kept best policy of the evaluation rounds)
     tcrl ... watch [--interval S]   (a live view of every session until Ctrl-C)
     tcrl ... configure SESSION KEY=VALUE ...   (live settings: learning=false, lr=5e-4, ...)
-    tcrl ... import SESSION trend.csv --map map.toml [--batch N] [--restart]   (a plant's history, tcrl/history.py)
+    tcrl ... import SESSION trend.csv --map map.toml [--batch N] [--source NAME] [--take-over]   (a plant's history, tcrl/history.py)
     tcrl ... train-offline SESSION N [--no-wait]   (N gradient steps on what the session holds)
 
 list prints each session without its settings (stats SESSION shows them); --settings adds
@@ -85,7 +85,11 @@ def make_parser():
     imported.add_argument("log", help="the trend log, a CSV file with a header row")
     imported.add_argument("--map", required=True, help="the map file (TOML)")
     imported.add_argument("--batch", type=int, default=1000, help="transitions per observe (default 1000)")
-    imported.add_argument("--restart", action="store_true", help="start over instead of going on from the last run")
+    imported.add_argument("--source", help="the name the session keeps the log's rows under (default: the log's file "
+                                           "name); a rerun goes on from what the session holds of it")
+    imported.add_argument("--take-over", action="store_true",
+                          help="go on although another import of the source sent a batch in the last 30 s (one that "
+                               "was stopped)")
     offline = commands.add_parser("train-offline", help="offline passes: N gradient steps on what the session holds "
                                   "(its imported history) with no env steps, before it goes live; waits for them "
                                   "with a progress line")
@@ -106,8 +110,16 @@ def import_log(client, args):
         print(f"\rimported {done}/{total} transitions ({rate:.0f}/s)", end="", file=sys.stderr, flush=True)
 
     result = history.import_history(client.session(args.session), args.log, args.map, batch=args.batch,
-                                    progress=progress, restart=args.restart)
+                                    progress=progress, source=args.source, take_over=args.take_over)
     print(file=sys.stderr)
+    held = (f"the session holds all {result['held']} rows of source {result['source']!r}"
+            + (f" ({result['skipped']} of them from an earlier run)" if result["skipped"] else ""))
+    durable = (f"; saved to {result['saved']}" if result["saved"]
+               else "; the server has no state dir, so they live in its memory only")
+    print(held + durable, file=sys.stderr)
+    if result["lost"]:
+        print(f"WARNING: the session lost {result['lost']} of the rows sent (tcrl-server restarted from an older "
+              f"checkpoint); they were sent again", file=sys.stderr)
     return {"session": args.session, **result}
 
 

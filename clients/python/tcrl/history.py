@@ -26,10 +26,11 @@ with the file, the line, the column and the value, and nothing is imported.
 """
 import ast
 import csv
+import hashlib
 import json
 import math
 import os
-import time
+import secrets
 
 try:
     import tomllib
@@ -250,31 +251,95 @@ def read_transitions(csv_path, map_path):
     return transitions
 
 
-def import_history(session, csv_path, map_path, batch=1000, progress=None, state_path=None, restart=False):
+def row_digests(transitions):
+    """The digests of a log's first rows, for the session to keep with what it learned:
+    digests[i] covers rows 0 to i - 1 (digests[0] is empty), a SHA-256 chain over each row's
+    transition as canonical JSON. Two logs have the same digest at i exactly when their
+    first i rows make the same transitions."""
+    digests = [""]
+    for t in transitions:
+        row = json.dumps([t["obs"], t["action"], t["reward"], t["next_obs"], bool(t.get("terminated", False)),
+                          bool(t.get("truncated", False))], separators=(",", ":"))
+        digests.append(hashlib.sha256((digests[-1] + row).encode()).hexdigest())
+    return digests
+
+
+def held_rows(session, source):
+    """What the session holds of source, as the server keeps it (stats' import_sources):
+    {"rows", "verified_rows", "digest"}, all zero or empty for a source it never learned from."""
+    for held in session.stats(last_episodes=0).get("import_sources", []):
+        if held["name"] == source:
+            return held
+    return {"name": source, "rows": 0, "verified_rows": 0, "digest": ""}
+
+
+def _resume_point(held, digests, source, csv_path):
+    """The row to go on from: what the session holds of source, once its digest says those
+    rows are this log's. Raises HistoryError when they are not."""
+    rows, verified = held["rows"], held["verified_rows"]
+    total = len(digests) - 1
+    if rows > total:
+        raise HistoryError(f"{csv_path}: the session holds {rows} rows of source {source!r}, and this log makes only "
+                           f"{total}: it is another log. Import it under a name of its own (--source NAME)")
+    if digests[verified] != held["digest"]:
+        raise HistoryError(f"{csv_path}: the session learned {verified} rows of source {source!r}, and this log's "
+                           f"first {verified} are not those (the log changed since, or it is another log). A session "
+                           f"cannot unlearn rows: import this log under a name of its own (--source NAME) to learn it "
+                           f"as new data, into a new session if the old rows were wrong")
+    return rows
+
+
+def import_history(session, csv_path, map_path, batch=1000, progress=None, source=None, take_over=False, save=True):
     """Reads and checks the whole log (read_transitions), then sends its transitions to
-    ``session`` with ``observe``, ``batch`` at a time. Resumable: what was sent is recorded
-    in ``state_path`` (default: the log's path + ".tcrl-import.json") after each batch, and a
-    later call for the same session and log goes on from there (``restart`` starts over).
-    A batch whose reply was lost may be learned twice (observe's retry). ``progress(done,
-    total)`` is called after each batch. Returns {"transitions", "sent", "skipped"}."""
+    ``session`` with ``observe``, ``batch`` at a time, as rows of ``source`` (default: the
+    log's file name). The session keeps, with what it learned, how many of the source's rows
+    it holds and their digest (row_digests), in its checkpoints too: a rerun, a retried
+    batch or a server restarted from an older checkpoint goes on from what the session
+    holds, so nothing is sent twice and nothing is lost; a log whose first rows changed
+    since is refused (HistoryError). A second import of the same source while one runs is
+    refused by the server (tcrl.BadField) unless ``take_over``. With ``save`` the session is
+    checkpointed at the end, when the server has a state dir. ``progress(done, total)`` is
+    called after each batch. Returns {"transitions", "sent", "skipped", "lost", "source",
+    "held", "saved"}: skipped is the rows an earlier run had brought, lost the rows sent again
+    because the session lost them (a restart from an older checkpoint), held the rows the
+    session holds at the end, saved the checkpoint's path (None without a state dir, or
+    without ``save``)."""
+    from .errors import BadField, Unavailable
     transitions = read_transitions(csv_path, map_path)
-    state_path = state_path or csv_path + ".tcrl-import.json"
-    stat = os.stat(csv_path)
-    identity = {"session": session.id, "log": os.path.abspath(csv_path), "size": stat.st_size, "mtime": stat.st_mtime}
-    done = 0
-    if not restart and os.path.exists(state_path):
-        with open(state_path) as f:
-            saved = json.load(f)
-        if {k: saved.get(k) for k in identity} == identity:
-            done = int(saved.get("sent", 0))
-    skipped = done
-    for start in range(done, len(transitions), batch):
-        chunk = transitions[start:start + batch]
-        session.observe([{k: v for k, v in t.items() if k != "line"} for t in chunk])
-        done = start + len(chunk)
-        with open(state_path + ".tmp", "w") as f:
-            json.dump({**identity, "sent": done, "time": time.time()}, f)
-        os.replace(state_path + ".tmp", state_path)
+    source = source or os.path.basename(csv_path)
+    digests = row_digests(transitions)
+    run = secrets.token_hex(8)
+    done = skipped = _resume_point(held_rows(session, source), digests, source, csv_path)
+    resyncs = lost = 0
+    while done < len(transitions):
+        chunk = transitions[done:done + batch]
+        batch_source = {"name": source, "first": done, "digests": digests[done + 1:done + 1 + len(chunk)],
+                        "import": run, "take_over": take_over}
+        try:
+            session.observe([{k: v for k, v in t.items() if k != "line"} for t in chunk], source=batch_source)
+        except BadField as e:
+            # The session holds another count of the source's rows than this run sent (a server
+            # restarted from an older checkpoint): go on from what it holds.
+            if "send from row" not in e.message or resyncs >= 10:
+                raise
+            resyncs += 1
+            held_now = _resume_point(held_rows(session, source), digests, source, csv_path)
+            lost += max(0, done - held_now)
+            done = held_now
+            continue
+        done += len(chunk)
         if progress is not None:
             progress(done, len(transitions))
-    return {"transitions": len(transitions), "sent": done - skipped, "skipped": skipped}
+    held = held_rows(session, source)
+    if held["rows"] != len(transitions) or held["digest"] != digests[-1]:
+        raise HistoryError(f"{csv_path}: after the import the session holds {held['rows']} of the log's "
+                           f"{len(transitions)} rows: run the import again to go on")
+    saved = None
+    if save:
+        try:
+            saved = session.save()["path"]
+        except Unavailable as e:
+            if "state-dir" not in e.message and "state dir" not in e.message:
+                raise
+    return {"transitions": len(transitions), "sent": len(transitions) - skipped, "skipped": skipped, "lost": lost,
+            "source": source, "held": held["rows"], "saved": saved}

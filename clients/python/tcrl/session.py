@@ -276,12 +276,17 @@ class Session:
                          fallback=reply.get("fallback") is True, guarded=reply.get("guarded") is True,
                          evaluation=reply.get("evaluation") if isinstance(reply.get("evaluation"), dict) else None)
 
-    def observe(self, transitions):
+    def observe(self, transitions, source=None):
         """Learns explicit transitions, as if stepped. ``transitions`` is one map or a list
         of maps with ``obs``, ``action``, ``reward``, ``next_obs`` and optionally
         ``terminated`` and ``truncated``. Returns how many were learned. More than fit the
         server's ``max_batch`` and ``max_message_bytes`` go in several requests; a request
-        that times out may have been applied, so a retried observe can learn a batch twice.
+        that times out may have been applied, so a retried observe can learn a batch twice,
+        unless the transitions are rows of a ``source``: a map with ``name``, ``first`` (the
+        first one's row), ``digests`` (after each row, as tcrl.history.row_digests gives
+        them), ``import`` (this import run's id) and optionally ``take_over``. The session
+        then keeps how many of the source's rows it holds and answers a repeat of its last
+        batch without learning it (tcrl.history uses this).
         """
         if isinstance(transitions, dict):
             transitions = [transitions]
@@ -296,8 +301,15 @@ class Session:
                             "reward": t["reward"], "terminated": bool(t.get("terminated", False)),
                             "truncated": bool(t.get("truncated", False))})
         observed = 0
+        first = 0
         for chunk in _chunks(encoded, self._items_per_request(encoded[0]) if encoded else 1):
-            observed += wire.reply_field(self._request("observe", transitions=chunk), "observe", "observed", int)
+            fields = {"transitions": chunk}
+            if source is not None:
+                fields["source"] = {"name": source["name"], "first": source["first"] + first,
+                                    "digest": source["digests"][first + len(chunk) - 1],
+                                    "import": source.get("import", ""), "take_over": bool(source.get("take_over"))}
+            observed += wire.reply_field(self._request("observe", **fields), "observe", "observed", int)
+            first += len(chunk)
         return observed
 
     def _items_per_request(self, encoded_item):

@@ -18,11 +18,70 @@ using proto::Array;
 using proto::Map;
 using proto::Value;
 
+// An import run that sent a source's last batch this recently still holds it.
+constexpr double kSourceLeaseSeconds = 30.0;
 // A raw reward may be as large as a raw signal; after reward_scale it must be within the core's bound.
 constexpr double kMaxRawReward = agents::kMaxRawSignal;
 // The most episodes an evaluation round may have.
 constexpr std::int64_t kMaxEvaluationRound = 1000;
 static_assert(agents::kMaxCoreSignal == proto::kMaxMagnitude, "the wire's bound on learning signals is the core's");
+
+// observe's source field: {name, first, digest, import, take_over}.
+SourceBatch source_batch(const Value& v) {
+  if (v.get_if<Map>() == nullptr) throw proto::ProtocolError(proto::code::kBadField, "source must be a map");
+  SourceBatch batch;
+  batch.name = proto::string_field(v, "name", 256);
+  if (batch.name.empty()) throw proto::ProtocolError(proto::code::kBadField, "source.name must not be empty");
+  batch.first = proto::integer_field(v, "first", 0, INT64_MAX);
+  batch.digest = proto::string_field(v, "digest", 128);
+  batch.import_id = proto::optional_string(v, "import", 64).value_or("");
+  batch.take_over = proto::bool_field(v, "take_over", false);
+  return batch;
+}
+
+// What the session holds of a source, for a reply: {name, rows, verified_rows, digest}.
+Value source_value(const Session& session, const std::string& name) {
+  const ImportSource held = session.book().import_source(name).value_or(ImportSource{});
+  return Map{{"name", name}, {"rows", held.rows}, {"verified_rows", held.verified_rows}, {"digest", held.digest}};
+}
+
+enum class SourceVerdict { append, duplicate };
+
+// A batch of an import goes on from the rows the session holds of its source (append), or
+// is the last batch again (duplicate: a retry, or a rerun of a finished import). Anything
+// else is refused, saying where to go on from: a gap (rows lost in a restart from an older
+// checkpoint), an overlap, or a second import of the source while another runs.
+SourceVerdict check_source(const Session& session, const SourceBatch& batch, std::size_t n) {
+  const auto held = session.book().import_source(batch.name);
+  const ImportSource source = held.value_or(ImportSource{});
+  if (!held && session.book().import_sources().size() >= kMaxImportSources) {
+    throw proto::ProtocolError(proto::code::kLimit, "the session holds rows of " + std::to_string(kMaxImportSources) +
+                                                        " import sources, the most it keeps: import into another session");
+  }
+  const std::int64_t end = batch.first + static_cast<std::int64_t>(n);
+  if (source.rows > 0 && end == source.rows && source.verified_rows == source.rows && batch.digest == source.digest) {
+    return SourceVerdict::duplicate;
+  }
+  const double idle = unix_now() - source.last_at;
+  if (source.rows > 0 && !batch.import_id.empty() && batch.import_id != source.import_id && !batch.take_over &&
+      idle < kSourceLeaseSeconds) {
+    throw proto::ProtocolError(
+        proto::code::kBadField,
+        "source \"" + proto::clip(batch.name, 64) + "\" is being imported by another import (its last batch " +
+            std::to_string(static_cast<int>(idle)) + " s ago): run one import of a source at a time. A stopped "
+            "import's source is free " + std::to_string(static_cast<int>(kSourceLeaseSeconds)) +
+            " s after its last batch, or take it over (source.take_over, tcrl import --take-over)");
+  }
+  if (batch.first != source.rows) {
+    throw proto::ProtocolError(
+        proto::code::kBadField,
+        "source \"" + proto::clip(batch.name, 64) + "\": the session holds its first " + std::to_string(source.rows) +
+            " rows (" + std::to_string(source.verified_rows) + " of them digested), and this batch is rows " +
+            std::to_string(batch.first) + " to " + std::to_string(end - 1) + ": send from row " +
+            std::to_string(source.rows) + " on (stats' import_sources says what the session holds)");
+  }
+  return SourceVerdict::append;
+}
 
 OpResult run_step(OpContext& context, Request& request, bool resuming) {
   const ServerOptions& options = context.options;
@@ -82,7 +141,7 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
     if (!resuming) context.parked.park_step(request, *session);
     return std::nullopt;  // answered when the learner has taken a transition
   }
-  const std::string actor = plan.new_stream || plan.takes_over ? step.actor : std::string();
+  const std::string actor = step.actor;  // step goes to the session
   const int warnings = session->input_warnings();
   const StepOutcome outcome = session->step(std::move(step), now);
   session->book().mark_active();
@@ -97,9 +156,11 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
   }
   if (!plan.starts_episode) context.wake_learner();
   Map reply = step_reply(outcome, false);
-  // A stream the server does not have but the session learned from: it was restored from a
-  // checkpoint (or expired). The client compares with what it sent and says what was lost.
-  if (plan.new_stream) {
+  // The first step of a connection on a stream the session learned from (a restored or
+  // expired stream, or one another connection stepped first since the restart): the client
+  // compares with what it sent and says what was lost. Each connection is told once, so the
+  // stream's owner hears it even when another connection stepped it first.
+  if (outcome.first_from_connection) {
     if (const auto held = session->book().stream_steps(actor)) reply.emplace_back("stream_env_steps", *held);
   }
   // What the session just said of its inputs reaches the client that brought them.
@@ -185,7 +246,10 @@ OpResult observe(OpContext& context, Request& request) {
                                                         std::to_string(context.options.max_batch));
   }
   // All are validated before any is learned.
-  ParkedRequest parked{request.envelope(), {}, {}, 0, {}};  // validated: no body kept
+  ParkedRequest parked{request.envelope(), {}, {}, 0, {}, {}};  // validated: no body kept
+  if (const Value* source = body.find("source"); source && !source->is_null()) {
+    parked.source = source_batch(*source);
+  }
   for (std::size_t i = 0; i < list->size(); ++i) {
     const Value& t = (*list)[i];
     const std::string at = "transitions[" + std::to_string(i) + "].";
@@ -209,6 +273,15 @@ OpResult observe(OpContext& context, Request& request) {
 
 OpResult queue_transitions(OpContext& context, Session& session, ParkedRequest& parked) {
   const ServerOptions& options = context.options;
+  SourceBatch* source = parked.source ? &*parked.source : nullptr;
+  // Checked when its first row is queued, after every batch before it in the session's order.
+  if (source != nullptr && !source->checked) {
+    if (check_source(session, *source, parked.transitions.size()) == SourceVerdict::duplicate) {
+      return Map{{"observed", std::int64_t{0}}, {"duplicates", static_cast<std::int64_t>(parked.transitions.size())},
+                 {"source", source_value(session, source->name)}};
+    }
+    source->checked = true;
+  }
   // Transitions the session holds in its input warm-up take no room in the queue: ask again.
   std::size_t n = 0;
   const int warnings = session.input_warnings();
@@ -216,7 +289,14 @@ OpResult queue_transitions(OpContext& context, Session& session, ParkedRequest& 
     const std::size_t remaining = parked.transitions.size() - parked.queued;
     const std::size_t room = std::min(session.queue_room(options.max_learner_lag, remaining), remaining);
     if (room == 0) break;
-    for (std::size_t k = 0; k < room; ++k) session.learn(parked.transitions[parked.queued++]);
+    for (std::size_t k = 0; k < room; ++k) {
+      const RawTransition& t = parked.transitions[parked.queued++];
+      if (source != nullptr) {
+        session.learn_imported(t, source->name, source->import_id);
+      } else {
+        session.learn(t);
+      }
+    }
     n += room;
   }
   if (n > 0) context.wake_learner();
@@ -224,6 +304,11 @@ OpResult queue_transitions(OpContext& context, Session& session, ParkedRequest& 
   if (session.input_warnings() != warnings) parked.input_warning = session.input_warning();
   if (parked.queued < parked.transitions.size()) return std::nullopt;
   Map reply{{"observed", static_cast<std::int64_t>(parked.transitions.size())}};
+  if (source != nullptr) {
+    session.book().verify_source(source->name, source->first + static_cast<std::int64_t>(parked.transitions.size()),
+                                 source->digest);
+    reply.emplace_back("source", source_value(session, source->name));
+  }
   if (!parked.input_warning.empty()) reply.emplace_back("input_warning", parked.input_warning);
   return reply;
 }

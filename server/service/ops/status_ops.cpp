@@ -99,6 +99,14 @@ OpResult stats(OpContext& context, Request& request) {
                                    {"fallbacks", guarded.fallbacks}});
   stats.emplace_back("evaluation", evaluation_value(status.evaluation, status.kept_best));
   stats.emplace_back("pending_transitions", static_cast<std::int64_t>(status.pending));
+  if (const auto sources = session->book().import_sources(); !sources.empty()) {
+    Array listed;
+    for (const auto& [name, s] : sources) {
+      listed.emplace_back(Map{{"name", name}, {"rows", s.rows}, {"verified_rows", s.verified_rows},
+                              {"digest", s.digest}, {"import", s.import_id}, {"last_at", s.last_at}});
+    }
+    stats.emplace_back("import_sources", std::move(listed));
+  }
   add_description(stats, *session);
   if (context.access.curve()) stats.emplace_back("owner", context.access.name_of(session->info().owner));
   stats.emplace_back("inputs", inputs_value(session->input_scaler(), session->held_transitions()));

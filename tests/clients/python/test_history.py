@@ -1,7 +1,10 @@
 """tcrl import: a trend log and its map become transitions; every malformed row is named
-before anything is sent; a second run goes on from the first."""
+before anything is sent; the session keeps how many of a source's rows it holds, so a
+rerun, a retry, a concurrent import or a restart from an older checkpoint learns no row
+twice and loses none."""
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -54,12 +57,79 @@ def test_a_trend_log_becomes_transitions_and_a_second_run_goes_on_from_the_first
     session = hybrid(client)
     seen = []
     assert history.import_history(session, log, plan, batch=4, progress=lambda d, n: seen.append((d, n))) == \
-        {"transitions": 9, "sent": 9, "skipped": 0}
+        {"transitions": 9, "sent": 9, "skipped": 0, "lost": 0, "source": "trend.csv", "held": 9, "saved": None}
     assert seen == [(4, 9), (8, 9), (9, 9)]
     assert session.stats()["env_steps"] == 9
-    assert history.import_history(session, log, plan) == {"transitions": 9, "sent": 0, "skipped": 9}
+    assert history.import_history(session, log, plan)["skipped"] == 9
     assert session.stats()["env_steps"] == 9  # nothing learned twice
-    assert history.import_history(session, log, plan, restart=True)["sent"] == 9
+    assert history.import_history(session, log, plan, source="trend-again")["sent"] == 9  # another name: new data
+    held = {s["name"]: s for s in session.stats()["import_sources"]}
+    assert held["trend.csv"]["rows"] == held["trend-again"]["rows"] == 9
+
+
+def test_a_batch_sent_again_is_not_learned_twice(client, tmp_path):
+    """An importer killed after a batch reached the server, before it heard so, sends it again."""
+    log, plan = write(tmp_path, ROWS)
+    transitions = [{k: v for k, v in t.items() if k != "line"} for t in history.read_transitions(log, plan)]
+    digests = history.row_digests(transitions)
+    session = hybrid(client)
+    batch = {"name": "trend.csv", "first": 0, "digests": digests[1:5], "import": "run-1"}
+    assert session.observe(transitions[:4], source=batch) == 4
+    assert session.observe(transitions[:4], source={**batch, "import": "run-2", "take_over": True}) == 0
+    assert session.stats()["env_steps"] == 4
+    # A rerun goes on from row 4.
+    assert history.import_history(session, log, plan, take_over=True)["skipped"] == 4
+    assert session.stats()["env_steps"] == 9
+
+
+def test_a_changed_log_is_refused_and_nothing_is_sent_again(client, tmp_path):
+    log, plan = write(tmp_path, ROWS)
+    session = hybrid(client)
+    history.import_history(session, log, plan)
+    fixed = list(ROWS)
+    fixed[3] = (2700, 23.1, 0.2, 1.0, 0.0, 0.3)  # a row corrected after the import
+    log, plan = write(tmp_path, fixed)
+    with pytest.raises(history.HistoryError, match="cannot unlearn"):
+        history.import_history(session, log, plan)
+    assert session.stats()["env_steps"] == 9
+
+
+def test_a_second_import_of_a_source_while_one_runs_is_refused(client, tmp_path):
+    log, plan = write(tmp_path, ROWS)
+    transitions = [{k: v for k, v in t.items() if k != "line"} for t in history.read_transitions(log, plan)]
+    digests = history.row_digests(transitions)
+    session = hybrid(client)
+    session.observe(transitions[:4], source={"name": "trend.csv", "first": 0, "digests": digests[1:5], "import": "run-1"})
+    with pytest.raises(tcrl.BadField, match="being imported by another import"):
+        history.import_history(session, log, plan)
+    assert session.stats()["env_steps"] == 4
+
+
+def test_a_server_restarted_from_an_older_checkpoint_gets_the_rows_it_lost(start_server, tmp_path):
+    state = tmp_path / "state"
+    endpoint = start_server("--state-dir", str(state))
+    log, plan = write(tmp_path, ROWS)
+    transitions = [{k: v for k, v in t.items() if k != "line"} for t in history.read_transitions(log, plan)]
+    digests = history.row_digests(transitions)
+    with tcrl.Client(endpoint) as client:
+        session = hybrid(client)
+        source = {"name": "trend.csv", "import": "run-1"}
+        session.observe(transitions[:4], source={**source, "first": 0, "digests": digests[1:5]})
+        session.save()
+        older = tmp_path / "older"
+        shutil.copytree(state, older)  # what a kill -9 now leaves
+        session.observe(transitions[4:8], source={**source, "first": 4, "digests": digests[5:9]})
+        session_id = session.id
+    endpoint = start_server("--state-dir", str(older))
+    with tcrl.Client(endpoint) as client:
+        session = client.session(session_id)
+        assert history.held_rows(session, "trend.csv")["rows"] == 4
+        # The importer that was sending goes on at row 8; the session says where to go on from.
+        with pytest.raises(tcrl.BadField, match="send from row 4"):
+            session.observe(transitions[8:], source={**source, "first": 8, "digests": digests[9:10]})
+        result = history.import_history(session, log, plan, take_over=True)
+        assert result["skipped"] == 4 and result["held"] == 9 and result["saved"]
+        assert session.stats()["env_steps"] == 9
 
 
 def test_a_gap_in_the_log_ends_the_episode_before_it(tmp_path):
@@ -107,8 +177,10 @@ def test_the_command_line_imports_with_a_progress_line(endpoint, tmp_path):
         done = subprocess.run([sys.executable, "-m", "tcrl", "--endpoint", endpoint, "import", session.id, log,
                                "--map", plan], capture_output=True, text=True, env=env)
         assert done.returncode == 0, done.stderr
-        assert json.loads(done.stdout) == {"session": session.id, "transitions": 9, "sent": 9, "skipped": 0}
+        assert json.loads(done.stdout) == {"session": session.id, "transitions": 9, "sent": 9, "skipped": 0, "lost": 0,
+                                           "source": "trend.csv", "held": 9, "saved": None}
         assert "imported 9/9 transitions" in done.stderr
+        assert "the session holds all 9 rows of source 'trend.csv'" in done.stderr and "no state dir" in done.stderr
         bad = subprocess.run([sys.executable, "-m", "tcrl", "--endpoint", endpoint, "import", session.id, log,
                               "--map", log], capture_output=True, text=True, env=env)
         assert bad.returncode == 1 and "not valid TOML" in bad.stderr
