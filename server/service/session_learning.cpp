@@ -20,6 +20,8 @@ constexpr double kLongStepFlops = 2e8;
 constexpr std::chrono::milliseconds kShortStep{2};
 // Weight of the newest step's time in the moving average.
 constexpr double kStepTimeWeight = 0.2;
+// A turn publishes the acting nets every this many gradient steps, and at its end.
+constexpr std::int64_t kPublishEverySteps = 16;
 
 }  // namespace
 
@@ -173,6 +175,8 @@ SessionLearning::Turn SessionLearning::learn_pending(std::chrono::microseconds b
       agent.train_step();
       ++turn.steps;
       time_step(std::chrono::duration<double>(Clock::now() - started).count());
+      // The actors act with a policy at most this many steps old, however long the turn.
+      if (turn.steps % kPublishEverySteps == 0) publish_locked(true);
     }
     if (stopped_early || (turn.steps > 0 && Clock::now() >= deadline)) break;
     agents::ScaledTransition t;
@@ -187,7 +191,7 @@ SessionLearning::Turn SessionLearning::learn_pending(std::chrono::microseconds b
     if (wake_waiter && room_listener_) room_listener_();
     core_.observe(t);
   }
-  publish_locked(turn.steps > 0);
+  publish_locked(turn.steps % kPublishEverySteps != 0);  // unless the last step published
   bool wake_waiter = false;
   {
     std::lock_guard queue_lock(queue_mutex_);
