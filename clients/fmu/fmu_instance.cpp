@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "clients/fmu/fmu_call_watch.h"
+
 namespace tcrl::fmu {
 namespace {
 
@@ -43,6 +45,7 @@ FmuInstance::FmuInstance(const FmuLibrary& library, const ModelDescription& desc
     : f_(library.functions()), where_(where), sink_(std::move(sink)) {
   callbacks_ = {&log_message, &allocate_memory, &free_memory, nullptr, this};
   const std::string resource_uri = "file://" + resources;
+  const WatchedCall watched("fmi2Instantiate");
   component_ = f_.instantiate(description.model_identifier.c_str(), fmi2CoSimulation, description.guid.c_str(),
                               resource_uri.c_str(), &callbacks_, fmi2False, fmi2False);
   if (component_ == nullptr) {
@@ -60,13 +63,17 @@ FmuInstance::~FmuInstance() {
 bool FmuInstance::keep_state() {
   if (f_.get_fmu_state == nullptr || f_.set_fmu_state == nullptr || f_.free_fmu_state == nullptr) return false;
   fmi2FMUstate state = nullptr;
+  const WatchedCall watched("fmi2GetFMUstate");
   if (f_.get_fmu_state(component_, &state) != fmi2OK || state == nullptr) return false;
   if (kept_state_ != nullptr) f_.free_fmu_state(component_, &kept_state_);
   kept_state_ = state;
   return true;
 }
 
-void FmuInstance::restore_kept_state() { check(f_.set_fmu_state(component_, kept_state_), "fmi2SetFMUstate"); }
+void FmuInstance::restore_kept_state() {
+  const WatchedCall watched("fmi2SetFMUstate");
+  check(f_.set_fmu_state(component_, kept_state_), "fmi2SetFMUstate");
+}
 
 void FmuInstance::log(fmi2Status status, const std::string& category, const std::string& message) {
   std::string line = "[";  // appended piece by piece: GCC 12 warns falsely (-Wrestrict) on a + chain here
@@ -94,20 +101,30 @@ void FmuInstance::check(fmi2Status status, const char* call) {
 }
 
 void FmuInstance::setup_experiment(double start_time, std::optional<double> stop_time) {
+  const WatchedCall watched("fmi2SetupExperiment");
   check(f_.setup_experiment(component_, fmi2False, 0.0, start_time, stop_time ? fmi2True : fmi2False,
                             stop_time.value_or(0.0)),
         "fmi2SetupExperiment");
 }
 void FmuInstance::enter_initialization_mode() {
+  const WatchedCall watched("fmi2EnterInitializationMode");
   check(f_.enter_initialization_mode(component_), "fmi2EnterInitializationMode");
 }
 void FmuInstance::exit_initialization_mode() {
+  const WatchedCall watched("fmi2ExitInitializationMode");
   check(f_.exit_initialization_mode(component_), "fmi2ExitInitializationMode");
 }
-void FmuInstance::reset() { check(f_.reset(component_), "fmi2Reset"); }
-void FmuInstance::terminate() { check(f_.terminate(component_), "fmi2Terminate"); }
+void FmuInstance::reset() {
+  const WatchedCall watched("fmi2Reset");
+  check(f_.reset(component_), "fmi2Reset");
+}
+void FmuInstance::terminate() {
+  const WatchedCall watched("fmi2Terminate");
+  check(f_.terminate(component_), "fmi2Terminate");
+}
 
 double FmuInstance::get(const ScalarVariable& v) {
+  const WatchedCall watched("fmi2Get*");
   const fmi2ValueReference vr = v.value_reference;
   switch (v.type) {
     case VariableType::real: {
@@ -145,11 +162,13 @@ void FmuInstance::get(const std::vector<const ScalarVariable*>& variables, std::
   }
   if (refs_.empty()) return;
   reals_.resize(refs_.size());
+  const WatchedCall watched("fmi2GetReal");
   check(f_.get_real(component_, refs_.data(), refs_.size(), reals_.data()), "fmi2GetReal");
   for (std::size_t k = 0; k < refs_.size(); ++k) values[real_at_[k]] = reals_[k];
 }
 
 void FmuInstance::set(const ScalarVariable& v, double value) {
+  const WatchedCall watched("fmi2Set*");
   const fmi2ValueReference vr = v.value_reference;
   switch (v.type) {
     case VariableType::real:
@@ -172,6 +191,7 @@ void FmuInstance::set(const ScalarVariable& v, double value) {
 }
 
 fmi2Status FmuInstance::do_step(double time, double step) {
+  const WatchedCall watched("fmi2DoStep");
   const fmi2Status status = f_.do_step(component_, time, step, fmi2True);
   if (status == fmi2Fatal) fatal_ = true;
   return status;

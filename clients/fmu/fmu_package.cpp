@@ -13,11 +13,28 @@ std::string model_description_text(const FmuArchive& archive, const std::string&
   }
 }
 
+// The most a modelDescription.xml may take (a large one lists tens of thousands of variables).
+constexpr std::uint64_t kMaxDescriptionBytes = 256ull << 20;
+
 }  // namespace
 
-FmuPackage::FmuPackage(const std::filesystem::path& path)
+ModelDescription read_description(const std::filesystem::path& path) {
+  const std::string where = path.string();
+  std::string text;
+  try {
+    text = read_archive_entry(path, "modelDescription.xml", kMaxDescriptionBytes);
+  } catch (const std::runtime_error& e) {
+    if (std::string(e.what()) == where + ": no modelDescription.xml") {
+      throw std::runtime_error(where + ": the archive has no modelDescription.xml at its top level, so it is not an FMU");
+    }
+    throw;
+  }
+  return parse_model_description(text, where);
+}
+
+FmuPackage::FmuPackage(const std::filesystem::path& path, std::uint64_t max_unpacked_bytes)
     : where_(path.string()),
-      archive_(path),
+      archive_(path, max_unpacked_bytes),
       description_(parse_model_description(model_description_text(archive_, where_), where_)) {}
 
 const FmuLibrary& FmuPackage::library() {

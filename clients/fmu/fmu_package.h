@@ -13,11 +13,15 @@
 
 namespace tcrl::fmu {
 
+// The modelDescription.xml of the FMU at path, read from the archive without unpacking it
+// (--describe). Throws std::runtime_error as FmuPackage does.
+ModelDescription read_description(const std::filesystem::path& path);
+
 class FmuPackage {
  public:
   // Throws std::runtime_error with the file's name and the fault (fmu_archive.h,
   // model_description.h, fmu_library.h).
-  explicit FmuPackage(const std::filesystem::path& path);
+  explicit FmuPackage(const std::filesystem::path& path, std::uint64_t max_unpacked_bytes = kDefaultMaxUnpackedBytes);
 
   const std::string& where() const { return where_; }
   const ModelDescription& description() const { return description_; }

@@ -92,6 +92,17 @@ ModelDescription parse_model_description(const std::string& xml, const std::stri
   }
   d.model_identifier = cs.attribute("modelIdentifier").value();
   if (d.model_identifier.empty()) throw std::runtime_error(where + ": CoSimulation has no modelIdentifier");
+  // FMI 2.0: a short class name in C syntax. It names the binary to load, so a path (a "/",
+  // a "\\", "..") would load a library from outside the archive.
+  const auto c_name = [](const std::string& s) {
+    if (s.size() > 200 || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
+    return std::all_of(s.begin(), s.end(), [](char ch) { return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_'; });
+  };
+  if (!c_name(d.model_identifier)) {
+    throw std::runtime_error(where + ": CoSimulation's modelIdentifier \"" + d.model_identifier.substr(0, 64) +
+                             "\" is not a name in C syntax (letters, digits and _, as FMI 2.0 requires): it names the "
+                             "binary to load, so it may hold no path");
+  }
   d.can_get_and_set_state = cs.attribute("canGetAndSetFMUstate").as_bool(false);
   d.can_handle_variable_step = cs.attribute("canHandleVariableCommunicationStepSize").as_bool(false);
   if (const pugi::xml_node experiment = root.child("DefaultExperiment")) {

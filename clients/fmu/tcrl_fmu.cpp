@@ -1,77 +1,23 @@
 // tcrl-fmu: any FMI 2.0 co-simulation FMU as an environment process of tcrl-server, tied to
 // a session by a map file (clients/fmu/fmu_map.h, docs/FMU.md); --describe lists an FMU's
 // variables and prints a starter map; --simulate runs it with no server. An FMU that
-// crashes the process ends it with exit status 3 and a message on stderr; the server and
-// its sessions are not touched, and --session ID resumes the session.
-#include <algorithm>
-#include <csignal>
-#include <cstring>
+// crashes the process, ends it or hangs ends it with a status of its own and a message on
+// stderr (clients/fmu/fmu_process_guard.h); the server and its sessions are not touched,
+// and --session ID resumes the session.
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <unistd.h>
-#include <vector>
 
 #include "clients/env_client/env_client_main.h"
 #include "clients/fmu/fmu_describe.h"
 #include "clients/fmu/fmu_environment.h"
+#include "clients/fmu/fmu_package.h"
+#include "clients/fmu/fmu_process_guard.h"
 #include "clients/fmu/fmu_simulate.h"
 
 namespace {
 
 using namespace tcrl;
-
-constexpr int kExitFmuCrashed = 3;
-
-// What the crash handler writes: set before the FMU's code runs, so the handler only
-// calls write() and _exit(), which are safe in a signal handler.
-char crash_message[2048] = "tcrl-fmu: the FMU crashed this process\n";
-
-void set_crash_message(const std::string& fmu, const std::string& session) {
-  const std::string text = "\ntcrl-fmu: the FMU " + fmu +
-                           " crashed this process (a fatal signal inside its code); exit status 3." +
-                           (session.empty() ? std::string(" The server and its sessions are unaffected.\n")
-                                            : " The server and session " + session +
-                                                  " are unaffected: run tcrl-fmu again with --session " + session +
-                                                  " to go on learning in it.\n");
-  std::strncpy(crash_message, text.c_str(), sizeof crash_message - 1);
-}
-
-// The unpacked FMU's files, then its directories, deepest first, for the crash handler to
-// remove with unlink() and rmdir() (safe in a signal handler) where no destructor will run.
-std::vector<std::string>* unpacked_paths = nullptr;
-std::vector<const char*>* unpacked_c_paths = nullptr;
-
-void list_unpacked(const std::filesystem::path& dir) {
-  unpacked_paths = new std::vector<std::string>();  // lives to the end of the process, as the handler may need it
-  std::vector<std::string> dirs;
-  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
-    (entry.is_directory() ? dirs : *unpacked_paths).push_back(entry.path().string());
-  }
-  std::sort(dirs.begin(), dirs.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
-  dirs.push_back(dir.string());
-  unpacked_paths->insert(unpacked_paths->end(), dirs.begin(), dirs.end());
-  unpacked_c_paths = new std::vector<const char*>();
-  for (const auto& path : *unpacked_paths) unpacked_c_paths->push_back(path.c_str());
-}
-
-extern "C" void on_fatal_signal(int) {
-  const ssize_t ignored = ::write(STDERR_FILENO, crash_message, std::strlen(crash_message));
-  (void)ignored;
-  if (unpacked_c_paths != nullptr) {
-    for (const char* path : *unpacked_c_paths) {
-      if (::unlink(path) != 0) ::rmdir(path);
-    }
-  }
-  ::_exit(kExitFmuCrashed);
-}
-
-void catch_fmu_crashes() {
-  struct sigaction action {};
-  action.sa_handler = &on_fatal_signal;
-  sigemptyset(&action.sa_mask);
-  for (int signal : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) ::sigaction(signal, &action, nullptr);
-}
 
 // Prints the FMU's messages on stderr: warnings and worse, or all with --fmu-log all; at
 // most kMaxPrinted, then one line says the rest are not shown.
@@ -107,7 +53,9 @@ int main(int argc, char** argv) {
   fmu::SimulationPlan plan;
   std::string inputs, output;
   double stop_time = 0, step = 0;
+  double max_unpacked_mb = static_cast<double>(fmu::kDefaultMaxUnpackedBytes >> 20), step_timeout = 300;
   std::shared_ptr<fmu::FmuPackage> package;
+  std::unique_ptr<fmu::ProcessGuard> guard;
   clients::EnvClient client("fmu");
   client.about =
       "Runs an FMI 2.0 co-simulation FMU as an environment process of tcrl-server, tied to a\n"
@@ -118,7 +66,8 @@ int main(int argc, char** argv) {
       "  tcrl-fmu --fmu plant.fmu --map plant.toml       learn through tcrl-server";
   client.footer =
       "Exit status: 0 done, 1 a run failed (server, FMU), 2 bad flags, FMU or map, 3 the FMU\n"
-      "crashed the process (the server and its sessions are unaffected; --session resumes).";
+      "crashed the process or ended it, 4 an FMU call hung past --step-timeout (the server and its\n"
+      "sessions are unaffected; --session resumes), 130/143 Ctrl-C/SIGTERM (the unpacked FMU is removed).";
   client.add_flags = [&](CLI::App& app) {
     app.add_option("--fmu", fmu_path, "the FMU (.fmu file, FMI 2.0 co-simulation)")->required();
     app.add_option("--map", map_path, "the map file (TOML) that ties the FMU's variables to the session");
@@ -133,18 +82,25 @@ int main(int argc, char** argv) {
     app.add_option("--fmu-log", fmu_log, "which FMU messages to print on stderr")
         ->check(CLI::IsMember({"warnings", "all"}))
         ->capture_default_str();
+    app.add_option("--max-unpacked-mb", max_unpacked_mb,
+                   "the most the FMU may unpack to (a bigger archive is refused before anything is written)")
+        ->check(CLI::Range(1.0, 1e7))
+        ->capture_default_str();
+    app.add_option("--step-timeout", step_timeout,
+                   "seconds one call into the FMU (a communication step, its initialisation) may run before "
+                   "tcrl-fmu takes it for hung and ends with exit status 4; 0: wait for ever")
+        ->check(CLI::Range(0.0, 1e7))
+        ->capture_default_str();
   };
   client.prepare = [&](clients::RunOptions& options) -> std::optional<int> {
-    package = std::make_shared<fmu::FmuPackage>(fmu_path);
-    if (describe) {
-      std::cout << fmu::describe_variables(package->description()) << "\n"
-                << fmu::starter_map(package->description(), fmu_path);
+    if (describe) {  // the description only: nothing unpacked, no code loaded
+      const fmu::ModelDescription description = fmu::read_description(fmu_path);
+      std::cout << fmu::describe_variables(description) << "\n" << fmu::starter_map(description, fmu_path);
       return 0;
     }
+    package = std::make_shared<fmu::FmuPackage>(fmu_path, static_cast<std::uint64_t>(max_unpacked_mb * (1 << 20)));
     const fmu::FmuLogSink sink = stderr_sink(fmu_log == "all");
-    list_unpacked(package->unpacked_dir());
-    catch_fmu_crashes();
-    set_crash_message(fmu_path, "");
+    guard = std::make_unique<fmu::ProcessGuard>(package->unpacked_dir(), fmu_path, step_timeout);
     if (run_simulation) {
       if (output.empty()) throw std::invalid_argument("--simulate needs --output FILE.csv");
       if (!inputs.empty()) plan.inputs = inputs;
@@ -177,6 +133,10 @@ int main(int argc, char** argv) {
     options.custom_environment()->reset(options.seed);  // a map the FMU cannot start with fails here, not mid-run
     return std::nullopt;
   };
-  client.on_session = [&](const std::string& session) { set_crash_message(fmu_path, session); };
-  return clients::env_client_main(argc, argv, client);
+  client.on_session = [&](const std::string& session) {
+    if (guard) guard->set_session(session);
+  };
+  const int status = clients::env_client_main(argc, argv, client);
+  if (guard) guard->done();
+  return status;
 }

@@ -2,7 +2,12 @@
 """End-to-end check of tcrl-fmu: --describe and --simulate without a server; bad flags,
 FMUs and maps refused with exit status 2 and the file named; the cooling FMU learning
 through tcrl-server; an FMU that crashes the process ends the client with exit status 3
-and a message, while the server keeps serving and the session resumes with --session.
+and a message, while the server keeps serving and the session resumes with --session; an
+FMU that overflows its stack or calls exit() ends it with status 3, one that hangs with
+status 4 after --step-timeout, and Ctrl-C or SIGTERM with the signal, each with a message
+and no unpacked FMU left behind; an archive that unpacks past --max-unpacked-mb is refused
+before anything is written (--describe unpacks nothing), and so is a modelIdentifier that
+is a path.
 
 Usage: check_fmu_client.py BIN_DIR COOLING_FMU COOLING_MAP FAULTY_SO
 """
@@ -12,6 +17,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 import zipfile
 
 FAULTY_DESCRIPTION = """<?xml version="1.0"?>
@@ -109,6 +115,59 @@ def main():
         with open(healthy_map, "w") as f:
             f.write(faulty_map(0, 0))
 
+        # Misbehaving FMUs, and a stop from outside: a status of their own, a message, nothing left in TMPDIR.
+        unpack_dir = os.path.join(tmp, "unpacked")
+        os.mkdir(unpack_dir)
+        quiet_env = {**os.environ, "TMPDIR": unpack_dir}
+        simulated_csv = os.path.join(tmp, "faulty.csv")
+        for fault, status, message, extra in [(5, 3, "crashed this process", []),
+                                              (6, 3, "ended the process itself", []),
+                                              (7, 4, "fmi2DoStep has run for more than 1 s", ["--step-timeout", "1"])]:
+            ended = run("--fmu", faulty, "--simulate", "--output", simulated_csv, *extra,
+                        env={**quiet_env, "TCRL_FAULTY_FAULT": str(fault)}, timeout=60)
+            check(f"an FMU that {['overflows its stack', 'calls exit(0)', 'hangs'][fault - 5]} ends tcrl-fmu with "
+                  f"status {status} and says so, leaving nothing unpacked",
+                  ended.returncode == status and message in ended.stderr and os.listdir(unpack_dir) == [],
+                  f"status {ended.returncode}, left {os.listdir(unpack_dir)}: {ended.stderr[-400:]}")
+        for stop in (signal.SIGINT, signal.SIGTERM):
+            running = subprocess.Popen([fmu, "--fmu", faulty, "--simulate", "--output", simulated_csv,
+                                        "--step-timeout", "0"], env={**quiet_env, "TCRL_FAULTY_FAULT": "7"},
+                                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            deadline = time.monotonic() + 30
+            while not os.listdir(unpack_dir) and time.monotonic() < deadline:
+                time.sleep(0.01)
+            time.sleep(0.2)  # into the hung step
+            running.send_signal(stop)
+            _, err = running.communicate(timeout=30)
+            check(f"{stop.name} stops tcrl-fmu, which says so and removes the unpacked FMU",
+                  running.returncode == -stop and os.listdir(unpack_dir) == [] and stop.name in err,
+                  f"status {running.returncode}, left {os.listdir(unpack_dir)}: {err[-300:]}")
+
+        # Archives that must not be unpacked, or loaded.
+        bomb = os.path.join(tmp, "bomb.fmu")
+        with zipfile.ZipFile(bomb, "w", compression=zipfile.ZIP_DEFLATED) as z:
+            z.writestr("modelDescription.xml", FAULTY_DESCRIPTION)
+            z.write(faulty_so, "binaries/linux64/faulty.so")
+            z.writestr("resources/zeros.bin", bytes(64 << 20))  # 64 MB of zeros in a few KB
+        check("the bomb is small", os.path.getsize(bomb) < (1 << 20), str(os.path.getsize(bomb)))
+        refused = run("--fmu", bomb, "--simulate", "--output", simulated_csv, "--max-unpacked-mb", "16", env=quiet_env)
+        check("an FMU that would unpack past --max-unpacked-mb is refused before anything is written",
+              refused.returncode == 2 and "more than the 16 MB allowed" in refused.stderr and os.listdir(unpack_dir) == [],
+              refused.stderr[-300:])
+        described = run("--fmu", bomb, "--describe", "--max-unpacked-mb", "16", env=quiet_env)
+        check("--describe reads modelDescription.xml alone, unpacking nothing",
+              described.returncode == 0 and "fault_step" in described.stdout and os.listdir(unpack_dir) == [],
+              described.stderr[-300:])
+        outside = os.path.join(tmp, "outside.fmu")
+        with zipfile.ZipFile(outside, "w") as z:
+            z.writestr("modelDescription.xml", FAULTY_DESCRIPTION.replace('modelIdentifier="faulty"',
+                                                                          'modelIdentifier="../../evil"'))
+            z.write(faulty_so, "binaries/linux64/faulty.so")
+        refused = run("--fmu", outside, "--simulate", "--output", simulated_csv)
+        check("a modelIdentifier that is a path is refused, naming it",
+              refused.returncode == 2 and "../../evil" in refused.stderr and "C syntax" in refused.stderr,
+              refused.stderr[-300:])
+
         with tempfile.TemporaryDirectory() as state_dir:
             server = subprocess.Popen([f"{bin_dir}/tcrl-server", "--endpoint", "tcp://127.0.0.1:*", "--state-dir",
                                        state_dir, "--log-level", "warn"], stdout=subprocess.PIPE, text=True)
@@ -122,8 +181,6 @@ def main():
                       and summary.get("updates", 0) > 0 and set(summary.get("eval_totals", {})) == {"energy", "cost", "violation"},
                       learned.stderr[-800:])
 
-                unpack_dir = os.path.join(tmp, "unpacked")
-                os.mkdir(unpack_dir)
                 baseline = run("--fmu", cooling_fmu, "--map", cooling_map, "--baseline", "--seed", "4",
                                "--eval-episodes", "1", "--json", "--quiet")
                 plant = subprocess.run([f"{bin_dir}/tcrl-cooling", "--baseline", "--seed", "4", "--eval-episodes", "1",

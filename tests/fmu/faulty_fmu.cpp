@@ -1,10 +1,14 @@
 // A small FMI 2.0 co-simulation FMU for tcrl-fmu's tests, which fails on request: y
 // integrates the input u (dy/dt = u); the parameter fault chooses what step fault_step
 // does (0 nothing, 1 fmi2Discard, 2 fmi2Error, 3 crash the process, 4 end the simulation:
-// fmi2Discard with fmi2Terminated), each announced through the logger first. It can get and
+// fmi2Discard with fmi2Terminated, 5 overflow the stack, 6 call exit(0), 7 never return),
+// each announced through the logger first; the environment variable TCRL_FAULTY_FAULT sets
+// fault (at step 3) for runs that set no parameters. It can get and
 // set its state, and the output inits counts the initialisations of the process. Built three
 // ways: as is; with TCRL_FAULTY_NULL_INSTANCE (fmi2Instantiate returns null); with
 // TCRL_FAULTY_NO_DO_STEP (no fmi2DoStep symbol).
+#include <unistd.h>
+
 #include <csignal>
 #include <cstdlib>
 #include <new>
@@ -33,6 +37,15 @@ void log(Component* c, fmi2Status status, const char* message) {
   c->callbacks.logger(c->callbacks.componentEnvironment, "faulty", status, "test", "%s (step %d)", message, c->steps);
 }
 
+// Recursion far deeper than any stack: a stack overflow (its frames are kept from being
+// optimised away).
+__attribute__((noinline)) double recurse(Component* c, double depth) {
+  volatile char frame[1024];
+  frame[0] = static_cast<char>(depth);
+  if (depth > 1e15) return c->y;
+  return recurse(c, depth + 1) + frame[0];
+}
+
 fmi2Status unsupported(fmi2Component c) {
   log(as_component(c), fmi2Error, "not supported");
   return fmi2Error;
@@ -52,7 +65,13 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type, fmi2String,
 #else
   (void)name;
   auto* c = new (std::nothrow) Component{};
-  if (c != nullptr) c->callbacks = *callbacks;
+  if (c == nullptr) return nullptr;
+  c->callbacks = *callbacks;
+  // For runs that set no parameters (tcrl-fmu --simulate): the fault comes at step 3.
+  if (const char* fault = std::getenv("TCRL_FAULTY_FAULT")) {
+    c->fault = std::atoi(fault);
+    c->fault_step = 3;
+  }
   return c;
 #endif
 }
@@ -133,6 +152,9 @@ FMI2_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real, fmi2Real step, fmi2
       case 2: log(comp, fmi2Error, "a table lookup went out of range"); return fmi2Error;
       case 3: log(comp, fmi2Error, "about to crash"); std::raise(SIGSEGV); break;
       case 4: log(comp, fmi2OK, "the model ends its simulation"); comp->terminated = true; comp->y += comp->u * step; return fmi2Discard;
+      case 5: log(comp, fmi2Error, "about to recurse for ever"); return recurse(comp, 1.0) > 0 ? fmi2OK : fmi2Error;
+      case 6: log(comp, fmi2Error, "about to exit"); std::exit(0);
+      case 7: log(comp, fmi2Error, "about to hang"); for (;;) ::pause();
       default: break;
     }
   }
