@@ -15,7 +15,7 @@ RUN rm -rf build && scripts/build.sh -DTCRL_NATIVE=OFF -DTCRL_BUILD_TESTS=OFF
 FROM debian:bookworm-slim
 RUN apt-get update -qq \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-      libstdc++6 libzmq5 libspdlog1.10 zlib1g libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 \
+      libstdc++6 libzmq5 libspdlog1.10 zlib1g libprometheus-cpp-core1.0 \
       libzip4 libpugixml1v5 libmuparser2v5 libtomlplusplus3 python3 python3-zmq python3-msgpack python3-numpy python3-onnx \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=build /src/build/bin/ /usr/local/bin/

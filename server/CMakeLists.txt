@@ -61,9 +61,10 @@ add_library(tcrl_service
   service/client_keys.cpp
   service/zap_authenticator.cpp
   service/metrics.cpp
+  service/metrics_http.cpp
   service/log_format.cpp
   service/server.cpp)
-target_link_libraries(tcrl_service PUBLIC tcrl_agents tcrl_proto tcrl_curve cppzmq spdlog::spdlog prometheus-cpp::pull
+target_link_libraries(tcrl_service PUBLIC tcrl_agents tcrl_proto tcrl_curve cppzmq spdlog::spdlog prometheus-cpp::core
                       PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)
 # The one place the server's version comes from: the project's.
 target_compile_definitions(tcrl_service PUBLIC TCRL_VERSION="${PROJECT_VERSION}")

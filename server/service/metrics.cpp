@@ -7,6 +7,7 @@
 
 #include <prometheus/collectable.h>
 #include <prometheus/metric_family.h>
+#include <prometheus/text_serializer.h>
 
 namespace tcrl::service {
 namespace {
@@ -47,7 +48,7 @@ std::pair<double, double> process_memory_bytes() {
 // The per-session and server-wide gauges, read from the registry at each scrape.
 class SessionCollector : public prometheus::Collectable {
  public:
-  explicit SessionCollector(const SessionRegistry& registry) : registry_(registry) {}
+  SessionCollector(const SessionRegistry& registry, bool per_session) : registry_(registry), per_session_(per_session) {}
 
   std::vector<MetricFamily> Collect() const override {
     FamilyBuilder sessions("tcrl_sessions", "Sessions open on the server", MetricType::Gauge);
@@ -99,6 +100,10 @@ class SessionCollector : public prometheus::Collectable {
     double total_streams = 0;
     const auto now = std::chrono::system_clock::now();
     for (const auto& session : open) {
+      if (!per_session_) {
+        total_streams += static_cast<double>(session->streams().size());
+        continue;
+      }
       const SessionInfo& info = session->info();
       const std::vector<ClientMetric::Label> labels = {{"session", info.id}, {"algo", info.spec.algo}, {"name", info.name}};
       const SessionStatus status = session->status();
@@ -139,25 +144,19 @@ class SessionCollector : public prometheus::Collectable {
                              &evaluation_rounds, &evaluation_last, &kept_best, &last_return, &mean_return,
                              &td_loss, &tc_loss, &target_updates, &skipped, &replay, &learning, &lag, &checkpoint_age,
                              &resident, &virtual_memory}) {
-      families.push_back(std::move(f->family));
+      if (!f->family.metric.empty()) families.push_back(std::move(f->family));  // a family with no series says nothing
     }
     return families;
   }
 
  private:
   const SessionRegistry& registry_;
+  const bool per_session_;
 };
 
 }  // namespace
 
-namespace {
-
-constexpr int kMetricsWorkers = 8;
-constexpr int kMetricsRequestTimeoutMs = 2000;
-
-}  // namespace
-
-Metrics::Metrics(const std::string& bind_address, const SessionRegistry& registry)
+Metrics::Metrics(const std::string& bind_address, const SessionRegistry& registry, bool per_session, std::string token)
     : host_(bind_address.substr(0, bind_address.rfind(':'))),
       requests_(std::make_shared<prometheus::Registry>()),
       requests_total_(prometheus::BuildCounter()
@@ -178,27 +177,27 @@ Metrics::Metrics(const std::string& bind_address, const SessionRegistry& registr
                                  .Help("Replies not sent, by reason (unread: the client was not reading, or gone; "
                                        "connection_changed: the routing id had passed to another connection)")
                                  .Register(*requests_)),
-      sessions_(std::make_shared<SessionCollector>(registry)) {
+      sessions_(std::make_shared<SessionCollector>(registry, per_session)) {
+  auto body = [this](std::size_t refused_connections) {
+    std::vector<prometheus::MetricFamily> families = requests_->Collect();
+    for (auto& family : sessions_->Collect()) families.push_back(std::move(family));
+    FamilyBuilder refused("tcrl_metrics_connections_closed_total",
+                          "Connections to this endpoint closed to make room: their address, or all, held too many",
+                          MetricType::Counter);
+    refused.add(static_cast<double>(refused_connections));
+    families.push_back(std::move(refused.family));
+    return prometheus::TextSerializer().Serialize(families);
+  };
   try {
-    // Each civetweb worker serves one connection at a time and waits for a slow or idle one
-    // up to request_timeout_ms: several workers and a short wait keep a few such connections
-    // from blinding the endpoint. A scrape takes milliseconds.
-    exposer_ = std::make_unique<prometheus::Exposer>(std::vector<std::string>{
-        "listening_ports", bind_address, "num_threads", std::to_string(kMetricsWorkers), "request_timeout_ms",
-        std::to_string(kMetricsRequestTimeoutMs)});
+    http_ = std::make_unique<MetricsHttp>(bind_address, std::move(body), std::move(token));
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot serve metrics on " + bind_address + ": " + e.what());
   }
-  exposer_->RegisterCollectable(requests_);
-  exposer_->RegisterCollectable(sessions_);
 }
 
-Metrics::~Metrics() { exposer_.reset(); }
+Metrics::~Metrics() { http_.reset(); }
 
-std::string Metrics::url() const {
-  const auto ports = exposer_->GetListeningPorts();
-  return "http://" + host_ + ":" + (ports.empty() ? std::string("?") : std::to_string(ports.front())) + "/metrics";
-}
+std::string Metrics::url() const { return "http://" + host_ + ":" + std::to_string(http_->port()) + "/metrics"; }
 
 void Metrics::count_request(const std::string& op, const std::string& code, double seconds) {
   auto counter = counters_.find({op, code});

@@ -1,6 +1,7 @@
-// tcrl-server's Prometheus metrics, served at http://HOST:PORT/metrics (--metrics-endpoint):
-// requests by op and code with their handling time, sessions and actor streams, each
-// session's learning (label session, with algo and name), and the process's memory.
+// tcrl-server's Prometheus metrics, served at http://HOST:PORT/metrics (--metrics-endpoint,
+// service/metrics_http.h): requests by op and code with their handling time, sessions and
+// actor streams, each session's learning (label session, with algo and name; left out with
+// per_session off), and the process's memory.
 // Session values are read at each scrape from what the sessions publish, never waiting for
 // a learner's turn; request counts are updated by the network thread.
 #pragma once
@@ -11,20 +12,22 @@
 #include <utility>
 
 #include <prometheus/counter.h>
-#include <prometheus/exposer.h>
 #include <prometheus/family.h>
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
 
+#include "service/metrics_http.h"
 #include "service/session_registry.h"
 
 namespace tcrl::service {
 
 class Metrics {
  public:
-  // Serves /metrics at bind_address (HOST:PORT; port 0 picks a free one). Throws
-  // std::runtime_error when it cannot listen there.
-  Metrics(const std::string& bind_address, const SessionRegistry& registry);
+  // Serves /metrics at bind_address (HOST:PORT; port 0 picks a free one); with token, only
+  // to requests that bring it (Authorization: Bearer). Throws std::runtime_error when it
+  // cannot listen there.
+  Metrics(const std::string& bind_address, const SessionRegistry& registry, bool per_session = true,
+          std::string token = {});
   ~Metrics();
   Metrics(const Metrics&) = delete;
   Metrics& operator=(const Metrics&) = delete;
@@ -53,7 +56,7 @@ class Metrics {
   std::map<std::pair<std::string, std::string>, prometheus::Counter*> counters_;
   std::map<std::string, prometheus::Histogram*> histograms_;
   std::shared_ptr<prometheus::Collectable> sessions_;
-  std::unique_ptr<prometheus::Exposer> exposer_;  // last: stops serving before the rest goes
+  std::unique_ptr<MetricsHttp> http_;  // last: stops serving before the rest goes
 };
 
 }  // namespace tcrl::service

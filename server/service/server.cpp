@@ -1,5 +1,8 @@
 #include "service/server.h"
 
+#include <filesystem>
+#include <fstream>
+
 #include <spdlog/spdlog.h>
 
 #include "service/checkpoint.h"
@@ -13,6 +16,22 @@ proto::CurveCertificate server_certificate(const ServerOptions& options) {
   }
   if (options.curve_secret_key_file.empty()) return {};
   return proto::read_certificate(options.curve_secret_key_file, true);
+}
+
+// The bearer token in path's first line; none without a path. Throws std::runtime_error
+// when the file is not a small regular file, or its first line is empty.
+std::string metrics_token(const std::string& path) {
+  if (path.empty()) return {};
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error) || std::filesystem::file_size(path, error) > 4096) {
+    throw std::runtime_error("--metrics-token-file " + path + " must be a regular file of at most 4 KiB");
+  }
+  std::ifstream in(path);
+  std::string token;
+  std::getline(in, token);
+  while (!token.empty() && (token.back() == '\r' || token.back() == ' ' || token.back() == '\t')) token.pop_back();
+  if (token.empty()) throw std::runtime_error("--metrics-token-file " + path + ": its first line (the token) is empty");
+  return token;
 }
 
 std::unique_ptr<ClientKeys> load_client_keys(const ServerOptions& options) {
@@ -30,8 +49,10 @@ Server::Server(ServerOptions options)
       keys_(load_client_keys(options_)),
       zap_(keys_ ? std::make_unique<ZapAuthenticator>(context_, *keys_) : nullptr),
       registry_(options_, [this] { mailbox_.wake(); }),
-      metrics_(options_.metrics_endpoint.empty() ? nullptr
-                                                 : std::make_unique<Metrics>(options_.metrics_endpoint, registry_)),
+      metrics_(options_.metrics_endpoint.empty()
+                   ? nullptr
+                   : std::make_unique<Metrics>(options_.metrics_endpoint, registry_, options_.metrics_per_session,
+                                               metrics_token(options_.metrics_token_file))),
       learner_(options_.sync_learner
                    ? nullptr
                    : std::make_unique<Learner>(registry_, options_.learner_threads,

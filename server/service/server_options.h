@@ -27,6 +27,8 @@ struct ServerOptions {
   std::string curve_secret_key_file;        // the server's NAME.key_secret
   std::string authorized_keys_dir;          // the clients' NAME.key certificates
   std::string metrics_endpoint;             // HOST:PORT serving Prometheus /metrics; empty = none
+  std::string metrics_token_file;           // a file whose first line is the bearer token /metrics wants; empty = none
+  bool metrics_per_session = true;          // each session's series (labels session, algo, name); off: totals only
 };
 
 }  // namespace tcrl::service

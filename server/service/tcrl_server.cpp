@@ -66,6 +66,14 @@ int main(int argc, char** argv) {
   app.add_option("--metrics-endpoint", options.metrics_endpoint,
                  "HOST:PORT to serve Prometheus metrics at /metrics (requests, sessions, each session's "
                  "learning, memory); port 0 picks a free one, printed at start");
+  app.add_option("--metrics-token-file", options.metrics_token_file,
+                 "with --metrics-endpoint: a file whose first line is a secret token; /metrics then answers only "
+                 "requests with `Authorization: Bearer TOKEN` (Prometheus: authorization: {credentials_file: ...})")
+      ->check(CLI::ExistingFile);
+  app.add_option("--metrics-sessions", options.metrics_per_session,
+                 "with --metrics-endpoint: each session's series, labelled with its id, algorithm and name; false: "
+                 "the server's totals only (the endpoint then names no session)")
+      ->capture_default_str();
   app.add_option("--max-sessions", options.max_sessions, "sessions held at once")
       ->check(CLI::Range(1, 100000))->capture_default_str();
   app.add_option("--max-message-bytes", options.max_message_bytes,

@@ -8,6 +8,7 @@ import socket
 import subprocess
 import threading
 import time
+import urllib.error
 import urllib.request
 
 import numpy as np
@@ -121,13 +122,19 @@ def test_a_scrape_while_clients_train_matches_stats():
 def test_idle_and_slow_connections_do_not_blind_the_metrics_endpoint():
     server, _, url = launch()
     host, port = url.split("//", 1)[1].split("/", 1)[0].rsplit(":", 1)
-    idle = [socket.create_connection((host, int(port))) for _ in range(3)]  # connect, send nothing
+    idle = [socket.create_connection((host, int(port))) for _ in range(80)]  # connect, send nothing
     slow = socket.create_connection((host, int(port)))
     slow.sendall(b"GET /metr")  # a request that never ends
     try:
-        # Scraped while those wait (with one worker and civetweb's 30 s wait, this timed out).
-        assert series(scrape(url), "tcrl_sessions") == [0.0]
-        # The slow one is cut after the server's short request timeout, well inside 15 s.
+        # Scraped while those wait: every scrape answered at once (with civetweb's workers,
+        # 40 idle connections made a scrape take 9 s, and 80 made it time out).
+        started = time.monotonic()
+        for _ in range(10):
+            assert series(scrape(url), "tcrl_sessions") == [0.0]
+        assert time.monotonic() - started < 5
+        # An address holds 8 at most: the oldest idle ones made room, and were counted.
+        assert series(scrape(url), "tcrl_metrics_connections_closed_total")[0] >= 80 - 8
+        # The slow one is cut after the request timeout (5 s), well inside 15 s.
         slow.settimeout(15)
         while slow.recv(4096):
             pass
@@ -135,6 +142,35 @@ def test_idle_and_slow_connections_do_not_blind_the_metrics_endpoint():
         for s in idle + [slow]:
             s.close()
         stop_server(server)
+
+
+def test_a_token_guards_the_endpoint_and_sessions_can_be_left_out(tmp_path):
+    token = tmp_path / "metrics.token"
+    token.write_text("s3cret-token\n")
+    server, endpoint, url = launch("--metrics-token-file", str(token), "--metrics-sessions", "false")
+    try:
+        with tcrl.Client(endpoint) as client:
+            session = client.create_session(algo="dqn", obs_dim=4, action={"n": 2}, name="north-wing")
+            drive(session, 30, 4)
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(url, timeout=10)
+        assert refused.value.code == 401
+        wrong = urllib.request.Request(url, headers={"Authorization": "Bearer s3cret-tokeN"})
+        with pytest.raises(urllib.error.HTTPError):
+            urllib.request.urlopen(wrong, timeout=10)
+        right = urllib.request.Request(url, headers={"Authorization": "Bearer s3cret-token"})
+        with urllib.request.urlopen(right, timeout=10) as response:
+            text = response.read().decode()
+        assert "tcrl_sessions 1" in text and "tcrl_actor_streams 1" in text
+        assert session.id not in text and "north-wing" not in text and "tcrl_env_steps_total" not in text, text
+    finally:
+        stop_server(server)
+    empty = tmp_path / "empty.token"
+    empty.write_text("\n")
+    refused = subprocess.run([executable("tcrl-server"), "--endpoint", "tcp://127.0.0.1:*", "--metrics-endpoint",
+                              "127.0.0.1:0", "--metrics-token-file", str(empty)], capture_output=True, text=True,
+                             timeout=20)
+    assert refused.returncode == 1 and "the token) is empty" in refused.stderr, refused.stderr
 
 
 def test_a_bad_metrics_endpoint_is_a_clear_error():
