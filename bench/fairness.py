@@ -10,14 +10,17 @@ Each run starts a fresh server (plaintext, loopback, async learner) and, for --s
 - one heavy client sending an `act` of about 786 KB (1 365 observations of 64 values)
   every 50 ms, reading its replies;
 - the light client, timing `act` on one 4-value observation every 5 ms.
+The flood and the heavy client run in processes of their own, so the light client's
+timings share no interpreter lock with them.
 Prints the light client's act p50, p99 and max per run, and the medians per build. The
 same light client with no flood is measured first, as the reference, and then the heavy
-act alone (20 of them, one at a time): what one turn of the heavy client costs the others.
+act alone (20 of them, one at a time), and a light act sent 0.2 ms after a heavy one from
+another connection (100 of them): how long a heavy request holds the others up.
 """
 import argparse
+import multiprocessing
 import statistics
 import subprocess
-import threading
 import time
 
 import msgpack
@@ -81,6 +84,29 @@ def heavy_alone(context, endpoint, session, n=20):
     return statistics.median(times)
 
 
+def light_behind_heavy(context, endpoint, light_session, heavy_session, n=100):
+    """The median time of a light act sent 0.2 ms after a heavy act, from another connection,
+    in ms: how long the heavy request holds the network thread."""
+    heavy_socket, light_socket = context.socket(zmq.DEALER), context.socket(zmq.DEALER)
+    for s in (heavy_socket, light_socket):
+        s.setsockopt(zmq.LINGER, 0)
+        s.connect(endpoint)
+    heavy_request = heavy_body(heavy_session)
+    light_request = request({"op": "act", "session": light_session, "obs": [0.1, -0.2, 0.3, 0.0], "explore": False})
+    times = []
+    for _ in range(n):
+        heavy_socket.send_multipart(heavy_request)
+        time.sleep(0.0002)
+        start = time.perf_counter()
+        light_socket.send_multipart(light_request)
+        light_socket.recv_multipart()
+        times.append((time.perf_counter() - start) * 1e3)
+        heavy_socket.recv_multipart()
+    heavy_socket.close()
+    light_socket.close()
+    return statistics.median(times)
+
+
 def heavy(context, endpoint, session, stop):
     s = context.socket(zmq.DEALER)
     s.setsockopt(zmq.LINGER, 0)
@@ -115,6 +141,13 @@ def light(context, endpoint, session, n):
     return times
 
 
+def in_process(load, endpoint, session, stop):
+    """Runs one load (flood or heavy) with a context of its own, in its own process."""
+    context = zmq.Context()
+    load(context, endpoint, session, stop)
+    context.destroy(linger=0)
+
+
 def run_once(server, args, flooded):
     process = subprocess.Popen([server, "--endpoint", "tcp://127.0.0.1:*", "--log-level", "error"],
                                stdout=subprocess.PIPE, text=True)
@@ -126,22 +159,23 @@ def run_once(server, args, flooded):
         light_session = create(setup, 4)
         heavy_session = create(setup, 64)
         setup.close()
-        stop = threading.Event()
-        threads = []
-        if flooded:
-            threads = [threading.Thread(target=flood, args=(context, endpoint, heavy_session, stop)),
-                       threading.Thread(target=heavy, args=(context, endpoint, heavy_session, stop))]
-            for t in threads:
-                t.start()
+        stop = multiprocessing.Event()
+        loads = []
+        if flooded:  # each in a process of its own: a thread would share the light client's GIL
+            loads = [multiprocessing.Process(target=in_process, args=(flood, endpoint, heavy_session, stop)),
+                     multiprocessing.Process(target=in_process, args=(heavy, endpoint, heavy_session, stop))]
+            for p in loads:
+                p.start()
             time.sleep(0.5)  # the flood under way
         times = light(context, endpoint, light_session, args.requests)
         stop.set()
-        for t in threads:
-            t.join()
+        for p in loads:
+            p.join()
         times.sort()
         result = {"p50": statistics.median(times), "p99": times[int(0.99 * (len(times) - 1))], "max": times[-1]}
         if not flooded:
             result["heavy_ms"] = heavy_alone(context, endpoint, heavy_session)
+            result["behind_ms"] = light_behind_heavy(context, endpoint, light_session, heavy_session)
         return result
     finally:
         context.destroy(linger=0)
@@ -162,16 +196,18 @@ def main():
             for flooded in (False, True):
                 r = run_once(path, args, flooded)
                 results[(label, flooded)].append(r)
-                heavy_text = f", heavy act alone {r['heavy_ms']:.2f} ms" if "heavy_ms" in r else ""
+                heavy_text = (f", heavy act alone {r['heavy_ms']:.2f} ms, light act just behind it {r['behind_ms']:.2f} ms"
+                              if "heavy_ms" in r else "")
                 print(f"repeat {repeat + 1} {label} {'flood' if flooded else 'idle'}: p50 {r['p50']:.2f} ms, "
                       f"p99 {r['p99']:.2f} ms, max {r['max']:.2f} ms{heavy_text}", flush=True)
-    print("\n| server | load | light act p50 ms | p99 ms | max ms | heavy act alone ms |")
-    print("|---|---|---|---|---|---|")
+    print("\n| server | load | light act p50 ms | p99 ms | max ms | heavy act alone ms | light act just behind it ms |")
+    print("|---|---|---|---|---|---|---|")
     for label, _ in servers:
         for flooded in (False, True):
             rs = results[(label, flooded)]
             med = {k: statistics.median(r[k] for r in rs) for k in ("p50", "p99", "max")}
-            heavy_text = f"{statistics.median(r['heavy_ms'] for r in rs):.2f}" if not flooded else ""
+            heavy_text = (f"{statistics.median(r['heavy_ms'] for r in rs):.2f} | "
+                          f"{statistics.median(r['behind_ms'] for r in rs):.2f}" if not flooded else " | ")
             print(f"| {label} | {'flood' if flooded else 'none'} | {med['p50']:.2f} | {med['p99']:.2f} | "
                   f"{med['max']:.2f} | {heavy_text} |")
 

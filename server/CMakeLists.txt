@@ -52,6 +52,7 @@ add_library(tcrl_service
   service/ops/session_ops.cpp
   service/ops/status_ops.cpp
   service/router_loop.cpp
+  service/request_decoder.cpp
   service/connection_identity.cpp
   service/checkpoint_file.cpp
   service/checkpoint.cpp

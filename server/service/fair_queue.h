@@ -1,7 +1,8 @@
 // Requests read from the socket that wait for their turn on the network thread: one queue
 // per connection, taken round-robin, one request per connection per turn. A client that
 // sends bursts (or heavy requests) then delays another client by at most one request of
-// each busy connection, not by all it sent. Each connection's own order is kept.
+// each busy connection, not by all it sent. Each connection's own order is kept; a held
+// connection (one whose last request is still being decoded) is passed over until released.
 #pragma once
 
 #include <cstddef>
@@ -9,6 +10,7 @@
 #include <optional>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 namespace tcrl::service {
@@ -34,9 +36,16 @@ class FairQueue {
     ++size_;
   }
 
-  // The next connection in turn and its oldest item; none when nothing waits.
+  // The next connection in turn that is not held, and its oldest item; none when nothing
+  // but held connections' items waits.
   std::optional<std::pair<std::string, Item>> pop() {
-    if (turns_.empty()) return std::nullopt;
+    std::size_t looked = 0;
+    while (looked < turns_.size() && held_.count(turns_.front()) > 0) {  // its turn waits
+      turns_.push_back(std::move(turns_.front()));
+      turns_.pop_front();
+      ++looked;
+    }
+    if (looked == turns_.size()) return std::nullopt;
     std::string connection = std::move(turns_.front());
     turns_.pop_front();
     auto it = waiting_.find(connection);
@@ -56,10 +65,23 @@ class FairQueue {
   // Connections with something waiting: one turn serves each of them once.
   std::size_t connections() const { return turns_.size(); }
 
+  // A held connection's items wait until it is released; items may still be pushed.
+  void hold(const std::string& connection) { held_.insert(connection); }
+  void release(const std::string& connection) { held_.erase(connection); }
+  bool held(const std::string& connection) const { return held_.count(connection) > 0; }
+  // Items of connections that are not held wait.
+  bool servable() const {
+    for (const auto& [connection, items] : waiting_) {
+      if (held_.count(connection) == 0) return true;
+    }
+    return false;
+  }
+
  private:
   std::size_t max_per_connection_;
   std::unordered_map<std::string, std::deque<Item>> waiting_;  // none empty
   std::deque<std::string> turns_;                              // each connection of waiting_ once
+  std::unordered_set<std::string> held_;
   std::size_t size_ = 0;
 };
 

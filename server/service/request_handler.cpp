@@ -89,7 +89,8 @@ std::optional<std::string> RequestHandler::answer(const Value& id, const std::fu
 }
 
 std::optional<std::string> RequestHandler::handle(std::string peer, std::string_view body, std::string client,
-                                                  bool chose_routing_id, Connection connection) {
+                                                  bool chose_routing_id, Connection connection,
+                                                  DecodedRequest* decoded) {
   const auto started = std::chrono::steady_clock::now();
   Request request(std::move(peer), std::move(client), chose_routing_id, connection);
   const Route* routed = nullptr;
@@ -99,7 +100,13 @@ std::optional<std::string> RequestHandler::handle(std::string peer, std::string_
       request.id,
       [&]() -> ops::OpResult {
         request.raw = body;
-        request.body = proto::decode(body, options_.max_message_bytes);
+        if (decoded == nullptr) {
+          request.body = proto::decode(body, options_.max_message_bytes);
+        } else if (decoded->error) {
+          std::rethrow_exception(decoded->error);
+        } else {
+          request.body = std::move(decoded->body);
+        }
         request.op = proto::parse_envelope(request.body, request.id).op;
         routed = &route(request.op);
         return run(*routed, request);

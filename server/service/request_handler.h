@@ -26,6 +26,7 @@
 #include "service/metrics.h"
 #include "service/ops/op_context.h"
 #include "service/parked_requests.h"
+#include "service/request_decoder.h"
 #include "service/server_options.h"
 #include "service/session_registry.h"
 
@@ -44,8 +45,10 @@ class RequestHandler {
   // CURVE key (its messages' User-Id), empty without CURVE; chose_routing_id tells that
   // the connection set its own routing id (peer); a reply that comes later goes only to
   // connection, the socket the request came on.
+  // decoded: the body decoded already (service/request_decoder.h), or why it could not be.
   std::optional<std::string> handle(std::string peer, std::string_view body, std::string client = {},
-                                    bool chose_routing_id = false, Connection connection = {});
+                                    bool chose_routing_id = false, Connection connection = {},
+                                    DecodedRequest* decoded = nullptr);
   // The reply to a request refused before it was handled (a connection with too many
   // requests waiting): a `limit` error with message and the request's id when it has one.
   std::string refuse(std::string_view body, const std::string& message, std::int64_t retry_after_ms);

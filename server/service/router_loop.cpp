@@ -35,7 +35,8 @@ RouterLoop::RouterLoop(zmq::context_t& context, const ServerOptions& options, Re
       mailbox_(mailbox),
       metrics_(metrics),
       curve_(!curve_secret_key.empty()),
-      waiting_(static_cast<std::size_t>(options.max_unread_replies)) {
+      waiting_(static_cast<std::size_t>(options.max_unread_replies)),
+      decoder_(options.max_message_bytes) {
   // Up to twice the limit a message is read and refused with a `limit` reply by the decoder;
   // beyond that ZeroMQ drops the connection without reading it.
   socket_.set(zmq::sockopt::maxmsgsize, static_cast<std::int64_t>(2 * options.max_message_bytes));
@@ -74,6 +75,27 @@ void RouterLoop::count_dropped(const std::string& reason) {
 }
 
 void RouterLoop::serve_one(std::vector<zmq::message_t>& frames) {
+  const std::string peer = frames[0].to_string();
+  if (waiting_.held(peer)) {  // its request before this one is still being decoded
+    enqueue(std::move(frames));
+    return;
+  }
+  if (!stopping_ && frames.size() == 3 && frames[1].size() == 0 && frames[2].size() >= RequestDecoder::kLargeBodyBytes) {
+    waiting_.hold(peer);
+    decoder_.submit(std::move(frames));
+    return;
+  }
+  answer(frames, nullptr);
+}
+
+void RouterLoop::answer_decoded() {
+  for (DecodedRequest& decoded : decoder_.take()) {
+    waiting_.release(decoded.frames[0].to_string());
+    answer(decoded.frames, &decoded);
+  }
+}
+
+void RouterLoop::answer(std::vector<zmq::message_t>& frames, DecodedRequest* decoded) {
   // frames[0] is the peer's routing id, added by ROUTER.
   const std::string peer = frames[0].to_string();
   if (frames.size() == 3 && frames[1].size() == 0) {
@@ -87,7 +109,7 @@ void RouterLoop::serve_one(std::vector<zmq::message_t>& frames) {
       chose_routing_id = routing_id_origin(peer, frames[2]) == RoutingIdOrigin::declared;
     }
     if (auto reply = handler_.handle(peer, frames[2].to_string_view(), std::move(client), chose_routing_id,
-                                     connection_of(frames[2]))) {
+                                     connection_of(frames[2]), decoded)) {
       send(peer, *reply);
     }
     // A close answers the session's waiting requests through the mailbox.
@@ -191,15 +213,18 @@ void RouterLoop::read_waiting() {
 void RouterLoop::run(const std::atomic<bool>& stop, const std::function<bool()>& periodic) {
   while (!stop.load()) {
     const bool busy = periodic && periodic();
-    zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}, {nullptr, mailbox_.fd(), ZMQ_POLLIN, 0}};
+    zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0},
+                               {nullptr, mailbox_.fd(), ZMQ_POLLIN, 0},
+                               {nullptr, decoder_.fd(), ZMQ_POLLIN, 0}};
     try {
-      zmq::poll(items, 2, waiting_.empty() && !busy ? std::chrono::milliseconds(100) : std::chrono::milliseconds(0));
+      zmq::poll(items, 3, !waiting_.servable() && !busy ? std::chrono::milliseconds(100) : std::chrono::milliseconds(0));
     } catch (const zmq::error_t& e) {
       if (e.num() == EINTR) continue;
       throw;
     }
     const bool woken = (items[1].revents & ZMQ_POLLIN) != 0;
     const bool readable = (items[0].revents & ZMQ_POLLIN) != 0;
+    if ((items[2].revents & ZMQ_POLLIN) != 0) answer_decoded();
     const auto now = std::chrono::steady_clock::now();
     // A wake-up, or the periodic check (at least every 100 ms, even while requests keep coming).
     if (woken || (!readable && waiting_.empty()) || now >= next_resume_) {
@@ -213,10 +238,14 @@ void RouterLoop::run(const std::atomic<bool>& stop, const std::function<bool()>&
     // One turn: each connection with a request waiting is served its oldest one.
     for (std::size_t turn = waiting_.connections(); turn > 0; --turn) {
       auto next = waiting_.pop();
+      if (!next) break;  // the rest wait for their decoded requests
       serve_one(next->second);
     }
   }
-  // Requests already read are answered first.
+  // Requests already read are answered first, every body decoded here from now on.
+  stopping_ = true;
+  decoder_.drain();
+  answer_decoded();
   while (auto next = waiting_.pop()) serve_one(next->second);
   handler_.abandon_parked();
   send_mailbox();

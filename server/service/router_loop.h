@@ -9,7 +9,9 @@
 // handler admits connect, and each request is handed on with its client's key.
 // A connection that declared a routing id of libzmq's own form gets no reply at all, and a
 // reply that comes later reaches only the connection its request came on
-// (service/connection_identity.h).
+// (service/connection_identity.h). A large body is decoded on a thread of its own
+// (service/request_decoder.h) while the others are served; its connection's later requests
+// wait for it.
 #pragma once
 
 #include <atomic>
@@ -23,6 +25,7 @@
 #include "service/fair_queue.h"
 #include "service/mailbox.h"
 #include "service/metrics.h"
+#include "service/request_decoder.h"
 #include "service/request_handler.h"
 
 namespace tcrl::service {
@@ -62,8 +65,14 @@ class RouterLoop {
   bool receive(std::vector<zmq::message_t>& frames);
   // Queues a request for its connection's turn, or refuses it when the connection is full.
   void enqueue(std::vector<zmq::message_t>&& frames);
-  // Answers one message, then sends what its handling posted to the mailbox.
+  // Answers one message in its connection's turn (or hands a large body to the decoder
+  // first, holding the connection's later ones back), then sends what its handling posted
+  // to the mailbox.
   void serve_one(std::vector<zmq::message_t>& frames);
+  // Answers a message whose body may be decoded already.
+  void answer(std::vector<zmq::message_t>& frames, DecodedRequest* decoded);
+  // Answers the requests the decoder has finished, releasing their connections.
+  void answer_decoded();
   void send(const std::string& peer, const std::string& body, bool delimited = true);
   void send_mailbox();
   void count_dropped(const std::string& reason);
@@ -74,6 +83,8 @@ class RouterLoop {
   Metrics* metrics_;
   const bool curve_;
   FairQueue<std::vector<zmq::message_t>> waiting_;
+  RequestDecoder decoder_;
+  bool stopping_ = false;  // every body decoded here, to answer what was read before the end
   std::vector<zmq::message_t> first_;  // the one read when none waits
   bool backlog_ = false;  // the last read found requests behind its first: they all take turns
   std::chrono::steady_clock::time_point next_resume_{};  // when the periodic check of parked requests is due

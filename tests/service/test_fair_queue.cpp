@@ -65,3 +65,21 @@ TEST_CASE("a connection with its limit waiting is full until one is taken", "[fa
   queue.pop();
   CHECK(!queue.full("a"));
 }
+
+TEST_CASE("a held connection's items wait, in order, while the others are served", "[fair_queue]") {
+  FairQueue<int> queue(100);
+  queue.push("big", 1);
+  queue.push("big", 2);
+  queue.push("small", 1);
+  queue.hold("big");
+  CHECK(queue.servable());
+  const auto first = queue.pop();
+  CHECK((first->first == "small" && first->second == 1));
+  CHECK_FALSE(queue.servable());
+  CHECK_FALSE(queue.pop());  // only the held one's wait
+  CHECK(queue.size() == 2);
+  queue.release("big");
+  CHECK(queue.pop()->second == 1);
+  CHECK(queue.pop()->second == 2);
+  CHECK(queue.empty());
+}

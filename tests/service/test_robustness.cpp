@@ -18,6 +18,7 @@ using namespace tcrl;
 using proto::Array;
 using proto::Map;
 using proto::Value;
+using testing::array;
 using testing::at;
 using testing::integer;
 using testing::RawClient;
@@ -345,4 +346,36 @@ TEST_CASE("requests waiting for a session's learner count against the memory lim
   }
   CHECK(limited > 0);
   CHECK(limited < 20);
+}
+
+TEST_CASE("a large request is decoded off the network thread, and its connection's replies keep their order",
+          "[robustness]") {
+  auto options = testing::test_options(/*sync_learner=*/true);
+  options.max_message_bytes = 4 << 20;
+  testing::TestServer server(options);
+  RawClient client(server.endpoint());
+  const std::string session = session_of(client.call({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 64},
+                                                      {"action", Map{{"n", 4}}}}));
+  Array rows;  // about 700 KB of msgpack numbers: decoded by the decoder's thread
+  for (int r = 0; r < 1365; ++r) {
+    Array row;
+    for (int c = 0; c < 64; ++c) row.emplace_back(0.001 * ((r * 64 + c) % 997));
+    rows.emplace_back(std::move(row));
+  }
+  Array row_obs(64, Value(0.1));
+  for (int round = 0; round < 3; ++round) {  // pipelined: large, small, large with a bad field, small
+    client.send({{"op", "act"}, {"id", 1}, {"session", session}, {"obs", rows}});
+    client.send({{"op", "act"}, {"id", 2}, {"session", session}, {"obs", row_obs}});
+    client.send({{"op", "act"}, {"id", 3}, {"session", session}, {"obs", rows}, {"explore", "sometimes"}});
+    client.send({{"op", "hello"}, {"id", 4}});
+    std::vector<std::int64_t> ids;
+    for (int k = 0; k < 4; ++k) {
+      const Value reply = client.receive();
+      ids.push_back(integer(reply, "id"));
+      if (ids.back() == 1) CHECK(array(reply, "action").size() == 1365);
+      if (ids.back() == 3) CHECK(error_code(reply) == "bad_field");
+      else CHECK(at(reply, "ok") == Value(true));
+    }
+    CHECK(ids == std::vector<std::int64_t>{1, 2, 3, 4});
+  }
 }
