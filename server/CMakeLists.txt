@@ -44,6 +44,7 @@ add_library(tcrl_service
   service/restorer.cpp
   service/learner.cpp
   service/request_handler.cpp
+  service/create_tokens.cpp
   service/access.cpp
   service/durability.cpp
   service/parked_requests.cpp

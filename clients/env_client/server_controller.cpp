@@ -1,5 +1,8 @@
 #include "clients/env_client/server_controller.h"
 
+#include <cstdio>
+#include <random>
+
 #include "clients/residual.h"
 
 #include <fstream>
@@ -188,7 +191,12 @@ std::string create_session(LazyPirateClient& client, const RunOptions& options,
       throw std::runtime_error("the guards file " + options.guards_file + " is not valid JSON: " + e.what());
     }
   }
+  // A create the client sends again (its reply was late) answers the session its first made.
+  std::random_device entropy;
+  char token[17];
+  std::snprintf(token, sizeof token, "%08x%08x", entropy(), entropy());
   const Value reply = client.call({{"op", "create"},
+                                   {"token", std::string(token)},
                                    {"algo", options.algo},
                                    {"obs_dim", spec.obs_dim},
                                    {"action", std::move(action)},

@@ -28,7 +28,7 @@ RequestHandler::RequestHandler(const ServerOptions& options, SessionRegistry& re
       parked_(options, registry, mailbox,
               [this](ParkedRequest& parked, const std::shared_ptr<Session>& session) { return rerun(parked, session); }),
       durability_(writer != nullptr ? on_disk(*writer, registry) : in_memory(registry, parked_, learner)),
-      context_{options, registry, learner, *durability_, *access_, parked_, {}} {
+      context_{options, registry, learner, *durability_, *access_, parked_, {}, {}} {
   for (const Route& r : routes()) context_.op_names.emplace_back(r.name);
 }
 

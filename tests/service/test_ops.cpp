@@ -426,3 +426,23 @@ TEST_CASE("act answers inside a guarded session's bounds, says fallback out of i
   // act is not a step: the guard counts stay with the steps.
   CHECK(integer(at(at(client.call({{"op", "stats"}, {"session", s}}), "stats"), "guards"), "clipped") == 0);
 }
+
+TEST_CASE("a create sent again with its token answers the session its first made", "[integration][ops]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  RawClient client(server.endpoint());
+  const Map create{{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 2}, {"action", Map{{"n", 2}}}, {"token", "a1b2c3"}};
+  const Value first = client.call(create);
+  const Value again = client.call(create);
+  CHECK(text(again, "session") == text(first, "session"));
+  CHECK(at(again, "repeated") == Value(true));
+  CHECK(first.find("repeated") == nullptr);
+  CHECK(array(client.call({{"op", "list"}}), "sessions").size() == 1);
+  Map other = create;
+  other.back().second = "d4e5f6";
+  CHECK(text(client.call(other), "session") != text(first, "session"));  // another token: another session
+  // A closed session's token makes a new one.
+  REQUIRE(at(client.call({{"op", "close"}, {"session", text(first, "session")}, {"discard", true}}), "ok") == Value(true));
+  CHECK(text(client.call(create), "session") != text(first, "session"));
+  CHECK(testing::error_code(client.call({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 2}, {"action", Map{{"n", 2}}},
+                                         {"token", std::string(65, 'x')}})) == "bad_field");
+}

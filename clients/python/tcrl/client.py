@@ -1,5 +1,6 @@
 """tcrl.Client: the server-wide operations (hello, create, list) over one connection."""
 import os
+import secrets
 import time
 
 from . import wire
@@ -99,9 +100,11 @@ class Client:
         ``min_steps_between_changes``, ``safe_ranges`` (a list of ``{"obs": i, "low": a,
         "high": b}``) and ``fallback_hold_steps``. Raises tcrl.BadField for an
         invalid field or setting (the message names it) and tcrl.LimitExceeded when the
-        server is full. A ``create`` retried after a timeout may leave an unused session.
+        server is full. A ``create`` retried after a timeout answers the session the first
+        made (its token says it is the same).
         """
-        request = {"algo": algo, "obs_dim": obs_dim, "action": action}
+        # A create sent again (its reply was late) answers the session its first made.
+        request = {"algo": algo, "obs_dim": obs_dim, "action": action, "token": secrets.token_hex(8)}
         if config is not None:
             request["config"] = dict(config)
         if seed is not None:

@@ -11,6 +11,7 @@
 
 #include "proto/value.h"
 #include "service/access.h"
+#include "service/create_tokens.h"
 #include "service/durability.h"
 #include "service/learner.h"
 #include "service/parked_requests.h"
@@ -28,6 +29,7 @@ struct OpContext {
   const Access& access;
   ParkedRequests& parked;
   std::vector<std::string> op_names;  // every op, in the order hello lists them
+  CreateTokens create_tokens;         // create's tokens: a retried create answers its first's session
 
   // Tells the async learner that a session has transitions; nothing with the sync one.
   void wake_learner() const {

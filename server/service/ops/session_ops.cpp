@@ -45,6 +45,12 @@ Map change_reply(const Session& session, const ConfigChange& change) {
 
 OpResult create(OpContext& context, Request& request) {
   const Value& body = request.body;
+  const std::optional<std::string> token = proto::optional_string(body, "token", 64);
+  if (token) {  // a create sent again: its first made the session (if that is still open)
+    if (const auto made = context.create_tokens.session_of(request.client, *token)) {
+      if (context.registry.find_if_open(*made)) return Map{{"session", *made}, {"repeated", true}};
+    }
+  }
   agents::AgentSpec spec;
   spec.algo = proto::string_field(body, "algo", 32);
   spec.obs_dim = static_cast<int>(proto::integer_field(body, "obs_dim", 1, 65536));
@@ -68,6 +74,7 @@ OpResult create(OpContext& context, Request& request) {
   }
   const auto session = context.registry.create(name, std::move(spec), context.parked.bytes(), request.client);
   if (guards) session->set_guards(std::move(*guards));
+  if (token) context.create_tokens.remember(request.client, *token, session->info().id);
   spdlog::info("session {} created: {} {}{}", session->info().id, session->info().spec.algo, name,
                context.access.curve() ? " for client " + context.access.name_of(request.client) : "");
   return Map{{"session", session->info().id}};
