@@ -175,8 +175,12 @@ SessionLearning::Turn SessionLearning::learn_pending(std::chrono::microseconds b
       agent.train_step();
       ++turn.steps;
       time_step(std::chrono::duration<double>(Clock::now() - started).count());
-      // The actors act with a policy at most this many steps old, however long the turn.
-      if (turn.steps % kPublishEverySteps == 0) publish_locked(true);
+      // The actors act with a policy at most this many steps old, however long the turn (the
+      // statistics are published at its end).
+      if (turn.steps % kPublishEverySteps == 0) {
+        std::lock_guard policy_lock(policy_mutex_);
+        core_.publish();
+      }
     }
     if (stopped_early || (turn.steps > 0 && Clock::now() >= deadline)) break;
     agents::ScaledTransition t;
@@ -191,7 +195,7 @@ SessionLearning::Turn SessionLearning::learn_pending(std::chrono::microseconds b
     if (wake_waiter && room_listener_) room_listener_();
     core_.observe(t);
   }
-  publish_locked(turn.steps % kPublishEverySteps != 0);  // unless the last step published
+  publish_locked(turn.steps % kPublishEverySteps != 0);  // the policy unless the last step published it
   bool wake_waiter = false;
   {
     std::lock_guard queue_lock(queue_mutex_);
@@ -205,6 +209,7 @@ SessionLearning::Turn SessionLearning::learn_pending(std::chrono::microseconds b
 
 void SessionLearning::time_step(double seconds) {
   step_seconds_ = step_seconds_ == 0.0 ? seconds : (1 - kStepTimeWeight) * step_seconds_ + kStepTimeWeight * seconds;
+  if (mode_ == LearnMode::sync) return;  // no lanes: the network thread trains it
   const double bound = std::chrono::duration<double>(long_steps_ ? kShortStep : kLongStep).count();
   if (long_steps_ ? step_seconds_ < bound : step_seconds_ > bound) {
     long_steps_ = !long_steps_;

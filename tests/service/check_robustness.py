@@ -34,6 +34,18 @@ def start_server(server_path, *flags):
     return server, server.stdout.readline().strip().rsplit(" ", 1)[-1]
 
 
+def stop_server(server, allowed_s):
+    """SIGTERM, then SIGKILL after allowed_s; the seconds it took to exit."""
+    start = time.monotonic()
+    server.send_signal(signal.SIGTERM)
+    try:
+        server.wait(timeout=allowed_s)
+    except subprocess.TimeoutExpired:
+        server.kill()
+        server.wait()
+    return time.monotonic() - start
+
+
 class Client:
     """A DEALER with one request in flight: request() returns (reply or None on timeout, seconds)."""
 
@@ -118,14 +130,7 @@ def measure_heavy_load(server_path, rounds=300, give_up_after=10):
                 if op == "stats":
                     max_pending = max(max_pending, reply["stats"]["pending_transitions"])
         fed_while_timing = fed[0]
-        start = time.monotonic()
-        server.send_signal(signal.SIGTERM)
-        try:
-            server.wait(timeout=300)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
-        exit_s = time.monotonic() - start
+        exit_s = stop_server(server, 300)
         stop.set()
         thread.join()
         saved = sorted(f for f in os.listdir(state_dir) if f.endswith(".ckpt"))
@@ -185,14 +190,7 @@ def sync_offline_debt_blocks_nothing(bin_dir, check):
         check("meanwhile other requests are answered within 2 s", answered == 20, f"{answered} of 20")
         saved, _ = other.request(timeout_s=10.0, op="save", session=session)
         check("and a save is written", bool(saved and saved["ok"]), str(saved))
-        start = time.monotonic()
-        server.send_signal(signal.SIGTERM)
-        try:
-            server.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
-        exit_s = time.monotonic() - start
+        exit_s = stop_server(server, 30)
         check("SIGTERM stops it within 10 s, cleanly", exit_s < 10 and server.returncode == 0,
               f"{exit_s:.1f} s, rc {server.returncode}")
         owner.close()

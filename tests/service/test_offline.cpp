@@ -130,14 +130,14 @@ TEST_CASE("an async session's learner runs the offline steps while the server se
   const std::string s = create_dqn(client);
   import_history(client, s, 200);
   // The observed transitions reach the replay buffer through the learner's queue, which
-  // also runs what the update ratio owes them.
-  std::int64_t online = 0;
+  // also runs what the update ratio owes them: one step for each from the 150th (a batch of
+  // 16 and learning_starts 150).
+  const std::int64_t online = 200 - 149;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   Value reply;
   while (std::chrono::steady_clock::now() < deadline) {
     const Value before = stats_of(client, s);
-    if (integer(before, "pending_transitions") > 0 || integer(before, "gradient_steps_owed") > 0) continue;
-    online = integer(before, "gradient_steps");
+    if (integer(before, "pending_transitions") > 0 || integer(before, "gradient_steps") < online) continue;
     reply = client.call({{"op", "train_offline"}, {"session", s}, {"gradient_steps", 2000}});
     break;
   }
