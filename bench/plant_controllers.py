@@ -25,6 +25,7 @@ seeds and against an oracle that knows each day in advance, on held-out seeds.
     bench/plant_controllers.py [--plant heating] tune [--train-seeds 1-20]
     bench/plant_controllers.py [--plant heating] ablate [--seeds 1-5] --try "" --try "dqn_gamma=0.97 ddpg_gamma=0.97"
     bench/plant_controllers.py [--plant heating] report [--seeds 101-110] [--budgets 16000,40000,84096] [--jobs 2] [--residual]
+        [--forecast-mpc-from bench/results/cooling_forecast_mpc.json]
         [--train-flags="--keep-best 0"]
 """
 import argparse
@@ -36,18 +37,23 @@ import subprocess
 import sys
 import time
 
-from scipy.optimize import differential_evolution
+from scipy.optimize import differential_evolution, minimize
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DAYS = 5  # evaluation days per seed (tcrl-train --eval-episodes 5)
 
-# Per plant: the rule's parameters (envs/*_rule.h) and the box the search covers; the env
-# variants (the whole plant first); the learned variants as (label, env, algo).
+# Per plant: the rule's parameters (envs/*_rule.h) as (name, low, high, hard), where low and
+# high are where the search starts and hard says which of them are the parameter's own
+# limits ("lo", "hi", both or none: a supply temperature past the plant's set-points, a
+# valve split past fully one way, a negative duration mean nothing); a soft bound is moved
+# out whenever an optimum lands on it. Then the env variants (the whole plant first) and
+# the learned variants as (label, env, algo).
 PLANTS = {
     "cooling": {
-        "parameters": [("valve_closed", 19.5, 23.5), ("valve_band", 0.2, 4.0), ("supply", 6.0, 14.0),
-                       ("supply_hot", 6.0, 14.0), ("precool_hours", 0.0, 9.0), ("precool_shift", 0.0, 3.0),
-                       ("precool_supply", 6.0, 14.0), ("peak_shift", 0.0, 3.0), ("peak_supply", 6.0, 14.0)],
+        "parameters": [("valve_closed", 19.5, 23.5, ""), ("valve_band", 0.05, 4.0, "lo"), ("supply", 6.0, 14.0, "lohi"),
+                       ("supply_hot", 6.0, 14.0, "lohi"), ("precool_hours", 0.0, 9.0, "lo"),
+                       ("precool_shift", 0.0, 3.0, ""), ("precool_supply", 6.0, 14.0, "lohi"),
+                       ("peak_shift", 0.0, 3.0, ""), ("peak_supply", 6.0, 14.0, "lohi")],
         "variants": ["cooling", "cooling-setpoint", "cooling-valves"],
         "learned": [("tc-hybrid", "cooling", "tc-hybrid"), ("hybrid", "cooling", "hybrid"),
                     ("tc-dqn, valves fixed", "cooling-setpoint", "tc-dqn"),
@@ -55,9 +61,10 @@ PLANTS = {
         "currency": "EUR",
     },
     "heating": {
-        "parameters": [("occupied_setpoint", 19.0, 23.5), ("setback", 12.0, 20.0), ("stage_band", 0.1, 3.0),
-                       ("lead_hours", 0.0, 6.0), ("lead_per_kelvin", 0.0, 0.5), ("split_occupied", -1.0, 1.0),
-                       ("split_other", -1.0, 1.0), ("peak_setback", 0.0, 3.0), ("night_charge", 0.0, 6.0)],
+        "parameters": [("occupied_setpoint", 19.0, 23.5, ""), ("setback", 12.0, 20.0, ""), ("stage_band", 0.05, 3.0, "lo"),
+                       ("lead_hours", 0.0, 6.0, "lo"), ("lead_per_kelvin", 0.0, 0.5, "lo"),
+                       ("split_occupied", -1.0, 1.0, "lohi"), ("split_other", -1.0, 1.0, "lohi"),
+                       ("peak_setback", 0.0, 3.0, ""), ("night_charge", 0.0, 6.0, "")],
         "variants": ["heating", "heating-stage", "heating-modulating"],
         "learned": [("tc-hybrid", "heating", "tc-hybrid"), ("hybrid", "heating", "hybrid"),
                     ("tc-dqn, stages", "heating-stage", "tc-dqn"),
@@ -65,59 +72,161 @@ PLANTS = {
         "currency": "c",
     },
 }
+EDGE = 0.01  # an optimum within this share of its range from a soft bound sits on it
 
 
 def reference(bin_dir):
     return os.path.join(bin_dir, "tcrl-bench-plant-reference")
 
 
+class RuleScore:
+    """One tcrl-bench-plant-reference --rules-from-stdin process: a rule's mean return per
+    day over the training seeds' evaluation days, and a count of the rules tried."""
+
+    def __init__(self, bin_dir, plant, variant, seeds):
+        self.process = subprocess.Popen([reference(bin_dir), "--plant", plant, "--rules-from-stdin", "--variant",
+                                         variant, "--seeds", seeds, "--days", str(DAYS)],
+                                        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+        self.evaluations = 0
+
+    def __call__(self, x):
+        self.evaluations += 1
+        self.process.stdin.write(",".join(f"{v:.6f}" for v in x) + "\n")
+        return float(self.process.stdout.readline())
+
+    def close(self):
+        self.process.stdin.close()
+        self.process.wait()
+
+
+def on_soft_bounds(parameters, box, x):
+    """The (index, side) of every parameter of x that sits on a soft bound of box."""
+    hits = []
+    for i, ((_, _, _, hard), (lo, hi), v) in enumerate(zip(parameters, box, x)):
+        edge = EDGE * (hi - lo)
+        if "lo" not in hard and v <= lo + edge:
+            hits.append((i, "lo"))
+        if "hi" not in hard and v >= hi - edge:
+            hits.append((i, "hi"))
+    return hits
+
+
+def one_search(score, box, seed, args, label):
+    """Differential evolution over box, then a local refinement (Nelder-Mead, within box)
+    from its best: (the best rule, its training return, the global search's return)."""
+    start = time.monotonic()
+    found = differential_evolution(lambda x: -score(x), box, seed=seed, popsize=args.popsize, maxiter=args.maxiter,
+                                   tol=1e-7, polish=False,
+                                   callback=lambda xk, convergence=None: print(
+                                       f"\r{label}: {score.evaluations} rules tried", end="", file=sys.stderr,
+                                       flush=True))
+    refined = minimize(lambda x: -score(x), found.x, method="Nelder-Mead", bounds=box,
+                       options={"maxfev": args.refine_evaluations, "xatol": 1e-3, "fatol": 1e-4,
+                                "initial_simplex": initial_simplex(found.x, box)})
+    best_x, best = (refined.x, -refined.fun) if -refined.fun > -found.fun else (found.x, -found.fun)
+    print(f"\r{label}: {score.evaluations} rules tried in {time.monotonic() - start:.0f} s, global {-found.fun:.3f}, "
+          f"refined {best:.3f} per day", file=sys.stderr)
+    return best_x, best, -found.fun
+
+
+def initial_simplex(x, box):
+    """Nelder-Mead's first simplex: x and, per parameter, a step of 5 % of its range
+    (inward where x sits at a bound)."""
+    points = [list(x)]
+    for i, (lo, hi) in enumerate(box):
+        step = 0.05 * (hi - lo)
+        p = list(x)
+        p[i] = x[i] + step if x[i] + step <= hi else x[i] - step
+        points.append(p)
+    return points
+
+
+def tune_variant(args, plant, variant):
+    """The tuned rule of one env variant: searched, its box widened until no optimum sits on
+    a soft bound, then checked by a second, independent search on the final box."""
+    parameters = plant["parameters"]
+    box = [(lo, hi) for _, lo, hi, _ in parameters]
+    score = RuleScore(args.bin, args.plant, variant, args.train_seeds)
+    widenings = []
+    for attempt in range(args.max_widenings + 1):
+        x, best, global_best = one_search(score, box, args.search_seed, args, f"{variant} (box {attempt + 1})")
+        hits = on_soft_bounds(parameters, box, x)
+        if not hits:
+            break
+        if attempt == args.max_widenings:
+            score.close()
+            sys.exit(f"{variant}: the optimum still sits on a bound after {args.max_widenings} widenings: "
+                     + ", ".join(f"{parameters[i][0]} at its {side} bound" for i, side in hits))
+        for i, side in hits:
+            lo, hi = box[i]
+            half = 0.5 * (hi - lo)
+            box[i] = (lo - half, hi) if side == "lo" else (lo, hi + half)
+            widenings.append({"parameter": parameters[i][0], "side": side, "to": list(box[i])})
+        print(f"{variant}: widened " + ", ".join(f"{parameters[i][0]} to [{box[i][0]:g}, {box[i][1]:g}]"
+                                               for i, _ in hits), file=sys.stderr)
+    x2, second, _ = one_search(score, box, args.search_seed + 1, args, f"{variant} (second search)")
+    score.close()
+    spread = max(abs(p - q) / (hi - lo) for p, q, (lo, hi) in zip(x, x2, box))
+    first = best
+    if second > best:
+        x, best = x2, second
+        if on_soft_bounds(parameters, box, x):
+            sys.exit(f"{variant}: the second search's optimum sits on a bound of the final box; widen the box")
+    return {"parameters": {name: round(float(v), 4) for (name, *_), v in zip(parameters, x)},
+            "training_return": best, "evaluations": score.evaluations,
+            "box": {name: list(b) for (name, *_), b in zip(parameters, box)}, "widened": widenings,
+            "convergence": {"first_search": first, "second_search": second,
+                            "gap": abs(first - second), "largest_parameter_difference_share_of_range": spread,
+                            "global_search_before_refinement": global_best}}
+
+
 def tune(args):
-    rules = {}
     plant = PLANTS[args.plant]
-    for variant in plant["variants"]:
-        search = subprocess.Popen([reference(args.bin), "--plant", args.plant, "--rules-from-stdin", "--variant",
-                                   variant, "--seeds", args.train_seeds, "--days", str(DAYS)],
-                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
-        evaluations = 0
-
-        def cost(x):
-            nonlocal evaluations
-            evaluations += 1
-            search.stdin.write(",".join(f"{v:.6f}" for v in x) + "\n")
-            return -float(search.stdout.readline())
-
-        start = time.monotonic()
-        found = differential_evolution(cost, [(lo, hi) for _, lo, hi in plant["parameters"]], seed=args.search_seed,
-                                       popsize=args.popsize, maxiter=args.maxiter, tol=1e-7, polish=False,
-                                       callback=lambda xk, convergence=None: print(
-                                           f"\r{variant}: {evaluations} rules tried", end="", file=sys.stderr,
-                                           flush=True))
-        search.stdin.close()
-        search.wait()
-        print(f"\r{variant}: {evaluations} rules tried in {time.monotonic() - start:.0f} s, "
-              f"training mean {-found.fun:.2f} per day", file=sys.stderr)
-        rules[variant] = {"parameters": {name: round(float(v), 4) for (name, _, _), v in zip(plant["parameters"], found.x)},
-                          "training_return": -found.fun, "evaluations": evaluations}
+    rules = {variant: tune_variant(args, plant, variant) for variant in plant["variants"]}
     out = {"plant": args.plant, "train_seeds": args.train_seeds, "days_per_seed": DAYS, "search": {
-        "method": "scipy.optimize.differential_evolution", "seed": args.search_seed, "popsize": args.popsize,
-        "maxiter": args.maxiter}, "rules": rules}
+        "method": "scipy.optimize.differential_evolution, then Nelder-Mead from its best; a soft bound an "
+                  "optimum sits on is moved out by half the range and the search run again; then a second "
+                  "search from another seed on the final box",
+        "seed": args.search_seed, "second_seed": args.search_seed + 1, "popsize": args.popsize,
+        "maxiter": args.maxiter, "refine_evaluations": args.refine_evaluations}, "rules": rules}
     with open(args.rules, "w") as f:
         json.dump(out, f, indent=1)
-    print(json.dumps(out, indent=1))
+    for variant, rule in rules.items():
+        c = rule["convergence"]
+        print(f"{variant}: {rule['training_return']:.3f} per day on the training seeds; searches "
+              f"{c['first_search']:.3f} and {c['second_search']:.3f} (apart {c['gap']:.3f}, parameters within "
+              f"{100 * c['largest_parameter_difference_share_of_range']:.1f} % of their ranges); widened: "
+              f"{', '.join(w['parameter'] + ' ' + w['side'] for w in rule['widened']) or 'none'}")
 
 
 def reference_runs(bin_dir, plant, controller, seeds, variant, rule=None, grid_step=0.1):
     cmd = [reference(bin_dir), "--plant", plant, "--controller", controller, "--seeds", seeds, "--days", str(DAYS),
            "--variant", variant, "--grid-step", str(grid_step)]
     if rule is not None:
-        cmd += ["--rule", ",".join(str(rule[name]) for name, _, _ in PLANTS[plant]["parameters"])]
+        cmd += ["--rule", ",".join(str(rule[name]) for name, *_ in PLANTS[plant]["parameters"])]
     done = subprocess.run(cmd, capture_output=True, text=True, check=True)
     return {r["seed"]: r for r in map(json.loads, done.stdout.splitlines())}
 
 
+def forecast_mpc_runs(args, seeds, variant):
+    """The forecast MPC's runs by seed: from --forecast-mpc-from (a file of them by seed, as
+    bench/results/PLANT_forecast_mpc.json; it depends on neither the rules nor learning, and
+    takes minutes a seed), else run now."""
+    if not args.forecast_mpc_from:
+        return reference_runs(args.bin, args.plant, "forecast-mpc", seeds, variant, grid_step=args.grid_step)
+    with open(args.forecast_mpc_from) as f:
+        runs = {int(seed): run for seed, run in json.load(f).items()}
+    wanted = sorted(reference_runs(args.bin, args.plant, "baseline", seeds, variant))
+    missing = [s for s in wanted if s not in runs]
+    if missing or any(runs[s]["plant"] != args.plant or runs[s]["days"] != DAYS for s in wanted):
+        sys.exit(f"--forecast-mpc-from {args.forecast_mpc_from}: no {args.plant} forecast MPC run of {DAYS} days "
+                 f"for seeds {missing or wanted}")
+    return {s: runs[s] for s in wanted}
+
+
 def rule_flags(plant, rule):
     """tcrl-train's flags that make a tuned rule ({name: value}) the incumbent of --residual."""
-    return ("--residual", "--rule", ",".join(str(rule[name]) for name, _, _ in PLANTS[plant]["parameters"]))
+    return ("--residual", "--rule", ",".join(str(rule[name]) for name, *_ in PLANTS[plant]["parameters"]))
 
 
 def learned_run(bin_dir, env, algo, seed, steps, preset, settings=(), flags=()):
@@ -153,8 +262,7 @@ def report(args):
         ("simple baseline", whole, reference_runs(args.bin, args.plant, "baseline", seeds, whole)),
         ("tuned rule", whole, rule_of[whole]),
         ("oracle", whole, reference_runs(args.bin, args.plant, "oracle", seeds, whole, grid_step=args.grid_step)),
-        ("forecast MPC", whole, reference_runs(args.bin, args.plant, "forecast-mpc", seeds, whole,
-                                               grid_step=args.grid_step)),
+        ("forecast MPC", whole, forecast_mpc_runs(args, seeds, whole)),
     ] + [(f"tuned rule, {v}", v, rule_of[v]) for v in plant["variants"][1:]]
     oracle_runs = rows[2][2]
     seed_list = sorted(oracle_runs)
@@ -248,6 +356,8 @@ def main():
     t.add_argument("--search-seed", type=int, default=0)
     t.add_argument("--popsize", type=int, default=15)
     t.add_argument("--maxiter", type=int, default=60)
+    t.add_argument("--refine-evaluations", type=int, default=3000, help="the local refinement's budget of rules")
+    t.add_argument("--max-widenings", type=int, default=6)
     r = sub.add_parser("report", help="every controller on held-out seeds")
     r.add_argument("--seeds", default="101-110")
     r.add_argument("--budgets", default="16000,40000,84096",
@@ -256,6 +366,8 @@ def main():
     r.add_argument("--jobs", type=int, default=2)
     r.add_argument("--json", help="write every run to this file")
     r.add_argument("--grid-step", type=float, default=0.1, help="the oracle's grid, K (default 0.1; coarser is faster)")
+    r.add_argument("--forecast-mpc-from", help="take the forecast MPC's runs from this file "
+                   "(bench/results/PLANT_forecast_mpc.json) instead of running it")
     r.add_argument("--train-flags", default="", help='more tcrl-train flags for every learned run, as --train-flags="--keep-best 0"')
     a = sub.add_parser("ablate", help="settings of one learned variant on training seeds")
     a.add_argument("--variant", default="tc-hybrid", help="a learned variant's label (tc-hybrid, hybrid, tc-dqn, ...)")
