@@ -26,9 +26,12 @@ OPEN_QUESTIONS = """\
   seeds at each env step, averaged over the run (the paper's single figures, 170 and 166,
   read as such an average). Pendulum: both the standard deviation of the step rewards
   within each episode (the figure) and of the return across seeds (the table).
-- **p-values** are two-sided, exact where the pairs allow it (at most 50 pairs and no
-  zero or tied differences), else from the normal approximation; a pair with equal values
-  (two unsolved cart-pole runs, both at the budget) is dropped, as Wilcoxon's method does.
+- **p-values** are two-sided, from scipy's exact null distribution when there are at most
+  50 pairs and none of them equal, else from the normal approximation. Tied differences
+  do not switch the exact method off: with ties it still uses the untied distribution, so
+  its p is then close to exact, not exact. A pair with equal values (two unsolved
+  cart-pole runs, both at the budget) is dropped, as Wilcoxon's method does, and switches
+  scipy to the normal approximation.
 - **Effect size.** The matched-pairs rank-biserial correlation r: the share of the rank
   sum of pairs in which the treatment is higher minus the share in which it is lower
   (+1: every pair higher, -1: every pair lower, 0: balanced). The verdict reads the sign
