@@ -59,18 +59,25 @@ std::vector<ValueTable> plan(const std::vector<HeatingPlant::Inputs>& inputs, co
 }
 
 // What a forecast says at the plant's current step about the steps to the day's end: the
-// day's mean outdoor temperature, the outdoor deviation seen now decaying as the weather's
-// AR(1) does, the solar peak once the sun has risen (before: its mean), the schedule and
-// the tariff (envs/HEATING.md, "The forecast MPC").
-std::vector<HeatingPlant::Inputs> forecast(const HeatingPlant& plant) {
+// schedule and the tariff, and the weather as `information` says (envs/HEATING.md, "The
+// forecast MPC").
+std::vector<HeatingPlant::Inputs> forecast(const HeatingPlant& plant, HeatingForecast information) {
   const HeatingPlant::State now = plant.state();
   const double hour = std::fmod(now[2], kSteps) * HeatingPlant::kStepHours;
-  const double solar_peak = hour > HeatingPlant::kSunrise ? now[5] : HeatingPlant::kMaxSolarPeak / 2.0;
+  double day_mean = now[3], deviation = now[4], decay = HeatingPlant::kOutdoorNoiseDecay;
+  double solar_peak = hour > HeatingPlant::kSunrise ? now[5] : HeatingPlant::kMaxSolarPeak / 2.0;
+  if (information == HeatingForecast::kObserved) {
+    HeatingPlant swing;  // the daily swing alone at this hour: a day of mean 0, no deviation
+    swing.set_state({now[0], now[1], now[2], 0.0, 0.0, 0.0});
+    day_mean = plant.inputs().outdoor - swing.inputs().outdoor;
+    deviation = 0.0;
+    decay = 1.0;
+    solar_peak = HeatingPlant::kMaxSolarPeak / 2.0;
+  }
   std::vector<HeatingPlant::Inputs> inputs;
   HeatingPlant ahead;
-  double noise = now[4];
-  for (int t = plant.elapsed_steps(); t < kSteps; ++t, noise *= HeatingPlant::kOutdoorNoiseDecay) {
-    ahead.set_state({now[0], now[1], now[2] + (t - plant.elapsed_steps()), now[3], noise, solar_peak});
+  for (int t = plant.elapsed_steps(); t < kSteps; ++t, deviation *= decay) {
+    ahead.set_state({now[0], now[1], now[2] + (t - plant.elapsed_steps()), day_mean, deviation, solar_peak});
     inputs.push_back(ahead.inputs());
   }
   return inputs;
@@ -90,7 +97,8 @@ HeatingOracleDay heating_oracle_day(HeatingPlant& plant, const HeatingOracleGrid
   return out;
 }
 
-HeatingOracleDay heating_forecast_mpc_day(HeatingPlant& plant, const HeatingOracleGrid& grid, int replan_every, int steps) {
+HeatingOracleDay heating_forecast_mpc_day(HeatingPlant& plant, const HeatingOracleGrid& grid, int replan_every, int steps,
+                                          HeatingForecast information) {
   if (grid.split_levels < 2) throw std::invalid_argument("the forecast MPC needs 2 or more split levels");
   std::vector<HeatingPlant::Inputs> inputs;
   std::vector<ValueTable> tables;
@@ -98,7 +106,7 @@ HeatingOracleDay heating_forecast_mpc_day(HeatingPlant& plant, const HeatingOrac
   out.totals = run_day_replanning(
       plant, steps, kSteps, replan_every,
       [&](const HeatingPlant::State& s) {
-        inputs = forecast(plant);
+        inputs = forecast(plant, information);
         tables = plan(inputs, grid);
         if (plant.elapsed_steps() == 0) out.table_cost = tables[0].at(s[0], s[1]);
       },

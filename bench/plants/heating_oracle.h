@@ -26,14 +26,24 @@ struct HeatingOracleDay {
 // (read from a copy of plant run through the day first).
 HeatingOracleDay heating_oracle_day(envs::HeatingPlant& plant, const HeatingOracleGrid& grid);
 
+// What the forecast MPC is told of the weather.
+enum class HeatingForecast {
+  // A weather service's: the day's mean outdoor temperature (day-ahead), the deviation from
+  // it seen now decaying as the weather's does, and the solar peak once the sun is up (a
+  // pyranometer), its mean before.
+  kDayAhead,
+  // Only what the plant's observations show a learner: the outdoor temperature now, whose
+  // departure from the daily swing is taken to last the day, and no sun (its mean all day).
+  kObserved,
+};
+
 // A causal reference: model-predictive control with the plant's exact model and a forecast
 // instead of the day itself. Every replan_every steps it plans the rest of the day by the
-// same dynamic programming on what it knows then (the schedule, the tariff, the day's mean
-// outdoor temperature as a day-ahead forecast gives it, the outdoor deviation seen now
-// decaying as the weather does, the solar peak once the sun is up and its mean before),
-// and acts by one step of lookahead from the real state, for the first `steps` steps of the
-// day. table_cost is its first plan's.
+// same dynamic programming on what it knows then (the schedule, the tariff and the weather
+// as `information` says), and acts by one step of lookahead from the real state, for the
+// first `steps` steps of the day. table_cost is its first plan's.
 HeatingOracleDay heating_forecast_mpc_day(envs::HeatingPlant& plant, const HeatingOracleGrid& grid, int replan_every,
-                                          int steps = envs::HeatingPlant::kStepsPerDay);
+                                          int steps = envs::HeatingPlant::kStepsPerDay,
+                                          HeatingForecast information = HeatingForecast::kDayAhead);
 
 }  // namespace tcrl::bench

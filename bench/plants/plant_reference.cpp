@@ -124,6 +124,7 @@ int main(int argc, char** argv) {
   int action_levels = 11;
   app.add_option("--plant", plant, "cooling or heating")->check(CLI::IsMember({"cooling", "heating"}));
   int replan_every = 4;
+  std::string forecast = "day-ahead";
   app.add_option("--controller", controller,
                  "baseline, rule, oracle (knows the day in advance) or forecast-mpc (the exact model and "
                  "a forecast, replanning every --replan-every steps)")
@@ -140,6 +141,10 @@ int main(int argc, char** argv) {
   app.add_option("--action-levels", action_levels,
                  "oracle: openings per valve (cooling) or slab/fan-coil splits (heating), default 11")
       ->check(CLI::Range(2, 101));
+  app.add_option("--forecast", forecast,
+                 "forecast-mpc on the heat pump: day-ahead (a weather service's day mean and a pyranometer, the "
+                 "default) or observed (only the outdoor temperature a learner observes, no sun)")
+      ->check(CLI::IsMember({"day-ahead", "observed"}));
   app.add_option("--replan-every", replan_every, "forecast-mpc: steps between its plans (default 4, an hour)")
       ->check(CLI::Range(1, 96));
   try {
@@ -163,6 +168,12 @@ int main(int argc, char** argv) {
     }
     const bool oracle = controller == "oracle", plans = oracle || controller == "forecast-mpc";
     if (plans && variant != plant) throw std::invalid_argument("the " + controller + " runs the whole plant (" + plant + ")");
+    if (forecast != "day-ahead" && (controller != "forecast-mpc" || plant != "heating")) {
+      throw std::invalid_argument("--forecast is the heat pump's forecast-mpc's (the cooling plant's forecast already "
+                                  "uses only what its observations show)");
+    }
+    const auto information =
+        forecast == "observed" ? bench::HeatingForecast::kObserved : bench::HeatingForecast::kDayAhead;
     std::optional<std::vector<double>> rule;
     if (controller == "rule") {
       if (rule_text.empty()) throw std::invalid_argument("--controller rule needs --rule");
@@ -190,7 +201,9 @@ int main(int argc, char** argv) {
         grid.split_levels = action_levels;
         t = run_oracle<envs::HeatingPlant, bench::HeatingOracleDay>(
             [&](envs::HeatingPlant& p) {
-              return oracle ? bench::heating_oracle_day(p, grid) : bench::heating_forecast_mpc_day(p, grid, replan_every);
+              return oracle ? bench::heating_oracle_day(p, grid)
+                            : bench::heating_forecast_mpc_day(p, grid, replan_every,
+                                                              envs::HeatingPlant::kStepsPerDay, information);
             },
             seed, days);
       }
@@ -199,6 +212,7 @@ int main(int argc, char** argv) {
                 {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
       if (plans) line["table_cost"] = t.table_cost;
       if (controller == "forecast-mpc") line["replan_every"] = replan_every;
+      if (controller == "forecast-mpc" && plant == "heating") line["forecast"] = forecast;
       std::cout << line.dump() << std::endl;
     }
   } catch (const std::exception& e) {

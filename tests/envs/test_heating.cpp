@@ -171,3 +171,39 @@ TEST_CASE("the heating forecast MPC plans on what a forecast knows: its night is
   HeatingPlant plant;
   CHECK_THROWS_AS(bench::heating_forecast_mpc_day(plant, grid, 0), std::invalid_argument);
 }
+
+TEST_CASE("the heating forecast MPC on observations alone runs two days that read the same outdoor temperature "
+          "alike, whatever their day mean and sun",
+          "[envs][heating][oracle]") {
+  bench::HeatingOracleGrid grid;
+  grid.zone_step = 0.4;
+  grid.slab_step = 0.8;
+  grid.split_levels = 5;
+  constexpr int kReplan = 8, kSteps = 1;  // the first decision, 0:00
+  HeatingPlant warm_day, cold_day;  // 10 K below a mean of 8 °C under a clear sky, or a dull day of -2 °C
+  warm_day.set_state({18.0, 19.0, 0.0, 8.0, -10.0, 2000.0});
+  cold_day.set_state({18.0, 19.0, 0.0, -2.0, 0.0, 0.0});
+  REQUIRE(cold_day.inputs().outdoor == Approx(warm_day.inputs().outdoor));
+  HeatingPlant cold_copy = cold_day, warm_copy = warm_day;
+  bench::heating_forecast_mpc_day(cold_day, grid, kReplan, kSteps, bench::HeatingForecast::kObserved);
+  bench::heating_forecast_mpc_day(warm_day, grid, kReplan, kSteps, bench::HeatingForecast::kObserved);
+  CHECK(cold_day.last_cost().energy_kwh == warm_day.last_cost().energy_kwh);  // the same action
+  CHECK(cold_day.state()[0] == warm_day.state()[0]);
+  CHECK(cold_day.state()[1] == warm_day.state()[1]);
+  // Told the day mean, the MPC runs them otherwise.
+  bench::heating_forecast_mpc_day(cold_copy, grid, kReplan, kSteps, bench::HeatingForecast::kDayAhead);
+  bench::heating_forecast_mpc_day(warm_copy, grid, kReplan, kSteps, bench::HeatingForecast::kDayAhead);
+  CHECK(cold_copy.last_cost().energy_kwh != warm_copy.last_cost().energy_kwh);
+
+  for (std::uint64_t seed : {5u, 6u}) {
+    HeatingPlant plant, copy;
+    plant.reset(seed);
+    copy.reset(seed);
+    const double oracle = bench::heating_oracle_day(copy, grid).run_cost();
+    const double observed =
+        bench::heating_forecast_mpc_day(plant, grid, kReplan, HeatingPlant::kStepsPerDay, bench::HeatingForecast::kObserved)
+            .run_cost();
+    INFO("seed " << seed << ": oracle " << oracle << ", forecast MPC on observations " << observed);
+    CHECK(observed < oracle * 1.05);  // the coarse grid's oracle is no exact bound, but near
+  }
+}
