@@ -36,6 +36,15 @@ def test_a_tiny_search_and_report(tmp_path, plant):
     assert len(whole["parameters"]) == 9
     # Even a tiny search beats the strawman on the days it searched.
     assert whole["training_return"] > baseline_return(plant, "1-2")
+    # No parameter sits on a bound the search could have moved, and a second search checked it.
+    sys.path.insert(0, os.path.dirname(DRIVER))
+    from plant_controllers import PLANTS, on_soft_bounds
+    parameters = PLANTS[plant]["parameters"]
+    box = [tuple(whole["box"][name]) for name, *_ in parameters]
+    assert not on_soft_bounds(parameters, box, [whole["parameters"][name] for name, *_ in parameters])
+    convergence = whole["convergence"]
+    assert whole["training_return"] == max(convergence["first_search"], convergence["second_search"])
+    assert convergence["gap"] == pytest.approx(abs(convergence["first_search"] - convergence["second_search"]))
 
     report = driver("--plant", plant, "report", "--seeds", "101", "--budgets", "300", "--grid-step", "0.5",
                     "--rules", str(rules), "--json", str(tmp_path / "runs.json"))
@@ -47,6 +56,17 @@ def test_a_tiny_search_and_report(tmp_path, plant):
     runs = json.loads((tmp_path / "runs.json").read_text())
     assert runs["oracle"]["101"]["return"] >= runs["tuned rule"]["101"]["return"]
     assert runs["forecast MPC"]["101"]["return"] >= runs["tuned rule"]["101"]["return"]
+
+
+def test_only_soft_bounds_count_as_an_optimum_on_the_edge():
+    sys.path.insert(0, os.path.dirname(DRIVER))
+    from plant_controllers import on_soft_bounds
+    parameters = [("free", 0.0, 10.0, ""), ("floored", 0.0, 10.0, "lo"), ("fixed", -1.0, 1.0, "lohi")]
+    box = [(0.0, 10.0), (0.0, 10.0), (-1.0, 1.0)]
+    assert on_soft_bounds(parameters, box, [5.0, 0.0, 1.0]) == []  # the hard ones are the parameter's own
+    assert on_soft_bounds(parameters, box, [9.95, 10.0, 0.0]) == [(0, "hi"), (1, "hi")]
+    assert on_soft_bounds(parameters, box, [0.05, 5.0, -1.0]) == [(0, "lo")]
+    assert on_soft_bounds(parameters, box, [0.2, 5.0, 0.0]) == []  # 2 % of the range in: not on it
 
 
 def test_residual_runs_learn_on_the_tuned_rule_of_their_variant():

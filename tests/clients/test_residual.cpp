@@ -10,8 +10,8 @@ using namespace tcrl;
 namespace {
 
 // The cooling plant's rule tuned on training seeds 1-20 (bench/results/cooling_rules.json).
-const std::vector<double> kTunedCoolingRule = {23.4795, 0.5282, 13.4966, 13.0394, 8.1073,
-                                               2.6051,  13.7208, 0.2412, 13.2516};
+const std::vector<double> kTunedCoolingRule = {23.8462, 0.167,   13.731, 13.9087, 8.2124,
+                                               2.8784,  13.3577, 0.0426, 13.9505};
 
 clients::RunOptions residual_options(std::string env) {
   clients::RunOptions options;

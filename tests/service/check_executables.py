@@ -216,7 +216,7 @@ def main():
               json.loads(pend.stdout.strip().splitlines()[-1])["summary"]["episodes"] == 2, pend.stderr)
 
         # the cooling plant's tuned rule (bench/results/cooling_rules.json) as the incumbent
-        residual = ["--residual", "--rule", "23.4795,0.5282,13.4966,13.0394,8.1073,2.6051,13.7208,0.2412,13.2516",
+        residual = ["--residual", "--rule", "23.8462,0.167,13.731,13.9087,8.2124,2.8784,13.3577,0.0426,13.9505",
                     "--preset", "building-15min", "--steps", "2000", "--eval-episodes", "1", "--seed", "3", "--json"]
         served = client("cooling", *residual)
         # the preset's --keep-best is tcrl-train's alone: off here, both evaluate the final policy
