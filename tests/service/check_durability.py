@@ -105,9 +105,11 @@ discrete = { column = "setpoint", values = [0.95, 1.0, 1.05] }
 """
 
 
-def import_killed_midway(server_path, check, context, rows=100000):
+def import_killed_midway(server_path, check, context, rows=300000):
     """A server killed with SIGKILL while `tcrl import` sends it a plant's history: the
-    importer retries, is told where the restarted session stands, and goes on from there."""
+    importer retries, is told where the restarted session stands, and goes on from there. The
+    log is long enough (seconds of import on a fast machine) that a periodic checkpoint comes
+    while it runs."""
     python_package = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "clients", "python")
     with tempfile.TemporaryDirectory() as work:
         state_dir = os.path.join(work, "state")
