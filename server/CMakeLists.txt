@@ -33,6 +33,7 @@ target_link_libraries(tcrl_agents PUBLIC tcrl_nn)
 # The service: sockets and sessions; no arithmetic on weights.
 add_library(tcrl_service
   service/session.cpp
+  service/session_counters.cpp
   service/session_record.cpp
   service/session_book.cpp
   service/guards.cpp

@@ -288,9 +288,7 @@ SessionStatus Session::status() const {
   status.gradient_steps_per_second = book_.gradient_steps_per_second();
   status.checkpoint = book_.checkpoint_status();
   status.actors = streams_.size();
-  status.applied_actions = book_.applied_actions();
-  status.guard_counts = book_.guard_counts();
-  status.evaluation = book_.evaluation();
+  status.counters = book_.counters();
   status.kept_best = learning_.kept_best();
   return status;
 }

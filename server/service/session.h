@@ -52,9 +52,7 @@ struct SessionStatus {
   std::size_t actors = 0;   // actor streams
   std::size_t pending = 0;  // transitions the learner has not taken yet
   CheckpointStatus checkpoint;
-  AppliedActions applied_actions;
-  GuardCounts guard_counts;
-  EvaluationCounts evaluation;
+  SessionCounters counters;
   KeptBest kept_best;
 };
 

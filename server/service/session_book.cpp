@@ -109,21 +109,22 @@ CheckpointStatus SessionBook::checkpoint_status() const {
 
 void SessionBook::count_applied_action(bool agreed) {
   std::lock_guard lock(mutex_);
-  ++applied_actions_.steps;
-  if (agreed) ++applied_actions_.agreed;
+  ++counters_.applied_actions.steps;
+  if (agreed) ++counters_.applied_actions.agreed;
 }
 
-AppliedActions SessionBook::applied_actions() const {
+SessionCounters SessionBook::counters() const {
   std::lock_guard lock(mutex_);
-  return applied_actions_;
+  return counters_;
 }
 
 void SessionBook::count_guard(const GuardDecision& d) {
   std::lock_guard lock(mutex_);
-  if (d.clipped) ++guard_counts_.clipped;
-  if (d.held || d.limited) ++guard_counts_.held;
-  if (d.fallback) ++guard_counts_.fallback_steps;
-  if (d.entered_fallback) ++guard_counts_.fallbacks;
+  GuardCounts& g = counters_.guards;
+  if (d.clipped) ++g.clipped;
+  if (d.held || d.limited) ++g.held;
+  if (d.fallback) ++g.fallback_steps;
+  if (d.entered_fallback) ++g.fallbacks;
 }
 
 void SessionBook::count_stream_step(const std::string& actor) {
@@ -177,44 +178,32 @@ std::optional<std::int64_t> SessionBook::stream_steps(const std::string& actor) 
 
 void SessionBook::count_evaluation_step() {
   std::lock_guard lock(mutex_);
-  ++evaluation_.env_steps;
+  ++counters_.evaluation.env_steps;
 }
 
 void SessionBook::count_evaluation_episode() {
   std::lock_guard lock(mutex_);
   ++revision_;
-  ++evaluation_.episodes;
+  ++counters_.evaluation.episodes;
 }
 
 void SessionBook::record_evaluation_round(EvaluationRound round) {
   std::lock_guard lock(mutex_);
   ++revision_;
-  ++evaluation_.rounds;
-  evaluation_.last = std::move(round);
+  ++counters_.evaluation.rounds;
+  counters_.evaluation.last = std::move(round);
 }
 
 void SessionBook::count_abandoned_round() {
   std::lock_guard lock(mutex_);
   ++revision_;
-  ++evaluation_.abandoned_rounds;
-}
-
-EvaluationCounts SessionBook::evaluation() const {
-  std::lock_guard lock(mutex_);
-  return evaluation_;
-}
-
-GuardCounts SessionBook::guard_counts() const {
-  std::lock_guard lock(mutex_);
-  return guard_counts_;
+  ++counters_.evaluation.abandoned_rounds;
 }
 
 void SessionBook::fill(SessionRecord& record) const {
   std::lock_guard lock(mutex_);
   record.episodes = episodes_;
-  record.applied_actions = applied_actions_;
-  record.guard_counts = guard_counts_;
-  record.evaluation = evaluation_;
+  record.counters = counters_;
   record.stream_steps.clear();
   for (const auto& [actor, count] : stream_steps_) record.stream_steps[actor] = count.steps;
   record.import_sources = import_sources_;
@@ -229,9 +218,7 @@ void SessionBook::restore(const SessionRecord& record) {
   episodes_ = record.episodes;
   history_ = record.history;
   config_changes_ = record.configured;
-  applied_actions_ = record.applied_actions;
-  guard_counts_ = record.guard_counts;
-  evaluation_ = record.evaluation;
+  counters_ = record.counters;
   stream_steps_.clear();
   stream_counts_ = 0;
   for (const auto& [actor, steps] : record.stream_steps) stream_steps_[actor] = {steps, ++stream_counts_};

@@ -74,7 +74,6 @@ class SessionBook {
 
   // A transition learned with the plant's applied action; agreed: the session had proposed it.
   void count_applied_action(bool agreed);
-  AppliedActions applied_actions() const;
   // A transition from an actor stream (kept for kMaxKeptStreamCounts streams), and how many
   // the session holds from one: none for a stream it never learned from.
   void count_stream_step(const std::string& actor);
@@ -90,7 +89,6 @@ class SessionBook {
 
   // What the guard rails did on a step.
   void count_guard(const GuardDecision& decision);
-  GuardCounts guard_counts() const;
 
   // Evaluation episodes (Session::step): a step of one, an episode's end, a round ended, a
   // round abandoned.
@@ -98,7 +96,8 @@ class SessionBook {
   void count_evaluation_episode();
   void record_evaluation_round(EvaluationRound round);
   void count_abandoned_round();
-  EvaluationCounts evaluation() const;
+  // The applied actions, guard and evaluation counts, read together.
+  SessionCounters counters() const;
 
   void record_config_change(ConfigChange change);
   std::vector<ConfigChange> config_changes() const;
@@ -123,7 +122,7 @@ class SessionBook {
   double last_active_at() const { return last_active_at_.load(); }
   void mark_active() { last_active_at_ = unix_now(); }
 
-  // The record's bookkeeping half: episodes, history, configure log, applied actions and times.
+  // The record's bookkeeping half: episodes, history, configure log, counters and times.
   void fill(SessionRecord& record) const;
   void restore(const SessionRecord& record);
 
@@ -132,9 +131,7 @@ class SessionBook {
   std::int64_t episodes_ = 0;
   std::deque<EpisodeRecord> history_;
   std::deque<ConfigChange> config_changes_;
-  AppliedActions applied_actions_;
-  GuardCounts guard_counts_;
-  EvaluationCounts evaluation_;
+  SessionCounters counters_;
   struct StreamCount {
     std::int64_t steps = 0;
     std::uint64_t last = 0;  // when it last counted, in counts: the oldest is forgotten first

@@ -45,21 +45,6 @@ ConfigChange config_change_from_json(const nlohmann::json& c) {
   return change;
 }
 
-nlohmann::json round_json(const EvaluationRound& r) {
-  return {{"mean_return", r.mean_return}, {"episodes", r.episodes}, {"env_steps", r.env_steps},
-          {"gradient_steps", r.gradient_steps}, {"time", r.time}, {"actor", r.actor}};
-}
-
-EvaluationRound round_from_json(const nlohmann::json& j, std::int64_t env_steps) {
-  EvaluationRound r{j.at("mean_return").get<double>(), j.at("episodes").get<int>(), j.at("env_steps").get<std::int64_t>(),
-                    j.at("gradient_steps").get<std::int64_t>(), j.at("time").get<double>(), j.at("actor").get<std::string>()};
-  if (!std::isfinite(r.mean_return) || r.episodes < 1 || r.env_steps < 0 || r.env_steps > env_steps ||
-      r.gradient_steps < 0 || !std::isfinite(r.time) || r.time < 0 || r.actor.size() > 128) {
-    throw std::runtime_error("the checkpoint's evaluation round is impossible");
-  }
-  return r;
-}
-
 }  // namespace
 
 std::string record_json(const SessionRecord& record) {
@@ -98,20 +83,7 @@ std::string record_json(const SessionRecord& record) {
                                     {"digest", source.digest}, {"import", source.import_id},
                                     {"last_at", source.last_at}};
   }
-  const GuardCounts& g = record.guard_counts;
-  if (g.clipped > 0 || g.held > 0 || g.fallback_steps > 0) {
-    json["guard_counts"] = {{"clipped", g.clipped}, {"held", g.held}, {"fallback_steps", g.fallback_steps},
-                            {"fallbacks", g.fallbacks}};
-  }
-  if (record.applied_actions.steps > 0) {
-    json["applied_actions"] = {{"steps", record.applied_actions.steps}, {"agreed", record.applied_actions.agreed}};
-  }
-  const EvaluationCounts& e = record.evaluation;
-  if (e.rounds > 0 || e.abandoned_rounds > 0 || e.episodes > 0) {
-    json["evaluation"] = {{"rounds", e.rounds}, {"abandoned_rounds", e.abandoned_rounds}, {"episodes", e.episodes},
-                          {"env_steps", e.env_steps}};
-    if (e.last) json["evaluation"]["last"] = round_json(*e.last);
-  }
+  write_counters(json, record.counters);
   if (record.kept_best.round) {
     json["kept_best"] = {{"round", round_json(*record.kept_best.round)}, {"acting", record.kept_best.acting}};
   }
@@ -154,13 +126,7 @@ SessionRecord parse_record(const std::string& metadata) {
     }
     record.smoothed_losses = std::pair{td, tc};
   }
-  if (const auto applied = meta.find("applied_actions"); applied != meta.end()) {
-    record.applied_actions = {applied->at("steps").get<std::int64_t>(), applied->at("agreed").get<std::int64_t>()};
-    const AppliedActions& a = record.applied_actions;
-    if (a.steps < 0 || a.agreed < 0 || a.agreed > a.steps || a.steps > record.env_steps) {
-      throw std::runtime_error("the checkpoint's applied-action counts are impossible");
-    }
-  }
+  record.counters = read_counters(meta, record.env_steps);
   if (const auto guards = meta.find("guards"); guards != meta.end()) {
     try {
       parse_guards(*guards, info.spec.obs_dim, info.spec.action);  // checked here; the session reads them again
@@ -197,29 +163,9 @@ SessionRecord parse_record(const std::string& metadata) {
       throw std::runtime_error("the checkpoint's import sources are impossible");
     }
   }
-  if (const auto counts = meta.find("guard_counts"); counts != meta.end()) {
-    GuardCounts& g = record.guard_counts;
-    g = {counts->at("clipped").get<std::int64_t>(), counts->at("held").get<std::int64_t>(),
-         counts->at("fallback_steps").get<std::int64_t>(), counts->at("fallbacks").get<std::int64_t>()};
-    if (g.clipped < 0 || g.held < 0 || g.fallback_steps < 0 || g.fallbacks < 0 || g.fallbacks > g.fallback_steps) {
-      throw std::runtime_error("the checkpoint's guard counts are impossible");
-    }
-  }
-  if (const auto evaluation = meta.find("evaluation"); evaluation != meta.end()) {  // format 8
-    EvaluationCounts& e = record.evaluation;
-    e.rounds = evaluation->at("rounds").get<std::int64_t>();
-    e.abandoned_rounds = evaluation->at("abandoned_rounds").get<std::int64_t>();
-    e.episodes = evaluation->at("episodes").get<std::int64_t>();
-    e.env_steps = evaluation->at("env_steps").get<std::int64_t>();
-    if (const auto last = evaluation->find("last"); last != evaluation->end()) e.last = round_from_json(*last, record.env_steps);
-    if (e.rounds < 0 || e.abandoned_rounds < 0 || e.episodes < e.rounds || e.env_steps < e.episodes ||
-        (e.last.has_value() != (e.rounds > 0))) {
-      throw std::runtime_error("the checkpoint's evaluation counts are impossible");
-    }
-  }
   if (const auto kept = meta.find("kept_best"); kept != meta.end()) {
     record.kept_best = {round_from_json(kept->at("round"), record.env_steps), kept->at("acting").get<bool>()};
-    if (record.evaluation.rounds == 0) throw std::runtime_error("the checkpoint keeps a best policy of no evaluation round");
+    if (record.counters.evaluation.rounds == 0) throw std::runtime_error("the checkpoint keeps a best policy of no evaluation round");
   }
   if (record.configured.size() > kMaxKeptConfigChanges) {
     throw std::runtime_error("the checkpoint holds too many configure records");

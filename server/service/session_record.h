@@ -16,6 +16,7 @@
 
 #include "agents/agent_factory.h"
 #include "service/guards.h"
+#include "service/session_counters.h"
 #include "agents/state_formats.h"
 
 namespace tcrl::service {
@@ -80,38 +81,6 @@ struct ConfigChange {
 
 using EffectiveConfig = std::vector<std::pair<std::string, std::string>>;
 
-// Steps whose transition was learned with the action the plant received (a step's
-// applied_action: shadow mode, a guard, an operator), and of those, how many the session's
-// own proposal agreed with (the same discrete choice, each continuous value within 5 % of
-// its range).
-struct AppliedActions {
-  std::int64_t steps = 0;
-  std::int64_t agreed = 0;
-};
-
-// One evaluation round (a step's `evaluation` field): consecutive greedy episodes of one
-// actor stream, all acting with the policy as it was when the round began, and not learned
-// from. Its score is the mean of their returns.
-struct EvaluationRound {
-  double mean_return = 0.0;
-  int episodes = 0;
-  std::int64_t env_steps = 0;       // the session's env steps when the round began: the policy's age
-  std::int64_t gradient_steps = 0;  // and its gradient steps then
-  double time = 0.0;                // Unix seconds the round ended
-  std::string actor;
-};
-
-// What the evaluation episodes did: rounds ended and abandoned (a training episode began on
-// the stream before the round's last episode), their episodes and env steps (counted apart
-// from the session's learned env steps), and the last round.
-struct EvaluationCounts {
-  std::int64_t rounds = 0;
-  std::int64_t abandoned_rounds = 0;
-  std::int64_t episodes = 0;
-  std::int64_t env_steps = 0;
-  std::optional<EvaluationRound> last;
-};
-
 // The kept best policy's round, and whether the session acts with it (configure's
 // rollback "acting") instead of with what it learns.
 struct KeptBest {
@@ -136,14 +105,12 @@ struct SessionRecord {
   // restart goes on with them; none before the first gradient step, or in a checkpoint
   // written before tcrl 1.0.
   std::optional<std::pair<double, double>> smoothed_losses;
-  AppliedActions applied_actions;  // zeros in a checkpoint written before tcrl 1.0
+  SessionCounters counters;
   nlohmann::json guards = nlohmann::json::object();  // the guard rails (service/guards.h); none before 1.0
-  GuardCounts guard_counts;
   // The transitions each actor stream sent (the last kMaxKeptStreamCounts streams to step),
   // so that after a restart a client can be told how many of its steps were lost.
   std::map<std::string, std::int64_t> stream_steps;
   std::map<std::string, ImportSource> import_sources;  // by source name; none before 0.12
-  EvaluationCounts evaluation;  // none before format 8
   KeptBest kept_best;           // the policy itself is in the learning state
 };
 

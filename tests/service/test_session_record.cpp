@@ -54,12 +54,12 @@ TEST_CASE("a session record reads back what it wrote, rebuilt from its effective
   SessionRecord trained = written;
   trained.smoothed_losses = std::pair{0.25, 0.125};
   CHECK(service::parse_record(service::record_json(trained)).smoothed_losses == trained.smoothed_losses);
-  CHECK(read.applied_actions.steps == 0);  // none applied: the key is not written
+  CHECK(read.counters.applied_actions.steps == 0);  // none applied: the key is not written
   CHECK_FALSE(nlohmann::json::parse(service::record_json(written)).contains("applied_actions"));
-  trained.applied_actions = {30, 12};
+  trained.counters.applied_actions = {30, 12};
   const SessionRecord shadowed = service::parse_record(service::record_json(trained));
-  CHECK(shadowed.applied_actions.steps == 30);
-  CHECK(shadowed.applied_actions.agreed == 12);
+  CHECK(shadowed.counters.applied_actions.steps == 30);
+  CHECK(shadowed.counters.applied_actions.agreed == 12);
 }
 
 TEST_CASE("a session record refuses impossible bookkeeping", "[checkpoint]") {
@@ -144,12 +144,12 @@ TEST_CASE("the book fills a record and restores from one", "[book]") {
   CHECK(out.configured.size() == 1);
   CHECK(out.created_at == 1000.0);
   CHECK(out.last_active_at == 1010.5);
-  CHECK(out.applied_actions.steps == 0);
+  CHECK(out.counters.applied_actions.steps == 0);
   book.count_applied_action(true);
   book.count_applied_action(false);
   book.fill(out);
-  CHECK(out.applied_actions.steps == 2);
-  CHECK(out.applied_actions.agreed == 1);
+  CHECK(out.counters.applied_actions.steps == 2);
+  CHECK(out.counters.applied_actions.agreed == 1);
   book.mark_active();
   CHECK(book.last_active_at() > 1010.5);
 }
@@ -204,4 +204,29 @@ TEST_CASE("the book's revision counts what a checkpoint keeps and env steps do n
   book.record_config_change(service::ConfigChange{});
   book.mark_changed();  // a new kept best
   CHECK(book.revision() == start + 5);
+}
+
+TEST_CASE("a session's counters go into a checkpoint's metadata and come back whole, each left out while zero",
+          "[session_record]") {
+  service::SessionCounters counters;
+  nlohmann::json empty = nlohmann::json::object();
+  service::write_counters(empty, counters);
+  CHECK(empty.empty());
+  counters.applied_actions = {7, 3};
+  counters.guards = {2, 1, 4, 1};
+  counters.evaluation = {2, 1, 6, 600, service::EvaluationRound{-12.5, 3, 400, 90, 1700000000.0, "plant"}};
+  nlohmann::json meta = nlohmann::json::object();
+  service::write_counters(meta, counters);
+  CHECK(meta.size() == 3);
+  const service::SessionCounters read = service::read_counters(meta, 1000);
+  CHECK(read.applied_actions.steps == 7);
+  CHECK(read.applied_actions.agreed == 3);
+  CHECK(read.guards.fallback_steps == 4);
+  CHECK(read.guards.fallbacks == 1);
+  CHECK(read.evaluation.env_steps == 600);
+  REQUIRE(read.evaluation.last);
+  CHECK(read.evaluation.last->actor == "plant");
+  CHECK(read.evaluation.last->mean_return == -12.5);
+  // checked against the session's env steps, as anything read from a file
+  CHECK_THROWS_WITH(service::read_counters(meta, 5), Catch::Contains("applied-action counts are impossible"));
 }

@@ -89,15 +89,15 @@ OpResult stats(OpContext& context, Request& request) {
                                     {"env_steps_per_s", status.env_steps_per_second},
                                     {"gradient_steps_per_s", status.gradient_steps_per_second}});
   stats.emplace_back("actors", static_cast<std::int64_t>(status.actors));
-  stats.emplace_back("applied_actions", Map{{"steps", status.applied_actions.steps},
-                                            {"agreed", status.applied_actions.agreed}});
-  const GuardCounts& guarded = status.guard_counts;
+  stats.emplace_back("applied_actions", Map{{"steps", status.counters.applied_actions.steps},
+                                            {"agreed", status.counters.applied_actions.agreed}});
+  const GuardCounts& guarded = status.counters.guards;
   stats.emplace_back("guards", Map{{"config", proto::from_json(guards_json(session->guards()))},
                                    {"clipped", guarded.clipped},
                                    {"held", guarded.held},
                                    {"fallback_steps", guarded.fallback_steps},
                                    {"fallbacks", guarded.fallbacks}});
-  stats.emplace_back("evaluation", evaluation_value(status.evaluation, status.kept_best));
+  stats.emplace_back("evaluation", evaluation_value(status.counters.evaluation, status.kept_best));
   stats.emplace_back("pending_transitions", static_cast<std::int64_t>(status.pending));
   if (const auto sources = session->book().import_sources(); !sources.empty()) {
     Array listed;
