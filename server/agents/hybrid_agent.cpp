@@ -29,6 +29,7 @@ class HybridPolicy final : public Policy {
         n_(n) {}
 
   void begin_episode(ExplorationState& stream) const override { continuous_->begin_episode(stream); }
+  ExportKind export_kind() const override { return ExportKind::hybrid; }
   std::unique_ptr<Policy> clone() const override {
     auto copy = std::make_unique<HybridPolicy>(discrete_->clone(), continuous_->clone(), condition_, n_);
     copy->set_input_scaler(input_scaler());

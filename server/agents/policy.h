@@ -23,6 +23,11 @@
 
 namespace tcrl::agents {
 
+// How an exported policy computes its action from its nets (service/policy_export.h):
+// argmax of a Q-net; a tanh actor scaled to the box; a hybrid's argmax, then its actor given
+// the choice; or none, for a policy whose acting is no such rule (export refuses it).
+enum class ExportKind { none, argmax, box, hybrid };
+
 class Policy {
  public:
   // Rows a batch forward pass takes at once; larger batches are split.
@@ -69,6 +74,8 @@ class Policy {
   nn::Mlp& net() { return net_; }
   // Every net acting uses, in the order they run (a hybrid's Q-net, then its actor).
   virtual std::vector<const nn::Mlp*> acting_nets() const { return {&net_}; }
+  // What an export of this policy says it is; none refuses export.
+  virtual ExportKind export_kind() const = 0;
   int obs_dim() const { return net_.n_in(); }
 
  protected:
@@ -91,6 +98,7 @@ class DqnPolicy final : public Policy {
   DqnPolicy(const nn::MlpSpec& q_net, const EpsilonGreedy& exploration, std::uint64_t seed);
   void begin_episode(ExplorationState&) const override {}
   std::unique_ptr<Policy> clone() const override { return std::make_unique<DqnPolicy>(*this); }
+  ExportKind export_kind() const override { return ExportKind::argmax; }
   // The agent publishes its exploration settings with its weights (they change on configure).
   void set_exploration(const EpsilonGreedy& exploration) { exploration_ = exploration; }
 
@@ -106,6 +114,7 @@ class DdpgPolicy final : public Policy {
   DdpgPolicy(const nn::MlpSpec& actor, const BoxNoise& exploration, const ActionSpace& space, std::uint64_t seed);
   void begin_episode(ExplorationState& stream) const override { exploration_.begin_episode(stream); }
   std::unique_ptr<Policy> clone() const override { return std::make_unique<DdpgPolicy>(*this); }
+  ExportKind export_kind() const override { return ExportKind::box; }
   void set_exploration(const BoxNoise& exploration) { exploration_ = exploration; }
 
  private:

@@ -66,7 +66,9 @@ Map export_policy(Session& session, bool best) {
   const agents::AgentSpec& spec = session.info().spec;
   std::vector<Array> nets;
   Map inputs;
+  agents::ExportKind kind = agents::ExportKind::none;
   const auto read = [&](const agents::Policy& policy) {
+    kind = policy.export_kind();
     inputs = inputs_of(policy.input_scaler(), spec.obs_dim);
     for (const nn::Mlp* net : policy.acting_nets()) nets.push_back(layers_of(*net));
   };
@@ -83,10 +85,15 @@ Map export_policy(Session& session, bool best) {
     session.read_policy(read);
     if (kept.acting && kept.round) env_steps = kept.round->env_steps;  // the kept best acts
   }
-  const bool hybrid = spec.action.is_hybrid();
   // argmax: the index of the largest Q-value, the first on a tie; box: centre + half_range * u,
   // clipped to [low, high]; hybrid: the argmax of layers, then box_layers' box action given it.
-  const std::string output = hybrid ? "hybrid" : spec.action.has_discrete() ? "argmax" : "box";
+  // The policy says which it is: the action space does not.
+  if (kind == agents::ExportKind::none) {
+    throw proto::ProtocolError(proto::code::kBadField, "a " + spec.algo + " session's policy cannot be exported: it "
+                               "acts by no rule of the export format (argmax, box or hybrid)");
+  }
+  const bool hybrid = kind == agents::ExportKind::hybrid;
+  const std::string output = hybrid ? "hybrid" : kind == agents::ExportKind::argmax ? "argmax" : "box";
   Map out{{"format", "tcrl-policy"},
           {"version", 1},
           {"session", session.info().id},

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <sstream>
+#include <tuple>
 
 #include "agents/agent_factory.h"
 #include "agents/ddpg_agent.h"
@@ -318,5 +319,21 @@ TEST_CASE("a policy answers from its last published snapshot while the agent tra
     const agents::Action from_fresh = fresh->act(row, false, stream, agent->stats().env_steps);
     CHECK(from_policy.discrete == from_fresh.discrete);
     CHECK(from_policy.continuous == from_fresh.continuous);
+  }
+}
+
+TEST_CASE("each algorithm's policy says how an export computes its action", "[agents][export]") {
+  const agents::ActionSpace discrete = agents::ActionSpace::discrete(3), box = agents::ActionSpace::box({-2.0f}, {2.0f});
+  const agents::ActionSpace hybrid{3, {-1.0f}, {1.0f}};
+  const std::vector<std::tuple<std::string, agents::ActionSpace, agents::ExportKind>> cases = {
+      {"dqn", discrete, agents::ExportKind::argmax},   {"tc-dqn", discrete, agents::ExportKind::argmax},
+      {"ddpg", box, agents::ExportKind::box},          {"tc-ddpg", box, agents::ExportKind::box},
+      {"hybrid", hybrid, agents::ExportKind::hybrid}, {"tc-hybrid", hybrid, agents::ExportKind::hybrid}};
+  for (const auto& [algo, space, kind] : cases) {
+    INFO(algo);
+    auto agent = agents::make_agent({algo, 3, space, {}, 5});
+    const auto policy = agent->make_policy(1);
+    CHECK(policy->export_kind() == kind);
+    CHECK(policy->clone()->export_kind() == kind);
   }
 }
