@@ -286,7 +286,7 @@ def main():
         check("a wrong flag is exit code 2", flag.returncode == 2, str(flag.returncode))
         for exe in ("tcrl-server", "tcrl-cartpole", "tcrl-pendulum", "tcrl-cooling", "tcrl-heating", "tcrl-train",
                     "tcrl-env-replay", "tcrl-loadgen", "tcrl-bench-gradient-steps", "tcrl-bench-plant-reference",
-                    "tcrl-keygen"):
+                    "tcrl-bench-plan-cost", "tcrl-keygen"):
             h = subprocess.run([f"{bin_dir}/{exe}", "--help"], capture_output=True, text=True)
             check(f"{exe} --help", h.returncode == 0 and "--help" in h.stdout, h.stderr)
         bench = subprocess.run([f"{bin_dir}/tcrl-bench-gradient-steps", "--steps", "20", "--repeats", "1"],
@@ -294,6 +294,15 @@ def main():
         measured = [json.loads(line)["algo"] for line in bench.stdout.splitlines()] if bench.returncode == 0 else []
         check("tcrl-bench-gradient-steps measures every algorithm by default",
               sorted(measured) == sorted(["tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid"]), bench.stderr)
+        plans = subprocess.run([f"{bin_dir}/tcrl-bench-plan-cost", "--decisions", "10", "--horizon", "4", "--samples",
+                                "16", "--iterations", "2", "--ensembles", "1", "3"], capture_output=True, text=True)
+        timed = [json.loads(line) for line in plans.stdout.splitlines()] if plans.returncode == 0 else []
+        check("tcrl-bench-plan-cost times a decision per ensemble size, its FLOPs growing with the ensemble",
+              [t["ensemble"] for t in timed] == [1, 3] and all(t["median_ms"] > 0 and t["check"] for t in timed) and
+              timed[1]["model_gflop_per_decision"] == 3 * timed[0]["model_gflop_per_decision"], plans.stderr)
+        refused = subprocess.run([f"{bin_dir}/tcrl-bench-plan-cost", "--samples", "2"], capture_output=True, text=True)
+        check("tcrl-bench-plan-cost refuses a bad option with the reason", refused.returncode != 0 and
+              "--samples" in refused.stderr, refused.stderr)
     finally:
         if server.poll() is None:
             server.send_signal(signal.SIGTERM)
