@@ -113,11 +113,15 @@ def curve_clients(bin_dir, check):
         port = server.stdout.readline().strip().rsplit(":", 1)[-1]
         try:
             def cartpole(who, where):
-                return subprocess.run([f"{bin_dir}/tcrl-cartpole", "--endpoint", f"tcp://127.0.0.1:{port}",
-                                       "--server-key", f"{keys}/server/server.key",
-                                       "--client-key", f"{keys}/{where}/{who}.key_secret", "--steps", "500",
-                                       "--eval-episodes", "0", "--json", "--quiet"],
-                                      capture_output=True, text=True, timeout=120)
+                command = [f"{bin_dir}/tcrl-cartpole", "--endpoint", f"tcp://127.0.0.1:{port}",
+                           "--server-key", f"{keys}/server/server.key",
+                           "--client-key", f"{keys}/{where}/{who}.key_secret", "--steps", "500",
+                           "--eval-episodes", "0", "--json", "--quiet"]
+                try:
+                    return subprocess.run(command, capture_output=True, text=True, timeout=120)
+                except subprocess.TimeoutExpired as e:  # a failed check that says what the client printed
+                    said = e.stderr.decode(errors="replace") if isinstance(e.stderr, bytes) else (e.stderr or "")
+                    return subprocess.CompletedProcess(command, -1, "", f"timed out after 120 s: {said[-500:]}")
             trained = cartpole("plant-a", "authorized")
             summary = json.loads(trained.stdout.strip().splitlines()[-1])["summary"] if trained.returncode == 0 else {}
             check("an authorized key trains through a CURVE server", summary.get("steps") == 500, trained.stderr[-500:])

@@ -198,6 +198,7 @@ TEST_CASE("periodic checkpoints write the sessions that learned and leave the ot
   CHECK(wait_for(busy, 50) == 50);
   CHECK(std::filesystem::last_write_time(dir / (idle + ".ckpt")) == idle_written);  // unchanged: not rewritten
   CHECK_FALSE(std::filesystem::exists(dir / (idle + ".ckpt.prev")));
+  server.stop();  // no periodic checkpoint may write into the directory being removed
   std::filesystem::remove_all(dir);
 }
 

@@ -204,6 +204,7 @@ TEST_CASE("a new kept best reaches the periodic checkpoint, with no env step sin
   const Value evaluation = at(Stepper{client, session}.stats(), "evaluation");
   CHECK(integer(evaluation, "rounds") == 1);
   CHECK(at(at(evaluation, "best"), "mean_return").number() == Approx(4.0));
+  restarted.stop();  // no periodic checkpoint may write into the directory being removed
   std::filesystem::remove_all(dir);
   std::filesystem::remove_all(copy);
 }

@@ -144,5 +144,6 @@ TEST_CASE("observes larger than the learner's queue go on through periodic check
   done = true;
   poller.join();
   CHECK(observed == 60 * 500);
+  server.stop();  // its checkpoints every 20 ms would write into the directory being removed
   std::filesystem::remove_all(dir);
 }
