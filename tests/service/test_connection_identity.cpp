@@ -88,7 +88,8 @@ TEST_CASE("a message's connection stays open while its client is connected, and 
   CHECK(service::still_open(service::Connection{}));
 }
 
-TEST_CASE("a reply that comes later never reaches another connection that took its routing id", "[connection][integration]") {
+TEST_CASE("a reply that comes later never reaches another connection that took its routing id",
+          "[connection][integration][heavy]") {  // heavy: its 512-wide learner outlasts the timeouts under ASan
   auto options = testing::test_options(/*sync_learner=*/false);
   options.max_learner_lag = 1;
   options.max_actors_per_session = 16;
