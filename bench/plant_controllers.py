@@ -4,9 +4,12 @@ envs/HEATING.md): every learned variant against a rule tuned by a search on trai
 seeds and against an oracle that knows each day in advance, on held-out seeds.
 --plant cooling (default) or heating.
 
-  tune     searches the rule's nine parameters (scipy's differential evolution) on the
-           training seeds' evaluation days, for the whole plant and for each single-head
-           variant, and writes them to --rules (bench/results/PLANT_rules.json)
+  tune     searches the rule's nine parameters on the training seeds' evaluation days, for
+           the whole plant and for each single-head variant (scipy's differential
+           evolution, then a Nelder-Mead refinement; a soft bound an optimum sits on is
+           moved out and the search run again; a second search from another seed checks
+           the first), and writes them, their final box and both searches' results to
+           --rules (bench/results/PLANT_rules.json)
   ablate   one learned variant with each of several settings (--try) on training seeds,
            against the tuned rule: the levers and what they did
   report   on the held-out seeds: the simple baseline, the tuned rules, the oracle, the
