@@ -73,15 +73,12 @@ float plan_once(const Shape& s, std::vector<nn::Mlp>& ensemble, nn::Rng& rng, st
         for (int k = 0; k < s.exogenous; ++k) input(n, s.obs_dim + s.choices + act + k) = 0.1f * static_cast<float>(t);
       }
       next.setZero();
-      float reward_sum = 0.0f;
       for (nn::Mlp& member : ensemble) {
         const nn::ConstMatrixMap out = member.forward(input);
         next += out.leftCols(s.obs_dim);
         for (int n = 0; n < s.samples; ++n) returns[n] += out(n, s.obs_dim);
-        reward_sum += out(0, s.obs_dim);
       }
       state = state + next / static_cast<float>(ensemble.size());
-      (void)reward_sum;
     }
     std::iota(order.begin(), order.end(), 0);
     std::partial_sort(order.begin(), order.begin() + s.elites, order.end(),
@@ -143,7 +140,7 @@ int main(int argc, char** argv) {
       std::rotate(mean.begin(), mean.begin() + s.continuous, mean.end());  // the last plan, shifted by a step
     }
     std::vector<double> sorted = ms;
-    std::sort(sorted.begin(), sorted.end());
+    std::sort(sorted.begin(), sorted.end());  // for the p99
     const double flops = 2.0 * nn::Mlp::row_multiply_adds(spec) * s.samples * s.horizon * s.iterations * members;
     const double median_ms = bench::median(ms);
     nlohmann::json line{{"ensemble", members},        {"horizon", s.horizon},

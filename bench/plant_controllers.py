@@ -211,15 +211,14 @@ def reference_runs(bin_dir, plant, controller, seeds, variant, rule=None, grid_s
     return {r["seed"]: r for r in map(json.loads, done.stdout.splitlines())}
 
 
-def forecast_mpc_runs(args, seeds, variant):
+def forecast_mpc_runs(args, seeds, variant, wanted):
     """The forecast MPC's runs by seed: from --forecast-mpc-from (a file of them by seed, as
     bench/results/PLANT_forecast_mpc.json; it depends on neither the rules nor learning, and
-    takes minutes a seed), else run now."""
+    takes minutes a seed), for the seeds of wanted, else run now."""
     if not args.forecast_mpc_from:
         return reference_runs(args.bin, args.plant, "forecast-mpc", seeds, variant, grid_step=args.grid_step)
     with open(args.forecast_mpc_from) as f:
         runs = {int(seed): run for seed, run in json.load(f).items()}
-    wanted = sorted(reference_runs(args.bin, args.plant, "baseline", seeds, variant))
     missing = [s for s in wanted if s not in runs]
     if missing or any(runs[s]["plant"] != args.plant or runs[s]["days"] != DAYS for s in wanted):
         sys.exit(f"--forecast-mpc-from {args.forecast_mpc_from}: no {args.plant} forecast MPC run of {DAYS} days "
@@ -265,7 +264,7 @@ def report(args):
         ("simple baseline", whole, reference_runs(args.bin, args.plant, "baseline", seeds, whole)),
         ("tuned rule", whole, rule_of[whole]),
         ("oracle", whole, reference_runs(args.bin, args.plant, "oracle", seeds, whole, grid_step=args.grid_step)),
-        ("forecast MPC", whole, forecast_mpc_runs(args, seeds, whole)),
+        ("forecast MPC", whole, forecast_mpc_runs(args, seeds, whole, sorted(rule_of[whole]))),
     ] + [(f"tuned rule, {v}", v, rule_of[v]) for v in plant["variants"][1:]]
     oracle_runs = rows[2][2]
     seed_list = sorted(oracle_runs)
