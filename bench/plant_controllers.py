@@ -217,8 +217,11 @@ def forecast_mpc_runs(args, seeds, variant, wanted):
     takes minutes a seed), for the seeds of wanted, else run now."""
     if not args.forecast_mpc_from:
         return reference_runs(args.bin, args.plant, "forecast-mpc", seeds, variant, grid_step=args.grid_step)
-    with open(args.forecast_mpc_from) as f:
-        runs = {int(seed): run for seed, run in json.load(f).items()}
+    try:
+        with open(args.forecast_mpc_from) as f:
+            runs = {int(seed): run for seed, run in json.load(f).items()}
+    except (OSError, ValueError, AttributeError) as e:
+        sys.exit(f"--forecast-mpc-from {args.forecast_mpc_from}: not a file of forecast MPC runs by seed: {e}")
     missing = [s for s in wanted if s not in runs]
     if missing or any(runs[s]["plant"] != args.plant or runs[s]["days"] != DAYS for s in wanted):
         sys.exit(f"--forecast-mpc-from {args.forecast_mpc_from}: no {args.plant} forecast MPC run of {DAYS} days "
@@ -349,6 +352,16 @@ def ablate(args):
               f"{statistics.median(r['violation_kh'] for r in runs):.3f} | {wins}/{len(seed_list)} |")
 
 
+def at_least(low):
+    """An argparse type: an integer of at least low."""
+    def parse(text):
+        value = int(text)
+        if value < low:
+            raise argparse.ArgumentTypeError(f"{value} is less than {low}")
+        return value
+    return parse
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--plant", default="cooling", choices=sorted(PLANTS))
@@ -358,8 +371,9 @@ def main():
     t.add_argument("--search-seed", type=int, default=0)
     t.add_argument("--popsize", type=int, default=15)
     t.add_argument("--maxiter", type=int, default=60)
-    t.add_argument("--refine-evaluations", type=int, default=3000, help="the local refinement's budget of rules")
-    t.add_argument("--max-widenings", type=int, default=6)
+    t.add_argument("--refine-evaluations", type=at_least(1), default=3000, help="the local refinement's budget of rules")
+    t.add_argument("--max-widenings", type=at_least(0), default=6,
+                   help="how many times a bound an optimum sits on may be moved out before the search gives up")
     r = sub.add_parser("report", help="every controller on held-out seeds")
     r.add_argument("--seeds", default="101-110")
     r.add_argument("--budgets", default="16000,40000,84096",

@@ -101,3 +101,13 @@ def test_the_reference_tool_refuses_bad_arguments_with_the_reason(args, said):
     done = subprocess.run([os.path.join(BIN, "tcrl-bench-plant-reference"), *args], capture_output=True, text=True)
     assert done.returncode == 2 and said in done.stderr, done.stderr
     assert done.stdout == ""
+
+
+@pytest.mark.parametrize("args, said", [
+    (["tune", "--max-widenings", "-1"], "-1 is less than 0"),
+    (["tune", "--refine-evaluations", "0"], "0 is less than 1"),
+    (["report", "--seeds", "101", "--forecast-mpc-from", "/nonexistent/runs.json"], "not a file of forecast MPC runs"),
+])
+def test_the_driver_refuses_bad_arguments_with_the_reason(args, said):
+    done = subprocess.run([sys.executable, DRIVER, *args, "--bin", BIN], capture_output=True, text=True, timeout=120)
+    assert done.returncode != 0 and said in done.stderr, done.stderr
