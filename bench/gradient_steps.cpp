@@ -37,12 +37,13 @@ std::unique_ptr<agents::Agent> filled_agent(const std::string& algo, int transit
   nn::Rng rng(2);
   std::uniform_real_distribution<float> u(-1, 1);
   const auto policy = agent->make_policy(3);  // never published into: the actions are random anyway
-  agents::ExplorationState stream;
+  agents::ActorSlot stream;
   std::vector<float> obs(obs_dim), next(obs_dim);
   for (int t = 0; t < transitions; ++t) {
     for (auto& v : obs) v = u(rng);
     for (auto& v : next) v = u(rng);
-    const agents::Action a = policy->act(std::vector<double>(obs.begin(), obs.end()), true, stream, t);
+    const std::vector<double> raw(obs.begin(), obs.end());
+    const agents::Action a = policy->act({.obs = raw, .explore = true, .env_steps = t}, stream);
     agent->observe({obs, a, u(rng), next, t % 200 == 199, false});
   }
   return agent;

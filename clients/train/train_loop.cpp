@@ -45,7 +45,7 @@ class AgentController final : public Controller {
 
   envs::EnvAction greedy(const std::vector<double>& obs) override {
     agents::Policy& acting = acting_kept_ ? *kept_->policy : core_.policy();
-    return to_env_action(acting.act(obs, false, eval_stream_, env_steps_));
+    return to_env_action(acting.act({.obs = obs, .explore = false, .env_steps = env_steps_}, eval_stream_));
   }
 
   // A copy of the acting nets and of the input scaling they act through.
@@ -76,14 +76,14 @@ class AgentController final : public Controller {
 
  private:
   envs::EnvAction choose() {
-    action_ = core_.policy().act(raw_obs_, true, stream_, env_steps_);
+    action_ = core_.policy().act({.obs = raw_obs_, .explore = true, .env_steps = env_steps_}, stream_);
     return to_env_action(action_);
   }
 
   std::string algo_;
   agents::Settings settings_;
   agents::OnlineLearner core_;
-  agents::ExplorationState stream_, eval_stream_;
+  agents::ActorSlot stream_, eval_stream_;
   agents::Action action_;
   std::int64_t env_steps_ = 0;  // transitions so far, held ones included: what the policy acts with
   std::vector<double> raw_obs_;

@@ -114,8 +114,9 @@ std::unique_ptr<Policy> DdpgAgent::make_policy(std::uint64_t seed) const {
 }
 
 void DdpgAgent::publish(Policy& policy) const {
-  policy.net().copy_weights_from(actor_);
-  dynamic_cast<DdpgPolicy&>(policy).set_exploration(exploration_);
+  auto& ddpg = dynamic_cast<DdpgPolicy&>(policy);
+  ddpg.net().copy_weights_from(actor_);
+  ddpg.set_exploration(exploration_);
 }
 
 void DdpgAgent::adopt_acting_nets(const Policy& policy) {

@@ -97,8 +97,9 @@ std::unique_ptr<Policy> DqnAgent::make_policy(std::uint64_t seed) const {
 }
 
 void DqnAgent::publish(Policy& policy) const {
-  policy.net().copy_weights_from(online_);
-  dynamic_cast<DqnPolicy&>(policy).set_exploration(exploration_);
+  auto& dqn = dynamic_cast<DqnPolicy&>(policy);
+  dqn.net().copy_weights_from(online_);
+  dqn.set_exploration(exploration_);
 }
 
 void DqnAgent::adopt_acting_nets(const Policy& policy) {

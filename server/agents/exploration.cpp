@@ -77,19 +77,19 @@ Action BoxNoise::uniform_action(nn::Rng& rng) const {
   return action;
 }
 
-void BoxNoise::begin_episode(ExplorationState& stream) const { stream.ou_noise.assign(box_.low.size(), 0.0f); }
+void BoxNoise::reset(OuNoise& stream) const { stream.position.assign(box_.low.size(), 0.0f); }
 
 void BoxNoise::perturb(std::vector<float>& action, std::int64_t env_steps, nn::Rng& rng,
-                       ExplorationState* stream) const {
+                       OuNoise* stream) const {
   const bool ou = kind_ == NoiseKind::ornstein_uhlenbeck && stream != nullptr;
-  if (ou && stream->ou_noise.size() != action.size()) begin_episode(*stream);
+  if (ou && stream->position.size() != action.size()) reset(*stream);
   const float half_ranges = sigma(env_steps);
   for (std::size_t j = 0; j < action.size(); ++j) {
     const float sd = half_ranges * box_.half_range[j];
     const float z = std::normal_distribution<float>(0.0f, 1.0f)(rng);
     float noise = sd * z;
     if (ou) {
-      float& x = stream->ou_noise[j];
+      float& x = stream->position[j];
       x += ou_theta_ * (0.0f - x) * ou_dt_ + sd * std::sqrt(ou_dt_) * z;
       noise = x;
     }

@@ -1,7 +1,7 @@
 // Exploration: the part of a policy that departs from the greedy action. Epsilon-greedy
 // for a Q-network; Gaussian or Ornstein-Uhlenbeck noise, and uniform actions during the
 // warm-up, for an actor. Each holds its settings only: the policy passes its generator
-// and, for OU noise, the actor stream's state. Agents use them to report the exploration
+// and, for OU noise, the actor stream's process. Agents use them to report the exploration
 // in stats.
 #pragma once
 
@@ -9,6 +9,7 @@
 #include <optional>
 #include <vector>
 
+#include "agents/acting.h"
 #include "agents/action.h"
 #include "agents/action_box.h"
 #include "agents/config.h"
@@ -17,10 +18,11 @@
 
 namespace tcrl::agents {
 
-// Exploration state of one actor stream (one env process): the Ornstein-Uhlenbeck
-// position for DDPG agents. Reset it at each episode start with begin_episode().
-struct ExplorationState {
-  std::vector<float> ou_noise;
+// One actor stream's Ornstein-Uhlenbeck process (one env process): its position in each
+// action dimension. A DDPG policy makes one per stream; BoxNoise::reset() puts it back to
+// rest at each episode start.
+struct OuNoise final : ActorState {
+  std::vector<float> position;
 };
 
 // Both schedules run over env steps counted from from_env_steps: 0 for a new session, the
@@ -50,7 +52,7 @@ class BoxNoise {
   // Exploring before learning_starts env steps: actions are uniform in the box.
   bool warming_up(std::int64_t env_steps) const { return env_steps < learning_starts_; }
   Action uniform_action(nn::Rng& rng) const;
-  void begin_episode(ExplorationState& stream) const;
+  void reset(OuNoise& stream) const;
   // Exploration sigma after env_steps transitions, in half-ranges: noise_sigma, moving
   // linearly to noise_sigma_end over noise_decay_steps when an end is set.
   float sigma(std::int64_t env_steps) const;
@@ -60,7 +62,7 @@ class BoxNoise {
   // Adds noise of sigma(env_steps) to each dimension of action: Gaussian, or the stream's
   // OU step when the noise is OU and a stream is given (none: rows that explore
   // independently). Noise that overflowed is left out. The caller clips to the box.
-  void perturb(std::vector<float>& action, std::int64_t env_steps, nn::Rng& rng, ExplorationState* stream) const;
+  void perturb(std::vector<float>& action, std::int64_t env_steps, nn::Rng& rng, OuNoise* stream) const;
 
  private:
   ActionBox box_;

@@ -18,17 +18,14 @@ void continuous_input(std::span<const float> obs, int choice, bool condition, in
 }
 
 // Acting: the DQN head's choices, then the DDPG head's box actions given them, for all
-// rows at once. The heads' generators are their own; preprocessing happens once, here.
+// rows at once. The heads' generators are their own; preprocessing happens once, here. A
+// stream's state is the DDPG head's.
 class HybridPolicy final : public Policy {
  public:
   HybridPolicy(std::unique_ptr<Policy> discrete, std::unique_ptr<Policy> continuous, bool condition, int n)
-      : Policy(nn::MlpSpec{discrete->obs_dim(), {1}, 1}, 0),  // the base's net is unused
-        discrete_(std::move(discrete)),
-        continuous_(std::move(continuous)),
-        condition_(condition),
-        n_(n) {}
+      : discrete_(std::move(discrete)), continuous_(std::move(continuous)), condition_(condition), n_(n) {}
 
-  void begin_episode(ExplorationState& stream) const override { continuous_->begin_episode(stream); }
+  int obs_dim() const override { return discrete_->obs_dim(); }
   ExportKind export_kind() const override { return ExportKind::hybrid; }
   std::unique_ptr<Policy> clone() const override {
     auto copy = std::make_unique<HybridPolicy>(discrete_->clone(), continuous_->clone(), condition_, n_);
@@ -60,17 +57,20 @@ class HybridPolicy final : public Policy {
   const Policy& discrete() const { return *discrete_; }
   const Policy& continuous() const { return *continuous_; }
 
+  ActorSlot make_actor_state() const override { return continuous_->make_actor_state(); }
+  void reset_actor_state(ActorState& state) const override { continuous_->reset_actor_state(state); }
+
  private:
-  void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
-                std::span<ExplorationState> streams, std::vector<Action>& out) override {
-    const std::vector<Action> choices = discrete_->act_preprocessed(obs, explore, env_steps, streams);
+  void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps, std::span<ActorSlot> slots,
+                std::vector<Action>& out) override {
+    const std::vector<Action> choices = discrete_->act_preprocessed(obs, explore, env_steps, slots);
     input_.resize(obs.rows(), continuous_->obs_dim());
     input_.leftCols(obs.cols()) = obs;
     if (condition_) {
       input_.rightCols(n_).setZero();
       for (Eigen::Index i = 0; i < obs.rows(); ++i) input_(i, obs.cols() + choices[i].discrete) = 1.0f;
     }
-    const std::vector<Action> boxes = continuous_->act_preprocessed(input_, explore, env_steps, streams);
+    const std::vector<Action> boxes = continuous_->act_preprocessed(input_, explore, env_steps, slots);
     for (Eigen::Index i = 0; i < obs.rows(); ++i) out.push_back({choices[i].discrete, boxes[i].continuous});
   }
 

@@ -11,7 +11,7 @@ OnlineLearner::OnlineLearner(std::unique_ptr<Agent> agent, std::uint64_t seed)
   policy_->set_input_scaler(&feed_.scaler());
 }
 
-void OnlineLearner::begin_episode(std::span<const double> obs, ExplorationState& stream) {
+void OnlineLearner::begin_episode(std::span<const double> obs, ActorSlot& stream) {
   feed_.begin_episode(obs);
   policy_->begin_episode(stream);
 }

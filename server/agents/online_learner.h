@@ -38,7 +38,7 @@ class OnlineLearner {
   const ScaledFeed& feed() const { return feed_; }
 
   // An episode starts at obs (raw): the statistics count it, the stream's noise restarts.
-  void begin_episode(std::span<const double> obs, ExplorationState& stream);
+  void begin_episode(std::span<const double> obs, ActorSlot& stream);
 
   // What learn() did: transitions the agent observed, gradient steps it trained.
   struct Learned {

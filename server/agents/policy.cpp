@@ -9,6 +9,13 @@ namespace tcrl::agents {
 
 namespace {
 
+// A DDPG stream's state, which only a DDPG policy (or a hybrid's DDPG head) makes.
+OuNoise& noise_of(ActorState& state) {
+  auto* noise = dynamic_cast<OuNoise*>(&state);
+  if (noise == nullptr) throw std::logic_error("an actor stream's state was made by another kind of policy");
+  return *noise;
+}
+
 // A policy's net is overwritten by the first publish, so its initial weights come from a
 // generator of their own rather than from the exploration stream.
 nn::Mlp unpublished_net(const nn::MlpSpec& spec) {
@@ -16,20 +23,28 @@ nn::Mlp unpublished_net(const nn::MlpSpec& spec) {
   return nn::Mlp(spec, Policy::kMaxBatch, unused);
 }
 
+// A stream that keeps nothing between acts.
+struct Stateless final : ActorState {};
+
 }  // namespace
 
-Policy::Policy(const nn::MlpSpec& spec, std::uint64_t seed) : rng_(seed), net_(unpublished_net(spec)) {}
+ActorSlot Policy::make_actor_state() const { return std::make_unique<Stateless>(); }
 
-Action Policy::act(std::span<const double> obs, bool explore, ExplorationState& stream, std::int64_t env_steps) {
-  if (static_cast<int>(obs.size()) != obs_dim()) {
-    throw std::invalid_argument("obs has " + std::to_string(obs.size()) + " values, expected " +
+void Policy::begin_episode(ActorSlot& slot) const {
+  if (!slot) slot = make_actor_state();
+  reset_actor_state(*slot);
+}
+
+Action Policy::act(const ActContext& context, ActorSlot& slot) {
+  if (static_cast<int>(context.obs.size()) != obs_dim()) {
+    throw std::invalid_argument("obs has " + std::to_string(context.obs.size()) + " values, expected " +
                                 std::to_string(obs_dim()));
   }
-  return act_batch(obs, 1, explore, env_steps, std::span(&stream, 1)).front();
+  return act_batch(context.obs, 1, context.explore, context.env_steps, std::span(&slot, 1)).front();
 }
 
 std::vector<Action> Policy::act_batch(std::span<const double> rows, std::size_t n_rows, bool explore,
-                                      std::int64_t env_steps, std::span<ExplorationState> streams) {
+                                      std::int64_t env_steps, std::span<ActorSlot> slots) {
   if (n_rows == 0 || rows.size() != n_rows * static_cast<std::size_t>(obs_dim())) {
     throw std::invalid_argument(std::to_string(rows.size()) + " observation values for " + std::to_string(n_rows) +
                                 " rows of " + std::to_string(obs_dim()));
@@ -46,34 +61,38 @@ std::vector<Action> Policy::act_batch(std::span<const double> rows, std::size_t 
     }
   }
   const Eigen::Map<const nn::Matrix> obs(preprocessed.data(), static_cast<Eigen::Index>(n_rows), obs_dim());
-  return act_preprocessed(obs, explore, env_steps, streams);
+  return act_preprocessed(obs, explore, env_steps, slots);
 }
 
 std::vector<Action> Policy::act_preprocessed(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
-                                             std::span<ExplorationState> streams) {
+                                             std::span<ActorSlot> slots) {
   if (obs.cols() != obs_dim()) {
     throw std::invalid_argument("obs rows have " + std::to_string(obs.cols()) + " values, expected " +
                                 std::to_string(obs_dim()));
   }
-  if (!streams.empty() && static_cast<Eigen::Index>(streams.size()) != obs.rows()) {
-    throw std::invalid_argument(std::to_string(streams.size()) + " exploration streams for " +
+  if (!slots.empty() && static_cast<Eigen::Index>(slots.size()) != obs.rows()) {
+    throw std::invalid_argument(std::to_string(slots.size()) + " exploration streams for " +
                                 std::to_string(obs.rows()) + " rows");
+  }
+  for (ActorSlot& slot : slots) {
+    if (!slot) slot = make_actor_state();
   }
   std::vector<Action> actions;
   actions.reserve(obs.rows());
   for (Eigen::Index start = 0; start < obs.rows(); start += kMaxBatch) {
     const Eigen::Index n = std::min<Eigen::Index>(kMaxBatch, obs.rows() - start);
-    act_rows(obs.middleRows(start, n), explore, env_steps, streams.empty() ? streams : streams.subspan(start, n),
-             actions);
+    act_rows(obs.middleRows(start, n), explore, env_steps, slots.empty() ? slots : slots.subspan(start, n), actions);
   }
   return actions;
 }
 
-DqnPolicy::DqnPolicy(const nn::MlpSpec& q_net, const EpsilonGreedy& exploration, std::uint64_t seed)
-    : Policy(q_net, seed), exploration_(exploration) {}
+NetPolicy::NetPolicy(const nn::MlpSpec& spec, std::uint64_t seed) : rng_(seed), net_(unpublished_net(spec)) {}
 
-void DqnPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
-                         std::span<ExplorationState>, std::vector<Action>& out) {
+DqnPolicy::DqnPolicy(const nn::MlpSpec& q_net, const EpsilonGreedy& exploration, std::uint64_t seed)
+    : NetPolicy(q_net, seed), exploration_(exploration) {}
+
+void DqnPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps, std::span<ActorSlot>,
+                         std::vector<Action>& out) {
   const float eps = exploration_.epsilon(env_steps);
   const nn::ConstMatrixMap q = net_.forward(obs);
   for (Eigen::Index i = 0; i < obs.rows(); ++i) out.push_back({exploration_.choose(q, i, explore, eps, rng_), {}});
@@ -81,10 +100,18 @@ void DqnPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64
 
 DdpgPolicy::DdpgPolicy(const nn::MlpSpec& actor, const BoxNoise& exploration, const ActionSpace& space,
                        std::uint64_t seed)
-    : Policy(actor, seed), box_(space), exploration_(exploration) {}
+    : NetPolicy(actor, seed), box_(space), exploration_(exploration) {}
+
+ActorSlot DdpgPolicy::make_actor_state() const {
+  auto noise = std::make_unique<OuNoise>();
+  exploration_.reset(*noise);
+  return noise;
+}
+
+void DdpgPolicy::reset_actor_state(ActorState& state) const { exploration_.reset(noise_of(state)); }
 
 void DdpgPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
-                          std::span<ExplorationState> streams, std::vector<Action>& out) {
+                          std::span<ActorSlot> slots, std::vector<Action>& out) {
   if (explore && exploration_.warming_up(env_steps)) {
     for (Eigen::Index i = 0; i < obs.rows(); ++i) out.push_back(exploration_.uniform_action(rng_));
     return;
@@ -98,7 +125,7 @@ void DdpgPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int6
       const float a = box_.center[j] + box_.half_range[j] * u(i, j);
       action.continuous.push_back(std::isfinite(a) ? a : box_.center[j]);
     }
-    if (explore) exploration_.perturb(action.continuous, env_steps, rng_, streams.empty() ? nullptr : &streams[i]);
+    if (explore) exploration_.perturb(action.continuous, env_steps, rng_, slots.empty() ? nullptr : &noise_of(*slots[i]));
     for (Eigen::Index j = 0; j < box_.low.size(); ++j) {
       action.continuous[j] = std::clamp(action.continuous[j], box_.low[j], box_.high[j]);
     }

@@ -99,7 +99,7 @@ StreamStep ActorStreams::advance(const StepRequest& step, Clock::time_point now)
   size_ = streams_.size();
   stream.last_step = now;
   StreamStep advanced;
-  advanced.exploration = &stream.exploration;
+  advanced.actor_state = &stream.actor_state;
   advanced.guard = &stream.guard;
   if (!stream.connection.empty() && stream.connection != step.connection && step.reset) {
     stream.taken_over = now;

@@ -118,12 +118,12 @@ struct EvaluationOutcome {
 
 // What advance() did to a step's stream, for its session to carry out before finish():
 // begin an episode on the step's observation, or learn the transition it formed; then, unless
-// the episode ended, act on the observation with the stream's exploration.
+// the episode ended, act on the observation with the stream's actor state.
 struct StreamStep {
   bool starts_episode = false;
   std::optional<agents::RawTransition> transition;  // when it does not start an episode
   std::optional<EpisodeEnd> episode_end;            // with the transition that ends one
-  agents::ExplorationState* exploration = nullptr;  // the stream's, valid until finish()
+  agents::ActorSlot* actor_state = nullptr;         // the stream's, valid until finish()
   GuardState* guard = nullptr;                      // the stream's guard-rail state, valid until finish()
   std::string actor_warning;                        // the step took the stream over from another connection
   bool first_from_connection = false;               // no earlier step of the stream came from this connection
@@ -151,7 +151,7 @@ struct StepOutcome {
 struct ActorStream {
   std::optional<std::vector<double>> prev_obs;  // raw; none between episodes
   agents::Action prev_action;
-  agents::ExplorationState exploration;
+  agents::ActorSlot actor_state;  // what its policy keeps between acts (a DDPG actor's noise)
   GuardState guard;
   bool fallback_pending = false;  // the last reply was a fallback: the next step must carry applied_action
   std::optional<StreamEvaluation> round;  // the last evaluation round, until a training episode begins

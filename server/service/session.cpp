@@ -85,7 +85,8 @@ std::size_t Session::actor_stream_bytes() const {
 }
 
 std::size_t Session::act_row_noise_bytes() const {
-  return info_.spec.action.low.size() * sizeof(float) + sizeof(agents::ExplorationState);
+  // A DDPG head's OU process; a policy of another kind keeps less.
+  return info_.spec.action.low.size() * sizeof(float) + sizeof(agents::ActorSlot) + sizeof(agents::OuNoise);
 }
 
 std::size_t Session::memory_bytes() const {
@@ -103,7 +104,7 @@ StepOutcome Session::step(StepRequest step, Clock::time_point now) {
   if (evaluation) {
     evaluate_step(step, advanced, verdict);
   } else if (advanced.starts_episode) {
-    learning_.begin_episode(step.obs, *advanced.exploration);
+    learning_.begin_episode(step.obs, *advanced.actor_state);
   } else {
     learn(*advanced.transition, advanced.episode_end, step.actor);
     if (advanced.proposed) {
@@ -114,8 +115,8 @@ StepOutcome Session::step(StepRequest step, Clock::time_point now) {
   if (advanced.needs_action()) {
     const GuardConfig limits = guards();
     // An evaluation episode acts greedily with its round's policy, frozen when the round began.
-    action = evaluation ? evaluation->policy->policy().act(step.obs, false, *advanced.exploration, 0)
-                        : learning_.act(step.obs, step.explore, *advanced.exploration);
+    action = evaluation ? evaluation->policy->policy().act({.obs = step.obs, .explore = false}, *advanced.actor_state)
+                        : learning_.act({.obs = step.obs, .explore = step.explore}, *advanced.actor_state);
     if (!limits.empty()) {
       GuardDecision decision = guard(limits, guard_state, step.obs, std::move(*action));
       book_.count_guard(decision);

@@ -224,8 +224,8 @@ class Session {
   std::size_t memory_bytes_;
   SessionBook book_;
   SessionLearning learning_;  // records episodes in book_
-  // The act op's exploration states, one per batch row: network thread only.
-  std::vector<agents::ExplorationState> act_row_noise_;
+  // The act op's stream states, one per batch row: network thread only.
+  std::vector<agents::ActorSlot> act_row_noise_;
   std::atomic<std::size_t> act_row_noise_count_{0};  // act_row_noise_.size(), for memory_bytes() on any thread
   ActorStreams streams_;
 };

@@ -37,20 +37,21 @@ const char* SessionLearning::lane_name() const {
   return long_steps_ ? "long-step" : "short-step";
 }
 
-agents::Action SessionLearning::act(std::span<const double> obs, bool explore, agents::ExplorationState& stream) {
+agents::Action SessionLearning::act(agents::ActContext context, agents::ActorSlot& stream) {
   std::lock_guard lock(policy_mutex_);
   agents::Policy& acting = best_record_.acting ? best_->policy() : core_.policy();
-  return acting.act(obs, explore, stream, env_steps_.load());
+  context.env_steps = env_steps_.load();
+  return acting.act(context, stream);
 }
 
 std::vector<agents::Action> SessionLearning::act_batch(const std::vector<double>& rows, std::size_t n_rows,
-                                                       bool explore, std::span<agents::ExplorationState> streams) {
+                                                       bool explore, std::span<agents::ActorSlot> streams) {
   std::lock_guard lock(policy_mutex_);
   agents::Policy& acting = best_record_.acting ? best_->policy() : core_.policy();
   return acting.act_batch(rows, n_rows, explore, env_steps_.load(), streams);
 }
 
-void SessionLearning::begin_episode(std::span<const double> obs, agents::ExplorationState& stream) {
+void SessionLearning::begin_episode(std::span<const double> obs, agents::ActorSlot& stream) {
   std::lock_guard lock(queue_mutex_);
   std::lock_guard policy_lock(policy_mutex_);
   core_.begin_episode(obs, stream);

@@ -69,11 +69,12 @@ class SessionLearning {
   LearnMode mode() const { return mode_; }
 
   // Acting on raw observations (network thread), from the published policy.
-  agents::Action act(std::span<const double> obs, bool explore, agents::ExplorationState& stream);
+  // The context's env_steps is the session's own.
+  agents::Action act(agents::ActContext context, agents::ActorSlot& stream);
   std::vector<agents::Action> act_batch(const std::vector<double>& rows, std::size_t n_rows, bool explore,
-                                        std::span<agents::ExplorationState> streams);
-  // An episode starts at obs (raw): the running scaling counts it, the stream's noise restarts.
-  void begin_episode(std::span<const double> obs, agents::ExplorationState& stream);
+                                        std::span<agents::ActorSlot> streams);
+  // An episode starts at obs (raw): the running scaling counts it, the stream's state restarts.
+  void begin_episode(std::span<const double> obs, agents::ActorSlot& stream);
   // Calls read with the acting policy (the kept best while it acts), which holds still meanwhile.
   void read_policy(const std::function<void(const agents::Policy&)>& read);
 

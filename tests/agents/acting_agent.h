@@ -18,7 +18,7 @@ class ActingAgent {
 
   agents::Action act(std::span<const float> obs, bool explore) {
     const std::vector<double> raw(obs.begin(), obs.end());
-    return policy_->act(raw, explore, stream_, agent_.stats().env_steps);
+    return policy_->act({.obs = raw, .explore = explore, .env_steps = agent_.stats().env_steps}, stream_);
   }
   void begin_episode() { policy_->begin_episode(stream_); }
   // Observes the transition, trains what is due, and publishes when it trained.
@@ -31,7 +31,7 @@ class ActingAgent {
  private:
   agents::Agent& agent_;
   std::unique_ptr<agents::Policy> policy_;
-  agents::ExplorationState stream_;
+  agents::ActorSlot stream_;
 };
 
 // Feeds n random transitions (uniform in [-1, 1], an episode end every 17) through an

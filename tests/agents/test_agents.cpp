@@ -300,7 +300,7 @@ TEST_CASE("a policy answers from its last published snapshot while the agent tra
     nn::Matrix obs(1, 3);
     obs << 0.3f, -0.7f, 0.1f;
     auto output = [&] {
-      const nn::ConstMatrixMap y = policy->net().forward(obs);
+      const nn::ConstMatrixMap y = dynamic_cast<agents::NetPolicy&>(*policy).net().forward(obs);
       return std::vector<float>(y.data(), y.data() + y.size());
     };
     const auto published = output();
@@ -313,10 +313,10 @@ TEST_CASE("a policy answers from its last published snapshot while the agent tra
     CHECK(output() != published);
     // Published, it acts as a policy made from the agent's current nets.
     auto fresh = agent->make_policy(12);
-    agents::ExplorationState stream;
+    agents::ActorSlot stream;
     const std::vector<double> row(obs.data(), obs.data() + 3);
-    const agents::Action from_policy = policy->act(row, false, stream, agent->stats().env_steps);
-    const agents::Action from_fresh = fresh->act(row, false, stream, agent->stats().env_steps);
+    const agents::Action from_policy = policy->act({.obs = row, .explore = false, .env_steps = agent->stats().env_steps}, stream);
+    const agents::Action from_fresh = fresh->act({.obs = row, .explore = false, .env_steps = agent->stats().env_steps}, stream);
     CHECK(from_policy.discrete == from_fresh.discrete);
     CHECK(from_policy.continuous == from_fresh.continuous);
   }

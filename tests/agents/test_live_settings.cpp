@@ -139,12 +139,12 @@ TEST_CASE("a new exploration schedule starts now, from the current value unless 
   // The policy explores as the agent says once published: with epsilon 0, exploring is greedy.
   agent->reconfigure({{"eps_start", 0.0}, {"eps_end", 0.0}}, 60);
   auto policy = agent->make_policy(9);
-  agents::ExplorationState stream;
+  agents::ActorSlot stream;
   nn::Rng rng(4);
   std::uniform_real_distribution<double> u(-1, 1);
   for (int i = 0; i < 200; ++i) {
     const std::vector<double> obs = {u(rng), u(rng), u(rng)};
-    CHECK(policy->act(obs, true, stream, 60).discrete == policy->act(obs, false, stream, 60).discrete);
+    CHECK(policy->act({.obs = obs, .explore = true, .env_steps = 60}, stream).discrete == policy->act({.obs = obs, .explore = false, .env_steps = 60}, stream).discrete);
   }
 }
 
@@ -159,12 +159,12 @@ TEST_CASE("DDPG noise decays linearly to noise_sigma_end, and a live change rest
 
   // Without noise, exploring acts greedily (past the warm-up).
   auto policy = agent->make_policy(9);
-  agents::ExplorationState stream;
+  agents::ActorSlot stream;
   nn::Rng rng(4);
   std::uniform_real_distribution<double> u(-1, 1);
   for (int i = 0; i < 50; ++i) {
     const std::vector<double> obs = {u(rng), u(rng), u(rng)};
-    CHECK(policy->act(obs, true, stream, 110).continuous == policy->act(obs, false, stream, 110).continuous);
+    CHECK(policy->act({.obs = obs, .explore = true, .env_steps = 110}, stream).continuous == policy->act({.obs = obs, .explore = false, .env_steps = 110}, stream).continuous);
   }
 
   // A constant scale from now on: noise_sigma_end none.
@@ -176,7 +176,7 @@ TEST_CASE("DDPG noise decays linearly to noise_sigma_end, and a live change rest
   int differ = 0;
   for (int i = 0; i < 50; ++i) {
     const std::vector<double> obs = {u(rng), u(rng), u(rng)};
-    differ += policy->act(obs, true, stream, 210).continuous != policy->act(obs, false, stream, 210).continuous;
+    differ += policy->act({.obs = obs, .explore = true, .env_steps = 210}, stream).continuous != policy->act({.obs = obs, .explore = false, .env_steps = 210}, stream).continuous;
   }
   CHECK(differ > 40);
 }

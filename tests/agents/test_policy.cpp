@@ -11,7 +11,7 @@ using namespace tcrl;
 namespace {
 
 // Exploration noise of each row: explored action minus greedy action.
-std::vector<float> noise_of(agents::Policy& policy, const nn::Matrix& obs, std::span<agents::ExplorationState> streams) {
+std::vector<float> noise_of(agents::Policy& policy, const nn::Matrix& obs, std::span<agents::ActorSlot> streams) {
   const auto explored = policy.act_preprocessed(obs, true, 1000, streams);
   const auto greedy = policy.act_preprocessed(obs, false, 1000);
   std::vector<float> noise;
@@ -41,7 +41,7 @@ TEST_CASE("an act batch with OU noise gives each row its own OU process", "[agen
   auto policy = agent->make_policy(8);
   const int rows = 400;
   nn::Matrix obs = nn::Matrix::Zero(rows, 3);  // one observation repeated: only the noise differs
-  std::vector<agents::ExplorationState> streams(rows);
+  std::vector<agents::ActorSlot> streams(rows);
 
   const auto first = noise_of(*policy, obs, streams);
   std::vector<float> previous = first, latest;
@@ -60,14 +60,58 @@ TEST_CASE("an act batch with OU noise gives each row its own OU process", "[agen
   CHECK_THROWS_AS(policy->act_preprocessed(obs, true, 1000, std::span(streams).first(3)), std::invalid_argument);
 }
 
+TEST_CASE("a policy makes its streams' state: an actor's OU process, put back to rest by begin_episode",
+          "[agents][policy]") {
+  // sigma 0.1 of the half-range 10, no drift back: each explored act moves the process by about 0.1.
+  const agents::Settings ou = {{"learning_starts", 0.0}, {"noise", std::string("ou")}, {"ou_theta", 0.0}};
+  for (const char* algo : {"ddpg", "hybrid"}) {
+    INFO(algo);
+    const bool hybrid = std::string(algo) == "hybrid";
+    agents::Settings settings;
+    for (const auto& [key, value] : ou) settings[hybrid ? "ddpg_" + key : key] = value;
+    if (hybrid) settings["dqn_eps_start"] = settings["dqn_eps_end"] = 0.0;  // the same choice every act
+    const agents::ActionSpace space = hybrid ? agents::ActionSpace{2, {-10.0f}, {10.0f}}
+                                             : agents::ActionSpace::box({-10.0f}, {10.0f});
+    auto policy = agents::make_agent({algo, 3, space, settings, 4})->make_policy(8);
+    const std::vector<double> obs = {0.0, 0.0, 0.0};
+    agents::ActorSlot slot;
+    const float greedy = policy->act({.obs = obs, .explore = false, .env_steps = 1000}, slot).continuous[0];
+    REQUIRE(slot != nullptr);  // the first act made the stream's state
+    auto noise_after = [&](int acts) {
+      float noise = 0.0f;
+      for (int i = 0; i < acts; ++i) noise = policy->act({.obs = obs, .explore = true, .env_steps = 1000}, slot).continuous[0] - greedy;
+      return noise;
+    };
+    double wandered = 0.0, restarted = 0.0;
+    for (int episode = 0; episode < 200; ++episode) {
+      policy->begin_episode(slot);
+      restarted += std::pow(noise_after(1), 2);
+      wandered += std::pow(noise_after(24), 2);  // 25 steps from rest
+    }
+    CHECK(std::sqrt(restarted / 200) == Approx(0.1).epsilon(0.2));
+    CHECK(std::sqrt(wandered / 200) == Approx(0.5).epsilon(0.2));
+  }
+}
+
+TEST_CASE("a stream's state made by one kind of policy is refused by another", "[agents][policy]") {
+  auto dqn = agents::make_agent({"dqn", 3, agents::ActionSpace::discrete(2), {}, 4})->make_policy(1);
+  auto ddpg = agents::make_agent({"ddpg", 3, agents::ActionSpace::box({-1.0f}, {1.0f}), {{"learning_starts", 0.0}}, 4})
+                  ->make_policy(1);
+  const std::vector<double> obs = {0.0, 0.0, 0.0};
+  agents::ActorSlot slot;
+  dqn->begin_episode(slot);
+  CHECK_THROWS_AS(ddpg->act({.obs = obs, .explore = true, .env_steps = 10}, slot), std::logic_error);
+  CHECK_THROWS_AS(ddpg->begin_episode(slot), std::logic_error);
+}
+
 TEST_CASE("an actor that is no longer finite still answers finite actions in the box", "[agents][policy]") {
   auto agent = agents::make_agent({"ddpg", 3, agents::ActionSpace::box({-1.0f, 2.0f}, {3.0f, 4.0f}),
                                    {{"learning_starts", 0.0}}, 4});
   auto policy = agent->make_policy(8);
-  for (nn::Parameter* p : policy->net().parameters()) p->value.setConstant(std::nanf(""));
-  agents::ExplorationState stream;
+  for (nn::Parameter* p : dynamic_cast<agents::NetPolicy&>(*policy).net().parameters()) p->value.setConstant(std::nanf(""));
+  agents::ActorSlot stream;
   for (const bool explore : {false, true}) {
-    const agents::Action a = policy->act(std::vector<double>{0.1, 0.2, 0.3}, explore, stream, 1000);
+    const agents::Action a = policy->act({.obs = std::vector<double>{0.1, 0.2, 0.3}, .explore = explore, .env_steps = 1000}, stream);
     REQUIRE(a.continuous.size() == 2);
     CHECK(a.continuous[0] == (explore ? a.continuous[0] : 1.0f));  // greedy: the box's centre
     CHECK(a.continuous[1] == (explore ? a.continuous[1] : 3.0f));
@@ -101,15 +145,15 @@ TEST_CASE("a policy preprocesses raw observations with its input scaler before i
   ranges.obs_low = {0.0, -5e6};
   ranges.obs_high = {1000.0, 5e6};
   const agents::InputScaler scaler(ranges, 2);
-  agents::ExplorationState stream;
+  agents::ActorSlot stream;
   const std::vector<std::vector<double>> raw = {{0.0, -5e6}, {250.0, 1e6}, {900.0, 4e6}};
   std::vector<float> unscaled_actions;
-  for (const auto& obs : raw) unscaled_actions.push_back(policy->act(obs, false, stream, 0).continuous[0]);
+  for (const auto& obs : raw) unscaled_actions.push_back(policy->act({.obs = obs, .explore = false, .env_steps = 0}, stream).continuous[0]);
   policy->set_input_scaler(&scaler);
   int differs = 0;
   for (std::size_t i = 0; i < raw.size(); ++i) {
     const std::vector<float> scaled = scaler.scale(raw[i]);
-    const agents::Action from_raw = policy->act(raw[i], false, stream, 0);
+    const agents::Action from_raw = policy->act({.obs = raw[i], .explore = false, .env_steps = 0}, stream);
     const agents::Action from_scaled =
         policy->act_preprocessed(Eigen::Map<const nn::Matrix>(scaled.data(), 1, 2), false, 0).front();
     CHECK(from_raw.continuous == from_scaled.continuous);

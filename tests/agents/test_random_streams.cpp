@@ -54,7 +54,7 @@ std::vector<float> initial_outputs(const agents::Agent& agent) {
   auto policy = agent.make_policy(1);
   nn::Matrix obs(4, 3);
   obs << 0.1f, -0.2f, 0.3f, 1.0f, 0.5f, -1.0f, -0.7f, 0.0f, 0.2f, 0.9f, 0.9f, -0.4f;
-  const nn::ConstMatrixMap y = policy->net().forward(obs);
+  const nn::ConstMatrixMap y = dynamic_cast<agents::NetPolicy&>(*policy).net().forward(obs);
   return {y.data(), y.data() + y.size()};
 }
 

@@ -18,7 +18,7 @@ namespace {
 struct RecordingSession {
   service::StepOutcome step(ActorStreams& streams, StepRequest request, Clock::time_point now) {
     const service::StreamStep advanced = streams.advance(request, now);
-    REQUIRE(advanced.exploration != nullptr);
+    REQUIRE(advanced.actor_state != nullptr);
     if (advanced.starts_episode) {
       CHECK_FALSE(advanced.transition);
       ++episodes_begun;

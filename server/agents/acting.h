@@ -1,0 +1,31 @@
+// What one act sees, and what an actor stream keeps between acts. Every policy acts from
+// an ActContext; the per-stream state it needs (a DDPG actor's noise process, a planner's
+// last plan) is an ActorState of its own kind, which the policy makes and resets
+// (agents/policy.h). The server holds one ActorSlot per actor stream and per act row
+// (service/actor_streams.h); tcrl-train holds one for its stream and one for evaluation.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+
+namespace tcrl::agents {
+
+struct ActContext {
+  std::span<const double> obs = {};    // one raw observation, obs_dim values
+  std::span<const double> ahead = {};  // raw forecast of the exogenous signals, row-major; empty: none
+  bool explore = true;            // the exploration applies
+  std::int64_t env_steps = 0;     // transitions seen so far: drives the exploration schedules
+};
+
+// A stream's state between acts. Only the policy that made it reads it.
+class ActorState {
+ public:
+  virtual ~ActorState() = default;
+};
+
+// A stream's place for its state: empty until the stream first acts or starts an episode,
+// when the acting policy fills it.
+using ActorSlot = std::unique_ptr<ActorState>;
+
+}  // namespace tcrl::agents
