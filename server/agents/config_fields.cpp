@@ -123,43 +123,14 @@ std::optional<std::string> check_consistency(int batch, int replay_capacity) {
   return std::nullopt;
 }
 
-template <class Config>
-std::optional<std::pair<std::string, std::string>> consistency_error(const Config& c);
-
-// A hybrid config: each head on its own (field names with the head's prefix), then the
-// shared input scaling.
+// The hybrid's heads, each under its prefix, then the input scaling they share.
 template <class Q, class C>
-std::optional<std::pair<std::string, std::string>> hybrid_consistency_error(const HybridConfigOf<Q, C>& c) {
+ConsistencyError hybrid_consistency_error(const HybridConfigOf<Q, C>& c) {
   for (auto [head, error] : {std::pair{kDiscreteHead, consistency_error(c.discrete)},
                              std::pair{kContinuousHead, consistency_error(c.continuous)}}) {
     if (error) return std::pair{std::string(head.prefix) + error->first, error->second};
   }
   return input_error(c.input);
-}
-
-template <class Config>
-std::optional<std::pair<std::string, std::string>> consistency_error(const Config& c) {
-  if constexpr (std::is_same_v<Config, HybridConfig> || std::is_same_v<Config, TcHybridConfig>) {
-    return hybrid_consistency_error(c);
-  } else {
-  if (auto e = check_consistency(c.batch, c.replay_capacity)) return std::pair{std::string("batch"), *e};
-  if (auto e = input_error(c.input)) return e;
-  if constexpr (std::is_base_of_v<DqnConfig, Config>) {
-    if (c.eps_end > c.eps_start) {
-      return std::pair{std::string("eps_end"), "eps_end = " + number_text(c.eps_end) +
-                                                   " is above eps_start = " + number_text(c.eps_start)};
-    }
-  }
-  if constexpr (std::is_base_of_v<DdpgConfig, Config>) {
-    // The OU step x <- (1 - theta dt) x + sigma sqrt(dt) z grows without bound unless
-    // |1 - theta dt| < 1: beyond it the noise, and the actions, overflow to NaN.
-    if (c.noise == NoiseKind::ornstein_uhlenbeck && !(c.ou_theta * c.ou_dt < 2.0f)) {
-      return std::pair{std::string("ou_theta"), "ou_theta * ou_dt = " + number_text(c.ou_theta * c.ou_dt) +
-                                                    " must be below 2, or the OU noise grows without bound"};
-    }
-  }
-  return std::nullopt;
-  }
 }
 
 // A head's fields under its prefix, without the input fields (the hybrid has them once).
@@ -299,57 +270,36 @@ std::vector<ConfigField> config_fields(TcDdpgConfig& c) {
 std::vector<ConfigField> config_fields(HybridConfig& c) { return hybrid_fields(c); }
 std::vector<ConfigField> config_fields(TcHybridConfig& c) { return hybrid_fields(c); }
 
-template <class Config>
-void validate(const Config& config) {
-  Config copy = config;
-  for (const ConfigField& field : config_fields(copy)) {
-    if (auto error = field.check(field.name)) throw ConfigError(field.name, *error);
+ConsistencyError consistency_error(const DqnConfig& c) {
+  if (auto e = check_consistency(c.batch, c.replay_capacity)) return std::pair{std::string("batch"), *e};
+  if (auto e = input_error(c.input)) return e;
+  if (c.eps_end > c.eps_start) {
+    return std::pair{std::string("eps_end"),
+                     "eps_end = " + number_text(c.eps_end) + " is above eps_start = " + number_text(c.eps_start)};
   }
-  if (auto error = consistency_error(config)) throw ConfigError(error->first, error->second);
+  return std::nullopt;
 }
 
-template <class Config>
-void apply_settings(Config& config, const Settings& settings, const std::string& algo) {
-  auto fields = config_fields(config);
-  for (const auto& [name, value] : settings) {
-    bool known = false;
-    for (const ConfigField& field : fields) {
-      if (field.name == name) {
-        field.assign(field.name, value);
-        known = true;
-        break;
-      }
-    }
-    if (!known) {
-      std::vector<std::string> names;
-      for (const ConfigField& field : fields) names.push_back(field.name);
-      throw ConfigError(name, "unknown config field '" + name + "' for " + algo + did_you_mean(name, names) +
-                                  "; known: " + join(names, ", "));
-    }
+ConsistencyError consistency_error(const DdpgConfig& c) {
+  if (auto e = check_consistency(c.batch, c.replay_capacity)) return std::pair{std::string("batch"), *e};
+  if (auto e = input_error(c.input)) return e;
+  // The OU step x <- (1 - theta dt) x + sigma sqrt(dt) z grows without bound unless
+  // |1 - theta dt| < 1: beyond it the noise, and the actions, overflow to NaN.
+  if (c.noise == NoiseKind::ornstein_uhlenbeck && !(c.ou_theta * c.ou_dt < 2.0f)) {
+    return std::pair{std::string("ou_theta"), "ou_theta * ou_dt = " + number_text(c.ou_theta * c.ou_dt) +
+                                                  " must be below 2, or the OU noise grows without bound"};
   }
-  validate(config);
+  return std::nullopt;
 }
 
-template <class Config>
-std::vector<FieldDescription> describe(const Config& config) {
-  Config copy = config;
-  std::vector<FieldDescription> out;
-  for (const ConfigField& field : config_fields(copy)) {
-    out.push_back({field.name, field.show(), field.help, field.live, field.live ? std::string() : field.fixed_because});
-  }
-  return out;
-}
+ConsistencyError consistency_error(const HybridConfig& c) { return hybrid_consistency_error(c); }
+ConsistencyError consistency_error(const TcHybridConfig& c) { return hybrid_consistency_error(c); }
 
-#define TCRL_INSTANTIATE(Config)                                                              \
-  template void validate<Config>(const Config&);                                              \
-  template void apply_settings<Config>(Config&, const Settings&, const std::string&);         \
-  template std::vector<FieldDescription> describe<Config>(const Config&);
-TCRL_INSTANTIATE(DqnConfig)
-TCRL_INSTANTIATE(TcDqnConfig)
-TCRL_INSTANTIATE(DdpgConfig)
-TCRL_INSTANTIATE(TcDdpgConfig)
-TCRL_INSTANTIATE(HybridConfig)
-TCRL_INSTANTIATE(TcHybridConfig)
-#undef TCRL_INSTANTIATE
+void throw_unknown_field(const std::string& name, const std::vector<ConfigField>& fields, const std::string& algo) {
+  std::vector<std::string> names;
+  for (const ConfigField& field : fields) names.push_back(field.name);
+  throw ConfigError(name, "unknown config field '" + name + "' for " + algo + did_you_mean(name, names) +
+                              "; known: " + join(names, ", "));
+}
 
 }  // namespace tcrl::agents
