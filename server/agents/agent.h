@@ -26,6 +26,7 @@ struct Transition {
   std::span<const float> next_obs;
   bool terminated;  // the episode ended inside the MDP: no bootstrap from next_obs
   bool truncated;   // a time limit ended the episode: next_obs still bootstraps
+  std::uint32_t stream = 0;  // whose (agents/scaled_feed.h, RawTransition); today's agents ignore it
 };
 
 struct AgentStats {

@@ -27,7 +27,7 @@ OnlineLearner::Learned OnlineLearner::learn(const RawTransition& raw) {
 }
 
 void OnlineLearner::observe(const ScaledTransition& t) {
-  agent_->observe({t.obs, t.action, t.reward, t.next_obs, t.terminated, t.truncated});
+  agent_->observe({t.obs, t.action, t.reward, t.next_obs, t.terminated, t.truncated, t.stream});
 }
 
 }  // namespace tcrl::agents

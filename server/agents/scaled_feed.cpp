@@ -43,7 +43,7 @@ void ScaledFeed::begin_episode(std::span<const double> obs) {
 
 ScaledTransition ScaledFeed::scaled(const RawTransition& raw) const {
   return {scaler_.scale(raw.obs), raw.action, static_cast<float>(scaler_.scale_reward(raw.reward)),
-          scaler_.scale(raw.next_obs), raw.terminated, raw.truncated};
+          scaler_.scale(raw.next_obs), raw.terminated, raw.truncated, raw.stream};
 }
 
 std::vector<ScaledTransition> ScaledFeed::add(const RawTransition& raw) {

@@ -17,7 +17,10 @@
 
 namespace tcrl::agents {
 
-// A transition as the plant sent it.
+// A transition as the plant sent it. stream says whose: 0 for transitions sent with
+// observe (history, imports), and from 1 on the session's actor streams in the order they
+// first stepped, so consecutive transitions of one stream can be told apart from others
+// interleaved with them.
 struct RawTransition {
   std::vector<double> obs;
   Action action;
@@ -25,6 +28,7 @@ struct RawTransition {
   std::vector<double> next_obs;
   bool terminated = false;
   bool truncated = false;
+  std::uint32_t stream = 0;
 };
 
 // A transition as the nets see it: scaled.
@@ -35,6 +39,7 @@ struct ScaledTransition {
   std::vector<float> next_obs;
   bool terminated = false;
   bool truncated = false;
+  std::uint32_t stream = 0;
 };
 
 class ScaledFeed {

@@ -96,6 +96,7 @@ ActorStreams::Plan ActorStreams::plan(const StepRequest& step, Clock::time_point
 
 StreamStep ActorStreams::advance(const StepRequest& step, Clock::time_point now) {
   ActorStream& stream = streams_[step.actor];
+  if (stream.index == 0) stream.index = ++streams_begun_;
   size_ = streams_.size();
   stream.last_step = now;
   StreamStep advanced;
@@ -129,7 +130,8 @@ StreamStep ActorStreams::advance(const StepRequest& step, Clock::time_point now)
   ++stream.episode_length;
   if (step.applied_action) advanced.proposed = stream.prev_action;
   advanced.transition = agents::RawTransition{*stream.prev_obs, step.applied_action.value_or(stream.prev_action),
-                                              *step.reward, step.obs, step.terminated, step.truncated};
+                                              *step.reward, step.obs, step.terminated, step.truncated,
+                                              stream.index};
   note_applied(stream.guard, advanced.transition->action);
   if (step.terminated || step.truncated) {
     advanced.episode_end = EpisodeEnd{stream.episode_return, stream.episode_length, step.actor};

@@ -149,6 +149,7 @@ struct StepOutcome {
 
 // One env process's stream: what its next step needs to form a transition.
 struct ActorStream {
+  std::uint32_t index = 0;  // its transitions' stream (agents::RawTransition): from 1, never reused
   std::optional<std::vector<double>> prev_obs;  // raw; none between episodes
   agents::Action prev_action;
   agents::ActorSlot actor_state;  // what its policy keeps between acts (a DDPG actor's noise)
@@ -205,6 +206,7 @@ class ActorStreams {
   std::atomic<std::size_t> policies_held_{0};  // before streams_, whose rounds count in it
   std::map<std::string, ActorStream> streams_;
   std::atomic<std::size_t> size_{0};  // streams_.size(), kept for readers on other threads
+  std::uint32_t streams_begun_ = 0;   // the last index given (agents::RawTransition::stream)
 };
 
 }  // namespace tcrl::service

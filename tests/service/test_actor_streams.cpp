@@ -138,6 +138,25 @@ TEST_CASE("streams idle for longer than the limit expire and active ones stay", 
   CHECK(streams.size() == 0);
 }
 
+TEST_CASE("a stream's transitions carry its index: from 1 in the order streams began, never reused", "[streams]") {
+  RecordingSession session;
+  ActorStreams streams;
+  const Clock::time_point t0 = Clock::now();
+  for (const char* actor : {"a", "b"}) session.step(streams, step(actor, 0.0), t0);
+  for (int t = 1; t <= 2; ++t) {
+    for (const char* actor : {"b", "a"}) session.step(streams, step(actor, 0.1 * t, 1.0), t0);
+  }
+  REQUIRE(session.transitions.size() == 4);
+  std::vector<std::uint32_t> indices;
+  for (const auto& transition : session.transitions) indices.push_back(transition.stream);
+  CHECK(indices == std::vector<std::uint32_t>{2, 1, 2, 1});
+
+  CHECK(streams.end("a"));  // a stream that comes back after it ended is a new one
+  session.step(streams, step("a", 0.0), t0);
+  session.step(streams, step("a", 0.1, 1.0), t0);
+  CHECK(session.transitions.back().stream == 3);
+}
+
 TEST_CASE("a stream belongs to its connection: another may retry or continue it, or take it over with a reset",
           "[streams]") {
   RecordingSession session;
