@@ -4,8 +4,8 @@ target_link_libraries(tcrl-bench-gradient-steps PRIVATE tcrl_agents tcrl_envs CL
 add_executable(tcrl-loadgen loadgen.cpp)
 target_link_libraries(tcrl-loadgen PRIVATE tcrl_proto tcrl_curve cppzmq CLI11::CLI11 nlohmann_json::nlohmann_json)
 
-add_library(tcrl_plant_oracles plants/cooling_oracle.cpp plants/heating_oracle.cpp)
-target_link_libraries(tcrl_plant_oracles PUBLIC tcrl_envs)
+add_library(tcrl_plant_oracles plants/cooling_oracle.cpp plants/heating_oracle.cpp plants/cooling_identification.cpp)
+target_link_libraries(tcrl_plant_oracles PUBLIC tcrl_envs Eigen3::Eigen)
 add_executable(tcrl-bench-plant-reference plants/plant_reference.cpp)
 target_link_libraries(tcrl-bench-plant-reference PRIVATE tcrl_plant_oracles CLI11::CLI11 nlohmann_json::nlohmann_json)
 

@@ -17,7 +17,6 @@ constexpr double kBaseLoad[CoolingPlant::kSites] = {15.0, 10.0};  // kW
 constexpr double kPeakLoad[CoolingPlant::kSites] = {35.0, 25.0};  // kW on top of the base at mid-day
 constexpr double kNoiseSigma = 1.5;            // kW
 constexpr double kPumpPower = 2.0;             // kW per site at a fully open valve (cube law)
-constexpr double kComfortLow = 21.0, kComfortHigh = 24.0;  // °C
 // The chiller: a fixed fraction of the Carnot COP between the evaporator (the supply
 // temperature less an approach) and an air-cooled condenser.
 constexpr double kSecondLawEfficiency = 0.5;
@@ -74,7 +73,7 @@ CoolingPlant::SiteStep CoolingPlant::site_step(int site, double zone, double loa
   SiteStep out;
   out.next_zone = zone + (load_kw - cooling) * kDtHours / kCapacity[site];
   out.electric_kw = cooling / chiller_cop(supply) + kPumpPower * opening * opening * opening;
-  out.violation_k = std::max(0.0, out.next_zone - kComfortHigh) + std::max(0.0, kComfortLow - out.next_zone);
+  out.violation_k = comfort_violation(out.next_zone);
   return out;
 }
 

@@ -47,6 +47,7 @@ class CoolingPlant {
   };
   static constexpr double kStepHours = 0.25;
   static constexpr double kComfortPrice = 4.0;  // € per K·h outside the comfort band
+  static constexpr double kComfortLow = 21.0, kComfortHigh = 24.0;  // °C, the band
 
   Obs reset(std::optional<std::uint64_t> seed = std::nullopt);
   void set_state(const State& state);
@@ -62,6 +63,10 @@ class CoolingPlant {
   static double chiller_cop(double supply);
   // The equations of envs/COOLING.md for one site; step() is this for each site.
   static SiteStep site_step(int site, double zone, double load_kw, double supply, double valve);
+  // How far a zone temperature (°C) is outside the comfort band (K).
+  static double comfort_violation(double zone) {
+    return (zone > kComfortHigh ? zone - kComfortHigh : 0.0) + (zone < kComfortLow ? kComfortLow - zone : 0.0);
+  }
   // The price (€/kWh) and each site's load (kW) at the current step: what the next step
   // will see. The loads do not depend on the actions, so a day's are known in advance.
   double price() const;

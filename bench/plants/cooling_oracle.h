@@ -8,6 +8,7 @@
 // the grid is (envs/COOLING.md, "The oracle").
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "envs/cooling.h"
@@ -30,13 +31,18 @@ struct OracleDay {
 // in advance: a copy of plant is run first to read them (they do not depend on the actions).
 OracleDay oracle_day(envs::CoolingPlant& plant, const OracleGrid& grid);
 
+// A model of one site's step, in CoolingPlant::site_step's terms: what a planner believes.
+using SiteModel = std::function<envs::CoolingPlant::SiteStep(int site, double zone, double load_kw, double supply,
+                                                             double valve)>;
+
 // A causal reference: model-predictive control with the plant's exact model and a forecast
 // instead of the day itself. Every replan_every steps it plans the rest of the day by the
 // same dynamic programming on what it knows then (the loads' daily profile, the deviation
 // from it seen now decaying as the load noise does, the tariff), and acts by one step of
 // lookahead from the real state, for the first `steps` steps of the day. table_cost is its
-// first plan's.
+// first plan's. With a model, it plans with that model instead of the plant's equations
+// (bench/plants/cooling_identification.h).
 OracleDay forecast_mpc_day(envs::CoolingPlant& plant, const OracleGrid& grid, int replan_every,
-                           int steps = envs::CoolingPlant::kStepsPerDay);
+                           int steps = envs::CoolingPlant::kStepsPerDay, const SiteModel& model = nullptr);
 
 }  // namespace tcrl::bench

@@ -1,12 +1,15 @@
 // tcrl-bench-plant-reference: a building plant's reference controllers on the same
 // evaluation days a learned policy of each seed is evaluated on (envs/COOLING.md,
 // envs/HEATING.md): the simple baseline, the tunable rule (envs/cooling_rule.h,
-// envs/heating_rule.h) and the oracle (bench/plants/*_oracle.h). One JSON line per seed
+// envs/heating_rule.h), the oracle and the forecast MPC (bench/plants/*_oracle.h), and on
+// the cooling plant the MPC with a model identified from the seed's training days
+// (bench/plants/cooling_identification.h). One JSON line per seed
 // with the days' mean return, energy, cost and comfort violation; --rules-from-stdin
 // instead reads one rule (nine numbers) per line and answers each with the mean return
 // over every seed and day, for a search (bench/plant_controllers.py).
 #include <chrono>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -14,6 +17,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "bench/plants/cooling_identification.h"
 #include "bench/plants/cooling_oracle.h"
 #include "bench/plants/heating_oracle.h"
 #include "envs/environment.h"
@@ -126,9 +130,21 @@ int main(int argc, char** argv) {
   int replan_every = 4;
   std::string forecast = "day-ahead";
   app.add_option("--controller", controller,
-                 "baseline, rule, oracle (knows the day in advance) or forecast-mpc (the exact model and "
-                 "a forecast, replanning every --replan-every steps)")
-      ->check(CLI::IsMember({"baseline", "rule", "oracle", "forecast-mpc"}));
+                 "baseline, rule, oracle (knows the day in advance), forecast-mpc (the exact model and "
+                 "a forecast, replanning every --replan-every steps) or identified-mpc (cooling: the same MPC "
+                 "with a grey-box model fitted to --identify-days of the seed's training days, acted by the "
+                 "incumbent of --rule, else the simple baseline, with perturbations)")
+      ->check(CLI::IsMember({"baseline", "rule", "oracle", "forecast-mpc", "identified-mpc"}));
+  int identify_days = 14;
+  bench::Perturbation perturbation;
+  app.add_option("--identify-days", identify_days, "identified-mpc: days of identification data (default 14)")
+      ->check(CLI::Range(1, 3650));
+  app.add_option("--perturb-setpoint", perturbation.setpoint_probability,
+                 "identified-mpc: probability a step's set-point is drawn at random (default 0.2)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--perturb-valve", perturbation.valve_noise,
+                 "identified-mpc: largest uniform change to each valve, in [-1, 1] units (default 0.3)")
+      ->check(CLI::Range(0.0, 2.0));
   app.add_option("--seeds", seeds_text, "seeds, as 101-110 or 1,2,5 (default 101-110)");
   app.add_option("--days", days, "evaluation days per seed (default 5)")->check(CLI::PositiveNumber);
   app.add_option("--variant", variant,
@@ -166,7 +182,12 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-    const bool oracle = controller == "oracle", plans = oracle || controller == "forecast-mpc";
+    const bool oracle = controller == "oracle", identified = controller == "identified-mpc";
+    const bool plans = oracle || identified || controller == "forecast-mpc";
+    if (identified && plant != "cooling") {
+      throw std::invalid_argument("identified-mpc is built for the cooling plant only (the heat pump's grey-box model "
+                                  "is not written yet)");
+    }
     if (plans && variant != plant) throw std::invalid_argument("the " + controller + " runs the whole plant (" + plant + ")");
     if (forecast != "day-ahead" && (controller != "forecast-mpc" || plant != "heating")) {
       throw std::invalid_argument("--forecast is the heat pump's forecast-mpc's (the cooling plant's forecast already "
@@ -175,23 +196,36 @@ int main(int argc, char** argv) {
     const auto information =
         forecast == "observed" ? bench::HeatingForecast::kObserved : bench::HeatingForecast::kDayAhead;
     std::optional<std::vector<double>> rule;
-    if (controller == "rule") {
-      if (rule_text.empty()) throw std::invalid_argument("--controller rule needs --rule");
-      rule = numbers_of(rule_text);
-    }
+    if (controller == "rule" && rule_text.empty()) throw std::invalid_argument("--controller rule needs --rule");
+    if (!rule_text.empty() && (controller == "rule" || identified)) rule = numbers_of(rule_text);
     const Incumbent c = envs::make_incumbent(variant, rule);
     for (auto seed : seeds) {
       const auto start = std::chrono::steady_clock::now();
       Totals t;
+      json identification;
       if (!plans) {
         t = run_controller(c, variant, seed, days);
       } else if (plant == "cooling") {
         bench::OracleGrid grid;
         grid.zone_step = grid_step;
         grid.valve_levels = action_levels;
+        bench::SiteModel model;
+        if (identified) {
+          const bench::IdentificationDays data = bench::identification_days(c, seed, identify_days, perturbation);
+          const auto fitted = std::make_shared<bench::IdentifiedCooling>(data.records);
+          model = [fitted](int site, double zone, double load, double supply, double valve) {
+            return fitted->site_step(site, zone, load, supply, valve);
+          };
+          identification = {{"days", identify_days}, {"return", data.mean_return},
+                             {"violation_kh", data.violation_kh}, {"zone_rmse_k", fitted->zone_rmse()},
+                             {"power_rmse_kw", fitted->power_rmse()},
+                             {"perturb_setpoint", perturbation.setpoint_probability},
+                             {"perturb_valve", perturbation.valve_noise}};
+        }
         t = run_oracle<envs::CoolingPlant, bench::OracleDay>(
             [&](envs::CoolingPlant& p) {
-              return oracle ? bench::oracle_day(p, grid) : bench::forecast_mpc_day(p, grid, replan_every);
+              return oracle ? bench::oracle_day(p, grid)
+                            : bench::forecast_mpc_day(p, grid, replan_every, envs::CoolingPlant::kStepsPerDay, model);
             },
             seed, days);
       } else {
@@ -211,7 +245,8 @@ int main(int argc, char** argv) {
                 {"return", t.ret}, {"energy_kwh", t.energy_kwh}, {"cost", t.cost}, {"violation_kh", t.violation_kh},
                 {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
       if (plans) line["table_cost"] = t.table_cost;
-      if (controller == "forecast-mpc") line["replan_every"] = replan_every;
+      if (controller == "forecast-mpc" || identified) line["replan_every"] = replan_every;
+      if (identified) line["identification"] = identification;
       if (controller == "forecast-mpc" && plant == "heating") line["forecast"] = forecast;
       std::cout << line.dump() << std::endl;
     }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "bench/plants/cooling_identification.h"
 #include "bench/plants/cooling_oracle.h"
 #include "envs/cooling_rule.h"
 #include "envs/environment.h"
@@ -123,4 +124,36 @@ TEST_CASE("the cooling forecast MPC plans on what it can know: its first action 
     CHECK(day.run_cost() < oracle * 1.03);
     CHECK(plant.elapsed_steps() == envs::CoolingPlant::kStepsPerDay);
   }
+}
+
+TEST_CASE("the identified grey-box model recovers the cooling plant from perturbed incumbent days, and refuses data "
+          "that do not determine it",
+          "[envs][cooling][identification]") {
+  const envs::Incumbent baseline = envs::make_incumbent("cooling", std::nullopt);
+  const bench::IdentificationDays data = bench::identification_days(baseline, 7, 2, bench::Perturbation{});
+  REQUIRE(data.records.size() == 2u * envs::CoolingPlant::kStepsPerDay);
+  const bench::IdentifiedCooling model(data.records);
+  CHECK(model.zone_rmse() < 1e-9);  // the plant is in the model's class: the fit is exact
+  CHECK(model.power_rmse() < 1e-9);
+  // Away from the data too: every set-point, valve and zone temperature on a grid.
+  for (int site = 0; site < envs::CoolingPlant::kSites; ++site) {
+    for (int k = 0; k < envs::CoolingPlant::kSetpoints; ++k) {
+      const double supply = envs::CoolingPlant::supply_temperature(k);
+      for (double zone : {20.0, 22.5, 25.5}) {
+        for (double valve : {-1.0, -0.2, 0.6, 1.0}) {
+          const auto want = envs::CoolingPlant::site_step(site, zone, 30.0, supply, valve);
+          const auto got = model.site_step(site, zone, 30.0, supply, valve);
+          CHECK(got.next_zone == Approx(want.next_zone).margin(1e-9));
+          CHECK(got.electric_kw == Approx(want.electric_kw).margin(1e-8));
+          CHECK(got.violation_k == Approx(want.violation_k).margin(1e-9));
+        }
+      }
+    }
+  }
+  // The incumbent alone keeps the set-point where its rule puts it: the other set-points'
+  // power is not determined, and the fit says so instead of guessing.
+  const auto unperturbed = bench::identification_days(baseline, 7, 2, bench::Perturbation{0.0, 0.0});
+  CHECK_THROWS_WITH(bench::IdentifiedCooling(unperturbed.records), Catch::Contains("do not determine the power model"));
+  const std::vector<bench::CoolingRecord> few(data.records.begin(), data.records.begin() + 10);
+  CHECK_THROWS_WITH(bench::IdentifiedCooling(few), Catch::Contains("20 or more steps"));
 }
