@@ -27,7 +27,9 @@ add_library(tcrl_agents
   agents/ddpg_agent.cpp
   agents/agent_factory.cpp
   agents/session_presets.cpp
-  agents/live_settings.cpp)
+  agents/live_settings.cpp
+  agents/plant_model.cpp
+  agents/planner.cpp)
 target_link_libraries(tcrl_agents PUBLIC tcrl_nn)
 
 # The service: sockets and sessions; no arithmetic on weights.

@@ -1,0 +1,169 @@
+#include "agents/planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+namespace tcrl::agents {
+namespace {
+
+// One step's sampling distribution.
+struct StepDistribution {
+  std::vector<double> probability;  // of each discrete choice
+  std::vector<double> mean, sigma;  // of each continuous value
+};
+
+}  // namespace
+
+CemPlanner::CemPlanner(const ActionSpace& space, const PlannerSettings& settings, std::uint64_t seed)
+    : space_(space), settings_(settings), rng_(seed) {
+  const PlannerSettings& s = settings;
+  if (s.horizon < 1 || s.samples < 2 || s.iterations < 1 || s.elites < 1 || s.elites > s.samples ||
+      !(s.sigma > 0) || !(s.min_sigma >= 0) || !(s.min_probability >= 0 && s.min_probability * std::max(1, space.n) < 1) ||
+      s.block < 1 || !(s.warm_probability >= 0 && s.warm_probability <= 1)) {
+    throw std::invalid_argument("planner settings out of range: horizon >= 1, samples >= 2, 1 <= elites <= samples, "
+                                "iterations >= 1, sigma > 0, min_sigma >= 0, min_probability in [0, 1/n), block >= 1, "
+                                "warm_probability in [0, 1]");
+  }
+}
+
+void CemPlanner::check(const PlanningModel& model, const PlanRequest& r) const {
+  if (static_cast<int>(r.obs.size()) != model.obs_dim()) {
+    throw std::invalid_argument("the plan's observation has " + std::to_string(r.obs.size()) + " values, expected " +
+                                std::to_string(model.obs_dim()));
+  }
+  if (r.horizon < 1 || r.horizon > settings_.horizon) {
+    throw std::invalid_argument("a plan's horizon is 1 to " + std::to_string(settings_.horizon) + " steps, got " +
+                                std::to_string(r.horizon));
+  }
+  for (int c : r.exogenous) {
+    if (c < 0 || c >= model.obs_dim()) throw std::invalid_argument("an exogenous component is out of range");
+  }
+  if (!r.exogenous.empty()) {
+    if (static_cast<int>(r.forecast.size()) < r.horizon - 1) {
+      throw std::invalid_argument("the forecast has " + std::to_string(r.forecast.size()) + " rows, the plan needs " +
+                                  std::to_string(r.horizon - 1));
+    }
+    for (const auto& row : r.forecast) {
+      if (row.size() != r.exogenous.size()) throw std::invalid_argument("a forecast row is not one value per component");
+    }
+  }
+  if (static_cast<int>(r.candidates.size()) > settings_.samples) {
+    throw std::invalid_argument("more candidate plans than samples");
+  }
+}
+
+void CemPlanner::roll_out(const PlanningModel& model, const PlanRequest& r, int horizon) {
+  const int n = settings_.samples;
+  const int d = model.obs_dim();
+  obs_.resize(n, d);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < d; ++j) obs_(i, j) = r.obs[j];
+  }
+  returns_ = Eigen::VectorXd::Zero(n);
+  step_actions_.resize(static_cast<std::size_t>(n));
+  for (int k = 0; k < horizon; ++k) {
+    for (int i = 0; i < n; ++i) step_actions_[i] = sequences_[i][k];
+    model.predict_batch(obs_, step_actions_, next_, reward_);
+    if (r.known_reward) r.known_reward(next_, reward_);
+    returns_ += reward_;
+    if (k + 1 < horizon && !r.exogenous.empty()) {
+      const std::vector<float>& known = r.forecast[static_cast<std::size_t>(k)];
+      for (std::size_t c = 0; c < r.exogenous.size(); ++c) next_.col(r.exogenous[c]).setConstant(known[c]);
+    }
+    obs_.swap(next_);
+  }
+}
+
+Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
+  check(model, r);
+  const int horizon = r.horizon, n = settings_.samples, dims = space_.continuous_dim();
+  const int block = settings_.block, blocks = (horizon + block - 1) / block;
+  std::vector<StepDistribution> dist(static_cast<std::size_t>(blocks));  // one per block of steps
+  for (int k = 0; k < blocks; ++k) {
+    StepDistribution& s = dist[k];
+    s.probability.assign(static_cast<std::size_t>(space_.n), space_.n > 0 ? 1.0 / space_.n : 0.0);
+    for (int j = 0; j < dims; ++j) {
+      const double half = 0.5 * (space_.high[j] - space_.low[j]);
+      s.mean.push_back(0.5 * (space_.high[j] + space_.low[j]));
+      s.sigma.push_back(settings_.sigma * half);
+    }
+  }
+  // The first candidate (the last plan shifted, when the caller has one) centres the first draw.
+  if (!r.candidates.empty()) {
+    const auto& warm = r.candidates.front();
+    for (int k = 0; k < blocks && k * block < static_cast<int>(warm.size()); ++k) {
+      const Action& a = warm[static_cast<std::size_t>(k * block)];
+      for (int j = 0; j < dims; ++j) dist[k].mean[j] = a.continuous.at(j);
+      if (space_.n > 1 && a.discrete >= 0 && a.discrete < space_.n) {
+        const double rest = (1.0 - settings_.warm_probability) / (space_.n - 1);
+        std::fill(dist[k].probability.begin(), dist[k].probability.end(), rest);
+        dist[k].probability[a.discrete] = settings_.warm_probability;
+      }
+    }
+  }
+  sequences_.assign(static_cast<std::size_t>(n), std::vector<Action>(static_cast<std::size_t>(horizon)));
+  Plan best;
+  best.value = -std::numeric_limits<double>::infinity();
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<int> order(static_cast<std::size_t>(n));
+  for (int it = 0; it < settings_.iterations; ++it) {
+    for (int i = 0; i < n; ++i) {
+      auto& seq = sequences_[i];
+      const bool candidate = i < static_cast<int>(r.candidates.size());
+      for (int k = 0; k < horizon; ++k) {
+        Action& a = seq[k];
+        if (candidate && k < static_cast<int>(r.candidates[i].size())) {
+          a = r.candidates[i][k];
+          continue;
+        }
+        if (k % block != 0) {  // held from the block's first step
+          a = seq[k - 1];
+          continue;
+        }
+        const StepDistribution& s = dist[k / block];
+        a.discrete = space_.n > 0 ? std::discrete_distribution<int>(s.probability.begin(), s.probability.end())(rng_) : -1;
+        a.continuous.resize(static_cast<std::size_t>(dims));
+        for (int j = 0; j < dims; ++j) {
+          a.continuous[j] = static_cast<float>(
+              std::clamp(s.mean[j] + s.sigma[j] * normal(rng_), double(space_.low[j]), double(space_.high[j])));
+        }
+      }
+    }
+    roll_out(model, r, horizon);
+    std::iota(order.begin(), order.end(), 0);
+    const int elites = settings_.elites;
+    std::partial_sort(order.begin(), order.begin() + elites, order.end(),
+                      [&](int a, int b) { return returns_(a) > returns_(b); });
+    if (returns_(order[0]) > best.value) {
+      best.value = returns_(order[0]);
+      best.actions = sequences_[order[0]];
+    }
+    for (int b = 0; b < blocks; ++b) {
+      StepDistribution& s = dist[b];
+      const int k = b * block;  // the block's first step: what its samples drew
+      if (space_.n > 0) {
+        std::vector<double> count(static_cast<std::size_t>(space_.n), 0.0);
+        for (int e = 0; e < elites; ++e) count[sequences_[order[e]][k].discrete] += 1.0;
+        const double floor = settings_.min_probability;
+        for (int c = 0; c < space_.n; ++c) s.probability[c] = floor + (1.0 - floor * space_.n) * count[c] / elites;
+      }
+      for (int j = 0; j < dims; ++j) {
+        double mean = 0, sq = 0;
+        for (int e = 0; e < elites; ++e) mean += sequences_[order[e]][k].continuous[j];
+        mean /= elites;
+        for (int e = 0; e < elites; ++e) sq += std::pow(sequences_[order[e]][k].continuous[j] - mean, 2);
+        const double half = 0.5 * (space_.high[j] - space_.low[j]);
+        s.mean[j] = mean;
+        s.sigma[j] = std::max(std::sqrt(sq / elites), settings_.min_sigma * half);
+      }
+    }
+  }
+  return best;
+}
+
+}  // namespace tcrl::agents

@@ -1,0 +1,81 @@
+// Receding-horizon planning with a plant model (agents/plant_model.h): the
+// cross-entropy method over action sequences. Each step of a sequence has a discrete choice
+// (a categorical distribution per step) and continuous values (a Gaussian per step and
+// dimension, clipped to the box). Each iteration draws samples, rolls them out through the
+// model with the forecast written over the exogenous components, and refits the
+// distributions to the best (the elites). The candidates a caller passes (the incumbent's
+// actions, the last plan shifted by one step) are rolled out in every iteration too, so the
+// plan is never worse, by the model, than they are. The first candidate is the warm start:
+// the first draw centres on it. With move blocking, a sampled action is held for a block of
+// steps, as MPC practice does on long horizons. The plan returned is the best sequence
+// rolled out; the caller applies its first action and plans again at the next step.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "agents/action.h"
+#include "agents/plant_model.h"
+#include "nn/rng.h"
+
+namespace tcrl::agents {
+
+struct PlannerSettings {
+  int horizon = 32;         // steps planned at most
+  int samples = 256;        // sequences per iteration, candidates included
+  int iterations = 4;
+  int elites = 32;          // the best sequences each refit uses
+  double sigma = 0.5;       // the first iteration's spread, in half-ranges of the box
+  double min_sigma = 0.05;  // in half-ranges: the spread never collapses below it
+  double min_probability = 0.02;  // of each discrete choice, so no choice is ruled out for good
+  int block = 1;            // steps a sampled action is held (move blocking): fewer decisions on long horizons
+  double warm_probability = 0.5;  // the first draw's probability of the warm start's discrete choice
+};
+
+// What one plan starts from.
+struct PlanRequest {
+  std::span<const float> obs;     // as the model sees it
+  int horizon = 0;                // steps to plan, 1 to settings.horizon (fewer near an episode's end)
+  std::span<const int> exogenous; // the observation components the forecast gives
+  // forecast[k]: those components' values in the observation k + 1 steps ahead; at least
+  // horizon - 1 rows when exogenous is not empty (the last step's next observation is unused).
+  std::span<const std::vector<float>> forecast;
+  std::vector<std::vector<Action>> candidates;  // whole sequences to roll out as they are
+  // The part of the reward the user wrote down, when the model learned only the rest: it
+  // adds each row's known reward for reaching that row of next (n x obs_dim) to reward.
+  std::function<void(const Eigen::MatrixXd& next, Eigen::VectorXd& reward)> known_reward;
+};
+
+struct Plan {
+  std::vector<Action> actions;  // horizon actions, the first to apply now
+  double value = 0;             // the model's summed reward over them
+};
+
+class CemPlanner {
+ public:
+  // Throws std::invalid_argument on settings out of range.
+  CemPlanner(const ActionSpace& space, const PlannerSettings& settings, std::uint64_t seed);
+  const PlannerSettings& settings() const { return settings_; }
+  // Throws std::invalid_argument on a request of the wrong shape.
+  Plan plan(const PlanningModel& model, const PlanRequest& request);
+
+ private:
+  void check(const PlanningModel& model, const PlanRequest& request) const;
+  // The model's summed reward of each sequence (samples_ rows of horizon steps).
+  void roll_out(const PlanningModel& model, const PlanRequest& request, int horizon);
+
+  ActionSpace space_;
+  PlannerSettings settings_;
+  nn::Rng rng_;
+  std::vector<std::vector<Action>> sequences_;  // samples x horizon
+  Eigen::VectorXd returns_;
+  Eigen::MatrixXd obs_, next_;
+  Eigen::VectorXd reward_;
+  std::vector<Action> step_actions_;
+};
+
+}  // namespace tcrl::agents

@@ -1,0 +1,101 @@
+// A model of the plant a session learns from its own transitions: from an observation and
+// an action it predicts the next observation (as a change from this one) and the step's
+// reward. LinearPlantModel is the control engineer's identification, an ARX-style model
+// linear in features of (observation, action), fitted by recursive least squares as each
+// transition arrives. Its features are the observation, the action (continuous values and
+// the discrete choice one-hot) and their pairwise products, so a valve's effect that
+// scales with a temperature, or a set-point's with an opening, is in its class.
+//
+// The model works on observations as the agents see them (scaled: agents/scaled_feed.h).
+// It keeps the running one-step prediction error, measured on each transition before it
+// learns from it (prequential), per output.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "agents/action.h"
+#include "nn/state_io.h"
+
+namespace tcrl::agents {
+
+// What a planner (agents/planner.h) rolls out: a batch of next observations and rewards.
+class PlanningModel {
+ public:
+  virtual ~PlanningModel() = default;
+  virtual int obs_dim() const = 0;
+  // Row i of obs (n x obs_dim) with actions[i]: next gets the rows' next observations,
+  // reward their rewards. Throws std::invalid_argument on a batch of the wrong shape.
+  virtual void predict_batch(const Eigen::MatrixXd& obs, const std::vector<Action>& actions, Eigen::MatrixXd& next,
+                             Eigen::VectorXd& reward) const = 0;
+};
+
+// The features of an (observation, action) pair: 1, s, u, e, s*u, s*e, u*e, where u is
+// the continuous action and e the discrete choice one-hot (each product a block of every
+// pair of components); then, for each observation component in tariffs, all of those
+// times it (a cost is often a price times an energy, and the energy is in the first block).
+class PlantFeatures {
+ public:
+  // Throws std::invalid_argument on a tariff component out of range.
+  PlantFeatures(int obs_dim, const ActionSpace& space, std::vector<int> tariffs = {});
+  int size() const { return base_ * (1 + static_cast<int>(tariffs_.size())); }
+  // Writes the features of (obs, action) into out (size() values).
+  void fill(std::span<const float> obs, const Action& action, Eigen::Ref<Eigen::VectorXd> out) const;
+
+ private:
+  int obs_dim_, n_, continuous_;
+  int base_;
+  std::vector<int> tariffs_;
+};
+
+class LinearPlantModel final : public PlanningModel {
+ public:
+  // forgetting in (0, 1]: each transition's weight shrinks by it per later transition (1:
+  // ordinary least squares; below 1 the model follows a plant that drifts). prior: the
+  // initial covariance scale (large: the first transitions decide). Throws
+  // std::invalid_argument on a value out of range.
+  // tariffs: as PlantFeatures'.
+  LinearPlantModel(int obs_dim, const ActionSpace& space, double forgetting = 1.0, double prior = 1e4,
+                   std::vector<int> tariffs = {});
+
+  // Learns one transition.
+  void learn(std::span<const float> obs, const Action& action, float reward, std::span<const float> next_obs);
+  // The predicted next observation (obs_dim values) and reward.
+  struct Prediction {
+    std::vector<float> next_obs;
+    float reward = 0.0f;
+  };
+  Prediction predict(std::span<const float> obs, const Action& action) const;
+  void predict_batch(const Eigen::MatrixXd& obs, const std::vector<Action>& actions, Eigen::MatrixXd& next,
+                     Eigen::VectorXd& reward) const override;
+  int obs_dim() const override { return obs_dim_; }
+
+  std::int64_t transitions() const { return transitions_; }
+  // Root-mean-square one-step error per output (the observation's components, then the
+  // reward) over the transitions learned, each measured before it was learned; exponentially
+  // weighted with the forgetting factor when it is below 1.
+  std::vector<double> one_step_rmse() const;
+
+  // The coefficients, covariance and error sums, for checkpoints; load_state throws
+  // std::runtime_error when the state is of another shape.
+  void save_state(nn::StateWriter& out) const;
+  void load_state(nn::StateReader& in);
+
+ private:
+  int obs_dim_;
+  PlantFeatures features_;
+  double forgetting_;
+  Eigen::MatrixXd theta_;       // features x outputs
+  Eigen::MatrixXd covariance_;  // features x features
+  Eigen::VectorXd squared_error_;
+  double error_weight_ = 0.0;
+  std::int64_t transitions_ = 0;
+  mutable Eigen::VectorXd phi_;  // scratch
+  mutable Eigen::MatrixXd batch_features_, batch_out_;
+  mutable std::vector<float> row_;
+};
+
+}  // namespace tcrl::agents

@@ -1,0 +1,133 @@
+// The CEM planner on small models whose best plans are known: it steers a continuous
+// state, picks the rewarding discrete choice, acts on the forecast it is given, never
+// returns less (by the model) than a candidate, and refuses requests of the wrong shape.
+#include <catch2/catch.hpp>
+
+#include "agents/planner.h"
+
+using namespace tcrl;
+
+namespace {
+
+// obs = [position, price]; the action moves the position by half its value; the reward is
+// -position'^2 - price * |action| - (choice == 2 ? 0 : 0.5).
+class ToyModel final : public agents::PlanningModel {
+ public:
+  int obs_dim() const override { return 2; }
+  void predict_batch(const Eigen::MatrixXd& obs, const std::vector<agents::Action>& actions, Eigen::MatrixXd& next,
+                     Eigen::VectorXd& reward) const override {
+    next = obs;
+    reward.resize(obs.rows());
+    for (Eigen::Index i = 0; i < obs.rows(); ++i) {
+      const agents::Action& a = actions[static_cast<std::size_t>(i)];
+      next(i, 0) = obs(i, 0) + 0.5 * a.continuous[0];
+      reward(i) = -next(i, 0) * next(i, 0) - obs(i, 1) * std::abs(a.continuous[0]) - (a.discrete == 2 ? 0.0 : 0.5);
+    }
+  }
+};
+
+const agents::ActionSpace kSpace{3, {-1.0f}, {1.0f}};
+const std::vector<int> kPrice = {1};
+
+agents::PlannerSettings settings() {
+  agents::PlannerSettings s;
+  s.horizon = 8;
+  s.samples = 128;
+  s.iterations = 6;
+  s.elites = 16;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("the planner steers toward the reward, picks the rewarding choice and never does worse than a candidate",
+          "[agents][planner]") {
+  const ToyModel model;
+  agents::CemPlanner planner(kSpace, settings(), 3);
+  const std::vector<float> obs = {2.0f, 0.0f};
+  const std::vector<std::vector<float>> free(7, std::vector<float>{0.0f});
+  agents::PlanRequest request;
+  request.obs = obs;
+  request.horizon = 8;
+  request.exogenous = kPrice;
+  request.forecast = free;
+  const std::vector<agents::Action> idle(8, agents::Action{0, {0.0f}});
+  request.candidates = {idle};
+  const agents::Plan plan = planner.plan(model, request);
+  REQUIRE(plan.actions.size() == 8);
+  CHECK(plan.actions[0].continuous[0] < -0.8f);  // from 2, full speed toward 0
+  CHECK(plan.actions[0].discrete == 2);
+  // Driving to 0 in 4 steps costs 2.25 + 1 + 0.25 = 3.5, the optimum; the search comes near it.
+  // Idling at 2 with the wrong choice, the candidate, costs 8 x 4.5.
+  CHECK(plan.value > -4.5);
+
+  // Given the optimum as a candidate, the plan is worth at least as much.
+  std::vector<agents::Action> best(8, agents::Action{2, {0.0f}});
+  for (int k = 0; k < 4; ++k) best[k].continuous[0] = -1.0f;
+  request.candidates.push_back(best);
+  CHECK(planner.plan(model, request).value >= Approx(-3.5).margin(1e-9));
+}
+
+TEST_CASE("the planner acts on the forecast: it waits for the cheap hours the forecast gives", "[agents][planner]") {
+  const ToyModel model;
+  agents::CemPlanner planner(kSpace, settings(), 5);
+  // Position 1 now, and moving costs 10 now and in the next 3 steps, then nothing.
+  const std::vector<float> obs = {1.0f, 10.0f};
+  std::vector<std::vector<float>> forecast(7, std::vector<float>{0.0f});
+  for (int k = 0; k < 3; ++k) forecast[k] = {10.0f};
+  agents::PlanRequest request;
+  request.obs = obs;
+  request.horizon = 8;
+  request.exogenous = kPrice;
+  request.forecast = forecast;
+  const agents::Plan waits = planner.plan(model, request);
+  CHECK(std::abs(waits.actions[0].continuous[0]) < 0.2f);  // moving now costs more than waiting at 1 does
+
+  for (auto& row : forecast) row = {10.0f};  // dear all day: it still waits, moving never pays
+  const agents::Plan dear = planner.plan(model, request);
+  CHECK(std::abs(dear.actions[4].continuous[0]) < 0.3f);
+  for (auto& row : forecast) row = {0.0f};  // cheap from the next step on: the planner moves then
+  const agents::Plan cheap = planner.plan(model, request);
+  CHECK(cheap.actions[1].continuous[0] < -0.6f);
+}
+
+TEST_CASE("the planner refuses settings and requests of the wrong shape", "[agents][planner]") {
+  const ToyModel model;
+  agents::PlannerSettings bad = settings();
+  bad.elites = bad.samples + 1;
+  CHECK_THROWS_AS(agents::CemPlanner(kSpace, bad, 1), std::invalid_argument);
+  bad = settings();
+  bad.block = 0;
+  CHECK_THROWS_AS(agents::CemPlanner(kSpace, bad, 1), std::invalid_argument);
+
+  agents::CemPlanner planner(kSpace, settings(), 1);
+  const std::vector<float> obs = {0.0f, 0.0f}, short_obs = {0.0f};
+  const std::vector<std::vector<float>> forecast(7, std::vector<float>{0.0f});
+  const std::vector<std::vector<float>> short_forecast(3, std::vector<float>{0.0f});
+  const std::vector<std::vector<float>> wide_forecast(7, std::vector<float>{0.0f, 1.0f});
+  const std::vector<int> outside = {2};
+  auto request = [&] {
+    agents::PlanRequest r;
+    r.obs = obs;
+    r.horizon = 8;
+    r.exogenous = kPrice;
+    r.forecast = forecast;
+    return r;
+  };
+  CHECK_NOTHROW(planner.plan(model, request()));
+  auto r = request();
+  r.obs = short_obs;
+  CHECK_THROWS_WITH(planner.plan(model, r), Catch::Contains("expected 2"));
+  r = request();
+  r.horizon = 9;
+  CHECK_THROWS_WITH(planner.plan(model, r), Catch::Contains("1 to 8 steps"));
+  r = request();
+  r.forecast = short_forecast;
+  CHECK_THROWS_WITH(planner.plan(model, r), Catch::Contains("the plan needs 7"));
+  r = request();
+  r.forecast = wide_forecast;
+  CHECK_THROWS_WITH(planner.plan(model, r), Catch::Contains("one value per component"));
+  r = request();
+  r.exogenous = outside;
+  CHECK_THROWS_WITH(planner.plan(model, r), Catch::Contains("out of range"));
+}

@@ -1,0 +1,154 @@
+// The linear plant model: recursive least squares recovers a plant in its class, its
+// one-step error is measured before it learns, forgetting follows a plant that changes,
+// and its state round-trips.
+#include <catch2/catch.hpp>
+
+#include <random>
+#include <sstream>
+
+#include "agents/plant_model.h"
+
+using namespace tcrl;
+
+namespace {
+
+// A plant in the model's class: a set-point (3 choices) and a valve whose effect scales
+// with the temperature, driven by an exogenous load; the reward is linear in the features too.
+struct BilinearPlant {
+  double gain = 0.3;  // how strongly the valve cools per degree
+  std::vector<float> step(const std::vector<float>& s, const agents::Action& a, float& reward) const {
+    const double setpoint = 0.5 * a.discrete - 0.5;
+    const double valve = a.continuous[0];
+    const double t = s[0], load = s[1];
+    const double next_t = t + 0.2 * load - gain * valve * t + 0.1 * valve * setpoint + 0.05 * setpoint;
+    reward = static_cast<float>(-0.4 * valve - 0.2 * valve * t + 0.1 * a.discrete * 0.5 - 0.3 * load * valve);
+    return {static_cast<float>(next_t), static_cast<float>(0.8 * load)};
+  }
+};
+
+struct Sample {
+  std::vector<float> obs;
+  agents::Action action;
+};
+
+Sample draw(std::mt19937_64& rng) {
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::uniform_int_distribution<int> choice(0, 2);
+  return {{u(rng), u(rng)}, {choice(rng), {u(rng)}}};
+}
+
+const agents::ActionSpace kSpace{3, {-1.0f}, {1.0f}};
+
+// Largest error of model against plant over fresh samples, next observation and reward.
+double worst_error(const agents::LinearPlantModel& model, const BilinearPlant& plant, std::mt19937_64& rng) {
+  double worst = 0;
+  for (int i = 0; i < 200; ++i) {
+    const Sample x = draw(rng);
+    float reward = 0;
+    const auto next = plant.step(x.obs, x.action, reward);
+    const auto p = model.predict(x.obs, x.action);
+    for (int j = 0; j < 2; ++j) worst = std::max(worst, double(std::abs(p.next_obs[j] - next[j])));
+    worst = std::max(worst, double(std::abs(p.reward - reward)));
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("the linear plant model recovers a plant in its class, measuring its error before it learns",
+          "[agents][plant_model]") {
+  agents::LinearPlantModel model(2, kSpace);
+  const BilinearPlant plant;
+  std::mt19937_64 rng(3);
+  for (int t = 0; t < 400; ++t) {
+    const Sample x = draw(rng);
+    float reward = 0;
+    const auto next = plant.step(x.obs, x.action, reward);
+    model.learn(x.obs, x.action, reward, next);
+    if (t == 4) {
+      // After 5 transitions of 22 coefficients the model cannot know the plant yet.
+      CHECK(model.one_step_rmse()[0] > 0.01);
+    }
+  }
+  CHECK(model.transitions() == 400);
+  CHECK(worst_error(model, plant, rng) < 1e-4);
+  // The prequential error counts the early misses: well above the final fit, but finite.
+  const auto rmse = model.one_step_rmse();
+  REQUIRE(rmse.size() == 3);
+  CHECK(rmse[0] > 1e-3);
+  CHECK(std::isfinite(rmse[0]));
+}
+
+TEST_CASE("with forgetting the plant model follows a plant that changes; without it the old plant lingers",
+          "[agents][plant_model]") {
+  agents::LinearPlantModel remembering(2, kSpace, 1.0), forgetting(2, kSpace, 0.97);
+  BilinearPlant plant;
+  std::mt19937_64 rng(5);
+  for (int t = 0; t < 1200; ++t) {
+    if (t == 600) plant.gain = 0.1;  // the valve fouls: a third of its effect is left
+    const Sample x = draw(rng);
+    float reward = 0;
+    const auto next = plant.step(x.obs, x.action, reward);
+    remembering.learn(x.obs, x.action, reward, next);
+    forgetting.learn(x.obs, x.action, reward, next);
+  }
+  CHECK(worst_error(forgetting, plant, rng) < 1e-3);
+  CHECK(worst_error(remembering, plant, rng) > 0.02);
+}
+
+TEST_CASE("the plant model's state round-trips, refuses another shape, and its settings are checked",
+          "[agents][plant_model]") {
+  agents::LinearPlantModel model(2, kSpace, 0.99);
+  const BilinearPlant plant;
+  std::mt19937_64 rng(7);
+  for (int t = 0; t < 50; ++t) {
+    const Sample x = draw(rng);
+    float reward = 0;
+    model.learn(x.obs, x.action, reward, plant.step(x.obs, x.action, reward));
+  }
+  std::ostringstream saved;
+  nn::StateWriter writer(saved);
+  model.save_state(writer);
+
+  agents::LinearPlantModel restored(2, kSpace, 0.99);
+  std::istringstream in(saved.str());
+  nn::StateReader reader(in);
+  restored.load_state(reader);
+  CHECK(restored.transitions() == 50);
+  CHECK(restored.one_step_rmse() == model.one_step_rmse());
+  const Sample probe = draw(rng);
+  CHECK(restored.predict(probe.obs, probe.action).next_obs == model.predict(probe.obs, probe.action).next_obs);
+
+  agents::LinearPlantModel other(3, kSpace);
+  std::istringstream again(saved.str());
+  nn::StateReader other_reader(again);
+  CHECK_THROWS_AS(other.load_state(other_reader), std::runtime_error);
+
+  CHECK_THROWS_AS(agents::LinearPlantModel(2, kSpace, 0.0), std::invalid_argument);
+  CHECK_THROWS_AS(agents::LinearPlantModel(2, kSpace, 1.5), std::invalid_argument);
+  CHECK_THROWS_AS(agents::LinearPlantModel(2, kSpace, 1.0, -1.0), std::invalid_argument);
+  CHECK_THROWS_AS(model.predict(std::vector<float>{0.0f}, probe.action), std::invalid_argument);
+  CHECK_THROWS_AS(model.predict(probe.obs, agents::Action{3, {0.0f}}), std::invalid_argument);
+}
+
+TEST_CASE("tariff features put a price times an energy in the plant model's class", "[agents][plant_model]") {
+  // The reward is the second component (a price) times the valve times the first (an energy's driver).
+  auto reward_of = [](const Sample& x) { return static_cast<float>(-x.obs[1] * x.action.continuous[0] * x.obs[0]); };
+  agents::LinearPlantModel plain(2, kSpace), priced(2, kSpace, 1.0, 1e4, {1});
+  CHECK(agents::PlantFeatures(2, kSpace, {1}).size() == 2 * agents::PlantFeatures(2, kSpace).size());
+  std::mt19937_64 rng(11);
+  for (int t = 0; t < 600; ++t) {
+    const Sample x = draw(rng);
+    plain.learn(x.obs, x.action, reward_of(x), x.obs);
+    priced.learn(x.obs, x.action, reward_of(x), x.obs);
+  }
+  double plain_worst = 0, priced_worst = 0;
+  for (int i = 0; i < 100; ++i) {
+    const Sample x = draw(rng);
+    plain_worst = std::max(plain_worst, double(std::abs(plain.predict(x.obs, x.action).reward - reward_of(x))));
+    priced_worst = std::max(priced_worst, double(std::abs(priced.predict(x.obs, x.action).reward - reward_of(x))));
+  }
+  CHECK(priced_worst < 1e-4);
+  CHECK(plain_worst > 0.05);
+  CHECK_THROWS_AS(agents::PlantFeatures(2, kSpace, {2}), std::invalid_argument);
+}
