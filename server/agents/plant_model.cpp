@@ -126,8 +126,7 @@ void LinearPlantModel::predict_batch(const Eigen::MatrixXd& obs, const std::vect
   row_.resize(static_cast<std::size_t>(obs_dim_));
   for (Eigen::Index r = 0; r < obs.rows(); ++r) {
     for (int i = 0; i < obs_dim_; ++i) row_[i] = static_cast<float>(obs(r, i));
-    features_.fill(row_, actions[static_cast<std::size_t>(r)], phi_);
-    batch_features_.row(r) = phi_.transpose();
+    features_.fill(row_, actions[static_cast<std::size_t>(r)], batch_features_.row(r).transpose());
   }
   batch_out_.noalias() = batch_features_ * theta_;
   next = obs + batch_out_.leftCols(obs_dim_);

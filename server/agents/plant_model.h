@@ -94,7 +94,8 @@ class LinearPlantModel final : public PlanningModel {
   double error_weight_ = 0.0;
   std::int64_t transitions_ = 0;
   mutable Eigen::VectorXd phi_;  // scratch
-  mutable Eigen::MatrixXd batch_features_, batch_out_;
+  mutable Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> batch_features_;  // a row per sample
+  mutable Eigen::MatrixXd batch_out_;
   mutable std::vector<float> row_;
 };
 
