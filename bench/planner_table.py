@@ -1,0 +1,56 @@
+"""Rows of bench/RESULTS.md's model-based tables for the cooling plant: each run given
+(one JSON line per seed, from tcrl-bench-plant-planner or tcrl-bench-plant-reference) beside
+the tuned rule, the oracle and the forecast MPC of the same held-out seeds and days
+(bench/results/cooling_residual_0.12.json). Per run: the median return per day, the comfort
+violation (median and worst seed), the share of the rule-to-oracle gap closed (median and
+range over seeds), on how many seeds it beats the rule, and the planning time per decision.
+
+    /usr/bin/python3 bench/planner_table.py NAME RUN.jsonl [NAME RUN.jsonl ...]
+"""
+import json
+import os
+import statistics as st
+import sys
+
+REFERENCE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "cooling_residual_0.12.json")
+
+
+def by_seed(rows):
+    return {int(k): v for k, v in rows.items()}
+
+
+def row(name, runs, rule, oracle):
+    seeds = sorted(runs)
+    missing = [s for s in seeds if s not in rule or s not in oracle]
+    if missing:
+        sys.exit(f"planner_table: seeds {missing} have no reference runs in {REFERENCE}")
+    gaps = [(runs[s]["return"] - rule[s]["return"]) / (oracle[s]["return"] - rule[s]["return"]) for s in seeds]
+    beats = sum(runs[s]["return"] > rule[s]["return"] for s in seeds)
+    violation = [runs[s]["violation_kh"] for s in seeds]
+    timing = ""
+    if all("plan_ms_median" in runs[s] for s in seeds):
+        timing = f" {st.median(runs[s]['plan_ms_median'] for s in seeds):.1f} / {max(runs[s]['plan_ms_p99'] for s in seeds):.1f} |"
+    return (f"| {name} | {st.median(runs[s]['return'] for s in seeds):.2f} | {st.median(violation):.3f} ({max(violation):.3f}) "
+            f"| {100 * st.median(gaps):.0f} % ({100 * min(gaps):.0f} to {100 * max(gaps):.0f} %) | {beats} of {len(seeds)} |"
+            + (timing or " |"))
+
+
+def main(argv):
+    if len(argv) % 2 != 0 or not argv:
+        sys.exit(__doc__)
+    reference = json.load(open(REFERENCE))
+    rule, oracle = by_seed(reference["tuned rule"]), by_seed(reference["oracle"])
+    print("| controller | €/day | discomfort K·h/day (worst seed) | gap closed (range) | beats the rule | plan ms median / p99 |")
+    print("|---|---|---|---|---|---|")
+    for name, rows in (("tuned rule", rule), ("oracle", oracle), ("forecast MPC (exact equations)", by_seed(reference["forecast MPC"]))):
+        print(row(name, rows, rule, oracle))
+    for name, path in zip(argv[0::2], argv[1::2]):
+        try:
+            runs = {line["seed"]: line for line in map(json.loads, open(path))}
+        except (OSError, ValueError, KeyError) as e:
+            sys.exit(f"planner_table: {path}: {e}")
+        print(row(name, runs, rule, oracle))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
