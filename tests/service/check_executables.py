@@ -5,6 +5,7 @@ clients creating, joining and training sessions, flag errors, and a clean SIGTER
 Usage: check_executables.py BIN_DIR
 """
 import json
+import math
 import os
 import tempfile
 import signal
@@ -290,7 +291,7 @@ def main():
         check("a wrong flag is exit code 2", flag.returncode == 2, str(flag.returncode))
         for exe in ("tcrl-server", "tcrl-cartpole", "tcrl-pendulum", "tcrl-cooling", "tcrl-heating", "tcrl-train",
                     "tcrl-env-replay", "tcrl-loadgen", "tcrl-bench-gradient-steps", "tcrl-bench-plant-reference",
-                    "tcrl-bench-plan-cost", "tcrl-keygen"):
+                    "tcrl-bench-plan-cost", "tcrl-bench-plant-model", "tcrl-bench-plant-planner", "tcrl-keygen"):
             h = subprocess.run([f"{bin_dir}/{exe}", "--help"], capture_output=True, text=True)
             check(f"{exe} --help", h.returncode == 0 and "--help" in h.stdout, h.stderr)
         bench = subprocess.run([f"{bin_dir}/tcrl-bench-gradient-steps", "--steps", "20", "--repeats", "1"],
@@ -307,6 +308,25 @@ def main():
         refused = subprocess.run([f"{bin_dir}/tcrl-bench-plan-cost", "--samples", "2"], capture_output=True, text=True)
         check("tcrl-bench-plan-cost refuses a bad option with the reason", refused.returncode != 0 and
               "--samples" in refused.stderr, refused.stderr)
+        fit = subprocess.run([f"{bin_dir}/tcrl-bench-plant-model", "--seeds", "101", "--days", "3", "--eval-days", "1"],
+                             capture_output=True, text=True)
+        fitted = [json.loads(line) for line in fit.stdout.splitlines()] if fit.returncode == 0 else []
+        check("tcrl-bench-plant-model learns the cooling zones from 3 days to well under 0.1 K a step",
+              len(fitted) == 1 and fitted[0]["linear"]["zone_one_step_k"] < 0.1, fit.stderr)
+        planned = subprocess.run([f"{bin_dir}/tcrl-bench-plant-planner", "--seeds", "101", "--days", "3",
+                                  "--eval-days", "1", "--horizon", "8", "--samples", "16", "--iterations", "2",
+                                  "--elites", "4"], capture_output=True, text=True)
+        day = [json.loads(line) for line in planned.stdout.splitlines()] if planned.returncode == 0 else []
+        check("tcrl-bench-plant-planner plans a day with the learned model and times its decisions",
+              len(day) == 1 and math.isfinite(day[0]["return"]) and day[0]["plan_ms_median"] > 0, planned.stderr)
+        bad_plan = subprocess.run([f"{bin_dir}/tcrl-bench-plant-planner", "--seeds", "101", "--days", "1",
+                                   "--eval-days", "1", "--samples", "16", "--elites", "40"], capture_output=True, text=True)
+        check("tcrl-bench-plant-planner refuses elites beyond its samples with the reason",
+              bad_plan.returncode == 2 and "elites <= samples" in bad_plan.stderr, bad_plan.stderr)
+        heat = subprocess.run([f"{bin_dir}/tcrl-bench-plant-reference", "--plant", "heating", "--controller",
+                               "identified-mpc", "--seeds", "101", "--days", "1"], capture_output=True, text=True)
+        check("the identified-model MPC says it is built for the cooling plant only",
+              heat.returncode == 2 and "cooling plant only" in heat.stderr, heat.stderr)
     finally:
         if server.poll() is None:
             server.send_signal(signal.SIGTERM)
