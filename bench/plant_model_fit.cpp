@@ -15,6 +15,7 @@
 
 #include "agents/plant_model.h"
 #include "bench/plants/cooling_identification.h"
+#include "bench/plants/cooling_model_runs.h"
 #include "envs/environment.h"
 
 namespace {
@@ -22,9 +23,8 @@ namespace {
 using namespace tcrl;
 using envs::CoolingPlant;
 
-std::vector<float> floats(const CoolingPlant::Obs& o) { return {o.begin(), o.end()}; }
-
-agents::Action action_of(const CoolingPlant::Action& a) { return {a.setpoint, {float(a.valve[0]), float(a.valve[1])}}; }
+using bench::agent_action;
+using bench::floats;
 
 struct Errors {
   double zone_one_step = 0, reward_one_step = 0;  // RMSE over every step: K, €
@@ -42,7 +42,7 @@ Errors judge(const agents::LinearPlantModel& model, const std::vector<bench::Coo
     double real_cost = 0, predicted_cost = 0;
     for (int t = 0; t < per_day; ++t) {
       const bench::CoolingRecord& r = days[d * per_day + t];
-      const agents::Action a = action_of(r.action);
+      const agents::Action a = agent_action(r.action);
       const auto one = model.predict(floats(r.obs), a);
       for (int i = 0; i < CoolingPlant::kSites; ++i) zone_sq += std::pow(one.next_obs[i] - r.next_obs[i], 2);
       reward_sq += std::pow(one.reward - r.reward, 2);
@@ -71,47 +71,27 @@ int main(int argc, char** argv) {
   CLI::App app{"How well the server's linear plant model learns the cooling plant from days of its data, against\n"
                "the grey-box model an engineer fits: one JSON line per seed.",
                "tcrl-bench-plant-model"};
-  std::vector<std::uint64_t> seeds;
-  int days = 14, eval_days = 5;
-  std::string rule_text;
+  bench::CoolingModelRuns runs;
   double forgetting = 1.0;
-  bench::Perturbation perturbation;
-  std::vector<int> tariffs;
-  app.add_option("--tariffs", tariffs, "observation components the linear model's features are also multiplied by "
-                                       "(4: the price; default none)");
-  app.add_option("--seeds", seeds, "seeds, space-separated (default 101 to 110)")->expected(1, -1);
-  app.add_option("--days", days, "training days the models learn from (default 14)")->check(CLI::Range(1, 3650));
-  app.add_option("--eval-days", eval_days, "evaluation days they are judged on (default 5)")->check(CLI::Range(1, 365));
-  app.add_option("--rule", rule_text, "the incumbent rule's nine parameters, comma-separated (default: the simple baseline)");
+  runs.add_options(app);
   app.add_option("--forgetting", forgetting, "the linear model's forgetting factor (default 1)")->check(CLI::Range(0.5, 1.0));
-  app.add_option("--perturb-setpoint", perturbation.setpoint_probability, "as tcrl-bench-plant-reference's (default 0.2)")
-      ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--perturb-valve", perturbation.valve_noise, "as tcrl-bench-plant-reference's (default 0.3)")
-      ->check(CLI::Range(0.0, 2.0));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  if (seeds.empty()) {
-    for (std::uint64_t s = 101; s <= 110; ++s) seeds.push_back(s);
-  }
   try {
-    std::optional<std::vector<double>> rule;
-    if (!rule_text.empty()) {
-      std::vector<double> values;
-      std::stringstream parts(rule_text);
-      for (std::string part; std::getline(parts, part, ',');) values.push_back(std::stod(part));
-      rule = values;
-    }
-    const envs::Incumbent incumbent = envs::make_incumbent("cooling", rule);
-    const agents::ActionSpace space{CoolingPlant::kSetpoints, {-1.0f, -1.0f}, {1.0f, 1.0f}};
-    for (const std::uint64_t seed : seeds) {
+    const envs::Incumbent incumbent = runs.incumbent();
+    const int days = runs.days, eval_days = runs.eval_days;
+    const auto& perturbation = runs.perturbation;
+    const auto& tariffs = runs.tariffs;
+    const agents::ActionSpace& space = bench::kCoolingSpace;
+    for (const std::uint64_t seed : runs.seed_list()) {
       const auto start = std::chrono::steady_clock::now();
       const auto train = bench::identification_days(incumbent, seed, days, perturbation);
       const auto held_out = bench::identification_days(incumbent, seed + envs::kEvalSeedOffset, eval_days, perturbation);
       agents::LinearPlantModel model(CoolingPlant::kObsDim, space, forgetting, 1e4, tariffs);
-      for (const auto& r : train.records) model.learn(floats(r.obs), action_of(r.action), float(r.reward), floats(r.next_obs));
+      for (const auto& r : train.records) model.learn(floats(r.obs), agent_action(r.action), float(r.reward), floats(r.next_obs));
       const Errors linear = judge(model, held_out.records);
       nlohmann::json grey_box;
       try {

@@ -21,6 +21,7 @@
 #include "agents/plant_model.h"
 #include "bench/median.h"
 #include "bench/plants/cooling_identification.h"
+#include "bench/plants/cooling_model_runs.h"
 #include "bench/plants/cooling_oracle.h"
 #include "envs/environment.h"
 
@@ -29,9 +30,10 @@ namespace {
 using namespace tcrl;
 using envs::CoolingPlant;
 
-std::vector<float> floats(const CoolingPlant::Obs& o) { return {o.begin(), o.end()}; }
-agents::Action action_of(const CoolingPlant::Action& a) { return {a.setpoint, {float(a.valve[0]), float(a.valve[1])}}; }
-agents::Action action_of(const envs::EnvAction& a) {
+using bench::agent_action;
+using bench::floats;
+
+agents::Action agent_action(const envs::EnvAction& a) {
   return {a.discrete, {float(a.continuous.at(0)), float(a.continuous.at(1))}};
 }
 CoolingPlant::Action plant_action(const agents::Action& a) { return {a.discrete, {a.continuous[0], a.continuous[1]}}; }
@@ -83,21 +85,10 @@ int main(int argc, char** argv) {
   CLI::App app{"The model-based route on the cooling plant: a linear plant model learned from days of the\n"
                "incumbent's perturbed operation, then a CEM planner with the forecast. One JSON line per seed.",
                "tcrl-bench-plant-planner"};
-  std::vector<std::uint64_t> seeds;
-  int days = 14, eval_days = 5;
-  std::string rule_text;
-  bench::Perturbation perturbation;
+  bench::CoolingModelRuns runs;
+  runs.add_options(app);
   agents::PlannerSettings planner;
   planner.horizon = CoolingPlant::kStepsPerDay;
-  app.add_option("--seeds", seeds, "seeds, space-separated (default 101 to 110)")->expected(1, -1);
-  app.add_option("--days", days, "training days the model learns from before it plans (default 14)")
-      ->check(CLI::Range(1, 3650));
-  app.add_option("--eval-days", eval_days, "evaluation days it plans on (default 5)")->check(CLI::Range(1, 365));
-  app.add_option("--rule", rule_text, "the incumbent rule's nine parameters, comma-separated (default: the simple baseline)");
-  app.add_option("--perturb-setpoint", perturbation.setpoint_probability, "as tcrl-bench-plant-reference's (default 0.2)")
-      ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--perturb-valve", perturbation.valve_noise, "as tcrl-bench-plant-reference's (default 0.3)")
-      ->check(CLI::Range(0.0, 2.0));
   app.add_option("--horizon", planner.horizon, "steps planned, at most to the day's end (default 96)")
       ->check(CLI::Range(1, CoolingPlant::kStepsPerDay));
   app.add_option("--samples", planner.samples, "sequences per CEM iteration (default 256)")->check(CLI::Range(2, 65536));
@@ -105,9 +96,6 @@ int main(int argc, char** argv) {
   app.add_option("--elites", planner.elites, "elites per refit (default 32)")->check(CLI::Range(1, 65536));
   planner.block = 4;
   bool exact_model = false;
-  std::vector<int> tariffs;
-  app.add_option("--tariffs", tariffs, "observation components the linear model's features are also multiplied by "
-                                       "(4: the price; default none)");
   app.add_flag("--exact-model", exact_model,
                "plan with the plant's own equations instead of the learned model: the search's own limit");
   app.add_option("--block", planner.block, "steps a sampled action is held (default 4, an hour)")->check(CLI::Range(1, 96));
@@ -116,27 +104,19 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  if (seeds.empty()) {
-    for (std::uint64_t s = 101; s <= 110; ++s) seeds.push_back(s);
-  }
   try {
-    std::optional<std::vector<double>> rule;
-    if (!rule_text.empty()) {
-      std::vector<double> values;
-      std::stringstream parts(rule_text);
-      for (std::string part; std::getline(parts, part, ',');) values.push_back(std::stod(part));
-      rule = values;
-    }
-    const envs::Incumbent incumbent = envs::make_incumbent("cooling", rule);
-    const agents::ActionSpace space{CoolingPlant::kSetpoints, {-1.0f, -1.0f}, {1.0f, 1.0f}};
-    for (const std::uint64_t seed : seeds) {
+    const envs::Incumbent incumbent = runs.incumbent();
+    const int days = runs.days, eval_days = runs.eval_days;
+    const auto& tariffs = runs.tariffs;
+    const agents::ActionSpace& space = bench::kCoolingSpace;
+    for (const std::uint64_t seed : runs.seed_list()) {
       const auto start = std::chrono::steady_clock::now();
-      const auto train = bench::identification_days(incumbent, seed, days, perturbation);
+      const auto train = bench::identification_days(incumbent, seed, days, runs.perturbation);
       agents::LinearPlantModel model(CoolingPlant::kObsDim, space, 1.0, 1e4, tariffs);
       const ExactCoolingModel exact;
       const agents::PlanningModel& planning = exact_model ? static_cast<const agents::PlanningModel&>(exact) : model;
       for (const auto& r : train.records) {
-        model.learn(floats(r.obs), action_of(r.action), learned_part(r.reward, r.next_obs), floats(r.next_obs));
+        model.learn(floats(r.obs), agent_action(r.action), learned_part(r.reward, r.next_obs), floats(r.next_obs));
       }
       agents::CemPlanner cem(space, planner, seed);
       CoolingPlant plant;
@@ -166,7 +146,7 @@ int main(int argc, char** argv) {
             shifted.resize(static_cast<std::size_t>(request.horizon), shifted.back());
             request.candidates.push_back(std::move(shifted));
           }
-          const agents::Action held = action_of(incumbent(std::vector<double>(obs.begin(), obs.end())));
+          const agents::Action held = agent_action(incumbent(std::vector<double>(obs.begin(), obs.end())));
           request.candidates.push_back(std::vector<agents::Action>(static_cast<std::size_t>(request.horizon), held));
           const agents::Plan plan = cem.plan(planning, request);
           plan_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - began).count());
