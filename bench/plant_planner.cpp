@@ -99,6 +99,8 @@ int main(int argc, char** argv) {
   app.add_flag("--exact-model", exact_model,
                "plan with the plant's own equations instead of the learned model: the search's own limit");
   app.add_option("--block", planner.block, "steps a sampled action is held (default 4, an hour)")->check(CLI::Range(1, 96));
+  app.add_option("--sigma", planner.sigma, "the first refit's spread, in half-ranges (default 0.5)")
+      ->check(CLI::Range(0.001, 2.0));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -163,7 +165,7 @@ int main(int argc, char** argv) {
                           {"violation_kh", violation}, {"training_days", {{"return", train.mean_return},
                                                                           {"violation_kh", train.violation_kh}}},
                           {"horizon", planner.horizon}, {"samples", planner.samples},
-                          {"iterations", planner.iterations}, {"elites", planner.elites}, {"block", planner.block}, {"model", exact_model ? "exact" : "linear"}, {"tariffs", tariffs},
+                          {"iterations", planner.iterations}, {"elites", planner.elites}, {"block", planner.block}, {"sigma", planner.sigma}, {"model", exact_model ? "exact" : "linear"}, {"tariffs", tariffs},
                           {"plan_ms_median", bench::median(plan_ms)},
                           {"plan_ms_p99", plan_ms[plan_ms.size() * 99 / 100]},
                           {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
