@@ -8,7 +8,8 @@
 //
 // The model works on observations as the agents see them (scaled: agents/scaled_feed.h).
 // It keeps the running one-step prediction error, measured on each transition before it
-// learns from it (prequential), per output.
+// learns from it (prequential), per output. Its predictions use scratch space of its own, so one
+// thread at a time may use a model.
 #pragma once
 
 #include <cstdint>
