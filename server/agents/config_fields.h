@@ -55,10 +55,11 @@ void validate(const Config& config) {
 template <class Config>
 void apply_settings(Config& config, const Settings& settings, const std::string& algo) {
   const auto fields = config_fields(config);
-  for (const auto& [name, value] : settings) {
+  for (const auto& setting : settings) {  // not a structured binding: clang 14 cannot capture one
+    const std::string& name = setting.first;
     const auto row = std::find_if(fields.begin(), fields.end(), [&](const ConfigField& f) { return f.name == name; });
     if (row == fields.end()) throw_unknown_field(name, fields, algo);
-    row->assign(row->name, value);
+    row->assign(row->name, setting.second);
   }
   validate(config);
 }
