@@ -111,7 +111,13 @@ Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
   best.value = -std::numeric_limits<double>::infinity();
   std::normal_distribution<double> normal(0.0, 1.0);
   std::vector<int> order(static_cast<std::size_t>(n));
+  std::vector<std::discrete_distribution<int>> choices(static_cast<std::size_t>(blocks));
   for (int it = 0; it < settings_.iterations; ++it) {
+    if (space_.n > 0) {  // each block's distribution is built once per refit, not once per draw
+      for (int b = 0; b < blocks; ++b) {
+        choices[b] = std::discrete_distribution<int>(dist[b].probability.begin(), dist[b].probability.end());
+      }
+    }
     for (int i = 0; i < n; ++i) {
       auto& seq = sequences_[i];
       const bool candidate = i < static_cast<int>(r.candidates.size());
@@ -126,7 +132,7 @@ Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
           continue;
         }
         const StepDistribution& s = dist[k / block];
-        a.discrete = space_.n > 0 ? std::discrete_distribution<int>(s.probability.begin(), s.probability.end())(rng_) : -1;
+        a.discrete = space_.n > 0 ? choices[k / block](rng_) : -1;
         a.continuous.resize(static_cast<std::size_t>(dims));
         for (int j = 0; j < dims; ++j) {
           a.continuous[j] = static_cast<float>(
