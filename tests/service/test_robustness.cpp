@@ -160,11 +160,22 @@ TEST_CASE("steps still waiting when the server stops are answered unavailable wi
   testing::TestServer server(options);
   RawClient client(server.endpoint());
   send_steps_to_a_slow_learner(client, 12);
-  REQUIRE(at(client.receive(), "ok") == Value(true));  // the learner is busy; the later steps wait
+  // A hello behind the steps on the same connection: once it is answered, the server has
+  // read every step (a request still in the socket when the server stops gets no answer;
+  // the client's retry covers it). The hello waits for no learner, so most steps still do.
+  constexpr std::int64_t kHelloId = 1000;
+  client.send({{"op", "hello"}, {"id", kHelloId}});
+  std::vector<Value> step_replies;
+  for (;;) {
+    Value reply = client.receive();
+    if (integer(reply, "id") == kHelloId) break;
+    step_replies.push_back(std::move(reply));
+  }
+  REQUIRE(step_replies.size() < 13);  // the learner is busy; the later steps wait
   server.stop();
+  while (step_replies.size() < 13) step_replies.push_back(client.receive());
   int unavailable = 0;
-  for (int k = 1; k <= 12; ++k) {
-    const Value reply = client.receive();
+  for (const Value& reply : step_replies) {
     if (at(reply, "ok") == Value(true)) continue;
     INFO(shown(reply));
     CHECK(error_code(reply) == "unavailable");
