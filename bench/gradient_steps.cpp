@@ -24,7 +24,7 @@ using namespace tcrl;
 // The shapes of the benchmark task each algorithm runs on: cart-pole (discrete), pendulum
 // (box), the cooling plant (hybrid).
 agents::AgentSpec spec_of(const std::string& algo) {
-  const agents::ActionKind kind = agents::find_algorithm(algo).action;
+  const agents::ActionKind kind = agents::find_algorithm(algo).first_kind();
   const char* env = kind == agents::ActionKind::discrete ? "cartpole" : kind == agents::ActionKind::box ? "pendulum" : "cooling";
   const envs::EnvSpec& task = envs::make_environment(env)->spec();
   return {algo, task.obs_dim, {task.n_actions, {task.low.begin(), task.low.end()}, {task.high.begin(), task.high.end()}}, {}, 1};
@@ -56,10 +56,15 @@ int main(int argc, char** argv) {
                "tcrl-bench-gradient-steps"};
   int steps = 5000;
   int repeats = 5;
-  std::vector<std::string> algos = agents::algorithm_names();
+  std::vector<std::string> algos;
+  for (const agents::Algorithm& a : agents::algorithms()) {
+    if (a.trains_nets) algos.push_back(a.name);
+  }
   app.add_option("--steps", steps, "gradient steps per timed run")->check(CLI::Range(1, 10'000'000))->capture_default_str();
   app.add_option("--repeats", repeats, "timed runs; the median is reported")->check(CLI::Range(1, 1000))->capture_default_str();
-  app.add_option("--algo", algos, "algorithms to measure")->check(CLI::IsMember(agents::algorithm_names()));
+  const std::vector<std::string> with_nets = algos;
+  app.add_option("--algo", algos, "algorithms to measure (default: every one that trains nets)")
+      ->check(CLI::IsMember(with_nets));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

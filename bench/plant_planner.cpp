@@ -129,7 +129,7 @@ int main(int argc, char** argv) {
         std::vector<agents::Action> last_plan;
         for (int t = 0; t < CoolingPlant::kStepsPerDay; ++t) {
           const auto began = std::chrono::steady_clock::now();
-          const std::vector<CoolingPlant::Obs> ahead = bench::forecast_observations(plant);
+          const std::vector<CoolingPlant::Obs> ahead = plant.expected_observations();
           std::vector<std::vector<float>> forecast;
           for (std::size_t k = 1; k < ahead.size(); ++k) {
             std::vector<float> row;

@@ -1,4 +1,4 @@
-add_library(tcrl_run run_report.cpp run_options.cpp presets.cpp progress_line.cpp episode_runner.cpp residual.cpp residual_space.cpp
+add_library(tcrl_run run_report.cpp run_options.cpp presets.cpp progress_line.cpp episode_runner.cpp forecast.cpp residual.cpp residual_space.cpp
             shadow.cpp)
 target_include_directories(tcrl_run PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcrl_run PUBLIC tcrl_agents tcrl_envs CLI11::CLI11 nlohmann_json::nlohmann_json)

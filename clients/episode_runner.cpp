@@ -54,6 +54,11 @@ class EvaluationTrace {
   bool header_written_ = false;
 };
 
+// Tells the controller what env forecasts, when it forecasts anything.
+void tell_forecast(Controller& controller, const envs::Environment& env) {
+  if (!env.spec().exogenous.empty()) controller.see_forecast(env.forecast());
+}
+
 // Greedy episodes of the run's env: the first starts from reset(first_seed), the others follow
 // it. Each row of trace is the observation an action was chosen on, the action, and the
 // reward it earned.
@@ -66,6 +71,7 @@ Evaluation evaluate(Controller& controller, const RunOptions& options, std::uint
     std::vector<double> obs = env->reset(e == 0 ? std::optional<std::uint64_t>(first_seed) : std::nullopt);
     double total = 0.0;
     for (int t = 0;; ++t) {
+      tell_forecast(controller, *env);
       const envs::EnvAction action = controller.greedy(obs);
       const auto step = env->step(action);
       trace.row(e, t, obs, action, step.reward);
@@ -91,11 +97,13 @@ std::vector<double> validate_in_episodes(Controller& controller, const RunOption
   for (int e = 0; e < episodes; ++e) {
     const std::vector<double> first =
         env->reset(e == 0 ? std::optional<std::uint64_t>(first_seed) : std::nullopt);
+    tell_forecast(controller, *env);
     envs::EnvAction action = controller.begin_episode(first);
     double total = 0.0;
     for (;;) {
       const envs::EnvStep step = env->step(action);
       total += step.reward;
+      tell_forecast(controller, *env);
       const auto next = controller.step(step.obs, step.reward, step.terminated, step.truncated);
       if (step.terminated || step.truncated) break;
       if (!next) throw std::runtime_error("the controller ended a validation episode the env had not ended");
@@ -193,7 +201,9 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
   const auto t_start = Clock::now();
   auto elapsed_s = [&] { return std::chrono::duration<double>(Clock::now() - t_start).count(); };
 
-  envs::EnvAction action = controller.begin_episode(env->reset(options.seed));
+  const std::vector<double> first = env->reset(options.seed);
+  tell_forecast(controller, *env);
+  envs::EnvAction action = controller.begin_episode(first);
   double episode_return = 0.0;
   int episode_length = 0;
   std::vector<double> step_rewards;  // the episode's env rewards, with options.step_rewards
@@ -205,6 +215,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
     if (options.early_fall_reward && result.terminated && !result.truncated) {
       agent_reward = *options.early_fall_reward;
     }
+    tell_forecast(controller, *env);
     const auto next = controller.step(result.obs, agent_reward, result.terminated, result.truncated);
     episode_return += result.reward;
     ++episode_length;
@@ -212,10 +223,13 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
     if (result.terminated || result.truncated) {
       auto line = report.add_episode(episode_return, episode_length, step);
       if (options.step_rewards) line["rewards"] = std::exchange(step_rewards, {});
+      for (const auto& [name, value] : env->episode_totals()) line["totals"][name] = value;
       best.after_episode(line["episode"].get<std::int64_t>(), step, line);
       if (on_episode) on_episode(line, step / elapsed_s());
       if (options.until_solved && report.solved()) break;
-      action = controller.begin_episode(env->reset());
+      const std::vector<double> obs = env->reset();
+      tell_forecast(controller, *env);
+      action = controller.begin_episode(obs);
       episode_return = 0.0;
       episode_length = 0;
     } else {

@@ -47,6 +47,10 @@ class Controller {
   // validates with greedy() and keeps with keep_greedy().
   virtual bool validates_itself() const { return false; }
   virtual void set_validation(std::optional<int> /*round*/) {}
+  // What the env forecasts of its exogenous signals from the next step on (row-major, rows
+  // of EnvSpec::exogenous), told before each begin_episode, step and greedy of an env that
+  // has a forecast: a planning controller acts with it, the others ignore it.
+  virtual void see_forecast(std::vector<double> /*rows*/) {}
 };
 
 // Called after each training episode with its JSON line and the current steps/s.

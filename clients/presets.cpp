@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "agents/session_presets.h"
+#include "envs/cooling.h"
 
 namespace tcrl::clients {
 
@@ -11,7 +12,33 @@ const std::vector<std::string>& preset_names() {
   return names;
 }
 
+namespace {
+
+// The mpc agent on a bundled building plant: the plant's exogenous signals, which its
+// forecast gives, the price the energy's cost scales with, and the comfort band as the
+// plant's reward prices it (envs/COOLING.md). Observations stay in their units: mpc scales
+// nothing.
+agents::Settings mpc_plant_settings(const std::string& env) {
+  if (env.rfind("cooling", 0) == 0) {
+    const double per_kelvin_step = envs::CoolingPlant::kComfortPrice * envs::CoolingPlant::kStepHours;
+    const double low = envs::CoolingPlant::kComfortLow, high = envs::CoolingPlant::kComfortHigh;
+    return {{"exogenous", std::vector<double>(envs::CoolingPlant::kExogenous.begin(), envs::CoolingPlant::kExogenous.end())},
+            {"tariffs", std::vector<double>{4.0}},
+            {"comfort_bands", std::vector<double>{0.0, low, high, per_kelvin_step, 1.0, low, high, per_kelvin_step}}};
+  }
+  return {};
+}
+
+}  // namespace
+
 Preset preset(const std::string& name, const std::string& env, const std::string& algo) {
+  if (algo == "mpc") {
+    if (name == "paper") throw std::invalid_argument("preset paper has no settings for mpc (the paper has no planner)");
+    agents::Settings settings = mpc_plant_settings(env);
+    for (auto& [key, value] : agents::session_preset(name, algo)) settings[key] = value;
+    const int validate_every = name == "building-15min" ? 20 : 0;
+    return {std::move(settings), std::nullopt, std::nullopt, validate_every};
+  }
   // The server's preset for raw plant signals: the env's signals as they come, no ranges;
   // tcrl-train validates every 20 episodes (days) and evaluates the best policy it validated.
   if (name == "building-15min") {

@@ -96,22 +96,22 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
 
 void finish_run_options(RunOptions& o) {
   if (o.show_config && !o.algo.empty()) {  // any env of the algorithm's kind lists its settings
-    const agents::ActionKind kind = agents::find_algorithm(o.algo).action;
+    const agents::ActionKind kind = agents::find_algorithm(o.algo).first_kind();
     o.env = kind == agents::ActionKind::discrete ? "cartpole" : kind == agents::ActionKind::box ? "pendulum" : "cooling";
   }
   const envs::EnvSpec spec = make_environment(o)->spec();
   const agents::ActionKind env_kind =
       agents::ActionSpace{spec.n_actions, {spec.low.begin(), spec.low.end()}, {spec.high.begin(), spec.high.end()}}.kind();
   if (o.algo.empty()) o.algo = agents::default_algorithm(env_kind).name;
-  const agents::ActionKind algo_kind = agents::find_algorithm(o.algo).action;
+  const agents::Algorithm& algorithm = agents::find_algorithm(o.algo);
   if (o.steps == 0) o.steps = o.env == "cartpole" ? 50000 : 20000;
   const Preset chosen = preset(o.preset, o.env, o.algo);
   if (!o.early_fall_reward) o.early_fall_reward = chosen.early_fall_reward;
   if (chosen.solve_rule) o.solve_rule = chosen.solve_rule;  // else a client's own (tcrl-fmu's map), or the env's
-  if (algo_kind != env_kind) {
+  if (!algorithm.acts_in(env_kind)) {
     std::vector<std::string> fitting;
     for (const auto& a : agents::algorithms()) {
-      if (a.action == env_kind) fitting.push_back(a.name);
+      if (a.acts_in(env_kind)) fitting.push_back(a.name);
     }
     throw std::invalid_argument("--algo " + o.algo + " does not fit --env " + o.env + ": " + o.env + " needs " +
                                 agents::join(fitting, " or "));
@@ -166,7 +166,9 @@ constexpr double kShadowCloningWeight = 100.0;
 
 agents::Settings load_settings(const RunOptions& o) {
   agents::Settings settings = preset(o.preset, o.env, o.algo).settings;
-  if (o.shadow) {  // learning from the incumbent's actions alone: clone them (bench/RESULTS.md, "Shadow mode")
+  // Learning from the incumbent's actions alone: nets clone them (bench/RESULTS.md, "Shadow
+  // mode"); a plant model (mpc) learns from them as from any transition.
+  if (o.shadow && agents::find_algorithm(o.algo).trains_nets) {
     const bool hybrid = o.algo == "tc-hybrid" || o.algo == "hybrid";
     for (const char* key : hybrid ? std::vector<const char*>{"dqn_bc_weight", "ddpg_bc_weight"}
                                   : std::vector<const char*>{"bc_weight"}) {

@@ -67,6 +67,20 @@ CoolingPlant::Obs CoolingPlant::observation() const {
   return {state_[0], state_[1], load(0), load(1), price(), std::sin(angle), std::cos(angle)};
 }
 
+std::vector<CoolingPlant::Obs> CoolingPlant::expected_observations() const {
+  State ahead_state = state_;
+  std::vector<Obs> out;
+  CoolingPlant ahead;
+  for (int t = elapsed_steps(); t < kStepsPerDay; ++t) {
+    ahead.set_state(ahead_state);
+    out.push_back(ahead.observation());
+    ahead_state[2] += 1.0;
+    ahead_state[3] *= kLoadNoiseDecay;
+    ahead_state[4] *= kLoadNoiseDecay;
+  }
+  return out;
+}
+
 CoolingPlant::SiteStep CoolingPlant::site_step(int site, double zone, double load_kw, double supply, double valve) {
   const double opening = (std::clamp(valve, -1.0, 1.0) + 1.0) / 2.0;
   const double cooling = opening * kUa[site] * std::max(0.0, zone - supply);  // kW

@@ -53,6 +53,14 @@ class CoolingPlant {
   void set_state(const State& state);
   StepResult<kObsDim> step(const Action& action);
   Obs observation() const;
+  // What a forecast says the observations from the current step to the day's end will be,
+  // the current one first: the loads' daily profile with the deviation seen now decaying as
+  // the load noise does, the tariff and the hour. Its zone temperatures are the current
+  // ones throughout: a forecast says nothing of them (they are not kExogenous).
+  std::vector<Obs> expected_observations() const;
+  // The observation components no action drives (the loads, the price, the hour), which
+  // expected_observations() forecasts.
+  static constexpr std::array<int, 5> kExogenous = {2, 3, 4, 5, 6};
   const State& state() const { return state_; }
   int elapsed_steps() const { return steps_; }
   const StepCost& last_cost() const { return last_; }

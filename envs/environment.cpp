@@ -115,6 +115,7 @@ class BuildingEnvironment : public Environment {
  protected:
   // Throws std::invalid_argument on an action of the wrong kind or size for the variant.
   virtual typename Plant::Action plant_action(const EnvAction& action) const = 0;
+  const Plant& plant() const { return plant_; }
 
  private:
   Plant plant_;
@@ -130,13 +131,22 @@ class CoolingEnvironment final : public BuildingEnvironment<CoolingPlant> {
   explicit CoolingEnvironment(Variant variant) : variant_(variant) {}
 
   const EnvSpec& spec() const override {
+    const std::vector<int> exogenous(CoolingPlant::kExogenous.begin(), CoolingPlant::kExogenous.end());
     static const EnvSpec hybrid{"cooling", CoolingPlant::kObsDim, CoolingPlant::kSetpoints, {-1.0, -1.0}, {1.0, 1.0},
-                                CoolingPlant::kMaxEpisodeSteps, CoolingPlant::kStateDim};
+                                CoolingPlant::kMaxEpisodeSteps, CoolingPlant::kStateDim, exogenous};
     static const EnvSpec setpoint{"cooling-setpoint", CoolingPlant::kObsDim, CoolingPlant::kSetpoints, {}, {},
-                                  CoolingPlant::kMaxEpisodeSteps, CoolingPlant::kStateDim};
+                                  CoolingPlant::kMaxEpisodeSteps, CoolingPlant::kStateDim, exogenous};
     static const EnvSpec valves{"cooling-valves", CoolingPlant::kObsDim, 0, {-1.0, -1.0}, {1.0, 1.0},
-                                CoolingPlant::kMaxEpisodeSteps, CoolingPlant::kStateDim};
+                                CoolingPlant::kMaxEpisodeSteps, CoolingPlant::kStateDim, exogenous};
     return variant_ == Variant::hybrid ? hybrid : variant_ == Variant::setpoint ? setpoint : valves;
+  }
+  std::vector<double> forecast() const override {
+    const std::vector<CoolingPlant::Obs> ahead = plant().expected_observations();
+    std::vector<double> rows;
+    for (std::size_t k = 1; k < ahead.size(); ++k) {
+      for (int c : CoolingPlant::kExogenous) rows.push_back(ahead[k][c]);
+    }
+    return rows;
   }
   EnvAction baseline_action(const std::vector<double>& obs) const override {
     return variant_action(spec().name, cooling_baseline(obs));

@@ -30,6 +30,9 @@ struct EnvSpec {
   std::vector<double> high;
   int max_episode_steps = 0;
   int state_dim = 0;         // length of an exact initial state for set_state()
+  // The observation components no action drives (loads, prices, the hour), which
+  // forecast() gives ahead; empty for an env without a forecast.
+  std::vector<int> exogenous = {};
 };
 
 struct EnvAction {
@@ -61,6 +64,9 @@ class Environment {
   // Totals since the last reset that the env reports beside its return (the cooling
   // plant's energy, cost and comfort violation); none for the others.
   virtual std::vector<std::pair<std::string, double>> episode_totals() const { return {}; }
+  // What a forecast says spec().exogenous will be from the next step to the episode's end,
+  // row after row (row k: k + 1 steps ahead); empty for an env without one.
+  virtual std::vector<double> forecast() const { return {}; }
   // A documented rule-based controller's action for obs, for envs that have one (the
   // cooling plant's); throws std::logic_error for the others.
   virtual EnvAction baseline_action(const std::vector<double>& obs) const;

@@ -29,7 +29,10 @@ add_library(tcrl_agents
   agents/session_presets.cpp
   agents/live_settings.cpp
   agents/plant_model.cpp
-  agents/planner.cpp)
+  agents/planner.cpp
+  agents/planning_policy.cpp
+  agents/mpc_agent.cpp
+  agents/mpc_config.cpp)
 target_link_libraries(tcrl_agents PUBLIC tcrl_nn)
 
 # The service: sockets and sessions; no arithmetic on weights.

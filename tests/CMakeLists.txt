@@ -12,7 +12,7 @@ add_executable(tests_agents agents/test_losses.cpp agents/test_replay_buffer.cpp
                agents/test_config.cpp agents/test_input_scaler.cpp agents/test_hybrid.cpp agents/test_agents.cpp
                agents/test_random_streams.cpp agents/test_target_update.cpp agents/test_policy.cpp
                agents/test_live_settings.cpp agents/test_plant_model.cpp
-               agents/test_planner.cpp)
+               agents/test_planner.cpp agents/test_mpc_agent.cpp)
 target_link_libraries(tests_agents PRIVATE tcrl_catch_main tcrl_agents)
 target_include_directories(tests_agents PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/nn)
 catch_discover_tests(tests_agents)
@@ -30,7 +30,8 @@ foreach(env cartpole pendulum)
 endforeach()
 
 add_executable(tests_clients clients/test_run_report.cpp clients/test_train_loop.cpp clients/test_presets.cpp
-               clients/test_lazy_pirate.cpp clients/test_residual.cpp clients/test_keep_best.cpp clients/test_shadow.cpp)
+               clients/test_lazy_pirate.cpp clients/test_residual.cpp clients/test_keep_best.cpp clients/test_shadow.cpp
+               clients/test_forecast.cpp)
 target_link_libraries(tests_clients PRIVATE tcrl_catch_main tcrl_train_loop tcrl_env_client)
 catch_discover_tests(tests_clients)
 
@@ -40,7 +41,7 @@ add_executable(tests_service service/test_integration.cpp service/test_checkpoin
                service/test_fair_queue.cpp service/test_guards.cpp service/test_evaluation.cpp service/test_offline.cpp
                service/test_durability.cpp service/test_curve.cpp service/test_introspection.cpp
                service/test_configure.cpp service/test_learner_pool.cpp
-               service/test_connection_identity.cpp)
+               service/test_connection_identity.cpp service/test_mpc_session.cpp)
 target_link_libraries(tests_service PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop
                       nlohmann_json::nlohmann_json ZLIB::ZLIB)
 target_compile_definitions(tests_service PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors"

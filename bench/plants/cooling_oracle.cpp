@@ -101,7 +101,7 @@ std::vector<ValueTable> plan(const SiteModel& model, const DayInputs& day, const
 // the tariff (envs/COOLING.md, "The forecast MPC").
 DayInputs forecast(const CoolingPlant& plant) {
   DayInputs day;
-  for (const CoolingPlant::Obs& o : forecast_observations(plant)) {
+  for (const CoolingPlant::Obs& o : plant.expected_observations()) {
     day.load.push_back({o[2], o[3]});
     day.price.push_back(o[4]);
   }
@@ -109,20 +109,6 @@ DayInputs forecast(const CoolingPlant& plant) {
 }
 
 }  // namespace
-
-std::vector<CoolingPlant::Obs> forecast_observations(const CoolingPlant& plant) {
-  CoolingPlant::State ahead_state = plant.state();
-  std::vector<CoolingPlant::Obs> out;
-  CoolingPlant ahead;
-  for (int t = plant.elapsed_steps(); t < kSteps; ++t) {
-    ahead.set_state(ahead_state);
-    out.push_back(ahead.observation());
-    ahead_state[2] += 1.0;
-    ahead_state[3] *= CoolingPlant::kLoadNoiseDecay;
-    ahead_state[4] *= CoolingPlant::kLoadNoiseDecay;
-  }
-  return out;
-}
 
 OracleDay oracle_day(CoolingPlant& plant, const OracleGrid& grid) {
   const DayInputs day = read_day(plant);

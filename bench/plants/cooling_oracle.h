@@ -31,12 +31,6 @@ struct OracleDay {
 // in advance: a copy of plant is run first to read them (they do not depend on the actions).
 OracleDay oracle_day(envs::CoolingPlant& plant, const OracleGrid& grid);
 
-// What the forecast MPC's forecast (below) says the observations from the plant's current
-// step to the day's end will be, the current one first: the loads' daily profile with the
-// deviation seen now decaying as the load noise does, the tariff and the hour. Its zone
-// temperatures are the current ones throughout: a forecast says nothing of them.
-std::vector<envs::CoolingPlant::Obs> forecast_observations(const envs::CoolingPlant& plant);
-
 // A model of one site's step, in CoolingPlant::site_step's terms: what a planner believes.
 using SiteModel = std::function<envs::CoolingPlant::SiteStep(int site, double zone, double load_kw, double supply,
                                                              double valve)>;

@@ -116,8 +116,13 @@ int env_client_main(int argc, char** argv, const EnvClient& client_spec) {
       } catch (const std::invalid_argument&) {  // an env without one: a fallback reply stops the run
       }
     }
-    const auto controller = with_shadow(
-        options, with_residual(options, std::make_unique<ServerController>(client, session, actor, std::move(fallback))));
+    auto server_controller = std::make_unique<ServerController>(client, session, actor, std::move(fallback));
+    // A planning session reads the env's forecast (the settings say its shape; an attached
+    // session was created with the same ones).
+    if (!make_environment(options)->spec().exogenous.empty()) {
+      server_controller->send_forecasts(forecast_shape_of(options.algo, settings));
+    }
+    const auto controller = with_shadow(options, with_residual(options, std::move(server_controller)));
     ProgressLine progress(std::cerr, !options.quiet);
     const auto summary = run_episodes(options, *controller, [&](const nlohmann::json& episode, double steps_per_s) {
       if (options.json) std::cout << episode.dump() << '\n';

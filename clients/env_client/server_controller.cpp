@@ -113,11 +113,23 @@ envs::EnvAction ServerController::answer(const Value& reply, const std::vector<d
   return incumbent;
 }
 
+void ServerController::add_forecast(Map& request) const {
+  if (forecast_.empty()) return;
+  Array rows;
+  for (std::size_t k = 0; k < forecast_.size(); k += forecast_shape_.width) {
+    Array row;
+    for (std::size_t c = 0; c < forecast_shape_.width; ++c) row.emplace_back(forecast_[k + c]);
+    rows.emplace_back(std::move(row));
+  }
+  request.emplace_back("forecast", std::move(rows));
+}
+
 envs::EnvAction ServerController::begin_episode(const std::vector<double>& obs) {
   evaluating_ = validation_round_.has_value();
-  const Value reply = client_.call(
-      {{"op", "step"}, {"session", session_}, {"actor", actor_}, {"obs", obs_value(obs)}, {"reset", true},
-       {"seq", next_seq_++}, {"evaluation", evaluating_ ? Value(*validation_round_) : Value()}});
+  Map request{{"op", "step"}, {"session", session_}, {"actor", actor_}, {"obs", obs_value(obs)}, {"reset", true},
+              {"seq", next_seq_++}, {"evaluation", evaluating_ ? Value(*validation_round_) : Value()}};
+  add_forecast(request);
+  const Value reply = client_.call(std::move(request));
   // The stream was another connection's (a process before a restart, or one that shares the name).
   if (const Value* warning = reply.find("actor_warning"); warning && warning->get_if<std::string>()) {
     std::cerr << "warning: " << *warning->get_if<std::string>() << '\n';
@@ -132,6 +144,7 @@ std::optional<envs::EnvAction> ServerController::step(const std::vector<double>&
               {"obs", obs_value(obs)}, {"reward", reward},          {"terminated", terminated},
               {"truncated", truncated}, {"seq", next_seq_++}};
   if (applied_) request.emplace_back("applied_action", action_value(*std::exchange(applied_, std::nullopt)));
+  if (!terminated && !truncated) add_forecast(request);  // an ending step is not acted on
   const Value reply = client_.call(std::move(request));
   if (!evaluating_) ++sent_transitions_;  // evaluation steps are not learned
   check_restored(reply);  // a restored server took this step as its stream's first: it is lost too
@@ -140,8 +153,9 @@ std::optional<envs::EnvAction> ServerController::step(const std::vector<double>&
 }
 
 envs::EnvAction ServerController::greedy(const std::vector<double>& obs) {
-  const Value reply =
-      client_.call({{"op", "act"}, {"session", session_}, {"obs", obs_value(obs)}, {"explore", false}});
+  Map request{{"op", "act"}, {"session", session_}, {"obs", obs_value(obs)}, {"explore", false}};
+  add_forecast(request);
+  const Value reply = client_.call(std::move(request));
   return to_env_action(field(reply, "action"));
 }
 

@@ -1,10 +1,13 @@
 #include "clients/train/train_loop.h"
 
+#include <algorithm>
+#include <chrono>
 #include <stdexcept>
 
 #include "agents/agent_factory.h"
 #include "agents/online_learner.h"
 #include "clients/episode_runner.h"
+#include "clients/forecast.h"
 #include "clients/residual.h"
 
 namespace tcrl::clients {
@@ -13,6 +16,12 @@ namespace {
 // {n}, {low, high}, or both for a hybrid env.
 agents::ActionSpace action_space(const envs::EnvSpec& spec) {
   return {spec.n_actions, {spec.low.begin(), spec.low.end()}, {spec.high.begin(), spec.high.end()}};
+}
+
+std::string indices_text(const std::vector<int>& indices) {
+  std::string text;
+  for (int i : indices) text += (text.empty() ? "" : ",") + std::to_string(i);
+  return text;
 }
 
 envs::EnvAction to_env_action(const agents::Action& a) {
@@ -24,9 +33,18 @@ envs::EnvAction to_env_action(const agents::Action& a) {
 // the same actions.
 class AgentController final : public Controller {
  public:
+  // env_exogenous: what the env's forecast gives (EnvSpec::exogenous). Throws
+  // std::invalid_argument when the policy reads a forecast of other signals.
   AgentController(std::unique_ptr<agents::Agent> agent, const std::string& algo,
-                  const agents::Settings& settings, std::uint64_t seed)
-      : algo_(algo), settings_(settings), core_(std::move(agent), seed) {}
+                  const agents::Settings& settings, std::uint64_t seed, const std::vector<int>& env_exogenous)
+      : algo_(algo), settings_(settings), core_(std::move(agent), seed) {
+    const std::vector<int> wanted = core_.policy().forecast_shape().exogenous;
+    if (!wanted.empty() && !env_exogenous.empty() && wanted != env_exogenous) {
+      throw std::invalid_argument("--algo " + algo + " reads a forecast of observations " + indices_text(wanted) +
+                                  " (exogenous), but the env forecasts " + indices_text(env_exogenous) +
+                                  ": set exogenous to the env's");
+    }
+  }
 
   envs::EnvAction begin_episode(const std::vector<double>& obs) override {
     raw_obs_ = obs;
@@ -45,7 +63,12 @@ class AgentController final : public Controller {
 
   envs::EnvAction greedy(const std::vector<double>& obs) override {
     agents::Policy& acting = acting_kept_ ? *kept_->policy : core_.policy();
-    return to_env_action(acting.act({.obs = obs, .explore = false, .env_steps = env_steps_}, eval_stream_));
+    return to_env_action(
+        acting.act({.obs = obs, .ahead = forecast_, .explore = false, .env_steps = env_steps_}, eval_stream_));
+  }
+  void see_forecast(std::vector<double> rows) override {
+    const agents::Policy::ForecastShape shape = core_.policy().forecast_shape();
+    forecast_ = fitted_forecast(std::move(rows), shape.width(), shape.rows);
   }
 
   // A copy of the acting nets and of the input scaling they act through.
@@ -71,12 +94,24 @@ class AgentController final : public Controller {
             {"skipped_target_updates", s.skipped_target_updates},
             {"last_td_loss", s.last_td_loss},
             {"last_tc_loss", s.last_tc_loss},
+            {"act_ms", act_times()},
             {"config", config}};
   }
 
  private:
+  // The training acts' time after the warm-up, median and p99: a planner's cost per decision.
+  nlohmann::json act_times() const {
+    if (act_ms_.empty()) return nullptr;
+    std::vector<double> sorted = act_ms_;
+    std::sort(sorted.begin(), sorted.end());
+    return {{"median", sorted[sorted.size() / 2]}, {"p99", sorted[sorted.size() * 99 / 100]}, {"acts", sorted.size()}};
+  }
   envs::EnvAction choose() {
-    action_ = core_.policy().act({.obs = raw_obs_, .explore = true, .env_steps = env_steps_}, stream_);
+    const auto began = std::chrono::steady_clock::now();
+    action_ = core_.policy().act({.obs = raw_obs_, .ahead = forecast_, .explore = true, .env_steps = env_steps_}, stream_);
+    if (env_steps_ >= core_.agent().learning_starts()) {  // past the warm-up's random actions
+      act_ms_.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - began).count());
+    }
     return to_env_action(action_);
   }
 
@@ -87,6 +122,8 @@ class AgentController final : public Controller {
   agents::Action action_;
   std::int64_t env_steps_ = 0;  // transitions so far, held ones included: what the policy acts with
   std::vector<double> raw_obs_;
+  std::vector<double> forecast_;  // the env's, for a policy that plans with one
+  std::vector<double> act_ms_;
   struct KeptPolicy {
     agents::InputScaler scaler;
     std::unique_ptr<agents::Policy> policy;
@@ -103,7 +140,7 @@ nlohmann::json train(const RunOptions& options, const agents::Settings& settings
   const auto controller = with_residual(
       options, std::make_unique<AgentController>(
                    agents::make_agent({options.algo, spec.obs_dim, action_space(spec), settings, options.seed}),
-                   options.algo, settings, options.seed));
+                   options.algo, settings, options.seed, spec.exogenous));
   return run_episodes(options, *controller, on_episode);
 }
 

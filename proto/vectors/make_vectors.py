@@ -44,7 +44,7 @@ VECTORS = {
     # A default tcrl-server's hello (tests/service/test_robustness.cpp holds its fields, ops
     # and algos to a live server's).
     "hello_reply": {"v": 1, "id": 1, "ok": True, "server": "tcrl", "version": "0.12.0", "protocol": 1,
-                    "algos": ["tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid"],
+                    "algos": ["tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid", "mpc"],
                     "ops": ["hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream",
                             "export", "configure", "train_offline"],
                     "learner": "async", "learner_threads": 1, "long_step_threads": 1, "curve": False, "client": None,
@@ -117,6 +117,10 @@ VECTORS = {
     "step_applied": {"v": 1, "op": "step", "id": 24, "session": "9f2c4e01a7b3d655", "actor": "plant",
                      "obs": [22.5, 23.1, 30.0, 20.0, 0.24, 0.0, 1.0], "reward": -1.5, "seq": 43,
                      "applied_action": {"discrete": 2, "continuous": [0.0, 0.5]}},
+    # An mpc session's step with the forecast of its exogenous observations (two, two steps ahead).
+    "step_forecast": {"v": 1, "op": "step", "id": 25, "session": "9f2c4e01a7b3d655", "actor": "plant",
+                      "obs": [22.5, 23.1, 30.0, 20.0, 0.24, 0.0, 1.0], "reward": -1.5,
+                      "forecast": [[0.24, 0.26], [0.31, 0.5]]},
     "step_reply_fallback": {"v": 1, "id": 24, "ok": True, "action": {"discrete": 1, "continuous": [0.25, 0.5]},
                             "fallback": True},
     "create_guarded": {"v": 1, "op": "create", "id": 25, "algo": "tc-hybrid", "obs_dim": 7,

@@ -43,6 +43,9 @@ struct AgentStats {
   std::optional<float> noise_scale;         // DDPG: exploration sigma in action units (dim 0)
   std::vector<float> noise_scales;          // DDPG: the same for each box dimension
   bool learning = true;                     // false: learning is switched off (configure)
+  // mpc: the plant model's one-step root-mean-square error per observation component, then
+  // the reward's learned part, each measured before the model learned that transition.
+  std::vector<double> model_rmse;
 };
 
 class Agent {
@@ -92,6 +95,9 @@ class Agent {
   // head's), on top of the update-to-data ratio's; train_due() or a learner runs them.
   // Nothing while learning is off.
   virtual void owe_gradient_steps(std::int64_t steps) = 0;
+  // Why offline passes do not apply to this agent, when they do not (an agent without a
+  // replay buffer); the offline op refuses with it.
+  virtual std::optional<std::string> offline_refusal() const { return std::nullopt; }
 
   // One gradient step (and the target update it triggers). Throws std::logic_error
   // when the replay buffer is empty.

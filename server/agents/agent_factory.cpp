@@ -5,6 +5,7 @@
 #include "agents/ddpg_agent.h"
 #include "agents/dqn_agent.h"
 #include "agents/hybrid_agent.h"
+#include "agents/mpc_agent.h"
 #include "agents/scaled_feed.h"
 
 namespace tcrl::agents {
@@ -28,8 +29,8 @@ int warmup_steps(const Config& config) {
 }
 
 template <class AgentT, class Config>
-Algorithm entry(const std::string& name, ActionKind kind) {
-  return {name, kind,
+Algorithm entry(const std::string& name, std::vector<ActionKind> kinds, bool trains_nets = true) {
+  return {name, std::move(kinds),
           [name](const AgentSpec& spec) {
             return std::make_unique<AgentT>(name, configured<Config>(name, spec.settings), spec.obs_dim, spec.action,
                                             spec.seed);
@@ -42,7 +43,8 @@ Algorithm entry(const std::string& name, ActionKind kind) {
           },
           [name](const AgentSpec& spec) {
             return AgentT::step_flops(configured<Config>(name, spec.settings), spec.obs_dim, spec.action);
-          }};
+          },
+          trains_nets};
 }
 
 const char* kind_text(ActionKind kind) {
@@ -61,14 +63,14 @@ const char* kind_text(ActionKind kind) {
 const Algorithm& checked(const AgentSpec& spec) {
   const Algorithm& algorithm = find_algorithm(spec.algo);
   if (!spec.action.has_discrete() && spec.action.low.empty()) {
-    throw ConfigError("action", spec.algo + " needs " + kind_text(algorithm.action) + ", got an empty one");
+    throw ConfigError("action", spec.algo + " needs " + kind_text(algorithm.first_kind()) + ", got an empty one");
   }
-  if (const ActionKind got = spec.action.kind(); got != algorithm.action) {
+  if (const ActionKind got = spec.action.kind(); !algorithm.acts_in(got)) {
     std::vector<std::string> fitting;
     for (const Algorithm& a : algorithms()) {
-      if (a.action == got) fitting.push_back(a.name);
+      if (a.acts_in(got)) fitting.push_back(a.name);
     }
-    throw ConfigError("action", spec.algo + " needs " + kind_text(algorithm.action) + ", got " + kind_text(got) +
+    throw ConfigError("action", spec.algo + " needs " + kind_text(algorithm.first_kind()) + ", got " + kind_text(got) +
                                     " (for which: " + join(fitting, ", ") + ")");
   }
   return algorithm;
@@ -76,21 +78,24 @@ const Algorithm& checked(const AgentSpec& spec) {
 
 }  // namespace
 
+bool Algorithm::acts_in(ActionKind kind) const { return std::find(kinds.begin(), kinds.end(), kind) != kinds.end(); }
+
 const std::vector<Algorithm>& algorithms() {
   static const std::vector<Algorithm> table = {
-      entry<DqnAgent, TcDqnConfig>("tc-dqn", ActionKind::discrete),
-      entry<DqnAgent, DqnConfig>("dqn", ActionKind::discrete),
-      entry<DdpgAgent, TcDdpgConfig>("tc-ddpg", ActionKind::box),
-      entry<DdpgAgent, DdpgConfig>("ddpg", ActionKind::box),
-      entry<HybridAgent, TcHybridConfig>("tc-hybrid", ActionKind::hybrid),
-      entry<HybridAgent, HybridConfig>("hybrid", ActionKind::hybrid),
+      entry<DqnAgent, TcDqnConfig>("tc-dqn", {ActionKind::discrete}),
+      entry<DqnAgent, DqnConfig>("dqn", {ActionKind::discrete}),
+      entry<DdpgAgent, TcDdpgConfig>("tc-ddpg", {ActionKind::box}),
+      entry<DdpgAgent, DdpgConfig>("ddpg", {ActionKind::box}),
+      entry<HybridAgent, TcHybridConfig>("tc-hybrid", {ActionKind::hybrid}),
+      entry<HybridAgent, HybridConfig>("hybrid", {ActionKind::hybrid}),
+      entry<MpcAgent, MpcConfig>("mpc", {ActionKind::hybrid, ActionKind::discrete, ActionKind::box}, /*trains_nets=*/false),
   };
   return table;
 }
 
 const Algorithm& default_algorithm(ActionKind kind) {
   for (const Algorithm& a : algorithms()) {
-    if (a.action == kind) return a;
+    if (a.acts_in(kind)) return a;
   }
   throw std::logic_error("no algorithm acts in this kind of action space");
 }

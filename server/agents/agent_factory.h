@@ -29,7 +29,10 @@ struct AgentSpec {
 
 struct Algorithm {
   std::string name;
-  ActionKind action;  // the kind of action space it acts in
+  std::vector<ActionKind> kinds;  // the kinds of action space it acts in
+  bool acts_in(ActionKind kind) const;
+  // The first of its kinds: the one a tool that needs an example task picks.
+  ActionKind first_kind() const { return kinds.front(); }
   // Builds the agent; throws ConfigError naming the field (obs_dim, action or a config field).
   std::function<std::unique_ptr<Agent>(const AgentSpec&)> make;
   // The effective config (defaults plus settings), field by field; throws ConfigError.
@@ -38,6 +41,8 @@ struct Algorithm {
   std::function<double(const AgentSpec&)> memory_bytes;
   // About how many FLOPs one gradient step of make(spec) takes; throws ConfigError like make.
   std::function<double(const AgentSpec&)> step_flops;
+  // False for an agent that trains no nets (mpc: its "gradient steps" are model updates).
+  bool trains_nets = true;
 };
 
 // Every algorithm, in the order hello and --help list them.

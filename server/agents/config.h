@@ -51,6 +51,9 @@ struct InputConfig {
                                  // 0 = when the warm-up ends (learning_starts env steps)
   float reward_scale = 1.0f;     // rewards are multiplied by this before learning; reported returns stay raw
   RewardScaling reward_scaling = RewardScaling::automatic;
+  // Not a setting: whether large unscaled inputs are worth a warning (they are for nets; a
+  // linear model takes them as they are).
+  bool warn_unscaled = true;
 };
 
 // The temporal-consistency term shared by TC-DQN and TC-DDPG.
@@ -151,6 +154,33 @@ struct HybridConfigOf {
 };
 using HybridConfig = HybridConfigOf<DqnConfig, DdpgConfig>;
 using TcHybridConfig = HybridConfigOf<TcDqnConfig, TcDdpgConfig>;  // TC in both heads
+
+// MPC with a learned plant model (docs/ALGORITHMS.md, "Model-predictive control with a
+// learned model"): a linear model of the next observation and the reward, learned by
+// recursive least squares from each transition (agents/plant_model.h), and a cross-entropy
+// planner over action sequences (agents/planner.h). Observations reach it as sent
+// (obs_scaling none): its forecast and its comfort bands are in the plant's own units.
+struct MpcConfig {
+  MpcConfig() {
+    input.obs_scaling = ObsScaling::none;
+    input.reward_scaling = RewardScaling::fixed;
+    input.warn_unscaled = false;
+  }
+  int horizon = 24;                // steps planned ahead
+  int samples = 128;               // action sequences per planner iteration
+  int iterations = 4;              // planner iterations per action
+  int elites = 16;                 // the best sequences each refit uses
+  float plan_sigma = 0.5f;         // the first iteration's spread, in half-ranges of the box
+  int block = 1;                   // steps each planned action is held (move blocking)
+  float forgetting = 1.0f;         // the model's per-transition forgetting factor (1: least squares)
+  float model_prior = 1e4f;        // its initial covariance scale
+  std::vector<double> tariffs;     // observation indices whose products with the features the model also has
+  std::vector<double> exogenous;   // observation indices a forecast gives; the plan holds them without one
+  std::vector<double> comfort_bands;  // groups of (index, low, high, price): the reward's known comfort part
+  int learning_starts = 48;        // uniform random actions (identification) before this many env steps
+  float explore_probability = 0.0f;   // then: a step's action is a uniform random one with this probability
+  InputConfig input;
+};
 
 // The hybrid's heads as its settings name them: "dqn_lr" is the DQN head's lr.
 struct HybridHead {

@@ -26,59 +26,6 @@ const std::string kFixedNoiseKind =
     "it is the kind of exploration process the actor streams run; noise_sigma and its schedule (noise_sigma_end, "
     "noise_decay_steps) set its size and can change";
 
-void add_input_fields(std::vector<ConfigField>& fields, InputConfig& input) {
-  const std::size_t first = fields.size();
-  fields.push_back(enum_field<ObsScaling>(
-      "obs_scaling", input.obs_scaling,
-      {{obs_scaling_name(ObsScaling::automatic), ObsScaling::automatic},
-       {obs_scaling_name(ObsScaling::none), ObsScaling::none},
-       {obs_scaling_name(ObsScaling::running), ObsScaling::running},
-       {obs_scaling_name(ObsScaling::range), ObsScaling::range}},
-      "how raw observations are scaled before the nets: running (mean and std of what the session saw before "
-      "learning started, then held), range (obs_low..obs_high to [-1, 1]), none, or auto (running when an "
-      "observation before learning started was beyond +-10, else none)"));
-  fields.push_back(numbers_field("obs_low", input.obs_low, "obs_scaling range: each signal's low end (obs_dim values)"));
-  fields.push_back(numbers_field("obs_high", input.obs_high, "obs_scaling range: each signal's high end (obs_dim values)"));
-  fields.push_back(float_field("obs_clip", input.obs_clip, 0, 1e6, true,
-                               "scaled observations are clipped to [-obs_clip, obs_clip]"));
-  fields.push_back(int_field("obs_freeze_after", input.obs_freeze_after, 0, 2'000'000'000,
-                             "obs_scaling running: the statistics stop changing after this many observations, 0 = when "
-                             "learning starts"));
-  fields.push_back(float_field("reward_scale", input.reward_scale, 0, 1e30, true,
-                               "rewards are multiplied by this before learning (returns are reported unscaled)"));
-  fields.push_back(enum_field<RewardScaling>(
-      "reward_scaling", input.reward_scaling,
-      {{reward_scaling_name(RewardScaling::automatic), RewardScaling::automatic},
-       {reward_scaling_name(RewardScaling::fixed), RewardScaling::fixed},
-       {reward_scaling_name(RewardScaling::warmup), RewardScaling::warmup}},
-      "fixed (rewards times reward_scale), warmup (also divided by the root mean square of those before learning "
-      "started) or auto (warmup when one of those was beyond +-100, else fixed)"));
-  for (std::size_t i = first; i < fields.size(); ++i) fields[i].fixed_because = kFixedInput;
-}
-
-// What is wrong with an input config on its own (its sizes against obs_dim are checked by
-// the InputScaler that uses it).
-std::optional<std::pair<std::string, std::string>> input_error(const InputConfig& input) {
-  const bool range = input.obs_scaling == ObsScaling::range;
-  if (!range && (!input.obs_low.empty() || !input.obs_high.empty())) {
-    return std::pair{std::string("obs_low"), std::string("obs_low and obs_high apply to obs_scaling range only")};
-  }
-  if (!range) return std::nullopt;
-  if (input.obs_low.empty() || input.obs_low.size() != input.obs_high.size()) {
-    return std::pair{std::string("obs_low"), "obs_scaling range needs obs_low and obs_high of obs_dim values each, got " +
-                                                 std::to_string(input.obs_low.size()) + " and " +
-                                                 std::to_string(input.obs_high.size())};
-  }
-  for (std::size_t i = 0; i < input.obs_low.size(); ++i) {
-    if (!(input.obs_low[i] < input.obs_high[i])) {
-      return std::pair{std::string("obs_low"), "obs_low[" + std::to_string(i) + "] = " + number_text(input.obs_low[i]) +
-                                                   " is not below obs_high[" + std::to_string(i) +
-                                                   "] = " + number_text(input.obs_high[i])};
-    }
-  }
-  return std::nullopt;
-}
-
 const std::vector<std::pair<std::string, TargetUpdate>> kTargetUpdates = {
     {"hard", TargetUpdate::hard}, {"polyak", TargetUpdate::polyak}, {"episode", TargetUpdate::episode}};
 
@@ -166,6 +113,60 @@ std::vector<ConfigField> hybrid_fields(HybridConfigOf<Q, C>& c) {
 }
 
 }  // namespace
+
+void add_input_fields(std::vector<ConfigField>& fields, InputConfig& input) {
+  const std::size_t first = fields.size();
+  fields.push_back(enum_field<ObsScaling>(
+      "obs_scaling", input.obs_scaling,
+      {{obs_scaling_name(ObsScaling::automatic), ObsScaling::automatic},
+       {obs_scaling_name(ObsScaling::none), ObsScaling::none},
+       {obs_scaling_name(ObsScaling::running), ObsScaling::running},
+       {obs_scaling_name(ObsScaling::range), ObsScaling::range}},
+      "how raw observations are scaled before the nets: running (mean and std of what the session saw before "
+      "learning started, then held), range (obs_low..obs_high to [-1, 1]), none, or auto (running when an "
+      "observation before learning started was beyond +-10, else none)"));
+  fields.push_back(numbers_field("obs_low", input.obs_low, "obs_scaling range: each signal's low end (obs_dim values)"));
+  fields.push_back(numbers_field("obs_high", input.obs_high, "obs_scaling range: each signal's high end (obs_dim values)"));
+  fields.push_back(float_field("obs_clip", input.obs_clip, 0, 1e6, true,
+                               "scaled observations are clipped to [-obs_clip, obs_clip]"));
+  fields.push_back(int_field("obs_freeze_after", input.obs_freeze_after, 0, 2'000'000'000,
+                             "obs_scaling running: the statistics stop changing after this many observations, 0 = when "
+                             "learning starts"));
+  fields.push_back(float_field("reward_scale", input.reward_scale, 0, 1e30, true,
+                               "rewards are multiplied by this before learning (returns are reported unscaled)"));
+  fields.push_back(enum_field<RewardScaling>(
+      "reward_scaling", input.reward_scaling,
+      {{reward_scaling_name(RewardScaling::automatic), RewardScaling::automatic},
+       {reward_scaling_name(RewardScaling::fixed), RewardScaling::fixed},
+       {reward_scaling_name(RewardScaling::warmup), RewardScaling::warmup}},
+      "fixed (rewards times reward_scale), warmup (also divided by the root mean square of those before learning "
+      "started) or auto (warmup when one of those was beyond +-100, else fixed)"));
+  for (std::size_t i = first; i < fields.size(); ++i) fields[i].fixed_because = kFixedInput;
+}
+
+// What is wrong with an input config on its own (its sizes against obs_dim are checked by
+// the InputScaler that uses it).
+ConsistencyError input_error(const InputConfig& input) {
+  const bool range = input.obs_scaling == ObsScaling::range;
+  if (!range && (!input.obs_low.empty() || !input.obs_high.empty())) {
+    return std::pair{std::string("obs_low"), std::string("obs_low and obs_high apply to obs_scaling range only")};
+  }
+  if (!range) return std::nullopt;
+  if (input.obs_low.empty() || input.obs_low.size() != input.obs_high.size()) {
+    return std::pair{std::string("obs_low"), "obs_scaling range needs obs_low and obs_high of obs_dim values each, got " +
+                                                 std::to_string(input.obs_low.size()) + " and " +
+                                                 std::to_string(input.obs_high.size())};
+  }
+  for (std::size_t i = 0; i < input.obs_low.size(); ++i) {
+    if (!(input.obs_low[i] < input.obs_high[i])) {
+      return std::pair{std::string("obs_low"), "obs_low[" + std::to_string(i) + "] = " + number_text(input.obs_low[i]) +
+                                                   " is not below obs_high[" + std::to_string(i) +
+                                                   "] = " + number_text(input.obs_high[i])};
+    }
+  }
+  return std::nullopt;
+}
+
 
 std::vector<ConfigField> config_fields(DqnConfig& c) {
   std::vector<ConfigField> fields = {

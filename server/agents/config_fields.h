@@ -27,6 +27,7 @@ std::vector<ConfigField> config_fields(DdpgConfig& config);
 std::vector<ConfigField> config_fields(TcDdpgConfig& config);
 std::vector<ConfigField> config_fields(HybridConfig& config);
 std::vector<ConfigField> config_fields(TcHybridConfig& config);
+std::vector<ConfigField> config_fields(MpcConfig& config);  // agents/mpc_config.cpp
 
 // The field and the reason, when fields that must agree do not; checked after each field's
 // own range. A TC config is checked as the config it extends.
@@ -35,6 +36,12 @@ ConsistencyError consistency_error(const DqnConfig& config);
 ConsistencyError consistency_error(const DdpgConfig& config);
 ConsistencyError consistency_error(const HybridConfig& config);
 ConsistencyError consistency_error(const TcHybridConfig& config);
+ConsistencyError consistency_error(const MpcConfig& config);
+
+// The input-scaling rows every algorithm has, and what is wrong with them on their own
+// (their sizes against obs_dim are checked by the InputScaler that uses them).
+void add_input_fields(std::vector<ConfigField>& fields, InputConfig& input);
+ConsistencyError input_error(const InputConfig& input);
 
 // Throws ConfigError for a setting no row of fields names, with the names it may have meant.
 [[noreturn]] void throw_unknown_field(const std::string& name, const std::vector<ConfigField>& fields,

@@ -186,7 +186,7 @@ std::vector<float> InputScaler::scale(std::span<const double> raw) const {
 }
 
 std::optional<std::string> InputScaler::check_unscaled(std::span<const double> obs, double reward) {
-  if (warned_) return std::nullopt;
+  if (warned_ || !config_.warn_unscaled) return std::nullopt;
   std::string what;
   if (mode() == ObsScaling::none && !(config_.obs_scaling == ObsScaling::automatic && warming_up())) {
     for (std::size_t i = 0; i < obs.size() && what.empty(); ++i) {

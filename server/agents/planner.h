@@ -60,6 +60,9 @@ class CemPlanner {
   // Throws std::invalid_argument on settings out of range.
   CemPlanner(const ActionSpace& space, const PlannerSettings& settings, std::uint64_t seed);
   const PlannerSettings& settings() const { return settings_; }
+  // Its generator, for checkpoints.
+  const nn::Rng& rng() const { return rng_; }
+  nn::Rng& rng() { return rng_; }
   // Throws std::invalid_argument on a request of the wrong shape.
   Plan plan(const PlanningModel& model, const PlanRequest& request);
 

@@ -159,4 +159,23 @@ void LinearPlantModel::load_state(nn::StateReader& in) {
   if (transitions_ < 0 || !(error_weight_ >= 0.0)) throw std::runtime_error("checkpoint's plant model counts are negative");
 }
 
+void LinearPlantModel::take_coefficients(const LinearPlantModel& from) {
+  if (from.theta_.rows() != theta_.rows() || from.theta_.cols() != theta_.cols()) {
+    throw std::invalid_argument("a plant model's coefficients are of another shape");
+  }
+  theta_ = from.theta_;
+  transitions_ = from.transitions_;
+}
+
+void LinearPlantModel::save_coefficients(nn::StateWriter& out) const {
+  write_matrix(out, theta_);
+  out.i64(transitions_);
+}
+
+void LinearPlantModel::load_coefficients(nn::StateReader& in) {
+  read_matrix(in, theta_, "coefficients");
+  transitions_ = in.i64();
+  if (transitions_ < 0) throw std::runtime_error("checkpoint's plant model counts are negative");
+}
+
 }  // namespace tcrl::agents

@@ -84,6 +84,14 @@ class LinearPlantModel final : public PlanningModel {
   // std::runtime_error when the state is of another shape.
   void save_state(nn::StateWriter& out) const;
   void load_state(nn::StateReader& in);
+  // The coefficients alone, which is all predicting needs: a planning policy's copy of the
+  // model takes them from the learning one (publish), and a kept policy saves them.
+  // take_coefficients throws std::invalid_argument on a model of another shape.
+  void take_coefficients(const LinearPlantModel& from);
+  void save_coefficients(nn::StateWriter& out) const;
+  void load_coefficients(nn::StateReader& in);
+  // False once a coefficient is inf or NaN.
+  bool finite() const { return theta_.allFinite(); }
 
  private:
   int obs_dim_;

@@ -28,6 +28,12 @@ struct Stateless final : ActorState {};
 
 }  // namespace
 
+double Policy::copy_bytes() const {
+  double bytes = 0.0;
+  for (const nn::Mlp* net : acting_nets()) bytes += net->memory_bytes();
+  return bytes;
+}
+
 ActorSlot Policy::make_actor_state() const { return std::make_unique<Stateless>(); }
 
 void Policy::begin_episode(ActorSlot& slot) const {
@@ -40,7 +46,21 @@ Action Policy::act(const ActContext& context, ActorSlot& slot) {
     throw std::invalid_argument("obs has " + std::to_string(context.obs.size()) + " values, expected " +
                                 std::to_string(obs_dim()));
   }
+  return act_one(context, slot);
+}
+
+Action Policy::act_one(const ActContext& context, ActorSlot& slot) {
   return act_batch(context.obs, 1, context.explore, context.env_steps, std::span(&slot, 1)).front();
+}
+
+std::vector<float> Policy::preprocess(std::span<const double> raw) const {
+  std::vector<float> out(raw.size());
+  if (scaler_ != nullptr) {
+    scaler_->scale_into(raw, out);
+  } else {
+    std::transform(raw.begin(), raw.end(), out.begin(), [](double x) { return static_cast<float>(x); });
+  }
+  return out;
 }
 
 std::vector<Action> Policy::act_batch(std::span<const double> rows, std::size_t n_rows, bool explore,

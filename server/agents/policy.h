@@ -75,12 +75,27 @@ class Policy {
   // What an export of this policy says it is; none refuses export.
   virtual ExportKind export_kind() const = 0;
   virtual int obs_dim() const = 0;
+  // The forecast an act may carry (ActContext::ahead): up to rows rows of the values of
+  // these observation components; none: the policy reads no forecast.
+  struct ForecastShape {
+    std::vector<int> exogenous;
+    std::size_t rows = 0;
+    std::size_t width() const { return exogenous.size(); }
+  };
+  virtual ForecastShape forecast_shape() const { return {}; }
+  // What a copy of it holds, in bytes (a kept best, an evaluation round's): its acting nets.
+  virtual double copy_bytes() const;
   // A new stream's state. The default is a stream that keeps nothing between acts.
   virtual ActorSlot make_actor_state() const;
   // Puts a stream's state back to an episode's start (it was made by make_actor_state).
   virtual void reset_actor_state(ActorState&) const {}
 
  protected:
+  // One act, after act() checked the observation's size. The default acts as a batch of
+  // one row; a policy that reads the context's forecast overrides it.
+  virtual Action act_one(const ActContext& context, ActorSlot& slot);
+  // One raw observation through the input scaling.
+  std::vector<float> preprocess(std::span<const double> raw) const;
   // Actions for the preprocessed rows of obs (at most kMaxBatch), appended to out; slots is
   // empty or has one filled slot per row.
   virtual void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,

@@ -10,8 +10,15 @@ const std::vector<std::string>& session_preset_names() {
 }
 
 Settings session_preset(const std::string& name, const std::string& algo) {
-  const ActionKind kind = find_algorithm(algo).action;
+  const Algorithm& algorithm = find_algorithm(algo);
   if (name == "tcrl") return {};
+  if (algorithm.name == "mpc") {
+    // A planner's settings are the horizon and its search, not a learning rule's: a preset
+    // for 15-minute building steps plans a day ahead in hour-long blocks.
+    if (name == "building-15min") return {{"horizon", 96.0}, {"block", 4.0}, {"samples", 256.0}, {"elites", 24.0}, {"iterations", 12.0}};
+    if (name == "paper") throw ConfigError("preset", "preset paper has no settings for mpc (the paper has no planner): use tcrl or building-15min");
+  }
+  const ActionKind kind = algorithm.first_kind();
   if (name == "paper") {
     if (kind == ActionKind::box) return {{"noise", std::string("ou")}};
     if (kind == ActionKind::hybrid) {

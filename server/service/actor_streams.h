@@ -61,6 +61,8 @@ struct StepRequest {
   // On an episode's first step: the episode is an evaluation one, of a round of this many
   // (greedy with the round's frozen policy, not learned from). Later steps' value is ignored.
   std::optional<int> evaluation;
+  // The exogenous signals' forecast, raw, row after row (row k: k + 1 steps ahead); empty: none.
+  std::vector<double> forecast;
 };
 
 // A frozen policy an evaluation round holds, counted while it lives (ActorStreams::policies_held).

@@ -91,6 +91,9 @@ class SessionCollector : public prometheus::Collectable {
                            MetricType::Gauge);
     FamilyBuilder lag("tcrl_learner_lag", "Transitions received that the session's learner has not taken yet",
                       MetricType::Gauge);
+    FamilyBuilder act_ms("tcrl_act_milliseconds",
+                         "Time of the session's last 1024 acts, by quantile (0.5, 0.99): a planning session's decisions",
+                         MetricType::Gauge);
     FamilyBuilder checkpoint_age("tcrl_checkpoint_age_seconds", "Seconds since the session's last good checkpoint",
                                  MetricType::Gauge);
     FamilyBuilder resident("process_resident_memory_bytes", "Resident memory of tcrl-server", MetricType::Gauge);
@@ -129,6 +132,14 @@ class SessionCollector : public prometheus::Collectable {
       replay.add(static_cast<double>(agent.replay_size), labels);
       learning.add(agent.learning ? 1.0 : 0.0, labels);
       lag.add(static_cast<double>(status.pending), labels);
+      if (status.act_times.acts > 0) {
+        for (const auto& [quantile, value] : {std::pair{"0.5", status.act_times.median_ms},
+                                             std::pair{"0.99", status.act_times.p99_ms}}) {
+          std::vector<ClientMetric::Label> with_quantile = labels;
+          with_quantile.push_back({"quantile", quantile});
+          act_ms.add(value, with_quantile);
+        }
+      }
       if (const auto written = status.checkpoint.written_at) {
         checkpoint_age.add(std::max(0.0, std::chrono::duration<double>(now - *written).count()), labels);
       }
@@ -142,7 +153,7 @@ class SessionCollector : public prometheus::Collectable {
     std::vector<MetricFamily> families;
     for (FamilyBuilder* f : {&sessions, &streams, &env_steps, &gradient_steps, &episodes, &applied, &agreed, &clipped, &held, &fallback_steps,
                              &evaluation_rounds, &evaluation_last, &kept_best, &last_return, &mean_return,
-                             &td_loss, &tc_loss, &target_updates, &skipped, &replay, &learning, &lag, &checkpoint_age,
+                             &td_loss, &tc_loss, &target_updates, &skipped, &replay, &learning, &lag, &act_ms, &checkpoint_age,
                              &resident, &virtual_memory}) {
       if (!f->family.metric.empty()) families.push_back(std::move(f->family));  // a family with no series says nothing
     }

@@ -50,13 +50,6 @@ std::string value_of(const EffectiveConfig& fields, const std::string& name) {
   return {};
 }
 
-// What a copy of a policy holds (an evaluation round's, the kept best): its acting nets.
-std::size_t copy_bytes_of(const agents::Policy& policy) {
-  double bytes = 0.0;
-  for (const nn::Mlp* net : policy.acting_nets()) bytes += net->memory_bytes();
-  return static_cast<std::size_t>(bytes);
-}
-
 }  // namespace
 
 Session::Session(SessionInfo info, LearnMode mode)
@@ -64,7 +57,10 @@ Session::Session(SessionInfo info, LearnMode mode)
       effective_config_(effective_fields(info_.spec.algo, info_.spec.settings)),
       memory_bytes_(agents::estimated_memory_bytes(info_.spec)),
       learning_(info_.spec, mode, info_.id, book_) {
-  learning_.read_policy([&](const agents::Policy& policy) { policy_copy_bytes_ = copy_bytes_of(policy); });
+  learning_.read_policy([&](const agents::Policy& policy) {
+    policy_copy_bytes_ = static_cast<std::size_t>(policy.copy_bytes());
+    forecast_shape_ = policy.forecast_shape();
+  });
 }
 
 void Session::check_reward(double raw, const std::string& field) const {
@@ -115,8 +111,10 @@ StepOutcome Session::step(StepRequest step, Clock::time_point now) {
   if (advanced.needs_action()) {
     const GuardConfig limits = guards();
     // An evaluation episode acts greedily with its round's policy, frozen when the round began.
-    action = evaluation ? evaluation->policy->policy().act({.obs = step.obs, .explore = false}, *advanced.actor_state)
-                        : learning_.act({.obs = step.obs, .explore = step.explore}, *advanced.actor_state);
+    action = evaluation ? evaluation->policy->policy().act({.obs = step.obs, .ahead = step.forecast, .explore = false},
+                                                           *advanced.actor_state)
+                        : learning_.act({.obs = step.obs, .ahead = step.forecast, .explore = step.explore},
+                                        *advanced.actor_state);
     if (!limits.empty()) {
       GuardDecision decision = guard(limits, guard_state, step.obs, std::move(*action));
       book_.count_guard(decision);
@@ -264,10 +262,14 @@ ConfigChange Session::train_offline(std::int64_t steps, const std::string& clien
 }
 
 std::vector<agents::Action> Session::act_batch(const std::vector<double>& rows, std::size_t n_rows,
-                                               bool explore, bool restart_noise) {
+                                               bool explore, bool restart_noise, std::span<const double> forecast) {
   if (restart_noise) act_row_noise_.clear();
   if (act_row_noise_.size() < n_rows) act_row_noise_.resize(n_rows);  // new rows' noise starts at rest
   act_row_noise_count_ = act_row_noise_.size();
+  if (!forecast.empty()) {
+    if (n_rows != 1) throw std::invalid_argument("a forecast goes with one observation");
+    return {learning_.act({.obs = rows, .ahead = forecast, .explore = explore}, act_row_noise_.front())};
+  }
   return learning_.act_batch(rows, n_rows, explore, std::span(act_row_noise_).first(n_rows));
 }
 
@@ -291,6 +293,7 @@ SessionStatus Session::status() const {
   status.actors = streams_.size();
   status.counters = book_.counters();
   status.kept_best = learning_.kept_best();
+  status.act_times = learning_.act_times();
   return status;
 }
 

@@ -54,6 +54,7 @@ struct SessionStatus {
   CheckpointStatus checkpoint;
   SessionCounters counters;
   KeptBest kept_best;
+  ActTimes::Summary act_times;  // how long its acts took (a planning session's decisions)
 };
 
 class Session {
@@ -135,6 +136,8 @@ class Session {
   // What a copy of the acting policy adds to memory_bytes(): the kept best, or an evaluation
   // round's frozen policy.
   std::size_t policy_copy_bytes() const { return policy_copy_bytes_; }
+  // The forecast a step may carry (the policy's: an mpc session with exogenous signals).
+  agents::Policy::ForecastShape forecast_shape() const { return forecast_shape_; }
 
   // Input scaling (agents/input_scaler.h, agents/scaled_feed.h), network thread. The
   // largest raw observation value the session takes; bad_field naming field when a reward
@@ -155,9 +158,10 @@ class Session {
   // action from the current snapshot with the stream's exploration.
   StepOutcome step(StepRequest step, Clock::time_point now);
   // The act op: row i explores with the session's i-th act row noise (DDPG: an OU process of
-  // its own that persists across calls); restart_noise restarts those streams first.
+  // its own that persists across calls); restart_noise restarts those streams first. A
+  // forecast (raw, as StepRequest's) goes with one row.
   std::vector<agents::Action> act_batch(const std::vector<double>& rows, std::size_t n_rows, bool explore,
-                                        bool restart_noise);
+                                        bool restart_noise, std::span<const double> forecast = {});
   // Calls read with the published policy (its preprocessing and acting nets), which holds
   // still meanwhile; network thread.
   void read_policy(const std::function<void(const agents::Policy&)>& read) { learning_.read_policy(read); }
@@ -219,7 +223,8 @@ class Session {
   void evaluate_step(const StepRequest& step, StreamStep& advanced, StepOutcome& verdict);
   Clock::time_point last_guard_log_{};  // network thread: the fallback's log lines are rate-limited
   int unlogged_fallbacks_ = 0;
-  std::size_t policy_copy_bytes_ = 0;  // a copy of the acting policy: the kept best's, a round's
+  std::size_t policy_copy_bytes_ = 0;
+  agents::Policy::ForecastShape forecast_shape_;  // a copy of the acting policy: the kept best's, a round's
   std::atomic<bool> kept_best_held_{false};
   std::size_t memory_bytes_;
   SessionBook book_;

@@ -1,5 +1,7 @@
 #include "service/session_learning.h"
 
+#include <chrono>
+
 #include <cmath>
 #include <sstream>
 
@@ -41,14 +43,25 @@ agents::Action SessionLearning::act(agents::ActContext context, agents::ActorSlo
   std::lock_guard lock(policy_mutex_);
   agents::Policy& acting = best_record_.acting ? best_->policy() : core_.policy();
   context.env_steps = env_steps_.load();
-  return acting.act(context, stream);
+  const auto began = std::chrono::steady_clock::now();
+  agents::Action action = acting.act(context, stream);
+  act_times_.add(std::chrono::steady_clock::now() - began);
+  return action;
+}
+
+ActTimes::Summary SessionLearning::act_times() const {
+  std::lock_guard lock(policy_mutex_);
+  return act_times_.summary();
 }
 
 std::vector<agents::Action> SessionLearning::act_batch(const std::vector<double>& rows, std::size_t n_rows,
                                                        bool explore, std::span<agents::ActorSlot> streams) {
   std::lock_guard lock(policy_mutex_);
   agents::Policy& acting = best_record_.acting ? best_->policy() : core_.policy();
-  return acting.act_batch(rows, n_rows, explore, env_steps_.load(), streams);
+  const auto began = std::chrono::steady_clock::now();
+  std::vector<agents::Action> actions = acting.act_batch(rows, n_rows, explore, env_steps_.load(), streams);
+  act_times_.add(std::chrono::steady_clock::now() - began);
+  return actions;
 }
 
 void SessionLearning::begin_episode(std::span<const double> obs, agents::ActorSlot& stream) {
@@ -221,6 +234,7 @@ void SessionLearning::time_step(double seconds) {
 
 std::int64_t SessionLearning::owe_offline_steps(const Pause& /*pause*/, std::int64_t steps) {
   agents::Agent& agent = core_.agent();
+  if (auto refusal = agent.offline_refusal()) throw agents::ConfigError("gradient_steps", *refusal);
   if (!agent.stats().learning) {
     throw agents::ConfigError("gradient_steps", "learning is off: switch it on (configure learning=true) first");
   }

@@ -29,6 +29,7 @@
 #include "agents/agent_factory.h"
 #include "agents/frozen_policy.h"
 #include "agents/online_learner.h"
+#include "service/act_times.h"
 #include "service/session_book.h"
 
 namespace tcrl::service {
@@ -140,6 +141,9 @@ class SessionLearning {
   std::int64_t owe_offline_steps(const Pause& pause, std::int64_t steps);
 
   PublishedStats published_stats() const;
+  // How long the acts took (step, act and evaluation acts of the acting policy): a planning
+  // session's decision time.
+  ActTimes::Summary act_times() const;
   std::int64_t env_steps() const { return env_steps_.load(); }
   // The env steps, the queue's length and the book's episode summary, read together (under
   // the queue's lock, as episodes are recorded), so they agree.
@@ -205,6 +209,7 @@ class SessionLearning {
   std::atomic<std::int64_t> env_steps_{0};  // written under queue_mutex_
   std::string input_warning_;               // under queue_mutex_; the network thread reads it without
   int input_warnings_ = 0;
+  ActTimes act_times_;                 // under policy_mutex_
   mutable std::mutex policy_mutex_;    // also the kept best:
   std::unique_ptr<agents::FrozenPolicy> best_;
   KeptBest best_record_;

@@ -76,6 +76,11 @@ Map stats_fields(const PublishedStats& published) {
     for (float v : s.noise_scales) scales.emplace_back(static_cast<double>(v));
     m.emplace_back("noise_scales", std::move(scales));
   }
+  if (!s.model_rmse.empty()) {
+    proto::Array errors;
+    for (double v : s.model_rmse) errors.emplace_back(v);
+    m.emplace_back("model_rmse", std::move(errors));
+  }
   return m;
 }
 

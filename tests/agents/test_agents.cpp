@@ -16,7 +16,7 @@ using testing::feed;
 using testing::weights;
 
 std::unique_ptr<agents::Agent> make(const std::string& algo, agents::Settings settings) {
-  const bool discrete = agents::find_algorithm(algo).action == agents::ActionKind::discrete;
+  const bool discrete = agents::find_algorithm(algo).first_kind() == agents::ActionKind::discrete;
   return agents::make_agent({algo, 3,
                              discrete ? agents::ActionSpace::discrete(3)
                                       : agents::ActionSpace::box({-2.0f}, {2.0f}),

@@ -22,7 +22,7 @@ using testing::weights;
 namespace {
 
 std::unique_ptr<agents::Agent> make(const std::string& algo, agents::Settings settings) {
-  const auto kind = agents::find_algorithm(algo).action;
+  const auto kind = agents::find_algorithm(algo).first_kind();
   const agents::ActionSpace space = kind == agents::ActionKind::discrete ? agents::ActionSpace::discrete(3)
                                     : kind == agents::ActionKind::box   ? agents::ActionSpace::box({-2.0f}, {2.0f})
                                                                         : agents::ActionSpace{3, {-2.0f}, {2.0f}};

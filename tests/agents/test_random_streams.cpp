@@ -15,7 +15,7 @@ namespace {
 constexpr std::uint64_t kSeed = 17;
 
 std::unique_ptr<agents::Agent> make(const std::string& algo) {
-  const bool discrete = agents::find_algorithm(algo).action == agents::ActionKind::discrete;
+  const bool discrete = agents::find_algorithm(algo).first_kind() == agents::ActionKind::discrete;
   return agents::make_agent({algo, 3,
                              discrete ? agents::ActionSpace::discrete(2) : agents::ActionSpace::box({-2.0f}, {2.0f}),
                              {{"learning_starts", 32.0}, {"batch", 16.0}},

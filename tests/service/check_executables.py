@@ -234,6 +234,20 @@ def main():
               all(summaries[0].get(k) == summaries[1].get(k) for k in ("returns", "eval_returns")),
               served.stderr + local.stderr)
 
+        # An mpc session, its steps and evaluation acts carrying the plant's forecast, plans as
+        # tcrl-train's does in process: 2 days of identification, then a day of planning.
+        planning = ["--algo", "mpc", "--steps", "288", "--eval-episodes", "1", "--seed", "3", "--json"]
+        served = client("cooling", *planning)
+        local = subprocess.run([f"{bin_dir}/tcrl-train", "--env", "cooling", "--quiet", *planning],
+                               capture_output=True, text=True, timeout=120)
+        summaries = [json.loads(r.stdout.strip().splitlines()[-1])["summary"] if r.returncode == 0 else {}
+                     for r in (served, local)]
+        check("an mpc session plans through the server with the plant's forecast as tcrl-train does in process",
+              summaries[0].get("eval_returns") is not None and
+              all(summaries[0].get(k) == summaries[1].get(k) for k in ("returns", "eval_returns")) and
+              summaries[0]["eval_returns"][0] > -60.0,  # random actions cost about -150 a day, the rule -45
+              served.stderr + local.stderr + str([s.get("eval_returns") for s in summaries]))
+
         # A guard rail's fallback in a residual session: the client applies the residual that
         # corrects nothing, so the plant gets the incumbent's action, and tells the session.
         with tempfile.TemporaryDirectory() as tmp:

@@ -38,7 +38,7 @@ TEST_CASE("every op answers with the fields PROTOCOL.md gives", "[integration][o
   CHECK(integer(hello, "v") == 1);
   CHECK(text(hello, "server") == "tcrl");
   CHECK(integer(hello, "protocol") == 1);
-  CHECK(array(hello, "algos") == Array{"tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid"});
+  CHECK(array(hello, "algos") == Array{"tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid", "mpc"});
   CHECK(array(hello, "ops") == Array{"hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream", "export",
                                           "configure", "train_offline"});
   CHECK(text(hello, "learner") == "sync");

@@ -213,7 +213,7 @@ class Session:
         return (batch, np.array(fallback, dtype=bool)) if with_fallback else batch
 
     def step(self, obs, reward=None, terminated=False, truncated=False, reset=False, explore=True, actor=None,
-             applied_action=None, evaluation=None):
+             applied_action=None, evaluation=None, forecast=None):
         """One environment step of an actor stream: learns from the transition it completes
         and returns a StepReply with the next action.
 
@@ -229,6 +229,8 @@ class Session:
         of N: greedy with the policy as it was when the round began, learned from by nobody;
         the session keeps the policy of its best round (``stats()["evaluation"]``,
         ``export(best=True)``, ``rollback``). Later steps of the episode need not repeat it.
+        ``forecast`` (an ``mpc`` session that declares ``exogenous`` observations): rows of
+        those signals' values ahead, row k for k + 1 steps ahead, one value per declared index.
         """
         actor = self._default_actor if actor is None else actor
         seq = self._next_seq.get(actor, 0)
@@ -243,6 +245,8 @@ class Session:
             request["truncated"] = True
         if applied_action is not None:
             request["applied_action"] = action_to_wire(applied_action)
+        if forecast is not None:
+            request["forecast"] = [[float(v) for v in row] for row in forecast]
         if request["reset"]:
             if evaluation is not None and (isinstance(evaluation, bool) or not isinstance(evaluation, int)
                                            or evaluation < 1):

@@ -83,6 +83,39 @@ SourceVerdict check_source(const Session& session, const SourceBatch& batch, std
   return SourceVerdict::append;
 }
 
+// A step's forecast: rows of the session's exogenous signals, k + 1 steps ahead in row k,
+// each value a raw signal as obs's are.
+std::vector<double> parse_forecast(const Value& v, const Session& session) {
+  const agents::Policy::ForecastShape shape = session.forecast_shape();
+  if (shape.width() == 0) {
+    throw proto::ProtocolError(proto::code::kBadField,
+                               "forecast: session " + session.info().id + " reads no forecast (only an mpc session "
+                               "that declares exogenous observations does): leave the field out");
+  }
+  const proto::Array* rows = v.get_if<proto::Array>();
+  if (rows == nullptr) {
+    throw proto::ProtocolError(proto::code::kBadField, "forecast must be an array of rows, each of the " +
+                                                           std::to_string(shape.width()) + " exogenous values");
+  }
+  // Row k is k + 1 steps ahead; the plan's last step needs no forecast beyond it.
+  const std::size_t needed = shape.rows - 1;
+  if (rows->size() < needed || rows->size() > shape.rows) {
+    throw proto::ProtocolError(proto::code::kBadField,
+                               "forecast has " + std::to_string(rows->size()) + " rows; the plan looks " +
+                                   std::to_string(shape.rows) + " steps ahead and needs " + std::to_string(needed) +
+                                   " (" + std::to_string(shape.rows) + " are taken): near a forecast's end, repeat "
+                                   "its last row");
+  }
+  std::vector<double> values;
+  values.reserve(rows->size() * shape.width());
+  for (std::size_t k = 0; k < rows->size(); ++k) {
+    const std::vector<double> row = proto::signal_array((*rows)[k], "forecast[" + std::to_string(k) + "]", shape.width(),
+                                                        session.max_raw_obs());
+    values.insert(values.end(), row.begin(), row.end());
+  }
+  return values;
+}
+
 OpResult run_step(OpContext& context, Request& request, bool resuming) {
   const ServerOptions& options = context.options;
   const Value& body = request.body;
@@ -104,6 +137,7 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
   if (const Value* v = body.find("applied_action"); v && !v->is_null()) {
     step.applied_action = parse_action(*v, session->info().spec.action, "applied_action");
   }
+  if (const Value* v = body.find("forecast"); v && !v->is_null()) step.forecast = parse_forecast(*v, *session);
   if (const Value* v = body.find("evaluation"); v && !v->is_null()) {
     if (const bool* flag = v->get_if<bool>()) {
       if (*flag) step.evaluation = 1;
@@ -192,8 +226,16 @@ OpResult act(OpContext& context, Request& request) {
                          "exploration streams for " + std::to_string(obs.rows) + " act rows");
   }
   const bool unguarded = proto::bool_field(body, "unguarded", false);
+  std::vector<double> forecast;
+  if (const Value* v = body.find("forecast"); v && !v->is_null()) {
+    if (obs.batch) {
+      throw proto::ProtocolError(proto::code::kBadField, "forecast goes with one observation, not a batch of " +
+                                                             std::to_string(obs.rows));
+    }
+    forecast = parse_forecast(*v, *session);
+  }
   // One observation is a batch of one: row 0's noise.
-  auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise);
+  auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise, forecast);
   session->book().mark_active();
   // The guard rails that need no stream: the bounds, and the safe ranges' fallback.
   std::vector<bool> fallback(actions.size(), false), guarded(actions.size(), false);

@@ -99,6 +99,8 @@ OpResult stats(OpContext& context, Request& request) {
                                    {"fallbacks", guarded.fallbacks}});
   stats.emplace_back("evaluation", evaluation_value(status.counters.evaluation, status.kept_best));
   stats.emplace_back("pending_transitions", static_cast<std::int64_t>(status.pending));
+  stats.emplace_back("act_ms", Map{{"median", status.act_times.median_ms}, {"p99", status.act_times.p99_ms},
+                                   {"acts", status.act_times.acts}});
   if (const auto sources = session->book().import_sources(); !sources.empty()) {
     Array listed;
     for (const auto& [name, s] : sources) {

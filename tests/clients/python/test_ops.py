@@ -23,7 +23,7 @@ def dqn(client, **kw):
 def test_hello_reports_the_server_and_its_limits(client):
     hello = client.hello()
     assert hello["server"] == "tcrl" and hello["protocol"] == 1
-    assert set(hello["algos"]) == {"tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid"}
+    assert set(hello["algos"]) == {"tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid", "mpc"}
     assert {"hello", "create", "act", "step", "observe", "stats", "save", "list", "close"} <= set(hello["ops"])
     assert not {"v", "id", "ok"} & set(hello)
     assert client.limits["max_batch"] == 4096 and client.limits["max_abs_value"] == 1e6

@@ -1,0 +1,111 @@
+// The mpc algorithm's config table (agents/config.h, MpcConfig) and the fields of it that
+// must agree.
+#include <cmath>
+
+#include "agents/config_fields.h"
+
+namespace tcrl::agents {
+namespace {
+
+const std::string kFixedModel =
+    "the plant model was built with these features and has learned on them; create a session to try another";
+const std::string kFixedPlanner =
+    "the planner's settings are fixed when the session is created (none is live yet): create a session to try "
+    "another value";
+
+// What is wrong with a list of observation indices, if anything (obs_dim is the agent's check).
+std::optional<std::string> index_error(const std::string& name, const std::vector<double>& values) {
+  for (double v : values) {
+    if (v < 0 || v != std::floor(v)) {
+      return name + " holds " + number_text(v) + ": expected observation indices (whole numbers from 0)";
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::vector<ConfigField> config_fields(MpcConfig& c) {
+  std::vector<ConfigField> fields = {
+      int_field("horizon", c.horizon, 1, 1000, "steps the planner looks ahead").fixed_by(kFixedPlanner),
+      int_field("samples", c.samples, 2, 4096, "action sequences the planner rolls out per iteration")
+          .fixed_by(kFixedPlanner),
+      int_field("iterations", c.iterations, 1, 50, "planner (cross-entropy) iterations per action")
+          .fixed_by(kFixedPlanner),
+      int_field("elites", c.elites, 1, 4096, "the best sequences each iteration refits its distributions to")
+          .fixed_by(kFixedPlanner),
+      float_field("plan_sigma", c.plan_sigma, 0, 2, true,
+                  "the first iteration's spread of continuous actions, in half-ranges of the action box")
+          .fixed_by(kFixedPlanner),
+      int_field("block", c.block, 1, 1000, "steps each planned action is held (move blocking; at most horizon)")
+          .fixed_by(kFixedPlanner),
+      float_field("forgetting", c.forgetting, 0.5, 1, false,
+                  "the model's forgetting factor per transition: 1 is least squares over everything, below 1 "
+                  "follows a plant that drifts")
+          .fixed_by(kFixedModel),
+      float_field("model_prior", c.model_prior, 0, 1e12, true,
+                  "the model's initial covariance scale (large: the first transitions decide)")
+          .fixed_by(kFixedModel),
+      numbers_field("tariffs", c.tariffs,
+                    "observation indices (a price) whose products with every feature the model also has, so a cost "
+                    "of price times energy is in its class")
+          .fixed_by(kFixedModel),
+      numbers_field("exogenous", c.exogenous,
+                    "observation indices the plant's actions do not drive (weather, loads, prices, the hour): a step's "
+                    "forecast gives them ahead; without one the plan holds them at their present values")
+          .fixed_by(kFixedModel),
+      numbers_field("comfort_bands", c.comfort_bands,
+                    "the reward's known part, groups of 4: observation index, low, high, price; a step whose next "
+                    "observation is outside [low, high] costs price times the distance (the model learns the rest)")
+          .fixed_by(kFixedModel),
+      int_field("learning_starts", c.learning_starts, 1, 1'000'000'000,
+                "env steps of uniform random actions, from which the model is first identified, before planning")
+          .fixed_by("it only decides when planning begins"),
+      float_field("explore_probability", c.explore_probability, 0, 1, false,
+                  "once planning: the probability that a step's action is a uniform random one instead (keeps the "
+                  "model learning what the plan would not try)")
+          .fixed_by(kFixedPlanner),
+  };
+  add_input_fields(fields, c.input);
+  return fields;
+}
+
+ConsistencyError consistency_error(const MpcConfig& c) {
+  auto error = [](std::string field, std::string why) { return ConsistencyError(std::pair{std::move(field), std::move(why)}); };
+  if (c.elites > c.samples) {
+    return error("elites", "elites = " + std::to_string(c.elites) + " is more than samples = " + std::to_string(c.samples));
+  }
+  if (c.block > c.horizon) {
+    return error("block", "block = " + std::to_string(c.block) + " is longer than horizon = " + std::to_string(c.horizon));
+  }
+  for (const auto& [name, values] : {std::pair{"tariffs", &c.tariffs}, std::pair{"exogenous", &c.exogenous}}) {
+    if (auto why = index_error(name, *values)) return error(name, *why);
+  }
+  if (c.comfort_bands.size() % 4 != 0) {
+    return error("comfort_bands", "comfort_bands holds " + std::to_string(c.comfort_bands.size()) +
+                                      " numbers: expected groups of 4 (index, low, high, price)");
+  }
+  for (std::size_t g = 0; g < c.comfort_bands.size(); g += 4) {
+    const std::string which = "comfort_bands group " + std::to_string(g / 4 + 1);
+    if (auto why = index_error(which + "'s index", {c.comfort_bands[g]})) return error("comfort_bands", *why);
+    if (!(c.comfort_bands[g + 1] <= c.comfort_bands[g + 2])) {
+      return error("comfort_bands", which + ": low " + number_text(c.comfort_bands[g + 1]) + " is above high " +
+                                        number_text(c.comfort_bands[g + 2]));
+    }
+    if (c.comfort_bands[g + 3] < 0) {
+      return error("comfort_bands", which + ": price " + number_text(c.comfort_bands[g + 3]) +
+                                        " is negative (it is a cost per unit outside the band)");
+    }
+  }
+  if (c.input.obs_scaling != ObsScaling::none) {
+    return error("obs_scaling", "mpc takes observations as sent (obs_scaling none): its model is linear, and its "
+                                "forecast and comfort bands are in the plant's own units");
+  }
+  if (c.input.reward_scaling != RewardScaling::fixed) {
+    return error("reward_scaling", "mpc's rewards are scaled by reward_scale only (reward_scaling fixed): its comfort "
+                                   "prices are in the same units");
+  }
+  return input_error(c.input);
+}
+
+}  // namespace tcrl::agents

@@ -1,0 +1,176 @@
+#include "agents/planning_policy.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include "agents/settings_schema.h"
+
+namespace tcrl::agents {
+namespace {
+
+// A stream's last plan.
+struct LastPlan final : ActorState {
+  std::vector<Action> actions;
+};
+
+LastPlan& last_plan_of(ActorState& state) {
+  auto* plan = dynamic_cast<LastPlan*>(&state);
+  if (plan == nullptr) throw std::logic_error("an actor stream's state was made by another kind of policy");
+  return *plan;
+}
+
+std::vector<int> indices_of(const std::vector<double>& values, int obs_dim, const std::string& field) {
+  std::vector<int> out;
+  for (double v : values) {
+    if (v >= obs_dim) {
+      throw ConfigError(field, field + " holds observation index " + number_text(v) + ", but observations have " +
+                                   std::to_string(obs_dim) + " values (indices 0 to " + std::to_string(obs_dim - 1) + ")");
+    }
+    out.push_back(static_cast<int>(v));
+  }
+  return out;
+}
+
+PlannerSettings planner_settings(const MpcConfig& c) {
+  PlannerSettings s;
+  s.horizon = c.horizon;
+  s.samples = c.samples;
+  s.iterations = c.iterations;
+  s.elites = c.elites;
+  s.sigma = c.plan_sigma;
+  s.block = c.block;
+  return s;
+}
+
+}  // namespace
+
+std::vector<ComfortBand> comfort_bands_of(const MpcConfig& config) {
+  std::vector<ComfortBand> bands;
+  const auto& b = config.comfort_bands;
+  for (std::size_t g = 0; g + 3 < b.size(); g += 4) bands.push_back({static_cast<int>(b[g]), b[g + 1], b[g + 2], b[g + 3]});
+  return bands;
+}
+
+PlanningPolicy::PlanningPolicy(const MpcConfig& config, int obs_dim, const ActionSpace& space, std::uint64_t seed)
+    : config_(config),
+      space_(space),
+      exogenous_(indices_of(config.exogenous, obs_dim, "exogenous")),
+      bands_(comfort_bands_of(config)),
+      model_(obs_dim, space, config.forgetting, config.model_prior, indices_of(config.tariffs, obs_dim, "tariffs")),
+      planner_(space, planner_settings(config), seed),
+      rng_(seed ^ 0x9e3779b97f4a7c15ULL) {
+  std::vector<double> band_indices;
+  for (const ComfortBand& band : bands_) band_indices.push_back(band.index);
+  indices_of(band_indices, obs_dim, "comfort_bands");
+}
+
+double PlanningPolicy::memory_bytes(const MpcConfig& config, int obs_dim, const ActionSpace& space) {
+  const double features =
+      static_cast<double>(PlantFeatures(obs_dim, space).size()) * (1.0 + static_cast<double>(config.tariffs.size()));
+  const double model = features * (obs_dim + 1) * sizeof(double) + features * config.samples * sizeof(double);
+  const double action = sizeof(Action) + space.continuous_dim() * sizeof(float);
+  const double planner = static_cast<double>(config.samples) * config.horizon * action +
+                         3.0 * config.samples * (obs_dim + 1) * sizeof(double);
+  return model + planner;
+}
+
+void PlanningPolicy::save_rng(nn::StateWriter& out) const {
+  out.rng(rng_);
+  out.rng(planner_.rng());
+}
+
+void PlanningPolicy::load_rng(nn::StateReader& in) {
+  in.rng(rng_);
+  in.rng(planner_.rng());
+}
+
+Policy::ForecastShape PlanningPolicy::forecast_shape() const {
+  if (exogenous_.empty()) return {};
+  return {exogenous_, static_cast<std::size_t>(config_.horizon)};
+}
+
+ActorSlot PlanningPolicy::make_actor_state() const { return std::make_unique<LastPlan>(); }
+
+void PlanningPolicy::reset_actor_state(ActorState& state) const { last_plan_of(state).actions.clear(); }
+
+Action PlanningPolicy::act_one(const ActContext& context, ActorSlot& slot) {
+  if (!slot) slot = make_actor_state();
+  const std::vector<float> obs = preprocess(context.obs);
+  return decide(obs, context.ahead, context.explore, context.env_steps, *slot);
+}
+
+void PlanningPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
+                              std::span<ActorSlot> slots, std::vector<Action>& out) {
+  LastPlan independent;  // a row without a stream of its own plans from scratch
+  std::vector<float> row(static_cast<std::size_t>(obs.cols()));
+  for (Eigen::Index r = 0; r < obs.rows(); ++r) {
+    for (Eigen::Index c = 0; c < obs.cols(); ++c) row[static_cast<std::size_t>(c)] = obs(r, c);
+    independent.actions.clear();
+    ActorState& state = slots.empty() ? independent : *slots[static_cast<std::size_t>(r)];
+    out.push_back(decide(row, {}, explore, env_steps, state));
+  }
+}
+
+Action PlanningPolicy::uniform_action() {
+  Action a;
+  if (space_.has_discrete()) a.discrete = std::uniform_int_distribution<int>(0, space_.n - 1)(rng_);
+  for (int j = 0; j < space_.continuous_dim(); ++j) {
+    a.continuous.push_back(std::uniform_real_distribution<float>(space_.low[j], space_.high[j])(rng_));
+  }
+  return a;
+}
+
+Action PlanningPolicy::decide(std::span<const float> obs, std::span<const double> ahead, bool explore,
+                              std::int64_t env_steps, ActorState& state) {
+  LastPlan& last = last_plan_of(state);
+  if (explore && (env_steps < config_.learning_starts ||
+                  std::uniform_real_distribution<double>(0.0, 1.0)(rng_) < config_.explore_probability)) {
+    last.actions.clear();  // the plan no longer describes what the stream does
+    return uniform_action();
+  }
+  const std::size_t width = exogenous_.size();
+  const std::size_t needed = width * static_cast<std::size_t>(config_.horizon - 1);
+  if (!ahead.empty() && (width == 0 || ahead.size() % width != 0 || ahead.size() < needed)) {
+    throw std::invalid_argument("a forecast of " + std::to_string(ahead.size()) + " values is not " +
+                                std::to_string(config_.horizon - 1) + " or more rows of " + std::to_string(width) +
+                                " exogenous values");
+  }
+  PlanRequest request;
+  request.obs = obs;
+  request.horizon = config_.horizon;
+  request.exogenous = exogenous_;
+  // The forecast's rows; without one, the present values held.
+  std::vector<std::vector<float>> forecast;
+  if (width > 0) {
+    std::vector<float> held;
+    for (int c : exogenous_) held.push_back(obs[static_cast<std::size_t>(c)]);
+    for (int k = 0; k + 1 < config_.horizon; ++k) {
+      if ((static_cast<std::size_t>(k) + 1) * width <= ahead.size()) {
+        for (std::size_t c = 0; c < width; ++c) held[c] = static_cast<float>(ahead[k * width + c]);
+      }
+      forecast.push_back(held);
+    }
+  }
+  request.forecast = forecast;
+  if (!bands_.empty()) {
+    const double scale = input_scaler() != nullptr ? input_scaler()->scale_reward(1.0) : 1.0;
+    request.known_reward = [this, scale](const Eigen::MatrixXd& next, Eigen::VectorXd& reward) {
+      for (Eigen::Index i = 0; i < next.rows(); ++i) {
+        reward(i) += scale * comfort_reward(bands_, [&](int c) { return next(i, c); });
+      }
+    };
+  }
+  if (last.actions.size() > 1) {
+    std::vector<Action> shifted(last.actions.begin() + 1, last.actions.end());
+    shifted.resize(static_cast<std::size_t>(config_.horizon), shifted.back());
+    request.candidates.push_back(std::move(shifted));
+  }
+  Plan plan = planner_.plan(model_, request);
+  last.actions = std::move(plan.actions);
+  return last.actions.front();
+}
+
+}  // namespace tcrl::agents

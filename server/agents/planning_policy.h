@@ -1,0 +1,87 @@
+// The mpc algorithm's policy: it acts by planning. Each act rolls action sequences out
+// through its copy of the learned plant model (agents/plant_model.h) with the cross-entropy
+// planner (agents/planner.h), adds the reward's known comfort part, and applies the best
+// sequence's first action. A stream's state is its last plan, which, shifted by a step,
+// warm-starts the next one. The exogenous observation components come from the act's
+// forecast (ActContext::ahead: horizon - 1 rows or more), and are held at their present
+// values when it has none.
+//
+// Exploring, it acts uniformly at random for the first learning_starts env steps (the
+// model's identification) and with probability explore_probability after them.
+#pragma once
+
+#include <algorithm>
+#include <memory>
+#include <vector>
+
+#include "agents/config.h"
+#include "agents/plant_model.h"
+#include "agents/planner.h"
+#include "agents/policy.h"
+
+namespace tcrl::agents {
+
+// The comfort bands of an MpcConfig (groups of index, low, high, price), as the planner
+// and the learner both read them.
+struct ComfortBand {
+  int index;
+  double low, high, price;
+};
+std::vector<ComfortBand> comfort_bands_of(const MpcConfig& config);
+// The reward's known part for an observation reached (value_at(i): its component i): minus
+// each band's price times the distance outside it.
+template <class ValueAt>
+double comfort_reward(const std::vector<ComfortBand>& bands, ValueAt value_at) {
+  double cost = 0;
+  for (const ComfortBand& band : bands) {
+    const double x = value_at(band.index);
+    cost += band.price * std::max({0.0, band.low - x, x - band.high});
+  }
+  return -cost;
+}
+
+class PlanningPolicy final : public Policy {
+ public:
+  // Throws ConfigError (naming tariffs, exogenous or comfort_bands) on an index beyond obs_dim.
+  PlanningPolicy(const MpcConfig& config, int obs_dim, const ActionSpace& space, std::uint64_t seed);
+
+  std::unique_ptr<Policy> clone() const override { return std::make_unique<PlanningPolicy>(*this); }
+  void save_nets(nn::StateWriter& out) const override { model_.save_coefficients(out); }
+  void load_nets(nn::StateReader& in) override { model_.load_coefficients(in); }
+  void save_rng(nn::StateWriter& out) const override;
+  void load_rng(nn::StateReader& in) override;
+  std::vector<const nn::Mlp*> acting_nets() const override { return {}; }
+  ExportKind export_kind() const override { return ExportKind::none; }
+  int obs_dim() const override { return model_.obs_dim(); }
+  ForecastShape forecast_shape() const override;
+  double copy_bytes() const override { return memory_bytes(config_, obs_dim(), space_); }
+  ActorSlot make_actor_state() const override;
+  void reset_actor_state(ActorState& state) const override;
+
+  // The model it plans with; the agent copies its coefficients in to publish.
+  LinearPlantModel& model() { return model_; }
+  const LinearPlantModel& model() const { return model_; }
+  // What the model's copy would hold: for memory estimates.
+  static double memory_bytes(const MpcConfig& config, int obs_dim, const ActionSpace& space);
+
+ protected:
+  Action act_one(const ActContext& context, ActorSlot& slot) override;
+
+ private:
+  void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps, std::span<ActorSlot> slots,
+                std::vector<Action>& out) override;
+  // The action for one preprocessed observation; ahead is the raw forecast (may be empty).
+  Action decide(std::span<const float> obs, std::span<const double> ahead, bool explore, std::int64_t env_steps,
+                ActorState& state);
+  Action uniform_action();
+
+  MpcConfig config_;
+  ActionSpace space_;
+  std::vector<int> exogenous_;
+  std::vector<ComfortBand> bands_;
+  LinearPlantModel model_;
+  CemPlanner planner_;
+  nn::Rng rng_;  // exploration
+};
+
+}  // namespace tcrl::agents

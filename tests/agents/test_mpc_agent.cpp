@@ -1,0 +1,163 @@
+// The mpc agent on a storage plant whose best actions are known: it identifies the plant
+// from its random first steps, then plans to keep the charge in its band at the least cost,
+// charges ahead of a price rise its forecast shows, comes back from a checkpoint acting the
+// same, and refuses configs and requests it cannot honour.
+#include <catch2/catch.hpp>
+
+#include <random>
+#include <sstream>
+
+#include "agents/agent_factory.h"
+#include "agents/mpc_agent.h"
+#include "agents/planning_policy.h"
+
+using namespace tcrl;
+using Catch::Matchers::Contains;
+
+namespace {
+
+// obs = [charge, price]. The charge decays by 20 % a step and the action u in [0, 1] adds
+// to it; the reward is -price * u, and 5 per unit of charge outside [1, 3].
+struct Storage {
+  double charge = 2.0, price = 1.0;
+  std::vector<double> obs() const { return {charge, price}; }
+  double step(double u, double next_price) {
+    charge = 0.8 * charge + u;
+    const double cost = price * u;
+    price = next_price;
+    return -cost - 5.0 * std::max({0.0, 1.0 - charge, charge - 3.0});
+  }
+};
+
+const agents::ActionSpace kSpace = agents::ActionSpace::box({0.0f}, {1.0f});
+
+agents::Settings settings() {
+  return {{"learning_starts", 100.0}, {"exogenous", std::vector<double>{1.0}},
+          {"comfort_bands", std::vector<double>{0.0, 1.0, 3.0, 5.0}}, {"horizon", 8.0},
+          {"samples", 256.0}, {"iterations", 8.0}, {"elites", 16.0}, {"explore_probability", 0.0}};
+}
+
+std::vector<float> floats(const std::vector<double>& v) { return {v.begin(), v.end()}; }
+
+// Runs the agent for steps steps on the storage plant with prices drawn from {1, 3}.
+void identify(agents::MpcAgent& agent, agents::Policy& policy, int steps) {
+  Storage plant;
+  std::mt19937 prices(4);
+  agents::ActorSlot stream;
+  for (int t = 0; t < steps; ++t) {
+    const std::vector<double> obs = plant.obs();
+    const agents::Action a = policy.act({.obs = obs, .explore = true, .env_steps = t}, stream);
+    const float reward = static_cast<float>(plant.step(a.continuous[0], prices() % 2 == 0 ? 1.0 : 3.0));
+    const std::vector<float> now = floats(obs), next = floats(plant.obs());
+    agent.observe({now, a, reward, next, false, false});
+    agent.train_due();
+    agent.publish(policy);
+  }
+}
+
+std::unique_ptr<agents::MpcAgent> make_mpc(agents::Settings s = settings()) {
+  auto agent = agents::make_agent({"mpc", 2, kSpace, std::move(s), 7});
+  return std::unique_ptr<agents::MpcAgent>(static_cast<agents::MpcAgent*>(agent.release()));
+}
+
+}  // namespace
+
+TEST_CASE("mpc identifies a plant from its random first steps and keeps it in its band", "[agents][mpc]") {
+  auto agent = make_mpc();
+  auto policy = agent->make_policy(11);
+  identify(*agent, *policy, 100);
+  CHECK(agent->stats().gradient_steps == 100);  // one model update per transition
+  REQUIRE(agent->stats().model_rmse.size() == 3);  // the charge, the price, the reward's learned part
+  // The charge and the learned part of the reward (-price * u) are in the model's class.
+  const auto predicted = agent->model().predict(std::vector<float>{1.5f, 3.0f}, agents::Action{-1, {0.25f}});
+  CHECK(predicted.next_obs[0] == Approx(0.8 * 1.5 + 0.25).margin(1e-3));
+  CHECK(predicted.reward == Approx(-3.0 * 0.25).margin(1e-3));
+  // Closed loop at a flat price: in band at every step, and buying little more than the decay.
+  Storage plant;
+  plant.charge = 1.5;
+  agents::ActorSlot stream;
+  double bought = 0;
+  for (int t = 0; t < 40; ++t) {
+    const agents::Action a = policy->act({.obs = plant.obs(), .explore = false}, stream);
+    bought += a.continuous[0];
+    plant.step(a.continuous[0], 1.0);
+    INFO("step " << t << ", charge " << plant.charge);
+    CHECK(plant.charge > 0.97);
+    CHECK(plant.charge < 3.03);
+  }
+  CHECK(bought / 40 < 0.25);  // holding 1 costs 0.2 a step; staying at 3 would cost 0.6
+}
+
+TEST_CASE("mpc charges ahead of a price rise its forecast shows", "[agents][mpc]") {
+  auto agent = make_mpc();
+  auto policy = agent->make_policy(11);
+  identify(*agent, *policy, 100);
+  const std::vector<double> now = {1.2, 1.0};
+  const std::vector<double> flat(7, 1.0), rising(7, 4.0);
+  agents::ActorSlot a, b;
+  const float u_flat = policy->act({.obs = now, .ahead = flat, .explore = false}, a).continuous[0];
+  const float u_rising = policy->act({.obs = now, .ahead = rising, .explore = false}, b).continuous[0];
+  INFO("flat " << u_flat << ", rising " << u_rising);
+  CHECK(u_flat < 0.15);  // 0.04 tops the charge up to the band
+  CHECK(u_rising > 0.9);  // all it may: a unit bought now at 1 beats one at 4 later, even decayed
+  CHECK(policy->forecast_shape().exogenous == std::vector<int>{1});
+  CHECK(policy->forecast_shape().rows == 8);
+}
+
+TEST_CASE("an mpc agent comes back from its checkpoint planning the same actions", "[agents][mpc]") {
+  auto agent = make_mpc();
+  auto policy = agent->make_policy(11);
+  identify(*agent, *policy, 120);
+  std::ostringstream saved, saved_rng;
+  nn::StateWriter out(saved), rng_out(saved_rng);
+  agent->save_state(out);
+  policy->save_rng(rng_out);
+
+  auto restored = make_mpc();
+  std::istringstream in(saved.str()), rng_in(saved_rng.str());
+  nn::StateReader reader(in), rng_reader(rng_in);
+  restored->load_state(reader);
+  auto restored_policy = restored->make_policy(99);  // another seed: the saved generators replace it
+  restored_policy->load_rng(rng_reader);
+  CHECK(restored->stats().env_steps == 120);
+  CHECK(restored->stats().model_rmse == agent->stats().model_rmse);
+  agents::ActorSlot a, b;
+  for (double charge : {1.1, 2.0, 2.9}) {
+    const std::vector<double> obs = {charge, 3.0};
+    CHECK(policy->act({.obs = obs, .explore = true, .env_steps = 500}, a).continuous ==
+          restored_policy->act({.obs = obs, .explore = true, .env_steps = 500}, b).continuous);
+  }
+  // A checkpoint of another shape is refused.
+  auto other = agents::make_agent({"mpc", 3, kSpace, {}, 7});
+  std::istringstream again(saved.str());
+  nn::StateReader other_reader(again);
+  CHECK_THROWS_AS(other->load_state(other_reader), std::runtime_error);
+}
+
+TEST_CASE("mpc refuses configs it cannot honour, naming the field", "[agents][mpc][config]") {
+  const auto refused = [](agents::Settings s, int obs_dim = 2) {
+    try {
+      agents::make_agent({"mpc", obs_dim, kSpace, std::move(s), 1});
+    } catch (const agents::ConfigError& e) {
+      return e.field() + ": " + e.what();
+    }
+    return std::string("accepted");
+  };
+  CHECK_THAT(refused({{"comfort_bands", std::vector<double>{0, 1, 3}}}), Contains("comfort_bands") && Contains("groups of 4"));
+  CHECK_THAT(refused({{"comfort_bands", std::vector<double>{0, 3, 1, 5}}}), Contains("is above high"));
+  CHECK_THAT(refused({{"exogenous", std::vector<double>{5}}}), Contains("exogenous") && Contains("indices 0 to 1"));
+  CHECK_THAT(refused({{"tariffs", std::vector<double>{0.5}}}), Contains("tariffs") && Contains("whole numbers"));
+  CHECK_THAT(refused({{"elites", 200.0}}), Contains("elites") && Contains("more than samples"));
+  CHECK_THAT(refused({{"block", 30.0}}), Contains("block") && Contains("longer than horizon"));
+  CHECK_THAT(refused({{"obs_scaling", std::string("running")}}), Contains("obs_scaling none"));
+  CHECK_THAT(refused({{"hidden", std::string("64,64")}}), Contains("hidden"));
+  CHECK(refused({}) == "accepted");
+  // Every kind of action space.
+  CHECK_NOTHROW(agents::make_agent({"mpc", 2, agents::ActionSpace::discrete(3), {}, 1}));
+  CHECK_NOTHROW(agents::make_agent({"mpc", 2, agents::ActionSpace{3, {0.0f}, {1.0f}}, {}, 1}));
+  // No replay: offline passes are refused, and no setting is live.
+  auto agent = make_mpc();
+  CHECK(agent->offline_refusal().has_value());
+  CHECK_THROWS_AS(agent->owe_gradient_steps(10), agents::ConfigError);
+  CHECK_THROWS_AS(agent->reconfigure({{"horizon", 4.0}}, 0), agents::ConfigError);
+}

@@ -1,0 +1,132 @@
+// An mpc session over the wire: it is created with its exogenous observations and comfort
+// band, plans from its steps' forecasts, reports its model's one-step error, comes back
+// from its checkpoint, and refuses what does not apply to it (a malformed forecast, a
+// forecast to another algorithm, offline passes, export) with a clear error.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+
+#include "raw_client.h"
+#include "reply_fields.h"
+#include "test_server.h"
+#include "proto/value_json.h"
+
+using namespace tcrl;
+using Catch::Matchers::Contains;
+using proto::Array;
+using proto::Map;
+using proto::Value;
+using testing::array;
+using testing::at;
+using testing::error_code;
+using testing::RawClient;
+using testing::text;
+
+namespace {
+
+// obs = [charge, price], as in tests/agents/test_mpc_agent.cpp.
+Map create_body() {
+  return {{"op", "create"}, {"algo", "mpc"}, {"obs_dim", 2}, {"action", Map{{"low", Array{0.0}}, {"high", Array{1.0}}}},
+          {"seed", 3},
+          {"config", Map{{"learning_starts", 60.0}, {"exogenous", Array{1.0}},
+                         {"comfort_bands", Array{0.0, 1.0, 3.0, 5.0}}, {"horizon", 6.0}, {"samples", 256.0},
+                         {"iterations", 8.0}, {"elites", 16.0}, {"explore_probability", 0.0}}}};
+}
+
+std::string message(const Value& reply) { return text(at(reply, "error"), "message"); }
+
+double first_action(const Value& reply) {
+  INFO(proto::to_json(reply).dump());
+  return array(reply, "action").at(0).number();
+}
+
+}  // namespace
+
+TEST_CASE("an mpc session plans from its steps' forecasts and refuses a malformed one", "[mpc][ops]") {
+  const std::string dir = (std::filesystem::temp_directory_path() / "tcrl_test_mpc_session").string();
+  std::filesystem::remove_all(dir);
+  auto options = testing::test_options(/*sync_learner=*/true);
+  options.state_dir = dir;
+  std::string session;
+  double charge = 2.0, price = 1.0;
+  {
+    testing::TestServer server(options);
+    RawClient client(server.endpoint());
+    const Value created = client.call(create_body());
+    INFO(proto::to_json(created).dump());
+    session = text(created, "session");
+    auto step = [&](Map extra) {
+      Map body = {{"op", "step"}, {"session", session}, {"actor", "plant"}, {"obs", Array{charge, price}}};
+      for (auto& field : extra) body.push_back(std::move(field));
+      return client.call(std::move(body));
+    };
+    Value reply = step({{"reset", true}});
+    for (int t = 0; t < 80; ++t) {
+      const double u = first_action(reply);
+      const double reward = -price * u - 5.0 * std::max({0.0, 1.0 - (0.8 * charge + u), 0.8 * charge + u - 3.0});
+      charge = 0.8 * charge + u;
+      price = t % 3 == 0 ? 3.0 : 1.0;
+      reply = step({{"reward", reward}});
+      REQUIRE(at(reply, "ok") == Value(true));
+    }
+    const Value stats = at(client.call({{"op", "stats"}, {"session", session}}), "stats");
+    CHECK(testing::integer(stats, "gradient_steps") == 80);  // a model update per transition
+    CHECK(array(stats, "model_rmse").size() == 3);
+    // Its decisions are timed: every step acted (the reset's and 80 more).
+    CHECK(testing::integer(at(stats, "act_ms"), "acts") == 81);
+    CHECK(at(at(stats, "act_ms"), "p99").number() >= at(at(stats, "act_ms"), "median").number());
+
+    // The forecast decides: cheap now and dear later, it buys all it may; flat, little. (Each
+    // starts an episode at charge 1.2, so no made-up transition reaches the model.)
+    charge = 1.2;
+    price = 1.0;
+    const double rising = first_action(step({{"reset", true}, {"explore", false},
+                                             {"forecast", Array(5, Value(Array{4.0}))}}));
+    const double flat = first_action(step({{"reset", true}, {"explore", false},
+                                           {"forecast", Array(5, Value(Array{1.0}))}}));
+    CHECK(flat < 0.3);
+    CHECK(rising > flat + 0.5);
+
+    // Malformed forecasts: the wrong row width, more rows than the horizon or fewer than the
+    // plan needs, NaN, not rows. None of them is learned from: the count of updates stays.
+    const Value wide = step({{"reward", 0.0}, {"forecast", Array(5, Value(Array{1.0, 2.0}))}});
+    CHECK(error_code(wide) == "bad_field");
+    CHECK_THAT(message(wide), Contains("forecast[0]"));
+    const Value long_one = step({{"reward", 0.0}, {"forecast", Array(7, Value(Array{1.0}))}});
+    CHECK_THAT(message(long_one), Contains("needs 5 (6 are taken)"));
+    const Value short_one = step({{"reward", 0.0}, {"forecast", Array(4, Value(Array{1.0}))}});
+    CHECK_THAT(message(short_one), Contains("has 4 rows") && Contains("repeat its last row"));
+    const Value nan = step({{"reward", 0.0}, {"forecast", Array(5, Value(Array{std::nan("")}))}});
+    CHECK(error_code(nan) == "bad_field");
+    const Value flat_list = step({{"reward", 0.0}, {"forecast", 4.0}});
+    CHECK_THAT(message(flat_list), Contains("array of rows"));
+
+    // What does not apply to a planner.
+    const Value offline = client.call({{"op", "train_offline"}, {"session", session}, {"gradient_steps", 10}});
+    CHECK(error_code(offline) == "bad_field");
+    CHECK_THAT(message(offline), Contains("no replay"));
+    const Value exported = client.call({{"op", "export"}, {"session", session}});
+    CHECK(error_code(exported) == "bad_field");
+    CHECK_THAT(message(exported), Contains("cannot be exported"));
+
+    // A forecast to a session that reads none.
+    const std::string dqn = text(client.call({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 2},
+                                              {"action", Map{{"n", 2}}}}),
+                                 "session");
+    const Value to_dqn = client.call({{"op", "step"}, {"session", dqn}, {"obs", Array{0.0, 0.0}}, {"reset", true},
+                                      {"forecast", Array{Array{1.0}}}});
+    CHECK(error_code(to_dqn) == "bad_field");
+    CHECK_THAT(message(to_dqn), Contains("reads no forecast"));
+    REQUIRE(at(client.call({{"op", "save"}, {"session", session}}), "ok") == Value(true));
+  }
+  // Restored from its checkpoint, the session plans as before.
+  testing::TestServer restarted(options);
+  RawClient client(restarted.endpoint());
+  const Value stats = at(client.call({{"op", "stats"}, {"session", session}}), "stats");
+  CHECK(testing::integer(stats, "gradient_steps") == 80);
+  const Value rising = client.call({{"op", "step"}, {"session", session}, {"actor", "plant"}, {"obs", Array{1.2, 1.0}},
+                                    {"reset", true}, {"explore", false}, {"forecast", Array(5, Value(Array{4.0}))}});
+  CHECK(first_action(rising) > 0.6);
+  restarted.stop();
+  std::filesystem::remove_all(dir);
+}
