@@ -14,8 +14,9 @@
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "Trains TC-DQN, DQN, TC-DDPG, DDPG or a hybrid of both on a bundled env (cart-pole,\n"
-      "pendulum, the cooling and heating plants) in one process.\n"
+      "Trains TC-DQN, DQN, TC-DDPG, DDPG, a hybrid of both, or mpc (a learned plant model and\n"
+      "a planner) on a bundled env (cart-pole, pendulum, the cooling and heating plants) in\n"
+      "one process.\n"
       "Progress goes to stderr; with --json, one JSON line per episode and a final\n"
       "{\"summary\": {...}} line go to stdout.",
       "tcrl-train"};

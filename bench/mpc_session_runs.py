@@ -1,0 +1,76 @@
+#!/usr/bin/python3
+"""Runs the mpc session algorithm from nothing on the cooling plant through tcrl-train (the
+same learning core a server session runs), one run per seed and budget, and writes one JSON
+line per run: the held-out evaluation days' mean return and comfort violation, the training
+days' (the first week's and all of them), and the planner's time per decision (the training
+acts after the random warm-up). The
+lines are what bench/planner_table.py reads.
+
+    /usr/bin/python3 bench/mpc_session_runs.py --days 14 --seeds 101-110 > runs.jsonl
+    options: --jobs 2 (parallel runs), --set key=value (repeatable, passed to tcrl-train),
+             --preset building-15min, --eval-days 5, --bin build/bin
+"""
+import argparse
+import concurrent.futures
+import json
+import os
+import statistics
+import subprocess
+import sys
+
+STEPS_PER_DAY = 96
+
+
+def seeds_of(text):
+    out = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        out.extend(range(int(lo), int(hi or lo) + 1))
+    return out
+
+
+def run(args, seed):
+    command = [os.path.join(args.bin, "tcrl-train"), "--env", "cooling", "--algo", "mpc", "--preset", args.preset,
+               "--steps", str(args.days * STEPS_PER_DAY), "--seed", str(seed), "--eval-episodes", str(args.eval_days),
+               "--keep-best", "0", "--json", "--quiet"]
+    for setting in args.set:
+        command += ["--set", setting]
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        sys.exit(f"mpc_session_runs: seed {seed}: {' '.join(command)} failed: {done.stderr[-2000:]}")
+    lines = [json.loads(line) for line in done.stdout.splitlines() if line.strip()]
+    summary = lines[-1]["summary"]
+    days = [line for line in lines if "episode" in line]
+    week = days[:7]
+    return {"seed": seed, "days": args.days, "eval_days": args.eval_days, "model": "mpc session",
+            "return": summary["eval_mean_return"], "violation_kh": summary["eval_totals"]["violation_kh"],
+            "training_days": {"return": statistics.mean(d["return"] for d in days),
+                              "violation_kh": statistics.mean(d["totals"]["violation_kh"] for d in days),
+                              "first_week_return": statistics.mean(d["return"] for d in week),
+                              "first_week_violation_kh": statistics.mean(d["totals"]["violation_kh"] for d in week),
+                              "worst_day_violation_kh": max(d["totals"]["violation_kh"] for d in days)},
+            "plan_ms_median": summary["act_ms"]["median"], "plan_ms_p99": summary["act_ms"]["p99"],
+            "settings": args.set, "preset": args.preset, "wall_s": summary["wall_s"]}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--days", type=int, required=True, help="simulated days of plant data (training budget)")
+    parser.add_argument("--seeds", default="101-110", help="seeds, as 101-110 or 1,2,5 (default: the held-out 101-110)")
+    parser.add_argument("--eval-days", type=int, default=5, help="greedy evaluation days after training (default 5)")
+    parser.add_argument("--preset", default="building-15min", help="tcrl-train --preset (default building-15min)")
+    parser.add_argument("--set", action="append", default=[], help="an agent setting key=value for tcrl-train")
+    parser.add_argument("--jobs", type=int, default=2, help="runs at once (default 2)")
+    parser.add_argument("--bin", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "build", "bin"),
+                        help="where tcrl-train is (default build/bin)")
+    args = parser.parse_args()
+    if args.days < 1 or args.eval_days < 1:
+        sys.exit("mpc_session_runs: --days and --eval-days must be at least 1")
+    with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        for line in pool.map(lambda s: run(args, s), seeds_of(args.seeds)):
+            print(json.dumps(line), flush=True)
+            print(f"seed {line['seed']}: {line['return']:.2f} per day", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
