@@ -64,15 +64,13 @@ MpcAgent::MpcAgent(std::string algo, const MpcConfig& config, int obs_dim, const
       model_(PlanningPolicy(config_, obs_dim, action, seed).model()) {}  // the policy checks the indices
 
 double MpcAgent::memory_bytes(const MpcConfig& config, int obs_dim, const ActionSpace& action) {
-  const double features =
-      static_cast<double>(PlantFeatures(obs_dim, action).size()) * (1.0 + static_cast<double>(config.tariffs.size()));
+  const double features = PlantFeatures::count(obs_dim, action, config.tariffs.size());
   const double model = (features * features + features * (obs_dim + 1)) * sizeof(double);
   return model + 2.0 * PlanningPolicy::memory_bytes(config, obs_dim, action);
 }
 
 double MpcAgent::step_flops(const MpcConfig& config, int obs_dim, const ActionSpace& action) {
-  const double features =
-      static_cast<double>(PlantFeatures(obs_dim, action).size()) * (1.0 + static_cast<double>(config.tariffs.size()));
+  const double features = PlantFeatures::count(obs_dim, action, config.tariffs.size());
   return 4.0 * features * features + 2.0 * features * (obs_dim + 1);
 }
 

@@ -1,5 +1,6 @@
 // The mpc algorithm's config table (agents/config.h, MpcConfig) and the fields of it that
 // must agree.
+#include <algorithm>
 #include <cmath>
 
 #include "agents/config_fields.h"
@@ -80,6 +81,12 @@ ConsistencyError consistency_error(const MpcConfig& c) {
   }
   for (const auto& [name, values] : {std::pair{"tariffs", &c.tariffs}, std::pair{"exogenous", &c.exogenous}}) {
     if (auto why = index_error(name, *values)) return error(name, *why);
+    for (std::size_t i = 0; i < values->size(); ++i) {
+      if (std::find(values->begin(), values->begin() + static_cast<std::ptrdiff_t>(i), (*values)[i]) !=
+          values->begin() + static_cast<std::ptrdiff_t>(i)) {
+        return error(name, std::string(name) + " holds index " + number_text((*values)[i]) + " twice");
+      }
+    }
   }
   if (c.comfort_bands.size() % 4 != 0) {
     return error("comfort_bands", "comfort_bands holds " + std::to_string(c.comfort_bands.size()) +

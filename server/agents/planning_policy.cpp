@@ -54,8 +54,25 @@ std::vector<ComfortBand> comfort_bands_of(const MpcConfig& config) {
   return bands;
 }
 
+namespace {
+
+// The config, once its model is known to fit: ConfigError (obs_dim) for one too wide.
+const MpcConfig& fitting(const MpcConfig& config, int obs_dim, const ActionSpace& space) {
+  if (const double features = PlantFeatures::count(obs_dim, space, config.tariffs.size());
+      features > PlantFeatures::kMaxFeatures) {
+    throw ConfigError("obs_dim", "mpc's linear model of " + std::to_string(obs_dim) + " observation values, this action "
+                                 "space and " + std::to_string(config.tariffs.size()) + " tariffs would have " +
+                                 std::to_string(static_cast<long long>(features)) + " features; at most " +
+                                 std::to_string(static_cast<int>(PlantFeatures::kMaxFeatures)) +
+                                 " fit (fewer observations, action values or tariffs)");
+  }
+  return config;
+}
+
+}  // namespace
+
 PlanningPolicy::PlanningPolicy(const MpcConfig& config, int obs_dim, const ActionSpace& space, std::uint64_t seed)
-    : config_(config),
+    : config_(fitting(config, obs_dim, space)),
       space_(space),
       exogenous_(indices_of(config.exogenous, obs_dim, "exogenous")),
       bands_(comfort_bands_of(config)),
@@ -68,8 +85,7 @@ PlanningPolicy::PlanningPolicy(const MpcConfig& config, int obs_dim, const Actio
 }
 
 double PlanningPolicy::memory_bytes(const MpcConfig& config, int obs_dim, const ActionSpace& space) {
-  const double features =
-      static_cast<double>(PlantFeatures(obs_dim, space).size()) * (1.0 + static_cast<double>(config.tariffs.size()));
+  const double features = PlantFeatures::count(obs_dim, space, config.tariffs.size());
   const double model = features * (obs_dim + 1) * sizeof(double) + features * config.samples * sizeof(double);
   const double action = sizeof(Action) + space.continuous_dim() * sizeof(float);
   const double planner = static_cast<double>(config.samples) * config.horizon * action +

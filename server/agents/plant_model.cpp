@@ -34,7 +34,17 @@ PlantFeatures::PlantFeatures(int obs_dim, const ActionSpace& space, std::vector<
                                   std::to_string(obs_dim) + " observation components");
     }
   }
+  if (const double features = count(obs_dim, space, tariffs_.size()); features > kMaxFeatures) {
+    throw std::invalid_argument("a plant model of " + std::to_string(obs_dim) + " observation values and this action "
+                                "space would have " + std::to_string(static_cast<long long>(features)) +
+                                " features, more than " + std::to_string(static_cast<int>(kMaxFeatures)));
+  }
   base_ = 1 + obs_dim_ + continuous_ + n_ + obs_dim_ * continuous_ + obs_dim_ * n_ + continuous_ * n_;
+}
+
+double PlantFeatures::count(int obs_dim, const ActionSpace& space, std::size_t tariffs) {
+  const double d = obs_dim, u = space.continuous_dim(), e = space.n;
+  return (1 + d + u + e + d * u + d * e + u * e) * (1.0 + static_cast<double>(tariffs));
 }
 
 void PlantFeatures::fill(std::span<const float> obs, const Action& action, Eigen::Ref<Eigen::VectorXd> out) const {

@@ -42,6 +42,11 @@ class PlantFeatures {
  public:
   // Throws std::invalid_argument on a tariff component out of range.
   PlantFeatures(int obs_dim, const ActionSpace& space, std::vector<int> tariffs = {});
+  // How many features such a model has, computed without building it (in double: a wide
+  // observation times a wide action overflows an int). The constructor refuses more than
+  // kMaxFeatures.
+  static double count(int obs_dim, const ActionSpace& space, std::size_t tariffs);
+  static constexpr double kMaxFeatures = 8192;  // a covariance of 512 MiB
   int size() const { return base_ * (1 + static_cast<int>(tariffs_.size())); }
   // Writes the features of (obs, action) into out (size() values).
   void fill(std::span<const float> obs, const Action& action, Eigen::Ref<Eigen::VectorXd> out) const;

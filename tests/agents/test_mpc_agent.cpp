@@ -151,6 +151,8 @@ TEST_CASE("mpc refuses configs it cannot honour, naming the field", "[agents][mp
   CHECK_THAT(refused({{"block", 30.0}}), Contains("block") && Contains("longer than horizon"));
   CHECK_THAT(refused({{"obs_scaling", std::string("running")}}), Contains("obs_scaling none"));
   CHECK_THAT(refused({{"hidden", std::string("64,64")}}), Contains("hidden"));
+  CHECK_THAT(refused({{"exogenous", std::vector<double>{1, 1}}}), Contains("holds index 1 twice"));
+  CHECK_THAT(refused({}, 60000), Contains("obs_dim") && Contains("features"));  // refused before any allocation
   CHECK(refused({}) == "accepted");
   // Every kind of action space.
   CHECK_NOTHROW(agents::make_agent({"mpc", 2, agents::ActionSpace::discrete(3), {}, 1}));
