@@ -157,6 +157,20 @@ def test_step_streams_an_episode_and_reports_its_return(client):
     assert (stats["env_steps"], stats["episodes"], stats["returns"], stats["actors"]) == (2, 1, [3.5], 1)
 
 
+def test_a_planning_session_steps_with_a_forecast_of_its_exogenous_observations(client):
+    session = client.create_session(algo="mpc", obs_dim=2, action={"low": [0.0], "high": [1.0]}, seed=2,
+                                    config={"exogenous": [1], "horizon": 4, "samples": 16, "elites": 4,
+                                            "learning_starts": 2})
+    session.step([2.0, 1.0], reset=True, forecast=[[1.0], [3.0], [3.0]])
+    for price in (1.0, 3.0, 1.0):
+        reply = session.step([1.5, price], reward=-price * 0.5, forecast=np.full((4, 1), price))
+        assert 0.0 <= reply.action[0] <= 1.0
+    with pytest.raises(tcrl.BadField, match="needs 3"):
+        session.step([1.5, 1.0], reward=0.0, forecast=[[1.0]])
+    stats = session.stats()
+    assert stats["gradient_steps"] == 3 and len(stats["model_rmse"]) == 3 and stats["act_ms"]["acts"] == 4
+
+
 def test_steps_are_numbered_so_the_server_answers_a_repeat_without_learning_it(client):
     session = dqn(client)
     session.step(np.zeros(4), actor="a")
