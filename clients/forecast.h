@@ -1,7 +1,7 @@
 // A planning session's forecast from an env's: an env forecasts its exogenous signals to the
 // episode's end (envs/environment.h), a plan reads exactly its horizon's rows. Near the end,
 // the last row is repeated; an env's empty forecast (the episode's last step) stays empty,
-// and the model predicts those signals itself.
+// and the plan holds the present values.
 #pragma once
 
 #include <cstddef>

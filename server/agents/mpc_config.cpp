@@ -53,7 +53,7 @@ std::vector<ConfigField> config_fields(MpcConfig& c) {
           .fixed_by(kFixedModel),
       numbers_field("exogenous", c.exogenous,
                     "observation indices the plant's actions do not drive (weather, loads, prices, the hour): a step's "
-                    "forecast gives them ahead; without one the model predicts them like the rest")
+                    "forecast gives them ahead; without one the plan holds them at their present values")
           .fixed_by(kFixedModel),
       numbers_field("comfort_bands", c.comfort_bands,
                     "the reward's known part, groups of 4: observation index, low, high, price; a step whose next "

@@ -157,14 +157,17 @@ Action PlanningPolicy::decide(std::span<const float> obs, std::span<const double
   PlanRequest request;
   request.obs = obs;
   request.horizon = config_.horizon;
-  // The forecast's rows over the model's prediction of those components; without a
-  // forecast, the model predicts them like the rest.
+  request.exogenous = exogenous_;
+  // The forecast's rows; without one, the present values held.
   std::vector<std::vector<float>> forecast;
-  if (!ahead.empty()) {
-    request.exogenous = exogenous_;
+  if (width > 0) {
+    std::vector<float> held;
+    for (int c : exogenous_) held.push_back(obs[static_cast<std::size_t>(c)]);
     for (int k = 0; k + 1 < config_.horizon; ++k) {
-      forecast.emplace_back(ahead.begin() + static_cast<std::ptrdiff_t>(k * width),
-                            ahead.begin() + static_cast<std::ptrdiff_t>((k + 1) * width));
+      if ((static_cast<std::size_t>(k) + 1) * width <= ahead.size()) {
+        for (std::size_t c = 0; c < width; ++c) held[c] = static_cast<float>(ahead[k * width + c]);
+      }
+      forecast.push_back(held);
     }
   }
   request.forecast = forecast;

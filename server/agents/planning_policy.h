@@ -3,8 +3,8 @@
 // planner (agents/planner.h), adds the reward's known comfort part, and applies the best
 // sequence's first action. A stream's state is its last plan, which, shifted by a step,
 // warm-starts the next one. The exogenous observation components come from the act's
-// forecast (ActContext::ahead: horizon - 1 rows or more); without one, the model predicts
-// them like the rest.
+// forecast (ActContext::ahead: horizon - 1 rows or more), and are held at their present
+// values when it has none.
 //
 // Exploring, it acts uniformly at random for the first learning_starts env steps (the
 // model's identification) and with probability explore_probability after them.

@@ -78,8 +78,7 @@ TEST_CASE("mpc identifies a plant from its random first steps and keeps it in it
   agents::ActorSlot stream;
   double bought = 0;
   for (int t = 0; t < 40; ++t) {
-    const std::vector<double> flat(7, 1.0);  // the forecast: the price stays at 1
-    const agents::Action a = policy->act({.obs = plant.obs(), .ahead = flat, .explore = false}, stream);
+    const agents::Action a = policy->act({.obs = plant.obs(), .explore = false}, stream);
     bought += a.continuous[0];
     plant.step(a.continuous[0], 1.0);
     INFO("step " << t << ", charge " << plant.charge);
