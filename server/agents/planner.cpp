@@ -141,11 +141,15 @@ Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
       }
     }
     roll_out(model, r, horizon);
+    // A rollout a model drove to inf or NaN ranks last, and the sort stays well defined.
+    for (Eigen::Index i = 0; i < returns_.size(); ++i) {
+      if (!std::isfinite(returns_(i))) returns_(i) = -std::numeric_limits<double>::infinity();
+    }
     std::iota(order.begin(), order.end(), 0);
     const int elites = settings_.elites;
     std::partial_sort(order.begin(), order.begin() + elites, order.end(),
                       [&](int a, int b) { return returns_(a) > returns_(b); });
-    if (returns_(order[0]) > best.value) {
+    if (returns_(order[0]) > best.value || best.actions.empty()) {  // some plan, even when none is finite
       best.value = returns_(order[0]);
       best.actions = sequences_[order[0]];
     }

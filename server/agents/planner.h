@@ -51,8 +51,8 @@ struct PlanRequest {
 };
 
 struct Plan {
-  std::vector<Action> actions;  // horizon actions, the first to apply now
-  double value = 0;             // the model's summed reward over them
+  std::vector<Action> actions;  // horizon actions, the first to apply now (always some)
+  double value = 0;             // the model's summed reward over them; -inf when no rollout stayed finite
 };
 
 class CemPlanner {

@@ -3,6 +3,8 @@
 // returns less (by the model) than a candidate, and refuses requests of the wrong shape.
 #include <catch2/catch.hpp>
 
+#include <limits>
+
 #include "agents/planner.h"
 
 using namespace tcrl;
@@ -130,4 +132,29 @@ TEST_CASE("the planner refuses settings and requests of the wrong shape", "[agen
   r = request();
   r.exogenous = outside;
   CHECK_THROWS_WITH(planner.plan(model, r), Catch::Contains("out of range"));
+}
+
+// A model that overflows: every rollout's return is NaN or inf.
+class DivergingModel final : public agents::PlanningModel {
+ public:
+  int obs_dim() const override { return 2; }
+  void predict_batch(const Eigen::MatrixXd& obs, const std::vector<agents::Action>& actions, Eigen::MatrixXd& next,
+                     Eigen::VectorXd& reward) const override {
+    next = obs * 1e200;
+    reward = Eigen::VectorXd::Constant(obs.rows(), std::numeric_limits<double>::quiet_NaN());
+    (void)actions;
+  }
+};
+
+TEST_CASE("a model whose rollouts overflow still gets a plan of the horizon's length", "[agents][planner]") {
+  agents::CemPlanner planner(kSpace, settings(), 3);
+  const DivergingModel model;
+  const std::vector<float> obs = {1.0f, 1.0f};
+  agents::PlanRequest request;
+  request.obs = obs;
+  request.horizon = 8;
+  const agents::Plan plan = planner.plan(model, request);
+  REQUIRE(plan.actions.size() == 8);
+  CHECK(plan.value == -std::numeric_limits<double>::infinity());
+  CHECK(plan.actions.front().continuous.size() == 1);
 }
