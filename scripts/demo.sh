@@ -6,6 +6,7 @@
 # curve is saved to build/demo/python-cartpole.png, and TC-hybrid on the cooling plant
 # (a chiller set-point and two valves, raw °C/kW/€ signals) beside the plant's simple
 # baseline, its tuned rule (bench/results/cooling_rules.json) and its oracle on the same days,
+# mpc on the same plant (a plant model it learns, and a plan with the plant's forecast),
 # and the same plant as an FMU (build/fmu/cooling_plant.fmu) learning through tcrl-fmu and
 # its map, its greedy policy exported to build/demo/cooling-fmu.onnx.
 # Progress goes to stderr; a summary of every run is printed at the end.
@@ -40,6 +41,10 @@ rule=$(/usr/bin/python3 -c 'import json,sys; print(",".join(str(v) for v in json
 "$B/tcrl-bench-plant-reference" --controller rule --rule "$rule" --seeds 1 > "$out/cooling-rule.jsonl"
 "$B/tcrl-bench-plant-reference" --controller oracle --seeds 1 > "$out/cooling-oracle.jsonl"
 
+echo "== mpc on the cooling plant through the server: a plant model learned from its own steps, a day-ahead plan with the plant's forecast, 14 days from nothing"
+"$B/tcrl-cooling" --endpoint "$endpoint" --algo mpc --preset building-15min --seed 1 --steps 1344 --eval-episodes 5 \
+  --json > "$out/cooling-mpc.jsonl"
+
 echo "== TC-hybrid on the cooling plant as an FMI 2.0 FMU, through tcrl-fmu and its map file: the same 20 000 steps"
 "$B/tcrl-fmu" --fmu build/fmu/cooling_plant.fmu --map envs/fmu/cooling_plant.toml --endpoint "$endpoint" \
   --seed 1 --steps 20000 --eval-episodes 5 --json > "$out/cooling-fmu.jsonl"
@@ -55,7 +60,7 @@ python_session=$(awk '/^session /{sub(":", "", $2); print $2}' "$out/python-cart
   --endpoint "$endpoint" > /dev/null
 
 /usr/bin/python3 - "$out"/cartpole.jsonl "$out"/pendulum-a.jsonl "$out"/pendulum-b.jsonl "$out"/cooling.jsonl \
-    "$out"/cooling-fmu.jsonl "$out"/cooling-baseline.jsonl "$out"/cooling-rule.jsonl "$out"/cooling-oracle.jsonl <<'PY'
+    "$out"/cooling-mpc.jsonl "$out"/cooling-fmu.jsonl "$out"/cooling-baseline.jsonl "$out"/cooling-rule.jsonl "$out"/cooling-oracle.jsonl <<'PY'
 import json, sys
 print("\n== summary")
 for path in sys.argv[1:]:
