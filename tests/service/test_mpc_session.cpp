@@ -109,6 +109,21 @@ TEST_CASE("an mpc session plans from its steps' forecasts and refuses a malforme
     CHECK(error_code(exported) == "bad_field");
     CHECK_THAT(message(exported), Contains("cannot be exported"));
 
+    // An evaluation round plans with a frozen copy, learns nothing, and keeps its policy.
+    const std::int64_t updates = testing::integer(at(client.call({{"op", "stats"}, {"session", session}}), "stats"),
+                                                  "gradient_steps");
+    auto eval_step = [&](Map body) {
+      body.insert(body.end(), {{"op", "step"}, {"session", session}, {"actor", "eval"}, {"obs", Array{1.5, 1.0}}});
+      return client.call(std::move(body));
+    };
+    CHECK(first_action(eval_step({{"reset", true}, {"evaluation", 1}, {"forecast", Array(5, Value(Array{1.0}))}})) <= 1.0);
+    CHECK(first_action(eval_step({{"reward", -0.2}, {"forecast", Array(5, Value(Array{1.0}))}})) >= 0.0);
+    const Value ended = eval_step({{"reward", -0.2}, {"terminated", true}});
+    CHECK(at(at(ended, "evaluation"), "kept") == Value(true));
+    const Value after = at(client.call({{"op", "stats"}, {"session", session}}), "stats");
+    CHECK(testing::integer(at(after, "evaluation"), "rounds") == 1);
+    CHECK(testing::integer(after, "gradient_steps") == updates);  // evaluation steps are not learned
+
     // A forecast to a session that reads none.
     const std::string dqn = text(client.call({{"op", "create"}, {"algo", "dqn"}, {"obs_dim", 2},
                                               {"action", Map{{"n", 2}}}}),
