@@ -145,3 +145,20 @@ TEST_CASE("an mpc session plans from its steps' forecasts and refuses a malforme
   restarted.stop();
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("an mpc session's actions keep its guard rails", "[mpc][guards]") {
+  testing::TestServer server(/*sync_learner=*/true);
+  RawClient client(server.endpoint());
+  Map body = create_body();
+  body.emplace_back("guards", Map{{"action_high", Array{0.5}}});
+  const std::string session = text(client.call(std::move(body)), "session");
+  int guarded = 0;
+  for (int t = 0; t < 30; ++t) {
+    Map step = {{"op", "step"}, {"session", session}, {"actor", "plant"}, {"obs", Array{1.5, 1.0}}};
+    if (t == 0) step.emplace_back("reset", true); else step.emplace_back("reward", -0.5);
+    const Value reply = client.call(std::move(step));
+    CHECK(first_action(reply) <= 0.5);
+    if (const Value* flag = reply.find("guarded"); flag && *flag == Value(true)) ++guarded;
+  }
+  CHECK(guarded > 0);  // its random identification steps ask for more than 0.5 about half the time
+}
