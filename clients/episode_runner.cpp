@@ -54,9 +54,10 @@ class EvaluationTrace {
   bool header_written_ = false;
 };
 
-// Tells the controller what env forecasts, when it forecasts anything.
+// Tells the controller what env forecasts, when it forecasts anything and the controller
+// acts with it (a forecast is a day's rollout of the env's inputs: not for every step).
 void tell_forecast(Controller& controller, const envs::Environment& env) {
-  if (!env.spec().exogenous.empty()) controller.see_forecast(env.forecast());
+  if (!env.spec().exogenous.empty() && controller.wants_forecast()) controller.see_forecast(env.forecast());
 }
 
 // Greedy episodes of the run's env: the first starts from reset(first_seed), the others follow

@@ -49,8 +49,10 @@ class Controller {
   virtual void set_validation(std::optional<int> /*round*/) {}
   // What the env forecasts of its exogenous signals from the next step on (row-major, rows
   // of EnvSpec::exogenous), told before each begin_episode, step and greedy of an env that
-  // has a forecast: a planning controller acts with it, the others ignore it.
+  // has a forecast, when wants_forecast(): a planning controller acts with it.
   virtual void see_forecast(std::vector<double> /*rows*/) {}
+  // Whether it acts with a forecast: the runner computes the env's only for one that does.
+  virtual bool wants_forecast() const { return false; }
 };
 
 // Called after each training episode with its JSON line and the current steps/s.

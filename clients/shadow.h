@@ -28,6 +28,7 @@ class ShadowController final : public Controller {
   void act_with_kept() override { learner_->act_with_kept(); }
   bool validates_itself() const override { return learner_->validates_itself(); }
   void see_forecast(std::vector<double> rows) override { learner_->see_forecast(std::move(rows)); }
+  bool wants_forecast() const override { return learner_->wants_forecast(); }
   void set_validation(std::optional<int> round) override {
     validating_ = round.has_value();
     learner_->set_validation(round);

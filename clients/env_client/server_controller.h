@@ -37,6 +37,7 @@ class ServerController final : public Controller {
   void see_forecast(std::vector<double> rows) override {
     forecast_ = fitted_forecast(std::move(rows), forecast_shape_.width, forecast_shape_.horizon);
   }
+  bool wants_forecast() const override { return forecast_shape_.width > 0; }
 
  private:
   // A reply's action, or on a fallback the incumbent's (then sent as the next applied_action).

@@ -70,6 +70,7 @@ class AgentController final : public Controller {
     const agents::Policy::ForecastShape shape = core_.policy().forecast_shape();
     forecast_ = fitted_forecast(std::move(rows), shape.width(), shape.rows);
   }
+  bool wants_forecast() const override { return core_.policy().forecast_shape().width() > 0; }
 
   // A copy of the acting nets and of the input scaling they act through.
   void keep_greedy() override {
