@@ -146,9 +146,9 @@ Value evaluation_value(const EvaluationCounts& counts, const KeptBest& kept) {
              {"acting", kept.acting ? "best" : "learned"}};
 }
 
-Value checkpoint_value(const CheckpointStatus& status) {
+Value checkpoint_value(const CheckpointStatus& status, bool unsaved) {
   Map m;
-  m.reserve(6);  // also keeps GCC 12 from a false -Warray-bounds at -O3
+  m.reserve(7);  // also keeps GCC 12 from a false -Warray-bounds at -O3
   if (status.written_at) {
     const double age = std::chrono::duration<double>(std::chrono::system_clock::now() - *status.written_at).count();
     m.emplace_back("written_at", unix_seconds(*status.written_at));
@@ -158,6 +158,7 @@ Value checkpoint_value(const CheckpointStatus& status) {
   } else {
     m.emplace_back("written_at", Value());
   }
+  m.emplace_back("unsaved", unsaved);
   if (!status.error.empty() && status.failed_at) {
     m.emplace_back("error", status.error);
     m.emplace_back("failed_at", unix_seconds(*status.failed_at));

@@ -27,8 +27,9 @@ proto::Map stats_fields(const PublishedStats& published);
 // and the running statistics when it keeps them.
 proto::Value inputs_value(const agents::InputScaler& scaler, std::size_t held_transitions);
 // When the last good checkpoint was written (Unix seconds) and what it held; the last
-// failure's reason and time while no good one has followed it.
-proto::Value checkpoint_value(const CheckpointStatus& status);
+// failure's reason and time while no good one has followed it; unsaved: the session has
+// changed since.
+proto::Value checkpoint_value(const CheckpointStatus& status, bool unsaved);
 // What a session is, for stats and list: how it was made and when it was last used.
 void add_description(proto::Map& fields, const Session& session);
 // One history entry; env_steps and time are null when not known (restored from format < 5).

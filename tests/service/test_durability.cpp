@@ -264,3 +264,22 @@ TEST_CASE("after a restart from an older checkpoint, the stream's own client hea
   std::filesystem::remove_all(dir);
   std::filesystem::remove_all(older);
 }
+
+TEST_CASE("stats say whether the session holds what its last checkpoint does not", "[durability]") {
+  const auto dir = fresh_state_dir("durability-unsaved");
+  service::ServerOptions options = test_options(/*sync_learner=*/true, dir.string());
+  options.checkpoint_every_seconds = 0;  // only the writes a request waits for
+  TestServer server(options);
+  RawClient client(server.endpoint());
+  const std::string session = new_session(client);
+  const auto checkpoint = [&] { return at(at(client.call({{"op", "stats"}, {"session", session}}), "stats"), "checkpoint"); };
+  run_steps(client, session, 3);
+  CHECK(at(checkpoint(), "unsaved") == Value(true));
+  // A configure replies once a checkpoint holds the change, and with it the steps.
+  REQUIRE(client.call({{"op", "configure"}, {"session", session}, {"settings", Map{{"eps_end", 0.2}}}}).find("error") ==
+          nullptr);
+  const Value saved = checkpoint();
+  CHECK(integer(saved, "env_steps") == 3);
+  CHECK(at(saved, "unsaved") == Value(false));
+  std::filesystem::remove_all(dir);
+}

@@ -194,7 +194,10 @@ TEST_CASE("a new kept best reaches the periodic checkpoint, with no env step sin
     while (written() == 0.0) wait_a_little();
     const double before = written();
     REQUIRE(at(at(s.evaluation_episode(1, 4, 1.0), "evaluation"), "kept") == Value(true));
-    while (written() == before) wait_a_little();
+    // A pass that took its snapshot before the round ended may finish after it; the session
+    // is saved only once a checkpoint holds everything it has.
+    const auto unsaved = [&] { return at(at(s.stats(), "checkpoint"), "unsaved") == Value(true); };
+    while (written() == before || unsaved()) wait_a_little();
     // What a kill -9 leaves: the state dir as the periodic pass wrote it.
     std::filesystem::copy(dir, copy, std::filesystem::copy_options::recursive);
   }

@@ -113,7 +113,7 @@ OpResult stats(OpContext& context, Request& request) {
   if (context.access.curve()) stats.emplace_back("owner", context.access.name_of(session->info().owner));
   stats.emplace_back("inputs", inputs_value(session->input_scaler(), session->held_transitions()));
   if (!session->input_warning().empty()) stats.emplace_back("input_warning", session->input_warning());
-  if (context.durability.on_disk()) stats.emplace_back("checkpoint", checkpoint_value(status.checkpoint));
+  if (context.durability.on_disk()) stats.emplace_back("checkpoint", checkpoint_value(status.checkpoint, session->changed_since_checkpoint()));
   Array configured;
   for (const ConfigChange& change : session->book().config_changes()) configured.emplace_back(config_change_fields(change));
   stats.emplace_back("configured", std::move(configured));
