@@ -8,7 +8,9 @@ lines are what bench/planner_table.py reads.
 
     /usr/bin/python3 bench/mpc_session_runs.py --days 14 --seeds 101-110 > runs.jsonl
     options: --jobs 2 (parallel runs), --set key=value (repeatable, passed to tcrl-train),
-             --preset building-15min, --eval-days 5, --bin build/bin
+             --preset building-15min, --eval-days 5, --bin build/bin,
+             --identify-days D --identify-perturbation P (safe identification: the tuned rule of
+             bench/results/cooling_rules.json, perturbed, drives the first D days; they count in --days)
 """
 import argparse
 import concurrent.futures
@@ -29,12 +31,22 @@ def seeds_of(text):
     return out
 
 
+def tuned_rule():
+    """The cooling rule's parameters as bench/results/cooling_rules.json holds them, in order."""
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "cooling_rules.json")
+    with open(path) as f:
+        return list(json.load(f)["rules"]["cooling"]["parameters"].values())
+
+
 def run(args, seed):
     command = [os.path.join(args.bin, "tcrl-train"), "--env", "cooling", "--algo", "mpc", "--preset", args.preset,
                "--steps", str(args.days * STEPS_PER_DAY), "--seed", str(seed), "--eval-episodes", str(args.eval_days),
                "--keep-best", "0", "--json", "--quiet"]
     for setting in args.set:
         command += ["--set", setting]
+    if args.identify_days:
+        command += ["--identify", str(args.identify_days * STEPS_PER_DAY), "--identify-perturbation",
+                    str(args.identify_perturbation), "--rule", ",".join(str(v) for v in tuned_rule())]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
         sys.exit(f"mpc_session_runs: seed {seed}: {' '.join(command)} failed: {done.stderr[-2000:]}")
@@ -50,7 +62,8 @@ def run(args, seed):
                               "first_week_violation_kh": statistics.mean(d["totals"]["violation_kh"] for d in week),
                               "worst_day_violation_kh": max(d["totals"]["violation_kh"] for d in days)},
             "plan_ms_median": summary["act_ms"]["median"], "plan_ms_p99": summary["act_ms"]["p99"],
-            "settings": args.set, "preset": args.preset, "wall_s": summary["wall_s"]}
+            "settings": args.set, "preset": args.preset, "wall_s": summary["wall_s"],
+            "identification": summary.get("identification")}
 
 
 def main():
@@ -60,12 +73,18 @@ def main():
     parser.add_argument("--eval-days", type=int, default=5, help="greedy evaluation days after training (default 5)")
     parser.add_argument("--preset", default="building-15min", help="tcrl-train --preset (default building-15min)")
     parser.add_argument("--set", action="append", default=[], help="an agent setting key=value for tcrl-train")
+    parser.add_argument("--identify-days", type=int, default=0,
+                        help="safe identification: the tuned rule, perturbed, drives the first this many days")
+    parser.add_argument("--identify-perturbation", type=float, default=0.1,
+                        help="tcrl-train --identify-perturbation (default 0.1)")
     parser.add_argument("--jobs", type=int, default=2, help="runs at once (default 2)")
     parser.add_argument("--bin", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "build", "bin"),
                         help="where tcrl-train is (default build/bin)")
     args = parser.parse_args()
     if args.days < 1 or args.eval_days < 1:
         sys.exit("mpc_session_runs: --days and --eval-days must be at least 1")
+    if not 0 <= args.identify_days < args.days:
+        sys.exit("mpc_session_runs: --identify-days must be at least 0 and fewer than --days")
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         for line in pool.map(lambda s: run(args, s), seeds_of(args.seeds)):
             print(json.dumps(line), flush=True)

@@ -81,9 +81,23 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
                "baseline): the agent sees the incumbent's action and moves it, a discrete choice by one step "
                "either way and a continuous action by up to half its range (cooling and heating envs; "
                "docs/ALGORITHMS.md, \"Residual learning\")");
+  app.add_option("--identify", o.identify_steps,
+                 "safe identification: for the first STEPS training steps the plant's incumbent controller (the "
+                 "rule of --rule, else the simple baseline), slightly perturbed, drives the plant and the session "
+                 "learns from its actions (sent as applied_action); then the session acts. Meant for mpc, whose "
+                 "model learns the plant from those steps without the comfort cost of random actions "
+                 "(docs/ALGORITHMS.md, \"Safe identification\")")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 40));
+  app.add_option("--identify-perturbation", o.identify_perturbation,
+                 "with --identify: each step, the probability that the incumbent's discrete choice is replaced by "
+                 "a random one, and the half-width of the uniform noise added to its continuous actions, as a "
+                 "fraction of their range")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   app.add_option("--rule", o.rule,
                  "the plant's tunable rule, its nine parameters comma-separated in the order of "
-                 "envs/cooling_rule.h or envs/heating_rule.h: the incumbent of --residual, --baseline and --shadow")
+                 "envs/cooling_rule.h or envs/heating_rule.h: the incumbent of --residual, --baseline, --shadow "
+                 "and --identify")
       ->delimiter(',');
   app.add_flag("--step-rewards", o.step_rewards, "with --json, each episode line lists its step rewards");
   app.add_option("--trace", o.trace,
@@ -125,11 +139,17 @@ void finish_run_options(RunOptions& o) {
   if (o.residual && o.baseline) {
     throw std::invalid_argument("--residual learns on top of the incumbent and --baseline runs it alone: choose one");
   }
-  if (!o.rule.empty() && !o.residual && !o.baseline && !o.shadow) {
-    throw std::invalid_argument("--rule sets the incumbent of --residual, --baseline or --shadow, and none is given");
+  if (o.identify_steps > 0 && (o.shadow || o.residual || o.baseline)) {
+    throw std::invalid_argument("--identify hands the plant from the incumbent to the session; it goes with none of "
+                                "--shadow, --residual and --baseline");
+  }
+  const bool incumbent_acts = o.residual || o.baseline || o.shadow || o.identify_steps > 0;
+  if (!o.rule.empty() && !incumbent_acts) {
+    throw std::invalid_argument("--rule sets the incumbent of --residual, --baseline, --shadow or --identify, and none "
+                                "is given");
   }
   // an env without an incumbent, or a bad rule, is named here (--show-config lists settings only)
-  if ((o.residual || o.baseline || o.shadow) && !o.show_config) incumbent_of(o);
+  if (incumbent_acts && !o.show_config) incumbent_of(o);
   if (!o.trace.empty() && o.eval_episodes == 0) {
     throw std::invalid_argument("--trace records the greedy evaluation episodes, and --eval-episodes is 0");
   }

@@ -39,6 +39,8 @@ struct RunOptions {
   bool residual = false;                    // learn a correction to the incumbent (clients/residual.h)
   std::string guards_file;                  // env clients: a JSON file of guard rails sent at create (PROTOCOL.md)
   bool shadow = false;                      // the incumbent drives the plant; the session learns from it (clients/shadow.h)
+  std::int64_t identify_steps = 0;          // the perturbed incumbent drives the first this many steps (clients/shadow.h)
+  double identify_perturbation = 0.1;       // how far: clients/shadow.h's Identification
   std::vector<double> rule;                 // the tunable rule's parameters; empty: the simple baseline
   int keep_best_every = 0;                  // tcrl-train: validate every this many training episodes; 0: never
   int validation_episodes = 5;              // greedy episodes of each validation

@@ -1,36 +1,80 @@
 #include "clients/shadow.h"
 
+#include <algorithm>
+
 namespace tcrl::clients {
 
 ShadowController::ShadowController(std::unique_ptr<Controller> learner, envs::Incumbent incumbent,
-                                   std::string incumbent_name)
-    : learner_(std::move(learner)), incumbent_(std::move(incumbent)), incumbent_name_(std::move(incumbent_name)) {}
+                                   std::string incumbent_name, std::optional<Identification> identification,
+                                   envs::EnvSpec spec)
+    : learner_(std::move(learner)),
+      incumbent_(std::move(incumbent)),
+      incumbent_name_(std::move(incumbent_name)),
+      identification_(identification),
+      spec_(std::move(spec)),
+      rng_(identification ? identification->seed : 0) {}
+
+void ShadowController::perturb(envs::EnvAction& action) {
+  const double p = identification_->perturbation;
+  if (p <= 0.0) return;
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  bool changed = false;
+  if (action.discrete >= 0 && spec_.n_actions > 1 && unit(rng_) < p) {
+    action.discrete = std::uniform_int_distribution<int>(0, spec_.n_actions - 1)(rng_);
+    changed = true;
+  }
+  for (std::size_t i = 0; i < action.continuous.size() && i < spec_.low.size(); ++i) {
+    const double range = spec_.high[i] - spec_.low[i];
+    action.continuous[i] =
+        std::clamp(action.continuous[i] + (2.0 * unit(rng_) - 1.0) * p * range, spec_.low[i], spec_.high[i]);
+    changed = true;
+  }
+  perturbed_ += changed ? 1 : 0;
+}
 
 envs::EnvAction ShadowController::applied(const std::vector<double>& obs) {
   envs::EnvAction action = incumbent_(obs);
+  if (identification_) perturb(action);
   learner_->apply_instead(action);
   return action;
 }
 
 envs::EnvAction ShadowController::begin_episode(const std::vector<double>& obs) {
-  envs::EnvAction proposal = learner_->begin_episode(obs);  // the plant does not receive it, but in validation
-  return validating_ ? proposal : applied(obs);
+  envs::EnvAction proposal = learner_->begin_episode(obs);  // the plant does not receive it while the incumbent drives
+  const bool incumbent = incumbent_drives();
+  training_steps_ += validating_ ? 0 : 1;
+  return incumbent ? applied(obs) : proposal;
 }
 
 std::optional<envs::EnvAction> ShadowController::step(const std::vector<double>& obs, double reward, bool terminated,
                                                       bool truncated) {
   std::optional<envs::EnvAction> proposal = learner_->step(obs, reward, terminated, truncated);
-  if (!proposal || validating_) return proposal;
-  return applied(obs);
+  if (!proposal) return proposal;
+  const bool incumbent = incumbent_drives();
+  training_steps_ += validating_ ? 0 : 1;
+  return incumbent ? applied(obs) : proposal;
 }
 
 nlohmann::json ShadowController::summary_fields() {
   nlohmann::json fields = learner_->summary_fields();
-  fields["shadow"] = incumbent_name_;
+  if (identification_) {
+    fields["identified_by"] = incumbent_name_;
+    fields["identification"] = {{"steps", std::min(training_steps_, identification_->steps)},
+                                {"perturbed", perturbed_},
+                                {"perturbation", identification_->perturbation}};
+  } else {
+    fields["shadow"] = incumbent_name_;
+  }
   return fields;
 }
 
-std::unique_ptr<Controller> with_shadow(const RunOptions& options, std::unique_ptr<Controller> learner) {
+std::unique_ptr<Controller> with_shadow(const RunOptions& options, const envs::EnvSpec& spec,
+                                        std::unique_ptr<Controller> learner) {
+  if (options.identify_steps > 0) {
+    return std::make_unique<ShadowController>(
+        std::move(learner), incumbent_of(options), incumbent_name(options),
+        Identification{options.identify_steps, options.identify_perturbation, options.seed ^ 0x1de9ULL}, spec);
+  }
   if (!options.shadow) return learner;
   return std::make_unique<ShadowController>(std::move(learner), incumbent_of(options), incumbent_name(options));
 }

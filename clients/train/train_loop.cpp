@@ -9,6 +9,7 @@
 #include "clients/episode_runner.h"
 #include "clients/forecast.h"
 #include "clients/residual.h"
+#include "clients/shadow.h"
 
 namespace tcrl::clients {
 namespace {
@@ -59,6 +60,11 @@ class AgentController final : public Controller {
     if (terminated || truncated) return std::nullopt;
     raw_obs_ = obs;
     return choose();
+  }
+
+  // Identification: the plant received action instead, and the next step learns with it.
+  void apply_instead(const envs::EnvAction& action) override {
+    action_ = {action.discrete, {action.continuous.begin(), action.continuous.end()}};
   }
 
   envs::EnvAction greedy(const std::vector<double>& obs) override {
@@ -138,10 +144,11 @@ class AgentController final : public Controller {
 nlohmann::json train(const RunOptions& options, const agents::Settings& settings,
                      const EpisodeCallback& on_episode) {
   const envs::EnvSpec spec = learner_spec(options);
-  const auto controller = with_residual(
-      options, std::make_unique<AgentController>(
-                   agents::make_agent({options.algo, spec.obs_dim, action_space(spec), settings, options.seed}),
-                   options.algo, settings, options.seed, spec.exogenous));
+  const auto controller = with_shadow(
+      options, spec,
+      with_residual(options, std::make_unique<AgentController>(
+                                 agents::make_agent({options.algo, spec.obs_dim, action_space(spec), settings, options.seed}),
+                                 options.algo, settings, options.seed, spec.exogenous)));
   return run_episodes(options, *controller, on_episode);
 }
 

@@ -58,3 +58,103 @@ TEST_CASE("shadow mode needs an incumbent and goes with neither a residual nor t
   clients::RunOptions cooling = shadowing("cooling");
   CHECK_NOTHROW(clients::finish_run_options(cooling));
 }
+
+namespace {
+
+// A hybrid space: four choices and two actions in [0, 1].
+envs::EnvSpec hybrid_spec() {
+  envs::EnvSpec spec;
+  spec.n_actions = 4;
+  spec.low = {0.0, 0.0};
+  spec.high = {1.0, 1.0};
+  return spec;
+}
+
+// Proposes choice 3 and (0.25, 0.75); counts the actions it was told the plant received.
+struct CountingLearner final : clients::Controller {
+  int applied = 0;
+  std::vector<envs::EnvAction> told;
+  envs::EnvAction begin_episode(const std::vector<double>&) override { return {3, {0.25, 0.75}}; }
+  std::optional<envs::EnvAction> step(const std::vector<double>&, double, bool terminated, bool truncated) override {
+    if (terminated || truncated) return std::nullopt;
+    return envs::EnvAction{3, {0.25, 0.75}};
+  }
+  envs::EnvAction greedy(const std::vector<double>&) override { return {3, {0.25, 0.75}}; }
+  nlohmann::json summary_fields() override { return nlohmann::json::object(); }
+  void apply_instead(const envs::EnvAction& action) override { told.push_back(action); }
+};
+
+}  // namespace
+
+TEST_CASE("identification: the perturbed incumbent drives the first steps, then the session acts", "[shadow]") {
+  auto learner = std::make_unique<CountingLearner>();
+  CountingLearner& seen = *learner;
+  // The incumbent always chooses 1 and (0.5, 0.99): a perturbation may push the second past its high.
+  clients::ShadowController identifying(std::move(learner),
+                                        [](const std::vector<double>&) { return envs::EnvAction{1, {0.5, 0.99}}; },
+                                        "rule", clients::Identification{400, 0.2, 7}, hybrid_spec());
+  std::vector<envs::EnvAction> plant;
+  plant.push_back(identifying.begin_episode({0.0}));
+  for (int t = 1; t < 400; ++t) plant.push_back(*identifying.step({0.0}, 0.0, false, false));
+  // A validation episode between does not count: the session acts in it.
+  identifying.set_validation(1);
+  CHECK(identifying.begin_episode({0.0}).discrete == 3);
+  CHECK(identifying.step({0.0}, 0.0, false, false)->discrete == 3);
+  identifying.set_validation(std::nullopt);
+  const envs::EnvAction handed_over = *identifying.step({0.0}, 0.0, false, false);  // training step 401
+  CHECK(handed_over.discrete == 3);
+  CHECK(handed_over.continuous == std::vector<double>{0.25, 0.75});
+  REQUIRE(seen.told.size() == 400);  // the session heard of every action the incumbent's side applied
+  int other_choice = 0;
+  double largest_shift = 0.0;
+  for (std::size_t i = 0; i < plant.size(); ++i) {
+    CHECK(plant[i].discrete == seen.told[i].discrete);
+    CHECK(plant[i].continuous == seen.told[i].continuous);
+    other_choice += plant[i].discrete != 1 ? 1 : 0;
+    for (double a : plant[i].continuous) CHECK((a >= 0.0 && a <= 1.0));  // clipped to the range
+    largest_shift = std::max(largest_shift, std::abs(plant[i].continuous[0] - 0.5));
+  }
+  // Replaced with probability 0.2, by one of 4 choices: 3 in 4 of those are another choice (60 expected).
+  CHECK(other_choice > 30);
+  CHECK(other_choice < 95);
+  CHECK(largest_shift <= 0.2 + 1e-12);
+  CHECK(largest_shift > 0.15);
+  const nlohmann::json summary = identifying.summary_fields();
+  CHECK(summary["identified_by"] == "rule");
+  CHECK(summary["identification"]["steps"] == 400);
+  CHECK(summary["identification"]["perturbed"] == 400);  // every step moves the continuous actions
+}
+
+TEST_CASE("identification with no perturbation applies the incumbent as it is", "[shadow]") {
+  auto learner = std::make_unique<CountingLearner>();
+  clients::ShadowController identifying(std::move(learner),
+                                        [](const std::vector<double>&) { return envs::EnvAction{1, {0.5, 0.5}}; },
+                                        "rule", clients::Identification{3, 0.0, 7}, hybrid_spec());
+  CHECK(identifying.begin_episode({0.0}).continuous == std::vector<double>{0.5, 0.5});
+  CHECK(identifying.step({0.0}, 0.0, false, false)->discrete == 1);
+  CHECK(identifying.step({0.0}, 0.0, false, false)->discrete == 1);
+  CHECK(identifying.step({0.0}, 0.0, false, false)->discrete == 3);
+  CHECK(identifying.summary_fields()["identification"]["perturbed"] == 0);
+}
+
+TEST_CASE("identification needs an incumbent and goes with none of shadow, residual and the baseline", "[shadow]") {
+  auto identifying = [](const std::string& env) {
+    clients::RunOptions options;
+    options.env = env;
+    options.identify_steps = 96;
+    return options;
+  };
+  clients::RunOptions cartpole = identifying("cartpole");
+  CHECK_THROWS_WITH(clients::finish_run_options(cartpole), Catch::Contains("no incumbent controller"));
+  for (auto with : {&clients::RunOptions::shadow, &clients::RunOptions::residual, &clients::RunOptions::baseline}) {
+    clients::RunOptions both = identifying("cooling");
+    both.*with = true;
+    CHECK_THROWS_WITH(clients::finish_run_options(both), Catch::Contains("--identify hands the plant"));
+  }
+  clients::RunOptions cooling = identifying("cooling");
+  cooling.rule = {23.8462, 0.167, 13.731, 13.9087, 8.2124, 2.8784, 13.3577, 0.0426, 13.9505};
+  CHECK_NOTHROW(clients::finish_run_options(cooling));
+  const auto controller = clients::with_shadow(cooling, clients::make_environment(cooling)->spec(),
+                                               std::make_unique<CountingLearner>());
+  CHECK(controller->summary_fields()["identified_by"] == "rule");
+}
