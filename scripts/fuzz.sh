@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets with clang, ASan and UBSan in build-fuzz/ and runs each for
+# Builds the libFuzzer targets with clang, ASan and UBSan in build-asan/ (the build
+# scripts/sanitize.sh address tests in; scripts/asan_build.sh) and runs each for
 # SECONDS (default 60): fuzz_request (the decoder and the request handler, seeded with
 # proto/vectors), fuzz_checkpoint (checkpoint restore, seeded with tests/service/data) and
 # fuzz_fmu_files (an FMU's modelDescription.xml and a map file, seeded with envs/fmu's).
@@ -8,9 +9,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
-cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug \
-      -DCMAKE_CXX_FLAGS=-O1 -DTCRL_SANITIZE=address,undefined -DTCRL_FUZZ=ON -DTCRL_BUILD_TESTS=OFF >/dev/null
-cmake --build build-fuzz -j "$(nproc)" --target fuzz_request fuzz_checkpoint fuzz_fmu_files
+scripts/asan_build.sh fuzz_request fuzz_checkpoint fuzz_fmu_files
 export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 work=$(mktemp -d)
@@ -24,7 +23,7 @@ for target in request checkpoint fmu_files; do
   echo "== fuzz_$target for $seconds s"
   max_len=65536
   [ "$target" = checkpoint ] && max_len=262144  # the seed checkpoints are 25-60 KB
-  build-fuzz/bin/fuzz_$target -max_total_time="$seconds" -print_final_stats=1 -rss_limit_mb=4096 \
+  build-asan/bin/fuzz_$target -max_total_time="$seconds" -print_final_stats=1 -rss_limit_mb=4096 \
       -max_len="$max_len" "$work/$target" 2>"$work/$target.log" || {
     tail -60 "$work/$target.log"
     echo "fuzz_$target failed" >&2

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Builds tcrl with sanitizers (at -O1, as they recommend) and runs tests under them. Any
 # sanitizer report fails.
-#   scripts/sanitize.sh address   ASan + UBSan build in build-asan/: the codec, nets, agents
-#                                 and service suites (everything a network input reaches)
-#                                 and the FMU importer's (every file a user hands tcrl-fmu),
-#                                 but the long learning runs and the heavy-load test, whose
-#                                 code paths the short tests cover
+#   scripts/sanitize.sh address   ASan + UBSan build (clang) in build-asan/, the one
+#                                 scripts/fuzz.sh uses (scripts/asan_build.sh): the codec,
+#                                 nets, agents and service suites (everything a network input
+#                                 reaches) and the FMU importer's (every file a user hands
+#                                 tcrl-fmu), but the long learning runs and the heavy-load
+#                                 test, whose code paths the short tests cover
 #   scripts/sanitize.sh thread    TSan build in build-tsan/: the racing-clients, robustness
 #                                 step-model, durability, CURVE and configure tests
 # Run scripts/setup.sh first on a fresh machine (scripts/test.sh does).
@@ -14,13 +15,14 @@ cd "$(dirname "$0")/.."
 kind=${1:-}
 case "$kind" in
   address)
-    cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 -DTCRL_SANITIZE=address,undefined >/dev/null
-    cmake --build build-asan -j "$(nproc)" --target tests_proto tests_nn tests_agents tests_service tests_fmu
+    scripts/asan_build.sh tests_proto tests_nn tests_agents tests_service tests_fmu
     export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1
     export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
     for suite in tests_proto tests_nn tests_agents tests_service tests_fmu; do
       echo "== $suite under ASan + UBSan"
+      began=$SECONDS
       build-asan/bin/$suite "~[learning]~[heavy]"
+      echo "== $suite took $((SECONDS - began)) s"
     done
     ;;
   thread)

@@ -1,5 +1,11 @@
 include(Catch)
 
+# The tests' own code needs no -O3: at -O1 a test file compiles in about two thirds of the
+# time, and the libraries it exercises keep the build's optimisation.
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  add_compile_options(-O1)
+endif()
+
 add_library(tcrl_catch_main OBJECT catch_main.cpp)
 target_link_libraries(tcrl_catch_main PUBLIC Catch2::Catch2)
 
