@@ -86,12 +86,14 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
                  "rule of --rule, else the simple baseline), slightly perturbed, drives the plant and the session "
                  "learns from its actions (sent as applied_action); then the session acts. Meant for mpc, whose "
                  "model learns the plant from those steps without the comfort cost of random actions "
-                 "(docs/ALGORITHMS.md, \"Safe identification\")")
+                 "(docs/ALGORITHMS.md, \"Model-predictive control with a learned model\")")
+      ->type_name("STEPS")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 40));
   app.add_option("--identify-perturbation", o.identify_perturbation,
                  "with --identify: each step, the probability that the incumbent's discrete choice is replaced by "
                  "a random one, and the half-width of the uniform noise added to its continuous actions, as a "
                  "fraction of their range")
+      ->type_name("P")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   app.add_option("--rule", o.rule,
