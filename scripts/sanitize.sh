@@ -8,7 +8,8 @@
 #                                 tcrl-fmu), but the long learning runs and the heavy-load
 #                                 test, whose code paths the short tests cover
 #   scripts/sanitize.sh thread    TSan build in build-tsan/: the racing-clients, robustness
-#                                 step-model, durability, CURVE and configure tests
+#                                 step-model, durability, CURVE and configure tests, whose
+#                                 files alone it compiles (tests_service_races)
 # Run scripts/setup.sh first on a fresh machine (scripts/test.sh does).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,10 +28,21 @@ case "$kind" in
     ;;
   thread)
     cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 -DTCRL_SANITIZE=thread >/dev/null
-    cmake --build build-tsan -j "$(nproc)" --target tests_service
+    cmake --build build-tsan -j "$(nproc)" --target tests_service_races  # the files of the tags below
     export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 second_deadlock_stack=1"
     # The heavy-session test is left out: its 512-wide nets under TSan outlast its timeouts.
-    build-tsan/bin/tests_service "[races],[robustness]~[heavy],[model],[durability],[curve],[configure]"
+    filter="[races],[robustness]~[heavy],[model],[durability],[curve],[configure]"
+    # With the full suite built (scripts/build.sh), check that the race suite has every test
+    # the filter picks: one with these tags in another file would go unchecked.
+    if [ -x build/bin/tests_service ]; then
+      if ! diff <(build/bin/tests_service "$filter" --list-test-names-only | sort) \
+                <(build-tsan/bin/tests_service_races "$filter" --list-test-names-only | sort); then
+        echo "sanitize.sh: a test with these tags is missing from tests_service_races; add its file to" \
+             "TCRL_SERVICE_RACE_TESTS in tests/CMakeLists.txt" >&2
+        exit 1
+      fi
+    fi
+    build-tsan/bin/tests_service_races "$filter"
     ;;
   *)
     echo "usage: scripts/sanitize.sh address|thread" >&2

@@ -41,18 +41,28 @@ add_executable(tests_clients clients/test_run_report.cpp clients/test_train_loop
 target_link_libraries(tests_clients PRIVATE tcrl_catch_main tcrl_train_loop tcrl_env_client)
 catch_discover_tests(tests_clients)
 
-add_executable(tests_service service/test_integration.cpp service/test_checkpoint.cpp service/test_sized_state.cpp
-               service/test_hostile_requests.cpp service/test_input_scaling.cpp service/test_ops.cpp service/test_robustness.cpp
-               service/test_step_model.cpp service/test_races.cpp service/test_actor_streams.cpp service/test_session_record.cpp
-               service/test_fair_queue.cpp service/test_guards.cpp service/test_evaluation.cpp service/test_offline.cpp
-               service/test_durability.cpp service/test_curve.cpp service/test_introspection.cpp
-               service/test_configure.cpp service/test_learner_pool.cpp
-               service/test_connection_identity.cpp service/test_mpc_session.cpp)
-target_link_libraries(tests_service PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop
-                      nlohmann_json::nlohmann_json ZLIB::ZLIB)
-target_compile_definitions(tests_service PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors"
-                           TCRL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/service/data")
+# The service suites that race clients, threads and checkpoints; the ThreadSanitizer run
+# (scripts/sanitize.sh thread) builds these alone, as tests_service_races.
+set(TCRL_SERVICE_RACE_TESTS service/test_races.cpp service/test_robustness.cpp service/test_step_model.cpp
+    service/test_durability.cpp service/test_evaluation.cpp service/test_curve.cpp service/test_configure.cpp
+    service/test_learner_pool.cpp service/test_offline.cpp)
+function(tcrl_service_tests name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop
+                        nlohmann_json::nlohmann_json ZLIB::ZLIB)
+  target_compile_definitions(${name} PRIVATE TCRL_VECTOR_DIR="${PROJECT_SOURCE_DIR}/proto/vectors"
+                             TCRL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/service/data")
+endfunction()
+tcrl_service_tests(tests_service ${TCRL_SERVICE_RACE_TESTS}
+                   service/test_integration.cpp service/test_checkpoint.cpp service/test_sized_state.cpp
+                   service/test_hostile_requests.cpp service/test_input_scaling.cpp service/test_ops.cpp
+                   service/test_actor_streams.cpp service/test_session_record.cpp service/test_fair_queue.cpp
+                   service/test_guards.cpp service/test_introspection.cpp service/test_connection_identity.cpp
+                   service/test_mpc_session.cpp)
 catch_discover_tests(tests_service)
+if(TCRL_SANITIZE MATCHES "thread")
+  tcrl_service_tests(tests_service_races ${TCRL_SERVICE_RACE_TESTS})
+endif()
 
 add_executable(tests_proto proto/test_codec.cpp proto/test_curve_certificate.cpp)
 target_link_libraries(tests_proto PRIVATE tcrl_catch_main tcrl_proto tcrl_curve nlohmann_json::nlohmann_json)
