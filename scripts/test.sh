@@ -2,7 +2,7 @@
 # Installs the Debian packages, builds, and runs every test (unit, golden, learning), then
 # the sanitizer runs: ASan + UBSan and ThreadSanitizer builds of the suites a network input
 # reaches (scripts/sanitize.sh), and a minute of libFuzzer on each of the request handler
-# and checkpoint restore (scripts/fuzz.sh). About 35 minutes on a 2-core machine, most of
+# and checkpoint restore (scripts/fuzz.sh). About 37 minutes on a 2-core machine, most of
 # it building. Each stage prints how long it took.
 set -euo pipefail
 cd "$(dirname "$0")/.."
