@@ -39,20 +39,21 @@ envs::EnvAction ShadowController::applied(const std::vector<double>& obs) {
   return action;
 }
 
-envs::EnvAction ShadowController::begin_episode(const std::vector<double>& obs) {
-  envs::EnvAction proposal = learner_->begin_episode(obs);  // the plant does not receive it while the incumbent drives
-  const bool incumbent = incumbent_drives();
+envs::EnvAction ShadowController::drive(const std::vector<double>& obs, envs::EnvAction proposal) {
+  const bool incumbent = !validating_ && (!identification_ || training_steps_ < identification_->steps);
   training_steps_ += validating_ ? 0 : 1;
-  return incumbent ? applied(obs) : proposal;
+  return incumbent ? applied(obs) : proposal;  // the plant does not receive the proposal while the incumbent drives
+}
+
+envs::EnvAction ShadowController::begin_episode(const std::vector<double>& obs) {
+  return drive(obs, learner_->begin_episode(obs));
 }
 
 std::optional<envs::EnvAction> ShadowController::step(const std::vector<double>& obs, double reward, bool terminated,
                                                       bool truncated) {
   std::optional<envs::EnvAction> proposal = learner_->step(obs, reward, terminated, truncated);
   if (!proposal) return proposal;
-  const bool incumbent = incumbent_drives();
-  training_steps_ += validating_ ? 0 : 1;
-  return incumbent ? applied(obs) : proposal;
+  return drive(obs, std::move(*proposal));
 }
 
 nlohmann::json ShadowController::summary_fields() {
@@ -70,13 +71,13 @@ nlohmann::json ShadowController::summary_fields() {
 
 std::unique_ptr<Controller> with_shadow(const RunOptions& options, const envs::EnvSpec& spec,
                                         std::unique_ptr<Controller> learner) {
+  if (!options.shadow && options.identify_steps == 0) return learner;
+  std::optional<Identification> identification;
   if (options.identify_steps > 0) {
-    return std::make_unique<ShadowController>(
-        std::move(learner), incumbent_of(options), incumbent_name(options),
-        Identification{options.identify_steps, options.identify_perturbation, options.seed ^ 0x1de9ULL}, spec);
+    identification = Identification{options.identify_steps, options.identify_perturbation, options.seed ^ 0x1de9ULL};
   }
-  if (!options.shadow) return learner;
-  return std::make_unique<ShadowController>(std::move(learner), incumbent_of(options), incumbent_name(options));
+  return std::make_unique<ShadowController>(std::move(learner), incumbent_of(options), incumbent_name(options),
+                                            identification, spec);
 }
 
 }  // namespace tcrl::clients

@@ -56,10 +56,9 @@ class ShadowController final : public Controller {
   }
 
  private:
-  // Whether the incumbent drives this training step.
-  bool incumbent_drives() const {
-    return !validating_ && (!identification_ || training_steps_ < identification_->steps);
-  }
+  // What the plant receives this step: the incumbent's action while it drives (validation
+  // episodes never; identification its first steps), else the learner's proposal.
+  envs::EnvAction drive(const std::vector<double>& obs, envs::EnvAction proposal);
   envs::EnvAction applied(const std::vector<double>& obs);
   void perturb(envs::EnvAction& action);
 
