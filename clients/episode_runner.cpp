@@ -54,10 +54,14 @@ class EvaluationTrace {
   bool header_written_ = false;
 };
 
-// Tells the controller what env forecasts, when it forecasts anything and the controller
-// acts with it (a forecast is a day's rollout of the env's inputs: not for every step).
-void tell_forecast(Controller& controller, const envs::Environment& env) {
-  if (!env.spec().exogenous.empty() && controller.wants_forecast()) controller.see_forecast(env.forecast());
+// Tells a controller that plans what lies ahead: the env's forecast, when it forecasts
+// anything (a day's rollout of the env's inputs: not for every step, nor every controller),
+// and how many actions the episode has left before the env truncates it.
+void tell_ahead(Controller& controller, const envs::Environment& env) {
+  if (!controller.looks_ahead()) return;
+  const envs::EnvSpec& spec = env.spec();
+  const std::int64_t left = spec.max_episode_steps > 0 ? spec.max_episode_steps - env.elapsed_steps() : 0;
+  controller.see_ahead({spec.exogenous.empty() ? std::vector<double>{} : env.forecast(), std::max<std::int64_t>(left, 0)});
 }
 
 // Greedy episodes of the run's env: the first starts from reset(first_seed), the others follow
@@ -72,7 +76,7 @@ Evaluation evaluate(Controller& controller, const RunOptions& options, std::uint
     std::vector<double> obs = env->reset(e == 0 ? std::optional<std::uint64_t>(first_seed) : std::nullopt);
     double total = 0.0;
     for (int t = 0;; ++t) {
-      tell_forecast(controller, *env);
+      tell_ahead(controller, *env);
       const envs::EnvAction action = controller.greedy(obs);
       const auto step = env->step(action);
       trace.row(e, t, obs, action, step.reward);
@@ -98,13 +102,13 @@ std::vector<double> validate_in_episodes(Controller& controller, const RunOption
   for (int e = 0; e < episodes; ++e) {
     const std::vector<double> first =
         env->reset(e == 0 ? std::optional<std::uint64_t>(first_seed) : std::nullopt);
-    tell_forecast(controller, *env);
+    tell_ahead(controller, *env);
     envs::EnvAction action = controller.begin_episode(first);
     double total = 0.0;
     for (;;) {
       const envs::EnvStep step = env->step(action);
       total += step.reward;
-      tell_forecast(controller, *env);
+      tell_ahead(controller, *env);
       const auto next = controller.step(step.obs, step.reward, step.terminated, step.truncated);
       if (step.terminated || step.truncated) break;
       if (!next) throw std::runtime_error("the controller ended a validation episode the env had not ended");
@@ -203,7 +207,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
   auto elapsed_s = [&] { return std::chrono::duration<double>(Clock::now() - t_start).count(); };
 
   const std::vector<double> first = env->reset(options.seed);
-  tell_forecast(controller, *env);
+  tell_ahead(controller, *env);
   envs::EnvAction action = controller.begin_episode(first);
   double episode_return = 0.0;
   int episode_length = 0;
@@ -216,7 +220,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
     if (options.early_fall_reward && result.terminated && !result.truncated) {
       agent_reward = *options.early_fall_reward;
     }
-    tell_forecast(controller, *env);
+    tell_ahead(controller, *env);
     const auto next = controller.step(result.obs, agent_reward, result.terminated, result.truncated);
     episode_return += result.reward;
     ++episode_length;
@@ -229,7 +233,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
       if (on_episode) on_episode(line, step / elapsed_s());
       if (options.until_solved && report.solved()) break;
       const std::vector<double> obs = env->reset();
-      tell_forecast(controller, *env);
+      tell_ahead(controller, *env);
       action = controller.begin_episode(obs);
       episode_return = 0.0;
       episode_length = 0;

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "clients/forecast.h"
 #include "envs/environment.h"
 #include "clients/run_options.h"
 
@@ -47,12 +48,13 @@ class Controller {
   // validates with greedy() and keeps with keep_greedy().
   virtual bool validates_itself() const { return false; }
   virtual void set_validation(std::optional<int> /*round*/) {}
-  // What the env forecasts of its exogenous signals from the next step on (row-major, rows
-  // of EnvSpec::exogenous), told before each begin_episode, step and greedy of an env that
-  // has a forecast, when wants_forecast(): a planning controller acts with it.
-  virtual void see_forecast(std::vector<double> /*rows*/) {}
-  // Whether it acts with a forecast: the runner computes the env's only for one that does.
-  virtual bool wants_forecast() const { return false; }
+  // What lies ahead (clients/forecast.h): the env's forecast of its exogenous signals from
+  // the next step on, when it has one, and the actions the episode has left before the env
+  // truncates it. Told before each begin_episode, step and greedy when looks_ahead(): a
+  // planning controller acts with it.
+  virtual void see_ahead(Lookahead /*ahead*/) {}
+  // Whether it plans: the runner computes the env's forecast only for one that does.
+  virtual bool looks_ahead() const { return false; }
 };
 
 // Called after each training episode with its JSON line and the current steps/s.

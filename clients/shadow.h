@@ -48,8 +48,8 @@ class ShadowController final : public Controller {
   void keep_greedy() override { learner_->keep_greedy(); }
   void act_with_kept() override { learner_->act_with_kept(); }
   bool validates_itself() const override { return learner_->validates_itself(); }
-  void see_forecast(std::vector<double> rows) override { learner_->see_forecast(std::move(rows)); }
-  bool wants_forecast() const override { return learner_->wants_forecast(); }
+  void see_ahead(Lookahead ahead) override { learner_->see_ahead(std::move(ahead)); }
+  bool looks_ahead() const override { return learner_->looks_ahead(); }
   void set_validation(std::optional<int> round) override {
     validating_ = round.has_value();
     learner_->set_validation(round);

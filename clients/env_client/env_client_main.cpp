@@ -117,10 +117,12 @@ int env_client_main(int argc, char** argv, const EnvClient& client_spec) {
       }
     }
     auto server_controller = std::make_unique<ServerController>(client, session, actor, std::move(fallback));
-    // A planning session reads the env's forecast (the settings say its shape; an attached
-    // session was created with the same ones).
+    // A planning session reads the env's forecast and the episode's steps left (the settings
+    // say its shape; an attached session was created with the same ones).
     const envs::EnvSpec spec = make_environment(options)->spec();
-    if (!spec.exogenous.empty()) server_controller->send_forecasts(forecast_shape_of(options.algo, settings));
+    ForecastShape shape = forecast_shape_of(options.algo, settings);
+    if (spec.exogenous.empty()) shape.width = 0;
+    server_controller->send_lookahead(shape);
     const auto controller = with_shadow(options, spec, with_residual(options, std::move(server_controller)));
     ProgressLine progress(std::cerr, !options.quiet);
     const auto summary = run_episodes(options, *controller, [&](const nlohmann::json& episode, double steps_per_s) {

@@ -113,7 +113,8 @@ envs::EnvAction ServerController::answer(const Value& reply, const std::vector<d
   return incumbent;
 }
 
-void ServerController::add_forecast(Map& request) const {
+void ServerController::add_lookahead(Map& request) const {
+  if (steps_left_ > 0) request.emplace_back("steps_left", steps_left_);
   if (forecast_.empty()) return;
   Array rows;
   for (std::size_t k = 0; k < forecast_.size(); k += forecast_shape_.width) {
@@ -128,7 +129,7 @@ envs::EnvAction ServerController::begin_episode(const std::vector<double>& obs) 
   evaluating_ = validation_round_.has_value();
   Map request{{"op", "step"}, {"session", session_}, {"actor", actor_}, {"obs", obs_value(obs)}, {"reset", true},
               {"seq", next_seq_++}, {"evaluation", evaluating_ ? Value(*validation_round_) : Value()}};
-  add_forecast(request);
+  add_lookahead(request);
   const Value reply = client_.call(std::move(request));
   // The stream was another connection's (a process before a restart, or one that shares the name).
   if (const Value* warning = reply.find("actor_warning"); warning && warning->get_if<std::string>()) {
@@ -144,7 +145,7 @@ std::optional<envs::EnvAction> ServerController::step(const std::vector<double>&
               {"obs", obs_value(obs)}, {"reward", reward},          {"terminated", terminated},
               {"truncated", truncated}, {"seq", next_seq_++}};
   if (applied_) request.emplace_back("applied_action", action_value(*std::exchange(applied_, std::nullopt)));
-  if (!terminated && !truncated) add_forecast(request);  // an ending step is not acted on
+  if (!terminated && !truncated) add_lookahead(request);  // an ending step is not acted on
   const Value reply = client_.call(std::move(request));
   if (!evaluating_) ++sent_transitions_;  // evaluation steps are not learned
   check_restored(reply);  // a restored server took this step as its stream's first: it is lost too
@@ -154,7 +155,7 @@ std::optional<envs::EnvAction> ServerController::step(const std::vector<double>&
 
 envs::EnvAction ServerController::greedy(const std::vector<double>& obs) {
   Map request{{"op", "act"}, {"session", session_}, {"obs", obs_value(obs)}, {"explore", false}};
-  add_forecast(request);
+  add_lookahead(request);
   const Value reply = client_.call(std::move(request));
   return to_env_action(field(reply, "action"));
 }

@@ -32,12 +32,15 @@ class ServerController final : public Controller {
   bool validates_itself() const override { return true; }
   void set_validation(std::optional<int> round) override { validation_round_ = round; }
   void act_with_kept() override;
-  // A planning session's steps and acts carry the env's forecast, fitted to shape.
-  void send_forecasts(ForecastShape shape) { forecast_shape_ = shape; }
-  void see_forecast(std::vector<double> rows) override {
-    forecast_ = fitted_forecast(std::move(rows), forecast_shape_.width, forecast_shape_.horizon);
+  // A planning session's steps and acts carry the env's forecast, fitted to shape, and the
+  // episode's steps_left.
+  void send_lookahead(ForecastShape shape) { forecast_shape_ = shape; }
+  void see_ahead(Lookahead ahead) override {
+    forecast_ = fitted_forecast(std::move(ahead.forecast), forecast_shape_.width, forecast_shape_.horizon,
+                                ahead.steps_left);
+    steps_left_ = ahead.steps_left;
   }
-  bool wants_forecast() const override { return forecast_shape_.width > 0; }
+  bool looks_ahead() const override { return forecast_shape_.horizon > 0; }
 
  private:
   // A reply's action, or on a fallback the incumbent's (then sent as the next applied_action).
@@ -45,8 +48,8 @@ class ServerController final : public Controller {
   // After a server restart: compares the transitions the session holds from this stream with
   // those sent, and says loudly how many were lost.
   void check_restored(const proto::Value& reply);
-  // The env's forecast as the request's forecast field, when there is one.
-  void add_forecast(proto::Map& request) const;
+  // The env's forecast as the request's forecast field, when there is one, and steps_left.
+  void add_lookahead(proto::Map& request) const;
 
   LazyPirateClient& client_;
   std::string session_;
@@ -59,8 +62,9 @@ class ServerController final : public Controller {
   std::int64_t fallback_steps_ = 0;
   std::int64_t sent_transitions_ = 0;  // the steps that carried a reward, as the session should hold them
   std::int64_t lost_transitions_ = 0;  // lost in server restarts from older checkpoints
-  ForecastShape forecast_shape_;       // width 0: the session reads none
+  ForecastShape forecast_shape_;       // width 0: the session reads none; horizon 0: it does not plan
   std::vector<double> forecast_;       // the env's last, fitted to it
+  std::int64_t steps_left_ = 0;        // the episode's, as the env last said
 };
 
 // Creates a session for the env (algo, obs_dim, action space, seed, settings as config,

@@ -70,13 +70,15 @@ class AgentController final : public Controller {
   envs::EnvAction greedy(const std::vector<double>& obs) override {
     agents::Policy& acting = acting_kept_ ? *kept_->policy : core_.policy();
     return to_env_action(
-        acting.act({.obs = obs, .ahead = forecast_, .explore = false, .env_steps = env_steps_}, eval_stream_));
+        acting.act({.obs = obs, .ahead = forecast_, .explore = false, .env_steps = env_steps_, .steps_left = steps_left_},
+                   eval_stream_));
   }
-  void see_forecast(std::vector<double> rows) override {
+  void see_ahead(Lookahead ahead) override {
     const agents::Policy::ForecastShape shape = core_.policy().forecast_shape();
-    forecast_ = fitted_forecast(std::move(rows), shape.width(), shape.rows);
+    forecast_ = fitted_forecast(std::move(ahead.forecast), shape.width(), shape.rows, ahead.steps_left);
+    steps_left_ = ahead.steps_left;
   }
-  bool wants_forecast() const override { return core_.policy().forecast_shape().width() > 0; }
+  bool looks_ahead() const override { return core_.policy().forecast_shape().rows > 0; }
 
   // A copy of the acting nets and of the input scaling they act through.
   void keep_greedy() override {
@@ -115,7 +117,9 @@ class AgentController final : public Controller {
   }
   envs::EnvAction choose() {
     const auto began = std::chrono::steady_clock::now();
-    action_ = core_.policy().act({.obs = raw_obs_, .ahead = forecast_, .explore = true, .env_steps = env_steps_}, stream_);
+    action_ = core_.policy().act(
+        {.obs = raw_obs_, .ahead = forecast_, .explore = true, .env_steps = env_steps_, .steps_left = steps_left_},
+        stream_);
     if (env_steps_ >= core_.agent().learning_starts()) {  // past the warm-up's random actions
       act_ms_.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - began).count());
     }
@@ -130,6 +134,7 @@ class AgentController final : public Controller {
   std::int64_t env_steps_ = 0;  // transitions so far, held ones included: what the policy acts with
   std::vector<double> raw_obs_;
   std::vector<double> forecast_;  // the env's, for a policy that plans with one
+  std::int64_t steps_left_ = 0;   // the episode's, for a policy that plans
   std::vector<double> act_ms_;
   struct KeptPolicy {
     agents::InputScaler scaler;

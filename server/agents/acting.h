@@ -16,6 +16,9 @@ struct ActContext {
   std::span<const double> ahead = {};  // raw forecast of the exogenous signals, row-major; empty: none
   bool explore = true;            // the exploration applies
   std::int64_t env_steps = 0;     // transitions seen so far: drives the exploration schedules
+  // The actions the episode has left, this one included, when the plant ends it at a known
+  // step (a day's end); 0: not known. A planning policy plans no further.
+  std::int64_t steps_left = 0;
 };
 
 // A stream's state between acts. Only the policy that made it reads it.

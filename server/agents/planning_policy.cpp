@@ -104,7 +104,6 @@ void PlanningPolicy::load_rng(nn::StateReader& in) {
 }
 
 Policy::ForecastShape PlanningPolicy::forecast_shape() const {
-  if (exogenous_.empty()) return {};
   return {exogenous_, static_cast<std::size_t>(config_.horizon)};
 }
 
@@ -115,7 +114,7 @@ void PlanningPolicy::reset_actor_state(ActorState& state) const { last_plan_of(s
 Action PlanningPolicy::act_one(const ActContext& context, ActorSlot& slot) {
   if (!slot) slot = make_actor_state();
   const std::vector<float> obs = preprocess(context.obs);
-  return decide(obs, context.ahead, context.explore, context.env_steps, *slot);
+  return decide(obs, context.ahead, context.explore, context.env_steps, context.steps_left, *slot);
 }
 
 void PlanningPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
@@ -126,7 +125,7 @@ void PlanningPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::
     for (Eigen::Index c = 0; c < obs.cols(); ++c) row[static_cast<std::size_t>(c)] = obs(r, c);
     independent.actions.clear();
     ActorState& state = slots.empty() ? independent : *slots[static_cast<std::size_t>(r)];
-    out.push_back(decide(row, {}, explore, env_steps, state));
+    out.push_back(decide(row, {}, explore, env_steps, 0, state));
   }
 }
 
@@ -140,30 +139,33 @@ Action PlanningPolicy::uniform_action() {
 }
 
 Action PlanningPolicy::decide(std::span<const float> obs, std::span<const double> ahead, bool explore,
-                              std::int64_t env_steps, ActorState& state) {
+                              std::int64_t env_steps, std::int64_t steps_left, ActorState& state) {
   LastPlan& last = last_plan_of(state);
   if (explore && (env_steps < config_.learning_starts ||
                   std::uniform_real_distribution<double>(0.0, 1.0)(rng_) < config_.explore_probability)) {
     last.actions.clear();  // the plan no longer describes what the stream does
     return uniform_action();
   }
+  // No further than the episode's end: what comes after it is not the plant's to earn.
+  const int horizon = steps_left > 0 ? static_cast<int>(std::min<std::int64_t>(config_.horizon, steps_left))
+                                     : config_.horizon;
   const std::size_t width = exogenous_.size();
-  const std::size_t needed = width * static_cast<std::size_t>(config_.horizon - 1);
+  const std::size_t needed = width * static_cast<std::size_t>(horizon - 1);
   if (!ahead.empty() && (width == 0 || ahead.size() % width != 0 || ahead.size() < needed)) {
     throw std::invalid_argument("a forecast of " + std::to_string(ahead.size()) + " values is not " +
-                                std::to_string(config_.horizon - 1) + " or more rows of " + std::to_string(width) +
+                                std::to_string(horizon - 1) + " or more rows of " + std::to_string(width) +
                                 " exogenous values");
   }
   PlanRequest request;
   request.obs = obs;
-  request.horizon = config_.horizon;
+  request.horizon = horizon;
   request.exogenous = exogenous_;
   // The forecast's rows; without one, the present values held.
   std::vector<std::vector<float>> forecast;
   if (width > 0) {
     std::vector<float> held;
     for (int c : exogenous_) held.push_back(obs[static_cast<std::size_t>(c)]);
-    for (int k = 0; k + 1 < config_.horizon; ++k) {
+    for (int k = 0; k + 1 < horizon; ++k) {
       if ((static_cast<std::size_t>(k) + 1) * width <= ahead.size()) {
         for (std::size_t c = 0; c < width; ++c) held[c] = static_cast<float>(ahead[k * width + c]);
       }
@@ -181,7 +183,7 @@ Action PlanningPolicy::decide(std::span<const float> obs, std::span<const double
   }
   if (last.actions.size() > 1) {
     std::vector<Action> shifted(last.actions.begin() + 1, last.actions.end());
-    shifted.resize(static_cast<std::size_t>(config_.horizon), shifted.back());
+    shifted.resize(static_cast<std::size_t>(horizon), shifted.back());
     request.candidates.push_back(std::move(shifted));
   }
   Plan plan = planner_.plan(model_, request);

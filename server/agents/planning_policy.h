@@ -4,7 +4,8 @@
 // sequence's first action. A stream's state is its last plan, which, shifted by a step,
 // warm-starts the next one. The exogenous observation components come from the act's
 // forecast (ActContext::ahead: horizon - 1 rows or more), and are held at their present
-// values when it has none.
+// values when it has none. Near an episode's known end (ActContext::steps_left) the plan
+// stops there, and the forecast needs only the rows up to it.
 //
 // Exploring, it acts uniformly at random for the first learning_starts env steps (the
 // model's identification) and with probability explore_probability after them.
@@ -70,9 +71,10 @@ class PlanningPolicy final : public Policy {
  private:
   void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps, std::span<ActorSlot> slots,
                 std::vector<Action>& out) override;
-  // The action for one preprocessed observation; ahead is the raw forecast (may be empty).
+  // The action for one preprocessed observation; ahead is the raw forecast (may be empty),
+  // steps_left the episode's (0: not known).
   Action decide(std::span<const float> obs, std::span<const double> ahead, bool explore, std::int64_t env_steps,
-                ActorState& state);
+                std::int64_t steps_left, ActorState& state);
   Action uniform_action();
 
   MpcConfig config_;

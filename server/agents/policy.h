@@ -76,7 +76,8 @@ class Policy {
   virtual ExportKind export_kind() const = 0;
   virtual int obs_dim() const = 0;
   // The forecast an act may carry (ActContext::ahead): up to rows rows of the values of
-  // these observation components; none: the policy reads no forecast.
+  // these observation components; none: the policy reads no forecast. rows is how far the
+  // policy plans (0: it does not plan, and ActContext::steps_left means nothing to it).
   struct ForecastShape {
     std::vector<int> exogenous;
     std::size_t rows = 0;

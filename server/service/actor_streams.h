@@ -63,6 +63,8 @@ struct StepRequest {
   std::optional<int> evaluation;
   // The exogenous signals' forecast, raw, row after row (row k: k + 1 steps ahead); empty: none.
   std::vector<double> forecast;
+  // The actions the episode has left, this one included (the plant truncates it then); 0: not known.
+  std::int64_t steps_left = 0;
 };
 
 // A frozen policy an evaluation round holds, counted while it lives (ActorStreams::policies_held).

@@ -111,10 +111,12 @@ StepOutcome Session::step(StepRequest step, Clock::time_point now) {
   if (advanced.needs_action()) {
     const GuardConfig limits = guards();
     // An evaluation episode acts greedily with its round's policy, frozen when the round began.
-    action = evaluation ? evaluation->policy->policy().act({.obs = step.obs, .ahead = step.forecast, .explore = false},
-                                                           *advanced.actor_state)
-                        : learning_.act({.obs = step.obs, .ahead = step.forecast, .explore = step.explore},
-                                        *advanced.actor_state);
+    const agents::ActContext context{
+        .obs = step.obs, .ahead = step.forecast, .explore = step.explore, .steps_left = step.steps_left};
+    agents::ActContext greedy = context;
+    greedy.explore = false;
+    action = evaluation ? evaluation->policy->policy().act(greedy, *advanced.actor_state)
+                        : learning_.act(context, *advanced.actor_state);
     if (!limits.empty()) {
       GuardDecision decision = guard(limits, guard_state, step.obs, std::move(*action));
       book_.count_guard(decision);
@@ -262,13 +264,15 @@ ConfigChange Session::train_offline(std::int64_t steps, const std::string& clien
 }
 
 std::vector<agents::Action> Session::act_batch(const std::vector<double>& rows, std::size_t n_rows,
-                                               bool explore, bool restart_noise, std::span<const double> forecast) {
+                                               bool explore, bool restart_noise, std::span<const double> forecast,
+                                               std::int64_t steps_left) {
   if (restart_noise) act_row_noise_.clear();
   if (act_row_noise_.size() < n_rows) act_row_noise_.resize(n_rows);  // new rows' noise starts at rest
   act_row_noise_count_ = act_row_noise_.size();
-  if (!forecast.empty()) {
-    if (n_rows != 1) throw std::invalid_argument("a forecast goes with one observation");
-    return {learning_.act({.obs = rows, .ahead = forecast, .explore = explore}, act_row_noise_.front())};
+  if (!forecast.empty() || steps_left > 0) {
+    if (n_rows != 1) throw std::invalid_argument("a forecast or steps_left goes with one observation");
+    return {learning_.act({.obs = rows, .ahead = forecast, .explore = explore, .steps_left = steps_left},
+                          act_row_noise_.front())};
   }
   return learning_.act_batch(rows, n_rows, explore, std::span(act_row_noise_).first(n_rows));
 }

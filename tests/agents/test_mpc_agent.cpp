@@ -104,6 +104,28 @@ TEST_CASE("mpc charges ahead of a price rise its forecast shows", "[agents][mpc]
   CHECK(policy->forecast_shape().rows == 8);
 }
 
+TEST_CASE("mpc plans no further than the episode's end it is told of", "[agents][mpc]") {
+  auto agent = make_mpc();
+  auto policy = agent->make_policy(11);
+  identify(*agent, *policy, 100);
+  const std::vector<double> now = {1.2, 1.0};
+  const std::vector<double> rising(7, 4.0);
+  agents::ActorSlot a, b, c;
+  // On the episode's last action, charge bought for later is never used: it tops up to the
+  // band (0.04) and no more. Three actions before the end, it buys now, at 1, what keeps the
+  // charge in band to the end without buying at 4: 1.5625 - 0.96, about 0.6, and no more.
+  const float last = policy->act({.obs = now, .ahead = rising, .explore = false, .steps_left = 1}, a).continuous[0];
+  const std::vector<double> two_rows(2, 4.0);
+  const float third_last =
+      policy->act({.obs = now, .ahead = two_rows, .explore = false, .steps_left = 3}, b).continuous[0];
+  INFO("last " << last << ", third last " << third_last);
+  CHECK(last < 0.15);
+  CHECK(third_last == Approx(0.6).margin(0.1));
+  // The forecast reaches the episode's end, not the horizon: two rows are short of a plan
+  // of the whole horizon.
+  CHECK_THROWS_AS(policy->act({.obs = now, .ahead = two_rows, .explore = false}, c), std::invalid_argument);
+}
+
 TEST_CASE("an mpc agent comes back from its checkpoint planning the same actions", "[agents][mpc]") {
   auto agent = make_mpc();
   auto policy = agent->make_policy(11);

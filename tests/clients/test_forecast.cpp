@@ -15,14 +15,21 @@ TEST_CASE("an env's forecast is fitted to the plan's horizon", "[clients][foreca
   CHECK(clients::fitted_forecast({}, 2, 5).empty());   // the episode's last step: none
   CHECK(clients::fitted_forecast(rows, 0, 5).empty());  // a session that reads none
   CHECK_THROWS_AS(clients::fitted_forecast({1, 2, 3}, 2, 5), std::invalid_argument);
+  // Told the episode's end, a plan reads the rows before it, unrepeated.
+  CHECK(clients::fitted_forecast(rows, 2, 5, 4) == rows);
+  CHECK(clients::fitted_forecast(rows, 2, 5, 2) == rows);  // one row is needed; the rest are allowed
+  CHECK(clients::fitted_forecast(rows, 2, 2, 9) == std::vector<double>{1, 10, 2, 20});  // the end is past the horizon
+  CHECK(clients::fitted_forecast({1, 10}, 2, 5, 3) == std::vector<double>{1, 10, 1, 10});  // a short one is repeated
 }
 
 TEST_CASE("a session's forecast shape comes from its settings", "[clients][forecast]") {
   const auto shape = clients::forecast_shape_of("mpc", {{"exogenous", std::vector<double>{2, 4}}, {"horizon", 12.0}});
   CHECK(shape.width == 2);
   CHECK(shape.horizon == 12);
-  CHECK(clients::forecast_shape_of("mpc", {}).width == 0);
+  CHECK(clients::forecast_shape_of("mpc", {}).width == 0);  // it plans, with no forecast
+  CHECK(clients::forecast_shape_of("mpc", {}).horizon > 0);
   CHECK(clients::forecast_shape_of("tc-dqn", {}).width == 0);
+  CHECK(clients::forecast_shape_of("tc-dqn", {}).horizon == 0);
 }
 
 TEST_CASE("the cooling plant forecasts its price and hour exactly and its loads near", "[clients][forecast]") {

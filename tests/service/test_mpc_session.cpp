@@ -86,6 +86,30 @@ TEST_CASE("an mpc session plans from its steps' forecasts and refuses a malforme
                                            {"forecast", Array(5, Value(Array{1.0}))}}));
     CHECK(flat < 0.3);
     CHECK(rising > flat + 0.5);
+    // Told that the episode ends after this action, it buys nothing for later; three actions
+    // before the end, the forecast needs only the two rows before it, and buying ahead pays.
+    const double last = first_action(step({{"reset", true}, {"explore", false}, {"steps_left", 1},
+                                           {"forecast", Array(5, Value(Array{4.0}))}}));
+    const double third_last = first_action(step({{"reset", true}, {"explore", false}, {"steps_left", 3},
+                                                 {"forecast", Array(2, Value(Array{4.0}))}}));
+    CHECK(last < 0.3);
+    CHECK(third_last > flat + 0.5);
+    const Value one_row_short = step({{"reset", true}, {"steps_left", 3}, {"forecast", Array(1, Value(Array{4.0}))}});
+    CHECK_THAT(message(one_row_short), Contains("3 of them before the episode's end") && Contains("needs 2"));
+    for (const Value& bad : {Value(0), Value(-2), Value("soon"), Value(2.5)}) {
+      const Value refused = step({{"reset", true}, {"steps_left", bad}});
+      INFO(proto::to_json(refused).dump());
+      CHECK(error_code(refused) == "bad_field");
+      CHECK_THAT(message(refused), Contains("steps_left"));
+    }
+    // act takes it with one observation, and refuses it with a batch.
+    const Value acted = client.call({{"op", "act"}, {"session", session}, {"obs", Array{1.2, 1.0}}, {"explore", false},
+                                     {"steps_left", 1}, {"forecast", Array(5, Value(Array{4.0}))}});
+    CHECK(first_action(acted) < 0.3);
+    const Value batch = client.call({{"op", "act"}, {"session", session}, {"obs", Array{Array{1.2, 1.0}, Array{1.5, 1.0}}},
+                                     {"steps_left", 1}});
+    CHECK(error_code(batch) == "bad_field");
+    CHECK_THAT(message(batch), Contains("steps_left goes with one observation"));
 
     // Malformed forecasts: the wrong row width, more rows than the horizon or fewer than the
     // plan needs, NaN, not rows. None of them is learned from: the count of updates stays.

@@ -213,7 +213,7 @@ class Session:
         return (batch, np.array(fallback, dtype=bool)) if with_fallback else batch
 
     def step(self, obs, reward=None, terminated=False, truncated=False, reset=False, explore=True, actor=None,
-             applied_action=None, evaluation=None, forecast=None):
+             applied_action=None, evaluation=None, forecast=None, steps_left=None):
         """One environment step of an actor stream: learns from the transition it completes
         and returns a StepReply with the next action.
 
@@ -231,6 +231,9 @@ class Session:
         ``export(best=True)``, ``rollback``). Later steps of the episode need not repeat it.
         ``forecast`` (an ``mpc`` session that declares ``exogenous`` observations): rows of
         those signals' values ahead, row k for k + 1 steps ahead, one value per declared index.
+        ``steps_left``: the actions this episode has left, this one included, when the plant
+        ends it at a known step (a simulated day's end): an ``mpc`` session plans no further,
+        and its forecast then needs only the rows before that end.
         """
         actor = self._default_actor if actor is None else actor
         seq = self._next_seq.get(actor, 0)
@@ -247,6 +250,11 @@ class Session:
             request["applied_action"] = action_to_wire(applied_action)
         if forecast is not None:
             request["forecast"] = [[float(v) for v in row] for row in forecast]
+        if steps_left is not None:
+            if isinstance(steps_left, bool) or not isinstance(steps_left, (int, np.integer)) or steps_left < 1:
+                raise ValueError(f"steps_left is the number of actions the episode has left (1 or more), "
+                                 f"not {steps_left!r}")
+            request["steps_left"] = int(steps_left)
         if request["reset"]:
             if evaluation is not None and (isinstance(evaluation, bool) or not isinstance(evaluation, int)
                                            or evaluation < 1):

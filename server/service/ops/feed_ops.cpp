@@ -83,9 +83,18 @@ SourceVerdict check_source(const Session& session, const SourceBatch& batch, std
   return SourceVerdict::append;
 }
 
+// A step's or act's steps_left: the actions its episode has left, this one included; 0 when
+// the field is absent (not known).
+std::int64_t parse_steps_left(const Value& body) {
+  const Value* v = body.find("steps_left");
+  if (v == nullptr || v->is_null()) return 0;
+  return proto::integer_field(body, "steps_left", 1, INT64_MAX);
+}
+
 // A step's forecast: rows of the session's exogenous signals, k + 1 steps ahead in row k,
-// each value a raw signal as obs's are.
-std::vector<double> parse_forecast(const Value& v, const Session& session) {
+// each value a raw signal as obs's are. It reaches as far as the plan does: the horizon, or
+// the episode's end when steps_left is sooner.
+std::vector<double> parse_forecast(const Value& v, const Session& session, std::int64_t steps_left) {
   const agents::Policy::ForecastShape shape = session.forecast_shape();
   if (shape.width() == 0) {
     throw proto::ProtocolError(proto::code::kBadField,
@@ -98,13 +107,20 @@ std::vector<double> parse_forecast(const Value& v, const Session& session) {
                                                            std::to_string(shape.width()) + " exogenous values");
   }
   // Row k is k + 1 steps ahead; the plan's last step needs no forecast beyond it.
-  const std::size_t needed = shape.rows - 1;
+  const std::size_t planned =
+      steps_left > 0 ? static_cast<std::size_t>(std::min<std::int64_t>(steps_left, static_cast<std::int64_t>(shape.rows)))
+                     : shape.rows;
+  const std::size_t needed = planned - 1;
   if (rows->size() < needed || rows->size() > shape.rows) {
+    const std::string reach = planned < shape.rows
+                                  ? " steps ahead, " + std::to_string(planned) + " of them before the episode's end "
+                                    "(steps_left), and needs "
+                                  : " steps ahead and needs ";
     throw proto::ProtocolError(proto::code::kBadField,
                                "forecast has " + std::to_string(rows->size()) + " rows; the plan looks " +
-                                   std::to_string(shape.rows) + " steps ahead and needs " + std::to_string(needed) +
-                                   " (" + std::to_string(shape.rows) + " are taken): near a forecast's end, repeat "
-                                   "its last row");
+                                   std::to_string(shape.rows) + reach + std::to_string(needed) + " (" +
+                                   std::to_string(shape.rows) + " are taken): near a forecast's end, repeat its last "
+                                   "row, or say when the episode ends (steps_left)");
   }
   std::vector<double> values;
   values.reserve(rows->size() * shape.width());
@@ -137,7 +153,10 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
   if (const Value* v = body.find("applied_action"); v && !v->is_null()) {
     step.applied_action = parse_action(*v, session->info().spec.action, "applied_action");
   }
-  if (const Value* v = body.find("forecast"); v && !v->is_null()) step.forecast = parse_forecast(*v, *session);
+  step.steps_left = parse_steps_left(body);
+  if (const Value* v = body.find("forecast"); v && !v->is_null()) {
+    step.forecast = parse_forecast(*v, *session, step.steps_left);
+  }
   if (const Value* v = body.find("evaluation"); v && !v->is_null()) {
     if (const bool* flag = v->get_if<bool>()) {
       if (*flag) step.evaluation = 1;
@@ -226,16 +245,21 @@ OpResult act(OpContext& context, Request& request) {
                          "exploration streams for " + std::to_string(obs.rows) + " act rows");
   }
   const bool unguarded = proto::bool_field(body, "unguarded", false);
+  const std::int64_t steps_left = parse_steps_left(body);
+  if (steps_left > 0 && obs.batch) {
+    throw proto::ProtocolError(proto::code::kBadField, "steps_left goes with one observation, not a batch of " +
+                                                           std::to_string(obs.rows));
+  }
   std::vector<double> forecast;
   if (const Value* v = body.find("forecast"); v && !v->is_null()) {
     if (obs.batch) {
       throw proto::ProtocolError(proto::code::kBadField, "forecast goes with one observation, not a batch of " +
                                                              std::to_string(obs.rows));
     }
-    forecast = parse_forecast(*v, *session);
+    forecast = parse_forecast(*v, *session, steps_left);
   }
   // One observation is a batch of one: row 0's noise.
-  auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise, forecast);
+  auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise, forecast, steps_left);
   session->book().mark_active();
   // The guard rails that need no stream: the bounds, and the safe ranges' fallback.
   std::vector<bool> fallback(actions.size(), false), guarded(actions.size(), false);

@@ -167,8 +167,14 @@ def test_a_planning_session_steps_with_a_forecast_of_its_exogenous_observations(
         assert 0.0 <= reply.action[0] <= 1.0
     with pytest.raises(tcrl.BadField, match="needs 3"):
         session.step([1.5, 1.0], reward=0.0, forecast=[[1.0]])
+    with pytest.raises(ValueError, match="steps_left"):
+        session.step([1.5, 1.0], reward=0.0, steps_left=0)
+    # Two actions before the episode's end, one row is all the plan reads.
+    reply = session.step([1.5, 1.0], reward=0.0, forecast=[[1.0]], steps_left=2)
+    assert 0.0 <= reply.action[0] <= 1.0
+    session.step([1.5, 1.0], reward=0.0, steps_left=1)
     stats = session.stats()
-    assert stats["gradient_steps"] == 3 and len(stats["model_rmse"]) == 3 and stats["act_ms"]["acts"] == 4
+    assert stats["gradient_steps"] == 5 and len(stats["model_rmse"]) == 3 and stats["act_ms"]["acts"] == 6
 
 
 def test_steps_are_numbered_so_the_server_answers_a_repeat_without_learning_it(client):
