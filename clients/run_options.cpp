@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "agents/agent_factory.h"
+#include "agents/settings_schema.h"
 #include "envs/environment.h"
 #include "clients/presets.h"
 #include "clients/residual_space.h"
@@ -92,10 +93,9 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
   app.add_option("--identify-perturbation", o.identify_perturbation,
                  "with --identify: each step, the probability that the incumbent's discrete choice is replaced by "
                  "a random one, and the half-width of the uniform noise added to its continuous actions, as a "
-                 "fraction of their range")
+                 "fraction of their range (default " + agents::number_text(kDefaultIdentifyPerturbation) + ")")
       ->type_name("P")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--rule", o.rule,
                  "the plant's tunable rule, its nine parameters comma-separated in the order of "
                  "envs/cooling_rule.h or envs/heating_rule.h: the incumbent of --residual, --baseline, --shadow "
@@ -144,6 +144,10 @@ void finish_run_options(RunOptions& o) {
   if (o.identify_steps > 0 && (o.shadow || o.residual || o.baseline)) {
     throw std::invalid_argument("--identify hands the plant from the incumbent to the session; it goes with none of "
                                 "--shadow, --residual and --baseline");
+  }
+  if (o.identify_perturbation && o.identify_steps == 0) {
+    throw std::invalid_argument("--identify-perturbation says how far --identify perturbs the incumbent, and "
+                                "--identify is not given");
   }
   const bool incumbent_acts = o.residual || o.baseline || o.shadow || o.identify_steps > 0;
   if (!o.rule.empty() && !incumbent_acts) {

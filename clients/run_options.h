@@ -18,6 +18,8 @@
 
 namespace tcrl::clients {
 
+constexpr double kDefaultIdentifyPerturbation = 0.1;
+
 struct RunOptions {
   std::string env = "cartpole";
   std::string algo;                         // default: tc-dqn for cartpole, tc-ddpg for pendulum
@@ -40,7 +42,8 @@ struct RunOptions {
   std::string guards_file;                  // env clients: a JSON file of guard rails sent at create (PROTOCOL.md)
   bool shadow = false;                      // the incumbent drives the plant; the session learns from it (clients/shadow.h)
   std::int64_t identify_steps = 0;          // the perturbed incumbent drives the first this many steps (clients/shadow.h)
-  double identify_perturbation = 0.1;       // how far: clients/shadow.h's Identification
+  // How far: clients/shadow.h's Identification; unset, kDefaultIdentifyPerturbation.
+  std::optional<double> identify_perturbation;
   std::vector<double> rule;                 // the tunable rule's parameters; empty: the simple baseline
   int keep_best_every = 0;                  // tcrl-train: validate every this many training episodes; 0: never
   int validation_episodes = 5;              // greedy episodes of each validation

@@ -74,7 +74,9 @@ std::unique_ptr<Controller> with_shadow(const RunOptions& options, const envs::E
   if (!options.shadow && options.identify_steps == 0) return learner;
   std::optional<Identification> identification;
   if (options.identify_steps > 0) {
-    identification = Identification{options.identify_steps, options.identify_perturbation, options.seed ^ 0x1de9ULL};
+    identification = Identification{options.identify_steps,
+                                    options.identify_perturbation.value_or(kDefaultIdentifyPerturbation),
+                                    options.seed ^ 0x1de9ULL};
   }
   return std::make_unique<ShadowController>(std::move(learner), incumbent_of(options), incumbent_name(options),
                                             identification, spec);

@@ -151,6 +151,10 @@ TEST_CASE("identification needs an incumbent and goes with none of shadow, resid
     both.*with = true;
     CHECK_THROWS_WITH(clients::finish_run_options(both), Catch::Contains("--identify hands the plant"));
   }
+  clients::RunOptions perturbed_alone;
+  perturbed_alone.env = "cooling";
+  perturbed_alone.identify_perturbation = 0.2;
+  CHECK_THROWS_WITH(clients::finish_run_options(perturbed_alone), Catch::Contains("--identify is not given"));
   clients::RunOptions cooling = identifying("cooling");
   cooling.rule = {23.8462, 0.167, 13.731, 13.9087, 8.2124, 2.8784, 13.3577, 0.0426, 13.9505};
   CHECK_NOTHROW(clients::finish_run_options(cooling));
