@@ -18,7 +18,7 @@ add_executable(tests_agents agents/test_losses.cpp agents/test_replay_buffer.cpp
                agents/test_config.cpp agents/test_input_scaler.cpp agents/test_hybrid.cpp agents/test_agents.cpp
                agents/test_random_streams.cpp agents/test_target_update.cpp agents/test_policy.cpp
                agents/test_live_settings.cpp agents/test_plant_model.cpp
-               agents/test_planner.cpp agents/test_mpc_agent.cpp)
+               agents/test_planner.cpp agents/test_mpc_agent.cpp agents/test_model_horizon_error.cpp)
 target_link_libraries(tests_agents PRIVATE tcrl_catch_main tcrl_agents)
 target_include_directories(tests_agents PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/nn)
 catch_discover_tests(tests_agents)

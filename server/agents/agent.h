@@ -46,6 +46,12 @@ struct AgentStats {
   // mpc: the plant model's one-step root-mean-square error per observation component, then
   // the reward's learned part, each measured before the model learned that transition.
   std::vector<double> model_rmse;
+  // mpc: the model's open-loop error over model_horizon steps (agents/model_horizon_error.h),
+  // per observation component and then for the learned reward's sum, over
+  // model_horizon_windows windows; empty before the first.
+  std::vector<double> model_horizon_rmse;
+  int model_horizon = 0;
+  std::int64_t model_horizon_windows = 0;
 };
 
 class Agent {

@@ -61,7 +61,8 @@ MpcAgent::MpcAgent(std::string algo, const MpcConfig& config, int obs_dim, const
       obs_dim_(obs_dim),
       space_(action),
       bands_(comfort_bands_of(config)),
-      model_(PlanningPolicy(config_, obs_dim, action, seed).model()) {}  // the policy checks the indices
+      model_(PlanningPolicy(config_, obs_dim, action, seed).model()),  // the policy checks the indices
+      horizon_error_(obs_dim, action, config_.horizon, {config_.exogenous.begin(), config_.exogenous.end()}) {}
 
 double MpcAgent::memory_bytes(const MpcConfig& config, int obs_dim, const ActionSpace& action) {
   const double features = PlantFeatures::count(obs_dim, action, config.tariffs.size());
@@ -96,7 +97,8 @@ void MpcAgent::observe(const Transition& t) {
   pending_.push_back({{t.obs.begin(), t.obs.end()},
                       t.action,
                       static_cast<float>(t.reward - known),
-                      {t.next_obs.begin(), t.next_obs.end()}});
+                      {t.next_obs.begin(), t.next_obs.end()},
+                      t.terminated || t.truncated});
 }
 
 std::int64_t MpcAgent::gradient_steps_due() const { return static_cast<std::int64_t>(pending_.size()); }
@@ -124,6 +126,7 @@ void MpcAgent::owe_gradient_steps(std::int64_t) { throw ConfigError("gradient_st
 void MpcAgent::train_step() {
   if (pending_.empty()) throw std::logic_error("mpc has no transition waiting for a model update");
   const Pending& p = pending_.front();
+  horizon_error_.record(model_, p.obs, p.action, p.reward, p.next_obs, p.ends_episode);
   model_.learn(p.obs, p.action, p.reward, p.next_obs);
   pending_.pop_front();
   ++updates_;
@@ -136,6 +139,9 @@ AgentStats MpcAgent::stats() const {
   s.gradient_steps_owed = gradient_steps_due();
   s.learning = learning_;
   s.model_rmse = model_.one_step_rmse();
+  s.model_horizon_rmse = horizon_error_.rmse();
+  s.model_horizon = horizon_error_.horizon();
+  s.model_horizon_windows = horizon_error_.windows();
   return s;
 }
 
@@ -170,11 +176,14 @@ void MpcAgent::load_state(nn::StateReader& in) {
     p.action.continuous = read_floats(in, static_cast<std::size_t>(space_.continuous_dim()), "action");
     p.reward = in.f32();
     p.next_obs = read_floats(in, static_cast<std::size_t>(obs_dim_), "observation");
+    p.ends_episode = false;  // not kept: a window measured across it after a restore is off once
     if (space_.has_discrete() && (p.action.discrete < 0 || p.action.discrete >= space_.n)) {
       throw std::runtime_error("checkpoint's mpc holds a discrete action out of range");
     }
     pending_.push_back(std::move(p));
   }
+  horizon_error_ = ModelHorizonError(obs_dim_, space_, config_.horizon,
+                                     {config_.exogenous.begin(), config_.exogenous.end()});  // not in checkpoints
 }
 
 }  // namespace tcrl::agents

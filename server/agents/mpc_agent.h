@@ -3,7 +3,8 @@
 // by recursive least squares, and acts through a PlanningPolicy (agents/planning_policy.h)
 // that plans with it. Its "gradient steps" are the model's updates, one per transition, so
 // a session's learner runs them, counts them and publishes after them as it does for the
-// nets. The model learns the reward minus its known comfort part (comfort_bands). There is
+// nets. Before each update, the model's error over the plan's horizon is measured
+// (agents/model_horizon_error.h). The model learns the reward minus its known comfort part (comfort_bands). There is
 // no replay: offline passes do not apply.
 #pragma once
 
@@ -12,6 +13,7 @@
 
 #include "agents/agent.h"
 #include "agents/config.h"
+#include "agents/model_horizon_error.h"
 #include "agents/plant_model.h"
 #include "agents/planning_policy.h"
 
@@ -55,6 +57,7 @@ class MpcAgent final : public Agent {
     Action action;
     float reward;  // the part the model learns: the reward minus its comfort part
     std::vector<float> next_obs;
+    bool ends_episode;
   };
 
   std::string algo_;
@@ -63,6 +66,7 @@ class MpcAgent final : public Agent {
   ActionSpace space_;
   std::vector<ComfortBand> bands_;
   LinearPlantModel model_;
+  ModelHorizonError horizon_error_;
   std::deque<Pending> pending_;
   std::int64_t env_steps_ = 0;
   std::int64_t updates_ = 0;

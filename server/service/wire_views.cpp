@@ -80,6 +80,11 @@ Map stats_fields(const PublishedStats& published) {
     proto::Array errors;
     for (double v : s.model_rmse) errors.emplace_back(v);
     m.emplace_back("model_rmse", std::move(errors));
+    proto::Array horizon_errors;
+    for (double v : s.model_horizon_rmse) horizon_errors.emplace_back(v);
+    m.emplace_back("model_horizon_error", Map{{"steps", s.model_horizon},
+                                              {"windows", s.model_horizon_windows},
+                                              {"rmse", std::move(horizon_errors)}});
   }
   return m;
 }

@@ -72,6 +72,11 @@ TEST_CASE("an mpc session plans from its steps' forecasts and refuses a malforme
     const Value stats = at(client.call({{"op", "stats"}, {"session", session}}), "stats");
     CHECK(testing::integer(stats, "gradient_steps") == 80);  // a model update per transition
     CHECK(array(stats, "model_rmse").size() == 3);
+    // Its error over the plan's 6 steps: a window before each update from the 6th on.
+    const Value& horizon_error = at(stats, "model_horizon_error");
+    CHECK(testing::integer(horizon_error, "steps") == 6);
+    CHECK(testing::integer(horizon_error, "windows") == 75);
+    CHECK(array(horizon_error, "rmse").size() == 3);
     // Its decisions are timed: every step acted (the reset's and 80 more).
     CHECK(testing::integer(at(stats, "act_ms"), "acts") == 81);
     CHECK(at(at(stats, "act_ms"), "p99").number() >= at(at(stats, "act_ms"), "median").number());
