@@ -91,8 +91,8 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
       ->type_name("STEPS")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 40));
   app.add_option("--identify-perturbation", o.identify_perturbation,
-                 "with --identify: each step, the probability that the incumbent's discrete choice is replaced by "
-                 "a random one, and the half-width of the uniform noise added to its continuous actions, as a "
+                 "with --identify: each step, the probability that the incumbent's discrete choice moves one "
+                 "step up or down, and the half-width of the uniform noise added to its continuous actions, as a "
                  "fraction of their range (default " + agents::number_text(kDefaultIdentifyPerturbation) + ")")
       ->type_name("P")
       ->check(CLI::Range(0.0, 1.0));

@@ -20,7 +20,10 @@ void ShadowController::perturb(envs::EnvAction& action) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   bool changed = false;
   if (action.discrete >= 0 && spec_.n_actions > 1 && unit(rng_) < p) {
-    action.discrete = std::uniform_int_distribution<int>(0, spec_.n_actions - 1)(rng_);
+    // One step up or down: a building plant's choices are ordered (stages, set-points), and
+    // a neighbour is near the incumbent where a random choice may be far from it.
+    const int step = unit(rng_) < 0.5 ? -1 : 1;
+    action.discrete = std::clamp(action.discrete + step, 0, spec_.n_actions - 1);
     changed = true;
   }
   for (std::size_t i = 0; i < action.continuous.size() && i < spec_.low.size(); ++i) {

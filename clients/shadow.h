@@ -22,10 +22,11 @@
 
 namespace tcrl::clients {
 
-// How the incumbent's actions are perturbed while it identifies the plant: each step its
-// discrete choice is replaced by a uniformly random one with probability perturbation, and
-// each continuous action gets uniform noise of up to perturbation times its range either
-// way, clipped to the range.
+// How the incumbent's actions are perturbed while it identifies the plant: each step, with
+// probability perturbation, its discrete choice moves one step up or down (equally likely;
+// at the first or last choice a step past it leaves the choice as it is), and each
+// continuous action gets uniform noise of up to perturbation times its range either way,
+// clipped to the range.
 struct Identification {
   std::int64_t steps = 0;  // training steps the incumbent drives
   double perturbation = 0.0;

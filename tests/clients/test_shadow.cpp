@@ -114,9 +114,10 @@ TEST_CASE("identification: the perturbed incumbent drives the first steps, then 
     for (double a : plant[i].continuous) CHECK((a >= 0.0 && a <= 1.0));  // clipped to the range
     largest_shift = std::max(largest_shift, std::abs(plant[i].continuous[0] - 0.5));
   }
-  // Replaced with probability 0.2, by one of 4 choices: 3 in 4 of those are another choice (60 expected).
-  CHECK(other_choice > 30);
-  CHECK(other_choice < 95);
+  // Moved with probability 0.2, to a neighbour of choice 1: 0 or 2, never 3 (80 expected).
+  CHECK(other_choice > 50);
+  CHECK(other_choice < 110);
+  for (const envs::EnvAction& a : plant) CHECK((a.discrete >= 0 && a.discrete <= 2));
   CHECK(largest_shift <= 0.2 + 1e-12);
   CHECK(largest_shift > 0.15);
   const nlohmann::json summary = identifying.summary_fields();
