@@ -51,21 +51,57 @@ def _env_step(env, action):
 VALIDATION_SEED_OFFSET = 1_000_003
 
 
+def _lookahead(session, env):
+    """What a planning session's acted steps carry from an env that offers it: a function
+    returning the step fields ``forecast`` (``env.forecast()``: rows of the session's
+    exogenous signals ahead, as many as its plan reads) and ``steps_left``
+    (``env.steps_left()``: the actions the episode has left); None for an env with neither
+    method or a session that does not plan."""
+    offered = [name for name in ("forecast", "steps_left") if callable(getattr(env, name, None))]
+    if not offered:
+        return None
+    stats = session.stats()
+    if stats.get("algo") != "mpc":
+        return None
+    horizon = int(float(stats["config"]["horizon"]))
+
+    def fields():
+        out = {}
+        if "forecast" in offered:
+            rows = env.forecast()
+            if rows is not None and len(rows) > 0:
+                out["forecast"] = rows[:horizon]
+        if "steps_left" in offered:
+            left = env.steps_left()
+            if left:
+                out["steps_left"] = left
+        return out
+    return fields
+
+
+def _ahead(fields):
+    return fields() if fields is not None else {}
+
+
 def validate(session, env, episodes, seed=None, actor=None, max_steps=100_000):
     """One evaluation round of ``episodes`` greedy episodes through the session's ``step``
     op (``evaluation=episodes``): the session acts with its policy as it was when the round
     began, learns nothing, and keeps the policy of its best round. ``seed`` seeds the first
-    reset. Returns the episodes' returns (the env's rewards)."""
+    reset. An ``mpc`` session's steps carry the env's ``forecast()`` and ``steps_left()``
+    when it has them, as ``train``'s do. Returns the episodes' returns (the env's rewards)."""
     returns = []
+    ahead = _lookahead(session, env)
     for i in range(episodes):
         obs = _reset(env, seed if i == 0 else None)
-        reply = session.step(obs, reset=True, actor=actor, evaluation=episodes)
+        reply = session.step(obs, reset=True, actor=actor, evaluation=episodes, **_ahead(ahead))
         total = 0.0
         for t in range(max_steps):
             obs, reward, terminated, truncated = _env_step(env, reply.action)
             total += reward
             truncated = truncated or t == max_steps - 1
-            reply = session.step(obs, reward=reward, terminated=terminated, truncated=truncated, actor=actor)
+            acted = {} if terminated or truncated else _ahead(ahead)
+            reply = session.step(obs, reward=reward, terminated=terminated, truncated=truncated, actor=actor,
+                                 **acted)
             if terminated or truncated:
                 break
         returns.append(total)
@@ -102,6 +138,11 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
     ``seed + VALIDATION_SEED_OFFSET``) scores the current policy; the session keeps the
     policy of the best round, and at the end acts with it (``session.rollback("acting")``).
     ``result.validations`` lists the rounds, ``result.kept_best`` the kept one.
+
+    An ``mpc`` session plans: each step that asks for an action carries ``env.forecast()``
+    (rows of the session's ``exogenous`` signals ahead, row k for k + 1 steps) and
+    ``env.steps_left()`` (the actions the episode has left, this one included) when the env
+    has those methods, so the plan reads the env's forecast and stops at the episode's end.
     """
     if not (isinstance(steps, int) and steps >= 1):
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
@@ -121,8 +162,9 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
     line = ProgressLine(stream, enabled=progress)
     result = RunResult()
     start = time.monotonic()
+    ahead = _lookahead(session, env)
     obs = _reset(env, seed)
-    reply = session.step(obs, reset=True, explore=explore, actor=actor)
+    reply = session.step(obs, reset=True, explore=explore, actor=actor, **_ahead(ahead))
     episode_return, episode_length = 0.0, 0
     while result.steps < steps:
         applied = shadow(obs) if shadow is not None else None
@@ -135,8 +177,9 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
         result.steps += 1
         episode_return += reward
         episode_length += 1
+        acted = {} if terminated or truncated else _ahead(ahead)
         reply = session.step(obs, reward=reward, terminated=terminated, truncated=truncated, explore=explore,
-                             actor=actor, applied_action=applied)
+                             actor=actor, applied_action=applied, **acted)
         if reply.input_warning:
             line.note(f"inputs: {reply.input_warning}")
         if not (terminated or truncated):
@@ -154,7 +197,7 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
         episode_return, episode_length = 0.0, 0
         if result.steps < steps:
             obs = _reset(env, None)
-            reply = session.step(obs, reset=True, explore=explore, actor=actor)
+            reply = session.step(obs, reset=True, explore=explore, actor=actor, **_ahead(ahead))
     if keep_best is not None:
         if not result.validations or result.validations[-1][0] != result.episodes:
             run_validation()  # the final policy too

@@ -197,3 +197,65 @@ def test_a_step_reply_reports_its_evaluation_round_and_bad_rounds_are_refused(cl
     reply = session.step([0.1, 0.0], reward=2.5, terminated=True)
     assert reply.evaluation == {"episode": 1, "episodes": 1, "mean_return": 2.5, "kept": True}
     assert session.stats()["env_steps"] == 0
+
+
+class Storage:
+    """A store of 6-step episodes: obs is (charge, price), the action buys u in [0, 1], the
+    price (exogenous) follows a known schedule. forecast() gives the prices to the episode's
+    end only, and steps_left() the actions left; it counts the calls."""
+
+    prices = [1.0, 3.0, 1.0, 3.0, 1.0, 3.0, 1.0]
+
+    def __init__(self):
+        self.t, self.charge, self.calls = 0, 2.0, {"forecast": 0, "steps_left": 0}
+
+    def reset(self, seed=None):
+        self.t, self.charge = 0, 2.0
+        return [self.charge, self.prices[0]], {}
+
+    def step(self, action):
+        u = float(action[0])
+        reward = -self.prices[self.t] * u
+        self.charge = 0.8 * self.charge + u
+        self.t += 1
+        return [self.charge, self.prices[self.t]], reward, False, self.t >= 6, {}
+
+    def forecast(self):
+        self.calls["forecast"] += 1
+        return [[p] for p in self.prices[self.t + 1:6]]
+
+    def steps_left(self):
+        self.calls["steps_left"] += 1
+        return 6 - self.t
+
+
+def test_train_sends_a_planning_session_the_envs_forecast_and_the_episodes_end(client):
+    session = client.create_session(algo="mpc", obs_dim=2, action={"low": [0.0], "high": [1.0]}, seed=2,
+                                    config={"exogenous": [1], "horizon": 4, "samples": 16, "elites": 4,
+                                            "learning_starts": 2})
+    env = Storage()
+    result = tcrl.train(session, env, steps=12, progress=False)
+    assert result.returns and len(result.returns) == 2
+    # Every acted step asked: 6 a day (the ending step is not acted on). Without steps_left
+    # the server would refuse the forecasts short of the horizon near each day's end.
+    assert env.calls == {"forecast": 12, "steps_left": 12}
+    assert tcrl.validate(session, Storage(), 1) and session.stats()["evaluation"]["rounds"] == 1
+    # A session that does not plan gets neither.
+    dqn = client.create_session(algo="dqn", obs_dim=2, action={"n": 2}, seed=1)
+    other = Storage()
+    tcrl.train(dqn, _Discrete(other), steps=6, progress=False)
+    assert other.calls == {"forecast": 0, "steps_left": 0}
+
+
+class _Discrete:
+    """Storage driven by a choice of 0 or 1 (the forecast methods passed through)."""
+
+    def __init__(self, env):
+        self.env = env
+        self.forecast, self.steps_left = env.forecast, env.steps_left
+
+    def reset(self, seed=None):
+        return self.env.reset(seed)
+
+    def step(self, action):
+        return self.env.step([float(action)])
