@@ -1,5 +1,6 @@
 #include "clients/forecast.h"
 
+#include "agents/acting.h"
 #include "agents/agent_factory.h"
 
 #include <algorithm>
@@ -28,9 +29,8 @@ std::vector<double> fitted_forecast(std::vector<double> rows, std::size_t width,
                                 std::to_string(width));
   }
   // A plan to the episode's end reads the rows before it; one to the horizon, all of them.
-  const std::size_t wanted = steps_left > 0 && static_cast<std::size_t>(steps_left) < horizon
-                                 ? static_cast<std::size_t>(steps_left) - 1
-                                 : horizon;
+  const auto planned = static_cast<std::size_t>(agents::plan_steps(static_cast<int>(horizon), steps_left));
+  const std::size_t wanted = planned < horizon ? planned - 1 : horizon;
   rows.resize(std::min(rows.size(), width * horizon));
   const std::vector<double> last(rows.end() - static_cast<std::ptrdiff_t>(width), rows.end());
   while (rows.size() < width * wanted) rows.insert(rows.end(), last.begin(), last.end());

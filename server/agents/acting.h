@@ -21,6 +21,12 @@ struct ActContext {
   std::int64_t steps_left = 0;
 };
 
+// How many steps a plan of `horizon` covers when the episode has steps_left actions left
+// (0: not known): no further than the episode's end.
+inline int plan_steps(int horizon, std::int64_t steps_left) {
+  return steps_left > 0 && steps_left < horizon ? static_cast<int>(steps_left) : horizon;
+}
+
 // A stream's state between acts. Only the policy that made it reads it.
 class ActorState {
  public:

@@ -6,8 +6,8 @@
 
 namespace tcrl::agents {
 
-ModelHorizonError::ModelHorizonError(int obs_dim, const ActionSpace& space, int horizon, std::vector<int> exogenous)
-    : obs_dim_(obs_dim), space_(space), horizon_(horizon), exogenous_(std::move(exogenous)),
+ModelHorizonError::ModelHorizonError(int obs_dim, int horizon, std::vector<int> exogenous)
+    : obs_dim_(obs_dim), horizon_(horizon), exogenous_(std::move(exogenous)),
       squared_(static_cast<std::size_t>(obs_dim) + 1, 0.0) {
   if (obs_dim < 1 || horizon < 1) throw std::invalid_argument("a model horizon error needs obs_dim and horizon >= 1");
   for (int c : exogenous_) {
@@ -47,6 +47,13 @@ void ModelHorizonError::measure(const LinearPlantModel& model) {
   weight_ = kWindowWeight * weight_ + 1.0;
   for (std::size_t i = 0; i < errors.size(); ++i) squared_[i] = kWindowWeight * squared_[i] + errors[i] * errors[i];
   ++windows_;
+}
+
+void ModelHorizonError::restart() {
+  window_.clear();
+  squared_.assign(squared_.size(), 0.0);
+  weight_ = 0.0;
+  windows_ = 0;
 }
 
 std::vector<double> ModelHorizonError::rmse() const {

@@ -28,12 +28,15 @@ class ModelHorizonError {
   static constexpr double kWindowWeight = 0.95;
 
   // horizon >= 1; exogenous: indices below obs_dim. Throws std::invalid_argument otherwise.
-  ModelHorizonError(int obs_dim, const ActionSpace& space, int horizon, std::vector<int> exogenous);
+  ModelHorizonError(int obs_dim, int horizon, std::vector<int> exogenous);
 
   // A transition as the model learns it (the reward's learned part); episode_ends: it was
   // the episode's last. Measures a window when it completes one.
   void record(const LinearPlantModel& model, std::span<const float> obs, const Action& action, float reward,
               std::span<const float> next_obs, bool episode_ends);
+
+  // Forgets every window measured and the one being filled (a restored session's model).
+  void restart();
 
   int horizon() const { return horizon_; }
   std::int64_t windows() const { return windows_; }
@@ -51,7 +54,6 @@ class ModelHorizonError {
   void measure(const LinearPlantModel& model);
 
   int obs_dim_;
-  ActionSpace space_;
   int horizon_;
   std::vector<int> exogenous_;
   std::deque<Step> window_;

@@ -62,7 +62,7 @@ MpcAgent::MpcAgent(std::string algo, const MpcConfig& config, int obs_dim, const
       space_(action),
       bands_(comfort_bands_of(config)),
       model_(PlanningPolicy(config_, obs_dim, action, seed).model()),  // the policy checks the indices
-      horizon_error_(obs_dim, action, config_.horizon, {config_.exogenous.begin(), config_.exogenous.end()}) {}
+      horizon_error_(obs_dim, config_.horizon, {config_.exogenous.begin(), config_.exogenous.end()}) {}
 
 double MpcAgent::memory_bytes(const MpcConfig& config, int obs_dim, const ActionSpace& action) {
   const double features = PlantFeatures::count(obs_dim, action, config.tariffs.size());
@@ -182,8 +182,7 @@ void MpcAgent::load_state(nn::StateReader& in) {
     }
     pending_.push_back(std::move(p));
   }
-  horizon_error_ = ModelHorizonError(obs_dim_, space_, config_.horizon,
-                                     {config_.exogenous.begin(), config_.exogenous.end()});  // not in checkpoints
+  horizon_error_.restart();  // not in checkpoints
 }
 
 }  // namespace tcrl::agents

@@ -147,8 +147,7 @@ Action PlanningPolicy::decide(std::span<const float> obs, std::span<const double
     return uniform_action();
   }
   // No further than the episode's end: what comes after it is not the plant's to earn.
-  const int horizon = steps_left > 0 ? static_cast<int>(std::min<std::int64_t>(config_.horizon, steps_left))
-                                     : config_.horizon;
+  const int horizon = plan_steps(config_.horizon, steps_left);
   const std::size_t width = exogenous_.size();
   const std::size_t needed = width * static_cast<std::size_t>(horizon - 1);
   if (!ahead.empty() && (width == 0 || ahead.size() % width != 0 || ahead.size() < needed)) {

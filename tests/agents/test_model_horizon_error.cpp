@@ -42,7 +42,7 @@ void feed(agents::ModelHorizonError& error, agents::LinearPlantModel& model, int
 TEST_CASE("a model of the plant's class drifts nowhere over the horizon; one that learned nothing does",
           "[agents][mpc]") {
   agents::LinearPlantModel learned(2, kSpace), blank(2, kSpace);
-  agents::ModelHorizonError good(2, kSpace, 8, {1}), bad(2, kSpace, 8, {1});
+  agents::ModelHorizonError good(2, 8, {1}), bad(2, 8, {1});
   feed(good, learned, 200, true);
   feed(bad, blank, 200, false);
   REQUIRE(good.rmse().size() == 3);  // the charge, the price, the reward's sum
@@ -58,7 +58,7 @@ TEST_CASE("a model of the plant's class drifts nowhere over the horizon; one tha
 
 TEST_CASE("the horizon error measures each full window of an episode, none across its end", "[agents][mpc]") {
   agents::LinearPlantModel model(2, kSpace);
-  agents::ModelHorizonError error(2, kSpace, 4, {1});
+  agents::ModelHorizonError error(2, 4, {1});
   CHECK(error.rmse().empty());
   feed(error, model, 6, true);  // windows end at transitions 4, 5 and 6
   CHECK(error.windows() == 3);
@@ -67,6 +67,11 @@ TEST_CASE("the horizon error measures each full window of an episode, none acros
   feed(error, model, 4, true);
   CHECK(error.windows() == 4);
   CHECK(error.horizon() == 4);
-  CHECK_THROWS_AS(agents::ModelHorizonError(2, kSpace, 0, {}), std::invalid_argument);
-  CHECK_THROWS_AS(agents::ModelHorizonError(2, kSpace, 4, {2}), std::invalid_argument);
+  error.restart();  // as a restored session's does
+  CHECK(error.windows() == 0);
+  CHECK(error.rmse().empty());
+  feed(error, model, 4, true);
+  CHECK(error.windows() == 1);
+  CHECK_THROWS_AS(agents::ModelHorizonError(2, 0, {}), std::invalid_argument);
+  CHECK_THROWS_AS(agents::ModelHorizonError(2, 4, {2}), std::invalid_argument);
 }

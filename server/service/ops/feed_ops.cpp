@@ -107,9 +107,7 @@ std::vector<double> parse_forecast(const Value& v, const Session& session, std::
                                                            std::to_string(shape.width()) + " exogenous values");
   }
   // Row k is k + 1 steps ahead; the plan's last step needs no forecast beyond it.
-  const std::size_t planned =
-      steps_left > 0 ? static_cast<std::size_t>(std::min<std::int64_t>(steps_left, static_cast<std::int64_t>(shape.rows)))
-                     : shape.rows;
+  const auto planned = static_cast<std::size_t>(agents::plan_steps(static_cast<int>(shape.rows), steps_left));
   const std::size_t needed = planned - 1;
   if (rows->size() < needed || rows->size() > shape.rows) {
     const std::string reach = planned < shape.rows
