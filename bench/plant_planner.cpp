@@ -101,6 +101,11 @@ int main(int argc, char** argv) {
   app.add_option("--block", planner.block, "steps a sampled action is held (default 4, an hour)")->check(CLI::Range(1, 96));
   app.add_option("--sigma", planner.sigma, "the first refit's spread, in half-ranges (default 0.5)")
       ->check(CLI::Range(0.001, 2.0));
+  int model_order = 2;
+  app.add_option("--model-order", model_order, "the linear model's order: 2 (pairs) or 3 (with the triples; default 2)")
+      ->check(CLI::Range(2, 3));
+  app.add_option("--refine-sweeps", planner.refine_sweeps, "sweeps of block-wise local search after the sampling (default 0)")
+      ->check(CLI::Range(0, 100));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -114,7 +119,7 @@ int main(int argc, char** argv) {
     for (const std::uint64_t seed : runs.seed_list()) {
       const auto start = std::chrono::steady_clock::now();
       const auto train = bench::identification_days(incumbent, seed, days, runs.perturbation);
-      agents::LinearPlantModel model(CoolingPlant::kObsDim, space, 1.0, 1e4, tariffs);
+      agents::LinearPlantModel model(CoolingPlant::kObsDim, space, 1.0, 1e4, tariffs, model_order);
       const ExactCoolingModel exact;
       const agents::PlanningModel& planning = exact_model ? static_cast<const agents::PlanningModel&>(exact) : model;
       for (const auto& r : train.records) {
@@ -165,7 +170,7 @@ int main(int argc, char** argv) {
                           {"violation_kh", violation}, {"training_days", {{"return", train.mean_return},
                                                                           {"violation_kh", train.violation_kh}}},
                           {"horizon", planner.horizon}, {"samples", planner.samples},
-                          {"iterations", planner.iterations}, {"elites", planner.elites}, {"block", planner.block}, {"sigma", planner.sigma}, {"model", exact_model ? "exact" : "linear"}, {"tariffs", tariffs},
+                          {"iterations", planner.iterations}, {"elites", planner.elites}, {"block", planner.block}, {"sigma", planner.sigma}, {"refine_sweeps", planner.refine_sweeps}, {"model", exact_model ? "exact" : "linear"}, {"model_order", model_order}, {"tariffs", tariffs},
                           {"plan_ms_median", bench::median(plan_ms)},
                           {"plan_ms_p99", plan_ms[plan_ms.size() * 99 / 100]},
                           {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};

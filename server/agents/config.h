@@ -172,6 +172,8 @@ struct MpcConfig {
   int elites = 16;                 // the best sequences each refit uses
   float plan_sigma = 0.5f;         // the first iteration's spread, in half-ranges of the box
   int block = 1;                   // steps each planned action is held (move blocking)
+  int refine_sweeps = 0;           // sweeps of block-wise local search on the best sequence after sampling
+  int model_order = 3;             // the model's products: 2 pairs, 3 also the triples and the action's cubes
   float forgetting = 1.0f;         // the model's per-transition forgetting factor (1: least squares)
   float model_prior = 1e4f;        // its initial covariance scale
   std::vector<double> tariffs;     // observation indices whose products with the features the model also has

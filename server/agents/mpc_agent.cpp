@@ -65,13 +65,13 @@ MpcAgent::MpcAgent(std::string algo, const MpcConfig& config, int obs_dim, const
       horizon_error_(obs_dim, config_.horizon, {config_.exogenous.begin(), config_.exogenous.end()}) {}
 
 double MpcAgent::memory_bytes(const MpcConfig& config, int obs_dim, const ActionSpace& action) {
-  const double features = PlantFeatures::count(obs_dim, action, config.tariffs.size());
+  const double features = PlantFeatures::count(obs_dim, action, config.tariffs.size(), config.model_order);
   const double model = (features * features + features * (obs_dim + 1)) * sizeof(double);
   return model + 2.0 * PlanningPolicy::memory_bytes(config, obs_dim, action);
 }
 
 double MpcAgent::step_flops(const MpcConfig& config, int obs_dim, const ActionSpace& action) {
-  const double features = PlantFeatures::count(obs_dim, action, config.tariffs.size());
+  const double features = PlantFeatures::count(obs_dim, action, config.tariffs.size(), config.model_order);
   return 4.0 * features * features + 2.0 * features * (obs_dim + 1);
 }
 

@@ -40,6 +40,15 @@ std::vector<ConfigField> config_fields(MpcConfig& c) {
           .fixed_by(kFixedPlanner),
       int_field("block", c.block, 1, 1000, "steps each planned action is held (move blocking; at most horizon)")
           .fixed_by(kFixedPlanner),
+      int_field("refine_sweeps", c.refine_sweeps, 0, 100,
+                "after the sampling, sweeps of block-wise local search on the best sequence: each block's other "
+                "discrete choices and its continuous values moved (to the bounds, and by a step that halves when no "
+                "move helps)")
+          .fixed_by(kFixedPlanner),
+      int_field("model_order", c.model_order, 2, 3,
+                "the model's products of observation, action and discrete choice: 2 every pair, 3 also the triples "
+                "(observation x action x choice) and each action value squared and cubed")
+          .fixed_by(kFixedModel),
       float_field("forgetting", c.forgetting, 0.5, 1, false,
                   "the model's forgetting factor per transition: 1 is least squares over everything, below 1 "
                   "follows a plant that drifts")

@@ -24,11 +24,30 @@ CemPlanner::CemPlanner(const ActionSpace& space, const PlannerSettings& settings
   const PlannerSettings& s = settings;
   if (s.horizon < 1 || s.samples < 2 || s.iterations < 1 || s.elites < 1 || s.elites > s.samples ||
       !(s.sigma > 0) || !(s.min_sigma >= 0) || !(s.min_probability >= 0 && s.min_probability * std::max(1, space.n) < 1) ||
-      s.block < 1 || !(s.warm_probability >= 0 && s.warm_probability <= 1)) {
+      s.block < 1 || !(s.warm_probability >= 0 && s.warm_probability <= 1) || s.refine_sweeps < 0) {
     throw std::invalid_argument("planner settings out of range: horizon >= 1, samples >= 2, 1 <= elites <= samples, "
                                 "iterations >= 1, sigma > 0, min_sigma >= 0, min_probability in [0, 1/n), block >= 1, "
-                                "warm_probability in [0, 1]");
+                                "warm_probability in [0, 1], refine_sweeps >= 0");
   }
+}
+
+namespace {
+
+// The variants a refining sweep tries per block (CemPlanner::refine).
+int variants_per_block(const ActionSpace& space) {
+  const int n = space.n, dims = space.continuous_dim();
+  int variants = std::max(n - 1, 0) + 4 * dims;
+  if (dims >= 2) variants += 2 * std::max(n, 1);
+  else if (dims == 1 && n >= 2) variants += 2 * (n - 1);
+  return variants;
+}
+
+}  // namespace
+
+int CemPlanner::max_sequences(const ActionSpace& space, const PlannerSettings& s) {
+  if (s.refine_sweeps == 0) return s.samples;
+  const int blocks = (s.horizon + s.block - 1) / s.block;
+  return std::max(s.samples, blocks * variants_per_block(space));
 }
 
 void CemPlanner::check(const PlanningModel& model, const PlanRequest& r) const {
@@ -58,7 +77,7 @@ void CemPlanner::check(const PlanningModel& model, const PlanRequest& r) const {
 }
 
 void CemPlanner::roll_out(const PlanningModel& model, const PlanRequest& r, int horizon) {
-  const int n = settings_.samples;
+  const int n = static_cast<int>(sequences_.size());
   const int d = model.obs_dim();
   obs_.resize(n, d);
   for (int i = 0; i < n; ++i) {
@@ -173,7 +192,89 @@ Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
       }
     }
   }
+  refine(model, r, best);
   return best;
+}
+
+void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& best) {
+  const int horizon = r.horizon, dims = space_.continuous_dim(), block = settings_.block;
+  const int blocks = (horizon + block - 1) / block;
+  double step = 0.25;  // in half-ranges
+  for (int sweep = 0; sweep < settings_.refine_sweeps; ++sweep) {
+    // Every variant changes one block of the best sequence.
+    sequences_.clear();
+    std::vector<int> variant_block;
+    const auto add = [&](int b, auto change) {
+      std::vector<Action> seq = best.actions;
+      for (int k = b * block; k < std::min(horizon, (b + 1) * block); ++k) change(seq[k]);
+      sequences_.push_back(std::move(seq));
+      variant_block.push_back(b);
+    };
+    for (int b = 0; b < blocks; ++b) {
+      const Action& first = best.actions[static_cast<std::size_t>(b * block)];
+      // All continuous values moved together by the step, up or down, with each choice.
+      const auto moved = [&](double sign) {
+        std::vector<float> values(first.continuous.size());
+        for (int j = 0; j < dims; ++j) {
+          const double lo = space_.low[j], hi = space_.high[j];
+          values[j] = static_cast<float>(std::clamp(first.continuous[j] + sign * step * 0.5 * (hi - lo), lo, hi));
+        }
+        return values;
+      };
+      for (int c = 0; c < space_.n; ++c) {
+        if (c != first.discrete) add(b, [c](Action& a) { a.discrete = c; });
+      }
+      for (int j = 0; j < dims; ++j) {
+        const double lo = space_.low[j], hi = space_.high[j], d = step * 0.5 * (hi - lo), x = first.continuous[j];
+        for (double v : {lo, hi, std::max(lo, x - d), std::min(hi, x + d)}) {
+          add(b, [j, v](Action& a) { a.continuous[j] = static_cast<float>(v); });
+        }
+      }
+      if (dims == 0 || (dims < 2 && space_.n < 2)) continue;  // nothing more moves together
+      for (double sign : {-1.0, 1.0}) {
+        const std::vector<float> values = moved(sign);
+        for (int c = 0; c < std::max(space_.n, 1); ++c) {
+          if (dims < 2 && c == first.discrete) continue;  // a single value's move is above
+          add(b, [&values, c, n = space_.n](Action& a) {
+            if (n > 0) a.discrete = c;
+            a.continuous = values;
+          });
+        }
+      }
+    }
+    roll_out(model, r, horizon);
+    std::vector<int> best_of_block(static_cast<std::size_t>(blocks), -1);
+    std::vector<double> value_of_block(static_cast<std::size_t>(blocks), best.value);
+    int best_single = -1;
+    double best_single_value = best.value;
+    for (int i = 0; i < static_cast<int>(sequences_.size()); ++i) {
+      const double v = returns_(i);
+      if (!std::isfinite(v)) continue;
+      const int b = variant_block[i];
+      if (v > value_of_block[b]) value_of_block[b] = v, best_of_block[b] = i;
+      if (v > best_single_value) best_single_value = v, best_single = i;
+    }
+    if (best_single < 0) {  // a local optimum at this step size: a finer one
+      step *= 0.5;
+      continue;
+    }
+    // Every block's best change together, when the model says that beats the best single one.
+    std::vector<Action> combined = best.actions;
+    for (int b = 0; b < blocks; ++b) {
+      if (best_of_block[b] < 0) continue;
+      for (int k = b * block; k < std::min(horizon, (b + 1) * block); ++k) combined[k] = sequences_[best_of_block[b]][k];
+    }
+    std::vector<Action> single = sequences_[best_single];
+    sequences_.assign(1, std::move(combined));
+    roll_out(model, r, horizon);
+    if (std::isfinite(returns_(0)) && returns_(0) > best_single_value) {
+      best.value = returns_(0);
+      best.actions = std::move(sequences_[0]);
+    } else {
+      best.value = best_single_value;
+      best.actions = std::move(single);
+    }
+  }
 }
 
 }  // namespace tcrl::agents

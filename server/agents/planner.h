@@ -34,6 +34,10 @@ struct PlannerSettings {
   double min_probability = 0.02;  // of each discrete choice, so no choice is ruled out for good
   int block = 1;            // steps a sampled action is held (move blocking): fewer decisions on long horizons
   double warm_probability = 0.5;  // the first draw's probability of the warm start's discrete choice
+  // After the sampling, sweeps of block-wise local search on the best sequence: each block's
+  // other discrete choices, and each continuous value at its bounds and a step either side
+  // (a quarter half-range, halved every sweep), kept where the model says they are better.
+  int refine_sweeps = 0;
 };
 
 // What one plan starts from.
@@ -60,6 +64,9 @@ class CemPlanner {
   // Throws std::invalid_argument on settings out of range.
   CemPlanner(const ActionSpace& space, const PlannerSettings& settings, std::uint64_t seed);
   const PlannerSettings& settings() const { return settings_; }
+  // The most sequences it rolls out together (the sampling's or a refining sweep's), for
+  // memory estimates.
+  static int max_sequences(const ActionSpace& space, const PlannerSettings& settings);
   // Its generator, for checkpoints.
   const nn::Rng& rng() const { return rng_; }
   nn::Rng& rng() { return rng_; }
@@ -68,8 +75,10 @@ class CemPlanner {
 
  private:
   void check(const PlanningModel& model, const PlanRequest& request) const;
-  // The model's summed reward of each sequence (samples_ rows of horizon steps).
+  // The model's summed reward of each of sequences_ (horizon steps each).
   void roll_out(const PlanningModel& model, const PlanRequest& request, int horizon);
+  // Local search around best (refine_sweeps of it).
+  void refine(const PlanningModel& model, const PlanRequest& request, Plan& best);
 
   ActionSpace space_;
   PlannerSettings settings_;

@@ -42,6 +42,7 @@ PlannerSettings planner_settings(const MpcConfig& c) {
   s.elites = c.elites;
   s.sigma = c.plan_sigma;
   s.block = c.block;
+  s.refine_sweeps = c.refine_sweeps;
   return s;
 }
 
@@ -58,13 +59,13 @@ namespace {
 
 // The config, once its model is known to fit: ConfigError (obs_dim) for one too wide.
 const MpcConfig& fitting(const MpcConfig& config, int obs_dim, const ActionSpace& space) {
-  if (const double features = PlantFeatures::count(obs_dim, space, config.tariffs.size());
+  if (const double features = PlantFeatures::count(obs_dim, space, config.tariffs.size(), config.model_order);
       features > PlantFeatures::kMaxFeatures) {
     throw ConfigError("obs_dim", "mpc's linear model of " + std::to_string(obs_dim) + " observation values, this action "
                                  "space and " + std::to_string(config.tariffs.size()) + " tariffs would have " +
                                  std::to_string(static_cast<long long>(features)) + " features; at most " +
                                  std::to_string(static_cast<int>(PlantFeatures::kMaxFeatures)) +
-                                 " fit (fewer observations, action values or tariffs)");
+                                 " fit (fewer observations, action values or tariffs, or model_order 2)");
   }
   return config;
 }
@@ -76,7 +77,8 @@ PlanningPolicy::PlanningPolicy(const MpcConfig& config, int obs_dim, const Actio
       space_(space),
       exogenous_(indices_of(config.exogenous, obs_dim, "exogenous")),
       bands_(comfort_bands_of(config)),
-      model_(obs_dim, space, config.forgetting, config.model_prior, indices_of(config.tariffs, obs_dim, "tariffs")),
+      model_(obs_dim, space, config.forgetting, config.model_prior, indices_of(config.tariffs, obs_dim, "tariffs"),
+             config.model_order),
       planner_(space, planner_settings(config), seed),
       rng_(seed ^ 0x9e3779b97f4a7c15ULL) {
   std::vector<double> band_indices;
@@ -85,11 +87,12 @@ PlanningPolicy::PlanningPolicy(const MpcConfig& config, int obs_dim, const Actio
 }
 
 double PlanningPolicy::memory_bytes(const MpcConfig& config, int obs_dim, const ActionSpace& space) {
-  const double features = PlantFeatures::count(obs_dim, space, config.tariffs.size());
-  const double model = features * (obs_dim + 1) * sizeof(double) + features * config.samples * sizeof(double);
+  const double features = PlantFeatures::count(obs_dim, space, config.tariffs.size(), config.model_order);
+  const double model = features * (obs_dim + 1) * sizeof(double) +
+                       features * CemPlanner::max_sequences(space, planner_settings(config)) * sizeof(double);
   const double action = sizeof(Action) + space.continuous_dim() * sizeof(float);
-  const double planner = static_cast<double>(config.samples) * config.horizon * action +
-                         3.0 * config.samples * (obs_dim + 1) * sizeof(double);
+  const double sequences = CemPlanner::max_sequences(space, planner_settings(config));
+  const double planner = sequences * config.horizon * action + 3.0 * sequences * (obs_dim + 1) * sizeof(double);
   return model + planner;
 }
 

@@ -25,60 +25,135 @@ void read_matrix(nn::StateReader& in, Eigen::MatrixXd& m, const std::string& wha
 
 }  // namespace
 
-PlantFeatures::PlantFeatures(int obs_dim, const ActionSpace& space, std::vector<int> tariffs)
-    : obs_dim_(obs_dim), n_(space.n), continuous_(space.continuous_dim()), tariffs_(std::move(tariffs)) {
+PlantFeatures::PlantFeatures(int obs_dim, const ActionSpace& space, std::vector<int> tariffs, int order)
+    : obs_dim_(obs_dim), n_(space.n), continuous_(space.continuous_dim()), order_(order), tariffs_(std::move(tariffs)) {
   if (obs_dim < 1) throw std::invalid_argument("a plant model needs an observation of 1 or more values");
+  if (order != 2 && order != 3) {
+    throw std::invalid_argument("a plant model's order is 2 or 3, got " + std::to_string(order));
+  }
   for (int c : tariffs_) {
     if (c < 0 || c >= obs_dim) {
       throw std::invalid_argument("a plant model's tariff component " + std::to_string(c) + " is not one of the " +
                                   std::to_string(obs_dim) + " observation components");
     }
   }
-  if (const double features = count(obs_dim, space, tariffs_.size()); features > kMaxFeatures) {
+  if (const double features = count(obs_dim, space, tariffs_.size(), order); features > kMaxFeatures) {
     throw std::invalid_argument("a plant model of " + std::to_string(obs_dim) + " observation values and this action "
                                 "space would have " + std::to_string(static_cast<long long>(features)) +
                                 " features, more than " + std::to_string(static_cast<int>(kMaxFeatures)));
   }
-  base_ = 1 + obs_dim_ + continuous_ + n_ + obs_dim_ * continuous_ + obs_dim_ * n_ + continuous_ * n_;
+  base_ = static_cast<int>(count(obs_dim, space, 0, order));
+  for (int choice = n_ > 0 ? 0 : -1; choice < std::max(n_, 0); ++choice) {
+    const std::vector<int> base = active_base(choice);
+    std::vector<int> all = base;
+    for (std::size_t t = 1; t <= tariffs_.size(); ++t) {
+      for (int f : base) all.push_back(f + base_ * static_cast<int>(t));
+    }
+    active_.push_back(std::move(all));
+  }
 }
 
-double PlantFeatures::count(int obs_dim, const ActionSpace& space, std::size_t tariffs) {
+double PlantFeatures::count(int obs_dim, const ActionSpace& space, std::size_t tariffs, int order) {
   const double d = obs_dim, u = space.continuous_dim(), e = space.n;
-  return (1 + d + u + e + d * u + d * e + u * e) * (1.0 + static_cast<double>(tariffs));
+  double base = 1 + d + u + e + d * u + d * e + u * e;
+  if (order >= 3) base += 2 * u + d * u * e;
+  return base * (1.0 + static_cast<double>(tariffs));
 }
 
-void PlantFeatures::fill(std::span<const float> obs, const Action& action, Eigen::Ref<Eigen::VectorXd> out) const {
+// The full layout, block by block: 1 | s (d) | u (c) | e (n) | s*u (i*c+j) | s*e (i*n+choice)
+// | u*e (j*n+choice) | order 3: u^2, u^3 (2j, 2j+1) | s*u*e ((i*c+j)*n+choice).
+std::vector<int> PlantFeatures::active_base(int choice) const {
+  const int d = obs_dim_, c = continuous_, n = n_;
+  std::vector<int> out;
+  int at = 0;
+  for (int k = 0; k < 1 + d + c; ++k) out.push_back(at++);
+  if (choice >= 0) out.push_back(at + choice);
+  at += n;
+  for (int k = 0; k < d * c; ++k) out.push_back(at++);
+  if (choice >= 0) {
+    for (int i = 0; i < d; ++i) out.push_back(at + i * n + choice);
+  }
+  at += d * n;
+  if (choice >= 0) {
+    for (int j = 0; j < c; ++j) out.push_back(at + j * n + choice);
+  }
+  at += c * n;
+  if (order_ >= 3) {
+    for (int k = 0; k < 2 * c; ++k) out.push_back(at++);
+    if (choice >= 0) {
+      for (int k = 0; k < d * c; ++k) out.push_back(at + k * n + choice);
+    }
+  }
+  return out;
+}
+
+template <class Value>
+int PlantFeatures::base_fill(const Value* obs, const Action& action, double* out) const {
+  const int d = obs_dim_, c = continuous_;
+  const bool gated = n_ > 0;
+  int at = 0;
+  out[at++] = 1.0;
+  for (int i = 0; i < d; ++i) out[at++] = obs[i];
+  for (int j = 0; j < c; ++j) out[at++] = action.continuous[j];
+  if (gated) out[at++] = 1.0;
+  for (int i = 0; i < d; ++i) {
+    for (int j = 0; j < c; ++j) out[at++] = double(obs[i]) * action.continuous[j];
+  }
+  if (gated) {
+    for (int i = 0; i < d; ++i) out[at++] = obs[i];
+    for (int j = 0; j < c; ++j) out[at++] = action.continuous[j];
+  }
+  if (order_ >= 3) {
+    for (int j = 0; j < c; ++j) {
+      const double u = action.continuous[j];
+      out[at++] = u * u;
+      out[at++] = u * u * u;
+    }
+    if (gated) {
+      for (int i = 0; i < d; ++i) {
+        for (int j = 0; j < c; ++j) out[at++] = double(obs[i]) * action.continuous[j];
+      }
+    }
+  }
+  return at;
+}
+
+void PlantFeatures::check_action(const Action& action) const {
+  if (static_cast<int>(action.continuous.size()) != continuous_ || (n_ > 0 && (action.discrete < 0 || action.discrete >= n_))) {
+    throw std::invalid_argument("a plant model's features need an action of its space");
+  }
+}
+
+void PlantFeatures::check(std::span<const float> obs, const Action& action) const {
   if (static_cast<int>(obs.size()) != obs_dim_ || static_cast<int>(action.continuous.size()) != continuous_ ||
       (n_ > 0 && (action.discrete < 0 || action.discrete >= n_))) {
     throw std::invalid_argument("a plant model's features need an observation of " + std::to_string(obs_dim_) +
                                 " values and an action of its space");
   }
-  out.setZero();
-  int at = 0;
-  out(at++) = 1.0;
-  for (int i = 0; i < obs_dim_; ++i) out(at++) = obs[i];
-  for (int j = 0; j < continuous_; ++j) out(at++) = action.continuous[j];
-  const int choice = n_ > 0 ? action.discrete : -1;
-  if (choice >= 0) out(at + choice) = 1.0;
-  at += n_;
-  for (int i = 0; i < obs_dim_; ++i) {
-    for (int j = 0; j < continuous_; ++j) out(at++) = double(obs[i]) * action.continuous[j];
-  }
-  if (choice >= 0) {
-    for (int i = 0; i < obs_dim_; ++i) out(at + i * n_ + choice) = obs[i];
-  }
-  at += obs_dim_ * n_;
-  if (choice >= 0) {
-    for (int j = 0; j < continuous_; ++j) out(at + j * n_ + choice) = action.continuous[j];
-  }
+}
+
+void PlantFeatures::active_fill(std::span<const float> obs, const Action& action, double* out) const {
+  check(obs, action);
+  const int base = base_fill(obs.data(), action, out);
   for (std::size_t t = 0; t < tariffs_.size(); ++t) {
-    out.segment(base_ * static_cast<Eigen::Index>(t + 1), base_) = out.head(base_) * double(obs[tariffs_[t]]);
+    const double factor = obs[tariffs_[t]];
+    double* block = out + base * static_cast<int>(t + 1);
+    for (int k = 0; k < base; ++k) block[k] = out[k] * factor;
   }
 }
 
+void PlantFeatures::fill(std::span<const float> obs, const Action& action, Eigen::Ref<Eigen::VectorXd> out) const {
+  check(obs, action);
+  const std::vector<int>& where = active(n_ > 0 ? action.discrete : -1);
+  std::vector<double> values(where.size());
+  active_fill(obs, action, values.data());
+  out.setZero();
+  for (std::size_t k = 0; k < where.size(); ++k) out(where[k]) = values[k];
+}
+
 LinearPlantModel::LinearPlantModel(int obs_dim, const ActionSpace& space, double forgetting, double prior,
-                                   std::vector<int> tariffs)
-    : obs_dim_(obs_dim), features_(obs_dim, space, std::move(tariffs)), forgetting_(forgetting) {
+                                   std::vector<int> tariffs, int order)
+    : obs_dim_(obs_dim), features_(obs_dim, space, std::move(tariffs), order), forgetting_(forgetting) {
   if (!(forgetting > 0.0 && forgetting <= 1.0)) {
     throw std::invalid_argument("a plant model's forgetting factor must be in (0, 1], got " + std::to_string(forgetting));
   }
@@ -132,15 +207,62 @@ void LinearPlantModel::predict_batch(const Eigen::MatrixXd& obs, const std::vect
     throw std::invalid_argument("a plant model batch needs one action per row of " + std::to_string(obs_dim_) +
                                 " values");
   }
-  batch_features_.resize(obs.rows(), features_.size());
+  next.resize(obs.rows(), obs_dim_);
+  reward.resize(obs.rows());
   row_.resize(static_cast<std::size_t>(obs_dim_));
+  // The rows of each discrete choice together, each with only its choice's features.
+  std::vector<std::vector<Eigen::Index>>& groups = rows_of_choice_;
+  groups.resize(static_cast<std::size_t>(features_.choices()));
+  for (auto& g : groups) g.clear();
   for (Eigen::Index r = 0; r < obs.rows(); ++r) {
-    for (int i = 0; i < obs_dim_; ++i) row_[i] = static_cast<float>(obs(r, i));
-    features_.fill(row_, actions[static_cast<std::size_t>(r)], batch_features_.row(r).transpose());
+    const int choice = actions[static_cast<std::size_t>(r)].discrete;
+    if (features_.choices() > 1 && (choice < 0 || choice >= features_.choices())) {
+      throw std::invalid_argument("a plant model batch's discrete choice " + std::to_string(choice) +
+                                  " is not one of its " + std::to_string(features_.choices()));
+    }
+    groups[static_cast<std::size_t>(std::max(0, choice))].push_back(r);
   }
-  batch_out_.noalias() = batch_features_ * theta_;
-  next = obs + batch_out_.leftCols(obs_dim_);
-  reward = batch_out_.col(obs_dim_);
+  // A tariff with one value over the whole batch (a forecast price, in a planner's
+  // rollouts) folds into the coefficients: theta_base + price * theta_tariff.
+  const std::vector<int>& tariffs = features_.tariffs();
+  bool folded = !tariffs.empty() && obs.rows() > 0;
+  for (std::size_t t = 0; folded && t < tariffs.size(); ++t) {
+    folded = (obs.col(tariffs[t]).array() == obs(0, tariffs[t])).all();
+  }
+  const Eigen::Index base = features_.base_size();
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const std::vector<Eigen::Index>& rows = groups[g];
+    if (rows.empty()) continue;
+    const int choice = static_cast<int>(g);
+    const std::vector<int>& where = features_.active(choice);
+    const Eigen::Index width = folded ? features_.active_base_count(choice) : static_cast<Eigen::Index>(where.size());
+    active_theta_.resize(width, theta_.cols());
+    for (Eigen::Index k = 0; k < width; ++k) {
+      active_theta_.row(k) = theta_.row(where[k]);
+      if (!folded) continue;
+      for (std::size_t t = 0; t < tariffs.size(); ++t) {
+        active_theta_.row(k) += obs(0, tariffs[t]) * theta_.row(where[k] + base * static_cast<Eigen::Index>(t + 1));
+      }
+    }
+    batch_features_.resize(static_cast<Eigen::Index>(rows.size()), width);
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const Action& action = actions[static_cast<std::size_t>(rows[k])];
+      if (folded) {
+        obs_row_.resize(static_cast<std::size_t>(obs_dim_));
+        for (int i = 0; i < obs_dim_; ++i) obs_row_[i] = obs(rows[k], i);
+        features_.check_action(action);
+        features_.active_base_fill(obs_row_.data(), action, batch_features_.row(k).data());
+      } else {
+        for (int i = 0; i < obs_dim_; ++i) row_[i] = static_cast<float>(obs(rows[k], i));
+        features_.active_fill(row_, action, batch_features_.row(k).data());
+      }
+    }
+    batch_out_.noalias() = batch_features_ * active_theta_;
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      next.row(rows[k]) = obs.row(rows[k]) + batch_out_.row(k).head(obs_dim_);
+      reward(rows[k]) = batch_out_(k, obs_dim_);
+    }
+  }
 }
 
 std::vector<double> LinearPlantModel::one_step_rmse() const {

@@ -36,25 +36,54 @@ class PlanningModel {
 
 // The features of an (observation, action) pair: 1, s, u, e, s*u, s*e, u*e, where u is
 // the continuous action and e the discrete choice one-hot (each product a block of every
-// pair of components); then, for each observation component in tariffs, all of those
-// times it (a cost is often a price times an energy, and the energy is in the first block).
+// pair of components); at order 3 also each continuous value squared and cubed and the
+// triples s*u*e (a pump's cube law; a cooling power, valve times temperature, whose price
+// per unit depends on the set-point chosen). Then, for each observation component in
+// tariffs, all of those times it (a cost is often a price times an energy, and the energy
+// is in the first block).
+//
+// Of the features gated by the one-hot choice only one choice's are ever nonzero, so each
+// choice has its active features (at most a fraction 1/n of the gated ones); predicting
+// computes only those.
 class PlantFeatures {
  public:
-  // Throws std::invalid_argument on a tariff component out of range.
-  PlantFeatures(int obs_dim, const ActionSpace& space, std::vector<int> tariffs = {});
+  // order: 2 or 3. Throws std::invalid_argument on a tariff component out of range or
+  // another order.
+  PlantFeatures(int obs_dim, const ActionSpace& space, std::vector<int> tariffs = {}, int order = 2);
   // How many features such a model has, computed without building it (in double: a wide
   // observation times a wide action overflows an int). The constructor refuses more than
   // kMaxFeatures.
-  static double count(int obs_dim, const ActionSpace& space, std::size_t tariffs);
+  static double count(int obs_dim, const ActionSpace& space, std::size_t tariffs, int order = 2);
   static constexpr double kMaxFeatures = 8192;  // a covariance of 512 MiB
   int size() const { return base_ * (1 + static_cast<int>(tariffs_.size())); }
   // Writes the features of (obs, action) into out (size() values).
   void fill(std::span<const float> obs, const Action& action, Eigen::Ref<Eigen::VectorXd> out) const;
+  // The features that can be nonzero with this discrete choice (-1 without one), in
+  // increasing order; active_fill writes their values in that order.
+  const std::vector<int>& active(int choice) const { return active_.at(choice < 0 ? 0 : choice); }
+  int choices() const { return static_cast<int>(active_.size()); }  // 1 without a discrete choice
+  void active_fill(std::span<const float> obs, const Action& action, double* out) const;
+  // The first of those, the block before any tariff's products, from a row of doubles
+  // (obs_dim values; the action unchecked): predicting with the tariffs folded into the
+  // coefficients, when every row of a batch has the same tariff values.
+  int active_base_count(int choice) const { return static_cast<int>(active(choice).size() / (1 + tariffs_.size())); }
+  void active_base_fill(const double* obs, const Action& action, double* out) const { base_fill(obs, action, out); }
+  // Throws std::invalid_argument on an action not of the space.
+  void check_action(const Action& action) const;
+  int base_size() const { return base_; }
+  const std::vector<int>& tariffs() const { return tariffs_; }
 
  private:
-  int obs_dim_, n_, continuous_;
+  void check(std::span<const float> obs, const Action& action) const;
+  // One choice's active base features, in order, written by base_fill.
+  std::vector<int> active_base(int choice) const;
+  template <class Value>
+  int base_fill(const Value* obs, const Action& action, double* out) const;
+
+  int obs_dim_, n_, continuous_, order_;
   int base_;
   std::vector<int> tariffs_;
+  std::vector<std::vector<int>> active_;  // per choice (one list without a discrete choice)
 };
 
 class LinearPlantModel final : public PlanningModel {
@@ -63,9 +92,9 @@ class LinearPlantModel final : public PlanningModel {
   // ordinary least squares; below 1 the model follows a plant that drifts). prior: the
   // initial covariance scale (large: the first transitions decide). Throws
   // std::invalid_argument on a value out of range.
-  // tariffs: as PlantFeatures'.
+  // tariffs, order: as PlantFeatures'.
   LinearPlantModel(int obs_dim, const ActionSpace& space, double forgetting = 1.0, double prior = 1e4,
-                   std::vector<int> tariffs = {});
+                   std::vector<int> tariffs = {}, int order = 2);
 
   // Learns one transition.
   void learn(std::span<const float> obs, const Action& action, float reward, std::span<const float> next_obs);
@@ -107,10 +136,13 @@ class LinearPlantModel final : public PlanningModel {
   Eigen::VectorXd squared_error_;
   double error_weight_ = 0.0;
   std::int64_t transitions_ = 0;
-  mutable Eigen::VectorXd phi_;  // scratch
+  // Scratch.
+  mutable Eigen::VectorXd phi_;
   mutable Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> batch_features_;  // a row per sample
-  mutable Eigen::MatrixXd batch_out_;
+  mutable Eigen::MatrixXd batch_out_, active_theta_;
   mutable std::vector<float> row_;
+  mutable std::vector<double> obs_row_;
+  mutable std::vector<std::vector<Eigen::Index>> rows_of_choice_;
 };
 
 }  // namespace tcrl::agents

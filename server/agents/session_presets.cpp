@@ -15,7 +15,7 @@ Settings session_preset(const std::string& name, const std::string& algo) {
   if (algorithm.name == "mpc") {
     // A planner's settings are the horizon and its search, not a learning rule's: a preset
     // for 15-minute building steps plans a day ahead in hour-long blocks.
-    if (name == "building-15min") return {{"horizon", 96.0}, {"block", 4.0}, {"samples", 256.0}, {"elites", 24.0}, {"iterations", 12.0}};
+    if (name == "building-15min") return {{"horizon", 96.0}, {"block", 4.0}, {"samples", 256.0}, {"elites", 24.0}, {"iterations", 4.0}, {"refine_sweeps", 6.0}};
     if (name == "paper") throw ConfigError("preset", "preset paper has no settings for mpc (the paper has no planner): use tcrl or building-15min");
   }
   const ActionKind kind = algorithm.first_kind();

@@ -106,6 +106,10 @@ SessionRecord parse_record(const std::string& metadata) {
   for (const auto& [key, value] : meta.at("effective_config").items()) {
     info.spec.settings[key] = setting_from_json(key, value);
   }
+  // An mpc session written before model_order existed learned the order-2 model.
+  if (info.spec.algo == "mpc" && !meta.at("effective_config").contains("model_order")) {
+    info.spec.settings["model_order"] = std::string("2");
+  }
 
   record.env_steps = meta.at("env_steps").get<std::int64_t>();
   record.episodes = meta.at("episodes").get<std::int64_t>();

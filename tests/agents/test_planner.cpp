@@ -1,8 +1,10 @@
 // The CEM planner on small models whose best plans are known: it steers a continuous
 // state, picks the rewarding discrete choice, acts on the forecast it is given, never
-// returns less (by the model) than a candidate, and refuses requests of the wrong shape.
+// returns less (by the model) than a candidate, its refining sweeps find what a weak
+// sampling misses, and it refuses requests of the wrong shape.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <limits>
 
 #include "agents/planner.h"
@@ -93,6 +95,57 @@ TEST_CASE("the planner acts on the forecast: it waits for the cheap hours the fo
   CHECK(cheap.actions[1].continuous[0] < -0.6f);
 }
 
+// Each step k has its own best action: the value +0.9 or -0.7 in turn and the choice k % 3;
+// the reward is minus the squared distance to the value and 1 for another choice. The
+// optimum is 0; a sampling of 8 sequences over 8 steps x 2 parts comes nowhere near it.
+class TargetsModel final : public agents::PlanningModel {
+ public:
+  int obs_dim() const override { return 1; }  // the step
+  void predict_batch(const Eigen::MatrixXd& obs, const std::vector<agents::Action>& actions, Eigen::MatrixXd& next,
+                     Eigen::VectorXd& reward) const override {
+    next = obs.array() + 1.0;
+    reward.resize(obs.rows());
+    for (Eigen::Index i = 0; i < obs.rows(); ++i) {
+      const agents::Action& a = actions[static_cast<std::size_t>(i)];
+      const int k = static_cast<int>(obs(i, 0));
+      const double target = k % 2 == 0 ? 0.9 : -0.7;
+      reward(i) = -std::pow(a.continuous[0] - target, 2) - (a.discrete == k % 3 ? 0.0 : 1.0);
+    }
+  }
+};
+
+TEST_CASE("refining sweeps find each block's best action where a weak sampling does not", "[agents][planner]") {
+  agents::PlannerSettings weak = settings();
+  weak.samples = 8;
+  weak.elites = 2;
+  weak.iterations = 1;
+  agents::PlannerSettings refined = weak;
+  refined.refine_sweeps = 8;
+  const TargetsModel model;
+  const std::vector<float> obs = {0.0f};
+  agents::PlanRequest request;
+  request.obs = obs;
+  request.horizon = 8;
+  agents::CemPlanner sampling(kSpace, weak, 9), refining(kSpace, refined, 9);
+  const agents::Plan sampled = sampling.plan(model, request);
+  const agents::Plan plan = refining.plan(model, request);
+  CHECK(sampled.value < -2.0);
+  CHECK(plan.value > -0.01);  // within 0.035 of each value, every choice right
+  for (int k = 0; k < 8; ++k) {
+    CHECK(plan.actions[k].discrete == k % 3);
+    CHECK(plan.actions[k].continuous[0] == Approx(k % 2 == 0 ? 0.9 : -0.7).margin(0.035));
+  }
+  // The sweeps start from the sampling's best (the same seed draws the same samples).
+  CHECK(plan.value >= sampled.value);
+  // How many sequences a sweep rolls out at most: 8 blocks of 2 other choices, 4 moves of
+  // the value and each of them with a move of the value (2 x 2).
+  CHECK(agents::CemPlanner::max_sequences(kSpace, refined) == 8 * (2 + 4 + 4));
+  CHECK(agents::CemPlanner::max_sequences(kSpace, weak) == 8);
+  agents::PlannerSettings bad = refined;
+  bad.refine_sweeps = -1;
+  CHECK_THROWS_AS(agents::CemPlanner(kSpace, bad, 1), std::invalid_argument);
+}
+
 TEST_CASE("the planner refuses settings and requests of the wrong shape", "[agents][planner]") {
   const ToyModel model;
   agents::PlannerSettings bad = settings();
@@ -147,7 +200,9 @@ class DivergingModel final : public agents::PlanningModel {
 };
 
 TEST_CASE("a model whose rollouts overflow still gets a plan of the horizon's length", "[agents][planner]") {
-  agents::CemPlanner planner(kSpace, settings(), 3);
+  agents::PlannerSettings refining = settings();
+  refining.refine_sweeps = 3;  // which find nothing finite either
+  agents::CemPlanner planner(kSpace, refining, 3);
   const DivergingModel model;
   const std::vector<float> obs = {1.0f, 1.0f};
   agents::PlanRequest request;

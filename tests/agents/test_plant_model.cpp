@@ -1,6 +1,7 @@
 // The linear plant model: recursive least squares recovers a plant in its class, its
 // one-step error is measured before it learns, forgetting follows a plant that changes,
-// and its state round-trips.
+// order 3 holds triples and cubes, a batch predicts what single predictions do, and its
+// state round-trips.
 #include <catch2/catch.hpp>
 
 #include <random>
@@ -151,4 +152,78 @@ TEST_CASE("tariff features put a price times an energy in the plant model's clas
   CHECK(priced_worst < 1e-4);
   CHECK(plain_worst > 0.05);
   CHECK_THROWS_AS(agents::PlantFeatures(2, kSpace, {2}), std::invalid_argument);
+}
+
+TEST_CASE("order 3 puts a triple of observation, action and choice, and a cube law, in the class", "[agents][plant_model]") {
+  // A cooling power (valve times temperature) priced per choice, plus a pump's cube law, times a price.
+  auto reward_of = [](const Sample& x) {
+    const double u = x.action.continuous[0];
+    return static_cast<float>(-x.obs[1] * (x.obs[0] * u * (1.0 + 0.5 * x.action.discrete) + 0.3 * u * u * u));
+  };
+  agents::LinearPlantModel pairs(2, kSpace, 1.0, 1e4, {1}, 2), triples(2, kSpace, 1.0, 1e4, {1}, 3);
+  CHECK(agents::PlantFeatures(2, kSpace, {}, 3).size() == agents::PlantFeatures(2, kSpace).size() + 2 + 2 * 3);
+  CHECK(agents::PlantFeatures::count(2, kSpace, 1, 3) == agents::PlantFeatures(2, kSpace, {1}, 3).size());
+  std::mt19937_64 rng(12);
+  for (int t = 0; t < 1500; ++t) {
+    const Sample x = draw(rng);
+    pairs.learn(x.obs, x.action, reward_of(x), x.obs);
+    triples.learn(x.obs, x.action, reward_of(x), x.obs);
+  }
+  double pairs_worst = 0, triples_worst = 0;
+  for (int i = 0; i < 100; ++i) {
+    const Sample x = draw(rng);
+    pairs_worst = std::max(pairs_worst, double(std::abs(pairs.predict(x.obs, x.action).reward - reward_of(x))));
+    triples_worst = std::max(triples_worst, double(std::abs(triples.predict(x.obs, x.action).reward - reward_of(x))));
+  }
+  CHECK(triples_worst < 1e-4);
+  CHECK(pairs_worst > 0.05);
+  CHECK_THROWS_AS(agents::PlantFeatures(2, kSpace, {}, 4), std::invalid_argument);
+  CHECK_THROWS_AS(agents::LinearPlantModel(2, kSpace, 1.0, 1e4, {}, 1), std::invalid_argument);
+}
+
+TEST_CASE("a batch predicts what single predictions do, each row with its choice's features, a common price folded",
+          "[agents][plant_model]") {
+  agents::LinearPlantModel model(2, kSpace, 1.0, 1e4, {1}, 3);
+  const BilinearPlant plant;
+  std::mt19937_64 rng(13);
+  for (int t = 0; t < 300; ++t) {
+    const Sample x = draw(rng);
+    float reward = 0;
+    const auto next = plant.step(x.obs, x.action, reward);
+    model.learn(x.obs, x.action, reward + x.obs[1] * x.action.continuous[0], next);
+  }
+  for (const bool common_price : {false, true}) {
+    Eigen::MatrixXd obs(12, 2);
+    std::vector<agents::Action> actions;
+    for (int r = 0; r < 12; ++r) {
+      const Sample x = draw(rng);
+      obs(r, 0) = x.obs[0];
+      obs(r, 1) = common_price ? 0.25 : x.obs[1];
+      actions.push_back(x.action);
+    }
+    Eigen::MatrixXd next;
+    Eigen::VectorXd reward;
+    model.predict_batch(obs, actions, next, reward);
+    for (int r = 0; r < 12; ++r) {
+      const std::vector<float> row = {static_cast<float>(obs(r, 0)), static_cast<float>(obs(r, 1))};
+      const auto one = model.predict(row, actions[r]);
+      CHECK(next(r, 0) == Approx(one.next_obs[0]).margin(1e-5));
+      CHECK(next(r, 1) == Approx(one.next_obs[1]).margin(1e-5));
+      CHECK(reward(r) == Approx(one.reward).margin(1e-5));
+    }
+  }
+  // A feature is active for a choice, or it is zero.
+  const agents::PlantFeatures features(2, kSpace, {1}, 3);
+  Eigen::VectorXd all(features.size());
+  const Sample x = draw(rng);
+  features.fill(x.obs, x.action, all);
+  const std::vector<int>& active = features.active(x.action.discrete);
+  CHECK(static_cast<int>(active.size()) < features.size());
+  for (int f = 0; f < features.size(); ++f) {
+    if (std::find(active.begin(), active.end(), f) == active.end()) CHECK(all(f) == 0.0);
+  }
+  std::vector<agents::Action> wrong = {{3, {0.0f}}};
+  Eigen::MatrixXd one_row = Eigen::MatrixXd::Zero(1, 2), next;
+  Eigen::VectorXd reward;
+  CHECK_THROWS_AS(model.predict_batch(one_row, wrong, next, reward), std::invalid_argument);
 }

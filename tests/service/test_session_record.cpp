@@ -109,6 +109,18 @@ TEST_CASE("a format 2 to 4 record has returns only and no times", "[checkpoint]"
   CHECK(read.configured.empty());
 }
 
+TEST_CASE("an mpc record written before model_order existed rebuilds the order-2 model it learned", "[checkpoint]") {
+  SessionRecord old = sample_record();
+  old.info.spec.algo = "mpc";
+  old.effective_config = {{"horizon", "24"}};
+  CHECK(std::get<std::string>(service::parse_record(service::record_json(old)).info.spec.settings.at("model_order")) == "2");
+  SessionRecord current = old;
+  current.effective_config.emplace_back("model_order", "3");
+  CHECK(std::get<std::string>(service::parse_record(service::record_json(current)).info.spec.settings.at("model_order")) == "3");
+  old.info.spec.algo = "tc-dqn";  // only mpc has the setting
+  CHECK_FALSE(service::parse_record(service::record_json(old)).info.spec.settings.contains("model_order"));
+}
+
 TEST_CASE("the book keeps the last episodes and configure ops, counting every one", "[book]") {
   service::SessionBook book;
   CHECK_FALSE(book.episode_summary().last_return);
