@@ -63,7 +63,8 @@ def run(args, seed):
                               "worst_day_violation_kh": max(d["totals"]["violation_kh"] for d in days)},
             "plan_ms_median": summary["act_ms"]["median"], "plan_ms_p99": summary["act_ms"]["p99"],
             "settings": args.set, "preset": args.preset, "wall_s": summary["wall_s"],
-            "identification": summary.get("identification")}
+            "identification": summary.get("identification"),
+            "model_rmse": summary.get("model_rmse"), "model_horizon_error": summary.get("model_horizon_error")}
 
 
 def main():

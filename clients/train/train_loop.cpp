@@ -98,13 +98,20 @@ class AgentController final : public Controller {
     const agents::AgentStats s = core_.agent().stats();
     nlohmann::json config = nlohmann::json::object();
     for (const auto& field : agents::describe_config(algo_, settings_)) config[field.name] = field.value;
-    return {{"updates", s.gradient_steps},
-            {"target_updates", s.target_updates},
-            {"skipped_target_updates", s.skipped_target_updates},
-            {"last_td_loss", s.last_td_loss},
-            {"last_tc_loss", s.last_tc_loss},
-            {"act_ms", act_times()},
-            {"config", config}};
+    nlohmann::json fields = {{"updates", s.gradient_steps},
+                             {"target_updates", s.target_updates},
+                             {"skipped_target_updates", s.skipped_target_updates},
+                             {"last_td_loss", s.last_td_loss},
+                             {"last_tc_loss", s.last_tc_loss},
+                             {"act_ms", act_times()},
+                             {"config", config}};
+    // A model-based agent's prediction errors, as a session's stats give them.
+    if (!s.model_rmse.empty()) fields["model_rmse"] = s.model_rmse;
+    if (!s.model_horizon_rmse.empty()) {
+      fields["model_horizon_error"] = {
+          {"steps", s.model_horizon}, {"windows", s.model_horizon_windows}, {"rmse", s.model_horizon_rmse}};
+    }
+    return fields;
   }
 
  private:
