@@ -76,8 +76,7 @@ void CemPlanner::check(const PlanningModel& model, const PlanRequest& r) const {
   }
 }
 
-void CemPlanner::roll_out(const PlanningModel& model, const PlanRequest& r, int horizon) {
-  const int n = static_cast<int>(sequences_.size());
+void CemPlanner::roll_out(const PlanningModel& model, const PlanRequest& r, int horizon, int n) {
   const int d = model.obs_dim();
   obs_.resize(n, d);
   for (int i = 0; i < n; ++i) {
@@ -125,7 +124,9 @@ Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
       }
     }
   }
-  sequences_.assign(static_cast<std::size_t>(n), std::vector<Action>(static_cast<std::size_t>(horizon)));
+  // Every action of the first n sequences is written below; their storage is reused.
+  if (sequences_.size() < static_cast<std::size_t>(n)) sequences_.resize(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) sequences_[static_cast<std::size_t>(i)].resize(static_cast<std::size_t>(horizon));
   Plan best;
   best.value = -std::numeric_limits<double>::infinity();
   std::normal_distribution<double> normal(0.0, 1.0);
@@ -159,7 +160,7 @@ Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
         }
       }
     }
-    roll_out(model, r, horizon);
+    roll_out(model, r, horizon, n);
     // A rollout a model drove to inf or NaN ranks last, and the sort stays well defined.
     for (Eigen::Index i = 0; i < returns_.size(); ++i) {
       if (!std::isfinite(returns_(i))) returns_(i) = -std::numeric_limits<double>::infinity();
@@ -201,13 +202,15 @@ void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& 
   const int blocks = (horizon + block - 1) / block;
   double step = 0.25;  // in half-ranges
   for (int sweep = 0; sweep < settings_.refine_sweeps; ++sweep) {
-    // Every variant changes one block of the best sequence.
-    sequences_.clear();
+    // Every variant changes one block of the best sequence (written over the sequences
+    // kept from earlier, whose storage is reused).
+    int variants = 0;
     std::vector<int> variant_block;
     const auto add = [&](int b, auto change) {
-      std::vector<Action> seq = best.actions;
+      if (variants == static_cast<int>(sequences_.size())) sequences_.emplace_back();
+      std::vector<Action>& seq = sequences_[static_cast<std::size_t>(variants++)];
+      seq = best.actions;
       for (int k = b * block; k < std::min(horizon, (b + 1) * block); ++k) change(seq[k]);
-      sequences_.push_back(std::move(seq));
       variant_block.push_back(b);
     };
     for (int b = 0; b < blocks; ++b) {
@@ -242,12 +245,12 @@ void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& 
         }
       }
     }
-    roll_out(model, r, horizon);
+    roll_out(model, r, horizon, variants);
     std::vector<int> best_of_block(static_cast<std::size_t>(blocks), -1);
     std::vector<double> value_of_block(static_cast<std::size_t>(blocks), best.value);
     int best_single = -1;
     double best_single_value = best.value;
-    for (int i = 0; i < static_cast<int>(sequences_.size()); ++i) {
+    for (int i = 0; i < variants; ++i) {
       const double v = returns_(i);
       if (!std::isfinite(v)) continue;
       const int b = variant_block[i];
@@ -264,15 +267,15 @@ void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& 
       if (best_of_block[b] < 0) continue;
       for (int k = b * block; k < std::min(horizon, (b + 1) * block); ++k) combined[k] = sequences_[best_of_block[b]][k];
     }
-    std::vector<Action> single = sequences_[best_single];
-    sequences_.assign(1, std::move(combined));
-    roll_out(model, r, horizon);
+    std::swap(sequences_[0], combined);  // combined holds the first variant now
+    const std::vector<Action>& single = best_single == 0 ? combined : sequences_[static_cast<std::size_t>(best_single)];
+    roll_out(model, r, horizon, 1);
     if (std::isfinite(returns_(0)) && returns_(0) > best_single_value) {
       best.value = returns_(0);
-      best.actions = std::move(sequences_[0]);
+      best.actions = sequences_[0];
     } else {
       best.value = best_single_value;
-      best.actions = std::move(single);
+      best.actions = single;
     }
   }
 }

@@ -75,8 +75,8 @@ class CemPlanner {
 
  private:
   void check(const PlanningModel& model, const PlanRequest& request) const;
-  // The model's summed reward of each of sequences_ (horizon steps each).
-  void roll_out(const PlanningModel& model, const PlanRequest& request, int horizon);
+  // The model's summed reward of each of the first n sequences_ (horizon steps each).
+  void roll_out(const PlanningModel& model, const PlanRequest& request, int horizon, int n);
   // Local search around best (refine_sweeps of it).
   void refine(const PlanningModel& model, const PlanRequest& request, Plan& best);
 

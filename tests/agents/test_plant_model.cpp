@@ -132,25 +132,38 @@ TEST_CASE("the plant model's state round-trips, refuses another shape, and its s
   CHECK_THROWS_AS(model.predict(probe.obs, agents::Action{3, {0.0f}}), std::invalid_argument);
 }
 
+namespace {
+
+// Teaches each model a reward of the features over `transitions` random samples, and
+// returns each one's worst reward error over 100 fresh ones.
+template <class RewardOf>
+std::vector<double> worst_reward_errors(std::vector<agents::LinearPlantModel*> models, RewardOf reward_of,
+                                        int transitions, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  for (int t = 0; t < transitions; ++t) {
+    const Sample x = draw(rng);
+    for (auto* model : models) model->learn(x.obs, x.action, reward_of(x), x.obs);
+  }
+  std::vector<double> worst(models.size(), 0.0);
+  for (int i = 0; i < 100; ++i) {
+    const Sample x = draw(rng);
+    for (std::size_t m = 0; m < models.size(); ++m) {
+      worst[m] = std::max(worst[m], double(std::abs(models[m]->predict(x.obs, x.action).reward - reward_of(x))));
+    }
+  }
+  return worst;
+}
+
+}  // namespace
+
 TEST_CASE("tariff features put a price times an energy in the plant model's class", "[agents][plant_model]") {
   // The reward is the second component (a price) times the valve times the first (an energy's driver).
   auto reward_of = [](const Sample& x) { return static_cast<float>(-x.obs[1] * x.action.continuous[0] * x.obs[0]); };
   agents::LinearPlantModel plain(2, kSpace), priced(2, kSpace, 1.0, 1e4, {1});
   CHECK(agents::PlantFeatures(2, kSpace, {1}).size() == 2 * agents::PlantFeatures(2, kSpace).size());
-  std::mt19937_64 rng(11);
-  for (int t = 0; t < 600; ++t) {
-    const Sample x = draw(rng);
-    plain.learn(x.obs, x.action, reward_of(x), x.obs);
-    priced.learn(x.obs, x.action, reward_of(x), x.obs);
-  }
-  double plain_worst = 0, priced_worst = 0;
-  for (int i = 0; i < 100; ++i) {
-    const Sample x = draw(rng);
-    plain_worst = std::max(plain_worst, double(std::abs(plain.predict(x.obs, x.action).reward - reward_of(x))));
-    priced_worst = std::max(priced_worst, double(std::abs(priced.predict(x.obs, x.action).reward - reward_of(x))));
-  }
-  CHECK(priced_worst < 1e-4);
-  CHECK(plain_worst > 0.05);
+  const auto worst = worst_reward_errors({&plain, &priced}, reward_of, 600, 11);
+  CHECK(worst[1] < 1e-4);
+  CHECK(worst[0] > 0.05);
   CHECK_THROWS_AS(agents::PlantFeatures(2, kSpace, {2}), std::invalid_argument);
 }
 
@@ -163,20 +176,9 @@ TEST_CASE("order 3 puts a triple of observation, action and choice, and a cube l
   agents::LinearPlantModel pairs(2, kSpace, 1.0, 1e4, {1}, 2), triples(2, kSpace, 1.0, 1e4, {1}, 3);
   CHECK(agents::PlantFeatures(2, kSpace, {}, 3).size() == agents::PlantFeatures(2, kSpace).size() + 2 + 2 * 3);
   CHECK(agents::PlantFeatures::count(2, kSpace, 1, 3) == agents::PlantFeatures(2, kSpace, {1}, 3).size());
-  std::mt19937_64 rng(12);
-  for (int t = 0; t < 1500; ++t) {
-    const Sample x = draw(rng);
-    pairs.learn(x.obs, x.action, reward_of(x), x.obs);
-    triples.learn(x.obs, x.action, reward_of(x), x.obs);
-  }
-  double pairs_worst = 0, triples_worst = 0;
-  for (int i = 0; i < 100; ++i) {
-    const Sample x = draw(rng);
-    pairs_worst = std::max(pairs_worst, double(std::abs(pairs.predict(x.obs, x.action).reward - reward_of(x))));
-    triples_worst = std::max(triples_worst, double(std::abs(triples.predict(x.obs, x.action).reward - reward_of(x))));
-  }
-  CHECK(triples_worst < 1e-4);
-  CHECK(pairs_worst > 0.05);
+  const auto worst = worst_reward_errors({&pairs, &triples}, reward_of, 1500, 12);
+  CHECK(worst[1] < 1e-4);
+  CHECK(worst[0] > 0.05);
   CHECK_THROWS_AS(agents::PlantFeatures(2, kSpace, {}, 4), std::invalid_argument);
   CHECK_THROWS_AS(agents::LinearPlantModel(2, kSpace, 1.0, 1e4, {}, 1), std::invalid_argument);
 }
