@@ -125,11 +125,11 @@ void PlantFeatures::check_action(const Action& action) const {
 }
 
 void PlantFeatures::check(std::span<const float> obs, const Action& action) const {
-  if (static_cast<int>(obs.size()) != obs_dim_ || static_cast<int>(action.continuous.size()) != continuous_ ||
-      (n_ > 0 && (action.discrete < 0 || action.discrete >= n_))) {
+  if (static_cast<int>(obs.size()) != obs_dim_) {
     throw std::invalid_argument("a plant model's features need an observation of " + std::to_string(obs_dim_) +
-                                " values and an action of its space");
+                                " values, got " + std::to_string(obs.size()));
   }
+  check_action(action);
 }
 
 void PlantFeatures::active_fill(std::span<const float> obs, const Action& action, double* out) const {
