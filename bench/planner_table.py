@@ -52,29 +52,23 @@ def lines_by_seed(path):
 
 
 def main(argv):
-    references = None
     if argv[:1] == ["--references"]:
         if len(argv) < 3:
             sys.exit(__doc__)
-        references, argv = (lines_by_seed(argv[1]), lines_by_seed(argv[2])), argv[3:]
+        rule, oracle = lines_by_seed(argv[1]), lines_by_seed(argv[2])
+        references = [("tuned rule", rule), ("oracle", oracle)]
+        argv = argv[3:]
+    else:
+        reference = json.load(open(REFERENCE))
+        rule, oracle = by_seed(reference["tuned rule"]), by_seed(reference["oracle"])
+        references = [("tuned rule", rule), ("oracle", oracle),
+                      ("forecast MPC (exact equations)", by_seed(reference["forecast MPC"]))]
     if len(argv) % 2 != 0 or not argv:
         sys.exit(__doc__)
-    if references:
-        rule, oracle = references
-        print("| controller | €/day | discomfort K·h/day (worst seed) | gap closed (range) | beats the rule | plan ms median / p99 "
-              "| model error over the horizon: zones / reward |")
-        print("|---|---|---|---|---|---|---|")
-        for name, rows in (("tuned rule", rule), ("oracle", oracle)):
-            print(row(name, rows, rule, oracle))
-        for name, path in zip(argv[0::2], argv[1::2]):
-            print(row(name, lines_by_seed(path), rule, oracle))
-        return
-    reference = json.load(open(REFERENCE))
-    rule, oracle = by_seed(reference["tuned rule"]), by_seed(reference["oracle"])
     print("| controller | €/day | discomfort K·h/day (worst seed) | gap closed (range) | beats the rule | plan ms median / p99 "
           "| model error over the horizon: zones / reward |")
     print("|---|---|---|---|---|---|---|")
-    for name, rows in (("tuned rule", rule), ("oracle", oracle), ("forecast MPC (exact equations)", by_seed(reference["forecast MPC"]))):
+    for name, rows in references:
         print(row(name, rows, rule, oracle))
     for name, path in zip(argv[0::2], argv[1::2]):
         print(row(name, lines_by_seed(path), rule, oracle))

@@ -200,6 +200,7 @@ Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
 void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& best) {
   const int horizon = r.horizon, dims = space_.continuous_dim(), block = settings_.block;
   const int blocks = (horizon + block - 1) / block;
+  const auto block_end = [&](int b) { return std::min(horizon, (b + 1) * block); };  // past its last step
   double step = 0.25;  // in half-ranges
   for (int sweep = 0; sweep < settings_.refine_sweeps; ++sweep) {
     // Every variant changes one block of the best sequence (written over the sequences
@@ -210,7 +211,7 @@ void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& 
       if (variants == static_cast<int>(sequences_.size())) sequences_.emplace_back();
       std::vector<Action>& seq = sequences_[static_cast<std::size_t>(variants++)];
       seq = best.actions;
-      for (int k = b * block; k < std::min(horizon, (b + 1) * block); ++k) change(seq[k]);
+      for (int k = b * block; k < block_end(b); ++k) change(seq[k]);
       variant_block.push_back(b);
     };
     for (int b = 0; b < blocks; ++b) {
@@ -245,6 +246,9 @@ void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& 
         }
       }
     }
+    if (variants != blocks * variants_per_block(space_)) {  // max_sequences counts on it
+      throw std::logic_error("a refining sweep tried another number of variants than variants_per_block says");
+    }
     roll_out(model, r, horizon, variants);
     std::vector<int> best_of_block(static_cast<std::size_t>(blocks), -1);
     std::vector<double> value_of_block(static_cast<std::size_t>(blocks), best.value);
@@ -265,7 +269,7 @@ void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& 
     std::vector<Action> combined = best.actions;
     for (int b = 0; b < blocks; ++b) {
       if (best_of_block[b] < 0) continue;
-      for (int k = b * block; k < std::min(horizon, (b + 1) * block); ++k) combined[k] = sequences_[best_of_block[b]][k];
+      for (int k = b * block; k < block_end(b); ++k) combined[k] = sequences_[best_of_block[b]][k];
     }
     std::swap(sequences_[0], combined);  // combined holds the first variant now
     const std::vector<Action>& single = best_single == 0 ? combined : sequences_[static_cast<std::size_t>(best_single)];

@@ -88,10 +88,9 @@ PlanningPolicy::PlanningPolicy(const MpcConfig& config, int obs_dim, const Actio
 
 double PlanningPolicy::memory_bytes(const MpcConfig& config, int obs_dim, const ActionSpace& space) {
   const double features = PlantFeatures::count(obs_dim, space, config.tariffs.size(), config.model_order);
-  const double model = features * (obs_dim + 1) * sizeof(double) +
-                       features * CemPlanner::max_sequences(space, planner_settings(config)) * sizeof(double);
-  const double action = sizeof(Action) + space.continuous_dim() * sizeof(float);
   const double sequences = CemPlanner::max_sequences(space, planner_settings(config));
+  const double model = features * (obs_dim + 1) * sizeof(double) + features * sequences * sizeof(double);
+  const double action = sizeof(Action) + space.continuous_dim() * sizeof(float);
   const double planner = sequences * config.horizon * action + 3.0 * sequences * (obs_dim + 1) * sizeof(double);
   return model + planner;
 }
