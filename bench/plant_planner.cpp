@@ -51,7 +51,7 @@ float learned_part(double reward, const CoolingPlant::Obs& next) {
   return static_cast<float>(reward - comfort_reward(next[0], next[1]));
 }
 
-void add_comfort(const Eigen::MatrixXd& next, Eigen::VectorXd& reward) {
+void add_comfort(const Eigen::MatrixXd&, const Eigen::MatrixXd& next, Eigen::VectorXd& reward) {
   for (Eigen::Index i = 0; i < next.rows(); ++i) reward(i) += comfort_reward(next(i, 0), next(i, 1));
 }
 

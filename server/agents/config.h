@@ -179,6 +179,9 @@ struct MpcConfig {
   std::vector<double> tariffs;     // observation indices whose products with the features the model also has
   std::vector<double> exogenous;   // observation indices a forecast gives; the plan holds them without one
   std::vector<double> comfort_bands;  // groups of (index, low, high, price): the reward's known comfort part
+  // groups of (index, schedule, low, high, low_off, high_off, price): a band that follows a schedule component
+  std::vector<double> scheduled_comfort_bands;
+  float comfort_margin = 0.0f;     // the planner prices each band narrowed by this on both sides (a back-off)
   int learning_starts = 48;        // uniform random actions (identification) before this many env steps
   float explore_probability = 0.0f;   // then: a step's action is a uniform random one with this probability
   InputConfig input;

@@ -93,7 +93,8 @@ void MpcAgent::observe(const Transition& t) {
   check_transition(t, obs_dim_, space_);
   ++env_steps_;
   if (!learning_) return;
-  const double known = config_.input.reward_scale * comfort_reward(bands_, [&](int c) { return t.next_obs[c]; });
+  const double known = config_.input.reward_scale * comfort_reward(
+      bands_, [&](int c) { return t.obs[c]; }, [&](int c) { return t.next_obs[c]; });
   pending_.push_back({{t.obs.begin(), t.obs.end()},
                       t.action,
                       static_cast<float>(t.reward - known),

@@ -4,8 +4,8 @@
 // that plans with it. Its "gradient steps" are the model's updates, one per transition, so
 // a session's learner runs them, counts them and publishes after them as it does for the
 // nets. Before each update, the model's error over the plan's horizon is measured
-// (agents/model_horizon_error.h). The model learns the reward minus its known comfort part (comfort_bands). There is
-// no replay: offline passes do not apply.
+// (agents/model_horizon_error.h). The model learns the reward minus its known comfort part (comfort_bands,
+// scheduled_comfort_bands). There is no replay: offline passes do not apply.
 #pragma once
 
 #include <deque>

@@ -68,6 +68,17 @@ std::vector<ConfigField> config_fields(MpcConfig& c) {
                     "the reward's known part, groups of 4: observation index, low, high, price; a step whose next "
                     "observation is outside [low, high] costs price times the distance (the model learns the rest)")
           .fixed_by(kFixedModel),
+      numbers_field("scheduled_comfort_bands", c.scheduled_comfort_bands,
+                    "more of the reward's known part, bands that follow a schedule (occupied hours), groups of 7: "
+                    "observation index, schedule index, low, high, low_off, high_off, price; a step that starts with "
+                    "the schedule component above 0.5 is priced against [low, high], otherwise against "
+                    "[low_off, high_off], as comfort_bands are")
+          .fixed_by(kFixedModel),
+      float_field("comfort_margin", c.comfort_margin, 0, 1e6, false,
+                  "the planner prices every comfort band narrowed by this much on each side (in the band's units), "
+                  "a back-off against the model's and the forecast's errors; the model still learns the reward "
+                  "against the bands as given")
+          .fixed_by(kFixedPlanner),
       int_field("learning_starts", c.learning_starts, 1, 1'000'000'000,
                 "env steps of uniform random actions, from which the model is first identified, before planning")
           .fixed_by("it only decides when planning begins"),
@@ -101,16 +112,33 @@ ConsistencyError consistency_error(const MpcConfig& c) {
     return error("comfort_bands", "comfort_bands holds " + std::to_string(c.comfort_bands.size()) +
                                       " numbers: expected groups of 4 (index, low, high, price)");
   }
-  for (std::size_t g = 0; g < c.comfort_bands.size(); g += 4) {
-    const std::string which = "comfort_bands group " + std::to_string(g / 4 + 1);
-    if (auto why = index_error(which + "'s index", {c.comfort_bands[g]})) return error("comfort_bands", *why);
-    if (!(c.comfort_bands[g + 1] <= c.comfort_bands[g + 2])) {
-      return error("comfort_bands", which + ": low " + number_text(c.comfort_bands[g + 1]) + " is above high " +
-                                        number_text(c.comfort_bands[g + 2]));
+  if (c.scheduled_comfort_bands.size() % 7 != 0) {
+    return error("scheduled_comfort_bands",
+                 "scheduled_comfort_bands holds " + std::to_string(c.scheduled_comfort_bands.size()) +
+                     " numbers: expected groups of 7 (index, schedule index, low, high, low_off, high_off, price)");
+  }
+  // A band's index (and schedule), its ranges and its price: (name, group, values of the group).
+  auto band_error = [&](const std::string& name, std::size_t group, const std::vector<double>& indices,
+                        const std::vector<std::pair<double, double>>& ranges, double price) -> ConsistencyError {
+    const std::string which = name + " group " + std::to_string(group);
+    if (auto why = index_error(which + "'s index", indices)) return error(name, *why);
+    for (const auto& [low, high] : ranges) {
+      if (!(low <= high)) return error(name, which + ": low " + number_text(low) + " is above high " + number_text(high));
     }
-    if (c.comfort_bands[g + 3] < 0) {
-      return error("comfort_bands", which + ": price " + number_text(c.comfort_bands[g + 3]) +
-                                        " is negative (it is a cost per unit outside the band)");
+    if (price < 0) {
+      return error(name, which + ": price " + number_text(price) + " is negative (it is a cost per unit outside the band)");
+    }
+    return std::nullopt;
+  };
+  const auto& b = c.comfort_bands;
+  for (std::size_t g = 0; g < b.size(); g += 4) {
+    if (auto e = band_error("comfort_bands", g / 4 + 1, {b[g]}, {{b[g + 1], b[g + 2]}}, b[g + 3])) return e;
+  }
+  const auto& s = c.scheduled_comfort_bands;
+  for (std::size_t g = 0; g < s.size(); g += 7) {
+    if (auto e = band_error("scheduled_comfort_bands", g / 7 + 1, {s[g], s[g + 1]},
+                            {{s[g + 2], s[g + 3]}, {s[g + 4], s[g + 5]}}, s[g + 6])) {
+      return e;
     }
   }
   if (c.input.obs_scaling != ObsScaling::none) {

@@ -87,7 +87,7 @@ void CemPlanner::roll_out(const PlanningModel& model, const PlanRequest& r, int 
   for (int k = 0; k < horizon; ++k) {
     for (int i = 0; i < n; ++i) step_actions_[i] = sequences_[i][k];
     model.predict_batch(obs_, step_actions_, next_, reward_);
-    if (r.known_reward) r.known_reward(next_, reward_);
+    if (r.known_reward) r.known_reward(obs_, next_, reward_);
     returns_ += reward_;
     if (k + 1 < horizon && !r.exogenous.empty()) {
       const std::vector<float>& known = r.forecast[static_cast<std::size_t>(k)];

@@ -50,8 +50,9 @@ struct PlanRequest {
   std::span<const std::vector<float>> forecast;
   std::vector<std::vector<Action>> candidates;  // whole sequences to roll out as they are
   // The part of the reward the user wrote down, when the model learned only the rest: it
-  // adds each row's known reward for reaching that row of next (n x obs_dim) to reward.
-  std::function<void(const Eigen::MatrixXd& next, Eigen::VectorXd& reward)> known_reward;
+  // adds each row's known reward for the step from that row of start to that row of next
+  // (n x obs_dim each) to reward.
+  std::function<void(const Eigen::MatrixXd& start, const Eigen::MatrixXd& next, Eigen::VectorXd& reward)> known_reward;
 };
 
 struct Plan {

@@ -34,6 +34,10 @@ std::vector<int> indices_of(const std::vector<double>& values, int obs_dim, cons
   return out;
 }
 
+// The transitions whose observations decide the model's normalisation: the identification's,
+// at most a day of 15-minute steps.
+int model_normalize_after(const MpcConfig& c) { return std::clamp(c.learning_starts, 1, 96); }
+
 PlannerSettings planner_settings(const MpcConfig& c) {
   PlannerSettings s;
   s.horizon = c.horizon;
@@ -52,10 +56,28 @@ std::vector<ComfortBand> comfort_bands_of(const MpcConfig& config) {
   std::vector<ComfortBand> bands;
   const auto& b = config.comfort_bands;
   for (std::size_t g = 0; g + 3 < b.size(); g += 4) bands.push_back({static_cast<int>(b[g]), b[g + 1], b[g + 2], b[g + 3]});
+  const auto& s = config.scheduled_comfort_bands;
+  for (std::size_t g = 0; g + 6 < s.size(); g += 7) {
+    bands.push_back({static_cast<int>(s[g]), s[g + 2], s[g + 3], s[g + 6], static_cast<int>(s[g + 1]), s[g + 4], s[g + 5]});
+  }
   return bands;
 }
 
 namespace {
+
+// Each band narrowed by margin on both sides (to its middle, when narrower than twice the margin).
+std::vector<ComfortBand> narrowed(std::vector<ComfortBand> bands, double margin) {
+  auto narrow = [margin](double& low, double& high) {
+    const double middle = (low + high) / 2.0;
+    low = std::min(low + margin, middle);
+    high = std::max(high - margin, middle);
+  };
+  for (ComfortBand& band : bands) {
+    narrow(band.low, band.high);
+    narrow(band.low_off, band.high_off);
+  }
+  return bands;
+}
 
 // The config, once its model is known to fit: ConfigError (obs_dim) for one too wide.
 const MpcConfig& fitting(const MpcConfig& config, int obs_dim, const ActionSpace& space) {
@@ -76,14 +98,21 @@ PlanningPolicy::PlanningPolicy(const MpcConfig& config, int obs_dim, const Actio
     : config_(fitting(config, obs_dim, space)),
       space_(space),
       exogenous_(indices_of(config.exogenous, obs_dim, "exogenous")),
-      bands_(comfort_bands_of(config)),
+      bands_(narrowed(comfort_bands_of(config), config.comfort_margin)),
       model_(obs_dim, space, config.forgetting, config.model_prior, indices_of(config.tariffs, obs_dim, "tariffs"),
-             config.model_order),
+             config.model_order, model_normalize_after(config)),
       planner_(space, planner_settings(config), seed),
       rng_(seed ^ 0x9e3779b97f4a7c15ULL) {
-  std::vector<double> band_indices;
-  for (const ComfortBand& band : bands_) band_indices.push_back(band.index);
+  std::vector<double> band_indices, scheduled;
+  for (const ComfortBand& band : bands_) {
+    if (band.schedule < 0) {
+      band_indices.push_back(band.index);
+    } else {
+      scheduled.insert(scheduled.end(), {static_cast<double>(band.index), static_cast<double>(band.schedule)});
+    }
+  }
   indices_of(band_indices, obs_dim, "comfort_bands");
+  indices_of(scheduled, obs_dim, "scheduled_comfort_bands");
 }
 
 double PlanningPolicy::memory_bytes(const MpcConfig& config, int obs_dim, const ActionSpace& space) {
@@ -176,9 +205,10 @@ Action PlanningPolicy::decide(std::span<const float> obs, std::span<const double
   request.forecast = forecast;
   if (!bands_.empty()) {
     const double scale = input_scaler() != nullptr ? input_scaler()->scale_reward(1.0) : 1.0;
-    request.known_reward = [this, scale](const Eigen::MatrixXd& next, Eigen::VectorXd& reward) {
+    request.known_reward = [this, scale](const Eigen::MatrixXd& start, const Eigen::MatrixXd& next,
+                                         Eigen::VectorXd& reward) {
       for (Eigen::Index i = 0; i < next.rows(); ++i) {
-        reward(i) += scale * comfort_reward(bands_, [&](int c) { return next(i, c); });
+        reward(i) += scale * comfort_reward(bands_, [&](int c) { return start(i, c); }, [&](int c) { return next(i, c); });
       }
     };
   }

@@ -1,6 +1,7 @@
 // The mpc algorithm's policy: it acts by planning. Each act rolls action sequences out
 // through its copy of the learned plant model (agents/plant_model.h) with the cross-entropy
-// planner (agents/planner.h), adds the reward's known comfort part, and applies the best
+// planner (agents/planner.h), adds the reward's known comfort part (each band narrowed by
+// comfort_margin), and applies the best
 // sequence's first action. A stream's state is its last plan, which, shifted by a step,
 // warm-starts the next one. The exogenous observation components come from the act's
 // forecast (ActContext::ahead: horizon - 1 rows or more), and are held at their present
@@ -22,28 +23,36 @@
 
 namespace tcrl::agents {
 
-// The comfort bands of an MpcConfig (groups of index, low, high, price), as the planner
-// and the learner both read them.
+// The comfort bands of an MpcConfig (comfort_bands' groups of index, low, high, price, then
+// scheduled_comfort_bands'), as the planner and the learner both read them. A scheduled band
+// (schedule >= 0) is [low, high] for a step that starts with that observation component above
+// 0.5 (occupied), [low_off, high_off] otherwise.
 struct ComfortBand {
   int index;
   double low, high, price;
+  int schedule = -1;
+  double low_off = 0, high_off = 0;
 };
 std::vector<ComfortBand> comfort_bands_of(const MpcConfig& config);
-// The reward's known part for an observation reached (value_at(i): its component i): minus
-// each band's price times the distance outside it.
-template <class ValueAt>
-double comfort_reward(const std::vector<ComfortBand>& bands, ValueAt value_at) {
+// The reward's known part for a step (start_at(i), reached_at(i): component i of the
+// observation it starts from and of the one it reaches): minus each band's price times how
+// far the reached value is outside it.
+template <class StartAt, class ReachedAt>
+double comfort_reward(const std::vector<ComfortBand>& bands, StartAt start_at, ReachedAt reached_at) {
   double cost = 0;
   for (const ComfortBand& band : bands) {
-    const double x = value_at(band.index);
-    cost += band.price * std::max({0.0, band.low - x, x - band.high});
+    const double x = reached_at(band.index);
+    const bool on = band.schedule < 0 || start_at(band.schedule) > 0.5;
+    const double low = on ? band.low : band.low_off, high = on ? band.high : band.high_off;
+    cost += band.price * std::max({0.0, low - x, x - high});
   }
   return -cost;
 }
 
 class PlanningPolicy final : public Policy {
  public:
-  // Throws ConfigError (naming tariffs, exogenous or comfort_bands) on an index beyond obs_dim.
+  // Throws ConfigError (naming tariffs, exogenous, comfort_bands or scheduled_comfort_bands) on
+  // an index beyond obs_dim.
   PlanningPolicy(const MpcConfig& config, int obs_dim, const ActionSpace& space, std::uint64_t seed);
 
   std::unique_ptr<Policy> clone() const override { return std::make_unique<PlanningPolicy>(*this); }
@@ -62,6 +71,8 @@ class PlanningPolicy final : public Policy {
   // The model it plans with; the agent copies its coefficients in to publish.
   LinearPlantModel& model() { return model_; }
   const LinearPlantModel& model() const { return model_; }
+  // The comfort bands as the planner prices them: narrowed by comfort_margin.
+  const std::vector<ComfortBand>& planned_bands() const { return bands_; }
   // What the model's copy would hold: for memory estimates.
   static double memory_bytes(const MpcConfig& config, int obs_dim, const ActionSpace& space);
 
@@ -80,7 +91,7 @@ class PlanningPolicy final : public Policy {
   MpcConfig config_;
   ActionSpace space_;
   std::vector<int> exogenous_;
-  std::vector<ComfortBand> bands_;
+  std::vector<ComfortBand> bands_;  // narrowed by comfort_margin
   LinearPlantModel model_;
   CemPlanner planner_;
   nn::Rng rng_;  // exploration

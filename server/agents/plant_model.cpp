@@ -1,8 +1,11 @@
 #include "agents/plant_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+
+#include "agents/state_formats.h"
 
 namespace tcrl::agents {
 namespace {
@@ -51,6 +54,46 @@ PlantFeatures::PlantFeatures(int obs_dim, const ActionSpace& space, std::vector<
     }
     active_.push_back(std::move(all));
   }
+  normalization_ = identity();
+  normalized_.resize(static_cast<std::size_t>(obs_dim_ + continuous_));
+}
+
+PlantFeatures::Normalization PlantFeatures::identity() const {
+  return {std::vector<double>(static_cast<std::size_t>(obs_dim_), 0.0),
+          std::vector<double>(static_cast<std::size_t>(obs_dim_), 1.0),
+          std::vector<double>(static_cast<std::size_t>(continuous_), 0.0),
+          std::vector<double>(static_cast<std::size_t>(continuous_), 1.0)};
+}
+
+PlantFeatures::Normalization PlantFeatures::by_box(int obs_dim, const ActionSpace& space) {
+  Normalization out{std::vector<double>(static_cast<std::size_t>(obs_dim), 0.0),
+                    std::vector<double>(static_cast<std::size_t>(obs_dim), 1.0), {}, {}};
+  for (int j = 0; j < space.continuous_dim(); ++j) {
+    const double low = space.low[j], high = space.high[j];
+    const double half = (high - low) / 2.0;
+    out.action_offset.push_back(low + half);
+    out.action_inverse_scale.push_back(half > 0.0 && std::isfinite(half) ? 1.0 / half : 1.0);
+  }
+  return out;
+}
+
+void PlantFeatures::set_normalization(Normalization n) {
+  if (n.obs_offset.size() != static_cast<std::size_t>(obs_dim_) || n.obs_inverse_scale.size() != n.obs_offset.size() ||
+      n.action_offset.size() != static_cast<std::size_t>(continuous_) ||
+      n.action_inverse_scale.size() != n.action_offset.size()) {
+    throw std::invalid_argument("a plant model's normalisation is not one value per observation and action component");
+  }
+  for (const auto* values : {&n.obs_offset, &n.obs_inverse_scale, &n.action_offset, &n.action_inverse_scale}) {
+    for (double v : *values) {
+      if (!std::isfinite(v)) throw std::invalid_argument("a plant model's normalisation holds a value that is not finite");
+    }
+  }
+  for (const auto* scales : {&n.obs_inverse_scale, &n.action_inverse_scale}) {
+    for (double v : *scales) {
+      if (!(v > 0.0)) throw std::invalid_argument("a plant model's normalisation holds a scale that is not positive");
+    }
+  }
+  normalization_ = std::move(n);
 }
 
 double PlantFeatures::count(int obs_dim, const ActionSpace& space, std::size_t tariffs, int order) {
@@ -88,30 +131,35 @@ std::vector<int> PlantFeatures::active_base(int choice) const {
 }
 
 template <class Value>
-int PlantFeatures::base_fill(const Value* obs, const Action& action, double* out) const {
+int PlantFeatures::base_fill(const Value* raw_obs, const Action& action, double* out) const {
   const int d = obs_dim_, c = continuous_;
   const bool gated = n_ > 0;
+  double* obs = normalized_.data();
+  double* u = obs + d;
+  for (int i = 0; i < d; ++i) obs[i] = normalized(i, raw_obs[i]);
+  for (int j = 0; j < c; ++j) {
+    u[j] = (action.continuous[j] - normalization_.action_offset[j]) * normalization_.action_inverse_scale[j];
+  }
   int at = 0;
   out[at++] = 1.0;
   for (int i = 0; i < d; ++i) out[at++] = obs[i];
-  for (int j = 0; j < c; ++j) out[at++] = action.continuous[j];
+  for (int j = 0; j < c; ++j) out[at++] = u[j];
   if (gated) out[at++] = 1.0;
   for (int i = 0; i < d; ++i) {
-    for (int j = 0; j < c; ++j) out[at++] = double(obs[i]) * action.continuous[j];
+    for (int j = 0; j < c; ++j) out[at++] = obs[i] * u[j];
   }
   if (gated) {
     for (int i = 0; i < d; ++i) out[at++] = obs[i];
-    for (int j = 0; j < c; ++j) out[at++] = action.continuous[j];
+    for (int j = 0; j < c; ++j) out[at++] = u[j];
   }
   if (order_ >= 3) {
     for (int j = 0; j < c; ++j) {
-      const double u = action.continuous[j];
-      out[at++] = u * u;
-      out[at++] = u * u * u;
+      out[at++] = u[j] * u[j];
+      out[at++] = u[j] * u[j] * u[j];
     }
     if (gated) {
       for (int i = 0; i < d; ++i) {
-        for (int j = 0; j < c; ++j) out[at++] = double(obs[i]) * action.continuous[j];
+        for (int j = 0; j < c; ++j) out[at++] = obs[i] * u[j];
       }
     }
   }
@@ -136,7 +184,7 @@ void PlantFeatures::active_fill(std::span<const float> obs, const Action& action
   check(obs, action);
   const int base = base_fill(obs.data(), action, out);
   for (std::size_t t = 0; t < tariffs_.size(); ++t) {
-    const double factor = obs[tariffs_[t]];
+    const double factor = normalized(tariffs_[t], obs[tariffs_[t]]);
     double* block = out + base * static_cast<int>(t + 1);
     for (int k = 0; k < base; ++k) block[k] = out[k] * factor;
   }
@@ -152,8 +200,13 @@ void PlantFeatures::fill(std::span<const float> obs, const Action& action, Eigen
 }
 
 LinearPlantModel::LinearPlantModel(int obs_dim, const ActionSpace& space, double forgetting, double prior,
-                                   std::vector<int> tariffs, int order)
-    : obs_dim_(obs_dim), features_(obs_dim, space, std::move(tariffs), order), forgetting_(forgetting) {
+                                   std::vector<int> tariffs, int order, int normalize_after)
+    : obs_dim_(obs_dim),
+      features_(obs_dim, space, std::move(tariffs), order),
+      forgetting_(forgetting),
+      normalize_after_(normalize_after) {
+  if (normalize_after < 0) throw std::invalid_argument("a plant model's normalize_after is negative");
+  features_.set_normalization(PlantFeatures::by_box(obs_dim, space));
   if (!(forgetting > 0.0 && forgetting <= 1.0)) {
     throw std::invalid_argument("a plant model's forgetting factor must be in (0, 1], got " + std::to_string(forgetting));
   }
@@ -173,6 +226,47 @@ void LinearPlantModel::learn(std::span<const float> obs, const Action& action, f
     throw std::invalid_argument("next_obs has " + std::to_string(next_obs.size()) + " values, expected " +
                                 std::to_string(obs_dim_));
   }
+  if (static_cast<int>(held_.size()) < normalize_after_ && transitions_ == 0) {
+    features_.check_action(action);
+    if (static_cast<int>(obs.size()) != obs_dim_) {
+      throw std::invalid_argument("obs has " + std::to_string(obs.size()) + " values, expected " +
+                                  std::to_string(obs_dim_));
+    }
+    held_.push_back({{obs.begin(), obs.end()}, action, reward, {next_obs.begin(), next_obs.end()}});
+    if (static_cast<int>(held_.size()) == normalize_after_) normalize_and_learn_held();
+    return;
+  }
+  fit(obs, action, reward, next_obs);
+}
+
+void LinearPlantModel::normalize_and_learn_held() {
+  PlantFeatures::Normalization n = features_.normalization();
+  for (int c = 0; c < obs_dim_; ++c) {
+    double sum = 0, squares = 0, size = 0;
+    for (const Held& h : held_) {
+      for (float v : {h.obs[c], h.next_obs[c]}) {
+        sum += v;
+        squares += double(v) * v;
+        size = std::max(size, std::abs(double(v)));
+      }
+    }
+    const double count = 2.0 * static_cast<double>(held_.size());
+    const double mean = sum / count;
+    const double spread = std::sqrt(std::max(0.0, squares / count - mean * mean));
+    // A component that barely moved (a flag that stayed off, a price through the night) is
+    // scaled by its size, so that its later values are of order 1 too.
+    const double scale = spread > 1e-6 * std::max(1.0, size) ? spread : std::max(1.0, size);
+    n.obs_offset[c] = mean;
+    n.obs_inverse_scale[c] = 1.0 / scale;
+  }
+  features_.set_normalization(std::move(n));
+  std::vector<Held> held = std::move(held_);
+  held_.clear();
+  for (const Held& h : held) fit(h.obs, h.action, h.reward, h.next_obs);
+}
+
+void LinearPlantModel::fit(std::span<const float> obs, const Action& action, float reward,
+                           std::span<const float> next_obs) {
   features_.fill(obs, action, phi_);
   Eigen::VectorXd target(obs_dim_ + 1);
   for (int i = 0; i < obs_dim_; ++i) target(i) = double(next_obs[i]) - obs[i];
@@ -241,7 +335,8 @@ void LinearPlantModel::predict_batch(const Eigen::MatrixXd& obs, const std::vect
       active_theta_.row(k) = theta_.row(where[k]);
       if (!folded) continue;
       for (std::size_t t = 0; t < tariffs.size(); ++t) {
-        active_theta_.row(k) += obs(0, tariffs[t]) * theta_.row(where[k] + base * static_cast<Eigen::Index>(t + 1));
+        active_theta_.row(k) += features_.normalized(tariffs[t], obs(0, tariffs[t])) *
+                                theta_.row(where[k] + base * static_cast<Eigen::Index>(t + 1));
       }
     }
     batch_features_.resize(static_cast<Eigen::Index>(rows.size()), width);
@@ -272,12 +367,77 @@ std::vector<double> LinearPlantModel::one_step_rmse() const {
   return out;
 }
 
+namespace {
+
+void write_values(nn::StateWriter& out, const std::vector<double>& values) {
+  out.u64(values.size());
+  for (double v : values) out.f64(v);
+}
+
+std::vector<double> read_values(nn::StateReader& in, std::size_t expected, const std::string& what) {
+  const std::uint64_t n = in.u64();
+  if (n != expected) {
+    throw std::runtime_error("checkpoint's plant model " + what + " has " + std::to_string(n) + " values, expected " +
+                             std::to_string(expected));
+  }
+  std::vector<double> values(expected);
+  for (double& v : values) v = in.f64();
+  return values;
+}
+
+void write_floats(nn::StateWriter& out, std::span<const float> values) {
+  for (float v : values) out.f32(v);
+}
+
+std::vector<float> read_floats(nn::StateReader& in, std::size_t n) {
+  std::vector<float> values(n);
+  for (float& v : values) v = in.f32();
+  return values;
+}
+
+}  // namespace
+
+void LinearPlantModel::save_normalization(nn::StateWriter& out) const {
+  const PlantFeatures::Normalization& n = features_.normalization();
+  for (const auto* values : {&n.obs_offset, &n.obs_inverse_scale, &n.action_offset, &n.action_inverse_scale}) {
+    write_values(out, *values);
+  }
+}
+
+void LinearPlantModel::load_normalization(nn::StateReader& in) {
+  if (in.format() < kFormatModelNormalization) {
+    features_.set_normalization(features_.identity());  // what a model of then learned with
+    return;
+  }
+  const auto d = static_cast<std::size_t>(obs_dim_);
+  const auto c = features_.normalization().action_offset.size();
+  PlantFeatures::Normalization n;
+  n.obs_offset = read_values(in, d, "normalisation");
+  n.obs_inverse_scale = read_values(in, d, "normalisation");
+  n.action_offset = read_values(in, c, "normalisation");
+  n.action_inverse_scale = read_values(in, c, "normalisation");
+  try {
+    features_.set_normalization(std::move(n));
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(std::string("checkpoint's plant model: ") + e.what());
+  }
+}
+
 void LinearPlantModel::save_state(nn::StateWriter& out) const {
   write_matrix(out, theta_);
   write_matrix(out, covariance_);
   write_matrix(out, squared_error_);
   out.f64(error_weight_);
   out.i64(transitions_);
+  save_normalization(out);
+  out.u64(held_.size());
+  for (const Held& h : held_) {
+    write_floats(out, h.obs);
+    out.i64(h.action.discrete);
+    write_floats(out, h.action.continuous);
+    out.f32(h.reward);
+    write_floats(out, h.next_obs);
+  }
 }
 
 void LinearPlantModel::load_state(nn::StateReader& in) {
@@ -289,6 +449,29 @@ void LinearPlantModel::load_state(nn::StateReader& in) {
   error_weight_ = in.f64();
   transitions_ = in.i64();
   if (transitions_ < 0 || !(error_weight_ >= 0.0)) throw std::runtime_error("checkpoint's plant model counts are negative");
+  load_normalization(in);
+  held_.clear();
+  if (in.format() < kFormatModelNormalization) return;
+  const std::uint64_t n = in.u64();
+  if (n >= static_cast<std::uint64_t>(std::max(normalize_after_, 1)) || (n > 0 && transitions_ > 0)) {
+    throw std::runtime_error("checkpoint's plant model holds " + std::to_string(n) + " transitions, more than it waits for");
+  }
+  const auto d = static_cast<std::size_t>(obs_dim_);
+  const auto c = features_.normalization().action_offset.size();
+  for (std::uint64_t i = 0; i < n; ++i) {
+    Held h;
+    h.obs = read_floats(in, d);
+    h.action.discrete = static_cast<int>(in.i64());
+    h.action.continuous = read_floats(in, c);
+    h.reward = in.f32();
+    h.next_obs = read_floats(in, d);
+    try {
+      features_.check_action(h.action);
+    } catch (const std::invalid_argument&) {
+      throw std::runtime_error("checkpoint's plant model holds a transition whose action is not of its space");
+    }
+    held_.push_back(std::move(h));
+  }
 }
 
 void LinearPlantModel::take_coefficients(const LinearPlantModel& from) {
@@ -297,17 +480,20 @@ void LinearPlantModel::take_coefficients(const LinearPlantModel& from) {
   }
   theta_ = from.theta_;
   transitions_ = from.transitions_;
+  features_.set_normalization(from.features_.normalization());
 }
 
 void LinearPlantModel::save_coefficients(nn::StateWriter& out) const {
   write_matrix(out, theta_);
   out.i64(transitions_);
+  save_normalization(out);
 }
 
 void LinearPlantModel::load_coefficients(nn::StateReader& in) {
   read_matrix(in, theta_, "coefficients");
   transitions_ = in.i64();
   if (transitions_ < 0) throw std::runtime_error("checkpoint's plant model counts are negative");
+  load_normalization(in);
 }
 
 }  // namespace tcrl::agents

@@ -9,7 +9,7 @@
 // The model works on observations as the agents see them (scaled: agents/scaled_feed.h).
 // It keeps the running one-step prediction error, measured on each transition before it
 // learns from it (prequential), per output. Its predictions use scratch space of its own, so one
-// thread at a time may use a model.
+// thread at a time may use a model (or its features).
 #pragma once
 
 #include <cstdint>
@@ -73,6 +73,25 @@ class PlantFeatures {
   int base_size() const { return base_; }
   const std::vector<int>& tariffs() const { return tariffs_; }
 
+  // Each observation component and continuous action value enters the features normalised,
+  // (x - offset) * inverse_scale, so that signals in any units (W next to °C next to a flag)
+  // give a well-conditioned fit; the class of functions is the same. Identity until set.
+  struct Normalization {
+    std::vector<double> obs_offset, obs_inverse_scale;        // obs_dim each
+    std::vector<double> action_offset, action_inverse_scale;  // continuous_dim each
+  };
+  // Throws std::invalid_argument on vectors of the wrong sizes or a scale that is not finite
+  // and positive.
+  void set_normalization(Normalization normalization);
+  const Normalization& normalization() const { return normalization_; }
+  // The identity, and the actions' by their box (its middle, its half-width).
+  Normalization identity() const;
+  static Normalization by_box(int obs_dim, const ActionSpace& space);
+  // An observation component as it enters the features.
+  double normalized(int component, double value) const {
+    return (value - normalization_.obs_offset[component]) * normalization_.obs_inverse_scale[component];
+  }
+
  private:
   void check(std::span<const float> obs, const Action& action) const;
   // One choice's active base features, in order, written by base_fill.
@@ -83,6 +102,8 @@ class PlantFeatures {
   int obs_dim_, n_, continuous_, order_;
   int base_;
   std::vector<int> tariffs_;
+  Normalization normalization_;
+  mutable std::vector<double> normalized_;  // scratch: one row's normalised observation, then its actions
   std::vector<std::vector<int>> active_;  // per choice (one list without a discrete choice)
 };
 
@@ -90,11 +111,15 @@ class LinearPlantModel final : public PlanningModel {
  public:
   // forgetting in (0, 1]: each transition's weight shrinks by it per later transition (1:
   // ordinary least squares; below 1 the model follows a plant that drifts). prior: the
-  // initial covariance scale (large: the first transitions decide). Throws
-  // std::invalid_argument on a value out of range.
+  // initial covariance scale of the normalised features (large: the first transitions
+  // decide). Throws std::invalid_argument on a value out of range.
   // tariffs, order: as PlantFeatures'.
+  // normalize_after: the continuous actions are normalised by their box from the start; the
+  // observation components by the mean and spread of the first normalize_after transitions'
+  // observations, which the model holds until then and learns at once when it has them (0:
+  // not normalised). A component that did not vary is scaled by its size (at least 1).
   LinearPlantModel(int obs_dim, const ActionSpace& space, double forgetting = 1.0, double prior = 1e4,
-                   std::vector<int> tariffs = {}, int order = 2);
+                   std::vector<int> tariffs = {}, int order = 2, int normalize_after = 0);
 
   // Learns one transition.
   void learn(std::span<const float> obs, const Action& action, float reward, std::span<const float> next_obs);
@@ -114,12 +139,19 @@ class LinearPlantModel final : public PlanningModel {
   // weighted with the forgetting factor when it is below 1.
   std::vector<double> one_step_rmse() const;
 
-  // The coefficients, covariance and error sums, for checkpoints; load_state throws
-  // std::runtime_error when the state is of another shape.
+  // Transitions held until the observations' normalisation is decided.
+  std::size_t held() const { return held_.size(); }
+  const PlantFeatures::Normalization& normalization() const { return features_.normalization(); }
+
+  // The coefficients, covariance, error sums, normalisation and held transitions, for
+  // checkpoints; load_state throws std::runtime_error when the state is of another shape.
+  // A state of a format before agents::kFormatModelNormalization has no normalisation: the
+  // model keeps the identity, which it learned with.
   void save_state(nn::StateWriter& out) const;
   void load_state(nn::StateReader& in);
-  // The coefficients alone, which is all predicting needs: a planning policy's copy of the
-  // model takes them from the learning one (publish), and a kept policy saves them.
+  // The coefficients and the normalisation, which is all predicting needs: a planning
+  // policy's copy of the model takes them from the learning one (publish), and a kept policy
+  // saves them.
   // take_coefficients throws std::invalid_argument on a model of another shape.
   void take_coefficients(const LinearPlantModel& from);
   void save_coefficients(nn::StateWriter& out) const;
@@ -128,9 +160,24 @@ class LinearPlantModel final : public PlanningModel {
   bool finite() const { return theta_.allFinite(); }
 
  private:
+  struct Held {
+    std::vector<float> obs;
+    Action action;
+    float reward;
+    std::vector<float> next_obs;
+  };
+  void save_normalization(nn::StateWriter& out) const;
+  void load_normalization(nn::StateReader& in);  // the identity before its format
+  // Recursive least squares on one transition.
+  void fit(std::span<const float> obs, const Action& action, float reward, std::span<const float> next_obs);
+  // The observations' normalisation from the held transitions, which are then learned.
+  void normalize_and_learn_held();
+
   int obs_dim_;
   PlantFeatures features_;
   double forgetting_;
+  int normalize_after_;
+  std::vector<Held> held_;
   Eigen::MatrixXd theta_;       // features x outputs
   Eigen::MatrixXd covariance_;  // features x features
   Eigen::VectorXd squared_error_;

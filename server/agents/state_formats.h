@@ -28,7 +28,10 @@ constexpr std::uint64_t kFormatScalingWarmup = 7;
 // The kept best policy (its nets and input scaling, after the input state; empty when none)
 // and, in the metadata, the evaluation rounds. Before: none kept.
 constexpr std::uint64_t kFormatKeptPolicy = 8;
+// An mpc plant model's feature normalisation and the transitions it holds until it is
+// decided. Before: none (the identity), nothing held.
+constexpr std::uint64_t kFormatModelNormalization = 9;
 // What this build writes.
-constexpr std::uint64_t kFormatNewest = kFormatKeptPolicy;
+constexpr std::uint64_t kFormatNewest = kFormatModelNormalization;
 
 }  // namespace tcrl::agents

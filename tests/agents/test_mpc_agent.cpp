@@ -167,6 +167,15 @@ TEST_CASE("mpc refuses configs it cannot honour, naming the field", "[agents][mp
   };
   CHECK_THAT(refused({{"comfort_bands", std::vector<double>{0, 1, 3}}}), Contains("comfort_bands") && Contains("groups of 4"));
   CHECK_THAT(refused({{"comfort_bands", std::vector<double>{0, 3, 1, 5}}}), Contains("is above high"));
+  CHECK_THAT(refused({{"scheduled_comfort_bands", std::vector<double>{0, 1, 20, 23, 16, 26}}}),
+             Contains("scheduled_comfort_bands") && Contains("groups of 7"));
+  CHECK_THAT(refused({{"scheduled_comfort_bands", std::vector<double>{0, 1, 20, 23, 26, 16, 5}}}),
+             Contains("scheduled_comfort_bands group 1") && Contains("low 26 is above high 16"));
+  CHECK_THAT(refused({{"scheduled_comfort_bands", std::vector<double>{0, 1, 20, 23, 16, 26, -5}}}),
+             Contains("price -5 is negative"));
+  CHECK_THAT(refused({{"scheduled_comfort_bands", std::vector<double>{0, 4, 20, 23, 16, 26, 5}}}),
+             Contains("scheduled_comfort_bands") && Contains("indices 0 to 1"));
+  CHECK_THAT(refused({{"comfort_margin", -0.5}}), Contains("comfort_margin"));
   CHECK_THAT(refused({{"exogenous", std::vector<double>{5}}}), Contains("exogenous") && Contains("indices 0 to 1"));
   CHECK_THAT(refused({{"tariffs", std::vector<double>{0.5}}}), Contains("tariffs") && Contains("whole numbers"));
   CHECK_THAT(refused({{"elites", 200.0}}), Contains("elites") && Contains("more than samples"));
@@ -184,4 +193,37 @@ TEST_CASE("mpc refuses configs it cannot honour, naming the field", "[agents][mp
   CHECK(agent->offline_refusal().has_value());
   CHECK_THROWS_AS(agent->owe_gradient_steps(10), agents::ConfigError);
   CHECK_THROWS_AS(agent->reconfigure({{"horizon", 4.0}}, 0), agents::ConfigError);
+}
+
+TEST_CASE("a scheduled band prices the value reached against the range its schedule sets at the step's start; "
+          "the planner narrows every band by the margin",
+          "[agents][mpc]") {
+  agents::MpcConfig config;
+  config.comfort_bands = {1, 0.0, 10.0, 1.0};
+  config.scheduled_comfort_bands = {0, 2, 20.0, 23.0, 16.0, 26.0, 4.0};
+  const std::vector<agents::ComfortBand> bands = agents::comfort_bands_of(config);
+  REQUIRE(bands.size() == 2);
+  auto reward = [&](double occupied_at_start, double zone_reached) {
+    const std::vector<double> start = {21.0, 5.0, occupied_at_start}, reached = {zone_reached, 5.0, 1.0 - occupied_at_start};
+    return agents::comfort_reward(bands, [&](int c) { return start[c]; }, [&](int c) { return reached[c]; });
+  };
+  CHECK(reward(1.0, 19.0) == Approx(-4.0));  // occupied: 1 K below 20
+  CHECK(reward(0.0, 19.0) == Approx(0.0));   // empty: 16 to 26, whatever the schedule reached reads
+  CHECK(reward(0.0, 15.5) == Approx(-2.0));
+  CHECK(reward(1.0, 24.0) == Approx(-4.0));
+
+  config.comfort_margin = 0.5f;
+  const agents::PlanningPolicy policy(config, 3, agents::ActionSpace::box({0.0f}, {1.0f}), 1);
+  const std::vector<agents::ComfortBand>& planned = policy.planned_bands();
+  REQUIRE(planned.size() == 2);
+  CHECK(planned[0].low == Approx(0.5));
+  CHECK(planned[0].high == Approx(9.5));
+  CHECK(planned[1].low == Approx(20.5));
+  CHECK(planned[1].high == Approx(22.5));
+  CHECK(planned[1].low_off == Approx(16.5));
+  CHECK(planned[1].high_off == Approx(25.5));
+  config.comfort_margin = 5.0f;  // wider than the bands: each narrows to its middle
+  const agents::PlanningPolicy narrow(config, 3, agents::ActionSpace::box({0.0f}, {1.0f}), 1);
+  CHECK(narrow.planned_bands()[1].low == Approx(21.5));
+  CHECK(narrow.planned_bands()[1].high == Approx(21.5));
 }

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "agents/plant_model.h"
+#include "agents/state_formats.h"
 
 using namespace tcrl;
 
@@ -228,4 +229,118 @@ TEST_CASE("a batch predicts what single predictions do, each row with its choice
   Eigen::MatrixXd one_row = Eigen::MatrixXd::Zero(1, 2), next;
   Eigen::VectorXd reward;
   CHECK_THROWS_AS(model.predict_batch(one_row, wrong, next, reward), std::invalid_argument);
+}
+
+namespace {
+
+// BilinearPlant seen through instruments of other units: its temperature in thousandths
+// around 20 000 (a reading in mK), its load in thousands (W), its valve on a box of
+// [0, 8000]. The same plant; only the numbers differ.
+struct Instrumented {
+  static constexpr double kTemperatureScale = 1000.0, kTemperatureOffset = 20000.0, kLoadScale = 1000.0;
+  BilinearPlant plant;
+  static std::vector<float> raw(const std::vector<float>& s) {
+    return {static_cast<float>(s[0] * kTemperatureScale + kTemperatureOffset), static_cast<float>(s[1] * kLoadScale)};
+  }
+  static agents::Action raw(const agents::Action& a) { return {a.discrete, {(a.continuous[0] + 1.0f) * 4000.0f}}; }
+};
+
+const agents::ActionSpace kWideSpace{3, {0.0f}, {8000.0f}};
+
+}  // namespace
+
+TEST_CASE("a normalised plant model holds its first transitions, then fits signals of any units as well as unit ones",
+          "[agents][plant_model]") {
+  constexpr int kAfter = 24;
+  agents::LinearPlantModel unit(2, kSpace, 1.0, 1e4, {}, 3, kAfter);
+  agents::LinearPlantModel wide(2, kWideSpace, 1.0, 1e4, {}, 3, kAfter);
+  agents::LinearPlantModel unnormalised(2, kWideSpace, 1.0, 1e4, {}, 3, 0);
+  const BilinearPlant plant;
+  std::mt19937_64 rng(11);
+  for (int t = 0; t < 400; ++t) {
+    const Sample x = draw(rng);
+    float reward = 0;
+    const auto next = plant.step(x.obs, x.action, reward);
+    unit.learn(x.obs, x.action, reward, next);
+    wide.learn(Instrumented::raw(x.obs), Instrumented::raw(x.action), reward, Instrumented::raw(next));
+    unnormalised.learn(Instrumented::raw(x.obs), Instrumented::raw(x.action), reward, Instrumented::raw(next));
+    if (t == kAfter - 2) {
+      // Held until the normalisation is decided: nothing learned, every prediction "no change".
+      CHECK(wide.held() == static_cast<std::size_t>(kAfter - 1));
+      CHECK(wide.transitions() == 0);
+      CHECK(wide.predict(Instrumented::raw(x.obs), Instrumented::raw(x.action)).next_obs == Instrumented::raw(x.obs));
+    }
+    if (t == kAfter - 1) {
+      CHECK(wide.held() == 0);
+      CHECK(wide.transitions() == kAfter);
+    }
+  }
+  // The temperature's normalisation follows what was seen, around 20 000 mK.
+  CHECK(wide.normalization().obs_offset[0] == Approx(Instrumented::kTemperatureOffset).margin(1000.0));
+  CHECK(wide.normalization().action_offset[0] == Approx(4000.0));
+  // Predictions in the wide units, brought back to the unit ones, are as good as the unit model's.
+  double worst_wide = 0, worst_raw = 0;
+  for (int i = 0; i < 200; ++i) {
+    const Sample x = draw(rng);
+    float reward = 0;
+    const auto next = plant.step(x.obs, x.action, reward);
+    const auto wide_p = wide.predict(Instrumented::raw(x.obs), Instrumented::raw(x.action));
+    const auto raw_p = unnormalised.predict(Instrumented::raw(x.obs), Instrumented::raw(x.action));
+    const double t_wide = (wide_p.next_obs[0] - Instrumented::kTemperatureOffset) / Instrumented::kTemperatureScale;
+    const double t_raw = (raw_p.next_obs[0] - Instrumented::kTemperatureOffset) / Instrumented::kTemperatureScale;
+    worst_wide = std::max({worst_wide, std::abs(t_wide - next[0]), double(std::abs(wide_p.reward - reward))});
+    worst_raw = std::max({worst_raw, std::abs(t_raw - next[0]), double(std::abs(raw_p.reward - reward))});
+  }
+  CHECK(worst_error(unit, plant, rng) < 1e-3);
+  CHECK(worst_wide < 1e-2);  // float observations of 20 000 keep about 1e-3 of a unit
+  // Without normalisation the same data fits far worse: the prior swamps the small features.
+  CHECK(worst_raw > 10 * worst_wide);
+}
+
+TEST_CASE("a plant model's held transitions and normalisation round-trip; an older state keeps the identity",
+          "[agents][plant_model]") {
+  agents::LinearPlantModel model(2, kWideSpace, 1.0, 1e4, {}, 2, 10);
+  const BilinearPlant plant;
+  std::mt19937_64 rng(13);
+  auto learn = [&](agents::LinearPlantModel& m, int n, std::mt19937_64& r) {
+    for (int t = 0; t < n; ++t) {
+      const Sample x = draw(r);
+      float reward = 0;
+      const auto next = plant.step(x.obs, x.action, reward);
+      m.learn(Instrumented::raw(x.obs), Instrumented::raw(x.action), reward, Instrumented::raw(next));
+    }
+  };
+  learn(model, 6, rng);
+  std::ostringstream saved;
+  nn::StateWriter writer(saved);
+  model.save_state(writer);
+  agents::LinearPlantModel restored(2, kWideSpace, 1.0, 1e4, {}, 2, 10);
+  std::istringstream in(saved.str());
+  nn::StateReader reader(in);
+  restored.load_state(reader);
+  CHECK(restored.held() == 6);
+  // Both go on alike: the held ones are learned with the rest at the tenth.
+  std::mt19937_64 rng_a(17), rng_b(17);
+  learn(model, 20, rng_a);
+  learn(restored, 20, rng_b);
+  CHECK(restored.transitions() == 26);
+  CHECK(restored.normalization().obs_offset == model.normalization().obs_offset);
+  const Sample probe = draw(rng);
+  CHECK(restored.predict(Instrumented::raw(probe.obs), Instrumented::raw(probe.action)).next_obs ==
+        model.predict(Instrumented::raw(probe.obs), Instrumented::raw(probe.action)).next_obs);
+
+  // A state written before normalisation existed (format 8): the model keeps what it learned with.
+  agents::LinearPlantModel legacy_writer(2, kWideSpace);
+  std::ostringstream old;
+  nn::StateWriter old_writer(old);
+  legacy_writer.save_state(old_writer);
+  std::string bytes = old.str();
+  const std::size_t normalization_bytes = 4 * 8 + 8 * (2 + 2 + 1 + 1) + 8;  // four lengths, six values, held count
+  bytes.resize(bytes.size() - normalization_bytes);
+  agents::LinearPlantModel legacy(2, kWideSpace, 1.0, 1e4, {}, 2, 10);
+  std::istringstream old_in(bytes);
+  nn::StateReader old_reader(old_in, agents::kFormatKeptPolicy);
+  legacy.load_state(old_reader);
+  CHECK(legacy.normalization().action_offset == std::vector<double>{0.0});
+  CHECK(legacy.normalization().obs_inverse_scale == std::vector<double>{1.0, 1.0});
 }
