@@ -4,6 +4,7 @@
 
 #include "agents/session_presets.h"
 #include "envs/cooling.h"
+#include "envs/heating.h"
 
 namespace tcrl::clients {
 
@@ -16,7 +17,7 @@ namespace {
 
 // The mpc agent on a bundled building plant: the plant's exogenous signals, which its
 // forecast gives, the price the energy's cost scales with, and the comfort band as the
-// plant's reward prices it (envs/COOLING.md). Observations stay in their units: mpc scales
+// plant's reward prices it (envs/COOLING.md, envs/HEATING.md). Observations stay in their units: mpc scales
 // nothing.
 agents::Settings mpc_plant_settings(const std::string& env) {
   if (env.rfind("cooling", 0) == 0) {
@@ -25,6 +26,19 @@ agents::Settings mpc_plant_settings(const std::string& env) {
     return {{"exogenous", std::vector<double>(envs::CoolingPlant::kExogenous.begin(), envs::CoolingPlant::kExogenous.end())},
             {"tariffs", std::vector<double>{4.0}},
             {"comfort_bands", std::vector<double>{0.0, low, high, per_kelvin_step, 1.0, low, high, per_kelvin_step}}};
+  }
+  if (env.rfind("heating", 0) == 0) {
+    // The zone's band follows the occupancy (observation 8), read at the step's start as the
+    // plant prices it (envs/HEATING.md); the price is observation 5.
+    const double per_kelvin_step = envs::HeatingPlant::kComfortPrice * envs::HeatingPlant::kStepHours;
+    const auto occupied = envs::HeatingPlant::comfort_band(true), empty = envs::HeatingPlant::comfort_band(false);
+    return {{"exogenous", std::vector<double>(envs::HeatingPlant::kExogenous.begin(), envs::HeatingPlant::kExogenous.end())},
+            {"tariffs", std::vector<double>{5.0}},
+            {"scheduled_comfort_bands", std::vector<double>{0.0, 8.0, occupied[0], occupied[1], empty[0], empty[1],
+                                                            per_kelvin_step}},
+            // Chosen on training seeds 1-3 among 0, 0.1, 0.2 and 0.4 K (bench/RESULTS.md): the sun
+            // the plant does not show and the weather's noise make the band's edge a gamble.
+            {"comfort_margin", 0.1}};
   }
   return {};
 }

@@ -189,13 +189,22 @@ class HeatingEnvironment final : public BuildingEnvironment<HeatingPlant> {
   explicit HeatingEnvironment(Variant variant) : variant_(variant) {}
 
   const EnvSpec& spec() const override {
+    const std::vector<int> exogenous(HeatingPlant::kExogenous.begin(), HeatingPlant::kExogenous.end());
     static const EnvSpec hybrid{"heating", HeatingPlant::kObsDim, HeatingPlant::kStages, {-1.0}, {1.0},
-                                HeatingPlant::kMaxEpisodeSteps, HeatingPlant::kStateDim};
+                                HeatingPlant::kMaxEpisodeSteps, HeatingPlant::kStateDim, exogenous};
     static const EnvSpec stage{"heating-stage", HeatingPlant::kObsDim, HeatingPlant::kStages, {}, {},
-                               HeatingPlant::kMaxEpisodeSteps, HeatingPlant::kStateDim};
+                               HeatingPlant::kMaxEpisodeSteps, HeatingPlant::kStateDim, exogenous};
     static const EnvSpec modulating{"heating-modulating", HeatingPlant::kObsDim, 0, {-1.0}, {1.0},
-                                    HeatingPlant::kMaxEpisodeSteps, HeatingPlant::kStateDim};
+                                    HeatingPlant::kMaxEpisodeSteps, HeatingPlant::kStateDim, exogenous};
     return variant_ == Variant::hybrid ? hybrid : variant_ == Variant::stage ? stage : modulating;
+  }
+  std::vector<double> forecast() const override {
+    const std::vector<HeatingPlant::Obs> ahead = plant().expected_observations();
+    std::vector<double> rows;
+    for (std::size_t k = 1; k < ahead.size(); ++k) {
+      for (int c : HeatingPlant::kExogenous) rows.push_back(ahead[k][c]);
+    }
+    return rows;
   }
   EnvAction baseline_action(const std::vector<double>& obs) const override {
     return variant_action(spec().name, heating_baseline(obs));

@@ -90,6 +90,22 @@ HeatingPlant::Obs HeatingPlant::observation() const {
           std::sin(angle), std::cos(angle), in.occupied ? 1.0 : 0.0};
 }
 
+std::vector<HeatingPlant::Obs> HeatingPlant::expected_observations() const {
+  HeatingPlant ahead;
+  State ahead_state = state_;
+  std::vector<Obs> out;
+  const Obs now = observation();
+  for (int t = elapsed_steps(); t < kStepsPerDay; ++t) {
+    ahead.set_state(ahead_state);
+    Obs expected = ahead.observation();
+    for (int c : {0, 1, 3, 4}) expected[c] = now[c];
+    out.push_back(expected);
+    ahead_state[2] += 1.0;
+    ahead_state[4] *= kOutdoorNoiseDecay;
+  }
+  return out;
+}
+
 StepResult<HeatingPlant::kObsDim> HeatingPlant::step(const Action& action) {
   const Inputs in = inputs();
   const Transition t = advance(state_[0], state_[1], in, action);

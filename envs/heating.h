@@ -57,6 +57,15 @@ class HeatingPlant {
   void set_state(const State& state);
   StepResult<kObsDim> step(const Action& action);
   Obs observation() const;
+  // What a day-ahead forecast says the observations from the current step to the day's end
+  // will be, the current one first: the outdoor temperature from the day's mean and swing
+  // with the deviation seen now decaying as the weather's does, the tariff, the hour and
+  // the occupancy. Its other components (zone, slab, power, energy) are the current ones
+  // throughout: a forecast says nothing of them (they are not kExogenous).
+  std::vector<Obs> expected_observations() const;
+  // The observation components no action drives (outdoor, price, the hour, occupied),
+  // which expected_observations() forecasts.
+  static constexpr std::array<int, 5> kExogenous = {2, 5, 6, 7, 8};
   const State& state() const { return state_; }
   int elapsed_steps() const { return steps_; }
   const StepCost& last_cost() const { return last_; }

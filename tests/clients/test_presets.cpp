@@ -4,6 +4,7 @@
 #include "agents/session_presets.h"
 #include "clients/presets.h"
 #include "clients/run_options.h"
+#include "envs/heating.h"
 
 using namespace tcrl;
 using Catch::Matchers::Contains;
@@ -87,4 +88,17 @@ TEST_CASE("tcrl-train's building preset is the server's, with the plant's raw si
   CHECK(clients::preset("tcrl", "cooling", "tc-hybrid").keep_best_every == 0);
   CHECK(building.settings.count("obs_low") == 0);  // no declared ranges, unlike tcrl's own on cooling
   CHECK(clients::preset("tcrl", "cooling", "tc-hybrid").settings.count("obs_low") == 1);
+}
+
+TEST_CASE("the mpc preset on the heat pump declares its forecast, its price and its occupancy's comfort band",
+          "[clients][presets]") {
+  const clients::Preset heating = clients::preset("building-15min", "heating", "mpc");
+  CHECK(std::get<std::vector<double>>(heating.settings.at("exogenous")) == std::vector<double>{2, 5, 6, 7, 8});
+  CHECK(std::get<std::vector<double>>(heating.settings.at("tariffs")) == std::vector<double>{5});
+  // 80 c per K·h over a 15-minute step: 20 c per K; 20-23.5 °C occupied, 16-26 °C otherwise.
+  CHECK(std::get<std::vector<double>>(heating.settings.at("scheduled_comfort_bands")) ==
+        std::vector<double>{0, 8, 20, 23.5, 16, 26, 20});
+  CHECK(heating.settings.count("comfort_margin") == 1);
+  CHECK_NOTHROW(agents::make_agent({"mpc", envs::HeatingPlant::kObsDim, agents::ActionSpace{4, {-1.0f}, {1.0f}},
+                                    heating.settings, 1}));
 }

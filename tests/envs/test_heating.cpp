@@ -207,3 +207,30 @@ TEST_CASE("the heating forecast MPC on observations alone runs two days that rea
     CHECK(observed < oracle * 1.05);  // the coarse grid's oracle is no exact bound, but near
   }
 }
+
+TEST_CASE("the heat-pump office forecasts its exogenous signals to the day's end as a day-ahead forecast would",
+          "[envs][heating]") {
+  HeatingPlant plant;
+  plant.reset(21);
+  for (int t = 0; t < 10; ++t) plant.step({1.0, 0.0});
+  const HeatingPlant::State now = plant.state();
+  const std::vector<HeatingPlant::Obs> ahead = plant.expected_observations();
+  REQUIRE(ahead.size() == static_cast<std::size_t>(HeatingPlant::kStepsPerDay - 10));
+  const HeatingPlant::Obs current = plant.observation();
+  for (int c = 0; c < HeatingPlant::kObsDim; ++c) CHECK(ahead[0][c] == Approx(current[c]));
+  for (std::size_t k = 0; k < ahead.size(); ++k) {
+    // The outdoor temperature: the day's mean and swing, the deviation seen now decaying.
+    HeatingPlant expected;
+    expected.set_state({0.0, 0.0, now[2] + static_cast<double>(k), now[3],
+                        now[4] * std::pow(HeatingPlant::kOutdoorNoiseDecay, static_cast<double>(k)), 0.0});
+    const HeatingPlant::Obs at = expected.observation();
+    CHECK(ahead[k][2] == Approx(at[2]));
+    for (int c : {5, 6, 7, 8}) CHECK(ahead[k][c] == Approx(at[c]));
+    for (int c : {0, 1, 3, 4}) CHECK(ahead[k][c] == current[c]);  // not forecast: not exogenous
+  }
+  // The env gives the rows after the current one, the exogenous components only.
+  auto env = envs::make_environment("heating");
+  env->reset(21);
+  REQUIRE(env->spec().exogenous == std::vector<int>(HeatingPlant::kExogenous.begin(), HeatingPlant::kExogenous.end()));
+  CHECK(env->forecast().size() == (HeatingPlant::kStepsPerDay - 1) * HeatingPlant::kExogenous.size());
+}
