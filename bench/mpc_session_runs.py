@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Runs the mpc session algorithm from nothing on the cooling plant through tcrl-train (the
+"""Runs the mpc session algorithm from nothing on a bundled building plant (cooling, or heating
+with --plant heating) through tcrl-train (the
 same learning core a server session runs), one run per seed and budget, and writes one JSON
 line per run: the held-out evaluation days' mean return and comfort violation, the training
 days' (the first week's and all of them), and the planner's time per decision (the training
@@ -10,7 +11,8 @@ lines are what bench/planner_table.py reads.
     options: --jobs 2 (parallel runs), --set key=value (repeatable, passed to tcrl-train),
              --preset building-15min, --eval-days 5, --bin build/bin,
              --identify-days D --identify-perturbation P (safe identification: the tuned rule of
-             bench/results/cooling_rules.json, perturbed, drives the first D days; they count in --days)
+             bench/results/PLANT_rules.json, perturbed, drives the first D days; they count in --days),
+             --plant cooling|heating (default cooling)
 """
 import argparse
 import concurrent.futures
@@ -31,22 +33,22 @@ def seeds_of(text):
     return out
 
 
-def tuned_rule():
-    """The cooling rule's parameters as bench/results/cooling_rules.json holds them, in order."""
-    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "cooling_rules.json")
+def tuned_rule(plant):
+    """The plant's tuned rule's parameters as bench/results/PLANT_rules.json holds them, in order."""
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", f"{plant}_rules.json")
     with open(path) as f:
-        return list(json.load(f)["rules"]["cooling"]["parameters"].values())
+        return list(json.load(f)["rules"][plant]["parameters"].values())
 
 
 def run(args, seed):
-    command = [os.path.join(args.bin, "tcrl-train"), "--env", "cooling", "--algo", "mpc", "--preset", args.preset,
+    command = [os.path.join(args.bin, "tcrl-train"), "--env", args.plant, "--algo", "mpc", "--preset", args.preset,
                "--steps", str(args.days * STEPS_PER_DAY), "--seed", str(seed), "--eval-episodes", str(args.eval_days),
                "--keep-best", "0", "--json", "--quiet"]
     for setting in args.set:
         command += ["--set", setting]
     if args.identify_days:
         command += ["--identify", str(args.identify_days * STEPS_PER_DAY), "--identify-perturbation",
-                    str(args.identify_perturbation), "--rule", ",".join(str(v) for v in tuned_rule())]
+                    str(args.identify_perturbation), "--rule", ",".join(str(v) for v in tuned_rule(args.plant))]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
         sys.exit(f"mpc_session_runs: seed {seed}: {' '.join(command)} failed: {done.stderr[-2000:]}")
@@ -54,7 +56,7 @@ def run(args, seed):
     summary = lines[-1]["summary"]
     days = [line for line in lines if "episode" in line]
     week = days[:7]
-    return {"seed": seed, "days": args.days, "eval_days": args.eval_days, "model": "mpc session",
+    return {"seed": seed, "plant": args.plant, "days": args.days, "eval_days": args.eval_days, "model": "mpc session",
             "return": summary["eval_mean_return"], "violation_kh": summary["eval_totals"]["violation_kh"],
             "training_days": {"return": statistics.mean(d["return"] for d in days),
                               "violation_kh": statistics.mean(d["totals"]["violation_kh"] for d in days),
@@ -69,6 +71,8 @@ def run(args, seed):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--plant", choices=["cooling", "heating"], default="cooling",
+                        help="the bundled plant, its whole (hybrid) variant (default cooling)")
     parser.add_argument("--days", type=int, required=True, help="simulated days of plant data (training budget)")
     parser.add_argument("--seeds", default="101-110", help="seeds, as 101-110 or 1,2,5 (default: the held-out 101-110)")
     parser.add_argument("--eval-days", type=int, default=5, help="greedy evaluation days after training (default 5)")

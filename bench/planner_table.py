@@ -1,14 +1,15 @@
-"""Rows of bench/RESULTS.md's model-based tables for the cooling plant: each run given
+"""Rows of bench/RESULTS.md's model-based tables for a bundled building plant: each run given
 (one JSON line per seed, from tcrl-bench-plant-planner or tcrl-bench-plant-reference) beside
 the tuned rule, the oracle and the forecast MPC of the same held-out seeds and days
-(bench/results/cooling_residual_0.12.json). Per run: the median return per day, the comfort
+(bench/results/cooling_residual_0.12.json; with --plant heating first,
+bench/results/heating_residual_0.12.json, returns in cents). Per run: the median return per day, the comfort
 violation (median and worst seed), the share of the rule-to-oracle gap closed (median and
 range over seeds), on how many seeds it beats the rule, the planning time per decision, and
 for an mpc session the model's open-loop error over its horizon at the end of training
 (model_horizon_error, median over seeds: the zones' larger one in K, and the learned
 reward's sum).
 
-    /usr/bin/python3 bench/planner_table.py NAME RUN.jsonl [NAME RUN.jsonl ...]
+    /usr/bin/python3 bench/planner_table.py [--plant heating] NAME RUN.jsonl [NAME RUN.jsonl ...]
     /usr/bin/python3 bench/planner_table.py --references RULE.jsonl ORACLE.jsonl NAME RUN.jsonl ...
         (other seeds' rule and oracle, from tcrl-bench-plant-reference: training seeds' tables)
 """
@@ -17,7 +18,7 @@ import os
 import statistics as st
 import sys
 
-REFERENCE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "cooling_residual_0.12.json")
+RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 
 
 def by_seed(rows):
@@ -52,6 +53,12 @@ def lines_by_seed(path):
 
 
 def main(argv):
+    plant = "cooling"
+    if argv[:1] == ["--plant"]:
+        if len(argv) < 2 or argv[1] not in ("cooling", "heating"):
+            sys.exit(__doc__)
+        plant, argv = argv[1], argv[2:]
+    unit = "€/day" if plant == "cooling" else "c/day"
     if argv[:1] == ["--references"]:
         if len(argv) < 3:
             sys.exit(__doc__)
@@ -59,13 +66,13 @@ def main(argv):
         references = [("tuned rule", rule), ("oracle", oracle)]
         argv = argv[3:]
     else:
-        reference = json.load(open(REFERENCE))
+        reference = json.load(open(os.path.join(RESULTS, f"{plant}_residual_0.12.json")))
         rule, oracle = by_seed(reference["tuned rule"]), by_seed(reference["oracle"])
         references = [("tuned rule", rule), ("oracle", oracle),
                       ("forecast MPC (exact equations)", by_seed(reference["forecast MPC"]))]
     if len(argv) % 2 != 0 or not argv:
         sys.exit(__doc__)
-    print("| controller | €/day | discomfort K·h/day (worst seed) | gap closed (range) | beats the rule | plan ms median / p99 "
+    print(f"| controller | {unit} | discomfort K·h/day (worst seed) | gap closed (range) | beats the rule | plan ms median / p99 "
           "| model error over the horizon: zones / reward |")
     print("|---|---|---|---|---|---|---|")
     for name, rows in references:
