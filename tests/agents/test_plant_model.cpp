@@ -344,3 +344,39 @@ TEST_CASE("a plant model's held transitions and normalisation round-trip; an old
   CHECK(legacy.normalization().action_offset == std::vector<double>{0.0});
   CHECK(legacy.normalization().obs_inverse_scale == std::vector<double>{1.0, 1.0});
 }
+
+TEST_CASE("a normalised model's batch predicts what its single predictions do, a common price folded too",
+          "[agents][plant_model]") {
+  agents::LinearPlantModel model(2, kWideSpace, 1.0, 1e4, {1}, 3, 24);
+  const BilinearPlant plant;
+  std::mt19937_64 rng(19);
+  for (int t = 0; t < 300; ++t) {
+    const Sample x = draw(rng);
+    float reward = 0;
+    const auto next = plant.step(x.obs, x.action, reward);
+    model.learn(Instrumented::raw(x.obs), Instrumented::raw(x.action), reward + x.obs[1] * x.action.continuous[0],
+                Instrumented::raw(next));
+  }
+  REQUIRE(model.normalization().obs_inverse_scale[1] != 1.0);
+  for (const bool common_price : {false, true}) {
+    Eigen::MatrixXd obs(12, 2);
+    std::vector<agents::Action> actions;
+    for (int r = 0; r < 12; ++r) {
+      const Sample x = draw(rng);
+      const auto raw = Instrumented::raw(x.obs);
+      obs(r, 0) = raw[0];
+      obs(r, 1) = common_price ? 250.0 : raw[1];
+      actions.push_back(Instrumented::raw(x.action));
+    }
+    Eigen::MatrixXd next;
+    Eigen::VectorXd reward;
+    model.predict_batch(obs, actions, next, reward);
+    for (int r = 0; r < 12; ++r) {
+      const std::vector<float> row = {static_cast<float>(obs(r, 0)), static_cast<float>(obs(r, 1))};
+      const auto one = model.predict(row, actions[r]);
+      CHECK(next(r, 0) == Approx(one.next_obs[0]).margin(1e-2));  // float rows of 20 000
+      CHECK(next(r, 1) == Approx(one.next_obs[1]).margin(1e-3));
+      CHECK(reward(r) == Approx(one.reward).margin(1e-4));
+    }
+  }
+}
