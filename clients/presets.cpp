@@ -38,7 +38,11 @@ agents::Settings mpc_plant_settings(const std::string& env) {
                                                             per_kelvin_step}},
             // Chosen on training seeds 1-3 among 0, 0.1, 0.2 and 0.4 K (bench/RESULTS.md): the sun
             // the plant does not show and the weather's noise make the band's edge a gamble.
-            {"comfort_margin", 0.1}};
+            {"comfort_margin", 0.1},
+            // A stage held for an hour overshoots: with the plant's own equations the planner
+            // loses to the thermostat at hour-long blocks and matches it at 15-minute ones
+            // (training seeds 1-3, bench/RESULTS.md).
+            {"block", 1.0}};
   }
   return {};
 }
@@ -48,8 +52,9 @@ agents::Settings mpc_plant_settings(const std::string& env) {
 Preset preset(const std::string& name, const std::string& env, const std::string& algo) {
   if (algo == "mpc") {
     if (name == "paper") throw std::invalid_argument("preset paper has no settings for mpc (the paper has no planner)");
-    agents::Settings settings = mpc_plant_settings(env);
-    for (auto& [key, value] : agents::session_preset(name, algo)) settings[key] = value;
+    // The plant's settings over the preset's: a plant may need its own planner setting.
+    agents::Settings settings = agents::session_preset(name, algo);
+    for (auto& [key, value] : mpc_plant_settings(env)) settings[key] = value;
     const int validate_every = name == "building-15min" ? 20 : 0;
     return {std::move(settings), std::nullopt, std::nullopt, validate_every};
   }

@@ -99,6 +99,7 @@ TEST_CASE("the mpc preset on the heat pump declares its forecast, its price and 
   CHECK(std::get<std::vector<double>>(heating.settings.at("scheduled_comfort_bands")) ==
         std::vector<double>{0, 8, 20, 23.5, 16, 26, 20});
   CHECK(heating.settings.count("comfort_margin") == 1);
+  CHECK(std::get<double>(heating.settings.at("block")) == 1.0);  // over the building preset's hour
   CHECK_NOTHROW(agents::make_agent({"mpc", envs::HeatingPlant::kObsDim, agents::ActionSpace{4, {-1.0f}, {1.0f}},
                                     heating.settings, 1}));
 }
