@@ -37,7 +37,8 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
   if (with_env) {
     app.add_option("--env", o.env, "environment")
         ->check(CLI::IsMember(envs::environment_names()))
-        ->capture_default_str();
+        ->capture_default_str()
+        ->each([&o](const std::string&) { o.env_given = true; });
   }
   app.add_option("--algo", o.algo, "algorithm (default: the one for the env's action: tc-dqn for a discrete choice, tc-ddpg for continuous settings, tc-hybrid for both)")
       ->check(CLI::IsMember(agents::algorithm_names()));
@@ -111,7 +112,9 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
 }
 
 void finish_run_options(RunOptions& o) {
-  if (o.show_config && !o.algo.empty()) {  // any env of the algorithm's kind lists its settings
+  // Without --env, any env of the algorithm's kind lists its settings; with it, that env's
+  // (a plant's own mpc settings among them).
+  if (o.show_config && !o.algo.empty() && !o.env_given) {
     const agents::ActionKind kind = agents::find_algorithm(o.algo).first_kind();
     o.env = kind == agents::ActionKind::discrete ? "cartpole" : kind == agents::ActionKind::box ? "pendulum" : "cooling";
   }

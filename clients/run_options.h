@@ -22,6 +22,7 @@ constexpr double kDefaultIdentifyPerturbation = 0.1;
 
 struct RunOptions {
   std::string env = "cartpole";
+  bool env_given = false;                   // --env was on the command line (--show-config lists its settings)
   std::string algo;                         // default: tc-dqn for cartpole, tc-ddpg for pendulum
   std::uint64_t seed = 0;
   std::int64_t steps = 0;                   // env steps; 0 = the env's default budget

@@ -27,6 +27,7 @@ int env_client_main(int argc, char** argv, const EnvClient& client_spec) {
   if (!client_spec.footer.empty()) app.footer(client_spec.footer);
   RunOptions options;
   options.env = env;
+  options.env_given = true;  // the client is its env: --show-config lists its settings
   std::string endpoint = "tcp://127.0.0.1:5555";
   std::string session;
   std::string actor;

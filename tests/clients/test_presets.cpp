@@ -81,6 +81,19 @@ TEST_CASE("the --show-config listing shows any algorithm's settings without --en
   CHECK_THAT(clients::config_listing(options, clients::load_settings(options)), Contains("critic_hidden"));
 }
 
+TEST_CASE("the config listing with --env lists that env's settings, a plant's own mpc settings among them", "[presets]") {
+  clients::RunOptions options;
+  options.env = "heating";
+  options.env_given = true;
+  options.algo = "mpc";
+  options.preset = "building-15min";
+  options.show_config = true;
+  REQUIRE_NOTHROW(clients::finish_run_options(options));
+  const std::string listing = clients::config_listing(options, clients::load_settings(options));
+  CHECK_THAT(listing, Contains("block = 1\n"));
+  CHECK_THAT(listing, Contains("scheduled_comfort_bands = 0,8,20,23.5,16,26,20"));
+}
+
 TEST_CASE("tcrl-train's building preset is the server's, with the plant's raw signals", "[clients][presets]") {
   const clients::Preset building = clients::preset("building-15min", "cooling", "tc-hybrid");
   CHECK(building.settings == agents::session_preset("building-15min", "tc-hybrid"));
