@@ -27,19 +27,6 @@ void check_transition(const Transition& t, int obs_dim, const ActionSpace& space
   }
 }
 
-void write_floats(nn::StateWriter& out, const std::vector<float>& values) {
-  out.u64(values.size());
-  for (float v : values) out.f32(v);
-}
-
-std::vector<float> read_floats(nn::StateReader& in, std::size_t expected, const char* what) {
-  const std::uint64_t n = in.u64();
-  if (n != expected) throw std::runtime_error(std::string("checkpoint's mpc ") + what + " is of another size");
-  std::vector<float> values(n);
-  for (float& v : values) v = in.f32();
-  return values;
-}
-
 MpcConfig validated(const MpcConfig& config, int obs_dim) {
   validate(config);
   if (obs_dim < 1) throw ConfigError("obs_dim", "obs_dim must be at least 1");
@@ -95,10 +82,10 @@ void MpcAgent::observe(const Transition& t) {
   if (!learning_) return;
   const double known = config_.input.reward_scale * comfort_reward(
       bands_, [&](int c) { return t.obs[c]; }, [&](int c) { return t.next_obs[c]; });
-  pending_.push_back({{t.obs.begin(), t.obs.end()},
-                      t.action,
-                      static_cast<float>(t.reward - known),
-                      {t.next_obs.begin(), t.next_obs.end()},
+  pending_.push_back({{{t.obs.begin(), t.obs.end()},
+                       t.action,
+                       static_cast<float>(t.reward - known),
+                       {t.next_obs.begin(), t.next_obs.end()}},
                       t.terminated || t.truncated});
 }
 
@@ -127,8 +114,9 @@ void MpcAgent::owe_gradient_steps(std::int64_t) { throw ConfigError("gradient_st
 void MpcAgent::train_step() {
   if (pending_.empty()) throw std::logic_error("mpc has no transition waiting for a model update");
   const Pending& p = pending_.front();
-  horizon_error_.record(model_, p.obs, p.action, p.reward, p.next_obs, p.ends_episode);
-  model_.learn(p.obs, p.action, p.reward, p.next_obs);
+  const PlantTransition& t = p.transition;
+  horizon_error_.record(model_, t.obs, t.action, t.reward, t.next_obs, p.ends_episode);
+  model_.learn(t.obs, t.action, t.reward, t.next_obs);
   pending_.pop_front();
   ++updates_;
 }
@@ -152,13 +140,7 @@ void MpcAgent::save_state(nn::StateWriter& out) const {
   out.i64(updates_);
   out.u64(learning_ ? 1 : 0);
   out.u64(pending_.size());
-  for (const Pending& p : pending_) {
-    write_floats(out, p.obs);
-    out.i64(p.action.discrete);
-    write_floats(out, p.action.continuous);
-    out.f32(p.reward);
-    write_floats(out, p.next_obs);
-  }
+  for (const Pending& p : pending_) save_transition(out, p.transition);
 }
 
 void MpcAgent::load_state(nn::StateReader& in) {
@@ -171,16 +153,8 @@ void MpcAgent::load_state(nn::StateReader& in) {
   if (n > kMaxPending) throw std::runtime_error("checkpoint's mpc holds " + std::to_string(n) + " waiting transitions");
   pending_.clear();
   for (std::uint64_t i = 0; i < n; ++i) {
-    Pending p;
-    p.obs = read_floats(in, static_cast<std::size_t>(obs_dim_), "observation");
-    p.action.discrete = static_cast<int>(in.i64());
-    p.action.continuous = read_floats(in, static_cast<std::size_t>(space_.continuous_dim()), "action");
-    p.reward = in.f32();
-    p.next_obs = read_floats(in, static_cast<std::size_t>(obs_dim_), "observation");
-    p.ends_episode = false;  // not kept: a window measured across it after a restore is off once
-    if (space_.has_discrete() && (p.action.discrete < 0 || p.action.discrete >= space_.n)) {
-      throw std::runtime_error("checkpoint's mpc holds a discrete action out of range");
-    }
+    // ends_episode is not kept: a window measured across it after a restore is off once.
+    Pending p{load_transition(in, obs_dim_, space_), false};
     pending_.push_back(std::move(p));
   }
   horizon_error_.restart();  // not in checkpoints

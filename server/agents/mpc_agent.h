@@ -51,12 +51,10 @@ class MpcAgent final : public Agent {
   const LinearPlantModel& model() const { return model_; }
 
  private:
-  // A transition waiting for its model update.
+  // A transition waiting for its model update: the reward's part the model learns (the
+  // reward minus its comfort part).
   struct Pending {
-    std::vector<float> obs;
-    Action action;
-    float reward;  // the part the model learns: the reward minus its comfort part
-    std::vector<float> next_obs;
+    PlantTransition transition;
     bool ends_episode;
   };
 

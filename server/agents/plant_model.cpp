@@ -204,7 +204,8 @@ LinearPlantModel::LinearPlantModel(int obs_dim, const ActionSpace& space, double
     : obs_dim_(obs_dim),
       features_(obs_dim, space, std::move(tariffs), order),
       forgetting_(forgetting),
-      normalize_after_(normalize_after) {
+      normalize_after_(normalize_after),
+      space_(space) {
   if (normalize_after < 0) throw std::invalid_argument("a plant model's normalize_after is negative");
   features_.set_normalization(PlantFeatures::by_box(obs_dim, space));
   if (!(forgetting > 0.0 && forgetting <= 1.0)) {
@@ -243,7 +244,7 @@ void LinearPlantModel::normalize_and_learn_held() {
   PlantFeatures::Normalization n = features_.normalization();
   for (int c = 0; c < obs_dim_; ++c) {
     double sum = 0, squares = 0, size = 0;
-    for (const Held& h : held_) {
+    for (const PlantTransition& h : held_) {
       for (float v : {h.obs[c], h.next_obs[c]}) {
         sum += v;
         squares += double(v) * v;
@@ -260,9 +261,9 @@ void LinearPlantModel::normalize_and_learn_held() {
     n.obs_inverse_scale[c] = 1.0 / scale;
   }
   features_.set_normalization(std::move(n));
-  std::vector<Held> held = std::move(held_);
+  std::vector<PlantTransition> held = std::move(held_);
   held_.clear();
-  for (const Held& h : held) fit(h.obs, h.action, h.reward, h.next_obs);
+  for (const PlantTransition& h : held) fit(h.obs, h.action, h.reward, h.next_obs);
 }
 
 void LinearPlantModel::fit(std::span<const float> obs, const Action& action, float reward,
@@ -385,17 +386,41 @@ std::vector<double> read_values(nn::StateReader& in, std::size_t expected, const
   return values;
 }
 
-void write_floats(nn::StateWriter& out, std::span<const float> values) {
+void write_floats(nn::StateWriter& out, const std::vector<float>& values) {
+  out.u64(values.size());
   for (float v : values) out.f32(v);
 }
 
-std::vector<float> read_floats(nn::StateReader& in, std::size_t n) {
+std::vector<float> read_floats(nn::StateReader& in, std::size_t expected, const char* what) {
+  const std::uint64_t n = in.u64();
+  if (n != expected) throw std::runtime_error(std::string("checkpoint's plant transition ") + what + " is of another size");
   std::vector<float> values(n);
   for (float& v : values) v = in.f32();
   return values;
 }
 
 }  // namespace
+
+void save_transition(nn::StateWriter& out, const PlantTransition& t) {
+  write_floats(out, t.obs);
+  out.i64(t.action.discrete);
+  write_floats(out, t.action.continuous);
+  out.f32(t.reward);
+  write_floats(out, t.next_obs);
+}
+
+PlantTransition load_transition(nn::StateReader& in, int obs_dim, const ActionSpace& space) {
+  PlantTransition t;
+  t.obs = read_floats(in, static_cast<std::size_t>(obs_dim), "observation");
+  t.action.discrete = static_cast<int>(in.i64());
+  t.action.continuous = read_floats(in, static_cast<std::size_t>(space.continuous_dim()), "action");
+  t.reward = in.f32();
+  t.next_obs = read_floats(in, static_cast<std::size_t>(obs_dim), "observation");
+  if (space.has_discrete() && (t.action.discrete < 0 || t.action.discrete >= space.n)) {
+    throw std::runtime_error("checkpoint's plant transition has a discrete action out of range");
+  }
+  return t;
+}
 
 void LinearPlantModel::save_normalization(nn::StateWriter& out) const {
   const PlantFeatures::Normalization& n = features_.normalization();
@@ -431,13 +456,7 @@ void LinearPlantModel::save_state(nn::StateWriter& out) const {
   out.i64(transitions_);
   save_normalization(out);
   out.u64(held_.size());
-  for (const Held& h : held_) {
-    write_floats(out, h.obs);
-    out.i64(h.action.discrete);
-    write_floats(out, h.action.continuous);
-    out.f32(h.reward);
-    write_floats(out, h.next_obs);
-  }
+  for (const PlantTransition& h : held_) save_transition(out, h);
 }
 
 void LinearPlantModel::load_state(nn::StateReader& in) {
@@ -456,22 +475,7 @@ void LinearPlantModel::load_state(nn::StateReader& in) {
   if (n >= static_cast<std::uint64_t>(std::max(normalize_after_, 1)) || (n > 0 && transitions_ > 0)) {
     throw std::runtime_error("checkpoint's plant model holds " + std::to_string(n) + " transitions, more than it waits for");
   }
-  const auto d = static_cast<std::size_t>(obs_dim_);
-  const auto c = features_.normalization().action_offset.size();
-  for (std::uint64_t i = 0; i < n; ++i) {
-    Held h;
-    h.obs = read_floats(in, d);
-    h.action.discrete = static_cast<int>(in.i64());
-    h.action.continuous = read_floats(in, c);
-    h.reward = in.f32();
-    h.next_obs = read_floats(in, d);
-    try {
-      features_.check_action(h.action);
-    } catch (const std::invalid_argument&) {
-      throw std::runtime_error("checkpoint's plant model holds a transition whose action is not of its space");
-    }
-    held_.push_back(std::move(h));
-  }
+  for (std::uint64_t i = 0; i < n; ++i) held_.push_back(load_transition(in, obs_dim_, space_));
 }
 
 void LinearPlantModel::take_coefficients(const LinearPlantModel& from) {

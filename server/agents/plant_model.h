@@ -34,6 +34,18 @@ class PlanningModel {
                              Eigen::VectorXd& reward) const = 0;
 };
 
+// A transition as a plant model learns it (the reward's learned part), and its layout in
+// checkpoints: each vector with its size first. load_transition throws std::runtime_error
+// when a size is not obs_dim's or the space's, or the discrete choice is not one of the space's.
+struct PlantTransition {
+  std::vector<float> obs;
+  Action action;
+  float reward = 0;
+  std::vector<float> next_obs;
+};
+void save_transition(nn::StateWriter& out, const PlantTransition& t);
+PlantTransition load_transition(nn::StateReader& in, int obs_dim, const ActionSpace& space);
+
 // The features of an (observation, action) pair: 1, s, u, e, s*u, s*e, u*e, where u is
 // the continuous action and e the discrete choice one-hot (each product a block of every
 // pair of components); at order 3 also each continuous value squared and cubed and the
@@ -160,12 +172,6 @@ class LinearPlantModel final : public PlanningModel {
   bool finite() const { return theta_.allFinite(); }
 
  private:
-  struct Held {
-    std::vector<float> obs;
-    Action action;
-    float reward;
-    std::vector<float> next_obs;
-  };
   void save_normalization(nn::StateWriter& out) const;
   void load_normalization(nn::StateReader& in);  // the identity before its format
   // Recursive least squares on one transition.
@@ -177,7 +183,8 @@ class LinearPlantModel final : public PlanningModel {
   PlantFeatures features_;
   double forgetting_;
   int normalize_after_;
-  std::vector<Held> held_;
+  ActionSpace space_;
+  std::vector<PlantTransition> held_;
   Eigen::MatrixXd theta_;       // features x outputs
   Eigen::MatrixXd covariance_;  // features x features
   Eigen::VectorXd squared_error_;
