@@ -107,6 +107,15 @@ class BuildingEnvironment : public Environment {
     return {to_vector(r.obs), r.reward, r.terminated, r.truncated};
   }
   std::vector<double> state() const override { return to_vector(plant_.state()); }
+  // The plant's expected observations after the current one, their exogenous components.
+  std::vector<double> forecast() const override {
+    const std::vector<typename Plant::Obs> ahead = plant_.expected_observations();
+    std::vector<double> rows;
+    for (std::size_t k = 1; k < ahead.size(); ++k) {
+      for (int c : Plant::kExogenous) rows.push_back(ahead[k][c]);
+    }
+    return rows;
+  }
   int elapsed_steps() const override { return plant_.elapsed_steps(); }
   std::vector<std::pair<std::string, double>> episode_totals() const override {
     return {{"energy_kwh", totals_.energy_kwh}, {"cost", totals_.cost}, {"violation_kh", totals_.violation_kh}};
@@ -139,14 +148,6 @@ class CoolingEnvironment final : public BuildingEnvironment<CoolingPlant> {
     static const EnvSpec valves{"cooling-valves", CoolingPlant::kObsDim, 0, {-1.0, -1.0}, {1.0, 1.0},
                                 CoolingPlant::kMaxEpisodeSteps, CoolingPlant::kStateDim, exogenous};
     return variant_ == Variant::hybrid ? hybrid : variant_ == Variant::setpoint ? setpoint : valves;
-  }
-  std::vector<double> forecast() const override {
-    const std::vector<CoolingPlant::Obs> ahead = plant().expected_observations();
-    std::vector<double> rows;
-    for (std::size_t k = 1; k < ahead.size(); ++k) {
-      for (int c : CoolingPlant::kExogenous) rows.push_back(ahead[k][c]);
-    }
-    return rows;
   }
   EnvAction baseline_action(const std::vector<double>& obs) const override {
     return variant_action(spec().name, cooling_baseline(obs));
@@ -197,14 +198,6 @@ class HeatingEnvironment final : public BuildingEnvironment<HeatingPlant> {
     static const EnvSpec modulating{"heating-modulating", HeatingPlant::kObsDim, 0, {-1.0}, {1.0},
                                     HeatingPlant::kMaxEpisodeSteps, HeatingPlant::kStateDim, exogenous};
     return variant_ == Variant::hybrid ? hybrid : variant_ == Variant::stage ? stage : modulating;
-  }
-  std::vector<double> forecast() const override {
-    const std::vector<HeatingPlant::Obs> ahead = plant().expected_observations();
-    std::vector<double> rows;
-    for (std::size_t k = 1; k < ahead.size(); ++k) {
-      for (int c : HeatingPlant::kExogenous) rows.push_back(ahead[k][c]);
-    }
-    return rows;
   }
   EnvAction baseline_action(const std::vector<double>& obs) const override {
     return variant_action(spec().name, heating_baseline(obs));
