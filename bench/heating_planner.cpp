@@ -18,6 +18,7 @@
 
 #include "agents/planner.h"
 #include "bench/median.h"
+#include "bench/seeds.h"
 #include "envs/environment.h"
 #include "envs/heating.h"
 
@@ -96,15 +97,6 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  std::vector<std::uint64_t> seeds;
-  for (std::size_t at = 0; at < seeds_text.size();) {
-    const std::size_t comma = std::min(seeds_text.find(',', at), seeds_text.size());
-    const std::string part = seeds_text.substr(at, comma - at);
-    const std::size_t dash = part.find('-');
-    const std::uint64_t lo = std::stoull(part.substr(0, dash)), hi = dash == std::string::npos ? lo : std::stoull(part.substr(dash + 1));
-    for (std::uint64_t s = lo; s <= hi; ++s) seeds.push_back(s);
-    at = comma + 1;
-  }
   const agents::ActionSpace space{HeatingPlant::kStages, {-1.0f}, {1.0f}};
   auto known_reward = [margin](const Eigen::MatrixXd& start, const Eigen::MatrixXd& next, Eigen::VectorXd& reward) {
     for (Eigen::Index i = 0; i < next.rows(); ++i) {
@@ -113,6 +105,13 @@ int main(int argc, char** argv) {
       reward(i) -= HeatingPlant::kComfortPrice * HeatingPlant::kStepHours * std::max({0.0, low - zone, zone - high});
     }
   };
+  std::vector<std::uint64_t> seeds;
+  try {
+    seeds = bench::seeds_of(seeds_text);
+  } catch (const std::exception& e) {  // a bad list, or a seed beyond 64 bits
+    std::cerr << "tcrl-bench-heating-planner: " << e.what() << '\n';
+    return 2;
+  }
   for (const std::uint64_t seed : seeds) {
     agents::CemPlanner cem(space, planner, seed);
     ExactHeatingModel model(HeatingPlant::kMaxSolarPeak / 2.0);

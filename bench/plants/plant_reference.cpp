@@ -20,6 +20,7 @@
 #include "bench/plants/cooling_identification.h"
 #include "bench/plants/cooling_oracle.h"
 #include "bench/plants/heating_oracle.h"
+#include "bench/seeds.h"
 #include "envs/environment.h"
 #include "envs/incumbent.h"
 
@@ -28,28 +29,6 @@ namespace {
 using namespace tcrl;
 using nlohmann::json;
 using envs::Incumbent;
-
-// A seed of a --seeds list: digits only.
-std::uint64_t seed_of(const std::string& text, const std::string& whole) {
-  if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) {
-    throw std::invalid_argument("--seeds " + whole + ": expected seeds and ranges such as 101-110 or 1,2,5");
-  }
-  return std::stoull(text);
-}
-
-std::vector<std::uint64_t> seeds_of(const std::string& text) {
-  std::vector<std::uint64_t> out;
-  std::stringstream parts(text);
-  for (std::string part; std::getline(parts, part, ',');) {
-    const auto dash = part.find('-');
-    const std::uint64_t lo = seed_of(part.substr(0, dash), text);
-    const std::uint64_t hi = dash == std::string::npos ? lo : seed_of(part.substr(dash + 1), text);
-    if (hi < lo) throw std::invalid_argument("seed range " + part + " runs backwards");
-    for (std::uint64_t s = lo; s <= hi; ++s) out.push_back(s);
-  }
-  if (out.empty()) throw std::invalid_argument("no seeds given");
-  return out;
-}
 
 std::vector<double> numbers_of(const std::string& line) {
   std::vector<double> out;
@@ -172,7 +151,7 @@ int main(int argc, char** argv) {
     if (variant.empty()) variant = plant;
     if (variant.rfind(plant, 0) != 0) throw std::invalid_argument("--variant " + variant + " is not a " + plant + " env");
     envs::make_environment(variant);  // an unknown variant is named here
-    const auto seeds = seeds_of(seeds_text);
+    const auto seeds = bench::seeds_of(seeds_text);
     if (rules_from_stdin) {
       for (std::string line; std::getline(std::cin, line);) {
         const Incumbent c = envs::make_incumbent(variant, numbers_of(line));
