@@ -228,11 +228,7 @@ void LinearPlantModel::learn(std::span<const float> obs, const Action& action, f
                                 std::to_string(obs_dim_));
   }
   if (static_cast<int>(held_.size()) < normalize_after_ && transitions_ == 0) {
-    features_.check_action(action);
-    if (static_cast<int>(obs.size()) != obs_dim_) {
-      throw std::invalid_argument("obs has " + std::to_string(obs.size()) + " values, expected " +
-                                  std::to_string(obs_dim_));
-    }
+    features_.check(obs, action);  // as fitting it would
     held_.push_back({{obs.begin(), obs.end()}, action, reward, {next_obs.begin(), next_obs.end()}});
     if (static_cast<int>(held_.size()) == normalize_after_) normalize_and_learn_held();
     return;

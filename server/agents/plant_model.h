@@ -82,6 +82,8 @@ class PlantFeatures {
   void active_base_fill(const double* obs, const Action& action, double* out) const { base_fill(obs, action, out); }
   // Throws std::invalid_argument on an action not of the space.
   void check_action(const Action& action) const;
+  // Throws std::invalid_argument on an observation of another size or an action not of the space.
+  void check(std::span<const float> obs, const Action& action) const;
   int base_size() const { return base_; }
   const std::vector<int>& tariffs() const { return tariffs_; }
 
@@ -105,7 +107,6 @@ class PlantFeatures {
   }
 
  private:
-  void check(std::span<const float> obs, const Action& action) const;
   // One choice's active base features, in order, written by base_fill.
   std::vector<int> active_base(int choice) const;
   template <class Value>
