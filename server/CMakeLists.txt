@@ -30,6 +30,7 @@ add_library(tcrl_agents
   agents/live_settings.cpp
   agents/plant_model.cpp
   agents/planner.cpp
+  agents/value_sequence.cpp
   agents/model_horizon_error.cpp
   agents/planning_policy.cpp
   agents/mpc_agent.cpp

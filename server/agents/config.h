@@ -173,6 +173,8 @@ struct MpcConfig {
   float plan_sigma = 0.5f;         // the first iteration's spread, in half-ranges of the box
   int block = 1;                   // steps each planned action is held (move blocking)
   int refine_sweeps = 0;           // sweeps of block-wise local search on the best sequence after sampling
+  int value_states = 0;            // states of the fitted-value plan among the candidates (0: none)
+  int value_levels = 3;            // its action grid's values per continuous dimension
   int model_order = 3;             // the model's products: 2 pairs, 3 also the triples and the action's cubes
   float forgetting = 1.0f;         // the model's per-transition forgetting factor (1: least squares)
   float model_prior = 1e4f;        // its initial covariance scale

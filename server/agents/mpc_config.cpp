@@ -45,6 +45,16 @@ std::vector<ConfigField> config_fields(MpcConfig& c) {
                 "discrete choices and its continuous values moved (to the bounds, and by a step that halves when no "
                 "move helps)")
           .fixed_by(kFixedPlanner),
+      int_field("value_states", c.value_states, 0, 4096,
+                "after the planner's first iteration, a plan by fitted value iteration joins its candidates: "
+                "backwards over the horizon, this many of the first iteration's rollouts' states at each step are "
+                "valued by the best action of a grid, and a quadratic in the components the actions drive is fitted "
+                "to them; 0: none (at most samples)")
+          .fixed_by(kFixedPlanner),
+      int_field("value_levels", c.value_levels, 2, 50,
+                "the fitted-value plan's action grid: values per continuous dimension (the box's ends and evenly "
+                "between), with every discrete choice")
+          .fixed_by(kFixedPlanner),
       int_field("model_order", c.model_order, 2, 3,
                 "the model's products of observation, action and discrete choice: 2 every pair, 3 also the triples "
                 "(observation x action x choice) and each action value squared and cubed")
@@ -95,6 +105,10 @@ ConsistencyError consistency_error(const MpcConfig& c) {
   auto error = [](std::string field, std::string why) { return ConsistencyError(std::pair{std::move(field), std::move(why)}); };
   if (c.elites > c.samples) {
     return error("elites", "elites = " + std::to_string(c.elites) + " is more than samples = " + std::to_string(c.samples));
+  }
+  if (c.value_states > c.samples) {
+    return error("value_states", "value_states = " + std::to_string(c.value_states) + " is more than samples = " +
+                                     std::to_string(c.samples) + " (it fits the states of the first iteration's samples)");
   }
   if (c.block > c.horizon) {
     return error("block", "block = " + std::to_string(c.block) + " is longer than horizon = " + std::to_string(c.horizon));

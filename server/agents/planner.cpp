@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "agents/value_sequence.h"
+
 namespace tcrl::agents {
 namespace {
 
@@ -24,10 +26,12 @@ CemPlanner::CemPlanner(const ActionSpace& space, const PlannerSettings& settings
   const PlannerSettings& s = settings;
   if (s.horizon < 1 || s.samples < 2 || s.iterations < 1 || s.elites < 1 || s.elites > s.samples ||
       !(s.sigma > 0) || !(s.min_sigma >= 0) || !(s.min_probability >= 0 && s.min_probability * std::max(1, space.n) < 1) ||
-      s.block < 1 || !(s.warm_probability >= 0 && s.warm_probability <= 1) || s.refine_sweeps < 0) {
+      s.block < 1 || !(s.warm_probability >= 0 && s.warm_probability <= 1) || s.refine_sweeps < 0 ||
+      s.value_states < 0 || s.value_states > s.samples || s.value_levels < 2) {
     throw std::invalid_argument("planner settings out of range: horizon >= 1, samples >= 2, 1 <= elites <= samples, "
                                 "iterations >= 1, sigma > 0, min_sigma >= 0, min_probability in [0, 1/n), block >= 1, "
-                                "warm_probability in [0, 1], refine_sweeps >= 0");
+                                "warm_probability in [0, 1], refine_sweeps >= 0, 0 <= value_states <= samples, "
+                                "value_levels >= 2");
   }
 }
 
@@ -45,9 +49,10 @@ int variants_per_block(const ActionSpace& space) {
 }  // namespace
 
 int CemPlanner::max_sequences(const ActionSpace& space, const PlannerSettings& s) {
-  if (s.refine_sweeps == 0) return s.samples;
+  const int value_rows = s.value_states * value_grid_size(space, s.value_levels);
+  if (s.refine_sweeps == 0) return std::max(s.samples, value_rows);
   const int blocks = (s.horizon + s.block - 1) / s.block;
-  return std::max(s.samples, blocks * variants_per_block(space));
+  return std::max({s.samples, value_rows, blocks * variants_per_block(space)});
 }
 
 void CemPlanner::check(const PlanningModel& model, const PlanRequest& r) const {
@@ -76,7 +81,9 @@ void CemPlanner::check(const PlanningModel& model, const PlanRequest& r) const {
   }
 }
 
-void CemPlanner::roll_out(const PlanningModel& model, const PlanRequest& r, int horizon, int n) {
+void CemPlanner::roll_out(const PlanningModel& model, const PlanRequest& r, int horizon, int n,
+                          std::vector<Eigen::MatrixXd>* visited, int first_visited, int visited_rows,
+                          std::vector<double>* before) {
   const int d = model.obs_dim();
   obs_.resize(n, d);
   for (int i = 0; i < n; ++i) {
@@ -84,7 +91,11 @@ void CemPlanner::roll_out(const PlanningModel& model, const PlanRequest& r, int 
   }
   returns_ = Eigen::VectorXd::Zero(n);
   step_actions_.resize(static_cast<std::size_t>(n));
+  if (visited) visited->resize(static_cast<std::size_t>(horizon));
+  if (before) before->resize(static_cast<std::size_t>(horizon));
   for (int k = 0; k < horizon; ++k) {
+    if (visited) (*visited)[k] = obs_.middleRows(first_visited, visited_rows);
+    if (before) (*before)[k] = returns_(0);
     for (int i = 0; i < n; ++i) step_actions_[i] = sequences_[i][k];
     model.predict_batch(obs_, step_actions_, next_, reward_);
     if (r.known_reward) r.known_reward(obs_, next_, reward_);
@@ -94,6 +105,32 @@ void CemPlanner::roll_out(const PlanningModel& model, const PlanRequest& r, int 
       for (std::size_t c = 0; c < r.exogenous.size(); ++c) next_.col(r.exogenous[c]).setConstant(known[c]);
     }
     obs_.swap(next_);
+  }
+}
+
+void CemPlanner::roll_out_tails(const PlanningModel& model, const PlanRequest& r, std::span<const int> starts) {
+  const int horizon = r.horizon, d = model.obs_dim(), n = static_cast<int>(starts.size());
+  obs_.resize(n, d);
+  returns_.resize(n);
+  for (int i = 0; i < n; ++i) {
+    obs_.row(i) = along_states_[static_cast<std::size_t>(starts[i])].row(0);
+    returns_(i) = along_before_[static_cast<std::size_t>(starts[i])];
+  }
+  int active = 0;
+  for (int k = 0; k < horizon; ++k) {
+    while (active < n && starts[active] <= k) ++active;  // the rows changed from this step or before
+    if (active == 0) continue;
+    tail_obs_ = obs_.topRows(active);
+    step_actions_.resize(static_cast<std::size_t>(active));
+    for (int i = 0; i < active; ++i) step_actions_[i] = sequences_[i][k];
+    model.predict_batch(tail_obs_, step_actions_, next_, reward_);
+    if (r.known_reward) r.known_reward(tail_obs_, next_, reward_);
+    returns_.head(active) += reward_;
+    if (k + 1 < horizon && !r.exogenous.empty()) {
+      const std::vector<float>& known = r.forecast[static_cast<std::size_t>(k)];
+      for (std::size_t c = 0; c < r.exogenous.size(); ++c) next_.col(r.exogenous[c]).setConstant(known[c]);
+    }
+    obs_.topRows(active) = next_;
   }
 }
 
@@ -132,6 +169,7 @@ Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
   std::normal_distribution<double> normal(0.0, 1.0);
   std::vector<int> order(static_cast<std::size_t>(n));
   std::vector<std::discrete_distribution<int>> choices(static_cast<std::size_t>(blocks));
+  std::vector<std::vector<Action>> candidates = r.candidates;  // the value plan joins them after the first iteration
   for (int it = 0; it < settings_.iterations; ++it) {
     if (space_.n > 0) {  // each block's distribution is built once per refit, not once per draw
       for (int b = 0; b < blocks; ++b) {
@@ -140,11 +178,11 @@ Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
     }
     for (int i = 0; i < n; ++i) {
       auto& seq = sequences_[i];
-      const bool candidate = i < static_cast<int>(r.candidates.size());
+      const bool candidate = i < static_cast<int>(candidates.size());
       for (int k = 0; k < horizon; ++k) {
         Action& a = seq[k];
-        if (candidate && k < static_cast<int>(r.candidates[i].size())) {
-          a = r.candidates[i][k];
+        if (candidate && k < static_cast<int>(candidates[i].size())) {
+          a = candidates[i][k];
           continue;
         }
         if (k % block != 0) {  // held from the block's first step
@@ -160,7 +198,10 @@ Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
         }
       }
     }
-    roll_out(model, r, horizon, n);
+    // The value plan fits the states of the first iteration's sampled rollouts (the widest).
+    const int first_sampled = std::min(static_cast<int>(candidates.size()), n - settings_.value_states);
+    const bool value_plan = it == 0 && settings_.value_states > 0 && horizon > 1;
+    roll_out(model, r, horizon, n, value_plan ? &visited_ : nullptr, first_sampled, settings_.value_states);
     // A rollout a model drove to inf or NaN ranks last, and the sort stays well defined.
     for (Eigen::Index i = 0; i < returns_.size(); ++i) {
       if (!std::isfinite(returns_(i))) returns_(i) = -std::numeric_limits<double>::infinity();
@@ -173,6 +214,7 @@ Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
       best.value = returns_(order[0]);
       best.actions = sequences_[order[0]];
     }
+    if (value_plan) add_value_plan(model, r, best, candidates);
     for (int b = 0; b < blocks; ++b) {
       StepDistribution& s = dist[b];
       const int k = b * block;  // the block's first step: what its samples drew
@@ -197,6 +239,17 @@ Plan CemPlanner::plan(const PlanningModel& model, const PlanRequest& r) {
   return best;
 }
 
+void CemPlanner::add_value_plan(const PlanningModel& model, const PlanRequest& r, Plan& best,
+                                std::vector<std::vector<Action>>& candidates) {
+  std::vector<Action> by_value = value_sequence(model, r, space_, visited_, settings_.value_levels);
+  // Rolled out alone in the first sequence's place, which the refit below still reads.
+  std::swap(sequences_[0], by_value);
+  roll_out(model, r, r.horizon, 1);
+  std::swap(sequences_[0], by_value);
+  if (std::isfinite(returns_(0)) && returns_(0) > best.value) best.value = returns_(0), best.actions = by_value;
+  if (static_cast<int>(candidates.size()) < settings_.samples) candidates.push_back(std::move(by_value));
+}
+
 void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& best) {
   const int horizon = r.horizon, dims = space_.continuous_dim(), block = settings_.block;
   const int blocks = (horizon + block - 1) / block;
@@ -205,14 +258,18 @@ void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& 
   for (int sweep = 0; sweep < settings_.refine_sweeps; ++sweep) {
     // Every variant changes one block of the best sequence (written over the sequences
     // kept from earlier, whose storage is reused).
+    // The best sequence's states and returns, from which each variant's tail is rolled out.
+    sequences_[0] = best.actions;
+    roll_out(model, r, horizon, 1, &along_states_, 0, 1, &along_before_);
     int variants = 0;
-    std::vector<int> variant_block;
+    std::vector<int> variant_block, variant_start;
     const auto add = [&](int b, auto change) {
       if (variants == static_cast<int>(sequences_.size())) sequences_.emplace_back();
       std::vector<Action>& seq = sequences_[static_cast<std::size_t>(variants++)];
       seq = best.actions;
       for (int k = b * block; k < block_end(b); ++k) change(seq[k]);
       variant_block.push_back(b);
+      variant_start.push_back(b * block);  // the variant is the best sequence before its block
     };
     for (int b = 0; b < blocks; ++b) {
       const Action& first = best.actions[static_cast<std::size_t>(b * block)];
@@ -249,7 +306,7 @@ void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& 
     if (variants != blocks * variants_per_block(space_)) {  // max_sequences counts on it
       throw std::logic_error("a refining sweep tried another number of variants than variants_per_block says");
     }
-    roll_out(model, r, horizon, variants);
+    roll_out_tails(model, r, variant_start);
     std::vector<int> best_of_block(static_cast<std::size_t>(blocks), -1);
     std::vector<double> value_of_block(static_cast<std::size_t>(blocks), best.value);
     int best_single = -1;

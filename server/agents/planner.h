@@ -5,7 +5,8 @@
 // model with the forecast written over the exogenous components, and refits the
 // distributions to the best (the elites). The candidates a caller passes (the incumbent's
 // actions, the last plan shifted by one step) are rolled out in every iteration too, so the
-// plan is never worse, by the model, than they are. The first candidate is the warm start:
+// plan is never worse, by the model, than they are. So is a plan by fitted value iteration,
+// when the settings ask for one. The first candidate is the warm start:
 // the first draw centres on it. With move blocking, a sampled action is held for a block of
 // steps, as MPC practice does on long horizons. The plan returned is the best sequence
 // rolled out; the caller applies its first action and plans again at the next step.
@@ -38,6 +39,11 @@ struct PlannerSettings {
   // other discrete choices, and each continuous value at its bounds and a step either side
   // (a quarter half-range, halved every sweep), kept where the model says they are better.
   int refine_sweeps = 0;
+  // After the first iteration, a plan by fitted value iteration over the states that many of
+  // its rollouts visited (agents/value_sequence.h) is rolled out and joins the candidates;
+  // 0: none. Its action grid takes value_levels values per continuous dimension.
+  int value_states = 0;
+  int value_levels = 3;
 };
 
 // What one plan starts from.
@@ -77,7 +83,21 @@ class CemPlanner {
  private:
   void check(const PlanningModel& model, const PlanRequest& request) const;
   // The model's summed reward of each of the first n sequences_ (horizon steps each).
-  void roll_out(const PlanningModel& model, const PlanRequest& request, int horizon, int n);
+  // With visited, it also keeps the states that rollouts first_visited .. + visited_rows - 1
+  // were in at the start of each step (one matrix per step); with before, the first
+  // rollout's return before each step.
+  void roll_out(const PlanningModel& model, const PlanRequest& request, int horizon, int n,
+                std::vector<Eigen::MatrixXd>* visited = nullptr, int first_visited = 0, int visited_rows = 0,
+                std::vector<double>* before = nullptr);
+  // The same for the first starts.size() sequences, each the same as a sequence traced into
+  // along_states_ and along_before_ (by roll_out) before its step starts[i] (nondecreasing):
+  // each is rolled out from that sequence's state there, with its return before it, so only
+  // the tails are predicted.
+  void roll_out_tails(const PlanningModel& model, const PlanRequest& request, std::span<const int> starts);
+  // Rolls out the value plan over visited_, keeps it as best when it is better, and adds it
+  // to the candidates.
+  void add_value_plan(const PlanningModel& model, const PlanRequest& request, Plan& best,
+                      std::vector<std::vector<Action>>& candidates);
   // Local search around best (refine_sweeps of it).
   void refine(const PlanningModel& model, const PlanRequest& request, Plan& best);
 
@@ -85,8 +105,11 @@ class CemPlanner {
   PlannerSettings settings_;
   nn::Rng rng_;
   std::vector<std::vector<Action>> sequences_;  // samples x horizon
+  std::vector<Eigen::MatrixXd> visited_;        // per step: the first iteration's states, for the value plan
   Eigen::VectorXd returns_;
-  Eigen::MatrixXd obs_, next_;
+  Eigen::MatrixXd obs_, next_, tail_obs_;
+  std::vector<Eigen::MatrixXd> along_states_;  // a refining sweep's best sequence: its state at each step
+  std::vector<double> along_before_;           // and its return before it
   Eigen::VectorXd reward_;
   std::vector<Action> step_actions_;
 };

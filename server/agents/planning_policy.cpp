@@ -47,6 +47,8 @@ PlannerSettings planner_settings(const MpcConfig& c) {
   s.sigma = c.plan_sigma;
   s.block = c.block;
   s.refine_sweeps = c.refine_sweeps;
+  s.value_states = c.value_states;
+  s.value_levels = c.value_levels;
   return s;
 }
 
@@ -121,7 +123,8 @@ double PlanningPolicy::memory_bytes(const MpcConfig& config, int obs_dim, const 
   const double model = features * (obs_dim + 1) * sizeof(double) + features * sequences * sizeof(double);
   const double action = sizeof(Action) + space.continuous_dim() * sizeof(float);
   const double planner = sequences * config.horizon * action + 3.0 * sequences * (obs_dim + 1) * sizeof(double);
-  return model + planner;
+  const double value_plan = double(config.value_states) * config.horizon * obs_dim * sizeof(double);
+  return model + planner + value_plan;
 }
 
 void PlanningPolicy::save_rng(nn::StateWriter& out) const {

@@ -180,6 +180,8 @@ TEST_CASE("mpc refuses configs it cannot honour, naming the field", "[agents][mp
   CHECK_THAT(refused({{"tariffs", std::vector<double>{0.5}}}), Contains("tariffs") && Contains("whole numbers"));
   CHECK_THAT(refused({{"elites", 200.0}}), Contains("elites") && Contains("more than samples"));
   CHECK_THAT(refused({{"block", 30.0}}), Contains("block") && Contains("longer than horizon"));
+  CHECK_THAT(refused({{"value_states", 300.0}}), Contains("value_states") && Contains("more than samples"));
+  CHECK_THAT(refused({{"value_levels", 1.0}}), Contains("value_levels"));
   CHECK_THAT(refused({{"obs_scaling", std::string("running")}}), Contains("obs_scaling none"));
   CHECK_THAT(refused({{"hidden", std::string("64,64")}}), Contains("hidden"));
   CHECK_THAT(refused({{"exogenous", std::vector<double>{1, 1}}}), Contains("holds index 1 twice"));

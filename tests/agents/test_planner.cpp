@@ -213,3 +213,64 @@ TEST_CASE("a model whose rollouts overflow still gets a plan of the horizon's le
   CHECK(plan.value == -std::numeric_limits<double>::infinity());
   CHECK(plan.actions.front().continuous.size() == 1);
 }
+
+// A store: obs = [charge, price, step]; the action (0 to 1) charges that much at the price,
+// and at the last step the charge's distance d from 4 costs 2 d^2. The price is 1 for the
+// first six steps and 3 for the last six (the forecast gives price and step). The optimum
+// charges 3.75 in the cheap steps (-3.875); a unit in a dear step costs 2 more.
+class StoreModel final : public agents::PlanningModel {
+ public:
+  static constexpr int kHorizon = 12;
+  int obs_dim() const override { return 3; }
+  void predict_batch(const Eigen::MatrixXd& obs, const std::vector<agents::Action>& actions, Eigen::MatrixXd& next,
+                     Eigen::VectorXd& reward) const override {
+    next = obs;
+    reward.resize(obs.rows());
+    for (Eigen::Index i = 0; i < obs.rows(); ++i) {
+      const double charge = actions[static_cast<std::size_t>(i)].continuous[0];
+      next(i, 0) = obs(i, 0) + charge;
+      reward(i) = -obs(i, 1) * charge;
+      if (obs(i, 2) == kHorizon - 1) reward(i) -= 2.0 * std::pow(next(i, 0) - 4.0, 2);
+    }
+  }
+};
+
+TEST_CASE("the fitted-value plan finds a store's cheap hours where sampled sequences do not", "[agents][planner]") {
+  const agents::ActionSpace space{0, {0.0f}, {1.0f}};
+  agents::PlannerSettings weak;
+  weak.horizon = StoreModel::kHorizon;
+  weak.samples = 32;
+  weak.elites = 4;
+  weak.iterations = 2;
+  agents::PlannerSettings valued = weak;
+  valued.value_states = 32;
+  const StoreModel model;
+  const std::vector<float> obs = {0.0f, 1.0f, 0.0f};
+  std::vector<std::vector<float>> forecast;
+  for (int k = 1; k < StoreModel::kHorizon; ++k) forecast.push_back({k < 6 ? 1.0f : 3.0f, float(k)});
+  const std::vector<int> exogenous = {1, 2};
+  agents::PlanRequest request;
+  request.obs = obs;
+  request.horizon = StoreModel::kHorizon;
+  request.exogenous = exogenous;
+  request.forecast = forecast;
+  agents::CemPlanner sampling(space, weak, 4), with_value(space, valued, 4);
+  const agents::Plan sampled = sampling.plan(model, request);
+  const agents::Plan plan = with_value.plan(model, request);
+  CHECK(sampled.value < -5.0);
+  // The grid's halves reach 3.5 or 4 (-4), 0.125 from the optimum.
+  CHECK(plan.value >= Approx(-4.0).margin(1e-6));
+  double cheap = 0, dear = 0;
+  for (int k = 0; k < StoreModel::kHorizon; ++k) (k < 6 ? cheap : dear) += plan.actions[k].continuous[0];
+  CHECK(cheap >= 3.5);
+  CHECK(cheap <= 4.0);
+  CHECK(dear == 0.0);
+  // Its batch: 32 states times the grid's 3 values; more than the samples a sweep-less
+  // planner otherwise rolls out at once.
+  CHECK(agents::CemPlanner::max_sequences(space, valued) == 96);
+  valued.value_states = valued.samples + 1;
+  CHECK_THROWS_AS(agents::CemPlanner(space, valued, 1), std::invalid_argument);
+  valued.value_states = 8;
+  valued.value_levels = 1;
+  CHECK_THROWS_AS(agents::CemPlanner(space, valued, 1), std::invalid_argument);
+}
