@@ -42,7 +42,11 @@ agents::Settings mpc_plant_settings(const std::string& env) {
             // A stage held for an hour overshoots: with the plant's own equations the planner
             // loses to the thermostat at hour-long blocks and matches it at 15-minute ones
             // (training seeds 1-3, bench/RESULTS.md).
-            {"block", 1.0}};
+            {"block", 1.0},
+            // Sampled sequences alone stay at the thermostat's level with the exact equations;
+            // the fitted-value plan among the candidates closes about a third of the gap
+            // (128 states against 32, 64 and 256; training seeds 1-3, bench/RESULTS.md).
+            {"value_states", 128.0}};
   }
   return {};
 }

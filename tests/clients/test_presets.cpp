@@ -113,6 +113,7 @@ TEST_CASE("the mpc preset on the heat pump declares its forecast, its price and 
         std::vector<double>{0, 8, 20, 23.5, 16, 26, 20});
   CHECK(heating.settings.count("comfort_margin") == 1);
   CHECK(std::get<double>(heating.settings.at("block")) == 1.0);  // over the building preset's hour
+  CHECK(std::get<double>(heating.settings.at("value_states")) == 128.0);  // the fitted-value plan
   CHECK_NOTHROW(agents::make_agent({"mpc", envs::HeatingPlant::kObsDim, agents::ActionSpace{4, {-1.0f}, {1.0f}},
                                     heating.settings, 1}));
 }
