@@ -19,6 +19,6 @@ add_executable(tcrl-bench-plant-model plant_model_fit.cpp)
 target_link_libraries(tcrl-bench-plant-model PRIVATE tcrl_agents tcrl_plant_oracles CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(tcrl-bench-heating-planner heating_planner.cpp)
-target_link_libraries(tcrl-bench-heating-planner PRIVATE tcrl_agents tcrl_envs CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(tcrl-bench-heating-planner PRIVATE tcrl_agents tcrl_plant_oracles CLI11::CLI11 nlohmann_json::nlohmann_json)
 add_executable(tcrl-bench-plant-planner plant_planner.cpp)
 target_link_libraries(tcrl-bench-plant-planner PRIVATE tcrl_agents tcrl_plant_oracles CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -18,6 +18,7 @@
 
 #include "agents/planner.h"
 #include "bench/median.h"
+#include "bench/plants/heating_oracle.h"
 #include "bench/seeds.h"
 #include "envs/environment.h"
 #include "envs/heating.h"
@@ -29,9 +30,26 @@ using envs::HeatingPlant;
 
 const std::vector<int> kExogenous(HeatingPlant::kExogenous.begin(), HeatingPlant::kExogenous.end());
 
-// The heat pump's equations on the rolled-out observations, energy cost only: the hour from
-// the sine and cosine, the outdoor temperature, price and occupancy as the forecast wrote
-// them, the sun at solar_peak's profile.
+// What the weather, the people and the tariff do at an observation (a row of kObsDim
+// values): the hour from its sine and cosine, the outdoor temperature, price and occupancy as
+// the forecast wrote them, the sun at solar_peak's profile.
+HeatingPlant::Inputs inputs_of(const Eigen::Ref<const Eigen::RowVectorXd>& obs, double solar_peak) {
+  double hour = std::atan2(obs(6), obs(7)) * 24.0 / (2.0 * std::numbers::pi);
+  if (hour < 0) hour += 24.0;
+  HeatingPlant::Inputs in;
+  in.outdoor = obs(2);
+  in.price = obs(5);
+  in.occupied = obs(8) > 0.5;
+  in.internal_w = in.occupied ? 1500.0 : 200.0;
+  in.solar_w = hour >= HeatingPlant::kSunrise && hour <= HeatingPlant::kSunset
+                   ? solar_peak * std::max(0.0, std::sin(std::numbers::pi * (hour - HeatingPlant::kSunrise) /
+                                                          (HeatingPlant::kSunset - HeatingPlant::kSunrise)))
+                   : 0.0;
+  return in;
+}
+
+// The heat pump's equations on the rolled-out observations (their inputs as inputs_of reads
+// them), energy cost only.
 class ExactHeatingModel final : public agents::PlanningModel {
  public:
   explicit ExactHeatingModel(double solar_peak) : solar_peak_(solar_peak) {}
@@ -41,17 +59,7 @@ class ExactHeatingModel final : public agents::PlanningModel {
     next = obs;
     reward.resize(obs.rows());
     for (Eigen::Index r = 0; r < obs.rows(); ++r) {
-      double hour = std::atan2(obs(r, 6), obs(r, 7)) * 24.0 / (2.0 * std::numbers::pi);
-      if (hour < 0) hour += 24.0;
-      HeatingPlant::Inputs in;
-      in.outdoor = obs(r, 2);
-      in.price = obs(r, 5);
-      in.occupied = obs(r, 8) > 0.5;
-      in.internal_w = in.occupied ? 1500.0 : 200.0;
-      in.solar_w = hour >= HeatingPlant::kSunrise && hour <= HeatingPlant::kSunset
-                       ? solar_peak_ * std::max(0.0, std::sin(std::numbers::pi * (hour - HeatingPlant::kSunrise) /
-                                                              (HeatingPlant::kSunset - HeatingPlant::kSunrise)))
-                       : 0.0;
+      const HeatingPlant::Inputs in = inputs_of(obs.row(r), solar_peak_);
       const agents::Action& a = actions[static_cast<std::size_t>(r)];
       const auto t = HeatingPlant::advance(obs(r, 0), obs(r, 1), in, {double(a.discrete), a.continuous.at(0)});
       next(r, 0) = t.zone;
@@ -62,6 +70,7 @@ class ExactHeatingModel final : public agents::PlanningModel {
     }
   }
   void set_solar_peak(double peak) { solar_peak_ = peak; }
+  double solar_peak() const { return solar_peak_; }
 
  private:
   double solar_peak_;
@@ -87,9 +96,22 @@ int main(int argc, char** argv) {
   app.add_option("--iterations", planner.iterations, "CEM iterations (default 4)")->check(CLI::Range(1, 100));
   app.add_option("--refine-sweeps", planner.refine_sweeps, "refining sweeps (default 6)")->check(CLI::Range(0, 100));
   app.add_option("--block", planner.block, "steps a sampled action is held (default 4)")->check(CLI::Range(1, 96));
+  app.add_option("--samples", planner.samples, "sequences per iteration (default 256)")->check(CLI::Range(2, 100000));
+  app.add_option("--elites", planner.elites, "elites per refit (default 24)")->check(CLI::Range(1, 100000));
+  app.add_option("--value-states", planner.value_states, "states of the value plan's fit (default 0: none)")
+      ->check(CLI::Range(0, 100000));
+  app.add_option("--value-levels", planner.value_levels, "the value plan's levels per continuous value (default 3)")
+      ->check(CLI::Range(2, 50));
   double margin = 0.1;
   app.add_option("--comfort-margin", margin, "K each band is narrowed by while planning (default 0.1)")
       ->check(CLI::Range(0.0, 2.0));
+  int dp_every = 0;
+  app.add_option("--dp-candidate", dp_every,
+                 "every this many steps, the plan of the oracle's dynamic programming on the same forecast is a "
+                 "candidate: what a better search would give (default 0: none)")
+      ->check(CLI::NonNegativeNumber);
+  bench::HeatingOracleGrid dp_grid;
+  dp_grid.zone_step = 0.2, dp_grid.slab_step = 0.4;  // the oracle's 0.2 % grid, at a quarter of the time
   bool known_sun = false;
   app.add_flag("--known-sun", known_sun, "the equations take the day's own solar peak instead of the mean");
   try {
@@ -143,6 +165,21 @@ int main(int argc, char** argv) {
           shifted.resize(static_cast<std::size_t>(request.horizon), shifted.back());
           request.candidates.push_back(std::move(shifted));
         }
+        if (dp_every > 0 && t % dp_every == 0) {  // the dynamic programming's plan, on the inputs the forecast says
+          std::vector<HeatingPlant::Inputs> inputs;
+          Eigen::RowVectorXd row = Eigen::Map<const Eigen::RowVectorXf>(now.data(), HeatingPlant::kObsDim).cast<double>();
+          for (int k = 0; k < request.horizon; ++k) {
+            if (k > 0) {
+              for (std::size_t c = 0; c < kExogenous.size(); ++c) row(kExogenous[c]) = forecast[k - 1][c];
+            }
+            inputs.push_back(inputs_of(row, model.solar_peak()));
+          }
+          std::vector<agents::Action> planned;
+          for (const auto& a : bench::heating_planned_actions(inputs, dp_grid, obs[0], obs[1])) {
+            planned.push_back({static_cast<int>(a.level), {static_cast<float>(a.split)}});
+          }
+          request.candidates.insert(request.candidates.begin(), std::move(planned));
+        }
         const agents::Plan plan = cem.plan(model, request);
         plan_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - began).count());
         last_plan = plan.actions;
@@ -158,6 +195,9 @@ int main(int argc, char** argv) {
                               {"model", known_sun ? "exact, the day's sun" : "exact, the mean sun"},
                               {"iterations", planner.iterations}, {"refine_sweeps", planner.refine_sweeps},
                               {"block", planner.block}, {"comfort_margin", margin},
+                              {"samples", planner.samples}, {"elites", planner.elites}, 
+                              {"value_states", planner.value_states}, {"value_levels", planner.value_levels},
+                              {"dp_candidate_every", dp_every},
                               {"plan_ms_median", bench::median(plan_ms)}, {"plan_ms_p99", plan_ms[plan_ms.size() * 99 / 100]}};
     std::cout << line.dump() << std::endl;
   }

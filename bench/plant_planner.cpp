@@ -106,6 +106,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(2, 3));
   app.add_option("--refine-sweeps", planner.refine_sweeps, "sweeps of block-wise local search after the sampling (default 0)")
       ->check(CLI::Range(0, 100));
+  app.add_option("--value-states", planner.value_states, "states of the fitted-value plan (default 0: none)")
+      ->check(CLI::Range(0, 65536));
+  app.add_option("--value-levels", planner.value_levels, "the fitted-value plan's values per valve (default 3)")
+      ->check(CLI::Range(2, 50));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -170,7 +174,7 @@ int main(int argc, char** argv) {
                           {"violation_kh", violation}, {"training_days", {{"return", train.mean_return},
                                                                           {"violation_kh", train.violation_kh}}},
                           {"horizon", planner.horizon}, {"samples", planner.samples},
-                          {"iterations", planner.iterations}, {"elites", planner.elites}, {"block", planner.block}, {"sigma", planner.sigma}, {"refine_sweeps", planner.refine_sweeps}, {"model", exact_model ? "exact" : "linear"}, {"model_order", model_order}, {"tariffs", tariffs},
+                          {"iterations", planner.iterations}, {"elites", planner.elites}, {"block", planner.block}, {"sigma", planner.sigma}, {"refine_sweeps", planner.refine_sweeps}, {"value_states", planner.value_states}, {"value_levels", planner.value_levels}, {"model", exact_model ? "exact" : "linear"}, {"model_order", model_order}, {"tariffs", tariffs},
                           {"plan_ms_median", bench::median(plan_ms)},
                           {"plan_ms_p99", plan_ms[plan_ms.size() * 99 / 100]},
                           {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};

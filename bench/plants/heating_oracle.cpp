@@ -114,4 +114,17 @@ HeatingOracleDay heating_forecast_mpc_day(HeatingPlant& plant, const HeatingOrac
   return out;
 }
 
+std::vector<HeatingPlant::Action> heating_planned_actions(const std::vector<HeatingPlant::Inputs>& inputs,
+                                                          const HeatingOracleGrid& grid, double zone, double slab) {
+  if (grid.split_levels < 2) throw std::invalid_argument("the plan needs 2 or more split levels");
+  const std::vector<ValueTable> tables = plan(inputs, grid);
+  std::vector<HeatingPlant::Action> actions;
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
+    actions.push_back(best(tables[k + 1], inputs[k], grid, zone, slab).action);
+    const HeatingPlant::Transition t = HeatingPlant::advance(zone, slab, inputs[k], actions.back());
+    zone = t.zone, slab = t.slab;
+  }
+  return actions;
+}
+
 }  // namespace tcrl::bench

@@ -6,6 +6,8 @@
 // the cooling oracle does (bench/plants/cooling_oracle.h; envs/HEATING.md, "The oracle").
 #pragma once
 
+#include <vector>
+
 #include "envs/heating.h"
 
 namespace tcrl::bench {
@@ -45,5 +47,11 @@ enum class HeatingForecast {
 HeatingOracleDay heating_forecast_mpc_day(envs::HeatingPlant& plant, const HeatingOracleGrid& grid, int replan_every,
                                           int steps = envs::HeatingPlant::kStepsPerDay,
                                           HeatingForecast information = HeatingForecast::kDayAhead);
+
+// The dynamic programming's open-loop plan over the given steps' inputs from a zone and slab
+// temperature: each step's action by one step of lookahead on the value tables, the
+// temperatures advanced by the plant's equations.
+std::vector<envs::HeatingPlant::Action> heating_planned_actions(const std::vector<envs::HeatingPlant::Inputs>& inputs,
+                                                                const HeatingOracleGrid& grid, double zone, double slab);
 
 }  // namespace tcrl::bench
