@@ -53,14 +53,20 @@ class QuadraticValue {
       if (spread > 1e-9) components_.push_back(c), mean_.push_back(mean), inverse_.push_back(1.0 / spread);
     }
     Eigen::MatrixXd phi(states.rows(), size());
-    for (Eigen::Index i = 0; i < states.rows(); ++i) phi.row(i) = features(states.row(i));
+    for (Eigen::Index i = 0; i < states.rows(); ++i) {
+      fill(states, i);
+      phi.row(i) = f_.transpose();
+    }
     Eigen::MatrixXd gram = phi.transpose() * phi;
     gram.diagonal().array() += 1e-3 * std::max(1.0, gram.diagonal().maxCoeff());
     coefficients_ = gram.ldlt().solve(phi.transpose() * values);
     fitted_ = coefficients_.allFinite();
   }
-  double operator()(const Eigen::Ref<const Eigen::RowVectorXd>& state) const {
-    return fitted_ ? features(state).dot(coefficients_) : 0.0;
+  // The value of row i of states (one thread at a time: it writes scratch space).
+  double operator()(const Eigen::MatrixXd& states, Eigen::Index i) const {
+    if (!fitted_) return 0.0;
+    fill(states, i);
+    return f_.dot(coefficients_);
   }
 
  private:
@@ -68,19 +74,20 @@ class QuadraticValue {
     const int m = static_cast<int>(components_.size());
     return 1 + m + m * (m + 1) / 2;
   }
-  Eigen::VectorXd features(const Eigen::Ref<const Eigen::RowVectorXd>& state) const {
+  // The features of row i of states, into f_.
+  void fill(const Eigen::MatrixXd& states, Eigen::Index i) const {
     const int m = static_cast<int>(components_.size());
-    Eigen::VectorXd f(size());
-    f(0) = 1;
-    for (int a = 0; a < m; ++a) f(1 + a) = (state(components_[a]) - mean_[a]) * inverse_[a];
+    f_.resize(size());
+    f_(0) = 1;
+    for (int a = 0; a < m; ++a) f_(1 + a) = (states(i, components_[a]) - mean_[a]) * inverse_[a];
     for (int a = 0, at = 1 + m; a < m; ++a) {
-      for (int b = a; b < m; ++b) f(at++) = f(1 + a) * f(1 + b);
+      for (int b = a; b < m; ++b) f_(at++) = f_(1 + a) * f_(1 + b);
     }
-    return f;
   }
   std::vector<int> components_;
   std::vector<double> mean_, inverse_;
   Eigen::VectorXd coefficients_;
+  mutable Eigen::VectorXd f_;
   bool fitted_ = false;
 };
 
@@ -122,7 +129,7 @@ std::vector<Action> value_sequence(const PlanningModel& model, const PlanRequest
     for (Eigen::Index i = 0; i < m; ++i) {
       for (int a = 0; a < g; ++a) {
         const Eigen::Index row = i * g + a;
-        const double q = reward(row) + (value_after ? (*value_after)(next.row(row)) : 0.0);
+        const double q = reward(row) + (value_after ? (*value_after)(next, row) : 0.0);
         if (std::isfinite(q) && q > best(i)) best(i) = q, argbest[i] = a;
       }
     }
