@@ -202,6 +202,7 @@ class DivergingModel final : public agents::PlanningModel {
 TEST_CASE("a model whose rollouts overflow still gets a plan of the horizon's length", "[agents][planner]") {
   agents::PlannerSettings refining = settings();
   refining.refine_sweeps = 3;  // which find nothing finite either
+  refining.value_states = 16;  // nor does the value plan: its fit has no finite state
   agents::CemPlanner planner(kSpace, refining, 3);
   const DivergingModel model;
   const std::vector<float> obs = {1.0f, 1.0f};
