@@ -5,8 +5,12 @@
 // sun is not an observation: the equations take its mean profile (a 1 kW peak), or with
 // --known-sun the day's own. The comfort part is priced as the session's known reward is
 // (the occupancy's band at the step's start, narrowed by --comfort-margin). If this loses to
-// the tuned thermostat, the search is what loses, not the learned model. One JSON line per
-// seed: the days' mean return and comfort violation, and the planning time per decision.
+// the tuned thermostat, the search is what loses, not the learned model. --value-states turns
+// on the fitted-value plan (agents/value_sequence.h); --dp-candidate N hands the planner, every
+// N steps, the plan of the oracle's dynamic programming on the same forecast (priced without
+// the margin, bench/plants/heating_oracle.h) as a candidate: what a better search would give.
+// One JSON line per seed: the days' mean return and comfort violation, and the planning time
+// per decision.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -111,7 +115,8 @@ int main(int argc, char** argv) {
                  "candidate: what a better search would give (default 0: none)")
       ->check(CLI::NonNegativeNumber);
   bench::HeatingOracleGrid dp_grid;
-  dp_grid.zone_step = 0.2, dp_grid.slab_step = 0.4;  // the oracle's 0.2 % grid, at a quarter of the time
+  // Twice as coarse as the oracle's (about 1 % off the optimum, envs/HEATING.md), at a quarter of its time.
+  dp_grid.zone_step = 0.2, dp_grid.slab_step = 0.4;
   bool known_sun = false;
   app.add_flag("--known-sun", known_sun, "the equations take the day's own solar peak instead of the mean");
   try {
@@ -131,6 +136,12 @@ int main(int argc, char** argv) {
   try {
     seeds = bench::seeds_of(seeds_text);
   } catch (const std::exception& e) {  // a bad list, or a seed beyond 64 bits
+    std::cerr << "tcrl-bench-heating-planner: " << e.what() << '\n';
+    return 2;
+  }
+  try {
+    agents::CemPlanner check(space, planner, 0);
+  } catch (const std::invalid_argument& e) {  // elites or value states beyond the samples
     std::cerr << "tcrl-bench-heating-planner: " << e.what() << '\n';
     return 2;
   }
@@ -195,7 +206,7 @@ int main(int argc, char** argv) {
                               {"model", known_sun ? "exact, the day's sun" : "exact, the mean sun"},
                               {"iterations", planner.iterations}, {"refine_sweeps", planner.refine_sweeps},
                               {"block", planner.block}, {"comfort_margin", margin},
-                              {"samples", planner.samples}, {"elites", planner.elites}, 
+                              {"samples", planner.samples}, {"elites", planner.elites},
                               {"value_states", planner.value_states}, {"value_levels", planner.value_levels},
                               {"dp_candidate_every", dp_every},
                               {"plan_ms_median", bench::median(plan_ms)}, {"plan_ms_p99", plan_ms[plan_ms.size() * 99 / 100]}};
