@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "agents/state_formats.h"
 
@@ -366,52 +367,48 @@ std::vector<double> LinearPlantModel::one_step_rmse() const {
 
 namespace {
 
-void write_values(nn::StateWriter& out, const std::vector<double>& values) {
+// A vector with its size first, each value as f64 (double) or f32 (float).
+template <class T>
+void write_values(nn::StateWriter& out, const std::vector<T>& values) {
   out.u64(values.size());
-  for (double v : values) out.f64(v);
+  for (T v : values) {
+    if constexpr (std::is_same_v<T, float>) out.f32(v);
+    else out.f64(v);
+  }
 }
 
-std::vector<double> read_values(nn::StateReader& in, std::size_t expected, const std::string& what) {
+template <class T>
+std::vector<T> read_values(nn::StateReader& in, std::size_t expected, const std::string& what) {
   const std::uint64_t n = in.u64();
   if (n != expected) {
     throw std::runtime_error("checkpoint's plant model " + what + " has " + std::to_string(n) + " values, expected " +
                              std::to_string(expected));
   }
-  std::vector<double> values(expected);
-  for (double& v : values) v = in.f64();
-  return values;
-}
-
-void write_floats(nn::StateWriter& out, const std::vector<float>& values) {
-  out.u64(values.size());
-  for (float v : values) out.f32(v);
-}
-
-std::vector<float> read_floats(nn::StateReader& in, std::size_t expected, const char* what) {
-  const std::uint64_t n = in.u64();
-  if (n != expected) throw std::runtime_error(std::string("checkpoint's plant transition ") + what + " is of another size");
-  std::vector<float> values(n);
-  for (float& v : values) v = in.f32();
+  std::vector<T> values(expected);
+  for (T& v : values) {
+    if constexpr (std::is_same_v<T, float>) v = in.f32();
+    else v = in.f64();
+  }
   return values;
 }
 
 }  // namespace
 
 void save_transition(nn::StateWriter& out, const PlantTransition& t) {
-  write_floats(out, t.obs);
+  write_values(out, t.obs);
   out.i64(t.action.discrete);
-  write_floats(out, t.action.continuous);
+  write_values(out, t.action.continuous);
   out.f32(t.reward);
-  write_floats(out, t.next_obs);
+  write_values(out, t.next_obs);
 }
 
 PlantTransition load_transition(nn::StateReader& in, int obs_dim, const ActionSpace& space) {
   PlantTransition t;
-  t.obs = read_floats(in, static_cast<std::size_t>(obs_dim), "observation");
+  t.obs = read_values<float>(in, static_cast<std::size_t>(obs_dim), "transition's observation");
   t.action.discrete = static_cast<int>(in.i64());
-  t.action.continuous = read_floats(in, static_cast<std::size_t>(space.continuous_dim()), "action");
+  t.action.continuous = read_values<float>(in, static_cast<std::size_t>(space.continuous_dim()), "transition's action");
   t.reward = in.f32();
-  t.next_obs = read_floats(in, static_cast<std::size_t>(obs_dim), "observation");
+  t.next_obs = read_values<float>(in, static_cast<std::size_t>(obs_dim), "transition's observation");
   if (space.has_discrete() && (t.action.discrete < 0 || t.action.discrete >= space.n)) {
     throw std::runtime_error("checkpoint's plant transition has a discrete action out of range");
   }
@@ -433,10 +430,10 @@ void LinearPlantModel::load_normalization(nn::StateReader& in) {
   const auto d = static_cast<std::size_t>(obs_dim_);
   const auto c = features_.normalization().action_offset.size();
   PlantFeatures::Normalization n;
-  n.obs_offset = read_values(in, d, "normalisation");
-  n.obs_inverse_scale = read_values(in, d, "normalisation");
-  n.action_offset = read_values(in, c, "normalisation");
-  n.action_inverse_scale = read_values(in, c, "normalisation");
+  n.obs_offset = read_values<double>(in, d, "normalisation");
+  n.obs_inverse_scale = read_values<double>(in, d, "normalisation");
+  n.action_offset = read_values<double>(in, c, "normalisation");
+  n.action_inverse_scale = read_values<double>(in, c, "normalisation");
   try {
     features_.set_normalization(std::move(n));
   } catch (const std::invalid_argument& e) {
