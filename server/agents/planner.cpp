@@ -97,39 +97,40 @@ void CemPlanner::roll_out(const PlanningModel& model, const PlanRequest& r, int 
     if (visited) (*visited)[k] = obs_.middleRows(first_visited, visited_rows);
     if (before) (*before)[k] = returns_(0);
     for (int i = 0; i < n; ++i) step_actions_[i] = sequences_[i][k];
-    model.predict_batch(obs_, step_actions_, next_, reward_);
-    if (r.known_reward) r.known_reward(obs_, next_, reward_);
+    predict_step(model, r, k, obs_, step_actions_, next_, reward_);
     returns_ += reward_;
-    if (k + 1 < horizon && !r.exogenous.empty()) {
-      const std::vector<float>& known = r.forecast[static_cast<std::size_t>(k)];
-      for (std::size_t c = 0; c < r.exogenous.size(); ++c) next_.col(r.exogenous[c]).setConstant(known[c]);
-    }
     obs_.swap(next_);
   }
 }
 
-void CemPlanner::roll_out_tails(const PlanningModel& model, const PlanRequest& r, std::span<const int> starts) {
-  const int horizon = r.horizon, d = model.obs_dim(), n = static_cast<int>(starts.size());
+void predict_step(const PlanningModel& model, const PlanRequest& r, int k, const Eigen::MatrixXd& start,
+                  const std::vector<Action>& actions, Eigen::MatrixXd& next, Eigen::VectorXd& reward) {
+  model.predict_batch(start, actions, next, reward);
+  if (r.known_reward) r.known_reward(start, next, reward);
+  if (k + 1 < r.horizon && !r.exogenous.empty()) {
+    const std::vector<float>& known = r.forecast[static_cast<std::size_t>(k)];
+    for (std::size_t c = 0; c < r.exogenous.size(); ++c) next.col(r.exogenous[c]).setConstant(known[c]);
+  }
+}
+
+void CemPlanner::roll_out_tails(const PlanningModel& model, const PlanRequest& r, std::span<const int> blocks) {
+  const int d = model.obs_dim(), n = static_cast<int>(blocks.size());
+  const auto start = [&](int i) { return static_cast<std::size_t>(blocks[i] * settings_.block); };
   obs_.resize(n, d);
   returns_.resize(n);
   for (int i = 0; i < n; ++i) {
-    obs_.row(i) = along_states_[static_cast<std::size_t>(starts[i])].row(0);
-    returns_(i) = along_before_[static_cast<std::size_t>(starts[i])];
+    obs_.row(i) = along_states_[start(i)].row(0);
+    returns_(i) = along_before_[start(i)];
   }
   int active = 0;
-  for (int k = 0; k < horizon; ++k) {
-    while (active < n && starts[active] <= k) ++active;  // the rows changed from this step or before
+  for (int k = 0; k < r.horizon; ++k) {
+    while (active < n && static_cast<int>(start(active)) <= k) ++active;  // the rows changed from this step or before
     if (active == 0) continue;
     tail_obs_ = obs_.topRows(active);
     step_actions_.resize(static_cast<std::size_t>(active));
     for (int i = 0; i < active; ++i) step_actions_[i] = sequences_[i][k];
-    model.predict_batch(tail_obs_, step_actions_, next_, reward_);
-    if (r.known_reward) r.known_reward(tail_obs_, next_, reward_);
+    predict_step(model, r, k, tail_obs_, step_actions_, next_, reward_);
     returns_.head(active) += reward_;
-    if (k + 1 < horizon && !r.exogenous.empty()) {
-      const std::vector<float>& known = r.forecast[static_cast<std::size_t>(k)];
-      for (std::size_t c = 0; c < r.exogenous.size(); ++c) next_.col(r.exogenous[c]).setConstant(known[c]);
-    }
     obs_.topRows(active) = next_;
   }
 }
@@ -256,20 +257,19 @@ void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& 
   const auto block_end = [&](int b) { return std::min(horizon, (b + 1) * block); };  // past its last step
   double step = 0.25;  // in half-ranges
   for (int sweep = 0; sweep < settings_.refine_sweeps; ++sweep) {
-    // Every variant changes one block of the best sequence (written over the sequences
-    // kept from earlier, whose storage is reused).
     // The best sequence's states and returns, from which each variant's tail is rolled out.
     sequences_[0] = best.actions;
     roll_out(model, r, horizon, 1, &along_states_, 0, 1, &along_before_);
+    // Every variant changes one block of the best sequence (written over the sequences
+    // kept from earlier, whose storage is reused).
     int variants = 0;
-    std::vector<int> variant_block, variant_start;
+    std::vector<int> variant_block;
     const auto add = [&](int b, auto change) {
       if (variants == static_cast<int>(sequences_.size())) sequences_.emplace_back();
       std::vector<Action>& seq = sequences_[static_cast<std::size_t>(variants++)];
       seq = best.actions;
       for (int k = b * block; k < block_end(b); ++k) change(seq[k]);
       variant_block.push_back(b);
-      variant_start.push_back(b * block);  // the variant is the best sequence before its block
     };
     for (int b = 0; b < blocks; ++b) {
       const Action& first = best.actions[static_cast<std::size_t>(b * block)];
@@ -306,7 +306,7 @@ void CemPlanner::refine(const PlanningModel& model, const PlanRequest& r, Plan& 
     if (variants != blocks * variants_per_block(space_)) {  // max_sequences counts on it
       throw std::logic_error("a refining sweep tried another number of variants than variants_per_block says");
     }
-    roll_out_tails(model, r, variant_start);
+    roll_out_tails(model, r, variant_block);
     std::vector<int> best_of_block(static_cast<std::size_t>(blocks), -1);
     std::vector<double> value_of_block(static_cast<std::size_t>(blocks), best.value);
     int best_single = -1;

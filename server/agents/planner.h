@@ -61,6 +61,13 @@ struct PlanRequest {
   std::function<void(const Eigen::MatrixXd& start, const Eigen::MatrixXd& next, Eigen::VectorXd& reward)> known_reward;
 };
 
+// One step of a plan by the model: from each row of start (n x obs_dim) with its action,
+// next gets the model's next observation with the forecast's row k written over the
+// exogenous components (unless k is the plan's last step), and reward the model's reward
+// plus the known reward.
+void predict_step(const PlanningModel& model, const PlanRequest& request, int k, const Eigen::MatrixXd& start,
+                  const std::vector<Action>& actions, Eigen::MatrixXd& next, Eigen::VectorXd& reward);
+
 struct Plan {
   std::vector<Action> actions;  // horizon actions, the first to apply now (always some)
   double value = 0;             // the model's summed reward over them; -inf when no rollout stayed finite
@@ -89,11 +96,11 @@ class CemPlanner {
   void roll_out(const PlanningModel& model, const PlanRequest& request, int horizon, int n,
                 std::vector<Eigen::MatrixXd>* visited = nullptr, int first_visited = 0, int visited_rows = 0,
                 std::vector<double>* before = nullptr);
-  // The same for the first starts.size() sequences, each the same as a sequence traced into
-  // along_states_ and along_before_ (by roll_out) before its step starts[i] (nondecreasing):
+  // The same for the first blocks.size() sequences, each the same as a sequence traced into
+  // along_states_ and along_before_ (by roll_out) before its block blocks[i] (nondecreasing):
   // each is rolled out from that sequence's state there, with its return before it, so only
   // the tails are predicted.
-  void roll_out_tails(const PlanningModel& model, const PlanRequest& request, std::span<const int> starts);
+  void roll_out_tails(const PlanningModel& model, const PlanRequest& request, std::span<const int> blocks);
   // Rolls out the value plan over visited_, keeps it as best when it is better, and adds it
   // to the candidates.
   void add_value_plan(const PlanningModel& model, const PlanRequest& request, Plan& best,

@@ -118,12 +118,7 @@ std::vector<Action> value_sequence(const PlanningModel& model, const PlanRequest
     for (Eigen::Index i = 0; i < m; ++i) {
       for (int a = 0; a < g; ++a) start.row(i * g + a) = states.row(i), actions[i * g + a] = grid[a];
     }
-    model.predict_batch(start, actions, next, reward);
-    if (r.known_reward) r.known_reward(start, next, reward);
-    if (k + 1 < horizon && !r.exogenous.empty()) {
-      const std::vector<float>& known = r.forecast[static_cast<std::size_t>(k)];
-      for (std::size_t c = 0; c < r.exogenous.size(); ++c) next.col(r.exogenous[c]).setConstant(known[c]);
-    }
+    predict_step(model, r, k, start, actions, next, reward);
     best = Eigen::VectorXd::Constant(m, -std::numeric_limits<double>::infinity());
     argbest.assign(static_cast<std::size_t>(m), 0);
     for (Eigen::Index i = 0; i < m; ++i) {
