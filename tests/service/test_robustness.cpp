@@ -4,8 +4,10 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <fstream>
 #include <iterator>
+#include <thread>
 
 #include "agents/agent_factory.h"
 #include "raw_client.h"
@@ -78,6 +80,16 @@ TEST_CASE("a step beyond a slow learner's queue waits for room in order, and not
   }
   const Value observed = feeder.call({{"op", "observe"}, {"session", heavy}, {"transitions", transitions}});
   REQUIRE(integer(observed, "observed") == 512);
+  // The input warm-up held all 512 and released them at its end, past the lag: they owe no
+  // gradient steps but the last one's, so the learner takes them at once. Wait for that (a
+  // condition, with a deadline), so what follows sees the queue in its steady state.
+  const auto warmed_up_by = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  for (;;) {
+    const Value stats = feeder.call({{"op", "stats"}, {"session", heavy}});
+    if (integer(at(stats, "stats"), "pending_transitions") <= 1) break;
+    REQUIRE(std::chrono::steady_clock::now() < warmed_up_by);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
 
   // Pipelined on one DEALER: a reset, six learning steps, then stats. Each learning step
   // waits for the learner to take the transition before it (0.5 s each), stats does not.
