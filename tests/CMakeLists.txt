@@ -45,7 +45,7 @@ catch_discover_tests(tests_clients)
 # (scripts/sanitize.sh thread) builds these alone, as tests_service_races.
 set(TCRL_SERVICE_RACE_TESTS service/test_races.cpp service/test_robustness.cpp service/test_step_model.cpp
     service/test_durability.cpp service/test_evaluation.cpp service/test_curve.cpp service/test_configure.cpp
-    service/test_learner_pool.cpp service/test_offline.cpp)
+    service/test_learner_pool.cpp service/test_offline.cpp service/test_mpc_session.cpp)
 function(tcrl_service_tests name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE tcrl_catch_main tcrl_service tcrl_env_client tcrl_train_loop
@@ -57,8 +57,7 @@ tcrl_service_tests(tests_service ${TCRL_SERVICE_RACE_TESTS}
                    service/test_integration.cpp service/test_checkpoint.cpp service/test_sized_state.cpp
                    service/test_hostile_requests.cpp service/test_input_scaling.cpp service/test_ops.cpp
                    service/test_actor_streams.cpp service/test_session_record.cpp service/test_fair_queue.cpp
-                   service/test_guards.cpp service/test_introspection.cpp service/test_connection_identity.cpp
-                   service/test_mpc_session.cpp)
+                   service/test_guards.cpp service/test_introspection.cpp service/test_connection_identity.cpp)
 catch_discover_tests(tests_service)
 if(TCRL_SANITIZE MATCHES "thread")
   tcrl_service_tests(tests_service_races ${TCRL_SERVICE_RACE_TESTS})

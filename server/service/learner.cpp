@@ -55,10 +55,30 @@ void Learner::notify() {
   wake_one_locked(long_);
 }
 
+void Learner::run_soon(std::function<void()> job) {
+  std::lock_guard lock(mutex_);
+  jobs_.push_back(std::move(job));
+  wake_one_locked(quick_);
+}
+
+void Learner::run_jobs() {
+  for (;;) {
+    std::function<void()> job;
+    {
+      std::lock_guard lock(mutex_);
+      if (stop_ || jobs_.empty()) return;
+      job = std::move(jobs_.front());
+      jobs_.pop_front();
+    }
+    job();
+  }
+}
+
 bool Learner::pass(Lane& lane) {
   bool more = false;
   for (const auto& session : registry_.snapshot()) {
     if (stop_) return false;
+    if (!lane.long_steps) run_jobs();
     if (session->long_steps() != lane.long_steps) continue;
     try {
       const Session::Turn turn =
@@ -97,6 +117,7 @@ void Learner::run(Lane& lane) {
       if (stop_) return;
       --lane.work;
     }
+    if (!lane.long_steps) run_jobs();
     while (pass(lane)) {
     }
     if (stop_) return;

@@ -11,11 +11,16 @@
 // behind such a step, so a small plant session keeps its pace while a wide one trains,
 // online or offline. Stopping the pools (the destructor) takes at most one gradient step
 // of each thread's session.
+//
+// The short-step threads also run jobs handed to them (a planning session's plan for a
+// step, service/ops/feed_ops.cpp): before their next turn, so a job waits at most one turn.
 #pragma once
 
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <deque>
+#include <functional>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -43,6 +48,9 @@ class Learner {
   int long_step_threads() const { return long_.threads; }
   // Wakes a thread: a transition was queued, or a snapshot or change let go of a session.
   void notify();
+  // Any thread: a short-step thread runs job before its next turn, oldest first. Jobs not
+  // begun when the pools stop are dropped (whoever waits for them is answered at shutdown).
+  void run_soon(std::function<void()> job);
 
  private:
   // The threads of one kind of session, and their wake-ups.
@@ -58,11 +66,14 @@ class Learner {
   bool pass(Lane& lane);
   // Under mutex_: wakes one of lane's threads if one sleeps and none is already woken.
   void wake_one_locked(Lane& lane);
+  // Runs the jobs handed over so far (a short-step thread, between turns).
+  void run_jobs();
 
   SessionRegistry& registry_;
   std::mutex mutex_;
   std::atomic<bool> stop_{false};
   Lane quick_, long_;
+  std::deque<std::function<void()>> jobs_;  // under mutex_
   std::vector<std::thread> threads_;
 };
 

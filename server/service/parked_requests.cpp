@@ -15,7 +15,9 @@ constexpr std::int64_t kShutdownRetryAfterMs = 500;
 std::size_t ParkedRequest::bytes(const agents::AgentSpec& spec) const {
   const std::size_t transition = 2 * static_cast<std::size_t>(spec.obs_dim) * sizeof(double) +
                                  spec.action.low.size() * sizeof(float) + sizeof(RawTransition);
-  return sizeof(ParkedRequest) + raw_step.size() + (transitions.size() - queued) * transition;
+  std::size_t step = 0;
+  if (planned) step = (planned->started.step.obs.size() + planned->started.step.forecast.size()) * sizeof(double);
+  return sizeof(ParkedRequest) + raw_step.size() + step + (transitions.size() - queued) * transition;
 }
 
 ParkedRequests::ParkedRequests(const ServerOptions& options, SessionRegistry& registry, Mailbox& mailbox,
@@ -33,6 +35,11 @@ std::size_t ParkedRequests::bytes() const {
 }
 
 void ParkedRequests::park(ParkedRequest parked, const Session& session) {
+  check_room(parked, session);
+  waiting_[session.info().id].push_back(std::move(parked));
+}
+
+void ParkedRequests::check_room(const ParkedRequest& parked, const Session& session) const {
   const std::string& session_id = session.info().id;
   const auto found = waiting_.find(session_id);
   const std::size_t waiting = found == waiting_.end() ? 0 : found->second.size();
@@ -50,11 +57,10 @@ void ParkedRequests::park(ParkedRequest parked, const Session& session) {
   }
   registry_.check_memory(&session, session_waiting, bytes() + parked.bytes(session.info().spec),
                          "the requests waiting for this session's learner");
-  waiting_[session_id].push_back(std::move(parked));
 }
 
 void ParkedRequests::park_step(const Request& request, const Session& session) {
-  park(ParkedRequest{request.envelope(), std::string(request.raw), {}, 0, {}, {}}, session);
+  park(ParkedRequest{request.envelope(), std::string(request.raw), {}, 0, {}, {}, nullptr}, session);
 }
 
 void ParkedRequests::resume() {
@@ -86,7 +92,9 @@ void ParkedRequests::abandon() {
     for (const ParkedRequest& p : waiting) {
       std::string message = "the server is shutting down";
       proto::Map extra;
-      if (p.transitions.empty() || p.queued == 0) {
+      if (p.planned) {
+        message += ": this step's transition was learned, its action was not computed";
+      } else if (p.transitions.empty() || p.queued == 0) {
         // Nothing of the request was applied, so asking again (a restarted server) is safe.
         message += "; nothing of this request was applied";
         extra.emplace_back("retry_after_ms", kShutdownRetryAfterMs);

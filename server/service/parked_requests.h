@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "service/mailbox.h"
+#include "service/planned_step.h"
 #include "service/request.h"
 #include "service/server_options.h"
 #include "service/session_registry.h"
@@ -31,8 +32,9 @@ struct SourceBatch {
   bool checked = false;     // against what the session holds, when its first row was queued
 };
 
-// A parked step (kept as its bytes, decoded and re-run when there is room) or observe (its
-// validated transitions queued as room opens, answered when the last one is).
+// A parked step (kept as its bytes, decoded and re-run when there is room), a step whose
+// plan a learner thread computes (planned), or an observe (its validated transitions queued
+// as room opens, answered when the last one is).
 struct ParkedRequest {
   Request request;  // a step's body is decoded from raw_step when it is re-run
   std::string raw_step;
@@ -40,6 +42,7 @@ struct ParkedRequest {
   std::size_t queued = 0;
   std::string input_warning;  // what the session said of the inputs queued so far
   std::optional<SourceBatch> source;
+  std::shared_ptr<PlannedStep> planned;  // shared with the job that computes its action
   // What it holds, counted against the memory limits while it waits.
   std::size_t bytes(const agents::AgentSpec& spec) const;
 };
@@ -56,6 +59,10 @@ class ParkedRequests {
   void park(ParkedRequest parked, const Session& session);
   // Keeps the step as its bytes: a decoded body of numbers takes several times more.
   void park_step(const Request& request, const Session& session);
+  // What park() refuses, checked before a planned step begins (it cannot be undone).
+  void check_room(const ParkedRequest& parked, const Session& session) const;
+  // Wakes the network thread to resume(): a planned step's job is done. Any thread.
+  void wake() { mailbox_.wake(); }
   std::size_t bytes() const;  // all sessions'
 
   // Reruns each open session's requests in order until one finds no room (the ones behind

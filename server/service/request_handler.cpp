@@ -161,9 +161,10 @@ ops::OpResult RequestHandler::run(const Route& route, Request& request) {
 std::optional<std::string> RequestHandler::rerun(ParkedRequest& parked, const std::shared_ptr<Session>& session) {
   return answer(parked.request.id, [&]() -> ops::OpResult {
     if (parked.request.op == "observe") return ops::queue_transitions(context_, *session, parked);
-    if (parked.request.body.is_null()) parked.request.body = proto::decode(parked.raw_step, options_.max_message_bytes);
     parked.request.session = session;
-    return ops::resume_step(context_, parked.request);
+    if (parked.planned) return ops::finish_planned_step(context_, parked);
+    if (parked.request.body.is_null()) parked.request.body = proto::decode(parked.raw_step, options_.max_message_bytes);
+    return ops::resume_step(context_, parked);
   });
 }
 

@@ -92,13 +92,18 @@ std::size_t Session::memory_bytes() const {
 }
 
 StepOutcome Session::step(StepRequest step, Clock::time_point now) {
-  StreamStep advanced = streams_.advance(step, now);
-  GuardState& guard_state = *advanced.guard;
-  StreamEvaluation* evaluation = advanced.evaluation;
-  StepOutcome verdict;
+  StartedStep started = begin_step(std::move(step), now);
+  std::optional<agents::Action> action;
+  if (started.advanced.needs_action()) action = step_action(started);
+  return finish_step(std::move(started), std::move(action), now);
+}
+
+Session::StartedStep Session::begin_step(StepRequest step, Clock::time_point now) {
+  StartedStep started{.advanced = streams_.advance(step, now), .verdict = {}, .step = {}};
+  StreamStep& advanced = started.advanced;
   if (advanced.round_abandoned) book_.count_abandoned_round();
-  if (evaluation) {
-    evaluate_step(step, advanced, verdict);
+  if (advanced.evaluation) {
+    evaluate_step(step, advanced, started.verdict);
   } else if (advanced.starts_episode) {
     learning_.begin_episode(step.obs, *advanced.actor_state);
   } else {
@@ -107,18 +112,30 @@ StepOutcome Session::step(StepRequest step, Clock::time_point now) {
       book_.count_applied_action(agrees(*advanced.proposed, advanced.transition->action, info_.spec.action));
     }
   }
-  std::optional<agents::Action> action;
-  if (advanced.needs_action()) {
-    const GuardConfig limits = guards();
-    // An evaluation episode acts greedily with its round's policy, frozen when the round began.
-    const agents::ActContext context{
-        .obs = step.obs, .ahead = step.forecast, .explore = step.explore, .steps_left = step.steps_left};
+  started.step = std::move(step);
+  return started;
+}
+
+agents::Action Session::step_action(StartedStep& started) {
+  const StepRequest& step = started.step;
+  // An evaluation episode acts greedily with its round's policy, frozen when the round began.
+  const agents::ActContext context{
+      .obs = step.obs, .ahead = step.forecast, .explore = step.explore, .steps_left = step.steps_left};
+  if (StreamEvaluation* evaluation = started.advanced.evaluation) {
     agents::ActContext greedy = context;
     greedy.explore = false;
-    action = evaluation ? evaluation->policy->policy().act(greedy, *advanced.actor_state)
-                        : learning_.act(context, *advanced.actor_state);
+    return evaluation->policy->policy().act(greedy, *started.advanced.actor_state);
+  }
+  return learning_.act(context, *started.advanced.actor_state);
+}
+
+StepOutcome Session::finish_step(StartedStep started, std::optional<agents::Action> action, Clock::time_point now) {
+  StepRequest& step = started.step;
+  StepOutcome& verdict = started.verdict;
+  if (action) {
+    const GuardConfig limits = guards();
     if (!limits.empty()) {
-      GuardDecision decision = guard(limits, guard_state, step.obs, std::move(*action));
+      GuardDecision decision = guard(limits, *started.advanced.guard, step.obs, std::move(*action));
       book_.count_guard(decision);
       if (decision.entered_fallback) log_fallback(step.actor, decision.why, now);
       verdict.fallback = decision.fallback;
@@ -126,8 +143,10 @@ StepOutcome Session::step(StepRequest step, Clock::time_point now) {
       action = std::move(decision.action);
     }
   }
-  return streams_.finish(std::move(step), advanced, std::move(action), verdict);
+  return streams_.finish(std::move(step), started.advanced, std::move(action), verdict);
 }
+
+bool Session::plans() const { return info_.spec.algo == "mpc"; }
 
 void Session::evaluate_step(const StepRequest& step, StreamStep& advanced, StepOutcome& verdict) {
   StreamEvaluation& evaluation = *advanced.evaluation;

@@ -157,6 +157,22 @@ class Session {
   // (async: queued; the caller checked queue_room()), then, unless the episode ended, the next
   // action from the current snapshot with the stream's exploration.
   StepOutcome step(StepRequest step, Clock::time_point now);
+  // step() in its three parts, for a step whose action is computed off the network thread
+  // (plans()). begin_step: the stream's bookkeeping and the transition learned (network
+  // thread). step_action: the action, when the step needs one (advanced.needs_action()); any
+  // thread, while every other request that could touch the session's streams waits (its
+  // steps, observes and end_stream, behind the step in ParkedRequests). finish_step: the
+  // guard rails and the stream's new state (network thread).
+  struct StartedStep {
+    StreamStep advanced;
+    StepOutcome verdict;  // what the evaluation round said, the guards' flags
+    StepRequest step;
+  };
+  StartedStep begin_step(StepRequest step, Clock::time_point now);
+  agents::Action step_action(StartedStep& started);
+  StepOutcome finish_step(StartedStep started, std::optional<agents::Action> action, Clock::time_point now);
+  // Its acts are plans (mpc), long enough to compute off the network thread.
+  bool plans() const;
   // The act op: row i explores with the session's i-th act row noise (DDPG: an OU process of
   // its own that persists across calls); restart_noise restarts those streams first. A
   // forecast (raw, as StepRequest's) and steps_left (as StepRequest's) go with one row.

@@ -45,12 +45,13 @@ agents::Action SessionLearning::act(agents::ActContext context, agents::ActorSlo
   context.env_steps = env_steps_.load();
   const auto began = std::chrono::steady_clock::now();
   agents::Action action = acting.act(context, stream);
+  std::lock_guard record_lock(record_mutex_);
   act_times_.add(std::chrono::steady_clock::now() - began);
   return action;
 }
 
 ActTimes::Summary SessionLearning::act_times() const {
-  std::lock_guard lock(policy_mutex_);
+  std::lock_guard lock(record_mutex_);
   return act_times_.summary();
 }
 
@@ -60,6 +61,7 @@ std::vector<agents::Action> SessionLearning::act_batch(const std::vector<double>
   agents::Policy& acting = best_record_.acting ? best_->policy() : core_.policy();
   const auto began = std::chrono::steady_clock::now();
   std::vector<agents::Action> actions = acting.act_batch(rows, n_rows, explore, env_steps_.load(), streams);
+  std::lock_guard record_lock(record_mutex_);
   act_times_.add(std::chrono::steady_clock::now() - began);
   return actions;
 }
@@ -85,12 +87,13 @@ bool SessionLearning::offer_best(std::unique_ptr<agents::FrozenPolicy> policy, c
   std::lock_guard lock(policy_mutex_);
   if (best_record_.round && round.mean_return <= best_record_.round->mean_return) return false;
   best_ = std::move(policy);
+  std::lock_guard record_lock(record_mutex_);
   best_record_.round = round;
   return true;
 }
 
 KeptBest SessionLearning::kept_best() const {
-  std::lock_guard lock(policy_mutex_);
+  std::lock_guard lock(record_mutex_);
   return best_record_;
 }
 
@@ -104,6 +107,7 @@ bool SessionLearning::read_best(const std::function<void(const agents::Policy&)>
 void SessionLearning::act_with_best(bool on) {
   std::lock_guard lock(policy_mutex_);
   if (on && !best_) throw std::logic_error("no best policy is kept");
+  std::lock_guard record_lock(record_mutex_);
   best_record_.acting = on;
 }
 
@@ -112,6 +116,7 @@ void SessionLearning::restore_best_locked() {
   if (!best_) throw std::logic_error("no best policy is kept");
   core_.agent().adopt_acting_nets(best_->policy());
   core_.publish();
+  std::lock_guard record_lock(record_mutex_);
   best_record_.acting = false;
 }
 
@@ -380,7 +385,10 @@ void SessionLearning::load_state(nn::StateReader& in, const SessionRecord& recor
   }
   std::lock_guard policy_lock(policy_mutex_);
   best_.reset();
-  best_record_ = record.kept_best;
+  {
+    std::lock_guard record_lock(record_mutex_);
+    best_record_ = record.kept_best;
+  }
   if (in.format() >= agents::kFormatKeptPolicy) {
     const std::string kept_bytes = in.bytes();
     if (!kept_bytes.empty()) {

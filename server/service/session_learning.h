@@ -10,6 +10,8 @@
 //                 lock, taken inside it) every episode recorded, so a snapshot sees the
 //                 scaling, the transitions and the bookkeeping agree;
 //   policy_mutex_ the acting policy: actions always come from a whole published snapshot;
+//   record_mutex_ the kept best's record and the acts' times, which stats reads without
+//                 waiting for an act;
 //   stats_mutex_  the published statistics.
 // Nothing the network thread calls waits for a learner's turn: it queues transitions,
 // reads the published statistics, and asks before queueing whether there is room.
@@ -209,10 +211,11 @@ class SessionLearning {
   std::atomic<std::int64_t> env_steps_{0};  // written under queue_mutex_
   std::string input_warning_;               // under queue_mutex_; the network thread reads it without
   int input_warnings_ = 0;
-  ActTimes act_times_;                 // under policy_mutex_
   mutable std::mutex policy_mutex_;    // also the kept best:
   std::unique_ptr<agents::FrozenPolicy> best_;
-  KeptBest best_record_;
+  KeptBest best_record_;               // written under policy_mutex_ and record_mutex_, read under either
+  mutable std::mutex record_mutex_;    // so stats never waits for an act (a plan can take 100 ms)
+  ActTimes act_times_;                 // under record_mutex_
   mutable std::mutex stats_mutex_;
   PublishedStats published_;
   std::int64_t gate_skips_logged_ = 0;  // under learn_mutex_, as is the time of that log line

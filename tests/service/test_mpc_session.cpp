@@ -24,13 +24,13 @@ using testing::text;
 
 namespace {
 
-// obs = [charge, price], as in tests/agents/test_mpc_agent.cpp.
-Map create_body() {
+// obs = [charge, price], as in tests/agents/test_mpc_agent.cpp; planner settings as given.
+Map create_body(double horizon = 6, double samples = 256, double iterations = 8) {
   return {{"op", "create"}, {"algo", "mpc"}, {"obs_dim", 2}, {"action", Map{{"low", Array{0.0}}, {"high", Array{1.0}}}},
           {"seed", 3},
           {"config", Map{{"learning_starts", 60.0}, {"exogenous", Array{1.0}},
-                         {"comfort_bands", Array{0.0, 1.0, 3.0, 5.0}}, {"horizon", 6.0}, {"samples", 256.0},
-                         {"iterations", 8.0}, {"elites", 16.0}, {"explore_probability", 0.0}}}};
+                         {"comfort_bands", Array{0.0, 1.0, 3.0, 5.0}}, {"horizon", horizon}, {"samples", samples},
+                         {"iterations", iterations}, {"elites", 16.0}, {"explore_probability", 0.0}}}};
 }
 
 std::string message(const Value& reply) { return text(at(reply, "error"), "message"); }
@@ -176,7 +176,10 @@ TEST_CASE("an mpc session plans from its steps' forecasts and refuses a malforme
 }
 
 TEST_CASE("an mpc session's actions keep its guard rails", "[mpc][guards]") {
-  testing::TestServer server(/*sync_learner=*/true);
+  // Planned inline (sync) or by a learner thread (async), the guards hold.
+  const bool sync = GENERATE(true, false);
+  INFO("sync learner: " << sync);
+  testing::TestServer server(sync);
   RawClient client(server.endpoint());
   Map body = create_body();
   body.emplace_back("guards", Map{{"action_high", Array{0.5}}});
@@ -190,4 +193,70 @@ TEST_CASE("an mpc session's actions keep its guard rails", "[mpc][guards]") {
     if (const Value* flag = reply.find("guarded"); flag && *flag == Value(true)) ++guarded;
   }
   CHECK(guarded > 0);  // its random identification steps ask for more than 0.5 about half the time
+}
+
+TEST_CASE("an mpc session's steps are planned off the network thread, in order, while others are answered",
+          "[mpc][robustness]") {
+  testing::TestServer server(/*sync_learner=*/false);
+  RawClient plant(server.endpoint(), zmq::socket_type::dealer, /*timeout_ms=*/60000), other(server.endpoint());
+  // Plans long enough (about half a second here) to tell a network thread that waited for one.
+  const std::string session = text(plant.call(create_body(200, 4096, 10)), "session");
+  const Array forecast(199, Value(Array{1.0}));
+  auto step_body = [&](std::int64_t id, bool reset) {
+    Map step = {{"op", "step"}, {"id", id}, {"session", session}, {"actor", "plant"}, {"obs", Array{1.2, 1.0}},
+                {"explore", false}, {"forecast", forecast}};
+    if (reset) step.emplace_back("reset", true); else step.emplace_back("reward", -1.0);
+    return step;
+  };
+  // Pipelined on one connection: two steps, then stats, which does not wait for their plans.
+  plant.send(step_body(1, true));
+  plant.send(step_body(2, false));
+  plant.send({{"op", "stats"}, {"id", 3}, {"session", session}});
+  const Value stats = plant.receive();
+  INFO(proto::to_json(stats).dump().substr(0, 400));
+  CHECK(testing::integer(stats, "id") == 3);
+  // Another client is answered while the first plan is still being computed.
+  CHECK(at(other.call({{"op", "hello"}}), "ok") == Value(true));
+  CHECK_FALSE(plant.has_message());
+  // The steps are answered in their order, each with its planned action.
+  for (std::int64_t id : {1, 2}) {
+    const Value reply = plant.receive();
+    INFO(proto::to_json(reply).dump().substr(0, 400));
+    CHECK(testing::integer(reply, "id") == id);
+    CHECK(first_action(reply) >= 0.0);
+  }
+  const Value after = at(plant.call({{"op", "stats"}, {"session", session}}), "stats");
+  CHECK(testing::integer(at(after, "act_ms"), "acts") == 2);
+  CHECK(at(at(after, "act_ms"), "median").number() > 0.0);
+}
+
+TEST_CASE("closing an mpc session while a step's plan is computed answers its steps, and the server goes on",
+          "[mpc][robustness]") {
+  testing::TestServer server(/*sync_learner=*/false);
+  RawClient plant(server.endpoint(), zmq::socket_type::dealer, /*timeout_ms=*/60000), other(server.endpoint());
+  const std::string session = text(plant.call(create_body(200, 4096, 10)), "session");
+  const Array forecast(199, Value(Array{1.0}));
+  for (std::int64_t id : {1, 2}) {
+    Map step = {{"op", "step"}, {"id", id}, {"session", session}, {"actor", "plant"}, {"obs", Array{1.2, 1.0}},
+                {"explore", false}, {"forecast", forecast}};
+    if (id == 1) step.emplace_back("reset", true); else step.emplace_back("reward", -1.0);
+    plant.send(std::move(step));
+  }
+  // stats is answered at once, so the first step has reached the server and is being planned.
+  plant.send({{"op", "stats"}, {"id", 3}, {"session", session}});
+  REQUIRE(testing::integer(plant.receive(), "id") == 3);
+  const Value ended = other.call({{"op", "end_stream"}, {"session", session}, {"actor", "plant"}});
+  CHECK(error_code(ended) == "limit");  // its stream is being planned with
+  CHECK(at(other.call({{"op", "close"}, {"session", session}}), "ok") == Value(true));
+  for (std::int64_t id : {1, 2}) {
+    const Value reply = plant.receive();
+    INFO(proto::to_json(reply).dump().substr(0, 400));
+    CHECK(testing::integer(reply, "id") == id);
+    CHECK(error_code(reply) == "unknown_session");
+  }
+  // The plan finishes on a closed session's copy; the server serves a new one.
+  const std::string next = text(other.call(create_body()), "session");
+  const Value reply = other.call({{"op", "step"}, {"session", next}, {"actor", "plant"}, {"obs", Array{1.2, 1.0}},
+                                  {"reset", true}, {"forecast", Array(5, Value(Array{1.0}))}});
+  CHECK(first_action(reply) >= 0.0);
 }

@@ -130,7 +130,72 @@ std::vector<double> parse_forecast(const Value& v, const Session& session, std::
   return values;
 }
 
-OpResult run_step(OpContext& context, Request& request, bool resuming) {
+// What a step answers once its action is chosen, with the log lines of a stream that
+// joined or was taken over.
+Map step_outcome_reply(OpContext& context, Session& session, const StepOutcome& outcome,
+                       const ActorStreams::Plan& plan, const std::string& actor, int warnings_before) {
+  const std::string& session_id = session.info().id;
+  session.book().mark_active();
+  if (plan.new_stream) {
+    spdlog::info("session {}: actor stream \"{}\" joined ({} streams)", session_id, proto::clip(actor, 128),
+                 session.streams().size());
+  }
+  if (plan.takes_over) {
+    spdlog::warn("session {}: actor stream \"{}\" was taken over by another connection with a reset; two "
+                 "processes may share the actor name",
+                 session_id, proto::clip(actor, 128));
+  }
+  if (!plan.starts_episode) context.wake_learner();
+  Map reply = step_reply(outcome, false);
+  // The first step of a connection on a stream the session learned from (a restored or
+  // expired stream, or one another connection stepped first since the restart): the client
+  // compares with what it sent and says what was lost. Each connection is told once, so the
+  // stream's owner hears it even when another connection stepped it first.
+  if (outcome.first_from_connection) {
+    if (const auto held = session.book().stream_steps(actor)) reply.emplace_back("stream_env_steps", *held);
+  }
+  // What the session just said of its inputs reaches the client that brought them.
+  if (session.input_warnings() != warnings_before) reply.emplace_back("input_warning", session.input_warning());
+  return reply;
+}
+
+// A planning session's step with the async learner: begun here, its action planned by a
+// learner thread (service/planned_step.h), answered by finish_planned_step.
+OpResult begin_planned_step(OpContext& context, Request& request, ParkedRequest* resumed, StepRequest step,
+                            const ActorStreams::Plan& plan, Clock::time_point now) {
+  const std::shared_ptr<Session>& session = request.session;
+  ParkedRequest fresh{request.envelope(), {}, {}, 0, {}, {}, nullptr};
+  if (resumed == nullptr) context.parked.check_room(fresh, *session);  // before anything changes
+  auto planned = std::make_shared<PlannedStep>();
+  planned->stream_plan = plan;
+  planned->input_warnings = session->input_warnings();
+  planned->started = session->begin_step(std::move(step), now);
+  if (!planned->started.advanced.needs_action()) {  // the episode ended: nothing to plan
+    const std::string actor = planned->started.step.actor;
+    const StepOutcome outcome = session->finish_step(std::move(planned->started), std::nullopt, now);
+    return step_outcome_reply(context, *session, outcome, plan, actor, planned->input_warnings);
+  }
+  if (resumed != nullptr) {
+    resumed->planned = planned;  // it stays at the front of the session's waiting requests
+  } else {
+    fresh.planned = planned;
+    context.parked.park(std::move(fresh), *session);
+  }
+  ParkedRequests& parked = context.parked;
+  context.learner->run_soon([session, planned, &parked] {
+    try {
+      planned->action = session->step_action(planned->started);
+    } catch (...) {
+      planned->error = std::current_exception();
+    }
+    planned->done = true;
+    parked.wake();
+  });
+  return std::nullopt;
+}
+
+OpResult run_step(OpContext& context, Request& request, ParkedRequest* resumed) {
+  const bool resuming = resumed != nullptr;
   const ServerOptions& options = context.options;
   const Value& body = request.body;
   const std::shared_ptr<Session>& session = request.session;
@@ -192,31 +257,13 @@ OpResult run_step(OpContext& context, Request& request, bool resuming) {
     if (!resuming) context.parked.park_step(request, *session);
     return std::nullopt;  // answered when the learner has taken a transition
   }
-  const std::string actor = step.actor;  // step goes to the session
+  if (context.learner != nullptr && session->plans()) {
+    return begin_planned_step(context, request, resumed, std::move(step), plan, now);
+  }
   const int warnings = session->input_warnings();
+  const std::string actor = step.actor;  // step goes to the session
   const StepOutcome outcome = session->step(std::move(step), now);
-  session->book().mark_active();
-  if (plan.new_stream) {
-    spdlog::info("session {}: actor stream \"{}\" joined ({} streams)", session_id, proto::clip(actor, 128),
-                 streams.size());
-  }
-  if (plan.takes_over) {
-    spdlog::warn("session {}: actor stream \"{}\" was taken over by another connection with a reset; two "
-                 "processes may share the actor name",
-                 session_id, proto::clip(actor, 128));
-  }
-  if (!plan.starts_episode) context.wake_learner();
-  Map reply = step_reply(outcome, false);
-  // The first step of a connection on a stream the session learned from (a restored or
-  // expired stream, or one another connection stepped first since the restart): the client
-  // compares with what it sent and says what was lost. Each connection is told once, so the
-  // stream's owner hears it even when another connection stepped it first.
-  if (outcome.first_from_connection) {
-    if (const auto held = session->book().stream_steps(actor)) reply.emplace_back("stream_env_steps", *held);
-  }
-  // What the session just said of its inputs reaches the client that brought them.
-  if (session->input_warnings() != warnings) reply.emplace_back("input_warning", session->input_warning());
-  return reply;
+  return step_outcome_reply(context, *session, outcome, plan, actor, warnings);
 }
 
 }  // namespace
@@ -294,9 +341,19 @@ OpResult act(OpContext& context, Request& request) {
   return reply;
 }
 
-OpResult step(OpContext& context, Request& request) { return run_step(context, request, false); }
+OpResult step(OpContext& context, Request& request) { return run_step(context, request, nullptr); }
 
-OpResult resume_step(OpContext& context, Request& request) { return run_step(context, request, true); }
+OpResult resume_step(OpContext& context, ParkedRequest& parked) { return run_step(context, parked.request, &parked); }
+
+OpResult finish_planned_step(OpContext& context, ParkedRequest& parked) {
+  PlannedStep& planned = *parked.planned;
+  if (!planned.done.load()) return std::nullopt;
+  Session& session = *parked.request.session;
+  const std::string actor = planned.started.step.actor;
+  if (planned.error) std::rethrow_exception(planned.error);  // as a failed act inline: the stream is not finished
+  const StepOutcome outcome = session.finish_step(std::move(planned.started), std::move(planned.action), Clock::now());
+  return step_outcome_reply(context, session, outcome, planned.stream_plan, actor, planned.input_warnings);
+}
 
 OpResult observe(OpContext& context, Request& request) {
   const Value& body = request.body;
@@ -310,7 +367,7 @@ OpResult observe(OpContext& context, Request& request) {
                                                         std::to_string(context.options.max_batch));
   }
   // All are validated before any is learned.
-  ParkedRequest parked{request.envelope(), {}, {}, 0, {}, {}};  // validated: no body kept
+  ParkedRequest parked{request.envelope(), {}, {}, 0, {}, {}, nullptr};  // validated: no body kept
   if (const Value* source = body.find("source"); source && !source->is_null()) {
     parked.source = source_batch(*source);
   }

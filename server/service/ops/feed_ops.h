@@ -8,10 +8,13 @@ namespace tcrl::service::ops {
 // Actions for one observation or a batch; explores unless told not to.
 OpResult act(OpContext& context, Request& request);
 // One env step of an actor stream: the transition it completes is learned, and the next
-// action is the reply. Parked when the session's learner queue is full.
+// action is the reply. Parked when the session's learner queue is full; a planning
+// session's step (with the async learner) is parked while a learner thread plans its action.
 OpResult step(OpContext& context, Request& request);
 // A parked step, run again now that there may be room.
-OpResult resume_step(OpContext& context, Request& request);
+OpResult resume_step(OpContext& context, ParkedRequest& parked);
+// A step whose plan a learner thread computes: its reply once the plan is done, none before.
+OpResult finish_planned_step(OpContext& context, ParkedRequest& parked);
 // Transitions from elsewhere (another controller, a log): all validated, then learned.
 OpResult observe(OpContext& context, Request& request);
 // Queues as many of a parked observe's transitions as there is room for; the reply once all are.
