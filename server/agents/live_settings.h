@@ -1,7 +1,9 @@
 // Which settings a running session may change (the configure op), and why the others are
 // fixed for its life. Live: the learning rates, the update-to-data ratio and the
-// exploration schedule (epsilon, or the noise scale and its decay), plus `learning` (on or
-// off), which is the session's switch rather than a config field. Each field's row says
+// exploration schedule (epsilon, or the noise scale and its decay), a planning agent's
+// search settings that leave its buffers' sizes as they are (iterations, elites, the first
+// spread, the comfort margin, the exploration probability), plus `learning` (on or off),
+// which is the session's switch rather than a config field. Each field's row says
 // which it is (agents/config_fields.h); this reads the rows of an algorithm.
 #pragma once
 

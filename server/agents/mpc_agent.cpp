@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "agents/config_fields.h"
+#include "agents/reconfiguration.h"
 
 namespace tcrl::agents {
 namespace {
@@ -72,6 +73,7 @@ void MpcAgent::publish(Policy& policy) const {
   auto* p = dynamic_cast<PlanningPolicy*>(&policy);
   if (p == nullptr) throw std::logic_error("an mpc agent was given another kind of policy");
   p->model().take_coefficients(model_);
+  p->retune(config_);
 }
 
 void MpcAgent::adopt_acting_nets(const Policy& policy) { model_.take_coefficients(planning(policy).model()); }
@@ -92,11 +94,11 @@ void MpcAgent::observe(const Transition& t) {
 std::int64_t MpcAgent::gradient_steps_due() const { return static_cast<std::int64_t>(pending_.size()); }
 
 Settings MpcAgent::reconfigure(const Settings& changes, std::int64_t) {
-  if (!changes.empty()) {
-    throw ConfigError(changes.begin()->first, "mpc has no setting a live session may change: create a session to try "
-                                             "another value");
-  }
-  return {};
+  // Only the planner's search settings are live: they take effect at the next publish.
+  Reconfiguration<MpcConfig> next = plan_reconfiguration(config_, changes, algo_, "", 0.0f);
+  validate(next.config);
+  config_ = next.config;
+  return next.applied;
 }
 
 void MpcAgent::set_learning(bool on) {

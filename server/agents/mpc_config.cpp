@@ -11,8 +11,8 @@ namespace {
 const std::string kFixedModel =
     "the plant model was built with these features and has learned on them; create a session to try another";
 const std::string kFixedPlanner =
-    "the planner's settings are fixed when the session is created (none is live yet): create a session to try "
-    "another value";
+    "it sizes the planner's buffers, and the session's memory was admitted with them (horizon also sets the "
+    "forecast's rows): create a session to try another value";
 
 // What is wrong with a list of observation indices, if anything (obs_dim is the agent's check).
 std::optional<std::string> index_error(const std::string& name, const std::vector<double>& values) {
@@ -32,12 +32,12 @@ std::vector<ConfigField> config_fields(MpcConfig& c) {
       int_field("samples", c.samples, 2, 4096, "action sequences the planner rolls out per iteration")
           .fixed_by(kFixedPlanner),
       int_field("iterations", c.iterations, 1, 50, "planner (cross-entropy) iterations per action")
-          .fixed_by(kFixedPlanner),
+          .changes_live(LiveSetting::planning),
       int_field("elites", c.elites, 1, 4096, "the best sequences each iteration refits its distributions to")
-          .fixed_by(kFixedPlanner),
+          .changes_live(LiveSetting::planning),
       float_field("plan_sigma", c.plan_sigma, 0, 2, true,
                   "the first iteration's spread of continuous actions, in half-ranges of the action box")
-          .fixed_by(kFixedPlanner),
+          .changes_live(LiveSetting::planning),
       int_field("block", c.block, 1, 1000, "steps each planned action is held (move blocking; at most horizon)")
           .fixed_by(kFixedPlanner),
       int_field("refine_sweeps", c.refine_sweeps, 0, 100,
@@ -88,14 +88,14 @@ std::vector<ConfigField> config_fields(MpcConfig& c) {
                   "the planner prices every comfort band narrowed by this much on each side (in the band's units), "
                   "a back-off against the model's and the forecast's errors; the model still learns the reward "
                   "against the bands as given")
-          .fixed_by(kFixedPlanner),
+          .changes_live(LiveSetting::planning),
       int_field("learning_starts", c.learning_starts, 1, 1'000'000'000,
                 "env steps of uniform random actions, from which the model is first identified, before planning")
           .fixed_by("it only decides when planning begins"),
       float_field("explore_probability", c.explore_probability, 0, 1, false,
                   "once planning: the probability that a step's action is a uniform random one instead (keeps the "
                   "model learning what the plan would not try)")
-          .fixed_by(kFixedPlanner),
+          .changes_live(LiveSetting::planning),
   };
   add_input_fields(fields, c.input);
   return fields;

@@ -23,7 +23,21 @@ struct StepDistribution {
 
 CemPlanner::CemPlanner(const ActionSpace& space, const PlannerSettings& settings, std::uint64_t seed)
     : space_(space), settings_(settings), rng_(seed) {
-  const PlannerSettings& s = settings;
+  check_settings(space, settings);
+}
+
+void CemPlanner::retune(const PlannerSettings& s) {
+  const PlannerSettings& now = settings_;
+  if (s.horizon != now.horizon || s.samples != now.samples || s.block != now.block ||
+      s.refine_sweeps != now.refine_sweeps || s.value_states != now.value_states || s.value_levels != now.value_levels) {
+    throw std::invalid_argument("a planner's horizon, samples, block, refine_sweeps, value_states and value_levels "
+                                "size its buffers: they cannot change");
+  }
+  check_settings(space_, s);
+  settings_ = s;
+}
+
+void CemPlanner::check_settings(const ActionSpace& space, const PlannerSettings& s) {
   if (s.horizon < 1 || s.samples < 2 || s.iterations < 1 || s.elites < 1 || s.elites > s.samples ||
       !(s.sigma > 0) || !(s.min_sigma >= 0) || !(s.min_probability >= 0 && s.min_probability * std::max(1, space.n) < 1) ||
       s.block < 1 || !(s.warm_probability >= 0 && s.warm_probability <= 1) || s.refine_sweeps < 0 ||

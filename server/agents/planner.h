@@ -78,6 +78,10 @@ class CemPlanner {
   // Throws std::invalid_argument on settings out of range.
   CemPlanner(const ActionSpace& space, const PlannerSettings& settings, std::uint64_t seed);
   const PlannerSettings& settings() const { return settings_; }
+  // Takes new settings from the next plan on: those that leave its buffers' sizes as they
+  // are (iterations, elites, the spreads, the probabilities). Throws std::invalid_argument
+  // for any other change, or settings out of range.
+  void retune(const PlannerSettings& settings);
   // The most sequences it rolls out together (the sampling's or a refining sweep's), for
   // memory estimates.
   static int max_sequences(const ActionSpace& space, const PlannerSettings& settings);
@@ -88,6 +92,8 @@ class CemPlanner {
   Plan plan(const PlanningModel& model, const PlanRequest& request);
 
  private:
+  // Throws std::invalid_argument on settings out of range.
+  static void check_settings(const ActionSpace& space, const PlannerSettings& settings);
   void check(const PlanningModel& model, const PlanRequest& request) const;
   // The model's summed reward of each of the first n sequences_ (horizon steps each).
   // With visited, it also keeps the states that rollouts first_visited .. + visited_rows - 1

@@ -117,6 +117,23 @@ PlanningPolicy::PlanningPolicy(const MpcConfig& config, int obs_dim, const Actio
   indices_of(scheduled, obs_dim, "scheduled_comfort_bands");
 }
 
+void PlanningPolicy::retune(const MpcConfig& config) {
+  if (config.iterations == config_.iterations && config.elites == config_.elites &&
+      config.plan_sigma == config_.plan_sigma && config.comfort_margin == config_.comfort_margin &&
+      config.explore_probability == config_.explore_probability) {
+    return;
+  }
+  planner_.retune(planner_settings(config));
+  config_.iterations = config.iterations;
+  config_.elites = config.elites;
+  config_.plan_sigma = config.plan_sigma;
+  config_.explore_probability = config.explore_probability;
+  if (config.comfort_margin != config_.comfort_margin) {
+    config_.comfort_margin = config.comfort_margin;
+    bands_ = narrowed(comfort_bands_of(config_), config_.comfort_margin);
+  }
+}
+
 double PlanningPolicy::memory_bytes(const MpcConfig& config, int obs_dim, const ActionSpace& space) {
   const double features = PlantFeatures::count(obs_dim, space, config.tariffs.size(), config.model_order);
   const double sequences = CemPlanner::max_sequences(space, planner_settings(config));

@@ -71,6 +71,10 @@ class PlanningPolicy final : public Policy {
   // The model it plans with; the agent copies its coefficients in to publish.
   LinearPlantModel& model() { return model_; }
   const LinearPlantModel& model() const { return model_; }
+  const CemPlanner& planner() const { return planner_; }
+  // Takes config's live planning settings (iterations, elites, plan_sigma, comfort_margin,
+  // explore_probability) from the next act on; the rest of config must be the policy's own.
+  void retune(const MpcConfig& config);
   // The comfort bands as the planner prices them: narrowed by comfort_margin.
   const std::vector<ComfortBand>& planned_bands() const { return bands_; }
   // What the model's copy would hold: for memory estimates.

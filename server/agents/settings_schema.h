@@ -17,8 +17,8 @@
 namespace tcrl::agents {
 
 // What a live session's configure may change: the kind decides what the change restarts
-// (agents/live_settings.h).
-enum class LiveSetting { learning_rate, update_ratio, exploration };
+// (agents/live_settings.h). planning: how a planning agent searches, from its next plan on.
+enum class LiveSetting { learning_rate, update_ratio, exploration, planning };
 
 // Why a setting that is not live is fixed, unless its row says otherwise.
 inline const std::string kFixedByLearningRule =

@@ -190,11 +190,47 @@ TEST_CASE("mpc refuses configs it cannot honour, naming the field", "[agents][mp
   // Every kind of action space.
   CHECK_NOTHROW(agents::make_agent({"mpc", 2, agents::ActionSpace::discrete(3), {}, 1}));
   CHECK_NOTHROW(agents::make_agent({"mpc", 2, agents::ActionSpace{3, {0.0f}, {1.0f}}, {}, 1}));
-  // No replay: offline passes are refused, and no setting is live.
+  // No replay: offline passes are refused.
   auto agent = make_mpc();
   CHECK(agent->offline_refusal().has_value());
   CHECK_THROWS_AS(agent->owe_gradient_steps(10), agents::ConfigError);
-  CHECK_THROWS_AS(agent->reconfigure({{"horizon", 4.0}}, 0), agents::ConfigError);
+}
+
+TEST_CASE("mpc's search settings are live, from the next publish on; those that size its buffers are not",
+          "[agents][mpc]") {
+  auto agent = make_mpc();
+  auto policy = agent->make_policy(11);
+  auto& planning = dynamic_cast<agents::PlanningPolicy&>(*policy);
+  const double low_before = planning.planned_bands().front().low;
+  const agents::Settings applied =
+      agent->reconfigure({{"iterations", 2.0}, {"elites", 8.0}, {"plan_sigma", 0.25}, {"comfort_margin", 0.2}}, 0);
+  CHECK(applied.size() == 4);
+  CHECK(planning.planner().settings().iterations != 2);  // the acting policy changes when it is published to
+  agent->publish(*policy);
+  CHECK(planning.planner().settings().iterations == 2);
+  CHECK(planning.planner().settings().elites == 8);
+  CHECK(planning.planner().settings().sigma == Approx(0.25));
+  CHECK(planning.planned_bands().front().low == Approx(low_before + 0.2));
+  // It still plans, with the new settings.
+  const std::vector<double> obs = {1.5, 1.0};
+  agents::ActorSlot slot;
+  policy->begin_episode(slot);
+  const agents::Action action = policy->act({.obs = obs, .ahead = {}, .explore = false, .env_steps = 1000, .steps_left = 0}, slot);
+  CHECK(action.continuous.at(0) >= 0.0f);
+  // Refused, changing nothing: a size, and elites beyond samples.
+  auto refused = [&](agents::Settings changes) {
+    try {
+      agent->reconfigure(changes, 0);
+    } catch (const agents::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  CHECK_THAT(refused({{"horizon", 4.0}}), Contains("cannot change"));
+  CHECK_THAT(refused({{"samples", 64.0}}), Contains("cannot change"));
+  CHECK_THAT(refused({{"elites", 100000.0}}), Contains("elites"));
+  agent->publish(*policy);
+  CHECK(planning.planner().settings().elites == 8);
 }
 
 TEST_CASE("a scheduled band prices the value reached against the range its schedule sets at the step's start; "

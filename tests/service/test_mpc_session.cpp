@@ -161,6 +161,17 @@ TEST_CASE("an mpc session plans from its steps' forecasts and refuses a malforme
                                       {"forecast", Array{Array{1.0}}}});
     CHECK(error_code(to_dqn) == "bad_field");
     CHECK_THAT(message(to_dqn), Contains("reads no forecast"));
+    // The search settings are live; what sizes the planner's buffers is not.
+    const Value tuned = client.call({{"op", "configure"}, {"session", session},
+                                     {"settings", Map{{"iterations", 3.0}, {"comfort_margin", 0.05}}}});
+    INFO(proto::to_json(tuned).dump());
+    REQUIRE(at(tuned, "ok") == Value(true));
+    const Value sized = client.call({{"op", "configure"}, {"session", session}, {"settings", Map{{"samples", 64.0}}}});
+    CHECK(error_code(sized) == "bad_field");
+    CHECK_THAT(message(sized), Contains("sizes the planner's buffers"));
+    const Value tuned_stats = at(client.call({{"op", "stats"}, {"session", session}}), "stats");
+    CHECK(text(at(tuned_stats, "config"), "iterations") == "3");
+    CHECK(first_action(step({{"reset", true}, {"explore", false}, {"forecast", Array(5, Value(Array{4.0}))}})) > 0.5);
     REQUIRE(at(client.call({{"op", "save"}, {"session", session}}), "ok") == Value(true));
   }
   // Restored from its checkpoint, the session plans as before.
@@ -168,6 +179,7 @@ TEST_CASE("an mpc session plans from its steps' forecasts and refuses a malforme
   RawClient client(restarted.endpoint());
   const Value stats = at(client.call({{"op", "stats"}, {"session", session}}), "stats");
   CHECK(testing::integer(stats, "gradient_steps") == 80);
+  CHECK(text(at(stats, "config"), "iterations") == "3");  // the live change was kept
   const Value rising = client.call({{"op", "step"}, {"session", session}, {"actor", "plant"}, {"obs", Array{1.2, 1.0}},
                                     {"reset", true}, {"explore", false}, {"forecast", Array(5, Value(Array{4.0}))}});
   CHECK(first_action(rising) > 0.6);
@@ -233,7 +245,9 @@ TEST_CASE("an mpc session's steps are planned off the network thread, in order, 
 TEST_CASE("closing an mpc session while a step's plan is computed answers its steps, and the server goes on",
           "[mpc][robustness]") {
   testing::TestServer server(/*sync_learner=*/false);
-  RawClient plant(server.endpoint(), zmq::socket_type::dealer, /*timeout_ms=*/60000), other(server.endpoint());
+  // The new session's plan waits for the closed one's on the learner thread (seconds under TSan).
+  RawClient plant(server.endpoint(), zmq::socket_type::dealer, /*timeout_ms=*/60000),
+      other(server.endpoint(), zmq::socket_type::dealer, /*timeout_ms=*/60000);
   const std::string session = text(plant.call(create_body(200, 4096, 10)), "session");
   const Array forecast(199, Value(Array{1.0}));
   for (std::int64_t id : {1, 2}) {
