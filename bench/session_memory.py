@@ -5,7 +5,11 @@ discrete ones, pendulum's for the box ones, the cooling plant's for the hybrid o
 after filling its replay buffer to capacity through observe (learning held off, so only
 memory is measured); then one DQN session of 1 000 000 transitions.
 
-    bench/session_memory.py build/bin/tcrl-server [--big 1000000]
+    bench/session_memory.py build/bin/tcrl-server [--big 1000000] [--planners build/bin]
+
+With --planners, also an mpc session of each bundled plant (its client's building-15min
+preset) after 300 steps, past its identification, so its plans have run: an mpc session
+keeps no replay, so that is its size for good.
 
 Each session is measured in a server of its own. Prints one JSON line per session: MiB it
 added when created and when full, the transitions it held, and the server's whole VmRSS.
@@ -14,6 +18,7 @@ import argparse
 import json
 import subprocess
 import sys
+import time
 
 import numpy as np
 
@@ -66,6 +71,27 @@ def measure(client, pid, algo, obs_dim, space, config):
             "created_mib": round(created - before, 1), "full_mib": round(full - before, 1)}
 
 
+def planning_session(server_path, bin_dir, plant):
+    """A plant's mpc session after 300 steps through its own client, in a server of its own."""
+    server = subprocess.Popen([server_path, "--endpoint", "tcp://127.0.0.1:*", "--log-level", "warn"],
+                              stdout=subprocess.PIPE, text=True)
+    endpoint = server.stdout.readline().strip().rsplit(" ", 1)[-1]
+    try:
+        time.sleep(0.2)
+        before = rss_mib(server.pid)
+        subprocess.run([f"{bin_dir}/tcrl-{plant}", "--endpoint", endpoint, "--algo", "mpc", "--preset",
+                        "building-15min", "--steps", "300", "--eval-episodes", "0", "--quiet"],
+                       stdout=subprocess.DEVNULL, check=True)
+        with tcrl.Client(endpoint, timeout=30) as client:
+            (listed,) = client.list()
+            stats = client.session(listed["session"]).stats(last_episodes=0)
+        return {"algo": "mpc", "plant": plant, "obs_dim": listed["obs_dim"], "acts": stats["act_ms"]["acts"],
+                "planned_mib": round(rss_mib(server.pid) - before, 1), "server_mib": round(rss_mib(server.pid), 1)}
+    finally:
+        server.terminate()
+        server.wait()
+
+
 def one_session(server_path, algo, obs_dim, space, config):
     """measure() in a server of its own, so no other session's freed memory is reused."""
     server = subprocess.Popen([server_path, "--endpoint", "tcp://127.0.0.1:*", "--log-level", "warn",
@@ -86,7 +112,12 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("server")
     parser.add_argument("--big", type=int, default=1_000_000)
+    parser.add_argument("--planners", metavar="BIN_DIR", help="also the plants' mpc sessions, through tcrl-cooling "
+                        "and tcrl-heating from BIN_DIR")
     args = parser.parse_args()
+    if args.planners:
+        for plant in ("cooling", "heating"):
+            print(json.dumps(planning_session(args.server, args.planners, plant)), flush=True)
     for algo, obs_dim, space in SESSIONS:  # the default config, learning held off
         hybrid = "n" in space and "low" in space
         hold = {"dqn_learning_starts": 10**9, "ddpg_learning_starts": 10**9} if hybrid else {"learning_starts": 10**9}
