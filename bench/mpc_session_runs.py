@@ -12,6 +12,7 @@ lines are what bench/planner_table.py reads.
              --preset building-15min, --eval-days 5, --bin build/bin,
              --identify-days D --identify-perturbation P (safe identification: the tuned rule of
              bench/results/PLANT_rules.json, perturbed, drives the first D days; they count in --days),
+             --incumbent-candidate (the planner weighs that tuned rule's action at every step),
              --plant cooling|heating (default cooling)
 """
 import argparse
@@ -48,7 +49,11 @@ def run(args, seed):
         command += ["--set", setting]
     if args.identify_days:
         command += ["--identify", str(args.identify_days * STEPS_PER_DAY), "--identify-perturbation",
-                    str(args.identify_perturbation), "--rule", ",".join(str(v) for v in tuned_rule(args.plant))]
+                    str(args.identify_perturbation)]
+    if args.incumbent_candidate:
+        command += ["--incumbent-candidate"]
+    if args.identify_days or args.incumbent_candidate:
+        command += ["--rule", ",".join(str(v) for v in tuned_rule(args.plant))]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
         sys.exit(f"mpc_session_runs: seed {seed}: {' '.join(command)} failed: {done.stderr[-2000:]}")
@@ -65,6 +70,7 @@ def run(args, seed):
                               "worst_day_violation_kh": max(d["totals"]["violation_kh"] for d in days)},
             "plan_ms_median": summary["act_ms"]["median"], "plan_ms_p99": summary["act_ms"]["p99"],
             "settings": args.set, "preset": args.preset, "wall_s": summary["wall_s"],
+            "incumbent_candidate": args.incumbent_candidate,
             "identification": summary.get("identification"),
             "model_rmse": summary.get("model_rmse"), "model_horizon_error": summary.get("model_horizon_error")}
 
@@ -82,6 +88,8 @@ def main():
                         help="safe identification: the tuned rule, perturbed, drives the first this many days")
     parser.add_argument("--identify-perturbation", type=float, default=0.1,
                         help="tcrl-train --identify-perturbation (default 0.1)")
+    parser.add_argument("--incumbent-candidate", action="store_true",
+                        help="tcrl-train --incumbent-candidate with the tuned rule: the planner weighs its action")
     parser.add_argument("--jobs", type=int, default=2, help="runs at once (default 2)")
     parser.add_argument("--bin", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "build", "bin"),
                         help="where tcrl-train is (default build/bin)")

@@ -57,11 +57,22 @@ class EvaluationTrace {
 // Tells a controller that plans what lies ahead: the env's forecast, when it forecasts
 // anything (a day's rollout of the env's inputs: not for every step, nor every controller),
 // and how many actions the episode has left before the env truncates it.
-void tell_ahead(Controller& controller, const envs::Environment& env) {
+// With an incumbent (--incumbent-candidate), also its action on obs, the observation the
+// controller acts on next.
+void tell_ahead(Controller& controller, const envs::Environment& env, const std::vector<double>& obs,
+                const std::optional<envs::Incumbent>& incumbent) {
   if (!controller.looks_ahead()) return;
   const envs::EnvSpec& spec = env.spec();
   const std::int64_t left = spec.max_episode_steps > 0 ? spec.max_episode_steps - env.elapsed_steps() : 0;
-  controller.see_ahead({spec.exogenous.empty() ? std::vector<double>{} : env.forecast(), std::max<std::int64_t>(left, 0)});
+  controller.see_ahead({spec.exogenous.empty() ? std::vector<double>{} : env.forecast(), std::max<std::int64_t>(left, 0),
+                        incumbent ? std::optional<envs::EnvAction>((*incumbent)(obs)) : std::nullopt});
+}
+
+// The incumbent whose actions a planner weighs (--incumbent-candidate): one per run of
+// episodes, so a rule that keeps state sees one plant's steps in order.
+std::optional<envs::Incumbent> candidate_incumbent(const RunOptions& options) {
+  if (!options.incumbent_candidate) return std::nullopt;
+  return incumbent_of(options);
 }
 
 // Greedy episodes of the run's env: the first starts from reset(first_seed), the others follow
@@ -70,13 +81,14 @@ void tell_ahead(Controller& controller, const envs::Environment& env) {
 Evaluation evaluate(Controller& controller, const RunOptions& options, std::uint64_t first_seed, int episodes,
                     EvaluationTrace& trace) {
   auto env = make_environment(options);
+  const std::optional<envs::Incumbent> incumbent = candidate_incumbent(options);
   Evaluation evaluation;
   std::vector<double>& returns = evaluation.returns;
   for (int e = 0; e < episodes; ++e) {
     std::vector<double> obs = env->reset(e == 0 ? std::optional<std::uint64_t>(first_seed) : std::nullopt);
     double total = 0.0;
     for (int t = 0;; ++t) {
-      tell_ahead(controller, *env);
+      tell_ahead(controller, *env, obs, incumbent);
       const envs::EnvAction action = controller.greedy(obs);
       const auto step = env->step(action);
       trace.row(e, t, obs, action, step.reward);
@@ -97,18 +109,19 @@ Evaluation evaluate(Controller& controller, const RunOptions& options, std::uint
 std::vector<double> validate_in_episodes(Controller& controller, const RunOptions& options, std::uint64_t first_seed,
                                          int episodes) {
   auto env = make_environment(options);
+  const std::optional<envs::Incumbent> incumbent = candidate_incumbent(options);
   std::vector<double> returns;
   controller.set_validation(episodes);
   for (int e = 0; e < episodes; ++e) {
     const std::vector<double> first =
         env->reset(e == 0 ? std::optional<std::uint64_t>(first_seed) : std::nullopt);
-    tell_ahead(controller, *env);
+    tell_ahead(controller, *env, first, incumbent);
     envs::EnvAction action = controller.begin_episode(first);
     double total = 0.0;
     for (;;) {
       const envs::EnvStep step = env->step(action);
       total += step.reward;
-      tell_ahead(controller, *env);
+      tell_ahead(controller, *env, step.obs, incumbent);
       const auto next = controller.step(step.obs, step.reward, step.terminated, step.truncated);
       if (step.terminated || step.truncated) break;
       if (!next) throw std::runtime_error("the controller ended a validation episode the env had not ended");
@@ -206,8 +219,9 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
   const auto t_start = Clock::now();
   auto elapsed_s = [&] { return std::chrono::duration<double>(Clock::now() - t_start).count(); };
 
+  const std::optional<envs::Incumbent> incumbent = candidate_incumbent(options);
   const std::vector<double> first = env->reset(options.seed);
-  tell_ahead(controller, *env);
+  tell_ahead(controller, *env, first, incumbent);
   envs::EnvAction action = controller.begin_episode(first);
   double episode_return = 0.0;
   int episode_length = 0;
@@ -220,7 +234,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
     if (options.early_fall_reward && result.terminated && !result.truncated) {
       agent_reward = *options.early_fall_reward;
     }
-    tell_ahead(controller, *env);
+    tell_ahead(controller, *env, result.obs, incumbent);
     const auto next = controller.step(result.obs, agent_reward, result.terminated, result.truncated);
     episode_return += result.reward;
     ++episode_length;
@@ -233,7 +247,7 @@ nlohmann::json run_episodes(const RunOptions& options, Controller& controller,
       if (on_episode) on_episode(line, step / elapsed_s());
       if (options.until_solved && report.solved()) break;
       const std::vector<double> obs = env->reset();
-      tell_ahead(controller, *env);
+      tell_ahead(controller, *env, obs, incumbent);
       action = controller.begin_episode(obs);
       episode_return = 0.0;
       episode_length = 0;

@@ -7,10 +7,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "agents/settings.h"
+#include "envs/environment.h"
 
 namespace tcrl::clients {
 
@@ -25,11 +27,13 @@ struct ForecastShape {
 ForecastShape forecast_shape_of(const std::string& algo, const agents::Settings& settings);
 
 // What a planning controller is told before it acts: the env's forecast (row-major, rows of
-// EnvSpec::exogenous; empty: none) and the actions the episode has left, the next one
-// included (0: not known).
+// EnvSpec::exogenous; empty: none), the actions the episode has left, the next one
+// included (0: not known), and with --incumbent-candidate the incumbent's action on the
+// observation it acts on.
 struct Lookahead {
   std::vector<double> forecast;
   std::int64_t steps_left = 0;
+  std::optional<envs::EnvAction> incumbent;
 };
 
 // rows: row-major, width values a row. Returns at most `horizon` rows: all of them, the

@@ -99,9 +99,13 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--rule", o.rule,
                  "the plant's tunable rule, its nine parameters comma-separated in the order of "
-                 "envs/cooling_rule.h or envs/heating_rule.h: the incumbent of --residual, --baseline, --shadow "
-                 "and --identify")
+                 "envs/cooling_rule.h or envs/heating_rule.h: the incumbent of --residual, --baseline, --shadow, "
+                 "--identify and --incumbent-candidate")
       ->delimiter(',');
+  app.add_flag("--incumbent-candidate", o.incumbent_candidate,
+               "mpc: every act also gives the planner the plant's incumbent controller's action (the rule of "
+               "--rule, else the simple baseline, or an FMU map's [incumbent]; sent as incumbent_action), which it "
+               "rolls out among its candidates, so its plan is never worse, by the model, than holding it");
   app.add_flag("--step-rewards", o.step_rewards, "with --json, each episode line lists its step rewards");
   app.add_option("--trace", o.trace,
                  "write every step of the greedy evaluation episodes to this CSV file (episode, step, the "
@@ -152,10 +156,17 @@ void finish_run_options(RunOptions& o) {
     throw std::invalid_argument("--identify-perturbation says how far --identify perturbs the incumbent, and "
                                 "--identify is not given");
   }
-  const bool incumbent_acts = o.residual || o.baseline || o.shadow || o.identify_steps > 0;
+  if (o.incumbent_candidate && o.algo != "mpc") {
+    throw std::invalid_argument("--incumbent-candidate gives a planner the incumbent's action to weigh; --algo " +
+                                o.algo + " does not plan (use --algo mpc)");
+  }
+  if (o.incumbent_candidate && (o.residual || o.baseline)) {
+    throw std::invalid_argument("--incumbent-candidate goes with neither --residual nor --baseline");
+  }
+  const bool incumbent_acts = o.residual || o.baseline || o.shadow || o.identify_steps > 0 || o.incumbent_candidate;
   if (!o.rule.empty() && !incumbent_acts) {
-    throw std::invalid_argument("--rule sets the incumbent of --residual, --baseline, --shadow or --identify, and none "
-                                "is given");
+    throw std::invalid_argument("--rule sets the incumbent of --residual, --baseline, --shadow, --identify or "
+                                "--incumbent-candidate, and none is given");
   }
   // an env without an incumbent, or a bad rule, is named here (--show-config lists settings only)
   if (incumbent_acts && !o.show_config) incumbent_of(o);

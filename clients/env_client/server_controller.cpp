@@ -115,6 +115,7 @@ envs::EnvAction ServerController::answer(const Value& reply, const std::vector<d
 
 void ServerController::add_lookahead(Map& request) const {
   if (steps_left_ > 0) request.emplace_back("steps_left", steps_left_);
+  if (incumbent_) request.emplace_back("incumbent_action", action_value(*incumbent_));
   if (forecast_.empty()) return;
   Array rows;
   for (std::size_t k = 0; k < forecast_.size(); k += forecast_shape_.width) {

@@ -32,13 +32,14 @@ class ServerController final : public Controller {
   bool validates_itself() const override { return true; }
   void set_validation(std::optional<int> round) override { validation_round_ = round; }
   void act_with_kept() override;
-  // A planning session's steps and acts carry the env's forecast, fitted to shape, and the
-  // episode's steps_left.
+  // A planning session's steps and acts carry the env's forecast, fitted to shape, the
+  // episode's steps_left and, with --incumbent-candidate, the incumbent's action.
   void send_lookahead(ForecastShape shape) { forecast_shape_ = shape; }
   void see_ahead(Lookahead ahead) override {
     forecast_ = fitted_forecast(std::move(ahead.forecast), forecast_shape_.width, forecast_shape_.horizon,
                                 ahead.steps_left);
     steps_left_ = ahead.steps_left;
+    incumbent_ = std::move(ahead.incumbent);
   }
   bool looks_ahead() const override { return forecast_shape_.horizon > 0; }
 
@@ -65,6 +66,7 @@ class ServerController final : public Controller {
   ForecastShape forecast_shape_;       // width 0: the session reads none; horizon 0: it does not plan
   std::vector<double> forecast_;       // the env's last, fitted to it
   std::int64_t steps_left_ = 0;        // the episode's, as the env last said
+  std::optional<envs::EnvAction> incumbent_;  // --incumbent-candidate: its action on the next obs
 };
 
 // Creates a session for the env (algo, obs_dim, action space, seed, settings as config,

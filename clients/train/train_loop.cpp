@@ -70,13 +70,19 @@ class AgentController final : public Controller {
   envs::EnvAction greedy(const std::vector<double>& obs) override {
     agents::Policy& acting = acting_kept_ ? *kept_->policy : core_.policy();
     return to_env_action(
-        acting.act({.obs = obs, .ahead = forecast_, .explore = false, .env_steps = env_steps_, .steps_left = steps_left_},
+        acting.act({.obs = obs, .ahead = forecast_, .explore = false, .env_steps = env_steps_,
+                    .incumbent = incumbent(), .steps_left = steps_left_},
                    eval_stream_));
   }
   void see_ahead(Lookahead ahead) override {
     const agents::Policy::ForecastShape shape = core_.policy().forecast_shape();
     forecast_ = fitted_forecast(std::move(ahead.forecast), shape.width(), shape.rows, ahead.steps_left);
     steps_left_ = ahead.steps_left;
+    if (ahead.incumbent) {
+      incumbent_ = agents::Action{ahead.incumbent->discrete, {ahead.incumbent->continuous.begin(), ahead.incumbent->continuous.end()}};
+    } else {
+      incumbent_.reset();
+    }
   }
   bool looks_ahead() const override { return core_.policy().forecast_shape().rows > 0; }
 
@@ -125,7 +131,8 @@ class AgentController final : public Controller {
   envs::EnvAction choose() {
     const auto began = std::chrono::steady_clock::now();
     action_ = core_.policy().act(
-        {.obs = raw_obs_, .ahead = forecast_, .explore = true, .env_steps = env_steps_, .steps_left = steps_left_},
+        {.obs = raw_obs_, .ahead = forecast_, .explore = true, .env_steps = env_steps_, .incumbent = incumbent(),
+         .steps_left = steps_left_},
         stream_);
     if (env_steps_ >= core_.agent().learning_starts()) {  // past the warm-up's random actions
       act_ms_.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - began).count());
@@ -142,6 +149,8 @@ class AgentController final : public Controller {
   std::vector<double> raw_obs_;
   std::vector<double> forecast_;  // the env's, for a policy that plans with one
   std::int64_t steps_left_ = 0;   // the episode's, for a policy that plans
+  std::optional<agents::Action> incumbent_;  // the incumbent's action now, for a planner to weigh
+  const agents::Action* incumbent() const { return incumbent_ ? &*incumbent_ : nullptr; }
   std::vector<double> act_ms_;
   struct KeptPolicy {
     agents::InputScaler scaler;

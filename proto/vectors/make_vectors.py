@@ -121,6 +121,11 @@ VECTORS = {
     "step_forecast": {"v": 1, "op": "step", "id": 25, "session": "9f2c4e01a7b3d655", "actor": "plant",
                       "obs": [22.5, 23.1, 30.0, 20.0, 0.24, 0.0, 1.0], "reward": -1.5,
                       "forecast": [[0.24, 0.26], [0.31, 0.5]]},
+    # The same with the incumbent's action for the planner to weigh.
+    "step_incumbent": {"v": 1, "op": "step", "id": 26, "session": "9f2c4e01a7b3d655", "actor": "plant",
+                       "obs": [22.5, 23.1, 30.0, 20.0, 0.24, 0.0, 1.0], "reward": -1.5,
+                       "forecast": [[0.24, 0.26], [0.31, 0.5]],
+                       "incumbent_action": {"discrete": 1, "continuous": [0.25, 0.5]}},
     "step_reply_fallback": {"v": 1, "id": 24, "ok": True, "action": {"discrete": 1, "continuous": [0.25, 0.5]},
                             "fallback": True},
     "create_guarded": {"v": 1, "op": "create", "id": 25, "algo": "tc-hybrid", "obs_dim": 7,

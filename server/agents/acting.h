@@ -9,6 +9,8 @@
 #include <memory>
 #include <span>
 
+#include "agents/action.h"
+
 namespace tcrl::agents {
 
 struct ActContext {
@@ -16,6 +18,9 @@ struct ActContext {
   std::span<const double> ahead = {};  // raw forecast of the exogenous signals, row-major; empty: none
   bool explore = true;            // the exploration applies
   std::int64_t env_steps = 0;     // transitions seen so far: drives the exploration schedules
+  // The plant's own controller's action for this observation, when the caller knows it: a
+  // planning policy rolls it out among its candidates; the others ignore it.
+  const Action* incumbent = nullptr;
   // The actions the episode has left, this one included, when the plant ends it at a known
   // step (a day's end); 0: not known. A planning policy plans no further.
   std::int64_t steps_left = 0;

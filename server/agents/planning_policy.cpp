@@ -165,7 +165,7 @@ void PlanningPolicy::reset_actor_state(ActorState& state) const { last_plan_of(s
 Action PlanningPolicy::act_one(const ActContext& context, ActorSlot& slot) {
   if (!slot) slot = make_actor_state();
   const std::vector<float> obs = preprocess(context.obs);
-  return decide(obs, context.ahead, context.explore, context.env_steps, context.steps_left, *slot);
+  return decide(obs, context.ahead, context.explore, context.env_steps, context.steps_left, context.incumbent, *slot);
 }
 
 void PlanningPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps,
@@ -176,7 +176,7 @@ void PlanningPolicy::act_rows(const nn::ConstMatrixRef& obs, bool explore, std::
     for (Eigen::Index c = 0; c < obs.cols(); ++c) row[static_cast<std::size_t>(c)] = obs(r, c);
     independent.actions.clear();
     ActorState& state = slots.empty() ? independent : *slots[static_cast<std::size_t>(r)];
-    out.push_back(decide(row, {}, explore, env_steps, 0, state));
+    out.push_back(decide(row, {}, explore, env_steps, 0, nullptr, state));
   }
 }
 
@@ -189,8 +189,34 @@ Action PlanningPolicy::uniform_action() {
   return a;
 }
 
+void PlanningPolicy::add_incumbent_candidates(const Action& incumbent, const std::vector<Action>& last_plan,
+                                              int horizon, std::vector<std::vector<Action>>& candidates) const {
+  if (space_.has_discrete() ? incumbent.discrete < 0 || incumbent.discrete >= space_.n : incumbent.discrete >= 0) {
+    throw std::invalid_argument("the incumbent's discrete action " + std::to_string(incumbent.discrete) +
+                                " is not one of this action space's");
+  }
+  if (static_cast<int>(incumbent.continuous.size()) != space_.continuous_dim()) {
+    throw std::invalid_argument("the incumbent's action has " + std::to_string(incumbent.continuous.size()) +
+                                " continuous values, expected " + std::to_string(space_.continuous_dim()));
+  }
+  Action now = incumbent;
+  for (int j = 0; j < space_.continuous_dim(); ++j) now.continuous[j] = std::clamp(now.continuous[j], space_.low[j], space_.high[j]);
+  // Its action held; and its action now, then the last plan from the step after this one
+  // (as many as the samples leave room for: they are among them).
+  const auto steps = static_cast<std::size_t>(horizon);
+  const auto room = static_cast<std::size_t>(config_.samples);
+  if (candidates.size() < room) candidates.emplace_back(steps, now);
+  if (last_plan.size() > 2 && candidates.size() < room) {
+    std::vector<Action> then_plan = {now};
+    then_plan.insert(then_plan.end(), last_plan.begin() + 2, last_plan.end());
+    then_plan.resize(steps, then_plan.back());
+    candidates.push_back(std::move(then_plan));
+  }
+}
+
 Action PlanningPolicy::decide(std::span<const float> obs, std::span<const double> ahead, bool explore,
-                              std::int64_t env_steps, std::int64_t steps_left, ActorState& state) {
+                              std::int64_t env_steps, std::int64_t steps_left, const Action* incumbent,
+                              ActorState& state) {
   LastPlan& last = last_plan_of(state);
   if (explore && (env_steps < config_.learning_starts ||
                   std::uniform_real_distribution<double>(0.0, 1.0)(rng_) < config_.explore_probability)) {
@@ -237,6 +263,7 @@ Action PlanningPolicy::decide(std::span<const float> obs, std::span<const double
     shifted.resize(static_cast<std::size_t>(horizon), shifted.back());
     request.candidates.push_back(std::move(shifted));
   }
+  if (incumbent != nullptr) add_incumbent_candidates(*incumbent, last.actions, horizon, request.candidates);
   Plan plan = planner_.plan(model_, request);
   last.actions = std::move(plan.actions);
   return last.actions.front();

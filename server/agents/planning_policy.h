@@ -87,9 +87,15 @@ class PlanningPolicy final : public Policy {
   void act_rows(const nn::ConstMatrixRef& obs, bool explore, std::int64_t env_steps, std::span<ActorSlot> slots,
                 std::vector<Action>& out) override;
   // The action for one preprocessed observation; ahead is the raw forecast (may be empty),
-  // steps_left the episode's (0: not known).
+  // steps_left the episode's (0: not known), incumbent the plant's own controller's action
+  // (may be null).
   Action decide(std::span<const float> obs, std::span<const double> ahead, bool explore, std::int64_t env_steps,
-                std::int64_t steps_left, ActorState& state);
+                std::int64_t steps_left, const Action* incumbent, ActorState& state);
+  // The incumbent's candidates: its action held over the horizon, and its action now, then
+  // the last plan from the step after this one (when there is one). Throws
+  // std::invalid_argument for an action of another space (its continuous values are clipped to the box).
+  void add_incumbent_candidates(const Action& incumbent, const std::vector<Action>& last_plan, int horizon,
+                                std::vector<std::vector<Action>>& candidates) const;
   Action uniform_action();
 
   MpcConfig config_;

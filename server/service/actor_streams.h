@@ -65,6 +65,9 @@ struct StepRequest {
   std::vector<double> forecast;
   // The actions the episode has left, this one included (the plant truncates it then); 0: not known.
   std::int64_t steps_left = 0;
+  // The plant's own controller's action for obs, for a planning session to weigh (its
+  // planner rolls it out among its candidates).
+  std::optional<agents::Action> incumbent_action;
 };
 
 // A frozen policy an evaluation round holds, counted while it lives (ActorStreams::policies_held).

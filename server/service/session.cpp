@@ -119,8 +119,11 @@ Session::StartedStep Session::begin_step(StepRequest step, Clock::time_point now
 agents::Action Session::step_action(StartedStep& started) {
   const StepRequest& step = started.step;
   // An evaluation episode acts greedily with its round's policy, frozen when the round began.
-  const agents::ActContext context{
-      .obs = step.obs, .ahead = step.forecast, .explore = step.explore, .steps_left = step.steps_left};
+  const agents::ActContext context{.obs = step.obs,
+                                    .ahead = step.forecast,
+                                    .explore = step.explore,
+                                    .incumbent = step.incumbent_action ? &*step.incumbent_action : nullptr,
+                                    .steps_left = step.steps_left};
   if (StreamEvaluation* evaluation = started.advanced.evaluation) {
     agents::ActContext greedy = context;
     greedy.explore = false;
@@ -284,13 +287,14 @@ ConfigChange Session::train_offline(std::int64_t steps, const std::string& clien
 
 std::vector<agents::Action> Session::act_batch(const std::vector<double>& rows, std::size_t n_rows,
                                                bool explore, bool restart_noise, std::span<const double> forecast,
-                                               std::int64_t steps_left) {
+                                               std::int64_t steps_left, const agents::Action* incumbent) {
   if (restart_noise) act_row_noise_.clear();
   if (act_row_noise_.size() < n_rows) act_row_noise_.resize(n_rows);  // new rows' noise starts at rest
   act_row_noise_count_ = act_row_noise_.size();
-  if (!forecast.empty() || steps_left > 0) {
-    if (n_rows != 1) throw std::invalid_argument("a forecast or steps_left goes with one observation");
-    return {learning_.act({.obs = rows, .ahead = forecast, .explore = explore, .steps_left = steps_left},
+  if (!forecast.empty() || steps_left > 0 || incumbent != nullptr) {
+    if (n_rows != 1) throw std::invalid_argument("a forecast, steps_left or an incumbent action goes with one observation");
+    return {learning_.act({.obs = rows, .ahead = forecast, .explore = explore, .incumbent = incumbent,
+                           .steps_left = steps_left},
                           act_row_noise_.front())};
   }
   return learning_.act_batch(rows, n_rows, explore, std::span(act_row_noise_).first(n_rows));

@@ -175,10 +175,11 @@ class Session {
   bool plans() const;
   // The act op: row i explores with the session's i-th act row noise (DDPG: an OU process of
   // its own that persists across calls); restart_noise restarts those streams first. A
-  // forecast (raw, as StepRequest's) and steps_left (as StepRequest's) go with one row.
+  // forecast (raw, as StepRequest's), steps_left and the incumbent's action (as
+  // StepRequest's) go with one row.
   std::vector<agents::Action> act_batch(const std::vector<double>& rows, std::size_t n_rows, bool explore,
                                         bool restart_noise, std::span<const double> forecast = {},
-                                        std::int64_t steps_left = 0);
+                                        std::int64_t steps_left = 0, const agents::Action* incumbent = nullptr);
   // Calls read with the published policy (its preprocessing and acting nets), which holds
   // still meanwhile; network thread.
   void read_policy(const std::function<void(const agents::Policy&)>& read) { learning_.read_policy(read); }

@@ -265,3 +265,47 @@ TEST_CASE("a scheduled band prices the value reached against the range its sched
   CHECK(narrow.planned_bands()[1].low == Approx(21.5));
   CHECK(narrow.planned_bands()[1].high == Approx(21.5));
 }
+
+TEST_CASE("the incumbent's action is among the plans an mpc policy weighs", "[agents][mpc]") {
+  // A search too weak to find the best action: three samples of one iteration, drawn close
+  // to the box's middle.
+  agents::Settings weak = settings();
+  weak["samples"] = 3.0;
+  weak["elites"] = 1.0;
+  weak["iterations"] = 1.0;
+  weak["plan_sigma"] = 0.01;
+  auto agent = make_mpc(weak);
+  auto policy = agent->make_policy(11);
+  identify(*agent, *policy, 100);
+  // Charge 2.5 in its band [1, 3], at a dear price held: buying nothing keeps it in band
+  // for the steps ahead and costs nothing.
+  const std::vector<double> obs = {2.5, 3.0};
+  auto act = [&](const agents::Action* incumbent) {
+    agents::ActorSlot slot;
+    policy->begin_episode(slot);
+    return policy->act({.obs = obs, .ahead = {}, .explore = false, .env_steps = 1000, .incumbent = incumbent,
+                        .steps_left = 0}, slot).continuous.at(0);
+  };
+  const float searched = act(nullptr);
+  CHECK(searched > 0.4f);  // its samples are all near the middle
+  const agents::Action nothing{-1, {0.0f}};
+  CHECK(act(&nothing) < 0.01f);  // the incumbent's plan is better by the model, and is taken (or bettered)
+  // One of another action space is refused.
+  const agents::Action wrong{-1, {0.0f, 0.0f}};
+  CHECK_THROWS_WITH(act(&wrong), Contains("2 continuous values, expected 1"));
+
+  // With the usual search, an incumbent worse by the model is weighed and left.
+  auto searching = make_mpc();
+  auto planner = searching->make_policy(11);
+  identify(*searching, *planner, 100);
+  auto plan = [&](const agents::Action* incumbent) {
+    agents::ActorSlot slot;
+    planner->begin_episode(slot);
+    return planner->act({.obs = obs, .ahead = {}, .explore = false, .env_steps = 1000, .incumbent = incumbent,
+                         .steps_left = 0}, slot).continuous.at(0);
+  };
+  const agents::Action everything{-1, {1.0f}};
+  const float own = plan(nullptr);
+  CHECK(plan(&everything) == Approx(own).margin(0.1));
+  CHECK(own < 0.5f);
+}

@@ -161,6 +161,18 @@ TEST_CASE("an mpc session plans from its steps' forecasts and refuses a malforme
                                       {"forecast", Array{Array{1.0}}}});
     CHECK(error_code(to_dqn) == "bad_field");
     CHECK_THAT(message(to_dqn), Contains("reads no forecast"));
+    // The incumbent's action: weighed by a planning session, refused by another, checked as an action.
+    const Value incumbent_to_dqn = client.call({{"op", "step"}, {"session", dqn}, {"obs", Array{0.0, 0.0}},
+                                                {"reset", true}, {"incumbent_action", 1}});
+    CHECK(error_code(incumbent_to_dqn) == "bad_field");
+    CHECK_THAT(message(incumbent_to_dqn), Contains("does not plan"));
+    const Value wide_incumbent = step({{"reset", true}, {"incumbent_action", Array{0.5, 0.5}}});
+    CHECK(error_code(wide_incumbent) == "bad_field");
+    CHECK_THAT(message(wide_incumbent), Contains("incumbent_action"));
+    const Value outside = step({{"reset", true}, {"incumbent_action", Array{2.0}}});
+    CHECK(error_code(outside) == "bad_field");
+    CHECK(first_action(step({{"reset", true}, {"explore", false}, {"incumbent_action", Array{0.0}},
+                             {"forecast", Array(5, Value(Array{1.0}))}})) < 0.3);
     // The search settings are live; what sizes the planner's buffers is not.
     const Value tuned = client.call({{"op", "configure"}, {"session", session},
                                      {"settings", Map{{"iterations", 3.0}, {"comfort_margin", 0.05}}}});

@@ -79,8 +79,12 @@ def _lookahead(session, env):
     return fields
 
 
-def _ahead(fields):
-    return fields() if fields is not None else {}
+def _ahead(fields, incumbent=None, obs=None):
+    """The step fields of an acted step: the lookahead's, and with an incumbent its action on obs."""
+    out = fields() if fields is not None else {}
+    if incumbent is not None:
+        out["incumbent_action"] = incumbent(obs)
+    return out
 
 
 def validate(session, env, episodes, seed=None, actor=None, max_steps=100_000):
@@ -109,7 +113,8 @@ def validate(session, env, episodes, seed=None, actor=None, max_steps=100_000):
 
 
 def train(session, env, steps, seed=None, actor=None, explore=True, until=None, progress=True, stream=None,
-          shadow=None, fallback=None, save=False, keep_best=None, validation_episodes=5, validation_env=None):
+          shadow=None, fallback=None, save=False, keep_best=None, validation_episodes=5, validation_env=None,
+          incumbent=None):
     """Trains ``session`` on ``env`` for ``steps`` env steps through the server's ``step``
     op: every step sends the observation and reward, and the reply's action drives the
     next one. Returns a RunResult with every finished episode's return.
@@ -143,6 +148,8 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
     (rows of the session's ``exogenous`` signals ahead, row k for k + 1 steps) and
     ``env.steps_left()`` (the actions the episode has left, this one included) when the env
     has those methods, so the plan reads the env's forecast and stops at the episode's end.
+    ``incumbent(obs) -> action`` (an ``mpc`` session): the plant's own controller, whose
+    action each acted step carries as ``incumbent_action`` for the planner to weigh.
     """
     if not (isinstance(steps, int) and steps >= 1):
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
@@ -164,7 +171,7 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
     start = time.monotonic()
     ahead = _lookahead(session, env)
     obs = _reset(env, seed)
-    reply = session.step(obs, reset=True, explore=explore, actor=actor, **_ahead(ahead))
+    reply = session.step(obs, reset=True, explore=explore, actor=actor, **_ahead(ahead, incumbent, obs))
     episode_return, episode_length = 0.0, 0
     while result.steps < steps:
         applied = shadow(obs) if shadow is not None else None
@@ -177,7 +184,7 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
         result.steps += 1
         episode_return += reward
         episode_length += 1
-        acted = {} if terminated or truncated else _ahead(ahead)
+        acted = {} if terminated or truncated else _ahead(ahead, incumbent, obs)
         reply = session.step(obs, reward=reward, terminated=terminated, truncated=truncated, explore=explore,
                              actor=actor, applied_action=applied, **acted)
         if reply.input_warning:
@@ -197,7 +204,7 @@ def train(session, env, steps, seed=None, actor=None, explore=True, until=None, 
         episode_return, episode_length = 0.0, 0
         if result.steps < steps:
             obs = _reset(env, None)
-            reply = session.step(obs, reset=True, explore=explore, actor=actor, **_ahead(ahead))
+            reply = session.step(obs, reset=True, explore=explore, actor=actor, **_ahead(ahead, incumbent, obs))
     if keep_best is not None:
         if not result.validations or result.validations[-1][0] != result.episodes:
             run_validation()  # the final policy too

@@ -213,7 +213,7 @@ class Session:
         return (batch, np.array(fallback, dtype=bool)) if with_fallback else batch
 
     def step(self, obs, reward=None, terminated=False, truncated=False, reset=False, explore=True, actor=None,
-             applied_action=None, evaluation=None, forecast=None, steps_left=None):
+             applied_action=None, evaluation=None, forecast=None, steps_left=None, incumbent_action=None):
         """One environment step of an actor stream: learns from the transition it completes
         and returns a StepReply with the next action.
 
@@ -234,6 +234,9 @@ class Session:
         ``steps_left``: the actions this episode has left, this one included, when the plant
         ends it at a known step (a simulated day's end): an ``mpc`` session plans no further,
         and its forecast then needs only the rows before that end.
+        ``incumbent_action`` (an ``mpc`` session): what the plant's own controller would do on
+        ``obs``; the planner rolls it out among its candidates (held, and followed by its last
+        plan), so its plan is never worse, by its model, than those. It is not applied.
         """
         actor = self._default_actor if actor is None else actor
         seq = self._next_seq.get(actor, 0)
@@ -250,6 +253,8 @@ class Session:
             request["applied_action"] = action_to_wire(applied_action)
         if forecast is not None:
             request["forecast"] = [[float(v) for v in row] for row in forecast]
+        if incumbent_action is not None:
+            request["incumbent_action"] = action_to_wire(incumbent_action)
         if steps_left is not None:
             if isinstance(steps_left, bool) or not isinstance(steps_left, (int, np.integer)) or steps_left < 1:
                 raise ValueError(f"steps_left is the number of actions the episode has left (1 or more), "

@@ -130,6 +130,16 @@ std::vector<double> parse_forecast(const Value& v, const Session& session, std::
   return values;
 }
 
+// A step's or an act's incumbent_action: an action of the session's space, for a session that plans.
+agents::Action parse_incumbent_action(const Value& v, const Session& session) {
+  if (!session.plans()) {
+    throw proto::ProtocolError(proto::code::kBadField, "incumbent_action: session " + session.info().id +
+                                                           " does not plan (only an mpc session weighs the "
+                                                           "incumbent's action): leave the field out");
+  }
+  return parse_action(v, session.info().spec.action, "incumbent_action");
+}
+
 // What a step answers once its action is chosen, with the log lines of a stream that
 // joined or was taken over.
 Map step_outcome_reply(OpContext& context, Session& session, const StepOutcome& outcome,
@@ -220,6 +230,9 @@ OpResult run_step(OpContext& context, Request& request, ParkedRequest* resumed) 
   if (const Value* v = body.find("forecast"); v && !v->is_null()) {
     step.forecast = parse_forecast(*v, *session, step.steps_left);
   }
+  if (const Value* v = body.find("incumbent_action"); v && !v->is_null()) {
+    step.incumbent_action = parse_incumbent_action(*v, *session);
+  }
   if (const Value* v = body.find("evaluation"); v && !v->is_null()) {
     if (const bool* flag = v->get_if<bool>()) {
       if (*flag) step.evaluation = 1;
@@ -303,8 +316,17 @@ OpResult act(OpContext& context, Request& request) {
     }
     forecast = parse_forecast(*v, *session, steps_left);
   }
+  std::optional<agents::Action> incumbent;
+  if (const Value* v = body.find("incumbent_action"); v && !v->is_null()) {
+    if (obs.batch) {
+      throw proto::ProtocolError(proto::code::kBadField, "incumbent_action goes with one observation, not a batch of " +
+                                                             std::to_string(obs.rows));
+    }
+    incumbent = parse_incumbent_action(*v, *session);
+  }
   // One observation is a batch of one: row 0's noise.
-  auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise, forecast, steps_left);
+  auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise, forecast, steps_left,
+                                    incumbent ? &*incumbent : nullptr);
   session->book().mark_active();
   // The guard rails that need no stream: the bounds, and the safe ranges' fallback.
   std::vector<bool> fallback(actions.size(), false), guarded(actions.size(), false);

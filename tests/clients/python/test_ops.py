@@ -175,6 +175,11 @@ def test_a_planning_session_steps_with_a_forecast_of_its_exogenous_observations(
     session.step([1.5, 1.0], reward=0.0, steps_left=1)
     stats = session.stats()
     assert stats["gradient_steps"] == 5 and len(stats["model_rmse"]) == 3 and stats["act_ms"]["acts"] == 6
+    # The incumbent's action, for the planner to weigh: checked as an action of the session's space.
+    reply = session.step([1.5, 1.0], reset=True, forecast=[[1.0]] * 3, incumbent_action=[0.25])
+    assert 0.0 <= reply.action[0] <= 1.0
+    with pytest.raises(tcrl.BadField, match="incumbent_action"):
+        session.step([1.5, 1.0], reward=0.0, forecast=[[1.0]] * 3, incumbent_action=[0.25, 0.5])
 
 
 def test_steps_are_numbered_so_the_server_answers_a_repeat_without_learning_it(client):

@@ -240,6 +240,15 @@ def test_train_sends_a_planning_session_the_envs_forecast_and_the_episodes_end(c
     # the server would refuse the forecasts short of the horizon near each day's end.
     assert env.calls == {"forecast": 12, "steps_left": 12}
     assert tcrl.validate(session, Storage(), 1) and session.stats()["evaluation"]["rounds"] == 1
+    # The incumbent's action goes with every acted step, computed on the observation acted on.
+    seen = []
+
+    def thermostat(obs):
+        seen.append(list(obs))
+        return [0.5]
+    acts_before = session.stats()["act_ms"]["acts"]
+    tcrl.train(session, Storage(), steps=12, progress=False, incumbent=thermostat)
+    assert len(seen) == 12 and session.stats()["act_ms"]["acts"] == acts_before + 12
     # A session that does not plan gets neither.
     dqn = client.create_session(algo="dqn", obs_dim=2, action={"n": 2}, seed=1)
     other = Storage()
