@@ -163,3 +163,57 @@ TEST_CASE("identification needs an incumbent and goes with none of shadow, resid
                                                std::make_unique<CountingLearner>());
   CHECK(controller->summary_fields()["identified_by"] == "rule");
 }
+
+namespace {
+
+// A planner that records the incumbent's actions it is told before each act.
+struct PlannerSeeingIncumbent final : clients::Controller {
+  std::vector<std::optional<envs::EnvAction>> told;
+  std::optional<envs::EnvAction> last;
+  envs::EnvAction begin_episode(const std::vector<double>&) override { return act(); }
+  std::optional<envs::EnvAction> step(const std::vector<double>&, double, bool terminated, bool truncated) override {
+    if (terminated || truncated) return std::nullopt;
+    return act();
+  }
+  envs::EnvAction greedy(const std::vector<double>&) override { return act(); }
+  nlohmann::json summary_fields() override { return nlohmann::json::object(); }
+  void see_ahead(clients::Lookahead ahead) override { last = std::move(ahead.incumbent); }
+  bool looks_ahead() const override { return true; }
+  envs::EnvAction act() {
+    told.push_back(last);
+    return {0, {0.0, 0.0}};
+  }
+};
+
+}  // namespace
+
+TEST_CASE("the incumbent candidate option tells a planner the incumbent's action before every act, and needs mpc",
+          "[shadow]") {
+  clients::RunOptions options;
+  options.env = "cooling";
+  options.algo = "mpc";
+  options.incumbent_candidate = true;
+  options.steps = 30;
+  options.eval_episodes = 1;
+  CHECK_NOTHROW(clients::finish_run_options(options));
+  PlannerSeeingIncumbent planner;
+  clients::run_episodes(options, planner, {});
+  REQUIRE(planner.told.size() > 30);  // the training acts and the evaluation day's
+  for (const auto& incumbent : planner.told) CHECK(incumbent.has_value());
+  // Without the option, none is told.
+  clients::RunOptions without = options;
+  without.incumbent_candidate = false;
+  PlannerSeeingIncumbent alone;
+  clients::run_episodes(without, alone, {});
+  for (const auto& incumbent : alone.told) CHECK_FALSE(incumbent.has_value());
+  // Refused: for an algorithm that does not plan, beside --residual, and where there is no incumbent.
+  clients::RunOptions dqn = options;
+  dqn.algo = "tc-hybrid";
+  CHECK_THROWS_WITH(clients::finish_run_options(dqn), Catch::Contains("does not plan"));
+  clients::RunOptions residual = options;
+  residual.residual = true;
+  CHECK_THROWS_WITH(clients::finish_run_options(residual), Catch::Contains("--incumbent-candidate goes with neither"));
+  clients::RunOptions cartpole = options;
+  cartpole.env = "cartpole";
+  CHECK_THROWS(clients::finish_run_options(cartpole));
+}
