@@ -12,7 +12,8 @@ lines are what bench/planner_table.py reads.
              --preset building-15min, --eval-days 5, --bin build/bin,
              --identify-days D --identify-perturbation P (safe identification: the tuned rule of
              bench/results/PLANT_rules.json, perturbed, drives the first D days; they count in --days),
-             --incumbent-candidate (the planner weighs that tuned rule's action at every step),
+             --incumbent-candidate preset|on|off (whether the planner weighs the incumbent's action at
+             every step; the preset: on the heat pump), --incumbent rule|baseline (default rule),
              --plant cooling|heating (default cooling)
 """
 import argparse
@@ -50,9 +51,13 @@ def run(args, seed):
     if args.identify_days:
         command += ["--identify", str(args.identify_days * STEPS_PER_DAY), "--identify-perturbation",
                     str(args.identify_perturbation)]
-    if args.incumbent_candidate:
+    if args.incumbent_candidate == "on":
         command += ["--incumbent-candidate"]
-    if args.identify_days or args.incumbent_candidate:
+    elif args.incumbent_candidate == "off":
+        command += ["--no-incumbent-candidate"]
+    # tcrl-train's preset weighs the incumbent's action on the heat pump.
+    weighed = args.incumbent_candidate == "on" or (args.incumbent_candidate == "preset" and args.plant == "heating")
+    if args.incumbent == "rule" and (args.identify_days or weighed):
         command += ["--rule", ",".join(str(v) for v in tuned_rule(args.plant))]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
@@ -70,7 +75,7 @@ def run(args, seed):
                               "worst_day_violation_kh": max(d["totals"]["violation_kh"] for d in days)},
             "plan_ms_median": summary["act_ms"]["median"], "plan_ms_p99": summary["act_ms"]["p99"],
             "settings": args.set, "preset": args.preset, "wall_s": summary["wall_s"],
-            "incumbent_candidate": args.incumbent_candidate,
+            "incumbent_candidate": args.incumbent_candidate, "incumbent": args.incumbent,
             "identification": summary.get("identification"),
             "model_rmse": summary.get("model_rmse"), "model_horizon_error": summary.get("model_horizon_error")}
 
@@ -88,8 +93,12 @@ def main():
                         help="safe identification: the tuned rule, perturbed, drives the first this many days")
     parser.add_argument("--identify-perturbation", type=float, default=0.1,
                         help="tcrl-train --identify-perturbation (default 0.1)")
-    parser.add_argument("--incumbent-candidate", action="store_true",
-                        help="tcrl-train --incumbent-candidate with the tuned rule: the planner weighs its action")
+    parser.add_argument("--incumbent-candidate", choices=("preset", "on", "off"), default="preset",
+                        help="whether the planner weighs the incumbent's action: tcrl-train's preset (on for the "
+                             "heat pump), --incumbent-candidate or --no-incumbent-candidate (default preset)")
+    parser.add_argument("--incumbent", choices=("rule", "baseline"), default="rule",
+                        help="the incumbent of identification and the candidate: the tuned rule (--rule) or the "
+                             "env's simple baseline (default rule)")
     parser.add_argument("--jobs", type=int, default=2, help="runs at once (default 2)")
     parser.add_argument("--bin", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "build", "bin"),
                         help="where tcrl-train is (default build/bin)")

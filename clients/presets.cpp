@@ -60,7 +60,11 @@ Preset preset(const std::string& name, const std::string& env, const std::string
     agents::Settings settings = agents::session_preset(name, algo);
     for (auto& [key, value] : mpc_plant_settings(env)) settings[key] = value;
     const int validate_every = name == "building-15min" ? 20 : 0;
-    return {std::move(settings), std::nullopt, std::nullopt, validate_every};
+    // On the heat pump the thermostat's action among the candidates closed more of the gap on
+    // every training seed and kept seed 2 from failing; on the cooling plant it cost 6
+    // points (bench/RESULTS.md, "The incumbent's action among the planner's candidates").
+    const bool incumbent_candidate = env.rfind("heating", 0) == 0;
+    return {std::move(settings), std::nullopt, std::nullopt, validate_every, incumbent_candidate};
   }
   // The server's preset for raw plant signals: the env's signals as they come, no ranges;
   // tcrl-train validates every 20 episodes (days) and evaluates the best policy it validated.

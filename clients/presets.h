@@ -24,6 +24,9 @@ struct Preset {
   std::optional<double> early_fall_reward;  // unless --early-fall-reward is given
   std::optional<SolveRule> solve_rule;      // none: the env's usual rule
   int keep_best_every = 0;                  // tcrl-train, unless --keep-best is given; 0: never
+  // mpc on a plant whose planner gains from weighing the incumbent's action (the heat pump):
+  // --incumbent-candidate, unless --no-incumbent-candidate is given.
+  bool incumbent_candidate = false;
 };
 
 const std::vector<std::string>& preset_names();

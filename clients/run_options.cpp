@@ -105,7 +105,10 @@ void add_run_flags(CLI::App& app, RunOptions& o, bool with_env) {
   app.add_flag("--incumbent-candidate", o.incumbent_candidate,
                "mpc: every act also gives the planner the plant's incumbent controller's action (the rule of "
                "--rule, else the simple baseline, or an FMU map's [incumbent]; sent as incumbent_action), which it "
-               "rolls out among its candidates, so its plan is never worse, by the model, than holding it");
+               "rolls out among its candidates, so its plan is never worse, by the model, than holding it. Default: "
+               "on for mpc on the heat pump (heating envs), off elsewhere");
+  app.add_flag("--no-incumbent-candidate", o.no_incumbent_candidate,
+               "mpc on the heat pump: plan without the incumbent's action");
   app.add_flag("--step-rewards", o.step_rewards, "with --json, each episode line lists its step rewards");
   app.add_option("--trace", o.trace,
                  "write every step of the greedy evaluation episodes to this CSV file (episode, step, the "
@@ -155,6 +158,13 @@ void finish_run_options(RunOptions& o) {
   if (o.identify_perturbation && o.identify_steps == 0) {
     throw std::invalid_argument("--identify-perturbation says how far --identify perturbs the incumbent, and "
                                 "--identify is not given");
+  }
+  if (o.incumbent_candidate && o.no_incumbent_candidate) {
+    throw std::invalid_argument("--incumbent-candidate and --no-incumbent-candidate: choose one");
+  }
+  if (!o.incumbent_candidate && !o.no_incumbent_candidate && chosen.incumbent_candidate && !o.custom_environment &&
+      !o.residual && !o.baseline) {
+    o.incumbent_candidate = true;  // the preset's
   }
   if (o.incumbent_candidate && o.algo != "mpc") {
     throw std::invalid_argument("--incumbent-candidate gives a planner the incumbent's action to weigh; --algo " +

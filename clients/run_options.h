@@ -47,6 +47,7 @@ struct RunOptions {
   std::optional<double> identify_perturbation;
   std::vector<double> rule;                 // the tunable rule's parameters; empty: the simple baseline
   bool incumbent_candidate = false;         // mpc: every act also tells the planner the incumbent's action
+  bool no_incumbent_candidate = false;      // not even where the preset would (the heat pump's mpc)
   int keep_best_every = 0;                  // tcrl-train: validate every this many training episodes; 0: never
   int validation_episodes = 5;              // greedy episodes of each validation
   // A client's own environment (tcrl-fmu's FMU), made afresh for each use; empty: the

@@ -187,7 +187,8 @@ struct PlannerSeeingIncumbent final : clients::Controller {
 
 }  // namespace
 
-TEST_CASE("the incumbent candidate option tells a planner the incumbent's action before every act, and needs mpc",
+TEST_CASE("the incumbent candidate option tells a planner the incumbent's action before every act, needs mpc, "
+          "and is the heat pump's default",
           "[shadow]") {
   clients::RunOptions options;
   options.env = "cooling";
@@ -216,4 +217,20 @@ TEST_CASE("the incumbent candidate option tells a planner the incumbent's action
   clients::RunOptions cartpole = options;
   cartpole.env = "cartpole";
   CHECK_THROWS(clients::finish_run_options(cartpole));
+  // The heat pump's mpc weighs it unless told not to; the cooling plant's does not.
+  auto mpc_on = [](const std::string& env, bool off) {
+    clients::RunOptions o;
+    o.env = env;
+    o.algo = "mpc";
+    o.preset = "building-15min";
+    o.no_incumbent_candidate = off;
+    clients::finish_run_options(o);
+    return o.incumbent_candidate;
+  };
+  CHECK(mpc_on("heating", false));
+  CHECK_FALSE(mpc_on("heating", true));
+  CHECK_FALSE(mpc_on("cooling", false));
+  clients::RunOptions both = options;
+  both.no_incumbent_candidate = true;
+  CHECK_THROWS_WITH(clients::finish_run_options(both), Catch::Contains("choose one"));
 }
