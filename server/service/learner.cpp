@@ -58,17 +58,21 @@ void Learner::notify() {
 void Learner::run_soon(std::function<void()> job) {
   std::lock_guard lock(mutex_);
   jobs_.push_back(std::move(job));
+  jobs_waiting_ = jobs_.size();
   wake_one_locked(quick_);
 }
 
 void Learner::run_jobs() {
-  for (;;) {
+  // Called before every session's turn: without a job it takes no lock, so the network
+  // thread's notify() does not wait for the pool's passes.
+  while (jobs_waiting_.load() > 0) {
     std::function<void()> job;
     {
       std::lock_guard lock(mutex_);
       if (stop_ || jobs_.empty()) return;
       job = std::move(jobs_.front());
       jobs_.pop_front();
+      jobs_waiting_ = jobs_.size();
     }
     job();
   }

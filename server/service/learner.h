@@ -74,6 +74,7 @@ class Learner {
   std::atomic<bool> stop_{false};
   Lane quick_, long_;
   std::deque<std::function<void()>> jobs_;  // under mutex_
+  std::atomic<std::size_t> jobs_waiting_{0};  // jobs_.size(), written under mutex_, read without it
   std::vector<std::thread> threads_;
 };
 

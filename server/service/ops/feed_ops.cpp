@@ -303,25 +303,23 @@ OpResult act(OpContext& context, Request& request) {
                          "exploration streams for " + std::to_string(obs.rows) + " act rows");
   }
   const bool unguarded = proto::bool_field(body, "unguarded", false);
-  const std::int64_t steps_left = parse_steps_left(body);
-  if (steps_left > 0 && obs.batch) {
-    throw proto::ProtocolError(proto::code::kBadField, "steps_left goes with one observation, not a batch of " +
-                                                           std::to_string(obs.rows));
-  }
-  std::vector<double> forecast;
-  if (const Value* v = body.find("forecast"); v && !v->is_null()) {
+  // What a plan reads goes with one observation.
+  const auto one_observation = [&](const std::string& field) {
     if (obs.batch) {
-      throw proto::ProtocolError(proto::code::kBadField, "forecast goes with one observation, not a batch of " +
+      throw proto::ProtocolError(proto::code::kBadField, field + " goes with one observation, not a batch of " +
                                                              std::to_string(obs.rows));
     }
+  };
+  const std::int64_t steps_left = parse_steps_left(body);
+  if (steps_left > 0) one_observation("steps_left");
+  std::vector<double> forecast;
+  if (const Value* v = body.find("forecast"); v && !v->is_null()) {
+    one_observation("forecast");
     forecast = parse_forecast(*v, *session, steps_left);
   }
   std::optional<agents::Action> incumbent;
   if (const Value* v = body.find("incumbent_action"); v && !v->is_null()) {
-    if (obs.batch) {
-      throw proto::ProtocolError(proto::code::kBadField, "incumbent_action goes with one observation, not a batch of " +
-                                                             std::to_string(obs.rows));
-    }
+    one_observation("incumbent_action");
     incumbent = parse_incumbent_action(*v, *session);
   }
   // One observation is a batch of one: row 0's noise.
