@@ -29,6 +29,10 @@ envs::EnvAction to_env_action(const agents::Action& a) {
   return {a.discrete, {a.continuous.begin(), a.continuous.end()}};
 }
 
+agents::Action to_agent_action(const envs::EnvAction& a) {
+  return {a.discrete, {a.continuous.begin(), a.continuous.end()}};
+}
+
 // An agent in this process, learning through the same core as a server session
 // (agents/online_learner.h), so a run here and one through tcrl-server --learner sync take
 // the same actions.
@@ -64,7 +68,7 @@ class AgentController final : public Controller {
 
   // Identification: the plant received action instead, and the next step learns with it.
   void apply_instead(const envs::EnvAction& action) override {
-    action_ = {action.discrete, {action.continuous.begin(), action.continuous.end()}};
+    action_ = to_agent_action(action);
   }
 
   envs::EnvAction greedy(const std::vector<double>& obs) override {
@@ -78,11 +82,7 @@ class AgentController final : public Controller {
     const agents::Policy::ForecastShape shape = core_.policy().forecast_shape();
     forecast_ = fitted_forecast(std::move(ahead.forecast), shape.width(), shape.rows, ahead.steps_left);
     steps_left_ = ahead.steps_left;
-    if (ahead.incumbent) {
-      incumbent_ = agents::Action{ahead.incumbent->discrete, {ahead.incumbent->continuous.begin(), ahead.incumbent->continuous.end()}};
-    } else {
-      incumbent_.reset();
-    }
+    incumbent_ = ahead.incumbent ? std::optional(to_agent_action(*ahead.incumbent)) : std::nullopt;
   }
   bool looks_ahead() const override { return core_.policy().forecast_shape().rows > 0; }
 
