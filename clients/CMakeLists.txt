@@ -23,7 +23,7 @@ target_link_libraries(tcrl-heating PRIVATE tcrl_env_client)
 
 # tcrl-fmu: FMI 2.0 co-simulation FMUs as environment processes.
 add_library(tcrl_fmu fmu/fmu_archive.cpp fmu/model_description.cpp fmu/fmu_library.cpp fmu/fmu_instance.cpp
-            fmu/fmu_package.cpp fmu/signal_expression.cpp fmu/fmu_map.cpp fmu/fmu_environment.cpp fmu/fmu_simulate.cpp
+            fmu/fmu_package.cpp fmu/signal_expression.cpp fmu/fmu_map.cpp fmu/fmu_environment.cpp fmu/fmu_simulate.cpp fmu/input_series.cpp
             fmu/fmu_describe.cpp fmu/fmu_call_watch.cpp fmu/fmu_process_guard.cpp)
 target_link_libraries(tcrl_fmu PUBLIC tcrl_run PRIVATE PkgConfig::LIBZIP pugixml::pugixml muparser::muparser
                       tomlplusplus::tomlplusplus ${CMAKE_DL_LIBS})

@@ -122,7 +122,8 @@ foreach(module faulty_fmu faulty_fmu_null_instance faulty_fmu_no_do_step)
   target_include_directories(${module} PRIVATE ${PROJECT_SOURCE_DIR})
   set_target_properties(${module} PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden)
 endforeach()
-add_executable(tests_fmu fmu/test_fmu_files.cpp fmu/test_fmu_loading.cpp fmu/test_fmu_map.cpp fmu/test_fmu_environment.cpp)
+add_executable(tests_fmu fmu/test_fmu_files.cpp fmu/test_fmu_loading.cpp fmu/test_fmu_map.cpp fmu/test_fmu_environment.cpp
+                         fmu/test_fmu_boundary.cpp)
 target_link_libraries(tests_fmu PRIVATE tcrl_catch_main tcrl_fmu tcrl_envs PkgConfig::LIBZIP)
 add_dependencies(tests_fmu cooling_plant_fmu_package faulty_fmu faulty_fmu_null_instance faulty_fmu_no_do_step)
 target_compile_definitions(tests_fmu PRIVATE

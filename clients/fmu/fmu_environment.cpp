@@ -36,6 +36,8 @@ FmuEnvironment::FmuEnvironment(std::shared_ptr<FmuPackage> package, std::shared_
   }
   spec_.max_episode_steps = map_->episode_steps;
   spec_.state_dim = 0;
+  forecast_of_ = boundary_observations(*map_);
+  for (const auto& b : forecast_of_) spec_.exogenous.push_back(b.observation);
   for (const auto& o : map_->observation) read_.push_back(o.variable);
   for (const auto* v : reward_.variables()) reward_at_.push_back(slot_of(read_, v));
   if (terminate_) {
@@ -67,12 +69,19 @@ void FmuEnvironment::start_instance() {
   // Every episode starts the same (no value drawn per episode): an FMU that can keep its
   // state goes back to the one after its first initialisation, which can cost far more
   // than a step (a Modelica model's initial equations, an EnergyPlus warm-up).
-  const bool same_start = std::none_of(map_->start_values.begin(), map_->start_values.end(),
-                                       [](const StartValue& v) { return v.kind != StartValue::Kind::fixed; });
+  const bool drawn_start = map_->boundary && map_->boundary->drawn_start;
+  const bool same_start = !drawn_start && std::none_of(map_->start_values.begin(), map_->start_values.end(),
+                                                       [](const StartValue& v) { return v.kind != StartValue::Kind::fixed; });
+  double episode_start = map_->start_time;
+  if (drawn_start) {
+    const int episode = std::uniform_int_distribution<int>(0, map_->boundary->episodes_covered - 1)(rng_);
+    episode_start += static_cast<double>(episode) * map_->step * map_->episode_steps;
+  }
   if (instance_ && !broken_ && same_start && instance_->has_kept_state()) {
     try {
       instance_->restore_kept_state();
-      time_ = map_->start_time;
+      time_ = episode_start;
+      set_boundary();
       return;
     } catch (const FmuCallError&) {
       instance_.reset();  // a state it cannot go back to: a new instance
@@ -98,11 +107,42 @@ void FmuEnvironment::start_instance() {
     }
     instance_->set(*start.variable, value);
   }
-  time_ = map_->start_time;
+  time_ = episode_start;
   instance_->setup_experiment(time_, time_ + map_->step * map_->episode_steps);
   instance_->enter_initialization_mode();
+  set_boundary();
   instance_->exit_initialization_mode();
   if (same_start && package_->description().can_get_and_set_state) instance_->keep_state();
+}
+
+void FmuEnvironment::set_boundary() {
+  if (!map_->boundary) return;
+  const InputSeries& series = map_->boundary->series;
+  for (std::size_t k = 0; k < series.variables.size(); ++k) instance_->set(*series.variables[k], series.value(k, time_));
+}
+
+std::vector<double> FmuEnvironment::forecast() const {
+  std::vector<double> rows;
+  if (forecast_of_.empty() || !instance_) return rows;
+  const Boundary& boundary = *map_->boundary;
+  // A random walk over the lead time, drawn afresh each step (the same draws within one):
+  // its standard deviation a day ahead is the map's error.
+  constexpr double kDay = 86400.0;
+  std::seed_seq seeds{episode_seed_, static_cast<std::uint64_t>(steps_), static_cast<std::uint64_t>(time_)};
+  std::mt19937_64 draws(seeds);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const double per_step = std::sqrt(map_->step / kDay);
+  std::vector<double> error(forecast_of_.size(), 0.0);
+  for (int k = 1; steps_ + k <= map_->episode_steps; ++k) {
+    const double t = time_ + k * map_->step;
+    for (std::size_t i = 0; i < forecast_of_.size(); ++i) {
+      const std::size_t column = forecast_of_[i].column;
+      const double sigma = boundary.forecast_error[column];
+      if (sigma > 0) error[i] += sigma * per_step * normal(draws);
+      rows.push_back(boundary.series.value(column, t) + error[i]);
+    }
+  }
+  return rows;
 }
 
 void FmuEnvironment::read_signals() {
@@ -186,6 +226,7 @@ envs::EnvStep FmuEnvironment::step(const envs::EnvAction& action) {
     if (status == fmi2OK || status == fmi2Warning || model_ended) {
       time_ += m.step;
       ++steps_;
+      if (!model_ended) set_boundary();
       read_signals();
       for (std::size_t i = 0; i < reward_at_.size(); ++i) reward_values_[i] = values_[reward_at_[i]];
       envs::EnvStep result{obs_, reward_.evaluate(reward_values_), false, false};

@@ -8,6 +8,12 @@
 // fmi2Discard with fmi2Terminated is the model ending its own simulation: the episode ends
 // terminated, with that step's observation and reward.
 //
+// A map's [boundary] inputs are set from its file at each episode's initialisation and
+// after each step, to their values at the FMU's time then, so the observation shows the
+// value the next step runs with; forecast() gives the observed ones from the next step to
+// the episode's end, from the same file, with the map's forecast error. With
+// episode_start = "drawn" each episode starts a whole number of episodes into the file.
+//
 // Seeds: reset(s) gives the episode seed s itself (what a map's "episode-seed" parameter
 // receives), so an FMU that seeds its own noise from it repeats tcrl-cooling's first
 // episode of seed s; each later reset() draws the next episode's seed and uniform values
@@ -47,6 +53,9 @@ class FmuEnvironment final : public envs::Environment {
   int elapsed_steps() const override { return steps_; }
   // The episode's sums of the map's [log] sum variables.
   std::vector<std::pair<std::string, double>> episode_totals() const override;
+  // The observed boundary inputs (spec().exogenous) from the next step to the episode's
+  // end; the same on every call within a step. Empty without a [boundary].
+  std::vector<double> forecast() const override;
 
   // Steps the FMU failed (fmi2Discard, fmi2Error, fmi2Fatal), since construction.
   int faults() const { return faults_; }
@@ -62,6 +71,7 @@ class FmuEnvironment final : public envs::Environment {
   void start_instance();
   void read_signals();
   void evaluate_incumbent();
+  void set_boundary();  // the boundary inputs at time_
 
   std::shared_ptr<FmuPackage> package_;
   std::shared_ptr<const FmuMap> map_;
@@ -85,6 +95,7 @@ class FmuEnvironment final : public envs::Environment {
   std::mt19937_64 rng_{0};
   std::uint64_t episode_seed_ = 0;
   double time_ = 0;
+  std::vector<BoundaryObservation> forecast_of_;  // the observed boundary inputs: spec_.exogenous
   int steps_ = 0;
   int faults_ = 0;
 };

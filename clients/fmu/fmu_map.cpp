@@ -1,5 +1,6 @@
 #include "clients/fmu/fmu_map.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -175,7 +176,7 @@ class MapReader {
 
   FmuMap read(const toml::table& root) const {
     only_keys(root, {"step", "episode_steps", "start_time", "reward", "terminate", "observation", "action",
-                     "parameters", "log", "solved_mean_return", "incumbent"},
+                     "parameters", "log", "solved_mean_return", "incumbent", "boundary"},
               "the map");
     const double start_time = root.get("start_time") ? number(*root.get("start_time"), "start_time")
                                                      : d_.start_time.value_or(0.0);
@@ -244,9 +245,67 @@ class MapReader {
     if (const toml::node* node = root.get("solved_mean_return")) solved = number(*node, "solved_mean_return");
     std::optional<IncumbentFormulas> incumbent;
     if (const toml::node* node = root.get("incumbent")) incumbent = incumbent_formulas(*node, chosen.has_value(), continuous.size());
+    std::optional<Boundary> boundary;
+    if (const toml::node* node = root.get("boundary")) {
+      boundary = boundary_inputs(*node, chosen, continuous, start_time, step * episode_steps);
+    }
     return FmuMap{where_, start_time, step, episode_steps, std::move(observed), std::move(chosen),
                   std::move(continuous), std::move(reward), std::move(terminate), std::move(starts), std::move(summed),
-                  solved, std::move(incumbent)};
+                  solved, std::move(incumbent), std::move(boundary)};
+  }
+
+  Boundary boundary_inputs(const toml::node& node, const std::optional<DiscreteInput>& chosen,
+                           const std::vector<RangedVariable>& continuous, double start_time, double episode_length) const {
+    const toml::table* table = node.as_table();
+    if (table == nullptr) fail(&node, "[boundary] must be a table: file = \"inputs.csv\", episode_start, forecast_error");
+    only_keys(*table, {"file", "episode_start", "forecast_error"}, "[boundary]");
+    const toml::node* file = table->get("file");
+    if (file == nullptr || !file->is_string()) {
+      fail(file ? file : &node, "boundary.file must name a CSV file: a time column, then one column per FMU input");
+    }
+    Boundary boundary;
+    boundary.file = *file->value<std::string>();
+    if (boundary.file.is_relative()) boundary.file = std::filesystem::path(where_).parent_path() / boundary.file;
+    try {
+      boundary.series = read_input_series(boundary.file, d_);
+    } catch (const std::runtime_error& e) {
+      fail(file, std::string("boundary.file: ") + e.what());
+    }
+    for (const ScalarVariable* v : boundary.series.variables) {
+      const bool acted = (chosen && chosen->variable == v) ||
+                         std::any_of(continuous.begin(), continuous.end(), [&](const RangedVariable& c) { return c.variable == v; });
+      if (acted) fail(file, "boundary.file sets " + v->name + ", which the action sets: a boundary input comes from outside");
+    }
+    if (const toml::node* start = table->get("episode_start")) {
+      const std::optional<std::string> how = start->value<std::string>();
+      if (!how || (*how != "fixed" && *how != "drawn")) {
+        fail(start, "boundary.episode_start must be \"fixed\" (every episode at start_time) or \"drawn\" (each "
+                    "episode a whole number of episodes later, drawn within the file)");
+      }
+      boundary.drawn_start = *how == "drawn";
+    }
+    const double covered = (boundary.series.times.back() - start_time) / episode_length;
+    boundary.episodes_covered = covered > -1e-9 ? static_cast<int>(std::floor(covered + 1e-9)) : 0;
+    if (boundary.drawn_start && boundary.episodes_covered < 1) {
+      fail(table->get("episode_start"), "boundary.episode_start = \"drawn\" needs the file to cover an episode: it "
+                                        "ends at time " + std::to_string(boundary.series.times.back()) +
+                                        ", before start_time + step * episode_steps = " +
+                                        std::to_string(start_time + episode_length));
+    }
+    boundary.forecast_error.assign(boundary.series.variables.size(), 0.0);
+    if (const toml::node* errors = table->get("forecast_error")) {
+      if (!errors->is_table()) fail(errors, "boundary.forecast_error must be a table: NAME = error a day ahead");
+      for (const auto& [key, value] : *errors->as_table()) {
+        const std::string name(key.str());
+        const auto& columns = boundary.series.variables;
+        const auto at = std::find_if(columns.begin(), columns.end(), [&](const ScalarVariable* v) { return v->name == name; });
+        if (at == columns.end()) fail(&value, "boundary.forecast_error: " + name + " is not a column of boundary.file");
+        const double error = number(value, "boundary.forecast_error." + name);
+        if (error < 0) fail(&value, "boundary.forecast_error." + name + " must be >= 0 (a standard deviation)");
+        boundary.forecast_error[static_cast<std::size_t>(at - columns.begin())] = error;
+      }
+    }
+    return boundary;
   }
 
   IncumbentFormulas incumbent_formulas(const toml::node& node, bool discrete, std::size_t continuous) const {
@@ -292,6 +351,17 @@ class MapReader {
 };
 
 }  // namespace
+
+std::vector<BoundaryObservation> boundary_observations(const FmuMap& map) {
+  std::vector<BoundaryObservation> found;
+  if (!map.boundary) return found;
+  const auto& columns = map.boundary->series.variables;
+  for (std::size_t i = 0; i < map.observation.size(); ++i) {
+    const auto at = std::find(columns.begin(), columns.end(), map.observation[i].variable);
+    if (at != columns.end()) found.push_back({static_cast<int>(i), static_cast<std::size_t>(at - columns.begin())});
+  }
+  return found;
+}
 
 FmuMap parse_fmu_map(const std::string& text, const std::string& where, const ModelDescription& description) {
   toml::table root;

@@ -4,7 +4,8 @@
 // inputs with their ranges, or both: a hybrid session), the reward formula, an optional
 // end condition, the communication step, the episode length, parameters and start values
 // (fixed, or drawn per episode from the run's seed) and the variables whose episode sums
-// are reported, and the plant's incumbent controller. docs/FMU.md documents the format. read_fmu_map checks every name, causality,
+// are reported, the plant's incumbent controller, and boundary inputs (weather, prices,
+// occupancy) set every step from a CSV file, which the planner is forecast. docs/FMU.md documents the format. read_fmu_map checks every name, causality,
 // type and range against the FMU and throws MapError naming the file, the line and the fault.
 #pragma once
 
@@ -14,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "clients/fmu/input_series.h"
 #include "clients/fmu/model_description.h"
 #include "clients/fmu/signal_expression.h"
 
@@ -50,6 +52,21 @@ struct IncumbentFormulas {
   std::vector<SignalExpression> continuous;  // one per continuous input, clamped to its range
 };
 
+// [boundary]: inputs the plant receives from outside, set before every step from a CSV
+// file (input_series.h), at the step's start time. The observed ones are the session's
+// exogenous signals, and the env forecasts them from the same file.
+struct Boundary {
+  std::filesystem::path file;
+  InputSeries series;
+  // Each episode starts a whole number of episodes after start_time, drawn per episode
+  // among those the file covers; otherwise every episode starts at start_time.
+  bool drawn_start = false;
+  int episodes_covered = 0;  // the whole episodes from start_time to the file's last time
+  // Per column of series: the forecast's error, the standard deviation a day ahead of a
+  // random walk over the lead time (0: the file's values exactly).
+  std::vector<double> forecast_error;
+};
+
 struct FmuMap {
   std::string where;  // the map file's path
   double start_time = 0;
@@ -64,7 +81,16 @@ struct FmuMap {
   std::vector<const ScalarVariable*> summed;  // [log] sum: reported per episode
   std::optional<double> solved_mean_return;   // --until-solved stops at this last-10 mean
   std::optional<IncumbentFormulas> incumbent;  // [incumbent]
+  std::optional<Boundary> boundary;            // [boundary]
 };
+
+// The observation's components that are boundary inputs (ascending), and for each the
+// column of the boundary file that sets it: what a planning session takes as exogenous.
+struct BoundaryObservation {
+  int observation = 0;
+  std::size_t column = 0;
+};
+std::vector<BoundaryObservation> boundary_observations(const FmuMap& map);
 
 FmuMap read_fmu_map(const std::filesystem::path& path, const ModelDescription& description);
 // The same from a map's text; where names it in messages.

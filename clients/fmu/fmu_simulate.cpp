@@ -7,108 +7,12 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "agents/settings.h"
+#include "clients/fmu/input_series.h"
 
 namespace tcrl::fmu {
 namespace {
 
-std::vector<std::string> split_csv_line(const std::string& line) {
-  std::vector<std::string> cells;
-  std::string cell;
-  bool quoted = false;
-  for (char c : line) {
-    if (c == '"') {
-      quoted = !quoted;
-    } else if (c == ',' && !quoted) {
-      cells.push_back(cell);
-      cell.clear();
-    } else if (c != '\r') {
-      cell += c;
-    }
-  }
-  cells.push_back(cell);
-  return cells;
-}
-
-double parse_cell(const std::string& cell, const std::string& where) {
-  if (cell == "true") return 1.0;
-  if (cell == "false") return 0.0;
-  char* end = nullptr;
-  const double value = std::strtod(cell.c_str(), &end);
-  if (cell.empty() || end == cell.c_str() || *end != '\0' || !std::isfinite(value)) {
-    throw std::runtime_error(where + ": \"" + cell + "\" is not a number");
-  }
-  return value;
-}
-
-// The inputs' time series, read from a CSV file.
-struct InputTable {
-  std::vector<const ScalarVariable*> variables;
-  std::vector<double> times;
-  std::vector<std::vector<double>> rows;
-
-  // The value of input k at time t: linear between rows for a continuous Real, else the
-  // last row at or before t (the later of rows with the same time).
-  double value(std::size_t k, double t) const {
-    // times go forward (read_inputs checks): the first row after t, found by bisection
-    const std::size_t after =
-        static_cast<std::size_t>(std::upper_bound(times.begin(), times.end(), t + 1e-12) - times.begin());
-    if (after == 0) return rows.front()[k];
-    const std::size_t at = after - 1;
-    const ScalarVariable& v = *variables[k];
-    if (after == times.size() || v.type != VariableType::real || v.variability != "continuous" ||
-        times[after] <= times[at]) {
-      return rows[at][k];
-    }
-    const double w = (t - times[at]) / (times[after] - times[at]);
-    return rows[at][k] + w * (rows[after][k] - rows[at][k]);
-  }
-};
-
-InputTable read_inputs(const std::filesystem::path& path, const ModelDescription& d) {
-  const std::string where = path.string();
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(where + ": cannot read the inputs file");
-  std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(where + ": is empty; it needs a header: time,NAME,...");
-  const std::vector<std::string> header = split_csv_line(line);
-  if (header.empty() || header[0] != "time") throw std::runtime_error(where + ":1: the first column must be time");
-  InputTable table;
-  std::vector<std::size_t> columns;
-  std::vector<std::string> skipped;
-  for (std::size_t c = 1; c < header.size(); ++c) {
-    const ScalarVariable* v = d.find(header[c]);
-    if (v == nullptr) {
-      throw std::runtime_error(where + ":1: column " + header[c] + " names no variable of the FMU (near: " +
-                               agents::join(d.near_names(header[c]), ", ") + ")");
-    }
-    if (v->causality != "input") {
-      throw std::runtime_error(where + ":1: column " + header[c] + " is a " + v->causality + ", not an input");
-    }
-    if (!v->numeric()) continue;  // String inputs are not set
-    table.variables.push_back(v);
-    columns.push_back(c);
-  }
-  for (int number = 2; std::getline(in, line); ++number) {
-    if (line.empty() || line == "\r") continue;
-    const std::vector<std::string> cells = split_csv_line(line);
-    const std::string at = where + ":" + std::to_string(number);
-    if (cells.size() != header.size()) {
-      throw std::runtime_error(at + ": has " + std::to_string(cells.size()) + " cells, the header " +
-                               std::to_string(header.size()));
-    }
-    const double t = parse_cell(cells[0], at + " time");
-    if (!table.times.empty() && t < table.times.back()) throw std::runtime_error(at + ": time goes backwards");
-    std::vector<double> row;
-    for (std::size_t c : columns) row.push_back(parse_cell(cells[c], at + " " + header[c]));
-    table.times.push_back(t);
-    table.rows.push_back(std::move(row));
-  }
-  if (table.rows.empty()) throw std::runtime_error(where + ": has a header and no rows");
-  return table;
-}
-
-void apply_inputs(FmuInstance& instance, const std::optional<InputTable>& inputs, double t) {
+void apply_inputs(FmuInstance& instance, const std::optional<InputSeries>& inputs, double t) {
   if (!inputs) return;
   for (std::size_t k = 0; k < inputs->variables.size(); ++k) instance.set(*inputs->variables[k], inputs->value(k, t));
 }
@@ -141,8 +45,8 @@ SimulationReport simulate(FmuPackage& package, const SimulationPlan& plan, const
     throw std::runtime_error("--stop-time " + std::to_string(report.stop_time) + " is not after the start time " +
                              std::to_string(start));
   }
-  std::optional<InputTable> inputs;
-  if (plan.inputs) inputs = read_inputs(*plan.inputs, d);
+  std::optional<InputSeries> inputs;
+  if (plan.inputs) inputs = read_input_series(*plan.inputs, d);
   std::vector<const ScalarVariable*> outputs;
   for (const auto& v : d.variables) {
     if (v.causality != "output") continue;

@@ -35,8 +35,16 @@ fmu::FmuLogSink stderr_sink(bool all) {
   };
 }
 
-// The session settings the map implies: every observation scaled by its physical range.
-agents::Settings map_settings(const fmu::FmuMap& map) {
+// The session settings the map implies: every observation scaled by its physical range;
+// for a planning session (mpc), which takes observations as sent, the observed boundary
+// inputs as its exogenous signals instead.
+agents::Settings map_settings(const fmu::FmuMap& map, bool planning) {
+  if (planning) {
+    std::vector<double> exogenous;
+    for (const auto& b : fmu::boundary_observations(map)) exogenous.push_back(b.observation);
+    if (exogenous.empty()) return {};
+    return {{"exogenous", exogenous}};
+  }
   std::vector<double> low, high;
   for (const auto& o : map.observation) {
     low.push_back(o.low);
@@ -118,7 +126,7 @@ int main(int argc, char** argv) {
     if (map_path.empty()) throw std::invalid_argument("--map FILE.toml is needed to learn (or --describe, --simulate)");
     auto map = std::make_shared<fmu::FmuMap>(fmu::read_fmu_map(map_path, package->description()));
     options.env = "fmu-" + package->description().model_identifier;
-    options.environment_settings = map_settings(*map);
+    options.environment_settings = map_settings(*map, options.algo == "mpc");
     if (map->solved_mean_return) options.solve_rule = clients::SolveRule{10, *map->solved_mean_return, false};
     auto latest = std::make_shared<const fmu::FmuEnvironment*>(nullptr);
     options.custom_environment = [package, map, sink, latest, name = options.env] {
