@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """End-to-end check of tcrl-fmu: --describe and --simulate without a server; bad flags,
 FMUs and maps refused with exit status 2 and the file named; the cooling FMU learning
-through tcrl-server; an FMU that crashes the process ends the client with exit status 3
+through tcrl-server, and an mpc session planning with a map's boundary inputs as its
+forecast; an FMU that crashes the process ends the client with exit status 3
 and a message, while the server keeps serving and the session resumes with --session; an
 FMU that overflows its stack or calls exit() ends it with status 3, one that hangs with
 status 4 after --step-timeout, and Ctrl-C or SIGTERM with the signal, each with a message
@@ -46,6 +47,32 @@ discrete = {{ name = "u", values = [-1.0, 0.0, 1.0] }}
 fault = {fault}
 fault_step = {fault_step}
 """
+
+
+def valve_map(csv):
+    """The cooling FMU with its valves driven from a file; the session sets the set-point."""
+    return f"""step = 900.0
+episode_steps = 96
+reward = "-(cost + 4*violation)"
+observation = [ {{ name = "T_zone_1", range = [18.0, 27.0] }}, {{ name = "valve_1", range = [-1, 1] }} ]
+[action]
+discrete = {{ name = "setpoint_factor", values = [0.95, 0.975, 1.0, 1.025, 1.05] }}
+[parameters]
+seed = "episode-seed"
+[boundary]
+file = "{csv}"
+episode_start = "drawn"
+forecast_error = {{ valve_1 = 0.1 }}
+"""
+
+
+def session_config(bin_dir, endpoint, session):
+    script = ("import sys, json, tcrl; c = tcrl.Client(sys.argv[1]); "
+              "print(json.dumps([s['config'] for s in c.list() if s['session'] == sys.argv[2]][0]))")
+    python_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "clients", "python")
+    done = subprocess.run([sys.executable, "-c", script, endpoint, session], capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": python_dir}, timeout=30)
+    return json.loads(done.stdout) if done.returncode == 0 else {}
 
 
 def session_env_steps(bin_dir, endpoint, session):
@@ -180,6 +207,20 @@ def main():
                       summary.get("algo") == "tc-hybrid" and summary.get("session_env_steps") == 1536
                       and summary.get("updates", 0) > 0 and set(summary.get("eval_totals", {})) == {"energy", "cost", "violation"},
                       learned.stderr[-800:])
+
+                valves_csv, valves_map = os.path.join(tmp, "valves.csv"), os.path.join(tmp, "valves.toml")
+                with open(valves_csv, "w") as f:
+                    f.write("time,valve_1,valve_2\n" + "".join(f"{k * 3600},{(k % 24) / 12 - 1},0.5\n" for k in range(24 * 4 + 1)))
+                with open(valves_map, "w") as f:
+                    f.write(valve_map("valves.csv"))
+                planned = run("--fmu", cooling_fmu, "--map", valves_map, "--endpoint", endpoint, "--algo", "mpc",
+                              "--steps", "192", "--eval-episodes", "1", "--seed", "4", "--json", "--quiet")
+                summary = json.loads(planned.stdout.strip().splitlines()[-1])["summary"] if planned.returncode == 0 else {}
+                config = session_config(bin_dir, endpoint, summary.get("session", ""))
+                check("an mpc session through tcrl-fmu plans with the map's boundary inputs as its forecast",
+                      summary.get("algo") == "mpc" and summary.get("session_env_steps") == 192
+                      and config.get("exogenous") == "1" and config.get("obs_scaling") == "none",
+                      f"{config} {planned.stderr[-800:]}")
 
                 baseline = run("--fmu", cooling_fmu, "--map", cooling_map, "--baseline", "--seed", "4",
                                "--eval-episodes", "1", "--json", "--quiet")
