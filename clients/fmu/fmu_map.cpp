@@ -176,7 +176,8 @@ class MapReader {
 
   FmuMap read(const toml::table& root) const {
     only_keys(root, {"step", "episode_steps", "start_time", "reward", "terminate", "observation", "action",
-                     "parameters", "log", "solved_mean_return", "incumbent", "boundary"},
+                     "parameters", "log", "solved_mean_return", "incumbent", "boundary",
+                     "planner"},
               "the map");
     const double start_time = root.get("start_time") ? number(*root.get("start_time"), "start_time")
                                                      : d_.start_time.value_or(0.0);
@@ -249,9 +250,69 @@ class MapReader {
     if (const toml::node* node = root.get("boundary")) {
       boundary = boundary_inputs(*node, chosen, continuous, start_time, step * episode_steps);
     }
+    PlannerHints planner;
+    if (const toml::node* node = root.get("planner")) planner = planner_hints(*node, observed);
     return FmuMap{where_, start_time, step, episode_steps, std::move(observed), std::move(chosen),
                   std::move(continuous), std::move(reward), std::move(terminate), std::move(starts), std::move(summed),
-                  solved, std::move(incumbent), std::move(boundary)};
+                  solved, std::move(incumbent), std::move(boundary), std::move(planner)};
+  }
+
+  // The observation index of a name the map observes.
+  double observed_index(const toml::node& node, const std::vector<RangedVariable>& observed, const std::string& role) const {
+    const std::optional<std::string> name = node.value<std::string>();
+    if (!name || !node.is_string()) fail(&node, role + " must name an observed variable (a string)");
+    for (std::size_t i = 0; i < observed.size(); ++i) {
+      if (observed[i].variable->name == *name) return static_cast<double>(i);
+    }
+    std::vector<std::string> names;
+    for (const auto& o : observed) names.push_back(o.variable->name);
+    fail(&node, role + ": " + *name + " is not in the observation (it has " + agents::join(names, ", ") + ")");
+  }
+
+  PlannerHints planner_hints(const toml::node& node, const std::vector<RangedVariable>& observed) const {
+    const toml::table* table = node.as_table();
+    if (table == nullptr) fail(&node, "[planner] must be a table: tariffs = [names], comfort = [bands]");
+    only_keys(*table, {"tariffs", "comfort"}, "[planner]");
+    PlannerHints hints;
+    if (const toml::node* tariffs = table->get("tariffs")) {
+      const toml::array* names = tariffs->as_array();
+      if (names == nullptr) fail(tariffs, "planner.tariffs must be a list of observed names (prices)");
+      for (const toml::node& name : *names) hints.tariffs.push_back(observed_index(name, observed, "planner.tariffs"));
+    }
+    const toml::node* comfort = table->get("comfort");
+    if (comfort == nullptr) return hints;
+    const toml::array* bands = comfort->as_array();
+    if (bands == nullptr) fail(comfort, "planner.comfort must be a list of { name, low, high, price } tables");
+    for (const toml::node& element : *bands) {
+      const toml::table* band = element.as_table();
+      if (band == nullptr) fail(&element, "planner.comfort holds tables: { name, low, high, price }, with schedule, "
+                                          "low_off and high_off for a band that follows a schedule");
+      const bool scheduled = band->get("schedule") != nullptr;
+      only_keys(*band, scheduled ? std::set<std::string>{"name", "schedule", "low", "high", "low_off", "high_off", "price"}
+                                 : std::set<std::string>{"name", "low", "high", "price", "schedule"},
+                "a planner.comfort band");
+      auto required = [&](const char* key) -> const toml::node& {
+        const toml::node* value = band->get(key);
+        if (value == nullptr) fail(&element, std::string("a planner.comfort band needs ") + key);
+        return *value;
+      };
+      const double index = observed_index(required("name"), observed, "planner.comfort name");
+      const double low = number(required("low"), "planner.comfort low"), high = number(required("high"), "planner.comfort high");
+      const double price = number(required("price"), "planner.comfort price");
+      if (!(low < high)) fail(&element, "a planner.comfort band needs low < high");
+      if (price < 0) fail(&element, "a planner.comfort band's price (per kelvin and step) must be >= 0");
+      if (!scheduled) {
+        hints.comfort_bands.insert(hints.comfort_bands.end(), {index, low, high, price});
+        continue;
+      }
+      const double schedule = observed_index(required("schedule"), observed, "planner.comfort schedule");
+      const double low_off = number(required("low_off"), "planner.comfort low_off");
+      const double high_off = number(required("high_off"), "planner.comfort high_off");
+      if (!(low_off < high_off)) fail(&element, "a planner.comfort band needs low_off < high_off");
+      hints.scheduled_comfort_bands.insert(hints.scheduled_comfort_bands.end(),
+                                           {index, schedule, low, high, low_off, high_off, price});
+    }
+    return hints;
   }
 
   Boundary boundary_inputs(const toml::node& node, const std::optional<DiscreteInput>& chosen,

@@ -67,6 +67,15 @@ struct Boundary {
   std::vector<double> forecast_error;
 };
 
+// [planner]: what a planning session (mpc) is told of the reward, by observation index:
+// the prices an energy's cost scales with, and comfort bands it prices exactly (groups of
+// the session settings tariffs, comfort_bands and scheduled_comfort_bands take).
+struct PlannerHints {
+  std::vector<double> tariffs;
+  std::vector<double> comfort_bands;            // (observation, low, high, price) groups
+  std::vector<double> scheduled_comfort_bands;  // (observation, schedule, low, high, low_off, high_off, price)
+};
+
 struct FmuMap {
   std::string where;  // the map file's path
   double start_time = 0;
@@ -82,6 +91,7 @@ struct FmuMap {
   std::optional<double> solved_mean_return;   // --until-solved stops at this last-10 mean
   std::optional<IncumbentFormulas> incumbent;  // [incumbent]
   std::optional<Boundary> boundary;            // [boundary]
+  PlannerHints planner;                        // [planner]
 };
 
 // The observation's components that are boundary inputs (ascending), and for each the

@@ -37,13 +37,21 @@ fmu::FmuLogSink stderr_sink(bool all) {
 
 // The session settings the map implies: every observation scaled by its physical range;
 // for a planning session (mpc), which takes observations as sent, the observed boundary
-// inputs as its exogenous signals instead.
+// inputs as its exogenous signals and the map's [planner] instead.
 agents::Settings map_settings(const fmu::FmuMap& map, bool planning) {
   if (planning) {
+    agents::Settings settings;
     std::vector<double> exogenous;
     for (const auto& b : fmu::boundary_observations(map)) exogenous.push_back(b.observation);
-    if (exogenous.empty()) return {};
-    return {{"exogenous", exogenous}};
+    const std::pair<const char*, const std::vector<double>*> given[] = {
+        {"exogenous", &exogenous},
+        {"tariffs", &map.planner.tariffs},
+        {"comfort_bands", &map.planner.comfort_bands},
+        {"scheduled_comfort_bands", &map.planner.scheduled_comfort_bands}};
+    for (const auto& [key, values] : given) {
+      if (!values->empty()) settings[key] = *values;
+    }
+    return settings;
   }
   std::vector<double> low, high;
   for (const auto& o : map.observation) {

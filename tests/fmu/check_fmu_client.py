@@ -63,6 +63,8 @@ seed = "episode-seed"
 file = "{csv}"
 episode_start = "drawn"
 forecast_error = {{ valve_1 = 0.1 }}
+[planner]
+comfort = [ {{ name = "T_zone_1", low = 21.0, high = 24.0, price = 1.0 }} ]
 """
 
 
@@ -217,9 +219,10 @@ def main():
                               "--steps", "192", "--eval-episodes", "1", "--seed", "4", "--json", "--quiet")
                 summary = json.loads(planned.stdout.strip().splitlines()[-1])["summary"] if planned.returncode == 0 else {}
                 config = session_config(bin_dir, endpoint, summary.get("session", ""))
-                check("an mpc session through tcrl-fmu plans with the map's boundary inputs as its forecast",
+                check("an mpc session through tcrl-fmu plans with the map's boundary inputs as its forecast and its [planner]'s band",
                       summary.get("algo") == "mpc" and summary.get("session_env_steps") == 192
-                      and config.get("exogenous") == "1" and config.get("obs_scaling") == "none",
+                      and config.get("exogenous") == "1" and config.get("obs_scaling") == "none"
+                      and config.get("comfort_bands") == "0,21,24,1",
                       f"{config} {planned.stderr[-800:]}")
 
                 baseline = run("--fmu", cooling_fmu, "--map", cooling_map, "--baseline", "--seed", "4",

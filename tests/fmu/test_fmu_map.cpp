@@ -57,6 +57,9 @@ TEST_CASE("the cooling map mirrors tcrl-cooling's session", "[fmu]") {
   CHECK(map.start_values[0].kind == StartValue::Kind::episode_seed);
   CHECK(map.reward.variables().size() == 2);
   CHECK(map.summed.size() == 3);
+  // what tcrl-cooling's mpc preset tells the planner: the price at 4, both zones' bands
+  CHECK(map.planner.tariffs == std::vector<double>{4.0});
+  CHECK(map.planner.comfort_bands == std::vector<double>{0, 21, 24, 1, 1, 21, 24, 1});
   CHECK(map_error(kGoodMap).empty());
 }
 
@@ -116,4 +119,33 @@ TEST_CASE("the starter map of tcrl-fmu --describe is a map tcrl-fmu reads", "[fm
   CHECK(map.observation.size() == 11);  // every numeric output but the reward
   CHECK(map.reward.text() == "reward");
   CHECK_THAT(describe_variables(cooling()), Contains("setpoint_factor") && Contains("EUR/kWh"));
+}
+
+TEST_CASE("a map's [planner] names the planner's prices and comfort bands by observed variable", "[fmu]") {
+  const std::string observed = "observation = [ { name = \"T_zone_1\", range = [18.0, 27.0] }, "
+                               "{ name = \"price\", range = [0, 0.5] }, { name = \"hour_sin\", range = [-1, 1] } ]\n";
+  const std::string map = with("observation = [ { name = \"T_zone_1\", range = [18.0, 27.0] } ]\n", observed) +
+                          "[planner]\ntariffs = [\"price\"]\ncomfort = [\n"
+                          "  { name = \"T_zone_1\", low = 21.0, high = 24.0, price = 1.0 },\n"
+                          "  { name = \"T_zone_1\", schedule = \"hour_sin\", low = 21.0, high = 23.0, low_off = 18, "
+                          "high_off = 26, price = 0.5 },\n]\n";
+  const FmuMap parsed = parse_fmu_map(map, "planner.toml", cooling());
+  CHECK(parsed.planner.tariffs == std::vector<double>{1.0});
+  CHECK(parsed.planner.comfort_bands == std::vector<double>{0.0, 21.0, 24.0, 1.0});
+  CHECK(parsed.planner.scheduled_comfort_bands == std::vector<double>{0.0, 2.0, 21.0, 23.0, 18.0, 26.0, 0.5});
+  CHECK(parse_fmu_map(kGoodMap, "plain.toml", cooling()).planner.tariffs.empty());
+
+  auto refused = [&](const std::string& planner) {
+    return map_error(with("observation = [ { name = \"T_zone_1\", range = [18.0, 27.0] } ]\n", observed) +
+                     "[planner]\n" + planner);
+  };
+  CHECK_THAT(refused("tariffs = [\"load_1\"]\n"),
+             Contains("bad.toml:8") && Contains("load_1 is not in the observation (it has T_zone_1, price, hour_sin)"));
+  CHECK_THAT(refused("comfort = [ { name = \"T_zone_1\", low = 24.0, high = 21.0, price = 1.0 } ]\n"),
+             Contains("low < high"));
+  CHECK_THAT(refused("comfort = [ { name = \"T_zone_1\", low = 21.0, high = 24.0 } ]\n"), Contains("needs price"));
+  CHECK_THAT(refused("comfort = [ { name = \"T_zone_1\", schedule = \"price\", low = 21.0, high = 24.0, price = 1 } ]\n"),
+             Contains("needs low_off"));
+  CHECK_THAT(refused("comfort = [ { name = \"T_zone_1\", low = 21.0, high = 24.0, price = -1 } ]\n"), Contains(">= 0"));
+  CHECK_THAT(refused("horizon = 4\n"), Contains("[planner] has no key \"horizon\""));
 }
