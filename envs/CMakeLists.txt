@@ -7,7 +7,7 @@ target_link_libraries(tcrl-env-replay PRIVATE tcrl_envs CLI11::CLI11 nlohmann_js
 # The cooling plant as an FMI 2.0 co-simulation FMU, zipped at build time into
 # build/fmu/cooling_plant.fmu: tcrl-fmu's test FMU and the demo's.
 set(TCRL_FMU_DIR ${CMAKE_BINARY_DIR}/fmu)
-add_library(cooling_plant_fmu MODULE fmu/cooling_fmu.cpp cooling.cpp)
+add_library(cooling_plant_fmu MODULE fmu/cooling_fmu.cpp fmu/fmi2_common.cpp cooling.cpp)
 target_include_directories(cooling_plant_fmu PRIVATE ${PROJECT_SOURCE_DIR})
 set_target_properties(cooling_plant_fmu PROPERTIES PREFIX "" OUTPUT_NAME cooling_plant CXX_VISIBILITY_PRESET hidden
                       LIBRARY_OUTPUT_DIRECTORY ${TCRL_FMU_DIR}/cooling_plant/binaries/linux64)

@@ -1,5 +1,6 @@
 // The cooling plant of envs/cooling.h as an FMI 2.0 co-simulation FMU (cooling_plant.fmu,
-// packed at build time with envs/fmu/modelDescription.xml): the test FMU tcrl-fmu is checked
+// packed at build time with envs/fmu/modelDescription.xml; the calls all bundled FMUs
+// answer alike are envs/fmu/fmi2_common.cpp's): the test FMU tcrl-fmu is checked
 // against tcrl-cooling with, and the demo's FMU. One communication step is the plant's
 // 15 minutes (900 s); the seed parameter seeds the plant as CoolingPlant::reset(seed) does.
 // The set-point input takes the paper's factors (0.95 ... 1.05) and refuses other values
@@ -9,14 +10,15 @@
 #include <new>
 #include <string>
 
-#include "clients/fmu/fmi2.h"
 #include "envs/cooling.h"
-
-#define FMI2_EXPORT extern "C" __attribute__((visibility("default")))
+#include "envs/fmu/fmu_component.h"
 
 namespace {
 
 using tcrl::envs::CoolingPlant;
+using tcrl::envs::fmu::as_base;
+using tcrl::envs::fmu::fail;
+using tcrl::envs::fmu::FmuComponent;
 
 constexpr const char* kGuid = "{6f1c2a3e-5b7d-4e29-9a61-2c0d8e4b7f10}";
 constexpr double kStepSeconds = CoolingPlant::kStepHours * 3600.0;
@@ -30,9 +32,7 @@ enum Ref : fmi2ValueReference {
 
 enum class Phase { instantiated, initialising, stepping };
 
-struct Component {
-  fmi2CallbackFunctions callbacks;
-  std::string name;
+struct Component : FmuComponent {
   Phase phase = Phase::instantiated;
   int seed = 0;
   double setpoint_factor = 1.0, valve[2] = {0.0, 0.0};
@@ -41,15 +41,7 @@ struct Component {
   double reward = 0;
 };
 
-Component* as_component(fmi2Component c) { return static_cast<Component*>(c); }
-
-fmi2Status fail(Component* c, const std::string& message) {
-  if (c->callbacks.logger) {
-    c->callbacks.logger(c->callbacks.componentEnvironment, c->name.c_str(), fmi2Error, "logStatusError", "%s",
-                        message.c_str());
-  }
-  return fmi2Error;
-}
+Component* as_component(fmi2Component c) { return static_cast<Component*>(as_base(c)); }
 
 int setpoint_index(double factor) {
   for (int k = 0; k < CoolingPlant::kSetpoints; ++k) {
@@ -79,11 +71,6 @@ bool read_real(Component* c, fmi2ValueReference vr, double& out) {
 
 }  // namespace
 
-FMI2_EXPORT const char* fmi2GetTypesPlatform() { return "default"; }
-FMI2_EXPORT const char* fmi2GetVersion() { return "2.0"; }
-
-FMI2_EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component, fmi2Boolean, std::size_t, const fmi2String[]) { return fmi2OK; }
-
 FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String,
                                           const fmi2CallbackFunctions* callbacks, fmi2Boolean, fmi2Boolean) {
   if (callbacks == nullptr) return nullptr;
@@ -102,10 +89,8 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2St
   if (c == nullptr) return nullptr;
   c->callbacks = *callbacks;
   c->name = name ? name : "cooling_plant";
-  return c;
+  return static_cast<FmuComponent*>(c);
 }
-
-FMI2_EXPORT void fmi2FreeInstance(fmi2Component c) { delete as_component(c); }
 
 FMI2_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean, fmi2Real, fmi2Real start, fmi2Boolean, fmi2Real) {
   as_component(c)->time = start;
@@ -124,8 +109,6 @@ FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
   comp->phase = Phase::stepping;
   return fmi2OK;
 }
-
-FMI2_EXPORT fmi2Status fmi2Terminate(fmi2Component) { return fmi2OK; }
 
 FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
   Component* comp = as_component(c);
@@ -202,53 +185,4 @@ FMI2_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real time, fmi2Real step,
   comp->reward = comp->plant.step(action).reward;
   comp->time = time + step;
   return fmi2OK;
-}
-
-// The rest of the standard's co-simulation interface, which this plant does not support.
-FMI2_EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference[], std::size_t n, fmi2String[]) {
-  return n == 0 ? fmi2OK : fail(as_component(c), "cooling_plant has no String variables");
-}
-FMI2_EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference[], std::size_t n, const fmi2String[]) {
-  return n == 0 ? fmi2OK : fail(as_component(c), "cooling_plant has no String variables");
-}
-FMI2_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate*) { return fail(as_component(c), "no FMU state"); }
-FMI2_EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate) { return fail(as_component(c), "no FMU state"); }
-FMI2_EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate*) { return fail(as_component(c), "no FMU state"); }
-FMI2_EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate, std::size_t*) {
-  return fail(as_component(c), "no FMU state");
-}
-FMI2_EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate, fmi2Byte[], std::size_t) {
-  return fail(as_component(c), "no FMU state");
-}
-FMI2_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte[], std::size_t, fmi2FMUstate*) {
-  return fail(as_component(c), "no FMU state");
-}
-FMI2_EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference[], std::size_t,
-                                                    const fmi2ValueReference[], std::size_t, const fmi2Real[], fmi2Real[]) {
-  return fail(as_component(c), "no directional derivatives");
-}
-FMI2_EXPORT fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference[], std::size_t,
-                                                   const fmi2Integer[], const fmi2Real[]) {
-  return fail(as_component(c), "no input derivatives");
-}
-FMI2_EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference[], std::size_t,
-                                                    const fmi2Integer[], fmi2Real[]) {
-  return fail(as_component(c), "no output derivatives");
-}
-FMI2_EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { return fail(as_component(c), "steps are not asynchronous"); }
-FMI2_EXPORT fmi2Status fmi2GetStatus(fmi2Component c, fmi2StatusKind, fmi2Status*) {
-  return fail(as_component(c), "steps are not asynchronous");
-}
-FMI2_EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, fmi2StatusKind, fmi2Real*) {
-  return fail(as_component(c), "steps are not asynchronous");
-}
-FMI2_EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, fmi2StatusKind, fmi2Integer*) {
-  return fail(as_component(c), "steps are not asynchronous");
-}
-FMI2_EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component, fmi2StatusKind, fmi2Boolean* value) {
-  *value = fmi2False;  // never terminates by itself
-  return fmi2OK;
-}
-FMI2_EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, fmi2StatusKind, fmi2String*) {
-  return fail(as_component(c), "steps are not asynchronous");
 }
