@@ -123,12 +123,14 @@ foreach(module faulty_fmu faulty_fmu_null_instance faulty_fmu_no_do_step)
   set_target_properties(${module} PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden)
 endforeach()
 add_executable(tests_fmu fmu/test_fmu_files.cpp fmu/test_fmu_loading.cpp fmu/test_fmu_map.cpp fmu/test_fmu_environment.cpp
-                         fmu/test_fmu_boundary.cpp)
+                         fmu/test_fmu_boundary.cpp fmu/test_zone_fmu.cpp)
 target_link_libraries(tests_fmu PRIVATE tcrl_catch_main tcrl_fmu tcrl_envs PkgConfig::LIBZIP)
-add_dependencies(tests_fmu cooling_plant_fmu_package faulty_fmu faulty_fmu_null_instance faulty_fmu_no_do_step)
+add_dependencies(tests_fmu cooling_plant_fmu_package zone_heat_pump_fmu_package faulty_fmu faulty_fmu_null_instance faulty_fmu_no_do_step)
 target_compile_definitions(tests_fmu PRIVATE
   TCRL_COOLING_FMU="${CMAKE_BINARY_DIR}/fmu/cooling_plant.fmu"
   TCRL_COOLING_MAP="${PROJECT_SOURCE_DIR}/envs/fmu/cooling_plant.toml"
+  TCRL_ZONE_FMU="${CMAKE_BINARY_DIR}/fmu/zone_heat_pump.fmu"
+  TCRL_ZONE_MAP="${PROJECT_SOURCE_DIR}/envs/fmu/zone_heat_pump.toml"
   TCRL_FAULTY_FMU="$<TARGET_FILE:faulty_fmu>"
   TCRL_FAULTY_NULL_INSTANCE_FMU="$<TARGET_FILE:faulty_fmu_null_instance>"
   TCRL_FAULTY_NO_DO_STEP_FMU="$<TARGET_FILE:faulty_fmu_no_do_step>")
