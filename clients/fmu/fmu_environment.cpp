@@ -36,7 +36,7 @@ FmuEnvironment::FmuEnvironment(std::shared_ptr<FmuPackage> package, std::shared_
   }
   spec_.max_episode_steps = map_->episode_steps;
   spec_.state_dim = 0;
-  forecast_of_ = boundary_observations(*map_);
+  forecast_of_ = exogenous_observations(*map_);
   for (const auto& b : forecast_of_) spec_.exogenous.push_back(b.observation);
   for (const auto& o : map_->observation) read_.push_back(o.variable);
   for (const auto* v : reward_.variables()) reward_at_.push_back(slot_of(read_, v));
@@ -124,7 +124,6 @@ void FmuEnvironment::set_boundary() {
 std::vector<double> FmuEnvironment::forecast() const {
   std::vector<double> rows;
   if (forecast_of_.empty() || !instance_) return rows;
-  const Boundary& boundary = *map_->boundary;
   // A random walk over the lead time, drawn afresh each step (the same draws within one):
   // its standard deviation a day ahead is the map's error.
   constexpr double kDay = 86400.0;
@@ -136,10 +135,14 @@ std::vector<double> FmuEnvironment::forecast() const {
   for (int k = 1; steps_ + k <= map_->episode_steps; ++k) {
     const double t = time_ + k * map_->step;
     for (std::size_t i = 0; i < forecast_of_.size(); ++i) {
-      const std::size_t column = forecast_of_[i].column;
-      const double sigma = boundary.forecast_error[column];
+      const std::optional<std::size_t> column = forecast_of_[i].column;
+      if (!column) {  // a signal the FMU makes: held
+        rows.push_back(obs_[static_cast<std::size_t>(forecast_of_[i].observation)]);
+        continue;
+      }
+      const double sigma = map_->boundary->forecast_error[*column];
       if (sigma > 0) error[i] += sigma * per_step * normal(draws);
-      rows.push_back(boundary.series.value(column, t) + error[i]);
+      rows.push_back(map_->boundary->series.value(*column, t) + error[i]);
     }
   }
   return rows;

@@ -11,7 +11,8 @@
 // A map's [boundary] inputs are set from its file at each episode's initialisation and
 // after each step, to their values at the FMU's time then, so the observation shows the
 // value the next step runs with; forecast() gives the observed ones from the next step to
-// the episode's end, from the same file, with the map's forecast error. With
+// the episode's end, from the same file, with the map's forecast error (and [planner]'s
+// exogenous signals held). With
 // episode_start = "drawn" each episode starts a whole number of episodes into the file.
 //
 // Seeds: reset(s) gives the episode seed s itself (what a map's "episode-seed" parameter
@@ -53,8 +54,9 @@ class FmuEnvironment final : public envs::Environment {
   int elapsed_steps() const override { return steps_; }
   // The episode's sums of the map's [log] sum variables.
   std::vector<std::pair<std::string, double>> episode_totals() const override;
-  // The observed boundary inputs (spec().exogenous) from the next step to the episode's
-  // end; the same on every call within a step. Empty without a [boundary].
+  // spec().exogenous from the next step to the episode's end: the boundary inputs from the
+  // file, [planner]'s exogenous ones held at their present values; the same on every call
+  // within a step. Empty when the map names none.
   std::vector<double> forecast() const override;
 
   // Steps the FMU failed (fmi2Discard, fmi2Error, fmi2Fatal), since construction.
@@ -95,7 +97,7 @@ class FmuEnvironment final : public envs::Environment {
   std::mt19937_64 rng_{0};
   std::uint64_t episode_seed_ = 0;
   double time_ = 0;
-  std::vector<BoundaryObservation> forecast_of_;  // the observed boundary inputs: spec_.exogenous
+  std::vector<ExogenousObservation> forecast_of_;  // spec_.exogenous
   int steps_ = 0;
   int faults_ = 0;
 };

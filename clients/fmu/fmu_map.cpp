@@ -271,9 +271,16 @@ class MapReader {
 
   PlannerHints planner_hints(const toml::node& node, const std::vector<RangedVariable>& observed) const {
     const toml::table* table = node.as_table();
-    if (table == nullptr) fail(&node, "[planner] must be a table: tariffs = [names], comfort = [bands]");
-    only_keys(*table, {"tariffs", "comfort"}, "[planner]");
+    if (table == nullptr) fail(&node, "[planner] must be a table: exogenous = [names], tariffs = [names], comfort = [bands]");
+    only_keys(*table, {"exogenous", "tariffs", "comfort"}, "[planner]");
     PlannerHints hints;
+    if (const toml::node* exogenous = table->get("exogenous")) {
+      const toml::array* names = exogenous->as_array();
+      if (names == nullptr) fail(exogenous, "planner.exogenous must be a list of observed names (signals no action drives)");
+      for (const toml::node& name : *names) {
+        hints.exogenous.push_back(static_cast<int>(observed_index(name, observed, "planner.exogenous")));
+      }
+    }
     if (const toml::node* tariffs = table->get("tariffs")) {
       const toml::array* names = tariffs->as_array();
       if (names == nullptr) fail(tariffs, "planner.tariffs must be a list of observed names (prices)");
@@ -413,13 +420,18 @@ class MapReader {
 
 }  // namespace
 
-std::vector<BoundaryObservation> boundary_observations(const FmuMap& map) {
-  std::vector<BoundaryObservation> found;
-  if (!map.boundary) return found;
-  const auto& columns = map.boundary->series.variables;
+std::vector<ExogenousObservation> exogenous_observations(const FmuMap& map) {
+  std::vector<ExogenousObservation> found;
+  const std::vector<const ScalarVariable*> none;
+  const auto& columns = map.boundary ? map.boundary->series.variables : none;
+  const auto& held = map.planner.exogenous;
   for (std::size_t i = 0; i < map.observation.size(); ++i) {
     const auto at = std::find(columns.begin(), columns.end(), map.observation[i].variable);
-    if (at != columns.end()) found.push_back({static_cast<int>(i), static_cast<std::size_t>(at - columns.begin())});
+    if (at != columns.end()) {
+      found.push_back({static_cast<int>(i), static_cast<std::size_t>(at - columns.begin())});
+    } else if (std::find(held.begin(), held.end(), static_cast<int>(i)) != held.end()) {
+      found.push_back({static_cast<int>(i), std::nullopt});
+    }
   }
   return found;
 }

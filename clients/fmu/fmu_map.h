@@ -67,10 +67,12 @@ struct Boundary {
   std::vector<double> forecast_error;
 };
 
-// [planner]: what a planning session (mpc) is told of the reward, by observation index:
-// the prices an energy's cost scales with, and comfort bands it prices exactly (groups of
-// the session settings tariffs, comfort_bands and scheduled_comfort_bands take).
+// [planner]: what a planning session (mpc) is told of the plant, by observation index:
+// the observed signals no action drives that are not boundary inputs (held at their present
+// values over a plan), the prices an energy's cost scales with, and comfort bands it prices
+// exactly (groups of the session settings tariffs, comfort_bands and scheduled_comfort_bands take).
 struct PlannerHints {
+  std::vector<int> exogenous;
   std::vector<double> tariffs;
   std::vector<double> comfort_bands;            // (observation, low, high, price) groups
   std::vector<double> scheduled_comfort_bands;  // (observation, schedule, low, high, low_off, high_off, price)
@@ -94,13 +96,14 @@ struct FmuMap {
   PlannerHints planner;                        // [planner]
 };
 
-// The observation's components that are boundary inputs (ascending), and for each the
-// column of the boundary file that sets it: what a planning session takes as exogenous.
-struct BoundaryObservation {
+// The observation's components no action drives (ascending): the boundary inputs, each with
+// the column of the boundary file that sets it, and [planner]'s exogenous ones, with none.
+// What a planning session takes as exogenous, and what the env forecasts.
+struct ExogenousObservation {
   int observation = 0;
-  std::size_t column = 0;
+  std::optional<std::size_t> column;  // none: held at its present value
 };
-std::vector<BoundaryObservation> boundary_observations(const FmuMap& map);
+std::vector<ExogenousObservation> exogenous_observations(const FmuMap& map);
 
 FmuMap read_fmu_map(const std::filesystem::path& path, const ModelDescription& description);
 // The same from a map's text; where names it in messages.

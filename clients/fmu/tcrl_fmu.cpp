@@ -37,12 +37,13 @@ fmu::FmuLogSink stderr_sink(bool all) {
 
 // The session settings the map implies: every observation scaled by its physical range;
 // for a planning session (mpc), which takes observations as sent, the observed boundary
-// inputs as its exogenous signals and the map's [planner] instead.
+// inputs and [planner]'s exogenous signals as its exogenous ones, and [planner]'s reward
+// terms, instead.
 agents::Settings map_settings(const fmu::FmuMap& map, bool planning) {
   if (planning) {
     agents::Settings settings;
     std::vector<double> exogenous;
-    for (const auto& b : fmu::boundary_observations(map)) exogenous.push_back(b.observation);
+    for (const auto& e : fmu::exogenous_observations(map)) exogenous.push_back(e.observation);
     const std::pair<const char*, const std::vector<double>*> given[] = {
         {"exogenous", &exogenous},
         {"tariffs", &map.planner.tariffs},

@@ -79,6 +79,16 @@ TEST_CASE("the cooling FMU through its map repeats tcrl-cooling's trajectory to 
   }
 }
 
+TEST_CASE("the signals the cooling FMU makes itself are forecast as held at their present values", "[fmu]") {
+  auto fmu = cooling_fmu_env();
+  CHECK(fmu->spec().exogenous == envs::make_environment("cooling")->spec().exogenous);
+  std::vector<double> obs = fmu->reset(2);
+  for (int k = 0; k < 10; ++k) obs = fmu->step({.discrete = 2, .continuous = {0.0, 0.0}}).obs;
+  const std::vector<double> rows = fmu->forecast();
+  REQUIRE(rows.size() == 5u * (96 - 10));
+  for (std::size_t r = 0; r < rows.size(); ++r) CHECK(rows[r] == obs[2 + r % 5]);
+}
+
 TEST_CASE("the map's incumbent formulas act as the cooling plant's simple baseline", "[fmu]") {
   auto fmu = cooling_fmu_env();
   std::vector<double> obs = fmu->reset(3);

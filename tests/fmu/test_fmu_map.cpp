@@ -58,6 +58,7 @@ TEST_CASE("the cooling map mirrors tcrl-cooling's session", "[fmu]") {
   CHECK(map.reward.variables().size() == 2);
   CHECK(map.summed.size() == 3);
   // what tcrl-cooling's mpc preset tells the planner: the price at 4, both zones' bands
+  CHECK(map.planner.exogenous == std::vector<int>{2, 3, 4, 5, 6});
   CHECK(map.planner.tariffs == std::vector<double>{4.0});
   CHECK(map.planner.comfort_bands == std::vector<double>{0, 21, 24, 1, 1, 21, 24, 1});
   CHECK(map_error(kGoodMap).empty());
@@ -148,4 +149,5 @@ TEST_CASE("a map's [planner] names the planner's prices and comfort bands by obs
              Contains("needs low_off"));
   CHECK_THAT(refused("comfort = [ { name = \"T_zone_1\", low = 21.0, high = 24.0, price = -1 } ]\n"), Contains(">= 0"));
   CHECK_THAT(refused("horizon = 4\n"), Contains("[planner] has no key \"horizon\""));
+  CHECK_THAT(refused("exogenous = [\"load_2\"]\n"), Contains("planner.exogenous: load_2 is not in the observation"));
 }
