@@ -11,6 +11,8 @@ target_link_libraries(tcrl-bench-plant-reference PRIVATE tcrl_plant_oracles CLI1
 
 add_executable(tcrl-bench-fmu-step fmu_step.cpp)
 target_link_libraries(tcrl-bench-fmu-step PRIVATE tcrl_fmu CLI11::CLI11 nlohmann_json::nlohmann_json)
+add_executable(tcrl-bench-zone-oracle zone_oracle.cpp)
+target_link_libraries(tcrl-bench-zone-oracle PRIVATE tcrl_fmu CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(tcrl-bench-plan-cost plan_cost.cpp)
 target_link_libraries(tcrl-bench-plan-cost PRIVATE tcrl_nn CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -12,11 +12,15 @@ shipped, against the map's plain thermostat and a thermostat tuned by a search.
         Per seed: the plain and the tuned thermostat on the evaluation days, then an mpc session
         from nothing (the map and --preset building-15min, nothing else) for each budget of
         days, evaluated greedily on the same days. One JSON line per run.
+    /usr/bin/python3 bench/zone_fmu_runs.py oracle --seeds 101-110 >> zone_runs.jsonl
+        Per seed, the upper bound on the same days: tcrl-bench-zone-oracle, dynamic programming
+        with the plant's exact equations and a perfect forecast.
     /usr/bin/python3 bench/zone_fmu_runs.py table zone_runs.jsonl
-        Medians, the spread, and how many seeds beat each thermostat.
+        Medians, the spread, how many seeds beat each thermostat, and the share of the gap
+        from the tuned thermostat to the oracle each closes (the median of the seeds' shares).
 
     options: --bin build/bin, --fmu build/fmu/zone_heat_pump.fmu, --map envs/fmu/zone_heat_pump.toml,
-             --eval-days 10, --jobs 2
+             --eval-days 10, --jobs 2; runs: --identify-days D, --no-thermostats
 """
 import argparse
 import concurrent.futures
@@ -166,21 +170,25 @@ def runs(args):
                 return [{"seed": seed, "controller": name, "eval_mean_return": s["eval_mean_return"],
                          "eval_returns": s["eval_returns"], "eval_totals": s["eval_totals"]}
                         for name, s in (("plain thermostat", plain), ("tuned thermostat", rule))]
+            identify = ["--identify", str(args.identify_days * STEPS_PER_DAY)] if args.identify_days else []
             done = subprocess.run([os.path.join(args.bin, "tcrl-fmu"), "--endpoint", endpoint, "--fmu", args.fmu,
                                    "--map", args.map, "--algo", "mpc", "--preset", "building-15min", "--steps",
                                    str(days * STEPS_PER_DAY), "--seed", str(seed), "--eval-episodes",
-                                   str(args.eval_days), "--json", "--quiet"],
+                                   str(args.eval_days), "--json", "--quiet", *identify],
                                   capture_output=True, text=True, check=True)
             lines = [json.loads(line) for line in done.stdout.strip().splitlines()]
             s = lines[-1]["summary"]
             train = [line for line in lines if "summary" not in line]
-            return [{"seed": seed, "controller": "mpc", "days": days, "eval_mean_return": s["eval_mean_return"],
+            name = "mpc" + (f", {args.identify_days} days of identification" if args.identify_days else "")
+            return [{"seed": seed, "controller": name, "days": days, "eval_mean_return": s["eval_mean_return"],
                      "eval_returns": s["eval_returns"], "eval_totals": s["eval_totals"],
                      "train_mean_return": statistics.mean(line["return"] for line in train),
-                     "first_week_mean_return": statistics.mean(line["return"] for line in train[:7])}]
+                     "first_week_mean_return": statistics.mean(line["return"] for line in train[:7]),
+                     "first_week_discomfort": statistics.mean(line["totals"]["discomfort"] for line in train[:7]),
+                     "first_week_worst_discomfort": max(line["totals"]["discomfort"] for line in train[:7])}]
 
         try:
-            jobs = [(seed, days) for seed in seeds for days in [0] + budgets]
+            jobs = [(seed, days) for seed in seeds for days in ([] if args.no_thermostats else [0]) + budgets]
             with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
                 for lines in pool.map(one, jobs):
                     for line in lines:
@@ -190,28 +198,47 @@ def runs(args):
             server.wait(timeout=60)
 
 
+def oracle(args):
+    def one(seed):
+        done = subprocess.run([os.path.join(args.bin, "tcrl-bench-zone-oracle"), "--fmu", args.fmu, "--map", args.map,
+                               "--seed", str(seed), "--eval-episodes", str(args.eval_days)],
+                              capture_output=True, text=True, check=True)
+        return done.stdout.strip()
+
+    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+        for line in pool.map(one, seeds_of(args.seeds)):
+            print(line, flush=True)
+
+
 def table(args):
     lines = [json.loads(line) for path in args.files for line in open(path) if line.strip()]
     by = {}
     for line in lines:
         key = line["controller"] + (f" from nothing, {line['days']} days" if "days" in line else "")
         by.setdefault(key, {})[line["seed"]] = line
-    plain, tuned = by["plain thermostat"], by["tuned thermostat"]
+    plain, tuned, bound = by["plain thermostat"], by["tuned thermostat"], by.get("oracle", {})
+
+    def gap_closed(rows):
+        shares = [(rows[s]["eval_mean_return"] - tuned[s]["eval_mean_return"]) /
+                  (bound[s]["eval_mean_return"] - tuned[s]["eval_mean_return"]) for s in rows if s in bound and s in tuned]
+        return f"{100 * statistics.median(shares):.0f} % ({100 * min(shares):.0f} .. {100 * max(shares):.0f})" if shares else "-"
+
     print("| controller | mean EUR/day (median of seeds) | range over seeds | discomfort K.h/day (median) | "
-          "beats plain | beats tuned |")
-    print("|---|---|---|---|---|---|")
+          "beats plain | beats tuned | tuned-to-oracle gap closed (median, range) |")
+    print("|---|---|---|---|---|---|---|")
     for key in sorted(by, key=lambda k: (k.count("days") > 0, int(k.split(", ")[-1].split()[0]) if "days" in k else 0, k)):
         rows = by[key]
         returns = [rows[s]["eval_mean_return"] for s in sorted(rows)]
         discomfort = [rows[s]["eval_totals"]["discomfort"] for s in sorted(rows)]
         beats = lambda ref: sum(rows[s]["eval_mean_return"] > ref[s]["eval_mean_return"] for s in rows if s in ref)
         print(f"| {key} | {statistics.median(returns):.3f} | {min(returns):.3f} .. {max(returns):.3f} | "
-              f"{statistics.median(discomfort):.3f} | {beats(plain)} of {len(rows)} | {beats(tuned)} of {len(rows)} |")
+              f"{statistics.median(discomfort):.3f} | {beats(plain)} of {len(rows)} | {beats(tuned)} of {len(rows)} | "
+              f"{gap_closed(rows)} |")
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("mode", choices=["search", "runs", "table"])
+    parser.add_argument("mode", choices=["search", "runs", "oracle", "table"])
     parser.add_argument("files", nargs="*", help="table: the runs' JSON lines")
     parser.add_argument("--bin", default=os.path.join(ROOT, "build", "bin"))
     parser.add_argument("--fmu", default=os.path.join(ROOT, "build", "fmu", "zone_heat_pump.fmu"))
@@ -222,8 +249,11 @@ def main():
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--random", type=int, default=300, help="search: random draws before the coordinate search")
     parser.add_argument("--thermostat", help="runs: the search's JSON (its formula is the tuned thermostat)")
+    parser.add_argument("--identify-days", type=int, default=0,
+                        help="runs: the map's thermostat, perturbed, drives the first days (tcrl-fmu --identify)")
+    parser.add_argument("--no-thermostats", action="store_true", help="runs: the mpc sessions only")
     args = parser.parse_args()
-    {"search": search, "runs": runs, "table": table}[args.mode](args)
+    {"search": search, "runs": runs, "oracle": oracle, "table": table}[args.mode](args)
 
 
 if __name__ == "__main__":

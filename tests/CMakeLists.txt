@@ -96,8 +96,9 @@ add_test(NAME "docker: compose, Prometheus and Grafana files agree with each oth
 set_tests_properties("docker: compose, Prometheus and Grafana files agree with each other and with the server"
                      PROPERTIES ENVIRONMENT "TCRL_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};PYTHONDONTWRITEBYTECODE=1")
 
-# The bench drivers' tests (pytest): statistics, the paper experiment's --quick mode, the plants' controllers, keeping the best.
-foreach(name stats paper plant_controllers keep_best)
+# The bench drivers' tests (pytest): statistics, the paper experiment's --quick mode, the plants' controllers, keeping the best,
+# the zone FMU's thermostat search and oracle.
+foreach(name stats paper plant_controllers keep_best zone_fmu)
   add_test(NAME "bench: test_${name}.py"
            COMMAND ${TCRL_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/bench/test_${name}.py)
   set_tests_properties("bench: test_${name}.py" PROPERTIES

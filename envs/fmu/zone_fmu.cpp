@@ -1,48 +1,25 @@
 // A heat-pump-heated zone as an FMI 2.0 co-simulation FMU (zone_heat_pump.fmu, packed at
 // build time with envs/fmu/zone_modelDescription.xml): the plant of a user who brings an
-// FMU driven by a weather file, as envs/fmu/ZONE.md describes. Nothing in tcrl knows its
-// equations; its outdoor temperature, sun, price and occupancy are inputs, set from a CSV
-// by the map's [boundary]. Two thermal masses (the room's air and a heavy floor slab), a
-// modulating air-to-water heat pump whose efficiency falls with the supply temperature
-// and the cold, integrated in one-minute Euler steps within each communication step.
-#include <algorithm>
+// FMU driven by a weather file, as envs/fmu/ZONE.md describes. The server and the clients
+// know nothing of its equations (envs/fmu/zone_model.h's; only bench/'s oracle plans with
+// them); its outdoor temperature, sun, price and occupancy are inputs, set from a CSV by
+// the map's [boundary].
 #include <cmath>
 #include <cstring>
 #include <new>
 #include <string>
 
 #include "envs/fmu/fmu_component.h"
+#include "envs/fmu/zone_model.h"
 
 namespace {
 
 using tcrl::envs::fmu::as_base;
 using tcrl::envs::fmu::fail;
 using tcrl::envs::fmu::FmuComponent;
+namespace zone = tcrl::envs::zone;
 
 constexpr const char* kGuid = "{3d0b8e52-7a41-4c6f-b1d9-5e27a90c4f83}";
-
-// The building (SI units): air and furniture, the floor slab, the conductances between
-// them and to outdoors, the heat pump's thermal rating and where its heat and the sun go.
-constexpr double kAirCapacity = 3.0e6;     // J/K
-constexpr double kSlabCapacity = 3.0e7;    // J/K
-constexpr double kAirToSlab = 1500.0;      // W/K
-constexpr double kAirToOutside = 80.0;     // W/K: windows, ventilation
-constexpr double kSlabToOutside = 120.0;   // W/K: walls, ground
-constexpr double kHeatPumpMax = 6000.0;    // W thermal at full modulation
-constexpr double kHeatToSlab = 0.4;        // of the heat pump's heat, into the slab
-constexpr double kSolarAperture = 3.0;     // m²: W/m² of sun to W in the zone
-constexpr double kSolarToSlab = 0.7;
-constexpr double kOccupantGains = 300.0;   // W into the air while occupied
-constexpr double kSubstep = 60.0;          // s
-// The comfort band: 20-23 °C while occupied, 17-26 °C otherwise.
-constexpr double kOccupiedLow = 20.0, kOccupiedHigh = 23.0, kEmptyLow = 17.0, kEmptyHigh = 26.0;
-
-// The heat pump's coefficient of performance: a fraction of Carnot's between a supply
-// that rises from 30 to 45 °C with the modulation and the outdoor air.
-double cop(double modulation, double outdoor) {
-  const double supply = 30.0 + 15.0 * modulation;
-  return std::clamp(0.5 * (supply + 273.15) / (supply - outdoor + 5.0), 1.0, 7.0);
-}
 
 enum Ref : fmi2ValueReference {
   kZoneStart = 1, kSlabStart = 2,
@@ -55,21 +32,21 @@ enum class Phase { instantiated, initialising, stepping };
 struct Component : FmuComponent {
   Phase phase = Phase::instantiated;
   double zone_start = 20.5, slab_start = 21.0;
-  double modulation = 0, outdoor = 5, solar = 0, price = 0.25, occupied = 0;  // inputs
-  double zone = 20.5, slab = 21.0;
+  zone::ZoneInputs in;
+  zone::ZoneState state;
   double time = 0;
-  double electric = 0, heat = 0, cost = 0, discomfort = 0, energy = 0;  // over the last step
+  zone::ZoneStep last;  // over the last step
 };
 
 Component* as_component(fmi2Component c) { return static_cast<Component*>(as_base(c)); }
 
 double* input(Component* c, fmi2ValueReference vr) {
   switch (vr) {
-    case kModulation: return &c->modulation;
-    case kOutdoor: return &c->outdoor;
-    case kSolar: return &c->solar;
-    case kPrice: return &c->price;
-    case kOccupied: return &c->occupied;
+    case kModulation: return &c->in.modulation;
+    case kOutdoor: return &c->in.outdoor;
+    case kSolar: return &c->in.solar;
+    case kPrice: return &c->in.price;
+    case kOccupied: return &c->in.occupied;
     default: return nullptr;
   }
 }
@@ -82,41 +59,16 @@ bool read_real(Component* c, fmi2ValueReference vr, double& out) {
   switch (vr) {
     case kZoneStart: out = c->zone_start; return true;
     case kSlabStart: out = c->slab_start; return true;
-    case kZone: out = c->zone; return true;
-    case kSlab: out = c->slab; return true;
-    case kElectric: out = c->electric; return true;
-    case kHeat: out = c->heat; return true;
-    case kCost: out = c->cost; return true;
-    case kDiscomfort: out = c->discomfort; return true;
-    case kEnergy: out = c->energy; return true;
+    case kZone: out = c->state.zone; return true;
+    case kSlab: out = c->state.slab; return true;
+    case kElectric: out = c->last.electric; return true;
+    case kHeat: out = c->last.heat; return true;
+    case kCost: out = c->last.cost; return true;
+    case kDiscomfort: out = c->last.discomfort; return true;
+    case kEnergy: out = c->last.energy; return true;
     case kHour: out = std::fmod(c->time / 3600.0, 24.0); return true;
     default: return false;
   }
-}
-
-// One communication step of h seconds with the inputs as set.
-void advance(Component* c, double h) {
-  const double u = std::clamp(c->modulation, 0.0, 1.0);
-  const double heat = u * kHeatPumpMax, electric = heat / cop(u, c->outdoor);
-  const bool occupied = c->occupied > 0.5;
-  const double low = occupied ? kOccupiedLow : kEmptyLow, high = occupied ? kOccupiedHigh : kEmptyHigh;
-  const double gains = occupied ? kOccupantGains : 0.0, sun = kSolarAperture * std::max(0.0, c->solar);
-  double discomfort = 0;
-  for (double t = 0; t < h - 1e-9; t += kSubstep) {
-    const double dt = std::min(kSubstep, h - t);
-    const double to_slab = kAirToSlab * (c->zone - c->slab);
-    const double air = (1 - kHeatToSlab) * heat + (1 - kSolarToSlab) * sun + gains - to_slab -
-                       kAirToOutside * (c->zone - c->outdoor);
-    const double slab = kHeatToSlab * heat + kSolarToSlab * sun + to_slab - kSlabToOutside * (c->slab - c->outdoor);
-    c->zone += dt * air / kAirCapacity;
-    c->slab += dt * slab / kSlabCapacity;
-    discomfort += dt / 3600.0 * (std::max(0.0, low - c->zone) + std::max(0.0, c->zone - high));
-  }
-  c->heat = heat;
-  c->electric = electric;
-  c->energy = electric * h / 3.6e6;
-  c->cost = c->energy * c->price;
-  c->discomfort = discomfort;
 }
 
 }  // namespace
@@ -154,9 +106,8 @@ FMI2_EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 
 FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
   Component* comp = as_component(c);
-  comp->zone = comp->zone_start;
-  comp->slab = comp->slab_start;
-  comp->electric = comp->heat = comp->cost = comp->discomfort = comp->energy = 0;
+  comp->state = {comp->zone_start, comp->slab_start};
+  comp->last = {};
   comp->phase = Phase::stepping;
   return fmi2OK;
 }
@@ -212,7 +163,7 @@ FMI2_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real time, fmi2Real step,
   Component* comp = as_component(c);
   if (comp->phase != Phase::stepping) return fail(comp, "fmi2DoStep before initialisation");
   if (!(step > 0)) return fail(comp, "a communication step must be positive");
-  advance(comp, step);
+  comp->last = zone::advance_zone(comp->state, comp->in, step);
   comp->time = time + step;
   return fmi2OK;
 }
