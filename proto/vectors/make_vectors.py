@@ -43,7 +43,7 @@ VECTORS = {
     "hello_request": {"v": 1, "op": "hello", "id": 1},
     # A default tcrl-server's hello (tests/service/test_robustness.cpp holds its fields, ops
     # and algos to a live server's).
-    "hello_reply": {"v": 1, "id": 1, "ok": True, "server": "tcrl", "version": "0.15.0", "protocol": 1,
+    "hello_reply": {"v": 1, "id": 1, "ok": True, "server": "tcrl", "version": "0.16.0", "protocol": 1,
                     "algos": ["tc-dqn", "dqn", "tc-ddpg", "ddpg", "tc-hybrid", "hybrid", "mpc"],
                     "ops": ["hello", "create", "act", "step", "observe", "stats", "save", "list", "close", "end_stream",
                             "export", "configure", "train_offline"],
