@@ -214,7 +214,7 @@ def table(args):
     lines = [json.loads(line) for path in args.files for line in open(path) if line.strip()]
     by = {}
     for line in lines:
-        key = line["controller"] + (f" from nothing, {line['days']} days" if "days" in line else "")
+        key = line["controller"] + (f", {line['days']} days" if "days" in line else "")
         by.setdefault(key, {})[line["seed"]] = line
     plain, tuned, bound = by["plain thermostat"], by["tuned thermostat"], by.get("oracle", {})
 
@@ -226,7 +226,11 @@ def table(args):
     print("| controller | mean EUR/day (median of seeds) | range over seeds | discomfort K.h/day (median) | "
           "beats plain | beats tuned | tuned-to-oracle gap closed (median, range) |")
     print("|---|---|---|---|---|---|---|")
-    for key in sorted(by, key=lambda k: (k.count("days") > 0, int(k.split(", ")[-1].split()[0]) if "days" in k else 0, k)):
+    def order(key):  # the thermostats, the sessions by budget, the oracle
+        budget = by[key][next(iter(by[key]))].get("days", 0)
+        return (key == "oracle", "days" in key, "identification" in key, budget, key)
+
+    for key in sorted(by, key=order):
         rows = by[key]
         returns = [rows[s]["eval_mean_return"] for s in sorted(rows)]
         discomfort = [rows[s]["eval_totals"]["discomfort"] for s in sorted(rows)]

@@ -54,7 +54,7 @@ def test_the_table_counts_wins_and_the_gap_closed(tmp_path):
     runs = tmp_path / "runs.jsonl"
     runs.write_text("".join(json.dumps(line) + "\n" for line in lines))
     table = driver("table", str(runs))
-    row = next(line for line in table.splitlines() if "mpc from nothing, 14 days" in line)
+    row = next(line for line in table.splitlines() if "mpc, 14 days" in line)
     cells = [cell.strip() for cell in row.split("|")]
     assert cells[5] == "2 of 2" and cells[6] == "1 of 2"
     assert cells[7] == "15 % (-20 .. 50)"  # the median of 50 % and -20 %
