@@ -17,6 +17,7 @@ std::size_t ParkedRequest::bytes(const agents::AgentSpec& spec) const {
                                  spec.action.low.size() * sizeof(float) + sizeof(RawTransition);
   std::size_t step = 0;
   if (planned) step = (planned->started.step.obs.size() + planned->started.step.forecast.size()) * sizeof(double);
+  if (planned_act) step += (planned_act->rows.size() + planned_act->forecast.size()) * sizeof(double);
   return sizeof(ParkedRequest) + raw_step.size() + step + (transitions.size() - queued) * transition;
 }
 

@@ -32,8 +32,8 @@ struct SourceBatch {
   bool checked = false;     // against what the session holds, when its first row was queued
 };
 
-// A parked step (kept as its bytes, decoded and re-run when there is room), a step whose
-// plan a learner thread computes (planned), or an observe (its validated transitions queued
+// A parked step (kept as its bytes, decoded and re-run when there is room), a step or an
+// act whose plan a learner thread computes (planned, planned_act), or an observe (its validated transitions queued
 // as room opens, answered when the last one is).
 struct ParkedRequest {
   Request request;  // a step's body is decoded from raw_step when it is re-run
@@ -43,6 +43,7 @@ struct ParkedRequest {
   std::string input_warning;  // what the session said of the inputs queued so far
   std::optional<SourceBatch> source;
   std::shared_ptr<PlannedStep> planned;  // shared with the job that computes its action
+  std::shared_ptr<PlannedAct> planned_act;  // an act's, likewise
   // What it holds, counted against the memory limits while it waits.
   std::size_t bytes(const agents::AgentSpec& spec) const;
 };

@@ -163,6 +163,7 @@ std::optional<std::string> RequestHandler::rerun(ParkedRequest& parked, const st
     if (parked.request.op == "observe") return ops::queue_transitions(context_, *session, parked);
     parked.request.session = session;
     if (parked.planned) return ops::finish_planned_step(context_, parked);
+    if (parked.planned_act) return ops::resume_planned_act(context_, parked);
     if (parked.request.body.is_null()) parked.request.body = proto::decode(parked.raw_step, options_.max_message_bytes);
     return ops::resume_step(context_, parked);
   });

@@ -286,3 +286,33 @@ TEST_CASE("closing an mpc session while a step's plan is computed answers its st
                                   {"reset", true}, {"forecast", Array(5, Value(Array{1.0}))}});
   CHECK(first_action(reply) >= 0.0);
 }
+
+TEST_CASE("an mpc session's acts are planned off the network thread, in order with its steps", "[mpc][robustness]") {
+  testing::TestServer server(/*sync_learner=*/false);
+  RawClient plant(server.endpoint(), zmq::socket_type::dealer, /*timeout_ms=*/60000), other(server.endpoint());
+  const std::string session = text(plant.call(create_body(200, 4096, 10)), "session");  // plans of about half a second
+  const Array forecast(199, Value(Array{1.0}));
+  // Pipelined on one connection: an act, a step, an act.
+  plant.send({{"op", "act"}, {"id", 1}, {"session", session}, {"obs", Array{1.2, 1.0}}, {"explore", false},
+              {"forecast", forecast}});
+  plant.send({{"op", "step"}, {"id", 2}, {"session", session}, {"actor", "plant"}, {"obs", Array{1.2, 1.0}},
+              {"reset", true}, {"explore", false}, {"forecast", forecast}});
+  plant.send({{"op", "act"}, {"id", 3}, {"session", session}, {"obs", Array{0.4, 1.0}}, {"explore", false},
+              {"forecast", forecast}});
+  plant.send({{"op", "stats"}, {"id", 4}, {"session", session}});
+  CHECK(testing::integer(plant.receive(), "id") == 4);  // stats does not wait for the plans
+  // Another client is answered while the first plan is still being computed.
+  CHECK(at(other.call({{"op", "hello"}}), "ok") == Value(true));
+  CHECK_FALSE(plant.has_message());
+  for (std::int64_t id : {1, 2, 3}) {
+    const Value reply = plant.receive();
+    INFO(proto::to_json(reply).dump().substr(0, 400));
+    CHECK(testing::integer(reply, "id") == id);
+    CHECK(first_action(reply) >= 0.0);
+  }
+  // A bad act is refused before it waits, and the session goes on.
+  const Value bad = plant.call({{"op", "act"}, {"session", session}, {"obs", Array{1.2, 1.0}}, {"forecast", Array{1.0}}});
+  CHECK(error_code(bad) == "bad_field");
+  const Value after = at(plant.call({{"op", "stats"}, {"session", session}}), "stats");
+  CHECK(testing::integer(at(after, "act_ms"), "acts") == 3);
+}

@@ -279,61 +279,25 @@ OpResult run_step(OpContext& context, Request& request, ParkedRequest* resumed) 
   return step_outcome_reply(context, *session, outcome, plan, actor, warnings);
 }
 
-}  // namespace
+// An act's actions: one observation is a batch of one (row 0's noise).
+std::vector<agents::Action> act_actions(Session& session, const PlannedAct& act) {
+  const std::size_t rows = act.rows.size() / static_cast<std::size_t>(session.info().spec.obs_dim);
+  return session.act_batch(act.rows, rows, act.explore, act.restart_noise, act.forecast, act.steps_left,
+                           act.incumbent ? &*act.incumbent : nullptr);
+}
 
-OpResult act(OpContext& context, Request& request) {
-  const ServerOptions& options = context.options;
-  const Value& body = request.body;
-  const std::shared_ptr<Session>& session = request.session;
-  const auto& spec = session->info().spec;
-  const proto::Observations obs =
-      proto::observations(proto::required(body, "obs"), "obs", spec.obs_dim, options.max_batch, session->max_raw_obs());
-  const bool explore = proto::bool_field(body, "explore", true);
-  const bool restart_noise = proto::bool_field(body, "reset", false);
-  // Refused before any action is computed: the reply's size follows from the request's.
-  if (const std::size_t bytes = act_reply_bytes(obs.rows, spec.action); bytes > options.max_reply_bytes) {
-    throw proto::ProtocolError(proto::code::kLimit,
-                               "the reply to " + std::to_string(obs.rows) + " observations would take about " +
-                                   std::to_string(bytes) + " bytes, the limit is " +
-                                   std::to_string(options.max_reply_bytes) +
-                                   " (--max-reply-bytes): send fewer observations per request");
-  }
-  if (const std::size_t rows = session->act_row_noises(); obs.rows > rows) {
-    context.check_memory(session.get(), (obs.rows - rows) * session->act_row_noise_bytes(),
-                         "exploration streams for " + std::to_string(obs.rows) + " act rows");
-  }
-  const bool unguarded = proto::bool_field(body, "unguarded", false);
-  // What a plan reads goes with one observation.
-  const auto one_observation = [&](const std::string& field) {
-    if (obs.batch) {
-      throw proto::ProtocolError(proto::code::kBadField, field + " goes with one observation, not a batch of " +
-                                                             std::to_string(obs.rows));
-    }
-  };
-  const std::int64_t steps_left = parse_steps_left(body);
-  if (steps_left > 0) one_observation("steps_left");
-  std::vector<double> forecast;
-  if (const Value* v = body.find("forecast"); v && !v->is_null()) {
-    one_observation("forecast");
-    forecast = parse_forecast(*v, *session, steps_left);
-  }
-  std::optional<agents::Action> incumbent;
-  if (const Value* v = body.find("incumbent_action"); v && !v->is_null()) {
-    one_observation("incumbent_action");
-    incumbent = parse_incumbent_action(*v, *session);
-  }
-  // One observation is a batch of one: row 0's noise.
-  auto actions = session->act_batch(obs.values, obs.rows, explore, restart_noise, forecast, steps_left,
-                                    incumbent ? &*incumbent : nullptr);
-  session->book().mark_active();
-  // The guard rails that need no stream: the bounds, and the safe ranges' fallback.
+// An act's reply: its actions after the guard rails that need no stream (the bounds, and
+// the safe ranges' fallback).
+Map act_reply(Session& session, PlannedAct& act) {
+  session.book().mark_active();
+  std::vector<agents::Action>& actions = act.actions;
   std::vector<bool> fallback(actions.size(), false), guarded(actions.size(), false);
-  const GuardConfig guards = unguarded ? GuardConfig{} : session->guards();
+  const GuardConfig guards = act.unguarded ? GuardConfig{} : session.guards();
   if (!guards.empty()) {
-    const auto dim = static_cast<std::size_t>(spec.obs_dim);
+    const auto dim = static_cast<std::size_t>(session.info().spec.obs_dim);
     for (std::size_t i = 0; i < actions.size(); ++i) {
-      const std::vector<double> row(obs.values.begin() + static_cast<std::ptrdiff_t>(i * dim),
-                                    obs.values.begin() + static_cast<std::ptrdiff_t>((i + 1) * dim));
+      const std::vector<double> row(act.rows.begin() + static_cast<std::ptrdiff_t>(i * dim),
+                                    act.rows.begin() + static_cast<std::ptrdiff_t>((i + 1) * dim));
       GuardDecision decision = guard_without_stream(guards, row, std::move(actions[i]));
       fallback[i] = decision.fallback;
       guarded[i] = decision.clipped || decision.limited;
@@ -342,7 +306,7 @@ OpResult act(OpContext& context, Request& request) {
   }
   const bool any_fallback = std::find(fallback.begin(), fallback.end(), true) != fallback.end();
   const bool any_guarded = std::find(guarded.begin(), guarded.end(), true) != guarded.end();
-  if (!obs.batch) {
+  if (!act.batch) {
     Map reply{{"action", action_value(actions.front())}};
     if (any_fallback) reply.emplace_back("fallback", true);
     if (any_guarded) reply.emplace_back("guarded", true);
@@ -359,6 +323,88 @@ OpResult act(OpContext& context, Request& request) {
   if (any_fallback) reply.emplace_back("fallback", flags(fallback));
   if (any_guarded) reply.emplace_back("guarded", flags(guarded));
   return reply;
+}
+
+// Hands an act's plan to a learner thread, which wakes the network thread when it is done.
+void start_planned_act(OpContext& context, const std::shared_ptr<Session>& session, std::shared_ptr<PlannedAct> act) {
+  act->started = true;
+  ParkedRequests& parked = context.parked;
+  context.learner->run_soon([session, act = std::move(act), &parked] {
+    try {
+      act->actions = act_actions(*session, *act);
+    } catch (...) {
+      act->error = std::current_exception();
+    }
+    act->done = true;
+    parked.wake();
+  });
+}
+
+}  // namespace
+
+OpResult act(OpContext& context, Request& request) {
+  const ServerOptions& options = context.options;
+  const Value& body = request.body;
+  const std::shared_ptr<Session>& session = request.session;
+  const auto& spec = session->info().spec;
+  const proto::Observations obs =
+      proto::observations(proto::required(body, "obs"), "obs", spec.obs_dim, options.max_batch, session->max_raw_obs());
+  auto act = std::make_shared<PlannedAct>();
+  act->explore = proto::bool_field(body, "explore", true);
+  act->restart_noise = proto::bool_field(body, "reset", false);
+  act->batch = obs.batch;
+  // Refused before any action is computed: the reply's size follows from the request's.
+  if (const std::size_t bytes = act_reply_bytes(obs.rows, spec.action); bytes > options.max_reply_bytes) {
+    throw proto::ProtocolError(proto::code::kLimit,
+                               "the reply to " + std::to_string(obs.rows) + " observations would take about " +
+                                   std::to_string(bytes) + " bytes, the limit is " +
+                                   std::to_string(options.max_reply_bytes) +
+                                   " (--max-reply-bytes): send fewer observations per request");
+  }
+  if (const std::size_t rows = session->act_row_noises(); obs.rows > rows) {
+    context.check_memory(session.get(), (obs.rows - rows) * session->act_row_noise_bytes(),
+                         "exploration streams for " + std::to_string(obs.rows) + " act rows");
+  }
+  act->unguarded = proto::bool_field(body, "unguarded", false);
+  // What a plan reads goes with one observation.
+  const auto one_observation = [&](const std::string& field) {
+    if (obs.batch) {
+      throw proto::ProtocolError(proto::code::kBadField, field + " goes with one observation, not a batch of " +
+                                                             std::to_string(obs.rows));
+    }
+  };
+  act->steps_left = parse_steps_left(body);
+  if (act->steps_left > 0) one_observation("steps_left");
+  if (const Value* v = body.find("forecast"); v && !v->is_null()) {
+    one_observation("forecast");
+    act->forecast = parse_forecast(*v, *session, act->steps_left);
+  }
+  if (const Value* v = body.find("incumbent_action"); v && !v->is_null()) {
+    one_observation("incumbent_action");
+    act->incumbent = parse_incumbent_action(*v, *session);
+  }
+  act->rows = obs.values;
+  if (context.learner != nullptr && session->plans()) {
+    // Planned by a learner thread, after what the session already has waiting.
+    const bool first = !context.parked.has(session->info().id);
+    context.parked.park(ParkedRequest{request.envelope(), {}, {}, 0, {}, {}, nullptr, act}, *session);
+    if (first) start_planned_act(context, session, act);
+    return std::nullopt;
+  }
+  act->actions = act_actions(*session, *act);
+  return act_reply(*session, *act);
+}
+
+OpResult resume_planned_act(OpContext& context, ParkedRequest& parked) {
+  PlannedAct& act = *parked.planned_act;
+  const std::shared_ptr<Session>& session = parked.request.session;
+  if (!act.started) {  // it has reached the front
+    start_planned_act(context, session, parked.planned_act);
+    return std::nullopt;
+  }
+  if (!act.done.load()) return std::nullopt;
+  if (act.error) std::rethrow_exception(act.error);
+  return act_reply(*session, act);
 }
 
 OpResult step(OpContext& context, Request& request) { return run_step(context, request, nullptr); }

@@ -15,6 +15,9 @@ OpResult step(OpContext& context, Request& request);
 OpResult resume_step(OpContext& context, ParkedRequest& parked);
 // A step whose plan a learner thread computes: its reply once the plan is done, none before.
 OpResult finish_planned_step(OpContext& context, ParkedRequest& parked);
+// A planning session's parked act: its job started when it reaches the front of the
+// session's waiting requests, answered when the job is done.
+OpResult resume_planned_act(OpContext& context, ParkedRequest& parked);
 // Transitions from elsewhere (another controller, a log): all validated, then learned.
 OpResult observe(OpContext& context, Request& request);
 // Queues as many of a parked observe's transitions as there is room for; the reply once all are.
