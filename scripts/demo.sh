@@ -8,7 +8,9 @@
 # baseline, its tuned rule (bench/results/cooling_rules.json) and its oracle on the same days,
 # mpc on the same plant (a plant model it learns, and a plan with the plant's forecast),
 # and the same plant as an FMU (build/fmu/cooling_plant.fmu) learning through tcrl-fmu and
-# its map, its greedy policy exported to build/demo/cooling-fmu.onnx.
+# its map, its greedy policy exported to build/demo/cooling-fmu.onnx, and mpc on a heat-pump
+# zone FMU driven by a weather file (build/fmu/zone_heat_pump.fmu) beside its map's plain
+# thermostat and a tuned one (bench/results/zone_fmu/thermostat_search.json).
 # Progress goes to stderr; a summary of every run is printed at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -52,6 +54,17 @@ fmu_session=$(/usr/bin/python3 -c 'import json,sys; print(json.loads(open(sys.ar
 mkdir -p build/demo
 PYTHONPATH=clients/python /usr/bin/python3 -m tcrl --endpoint "$endpoint" export "$fmu_session" build/demo/cooling-fmu.onnx > /dev/null
 
+echo "== mpc on a heat-pump zone FMU whose weather, price and occupancy come from a CSV (its map's [boundary]), 7 days from nothing"
+"$B/tcrl-fmu" --fmu build/fmu/zone_heat_pump.fmu --map envs/fmu/zone_heat_pump.toml --endpoint "$endpoint" \
+  --algo mpc --preset building-15min --seed 1 --steps 672 --eval-episodes 5 --json > "$out/zone-mpc.jsonl"
+"$B/tcrl-fmu" --fmu build/fmu/zone_heat_pump.fmu --map envs/fmu/zone_heat_pump.toml --baseline --seed 1 \
+  --eval-episodes 5 --json --quiet > "$out/zone-plain.jsonl" 2>/dev/null
+tuned_map=$(/usr/bin/python3 -c 'import json, sys; sys.path.insert(0, "bench"); import zone_fmu_runs as z
+print(z.map_with("envs/fmu/zone_heat_pump.toml", json.load(open("bench/results/zone_fmu/thermostat_search.json"))["formula"], sys.argv[1]))' "$out")
+"$B/tcrl-fmu" --fmu build/fmu/zone_heat_pump.fmu --map "$tuned_map" --baseline --seed 1 \
+  --eval-episodes 5 --json --quiet > "$out/zone-tuned.jsonl" 2>/dev/null
+sed -i 's/"controller":"baseline"/"controller":"tuned thermostat"/' "$out/zone-tuned.jsonl"
+
 echo "== TC-DQN on a pure-Python cart-pole, driven by the tcrl Python package, until solved"
 export PYTHONPATH=clients/python
 /usr/bin/python3 clients/python/examples/cartpole.py --endpoint "$endpoint" --seed 1 > "$out/python-cartpole.txt" || true
@@ -60,7 +73,8 @@ python_session=$(awk '/^session /{sub(":", "", $2); print $2}' "$out/python-cart
   --endpoint "$endpoint" > /dev/null
 
 /usr/bin/python3 - "$out"/cartpole.jsonl "$out"/pendulum-a.jsonl "$out"/pendulum-b.jsonl "$out"/cooling.jsonl \
-    "$out"/cooling-mpc.jsonl "$out"/cooling-fmu.jsonl "$out"/cooling-baseline.jsonl "$out"/cooling-rule.jsonl "$out"/cooling-oracle.jsonl <<'PY'
+    "$out"/cooling-mpc.jsonl "$out"/cooling-fmu.jsonl "$out"/cooling-baseline.jsonl "$out"/cooling-rule.jsonl "$out"/cooling-oracle.jsonl \
+    "$out"/zone-plain.jsonl "$out"/zone-tuned.jsonl "$out"/zone-mpc.jsonl <<'PY'
 import json, sys
 print("\n== summary")
 for path in sys.argv[1:]:
@@ -82,6 +96,13 @@ for path in sys.argv[1:]:
         print(f"cooling   {s['algo']} through tcrl-fmu and cooling_plant.fmu after {s['steps']} steps: greedy day "
               f"{s['eval_mean_return']:.1f} (cost {t['cost']:.1f} EUR, {t['energy']:.0f} kWh, comfort violation "
               f"{t['violation']:.2f} K.h per day); policy exported to build/demo/cooling-fmu.onnx")
+        continue
+    if s["env"] == "fmu-zone_heat_pump":
+        t = s["eval_totals"]
+        who = {"baseline": "the map's plain thermostat", "tuned thermostat": "a tuned thermostat"}.get(
+            s.get("controller"), f"{s['algo']} after {s['steps'] // 96} days")
+        print(f"zone FMU  {who}: greedy day {s['eval_mean_return']:.2f} (cost {t['cost']:.2f} EUR, "
+              f"{t['energy']:.1f} kWh, discomfort {t['discomfort']:.3f} K.h per day)")
         continue
     if s["env"] == "cartpole":
         solved = f"solved at step {s['solved_at_step']}" if s["solved"] else "not solved"
