@@ -34,6 +34,8 @@ import subprocess
 import sys
 import tempfile
 
+from mpc_session_runs import seeds_of
+
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 STEPS_PER_DAY = 96
 
@@ -48,14 +50,6 @@ PARAMETERS = {
     "setback_end": (22.0, 30.0),  # the setback from 22:00 to this hour (30: 06:00 the next day; 22: none)
     "peak_offset": (0.0, 3.0),  # kelvin off the occupied set-point while the price is at its peak
 }
-
-
-def seeds_of(text):
-    out = []
-    for part in text.split(","):
-        lo, _, hi = part.partition("-")
-        out.extend(range(int(lo), int(hi or lo) + 1))
-    return out
 
 
 def thermostat_formula(p):

@@ -6,8 +6,6 @@
 // The set-point input takes the paper's factors (0.95 ... 1.05) and refuses other values
 // with fmi2Error and a logged message, as an FMU refuses a bad input.
 #include <cmath>
-#include <cstring>
-#include <new>
 #include <string>
 
 #include "envs/cooling.h"
@@ -19,6 +17,7 @@ using tcrl::envs::CoolingPlant;
 using tcrl::envs::fmu::as_base;
 using tcrl::envs::fmu::fail;
 using tcrl::envs::fmu::FmuComponent;
+using tcrl::envs::fmu::Phase;
 
 constexpr const char* kGuid = "{6f1c2a3e-5b7d-4e29-9a61-2c0d8e4b7f10}";
 constexpr double kStepSeconds = CoolingPlant::kStepHours * 3600.0;
@@ -30,15 +29,12 @@ enum Ref : fmi2ValueReference {
   kElectric = 27, kEnergy = 28, kCost = 29, kViolation = 30, kReward = 31,
 };
 
-enum class Phase { instantiated, initialising, stepping };
-
 struct Component : FmuComponent {
-  Phase phase = Phase::instantiated;
   int seed = 0;
   double setpoint_factor = 1.0, valve[2] = {0.0, 0.0};
-  double time = 0;
   CoolingPlant plant;
   double reward = 0;
+  bool read_real(fmi2ValueReference vr, double& out) const override;
 };
 
 Component* as_component(fmi2Component c) { return static_cast<Component*>(as_base(c)); }
@@ -50,13 +46,14 @@ int setpoint_index(double factor) {
   return -1;
 }
 
-bool read_real(Component* c, fmi2ValueReference vr, double& out) {
-  const auto obs = c->plant.observation();
-  const auto& cost = c->plant.last_cost();
+
+bool Component::read_real(fmi2ValueReference vr, double& out) const {
+  const auto obs = plant.observation();
+  const auto& cost = plant.last_cost();
   switch (vr) {
-    case kSetpointFactor: out = c->setpoint_factor; return true;
-    case kValve1: out = c->valve[0]; return true;
-    case kValve2: out = c->valve[1]; return true;
+    case kSetpointFactor: out = setpoint_factor; return true;
+    case kValve1: out = valve[0]; return true;
+    case kValve2: out = valve[1]; return true;
     case kZone1: case kZone2: case kLoad1: case kLoad2: case kPrice: case kHourSin: case kHourCos:
       out = obs[vr - kZone1];
       return true;
@@ -64,7 +61,7 @@ bool read_real(Component* c, fmi2ValueReference vr, double& out) {
     case kEnergy: out = cost.energy_kwh; return true;
     case kCost: out = cost.cost; return true;
     case kViolation: out = cost.violation_kh; return true;
-    case kReward: out = c->reward; return true;
+    case kReward: out = reward; return true;
     default: return false;
   }
 }
@@ -73,33 +70,7 @@ bool read_real(Component* c, fmi2ValueReference vr, double& out) {
 
 FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String,
                                           const fmi2CallbackFunctions* callbacks, fmi2Boolean, fmi2Boolean) {
-  if (callbacks == nullptr) return nullptr;
-  auto log = [&](const char* message) {
-    if (callbacks->logger) callbacks->logger(callbacks->componentEnvironment, name, fmi2Error, "logStatusError", "%s", message);
-  };
-  if (type != fmi2CoSimulation) {
-    log("cooling_plant is a co-simulation FMU only");
-    return nullptr;
-  }
-  if (guid == nullptr || std::strcmp(guid, kGuid) != 0) {
-    log("the GUID does not match this binary's modelDescription.xml");
-    return nullptr;
-  }
-  auto* c = new (std::nothrow) Component{};
-  if (c == nullptr) return nullptr;
-  c->callbacks = *callbacks;
-  c->name = name ? name : "cooling_plant";
-  return static_cast<FmuComponent*>(c);
-}
-
-FMI2_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean, fmi2Real, fmi2Real start, fmi2Boolean, fmi2Real) {
-  as_component(c)->time = start;
-  return fmi2OK;
-}
-
-FMI2_EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-  as_component(c)->phase = Phase::initialising;
-  return fmi2OK;
+  return tcrl::envs::fmu::instantiate<Component>("cooling_plant", kGuid, name, type, guid, callbacks);
 }
 
 FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
@@ -111,20 +82,7 @@ FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
 }
 
 FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
-  Component* comp = as_component(c);
-  const fmi2CallbackFunctions callbacks = comp->callbacks;
-  const std::string name = comp->name;
-  *comp = Component{};
-  comp->callbacks = callbacks;
-  comp->name = name;
-  return fmi2OK;
-}
-
-FMI2_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], std::size_t n, fmi2Real value[]) {
-  Component* comp = as_component(c);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!read_real(comp, vr[i], value[i])) return fail(comp, "no Real variable has value reference " + std::to_string(vr[i]));
-  }
+  tcrl::envs::fmu::reset(as_component(c));
   return fmi2OK;
 }
 

@@ -1,6 +1,7 @@
 // The calls of the FMI 2.0 co-simulation interface that every bundled FMU answers alike:
-// the platform and version, freeing an instance, and refusals of what none of them
-// supports (String variables, FMU states, derivatives, asynchronous steps).
+// the platform and version, the experiment's start and initialisation mode, reading Real
+// variables (FmuComponent::read_real), freeing an instance, and refusals of what none of them supports (String variables, FMU states,
+// derivatives, asynchronous steps).
 #include "envs/fmu/fmu_component.h"
 
 namespace tcrl::envs::fmu {
@@ -22,7 +23,24 @@ FMI2_EXPORT const char* fmi2GetTypesPlatform() { return "default"; }
 FMI2_EXPORT const char* fmi2GetVersion() { return "2.0"; }
 FMI2_EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component, fmi2Boolean, std::size_t, const fmi2String[]) { return fmi2OK; }
 FMI2_EXPORT void fmi2FreeInstance(fmi2Component c) { delete as_base(c); }
+FMI2_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean, fmi2Real, fmi2Real start, fmi2Boolean, fmi2Real) {
+  as_base(c)->time = start;
+  return fmi2OK;
+}
+FMI2_EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+  as_base(c)->phase = tcrl::envs::fmu::Phase::initialising;
+  return fmi2OK;
+}
 FMI2_EXPORT fmi2Status fmi2Terminate(fmi2Component) { return fmi2OK; }
+
+FMI2_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], std::size_t n, fmi2Real value[]) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!as_base(c)->read_real(vr[i], value[i])) {
+      return fail(as_base(c), "no Real variable has value reference " + std::to_string(vr[i]));
+    }
+  }
+  return fmi2OK;
+}
 
 FMI2_EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference[], std::size_t n, fmi2String[]) {
   return n == 0 ? fmi2OK : fail(as_base(c), "no String variables");

@@ -5,8 +5,6 @@
 // them); its outdoor temperature, sun, price and occupancy are inputs, set from a CSV by
 // the map's [boundary].
 #include <cmath>
-#include <cstring>
-#include <new>
 #include <string>
 
 #include "envs/fmu/fmu_component.h"
@@ -17,6 +15,7 @@ namespace {
 using tcrl::envs::fmu::as_base;
 using tcrl::envs::fmu::fail;
 using tcrl::envs::fmu::FmuComponent;
+using tcrl::envs::fmu::Phase;
 namespace zone = tcrl::envs::zone;
 
 constexpr const char* kGuid = "{3d0b8e52-7a41-4c6f-b1d9-5e27a90c4f83}";
@@ -27,81 +26,55 @@ enum Ref : fmi2ValueReference {
   kZone = 20, kSlab = 21, kElectric = 22, kHeat = 23, kCost = 24, kDiscomfort = 25, kEnergy = 26, kHour = 27,
 };
 
-enum class Phase { instantiated, initialising, stepping };
-
 struct Component : FmuComponent {
-  Phase phase = Phase::instantiated;
   double zone_start = 20.5, slab_start = 21.0;
   zone::ZoneInputs in;
   zone::ZoneState state;
-  double time = 0;
   zone::ZoneStep last;  // over the last step
+  bool read_real(fmi2ValueReference vr, double& out) const override;
 };
 
 Component* as_component(fmi2Component c) { return static_cast<Component*>(as_base(c)); }
 
-double* input(Component* c, fmi2ValueReference vr) {
+// The input with this value reference (const for a const component); null for none.
+template <class C>
+auto input(C& c, fmi2ValueReference vr) -> decltype(&c.in.modulation) {
   switch (vr) {
-    case kModulation: return &c->in.modulation;
-    case kOutdoor: return &c->in.outdoor;
-    case kSolar: return &c->in.solar;
-    case kPrice: return &c->in.price;
-    case kOccupied: return &c->in.occupied;
+    case kModulation: return &c.in.modulation;
+    case kOutdoor: return &c.in.outdoor;
+    case kSolar: return &c.in.solar;
+    case kPrice: return &c.in.price;
+    case kOccupied: return &c.in.occupied;
     default: return nullptr;
   }
 }
 
-bool read_real(Component* c, fmi2ValueReference vr, double& out) {
-  if (const double* in = input(c, vr)) {
+bool Component::read_real(fmi2ValueReference vr, double& out) const {
+  if (const double* in = input(*this, vr)) {
     out = *in;
     return true;
   }
   switch (vr) {
-    case kZoneStart: out = c->zone_start; return true;
-    case kSlabStart: out = c->slab_start; return true;
-    case kZone: out = c->state.zone; return true;
-    case kSlab: out = c->state.slab; return true;
-    case kElectric: out = c->last.electric; return true;
-    case kHeat: out = c->last.heat; return true;
-    case kCost: out = c->last.cost; return true;
-    case kDiscomfort: out = c->last.discomfort; return true;
-    case kEnergy: out = c->last.energy; return true;
-    case kHour: out = std::fmod(c->time / 3600.0, 24.0); return true;
+    case kZoneStart: out = zone_start; return true;
+    case kSlabStart: out = slab_start; return true;
+    case kZone: out = state.zone; return true;
+    case kSlab: out = state.slab; return true;
+    case kElectric: out = last.electric; return true;
+    case kHeat: out = last.heat; return true;
+    case kCost: out = last.cost; return true;
+    case kDiscomfort: out = last.discomfort; return true;
+    case kEnergy: out = last.energy; return true;
+    case kHour: out = std::fmod(time / 3600.0, 24.0); return true;
     default: return false;
   }
 }
+
 
 }  // namespace
 
 FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String,
                                           const fmi2CallbackFunctions* callbacks, fmi2Boolean, fmi2Boolean) {
-  if (callbacks == nullptr) return nullptr;
-  auto log = [&](const char* message) {
-    if (callbacks->logger) callbacks->logger(callbacks->componentEnvironment, name, fmi2Error, "logStatusError", "%s", message);
-  };
-  if (type != fmi2CoSimulation) {
-    log("zone_heat_pump is a co-simulation FMU only");
-    return nullptr;
-  }
-  if (guid == nullptr || std::strcmp(guid, kGuid) != 0) {
-    log("the GUID does not match this binary's modelDescription.xml");
-    return nullptr;
-  }
-  auto* c = new (std::nothrow) Component{};
-  if (c == nullptr) return nullptr;
-  c->callbacks = *callbacks;
-  c->name = name ? name : "zone_heat_pump";
-  return static_cast<FmuComponent*>(c);
-}
-
-FMI2_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean, fmi2Real, fmi2Real start, fmi2Boolean, fmi2Real) {
-  as_component(c)->time = start;
-  return fmi2OK;
-}
-
-FMI2_EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-  as_component(c)->phase = Phase::initialising;
-  return fmi2OK;
+  return tcrl::envs::fmu::instantiate<Component>("zone_heat_pump", kGuid, name, type, guid, callbacks);
 }
 
 FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
@@ -113,20 +86,7 @@ FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
 }
 
 FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
-  Component* comp = as_component(c);
-  const fmi2CallbackFunctions callbacks = comp->callbacks;
-  const std::string name = comp->name;
-  *comp = Component{};
-  comp->callbacks = callbacks;
-  comp->name = name;
-  return fmi2OK;
-}
-
-FMI2_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], std::size_t n, fmi2Real value[]) {
-  Component* comp = as_component(c);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!read_real(comp, vr[i], value[i])) return fail(comp, "no Real variable has value reference " + std::to_string(vr[i]));
-  }
+  tcrl::envs::fmu::reset(as_component(c));
   return fmi2OK;
 }
 
@@ -134,7 +94,7 @@ FMI2_EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[
   Component* comp = as_component(c);
   for (std::size_t i = 0; i < n; ++i) {
     if (!std::isfinite(value[i])) return fail(comp, "value reference " + std::to_string(vr[i]) + " set to a non-finite value");
-    if (double* in = input(comp, vr[i])) {
+    if (double* in = input(*comp, vr[i])) {
       *in = value[i];
     } else if (vr[i] == kZoneStart || vr[i] == kSlabStart) {
       if (comp->phase == Phase::stepping) return fail(comp, "the start temperatures are set before initialisation");

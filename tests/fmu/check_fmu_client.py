@@ -68,22 +68,21 @@ comfort = [ {{ name = "T_zone_1", low = 21.0, high = 24.0, price = 1.0 }} ]
 """
 
 
-def session_config(bin_dir, endpoint, session):
-    script = ("import sys, json, tcrl; c = tcrl.Client(sys.argv[1]); "
-              "print(json.dumps([s['config'] for s in c.list() if s['session'] == sys.argv[2]][0]))")
+def ask_session(endpoint, session, expression):
+    """What expression (over a tcrl.Client c and the session id sid) says, through the Python package."""
+    script = f"import sys, json, tcrl; c = tcrl.Client(sys.argv[1]); sid = sys.argv[2]; print(json.dumps({expression}))"
     python_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "clients", "python")
     done = subprocess.run([sys.executable, "-c", script, endpoint, session], capture_output=True, text=True,
                           env={**os.environ, "PYTHONPATH": python_dir}, timeout=30)
-    return json.loads(done.stdout) if done.returncode == 0 else {}
+    return json.loads(done.stdout) if done.returncode == 0 else None
+
+
+def session_config(bin_dir, endpoint, session):
+    return ask_session(endpoint, session, "[s['config'] for s in c.list() if s['session'] == sid][0]") or {}
 
 
 def session_env_steps(bin_dir, endpoint, session):
-    script = ("import sys, tcrl; c = tcrl.Client(sys.argv[1]); "
-              "print(c.session(sys.argv[2]).stats()['env_steps'])")
-    python_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "clients", "python")
-    done = subprocess.run([sys.executable, "-c", script, endpoint, session], capture_output=True, text=True,
-                          env={**os.environ, "PYTHONPATH": python_dir}, timeout=30)
-    return int(done.stdout.strip()) if done.returncode == 0 else None
+    return ask_session(endpoint, session, "c.session(sid).stats()['env_steps']")
 
 
 def main():
