@@ -16,6 +16,9 @@ std::size_t slot_of(std::vector<const ScalarVariable*>& list, const ScalarVariab
 }
 
 constexpr std::uint64_t kMaxFmiInteger = 2147483647;  // an episode seed is an fmi2Integer
+// The most rows a forecast gives: no plan looks further ahead (mpc's horizon is at most
+// 1000 steps), and a year-long episode's forecast to its end would cost a year of rows a step.
+constexpr int kMaxForecastRows = 1000;
 
 }  // namespace
 
@@ -132,7 +135,7 @@ std::vector<double> FmuEnvironment::forecast() const {
   std::normal_distribution<double> normal(0.0, 1.0);
   const double per_step = std::sqrt(map_->step / kDay);
   std::vector<double> error(forecast_of_.size(), 0.0);
-  for (int k = 1; steps_ + k <= map_->episode_steps; ++k) {
+  for (int k = 1; steps_ + k <= map_->episode_steps && k <= kMaxForecastRows; ++k) {
     const double t = time_ + k * map_->step;
     for (std::size_t i = 0; i < forecast_of_.size(); ++i) {
       const std::optional<std::size_t> column = forecast_of_[i].column;

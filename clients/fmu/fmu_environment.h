@@ -54,9 +54,9 @@ class FmuEnvironment final : public envs::Environment {
   int elapsed_steps() const override { return steps_; }
   // The episode's sums of the map's [log] sum variables.
   std::vector<std::pair<std::string, double>> episode_totals() const override;
-  // spec().exogenous from the next step to the episode's end: the boundary inputs from the
-  // file, [planner]'s exogenous ones held at their present values; the same on every call
-  // within a step. Empty when the map names none.
+  // spec().exogenous from the next step to the episode's end, at most 1000 rows (the
+  // longest plan): the boundary inputs from the file, [planner]'s exogenous ones held at
+  // their present values; the same on every call within a step. Empty when the map names none.
   std::vector<double> forecast() const override;
 
   // Steps the FMU failed (fmi2Discard, fmi2Error, fmi2Fatal), since construction.

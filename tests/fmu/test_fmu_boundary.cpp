@@ -102,6 +102,17 @@ TEST_CASE("the observed boundary inputs are forecast from the file to the episod
     env->step({.discrete = 2, .continuous = {}});
     CHECK(env->forecast().empty());
   }
+  SECTION("at most the longest plan's rows, however long the episode") {
+    ScratchDir dir;
+    write_valves(dir.path() / "valves.csv", 30);
+    std::string text = valve_map("file = \"valves.csv\"\n");
+    text.replace(text.find("episode_steps = 96"), 18, "episode_steps = 2880");
+    auto package = std::make_shared<FmuPackage>(TCRL_COOLING_FMU);
+    auto map = std::make_shared<FmuMap>(parse_fmu_map(text, (dir.path() / "m.toml").string(), package->description()));
+    FmuEnvironment env(package, map, "fmu-valves", nullptr);
+    env.reset(1);
+    CHECK(env.forecast().size() == 1000u);
+  }
   SECTION("with the map's error: a random walk, the same within a step, growing with the lead") {
     ValveFmu fmu("file = \"valves.csv\"\nforecast_error = { valve_1 = 0.4 }\n");
     auto env = fmu.env();
