@@ -129,6 +129,18 @@ std::string starter_map(const ModelDescription& d, const std::string& fmu_name) 
     any_parameter = true;
     out << "# " << quoted(v.name) << " = " << v.start.value_or("0") << "\n";
   }
+  // Inputs from outside the plant (weather, prices, occupancy) are boundary inputs, not
+  // actions: the lines to write when some of the inputs above are (docs/FMU.md).
+  out << "\n# Inputs the plant receives from outside (weather, prices, occupancy): move them from\n"
+         "# [action] to a CSV (time, then one column per input) and uncomment; --algo mpc is\n"
+         "# forecast the observed ones, and [planner] tells it the price and the comfort band.\n"
+         "# [boundary]\n"
+         "# file = \"boundary.csv\"\n"
+         "# episode_start = \"drawn\"\n"
+         "# forecast_error = { NAME = 1.0 }\n"
+         "# [planner]\n"
+         "# tariffs = [\"PRICE\"]\n"
+         "# comfort = [ { name = \"T_ZONE\", low = 20.0, high = 23.0, price = 0.25 } ]\n";
   return out.str();
 }
 
