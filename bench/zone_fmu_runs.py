@@ -173,7 +173,8 @@ def runs(args):
             lines = [json.loads(line) for line in done.stdout.strip().splitlines()]
             s = lines[-1]["summary"]
             train = [line for line in lines if "summary" not in line]
-            name = "mpc" + (f", {args.identify_days} days of identification" if args.identify_days else "")
+            days_of = f"{args.identify_days} day{'s' if args.identify_days != 1 else ''}"
+            name = "mpc" + (f", {days_of} of identification by the map's incumbent" if args.identify_days else "")
             return [{"seed": seed, "controller": name, "days": days, "eval_mean_return": s["eval_mean_return"],
                      "eval_returns": s["eval_returns"], "eval_totals": s["eval_totals"],
                      "train_mean_return": statistics.mean(line["return"] for line in train),
