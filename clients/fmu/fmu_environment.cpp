@@ -231,8 +231,8 @@ envs::EnvStep FmuEnvironment::step(const envs::EnvAction& action) {
     const bool model_ended = status == fmi2Discard && instance_->model_terminated();
     if (status == fmi2OK || status == fmi2Warning || model_ended) {
       time_ += m.step;
+      if (!model_ended) set_boundary();  // before the step counts: a refused input fails the step below
       ++steps_;
-      if (!model_ended) set_boundary();
       read_signals();
       for (std::size_t i = 0; i < reward_at_.size(); ++i) reward_values_[i] = values_[reward_at_[i]];
       envs::EnvStep result{obs_, reward_.evaluate(reward_values_), false, false};
