@@ -19,7 +19,8 @@ RUN apt-get update -qq \
       libzip4 libpugixml1v5 libmuparser2v5 libtomlplusplus3 python3 python3-zmq python3-msgpack python3-numpy python3-onnx \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=build /src/build/bin/ /usr/local/bin/
-COPY --from=build /src/build/fmu/cooling_plant.fmu /src/envs/fmu/cooling_plant.toml /opt/tcrl/fmu/
+COPY --from=build /src/build/fmu/cooling_plant.fmu /src/envs/fmu/cooling_plant.toml \
+     /src/build/fmu/zone_heat_pump.fmu /src/envs/fmu/zone_heat_pump.toml /src/envs/fmu/zone_weather.csv /opt/tcrl/fmu/
 COPY --from=build /src/scripts/ /opt/tcrl/scripts/
 COPY --from=build /src/clients/python/ /opt/tcrl/python/
 ENV PYTHONPATH=/opt/tcrl/python

@@ -149,14 +149,15 @@ def closure(packages):
                     reason="needs ldd, dpkg and apt-cache")
 def test_the_runtime_image_has_every_shared_library_the_executables_and_the_fmu_load():
     """No engine runs the image here, so this checks what it can: every shared library an
-    executable in build/bin (and the cooling FMU's binary) loads comes from a package the
+    executable in build/bin (and the bundled FMUs' binaries) loads comes from a package the
     runtime stage installs, one of their dependencies, or a package every Debian image has."""
     have = closure(runtime_packages())
     binaries = [os.path.join(BIN_DIR, name) for name in os.listdir(BIN_DIR)
                 if name.startswith("tcrl") and not name.startswith("tcrl-bench")]
-    fmu_binary = os.path.join(os.path.dirname(BIN_DIR), "fmu", "cooling_plant", "binaries", "linux64", "cooling_plant.so")
-    if os.path.exists(fmu_binary):
-        binaries.append(fmu_binary)
+    for model in ("cooling_plant", "zone_heat_pump"):
+        fmu_binary = os.path.join(os.path.dirname(BIN_DIR), "fmu", model, "binaries", "linux64", model + ".so")
+        if os.path.exists(fmu_binary):
+            binaries.append(fmu_binary)
     needed = {}  # library path -> the binaries that load it
     for binary in binaries:
         linked = subprocess.run(["ldd", binary], capture_output=True, text=True).stdout
