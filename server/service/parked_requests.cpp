@@ -61,7 +61,7 @@ void ParkedRequests::check_room(const ParkedRequest& parked, const Session& sess
 }
 
 void ParkedRequests::park_step(const Request& request, const Session& session) {
-  park(ParkedRequest{request.envelope(), std::string(request.raw), {}, 0, {}, {}, nullptr}, session);
+  park(ParkedRequest{request.envelope(), std::string(request.raw), {}, 0, {}, {}, nullptr, nullptr}, session);
 }
 
 void ParkedRequests::resume() {

@@ -174,7 +174,7 @@ Map step_outcome_reply(OpContext& context, Session& session, const StepOutcome& 
 OpResult begin_planned_step(OpContext& context, Request& request, ParkedRequest* resumed, StepRequest step,
                             const ActorStreams::Plan& plan, Clock::time_point now) {
   const std::shared_ptr<Session>& session = request.session;
-  ParkedRequest fresh{request.envelope(), {}, {}, 0, {}, {}, nullptr};
+  ParkedRequest fresh{request.envelope(), {}, {}, 0, {}, {}, nullptr, nullptr};
   if (resumed == nullptr) context.parked.check_room(fresh, *session);  // before anything changes
   auto planned = std::make_shared<PlannedStep>();
   planned->stream_plan = plan;
@@ -347,7 +347,7 @@ OpResult act(OpContext& context, Request& request) {
   const Value& body = request.body;
   const std::shared_ptr<Session>& session = request.session;
   const auto& spec = session->info().spec;
-  const proto::Observations obs =
+  proto::Observations obs =
       proto::observations(proto::required(body, "obs"), "obs", spec.obs_dim, options.max_batch, session->max_raw_obs());
   auto act = std::make_shared<PlannedAct>();
   act->explore = proto::bool_field(body, "explore", true);
@@ -383,7 +383,7 @@ OpResult act(OpContext& context, Request& request) {
     one_observation("incumbent_action");
     act->incumbent = parse_incumbent_action(*v, *session);
   }
-  act->rows = obs.values;
+  act->rows = std::move(obs.values);
   if (context.learner != nullptr && session->plans()) {
     // Planned by a learner thread, after what the session already has waiting.
     const bool first = !context.parked.has(session->info().id);
@@ -433,7 +433,7 @@ OpResult observe(OpContext& context, Request& request) {
                                                         std::to_string(context.options.max_batch));
   }
   // All are validated before any is learned.
-  ParkedRequest parked{request.envelope(), {}, {}, 0, {}, {}, nullptr};  // validated: no body kept
+  ParkedRequest parked{request.envelope(), {}, {}, 0, {}, {}, nullptr, nullptr};  // validated: no body kept
   if (const Value* source = body.find("source"); source && !source->is_null()) {
     parked.source = source_batch(*source);
   }
