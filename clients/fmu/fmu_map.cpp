@@ -331,11 +331,11 @@ class MapReader {
     if (file == nullptr || !file->is_string()) {
       fail(file ? file : &node, "boundary.file must name a CSV file: a time column, then one column per FMU input");
     }
+    std::filesystem::path path = *file->value<std::string>();
+    if (path.is_relative()) path = std::filesystem::path(where_).parent_path() / path;
     Boundary boundary;
-    boundary.file = *file->value<std::string>();
-    if (boundary.file.is_relative()) boundary.file = std::filesystem::path(where_).parent_path() / boundary.file;
     try {
-      boundary.series = read_input_series(boundary.file, d_);
+      boundary.series = read_input_series(path, d_);
     } catch (const std::runtime_error& e) {
       fail(file, std::string("boundary.file: ") + e.what());
     }

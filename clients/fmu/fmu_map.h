@@ -5,7 +5,8 @@
 // end condition, the communication step, the episode length, parameters and start values
 // (fixed, or drawn per episode from the run's seed) and the variables whose episode sums
 // are reported, the plant's incumbent controller, and boundary inputs (weather, prices,
-// occupancy) set every step from a CSV file, which the planner is forecast. docs/FMU.md documents the format. read_fmu_map checks every name, causality,
+// occupancy) set every step from a CSV file, whose observed ones a planning session is
+// forecast. docs/FMU.md documents the format. read_fmu_map checks every name, causality,
 // type and range against the FMU and throws MapError naming the file, the line and the fault.
 #pragma once
 
@@ -56,7 +57,6 @@ struct IncumbentFormulas {
 // file (input_series.h), at the step's start time. The observed ones are the session's
 // exogenous signals, and the env forecasts them from the same file.
 struct Boundary {
-  std::filesystem::path file;
   InputSeries series;
   // Each episode starts a whole number of episodes after start_time, drawn per episode
   // among those the file covers; otherwise every episode starts at start_time.
