@@ -30,7 +30,7 @@ struct PlannedStep {
 
 // An act's request, validated, and what its job computes.
 struct PlannedAct {
-  std::vector<double> rows;  // one observation (a batch of one)
+  std::vector<double> rows;  // the observations, one after another (one observation: a batch of one)
   bool batch = false;        // sent as a batch: answered as one
   bool explore = true, restart_noise = false, unguarded = false;
   std::vector<double> forecast;
